@@ -1,0 +1,69 @@
+// Cameras: film sample -> world ray + weight (../shared/DESIGN.md §1, §4).
+//  - RealisticCamera traces the real lens (Kolb et al. 1995); the ray weight is the
+//    film irradiance per unit scene radiance, so the image is in physical units.
+//  - PinholeCamera and ThinLensCamera share the realistic camera's placement and field of
+//    view, for comparisons; their weight is 1 (the image is radiance).
+// World space is metres; camera space looks down -Z with +Y up and +X right; the film
+// centre sits at the camera origin. Raster (0,0) is the top-left corner of the image,
+// and the image comes out upright and unmirrored.
+#pragma once
+#include <memory>
+#include <optional>
+#include <variant>
+
+#include "core/transform.h"
+#include "core/vec.h"
+#include "lens/lens_system.h"
+
+namespace lr {
+
+struct FilmGeometry {
+  int width_px = 0, height_px = 0;
+  double diagonal_mm = 43.27;  // 36 x 24 mm full frame
+  double width_mm() const;     // width = sqrt(diag^2 / (1 + (h/w)^2))
+  double height_mm() const;
+};
+
+struct CameraSample {
+  Vec2d raster;  // continuous pixel coordinates in [0, W) x [0, H)
+  Vec2d lens;    // [0,1)^2, for the aperture / rear element
+};
+
+struct CameraRay {
+  Vec3f origin;     // world, metres
+  Vec3f direction;  // world, unit
+  float weight = 0; // realistic: irradiance per radiance (sr); pinhole / thin lens: 1
+};
+
+enum class LensSampling { RearElement, ExitPupil };
+
+class ExitPupilSampler;  // lens/exit_pupil.h
+
+struct PinholeCamera {
+  Mat4 world_from_camera;  // at the pinhole
+  double tan_half_width = 1, tan_half_height = 1;
+  FilmGeometry film;
+};
+
+struct ThinLensCamera {
+  Mat4 world_from_camera;  // at the lens centre
+  double tan_half_width = 1, tan_half_height = 1;
+  double aperture_radius_m = 0;
+  double focus_distance_m = 1;  // from the lens plane
+  FilmGeometry film;
+};
+
+struct RealisticCamera {
+  Mat4 world_from_camera;  // at the film centre
+  std::shared_ptr<const LensSystem> lens;
+  FilmGeometry film;
+  LensSampling sampling = LensSampling::RearElement;
+  std::shared_ptr<const ExitPupilSampler> pupil;  // required for LensSampling::ExitPupil
+};
+
+using Camera = std::variant<PinholeCamera, ThinLensCamera, RealisticCamera>;
+
+// nullopt when the ray dies inside the lens (the sample then counts as zero).
+std::optional<CameraRay> generate_ray(const Camera& camera, const CameraSample& sample);
+
+}  // namespace lr

@@ -1,0 +1,37 @@
+// Errors in user data versus bugs (../shared/DESIGN.md §2).
+//  - Bad input (lens files, scenes, textures, options) throws InputError; `main` prints
+//    what() ("path:line:col: message" or "--option: message") and exits 2.
+//  - Broken invariants hit LR_CHECK, which aborts with the source location.
+#pragma once
+#include <stdexcept>
+#include <string>
+
+namespace lr {
+
+// A position in a user's file; line and column are 1-based, 0 = unknown.
+struct FileLoc {
+  std::string path;
+  int line = 0;
+  int column = 0;
+  std::string to_string() const;  // "path", "path:line" or "path:line:col"
+};
+
+class InputError : public std::runtime_error {
+ public:
+  InputError(FileLoc loc, const std::string& message);
+  // For a command-line option: formats as "--option: message".
+  static InputError for_option(const std::string& option, const std::string& message);
+  const FileLoc& location() const { return m_loc; }
+  const std::string& message() const { return m_message; }
+
+ private:
+  InputError(const std::string& full, FileLoc loc, std::string message);
+  FileLoc m_loc;
+  std::string m_message;
+};
+
+[[noreturn]] void check_failed(const char* expr, const char* file, int line);
+
+}  // namespace lr
+
+#define LR_CHECK(expr) ((expr) ? (void)0 : ::lr::check_failed(#expr, __FILE__, __LINE__))

@@ -1,0 +1,142 @@
+#include "core/sampling.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "core/error.h"
+
+namespace lr {
+
+Vec2d concentric_sample_disk(Vec2d u) {
+  const double ox = 2.0 * u.x - 1.0;
+  const double oy = 2.0 * u.y - 1.0;
+  if (ox == 0.0 && oy == 0.0) return {0.0, 0.0};
+  constexpr double pi_over_4 = std::numbers::pi / 4.0;
+  double r, theta;
+  if (std::abs(ox) > std::abs(oy)) {
+    r = ox;
+    theta = pi_over_4 * (oy / ox);
+  } else {
+    r = oy;
+    theta = 2.0 * pi_over_4 - pi_over_4 * (ox / oy);
+  }
+  return {r * std::cos(theta), r * std::sin(theta)};
+}
+
+Vec2d inverse_concentric_sample_disk(Vec2d p) {
+  const double r = std::sqrt(p.x * p.x + p.y * p.y);
+  if (r == 0.0) return {0.5, 0.5};
+  constexpr double pi_over_4 = std::numbers::pi / 4.0;
+  double phi = std::atan2(p.y, p.x);  // (-pi, pi]
+  if (phi < -pi_over_4) phi += 2.0 * std::numbers::pi;  // [-pi/4, 7pi/4)
+  double a, b;  // square coordinates in [-1, 1]
+  if (phi < pi_over_4) {              // right wedge: r = a, theta = pi/4 * b/a
+    a = r;
+    b = phi * a / pi_over_4;
+  } else if (phi < 3 * pi_over_4) {   // top: r = b, theta = pi/2 - pi/4 * a/b
+    b = r;
+    a = (2 * pi_over_4 - phi) * b / pi_over_4;
+  } else if (phi < 5 * pi_over_4) {   // left: r = a < 0, theta = pi + pi/4 * b/a
+    a = -r;
+    b = (phi - 4 * pi_over_4) * a / pi_over_4;
+  } else {                            // bottom: r = b < 0, theta = 3pi/2 - pi/4 * a/b
+    b = -r;
+    a = (6 * pi_over_4 - phi) * b / pi_over_4;
+  }
+  return {(a + 1.0) * 0.5, (b + 1.0) * 0.5};
+}
+
+Vec3f cosine_sample_hemisphere(Vec2f u) {
+  const Vec2d d = concentric_sample_disk({u.x, u.y});
+  const double z = std::sqrt(std::max(0.0, 1.0 - d.x * d.x - d.y * d.y));
+  return {float(d.x), float(d.y), float(z)};
+}
+
+Vec3f uniform_sample_sphere(Vec2f u) {
+  const float z = 1.0f - 2.0f * u.x;
+  const float r = std::sqrt(std::max(0.0f, 1.0f - z * z));
+  const float phi = 2.0f * std::numbers::pi_v<float> * u.y;
+  return {r * std::cos(phi), r * std::sin(phi), z};
+}
+
+Vec2f uniform_sample_triangle(Vec2f u) {
+  // Heitz 2019, "A Low-Distortion Map Between Triangle and Square".
+  float b0, b1;
+  if (u.x < u.y) {
+    b0 = u.x / 2;
+    b1 = u.y - b0;
+  } else {
+    b1 = u.y / 2;
+    b0 = u.x - b1;
+  }
+  return {b1, 1.0f - b0 - b1};
+}
+
+Distribution1D::Distribution1D(std::span<const double> weights)
+    : m_weights(weights.begin(), weights.end()), m_cdf(weights.size() + 1, 0.0) {
+  LR_CHECK(!weights.empty());
+  for (size_t i = 0; i < weights.size(); ++i) {
+    LR_CHECK(weights[i] >= 0.0 && std::isfinite(weights[i]));
+    m_cdf[i + 1] = m_cdf[i] + weights[i];
+  }
+  m_total = m_cdf.back();
+  if (m_total > 0)
+    for (double& c : m_cdf) c /= m_total;
+  else
+    for (size_t i = 0; i <= weights.size(); ++i) m_cdf[i] = double(i) / double(weights.size());
+  m_cdf.back() = 1.0;
+}
+
+size_t Distribution1D::sample_discrete(double u, double* pmf_out, double* u_remapped) const {
+  const auto it = std::upper_bound(m_cdf.begin(), m_cdf.end(), u);
+  size_t i = size_t(std::clamp<ptrdiff_t>(it - m_cdf.begin() - 1, 0, ptrdiff_t(m_weights.size()) - 1));
+  // Skip zero-width cells that upper_bound can land on at their shared edge.
+  while (m_cdf[i + 1] - m_cdf[i] <= 0.0 && i + 1 < m_weights.size()) ++i;
+  const double width = m_cdf[i + 1] - m_cdf[i];
+  if (pmf_out) *pmf_out = width;
+  if (u_remapped) *u_remapped = width > 0 ? std::min((u - m_cdf[i]) / width, 0x1.fffffffffffffp-1) : 0.0;
+  return i;
+}
+
+double Distribution1D::sample_continuous(double u, double* pdf_out, size_t* cell) const {
+  double pmf_i = 0, rest = 0;
+  const size_t i = sample_discrete(u, &pmf_i, &rest);
+  if (pdf_out) *pdf_out = pmf_i * double(m_weights.size());
+  if (cell) *cell = i;
+  return std::min((double(i) + rest) / double(m_weights.size()), 0x1.fffffffffffffp-1);
+}
+
+double Distribution1D::pdf(double x) const {
+  if (x < 0.0 || x >= 1.0) return 0.0;
+  const size_t i = std::min(size_t(x * double(m_weights.size())), m_weights.size() - 1);
+  return (m_cdf[i + 1] - m_cdf[i]) * double(m_weights.size());
+}
+
+Distribution2D::Distribution2D(std::span<const double> weights, size_t nx, size_t ny) : m_nx(nx), m_ny(ny) {
+  LR_CHECK(weights.size() == nx * ny && nx > 0 && ny > 0);
+  std::vector<double> row_totals(ny);
+  m_conditional.reserve(ny);
+  for (size_t y = 0; y < ny; ++y) {
+    m_conditional.emplace_back(weights.subspan(y * nx, nx));
+    row_totals[y] = m_conditional.back().total();
+  }
+  m_marginal = Distribution1D(row_totals);
+}
+
+Vec2d Distribution2D::sample(Vec2d u, double* pdf_out) const {
+  double pdf_y = 0, pdf_x = 0;
+  size_t row = 0;
+  const double y = m_marginal.sample_continuous(u.y, &pdf_y, &row);
+  const double x = m_conditional[row].sample_continuous(u.x, &pdf_x);
+  if (pdf_out) *pdf_out = pdf_x * pdf_y;
+  return {x, y};
+}
+
+double Distribution2D::pdf(Vec2d p) const {
+  if (p.x < 0 || p.x >= 1 || p.y < 0 || p.y >= 1) return 0.0;
+  const size_t row = std::min(size_t(p.y * double(m_ny)), m_ny - 1);
+  return m_marginal.pdf(p.y) * m_conditional[row].pdf(p.x);
+}
+
+}  // namespace lr

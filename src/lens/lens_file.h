@@ -1,0 +1,46 @@
+// Lens prescription files: pbrt, Kolb/CS348b "axpos" and ISET formats
+// (../shared/DESIGN.md §3, lenses/FORMAT.md). All lengths in millimetres.
+#pragma once
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace lr {
+
+enum class LensFileFormat { Auto, Pbrt, Axpos, Iset };
+
+// One row of a prescription, normalised to pbrt's meaning whatever the file's format.
+struct LensSurfaceSpec {
+  double radius_mm = 0;              // signed: > 0 centre of curvature toward the film; 0 flat
+  double thickness_mm = 0;           // axial distance to the next surface toward the film
+  double ior = 1;                    // refractive index (d line) of the medium behind (film side)
+  double aperture_diameter_mm = 0;   // clear aperture; on the stop row the fully open stop
+  std::optional<double> abbe_number; // optional 5th column, V_d
+  bool is_stop = false;
+  int source_line = 0;               // 1-based line in the file, for messages
+};
+
+struct LensPrescription {
+  std::string path;                   // as given (for messages)
+  std::string name;                   // file name without directories and ".dat"
+  LensFileFormat format = LensFileFormat::Pbrt;  // the format detected or requested
+  std::optional<double> nominal_focal_length_mm;  // ISET's leading number
+  std::vector<std::string> comments;  // '#' comment lines, without the '#'
+  std::vector<LensSurfaceSpec> surfaces;  // front (scene side) to back (film side)
+  int stop_index = -1;
+};
+
+// Parses and validates; throws InputError("path:line:col: ...") on any problem.
+LensPrescription parse_lens_text(std::string_view text, const std::string& path,
+                                 LensFileFormat format = LensFileFormat::Auto);
+LensPrescription load_lens_file(const std::string& path, LensFileFormat format = LensFileFormat::Auto);
+
+// `--lens NAME`: an existing path is used as is; otherwise NAME is looked up among the
+// shipped lenses ("dgauss", "dgauss.dat", "dgauss.50mm"). Throws InputError naming the
+// option when nothing matches.
+std::string resolve_lens_path(const std::string& name_or_path);
+// Folder of the shipped lenses (LENSRENDER_LENS_DIR, next to the executable, or the source tree).
+std::string shipped_lens_directory();
+
+}  // namespace lr

@@ -1,0 +1,84 @@
+// A lens system as Kolb et al. 1995 trace it: spherical caps with finite clear apertures
+// and an aperture stop, film at z = 0, optical axis +z toward the scene, rear vertex at
+// z = film distance (../shared/DESIGN.md §4). Millimetres, double precision.
+#pragma once
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "core/vec.h"
+#include "lens/lens_file.h"
+
+namespace lr {
+
+struct LensRay {
+  Vec3d origin;     // mm, lens frame
+  Vec3d direction;  // unit length
+};
+
+enum class RayFate : unsigned char {
+  Passed,                   // left the last surface
+  MissedSurface,            // no intersection with a surface's sphere
+  BlockedByRim,             // hit a surface outside its clear aperture (vignetting)
+  BlockedByStop,            // outside the stop's current diameter
+  TotalInternalReflection,  // Snell has no solution
+};
+const char* to_string(RayFate fate);
+
+struct TraceOutcome {
+  RayFate fate = RayFate::Passed;
+  int surface = -1;  // index (file order) of the surface where the ray died; -1 if it passed
+  bool passed() const { return fate == RayFate::Passed; }
+};
+
+// One surface hit, for ray dumps and drawings.
+struct LensHit {
+  int surface;   // file order index
+  Vec3d point;   // mm, lens frame (for a miss: the ray origin at that step)
+  RayFate fate;  // Passed if the ray went on from here
+};
+
+class LensSystem {
+ public:
+  struct Surface {
+    double vertex_z_mm;         // axial position, film at 0
+    double radius_mm;           // signed as in the file; 0 = flat
+    double ior_behind;          // medium on the film side of this surface
+    double ior_in_front;        // medium on the scene side (1 for the front surface)
+    double aperture_radius_mm;  // clear semi-aperture (for the stop: the current stop radius)
+    bool is_stop;
+  };
+
+  // Throws InputError if stop_diameter_mm exceeds the file's maximum (naming it) or is <= 0.
+  LensSystem(LensPrescription prescription, double film_distance_mm,
+             std::optional<double> stop_diameter_mm = std::nullopt);
+
+  const LensPrescription& prescription() const { return m_prescription; }
+  std::span<const Surface> surfaces() const { return m_surfaces; }  // file order, front to back
+  int stop_index() const { return m_prescription.stop_index; }
+
+  double film_distance_mm() const { return m_film_distance_mm; }
+  void set_film_distance_mm(double film_distance_mm);
+  double stop_diameter_mm() const;
+  double max_stop_diameter_mm() const;
+  void set_stop_diameter_mm(double diameter_mm);  // throws InputError as the constructor
+
+  double total_track_mm() const { return m_total_track_mm; }  // front vertex to rear vertex
+  double rear_z_mm() const { return m_film_distance_mm; }
+  double front_z_mm() const { return m_film_distance_mm + m_total_track_mm; }
+  double rear_aperture_radius_mm() const { return m_surfaces.back().aperture_radius_mm; }
+
+  // Film -> scene: through the surfaces back to front. On success *out is the ray leaving
+  // the front element. `path`, when given, receives every surface hit in order.
+  TraceOutcome trace_from_film(const LensRay& in, LensRay* out, std::vector<LensHit>* path = nullptr) const;
+  // Scene -> film: front to back; *out leaves the rear element toward the film.
+  TraceOutcome trace_from_scene(const LensRay& in, LensRay* out, std::vector<LensHit>* path = nullptr) const;
+
+ private:
+  LensPrescription m_prescription;
+  std::vector<Surface> m_surfaces;
+  double m_film_distance_mm;
+  double m_total_track_mm;
+};
+
+}  // namespace lr

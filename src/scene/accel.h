@@ -1,0 +1,65 @@
+// Embree 3 acceleration structure over a Scene: one device (errors become exceptions),
+// one triangle geometry per mesh, instances for meshes placed more than once.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <optional>
+
+#include "core/vec.h"
+#include "scene/scene.h"
+
+namespace lr {
+
+struct Ray3f {
+  Vec3f origin;
+  Vec3f direction;  // need not be unit length; t is in units of |direction|
+  float t_min = 0;
+  float t_max = 3.0e38f;
+};
+
+struct Hit {
+  float t = 0;
+  uint32_t instance = 0;   // index into Scene::instances
+  uint32_t triangle = 0;   // triangle index within the mesh
+  Vec2f barycentric;       // Embree's (u, v): p = (1-u-v) p0 + u p1 + v p2
+};
+
+// Local geometry at a hit, in world space.
+struct SurfaceInteraction {
+  Vec3f position;
+  Vec3f geometric_normal;  // unit, faces the incoming ray side (flipped toward -ray)
+  Vec3f shading_normal;    // unit, same hemisphere as geometric_normal
+  Vec2f uv[2];
+  int material = -1;
+  int mesh = -1;
+  uint32_t triangle = 0;
+  uint32_t instance = 0;
+  bool front_face = true;  // the ray hit the side the winding order calls front
+};
+
+class Accel {
+ public:
+  explicit Accel(const Scene& scene);  // the scene must outlive the Accel
+  ~Accel();
+  Accel(const Accel&) = delete;
+  Accel& operator=(const Accel&) = delete;
+
+  // Closest hit; alpha-masked texels are skipped.
+  std::optional<Hit> intersect(const Ray3f& ray) const;
+  bool occluded(const Ray3f& ray) const;
+  SurfaceInteraction interaction(const Ray3f& ray, const Hit& hit) const;
+  const Scene& scene() const;
+  // World-space bounds of everything.
+  Vec3f bounds_min() const;
+  Vec3f bounds_max() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> m_impl;
+};
+
+// Offset a ray origin along the geometric normal by an amount scaled to the position's
+// magnitude, so that a new ray does not re-hit the surface it leaves (no acne).
+Vec3f offset_ray_origin(Vec3f position, Vec3f geometric_normal, Vec3f direction);
+
+}  // namespace lr

@@ -1,0 +1,116 @@
+// Plain scene data, filled by load_gltf / load_obj, consumed by the accelerator and the
+// renderer. World units are metres; +Y up (glTF).
+#pragma once
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/transform.h"
+#include "core/vec.h"
+
+namespace lr {
+
+enum class WrapMode : unsigned char { Repeat, ClampToEdge, MirroredRepeat };
+
+// Decoded texture, texels stored linear (sRGB decoded on load where the use is colour).
+struct Texture {
+  std::string path;  // for messages; "<embedded>" for data URIs and .glb buffers
+  int width = 0, height = 0, channels = 0;
+  std::vector<float> texels;  // row-major, top row first, `channels` floats per texel
+  WrapMode wrap_s = WrapMode::Repeat, wrap_t = WrapMode::Repeat;
+  bool nearest = false;  // glTF sampler filter NEAREST
+};
+
+// A material's reference to a texture, with KHR_texture_transform.
+struct TextureRef {
+  int texture = -1;  // index into Scene::textures; -1 = none
+  int texcoord = 0;  // TEXCOORD_n set
+  // uv' = M * (u, v, 1): rows (m00 m01 m02), (m10 m11 m12).
+  float uv_transform[6] = {1, 0, 0, 0, 1, 0};
+  bool present() const { return texture >= 0; }
+};
+
+enum class AlphaMode : unsigned char { Opaque, Mask, Blend };
+
+// glTF 2.0 metallic-roughness; OBJ's Kd/Ks/Ns/Ke are converted into it.
+struct Material {
+  std::string name;
+  Rgb base_color{0.8f, 0.8f, 0.8f};
+  float base_alpha = 1;
+  TextureRef base_color_texture;  // sRGB
+  float metallic = 0;
+  float roughness = 1;
+  TextureRef metallic_roughness_texture;  // G = roughness, B = metallic (linear)
+  Rgb emissive{0, 0, 0};                  // already multiplied by KHR_materials_emissive_strength
+  TextureRef emissive_texture;            // sRGB
+  AlphaMode alpha_mode = AlphaMode::Opaque;
+  float alpha_cutoff = 0.5f;
+  bool double_sided = true;
+  bool is_emissive() const { return emissive.x > 0 || emissive.y > 0 || emissive.z > 0; }
+};
+
+// Triangles in object space, one material.
+struct Mesh {
+  std::string name;
+  std::vector<Vec3f> positions;
+  std::vector<Vec3f> normals;               // empty or one per position
+  std::vector<Vec2f> texcoords[2];          // TEXCOORD_0, TEXCOORD_1; empty or one per position
+  std::vector<uint32_t> indices;            // 3 per triangle, degenerate triangles removed
+  int material = -1;                        // -1 = default grey diffuse
+};
+
+// A mesh placed in the world. Meshes used once are baked (identity transform) or instanced;
+// the accelerator decides.
+struct MeshInstance {
+  int mesh = -1;
+  Mat4 world_from_object;
+};
+
+struct PunctualLight {
+  enum class Type : unsigned char { Point, Spot, Directional };
+  std::string name;
+  Type type = Type::Point;
+  Rgb color{1, 1, 1};
+  float intensity = 1;  // point/spot: candela (W/sr in our radiometric units); directional: lux (W/m^2)
+  Vec3f position;       // world
+  Vec3f direction{0, 0, -1};  // world, the direction light travels
+  float inner_cone_rad = 0, outer_cone_rad = 0.785398163f;
+  float range = 0;      // 0 = infinite
+};
+
+// Environment light: constant radiance, or a lat-long (equirectangular) image times scale.
+struct Environment {
+  Rgb constant{0, 0, 0};
+  int texture = -1;   // index into Scene::textures; lat-long, +Y up, u = 0 at -Z, increasing toward +X
+  float scale = 1;
+  bool present() const { return texture >= 0 || constant.x > 0 || constant.y > 0 || constant.z > 0; }
+};
+
+// A camera from the scene file (film centre at the origin, looking down -Z, +Y up).
+struct CameraPlacement {
+  std::string name;
+  Mat4 world_from_camera;
+  float yfov_rad = 0;      // glTF perspective yfov, informational: the lens replaces the projection
+  float aspect_ratio = 0;  // 0 = unspecified
+};
+
+struct SceneStats {
+  uint64_t triangles = 0;
+  uint64_t degenerate_triangles_skipped = 0;
+};
+
+struct Scene {
+  std::string path;
+  std::vector<Mesh> meshes;
+  std::vector<MeshInstance> instances;
+  std::vector<Material> materials;
+  std::vector<Texture> textures;
+  std::vector<PunctualLight> lights;
+  std::vector<CameraPlacement> cameras;
+  Environment environment;
+  SceneStats stats;
+  std::vector<std::string> warnings;  // printed by the app before rendering
+};
+
+}  // namespace lr

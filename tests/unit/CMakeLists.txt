@@ -1,0 +1,2 @@
+lr_add_test_executable(test_core core_test.cpp)
+target_link_libraries(test_core PRIVATE lr_core)
