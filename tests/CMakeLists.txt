@@ -1,4 +1,4 @@
-# Each area has its own folder; helpers add their executables there.
+# Each area has its own folder with its own CMakeLists.txt.
 function(lr_add_test_executable name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE GTest::gtest_main lr_warnings)
@@ -6,3 +6,11 @@ function(lr_add_test_executable name)
 endfunction()
 
 add_subdirectory(unit)
+add_subdirectory(lens)
+add_subdirectory(camera)
+add_subdirectory(pupil)
+add_subdirectory(scene)
+add_subdirectory(io)
+add_subdirectory(render)
+add_subdirectory(cli)
+add_subdirectory(experiments)
