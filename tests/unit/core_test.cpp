@@ -1,3 +1,232 @@
+// Core math and sampling: warps against their analytic definitions, chi-square tests of
+// uniformity, low-discrepancy properties of the Sampler, distributions, transforms.
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <set>
+#include <vector>
+
+#include "core/error.h"
+#include "core/rng.h"
 #include "core/sampling.h"
-TEST(Placeholder, Builds) { EXPECT_EQ(lr::concentric_sample_disk({0.5,0.5}).x, 0); }
+#include "core/transform.h"
+
+namespace lr {
+namespace {
+
+// Upper critical value of chi-square with k degrees of freedom at significance alpha,
+// Wilson-Hilferty approximation (accurate to <1% for k >= 10).
+double chi_square_critical(int k, double z_alpha) {
+  const double a = 2.0 / (9.0 * k);
+  const double c = 1.0 - a + z_alpha * std::sqrt(a);
+  return k * c * c * c;
+}
+constexpr double kZ0001 = 3.0902;  // one-sided normal quantile for alpha = 0.001
+
+TEST(ConcentricDisk, MapsSquareCornersAndCentreAsDefined) {
+  EXPECT_DOUBLE_EQ(concentric_sample_disk({0.5, 0.5}).x, 0.0);
+  const Vec2d right = concentric_sample_disk({1.0, 0.5});
+  EXPECT_NEAR(right.x, 1.0, 1e-15);
+  EXPECT_NEAR(right.y, 0.0, 1e-15);
+  const Vec2d top = concentric_sample_disk({0.5, 1.0});
+  EXPECT_NEAR(top.x, 0.0, 1e-15);
+  EXPECT_NEAR(top.y, 1.0, 1e-15);
+  // A square corner lands on the circle at 45 degrees.
+  const Vec2d corner = concentric_sample_disk({1.0, 1.0});
+  EXPECT_NEAR(corner.x, std::sqrt(0.5), 1e-15);
+  EXPECT_NEAR(corner.y, std::sqrt(0.5), 1e-15);
+}
+
+TEST(ConcentricDisk, InverseRoundTripsEverywhere) {
+  Pcg32 rng(7);
+  for (int i = 0; i < 100000; ++i) {
+    const Vec2d u{rng.next_double(), rng.next_double()};
+    const Vec2d p = concentric_sample_disk(u);
+    ASSERT_LE(p.x * p.x + p.y * p.y, 1.0 + 1e-12);
+    const Vec2d back = inverse_concentric_sample_disk(p);
+    ASSERT_NEAR(back.x, u.x, 1e-9) << u.x << "," << u.y;
+    ASSERT_NEAR(back.y, u.y, 1e-9) << u.x << "," << u.y;
+  }
+}
+
+// Points in equal-area cells of the disk: rings at radius sqrt(i / rings), equal sectors.
+double disk_chi_square(const std::vector<Vec2d>& points, int rings, int sectors) {
+  std::vector<int> counts(size_t(rings * sectors), 0);
+  for (const Vec2d& p : points) {
+    const double r2 = p.x * p.x + p.y * p.y;
+    const int ring = std::min(int(r2 * rings), rings - 1);
+    double phi = std::atan2(p.y, p.x);
+    if (phi < 0) phi += 2 * std::numbers::pi;
+    const int sector = std::min(int(phi / (2 * std::numbers::pi) * sectors), sectors - 1);
+    ++counts[size_t(ring * sectors + sector)];
+  }
+  const double expected = double(points.size()) / double(counts.size());
+  double chi2 = 0;
+  for (int c : counts) chi2 += (c - expected) * (c - expected) / expected;
+  return chi2;
+}
+
+TEST(ConcentricDisk, RandomPointsAreUniformByChiSquare) {
+  Pcg32 rng(12345);
+  std::vector<Vec2d> points;
+  for (int i = 0; i < 200000; ++i) points.push_back(concentric_sample_disk({rng.next_double(), rng.next_double()}));
+  const int rings = 10, sectors = 16;
+  EXPECT_LT(disk_chi_square(points, rings, sectors), chi_square_critical(rings * sectors - 1, kZ0001));
+}
+
+TEST(ConcentricDisk, ChiSquareDetectsANonUniformWarp) {
+  // The naive polar map (r = u) crowds the centre: the same test must reject it.
+  Pcg32 rng(12345);
+  std::vector<Vec2d> points;
+  for (int i = 0; i < 200000; ++i) {
+    const double r = rng.next_double(), phi = 2 * std::numbers::pi * rng.next_double();
+    points.push_back({r * std::cos(phi), r * std::sin(phi)});
+  }
+  EXPECT_GT(disk_chi_square(points, 10, 16), chi_square_critical(159, kZ0001));
+}
+
+TEST(Sampler, SamePixelAndIndexGiveTheSameValues) {
+  Sampler a(42, 1234, 7), b(42, 1234, 7), c(42, 1235, 7);
+  const Vec2f a0 = a.get_2d(), b0 = b.get_2d(), c0 = c.get_2d();
+  EXPECT_EQ(a0.x, b0.x);
+  EXPECT_EQ(a0.y, b0.y);
+  EXPECT_NE(a0.x, c0.x);
+}
+
+TEST(Sampler, FirstPowerOfTwoSamplesAreStratifiedInEveryElementaryInterval) {
+  // A (0,2)-sequence in base 2: the first 2^m points put exactly one point in each
+  // elementary interval of area 2^-m, for every shape 2^-a x 2^-(m-a). Owen scrambling
+  // and index shuffling preserve this.
+  const int m = 8, n = 1 << m;
+  for (int dim_pair = 0; dim_pair < 3; ++dim_pair) {
+    std::vector<Vec2d> pts;
+    for (int i = 0; i < n; ++i) {
+      Sampler s(99, 555, uint32_t(i));
+      for (int d = 0; d < dim_pair; ++d) s.get_2d();
+      pts.push_back(s.get_2d_double());
+    }
+    for (int a = 0; a <= m; ++a) {
+      const int nx = 1 << a, ny = 1 << (m - a);
+      std::set<int> cells;
+      for (const Vec2d& p : pts) cells.insert(int(p.y * ny) * nx + int(p.x * nx));
+      EXPECT_EQ(int(cells.size()), n) << "dimension pair " << dim_pair << ", intervals " << nx << "x" << ny;
+    }
+  }
+}
+
+TEST(Sampler, ValuesStayInsideTheUnitSquare) {
+  for (uint32_t i = 0; i < 4096; ++i) {
+    Sampler s(1, 2, i);
+    for (int d = 0; d < 4; ++d) {
+      const Vec2f u = s.get_2d();
+      ASSERT_GE(u.x, 0.0f);
+      ASSERT_LT(u.x, 1.0f);
+      ASSERT_GE(u.y, 0.0f);
+      ASSERT_LT(u.y, 1.0f);
+    }
+  }
+}
+
+TEST(Sampling, CosineHemisphereFollowsCosineLawByChiSquare) {
+  // Bin cos(theta)^2, which is uniform on [0,1) for a cosine-weighted hemisphere.
+  Pcg32 rng(3);
+  const int bins = 50, n = 100000;
+  std::vector<int> counts(bins, 0);
+  for (int i = 0; i < n; ++i) {
+    const Vec3f w = cosine_sample_hemisphere({rng.next_float(), rng.next_float()});
+    ASSERT_NEAR(length(w), 1.0f, 1e-5f);
+    ++counts[std::min(int(w.z * w.z * bins), bins - 1)];
+  }
+  double chi2 = 0;
+  for (int c : counts) chi2 += (c - n / double(bins)) * (c - n / double(bins)) / (n / double(bins));
+  EXPECT_LT(chi2, chi_square_critical(bins - 1, kZ0001));
+}
+
+TEST(Distribution1D, SamplesFollowWeightsAndPdfIntegratesToOne) {
+  const std::vector<double> w{1, 0, 3, 6};
+  Distribution1D d(w);
+  EXPECT_DOUBLE_EQ(d.total(), 10.0);
+  EXPECT_DOUBLE_EQ(d.pmf(2), 0.3);
+  Pcg32 rng(5);
+  std::vector<int> counts(4, 0);
+  const int n = 100000;
+  for (int i = 0; i < n; ++i) {
+    double pdf = 0;
+    const double x = d.sample_continuous(rng.next_double(), &pdf);
+    ASSERT_GT(pdf, 0.0);
+    ASSERT_DOUBLE_EQ(pdf, d.pdf(x));
+    ++counts[size_t(x * 4)];
+  }
+  EXPECT_EQ(counts[1], 0);
+  double chi2 = 0;
+  for (int i : {0, 2, 3}) chi2 += std::pow(counts[size_t(i)] - n * w[size_t(i)] / 10, 2) / (n * w[size_t(i)] / 10);
+  EXPECT_LT(chi2, 13.8);  // chi-square, 2 dof, alpha = 0.001
+}
+
+TEST(Distribution2D, PdfMatchesSampleDensityAndIntegratesToOne) {
+  const size_t nx = 4, ny = 3;
+  std::vector<double> w(nx * ny);
+  for (size_t i = 0; i < w.size(); ++i) w[i] = double((i * 7) % 5);
+  Distribution2D d(w, nx, ny);
+  double integral = 0;
+  for (size_t y = 0; y < ny; ++y)
+    for (size_t x = 0; x < nx; ++x) integral += d.pdf({(x + 0.5) / nx, (y + 0.5) / ny}) / double(nx * ny);
+  EXPECT_NEAR(integral, 1.0, 1e-12);
+  Pcg32 rng(11);
+  for (int i = 0; i < 10000; ++i) {
+    double pdf = 0;
+    const Vec2d p = d.sample({rng.next_double(), rng.next_double()}, &pdf);
+    ASSERT_NEAR(pdf, d.pdf(p), 1e-9);
+    ASSERT_GT(w[size_t(p.y * ny) * nx + size_t(p.x * nx)], 0.0);
+  }
+}
+
+TEST(Transform, QuaternionRotatesXIntoYAboutZ) {
+  const double s = std::sqrt(0.5);
+  const Mat4 r = Mat4::rotate_quaternion(0, 0, s, s);  // 90 degrees about +z
+  const Vec3d p = r.apply_point({1, 0, 0});
+  EXPECT_NEAR(p.x, 0, 1e-12);
+  EXPECT_NEAR(p.y, 1, 1e-12);
+}
+
+TEST(Transform, InverseAffineUndoesTheTransform) {
+  const Mat4 m = Mat4::translate({1, 2, 3}) * Mat4::rotate_quaternion(0.1, 0.2, 0.3, 0.9) * Mat4::scale({2, 3, 4});
+  const Mat4 inv = inverse_affine(m);
+  const Vec3d p{0.3, -1.7, 2.2};
+  const Vec3d q = inv.apply_point(m.apply_point(p));
+  EXPECT_NEAR(q.x, p.x, 1e-12);
+  EXPECT_NEAR(q.y, p.y, 1e-12);
+  EXPECT_NEAR(q.z, p.z, 1e-12);
+}
+
+TEST(Transform, LookAtPointsMinusZAtTheTarget) {
+  const Mat4 m = Mat4::look_at({1, 2, 3}, {1, 2, -7}, {0, 1, 0});
+  const Vec3d forward = m.apply_vector({0, 0, -1});
+  EXPECT_NEAR(forward.z, -1, 1e-12);
+  const Vec3d up = m.apply_vector({0, 1, 0});
+  EXPECT_NEAR(up.y, 1, 1e-12);
+  const Vec3d right = m.apply_vector({1, 0, 0});
+  EXPECT_NEAR(right.x, 1, 1e-12);
+}
+
+TEST(Frame, IsOrthonormalForAnyNormal) {
+  Pcg32 rng(9);
+  for (int i = 0; i < 1000; ++i) {
+    const Vec3f n = uniform_sample_sphere({rng.next_float(), rng.next_float()});
+    const Framef f = Framef::from_normal(n);
+    ASSERT_NEAR(dot(f.s, f.t), 0, 1e-5);
+    ASSERT_NEAR(dot(f.s, f.n), 0, 1e-5);
+    ASSERT_NEAR(length(f.s), 1, 1e-5);
+    ASSERT_NEAR(length(f.t), 1, 1e-5);
+  }
+}
+
+TEST(InputError, FormatsPathLineColumn) {
+  const InputError e(FileLoc{"lens.dat", 3, 7}, "non-numeric value 'abc'");
+  EXPECT_STREQ(e.what(), "lens.dat:3:7: non-numeric value 'abc'");
+  EXPECT_STREQ(InputError::for_option("--spp", "must be positive").what(), "--spp: must be positive");
+}
+
+}  // namespace
+}  // namespace lr
