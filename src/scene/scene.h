@@ -42,6 +42,9 @@ struct Material {
   float metallic = 0;
   float roughness = 1;
   TextureRef metallic_roughness_texture;  // G = roughness, B = metallic (linear)
+  // KHR_materials_specular specularFactor: strength of the dielectric specular layer.
+  // 0 = pure Lambertian (OBJ materials without Ks; the furnace tests' white diffuse).
+  float specular = 1;
   Rgb emissive{0, 0, 0};                  // already multiplied by KHR_materials_emissive_strength
   TextureRef emissive_texture;            // sRGB
   AlphaMode alpha_mode = AlphaMode::Opaque;
