@@ -1,0 +1,5 @@
+add_library(lr_io STATIC
+  image_io.cpp)
+target_link_libraries(lr_io
+  PUBLIC lr_core
+  PRIVATE PkgConfig::OIIO lr_warnings)

@@ -1,0 +1,7 @@
+add_library(lr_scene STATIC
+  accel.cpp
+  texture.cpp)
+# tinyobjloader::tinyobjloader is the float build (the _double target defines TINYOBJLOADER_USE_DOUBLE).
+target_link_libraries(lr_scene
+  PUBLIC lr_core lr_io
+  PRIVATE embree TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader lr_warnings)

@@ -1,0 +1,2 @@
+lr_add_test_executable(test_accel accel_test.cpp)
+target_link_libraries(test_accel PRIVATE lr_scene)

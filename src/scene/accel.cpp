@@ -1,0 +1,348 @@
+// Embree 3 scene: meshes placed once are baked into world space (one BVH level, fastest
+// traversal); meshes placed more than once become one prototype scene plus instances.
+#include "scene/accel.h"
+
+#include <embree3/rtcore.h>
+
+#include <bit>
+#include <cstring>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
+#include "scene/texture.h"
+
+namespace lr {
+namespace {
+
+// Build quality: MEDIUM. On this machine class (DESIGN.md §6, and the measurement in
+// tests/scene/accel_test.cpp's BuildQuality benchmark) HIGH, which adds spatial splits,
+// traces no faster and builds 3-4x slower; scene load time is user-visible, traversal
+// speed is not improved, so MEDIUM wins.
+constexpr RTCBuildQuality k_build_quality = RTC_BUILD_QUALITY_MEDIUM;
+
+// Data the alpha filter needs, one per Embree triangle geometry of a masked material.
+struct AlphaGeometry {
+  const Scene* scene = nullptr;
+  const Material* material = nullptr;
+  const Mesh* mesh = nullptr;
+};
+
+// Stochastic transparency for alphaMode BLEND: a hash of (primitive, barycentrics) gives a
+// threshold uniform in [0, 1), so a point is seen with probability alpha and the camera
+// ray and the shadow ray through the same point agree (deterministic, no RNG state).
+float blend_threshold(unsigned prim, float u, float v) {
+  uint32_t h = prim * 0x9E3779B9u ^ std::bit_cast<uint32_t>(u) * 0x85EBCA6Bu ^ std::bit_cast<uint32_t>(v) * 0xC2B2AE35u;
+  h ^= h >> 16;
+  h *= 0x7FEB352Du;
+  h ^= h >> 15;
+  h *= 0x846CA68Bu;
+  h ^= h >> 16;
+  return float(h >> 8) * (1.0f / 16777216.0f);
+}
+
+// Intersection and occlusion filter: rejects hits on texels whose alpha is below the cutoff.
+void alpha_filter(const RTCFilterFunctionNArguments* args) {
+  const auto* g = static_cast<const AlphaGeometry*>(args->geometryUserPtr);
+  const Mesh& mesh = *g->mesh;
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] != -1) continue;
+    const unsigned prim = RTCHitN_primID(args->hit, args->N, i);
+    const float u = RTCHitN_u(args->hit, args->N, i), v = RTCHitN_v(args->hit, args->N, i);
+    const uint32_t* tri = &mesh.indices[size_t(prim) * 3];
+    Vec2f uv[2];
+    for (int s = 0; s < 2; ++s) {
+      const auto& tc = mesh.texcoords[s];
+      if (tc.empty()) continue;
+      uv[s] = tc[tri[0]] * (1 - u - v) + tc[tri[1]] * u + tc[tri[2]] * v;
+    }
+    const float alpha = lookup_base_alpha(*g->scene, *g->material, uv);
+    const float threshold = g->material->alpha_mode == AlphaMode::Mask ? g->material->alpha_cutoff
+                                                                       : blend_threshold(prim, u, v);
+    if (alpha < threshold) args->valid[i] = 0;
+  }
+}
+
+Vec3f load_vertex(const float* v, uint32_t i) { return {v[3 * i], v[3 * i + 1], v[3 * i + 2]}; }
+
+}  // namespace
+
+struct Accel::Impl {
+  // What interaction() needs per Scene::instances entry.
+  struct InstanceData {
+    const Mesh* mesh = nullptr;
+    int mesh_index = -1;
+    const float* vertices = nullptr;  // Embree's buffer: world space if baked, else object space
+    bool baked = true;
+    float world_from_object[12];  // row-major 3x4; used when !baked
+    float normal_matrix[9];       // inverse transpose of the 3x3 part, row-major
+  };
+
+  const Scene* scene = nullptr;
+  RTCDevice device = nullptr;
+  RTCScene top = nullptr;
+  std::vector<RTCScene> prototypes;  // per mesh; null if the mesh is baked or unused
+  std::vector<const float*> prototype_vertices;
+  std::vector<InstanceData> instances;
+  std::vector<AlphaGeometry> alpha_geometries;  // stable: reserved before use
+  Vec3f lower, upper;
+
+  std::mutex error_mutex;
+  std::string error;  // first Embree error; turned into an exception after each build step
+
+  static void on_error(void* user, RTCError code, const char* message) {
+    auto* self = static_cast<Impl*>(user);
+    std::lock_guard lock(self->error_mutex);
+    if (self->error.empty())
+      self->error = "Embree error " + std::to_string(int(code)) + ": " + (message ? message : "(no message)");
+  }
+  void throw_if_error() {
+    std::lock_guard lock(error_mutex);
+    if (!error.empty()) throw std::runtime_error(error);
+  }
+
+  ~Impl() {
+    for (RTCScene s : prototypes)
+      if (s) rtcReleaseScene(s);
+    if (top) rtcReleaseScene(top);
+    if (device) rtcReleaseDevice(device);
+  }
+
+  // One triangle geometry; vertices already in the space the geometry lives in.
+  RTCGeometry make_triangles(const Mesh& mesh, const std::vector<Vec3f>& vertices, const float** out_vertices) {
+    RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    // rtcSetNewGeometryBuffer pads the allocation as Embree's SSE loads require.
+    auto* v = static_cast<float*>(
+        rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), vertices.size()));
+    auto* idx = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                               3 * sizeof(uint32_t), mesh.indices.size() / 3));
+    throw_if_error();
+    std::memcpy(v, vertices.data(), vertices.size() * sizeof(Vec3f));
+    std::memcpy(idx, mesh.indices.data(), mesh.indices.size() * sizeof(uint32_t));
+    rtcSetGeometryBuildQuality(g, k_build_quality);
+    if (mesh.material >= 0) {
+      const Material& m = scene->materials[size_t(mesh.material)];
+      if (m.alpha_mode != AlphaMode::Opaque) {
+        alpha_geometries.push_back({scene, &m, &mesh});
+        rtcSetGeometryUserData(g, &alpha_geometries.back());
+        rtcSetGeometryIntersectFilterFunction(g, alpha_filter);
+        rtcSetGeometryOccludedFilterFunction(g, alpha_filter);
+      }
+    }
+    rtcCommitGeometry(g);
+    throw_if_error();
+    *out_vertices = v;
+    return g;
+  }
+
+  RTCScene new_scene() {
+    RTCScene s = rtcNewScene(device);
+    rtcSetSceneFlags(s, RTC_SCENE_FLAG_ROBUST);
+    rtcSetSceneBuildQuality(s, k_build_quality);
+    return s;
+  }
+};
+
+Accel::Accel(const Scene& scene) : m_impl(std::make_unique<Impl>()) {
+  Impl& im = *m_impl;
+  im.scene = &scene;
+  im.device = rtcNewDevice(nullptr);
+  if (!im.device)
+    throw std::runtime_error("Embree: cannot create device (error " + std::to_string(int(rtcGetDeviceError(nullptr))) + ")");
+  rtcSetDeviceErrorFunction(im.device, &Impl::on_error, &im);
+
+  const size_t n_meshes = scene.meshes.size();
+  std::vector<int> uses(n_meshes, 0);
+  for (const MeshInstance& inst : scene.instances) {
+    LR_CHECK(inst.mesh >= 0 && size_t(inst.mesh) < n_meshes);
+    ++uses[size_t(inst.mesh)];
+  }
+  // Upper bound on alpha geometries, so pointers into the vector stay valid.
+  im.alpha_geometries.reserve(n_meshes + scene.instances.size());
+  im.prototypes.assign(n_meshes, nullptr);
+  im.prototype_vertices.assign(n_meshes, nullptr);
+
+  im.top = im.new_scene();
+  im.instances.resize(scene.instances.size());
+  std::vector<Vec3f> scratch;
+  for (size_t i = 0; i < scene.instances.size(); ++i) {
+    const MeshInstance& inst = scene.instances[i];
+    const Mesh& mesh = scene.meshes[size_t(inst.mesh)];
+    Impl::InstanceData& d = im.instances[i];
+    d.mesh = &mesh;
+    d.mesh_index = inst.mesh;
+    LR_CHECK(inst.world_from_object.is_finite());
+    const Mat4& m = inst.world_from_object;
+    const Mat4 inv = inverse_affine(m);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) d.world_from_object[r * 4 + c] = float(m.m[r][c]);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) d.normal_matrix[r * 3 + c] = float(inv.m[c][r]);
+    if (mesh.indices.empty()) continue;  // nothing to hit; keeps its slot for the ids
+
+    RTCGeometry g = nullptr;
+    if (uses[size_t(inst.mesh)] == 1) {
+      scratch.resize(mesh.positions.size());
+      for (size_t k = 0; k < scratch.size(); ++k)
+        scratch[k] = vec_cast<float>(m.apply_point(vec_cast<double>(mesh.positions[k])));
+      g = im.make_triangles(mesh, scratch, &d.vertices);
+      d.baked = true;
+    } else {
+      RTCScene& proto = im.prototypes[size_t(inst.mesh)];
+      if (!proto) {
+        proto = im.new_scene();
+        RTCGeometry tri = im.make_triangles(mesh, mesh.positions, &im.prototype_vertices[size_t(inst.mesh)]);
+        rtcAttachGeometryByID(proto, tri, 0);
+        rtcReleaseGeometry(tri);
+        rtcCommitScene(proto);
+        im.throw_if_error();
+      }
+      g = rtcNewGeometry(im.device, RTC_GEOMETRY_TYPE_INSTANCE);
+      rtcSetGeometryInstancedScene(g, proto);
+      rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT3X4_ROW_MAJOR, d.world_from_object);
+      rtcCommitGeometry(g);
+      d.vertices = im.prototype_vertices[size_t(inst.mesh)];
+      d.baked = false;
+    }
+    // The instance index is the geometry id, so a hit names its Scene::instances entry.
+    rtcAttachGeometryByID(im.top, g, unsigned(i));
+    rtcReleaseGeometry(g);
+    im.throw_if_error();
+  }
+  rtcCommitScene(im.top);
+  im.throw_if_error();
+
+  RTCBounds b;
+  rtcGetSceneBounds(im.top, &b);
+  if (b.lower_x <= b.upper_x) {
+    im.lower = {b.lower_x, b.lower_y, b.lower_z};
+    im.upper = {b.upper_x, b.upper_y, b.upper_z};
+  }
+}
+
+Accel::~Accel() = default;
+
+std::optional<Hit> Accel::intersect(const Ray3f& ray) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRayHit rh;
+  rh.ray.org_x = ray.origin.x;
+  rh.ray.org_y = ray.origin.y;
+  rh.ray.org_z = ray.origin.z;
+  rh.ray.tnear = ray.t_min;
+  rh.ray.dir_x = ray.direction.x;
+  rh.ray.dir_y = ray.direction.y;
+  rh.ray.dir_z = ray.direction.z;
+  rh.ray.time = 0;
+  rh.ray.tfar = ray.t_max;
+  rh.ray.mask = ~0u;
+  rh.ray.id = 0;
+  rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(m_impl->top, &context, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
+  Hit hit;
+  hit.t = rh.ray.tfar;
+  hit.instance = rh.hit.instID[0] != RTC_INVALID_GEOMETRY_ID ? rh.hit.instID[0] : rh.hit.geomID;
+  hit.triangle = rh.hit.primID;
+  hit.barycentric = {rh.hit.u, rh.hit.v};
+  return hit;
+}
+
+bool Accel::occluded(const Ray3f& ray) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRay r;
+  r.org_x = ray.origin.x;
+  r.org_y = ray.origin.y;
+  r.org_z = ray.origin.z;
+  r.tnear = ray.t_min;
+  r.dir_x = ray.direction.x;
+  r.dir_y = ray.direction.y;
+  r.dir_z = ray.direction.z;
+  r.time = 0;
+  r.tfar = ray.t_max;
+  r.mask = ~0u;
+  r.id = 0;
+  r.flags = 0;
+  rtcOccluded1(m_impl->top, &context, &r);
+  // Embree sets tfar to -inf when something blocks the ray.
+  return r.tfar < 0;
+}
+
+SurfaceInteraction Accel::interaction(const Ray3f& ray, const Hit& hit) const {
+  const Impl::InstanceData& d = m_impl->instances[hit.instance];
+  const Mesh& mesh = *d.mesh;
+  const uint32_t* tri = &mesh.indices[size_t(hit.triangle) * 3];
+  Vec3f p[3];
+  for (int k = 0; k < 3; ++k) {
+    p[k] = load_vertex(d.vertices, tri[k]);
+    if (!d.baked) {
+      const float* m = d.world_from_object;
+      const Vec3f o = p[k];
+      p[k] = {m[0] * o.x + m[1] * o.y + m[2] * o.z + m[3], m[4] * o.x + m[5] * o.y + m[6] * o.z + m[7],
+              m[8] * o.x + m[9] * o.y + m[10] * o.z + m[11]};
+    }
+  }
+  const float u = hit.barycentric.x, v = hit.barycentric.y, w = 1 - u - v;
+
+  SurfaceInteraction si;
+  // From the barycentrics of world-space vertices: o + t d carries the error of t times |d|,
+  // which grows with distance; this stays within a few ulps of the triangle's plane.
+  si.position = p[0] * w + p[1] * u + p[2] * v;
+  Vec3f ng = cross(p[1] - p[0], p[2] - p[0]);
+  const float ng_len = length(ng);
+  ng = ng_len > 0 ? ng / ng_len : normalize(-ray.direction);
+  si.front_face = dot(ng, ray.direction) < 0;
+  si.geometric_normal = si.front_face ? ng : -ng;
+
+  si.shading_normal = si.geometric_normal;
+  if (!mesh.normals.empty()) {
+    Vec3f n = mesh.normals[tri[0]] * w + mesh.normals[tri[1]] * u + mesh.normals[tri[2]] * v;
+    const float* nm = d.normal_matrix;
+    n = {nm[0] * n.x + nm[1] * n.y + nm[2] * n.z, nm[3] * n.x + nm[4] * n.y + nm[5] * n.z,
+         nm[6] * n.x + nm[7] * n.y + nm[8] * n.z};
+    const float len = length(n);
+    if (len > 0 && std::isfinite(len)) {
+      n = n / len;
+      si.shading_normal = dot(n, si.geometric_normal) < 0 ? -n : n;
+    }
+  }
+  for (int s = 0; s < 2; ++s) {
+    const auto& tc = mesh.texcoords[s];
+    if (!tc.empty()) si.uv[s] = tc[tri[0]] * w + tc[tri[1]] * u + tc[tri[2]] * v;
+  }
+  si.material = mesh.material;
+  si.mesh = d.mesh_index;
+  si.triangle = hit.triangle;
+  si.instance = hit.instance;
+  return si;
+}
+
+const Scene& Accel::scene() const { return *m_impl->scene; }
+Vec3f Accel::bounds_min() const { return m_impl->lower; }
+Vec3f Accel::bounds_max() const { return m_impl->upper; }
+
+// Wächter and Binder, "A Fast and Robust Method for Avoiding Self-Intersection", Ray Tracing
+// Gems ch. 6: move the origin a fixed number of ulps along the normal (an offset relative to
+// the position's magnitude, because float spacing is), with an absolute offset near zero
+// where ulps vanish.
+Vec3f offset_ray_origin(Vec3f p, Vec3f ng, Vec3f direction) {
+  constexpr float k_origin = 1.0f / 32.0f;
+  constexpr float k_float_scale = 1.0f / 65536.0f;
+  constexpr float k_int_scale = 256.0f;
+  const Vec3f n = dot(ng, direction) < 0 ? -ng : ng;
+  Vec3f out;
+  for (int i = 0; i < 3; ++i) {
+    const int of = int(k_int_scale * n[i]);
+    const int32_t bits = std::bit_cast<int32_t>(p[i]);
+    const float pi = std::bit_cast<float>(bits + (p[i] < 0 ? -of : of));
+    out[i] = std::fabs(p[i]) < k_origin ? p[i] + k_float_scale * n[i] : pi;
+  }
+  return out;
+}
+
+}  // namespace lr
