@@ -66,4 +66,16 @@ using Camera = std::variant<PinholeCamera, ThinLensCamera, RealisticCamera>;
 // nullopt when the ray dies inside the lens (the sample then counts as zero).
 std::optional<CameraRay> generate_ray(const Camera& camera, const CameraSample& sample);
 
+// --- the realistic camera's lens-frame steps, for tests, statistics and tools ---
+// Film point (mm, lens frame, z = 0) that a raster position maps to. The lens inverts the
+// image, so raster right/up go to film -x/-y: the picture comes out upright and unmirrored.
+Vec2d film_point_mm(const RealisticCamera& camera, Vec2d raster);
+struct LensCameraRay {
+  LensRay ray;    // leaving the front element, lens frame (mm, +z toward the scene)
+  double weight;  // film irradiance per unit radiance (sr), Kolb et al. 1995 eq. 4
+};
+// Samples a rear-plane point for film_point_mm with the camera's LensSampling and traces it;
+// nullopt when the ray dies in the lens or no rear point can be drawn.
+std::optional<LensCameraRay> generate_lens_ray(const RealisticCamera& camera, Vec2d film_point_mm, Vec2d lens_sample);
+
 }  // namespace lr

@@ -1,0 +1,110 @@
+#include "camera/camera.h"
+
+#include <cmath>
+#include <numbers>
+
+#include "core/error.h"
+#include "core/sampling.h"
+#include "lens/exit_pupil.h"
+
+namespace lr {
+
+namespace {
+
+constexpr double m_per_mm = 1e-3;
+
+// Raster position -> image-plane coordinates in [-1/2, 1/2]^2 with +x right and +y up.
+Vec2d centred_image_coordinates(const FilmGeometry& film, Vec2d raster) {
+  return {raster.x / double(film.width_px) - 0.5, 0.5 - raster.y / double(film.height_px)};
+}
+
+// The lens frame (mm, +z toward the scene, film centre at the origin) and camera space
+// (m, looking down -Z, +X right, +Y up, film centre at the origin) share x and y; only z
+// flips. The lens is rotationally symmetric, so this mirror leaves the optics unchanged.
+Vec3d camera_point_from_lens(Vec3d p_mm) { return {p_mm.x * m_per_mm, p_mm.y * m_per_mm, -p_mm.z * m_per_mm}; }
+Vec3d camera_vector_from_lens(Vec3d v) { return {v.x, v.y, -v.z}; }
+
+CameraRay to_world(const Mat4& world_from_camera, Vec3d origin_camera, Vec3d direction_camera, double weight) {
+  const Vec3d o = world_from_camera.apply_point(origin_camera);
+  const Vec3d d = normalize(world_from_camera.apply_vector(direction_camera));
+  return {vec_cast<float>(o), vec_cast<float>(d), float(weight)};
+}
+
+std::optional<CameraRay> generate(const PinholeCamera& camera, const CameraSample& sample) {
+  const Vec2d s = centred_image_coordinates(camera.film, sample.raster);
+  const Vec3d d{2.0 * s.x * camera.tan_half_width, 2.0 * s.y * camera.tan_half_height, -1.0};
+  return to_world(camera.world_from_camera, {0, 0, 0}, d, 1.0);
+}
+
+std::optional<CameraRay> generate(const ThinLensCamera& camera, const CameraSample& sample) {
+  const Vec2d s = centred_image_coordinates(camera.film, sample.raster);
+  const Vec3d pinhole_dir{2.0 * s.x * camera.tan_half_width, 2.0 * s.y * camera.tan_half_height, -1.0};
+  const Vec2d disk = concentric_sample_disk(sample.lens) * camera.aperture_radius_m;
+  const Vec3d lens_point{disk.x, disk.y, 0.0};
+  // Every ray from one film point meets the pinhole ray at the plane of focus (z = -focus);
+  // focused at infinity, the rays stay parallel to it.
+  Vec3d d = pinhole_dir;
+  if (std::isfinite(camera.focus_distance_m)) d = pinhole_dir * camera.focus_distance_m - lens_point;
+  return to_world(camera.world_from_camera, lens_point, d, 1.0);
+}
+
+std::optional<CameraRay> generate(const RealisticCamera& camera, const CameraSample& sample) {
+  const auto lens_ray = generate_lens_ray(camera, film_point_mm(camera, sample.raster), sample.lens);
+  if (!lens_ray) return std::nullopt;
+  return to_world(camera.world_from_camera, camera_point_from_lens(lens_ray->ray.origin),
+                  camera_vector_from_lens(lens_ray->ray.direction), lens_ray->weight);
+}
+
+}  // namespace
+
+double FilmGeometry::width_mm() const {
+  const double aspect = double(height_px) / double(width_px);
+  return std::sqrt(diagonal_mm * diagonal_mm / (1.0 + aspect * aspect));
+}
+
+double FilmGeometry::height_mm() const { return width_mm() * double(height_px) / double(width_px); }
+
+Vec2d film_point_mm(const RealisticCamera& camera, Vec2d raster) {
+  const Vec2d s = centred_image_coordinates(camera.film, raster);
+  // The lens forms an inverted image: the scene's right/up lands at film -x/-y.
+  return {-s.x * camera.film.width_mm(), -s.y * camera.film.height_mm()};
+}
+
+std::optional<LensCameraRay> generate_lens_ray(const RealisticCamera& camera, Vec2d film_point, Vec2d lens_sample) {
+  const LensSystem& lens = *camera.lens;
+  const double d = lens.rear_z_mm();
+  Vec2d rear{};
+  double pdf_per_mm2 = 0;  // density of the rear-plane point
+  switch (camera.sampling) {
+    case LensSampling::RearElement: {
+      // Not the clear aperture itself: see rear_sampling_radius_mm (exit_pupil.h).
+      const double r = rear_sampling_radius_mm(lens, std::hypot(film_point.x, film_point.y));
+      rear = concentric_sample_disk(lens_sample) * r;
+      pdf_per_mm2 = 1.0 / (std::numbers::pi * r * r);
+      break;
+    }
+    case LensSampling::ExitPupil:
+      LR_CHECK(camera.pupil != nullptr);
+      LR_CHECK(false && "exit-pupil sampling is not built yet");
+      break;
+  }
+  const Vec3d origin{film_point.x, film_point.y, 0.0};
+  const Vec3d direction = normalize(Vec3d{rear.x, rear.y, d} - origin);
+  LensRay out;
+  if (!lens.trace_from_film({origin, direction}, &out).passed()) return std::nullopt;
+  // Kolb et al. 1995 eq. 4: E(x) = integral of L cos(theta) cos(theta') / |x' - x|^2 dA'.
+  // We sample x' on the plane of the rear vertex, parallel to the film at distance d, so
+  // theta' = theta and |x' - x| = d / cos(theta): the integrand is exactly L cos^4(theta) / d^2
+  // (the "A cos^4 / d^2" form is the same expression, not an approximation, for a planar
+  // sample area). The estimator divides by the density of x': weight = cos^4 / (d^2 pdf),
+  // i.e. A cos^4(theta) / d^2 for uniform sampling of a disk of area A.
+  const double cos_theta = direction.z;
+  const double cos2 = cos_theta * cos_theta;
+  return LensCameraRay{out, cos2 * cos2 / (d * d * pdf_per_mm2)};
+}
+
+std::optional<CameraRay> generate_ray(const Camera& camera, const CameraSample& sample) {
+  return std::visit([&](const auto& c) { return generate(c, sample); }, camera);
+}
+
+}  // namespace lr

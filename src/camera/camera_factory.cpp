@@ -1,0 +1,126 @@
+#include "camera/camera_factory.h"
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "core/error.h"
+#include "lens/lens_analysis.h"
+
+namespace lr {
+
+namespace {
+
+constexpr double m_per_mm = 1e-3;
+
+// Where the ray from film point (h, 0, 0) toward rear-plane point (x, 0, d) crosses the
+// stop plane (x coordinate, mm); nullopt if it dies before reaching the stop.
+std::optional<double> stop_crossing_mm(const LensSystem& lens, double h, double x, LensRay* out, bool* passed) {
+  const Vec3d origin{h, 0, 0};
+  const LensRay in{origin, normalize(Vec3d{x, 0, lens.rear_z_mm()} - origin)};
+  std::vector<LensHit> path;
+  *passed = lens.trace_from_film(in, out, &path).passed();
+  for (const LensHit& hit : path)
+    if (hit.surface == lens.stop_index() && (hit.fate == RayFate::Passed || hit.fate == RayFate::BlockedByStop))
+      return hit.point.x;
+  return std::nullopt;
+}
+
+// The real chief ray for film height h: the ray through the centre of the stop, found by
+// scanning the rear plane for a sign change of the stop crossing and bisecting. On success
+// returns the ray leaving the front element.
+std::optional<LensRay> trace_chief_ray(const LensSystem& lens, double h) {
+  const double r = 1.2 * lens.rear_aperture_radius_mm();
+  constexpr int n_scan = 129;
+  std::optional<double> prev;
+  double prev_x = 0;
+  for (int i = 0; i < n_scan; ++i) {
+    const double x = -r + 2.0 * r * i / (n_scan - 1);
+    LensRay out;
+    bool passed = false;
+    const auto s = stop_crossing_mm(lens, h, x, &out, &passed);
+    if (s && prev && (*s == 0.0 || (*s > 0.0) != (*prev > 0.0))) {
+      double lo = prev_x, hi = x, f_lo = *prev;
+      for (int it = 0; it < 60; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        const auto f_mid = stop_crossing_mm(lens, h, mid, &out, &passed);
+        if (!f_mid) return std::nullopt;
+        if ((*f_mid > 0.0) == (f_lo > 0.0)) {
+          lo = mid;
+          f_lo = *f_mid;
+        } else {
+          hi = mid;
+        }
+      }
+      stop_crossing_mm(lens, h, 0.5 * (lo + hi), &out, &passed);
+      if (!passed) return std::nullopt;
+      return out;
+    }
+    prev = s;
+    prev_x = x;
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+RealisticCamera make_realistic_camera(const Mat4& world_from_film, std::shared_ptr<const LensSystem> lens,
+                                      const FilmGeometry& film, LensSampling sampling) {
+  LR_CHECK(lens != nullptr && film.width_px > 0 && film.height_px > 0);
+  RealisticCamera camera{world_from_film, std::move(lens), film, sampling, nullptr};
+  return camera;
+}
+
+MatchedProjection compute_matched_projection(const LensSystem& lens, const FilmGeometry& film) {
+  const double half_diag_mm = 0.5 * film.diagonal_mm;
+  // A near-axis chief ray gives the paraxial field scale (tan(theta) per mm of film height)
+  // and, where it crosses the axis in object space, the entrance pupil.
+  const double h_small = 1e-3 * half_diag_mm;
+  const auto small = trace_chief_ray(lens, h_small);
+  LR_CHECK(small.has_value());
+  const Vec3d o = small->origin, d = small->direction;
+  MatchedProjection result;
+  result.pupil_z_mm = o.z - o.x * d.z / d.x;
+  // The film point at +h images the scene at -x: the object-side slope has the opposite sign.
+  const double paraxial_tan_per_mm = -(d.x / d.z) / h_small;
+  result.tan_half_diagonal = paraxial_tan_per_mm * half_diag_mm;
+  if (const auto corner = trace_chief_ray(lens, half_diag_mm)) {
+    const double tan_corner = -corner->direction.x / corner->direction.z;
+    const double max_tan = std::tan(85.0 * std::numbers::pi / 180.0);
+    if (corner->direction.z > 0 && tan_corner > 0 && tan_corner < max_tan) {
+      result.tan_half_diagonal = tan_corner;
+      result.from_real_chief_ray = true;
+    }
+  }
+  return result;
+}
+
+PinholeCamera make_pinhole_matching(const RealisticCamera& realistic) {
+  const MatchedProjection p = compute_matched_projection(*realistic.lens, realistic.film);
+  const FilmGeometry& film = realistic.film;
+  PinholeCamera camera;
+  // Camera space looks down -Z, so the pupil (toward the scene) is at -Z.
+  camera.world_from_camera = realistic.world_from_camera * Mat4::translate({0, 0, -p.pupil_z_mm * m_per_mm});
+  camera.tan_half_width = p.tan_half_diagonal * film.width_mm() / film.diagonal_mm;
+  camera.tan_half_height = p.tan_half_diagonal * film.height_mm() / film.diagonal_mm;
+  camera.film = film;
+  return camera;
+}
+
+ThinLensCamera make_thin_lens_matching(const RealisticCamera& realistic) {
+  const LensSystem& lens = *realistic.lens;
+  const PinholeCamera pinhole = make_pinhole_matching(realistic);
+  const MatchedProjection p = compute_matched_projection(lens, realistic.film);
+  const ParaxialProperties para = compute_paraxial_properties(lens);
+  ThinLensCamera camera;
+  camera.world_from_camera = pinhole.world_from_camera;
+  camera.tan_half_width = pinhole.tan_half_width;
+  camera.tan_half_height = pinhole.tan_half_height;
+  camera.aperture_radius_m = 0.5 * para.entrance_pupil_diameter_mm * m_per_mm;
+  // focus_distance_for_film measures from the film plane; the thin lens sits at the pupil.
+  camera.focus_distance_m = focus_distance_for_film(lens, lens.film_distance_mm()) - p.pupil_z_mm * m_per_mm;
+  camera.film = realistic.film;
+  return camera;
+}
+
+}  // namespace lr
