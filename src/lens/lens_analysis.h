@@ -29,6 +29,9 @@ ParaxialProperties compute_paraxial_properties(const LensSystem& lens);
 // the film plane, by the thick-lens model fitted to near-axis real rays (pbrt's method);
 // agrees with the paraxial value. Throws InputError if the distance is closer than the lens can focus.
 double film_distance_for_focus(const LensSystem& lens, double focus_distance_m);
+// Film distance that focuses at infinity by the same thick-lens model (= BFD up to the
+// near-axis ray's aberration, ~1e-7 relative).
+double infinity_focus_film_distance(const LensSystem& lens);
 // Inverse: object distance from the film plane (m) that is in focus at film_distance_mm;
 // +infinity at or beyond... the infinity film distance.
 double focus_distance_for_film(const LensSystem& lens, double film_distance_mm);

@@ -1,6 +1,10 @@
 // A lens system as Kolb et al. 1995 trace it: spherical caps with finite clear apertures
 // and an aperture stop, film at z = 0, optical axis +z toward the scene, rear vertex at
 // z = film distance (../shared/DESIGN.md §4). Millimetres, double precision.
+// A surface with file radius R (> 0: centre toward the film) and vertex at z_v has its
+// centre of curvature at z = z_v - R in this frame (pbrt-v4 uses the mirrored frame, z
+// negative toward the scene, hence its z_v + R). Its sag toward the film at height h is
+// R - sign(R) sqrt(R^2 - h^2). The stop is a disc at its vertex with the current diameter.
 #pragma once
 #include <optional>
 #include <span>
@@ -75,8 +79,24 @@ class LensSystem {
   TraceOutcome trace_from_scene(const LensRay& in, LensRay* out, std::vector<LensHit>* path = nullptr) const;
 
  private:
+  // Per-surface constants of the tracer, kept in file order (see lens_system.cpp).
+  struct TraceSurface {
+    double vertex_z_mm;
+    double radius_mm;            // 0: flat
+    double inv_radius_mm;        // 1 / R (0 when flat): the unit normal is (p - centre) / R
+    double aperture_radius2_mm2; // squared clear semi-aperture (current stop radius on the stop)
+    double eta_from_film;        // n_behind / n_in_front (Snell's n1 / n2 going toward the scene)
+    double eta_from_scene;       // n_in_front / n_behind
+    bool refracts;               // the index changes across the surface
+    RayFate block_fate;          // BlockedByStop on the stop, BlockedByRim elsewhere
+  };
+  template <bool FromFilm>
+  TraceOutcome trace(const LensRay& in, LensRay* out, std::vector<LensHit>* path) const;
+  void update_geometry();
+
   LensPrescription m_prescription;
   std::vector<Surface> m_surfaces;
+  std::vector<TraceSurface> m_trace;
   double m_film_distance_mm;
   double m_total_track_mm;
 };

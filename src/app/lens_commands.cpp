@@ -1,0 +1,402 @@
+// `lensrender lens info|focus|list`: first-order data of a lens, focusing, the shipped lenses.
+#include "app/lens_commands.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
+#include "lens/lens_analysis.h"
+#include "lens/lens_file.h"
+#include "lens/lens_system.h"
+
+namespace lr {
+namespace {
+
+// --- JSON, written by hand (no JSON library among the dependencies) ---
+
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (const char ch : s) {
+    const unsigned char c = static_cast<unsigned char>(ch);
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\n': out += "\\n"; break;
+      case '\r': out += "\\r"; break;
+      case '\t': out += "\\t"; break;
+      case '\b': out += "\\b"; break;
+      case '\f': out += "\\f"; break;
+      default:
+        if (c < 0x20) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04x", c);
+          out += buf;
+        } else {
+          out += ch;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+// JSON has no infinity or NaN: those become null.
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+class JsonObject {
+ public:
+  JsonObject& add(const std::string& key, double v) { return raw(key, json_number(v)); }
+  JsonObject& add(const std::string& key, int v) { return raw(key, std::to_string(v)); }
+  JsonObject& add(const std::string& key, bool v) { return raw(key, v ? "true" : "false"); }
+  JsonObject& add(const std::string& key, const std::string& v) { return raw(key, json_string(v)); }
+  JsonObject& add(const std::string& key, const char* v) { return raw(key, json_string(v)); }
+  JsonObject& raw(const std::string& key, const std::string& json) {
+    m_text += (m_text.empty() ? "" : ", ") + json_string(key) + ": " + json;
+    return *this;
+  }
+  std::string str() const { return "{" + m_text + "}"; }
+
+ private:
+  std::string m_text;
+};
+
+std::string json_array(const std::vector<std::string>& items) {
+  std::string out = "[";
+  for (size_t i = 0; i < items.size(); ++i) out += (i ? ", " : "") + items[i];
+  return out + "]";
+}
+
+std::string fixed(double v, int digits = 3) {
+  if (!std::isfinite(v)) return v > 0 ? "infinity" : "undefined";
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+const char* format_name(LensFileFormat f) {
+  switch (f) {
+    case LensFileFormat::Pbrt: return "pbrt";
+    case LensFileFormat::Axpos: return "axpos";
+    case LensFileFormat::Iset: return "iset";
+    case LensFileFormat::Auto: return "auto";
+  }
+  return "auto";
+}
+
+// --- shared options ---
+
+struct LensOptions {
+  std::string lens;
+  std::string format = "auto";
+  double aperture_mm = 0;  // 0: fully open
+  double film_mm = 0;      // 0: not given
+  bool json = false;
+};
+
+void add_lens_options(CLI::App* cmd, LensOptions* o) {
+  cmd->add_option("LENS", o->lens, "lens file, or the name of a shipped lens (dgauss, wide.22mm, ...)")->required();
+  cmd->add_option("--lens-format", o->format, "file format: auto, pbrt, axpos (Kolb) or iset")
+      ->check(CLI::IsMember({"auto", "pbrt", "axpos", "iset"}));
+  cmd->add_option("--aperture", o->aperture_mm, "aperture stop diameter, mm (default: fully open)");
+  cmd->add_flag("--json", o->json, "print one JSON object");
+}
+
+LensFileFormat parse_format(const std::string& s) {
+  if (s == "pbrt") return LensFileFormat::Pbrt;
+  if (s == "axpos") return LensFileFormat::Axpos;
+  if (s == "iset") return LensFileFormat::Iset;
+  return LensFileFormat::Auto;
+}
+
+// The lens at the requested stop, with the film at `film_mm` or, when 0, at infinity focus.
+LensSystem open_lens(const LensOptions& o) {
+  LensPrescription p = load_lens_file(resolve_lens_path(o.lens), parse_format(o.format));
+  std::optional<double> stop;
+  if (o.aperture_mm != 0) stop = o.aperture_mm;
+  LensSystem lens(std::move(p), o.film_mm > 0 ? o.film_mm : 1.0, stop);
+  if (o.film_mm == 0) {
+    const double infinity_mm = infinity_focus_film_distance(lens);
+    if (infinity_mm > 0) lens.set_film_distance_mm(infinity_mm);
+  }
+  return lens;
+}
+
+// Film distance by the paraxial thick-lens model (matrices), to show that the real-ray
+// method agrees: Gauss 1/s + 1/s' = 1/f with s, s' from the principal planes.
+double paraxial_film_for_focus(const ParaxialProperties& p, double focus_distance_m) {
+  const double a = p.total_track_mm - p.front_principal_plane_mm;  // z_H - rear vertex
+  const double b = -p.rear_principal_plane_mm;                      // z_H' - rear vertex
+  const double l = focus_distance_m * 1000.0 - a - b;
+  const double disc = l * l - 4.0 * l * p.efl_mm;
+  return disc < 0 ? NAN : 0.5 * (l - std::sqrt(disc)) - b;
+}
+
+// --- lens info ---
+
+void run_lens_info(const LensOptions& o, std::ostream& out) {
+  if (o.film_mm < 0) throw InputError::for_option("--film", "the film distance must be positive, found " + fixed(o.film_mm));
+  const LensSystem lens = open_lens(o);
+  const LensPrescription& rx = lens.prescription();
+  const ParaxialProperties p = compute_paraxial_properties(lens);
+  const double infinity_mm = infinity_focus_film_distance(lens);
+  const double focus_m = o.film_mm > 0 ? focus_distance_for_film(lens, o.film_mm) : INFINITY;
+  const auto surfaces = lens.surfaces();
+
+  if (o.json) {
+    std::vector<std::string> rows;
+    for (size_t i = 0; i < rx.surfaces.size(); ++i) {
+      const LensSurfaceSpec& s = rx.surfaces[i];
+      JsonObject row;
+      row.add("index", int(i))
+          .add("line", s.source_line)
+          .add("radius_mm", s.radius_mm)
+          .add("thickness_mm", s.thickness_mm)
+          .add("ior", surfaces[i].ior_behind)
+          .add("aperture_diameter_mm", 2 * surfaces[i].aperture_radius_mm)
+          .raw("abbe_number", s.abbe_number ? json_number(*s.abbe_number) : "null")
+          .add("is_stop", s.is_stop)
+          .add("vertex_z_mm", surfaces[i].vertex_z_mm);
+      rows.push_back(row.str());
+    }
+    JsonObject j;
+    j.add("name", rx.name)
+        .add("path", rx.path)
+        .add("format", format_name(rx.format))
+        .raw("nominal_focal_length_mm", rx.nominal_focal_length_mm ? json_number(*rx.nominal_focal_length_mm) : "null")
+        .add("efl_mm", p.efl_mm)
+        .add("bfd_mm", p.bfd_mm)
+        .add("ffd_mm", p.ffd_mm)
+        .add("front_principal_plane_mm", p.front_principal_plane_mm)
+        .add("rear_principal_plane_mm", p.rear_principal_plane_mm)
+        .add("entrance_pupil_position_mm", p.entrance_pupil_position_mm)
+        .add("entrance_pupil_diameter_mm", p.entrance_pupil_diameter_mm)
+        .add("exit_pupil_position_mm", p.exit_pupil_position_mm)
+        .add("exit_pupil_diameter_mm", p.exit_pupil_diameter_mm)
+        .add("stop_diameter_mm", lens.stop_diameter_mm())
+        .add("max_stop_diameter_mm", lens.max_stop_diameter_mm())
+        .add("stop_surface", lens.stop_index())
+        .add("limiting_surface", p.limiting_surface)
+        .add("f_number", p.f_number)
+        .add("f_number_open", p.f_number_open)
+        .add("total_track_mm", p.total_track_mm)
+        .add("infinity_film_mm", infinity_mm)
+        .add("image_distance_in_file_mm", rx.surfaces.back().thickness_mm)
+        .add("film_mm", lens.film_distance_mm())
+        .add("focus_distance_m", focus_m)
+        .raw("surfaces", json_array(rows));
+    out << j.str() << "\n";
+    return;
+  }
+
+  out << "lens " << rx.name << " (" << rx.path << ", " << format_name(rx.format) << " format";
+  if (rx.nominal_focal_length_mm) out << ", nominal focal length " << fixed(*rx.nominal_focal_length_mm) << " mm";
+  out << ")\n";
+  for (const std::string& c : rx.comments) {
+    const auto first = c.find_first_not_of(" \t");
+    if (first != std::string::npos) out << "  #" << c << "\n";
+  }
+  out << "\nsurfaces, front (scene side) to back (film side); z from the film at film " << fixed(lens.film_distance_mm())
+      << " mm:\n";
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "  %3s %5s %12s %12s %8s %12s %7s %10s\n", "#", "line", "radius_mm", "thickness_mm",
+                "index", "aperture_mm", "abbe", "z_mm");
+  out << buf;
+  for (size_t i = 0; i < rx.surfaces.size(); ++i) {
+    const LensSurfaceSpec& s = rx.surfaces[i];
+    std::snprintf(buf, sizeof buf, "  %3zu %5d %12.4f %12.4f %8.4f %12.4f %7s %10.4f%s\n", i, s.source_line, s.radius_mm,
+                  s.thickness_mm, surfaces[i].ior_behind, 2 * surfaces[i].aperture_radius_mm,
+                  s.abbe_number ? fixed(*s.abbe_number, 2).c_str() : "-", surfaces[i].vertex_z_mm,
+                  s.is_stop ? (s.radius_mm == 0 ? "  stop" : "  stop (iris at this surface)") : "");
+    out << buf;
+  }
+  if (rx.surfaces.back().thickness_mm != 0)
+    out << "  (the last thickness, " << fixed(rx.surfaces.back().thickness_mm)
+        << " mm, is the file's image distance; it is not part of the lens)\n";
+  out << "\nparaxial (y-nu) data:\n";
+  out << "  effective focal length     " << fixed(p.efl_mm) << " mm\n";
+  out << "  back focal distance        " << fixed(p.bfd_mm) << " mm (rear vertex to rear focal point)\n";
+  out << "  front focal distance       " << fixed(p.ffd_mm) << " mm (front focal point to front vertex)\n";
+  out << "  principal plane H          " << fixed(p.front_principal_plane_mm) << " mm from the front vertex (+ toward the film)\n";
+  out << "  principal plane H'         " << fixed(p.rear_principal_plane_mm) << " mm from the rear vertex (+ toward the film)\n";
+  out << "  entrance pupil             diameter " << fixed(p.entrance_pupil_diameter_mm) << " mm, "
+      << fixed(p.entrance_pupil_position_mm) << " mm from the front vertex (+ toward the film)\n";
+  out << "  exit pupil                 diameter " << fixed(p.exit_pupil_diameter_mm) << " mm, "
+      << fixed(p.exit_pupil_position_mm) << " mm from the rear vertex (+ toward the film)\n";
+  out << "  aperture stop              " << fixed(lens.stop_diameter_mm()) << " mm (fully open " << fixed(lens.max_stop_diameter_mm())
+      << " mm), surface " << lens.stop_index() << "\n";
+  out << "  f-number                   f/" << fixed(p.f_number, 2) << " (fully open f/" << fixed(p.f_number_open, 2) << ")\n";
+  if (p.limiting_surface != lens.stop_index())
+    out << "  note: surface " << p.limiting_surface << " (line " << rx.surfaces[p.limiting_surface].source_line
+        << ") clips the paraxial axial beam before the stop does\n";
+  out << "  total track                " << fixed(p.total_track_mm) << " mm (front vertex to rear vertex)\n";
+  out << "  film for infinity focus    " << fixed(infinity_mm) << " mm (thick lens from near-axis real rays)\n";
+  if (o.film_mm > 0)
+    out << "  at film " << fixed(o.film_mm) << " mm the lens focuses at " << fixed(focus_m) << " m from the film\n";
+}
+
+// --- lens focus ---
+
+struct FocusOptions {
+  LensOptions lens;
+  double distance_m = 0;
+  double film_mm = 0;
+  bool best = false;
+};
+
+void run_lens_focus(const FocusOptions& f, std::ostream& out) {
+  LensOptions o = f.lens;
+  if (f.film_mm != 0) {
+    if (!(f.film_mm > 0)) throw InputError::for_option("--film", "the film distance must be positive, found " + fixed(f.film_mm));
+    o.film_mm = f.film_mm;
+    const LensSystem lens = open_lens(o);
+    const double focus_m = focus_distance_for_film(lens, f.film_mm);
+    if (o.json) {
+      JsonObject j;
+      j.add("name", lens.prescription().name)
+          .add("film_mm", f.film_mm)
+          .add("focus_distance_m", focus_m)
+          .add("at_infinity", !std::isfinite(focus_m))
+          .add("infinity_film_mm", infinity_focus_film_distance(lens));
+      out << j.str() << "\n";
+    } else if (std::isfinite(focus_m)) {
+      out << "film " << fixed(f.film_mm) << " mm focuses " << lens.prescription().name << " at " << fixed(focus_m, 4)
+          << " m from the film (thick lens from near-axis real rays)\n";
+    } else {
+      out << "film " << fixed(f.film_mm) << " mm is at or inside the infinity focus of " << lens.prescription().name << " ("
+          << fixed(infinity_focus_film_distance(lens)) << " mm): focused at infinity\n";
+    }
+    return;
+  }
+  if (!(f.distance_m > 0))
+    throw InputError::for_option("--distance", "the focus distance must be a positive number of metres, found " +
+                                                   fixed(f.distance_m));
+  LensSystem lens = open_lens(o);
+  double film_mm = 0;
+  try {
+    film_mm = film_distance_for_focus(lens, f.distance_m);
+  } catch (const InputError& e) {
+    throw InputError::for_option("--distance", e.message());
+  }
+  const ParaxialProperties p = compute_paraxial_properties(lens);
+  const double paraxial_mm = paraxial_film_for_focus(p, f.distance_m);
+  const double best_mm = f.best ? best_focus_film_distance(lens, f.distance_m) : NAN;
+  if (o.json) {
+    JsonObject j;
+    j.add("name", lens.prescription().name)
+        .add("focus_distance_m", f.distance_m)
+        .add("film_mm", f.best ? best_mm : film_mm)
+        .add("thick_lens_film_mm", film_mm)
+        .add("paraxial_film_mm", paraxial_mm)
+        .add("f_number", p.f_number);
+    if (f.best) j.add("best_film_mm", best_mm).add("best_minus_thick_lens_mm", best_mm - film_mm);
+    out << j.str() << "\n";
+    return;
+  }
+  out << "focus at " << fixed(f.distance_m, 4) << " m from the film: film " << fixed(film_mm) << " mm"
+      << " (thick lens from near-axis real rays; paraxial " << fixed(paraxial_mm) << " mm)\n";
+  if (f.best)
+    out << "smallest RMS spot at f/" << fixed(p.f_number, 2) << ": film " << fixed(best_mm) << " mm ("
+        << (best_mm >= film_mm ? "+" : "") << fixed(best_mm - film_mm) << " mm from the thick-lens focus: spherical aberration)\n";
+}
+
+// --- lens list ---
+
+struct ShippedLens {
+  std::string name;  // relative to the lens folder, without ".dat"
+  std::string path;
+};
+
+std::vector<ShippedLens> find_shipped_lenses() {
+  namespace fs = std::filesystem;
+  const fs::path dir = shipped_lens_directory();
+  std::vector<ShippedLens> found;
+  std::error_code ec;
+  for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    if (!it->is_regular_file(ec) || it->path().extension() != ".dat") continue;
+    std::string rel = fs::relative(it->path(), dir, ec).generic_string();
+    rel.resize(rel.size() - 4);
+    found.push_back({rel, it->path().string()});
+  }
+  // Top level first, then the subfolders; alphabetical within each.
+  std::sort(found.begin(), found.end(), [](const ShippedLens& a, const ShippedLens& b) {
+    const bool a_top = a.name.find('/') == std::string::npos, b_top = b.name.find('/') == std::string::npos;
+    return a_top != b_top ? a_top : a.name < b.name;
+  });
+  return found;
+}
+
+void run_lens_list(bool json, std::ostream& out) {
+  const std::vector<ShippedLens> lenses = find_shipped_lenses();
+  std::vector<std::string> rows;
+  if (!json) out << "shipped lenses in " << shipped_lens_directory() << ":\n";
+  for (const ShippedLens& l : lenses) {
+    try {
+      LensSystem lens(load_lens_file(l.path), 1.0);
+      const ParaxialProperties p = compute_paraxial_properties(lens);
+      if (json) {
+        JsonObject j;
+        j.add("name", l.name).add("path", l.path).add("efl_mm", p.efl_mm).add("f_number_open", p.f_number_open);
+        rows.push_back(j.str());
+      } else {
+        char buf[256];
+        std::snprintf(buf, sizeof buf, "  %-40s EFL %8.3f mm  f/%.2f\n", l.name.c_str(), p.efl_mm, p.f_number_open);
+        out << buf;
+      }
+    } catch (const InputError& e) {
+      if (json) {
+        JsonObject j;
+        j.add("name", l.name).add("path", l.path).add("error", e.what());
+        rows.push_back(j.str());
+      } else {
+        out << "  " << l.name << ": " << e.what() << "\n";
+      }
+    }
+  }
+  if (json) out << JsonObject().add("lens_directory", shipped_lens_directory()).raw("lenses", json_array(rows)).str() << "\n";
+}
+
+}  // namespace
+
+CLI::App* add_lens_commands(CLI::App& app) {
+  CLI::App* lens = app.add_subcommand("lens", "lens tools: info, focus, list");
+  lens->require_subcommand(1);
+
+  auto info = std::make_shared<LensOptions>();
+  CLI::App* info_cmd = lens->add_subcommand("info", "surface table, focal lengths, principal planes, pupils, f-number");
+  add_lens_options(info_cmd, info.get());
+  info_cmd->add_option("--film", info->film_mm, "film distance (rear vertex to film), mm; default: infinity focus");
+  info_cmd->callback([info] { run_lens_info(*info, std::cout); });
+
+  auto focus = std::make_shared<FocusOptions>();
+  CLI::App* focus_cmd = lens->add_subcommand("focus", "film distance for a focus distance, or the reverse");
+  add_lens_options(focus_cmd, &focus->lens);
+  CLI::Option* distance = focus_cmd->add_option("--distance", focus->distance_m, "focus distance from the film plane, m");
+  CLI::Option* film = focus_cmd->add_option("--film", focus->film_mm, "film distance (rear vertex to film), mm: prints the focus distance");
+  distance->excludes(film);
+  CLI::Option* best = focus_cmd->add_flag("--best", focus->best, "also find the film distance of the smallest RMS spot at the stop");
+  best->excludes(film);
+  focus_cmd->callback([focus, distance, film] {
+    if (distance->count() == 0 && film->count() == 0)
+      throw InputError::for_option("--distance", "give --distance M (focus distance) or --film MM (film distance)");
+    run_lens_focus(*focus, std::cout);
+  });
+
+  auto list_json = std::make_shared<bool>(false);
+  CLI::App* list_cmd = lens->add_subcommand("list", "the shipped lenses with focal length and f-number");
+  list_cmd->add_flag("--json", *list_json, "print one JSON object");
+  list_cmd->callback([list_json] { run_lens_list(*list_json, std::cout); });
+  return lens;
+}
+
+}  // namespace lr

@@ -1,0 +1,183 @@
+// Exact ray tracing through a spherical lens system (Kolb, Mitchell, Hanrahan 1995, §3).
+//
+// Frame: film at z = 0, +z toward the scene, rear vertex at z = film distance. File radius
+// R > 0 puts the centre of curvature toward the film, i.e. at z_c = z_v - R here. Writing
+// the sphere relative to its vertex, o' = o - (0, 0, z_v), the intersection quadratic
+//   t^2 + 2 b t + c = 0,  b = o'.d + R d_z,  c = |o'|^2 + 2 R o'_z
+// has no |o - centre|^2 - R^2 cancellation, so nearly flat surfaces (R = 50000 mm) stay exact.
+// Which root is the cap through the vertex: toward the scene (d_z > 0) a surface with R > 0
+// (centre behind it, toward the film) is met at the far root and one with R < 0 at the near
+// root; toward the film the reverse. The hit must also lie on the vertex's hemisphere,
+// (z - z_c) R > 0, which rejects steep rays that cross the sphere on the other side.
+// The unit normal (p - centre) / R points to +z on the cap for either sign of R.
+// Refraction: vector Snell's law, d' = eta d + (eta cos_i - cos_t) n with n facing the
+// incident ray; sin^2_t = eta^2 (1 - cos_i^2) > 1 is total internal reflection (ray dies).
+#include "lens/lens_system.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "core/error.h"
+
+namespace lr {
+
+const char* to_string(RayFate fate) {
+  switch (fate) {
+    case RayFate::Passed: return "passed";
+    case RayFate::MissedSurface: return "missed_surface";
+    case RayFate::BlockedByRim: return "blocked_by_rim";
+    case RayFate::BlockedByStop: return "blocked_by_stop";
+    case RayFate::TotalInternalReflection: return "total_internal_reflection";
+  }
+  return "unknown";
+}
+
+namespace {
+
+std::string format_mm(double v) {
+  std::ostringstream s;
+  s.precision(6);
+  s << v;
+  return s.str();
+}
+
+void check_film_distance(double film_distance_mm) {
+  if (!(film_distance_mm > 0) || !std::isfinite(film_distance_mm))
+    throw InputError::for_option("--film", "the film distance (rear vertex to film) must be a positive number of mm, found " +
+                                               format_mm(film_distance_mm));
+}
+
+}  // namespace
+
+LensSystem::LensSystem(LensPrescription prescription, double film_distance_mm, std::optional<double> stop_diameter_mm)
+    : m_prescription(std::move(prescription)), m_film_distance_mm(film_distance_mm), m_total_track_mm(0) {
+  LR_CHECK(!m_prescription.surfaces.empty());
+  LR_CHECK(m_prescription.stop_index >= 0 && m_prescription.stop_index < int(m_prescription.surfaces.size()));
+  check_film_distance(film_distance_mm);
+  const auto& specs = m_prescription.surfaces;
+  // The last row's thickness is the file's image distance (0 in pbrt files): not track.
+  for (size_t i = 0; i + 1 < specs.size(); ++i) m_total_track_mm += specs[i].thickness_mm;
+  double n_in_front = 1;
+  for (const LensSurfaceSpec& s : specs) {
+    const double n_behind = (s.ior == 0) ? 1.0 : s.ior;  // pbrt's stop rows use 0 for air
+    m_surfaces.push_back({.vertex_z_mm = 0,
+                          .radius_mm = s.radius_mm,
+                          .ior_behind = n_behind,
+                          .ior_in_front = n_in_front,
+                          .aperture_radius_mm = 0.5 * s.aperture_diameter_mm,
+                          .is_stop = s.is_stop});
+    n_in_front = n_behind;
+  }
+  if (stop_diameter_mm) set_stop_diameter_mm(*stop_diameter_mm);
+  update_geometry();
+}
+
+void LensSystem::update_geometry() {
+  const auto& specs = m_prescription.surfaces;
+  double z = m_film_distance_mm + m_total_track_mm;
+  m_trace.clear();
+  for (size_t i = 0; i < m_surfaces.size(); ++i) {
+    Surface& s = m_surfaces[i];
+    s.vertex_z_mm = z;
+    z -= specs[i].thickness_mm;
+    m_trace.push_back({.vertex_z_mm = s.vertex_z_mm,
+                       .radius_mm = s.radius_mm,
+                       .inv_radius_mm = s.radius_mm == 0 ? 0.0 : 1.0 / s.radius_mm,
+                       .aperture_radius2_mm2 = s.aperture_radius_mm * s.aperture_radius_mm,
+                       .eta_from_film = s.ior_behind / s.ior_in_front,
+                       .eta_from_scene = s.ior_in_front / s.ior_behind,
+                       .refracts = s.ior_behind != s.ior_in_front,
+                       .block_fate = s.is_stop ? RayFate::BlockedByStop : RayFate::BlockedByRim});
+  }
+}
+
+void LensSystem::set_film_distance_mm(double film_distance_mm) {
+  check_film_distance(film_distance_mm);
+  m_film_distance_mm = film_distance_mm;
+  update_geometry();
+}
+
+double LensSystem::stop_diameter_mm() const { return 2.0 * m_surfaces[stop_index()].aperture_radius_mm; }
+
+double LensSystem::max_stop_diameter_mm() const { return m_prescription.surfaces[stop_index()].aperture_diameter_mm; }
+
+void LensSystem::set_stop_diameter_mm(double diameter_mm) {
+  if (!(diameter_mm > 0) || !std::isfinite(diameter_mm))
+    throw InputError::for_option("--aperture", "the stop diameter must be a positive number of mm, found " + format_mm(diameter_mm));
+  if (diameter_mm > max_stop_diameter_mm())
+    throw InputError::for_option("--aperture", format_mm(diameter_mm) + " mm is larger than the fully open stop of " +
+                                                   m_prescription.name + ", " + format_mm(max_stop_diameter_mm()) + " mm");
+  m_surfaces[stop_index()].aperture_radius_mm = 0.5 * diameter_mm;
+  if (!m_trace.empty()) m_trace[stop_index()].aperture_radius2_mm2 = 0.25 * diameter_mm * diameter_mm;
+}
+
+template <bool FromFilm>
+TraceOutcome LensSystem::trace(const LensRay& in, LensRay* out, std::vector<LensHit>* path) const {
+  Vec3d o = in.origin;
+  Vec3d d = in.direction;
+  const int n = int(m_trace.size());
+  for (int step = 0; step < n; ++step) {
+    const int i = FromFilm ? n - 1 - step : step;
+    const TraceSurface& s = m_trace[i];
+    const double oz = o.z - s.vertex_z_mm;  // vertex-relative origin height
+    double t;
+    if (s.radius_mm == 0) {
+      t = -oz / d.z;
+    } else {
+      const double b = o.x * d.x + o.y * d.y + oz * d.z + s.radius_mm * d.z;
+      const double c = o.x * o.x + o.y * o.y + oz * oz + 2.0 * s.radius_mm * oz;
+      const double disc = b * b - c;
+      if (disc < 0) {
+        if (path) path->push_back({i, o, RayFate::MissedSurface});
+        return {RayFate::MissedSurface, i};
+      }
+      const double root = std::sqrt(disc);
+      // Roots -b -+ root, each in the form without cancellation.
+      const bool near_root = FromFilm ? (s.radius_mm < 0) : (s.radius_mm > 0);
+      if (near_root)
+        t = b > 0 ? -b - root : c / (root - b);
+      else
+        t = b < 0 ? root - b : c / (-b - root);
+    }
+    const Vec3d p{o.x + t * d.x, o.y + t * d.y, o.z + t * d.z};
+    const double pz = p.z - s.vertex_z_mm;
+    // Behind the ray, NaN (tangent), or on the sphere's other hemisphere: the cap is missed.
+    if (!(t > 0) || (s.radius_mm != 0 && s.radius_mm * (pz + s.radius_mm) <= 0)) {
+      if (path) path->push_back({i, o, RayFate::MissedSurface});
+      return {RayFate::MissedSurface, i};
+    }
+    if (p.x * p.x + p.y * p.y > s.aperture_radius2_mm2) {
+      if (path) path->push_back({i, p, s.block_fate});
+      return {s.block_fate, i};
+    }
+    if (s.refracts) {
+      // n = (p - centre) / R points to +z; toward the scene the incident ray runs along it.
+      const double inv_r = s.inv_radius_mm;
+      const Vec3d normal = s.radius_mm == 0 ? Vec3d{0, 0, 1} : Vec3d{p.x * inv_r, p.y * inv_r, (pz + s.radius_mm) * inv_r};
+      const double eta = FromFilm ? s.eta_from_film : s.eta_from_scene;
+      const double cos_i = FromFilm ? dot(normal, d) : -dot(normal, d);
+      const double sin2_t = eta * eta * (1.0 - cos_i * cos_i);
+      if (sin2_t > 1.0) {
+        if (path) path->push_back({i, p, RayFate::TotalInternalReflection});
+        return {RayFate::TotalInternalReflection, i};
+      }
+      const double cos_t = std::sqrt(1.0 - sin2_t);
+      const double k = (eta * cos_i - cos_t) * (FromFilm ? -1.0 : 1.0);
+      d = Vec3d{eta * d.x + k * normal.x, eta * d.y + k * normal.y, eta * d.z + k * normal.z};
+    }
+    o = p;
+    if (path) path->push_back({i, p, RayFate::Passed});
+  }
+  if (out) *out = {o, d};
+  return {RayFate::Passed, -1};
+}
+
+TraceOutcome LensSystem::trace_from_film(const LensRay& in, LensRay* out, std::vector<LensHit>* path) const {
+  return trace<true>(in, out, path);
+}
+
+TraceOutcome LensSystem::trace_from_scene(const LensRay& in, LensRay* out, std::vector<LensHit>* path) const {
+  return trace<false>(in, out, path);
+}
+
+}  // namespace lr
