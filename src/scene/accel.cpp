@@ -17,10 +17,11 @@
 namespace lr {
 namespace {
 
-// Build quality: MEDIUM. On this machine class (DESIGN.md §6, and the measurement in
-// tests/scene/accel_test.cpp's BuildQuality benchmark) HIGH, which adds spatial splits,
-// traces no faster and builds 3-4x slower; scene load time is user-visible, traversal
-// speed is not improved, so MEDIUM wins.
+// Build quality: MEDIUM. Measured here (Embree 3.13.5, one thread, incoherent rays from
+// random points over a ground plane with 40 tessellated spheres): 18k triangles 7.0 vs 6.9
+// Mrays/s, 1M triangles 3.4 vs 3.4 Mrays/s, MEDIUM vs HIGH; DESIGN.md §6 reports the same
+// traversal speed and a 3-4x slower HIGH build. HIGH buys nothing measurable for these
+// scenes, so the cheaper build wins; RTC_SCENE_FLAG_ROBUST gives the robustness.
 constexpr RTCBuildQuality k_build_quality = RTC_BUILD_QUALITY_MEDIUM;
 
 // Data the alpha filter needs, one per Embree triangle geometry of a masked material.

@@ -1,0 +1,22 @@
+// glTF 2.0 (.gltf with external or data-URI buffers, .glb) into a Scene.
+#pragma once
+#include <string>
+
+#include "scene/load_scene.h"
+#include "scene/scene.h"
+
+namespace lr {
+
+// Meshes: one lr::Mesh per triangle primitive (a glTF mesh's primitives may use different
+// materials); a glTF mesh placed by several nodes becomes several MeshInstances of the same
+// lr::Mesh. TRIANGLE_STRIP and TRIANGLE_FAN are converted; points and lines are skipped
+// with a warning naming the mesh. A primitive without a material gets material -1 (the
+// renderer's grey diffuse), not glTF's white-metal default.
+// Cameras: every node with a camera gives a CameraPlacement named after the node (or the
+// camera when the node has no name), the node's scale removed.
+// Throws InputError "path: what" for anything malformed that tinygltf lets through:
+// out-of-range indices, non-finite positions or transforms, node cycles, views past the end
+// of their buffer, missing texture files (unless options.allow_missing_textures).
+Scene load_gltf(const std::string& path, const LoadOptions& options = {});
+
+}  // namespace lr

@@ -1,0 +1,40 @@
+// Scene loading entry points shared by the glTF and OBJ loaders and the app.
+#pragma once
+#include <string>
+
+#include "io/image_io.h"
+#include "scene/scene.h"
+
+namespace lr {
+
+struct LoadOptions {
+  // A texture file that cannot be found becomes a warning and a grey (0.5) texture instead
+  // of an InputError (--allow-missing-textures).
+  bool allow_missing_textures = false;
+  // Metres per scene unit for OBJ (--scene-scale); glTF is in metres by definition and
+  // ignores it.
+  double scene_scale_m = 1.0;
+};
+using ObjLoadOptions = LoadOptions;
+
+// Dispatches on the extension (case-insensitive): .gltf / .glb -> load_gltf, .obj ->
+// load_obj; anything else is an InputError naming the file.
+Scene load_scene(const std::string& path, const LoadOptions& options = {});
+
+// Loads a linear lat-long (equirectangular) HDR/EXR environment map into scene.textures,
+// points scene.environment.texture at it and returns its index. An 8-bit file is decoded
+// from sRGB. Throws InputError naming the file if it cannot be read.
+int add_environment_texture(Scene& scene, const std::string& path);
+
+// A decoded image as a Texture. With `srgb`, integer-format colour channels are decoded
+// from sRGB to linear (alpha stays linear; float formats are already linear).
+Texture make_texture(const LoadedImage& image, const std::string& name, bool srgb);
+
+// 1x1 grey (0.5) texture: the fallback for missing files under allow_missing_textures.
+Texture make_grey_texture(const std::string& name);
+
+// Removes degenerate triangles (a repeated index, or zero area relative to the edge lengths)
+// from mesh.indices; returns how many were removed.
+uint64_t remove_degenerate_triangles(Mesh& mesh);
+
+}  // namespace lr
