@@ -1,0 +1,15 @@
+# The command-line program. Everything but main() is in lr_app, so tests can reach the
+# sweep parser and the contact sheet without running the executable.
+add_library(lr_app STATIC
+  contact_sheet.cpp
+  lens_commands.cpp
+  options.cpp
+  ray_dump.cpp
+  render_command.cpp
+  sweep.cpp)
+target_link_libraries(lr_app
+  PUBLIC lr_render lr_io lr_scene lr_camera lr_lens lr_core CLI11::CLI11 TBB::tbb
+  PRIVATE lr_warnings)
+
+add_executable(lensrender main.cpp)
+target_link_libraries(lensrender PRIVATE lr_app lr_warnings)

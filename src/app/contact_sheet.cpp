@@ -1,0 +1,129 @@
+#include "app/contact_sheet.h"
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <cstdint>
+
+#include "core/error.h"
+
+namespace lr {
+namespace {
+
+// 5x7 glyphs, one byte per row from the top, bit 4 = leftmost column (the classic
+// HD44780-style character ROM shapes).
+struct Glyph {
+  char c;
+  std::array<uint8_t, 7> rows;
+};
+constexpr Glyph kFont[] = {
+    {'0', {0x0E, 0x11, 0x13, 0x15, 0x19, 0x11, 0x0E}}, {'1', {0x04, 0x0C, 0x04, 0x04, 0x04, 0x04, 0x0E}},
+    {'2', {0x0E, 0x11, 0x01, 0x02, 0x04, 0x08, 0x1F}}, {'3', {0x1F, 0x02, 0x04, 0x02, 0x01, 0x11, 0x0E}},
+    {'4', {0x02, 0x06, 0x0A, 0x12, 0x1F, 0x02, 0x02}}, {'5', {0x1F, 0x10, 0x1E, 0x01, 0x01, 0x11, 0x0E}},
+    {'6', {0x06, 0x08, 0x10, 0x1E, 0x11, 0x11, 0x0E}}, {'7', {0x1F, 0x01, 0x02, 0x04, 0x08, 0x08, 0x08}},
+    {'8', {0x0E, 0x11, 0x11, 0x0E, 0x11, 0x11, 0x0E}}, {'9', {0x0E, 0x11, 0x11, 0x0F, 0x01, 0x02, 0x0C}},
+    {'A', {0x0E, 0x11, 0x11, 0x11, 0x1F, 0x11, 0x11}}, {'B', {0x1E, 0x11, 0x11, 0x1E, 0x11, 0x11, 0x1E}},
+    {'C', {0x0E, 0x11, 0x10, 0x10, 0x10, 0x11, 0x0E}}, {'D', {0x1C, 0x12, 0x11, 0x11, 0x11, 0x12, 0x1C}},
+    {'E', {0x1F, 0x10, 0x10, 0x1E, 0x10, 0x10, 0x1F}}, {'F', {0x1F, 0x10, 0x10, 0x1E, 0x10, 0x10, 0x10}},
+    {'G', {0x0E, 0x11, 0x10, 0x17, 0x11, 0x11, 0x0F}}, {'H', {0x11, 0x11, 0x11, 0x1F, 0x11, 0x11, 0x11}},
+    {'I', {0x0E, 0x04, 0x04, 0x04, 0x04, 0x04, 0x0E}}, {'J', {0x07, 0x02, 0x02, 0x02, 0x02, 0x12, 0x0C}},
+    {'K', {0x11, 0x12, 0x14, 0x18, 0x14, 0x12, 0x11}}, {'L', {0x10, 0x10, 0x10, 0x10, 0x10, 0x10, 0x1F}},
+    {'M', {0x11, 0x1B, 0x15, 0x15, 0x11, 0x11, 0x11}}, {'N', {0x11, 0x11, 0x19, 0x15, 0x13, 0x11, 0x11}},
+    {'O', {0x0E, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0E}}, {'P', {0x1E, 0x11, 0x11, 0x1E, 0x10, 0x10, 0x10}},
+    {'Q', {0x0E, 0x11, 0x11, 0x11, 0x15, 0x12, 0x0D}}, {'R', {0x1E, 0x11, 0x11, 0x1E, 0x14, 0x12, 0x11}},
+    {'S', {0x0F, 0x10, 0x10, 0x0E, 0x01, 0x01, 0x1E}}, {'T', {0x1F, 0x04, 0x04, 0x04, 0x04, 0x04, 0x04}},
+    {'U', {0x11, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0E}}, {'V', {0x11, 0x11, 0x11, 0x11, 0x11, 0x0A, 0x04}},
+    {'W', {0x11, 0x11, 0x11, 0x15, 0x15, 0x15, 0x0A}}, {'X', {0x11, 0x11, 0x0A, 0x04, 0x0A, 0x11, 0x11}},
+    {'Y', {0x11, 0x11, 0x11, 0x0A, 0x04, 0x04, 0x04}}, {'Z', {0x1F, 0x01, 0x02, 0x04, 0x08, 0x10, 0x1F}},
+    {'.', {0x00, 0x00, 0x00, 0x00, 0x00, 0x0C, 0x0C}}, {'/', {0x00, 0x01, 0x02, 0x04, 0x08, 0x10, 0x00}},
+    {':', {0x00, 0x0C, 0x0C, 0x00, 0x0C, 0x0C, 0x00}}, {'=', {0x00, 0x00, 0x1F, 0x00, 0x1F, 0x00, 0x00}},
+    {'-', {0x00, 0x00, 0x00, 0x1F, 0x00, 0x00, 0x00}}, {'_', {0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x1F}},
+    {',', {0x00, 0x00, 0x00, 0x00, 0x0C, 0x04, 0x08}}, {'+', {0x00, 0x04, 0x04, 0x1F, 0x04, 0x04, 0x00}},
+    {'(', {0x02, 0x04, 0x08, 0x08, 0x08, 0x04, 0x02}}, {')', {0x08, 0x04, 0x02, 0x02, 0x02, 0x04, 0x08}},
+    {' ', {0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00}},
+};
+constexpr std::array<uint8_t, 7> kUnknownGlyph = {0x1F, 0x11, 0x11, 0x11, 0x11, 0x11, 0x1F};
+
+const std::array<uint8_t, 7>& glyph_for(char c) {
+  const char upper = char(std::toupper(static_cast<unsigned char>(c)));
+  for (const Glyph& g : kFont)
+    if (g.c == upper) return g.rows;
+  return kUnknownGlyph;
+}
+
+// Box filter by a whole factor: each thumbnail pixel is the mean of factor x factor pixels.
+ImageRgb shrink_by(const ImageRgb& image, int factor) {
+  if (factor == 1) return image;
+  ImageRgb out(image.width / factor, image.height / factor);
+  const float inv = 1.0f / float(factor * factor);
+  for (int y = 0; y < out.height; ++y)
+    for (int x = 0; x < out.width; ++x) {
+      Rgb sum{0, 0, 0};
+      for (int dy = 0; dy < factor; ++dy)
+        for (int dx = 0; dx < factor; ++dx) sum += image.at(x * factor + dx, y * factor + dy);
+      out.at(x, y) = sum * inv;
+    }
+  return out;
+}
+
+}  // namespace
+
+ImageRgb make_thumbnail(const ImageRgb& image, int max_width_px) {
+  return shrink_by(image, std::max(1, (image.width + max_width_px - 1) / max_width_px));
+}
+
+int text_width_px(const std::string& text, int scale) {
+  return text.empty() ? 0 : (int(text.size()) * kGlyphAdvance - 1) * scale;
+}
+
+void draw_text(ImageRgb& image, int x, int y, const std::string& text, Rgb color, int scale) {
+  for (size_t i = 0; i < text.size(); ++i) {
+    const auto& rows = glyph_for(text[i]);
+    const int gx = x + int(i) * kGlyphAdvance * scale;
+    for (int r = 0; r < kGlyphHeight; ++r)
+      for (int c = 0; c < kGlyphWidth; ++c) {
+        if (!(rows[size_t(r)] & (0x10 >> c))) continue;
+        for (int sy = 0; sy < scale; ++sy)
+          for (int sx = 0; sx < scale; ++sx) {
+            const int px = gx + c * scale + sx, py = y + r * scale + sy;
+            if (px >= 0 && py >= 0 && px < image.width && py < image.height) image.at(px, py) = color;
+          }
+      }
+  }
+}
+
+ImageRgb make_contact_sheet(const std::vector<ContactSheetEntry>& entries, float exposure_scale,
+                            const ContactSheetLayout& layout) {
+  LR_CHECK(!entries.empty() && layout.columns > 0);
+  const int src_w = entries.front().image->width, src_h = entries.front().image->height;
+  for (const auto& e : entries) LR_CHECK(e.image->width == src_w && e.image->height == src_h);
+  const ImageRgb first = make_thumbnail(*entries.front().image, layout.max_thumbnail_width_px);
+  const int thumb_w = first.width, thumb_h = first.height;
+
+  size_t max_lines = 0;
+  int label_w = 0;
+  for (const auto& e : entries) {
+    max_lines = std::max(max_lines, e.label_lines.size());
+    for (const auto& line : e.label_lines) label_w = std::max(label_w, text_width_px(line));
+  }
+  const int pad = layout.padding_px;
+  const int cell_w = std::max(thumb_w, label_w) + pad;
+  const int label_h = max_lines ? int(max_lines) * kLineAdvance + 2 : 0;
+  const int cell_h = thumb_h + label_h + pad;
+  const int columns = std::min(layout.columns, int(entries.size()));
+  const int rows = (int(entries.size()) + columns - 1) / columns;
+
+  ImageRgb sheet(columns * cell_w + pad, rows * cell_h + pad);
+  std::fill(sheet.pixels.begin(), sheet.pixels.end(), Rgb{layout.background, layout.background, layout.background});
+  for (size_t i = 0; i < entries.size(); ++i) {
+    const int x0 = pad + int(i) % columns * cell_w, y0 = pad + int(i) / columns * cell_h;
+    const ImageRgb thumb = make_thumbnail(*entries[i].image, layout.max_thumbnail_width_px);
+    for (int y = 0; y < thumb_h; ++y)
+      for (int x = 0; x < thumb_w; ++x) sheet.at(x0 + x, y0 + y) = thumb.at(x, y) * exposure_scale;
+    for (size_t l = 0; l < entries[i].label_lines.size(); ++l)
+      draw_text(sheet, x0, y0 + thumb_h + 3 + int(l) * kLineAdvance, entries[i].label_lines[l], Rgb{1, 1, 1});
+  }
+  return sheet;
+}
+
+}  // namespace lr

@@ -1,0 +1,63 @@
+// lensrender: parse, validate, run one command, report (../shared/DESIGN.md §2).
+// Exit codes: 0 success, 2 bad input or usage (an InputError or a CLI11 parse error),
+// 1 any other failure. Temporary outputs are removed on every failure path.
+#include <chrono>
+#include <cstdio>
+#include <exception>
+
+#include <CLI/CLI.hpp>
+
+#include "app/lens_commands.h"
+#include "app/options.h"
+#include "app/render_command.h"
+#include "core/error.h"
+#include "io/image_io.h"
+
+int main(int argc, char** argv) {
+  const auto start = std::chrono::steady_clock::now();
+  CLI::App app{"lensrender " LR_VERSION
+               ": a path tracer whose camera is a real lens (Kolb, Mitchell, Hanrahan 1995).\n"
+               "  lensrender [render] [OPTIONS] SCENE      render a glTF/OBJ scene through a lens\n"
+               "  lensrender lens info|focus|list|...      lens tools\n"
+               "Writes OUT.exr (linear film irradiance, metadata) and OUT.png (sRGB); list or range values\n"
+               "of --film/--focus/--aperture/--fstop render a series. The summary line goes to stdout."};
+  app.set_version_flag("--version", LR_VERSION);
+  app.set_config("--config", "", "Read options from a TOML file (key = value, one per line; e.g. spp = 4)");
+  app.require_subcommand(0, 1);
+
+  // The render options exist at the top level (the usage line) and under `render` (the same
+  // command spelled out), bound to the same variables.
+  lr::RenderOptions options;
+  lr::add_render_options(app, options);
+  CLI::App* render = app.add_subcommand("render", "Render a scene (the same as giving the options without 'render')");
+  lr::add_render_options(*render, options);
+  render->fallthrough();  // `lensrender render --config run.toml ...`
+  lr::add_lens_commands(app);
+
+  try {
+    try {
+      app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+      return app.exit(e);
+    } catch (const CLI::CallForAllHelp& e) {
+      return app.exit(e);
+    } catch (const CLI::CallForVersion& e) {
+      return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+      std::fprintf(stderr, "lensrender: %s\nRun with --help for more information.\n", e.what());
+      return 2;
+    }
+    // Lens tools run from their own callbacks during parse; otherwise this is a render.
+    const bool other_command = !app.get_subcommands().empty() && app.get_subcommands().front() != render;
+    if (!other_command) lr::run_render_command(options, start);
+    return 0;
+  } catch (const lr::InputError& e) {
+    lr::remove_registered_temporaries();
+    std::fprintf(stderr, "lensrender: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    lr::remove_registered_temporaries();
+    std::fprintf(stderr, "lensrender: error: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,90 @@
+#include "app/options.h"
+
+namespace lr {
+
+void add_render_options(CLI::App& app, RenderOptions& o) {
+  // An option given twice (say in a script and again by hand) takes the last value.
+  app.option_defaults()->always_capture_default()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+
+  app.add_option("scene", o.scene, "Scene file: glTF 2.0 (.gltf, .glb) or Wavefront OBJ (.obj)");
+  app.add_option("-o,--output", o.output,
+                 "Output path. Without an image extension it is a base name and BASE.exr (linear film "
+                 "irradiance) and BASE.png (sRGB) are written; with one (.exr .png .tif .hdr .jpg ...) that "
+                 "one file is written. Default: out/<scene name>")
+      ->default_str("out/<scene name>");
+
+  const std::string sweep = " A list a,b,c or a range start:stop:count renders a series.";
+  auto* film = app.add_option("--film", o.film_mm,
+                              "Film distance, rear lens vertex to film [mm]." + sweep)
+                   ->default_str("from --focus");
+  auto* focus = app.add_option("--focus", o.focus_m,
+                               "Focus distance from the film plane [m]; sets the film distance with real "
+                               "rays." + sweep)
+                    ->default_str(std::to_string(int(kDefaultFocusDistanceM)));
+  auto* focus_on = app.add_option("--focus-on", o.focus_on,
+                                  "Autofocus on pixel X,Y [px from the top-left]: focus at the scene depth "
+                                  "along that pixel's central ray")
+                       ->default_str("");
+  film->excludes(focus)->excludes(focus_on);
+  focus->excludes(focus_on);
+  auto* aperture = app.add_option("--aperture", o.aperture_mm,
+                                  "Aperture stop diameter [mm]." + sweep)
+                       ->default_str("fully open");
+  auto* fstop = app.add_option("--fstop", o.f_number,
+                               "f-number N = EFL / entrance-pupil diameter [1]; sets the stop diameter." + sweep)
+                    ->default_str("fully open");
+  aperture->excludes(fstop);
+
+  app.add_option("--spp", o.spp, "Camera samples per pixel")->check(CLI::Range(1, 1 << 20));
+  app.add_option("--resolution", o.resolution, "Image size WxH [px]");
+  app.add_option("--lens", o.lens,
+                 "Lens prescription: a file path or a shipped lens name (dgauss, telephoto, fisheye, wide, ...)");
+  app.add_option("--lens-format", o.lens_format, "Lens file format")
+      ->check(CLI::IsMember({"auto", "pbrt", "axpos", "iset"}));
+  app.add_option("--film-diag", o.film_diagonal_mm, "Film diagonal [mm] (43.27 = 36x24 full frame)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--camera", o.camera,
+                 "Scene camera by name or index. Default: the scene's first camera, else --look-from/--look-at")
+      ->default_str("first scene camera");
+  auto* look_from = app.add_option("--look-from", o.look_from, "Film centre position x,y,z [m] (instead of a scene camera)")
+                        ->default_str("");
+  app.add_option("--look-at", o.look_at, "Point the optical axis passes through x,y,z [m]")->default_str("")->needs(look_from);
+  app.add_option("--up", o.up, "Up direction x,y,z (with --look-from)");
+  app.add_option("--scene-scale", o.scene_scale, "Metres per OBJ unit")->check(CLI::PositiveNumber);
+  app.add_option("--env", o.env,
+                 "Environment light: constant radiance r,g,b or v [W/(m^2 sr)], or a lat-long .hdr/.exr image")
+      ->default_str("the scene's, else none");
+  app.add_option("--env-scale", o.env_scale, "Multiplier for an --env image")->check(CLI::NonNegativeNumber);
+  app.add_flag("--allow-missing-textures", o.allow_missing_textures,
+               "A missing texture becomes a warning and a grey fallback instead of an error");
+  app.add_option("--max-depth", o.max_depth, "Maximum path vertices after the camera")->check(CLI::Range(1, 1000));
+  app.add_option("--seed", o.seed, "Random seed (same seed: bit-identical image for any --threads)");
+  app.add_option("--threads", o.threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 4096));
+  app.add_option("--exposure", o.exposure_ev,
+                 "Exposure correction for the PNG [EV], added to the default (4 N_open^2 / pi for the real "
+                 "lens, so a white diffuse surface under unit radiance is ~1 fully open; 1 for pinhole and "
+                 "thin lens)")
+      ->check(CLI::Range(-50.0, 50.0));
+  app.add_option("--camera-model", o.camera_model,
+                 "realistic: trace the lens; pinhole / thin-lens: matched placement and field of view")
+      ->check(CLI::IsMember({"realistic", "thin-lens", "pinhole"}));
+  app.add_option("--lens-sampling", o.lens_sampling,
+                 "Where camera rays aim: pupil (exit-pupil bounds, few dead rays) or rear (the rear element disk)")
+      ->check(CLI::IsMember({"pupil", "rear"}));
+  app.add_option("--filter", o.filter, "Pixel reconstruction filter")->check(CLI::IsMember({"box", "gaussian"}));
+  app.add_option("--dump-rays", o.dump_rays,
+                 "Write every surface hit of a sample of camera rays through the lens to FILE.csv (first image)")
+      ->default_str("");
+  app.add_option("--dump-rays-points", o.dump_rays_points, "Film points per axis for --dump-rays (a centred grid)")
+      ->check(CLI::Range(1, 1000));
+  app.add_option("--dump-rays-per-point", o.dump_rays_per_point, "Rays per film point for --dump-rays")
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--stats", o.stats_path,
+                 "Write timings and counters to FILE.json (wall_s, render_s, samples_per_s, rays_per_s, "
+                 "lens_survival, nonfinite_samples, ...)")
+      ->default_str("");
+  app.add_flag("!--no-contact-sheet", o.contact_sheet, "Do not write BASE_sheet.png for a series");
+  app.add_flag("-q,--quiet", o.quiet, "No progress bar and no summary line (warnings and errors still print)");
+}
+
+}  // namespace lr

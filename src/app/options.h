@@ -1,0 +1,54 @@
+// The render command's options: what the user typed, before validation. The same options
+// are offered at the top level (`lensrender --lens ... scene.gltf`) and under the `render`
+// subcommand (`lensrender render ...`), bound to one RenderOptions.
+#pragma once
+#include <cstdint>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+namespace lr {
+
+struct RenderOptions {
+  std::string scene;
+  std::string output;           // base path or path with an image extension; "" = out/<scene stem>
+  int spp = 16;
+  std::string resolution = "640x426";
+  std::string lens = "dgauss";
+  std::string lens_format = "auto";
+  // Sweepable (issue 5): a number, a list a,b,c, or start:stop:count. "" = not given.
+  std::string film_mm;
+  std::string focus_m;
+  std::string aperture_mm;
+  std::string f_number;
+  std::string focus_on;         // "X,Y" pixel for autofocus
+  double film_diagonal_mm = 43.27;
+  std::string camera;           // glTF camera name or index
+  std::string look_from, look_at, up = "0,1,0";  // "x,y,z" metres
+  double scene_scale = 1.0;     // metres per OBJ unit
+  std::string env;              // "r,g,b", "v", or a lat-long image path
+  float env_scale = 1.0f;
+  bool allow_missing_textures = false;
+  int max_depth = 5;
+  uint64_t seed = 0;
+  int threads = 0;
+  double exposure_ev = 0;
+  std::string camera_model = "realistic";
+  std::string lens_sampling = "pupil";
+  std::string filter = "box";
+  std::string dump_rays;
+  int dump_rays_points = 5;     // film points per axis
+  int dump_rays_per_point = 16;
+  std::string stats_path;
+  bool contact_sheet = true;
+  bool quiet = false;
+};
+
+// Default focus distance when neither --film nor --focus nor --focus-on is given (m, from
+// the film plane): the double Gauss then sits at the usage line's --film 36.36.
+inline constexpr double kDefaultFocusDistanceM = 10.0;
+
+// Adds every render option to `app`, bound to `options`.
+void add_render_options(CLI::App& app, RenderOptions& options);
+
+}  // namespace lr

@@ -1,0 +1,123 @@
+#include "app/sweep.h"
+
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <set>
+
+#include "core/error.h"
+
+namespace lr {
+namespace {
+
+std::string trim(const std::string& s) {
+  const auto first = s.find_first_not_of(" \t");
+  if (first == std::string::npos) return {};
+  const auto last = s.find_last_not_of(" \t");
+  return s.substr(first, last - first + 1);
+}
+
+double parse_number(const std::string& option, const std::string& token_in, const std::string& spec) {
+  const std::string token = trim(token_in);
+  if (token.empty()) throw InputError::for_option(option, "empty value in '" + spec + "'");
+  double value = 0;
+  const char* begin = token.data();
+  const char* end = token.data() + token.size();
+  if (*begin == '+') ++begin;  // from_chars does not take a leading '+'
+  const auto [ptr, ec] = std::from_chars(begin, end, value);
+  if (ec != std::errc() || ptr != end || !std::isfinite(value))
+    throw InputError::for_option(option, "'" + token + "' is not a number (in '" + spec + "')");
+  return value;
+}
+
+}  // namespace
+
+std::vector<double> parse_sweep_spec(const std::string& option, const std::string& spec_in) {
+  const std::string spec = trim(spec_in);
+  if (spec.empty()) throw InputError::for_option(option, "empty value (expected a number, a list a,b,c or start:stop:count)");
+
+  std::vector<double> values;
+  if (spec.find(':') != std::string::npos) {
+    std::vector<std::string> parts;
+    size_t start = 0;
+    for (size_t colon; (colon = spec.find(':', start)) != std::string::npos; start = colon + 1)
+      parts.push_back(spec.substr(start, colon - start));
+    parts.push_back(spec.substr(start));
+    if (parts.size() != 3)
+      throw InputError::for_option(option, "a range is start:stop:count, got '" + spec + "'");
+    const double first = parse_number(option, parts[0], spec);
+    const double last = parse_number(option, parts[1], spec);
+    const std::string count_text = trim(parts[2]);
+    int count = 0;
+    const auto [ptr, ec] = std::from_chars(count_text.data(), count_text.data() + count_text.size(), count);
+    if (count_text.empty() || ec != std::errc() || ptr != count_text.data() + count_text.size())
+      throw InputError::for_option(option, "the count in '" + spec + "' must be a whole number");
+    if (count <= 0) throw InputError::for_option(option, "the count in '" + spec + "' must be at least 2 (got " + count_text + ")");
+    if (count == 1) throw InputError::for_option(option, "a range of count 1 in '" + spec + "' is ambiguous; give the single value instead");
+    if (!(first < last))
+      throw InputError::for_option(option, "range '" + spec + "' is " + (first > last ? "reversed" : "empty") +
+                                               " (start must be below stop)");
+    for (int i = 0; i < count; ++i) {
+      // Interpolate from both ends so that the last value is exactly `last`.
+      const double t = double(i) / double(count - 1);
+      values.push_back((1 - t) * first + t * last);
+    }
+  } else {
+    size_t start = 0;
+    for (;;) {
+      const size_t comma = spec.find(',', start);
+      values.push_back(parse_number(option, spec.substr(start, comma == std::string::npos ? std::string::npos : comma - start), spec));
+      if (comma == std::string::npos) break;
+      start = comma + 1;
+    }
+  }
+
+  std::set<double> seen;
+  for (const double v : values) {
+    if (!(v > 0)) throw InputError::for_option(option, "values must be positive (got " + format_distinct_values({v})[0] + ")");
+    if (!seen.insert(v).second) throw InputError::for_option(option, "value " + format_distinct_values({v})[0] + " appears twice in '" + spec + "'");
+  }
+  return values;
+}
+
+std::vector<std::string> format_distinct_values(const std::vector<double>& values) {
+  std::vector<std::string> out(values.size());
+  for (int precision = 4; precision <= 17; ++precision) {
+    std::set<std::string> distinct;
+    for (size_t i = 0; i < values.size(); ++i) {
+      char buffer[64];
+      std::snprintf(buffer, sizeof buffer, "%.*g", precision, values[i]);
+      out[i] = buffer;
+      distinct.insert(out[i]);
+    }
+    if (distinct.size() == values.size()) break;
+  }
+  return out;
+}
+
+std::vector<SweepPoint> make_sweep_grid(const std::vector<SweepAxis>& axes) {
+  std::vector<SweepPoint> points(1);
+  for (const SweepAxis& axis : axes) {
+    LR_CHECK(!axis.values.empty());
+    const std::vector<std::string> labels = format_distinct_values(axis.values);
+    std::vector<SweepPoint> next;
+    next.reserve(points.size() * axis.values.size());
+    for (const SweepPoint& base : points) {
+      for (size_t i = 0; i < axis.values.size(); ++i) {
+        SweepPoint p = base;
+        const double v = axis.values[i];
+        if (axis.option == "--film") p.film_mm = v;
+        else if (axis.option == "--focus") p.focus_m = v;
+        else if (axis.option == "--aperture") p.aperture_mm = v;
+        else if (axis.option == "--fstop") p.f_number = v;
+        else LR_CHECK(!"unknown sweep axis");
+        if (axis.swept()) p.file_suffix += "_" + axis.name_tag + labels[i];
+        next.push_back(std::move(p));
+      }
+    }
+    points = std::move(next);
+  }
+  return points;
+}
+
+}  // namespace lr

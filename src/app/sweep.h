@@ -1,0 +1,43 @@
+// Sweeps in one run (issue 5): `--film 36.15,36.36,36.60`, `--film 36.0:36.8:9`,
+// `--aperture 17.1,8.55`, `--fstop 2,2.8,4`, `--focus 1,2,4,8`. The specified axes form a
+// grid; every grid point is one image, named by the swept values.
+#pragma once
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace lr {
+
+// Parses one specification: a number, a comma-separated list, or start:stop:count
+// (count >= 2 evenly spaced values from start to stop inclusive, start < stop).
+// Every value must be finite and > 0, and no value may repeat. Throws
+// InputError::for_option(option, ...) for an empty, non-numeric, reversed or zero-count spec.
+std::vector<double> parse_sweep_spec(const std::string& option, const std::string& spec);
+
+// One swept quantity, e.g. {"film", "mm", {36.15, 36.36}}.
+struct SweepAxis {
+  std::string option;      // "--film"
+  std::string name_tag;    // in file names: "film", "ap", "f", "focus"
+  std::vector<double> values;
+  bool swept() const { return values.size() > 1; }
+};
+
+// The four sweepable quantities at one grid point; at most one of film/focus and one of
+// aperture/fstop is set (the options exclude each other).
+struct SweepPoint {
+  std::optional<double> film_mm;
+  std::optional<double> focus_m;
+  std::optional<double> aperture_mm;
+  std::optional<double> f_number;
+  std::string file_suffix;  // "_film36.36_ap17.1"; empty when nothing is swept
+};
+
+// Cartesian product of the axes, the first axis outermost. An empty axis list gives one
+// point with nothing set.
+std::vector<SweepPoint> make_sweep_grid(const std::vector<SweepAxis>& axes);
+
+// Shortest "%g" rendering (at least 4 significant digits, more when needed) that keeps
+// every value of the list distinct, so file names never collide.
+std::vector<std::string> format_distinct_values(const std::vector<double>& values);
+
+}  // namespace lr

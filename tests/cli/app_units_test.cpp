@@ -1,0 +1,127 @@
+// Sweep specifications, the sweep grid, output naming and the contact sheet, without
+// running the executable.
+#include <gtest/gtest.h>
+
+#include "app/contact_sheet.h"
+#include "app/render_command.h"
+#include "app/sweep.h"
+#include "core/error.h"
+
+namespace lr {
+namespace {
+
+// The message of the InputError that `f` throws ("" if none).
+template <class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(SweepSpec, SingleNumberListAndRange) {
+  EXPECT_EQ(parse_sweep_spec("--film", "36.36"), std::vector<double>{36.36});
+  EXPECT_EQ(parse_sweep_spec("--film", "36.15, 36.36,36.60"), (std::vector<double>{36.15, 36.36, 36.60}));
+  const auto r = parse_sweep_spec("--film", "36.0:36.8:9");
+  ASSERT_EQ(r.size(), 9u);
+  for (int i = 0; i < 9; ++i) EXPECT_NEAR(r[size_t(i)], 36.0 + 0.1 * i, 1e-12);
+  EXPECT_EQ(r.back(), 36.8);  // the stop value exactly
+}
+
+TEST(SweepSpec, BadSpecsNameTheOption) {
+  for (const char* spec : {"", "  ", "abc", "36,", ",36", "36,,37", "1:2", "1:2:3:4", "36.8:36.0:9", "36:36:3",
+                           "36:37:0", "36:37:-2", "36:37:2.5", "36:37:x", "0", "-1", "2,2", "nan", "inf", "1e400"}) {
+    const std::string message = error_of([&] { parse_sweep_spec("--aperture", spec); });
+    EXPECT_EQ(message.rfind("--aperture: ", 0), 0u) << "spec '" << spec << "' gave '" << message << "'";
+  }
+  EXPECT_NE(error_of([] { parse_sweep_spec("--film", "36.8:36.0:9"); }).find("reversed"), std::string::npos);
+  EXPECT_NE(error_of([] { parse_sweep_spec("--film", "36:37:0"); }).find("count"), std::string::npos);
+  EXPECT_NE(error_of([] { parse_sweep_spec("--film", "abc"); }).find("not a number"), std::string::npos);
+  EXPECT_NE(error_of([] { parse_sweep_spec("--film", ""); }).find("empty"), std::string::npos);
+}
+
+TEST(SweepGrid, CartesianProductWithNamesOfSweptAxesOnly) {
+  const std::vector<SweepAxis> axes = {{"--film", "film", {36.15, 36.36, 36.6}}, {"--aperture", "ap", {17.1, 8.55}}};
+  const auto grid = make_sweep_grid(axes);
+  ASSERT_EQ(grid.size(), 6u);
+  EXPECT_EQ(grid[0].file_suffix, "_film36.15_ap17.1");
+  EXPECT_EQ(grid[1].file_suffix, "_film36.15_ap8.55");
+  EXPECT_EQ(grid[5].file_suffix, "_film36.6_ap8.55");
+  EXPECT_EQ(*grid[3].film_mm, 36.36);
+  EXPECT_EQ(*grid[3].aperture_mm, 8.55);
+  EXPECT_FALSE(grid[3].focus_m || grid[3].f_number);
+
+  // A one-value axis is set but not part of the names.
+  const auto single = make_sweep_grid({{"--fstop", "f", {2.8}}, {"--focus", "focus", {1, 2}}});
+  ASSERT_EQ(single.size(), 2u);
+  EXPECT_EQ(single[1].file_suffix, "_focus2");
+  EXPECT_EQ(*single[1].f_number, 2.8);
+  EXPECT_EQ(make_sweep_grid({}).size(), 1u);
+  EXPECT_EQ(make_sweep_grid({}).front().file_suffix, "");
+}
+
+TEST(SweepGrid, NamesStayDistinctForCloseValues) {
+  const auto names = format_distinct_values({36.0001, 36.0002, 36.0003});
+  EXPECT_EQ(names, (std::vector<std::string>{"36.0001", "36.0002", "36.0003"}));
+}
+
+TEST(OutputPaths, BaseGetsExrAndPngAnExtensionOneFile) {
+  EXPECT_EQ(output_paths_for("out/dof", ""), (std::vector<std::string>{"out/dof.exr", "out/dof.png"}));
+  EXPECT_EQ(output_paths_for("out/dof", "_film36.36"),
+            (std::vector<std::string>{"out/dof_film36.36.exr", "out/dof_film36.36.png"}));
+  EXPECT_EQ(output_paths_for("out/dof.tif", "_ap8.55"), std::vector<std::string>{"out/dof_ap8.55.tif"});
+  EXPECT_EQ(output_paths_for("out/run.v2", ""), (std::vector<std::string>{"out/run.v2.exr", "out/run.v2.png"}));
+  EXPECT_EQ(output_base("a/b.HDR"), "a/b");
+}
+
+TEST(ContactSheet, LayoutThumbnailsAndLabels) {
+  ImageRgb a(64, 32), b(64, 32);
+  for (auto& p : a.pixels) p = {0.25f, 0.25f, 0.25f};
+  for (auto& p : b.pixels) p = {0.5f, 0.5f, 0.5f};
+  ContactSheetLayout layout;
+  layout.columns = 2;
+  layout.max_thumbnail_width_px = 32;  // halves the images
+  layout.padding_px = 4;
+  layout.background = 0;
+  const ImageRgb sheet = make_contact_sheet({{&a, {"A"}}, {&b, {"B"}}}, 2.0f, layout);
+  // Cells: max(32 px thumbnail, 5 px label) + 4 padding; one label line of 9 + 2 px.
+  EXPECT_EQ(sheet.width, 2 * (32 + 4) + 4);
+  EXPECT_EQ(sheet.height, 16 + 11 + 4 + 4);
+  // Thumbnail pixels are the mean of 2x2 source pixels times the exposure.
+  EXPECT_FLOAT_EQ(sheet.at(4, 4).x, 0.5f);
+  EXPECT_FLOAT_EQ(sheet.at(4 + 36 + 31, 4 + 15).x, 1.0f);
+  EXPECT_FLOAT_EQ(sheet.at(2, 2).x, 0.0f);  // margin
+  // Each label has lit pixels in its own cell, below the thumbnail and nowhere else.
+  auto lit = [&](int x0, int x1, int y0, int y1) {
+    int n = 0;
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) n += sheet.at(x, y).x == 1.0f;
+    return n;
+  };
+  EXPECT_GT(lit(4, 4 + 32, 4 + 16, 4 + 16 + 11), 5);
+  EXPECT_GT(lit(40, 40 + 32, 4 + 16, 4 + 16 + 11), 5);
+  EXPECT_EQ(lit(4, 4 + 32, 0, 4 + 16), 0);
+}
+
+TEST(ContactSheet, GlyphsDifferAndUnknownCharactersShowABox) {
+  auto render = [](const std::string& text) {
+    ImageRgb img(12, 7);
+    draw_text(img, 0, 0, text, Rgb{1, 1, 1});
+    std::vector<float> v;
+    for (const auto& p : img.pixels) v.push_back(p.x);
+    return v;
+  };
+  EXPECT_NE(render("1"), render("7"));
+  EXPECT_EQ(render("m"), render("M"));  // lower case is drawn upper case
+  const auto box = render("~");
+  // A hollow 5x7 box: 5 + 5 + 2 * 5 lit pixels.
+  int lit = 0;
+  for (const float f : box) lit += f == 1.0f;
+  EXPECT_EQ(lit, 20);
+  EXPECT_EQ(text_width_px("AB"), 11);
+}
+
+}  // namespace
+}  // namespace lr

@@ -1,0 +1,357 @@
+// Runs the built `lensrender` on tiny scenes written by the test (32x24 px, 1-2 spp):
+// the usage line, `render`, --help, exit codes, no output left behind, --stats, sweeps
+// with their metadata (read back with OpenImageIO), bad sweep specs, config files, autofocus.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <OpenImageIO/imageio.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <numbers>
+#include <sstream>
+#include <string>
+
+#include "lens/lens_analysis.h"
+#include "lens/lens_file.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kBinary = LR_LENSRENDER_BINARY;
+const std::string kSourceDir = LR_SOURCE_DIR;
+const std::string kLens = kSourceDir + "/lenses/dgauss.dat";
+
+std::string base64(const std::string& bytes) {
+  static const char* table = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  size_t i = 0;
+  for (; i + 2 < bytes.size(); i += 3) {
+    const unsigned v = (unsigned char)bytes[i] << 16 | (unsigned char)bytes[i + 1] << 8 | (unsigned char)bytes[i + 2];
+    for (int s = 18; s >= 0; s -= 6) out += table[(v >> s) & 63];
+  }
+  if (i < bytes.size()) {
+    unsigned v = (unsigned char)bytes[i] << 16;
+    if (i + 1 < bytes.size()) v |= (unsigned char)bytes[i + 1] << 8;
+    out += table[(v >> 18) & 63];
+    out += table[(v >> 12) & 63];
+    out += i + 1 < bytes.size() ? table[(v >> 6) & 63] : '=';
+    out += '=';
+  }
+  return out;
+}
+
+// A white Lambertian square facing the camera at z = -depth_m (20 m wide), a camera node at
+// the origin looking down -Z (glTF convention), no lights (the tests add --env).
+std::string plane_gltf(double depth_m) {
+  const float z = float(-depth_m);
+  const float positions[12] = {-10, -10, z, 10, -10, z, 10, 10, z, -10, 10, z};
+  const uint16_t indices[6] = {0, 1, 2, 0, 2, 3};
+  std::string bytes(reinterpret_cast<const char*>(positions), sizeof positions);
+  bytes.append(reinterpret_cast<const char*>(indices), sizeof indices);
+  std::ostringstream s;
+  s << R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0,1]}],)"
+    << R"("nodes":[{"mesh":0},{"camera":0,"name":"cam"}],)"
+    << R"("cameras":[{"type":"perspective","perspective":{"yfov":0.7,"znear":0.01}}],)"
+    << R"("materials":[{"pbrMetallicRoughness":{"baseColorFactor":[1,1,1,1],"metallicFactor":0,"roughnessFactor":1}}],)"
+    << R"("meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1,"material":0}]}],)"
+    << R"("accessors":[{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3","min":[-10,-10,)" << z
+    << R"(],"max":[10,10,)" << z << R"(]},{"bufferView":1,"componentType":5123,"count":6,"type":"SCALAR"}],)"
+    << R"("bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":48},{"buffer":0,"byteOffset":48,"byteLength":12}],)"
+    << R"("buffers":[{"byteLength":60,"uri":"data:application/octet-stream;base64,)" << base64(bytes) << R"("}]})";
+  return s.str();
+}
+
+void write_file(const fs::path& path, const std::string& text) {
+  std::ofstream f(path, std::ios::binary);
+  f << text;
+}
+
+std::string read_file(const fs::path& path) {
+  std::ifstream f(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+struct RunResult {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    m_dir = fs::temp_directory_path() / ("lensrender_cli_" + std::to_string(::getpid()) + "_" + info->name());
+    fs::remove_all(m_dir);
+    fs::create_directories(m_dir);
+    fs::create_directory_symlink(kSourceDir + "/lenses", m_dir / "lenses");
+    write_file(m_dir / "scene.gltf", plane_gltf(3.0));
+  }
+  void TearDown() override {
+    if (!HasFailure()) fs::remove_all(m_dir);
+  }
+
+  // Runs lensrender with `args` (shell syntax) in the test's folder.
+  RunResult run(const std::string& args) {
+    const std::string cmd = "cd '" + m_dir.string() + "' && '" + kBinary + "' " + args + " >stdout.txt 2>stderr.txt";
+    const int status = std::system(cmd.c_str());
+    RunResult r;
+    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = read_file(m_dir / "stdout.txt");
+    r.err = read_file(m_dir / "stderr.txt");
+    fs::remove(m_dir / "stdout.txt");
+    fs::remove(m_dir / "stderr.txt");
+    return r;
+  }
+
+  // Every file under the test folder other than the inputs.
+  std::vector<std::string> outputs() const {
+    std::vector<std::string> files;
+    for (const auto& e : fs::recursive_directory_iterator(m_dir)) {
+      if (e.path().filename() == "lenses") continue;
+      const std::string rel = fs::relative(e.path(), m_dir).string();
+      if (rel.rfind("lenses", 0) == 0 || rel == "scene.gltf" || rel.rfind("input", 0) == 0) continue;
+      if (e.is_regular_file()) files.push_back(rel);
+    }
+    std::sort(files.begin(), files.end());
+    return files;
+  }
+
+  fs::path m_dir;
+};
+
+struct ReadImage {
+  int width = 0, height = 0, channels = 0;
+  std::vector<float> pixels;
+  std::unique_ptr<OIIO::ImageSpec> spec;
+  float attr(const std::string& name) const { return spec->get_float_attribute(name, NAN); }
+  std::string str(const std::string& name) const { return spec->get_string_attribute(name); }
+  float centre() const { return pixels[(size_t(height / 2) * size_t(width) + size_t(width / 2)) * size_t(channels)]; }
+};
+
+ReadImage read_image(const fs::path& path) {
+  auto in = OIIO::ImageInput::open(path.string());
+  EXPECT_TRUE(in) << path << ": " << OIIO::geterror();
+  ReadImage r;
+  if (!in) return r;
+  r.spec = std::make_unique<OIIO::ImageSpec>(in->spec());
+  r.width = r.spec->width;
+  r.height = r.spec->height;
+  r.channels = r.spec->nchannels;
+  r.pixels.resize(size_t(r.width) * size_t(r.height) * size_t(r.channels));
+  in->read_image(0, 0, 0, r.channels, OIIO::TypeDesc::FLOAT, r.pixels.data());
+  return r;
+}
+
+const std::string kTiny = " --resolution 32x24 --spp 2 --env 1 ";
+
+TEST_F(Cli, UsageLineWorksAsWritten) {
+  const RunResult r = run("--lens lenses/dgauss.dat --film 36.36 scene.gltf" + kTiny);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(outputs(), (std::vector<std::string>{"out/scene.exr", "out/scene.png"}));
+  const ReadImage exr = read_image(m_dir / "out/scene.exr");
+  EXPECT_EQ(exr.width, 32);
+  EXPECT_EQ(exr.height, 24);
+  EXPECT_NEAR(exr.attr("lensrender:film_distance_mm"), 36.36, 1e-5);
+  EXPECT_EQ(exr.str("lensrender:lens_name"), "dgauss");
+  EXPECT_EQ(exr.str("lensrender:camera_model"), "realistic");
+  EXPECT_EQ(exr.spec->get_int_attribute("lensrender:spp"), 2);
+  EXPECT_FALSE(exr.str("lensrender:version").empty());
+  // The final line: wall time, samples/s, Mrays/s, lens survival.
+  EXPECT_NE(r.out.find("samples/s"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("Mrays/s"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("lens survival"), std::string::npos) << r.out;
+}
+
+TEST_F(Cli, RenderSubcommandIsTheSameCommand) {
+  ASSERT_EQ(run("--lens dgauss --film 36.36 -o a scene.gltf" + kTiny).exit_code, 0);
+  const RunResult r = run("render --lens dgauss --film 36.36 -o b scene.gltf" + kTiny);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(read_image(m_dir / "a.exr").pixels, read_image(m_dir / "b.exr").pixels);
+}
+
+TEST_F(Cli, HelpListsEveryOptionWithUnits) {
+  const RunResult r = run("--help");
+  ASSERT_EQ(r.exit_code, 0);
+  for (const char* text : {"--film", "[mm]", "--focus", "[m]", "--aperture", "--fstop", "--resolution", "[px]",
+                           "--exposure", "[EV]", "--film-diag", "--scene-scale", "--env", "--camera-model", "--stats",
+                           "--config", "--lens-sampling", "--focus-on", "43.27", "dgauss"})
+    EXPECT_NE(r.out.find(text), std::string::npos) << text;
+  EXPECT_NE(run("render --help").out.find("[mm]"), std::string::npos);
+}
+
+TEST_F(Cli, BadInputExitsTwoNamingTheOptionAndLeavesNothing) {
+  struct Case {
+    std::string args, expect;
+  };
+  write_file(m_dir / "input_bad.dat", "# bad lens\n  35.0  2.0  1.6\n  0  2.0  0  10\n");
+  const Case cases[] = {
+      {"--bogus scene.gltf", "--bogus"},
+      {"--spp 0 scene.gltf", "--spp"},
+      {"--spp many scene.gltf", "--spp"},
+      {"--resolution 32 scene.gltf", "--resolution"},
+      {"--film 36.36 --focus 2 scene.gltf", "--f"},
+      {"--camera-model fisheye scene.gltf", "--camera-model"},
+      {"missing.gltf", "missing.gltf"},
+      {"--lens nosuchlens scene.gltf", "--lens"},
+      {"--lens input_bad.dat scene.gltf", "input_bad.dat:2"},
+      {"--aperture 99 scene.gltf", "--aperture"},
+      {"--fstop 0.5 scene.gltf", "--fstop"},
+      {"--focus-on 40,3 scene.gltf", "--focus-on"},
+      {"--camera nocam scene.gltf", "--camera"},
+      {"--env nosuch.hdr scene.gltf", "--env"},
+      {"", "scene"},
+  };
+  for (const Case& c : cases) {
+    const RunResult r = run(c.args + kTiny);
+    EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << c.args << " printed: " << r.err;
+    EXPECT_EQ(outputs(), std::vector<std::string>{}) << c.args;
+  }
+}
+
+TEST_F(Cli, NeverOverwritesAnInput) {
+  // A 4x2 lat-long environment image, radiance 1.
+  {
+    auto out = OIIO::ImageOutput::create("input_env.hdr");
+    ASSERT_TRUE(out);
+    const std::vector<float> ones(4 * 2 * 3, 1.0f);
+    ASSERT_TRUE(out->open((m_dir / "input_env.hdr").string(), OIIO::ImageSpec(4, 2, 3, OIIO::TypeDesc::FLOAT)));
+    ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, ones.data()));
+    ASSERT_TRUE(out->close());
+  }
+  const std::string scene_before = read_file(m_dir / "scene.gltf");
+  const std::string env_before = read_file(m_dir / "input_env.hdr");
+  RunResult r = run("--stats scene.gltf scene.gltf --resolution 32x24 --env 1");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--stats"), std::string::npos) << r.err;
+  r = run("-o ./input_env.hdr --env input_env.hdr scene.gltf --resolution 32x24");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--output"), std::string::npos) << r.err;
+  r = run("-o same.png --stats same.png scene.gltf" + kTiny);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("twice"), std::string::npos) << r.err;
+  EXPECT_EQ(read_file(m_dir / "scene.gltf"), scene_before);
+  EXPECT_EQ(read_file(m_dir / "input_env.hdr"), env_before);
+  EXPECT_EQ(outputs(), std::vector<std::string>{});
+}
+
+TEST_F(Cli, StatsFileHasTheDocumentedKeys) {
+  const RunResult r = run("--film 36.36 --stats run.json -q scene.gltf" + kTiny);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out, "");  // --quiet: no summary line
+  const std::string json = read_file(m_dir / "run.json");
+  for (const char* key : {"wall_s", "render_s", "samples_per_s", "rays_per_s", "lens_survival", "nonfinite_samples",
+                          "lens_survival_center", "lens_survival_50", "lens_survival_100", "camera_samples"})
+    EXPECT_NE(json.find("\"" + std::string(key) + "\":"), std::string::npos) << key;
+  // 32 x 24 pixels x 2 samples.
+  EXPECT_NE(json.find("\"camera_samples\": 1536,"), std::string::npos) << json;
+}
+
+TEST_F(Cli, SweepWritesTheGridWithMetadataAndOneExposure) {
+  const RunResult r = run("--film 36.2,36.5 --aperture 17.1,8.55 -o out/s scene.gltf" + kTiny);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<std::string> expected = {
+      "out/s_film36.2_ap17.1.exr", "out/s_film36.2_ap17.1.png", "out/s_film36.2_ap8.55.exr",
+      "out/s_film36.2_ap8.55.png", "out/s_film36.5_ap17.1.exr", "out/s_film36.5_ap17.1.png",
+      "out/s_film36.5_ap8.55.exr", "out/s_film36.5_ap8.55.png", "out/s_sheet.png"};
+  EXPECT_EQ(outputs(), expected);
+  float scale = NAN;
+  for (const double film : {36.2, 36.5})
+    for (const double ap : {17.1, 8.55}) {
+      std::ostringstream name;
+      name << "out/s_film" << film << "_ap" << ap << ".exr";
+      const ReadImage img = read_image(m_dir / name.str());
+      EXPECT_NEAR(img.attr("lensrender:film_distance_mm"), film, 1e-5) << name.str();
+      EXPECT_NEAR(img.attr("lensrender:stop_diameter_mm"), ap, 1e-5) << name.str();
+      if (std::isnan(scale)) scale = img.attr("lensrender:exposure_scale");
+      EXPECT_EQ(img.attr("lensrender:exposure_scale"), scale);
+    }
+  // Stopping down by half halves the f-number's denominator: N doubles.
+  const float n_open = read_image(m_dir / "out/s_film36.2_ap17.1.exr").attr("lensrender:f_number");
+  const float n_half = read_image(m_dir / "out/s_film36.2_ap8.55.exr").attr("lensrender:f_number");
+  EXPECT_NEAR(n_half / n_open, 2.0, 1e-3);
+  const ReadImage sheet = read_image(m_dir / "out/s_sheet.png");
+  EXPECT_GT(sheet.width, 2 * 32);
+  EXPECT_GT(sheet.height, 2 * 24);
+}
+
+TEST_F(Cli, RangeSweepAndFstopSweep) {
+  RunResult r = run("--film 36.0:36.8:3 -o f.exr scene.gltf" + kTiny);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(outputs(), (std::vector<std::string>{"f_film36.4.exr", "f_film36.8.exr", "f_film36.exr", "f_sheet.png"}));
+  r = run("--fstop 4,8 --film 36.36 -o n.exr --no-contact-sheet scene.gltf" + kTiny);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NEAR(read_image(m_dir / "n_f4.exr").attr("lensrender:f_number"), 4.0, 0.02);
+  EXPECT_NEAR(read_image(m_dir / "n_f8.exr").attr("lensrender:f_number"), 8.0, 0.04);
+  EXPECT_FALSE(fs::exists(m_dir / "n_sheet.png"));
+}
+
+TEST_F(Cli, BadSweepSpecsFailNamingTheOption) {
+  const std::pair<std::string, std::string> cases[] = {
+      {"--film ''", "--film"},           {"--film 36.8:36.0:9", "--film"}, {"--aperture 8,x", "--aperture"},
+      {"--film 36.0:36.8:0", "--film"},  {"--fstop ,", "--fstop"},       {"--focus 2:1:4", "--focus"},
+  };
+  for (const auto& [args, option] : cases) {
+    const RunResult r = run(args + " scene.gltf" + kTiny);
+    EXPECT_EQ(r.exit_code, 2) << args;
+    EXPECT_NE(r.err.find(option + ":"), std::string::npos) << args << " printed: " << r.err;
+    EXPECT_EQ(outputs(), std::vector<std::string>{}) << args;
+  }
+}
+
+TEST_F(Cli, ConfigFileSetsOptionsAndTheCommandLineWins) {
+  write_file(m_dir / "input_run.toml", "spp = 1\nresolution = \"16x8\"\nfilm = \"36.3\"\nenv = \"1\"\noutput = \"cfg\"\n");
+  RunResult r = run("--config input_run.toml scene.gltf");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ReadImage img = read_image(m_dir / "cfg.exr");
+  EXPECT_EQ(img.width, 16);
+  EXPECT_EQ(img.height, 8);
+  EXPECT_EQ(img.spec->get_int_attribute("lensrender:spp"), 1);
+  EXPECT_NEAR(img.attr("lensrender:film_distance_mm"), 36.3, 1e-5);
+  r = run("--config input_run.toml --spp 2 scene.gltf");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(read_image(m_dir / "cfg.exr").spec->get_int_attribute("lensrender:spp"), 2);
+}
+
+TEST_F(Cli, AutofocusFindsTheFilmDistanceForThePlaneDepth) {
+  // The plane is perpendicular to the axis 3 m from the film plane: any ray from the film
+  // meets it at an axial depth of 3 m, whichever pixel.
+  const RunResult r = run("--focus-on 20,9 --lens dgauss -o af.exr scene.gltf" + kTiny);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  lr::LensSystem lens(lr::load_lens_file(kLens), 36.0);
+  const double expected_mm = lr::film_distance_for_focus(lens, 3.0);
+  EXPECT_NEAR(read_image(m_dir / "af.exr").attr("lensrender:film_distance_mm"), expected_mm, 0.02);
+  // Paraxial check, independent of the lens library's focusing: 1/f = 1/s + 1/s' about the
+  // principal planes puts the 3 m focus beyond the infinity film distance by f^2 / (s - f)
+  // roughly (Newton's equation), 0.9 mm for f = 50.4 mm.
+  const lr::ParaxialProperties p = lr::compute_paraxial_properties(lens);
+  const double newton_mm = p.efl_mm * p.efl_mm / (3000.0 - 2 * p.efl_mm);
+  EXPECT_NEAR(expected_mm - p.bfd_mm, newton_mm, 0.1);
+}
+
+TEST_F(Cli, DefaultExposureBringsAWhiteSurfaceNearOne) {
+  // Uniform radiance 1 on a white Lambertian plane: it reflects radiance 1. Through the
+  // pinhole the film value is that radiance; through the lens, fully open, it is the
+  // irradiance ~ pi / (4 N^2), which the default PNG scale 4 N^2 / pi brings back near 1.
+  RunResult r = run("--camera-model pinhole -o pin scene.gltf" + kTiny);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NEAR(read_image(m_dir / "pin.exr").centre(), 1.0, 0.1);
+  EXPECT_NEAR(read_image(m_dir / "pin.png").centre(), 1.0, 0.06);
+  r = run("-o real --spp 4 scene.gltf" + kTiny);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  lr::LensSystem lens(lr::load_lens_file(kLens), 36.0);
+  const double n = lr::compute_paraxial_properties(lens).f_number_open;
+  EXPECT_NEAR(read_image(m_dir / "real.exr").centre() * 4 * n * n / std::numbers::pi, 1.0, 0.15);
+  // --exposure -1 halves the PNG scale.
+  r = run("-o dark --spp 4 --exposure -1 scene.gltf" + kTiny);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NEAR(read_image(m_dir / "dark.exr").attr("lensrender:exposure_scale") * 2,
+              read_image(m_dir / "real.exr").attr("lensrender:exposure_scale"), 1e-4);
+}
+
+}  // namespace
