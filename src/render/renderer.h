@@ -11,16 +11,22 @@ namespace lr {
 
 enum class PixelFilter { Box, Gaussian };
 
+// Estimators the path tracer combines: both with multiple importance sampling (the
+// default), or one alone (for tests and comparisons: all three converge to one image,
+// except that BSDF sampling alone never reaches punctual lights).
+enum class LightTransport { Mis, LightSamplingOnly, BsdfSamplingOnly };
+
 struct RenderSettings {
   int width = 640, height = 426;
   int spp = 16;
-  int max_depth = 5;          // path vertices after the camera
+  int max_depth = 5;          // path vertices after the camera (1: emitters seen directly; 2: direct light)
   uint64_t seed = 0;
   int threads = 0;            // 0 = all cores
   bool quiet = false;         // no progress bar
   PixelFilter filter = PixelFilter::Box;
   float gaussian_radius_px = 1.5f;
   float gaussian_sigma_px = 0.5f;
+  LightTransport transport = LightTransport::Mis;
 };
 
 // Camera-ray survival by film radius, as a fraction of the film half-diagonal.

@@ -1,0 +1,2 @@
+lr_add_test_executable(test_render_bsdf bsdf_test.cpp)
+target_link_libraries(test_render_bsdf PRIVATE lr_render)

@@ -1,0 +1,86 @@
+#include "render/film.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+
+namespace lr {
+
+FilmTile::FilmTile(int x0, int y0, int x1, int y1, int image_width, int image_height, const FilterSettings& filter)
+    : m_filter(filter) {
+  int margin = 0;
+  if (filter.filter == PixelFilter::Gaussian) {
+    // A sample at most radius_px from a pixel centre; pixel centres at i + 0.5.
+    margin = int(std::ceil(filter.radius_px));
+    m_inv_two_sigma2 = 1.0f / (2.0f * filter.sigma_px * filter.sigma_px);
+    m_gauss_offset = std::exp(-filter.radius_px * filter.radius_px * m_inv_two_sigma2);
+  }
+  m_bx0 = std::max(0, x0 - margin);
+  m_by0 = std::max(0, y0 - margin);
+  m_bx1 = std::min(image_width, x1 + margin);
+  m_by1 = std::min(image_height, y1 + margin);
+  const size_t n = size_t(m_bx1 - m_bx0) * size_t(m_by1 - m_by0);
+  m_sum.assign(n, Rgb{0, 0, 0});
+  m_weight.assign(n, 0.0f);
+}
+
+void FilmTile::add_sample(Vec2d raster, Rgb value) {
+  const int stride = m_bx1 - m_bx0;
+  if (m_filter.filter == PixelFilter::Box) {
+    const int x = std::clamp(int(std::floor(raster.x)), m_bx0, m_bx1 - 1);
+    const int y = std::clamp(int(std::floor(raster.y)), m_by0, m_by1 - 1);
+    const size_t i = size_t(y - m_by0) * size_t(stride) + size_t(x - m_bx0);
+    m_sum[i] += value;
+    m_weight[i] += 1.0f;
+    return;
+  }
+  const float r = m_filter.radius_px;
+  const int px0 = std::max(m_bx0, int(std::ceil(raster.x - 0.5 - r)));
+  const int px1 = std::min(m_bx1 - 1, int(std::floor(raster.x - 0.5 + r)));
+  const int py0 = std::max(m_by0, int(std::ceil(raster.y - 0.5 - r)));
+  const int py1 = std::min(m_by1 - 1, int(std::floor(raster.y - 0.5 + r)));
+  for (int y = py0; y <= py1; ++y) {
+    const float dy = float(double(y) + 0.5 - raster.y);
+    for (int x = px0; x <= px1; ++x) {
+      const float dx = float(double(x) + 0.5 - raster.x);
+      const float d2 = dx * dx + dy * dy;
+      if (d2 >= r * r) continue;
+      const float w = std::exp(-d2 * m_inv_two_sigma2) - m_gauss_offset;
+      const size_t i = size_t(y - m_by0) * size_t(stride) + size_t(x - m_bx0);
+      m_sum[i] += value * w;
+      m_weight[i] += w;
+    }
+  }
+}
+
+Film::Film(int width, int height, const FilterSettings& filter)
+    : m_width(width), m_height(height), m_filter(filter),
+      m_sum(size_t(width) * size_t(height), Rgb{0, 0, 0}), m_weight(size_t(width) * size_t(height), 0.0f) {
+  LR_CHECK(width > 0 && height > 0);
+  LR_CHECK(filter.filter == PixelFilter::Box || (filter.radius_px > 0 && filter.sigma_px > 0));
+}
+
+FilmTile Film::make_tile(int x0, int y0, int x1, int y1) const {
+  return FilmTile(x0, y0, x1, y1, m_width, m_height, m_filter);
+}
+
+void Film::merge_tile(const FilmTile& tile) {
+  const int stride = tile.m_bx1 - tile.m_bx0;
+  for (int y = tile.m_by0; y < tile.m_by1; ++y)
+    for (int x = tile.m_bx0; x < tile.m_bx1; ++x) {
+      const size_t src = size_t(y - tile.m_by0) * size_t(stride) + size_t(x - tile.m_bx0);
+      const size_t dst = size_t(y) * size_t(m_width) + size_t(x);
+      m_sum[dst] += tile.m_sum[src];
+      m_weight[dst] += tile.m_weight[src];
+    }
+}
+
+ImageRgb Film::develop() const {
+  ImageRgb image(m_width, m_height);
+  for (size_t i = 0; i < m_sum.size(); ++i)
+    image.pixels[i] = m_weight[i] > 0 ? m_sum[i] / m_weight[i] : Rgb{0, 0, 0};
+  return image;
+}
+
+}  // namespace lr

@@ -1,0 +1,60 @@
+// Film: float RGB accumulation of camera samples with a reconstruction filter.
+//  - Box (default): a sample counts in the pixel it falls in, with weight 1.
+//  - Gaussian: a sample is splatted to every pixel whose centre lies within the radius,
+//    weight exp(-d^2 / 2 sigma^2) - exp(-r^2 / 2 sigma^2) (truncated, shifted to 0 at r).
+// Pixel value = sum(w L) / sum(w). A camera sample that died in the lens is added as zero
+// (it still has weight); a non-finite sample is dropped by the caller and not added at all.
+//
+// Determinism: samples go into a FilmTile, which owns a rectangle of pixels (plus the
+// filter's margin). Tiles are accumulated in a fixed sample order and merged into the
+// Film in tile order, so the sums do not depend on how threads were scheduled.
+#pragma once
+#include <vector>
+
+#include "core/image.h"
+#include "core/vec.h"
+#include "render/renderer.h"
+
+namespace lr {
+
+struct FilterSettings {
+  PixelFilter filter = PixelFilter::Box;
+  float radius_px = 1.5f;
+  float sigma_px = 0.5f;
+};
+
+class FilmTile {
+ public:
+  // Pixels [x0, x1) x [y0, y1) receive this tile's samples; the buffer is widened by the
+  // filter radius and clipped to the image.
+  FilmTile(int x0, int y0, int x1, int y1, int image_width, int image_height, const FilterSettings& filter);
+  // raster: continuous pixel coordinates of the sample; it must lie in the tile's own pixels.
+  void add_sample(Vec2d raster, Rgb value);
+
+ private:
+  friend class Film;
+  FilterSettings m_filter;
+  float m_gauss_offset = 0;  // exp(-r^2 / 2 sigma^2)
+  float m_inv_two_sigma2 = 0;
+  int m_bx0, m_by0, m_bx1, m_by1;  // buffer bounds (pixels)
+  std::vector<Rgb> m_sum;
+  std::vector<float> m_weight;
+};
+
+class Film {
+ public:
+  Film(int width, int height, const FilterSettings& filter);
+  FilmTile make_tile(int x0, int y0, int x1, int y1) const;
+  void merge_tile(const FilmTile& tile);  // call in a fixed order
+  ImageRgb develop() const;
+  int width() const { return m_width; }
+  int height() const { return m_height; }
+
+ private:
+  int m_width, m_height;
+  FilterSettings m_filter;
+  std::vector<Rgb> m_sum;
+  std::vector<float> m_weight;
+};
+
+}  // namespace lr

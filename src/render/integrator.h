@@ -1,0 +1,31 @@
+// Unidirectional path tracer: next-event estimation to the lights combined with BSDF
+// sampling by multiple importance sampling with the power heuristic (Veach 1997, ch. 9),
+// Russian roulette from the third vertex on.
+//
+// Sampler dimensions (get_2d pairs) per camera sample, fixed so that results are
+// deterministic: [film jitter] [lens] — drawn by the renderer — then per path vertex that
+// scatters: (light selection, BSDF lobe), light position, BSDF direction, (roulette, -).
+#pragma once
+#include <cstdint>
+
+#include "core/rng.h"
+#include "render/lights.h"
+#include "render/materials.h"
+#include "render/renderer.h"
+#include "scene/accel.h"
+
+namespace lr {
+
+struct PathTracer {
+  const Accel& accel;
+  const MaterialTable& materials;
+  const LightSet& lights;
+  int max_depth = 5;  // path vertices after the camera, the light's vertex included
+  LightTransport transport = LightTransport::Mis;
+};
+
+// Radiance arriving at the camera along `ray` (direction unit). *scene_rays counts the
+// Embree queries (intersections and occlusion tests).
+Rgb trace_path(const PathTracer& tracer, const Ray3f& ray, Sampler& sampler, uint64_t* scene_rays);
+
+}  // namespace lr

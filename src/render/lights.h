@@ -1,0 +1,79 @@
+// Light sampling for next-event estimation:
+//  - emissive triangles, chosen in proportion to power (luminance of the emitted radiance x
+//    area x pi, twice for double-sided emitters), a uniform point by area, the density
+//    converted to solid angle: pdf_omega = pdf_area d^2 / |cos theta_light|;
+//  - KHR_lights_punctual point, spot and directional lights (delta distributions);
+//  - the environment: a constant one by cosine-weighted directions around the shading
+//    normal, a lat-long image importance-sampled by luminance x sin(theta).
+// The environment's power compared with local lights depends on the scene's extent and is
+// not meaningful, so when both exist it gets a fixed half of the light samples.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "core/sampling.h"
+#include "core/vec.h"
+#include "render/materials.h"
+#include "scene/scene.h"
+
+namespace lr {
+
+struct LightSample {
+  // Area / environment: incident radiance along wi. Delta lights: the incident irradiance
+  // on a surface facing the light (already divided by d^2 and attenuated).
+  Rgb li;
+  Vec3f wi;               // unit, toward the light
+  float distance = 0;     // to the sampled point; infinite for environment and directional
+  float pdf = 0;          // solid angle, selection included; delta lights: the selection probability
+  bool delta = false;
+};
+
+// An emissive triangle in world space.
+struct EmissiveTriangle {
+  Vec3f p0, e1, e2;    // p = p0 + b1 e1 + b2 e2
+  Vec3f normal;        // unit, the front side (winding order, mirrored transforms accounted for)
+  float area = 0;
+  int material = -1;
+  bool double_sided = false;
+  Vec2f uv[2][3];      // texture coordinates of the three vertices, both sets
+};
+
+class LightSet {
+ public:
+  // bounds: the scene's world bounds (for a directional light's power).
+  LightSet(const Scene& scene, Vec3f bounds_min, Vec3f bounds_max);
+
+  bool empty() const { return !m_has_environment && m_selection.size() == 0; }
+  bool has_environment() const { return m_has_environment; }
+  // Draws a light for shading point p with shading normal n (unit). pdf == 0: no sample.
+  LightSample sample(Vec3f p, Vec3f n, float u_select, Vec2f u) const;
+
+  // Emitted radiance of an emitter hit from direction `toward_viewer` (unit, from the hit
+  // toward where the ray came from); zero on the back of a one-sided emitter.
+  Rgb emitted_at_hit(uint32_t instance, uint32_t triangle, const Vec2f uv[2], Vec3f toward_viewer) const;
+  // Solid-angle density with which sample() from `from` draws the hit emitter point `p`.
+  float pdf_emitter_hit(uint32_t instance, uint32_t triangle, Vec3f from, Vec3f p) const;
+
+  Rgb eval_environment(Vec3f direction) const;  // direction unit, world
+  // Density with which sample() at a point with shading normal n draws environment direction d.
+  float pdf_environment(Vec3f n, Vec3f direction) const;
+
+  const std::vector<EmissiveTriangle>& emissive_triangles() const { return m_triangles; }
+
+ private:
+  const Scene& m_scene;
+  std::vector<EmissiveTriangle> m_triangles;
+  std::vector<int64_t> m_first_triangle_of_instance;  // -1: the instance does not emit
+  std::vector<const PunctualLight*> m_punctual;
+  Distribution1D m_selection;  // over emissive triangles, then punctual lights
+  float m_environment_probability = 0;
+  bool m_has_environment = false;
+  const Texture* m_env_texture = nullptr;
+  Distribution2D m_env_distribution;
+};
+
+// Lat-long mapping of Environment: +Y up, u = 0 at -Z increasing toward +X, v = 0 at +Y.
+Vec3f direction_from_latlong(Vec2f uv);
+Vec2f latlong_from_direction(Vec3f direction);
+
+}  // namespace lr

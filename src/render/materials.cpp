@@ -1,0 +1,254 @@
+#include "render/materials.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "core/sampling.h"
+
+namespace lr {
+
+namespace {
+
+constexpr float kInvPi = std::numbers::inv_pi_v<float>;
+
+float luminance(Rgb c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
+
+float schlick_weight(float cos_theta) {
+  const float m = std::clamp(1.0f - cos_theta, 0.0f, 1.0f);
+  const float m2 = m * m;
+  return m2 * m2 * m;
+}
+
+// Directional albedo of the GGX specular lobe, tabulated over (cos theta_o, roughness):
+// e0 = integral of D G2 / (4 cos_o cos_i) cos_i dwi (no Fresnel), e1 the same weighted by
+// the Schlick factor (1 - wo.h)^5, so that the dielectric lobe's albedo with
+// F = s (0.04 + 0.96 (1 - wo.h)^5) is s (0.04 e0 + 0.96 e1). Computed once by stratified
+// visible-normal sampling, where the estimator is G2 / G1 (Heitz 2018, eq. 19).
+struct SpecularAlbedoTable {
+  static constexpr int kN = 32;
+  float e0[kN][kN], e1[kN][kN];  // [roughness node][cos node], nodes at i / (kN - 1)
+  float avg0[kN], avg1[kN];      // cosine-weighted hemispherical averages 2 int e(mu) mu dmu
+
+  SpecularAlbedoTable() {
+    constexpr int kStrata = 16;
+    for (int ri = 0; ri < kN; ++ri) {
+      const float r = float(ri) / (kN - 1);
+      const float alpha = std::max(r * r, kMinGgxAlpha);
+      for (int mi = 0; mi < kN; ++mi) {
+        const float mu = std::max(float(mi) / (kN - 1), 1e-3f);
+        const Vec3f wo{std::sqrt(1.0f - mu * mu), 0.0f, mu};
+        const float lambda_o = ggx_lambda(alpha, wo);
+        double s0 = 0, s1 = 0;
+        for (int a = 0; a < kStrata; ++a)
+          for (int b = 0; b < kStrata; ++b) {
+            const Vec3f m = sample_ggx_visible_normal(alpha, wo, {(a + 0.5f) / kStrata, (b + 0.5f) / kStrata});
+            const float cos_om = dot(wo, m);
+            const Vec3f wi = m * (2.0f * cos_om) - wo;
+            if (wi.z <= 0) continue;
+            const double g = (1.0 + lambda_o) / (1.0 + lambda_o + ggx_lambda(alpha, wi));
+            s0 += g;
+            s1 += g * schlick_weight(cos_om);
+          }
+        e0[ri][mi] = float(s0 / (kStrata * kStrata));
+        e1[ri][mi] = float(s1 / (kStrata * kStrata));
+      }
+      // Exact integral of the piecewise-linear e(mu) times 2 mu, so that the diffuse lobe
+      // built on the table conserves energy exactly (up to float rounding).
+      double a0 = 0, a1 = 0;
+      for (int mi = 0; mi + 1 < kN; ++mi) {
+        const double ma = double(mi) / (kN - 1), mb = double(mi + 1) / (kN - 1);
+        a0 += (mb - ma) * ((2 * ma + mb) * e0[ri][mi] + (ma + 2 * mb) * e0[ri][mi + 1]) / 3;
+        a1 += (mb - ma) * ((2 * ma + mb) * e1[ri][mi] + (ma + 2 * mb) * e1[ri][mi + 1]) / 3;
+      }
+      avg0[ri] = float(a0);
+      avg1[ri] = float(a1);
+    }
+  }
+};
+
+const SpecularAlbedoTable& specular_albedo_table() {
+  static const SpecularAlbedoTable table;
+  return table;
+}
+
+struct TableCoordinate {
+  int i0, i1;
+  float t;
+};
+TableCoordinate table_coordinate(float x) {
+  constexpr int n = SpecularAlbedoTable::kN;
+  const float f = std::clamp(x, 0.0f, 1.0f) * (n - 1);
+  const int i0 = std::min(int(f), n - 2);
+  return {i0, i0 + 1, f - float(i0)};
+}
+
+// Albedo of the dielectric specular lobe at cos_o and its hemispherical average.
+float dielectric_specular_albedo(const Bsdf& b, float cos_o) {
+  if (b.specular <= 0) return 0.0f;
+  const SpecularAlbedoTable& t = specular_albedo_table();
+  const TableCoordinate r = table_coordinate(b.roughness), m = table_coordinate(cos_o);
+  auto lerp2 = [&](const float (&e)[SpecularAlbedoTable::kN][SpecularAlbedoTable::kN]) {
+    return (1 - r.t) * ((1 - m.t) * e[r.i0][m.i0] + m.t * e[r.i0][m.i1]) +
+           r.t * ((1 - m.t) * e[r.i1][m.i0] + m.t * e[r.i1][m.i1]);
+  };
+  return b.specular * (0.04f * lerp2(t.e0) + 0.96f * lerp2(t.e1));
+}
+float dielectric_specular_average(const Bsdf& b) {
+  if (b.specular <= 0) return 0.0f;
+  const SpecularAlbedoTable& t = specular_albedo_table();
+  const TableCoordinate r = table_coordinate(b.roughness);
+  const float a0 = (1 - r.t) * t.avg0[r.i0] + r.t * t.avg0[r.i1];
+  const float a1 = (1 - r.t) * t.avg1[r.i0] + r.t * t.avg1[r.i1];
+  return b.specular * (0.04f * a0 + 0.96f * a1);
+}
+
+// Probability of drawing the specular lobe: the lobes' albedos at wo (metal taken as 1).
+float specular_lobe_probability(const Bsdf& b, float es_o) {
+  const float w_spec = b.metallic + (1.0f - b.metallic) * es_o;
+  const float w_diff = (1.0f - b.metallic) * luminance(b.base_color) * (1.0f - es_o);
+  const float total = w_spec + w_diff;
+  return total > 0 ? w_spec / total : 0.5f;
+}
+
+Vec2f texcoord_for(const TextureRef& ref, const Vec2f uv[2]) {
+  return transform_uv(ref, uv[ref.texcoord == 1 ? 1 : 0]);
+}
+
+}  // namespace
+
+Bsdf make_bsdf(Rgb base_color, float metallic, float roughness, float specular) {
+  const float r = std::clamp(roughness, 0.0f, 1.0f);
+  return {.base_color = {std::clamp(base_color.x, 0.0f, 1.0f), std::clamp(base_color.y, 0.0f, 1.0f),
+                         std::clamp(base_color.z, 0.0f, 1.0f)},
+          .metallic = std::clamp(metallic, 0.0f, 1.0f),
+          .alpha = std::max(r * r, kMinGgxAlpha),
+          .roughness = r,
+          .specular = std::clamp(specular, 0.0f, 1.0f)};
+}
+
+float ggx_d(float alpha, float cos_theta_m) {
+  if (cos_theta_m <= 0) return 0.0f;
+  const float a2 = alpha * alpha;
+  const float c2 = cos_theta_m * cos_theta_m;
+  const float denom = c2 * (a2 - 1.0f) + 1.0f;
+  return a2 / (std::numbers::pi_v<float> * denom * denom);
+}
+
+float ggx_lambda(float alpha, Vec3f w) {
+  const float c2 = w.z * w.z;
+  if (c2 <= 0) return 3.0e38f;
+  // alpha^2 tan^2(theta), and (sqrt(1 + x) - 1) / 2 written without cancellation.
+  const float x = alpha * alpha * std::max(0.0f, 1.0f - c2) / c2;
+  return x / (2.0f * (std::sqrt(1.0f + x) + 1.0f));
+}
+
+Vec3f sample_ggx_visible_normal(float alpha, Vec3f wo, Vec2f u) {
+  // Heitz 2018, listing 1: stretch to the hemisphere configuration, sample the projected
+  // disk (warped toward the visible half), unstretch.
+  const Vec3f vh = normalize(Vec3f{alpha * wo.x, alpha * wo.y, wo.z});
+  const float len2 = vh.x * vh.x + vh.y * vh.y;
+  const Vec3f t1 = len2 > 0 ? Vec3f{-vh.y, vh.x, 0} * (1.0f / std::sqrt(len2)) : Vec3f{1, 0, 0};
+  const Vec3f t2 = cross(vh, t1);
+  const float r = std::sqrt(u.x);
+  const float phi = 2.0f * std::numbers::pi_v<float> * u.y;
+  const float p1 = r * std::cos(phi);
+  float p2 = r * std::sin(phi);
+  const float s = 0.5f * (1.0f + vh.z);
+  p2 = (1.0f - s) * std::sqrt(std::max(0.0f, 1.0f - p1 * p1)) + s * p2;
+  const Vec3f nh = t1 * p1 + t2 * p2 + vh * std::sqrt(std::max(0.0f, 1.0f - p1 * p1 - p2 * p2));
+  return normalize(Vec3f{alpha * nh.x, alpha * nh.y, std::max(1e-7f, nh.z)});
+}
+
+BsdfEval eval_bsdf(const Bsdf& b, Vec3f wo, Vec3f wi) {
+  if (wo.z <= 0 || wi.z <= 0) return {};
+  const Vec3f h_sum = wo + wi;
+  const float h_len2 = length_squared(h_sum);
+  if (!(h_len2 > 0)) return {};
+  const Vec3f h = h_sum * (1.0f / std::sqrt(h_len2));
+  const float cos_oh = std::clamp(dot(wo, h), 0.0f, 1.0f);
+  const float d = ggx_d(b.alpha, h.z);
+  const float lambda_o = ggx_lambda(b.alpha, wo);
+  const float g2 = 1.0f / (1.0f + lambda_o + ggx_lambda(b.alpha, wi));
+  const float spec = d * g2 / (4.0f * wo.z * wi.z);
+  const float fw = schlick_weight(cos_oh);
+  const Rgb metal = (b.base_color + (Rgb{1, 1, 1} - b.base_color) * fw) * spec;
+  // Dielectric: the specular lobe with Schlick's F over a diffuse base scaled by the energy
+  // the lobe leaves, (1 - E_s(wo)) (1 - E_s(wi)) / (1 - E_s,avg) (Kelemen & Szirmay-Kalos
+  // 2001; Kulla & Conty 2017): reciprocal, and its albedo is E_s(wo) + c (1 - E_s(wo)) <= 1.
+  // glTF's fresnel_mix(F(wo.h)) is not energy conserving at grazing angles (albedo > 1).
+  const float f_dielectric = b.specular * (0.04f + 0.96f * fw);
+  const float es_o = dielectric_specular_albedo(b, wo.z);
+  const float diffuse_scale = b.specular > 0 ? (1.0f - es_o) * (1.0f - dielectric_specular_albedo(b, wi.z)) /
+                                                   (1.0f - dielectric_specular_average(b))
+                                             : 1.0f;
+  const Rgb dielectric = b.base_color * (diffuse_scale * kInvPi) + Rgb{1, 1, 1} * (f_dielectric * spec);
+  const Rgb f = dielectric * (1.0f - b.metallic) + metal * b.metallic;
+
+  // pdf of the VNDF reflection: D_wo(h) / (4 wo.h) = G1(wo) D(h) / (4 wo.z).
+  const float p_spec = specular_lobe_probability(b, es_o);
+  const float pdf_spec = d / ((1.0f + lambda_o) * 4.0f * wo.z);
+  const float pdf = p_spec * pdf_spec + (1.0f - p_spec) * wi.z * kInvPi;
+  return {f, pdf};
+}
+
+std::optional<BsdfSample> sample_bsdf(const Bsdf& b, Vec3f wo, float u_lobe, Vec2f u) {
+  if (wo.z <= 0) return std::nullopt;
+  const float p_spec = specular_lobe_probability(b, dielectric_specular_albedo(b, wo.z));
+  Vec3f wi;
+  if (u_lobe < p_spec) {
+    const Vec3f m = sample_ggx_visible_normal(b.alpha, wo, u);
+    wi = m * (2.0f * dot(wo, m)) - wo;
+  } else {
+    wi = cosine_sample_hemisphere(u);
+  }
+  if (wi.z <= 0) return std::nullopt;
+  const BsdfEval e = eval_bsdf(b, wo, wi);
+  if (!(e.pdf > 0) || max_component(e.f) <= 0) return std::nullopt;
+  return BsdfSample{wi, e.f * (wi.z / e.pdf), e.pdf};
+}
+
+Rgb emitted_radiance(const Scene& scene, const Material& m, const Vec2f uv[2]) {
+  Rgb e = m.emissive;
+  if (m.emissive_texture.present()) {
+    const auto t = lookup_texture(scene.textures[size_t(m.emissive_texture.texture)], texcoord_for(m.emissive_texture, uv));
+    e *= Rgb{t[0], t[1], t[2]};
+  }
+  return e;
+}
+
+MaterialTable::MaterialTable(const Scene& scene) : m_scene(scene) {
+  m_default.name = "default";
+  m_default.base_color = {0.8f, 0.8f, 0.8f};
+  m_default.specular = 0;  // the default is grey Lambertian
+}
+
+const Material& MaterialTable::material(int index) const {
+  return index >= 0 && size_t(index) < m_scene.materials.size() ? m_scene.materials[size_t(index)] : m_default;
+}
+
+bool MaterialTable::is_emissive(int index) const { return material(index).is_emissive(); }
+
+Rgb MaterialTable::emitted_at(const SurfaceInteraction& si) const {
+  return emitted_radiance(m_scene, material(si.material), si.uv);
+}
+
+Bsdf MaterialTable::bsdf_at(const SurfaceInteraction& si) const {
+  const Material& m = material(si.material);
+  Rgb base = m.base_color;
+  float metallic = m.metallic, roughness = m.roughness;
+  if (m.base_color_texture.present()) {
+    const auto t = lookup_texture(m_scene.textures[size_t(m.base_color_texture.texture)],
+                                  texcoord_for(m.base_color_texture, si.uv));
+    base *= Rgb{t[0], t[1], t[2]};
+  }
+  if (m.metallic_roughness_texture.present()) {
+    const auto t = lookup_texture(m_scene.textures[size_t(m.metallic_roughness_texture.texture)],
+                                  texcoord_for(m.metallic_roughness_texture, si.uv));
+    roughness *= t[1];
+    metallic *= t[2];
+  }
+  return make_bsdf(base, metallic, roughness, m.specular);
+}
+
+}  // namespace lr

@@ -1,0 +1,85 @@
+// BSDFs of the glTF 2.0 metallic-roughness model (glTF spec, appendix B) and texture lookups.
+//
+// All BSDF directions are in the local shading frame (z = shading normal), unit length,
+// both pointing away from the surface. Only reflection: an opaque surface has f = 0 when
+// wo or wi lies below the shading horizon.
+//
+//   specular_brdf = D(h) G2(wo, wi) / (4 |n.wo| |n.wi|)         GGX (Trowbridge-Reitz) with
+//                                                               Smith height-correlated G2
+//   metal         = specular_brdf * (c + (1 - c)(1 - |wo.h|)^5)  Schlick, F0 = base colour c
+//   dielectric    = F specular_brdf + c / pi (1 - E(wo)) (1 - E(wi)) / (1 - E_avg),
+//                   F = s (0.04 + 0.96 (1 - |wo.h|)^5), E = albedo of F specular_brdf
+//   f             = mix(dielectric, metal, metallic)
+// s is KHR_materials_specular's factor (1 = glTF core; 0 = pure Lambertian). The dielectric
+// deviates from the spec's fresnel_mix(F(wo.h)), whose albedo exceeds 1 at grazing angles,
+// by scaling the base with the energy the lobe leaves (the albedo scaling KHR_materials_sheen
+// uses for its layer), which keeps the albedo <= 1 and exactly 1 for a white base.
+// Sampling: one-sample mixture of the GGX visible-normal distribution (Heitz 2018,
+// "Sampling the GGX Distribution of Visible Normals") and the cosine lobe.
+#pragma once
+#include <optional>
+#include <vector>
+
+#include "core/vec.h"
+#include "scene/accel.h"
+#include "scene/scene.h"
+#include "scene/texture.h"
+
+namespace lr {
+
+// Texture lookups (uv transforms, wrap modes, bilinear filtering): scene/texture.h.
+
+// ---- BSDF ----
+// Smallest GGX alpha: below it the lobe is so narrow that float D overflows in practice.
+inline constexpr float kMinGgxAlpha = 1e-3f;
+
+struct Bsdf {
+  Rgb base_color{0.8f, 0.8f, 0.8f};  // diffuse albedo (dielectric) and F0 (metal)
+  float metallic = 0;
+  float alpha = 1;     // GGX alpha = roughness^2 (glTF), >= kMinGgxAlpha
+  float roughness = 1; // perceptual roughness, [0, 1]
+  float specular = 1;  // dielectric specular strength s
+};
+
+Bsdf make_bsdf(Rgb base_color, float metallic, float roughness, float specular);
+
+// GGX normal distribution D(m) for cos(theta_m) = m.z (Walter et al. 2007, eq. 33).
+float ggx_d(float alpha, float cos_theta_m);
+// Smith Lambda for GGX (Heitz 2014, eq. 72); G1 = 1 / (1 + Lambda).
+float ggx_lambda(float alpha, Vec3f w);
+// A visible normal for wo (wo.z > 0), density D_wo(m) = G1(wo) max(0, wo.m) D(m) / wo.z.
+Vec3f sample_ggx_visible_normal(float alpha, Vec3f wo, Vec2f u);
+
+struct BsdfEval {
+  Rgb f;          // BSDF value, no cosine
+  float pdf = 0;  // solid-angle density with which sample_bsdf draws wi
+};
+BsdfEval eval_bsdf(const Bsdf& bsdf, Vec3f wo, Vec3f wi);
+
+struct BsdfSample {
+  Vec3f wi;
+  Rgb weight;     // f cos(theta_i) / pdf
+  float pdf = 0;
+};
+// u_lobe picks the lobe, u the direction. nullopt when the sample has no contribution.
+std::optional<BsdfSample> sample_bsdf(const Bsdf& bsdf, Vec3f wo, float u_lobe, Vec2f u);
+
+// ---- materials against a scene ----
+// Emitted radiance of a material at texture coordinates uv (both sets).
+Rgb emitted_radiance(const Scene& scene, const Material& material, const Vec2f uv[2]);
+
+// Materials of a scene, resolved once; material -1 is the default grey Lambertian.
+class MaterialTable {
+ public:
+  explicit MaterialTable(const Scene& scene);
+  Bsdf bsdf_at(const SurfaceInteraction& si) const;
+  bool is_emissive(int material) const;
+  Rgb emitted_at(const SurfaceInteraction& si) const;
+  const Material& material(int index) const;
+
+ private:
+  const Scene& m_scene;
+  Material m_default;
+};
+
+}  // namespace lr

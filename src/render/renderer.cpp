@@ -1,0 +1,136 @@
+#include "render/renderer.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <vector>
+
+#include "core/error.h"
+#include "core/progress.h"
+#include "core/rng.h"
+#include "render/film.h"
+#include "render/integrator.h"
+
+namespace lr {
+
+namespace {
+
+constexpr int kTileSize = 16;
+
+void validate(const RenderSettings& s) {
+  if (s.width <= 0 || s.height <= 0) throw InputError::for_option("--resolution", "width and height must be positive");
+  if (s.spp <= 0) throw InputError::for_option("--spp", "must be at least 1");
+  if (s.max_depth < 1) throw InputError::for_option("--max-depth", "must be at least 1");
+  if (s.threads < 0) throw InputError::for_option("--threads", "must be 0 (all cores) or positive");
+  if (s.filter == PixelFilter::Gaussian && !(s.gaussian_radius_px > 0 && s.gaussian_sigma_px > 0))
+    throw InputError::for_option("--filter", "Gaussian radius and sigma must be positive");
+}
+
+struct TileCounters {
+  uint64_t camera_samples = 0, camera_rays_passed = 0, scene_rays = 0, nonfinite_samples = 0;
+  std::array<uint64_t, kSurvivalBins> samples_by_radius{};
+  std::array<uint64_t, kSurvivalBins> passed_by_radius{};
+};
+
+}  // namespace
+
+double RenderStats::lens_survival_at(double relative_radius) const {
+  const int bin = std::clamp(int(relative_radius * kSurvivalBins), 0, kSurvivalBins - 1);
+  const uint64_t n = samples_by_radius[size_t(bin)];
+  return n ? double(passed_by_radius[size_t(bin)]) / double(n) : 0.0;
+}
+
+RenderResult render_image(const Accel& accel, const Camera& camera, const RenderSettings& settings) {
+  validate(settings);
+  const auto t0 = std::chrono::steady_clock::now();
+  const Scene& scene = accel.scene();
+  const MaterialTable materials(scene);
+  const LightSet lights(scene, accel.bounds_min(), accel.bounds_max());
+  const PathTracer tracer{accel, materials, lights, settings.max_depth, settings.transport};
+
+  const int w = settings.width, h = settings.height;
+  Film film(w, h, {settings.filter, settings.gaussian_radius_px, settings.gaussian_sigma_px});
+  const int tiles_x = (w + kTileSize - 1) / kTileSize, tiles_y = (h + kTileSize - 1) / kTileSize;
+  const size_t tile_count = size_t(tiles_x) * size_t(tiles_y);
+  // Box tiles own disjoint pixels and merge at once; Gaussian tiles overlap by the filter
+  // margin and are merged afterwards in tile order, for sums independent of scheduling.
+  const bool defer_merge = settings.filter != PixelFilter::Box;
+  std::vector<std::unique_ptr<FilmTile>> deferred(defer_merge ? tile_count : 0);
+
+  const double cx = 0.5 * w, cy = 0.5 * h;
+  const double inv_half_diagonal = 1.0 / std::sqrt(cx * cx + cy * cy);
+  std::vector<TileCounters> counters(tile_count);
+  ProgressBar progress("render", tile_count, settings.quiet);
+
+  auto render_tile = [&](size_t tile) {
+    const int x0 = int(tile % size_t(tiles_x)) * kTileSize, y0 = int(tile / size_t(tiles_x)) * kTileSize;
+    const int x1 = std::min(w, x0 + kTileSize), y1 = std::min(h, y0 + kTileSize);
+    auto film_tile = std::make_unique<FilmTile>(film.make_tile(x0, y0, x1, y1));
+    TileCounters c;  // local: neighbouring tiles' counters would share cache lines
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) {
+        const uint64_t pixel_index = uint64_t(y) * uint64_t(w) + uint64_t(x);
+        for (int s = 0; s < settings.spp; ++s) {
+          Sampler sampler(settings.seed, pixel_index, uint32_t(s));
+          const Vec2d film_u = sampler.get_2d_double();
+          const Vec2d lens_u = sampler.get_2d_double();
+          const Vec2d raster{double(x) + film_u.x, double(y) + film_u.y};
+          const double rx = raster.x - cx, ry = raster.y - cy;
+          const int bin = std::min(int(std::sqrt(rx * rx + ry * ry) * inv_half_diagonal * kSurvivalBins), kSurvivalBins - 1);
+          ++c.camera_samples;
+          ++c.samples_by_radius[size_t(bin)];
+          Rgb value{0, 0, 0};
+          if (const std::optional<CameraRay> cr = generate_ray(camera, {raster, lens_u})) {
+            ++c.camera_rays_passed;
+            ++c.passed_by_radius[size_t(bin)];
+            const Rgb l = trace_path(tracer, Ray3f{cr->origin, cr->direction}, sampler, &c.scene_rays);
+            value = l * cr->weight;
+          }
+          if (!is_finite(value)) {
+            ++c.nonfinite_samples;
+            continue;
+          }
+          film_tile->add_sample(raster, value);
+        }
+      }
+    counters[tile] = c;
+    if (defer_merge)
+      deferred[tile] = std::move(film_tile);
+    else
+      film.merge_tile(*film_tile);
+    progress.advance();
+  };
+
+  tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, tile_count, 1), [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t t = r.begin(); t != r.end(); ++t) render_tile(t);
+    });
+  });
+  for (const auto& t : deferred) film.merge_tile(*t);
+  progress.finish();
+
+  RenderResult result;
+  result.image = film.develop();
+  RenderStats& st = result.stats;
+  for (const TileCounters& c : counters) {
+    st.camera_samples += c.camera_samples;
+    st.camera_rays_passed += c.camera_rays_passed;
+    st.scene_rays += c.scene_rays;
+    st.nonfinite_samples += c.nonfinite_samples;
+    for (int b = 0; b < kSurvivalBins; ++b) {
+      st.samples_by_radius[size_t(b)] += c.samples_by_radius[size_t(b)];
+      st.passed_by_radius[size_t(b)] += c.passed_by_radius[size_t(b)];
+    }
+  }
+  st.render_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return result;
+}
+
+}  // namespace lr
