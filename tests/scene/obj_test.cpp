@@ -1,0 +1,194 @@
+// OBJ + MTL loading, load_scene dispatch and environment maps.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "core/error.h"
+#include "io/image_io.h"
+#include "scene/accel.h"
+#include "scene/load_obj.h"
+#include "scene/load_scene.h"
+#include "temp_dir.h"
+
+namespace lr {
+namespace {
+
+using test::TempDir;
+
+const char* k_obj = R"(# test scene
+mtllib scene.mtl
+v 0 0 0
+v 2 0 0
+v 2 0 -2
+v 0 0 -2
+v 0 3 0
+v 1 3 0
+v 1.5 3.5 0
+v 1 4 0
+v 0 4 0
+vt 0 0
+vt 1 0
+vt 1 1
+vt 0 1
+vn 0 1 0
+g floor
+usemtl checker
+f 1/1/1 2/2/1 3/3/1 4/4/1
+g lamp
+usemtl glow
+f 5 6 7 8 9
+f 5 5 6
+)";
+
+const char* k_mtl = R"(newmtl checker
+Kd 1 1 1
+Ks 0.5 0.5 0.5
+Ns 98
+map_Kd textures\checker.png
+newmtl glow
+Kd 0 0 0
+Ke 5 4 3
+)";
+
+void write_scene(const TempDir& dir, const std::string& mtl = k_mtl) {
+  std::ofstream(dir.file("scene.obj")) << k_obj;
+  std::ofstream(dir.file("scene.mtl")) << mtl;
+  std::filesystem::create_directories(dir.file("textures"));
+  ImageRgb img(2, 2);
+  img.at(0, 0) = img.at(1, 1) = {0.5f, 0.5f, 0.5f};  // sRGB code 188
+  write_image_srgb(dir.file("textures/checker.png"), img, 1.0f);
+}
+
+const Mesh* find_mesh(const Scene& s, const std::string& name) {
+  for (const Mesh& m : s.meshes)
+    if (m.name == name) return &m;
+  return nullptr;
+}
+
+TEST(Obj, LoadsGroupsMaterialsTexturesAndTriangulates) {
+  TempDir dir("obj");
+  write_scene(dir);
+  const Scene s = load_obj(dir.file("scene.obj"));
+  ASSERT_EQ(s.meshes.size(), 2u);
+  const Mesh* floor = find_mesh(s, "floor/checker");
+  const Mesh* lamp = find_mesh(s, "lamp/glow");
+  ASSERT_TRUE(floor && lamp);
+  EXPECT_EQ(floor->indices.size(), 6u);  // quad -> 2 triangles
+  EXPECT_EQ(lamp->indices.size(), 9u);   // pentagon -> 3 triangles
+  EXPECT_EQ(s.stats.triangles, 5u);
+  EXPECT_EQ(s.stats.degenerate_triangles_skipped, 1u);  // f 5 5 6
+  EXPECT_FALSE(floor->normals.empty());
+  EXPECT_TRUE(lamp->normals.empty());
+  // OBJ v is up from the bottom; flipped to glTF's top-down v: vt 0 0 -> (0, 1).
+  ASSERT_EQ(floor->texcoords[0].size(), 4u);
+  EXPECT_FLOAT_EQ(floor->texcoords[0][0].y, 1);
+  EXPECT_FLOAT_EQ(floor->texcoords[0][2].y, 0);
+
+  const Material& checker = s.materials[size_t(floor->material)];
+  EXPECT_FLOAT_EQ(checker.metallic, 0);
+  // Ns 98: alpha = sqrt(2 / 100) = 0.141421, roughness = sqrt(alpha) = 0.376060.
+  EXPECT_NEAR(checker.roughness, 0.376060f, 1e-5);
+  ASSERT_TRUE(checker.base_color_texture.present());
+  const Texture& t = s.textures[size_t(checker.base_color_texture.texture)];
+  EXPECT_EQ(t.path, dir.file("textures/checker.png"));  // Windows backslash resolved
+  EXPECT_NEAR(t.texels[0], 0.50289f, 1e-4);              // sRGB decoded
+  const Material& glow = s.materials[size_t(lamp->material)];
+  EXPECT_FLOAT_EQ(glow.emissive.x, 5);
+  EXPECT_FLOAT_EQ(glow.roughness, 1);  // no Ks: Lambertian
+  EXPECT_FALSE(std::any_of(s.warnings.begin(), s.warnings.end(),
+                           [](const std::string& w) { return w.find("no emissive") != std::string::npos; }));
+}
+
+TEST(Obj, SceneScaleConvertsUnitsToMetres) {
+  TempDir dir("scale");
+  write_scene(dir);
+  ObjLoadOptions options;
+  options.scene_scale_m = 0.01;  // centimetres
+  const Scene s = load_obj(dir.file("scene.obj"), options);
+  Accel accel(s);
+  // The floor (y = 0, x in [0, 2] cm) hit from 1 m above at x = 1.5 cm.
+  const auto hit = accel.intersect({{0.015f, 1, -0.01f}, {0, -1, 0}});
+  ASSERT_TRUE(hit);
+  EXPECT_NEAR(hit->t, 1, 1e-6);
+  EXPECT_FALSE(accel.intersect({{1.5f, 1, -1}, {0, -1, 0}}));  // where it would be unscaled
+}
+
+TEST(Obj, MissingTextureIsAnErrorUnlessAllowed) {
+  TempDir dir("objmissing");
+  write_scene(dir, "newmtl m\nKd 1 1 1\nmap_Kd maps\\gone.png\n");
+  try {
+    load_obj(dir.file("scene.obj"));
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("texture file not found: " + dir.file("maps/gone.png")), std::string::npos)
+        << e.what();
+  }
+  ObjLoadOptions allow;
+  allow.allow_missing_textures = true;
+  const Scene s = load_obj(dir.file("scene.obj"), allow);
+  EXPECT_FALSE(s.warnings.empty());
+  ASSERT_EQ(s.textures.size(), 1u);
+  EXPECT_FLOAT_EQ(s.textures[0].texels[0], 0.5f);
+}
+
+TEST(Obj, RejectsOutOfRangeAndNonFiniteVertices) {
+  TempDir dir("objbad");
+  std::ofstream(dir.file("a.obj")) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n";
+  try {
+    load_obj(dir.file("a.obj"));
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(dir.file("a.obj") + ":"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("out of range"), std::string::npos) << e.what();
+  }
+  // tinyobjloader reads "nan" as 0, but an overflowing exponent gives inf.
+  std::ofstream(dir.file("b.obj")) << "v 0 0 0\nv 1 1e999 0\nv 0 1 0\nf 1 2 3\n";
+  try {
+    load_obj(dir.file("b.obj"));
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("not finite"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(load_obj(dir.file("none.obj")), InputError);
+}
+
+TEST(LoadScene, DispatchesOnExtension) {
+  TempDir dir("dispatch");
+  write_scene(dir);
+  std::filesystem::copy_file(dir.file("scene.obj"), dir.file("SCENE.OBJ"));
+  EXPECT_EQ(load_scene(dir.file("SCENE.OBJ")).meshes.size(), 2u);
+  std::ofstream(dir.file("x.ply")) << "ply\n";
+  try {
+    load_scene(dir.file("x.ply"));
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()).find(dir.file("x.ply") + ": unknown scene format '.ply'"), 0u) << e.what();
+  }
+}
+
+TEST(Environment, AddsLatLongTexture) {
+  TempDir dir("env");
+  ImageRgb img(8, 4);
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 8; ++x) img.at(x, y) = {2.5f, float(y), float(x)};
+  write_image_linear(dir.file("sky.exr"), img);
+  Scene s;
+  const int t = add_environment_texture(s, dir.file("sky.exr"));
+  EXPECT_EQ(s.environment.texture, t);
+  ASSERT_EQ(s.textures.size(), 1u);
+  EXPECT_EQ(s.textures[0].width, 8);
+  EXPECT_FLOAT_EQ(s.textures[0].texels[0], 2.5f);  // linear HDR stays as is
+  EXPECT_EQ(s.textures[0].wrap_t, WrapMode::ClampToEdge);
+  EXPECT_TRUE(s.environment.present());
+  try {
+    add_environment_texture(s, dir.file("nope.hdr"));
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(dir.file("nope.hdr")), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace lr
