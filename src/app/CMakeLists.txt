@@ -3,6 +3,7 @@
 add_library(lr_app STATIC
   contact_sheet.cpp
   lens_commands.cpp
+  lens_drawing_commands.cpp
   options.cpp
   ray_dump.cpp
   render_command.cpp

@@ -10,3 +10,7 @@ if(LR_PYTHON3)
                    scenes/focus_chart.gltf scenes/dof.obj
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endif()
+
+# Lens drawings and charts (issue 5, "Pictures of the lens").
+add_executable(lens_drawing_cli lens_drawing_cli.cpp ${PROJECT_SOURCE_DIR}/src/app/lens_drawing_commands.cpp)
+target_link_libraries(lens_drawing_cli PRIVATE lr_lens CLI11::CLI11 lr_warnings)

@@ -1,0 +1,171 @@
+#include "app/lens_drawing_commands.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+#include "core/error.h"
+#include "lens/lens_analysis.h"
+#include "lens/lens_diagram.h"
+#include "lens/lens_file.h"
+#include "lens/lens_plots.h"
+#include "lens/lens_system.h"
+
+namespace lr {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct DrawingLensOptions {
+  std::string lens;
+  std::string format = "auto";
+  double film_mm = 0;      // 0: infinity focus
+  double aperture_mm = 0;  // 0: fully open
+  double film_diag_mm = 35;
+  std::string output;
+};
+
+void add_common_options(CLI::App* cmd, DrawingLensOptions* o, const std::string& default_output) {
+  o->output = default_output;
+  cmd->add_option("LENS", o->lens, "lens file, or the name of a shipped lens (dgauss, wide.22mm, ...)")->required();
+  cmd->add_option("-o,--output", o->output, "output SVG file")->capture_default_str();
+  cmd->add_option("--film", o->film_mm, "film distance (rear vertex to film), mm; default: infinity focus");
+  cmd->add_option("--aperture", o->aperture_mm, "aperture stop diameter, mm; default: fully open");
+  cmd->add_option("--film-diag", o->film_diag_mm, "film diagonal, mm")->capture_default_str();
+  cmd->add_option("--lens-format", o->format, "file format: auto, pbrt, axpos (Kolb) or iset")
+      ->check(CLI::IsMember({"auto", "pbrt", "axpos", "iset"}))
+      ->capture_default_str();
+}
+
+LensFileFormat parse_format(const std::string& s) {
+  if (s == "pbrt") return LensFileFormat::Pbrt;
+  if (s == "axpos") return LensFileFormat::Axpos;
+  if (s == "iset") return LensFileFormat::Iset;
+  return LensFileFormat::Auto;
+}
+
+// Validates the options and opens the lens with the film at --film or at infinity focus.
+LensSystem open_lens(const DrawingLensOptions& o) {
+  if (o.film_mm < 0) throw InputError::for_option("--film", "the film distance must be a positive number of mm");
+  if (!(o.film_diag_mm > 0)) throw InputError::for_option("--film-diag", "the film diagonal must be a positive number of mm");
+  if (o.aperture_mm < 0) throw InputError::for_option("--aperture", "the stop diameter must be a positive number of mm");
+  if (fs::path(o.output).extension() != ".svg")
+    throw InputError::for_option("--output", "the output must be an .svg file, found '" + o.output + "'");
+  const std::string path = resolve_lens_path(o.lens);
+  std::error_code ec;
+  if (fs::exists(o.output, ec) && fs::equivalent(path, o.output, ec))
+    throw InputError::for_option("--output", "'" + o.output + "' is the lens file being read");
+  std::optional<double> stop;
+  if (o.aperture_mm > 0) stop = o.aperture_mm;
+  LensSystem lens(load_lens_file(path, parse_format(o.format)), o.film_mm > 0 ? o.film_mm : 1.0, stop);
+  if (o.film_mm == 0) {
+    const double infinity_mm = infinity_focus_film_distance(lens);
+    if (!(infinity_mm > 0))
+      throw InputError::for_option("--film", "this lens has no real infinity focus (BFD " +
+                                                 std::to_string(infinity_mm) + " mm): give --film");
+    lens.set_film_distance_mm(infinity_mm);
+  }
+  return lens;
+}
+
+// Writes to a hidden temporary name in the same folder, then renames it (atomic on POSIX),
+// so no half-written file is left behind; the temporary is removed on any failure.
+void write_text_file(const std::string& path, const std::string& text, const char* option) {
+  const fs::path p(path);
+  const std::string tmp =
+      (p.parent_path() / ("." + p.stem().string() + ".lrtmp-" + std::to_string(::getpid()) + p.extension().string())).string();
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    out << text;
+    out.close();
+    if (!out) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw InputError::for_option(option, "cannot write '" + path + "'");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw InputError::for_option(option, "cannot write '" + path + "': " + ec.message());
+  }
+}
+
+struct DrawOptions {
+  DrawingLensOptions lens;
+  int rays = 0;  // 0: the view's default
+  std::string view = "2d";
+  std::vector<double> fields{0.0, 0.5, 1.0};
+};
+
+void run_draw(const DrawOptions& o) {
+  if (o.rays < 0 || o.rays > 10000) throw InputError::for_option("--rays", "give between 1 and 10000 rays");
+  if (o.fields.empty()) throw InputError::for_option("--field", "give at least one film height");
+  for (double f : o.fields)
+    if (!(f >= 0 && f <= 1.5))
+      throw InputError::for_option("--field", "film heights are fractions of the half-diagonal, 0 to 1.5");
+  const LensSystem lens = open_lens(o.lens);
+  LensDrawingOptions options;
+  options.film_diagonal_mm = o.lens.film_diag_mm;
+  options.field_fractions = o.fields;
+  if (o.rays > 0) options.rays_per_fan = options.rays_per_field_3d = o.rays;
+  const std::string svg = o.view == "3d" ? draw_lens_hits_3d_svg(lens, options) : draw_lens_cross_section_svg(lens, options);
+  write_text_file(o.lens.output, svg, "--output");
+  std::printf("lensrender: wrote %s (%s view of %s, film %.3f mm, stop %.3f mm)\n", o.lens.output.c_str(),
+              o.view.c_str(), lens.prescription().name.c_str(), lens.film_distance_mm(), lens.stop_diameter_mm());
+}
+
+struct PlotOptions {
+  DrawingLensOptions lens;
+  std::string what;
+};
+
+void run_plot(const PlotOptions& o) {
+  const LensSystem lens = open_lens(o.lens);
+  Chart chart;
+  if (o.what == "vignetting")
+    chart = make_vignetting_chart(lens, o.lens.film_diag_mm);
+  else if (o.what == "distortion")
+    chart = make_distortion_chart(lens, o.lens.film_diag_mm);
+  else
+    chart = make_focus_chart(lens);
+  if (chart.csv_rows.empty())
+    throw InputError::for_option("--what", "nothing to plot: no " + o.what + " data for this lens at these settings");
+  const std::string csv_path = fs::path(o.lens.output).replace_extension(".csv").string();
+  write_text_file(o.lens.output, render_chart_svg(chart), "--output");
+  write_text_file(csv_path, render_chart_csv(chart), "--output");
+  std::printf("lensrender: wrote %s and %s (%zu points)\n", o.lens.output.c_str(), csv_path.c_str(), chart.csv_rows.size());
+}
+
+}  // namespace
+
+void add_lens_drawing_commands(CLI::App& lens_subcommand) {
+  auto draw = std::make_shared<DrawOptions>();
+  CLI::App* draw_cmd = lens_subcommand.add_subcommand(
+      "draw", "SVG of the lens to scale with ray fans from the film (2d), or of where rays hit each surface (3d)");
+  add_common_options(draw_cmd, &draw->lens, "lens.svg");
+  draw_cmd->add_option("--rays", draw->rays, "rays per fan (2d, default 11) or per film point (3d, default 144)");
+  draw_cmd->add_option("--view", draw->view, "2d: cross-section with ray fans; 3d: oblique view of surface hits")
+      ->check(CLI::IsMember({"2d", "3d"}))
+      ->capture_default_str();
+  draw_cmd->add_option("--field", draw->fields, "film heights of the fans, fractions of the half-diagonal")
+      ->delimiter(',')
+      ->capture_default_str();
+  draw_cmd->callback([draw] { run_draw(*draw); });
+
+  auto plot = std::make_shared<PlotOptions>();
+  CLI::App* plot_cmd = lens_subcommand.add_subcommand(
+      "plot", "SVG chart + CSV: relative illumination, chief-ray distortion, or focus distance against film distance");
+  add_common_options(plot_cmd, &plot->lens, "chart.svg");
+  plot_cmd->add_option("--what", plot->what, "vignetting, distortion or focus")
+      ->required()
+      ->check(CLI::IsMember({"vignetting", "distortion", "focus"}));
+  plot_cmd->callback([plot] { run_plot(*plot); });
+}
+
+}  // namespace lr
