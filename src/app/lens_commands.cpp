@@ -137,7 +137,7 @@ LensSystem open_lens(const LensOptions& o) {
 double paraxial_film_for_focus(const ParaxialProperties& p, double focus_distance_m) {
   const double a = p.total_track_mm - p.front_principal_plane_mm;  // z_H - rear vertex
   const double b = -p.rear_principal_plane_mm;                      // z_H' - rear vertex
-  const double l = focus_distance_m * 1000.0 - a - b;
+  const double l = focus_distance_m * 1000.0 - a + b;  // s + s', see film_distance_for_focus
   const double disc = l * l - 4.0 * l * p.efl_mm;
   return disc < 0 ? NAN : 0.5 * (l - std::sqrt(disc)) - b;
 }

@@ -143,14 +143,15 @@ double film_distance_for_focus(const LensSystem& lens, double focus_distance_m) 
                                                          format_number(focus_distance_m));
   const ThickLens t = measure_thick_lens(lens);
   // Gauss: 1/s + 1/s' = 1/f with s = D - z_H and s' = z_H' (film at z = 0). With the film
-  // distance F, z_H = F + a and z_H' = F + b; x = s' solves x^2 - L x + L f = 0, L = D - a - b.
-  // The smaller root is the real image behind the lens; it exists for L >= 4 f.
+  // distance F, z_H = F + a and z_H' = F + b, so s' = x = F + b and s = L - x with
+  // L = D - a + b; then x^2 - L x + L f = 0. The smaller root is the image behind the lens
+  // (it tends to f as D grows); it exists for L >= 4 f.
   const double f = t.efl_mm;
-  const double l = focus_distance_m * 1000.0 - t.front_principal_offset_mm - t.rear_principal_offset_mm;
+  const double l = focus_distance_m * 1000.0 - t.front_principal_offset_mm + t.rear_principal_offset_mm;
   const double disc = l * l - 4.0 * l * f;
   const double film_mm = disc < 0 ? -1.0 : 0.5 * (l - std::sqrt(disc)) - t.rear_principal_offset_mm;
   if (!(film_mm > 0)) {
-    const double closest_m = (4.0 * f + t.front_principal_offset_mm + t.rear_principal_offset_mm) / 1000.0;
+    const double closest_m = (4.0 * f + t.front_principal_offset_mm - t.rear_principal_offset_mm) / 1000.0;
     throw InputError::for_option("--focus-distance", format_number(focus_distance_m) + " m is closer than " +
                                                          lens.prescription().name + " can focus (about " +
                                                          format_number(closest_m) + " m from the film)");

@@ -295,8 +295,8 @@ LensPrescription parse_lens_text(std::string_view text, const std::string& path,
       if (h0 < 0.9 * h_max || a.is_stop || b.is_stop) {
         std::ostringstream msg;
         msg.precision(4);
-        msg << "this surface crosses the surface on line " << a.source_line << " inside the clear aperture (at height "
-            << h << " mm it lies " << -gap(h) << " mm in front of it); the elements intersect";
+        msg << "this surface crosses the surface on line " << a.source_line << " at height " << h0
+            << " mm, inside the clear semi-aperture of " << h_max << " mm; the elements intersect";
         throw InputError(sources[k + 1].radius, msg.str());
       }
       std::ostringstream note;
