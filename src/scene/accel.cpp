@@ -1,5 +1,6 @@
-// Embree 3 scene: meshes placed once are baked into world space (one BVH level, fastest
-// traversal); meshes placed more than once become one prototype scene plus instances.
+// Embree 3 scene: meshes are baked into world space (one BVH level, fastest traversal),
+// except large meshes placed more than once, which become one prototype scene plus
+// instances (AccelOptions).
 #include "scene/accel.h"
 
 #include <embree3/rtcore.h>
@@ -146,7 +147,7 @@ struct Accel::Impl {
   }
 };
 
-Accel::Accel(const Scene& scene) : m_impl(std::make_unique<Impl>()) {
+Accel::Accel(const Scene& scene, const AccelOptions& options) : m_impl(std::make_unique<Impl>()) {
   Impl& im = *m_impl;
   im.scene = &scene;
   im.device = rtcNewDevice(nullptr);
@@ -184,7 +185,8 @@ Accel::Accel(const Scene& scene) : m_impl(std::make_unique<Impl>()) {
     if (mesh.indices.empty()) continue;  // nothing to hit; keeps its slot for the ids
 
     RTCGeometry g = nullptr;
-    if (uses[size_t(inst.mesh)] == 1) {
+    const uint64_t extra = uint64_t(mesh.indices.size() / 3) * uint64_t(uses[size_t(inst.mesh)] - 1);
+    if (uses[size_t(inst.mesh)] == 1 || extra <= options.bake_max_extra_triangles) {
       scratch.resize(mesh.positions.size());
       for (size_t k = 0; k < scratch.size(); ++k)
         scratch[k] = vec_cast<float>(m.apply_point(vec_cast<double>(mesh.positions[k])));

@@ -141,7 +141,10 @@ TEST(Accel, NormalsFaceTheRayAndFrontFaceFollowsWinding) {
   EXPECT_NEAR(si.shading_normal.z, -1, 1e-6);
 }
 
-TEST(Accel, TwoInstancesOfOneMeshAreBothHit) {
+// Both ways of placing a mesh twice: Embree instances (forced) and baked copies.
+class AccelPlacement : public ::testing::TestWithParam<uint64_t> {};
+
+TEST_P(AccelPlacement, TwoInstancesOfOneMeshAreBothHit) {
   Scene s;
   s.meshes.push_back(make_quad("q", 0.5f, 0));
   s.meshes[0].normals.assign(4, Vec3f{0, 0, 1});
@@ -149,7 +152,7 @@ TEST(Accel, TwoInstancesOfOneMeshAreBothHit) {
   s.instances.push_back({0, Mat4::translate({-2, 0, -5})});
   const double h = std::sqrt(0.5);
   s.instances.push_back({0, Mat4::translate({2, 0, -5}) * Mat4::rotate_quaternion(0, h, 0, h)});
-  Accel accel(s);
+  Accel accel(s, AccelOptions{.bake_max_extra_triangles = GetParam()});
 
   const Ray3f left{{-2.1f, 0.2f, 0}, {0, 0, -1}};
   auto hl = accel.intersect(left);
@@ -178,6 +181,7 @@ TEST(Accel, TwoInstancesOfOneMeshAreBothHit) {
   EXPECT_NEAR(accel.bounds_min().x, -2.5f, 1e-5);
   EXPECT_NEAR(accel.bounds_max().x, 2, 1e-5);
 }
+INSTANTIATE_TEST_SUITE_P(InstancedAndBaked, AccelPlacement, ::testing::Values(uint64_t(0), uint64_t(1000)));
 
 TEST(Accel, AlphaMaskSkipsTransparentTexels) {
   Scene s;
