@@ -1,6 +1,15 @@
 #include "app/options.h"
 
 namespace lr {
+namespace {
+
+// A string option whose absence is distinguishable from an empty value.
+CLI::Option* add_optional(CLI::App& app, const std::string& name, std::optional<std::string>& target,
+                          const std::string& description) {
+  return app.add_option_function<std::string>(name, [&target](const std::string& value) { target = value; }, description);
+}
+
+}  // namespace
 
 void add_render_options(CLI::App& app, RenderOptions& o) {
   // An option given twice (say in a script and again by hand) takes the last value.
@@ -14,23 +23,23 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
       ->default_str("out/<scene name>");
 
   const std::string sweep = " A list a,b,c or a range start:stop:count renders a series.";
-  auto* film = app.add_option("--film", o.film_mm,
+  auto* film = add_optional(app, "--film", o.film_mm,
                               "Film distance, rear lens vertex to film [mm]." + sweep)
                    ->default_str("from --focus");
-  auto* focus = app.add_option("--focus", o.focus_m,
+  auto* focus = add_optional(app, "--focus", o.focus_m,
                                "Focus distance from the film plane [m]; sets the film distance with real "
                                "rays." + sweep)
                     ->default_str(std::to_string(int(kDefaultFocusDistanceM)));
-  auto* focus_on = app.add_option("--focus-on", o.focus_on,
+  auto* focus_on = add_optional(app, "--focus-on", o.focus_on,
                                   "Autofocus on pixel X,Y [px from the top-left]: focus at the scene depth "
                                   "along that pixel's central ray")
                        ->default_str("");
   film->excludes(focus)->excludes(focus_on);
   focus->excludes(focus_on);
-  auto* aperture = app.add_option("--aperture", o.aperture_mm,
+  auto* aperture = add_optional(app, "--aperture", o.aperture_mm,
                                   "Aperture stop diameter [mm]." + sweep)
                        ->default_str("fully open");
-  auto* fstop = app.add_option("--fstop", o.f_number,
+  auto* fstop = add_optional(app, "--fstop", o.f_number,
                                "f-number N = EFL / entrance-pupil diameter [1]; sets the stop diameter." + sweep)
                     ->default_str("fully open");
   aperture->excludes(fstop);

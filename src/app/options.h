@@ -3,6 +3,7 @@
 // subcommand (`lensrender render ...`), bound to one RenderOptions.
 #pragma once
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -16,12 +17,13 @@ struct RenderOptions {
   std::string resolution = "640x426";
   std::string lens = "dgauss";
   std::string lens_format = "auto";
-  // Sweepable (issue 5): a number, a list a,b,c, or start:stop:count. "" = not given.
-  std::string film_mm;
-  std::string focus_m;
-  std::string aperture_mm;
-  std::string f_number;
-  std::string focus_on;         // "X,Y" pixel for autofocus
+  // Sweepable (issue 5): a number, a list a,b,c, or start:stop:count; nullopt = not given
+  // (an empty string given is an error, not "not given").
+  std::optional<std::string> film_mm;
+  std::optional<std::string> focus_m;
+  std::optional<std::string> aperture_mm;
+  std::optional<std::string> f_number;
+  std::optional<std::string> focus_on;  // "X,Y" pixel for autofocus
   double film_diagonal_mm = 43.27;
   std::string camera;           // glTF camera name or index
   std::string look_from, look_at, up = "0,1,0";  // "x,y,z" metres
@@ -34,7 +36,7 @@ struct RenderOptions {
   int threads = 0;
   double exposure_ev = 0;
   std::string camera_model = "realistic";
-  std::string lens_sampling = "pupil";
+  std::string lens_sampling = "rear";
   std::string filter = "box";
   std::string dump_rays;
   int dump_rays_points = 5;     // film points per axis

@@ -341,22 +341,23 @@ void run_render_command(const RenderOptions& o, Clock::time_point start) {
   const auto [width, height] = parse_resolution(o.resolution);
 
   std::vector<SweepAxis> axes;
-  if (!o.film_mm.empty() && !o.focus_m.empty()) throw InputError::for_option("--film", "excludes --focus");
-  if (!o.aperture_mm.empty() && !o.f_number.empty()) throw InputError::for_option("--aperture", "excludes --fstop");
-  if (!o.focus_on.empty() && (!o.film_mm.empty() || !o.focus_m.empty()))
-    throw InputError::for_option("--focus-on", "excludes --film and --focus");
-  if (!o.film_mm.empty()) axes.push_back({"--film", "film", parse_sweep_spec("--film", o.film_mm)});
-  if (!o.focus_m.empty()) axes.push_back({"--focus", "focus", parse_sweep_spec("--focus", o.focus_m)});
-  if (!o.aperture_mm.empty()) axes.push_back({"--aperture", "ap", parse_sweep_spec("--aperture", o.aperture_mm)});
-  if (!o.f_number.empty()) axes.push_back({"--fstop", "f", parse_sweep_spec("--fstop", o.f_number)});
+  // CLI11 enforces these on one command line; a config file and the `render` subcommand
+  // can still combine them.
+  if (o.film_mm && o.focus_m) throw InputError::for_option("--film", "excludes --focus");
+  if (o.aperture_mm && o.f_number) throw InputError::for_option("--aperture", "excludes --fstop");
+  if (o.focus_on && (o.film_mm || o.focus_m)) throw InputError::for_option("--focus-on", "excludes --film and --focus");
+  if (o.film_mm) axes.push_back({"--film", "film", parse_sweep_spec("--film", *o.film_mm)});
+  if (o.focus_m) axes.push_back({"--focus", "focus", parse_sweep_spec("--focus", *o.focus_m)});
+  if (o.aperture_mm) axes.push_back({"--aperture", "ap", parse_sweep_spec("--aperture", *o.aperture_mm)});
+  if (o.f_number) axes.push_back({"--fstop", "f", parse_sweep_spec("--fstop", *o.f_number)});
   const std::vector<SweepPoint> points = make_sweep_grid(axes);
   const bool series = points.size() > 1;
 
   std::optional<Vec2d> focus_pixel;
-  if (!o.focus_on.empty()) {
-    const auto v = parse_numbers("--focus-on", o.focus_on, 2, "a pixel X,Y");
+  if (o.focus_on) {
+    const auto v = parse_numbers("--focus-on", *o.focus_on, 2, "a pixel X,Y");
     if (v[0] < 0 || v[1] < 0 || v[0] >= width || v[1] >= height)
-      throw InputError::for_option("--focus-on", "pixel " + o.focus_on + " is outside the " + o.resolution + " image");
+      throw InputError::for_option("--focus-on", "pixel " + *o.focus_on + " is outside the " + o.resolution + " image");
     focus_pixel = Vec2d{v[0], v[1]};
   }
 
