@@ -233,6 +233,35 @@ RelativeIllumination compute_relative_illumination(const LensSystem& lens, doubl
   return result;
 }
 
+std::optional<LensRay> find_chief_ray(const LensSystem& lens, double field_angle_rad) {
+  const ChiefRayTracer tracer = make_chief_ray_tracer(lens, lens.film_distance_mm());
+  // Bracket [0, hi] of angles at the stop whose rays get through the front group.
+  const double step = 0.25 * std::numbers::pi / 180;
+  double hi = 0;
+  while (hi + step < 0.5 * std::numbers::pi && tracer.object_angle_rad(hi + step)) hi += step;
+  const auto top = tracer.object_angle_rad(hi);
+  if (!top || std::abs(field_angle_rad) > *top) return std::nullopt;
+  const double target = std::abs(field_angle_rad);
+  double lo = 0;
+  for (int it = 0; it < 60; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (*tracer.object_angle_rad(mid) < target ? lo : hi) = mid;
+  }
+  // Trace out of the front group from the stop centre, then reverse the ray.
+  const double a = std::copysign(0.5 * (lo + hi), field_angle_rad);
+  const Vec3d d{0, std::sin(a), std::cos(a)};
+  LensRay out;
+  if (!tracer.front.trace_from_film({Vec3d{0, 0, tracer.front.rear_z_mm()} - d * 1e-6, d}, &out).passed())
+    return std::nullopt;
+  // Move the origin to the plane 1 mm in front of the front vertex, in the full lens's frame.
+  const double shift = lens.stop_index() >= 0 ? lens.surfaces()[lens.stop_index()].vertex_z_mm - tracer.front.rear_z_mm() : 0;
+  const Vec3d origin{out.origin.x, out.origin.y, out.origin.z + shift};
+  const double t = (lens.front_z_mm() + 1.0 - origin.z) / out.direction.z;
+  const LensRay chief{origin + out.direction * t, -out.direction};
+  if (!lens.trace_from_scene(chief, nullptr).passed()) return std::nullopt;
+  return chief;
+}
+
 ChiefRayDistortion compute_chief_ray_distortion(const LensSystem& lens, double max_film_radius_mm, int count) {
   LR_CHECK(count >= 2 && max_film_radius_mm > 0);
   const ParaxialProperties paraxial = compute_paraxial_properties(lens);

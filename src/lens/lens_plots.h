@@ -2,6 +2,7 @@
 // (vignetting), chief-ray distortion, and focused distance against film distance; each as
 // an SVG line chart and the same numbers as CSV.
 #pragma once
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -57,6 +58,11 @@ struct ChiefRayDistortion {
   std::vector<double> real_height_mm;
   std::vector<double> distortion_percent;  // 100 (real - paraxial) / paraxial (0 on axis)
 };
+// The chief ray of an object at infinity at field_angle_rad (in the meridional y-z plane,
+// object above the axis): a ray toward the lens (direction with z < 0), starting 1 mm in
+// front of the front vertex, that crosses the stop plane at the stop centre. Empty when no
+// such ray gets through the lens's clear apertures.
+std::optional<LensRay> find_chief_ray(const LensSystem& lens, double field_angle_rad);
 ChiefRayDistortion compute_chief_ray_distortion(const LensSystem& lens, double max_film_radius_mm, int count);
 
 // Each chart also fills csv_header/csv_rows. `film_diagonal_mm` sets the field plotted.

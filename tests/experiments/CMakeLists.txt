@@ -14,3 +14,12 @@ endif()
 # Lens drawings and charts (issue 5, "Pictures of the lens").
 add_executable(lens_drawing_cli lens_drawing_cli.cpp ${PROJECT_SOURCE_DIR}/src/app/lens_drawing_commands.cpp)
 target_link_libraries(lens_drawing_cli PRIVATE lr_lens CLI11::CLI11 lr_warnings)
+lr_add_test_executable(test_lens_drawings lens_diagram_test.cpp)
+target_link_libraries(test_lens_drawings PRIVATE lr_lens)
+if(LR_PYTHON3)
+  # The SVGs and CSVs through the command line, parsed with a real XML parser.
+  add_test(NAME LensDrawings.SvgAndCsvFromTheCommandLine
+           COMMAND ${LR_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_lens_svgs.py $<TARGET_FILE:lens_drawing_cli>
+                   ${CMAKE_CURRENT_BINARY_DIR}/lens_drawings
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+endif()
