@@ -1,2 +1,4 @@
 lr_add_test_executable(test_render_bsdf bsdf_test.cpp)
 target_link_libraries(test_render_bsdf PRIVATE lr_render)
+lr_add_test_executable(test_render_image render_test.cpp)
+target_link_libraries(test_render_image PRIVATE lr_render lr_lens)

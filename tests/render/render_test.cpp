@@ -1,0 +1,352 @@
+// Whole renders with known answers: furnace tests (pinhole and through the real lens),
+// agreement of light sampling, BSDF sampling and MIS, determinism across thread counts,
+// non-finite sample handling.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <memory>
+#include <numbers>
+#include <vector>
+
+#include "camera/camera_factory.h"
+#include "core/error.h"
+#include "core/rng.h"
+#include "lens/lens_file.h"
+#include "lens/lens_system.h"
+#include "render/renderer.h"
+#include "scene/accel.h"
+#include "test_scenes.h"
+
+namespace lr {
+namespace {
+
+using test::add_material;
+using test::add_quad;
+using test::add_sphere;
+using test::lambertian;
+using test::make_pinhole;
+
+// A white sphere resting on a white floor under a uniform environment of radiance 1:
+// light bounces between them before escaping (not a convex object).
+Scene furnace_scene(Material white) {
+  Scene s;
+  s.environment.constant = {1, 1, 1};
+  const int m = add_material(s, std::move(white));
+  add_sphere(s, {0, 0, 0}, 0.5f, m);
+  add_quad(s, {-1.5f, -0.5f, 1.5f}, {3, 0, 0}, {0, 0, -3}, m);  // faces +y
+  return s;
+}
+
+RenderSettings small_settings(int spp, int max_depth) {
+  RenderSettings rs;
+  rs.width = 64;
+  rs.height = 64;
+  rs.spp = spp;
+  rs.max_depth = max_depth;
+  rs.quiet = true;
+  rs.threads = 2;
+  return rs;
+}
+
+// Every pixel of the furnace is exactly 1 in expectation (albedo 1 everywhere, no
+// absorption: every path ends in the environment; the path limit of 64 vertices cuts off
+// a negligible tail). Noise comes from where light sampling and BSDF sampling see
+// different occlusion (the sphere-floor crease), so the test is statistical: 16 renders of
+// 4 spp with different seeds; per 8x8 block the mean over renders is within 5 standard
+// errors of 1 (t with 15 dof: P(|t| > 5) ~ 2e-4 per block, ~1% over 64 blocks; fixed seeds
+// make the outcome reproducible), the whole-image mean within 0.3%, and every pixel of
+// the 64-spp average within 0.3 of 1.
+void expect_furnace(const Scene& scene, double mean_tolerance) {
+  const Accel accel(scene);
+  const Camera camera = make_pinhole({0, 0.6, 3}, {0, -0.2, 0}, 0.5, 64, 64);
+  constexpr int kSeeds = 16, kBlock = 8, kBlocks = (64 / kBlock) * (64 / kBlock);
+  std::vector<double> block_sum(kBlocks), block_sum2(kBlocks);
+  std::vector<double> pixel_sum(64 * 64);
+  for (int seed = 0; seed < kSeeds; ++seed) {
+    RenderSettings rs = small_settings(4, 64);
+    rs.seed = uint64_t(seed);
+    const RenderResult r = render_image(accel, camera, rs);
+    EXPECT_EQ(r.stats.nonfinite_samples, 0u);
+    EXPECT_EQ(r.stats.camera_samples, 64u * 64u * 4u);
+    EXPECT_DOUBLE_EQ(r.stats.lens_survival(), 1.0);
+    std::vector<double> block(kBlocks);
+    for (int y = 0; y < 64; ++y)
+      for (int x = 0; x < 64; ++x) {
+        const Rgb p = r.image.at(x, y);
+        ASSERT_EQ(p.x, p.y);  // white: the channels agree exactly
+        block[size_t((y / kBlock) * (64 / kBlock) + x / kBlock)] += p.y / (kBlock * kBlock);
+        pixel_sum[size_t(y * 64 + x)] += p.y / kSeeds;
+      }
+    for (int b = 0; b < kBlocks; ++b) {
+      block_sum[size_t(b)] += block[size_t(b)];
+      block_sum2[size_t(b)] += block[size_t(b)] * block[size_t(b)];
+    }
+  }
+  double image_mean = 0;
+  for (int b = 0; b < kBlocks; ++b) {
+    const double m = block_sum[size_t(b)] / kSeeds;
+    const double var = std::max(0.0, (block_sum2[size_t(b)] / kSeeds - m * m) * kSeeds / (kSeeds - 1));
+    EXPECT_LE(std::abs(m - 1.0), 5 * std::sqrt(var / kSeeds) + 1e-4) << "block " << b << " mean " << m;
+    image_mean += m / kBlocks;
+  }
+  EXPECT_NEAR(image_mean, 1.0, mean_tolerance);
+  for (double p : pixel_sum) EXPECT_NEAR(p, 1.0, 0.3);
+}
+
+TEST(Furnace, WhiteLambertianUnderUnitEnvironmentIsOneEverywhere) {
+  expect_furnace(furnace_scene(lambertian({1, 1, 1})), 3e-3);
+}
+
+// The glTF dielectric with a white base is energy conserving with albedo exactly 1 (the
+// base takes what the specular lobe leaves), so it passes the furnace too; the tolerance
+// allows for the 0.2% accuracy of the tabulated lobe albedo.
+TEST(Furnace, WhiteGlossyDielectricIsOneEverywhere) {
+  Material m;
+  m.base_color = {1, 1, 1};
+  m.roughness = 0.4f;
+  m.metallic = 0;
+  expect_furnace(furnace_scene(m), 5e-3);
+}
+
+// Through the double Gauss, a uniform environment of radiance 1 gives the film irradiance
+// E = integral over the exit pupil of cos(theta) d omega: the projected solid angle of the
+// exit pupil seen from the film point. Computed here independently of the camera's
+// rear-element sampling and weight: uniform directions from the film centre in a cone that
+// contains the rear element, traced with LensSystem::trace_from_film.
+TEST(Furnace, CentrePixelThroughLensEqualsProjectedSolidAngleOfExitPupil) {
+  auto lens = std::make_shared<LensSystem>(load_lens_file("lenses/dgauss.dat"), 36.36);
+  // Cone half-angle: generously beyond the rear element's rim as seen from the film centre.
+  const double theta_max = std::atan(1.5 * lens->rear_aperture_radius_mm() / lens->rear_z_mm());
+  const double cos_max = std::cos(theta_max);
+  Pcg32 rng(2024);
+  constexpr int n = 1 << 21;
+  double sum = 0, sum2 = 0;
+  int passed_near_edge = 0;
+  for (int i = 0; i < n; ++i) {
+    const double z = 1.0 - rng.next_double() * (1.0 - cos_max);  // uniform in solid angle
+    const double phi = 2 * std::numbers::pi * rng.next_double();
+    const double s = std::sqrt(std::max(0.0, 1 - z * z));
+    LensRay out;
+    if (lens->trace_from_film({{0, 0, 0}, {s * std::cos(phi), s * std::sin(phi), z}}, &out).passed()) {
+      sum += z;
+      sum2 += z * z;
+      if (z < cos_max + 0.2 * (1 - cos_max)) ++passed_near_edge;
+    }
+  }
+  const double cone = 2 * std::numbers::pi * (1 - cos_max);
+  const double expected = cone * sum / n;
+  const double expected_se = cone * std::sqrt((sum2 / n - (sum / n) * (sum / n)) / n);
+  EXPECT_EQ(passed_near_edge, 0) << "the cone does not contain the whole exit pupil";
+  // f/2-ish lens: projected solid angle ~ pi / (4 N^2) ~ 0.2 sr.
+  EXPECT_GT(expected, 0.05);
+  EXPECT_LT(expected, 0.5);
+
+  Scene scene;
+  scene.environment.constant = {1, 1, 1};
+  const Accel accel(scene);
+  FilmGeometry film;
+  film.width_px = 3;
+  film.height_px = 3;
+  film.diagonal_mm = 0.3;  // pixels of 0.07 mm: the irradiance is flat over the centre pixel
+  const Camera camera = make_realistic_camera(Mat4::identity(), lens, film, LensSampling::RearElement);
+  RenderSettings rs;
+  rs.width = 3;
+  rs.height = 3;
+  rs.spp = 1 << 16;
+  rs.max_depth = 1;
+  rs.quiet = true;
+  const RenderResult r = render_image(accel, camera, rs);
+  const double e = r.image.at(1, 1).y;
+  // Renderer noise: rear-element sampling with ~50% survival and a smooth weight, 65536
+  // samples: sigma ~0.3%. Tolerance 1% plus 4 sigma of the reference.
+  EXPECT_NEAR(e, expected, 0.01 * expected + 4 * expected_se) << "reference " << expected << " +- " << expected_se;
+  EXPECT_GT(r.stats.lens_survival(), 0.05);
+  EXPECT_LT(r.stats.lens_survival(), 1.0);
+}
+
+// Vignetting shows in the survival statistics: the film corners lose more rays than the centre.
+TEST(RenderStats, LensSurvivalFallsTowardTheFilmCorners) {
+  auto lens = std::make_shared<LensSystem>(load_lens_file("lenses/dgauss.dat"), 36.36);
+  Scene scene;
+  scene.environment.constant = {1, 1, 1};
+  const Accel accel(scene);
+  FilmGeometry film;
+  film.width_px = 48;
+  film.height_px = 32;
+  const Camera camera = make_realistic_camera(Mat4::identity(), lens, film, LensSampling::RearElement);
+  RenderSettings rs;
+  rs.width = 48;
+  rs.height = 32;
+  rs.spp = 16;
+  rs.max_depth = 1;
+  rs.quiet = true;
+  const RenderResult r = render_image(accel, camera, rs);
+  uint64_t total = 0, passed = 0;
+  for (int b = 0; b < kSurvivalBins; ++b) {
+    total += r.stats.samples_by_radius[size_t(b)];
+    passed += r.stats.passed_by_radius[size_t(b)];
+  }
+  EXPECT_EQ(total, r.stats.camera_samples);
+  EXPECT_EQ(passed, r.stats.camera_rays_passed);
+  EXPECT_GT(r.stats.lens_survival_at(0.02), r.stats.lens_survival_at(0.97));
+  EXPECT_GT(r.stats.lens_survival_at(0.02), 0.0);
+}
+
+// A small room-less scene with an area light, an environment, diffuse, glossy and metal
+// surfaces: light sampling alone, BSDF sampling alone and MIS estimate the same image.
+Scene transport_scene() {
+  Scene s;
+  s.environment.constant = {0.15f, 0.2f, 0.3f};
+  const int floor = add_material(s, lambertian({0.7f, 0.7f, 0.7f}));
+  Material glossy;
+  glossy.base_color = {0.8f, 0.3f, 0.2f};
+  glossy.roughness = 0.35f;
+  const int ball = add_material(s, glossy);
+  Material metal;
+  metal.base_color = {0.9f, 0.8f, 0.5f};
+  metal.metallic = 1;
+  metal.roughness = 0.5f;
+  const int gold = add_material(s, metal);
+  Material light;
+  light.base_color = {0, 0, 0};
+  light.emissive = {6, 6, 5};
+  light.double_sided = false;
+  const int lamp = add_material(s, light);
+  add_quad(s, {-2, 0, 2}, {4, 0, 0}, {0, 0, -4}, floor);
+  add_sphere(s, {-0.5f, 0.5f, 0}, 0.5f, ball, 12, 24);
+  add_sphere(s, {0.6f, 0.35f, 0.4f}, 0.35f, gold, 12, 24);
+  add_quad(s, {-0.5f, 2, -0.5f}, {1, 0, 0}, {0, 0, 1}, lamp);  // faces -y, toward the floor
+  return s;
+}
+
+struct BlockStats {
+  std::vector<double> mean, stderr_;
+};
+
+// Per block of 16x16 pixels: the mean over `seeds` independent renders and its standard
+// error from the spread between renders.
+BlockStats render_blocks(const Accel& accel, const Camera& camera, LightTransport transport, int seeds) {
+  constexpr int kBlock = 16, kBlocks = (64 / kBlock) * (64 / kBlock);
+  std::vector<double> sum(kBlocks), sum2(kBlocks);
+  for (int seed = 0; seed < seeds; ++seed) {
+    RenderSettings rs = small_settings(4, 4);
+    rs.seed = uint64_t(1000 + seed);
+    rs.transport = transport;
+    const RenderResult r = render_image(accel, camera, rs);
+    std::vector<double> block(kBlocks);
+    for (int y = 0; y < 64; ++y)
+      for (int x = 0; x < 64; ++x) {
+        const Rgb& p = r.image.at(x, y);
+        block[size_t((y / kBlock) * (64 / kBlock) + x / kBlock)] += (p.x + p.y + p.z) / 3.0 / (kBlock * kBlock);
+      }
+    for (int b = 0; b < kBlocks; ++b) {
+      sum[size_t(b)] += block[size_t(b)];
+      sum2[size_t(b)] += block[size_t(b)] * block[size_t(b)];
+    }
+  }
+  BlockStats out;
+  for (int b = 0; b < kBlocks; ++b) {
+    const double m = sum[size_t(b)] / seeds;
+    const double var = (sum2[size_t(b)] / seeds - m * m) * seeds / (seeds - 1);
+    out.mean.push_back(m);
+    out.stderr_.push_back(std::sqrt(std::max(0.0, var) / seeds));
+  }
+  return out;
+}
+
+// z-test per block, |z| < 4.5: with 24 render-to-render samples the statistic is
+// t-distributed (23 dof), P(|t| > 4.5) ~ 2e-4 per block, ~1% over the 48 comparisons.
+TEST(LightTransport, LightSamplingBsdfSamplingAndMisAgree) {
+  const Scene scene = transport_scene();
+  const Accel accel(scene);
+  const Camera camera = make_pinhole({0, 1.2, 3.5}, {0, 0.4, 0}, 0.55, 64, 64);
+  constexpr int kSeeds = 24;
+  const BlockStats mis = render_blocks(accel, camera, LightTransport::Mis, kSeeds);
+  const BlockStats light = render_blocks(accel, camera, LightTransport::LightSamplingOnly, kSeeds);
+  const BlockStats bsdf = render_blocks(accel, camera, LightTransport::BsdfSamplingOnly, kSeeds);
+  for (size_t b = 0; b < mis.mean.size(); ++b) {
+    auto z = [&](const BlockStats& a, const BlockStats& c) {
+      return (a.mean[b] - c.mean[b]) / std::sqrt(a.stderr_[b] * a.stderr_[b] + c.stderr_[b] * c.stderr_[b] + 1e-30);
+    };
+    EXPECT_LT(std::abs(z(mis, light)), 4.5) << "block " << b << ": MIS " << mis.mean[b] << " light " << light.mean[b];
+    EXPECT_LT(std::abs(z(mis, bsdf)), 4.5) << "block " << b << ": MIS " << mis.mean[b] << " BSDF " << bsdf.mean[b];
+    EXPECT_LT(std::abs(z(light, bsdf)), 4.5) << "block " << b << ": light " << light.mean[b] << " BSDF " << bsdf.mean[b];
+    // MIS is never much noisier than the better of the two.
+    EXPECT_LT(mis.stderr_[b], 1.5 * std::min(light.stderr_[b], bsdf.stderr_[b]) + 1e-6) << "block " << b;
+  }
+}
+
+bool bit_identical(const ImageRgb& a, const ImageRgb& b) {
+  return a.width == b.width && a.height == b.height &&
+         std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * sizeof(Rgb)) == 0;
+}
+
+TEST(Determinism, OneAndTwoThreadsGiveBitIdenticalImages) {
+  const Scene scene = transport_scene();
+  const Accel accel(scene);
+  const Camera camera = make_pinhole({0, 1.2, 3.5}, {0, 0.4, 0}, 0.55, 70, 50);  // partial tiles
+  for (PixelFilter filter : {PixelFilter::Box, PixelFilter::Gaussian}) {
+    RenderSettings rs = small_settings(4, 5);
+    rs.width = 70;
+    rs.height = 50;
+    rs.filter = filter;
+    rs.seed = 7;
+    rs.threads = 1;
+    const RenderResult one = render_image(accel, camera, rs);
+    rs.threads = 2;
+    const RenderResult two = render_image(accel, camera, rs);
+    EXPECT_TRUE(bit_identical(one.image, two.image)) << "filter " << int(filter);
+    EXPECT_EQ(one.stats.scene_rays, two.stats.scene_rays);
+    rs.seed = 8;
+    const RenderResult other = render_image(accel, camera, rs);
+    EXPECT_FALSE(bit_identical(one.image, other.image)) << "the seed must matter";
+  }
+}
+
+// An emitter of infinite radiance covers the left half of the view: those samples are
+// dropped and counted; the image stays finite and the right half is the environment.
+TEST(NonFinite, SamplesAreDroppedCountedAndNeverWritten) {
+  Scene scene;
+  scene.environment.constant = {0.5f, 0.5f, 0.5f};
+  Material bad;
+  bad.emissive = {std::numeric_limits<float>::infinity(), 1, 1};
+  const int m = add_material(scene, bad);
+  // Camera at the origin looking down -Z, 64 px over tan_half_width 0.5: pixel column 31.5
+  // sits at x = -0.5 / 64 on the plane z = -1.
+  const float edge = -0.5f / 64.0f;
+  add_quad(scene, {-10, -10, -1}, {10 + edge, 0, 0}, {0, 20, 0}, m);
+  const Accel accel(scene);
+  const Camera camera = make_pinhole({0, 0, 0}, {0, 0, -1}, 0.5, 64, 64);
+  const RenderSettings rs = small_settings(8, 3);
+  const RenderResult r = render_image(accel, camera, rs);
+  EXPECT_GE(r.stats.nonfinite_samples, 31u * 64u * 8u);
+  EXPECT_LE(r.stats.nonfinite_samples, 32u * 64u * 8u);
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x) {
+      const Rgb p = r.image.at(x, y);
+      ASSERT_TRUE(is_finite(p)) << x << "," << y;
+      if (x < 31) {
+        EXPECT_EQ(p.y, 0.0f) << "no finite sample: black, not NaN";
+      }
+      if (x >= 32) {
+        EXPECT_FLOAT_EQ(p.y, 0.5f);
+      }
+    }
+}
+
+TEST(RenderSettings, InvalidSettingsAreInputErrors) {
+  Scene scene;
+  const Accel accel(scene);
+  const Camera camera = make_pinhole({0, 0, 0}, {0, 0, -1}, 0.5, 8, 8);
+  RenderSettings rs = small_settings(1, 1);
+  rs.spp = 0;
+  EXPECT_THROW(render_image(accel, camera, rs), InputError);
+  rs = small_settings(1, 1);
+  rs.max_depth = 0;
+  EXPECT_THROW(render_image(accel, camera, rs), InputError);
+}
+
+}  // namespace
+}  // namespace lr
