@@ -9,3 +9,6 @@ add_library(lr_lens STATIC
 target_link_libraries(lr_lens PUBLIC lr_core PRIVATE lr_warnings TBB::tbb)
 # Last place resolve_lens_path looks for the shipped lenses: the source tree.
 target_compile_definitions(lr_lens PRIVATE LR_SOURCE_LENS_DIR="${PROJECT_SOURCE_DIR}/lenses")
+# The tracer never reads errno or floating-point exception flags; without these, GCC keeps a
+# branch around every sqrt and cannot vectorise trace_from_film_batch (no value changes).
+target_compile_options(lr_lens PRIVATE -fno-math-errno -fno-trapping-math)

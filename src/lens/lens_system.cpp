@@ -176,6 +176,124 @@ TraceOutcome LensSystem::trace_from_film(const LensRay& in, LensRay* out, std::v
   return trace<true>(in, out, path);
 }
 
+namespace {
+
+// One surface for a batch of rays travelling toward the scene: the scalar trace's
+// arithmetic without early exits, so every lane does the same work; `code` holds
+// 0 while a ray is alive, else 1 + its RayFate, and `died_at` the surface. Dead lanes keep
+// computing on stale (possibly non-finite) values, which is harmless and never stored.
+// Cloned for AVX-512 and AVX2 and picked at load time (GCC function multiversioning).
+struct BatchSurface {
+  double vertex_z, radius, inv_radius, aperture_radius2, eta;
+  bool flat, refracts, near_root;
+  int block_code;
+  int index;
+};
+
+template <bool Flat, bool Refracts, bool NearRoot>
+__attribute__((always_inline)) inline void trace_batch_loop(const BatchSurface& surface, int n, double* __restrict ox,
+                                                            double* __restrict oy, double* __restrict oz,
+                                                            double* __restrict dx, double* __restrict dy,
+                                                            double* __restrict dz, int* __restrict code,
+                                                            int* __restrict died_at) {
+  // Locals, so that the stores to the ray arrays cannot be taken to alias the constants.
+  const double vertex_z = surface.vertex_z, radius = surface.radius, inv_radius = surface.inv_radius;
+  const double aperture_radius2 = surface.aperture_radius2, eta = surface.eta;
+  const int block_code = surface.block_code, index = surface.index;
+  const int miss_code = 1 + int(RayFate::MissedSurface);
+  const int tir_code = 1 + int(RayFate::TotalInternalReflection);
+  for (int i = 0; i < n; ++i) {
+    const double x = ox[i], y = oy[i], zr = oz[i] - vertex_z;
+    const double ux = dx[i], uy = dy[i], uz = dz[i];
+    double t;
+    bool miss;
+    if constexpr (Flat) {
+      t = -zr / uz;
+      miss = !(t > 0);
+    } else {
+      const double b = x * ux + y * uy + zr * uz + radius * uz;
+      const double c = x * x + y * y + zr * zr + 2.0 * radius * zr;
+      const double disc = b * b - c;
+      const double root = std::sqrt(std::max(disc, 0.0));
+      // The cancellation-free form of the chosen root (see trace()): one division.
+      const bool direct = NearRoot ? (b > 0) : (b < 0);
+      const double num = direct ? (NearRoot ? -b - root : root - b) : c;
+      const double den = direct ? 1.0 : (NearRoot ? root - b : -b - root);
+      t = num / den;
+      const double pz_rel = zr + t * uz;
+      miss = (disc < 0) | !(t > 0) | (radius * (pz_rel + radius) <= 0);
+    }
+    const double px = x + t * ux, py = y + t * uy, pzr = zr + t * uz;
+    const bool blocked = px * px + py * py > aperture_radius2;
+    int new_code = miss ? miss_code : (blocked ? block_code : 0);
+    double vx = ux, vy = uy, vz = uz;
+    if constexpr (Refracts) {
+      const double nx = Flat ? 0.0 : px * inv_radius;
+      const double ny = Flat ? 0.0 : py * inv_radius;
+      const double nz = Flat ? 1.0 : (pzr + radius) * inv_radius;
+      const double cos_i = nx * ux + ny * uy + nz * uz;
+      const double sin2_t = eta * eta * (1.0 - cos_i * cos_i);
+      const double cos_t = std::sqrt(std::max(1.0 - sin2_t, 0.0));
+      const double k = cos_t - eta * cos_i;
+      new_code = new_code != 0 ? new_code : (sin2_t > 1.0 ? tir_code : 0);
+      vx = eta * ux + k * nx;
+      vy = eta * uy + k * ny;
+      vz = eta * uz + k * nz;
+    }
+    const bool alive = code[i] == 0;
+    const bool go_on = alive & (new_code == 0);
+    code[i] = alive ? new_code : code[i];
+    died_at[i] = (alive & (new_code != 0)) ? index : died_at[i];
+    ox[i] = go_on ? px : x;
+    oy[i] = go_on ? py : y;
+    oz[i] = go_on ? pzr + vertex_z : oz[i];
+    if constexpr (Refracts) {
+      dx[i] = go_on ? vx : ux;
+      dy[i] = go_on ? vy : uy;
+      dz[i] = go_on ? vz : uz;
+    }
+  }
+}
+
+__attribute__((target_clones("avx512f", "avx2", "default")))
+void trace_batch_surface(const BatchSurface& s, int n, double* __restrict ox, double* __restrict oy,
+                         double* __restrict oz, double* __restrict dx, double* __restrict dy, double* __restrict dz,
+                         int* __restrict code, int* __restrict died_at) {
+  const int variant = (s.flat ? 4 : 0) | (s.refracts ? 2 : 0) | (s.near_root ? 1 : 0);
+  switch (variant) {
+    case 0: return trace_batch_loop<false, false, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+    case 1: return trace_batch_loop<false, false, true>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+    case 2: return trace_batch_loop<false, true, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+    case 3: return trace_batch_loop<false, true, true>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+    case 4: case 5: return trace_batch_loop<true, false, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+    default: return trace_batch_loop<true, true, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+  }
+}
+
+}  // namespace
+
+void LensSystem::trace_from_film_batch(LensRayBatch& batch) const {
+  LR_CHECK(batch.count >= 0 && batch.count <= LensRayBatch::kCapacity);
+  alignas(64) int code[LensRayBatch::kCapacity] = {};
+  const int n = batch.count;
+  for (int i = 0; i < n; ++i) batch.surface[i] = -1;
+  for (int i = int(m_trace.size()) - 1; i >= 0; --i) {
+    const TraceSurface& t = m_trace[i];
+    const BatchSurface s{.vertex_z = t.vertex_z_mm,
+                         .radius = t.radius_mm,
+                         .inv_radius = t.inv_radius_mm,
+                         .aperture_radius2 = t.aperture_radius2_mm2,
+                         .eta = t.eta_from_film,
+                         .flat = t.radius_mm == 0,
+                         .refracts = t.refracts,
+                         .near_root = t.radius_mm < 0,
+                         .block_code = 1 + int(t.block_fate),
+                         .index = i};
+    trace_batch_surface(s, n, batch.ox, batch.oy, batch.oz, batch.dx, batch.dy, batch.dz, code, batch.surface);
+  }
+  for (int i = 0; i < n; ++i) batch.fate[i] = code[i] == 0 ? RayFate::Passed : RayFate(code[i] - 1);
+}
+
 TraceOutcome LensSystem::trace_from_scene(const LensRay& in, LensRay* out, std::vector<LensHit>* path) const {
   return trace<false>(in, out, path);
 }

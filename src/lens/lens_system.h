@@ -42,6 +42,25 @@ struct LensHit {
   RayFate fate;  // Passed if the ray went on from here
 };
 
+// Up to kCapacity rays in structure-of-arrays form for trace_from_film_batch: the same
+// arithmetic for every ray, surface after surface, so the compiler vectorises across rays
+// (AVX-512 / AVX2 where the CPU has them). Fill origin, direction and count; the trace
+// writes fate and surface (as TraceOutcome) and, for rays that passed, the ray leaving
+// the front element in place of the input.
+struct LensRayBatch {
+  static constexpr int kCapacity = 64;
+  int count = 0;
+  alignas(64) double ox[kCapacity], oy[kCapacity], oz[kCapacity];
+  alignas(64) double dx[kCapacity], dy[kCapacity], dz[kCapacity];
+  alignas(64) RayFate fate[kCapacity];
+  alignas(64) int surface[kCapacity];  // where the ray died; -1 if it passed
+  void set(int i, const LensRay& r) {
+    ox[i] = r.origin.x, oy[i] = r.origin.y, oz[i] = r.origin.z;
+    dx[i] = r.direction.x, dy[i] = r.direction.y, dz[i] = r.direction.z;
+  }
+  LensRay ray(int i) const { return {{ox[i], oy[i], oz[i]}, {dx[i], dy[i], dz[i]}}; }
+};
+
 class LensSystem {
  public:
   struct Surface {
@@ -77,6 +96,9 @@ class LensSystem {
   TraceOutcome trace_from_film(const LensRay& in, LensRay* out, std::vector<LensHit>* path = nullptr) const;
   // Scene -> film: front to back; *out leaves the rear element toward the film.
   TraceOutcome trace_from_scene(const LensRay& in, LensRay* out, std::vector<LensHit>* path = nullptr) const;
+  // trace_from_film for batch.count rays at once (same fates; results equal to rounding,
+  // since the vector code may contract multiply-adds).
+  void trace_from_film_batch(LensRayBatch& batch) const;
 
  private:
   // Per-surface constants of the tracer, kept in file order (see lens_system.cpp).

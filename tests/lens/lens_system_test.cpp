@@ -187,6 +187,44 @@ TEST(LensSystem, FilmToSceneToFilmReturnsToTheStart) {
   EXPECT_GT(passed, 200);
 }
 
+TEST(LensSystem, BatchTraceMatchesScalarTrace) {
+  for (const char* file : {"lenses/dgauss.dat", "lenses/fisheye.10mm.dat", "lenses/wide.22mm.dat",
+                           "lenses/iset/reversed.telephoto.37deg.100mm.dat"}) {
+    SCOPED_TRACE(file);
+    const LensSystem lens(load_lens_file(file), infinity_focus_film_distance(LensSystem(load_lens_file(file), 10)));
+    Pcg32 rng(3);
+    int fates[5] = {};
+    for (int round = 0; round < 40; ++round) {
+      LensRayBatch batch;
+      std::vector<LensRay> rays;
+      batch.count = 1 + round % LensRayBatch::kCapacity;  // partial batches too
+      for (int i = 0; i < batch.count; ++i) {
+        const Vec3d film{(rng.next_double() - 0.5) * 36, (rng.next_double() - 0.5) * 24, 0};
+        const Vec2d d = concentric_sample_disk({rng.next_double(), rng.next_double()});
+        const double r = 1.2 * lens.rear_aperture_radius_mm();  // some rays miss the rear rim too
+        rays.push_back({film, normalize(Vec3d{d.x * r, d.y * r, lens.rear_z_mm()} - film)});
+        batch.set(i, rays.back());
+      }
+      lens.trace_from_film_batch(batch);
+      for (int i = 0; i < batch.count; ++i) {
+        LensRay out;
+        const TraceOutcome o = lens.trace_from_film(rays[i], &out);
+        ++fates[int(o.fate)];
+        ASSERT_EQ(batch.fate[i], o.fate) << i;
+        ASSERT_EQ(batch.surface[i], o.surface) << i;
+        if (!o.passed()) continue;
+        const LensRay b = batch.ray(i);
+        EXPECT_NEAR(b.origin.x, out.origin.x, 1e-9);
+        EXPECT_NEAR(b.origin.y, out.origin.y, 1e-9);
+        EXPECT_NEAR(b.origin.z, out.origin.z, 1e-9);
+        EXPECT_NEAR(dot(b.direction, out.direction), 1.0, 1e-12);
+      }
+    }
+    EXPECT_GT(fates[int(RayFate::Passed)], 0);
+    EXPECT_GT(fates[int(RayFate::BlockedByRim)] + fates[int(RayFate::BlockedByStop)], 0);
+  }
+}
+
 // RMS radius on the film of rays from an on-axis point, filling the front element.
 double rms_spot_mm(const LensSystem& lens, double object_distance_mm) {
   const Vec3d object{0, 0, object_distance_mm};

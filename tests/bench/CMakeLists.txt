@@ -1,0 +1,6 @@
+# Exit-pupil sampling benchmark (issue 4); not a test: run `pupil_bench [samples]` from the repository root.
+add_executable(pupil_bench pupil_bench.cpp)
+target_link_libraries(pupil_bench PRIVATE lr_camera lr_warnings)
+# Lens tracing benchmark (issue 2): `lens_bench [rays_per_lens] [lens files...]`, ns per traced ray.
+add_executable(lens_bench lens_bench.cpp)
+target_link_libraries(lens_bench PRIVATE lr_lens lr_warnings)

@@ -1,0 +1,125 @@
+// Lens tracing microbenchmark (issue 2): ns per traced camera ray through each shipped lens,
+// film -> scene, single thread, fixed seed. Rays start at film points uniform over a
+// 36 x 24 mm film and aim at points uniform on the rear element's disk (concentric map),
+// as the rear-element camera samples them; the film sits at infinity focus.
+//
+// Usage (from the repository root): lens_bench [rays_per_lens] [lens files...]
+// Columns: survival fraction; scalar trace_from_film ns/ray over all rays, over the rays
+// that pass and over those that die (each subset timed on its own); the 64-ray SoA batch
+// (trace_from_film_batch) ns/ray over all rays.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
+#include "core/rng.h"
+#include "core/sampling.h"
+#include "lens/lens_analysis.h"
+#include "lens/lens_file.h"
+#include "lens/lens_system.h"
+
+namespace {
+
+using namespace lr;
+using Clock = std::chrono::steady_clock;
+
+std::vector<LensRay> make_rays(const LensSystem& lens, int n, uint64_t seed) {
+  Pcg32 rng(seed);
+  std::vector<LensRay> rays(n);
+  const double r = lens.rear_aperture_radius_mm();
+  for (LensRay& ray : rays) {
+    const Vec3d film{(rng.next_double() - 0.5) * 36.0, (rng.next_double() - 0.5) * 24.0, 0.0};
+    const Vec2d d = concentric_sample_disk({rng.next_double(), rng.next_double()});
+    ray = {film, normalize(Vec3d{d.x * r, d.y * r, lens.rear_z_mm()} - film)};
+  }
+  return rays;
+}
+
+// Best of `repeats` runs, ns per ray.
+template <class F>
+double time_ns_per_ray(size_t n, int repeats, F&& run) {
+  double best = 1e300;
+  for (int k = 0; k < repeats; ++k) {
+    const auto t0 = Clock::now();
+    run();
+    const double ns = std::chrono::duration<double, std::nano>(Clock::now() - t0).count();
+    best = std::min(best, ns / double(std::max<size_t>(n, 1)));
+  }
+  return best;
+}
+
+volatile double g_sink;
+
+double time_scalar(const LensSystem& lens, const std::vector<LensRay>& rays, int repeats) {
+  if (rays.empty()) return 0;
+  return time_ns_per_ray(rays.size(), repeats, [&] {
+    double sink = 0;
+    for (const LensRay& r : rays) {
+      LensRay out;
+      const TraceOutcome o = lens.trace_from_film(r, &out);
+      sink += o.passed() ? out.direction.z : double(o.surface);
+    }
+    g_sink = sink;
+  });
+}
+
+double time_batch(const LensSystem& lens, const std::vector<LensRay>& rays, int repeats) {
+  std::vector<LensRayBatch> batches((rays.size() + LensRayBatch::kCapacity - 1) / LensRayBatch::kCapacity);
+  for (size_t i = 0; i < rays.size(); ++i) {
+    LensRayBatch& b = batches[i / LensRayBatch::kCapacity];
+    b.set(b.count++, rays[i]);
+  }
+  std::vector<LensRayBatch> work = batches;
+  return time_ns_per_ray(rays.size(), repeats, [&] {
+    double sink = 0;
+    for (size_t k = 0; k < batches.size(); ++k) {
+      LensRayBatch& b = work[k];
+      b = batches[k];  // copying the inputs back is part of the cost
+      lens.trace_from_film_batch(b);
+      sink += b.dz[0];
+    }
+    g_sink = sink;
+  });
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int n = argc > 1 ? std::max(1000, std::atoi(argv[1])) : 200000;
+  std::vector<std::string> files;
+  for (int i = 2; i < argc; ++i) files.push_back(argv[i]);
+  if (files.empty()) {
+    const std::filesystem::path dir = shipped_lens_directory();
+    for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+      if (e.is_regular_file() && e.path().extension() == ".dat") files.push_back(e.path().string());
+    std::sort(files.begin(), files.end());
+  }
+  std::printf("# %d rays per lens, 36x24 mm film at infinity focus, rear-element disk sampling, 1 thread, seed 1\n", n);
+  std::printf("%-48s %4s %8s %9s %9s %9s %9s\n", "lens", "surf", "passed", "ns_all", "ns_passed", "ns_dead", "ns_batch");
+  try {
+    for (const std::string& f : files) {
+      LensSystem lens(load_lens_file(f), 10.0);
+      const double film = infinity_focus_film_distance(lens);
+      if (film > 0) lens.set_film_distance_mm(film);
+      const std::vector<LensRay> rays = make_rays(lens, n, 1);
+      std::vector<LensRay> passed, dead;
+      for (const LensRay& r : rays) (lens.trace_from_film(r, nullptr).passed() ? passed : dead).push_back(r);
+      const int repeats = 3;
+      const double all = time_scalar(lens, rays, repeats);
+      const double ns_passed = time_scalar(lens, passed, repeats);
+      const double ns_dead = time_scalar(lens, dead, repeats);
+      const double batch = time_batch(lens, rays, repeats);
+      std::printf("%-48s %4zu %8.4f %9.1f %9.1f %9.1f %9.1f\n",
+                  std::filesystem::relative(f, shipped_lens_directory()).string().c_str(), lens.surfaces().size(),
+                  double(passed.size()) / n, all, ns_passed, ns_dead, batch);
+    }
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 2;
+  }
+  return 0;
+}
