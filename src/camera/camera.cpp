@@ -75,32 +75,32 @@ std::optional<LensCameraRay> generate_lens_ray(const RealisticCamera& camera, Ve
   const double d = lens.rear_z_mm();
   Vec2d rear{};
   double pdf_per_mm2 = 0;  // density of the rear-plane point
-  switch (camera.sampling) {
-    case LensSampling::RearElement: {
-      // Not the clear aperture itself: see rear_sampling_radius_mm (exit_pupil.h).
-      const double r = rear_sampling_radius_mm(lens, std::hypot(film_point.x, film_point.y));
-      rear = concentric_sample_disk(lens_sample) * r;
-      pdf_per_mm2 = 1.0 / (std::numbers::pi * r * r);
-      break;
-    }
-    case LensSampling::ExitPupil:
-      LR_CHECK(camera.pupil != nullptr);
-      LR_CHECK(false && "exit-pupil sampling is not built yet");
-      break;
+  const double h = std::hypot(film_point.x, film_point.y);
+  // Exit-pupil tables cover film radii up to the half-diagonal they were built for; a film
+  // point beyond (a film larger than the pupil's) falls back to the rear disk.
+  if (camera.sampling == LensSampling::ExitPupil) {
+    // The tables hold for the film distance and stop they were built for.
+    LR_CHECK(camera.pupil != nullptr && camera.pupil->film_distance_mm() == lens.film_distance_mm() &&
+             camera.pupil->stop_diameter_mm() == lens.stop_diameter_mm());
+  }
+  if (camera.sampling == LensSampling::ExitPupil && camera.pupil->covers(film_point)) {
+    const auto s = camera.pupil->sample(film_point, lens_sample);
+    if (!s) return std::nullopt;  // no light reaches this film point
+    rear = s->point_mm;
+    pdf_per_mm2 = s->pdf_per_mm2;
+  } else {
+    // Not the clear aperture itself: see rear_sampling_radius_mm (exit_pupil.h).
+    const double r = rear_sampling_radius_mm(lens, h);
+    rear = concentric_sample_disk(lens_sample) * r;
+    pdf_per_mm2 = 1.0 / (std::numbers::pi * r * r);
   }
   const Vec3d origin{film_point.x, film_point.y, 0.0};
   const Vec3d direction = normalize(Vec3d{rear.x, rear.y, d} - origin);
   LensRay out;
   if (!lens.trace_from_film({origin, direction}, &out).passed()) return std::nullopt;
-  // Kolb et al. 1995 eq. 4: E(x) = integral of L cos(theta) cos(theta') / |x' - x|^2 dA'.
-  // We sample x' on the plane of the rear vertex, parallel to the film at distance d, so
-  // theta' = theta and |x' - x| = d / cos(theta): the integrand is exactly L cos^4(theta) / d^2
-  // (the "A cos^4 / d^2" form is the same expression, not an approximation, for a planar
-  // sample area). The estimator divides by the density of x': weight = cos^4 / (d^2 pdf),
-  // i.e. A cos^4(theta) / d^2 for uniform sampling of a disk of area A.
-  const double cos_theta = direction.z;
-  const double cos2 = cos_theta * cos_theta;
-  return LensCameraRay{out, cos2 * cos2 / (d * d * pdf_per_mm2)};
+  // Kolb et al. 1995 eq. 4 with x' on the rear-vertex plane: the exact cos(theta)
+  // cos(theta') / |x' - x|^2 integrand equals cos^4(theta) / d^2 there (irradiance_weight).
+  return LensCameraRay{out, irradiance_weight(direction.z, d, pdf_per_mm2)};
 }
 
 std::optional<CameraRay> generate_ray(const Camera& camera, const CameraSample& sample) {

@@ -2,9 +2,9 @@
 
 #include <cmath>
 #include <numbers>
-#include <vector>
 
 #include "core/error.h"
+#include "lens/exit_pupil.h"
 #include "lens/lens_analysis.h"
 
 namespace lr {
@@ -13,53 +13,16 @@ namespace {
 
 constexpr double m_per_mm = 1e-3;
 
-// Where the ray from film point (h, 0, 0) toward rear-plane point (x, 0, d) crosses the
-// stop plane (x coordinate, mm); nullopt if it dies before reaching the stop.
-std::optional<double> stop_crossing_mm(const LensSystem& lens, double h, double x, LensRay* out, bool* passed) {
-  const Vec3d origin{h, 0, 0};
-  const LensRay in{origin, normalize(Vec3d{x, 0, lens.rear_z_mm()} - origin)};
-  std::vector<LensHit> path;
-  *passed = lens.trace_from_film(in, out, &path).passed();
-  for (const LensHit& hit : path)
-    if (hit.surface == lens.stop_index() && (hit.fate == RayFate::Passed || hit.fate == RayFate::BlockedByStop))
-      return hit.point.x;
-  return std::nullopt;
-}
-
-// The real chief ray for film height h: the ray through the centre of the stop, found by
-// scanning the rear plane for a sign change of the stop crossing and bisecting. On success
-// returns the ray leaving the front element.
+// The real chief ray for film height h (through the centre of the stop), leaving the front
+// element; nullopt when it does not get through the lens.
 std::optional<LensRay> trace_chief_ray(const LensSystem& lens, double h) {
-  const double r = 1.2 * lens.rear_aperture_radius_mm();
-  constexpr int n_scan = 129;
-  std::optional<double> prev;
-  double prev_x = 0;
-  for (int i = 0; i < n_scan; ++i) {
-    const double x = -r + 2.0 * r * i / (n_scan - 1);
-    LensRay out;
-    bool passed = false;
-    const auto s = stop_crossing_mm(lens, h, x, &out, &passed);
-    if (s && prev && (*s == 0.0 || (*s > 0.0) != (*prev > 0.0))) {
-      double lo = prev_x, hi = x, f_lo = *prev;
-      for (int it = 0; it < 60; ++it) {
-        const double mid = 0.5 * (lo + hi);
-        const auto f_mid = stop_crossing_mm(lens, h, mid, &out, &passed);
-        if (!f_mid) return std::nullopt;
-        if ((*f_mid > 0.0) == (f_lo > 0.0)) {
-          lo = mid;
-          f_lo = *f_mid;
-        } else {
-          hi = mid;
-        }
-      }
-      stop_crossing_mm(lens, h, 0.5 * (lo + hi), &out, &passed);
-      if (!passed) return std::nullopt;
-      return out;
-    }
-    prev = s;
-    prev_x = x;
-  }
-  return std::nullopt;
+  const auto x = find_chief_ray_rear_x_mm(lens, h);
+  if (!x) return std::nullopt;
+  const Vec3d origin{h, 0, 0};
+  LensRay out;
+  if (!lens.trace_from_film({origin, normalize(Vec3d{*x, 0, lens.rear_z_mm()} - origin)}, &out).passed())
+    return std::nullopt;
+  return out;
 }
 
 }  // namespace
@@ -68,6 +31,8 @@ RealisticCamera make_realistic_camera(const Mat4& world_from_film, std::shared_p
                                       const FilmGeometry& film, LensSampling sampling) {
   LR_CHECK(lens != nullptr && film.width_px > 0 && film.height_px > 0);
   RealisticCamera camera{world_from_film, std::move(lens), film, sampling, nullptr};
+  if (sampling == LensSampling::ExitPupil)
+    camera.pupil = std::make_shared<const ExitPupilSampler>(*camera.lens, 0.5 * film.diagonal_mm);
   return camera;
 }
 

@@ -1,8 +1,15 @@
 #include "lens/exit_pupil.h"
 
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <numbers>
 
 #include "core/error.h"
+#include "core/rng.h"
 
 namespace lr {
 
@@ -14,10 +21,417 @@ double rear_sampling_radius_mm(const LensSystem& lens, double film_radius_mm) {
   // Rim position: sag toward the film R - sign(R) sqrt(R^2 - a^2) (lens_system.h).
   const double z_rim = r == 0.0 ? d : d - (r - std::copysign(std::sqrt(std::max(0.0, r * r - a * a)), r));
   LR_CHECK(z_rim > 0.0);
-  // The crossing height f(rho) = rho d / z(rho) + h |1 - d / z(rho)| grows with the height
-  // rho on the surface (z(rho) is monotonic), so the rim bounds it.
+  // The crossing height f(rho) = rho g + h |1 - g|, g = d / z(rho), grows with the height
+  // rho on the surface (z(rho) is monotonic; for g decreasing, df/drho = g + (rho - h) g' > 0
+  // both for rho >= h and rho < h), so the rim bounds it.
   const double g = d / z_rim;
   return a * g + std::abs(film_radius_mm) * std::abs(1.0 - g);
+}
+
+namespace {
+
+bool passes(const LensSystem& lens, Vec3d film_point, Vec2d rear_point) {
+  const LensRay in{film_point, normalize(Vec3d{rear_point.x, rear_point.y, lens.rear_z_mm()} - film_point)};
+  LensRay out;
+  return lens.trace_from_film(in, &out).passed();
+}
+
+// Where the ray from film point (h, 0, 0) toward rear-plane point q crosses the stop plane,
+// whether or not the stop (at its current size) lets it through; nullopt if it dies before.
+std::optional<Vec2d> stop_crossing_mm(const LensSystem& lens, double h, Vec2d q, std::vector<LensHit>& path) {
+  const Vec3d origin{h, 0, 0};
+  const LensRay in{origin, normalize(Vec3d{q.x, q.y, lens.rear_z_mm()} - origin)};
+  path.clear();
+  LensRay out;
+  lens.trace_from_film(in, &out, &path);
+  for (const LensHit& hit : path)
+    if (hit.surface == lens.stop_index() && (hit.fate == RayFate::Passed || hit.fate == RayFate::BlockedByStop))
+      return Vec2d{hit.point.x, hit.point.y};
+  return std::nullopt;
+}
+
+struct Rect {
+  double x0 = 0, x1 = 0, y1 = 0;  // x in [x0, x1], y in [-y1, y1]
+  bool valid = false;
+  void include(double x, double y) {
+    if (!valid) {
+      x0 = x1 = x;
+      y1 = std::abs(y);
+      valid = true;
+    } else {
+      x0 = std::min(x0, x);
+      x1 = std::max(x1, x);
+      y1 = std::max(y1, std::abs(y));
+    }
+  }
+};
+
+}  // namespace
+
+std::optional<double> find_chief_ray_rear_x_mm(const LensSystem& lens, double film_radius_mm) {
+  const double r = rear_sampling_radius_mm(lens, film_radius_mm);
+  constexpr int n_scan = 129;
+  std::vector<LensHit> path;
+  auto f = [&](double x) -> std::optional<double> {
+    const auto s = stop_crossing_mm(lens, film_radius_mm, {x, 0}, path);
+    return s ? std::optional<double>(s->x) : std::nullopt;
+  };
+  std::optional<double> prev;
+  double prev_x = 0;
+  for (int i = 0; i < n_scan; ++i) {
+    const double x = -r + 2.0 * r * i / (n_scan - 1);
+    const auto s = f(x);
+    if (s && *s == 0.0) return x;
+    if (s && prev && (*s > 0.0) != (*prev > 0.0)) {
+      // The stop crossing is continuous between two rays that both reach the stop: bisect.
+      double lo = prev_x, hi = x, f_lo = *prev;
+      for (int it = 0; it < 60; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        const auto f_mid = f(mid);
+        if (!f_mid) return std::nullopt;
+        if ((*f_mid > 0.0) == (f_lo > 0.0)) {
+          lo = mid;
+          f_lo = *f_mid;
+        } else {
+          hi = mid;
+        }
+      }
+      return 0.5 * (lo + hi);
+    }
+    prev = s;
+    prev_x = x;
+  }
+  return std::nullopt;
+}
+
+ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diagonal_mm,
+                                   const ExitPupilOptions& options)
+    : m_tables(size_t(options.radial_tables)),
+      m_max_radius_mm(film_half_diagonal_mm),
+      m_film_distance_mm(lens.film_distance_mm()),
+      m_stop_diameter_mm(lens.stop_diameter_mm()) {
+  LR_CHECK(options.radial_tables > 0 && options.grid >= 4 && options.grid % 2 == 0 && options.rays_per_cell > 0);
+  LR_CHECK(film_half_diagonal_mm > 0);
+  const auto start = std::chrono::steady_clock::now();
+  const int n_tables = options.radial_tables;
+  const int grid = options.grid;
+  const int k_fine = options.rays_per_cell;
+  std::atomic<long long> trial_rays{0};
+
+  // Chief-ray crossings at the table boundaries: the pupil moves with the film radius
+  // about as the chief ray does, so each table is stored relative to the chief crossing
+  // interpolated linearly across its interval (the union over the interval stays tight).
+  std::vector<std::optional<double>> chief(size_t(n_tables) + 1);
+  tbb::parallel_for(0, n_tables + 1, [&](int i) {
+    chief[size_t(i)] = find_chief_ray_rear_x_mm(lens, film_half_diagonal_mm * i / n_tables);
+  });
+  long long chief_rays = 200LL * (n_tables + 1);
+
+  tbb::parallel_for(0, n_tables, [&](int i) {
+    // Deterministic per table, whatever thread builds it.
+    Pcg32 rng(uint64_t(i) + 1, 0x5eed00e1ULL);
+    long long rays = 0;
+    const double h0 = film_half_diagonal_mm * i / n_tables;
+    const double h1 = film_half_diagonal_mm * (i + 1) / n_tables;
+    Table& table = m_tables[size_t(i)];
+    table.h0 = h0;
+    if (chief[size_t(i)] && chief[size_t(i) + 1]) {
+      table.shift_mm = *chief[size_t(i)];
+      table.shift_per_mm = (*chief[size_t(i) + 1] - *chief[size_t(i)]) / (h1 - h0);
+    }
+    // A trial ray through the table-frame point q from a film radius drawn in the interval.
+    auto trial = [&](Vec2d q) {
+      ++rays;
+      const double h = h0 + (h1 - h0) * rng.next_double();
+      return passes(lens, {h, 0, 0}, {q.x + table.shift_at(h), q.y});
+    };
+    // Every crossing lies within this disk (absolute frame): in the table frame, x within
+    // [lo, hi] over the interval's shifts and |y| below s_abs.
+    const double s_abs = rear_sampling_radius_mm(lens, h1);
+    const double lo = -s_abs - std::max(table.shift_mm, table.shift_at(h1));
+    const double hi = s_abs - std::min(table.shift_mm, table.shift_at(h1));
+
+    // 1) Coarse search of that half box (y >= 0; the pupil is symmetric).
+    constexpr int coarse_x = 24, coarse_y = 12, k_coarse = 2;
+    const double cell_x = (hi - lo) / coarse_x, cell_y = s_abs / coarse_y;
+    Rect box;
+    int coarse_passed = 0;
+    for (int row = 0; row < coarse_y; ++row)
+      for (int col = 0; col < coarse_x; ++col)
+        for (int k = 0; k < k_coarse; ++k) {
+          const Vec2d q{lo + (col + rng.next_double()) * cell_x, (row + rng.next_double()) * cell_y};
+          if (trial(q)) {
+            box.include(q.x, q.y);
+            ++coarse_passed;
+          }
+        }
+    if (box.valid) {
+      // Coarse cells near a detected one may pass light that their few trials missed (thin
+      // cusps of cat's-eye pupils): two cells of margin.
+      box.x0 -= 2 * cell_x;
+      box.x1 += 2 * cell_x;
+      box.y1 += 2 * cell_y;
+    }
+    // Small stops pass light through regions the coarse trials can miss: bound the preimage
+    // of the stop disc around the chief ray by its linearisation (an ellipse with
+    // semi-axes r_stop / |ds/dq|), doubled for the curvature of the map.
+    if (coarse_passed < 16) {
+      std::vector<LensHit> path;
+      const double r_stop = 0.5 * lens.stop_diameter_mm();
+      for (const int end : {0, 1}) {
+        const auto& xc = chief[size_t(i + end)];
+        if (!xc) continue;
+        const double h = end ? h1 : h0;
+        const double eps = 1e-4 * s_abs;
+        rays += 3;
+        const auto sx_plus = stop_crossing_mm(lens, h, {*xc + eps, 0}, path);
+        const auto sx_minus = stop_crossing_mm(lens, h, {*xc - eps, 0}, path);
+        const auto sy = stop_crossing_mm(lens, h, {*xc, eps}, path);
+        if (!sx_plus || !sx_minus || !sy) continue;
+        const double ex = 2.0 * r_stop / std::max(std::abs(sx_plus->x - sx_minus->x) / (2 * eps), 1e-9);
+        const double ey = 2.0 * r_stop / std::max(std::abs(sy->y) / eps, 1e-9);
+        const double local = *xc - table.shift_at(h);
+        box.include(local - ex, ey);
+        box.include(local + ex, ey);
+      }
+    }
+    if (!box.valid) {
+      trial_rays += rays;
+      return;
+    }
+    box.x0 = std::max(box.x0, lo);
+    box.x1 = std::min(box.x1, hi);
+    box.y1 = std::min(box.y1, s_abs);
+
+    // 2) Classify a 32 x 16 grid over the box (y >= 0) by k_mid trial rays per cell:
+    //    count of passing rays, and the tight box of passing points.
+    constexpr int mid_x = 32, mid_y = 16, k_mid = 2;
+    const double mw = (box.x1 - box.x0) / mid_x, mh = box.y1 / mid_y;
+    std::vector<int> mid_count(size_t(mid_x) * mid_y, 0);
+    Rect tight;
+    for (int row = 0; row < mid_y; ++row)
+      for (int col = 0; col < mid_x; ++col)
+        for (int k = 0; k < k_mid; ++k) {
+          const Vec2d q{box.x0 + (col + rng.next_double()) * mw, (row + rng.next_double()) * mh};
+          if (trial(q)) {
+            ++mid_count[size_t(row) * mid_x + col];
+            tight.include(q.x, q.y);
+          }
+        }
+    // Grow the mid-level region: cells next to a passing one get k_grow_mid more rays and
+    // join if one passes, so that thin cusps the sparse pass missed still widen the box.
+    {
+      constexpr int k_grow_mid = 8;
+      std::vector<unsigned char> queued(mid_count.size(), 0);
+      std::vector<int> frontier;
+      auto push_neighbours = [&](int row, int col) {
+        for (int dr = -1; dr <= 1; ++dr)
+          for (int dc = -1; dc <= 1; ++dc) {
+            const int r2 = row + dr, c2 = col + dc;
+            if (r2 < 0 || r2 >= mid_y || c2 < 0 || c2 >= mid_x) continue;
+            const size_t idx = size_t(r2) * mid_x + c2;
+            if (mid_count[idx] > 0 || queued[idx]) continue;
+            queued[idx] = 1;
+            frontier.push_back(int(idx));
+          }
+      };
+      for (int row = 0; row < mid_y; ++row)
+        for (int col = 0; col < mid_x; ++col)
+          if (mid_count[size_t(row) * mid_x + col] > 0) push_neighbours(row, col);
+      while (!frontier.empty()) {
+        const int idx = frontier.back();
+        frontier.pop_back();
+        const int row = idx / mid_x, col = idx % mid_x;
+        for (int k = 0; k < k_grow_mid; ++k) {
+          const Vec2d q{box.x0 + (col + rng.next_double()) * mw, (row + rng.next_double()) * mh};
+          if (!trial(q)) continue;
+          mid_count[size_t(idx)] = 1;  // partial: traced finely below
+          tight.include(q.x, q.y);
+          push_neighbours(row, col);
+          break;
+        }
+      }
+    }
+    const bool mid_found = tight.valid;
+    if (mid_found) {
+      // Two cells of margin: room for the region growing below to follow thin cusps.
+      tight.x0 = std::max(box.x0, tight.x0 - 2 * mw);
+      tight.x1 = std::min(box.x1, tight.x1 + 2 * mw);
+      tight.y1 = std::min(box.y1, tight.y1 + 2 * mh);
+    } else {
+      tight = box;  // the stop-preimage bound found nothing either: search it finely
+    }
+    // State of the 3 x 3 neighbourhood of the mid cell containing q: +1 all full, -1 all
+    // empty (cells outside the box count as empty), 0 mixed.
+    auto neighbourhood = [&](Vec2d q) {
+      const int c = std::clamp(int((q.x - box.x0) / mw), 0, mid_x - 1);
+      const int r = std::clamp(int(std::abs(q.y) / mh), 0, mid_y - 1);
+      bool all_full = true, all_empty = true;
+      for (int dr = -1; dr <= 1; ++dr)
+        for (int dc = -1; dc <= 1; ++dc) {
+          // Row -1 mirrors row 0 (the box is symmetric about y = 0).
+          const int r2 = r + dr < 0 ? 0 : r + dr, c2 = c + dc;
+          const int n = (r2 < mid_y && c2 >= 0 && c2 < mid_x) ? mid_count[size_t(r2) * mid_x + c2] : 0;
+          all_full = all_full && n == k_mid;
+          all_empty = all_empty && n == 0;
+        }
+      return all_full ? 1 : (all_empty ? -1 : 0);
+    };
+
+    // 3) Fine grid over the tight box (y >= 0 traced, mirrored): cells deep inside the
+    //    pupil pass, cells far outside do not, the rest are traced.
+    const double cw = (tight.x1 - tight.x0) / grid, ch = 2.0 * tight.y1 / grid;
+    std::vector<unsigned char> pass(size_t(grid) * size_t(grid), 0);
+    for (int row = grid / 2; row < grid; ++row)
+      for (int col = 0; col < grid; ++col) {
+        const Vec2d centre{tight.x0 + (col + 0.5) * cw, -tight.y1 + (row + 0.5) * ch};
+        const int state = mid_found ? neighbourhood(centre) : 0;
+        bool any = state == 1;
+        for (int k = 0; k < k_fine && !any && state == 0; ++k) {
+          const Vec2d q{tight.x0 + (col + rng.next_double()) * cw, -tight.y1 + (row + rng.next_double()) * ch};
+          any = trial(q);
+        }
+        if (any) pass[size_t(row) * grid + col] = pass[size_t(grid - 1 - row) * grid + col] = 1;
+      }
+    // 4) Grow the region: every inactive cell next to an active one gets k_grow more trial
+    //    rays, and joins (spreading the search) if one passes. This follows the thin cusps
+    //    of cat's-eye pupils that the sparse passes above sample too rarely.
+    constexpr int k_grow = 8;
+    std::vector<unsigned char> queued(pass.size(), 0);
+    std::vector<int> frontier;
+    auto push_neighbours = [&](int row, int col) {
+      for (int dr = -1; dr <= 1; ++dr)
+        for (int dc = -1; dc <= 1; ++dc) {
+          int r2 = row + dr;
+          const int c2 = col + dc;
+          if (r2 < grid / 2) r2 = grid - 1 - r2;  // mirror into the traced half
+          if (r2 >= grid || c2 < 0 || c2 >= grid) continue;
+          const size_t idx = size_t(r2) * grid + c2;
+          if (pass[idx] || queued[idx]) continue;
+          queued[idx] = 1;
+          frontier.push_back(int(idx));
+        }
+    };
+    for (int row = grid / 2; row < grid; ++row)
+      for (int col = 0; col < grid; ++col)
+        if (pass[size_t(row) * grid + col]) push_neighbours(row, col);
+    while (!frontier.empty()) {
+      const int idx = frontier.back();
+      frontier.pop_back();
+      const int row = idx / grid, col = idx % grid;
+      bool any = false;
+      for (int k = 0; k < k_grow && !any; ++k)
+        any = trial({tight.x0 + (col + rng.next_double()) * cw, -tight.y1 + (row + rng.next_double()) * ch});
+      if (!any) continue;
+      pass[size_t(idx)] = pass[size_t(grid - 1 - row) * grid + col] = 1;
+      push_neighbours(row, col);
+    }
+    // 5) Dilate by one cell (8-neighbourhood) so that boundary cells whose passing part the
+    //    trials missed are still sampled.
+    std::vector<double> weights(pass.size(), 0.0);
+    int active = 0;
+    for (int row = 0; row < grid; ++row)
+      for (int col = 0; col < grid; ++col) {
+        bool on = false;
+        for (int dr = -1; dr <= 1 && !on; ++dr)
+          for (int dc = -1; dc <= 1 && !on; ++dc) {
+            const int r2 = row + dr, c2 = col + dc;
+            on = r2 >= 0 && r2 < grid && c2 >= 0 && c2 < grid && pass[size_t(r2) * grid + c2];
+          }
+        if (on) {
+          weights[size_t(row) * grid + col] = 1.0;
+          ++active;
+        }
+      }
+    trial_rays += rays;
+    if (active == 0) return;
+    table.x0 = tight.x0;
+    table.y0 = -tight.y1;
+    table.width = tight.x1 - tight.x0;
+    table.height = 2.0 * tight.y1;
+    table.area_mm2 = active * cw * ch;
+    table.empty = false;
+    table.distribution = Distribution2D(weights, size_t(grid), size_t(grid));
+  });
+  m_trial_rays = trial_rays + chief_rays;
+  m_build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+int ExitPupilSampler::table_index(double film_radius_mm) const {
+  const int n = int(m_tables.size());
+  return std::clamp(int(film_radius_mm / m_max_radius_mm * n), 0, n - 1);
+}
+
+bool ExitPupilSampler::covers(Vec2d film_point_mm) const {
+  return std::hypot(film_point_mm.x, film_point_mm.y) <= m_max_radius_mm;
+}
+
+double ExitPupilSampler::sampled_area_mm2(int table) const { return m_tables[size_t(table)].area_mm2; }
+
+std::optional<ExitPupilSampler::Sample> ExitPupilSampler::sample(Vec2d film_point_mm, Vec2d u) const {
+  const double h = std::hypot(film_point_mm.x, film_point_mm.y);
+  const Table& t = m_tables[size_t(table_index(h))];
+  if (t.empty) return std::nullopt;
+  double pdf_unit = 0;
+  const Vec2d p = t.distribution.sample(u, &pdf_unit);
+  const Vec2d local{t.x0 + p.x * t.width + t.shift_at(h), t.y0 + p.y * t.height};
+  // Rotate from the table's frame (film point on +x) to the film point's angle.
+  const double c = h > 0 ? film_point_mm.x / h : 1.0, s = h > 0 ? film_point_mm.y / h : 0.0;
+  return Sample{{c * local.x - s * local.y, s * local.x + c * local.y}, pdf_unit / (t.width * t.height)};
+}
+
+double ExitPupilSampler::pdf(Vec2d film_point_mm, Vec2d rear_point_mm) const {
+  const double h = std::hypot(film_point_mm.x, film_point_mm.y);
+  const Table& t = m_tables[size_t(table_index(h))];
+  if (t.empty) return 0.0;
+  const double c = h > 0 ? film_point_mm.x / h : 1.0, s = h > 0 ? film_point_mm.y / h : 0.0;
+  const Vec2d local{c * rear_point_mm.x + s * rear_point_mm.y - t.shift_at(h), -s * rear_point_mm.x + c * rear_point_mm.y};
+  return t.distribution.pdf({(local.x - t.x0) / t.width, (local.y - t.y0) / t.height}) / (t.width * t.height);
+}
+
+FieldSurvey compute_field_survey(const LensSystem& lens, double film_half_diagonal_mm,
+                                 std::span<const double> field_fractions, int rays_per_point) {
+  const ExitPupilSampler pupil(lens, film_half_diagonal_mm);
+  FieldSurvey survey;
+  survey.pupil_build_seconds = pupil.build_seconds();
+  survey.points.resize(field_fractions.size());
+  const double d = lens.rear_z_mm();
+  tbb::parallel_for(size_t(0), field_fractions.size(), [&](size_t i) {
+    FieldSurveyPoint& p = survey.points[i];
+    p.field_fraction = field_fractions[i];
+    p.film_radius_mm = std::min(field_fractions[i], 1.0) * film_half_diagonal_mm;
+    const Vec3d x{p.film_radius_mm, 0, 0};
+    Pcg32 rng(1000 + i);
+    const double r_rear = rear_sampling_radius_mm(lens, p.film_radius_mm);
+    long long rear_passed = 0, pupil_passed = 0;
+    double irradiance_sum = 0;
+    for (int k = 0; k < rays_per_point; ++k) {
+      const Vec2d u{rng.next_double(), rng.next_double()};
+      if (passes(lens, x, concentric_sample_disk(u) * r_rear)) ++rear_passed;
+      const auto s = pupil.sample({x.x, x.y}, {rng.next_double(), rng.next_double()});
+      if (!s) continue;
+      const Vec3d dir = normalize(Vec3d{s->point_mm.x, s->point_mm.y, d} - x);
+      LensRay out;
+      if (!lens.trace_from_film({x, dir}, &out).passed()) continue;
+      ++pupil_passed;
+      irradiance_sum += irradiance_weight(dir.z, d, s->pdf_per_mm2);
+    }
+    p.irradiance_sr = irradiance_sum / rays_per_point;
+    p.survival_rear = double(rear_passed) / rays_per_point;
+    p.survival_pupil = double(pupil_passed) / rays_per_point;
+  });
+  // Relative to the axis (computed here if the caller did not ask for field 0).
+  double centre = 0;
+  for (const FieldSurveyPoint& p : survey.points)
+    if (p.field_fraction == 0.0) centre = p.irradiance_sr;
+  if (centre == 0.0) {
+    const double zero = 0.0;
+    centre = compute_field_survey(lens, film_half_diagonal_mm, std::span<const double>(&zero, 1), rays_per_point)
+                 .points[0]
+                 .irradiance_sr;
+  }
+  for (FieldSurveyPoint& p : survey.points) p.relative_illumination = centre > 0 ? p.irradiance_sr / centre : 0.0;
+  return survey;
 }
 
 }  // namespace lr

@@ -1,4 +1,5 @@
-// Where camera rays are drawn on the plane of the rear vertex (z = film distance, lens frame).
+// Where camera rays are drawn on the plane of the rear vertex (z = film distance, lens frame),
+// and with what density.
 //
 // Rear-element sampling: a disk centred on the axis that contains every point where a ray
 // from the film point can cross that plane on its way into the lens. The rear surface is
@@ -7,9 +8,11 @@
 // radius a (the seed method) therefore misses light at the edge of the field (measured:
 // the 22 mm wide angle loses about 60% of the irradiance at 90% of the half-diagonal).
 //
-// Exit-pupil sampling (issue 4): ExitPupilSampler.
+// Exit-pupil sampling (issue 4): ExitPupilSampler draws points only where light from the
+// film point can pass, from tables built by tracing.
 #pragma once
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "core/sampling.h"
@@ -24,5 +27,100 @@ namespace lr {
 // the vertex plane at d, the line from film height h through the rim point at height a
 // meets the plane at height a d / z_rim + h |1 - d / z_rim| at most.
 double rear_sampling_radius_mm(const LensSystem& lens, double film_radius_mm);
+
+// Film irradiance per unit radiance carried by one camera ray (Kolb et al. 1995 eq. 4):
+// E = integral of L cos(theta) cos(theta') / |x' - x|^2 dA'. With x' on the rear-vertex
+// plane, parallel to the film at distance d, theta' = theta and |x' - x| = d / cos(theta),
+// so the integrand is exactly L cos^4(theta) / d^2 and the estimator's weight is
+// cos^4(theta) / (d^2 pdf(x')), pdf in 1/mm^2 (= A cos^4 / d^2 for uniform sampling of area A).
+inline double irradiance_weight(double cos_theta, double film_distance_mm, double pdf_per_mm2) {
+  const double c2 = cos_theta * cos_theta;
+  return c2 * c2 / (film_distance_mm * film_distance_mm * pdf_per_mm2);
+}
+
+// x (mm) of the rear-vertex-plane point (x, 0) whose ray from film point (h, 0, 0) crosses
+// the centre of the stop (the chief ray; the stop's current size does not matter). nullopt
+// when no ray from there reaches the stop plane around its centre.
+std::optional<double> find_chief_ray_rear_x_mm(const LensSystem& lens, double film_radius_mm);
+
+struct ExitPupilOptions {
+  int radial_tables = 64;  // film radii over [0, half-diagonal]
+  int grid = 128;          // cells per side of each table's fine grid
+  int rays_per_cell = 2;   // trial rays per traced fine cell (jittered over the cell and the radius interval)
+};
+
+// Exit-pupil tables. Table i covers film radii [r_i, r_{i+1}] (r_i = i R / N, R the film
+// half-diagonal): its cells are those through which some ray from SOME film point in that
+// interval passes (trial rays jitter the film radius across the interval), so a table
+// never leaves out light for any film point it serves. The lens is rotationally
+// symmetric: tables are built for film points on +x and rotated to the film point's angle;
+// the pupil is mirror symmetric about the meridional plane, which is enforced.
+// Each table is found in three passes of trial rays: a coarse search of the whole rear disk
+// (plus, when it finds almost nothing, a bound on the stop's preimage around the chief ray,
+// for tiny stops), a 32 x 16 pass over that box that classifies cells as full, empty or
+// partial, and a fine grid over the tightened box in which only cells near a partial or
+// mixed neighbourhood are traced (cells deep inside are taken as passing: conservative).
+// Passing cells are dilated by one cell, then sampled uniformly (piecewise-constant
+// Distribution2D). Built for one film distance and stop; rebuild when either changes.
+class ExitPupilSampler {
+ public:
+  ExitPupilSampler(const LensSystem& lens, double film_half_diagonal_mm, const ExitPupilOptions& options = {});
+
+  struct Sample {
+    Vec2d point_mm;      // on the rear-vertex plane, lens frame
+    double pdf_per_mm2;  // density of point_mm
+  };
+  // film_point_mm must satisfy covers(). nullopt: no light reaches this film point.
+  std::optional<Sample> sample(Vec2d film_point_mm, Vec2d u) const;
+  double pdf(Vec2d film_point_mm, Vec2d rear_point_mm) const;
+  bool covers(Vec2d film_point_mm) const;
+
+  double build_seconds() const { return m_build_seconds; }
+  double film_distance_mm() const { return m_film_distance_mm; }
+  double stop_diameter_mm() const { return m_stop_diameter_mm; }
+  double film_half_diagonal_mm() const { return m_max_radius_mm; }
+  int table_count() const { return int(m_tables.size()); }
+  // Area (mm^2) of the cells table i samples: a measure of the pupil's size.
+  double sampled_area_mm2(int table) const;
+  long long trial_rays() const { return m_trial_rays; }
+
+ private:
+  struct Table {
+    // Table frame: rotated so that the film point is on +x, then shifted along x by the
+    // chief ray's crossing, interpolated over the interval: shift_mm + shift_per_mm (h - h0).
+    double h0 = 0, shift_mm = 0, shift_per_mm = 0;
+    double shift_at(double h) const { return shift_mm + shift_per_mm * (h - h0); }
+    double x0 = 0, y0 = 0, width = 0, height = 0;  // rectangle of the grid (table frame)
+    double area_mm2 = 0;                             // of the active cells
+    bool empty = true;
+    Distribution2D distribution;
+  };
+  int table_index(double film_radius_mm) const;
+
+  std::vector<Table> m_tables;
+  double m_max_radius_mm = 0;
+  double m_film_distance_mm = 0;
+  double m_stop_diameter_mm = 0;
+  double m_build_seconds = 0;
+  long long m_trial_rays = 0;
+};
+
+// Field survey (issue 4, `lens info --film F --aperture A`): at each film radius, by tracing.
+struct FieldSurveyPoint {
+  double field_fraction = 0;           // of the half-diagonal
+  double film_radius_mm = 0;
+  double irradiance_sr = 0;            // E / L: projected solid angle of the exit pupil (sr)
+  double relative_illumination = 0;    // irradiance / irradiance at the centre (vignetting and cos^4)
+  double survival_rear = 0;            // fraction of rear-element samples whose ray passes
+  double survival_pupil = 0;           // same with exit-pupil sampling
+};
+struct FieldSurvey {
+  std::vector<FieldSurveyPoint> points;
+  double pupil_build_seconds = 0;
+};
+// Uses `rays_per_point` samples per mode and point (fixed seed). The film point lies on the
+// +x axis; irradiance from exit-pupil sampling (the lower-variance estimate).
+FieldSurvey compute_field_survey(const LensSystem& lens, double film_half_diagonal_mm,
+                                 std::span<const double> field_fractions, int rays_per_point = 100000);
 
 }  // namespace lr

@@ -171,7 +171,9 @@ TEST(RealisticCamera, WeightIntegratesToProjectedSolidAngleOfExitPupil) {
       const double ref = projected_solid_angle_by_directions(*camera.lens, x, 200000, &se_ref);
       const double est = mean_camera_weight(camera, x, 100000, &se_cam);
       EXPECT_LT(std::abs(est - ref), 4 * std::hypot(se_ref, se_cam) + 1e-12) << "ref " << ref << " est " << est;
-      if (frac == 0.0) EXPECT_GT(ref, 0.0);
+      if (frac == 0.0) {
+        EXPECT_GT(ref, 0.0);
+      }
     }
   }
 }

@@ -1,0 +1,2 @@
+lr_add_test_executable(test_pupil pupil_test.cpp)
+target_link_libraries(test_pupil PRIVATE lr_camera)

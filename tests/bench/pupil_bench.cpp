@@ -1,0 +1,100 @@
+// Exit-pupil sampling benchmark (issue 4): for each shipped lens (lenses/*.dat), focused at
+// 10 m on a full-frame film (43.27 mm diagonal), fully open and at half the stop diameter:
+//  - lens survival (fraction of camera samples whose ray leaves the front element) with
+//    rear-element and exit-pupil sampling at the film centre, 50% and 100% of the half-diagonal;
+//  - exit-pupil table build time;
+//  - variance of the irradiance estimate per camera sample (mean over film points spread
+//    evenly in radius) and the time per sample, both modes; variance x time is the cost of a
+//    given noise level, so rear/pupil of that product is the speed-up at equal render time.
+// Usage: pupil_bench [samples_per_point] (run from the repository root).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "camera/camera.h"
+#include "camera/camera_factory.h"
+#include "core/rng.h"
+#include "lens/exit_pupil.h"
+#include "lens/lens_analysis.h"
+#include "lens/lens_file.h"
+
+namespace {
+
+using namespace lr;
+
+struct ModeStats {
+  double variance = 0;      // per camera sample, mean over film points
+  double ns_per_sample = 0;
+  double survival = 0;      // over all film points
+};
+
+ModeStats measure(const RealisticCamera& camera, int n_points, int samples_per_point) {
+  const double half_diag = 0.5 * camera.film.diagonal_mm;
+  double var_sum = 0;
+  long long passed = 0, total = 0;
+  double seconds = 0;
+  std::vector<double> w(static_cast<size_t>(samples_per_point));
+  for (int p = 0; p < n_points; ++p) {
+    // Film points at radii (p + 1/2) / n of the half-diagonal, at varying angles.
+    const double r = half_diag * (p + 0.5) / n_points, phi = 2.399963 * p;
+    const Vec2d x{r * std::cos(phi), r * std::sin(phi)};
+    Pcg32 rng(uint64_t(p) + 17);
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int k = 0; k < samples_per_point; ++k) {
+      const auto ray = generate_lens_ray(camera, x, {rng.next_double(), rng.next_double()});
+      w[size_t(k)] = ray ? ray->weight : 0.0;
+    }
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    double mean = 0;
+    for (double v : w) mean += v;
+    mean /= samples_per_point;
+    double var = 0;
+    for (double v : w) {
+      var += (v - mean) * (v - mean);
+      passed += v > 0;
+    }
+    var_sum += var / (samples_per_point - 1);
+    total += samples_per_point;
+  }
+  return {var_sum / n_points, 1e9 * seconds / double(total), double(passed) / double(total)};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int samples = argc > 1 ? std::max(100, std::atoi(argv[1])) : 20000;
+  std::vector<std::string> paths;
+  for (const auto& e : std::filesystem::directory_iterator("lenses"))
+    if (e.is_regular_file() && e.path().extension() == ".dat") paths.push_back(e.path().string());
+  std::sort(paths.begin(), paths.end());
+  const FilmGeometry film{600, 400, 43.27};
+  std::printf("%-28s %6s %7s | %-23s | %-23s | %8s | %-21s | %-21s | %s\n", "lens", "stop", "film",
+              "survival rear 0/50/100%", "survival pupil 0/50/100", "build s", "rear var, ns/sample",
+              "pupil var, ns/sample", "rear/pupil var*time");
+  for (const std::string& path : paths) {
+    auto lens = std::make_shared<LensSystem>(load_lens_file(path), 50.0);
+    lens->set_film_distance_mm(film_distance_for_focus(*lens, 10.0));
+    for (const double stop_scale : {1.0, 0.5}) {
+      lens->set_stop_diameter_mm(stop_scale * lens->max_stop_diameter_mm());
+      const RealisticCamera rear = make_realistic_camera(Mat4::identity(), lens, film, LensSampling::RearElement);
+      const RealisticCamera pupil = make_realistic_camera(Mat4::identity(), lens, film, LensSampling::ExitPupil);
+      const double fractions[] = {0.0, 0.5, 1.0};
+      const FieldSurvey survey = compute_field_survey(*lens, 0.5 * film.diagonal_mm, fractions, samples);
+      const ModeStats r = measure(rear, 16, samples), p = measure(pupil, 16, samples);
+      const double ratio = p.variance > 0 ? (r.variance * r.ns_per_sample) / (p.variance * p.ns_per_sample) : 0.0;
+      std::printf("%-28s %6.2f %7.3f | %5.1f%% %5.1f%% %5.1f%%   | %5.1f%% %5.1f%% %5.1f%%   | %8.3f | %9.3g %9.0f  | %9.3g %9.0f  | %.2f\n",
+                  path.c_str(), lens->stop_diameter_mm(), lens->film_distance_mm(),
+                  100 * survey.points[0].survival_rear, 100 * survey.points[1].survival_rear,
+                  100 * survey.points[2].survival_rear, 100 * survey.points[0].survival_pupil,
+                  100 * survey.points[1].survival_pupil, 100 * survey.points[2].survival_pupil,
+                  pupil.pupil->build_seconds(), r.variance, r.ns_per_sample, p.variance, p.ns_per_sample, ratio);
+    }
+  }
+  return 0;
+}

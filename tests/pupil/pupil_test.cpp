@@ -1,0 +1,215 @@
+// Exit-pupil sampling (issue 4): the sampler's density is what it claims (chi-square), it
+// covers every rear-plane point through which light passes (so it is unbiased), it converges
+// to the same irradiance as rear-element sampling (z-tests), and it wastes few rays.
+// Every shipped lens (lenses/*.dat) focused at 10 m on a full-frame film (43.27 mm diagonal).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "camera/camera.h"
+#include "camera/camera_factory.h"
+#include "core/rng.h"
+#include "core/sampling.h"
+#include "lens/exit_pupil.h"
+#include "lens/lens_analysis.h"
+#include "lens/lens_file.h"
+
+namespace lr {
+namespace {
+
+constexpr double half_diagonal_mm = 0.5 * 43.27;
+
+std::vector<std::string> shipped_lens_paths() {
+  std::vector<std::string> paths;
+  for (const auto& e : std::filesystem::directory_iterator("lenses"))
+    if (e.is_regular_file() && e.path().extension() == ".dat") paths.push_back(e.path().string());
+  std::sort(paths.begin(), paths.end());
+  return paths;
+}
+
+std::shared_ptr<LensSystem> load_focused(const std::string& path, double stop_fraction) {
+  auto lens = std::make_shared<LensSystem>(load_lens_file(path), 50.0);
+  lens->set_film_distance_mm(film_distance_for_focus(*lens, 10.0));
+  lens->set_stop_diameter_mm(stop_fraction * lens->max_stop_diameter_mm());
+  return lens;
+}
+
+bool passes(const LensSystem& lens, Vec2d film, Vec2d rear) {
+  const Vec3d o{film.x, film.y, 0};
+  LensRay out;
+  return lens.trace_from_film({o, normalize(Vec3d{rear.x, rear.y, lens.rear_z_mm()} - o)}, &out).passed();
+}
+
+// Upper tail of chi-square with k degrees of freedom as a normal z (Wilson-Hilferty).
+double chi_square_z(double chi2, double k) {
+  const double v = 2.0 / (9.0 * k);
+  return (std::cbrt(chi2 / k) - (1.0 - v)) / std::sqrt(v);
+}
+
+TEST(ExitPupil, SamplesFollowTheClaimedDensity) {
+  // Bins on a grid that is not aligned with the tables' rotated cells; expected counts by
+  // integrating pdf() over each bin (midpoint rule, 24 x 24 points per bin). alpha = 1e-3
+  // (Wilson-Hilferty z > 3.09).
+  for (const auto& [path, field] : {std::pair{"lenses/dgauss.dat", 0.6}, std::pair{"lenses/fisheye.10mm.dat", 0.45},
+                                    std::pair{"lenses/wide.22mm.dat", 0.95}}) {
+    SCOPED_TRACE(path);
+    const auto lens = load_focused(path, 1.0);
+    const ExitPupilSampler pupil(*lens, half_diagonal_mm);
+    const double phi = 0.52;  // about 30 degrees: exercises the rotation
+    const Vec2d film{field * half_diagonal_mm * std::cos(phi), field * half_diagonal_mm * std::sin(phi)};
+    // Bins over the box of a first batch of samples (plus 10%), samples outside it pooled.
+    Pcg32 rng(42);
+    double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;
+    for (int k = 0; k < 2000; ++k) {
+      const auto smp = pupil.sample(film, {rng.next_double(), rng.next_double()});
+      ASSERT_TRUE(smp.has_value());
+      x0 = std::min(x0, smp->point_mm.x), x1 = std::max(x1, smp->point_mm.x);
+      y0 = std::min(y0, smp->point_mm.y), y1 = std::max(y1, smp->point_mm.y);
+    }
+    const double mx = 0.1 * (x1 - x0), my = 0.1 * (y1 - y0);
+    x0 -= mx, x1 += mx, y0 -= my, y1 += my;
+    constexpr int bins = 16, sub = 24, n = 200000;
+    const double bw = (x1 - x0) / bins, bh = (y1 - y0) / bins;
+    std::vector<double> expected(bins * bins + 1, 0.0), observed(bins * bins + 1, 0.0);
+    double inside_probability = 0;
+    for (int by = 0; by < bins; ++by)
+      for (int bx = 0; bx < bins; ++bx) {
+        double sum = 0;
+        for (int j = 0; j < sub; ++j)
+          for (int i = 0; i < sub; ++i)
+            sum += pupil.pdf(film, {x0 + (bx + (i + 0.5) / sub) * bw, y0 + (by + (j + 0.5) / sub) * bh});
+        expected[by * bins + bx] = sum * bw * bh / (sub * sub);
+        inside_probability += expected[by * bins + bx];
+      }
+    // The density integrates to 1 (midpoint rule over cells rotated against the bins).
+    EXPECT_NEAR(inside_probability, 1.0, 5e-3);
+    expected[bins * bins] = std::max(0.0, 1.0 - inside_probability);
+    for (int k = 0; k < n; ++k) {
+      const auto smp = pupil.sample(film, {rng.next_double(), rng.next_double()});
+      ASSERT_TRUE(smp.has_value());
+      // The returned pdf is the density at the returned point.
+      if (k < 1000) {
+        EXPECT_NEAR(smp->pdf_per_mm2, pupil.pdf(film, smp->point_mm), 1e-9 * smp->pdf_per_mm2);
+      }
+      const int bx = int(std::floor((smp->point_mm.x - x0) / bw)), by = int(std::floor((smp->point_mm.y - y0) / bh));
+      const bool in = bx >= 0 && bx < bins && by >= 0 && by < bins;
+      observed[in ? by * bins + bx : bins * bins] += 1;
+    }
+    // Pool bins expected below 5 counts into one.
+    double chi2 = 0, pooled_e = 0, pooled_o = 0;
+    int cells = 0;
+    for (int b = 0; b <= bins * bins; ++b) {
+      const double e = expected[b] * n;
+      if (e < 5) {
+        pooled_e += e;
+        pooled_o += observed[b];
+        continue;
+      }
+      chi2 += (observed[b] - e) * (observed[b] - e) / e;
+      ++cells;
+    }
+    if (pooled_e >= 5) {
+      chi2 += (pooled_o - pooled_e) * (pooled_o - pooled_e) / pooled_e;
+      ++cells;
+    } else {
+      EXPECT_LT(pooled_o, 20);
+    }
+    ASSERT_GT(cells, 20);
+    EXPECT_LT(chi_square_z(chi2, cells - 1), 3.09) << "chi2 " << chi2 << " dof " << cells - 1;
+  }
+}
+
+TEST(ExitPupil, SurvivalAboveNinetyPercentAtFilmCentre) {
+  for (const std::string& path : shipped_lens_paths())
+    for (const double stop : {1.0, 0.5}) {
+      SCOPED_TRACE(path + " stop fraction " + std::to_string(stop));
+      const auto lens = load_focused(path, stop);
+      const double centre[] = {0.0};
+      const FieldSurvey survey = compute_field_survey(*lens, half_diagonal_mm, centre, 20000);
+      EXPECT_GT(survey.points[0].survival_pupil, 0.90);  // standard error about 0.2%
+      EXPECT_GT(survey.points[0].irradiance_sr, 0.0);
+    }
+}
+
+// Lens, stop fraction: every shipped lens fully open, and stopped down (half, and a tiny stop
+// that passes few rays) for the double Gauss, the fisheye and the wide angle.
+std::vector<std::pair<std::string, double>> configurations() {
+  std::vector<std::pair<std::string, double>> c;
+  for (const std::string& path : shipped_lens_paths()) c.push_back({path, 1.0});
+  for (const char* name : {"lenses/dgauss.dat", "lenses/fisheye.10mm.dat", "lenses/wide.22mm.dat"}) {
+    c.push_back({name, 0.5});
+    c.push_back({name, 0.08});
+  }
+  return c;
+}
+
+TEST(ExitPupil, CoversEveryRearPointThatPassesLight) {
+  // Unbiasedness needs pdf > 0 wherever light passes: trace random rays from random film
+  // points through random points of the rear disk; no passing ray may have pdf 0.
+  for (const auto& [path, stop] : configurations()) {
+    SCOPED_TRACE(path + " stop fraction " + std::to_string(stop));
+    const auto lens = load_focused(path, stop);
+    const ExitPupilSampler pupil(*lens, half_diagonal_mm);
+    Pcg32 rng(7);
+    int passed = 0, uncovered = 0;
+    for (int k = 0; k < 100000; ++k) {
+      const double r = half_diagonal_mm * std::sqrt(rng.next_double()), phi = 2 * std::numbers::pi * rng.next_double();
+      const Vec2d film{r * std::cos(phi), r * std::sin(phi)};
+      const Vec2d rear = concentric_sample_disk({rng.next_double(), rng.next_double()}) * rear_sampling_radius_mm(*lens, r);
+      if (!passes(*lens, film, rear)) continue;
+      ++passed;
+      if (pupil.pdf(film, rear) <= 0.0) ++uncovered;
+    }
+    EXPECT_GT(passed, 0);
+    EXPECT_EQ(uncovered, 0) << "of " << passed << " passing rays";
+  }
+}
+
+struct Estimate {
+  double mean = 0, std_error = 0;
+};
+Estimate estimate_irradiance(const RealisticCamera& camera, Vec2d film, int n, uint64_t seed) {
+  Pcg32 rng(seed);
+  double sum = 0, sum2 = 0;
+  for (int k = 0; k < n; ++k) {
+    const auto r = generate_lens_ray(camera, film, {rng.next_double(), rng.next_double()});
+    const double w = r ? r->weight : 0.0;
+    sum += w;
+    sum2 += w * w;
+  }
+  const double mean = sum / n;
+  return {mean, std::sqrt(std::max(0.0, sum2 / n - mean * mean) / n)};
+}
+
+TEST(ExitPupil, SameIrradianceAsRearElementSampling) {
+  // Two-sided z-test per film point at 4.4 sigma (about 1e-5 each; some 150 comparisons in
+  // all, family-wise false alarm about 2e-3), fixed seeds. Film radii between and on table
+  // boundaries (a ring artifact would show up at one of them).
+  const FilmGeometry film_geometry{600, 400, 43.27};
+  for (const auto& [path, stop] : configurations()) {
+    const auto lens = load_focused(path, stop);
+    const RealisticCamera rear = make_realistic_camera(Mat4::identity(), lens, film_geometry, LensSampling::RearElement);
+    const RealisticCamera pupil = make_realistic_camera(Mat4::identity(), lens, film_geometry, LensSampling::ExitPupil);
+    for (const double field : {0.0, 0.12, 0.25, 0.4, 0.5, 0.625, 0.75, 0.87, 0.97}) {
+      SCOPED_TRACE(path + " stop fraction " + std::to_string(stop) + " field " + std::to_string(field));
+      const Vec2d film{-field * half_diagonal_mm * 0.6, field * half_diagonal_mm * 0.8};
+      const Estimate a = estimate_irradiance(rear, film, 40000, 1);
+      const Estimate b = estimate_irradiance(pupil, film, 12000, 2);
+      // No black ring: exit-pupil sampling is never dark where the rear disk finds light.
+      if (a.mean > 0) {
+        EXPECT_GT(b.mean, 0);
+      }
+      EXPECT_LE(std::abs(a.mean - b.mean), 4.4 * std::hypot(a.std_error, b.std_error))
+          << "rear " << a.mean << " +- " << a.std_error << ", pupil " << b.mean << " +- " << b.std_error;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace lr
