@@ -468,11 +468,14 @@ def build_dof():
                                  obj=["Kd 1 1 1", "map_Kd ../assets/dof/star.png"]),
         # metallic: gold-coloured, fairly sharp reflections
         "gold_metal": g.material("gold_metal", base=(1.0, 0.78, 0.34), metallic=1.0, roughness=0.15,
-                                 obj=["Kd 0 0 0", "Ks 1 0.78 0.34", "Ns 800"]),
+                                 obj=["Kd 1 0.78 0.34", "Ks 1 0.78 0.34", "Ns 3948", "Pm 1", "Pr 0.15"]),
         # rough-glossy dielectric: blue plastic
         "blue_glossy": g.material("blue_glossy", base=(0.1, 0.25, 0.8), metallic=0.0, roughness=0.35,
-                                  obj=["Kd 0.1 0.25 0.8", "Ks 0.04 0.04 0.04", "Ns 60"]),
+                                  obj=["Kd 0.1 0.25 0.8", "Ks 0.04 0.04 0.04", "Ns 131"]),
     }
+    # OBJ: Ns = 2 / alpha^2 - 2 with alpha = roughness^2 (Blinn-Phong ~ Beckmann, Walter et
+    # al. 2007) matches the glTF roughness; the metal also gets the Pm/Pr PBR extension,
+    # since Kd/Ks alone cannot say "metal".
     # The area light: 1.5 m x 1.5 m, 3 m above the ground over the row, facing down; radiance
     # 20 (x colour) gives ~0.6 W/m^2/sr off the white checker cells below it.
     m_light = g.material("area_light", base=(0, 0, 0), emissive=(1.0, 0.95, 0.85), emissive_strength=20.0,
