@@ -8,6 +8,7 @@
 #include <CLI/CLI.hpp>
 
 #include "app/lens_commands.h"
+#include "app/lens_drawing_commands.h"
 #include "app/options.h"
 #include "app/render_command.h"
 #include "core/error.h"
@@ -18,7 +19,7 @@ int main(int argc, char** argv) {
   CLI::App app{"lensrender " LR_VERSION
                ": a path tracer whose camera is a real lens (Kolb, Mitchell, Hanrahan 1995).\n"
                "  lensrender [render] [OPTIONS] SCENE      render a glTF/OBJ scene through a lens\n"
-               "  lensrender lens info|focus|list|...      lens tools\n"
+               "  lensrender lens info|focus|list|draw|plot lens tools\n"
                "Writes OUT.exr (linear film irradiance, metadata) and OUT.png (sRGB); list or range values\n"
                "of --film/--focus/--aperture/--fstop render a series. The summary line goes to stdout."};
   app.set_version_flag("--version", LR_VERSION);
@@ -32,7 +33,7 @@ int main(int argc, char** argv) {
   CLI::App* render = app.add_subcommand("render", "Render a scene (the same as giving the options without 'render')");
   lr::add_render_options(*render, options);
   render->fallthrough();  // `lensrender render --config run.toml ...`
-  lr::add_lens_commands(app);
+  lr::add_lens_drawing_commands(*lr::add_lens_commands(app));
 
   try {
     try {

@@ -174,6 +174,18 @@ TEST_F(Cli, RenderSubcommandIsTheSameCommand) {
   EXPECT_EQ(read_image(m_dir / "a.exr").pixels, read_image(m_dir / "b.exr").pixels);
 }
 
+TEST_F(Cli, ExtensionPicksTheFormatAndRayDumpAndNamedCamera) {
+  RunResult r = run("--camera cam -o pic.tif --dump-rays rays.csv --dump-rays-points 2 --dump-rays-per-point 3 scene.gltf" + kTiny);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(outputs(), (std::vector<std::string>{"pic.tif", "rays.csv"}));
+  EXPECT_EQ(read_image(m_dir / "pic.tif").width, 32);
+  EXPECT_EQ(read_file(m_dir / "rays.csv").rfind("ray_id,", 0), 0u);
+  // The same view from --look-from/--look-at (the scene camera sits at the origin looking down -Z).
+  r = run("--look-from 0,0,0 --look-at 0,0,-1 -o look.exr scene.gltf" + kTiny);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(read_image(m_dir / "look.exr").pixels, read_image(m_dir / "pic.tif").pixels);
+}
+
 TEST_F(Cli, HelpListsEveryOptionWithUnits) {
   const RunResult r = run("--help");
   ASSERT_EQ(r.exit_code, 0);
