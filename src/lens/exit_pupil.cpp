@@ -133,17 +133,37 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
     long long rays = 0;
     const double h0 = film_half_diagonal_mm * i / n_tables;
     const double h1 = film_half_diagonal_mm * (i + 1) / n_tables;
+    const double d = lens.rear_z_mm();
     Table& table = m_tables[size_t(i)];
     table.h0 = h0;
     if (chief[size_t(i)] && chief[size_t(i) + 1]) {
       table.shift_mm = *chief[size_t(i)];
       table.shift_per_mm = (*chief[size_t(i) + 1] - *chief[size_t(i)]) / (h1 - h0);
     }
-    // A trial ray through the table-frame point q from a film radius drawn in the interval.
-    auto trial = [&](Vec2d q) {
-      ++rays;
-      const double h = h0 + (h1 - h0) * rng.next_double();
-      return passes(lens, {h, 0, 0}, {q.x + table.shift_at(h), q.y});
+    // Trial rays: from a film radius drawn in [h0, h1] through the table-frame point q,
+    // traced in batches by the vectorised tracer; run() calls on_pass for those that pass.
+    struct Trial {
+      Vec2d q;
+      int cell;
+    };
+    std::vector<Trial> trials;
+    LensRayBatch batch;
+    auto run = [&](auto&& on_pass) {
+      for (size_t first = 0; first < trials.size(); first += LensRayBatch::kCapacity) {
+        const int n = int(std::min<size_t>(LensRayBatch::kCapacity, trials.size() - first));
+        batch.count = n;
+        for (int j = 0; j < n; ++j) {
+          const Vec2d q = trials[first + size_t(j)].q;
+          const double h = h0 + (h1 - h0) * rng.next_double();
+          const Vec3d o{h, 0, 0};
+          batch.set(j, {o, normalize(Vec3d{q.x + table.shift_at(h), q.y, d} - o)});
+        }
+        lens.trace_from_film_batch(batch);
+        for (int j = 0; j < n; ++j)
+          if (batch.fate[j] == RayFate::Passed) on_pass(trials[first + size_t(j)]);
+      }
+      rays += (long long)trials.size();
+      trials.clear();
     };
     // Every crossing lies within this disk (absolute frame): in the table frame, x within
     // [lo, hi] over the interval's shifts and |y| below s_abs.
@@ -158,13 +178,12 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
     int coarse_passed = 0;
     for (int row = 0; row < coarse_y; ++row)
       for (int col = 0; col < coarse_x; ++col)
-        for (int k = 0; k < k_coarse; ++k) {
-          const Vec2d q{lo + (col + rng.next_double()) * cell_x, (row + rng.next_double()) * cell_y};
-          if (trial(q)) {
-            box.include(q.x, q.y);
-            ++coarse_passed;
-          }
-        }
+        for (int k = 0; k < k_coarse; ++k)
+          trials.push_back({{lo + (col + rng.next_double()) * cell_x, (row + rng.next_double()) * cell_y}, 0});
+    run([&](const Trial& t) {
+      box.include(t.q.x, t.q.y);
+      ++coarse_passed;
+    });
     if (box.valid) {
       // Coarse cells near a detected one may pass light that their few trials missed (thin
       // cusps of cat's-eye pupils): two cells of margin.
@@ -203,58 +222,68 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
     box.x1 = std::min(box.x1, hi);
     box.y1 = std::min(box.y1, s_abs);
 
-    // 2) Classify a 32 x 16 grid over the box (y >= 0) by k_mid trial rays per cell:
-    //    count of passing rays, and the tight box of passing points.
-    constexpr int mid_x = 32, mid_y = 16, k_mid = 2;
+    // Region growing on a grid whose cells are indexed row * cols + col: every inactive
+    // cell next to an active one gets k more trial rays and joins (spreading the search) if
+    // one passes. This follows the thin cusps of cat's-eye pupils that sparse passes miss.
+    // `mirror` maps rows below the traced half onto it (the fine grid spans y < 0 too).
+    auto grow = [&](int cols, int rows, int first_row, auto&& is_active, auto&& activate, auto&& random_point, int k) {
+      std::vector<unsigned char> queued(size_t(cols) * size_t(rows), 0);
+      std::vector<int> frontier, next;
+      auto push_neighbours = [&](int row, int col, std::vector<int>& out) {
+        for (int dr = -1; dr <= 1; ++dr)
+          for (int dc = -1; dc <= 1; ++dc) {
+            int r2 = row + dr;
+            const int c2 = col + dc;
+            if (r2 < first_row) r2 = first_row == 0 ? -1 : rows - 1 - r2;
+            if (r2 < 0 || r2 >= rows || c2 < 0 || c2 >= cols) continue;
+            const int idx = r2 * cols + c2;
+            if (is_active(idx) || queued[size_t(idx)]) continue;
+            queued[size_t(idx)] = 1;
+            out.push_back(idx);
+          }
+      };
+      for (int row = first_row; row < rows; ++row)
+        for (int col = 0; col < cols; ++col)
+          if (is_active(row * cols + col)) push_neighbours(row, col, frontier);
+      while (!frontier.empty()) {
+        for (const int idx : frontier)
+          for (int j = 0; j < k; ++j) trials.push_back({random_point(idx % cols, idx / cols), idx});
+        run([&](const Trial& t) {
+          if (is_active(t.cell)) return;
+          activate(t);
+          push_neighbours(t.cell / cols, t.cell % cols, next);
+        });
+        frontier.swap(next);
+        next.clear();
+      }
+    };
+
+    // 2) Classify a 32 x 16 grid over the box (y >= 0) by k_mid trial rays per cell (count
+    //    of passing rays), grow it, and take the tight box of passing points.
+    constexpr int mid_x = 32, mid_y = 16, k_mid = 2, k_grow_mid = 8;
     const double mw = (box.x1 - box.x0) / mid_x, mh = box.y1 / mid_y;
     std::vector<int> mid_count(size_t(mid_x) * mid_y, 0);
+    auto mid_point = [&](int col, int row) {
+      return Vec2d{box.x0 + (col + rng.next_double()) * mw, (row + rng.next_double()) * mh};
+    };
     Rect tight;
     for (int row = 0; row < mid_y; ++row)
       for (int col = 0; col < mid_x; ++col)
-        for (int k = 0; k < k_mid; ++k) {
-          const Vec2d q{box.x0 + (col + rng.next_double()) * mw, (row + rng.next_double()) * mh};
-          if (trial(q)) {
-            ++mid_count[size_t(row) * mid_x + col];
-            tight.include(q.x, q.y);
-          }
-        }
-    // Grow the mid-level region: cells next to a passing one get k_grow_mid more rays and
-    // join if one passes, so that thin cusps the sparse pass missed still widen the box.
-    {
-      constexpr int k_grow_mid = 8;
-      std::vector<unsigned char> queued(mid_count.size(), 0);
-      std::vector<int> frontier;
-      auto push_neighbours = [&](int row, int col) {
-        for (int dr = -1; dr <= 1; ++dr)
-          for (int dc = -1; dc <= 1; ++dc) {
-            const int r2 = row + dr, c2 = col + dc;
-            if (r2 < 0 || r2 >= mid_y || c2 < 0 || c2 >= mid_x) continue;
-            const size_t idx = size_t(r2) * mid_x + c2;
-            if (mid_count[idx] > 0 || queued[idx]) continue;
-            queued[idx] = 1;
-            frontier.push_back(int(idx));
-          }
-      };
-      for (int row = 0; row < mid_y; ++row)
-        for (int col = 0; col < mid_x; ++col)
-          if (mid_count[size_t(row) * mid_x + col] > 0) push_neighbours(row, col);
-      while (!frontier.empty()) {
-        const int idx = frontier.back();
-        frontier.pop_back();
-        const int row = idx / mid_x, col = idx % mid_x;
-        for (int k = 0; k < k_grow_mid; ++k) {
-          const Vec2d q{box.x0 + (col + rng.next_double()) * mw, (row + rng.next_double()) * mh};
-          if (!trial(q)) continue;
-          mid_count[size_t(idx)] = 1;  // partial: traced finely below
-          tight.include(q.x, q.y);
-          push_neighbours(row, col);
-          break;
-        }
-      }
-    }
+        for (int k = 0; k < k_mid; ++k) trials.push_back({mid_point(col, row), row * mid_x + col});
+    run([&](const Trial& t) {
+      ++mid_count[size_t(t.cell)];
+      tight.include(t.q.x, t.q.y);
+    });
+    grow(
+        mid_x, mid_y, 0, [&](int idx) { return mid_count[size_t(idx)] > 0; },
+        [&](const Trial& t) {
+          mid_count[size_t(t.cell)] = 1;  // partial: traced finely below
+          tight.include(t.q.x, t.q.y);
+        },
+        mid_point, k_grow_mid);
     const bool mid_found = tight.valid;
     if (mid_found) {
-      // Two cells of margin: room for the region growing below to follow thin cusps.
+      // Two cells of margin: room for the fine region growing to follow thin cusps.
       tight.x0 = std::max(box.x0, tight.x0 - 2 * mw);
       tight.x1 = std::min(box.x1, tight.x1 + 2 * mw);
       tight.y1 = std::min(box.y1, tight.y1 + 2 * mh);
@@ -278,55 +307,29 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
       return all_full ? 1 : (all_empty ? -1 : 0);
     };
 
-    // 3) Fine grid over the tight box (y >= 0 traced, mirrored): cells deep inside the
-    //    pupil pass, cells far outside do not, the rest are traced.
+    // 3) Fine grid over the tight box (rows y >= 0 traced, mirrored): cells deep inside
+    //    the pupil pass, cells far outside do not, the rest are traced; then grown.
     const double cw = (tight.x1 - tight.x0) / grid, ch = 2.0 * tight.y1 / grid;
     std::vector<unsigned char> pass(size_t(grid) * size_t(grid), 0);
+    auto fine_point = [&](int col, int row) {
+      return Vec2d{tight.x0 + (col + rng.next_double()) * cw, -tight.y1 + (row + rng.next_double()) * ch};
+    };
+    auto activate_fine = [&](const Trial& t) {
+      const int row = t.cell / grid, col = t.cell % grid;
+      pass[size_t(t.cell)] = pass[size_t(grid - 1 - row) * grid + col] = 1;
+    };
     for (int row = grid / 2; row < grid; ++row)
       for (int col = 0; col < grid; ++col) {
         const Vec2d centre{tight.x0 + (col + 0.5) * cw, -tight.y1 + (row + 0.5) * ch};
         const int state = mid_found ? neighbourhood(centre) : 0;
-        bool any = state == 1;
-        for (int k = 0; k < k_fine && !any && state == 0; ++k) {
-          const Vec2d q{tight.x0 + (col + rng.next_double()) * cw, -tight.y1 + (row + rng.next_double()) * ch};
-          any = trial(q);
-        }
-        if (any) pass[size_t(row) * grid + col] = pass[size_t(grid - 1 - row) * grid + col] = 1;
+        if (state == 1) activate_fine({centre, row * grid + col});
+        if (state != 0) continue;
+        for (int k = 0; k < k_fine; ++k) trials.push_back({fine_point(col, row), row * grid + col});
       }
-    // 4) Grow the region: every inactive cell next to an active one gets k_grow more trial
-    //    rays, and joins (spreading the search) if one passes. This follows the thin cusps
-    //    of cat's-eye pupils that the sparse passes above sample too rarely.
+    run(activate_fine);
     constexpr int k_grow = 8;
-    std::vector<unsigned char> queued(pass.size(), 0);
-    std::vector<int> frontier;
-    auto push_neighbours = [&](int row, int col) {
-      for (int dr = -1; dr <= 1; ++dr)
-        for (int dc = -1; dc <= 1; ++dc) {
-          int r2 = row + dr;
-          const int c2 = col + dc;
-          if (r2 < grid / 2) r2 = grid - 1 - r2;  // mirror into the traced half
-          if (r2 >= grid || c2 < 0 || c2 >= grid) continue;
-          const size_t idx = size_t(r2) * grid + c2;
-          if (pass[idx] || queued[idx]) continue;
-          queued[idx] = 1;
-          frontier.push_back(int(idx));
-        }
-    };
-    for (int row = grid / 2; row < grid; ++row)
-      for (int col = 0; col < grid; ++col)
-        if (pass[size_t(row) * grid + col]) push_neighbours(row, col);
-    while (!frontier.empty()) {
-      const int idx = frontier.back();
-      frontier.pop_back();
-      const int row = idx / grid, col = idx % grid;
-      bool any = false;
-      for (int k = 0; k < k_grow && !any; ++k)
-        any = trial({tight.x0 + (col + rng.next_double()) * cw, -tight.y1 + (row + rng.next_double()) * ch});
-      if (!any) continue;
-      pass[size_t(idx)] = pass[size_t(grid - 1 - row) * grid + col] = 1;
-      push_neighbours(row, col);
-    }
-    // 5) Dilate by one cell (8-neighbourhood) so that boundary cells whose passing part the
+    grow(grid, grid, grid / 2, [&](int idx) { return pass[size_t(idx)] != 0; }, activate_fine, fine_point, k_grow);
+    // 4) Dilate by one cell (8-neighbourhood) so that boundary cells whose passing part the
     //    trials missed are still sampled.
     std::vector<double> weights(pass.size(), 0.0);
     int active = 0;
