@@ -23,3 +23,9 @@ if(LR_PYTHON3)
                    ${CMAKE_CURRENT_BINARY_DIR}/lens_drawings
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endif()
+if(LR_PYTHON3 AND TARGET lensrender)
+  add_test(NAME LensDrawings.SvgAndCsvFromLensrender
+           COMMAND ${LR_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_lens_svgs.py $<TARGET_FILE:lensrender>
+                   ${CMAKE_CURRENT_BINARY_DIR}/lens_drawings_lensrender
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+endif()
