@@ -61,7 +61,6 @@ Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, Sampler& sampler, 
     const Vec2f u_choice = sampler.get_2d();  // (light selection, BSDF lobe)
     const Vec2f u_light = sampler.get_2d();
     const Vec2f u_bsdf = sampler.get_2d();
-    const Vec2f u_roulette = sampler.get_2d();
 
     // Next-event estimation: one light sample, weighted against BSDF sampling.
     if (use_nee) {
@@ -93,8 +92,9 @@ Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, Sampler& sampler, 
 
     // Russian roulette (unbiased: survivors are divided by the survival probability).
     if (vertex >= kRouletteFromVertex) {
+      const float u_roulette = sampler.get_2d().x;
       const float survive = std::min(1.0f, max_component(beta));
-      if (!(u_roulette.x < survive)) break;
+      if (!(u_roulette < survive)) break;
       beta /= survive;
     }
     ray = Ray3f{offset_ray_origin(si.position, si.geometric_normal, wi), wi};

@@ -4,7 +4,9 @@
 //
 // Sampler dimensions (get_2d pairs) per camera sample, fixed so that results are
 // deterministic: [film jitter] [lens] — drawn by the renderer — then per path vertex that
-// scatters: (light selection, BSDF lobe), light position, BSDF direction, (roulette, -).
+// scatters: (light selection, BSDF lobe), light position, BSDF direction, and from the
+// third vertex on (roulette, -). The Sampler is the main cost per vertex after Embree, so
+// vertices without roulette do not draw its pair.
 #pragma once
 #include <cstdint>
 
