@@ -407,7 +407,7 @@ FieldSurvey compute_field_survey(const LensSystem& lens, double film_half_diagon
     Pcg32 rng(1000 + i);
     const double r_rear = rear_sampling_radius_mm(lens, p.film_radius_mm);
     long long rear_passed = 0, pupil_passed = 0;
-    double irradiance_sum = 0;
+    double irradiance_sum = 0, irradiance_sum2 = 0;
     for (int k = 0; k < rays_per_point; ++k) {
       const Vec2d u{rng.next_double(), rng.next_double()};
       if (passes(lens, x, concentric_sample_disk(u) * r_rear)) ++rear_passed;
@@ -417,9 +417,13 @@ FieldSurvey compute_field_survey(const LensSystem& lens, double film_half_diagon
       LensRay out;
       if (!lens.trace_from_film({x, dir}, &out).passed()) continue;
       ++pupil_passed;
-      irradiance_sum += irradiance_weight(dir.z, d, s->pdf_per_mm2);
+      const double w = irradiance_weight(dir.z, d, s->pdf_per_mm2);
+      irradiance_sum += w;
+      irradiance_sum2 += w * w;
     }
     p.irradiance_sr = irradiance_sum / rays_per_point;
+    p.irradiance_std_error_sr =
+        std::sqrt(std::max(0.0, irradiance_sum2 / rays_per_point - p.irradiance_sr * p.irradiance_sr) / rays_per_point);
     p.survival_rear = double(rear_passed) / rays_per_point;
     p.survival_pupil = double(pupil_passed) / rays_per_point;
   });

@@ -110,6 +110,7 @@ struct FieldSurveyPoint {
   double field_fraction = 0;           // of the half-diagonal
   double film_radius_mm = 0;
   double irradiance_sr = 0;            // E / L: projected solid angle of the exit pupil (sr)
+  double irradiance_std_error_sr = 0;  // Monte Carlo standard error of irradiance_sr
   double relative_illumination = 0;    // irradiance / irradiance at the centre (vignetting and cos^4)
   double survival_rear = 0;            // fraction of rear-element samples whose ray passes
   double survival_pupil = 0;           // same with exit-pupil sampling

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -74,8 +75,8 @@ int main(int argc, char** argv) {
     if (e.is_regular_file() && e.path().extension() == ".dat") paths.push_back(e.path().string());
   std::sort(paths.begin(), paths.end());
   const FilmGeometry film{600, 400, 43.27};
-  std::printf("%-28s %6s %7s | %-23s | %-23s | %8s | %-21s | %-21s | %s\n", "lens", "stop", "film",
-              "survival rear 0/50/100%", "survival pupil 0/50/100", "build s", "rear var, ns/sample",
+  std::printf("%-28s %6s %7s | %-23s | %-23s | %-15s | %-21s | %-21s | %s\n", "lens", "stop", "film",
+              "survival rear 0/50/100%", "survival pupil 0/50/100", "build wall/cpu s", "rear var, ns/sample",
               "pupil var, ns/sample", "rear/pupil var*time");
   for (const std::string& path : paths) {
     auto lens = std::make_shared<LensSystem>(load_lens_file(path), 50.0);
@@ -83,17 +84,21 @@ int main(int argc, char** argv) {
     for (const double stop_scale : {1.0, 0.5}) {
       lens->set_stop_diameter_mm(stop_scale * lens->max_stop_diameter_mm());
       const RealisticCamera rear = make_realistic_camera(Mat4::identity(), lens, film, LensSampling::RearElement);
+      // Build time: wall clock (as the renderer sees it) and process CPU time over all
+      // threads (what it costs when the machine is shared).
+      const std::clock_t cpu0 = std::clock();
       const RealisticCamera pupil = make_realistic_camera(Mat4::identity(), lens, film, LensSampling::ExitPupil);
+      const double build_cpu_s = double(std::clock() - cpu0) / CLOCKS_PER_SEC;
       const double fractions[] = {0.0, 0.5, 1.0};
       const FieldSurvey survey = compute_field_survey(*lens, 0.5 * film.diagonal_mm, fractions, samples);
       const ModeStats r = measure(rear, 16, samples), p = measure(pupil, 16, samples);
       const double ratio = p.variance > 0 ? (r.variance * r.ns_per_sample) / (p.variance * p.ns_per_sample) : 0.0;
-      std::printf("%-28s %6.2f %7.3f | %5.1f%% %5.1f%% %5.1f%%   | %5.1f%% %5.1f%% %5.1f%%   | %8.3f | %9.3g %9.0f  | %9.3g %9.0f  | %.2f\n",
+      std::printf("%-28s %6.2f %7.3f | %5.1f%% %5.1f%% %5.1f%%   | %5.1f%% %5.1f%% %5.1f%%   | %6.3f / %6.3f | %9.3g %9.0f  | %9.3g %9.0f  | %.2f\n",
                   path.c_str(), lens->stop_diameter_mm(), lens->film_distance_mm(),
                   100 * survey.points[0].survival_rear, 100 * survey.points[1].survival_rear,
                   100 * survey.points[2].survival_rear, 100 * survey.points[0].survival_pupil,
                   100 * survey.points[1].survival_pupil, 100 * survey.points[2].survival_pupil,
-                  pupil.pupil->build_seconds(), r.variance, r.ns_per_sample, p.variance, p.ns_per_sample, ratio);
+                  pupil.pupil->build_seconds(), build_cpu_s, r.variance, r.ns_per_sample, p.variance, p.ns_per_sample, ratio);
     }
   }
   return 0;

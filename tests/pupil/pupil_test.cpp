@@ -137,6 +137,36 @@ TEST(ExitPupil, SurvivalAboveNinetyPercentAtFilmCentre) {
     }
 }
 
+TEST(FieldSurvey, IrradianceMatchesProjectedSolidAngleByDirections) {
+  // Independent reference: cosine-weighted directions from the film point traced straight
+  // through the lens; pi times the passing fraction is the projected solid angle E / L.
+  // z-test at 4 sigma.
+  for (const char* path : {"lenses/dgauss.dat", "lenses/wide.22mm.dat"}) {
+    SCOPED_TRACE(path);
+    const auto lens = load_focused(path, 1.0);
+    const double fractions[] = {0.0, 0.5, 0.9};
+    const FieldSurvey survey = compute_field_survey(*lens, half_diagonal_mm, fractions, 40000);
+    EXPECT_DOUBLE_EQ(survey.points[0].relative_illumination, 1.0);
+    for (const FieldSurveyPoint& p : survey.points) {
+      Pcg32 rng(77);
+      constexpr int n = 200000;
+      int passed = 0;
+      for (int k = 0; k < n; ++k) {
+        const Vec3f w = cosine_sample_hemisphere({rng.next_float(), rng.next_float()});
+        LensRay out;
+        passed += lens->trace_from_film({{p.film_radius_mm, 0, 0}, normalize(vec_cast<double>(w))}, &out).passed();
+      }
+      const double f = double(passed) / n, ref = std::numbers::pi * f;
+      const double se_ref = std::numbers::pi * std::sqrt(f * (1 - f) / n);
+      EXPECT_NEAR(p.irradiance_sr, ref, 4 * std::hypot(se_ref, p.irradiance_std_error_sr)) << "field " << p.field_fraction;
+      EXPECT_GT(p.irradiance_std_error_sr, 0.0);
+      EXPECT_GT(p.survival_pupil, p.survival_rear);
+    }
+    EXPECT_LT(survey.points[2].relative_illumination, survey.points[1].relative_illumination);
+    EXPECT_LT(survey.points[1].relative_illumination, 1.0);
+  }
+}
+
 // Lens, stop fraction: every shipped lens fully open, and stopped down (half, and a tiny stop
 // that passes few rays) for the double Gauss, the fisheye and the wide angle.
 std::vector<std::pair<std::string, double>> configurations() {
