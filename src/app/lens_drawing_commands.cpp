@@ -25,7 +25,7 @@ struct DrawingLensOptions {
   std::string format = "auto";
   double film_mm = 0;      // 0: infinity focus
   double aperture_mm = 0;  // 0: fully open
-  double film_diag_mm = 35;
+  double film_diag_mm = 43.27;  // the renderer's default: 36 x 24 mm full frame
   std::string output;
 };
 

@@ -49,7 +49,7 @@ struct DrawnRay {
 std::vector<DrawnRay> trace_meridional_fan(const LensSystem& lens, double film_height_mm, int ray_count);
 
 struct LensDrawingOptions {
-  double film_diagonal_mm = 35;
+  double film_diagonal_mm = 43.27;  // 36 x 24 mm full frame, as the renderer's default
   // Film heights of the fans as fractions of the half-diagonal.
   std::vector<double> field_fractions{0.0, 0.5, 1.0};
   int rays_per_fan = 11;

@@ -123,8 +123,8 @@ def main(program, out):
         check(all(b <= a + 1e-3 for a, b in zip(rel, rel[1:])), "vignetting: not non-increasing for dgauss")
         check(all(0 <= v <= 1 + 1e-9 for v in rel), "vignetting: values outside [0, 1]")
         radius = [float(r["film_radius_mm"]) for r in vig]
-        check(abs(radius[-1] - 17.5) < 1e-9, "vignetting: last film position %r, expected 17.5 (35 mm diagonal)"
-              % radius[-1])
+        check(abs(radius[-1] - 0.5 * 43.27) < 1e-9,
+              "vignetting: last film position %r, expected 21.635 (default 43.27 mm diagonal)" % radius[-1])
     dist = charts.get("distortion", [])
     if dist:
         for r in dist:
