@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
                "of --film/--focus/--aperture/--fstop render a series. The summary line goes to stdout."};
   app.set_version_flag("--version", LR_VERSION);
   app.set_config("--config", "", "Read options from a TOML file (key = value, one per line; e.g. spp = 4)");
+  app.allow_config_extras(CLI::config_extras_mode::error);  // an unknown key is an error, not ignored
   app.require_subcommand(0, 1);
 
   // The render options exist at the top level (the usage line) and under `render` (the same

@@ -36,7 +36,7 @@ struct RenderOptions {
   int threads = 0;
   double exposure_ev = 0;
   std::string camera_model = "realistic";
-  std::string lens_sampling = "rear";
+  std::string lens_sampling = "pupil";
   std::string filter = "box";
   std::string dump_rays;
   int dump_rays_points = 5;     // film points per axis

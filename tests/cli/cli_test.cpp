@@ -329,6 +329,14 @@ TEST_F(Cli, ConfigFileSetsOptionsAndTheCommandLineWins) {
   r = run("--config input_run.toml --spp 2 scene.gltf");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(read_image(m_dir / "cfg.exr").spec->get_int_attribute("lensrender:spp"), 2);
+  // An unknown key is an error that names it.
+  write_file(m_dir / "input_bad.toml", "spp = 1\nsamples = 4\n");
+  fs::remove_all(m_dir / "cfg.exr");
+  fs::remove_all(m_dir / "cfg.png");
+  r = run("--config input_bad.toml scene.gltf" + kTiny);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("samples"), std::string::npos) << r.err;
+  EXPECT_EQ(outputs(), std::vector<std::string>{});
 }
 
 TEST_F(Cli, AutofocusFindsTheFilmDistanceForThePlaneDepth) {
