@@ -220,6 +220,30 @@ TEST(Accel, AlphaMaskSkipsTransparentTexels) {
   EXPECT_TRUE(accel.occluded({{0.5f, 0, 1}, {0, 0, -1}, 0, 1.5f}));
 }
 
+TEST(Accel, AlphaBlendIsStochasticAndConsistent) {
+  Scene s;
+  Material half;
+  half.alpha_mode = AlphaMode::Blend;
+  half.base_alpha = 0.3f;  // no texture: the factor alone
+  s.materials.push_back(half);
+  s.meshes.push_back(make_quad("blend", 1, 0, 0));
+  s.instances.push_back({0, Mat4::identity()});
+  Accel accel(s);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> U(-0.99f, 0.99f);
+  int hits = 0, disagreements = 0;
+  const int n = 20000;
+  for (int i = 0; i < n; ++i) {
+    const Ray3f r{{U(rng), U(rng), 1}, {0, 0, -1}};
+    const bool hit = bool(accel.intersect(r));
+    hits += hit;
+    disagreements += hit != accel.occluded(r);
+  }
+  EXPECT_EQ(disagreements, 0) << "camera and shadow rays through one point must agree";
+  // Binomial(20000, 0.3): sigma = 65 hits; allow 5 sigma.
+  EXPECT_NEAR(double(hits), 0.3 * n, 5 * std::sqrt(n * 0.3 * 0.7));
+}
+
 TEST(Accel, OffsetOriginsNeverReHitTheirOwnTriangle) {
   // A large, far-from-origin sphere makes float spacing coarse: the worst case for acne.
   const Vec3f centre{3000, -200, 1500};
