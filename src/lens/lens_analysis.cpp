@@ -139,7 +139,7 @@ ParaxialProperties compute_paraxial_properties(const LensSystem& lens) {
 
 double film_distance_for_focus(const LensSystem& lens, double focus_distance_m) {
   if (!(focus_distance_m > 0) || !std::isfinite(focus_distance_m))
-    throw InputError::for_option("--focus-distance", "the focus distance must be a positive number of metres, found " +
+    throw InputError::for_option("--focus", "the focus distance must be a positive number of metres, found " +
                                                          format_number(focus_distance_m));
   const ThickLens t = measure_thick_lens(lens);
   // Gauss: 1/s + 1/s' = 1/f with s = D - z_H and s' = z_H' (film at z = 0). With the film
@@ -152,7 +152,7 @@ double film_distance_for_focus(const LensSystem& lens, double focus_distance_m) 
   const double film_mm = disc < 0 ? -1.0 : 0.5 * (l - std::sqrt(disc)) - t.rear_principal_offset_mm;
   if (!(film_mm > 0)) {
     const double closest_m = (4.0 * f + t.front_principal_offset_mm - t.rear_principal_offset_mm) / 1000.0;
-    throw InputError::for_option("--focus-distance", format_number(focus_distance_m) + " m is closer than " +
+    throw InputError::for_option("--focus", format_number(focus_distance_m) + " m is closer than " +
                                                          lens.prescription().name + " can focus (about " +
                                                          format_number(closest_m) + " m from the film)");
   }

@@ -27,7 +27,8 @@ ParaxialProperties compute_paraxial_properties(const LensSystem& lens);
 
 // Film distance (rear vertex to film, mm) that focuses an object at focus_distance_m from
 // the film plane, by the thick-lens model fitted to near-axis real rays (pbrt's method);
-// agrees with the paraxial value. Throws InputError if the distance is closer than the lens can focus.
+// agrees with the paraxial value. Throws InputError (naming --focus) if the distance is closer
+// than the lens can focus (about 4 EFL).
 double film_distance_for_focus(const LensSystem& lens, double focus_distance_m);
 // Film distance that focuses at infinity by the same thick-lens model (= BFD up to the
 // near-axis ray's aberration, ~1e-7 relative).

@@ -4,15 +4,15 @@
 // as the rear-element camera samples them; the film sits at infinity focus.
 //
 // Usage (from the repository root): lens_bench [rays_per_lens] [lens files...]
-// Columns: survival fraction; scalar trace_from_film ns/ray over all rays, over the rays
+// Times are this thread's CPU time, best of 5 runs. Columns: survival fraction; scalar trace_from_film ns/ray over all rays, over the rays
 // that pass and over those that die (each subset timed on its own); the 64-ray SoA batch
 // (trace_from_film_batch) ns/ray over all rays.
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <time.h>
 #include <vector>
 
 #include "core/error.h"
@@ -25,7 +25,6 @@
 namespace {
 
 using namespace lr;
-using Clock = std::chrono::steady_clock;
 
 std::vector<LensRay> make_rays(const LensSystem& lens, int n, uint64_t seed) {
   Pcg32 rng(seed);
@@ -39,15 +38,22 @@ std::vector<LensRay> make_rays(const LensSystem& lens, int n, uint64_t seed) {
   return rays;
 }
 
+// CPU time of this thread, ns: on a shared machine it leaves out the time other processes
+// hold the core (wall-clock time there can be several times longer).
+double thread_cpu_ns() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) * 1e9 + double(ts.tv_nsec);
+}
+
 // Best of `repeats` runs, ns per ray.
 template <class F>
 double time_ns_per_ray(size_t n, int repeats, F&& run) {
   double best = 1e300;
   for (int k = 0; k < repeats; ++k) {
-    const auto t0 = Clock::now();
+    const double t0 = thread_cpu_ns();
     run();
-    const double ns = std::chrono::duration<double, std::nano>(Clock::now() - t0).count();
-    best = std::min(best, ns / double(std::max<size_t>(n, 1)));
+    best = std::min(best, (thread_cpu_ns() - t0) / double(std::max<size_t>(n, 1)));
   }
   return best;
 }
@@ -108,7 +114,7 @@ int main(int argc, char** argv) {
       const std::vector<LensRay> rays = make_rays(lens, n, 1);
       std::vector<LensRay> passed, dead;
       for (const LensRay& r : rays) (lens.trace_from_film(r, nullptr).passed() ? passed : dead).push_back(r);
-      const int repeats = 3;
+      const int repeats = 5;
       const double all = time_scalar(lens, rays, repeats);
       const double ns_passed = time_scalar(lens, passed, repeats);
       const double ns_dead = time_scalar(lens, dead, repeats);
