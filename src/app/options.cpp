@@ -89,8 +89,10 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
   app.add_option("--dump-rays-per-point", o.dump_rays_per_point, "Rays per film point for --dump-rays")
       ->check(CLI::Range(1, 100000));
   app.add_option("--stats", o.stats_path,
-                 "Write timings and counters to FILE.json (wall_s, render_s, samples_per_s, rays_per_s, "
-                 "lens_survival, nonfinite_samples, ...)")
+                 "Write timings and counters to FILE.json: wall_s (whole run), render_s, samples_per_s (camera "
+                 "samples), rays_per_s (scene rays: Embree intersections + shadow rays), lens_survival (fraction "
+                 "of camera samples leaving the front element; also _center, _50, _100 by film radius), "
+                 "nonfinite_samples, and per_image entries for a series")
       ->default_str("");
   app.add_flag("!--no-contact-sheet", o.contact_sheet, "Do not write BASE_sheet.png for a series");
   app.add_flag("-q,--quiet", o.quiet, "No progress bar and no summary line (warnings and errors still print)");

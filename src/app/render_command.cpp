@@ -623,7 +623,11 @@ void run_render_command(const RenderOptions& o, Clock::time_point start) {
     const double samples_per_s = total.render_s > 0 ? double(total.camera_samples) / total.render_s : 0;
     const double rays_per_s = total.render_s > 0 ? double(total.scene_rays) / total.render_s : 0;
     std::string files;
-    for (const auto& f : written_list) files += (files.empty() ? "" : ", ") + f;
+    if (written_list.size() > 3) {
+      files = std::to_string(written_list.size()) + " files (" + output_base(output) + "_*)";
+    } else {
+      for (const auto& f : written_list) files += (files.empty() ? "" : ", ") + f;
+    }
     std::printf("lensrender: %s wall (%s rendering), %s M samples/s, %s Mrays/s, lens survival %.1f%%; wrote %s\n",
                 format_duration(wall_s).c_str(), format_duration(total.render_s).c_str(),
                 format_number(samples_per_s * 1e-6, 3).c_str(), format_number(rays_per_s * 1e-6, 3).c_str(),
