@@ -240,3 +240,56 @@ TEST(BsdfSampling, SampledWeightsMatchIndependentIntegralPerBin) {
 
 }  // namespace
 }  // namespace lr
+
+namespace lr {
+namespace {
+
+// Textures feed the BSDF as glTF says: base colour = factor x texel (texture transform and
+// TEXCOORD set honoured), roughness = factor x G, metallic = factor x B.
+TEST(MaterialTable, TexturesModulateFactors) {
+  Scene scene;
+  Texture colour;  // 2x1: left red, right blue
+  colour.width = 2;
+  colour.height = 1;
+  colour.channels = 3;
+  colour.texels = {1, 0, 0, 0, 0, 1};
+  colour.nearest = true;
+  scene.textures.push_back(colour);
+  Texture mr;  // 1x1: G = 0.5 roughness, B = 0.25 metallic
+  mr.width = 1;
+  mr.height = 1;
+  mr.channels = 3;
+  mr.texels = {0, 0.5f, 0.25f};
+  scene.textures.push_back(mr);
+  Material m;
+  m.base_color = {0.5f, 0.5f, 0.5f};
+  m.base_color_texture.texture = 0;
+  m.base_color_texture.texcoord = 1;
+  // u' = u + 0.5: shifts the lookup by half the image (KHR_texture_transform offset).
+  m.base_color_texture.uv_transform[2] = 0.5f;
+  m.roughness = 0.8f;
+  m.metallic = 1.0f;
+  m.metallic_roughness_texture.texture = 1;
+  scene.materials.push_back(m);
+  const MaterialTable table(scene);
+  SurfaceInteraction si;
+  si.material = 0;
+  si.uv[0] = {0.9f, 0.5f};  // would be blue, but the material reads TEXCOORD_1
+  si.uv[1] = {0.2f, 0.5f};  // + 0.5 -> u = 0.7: the right (blue) texel
+  const Bsdf b = table.bsdf_at(si);
+  EXPECT_FLOAT_EQ(b.base_color.x, 0.0f);
+  EXPECT_FLOAT_EQ(b.base_color.z, 0.5f);
+  EXPECT_FLOAT_EQ(b.roughness, 0.4f);
+  EXPECT_FLOAT_EQ(b.alpha, 0.16f);
+  EXPECT_FLOAT_EQ(b.metallic, 0.25f);
+  si.uv[1] = {0.7f, 0.5f};  // + 0.5 -> 1.2, wraps (REPEAT) to 0.2: red
+  EXPECT_FLOAT_EQ(table.bsdf_at(si).base_color.x, 0.5f);
+  // The default material (-1) is grey Lambertian.
+  si.material = -1;
+  const Bsdf d = table.bsdf_at(si);
+  EXPECT_FLOAT_EQ(d.specular, 0.0f);
+  EXPECT_FLOAT_EQ(d.base_color.y, 0.8f);
+}
+
+}  // namespace
+}  // namespace lr
