@@ -55,9 +55,8 @@ Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, Sampler& sampler, 
     }
     if (vertex >= tr.max_depth) break;
 
-    const Bsdf bsdf = tr.materials.bsdf_at(si);
     const Framef frame = Framef::from_normal(si.shading_normal);
-    const Vec3f wo_local = frame.to_local(wo);
+    const BsdfAtWo bsdf = prepare_bsdf(tr.materials.bsdf_at(si), frame.to_local(wo));
     const Vec2f u_choice = sampler.get_2d();  // (light selection, BSDF lobe)
     const Vec2f u_light = sampler.get_2d();
     const Vec2f u_bsdf = sampler.get_2d();
@@ -67,7 +66,7 @@ Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, Sampler& sampler, 
       const LightSample ls = tr.lights.sample(si.position, si.shading_normal, u_choice.x, u_light);
       if (ls.pdf > 0 && !is_black(ls.li) && dot(ls.wi, si.geometric_normal) > 0) {
         const Vec3f wi_local = frame.to_local(ls.wi);
-        const BsdfEval e = eval_bsdf(bsdf, wo_local, wi_local);
+        const BsdfEval e = eval_bsdf(bsdf, wi_local);
         if (!is_black(e.f)) {
           Ray3f shadow{offset_ray_origin(si.position, si.geometric_normal, ls.wi), ls.wi, 0.0f,
                        std::isfinite(ls.distance) ? ls.distance * (1.0f - kShadowRayShortening) : 3.0e38f};
@@ -81,7 +80,7 @@ Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, Sampler& sampler, 
     }
 
     // Continue the path by sampling the BSDF.
-    const std::optional<BsdfSample> bs = sample_bsdf(bsdf, wo_local, u_choice.y, u_bsdf);
+    const std::optional<BsdfSample> bs = sample_bsdf(bsdf, u_choice.y, u_bsdf);
     if (!bs) break;
     const Vec3f wi = normalize(frame.to_world(bs->wi));
     if (dot(wi, si.geometric_normal) <= 0) break;  // below the true surface: no light leaks

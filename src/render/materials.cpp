@@ -160,7 +160,21 @@ Vec3f sample_ggx_visible_normal(float alpha, Vec3f wo, Vec2f u) {
   return normalize(Vec3f{alpha * nh.x, alpha * nh.y, std::max(1e-7f, nh.z)});
 }
 
-BsdfEval eval_bsdf(const Bsdf& b, Vec3f wo, Vec3f wi) {
+BsdfAtWo prepare_bsdf(const Bsdf& b, Vec3f wo) {
+  BsdfAtWo p;
+  p.bsdf = b;
+  p.wo = wo;
+  if (wo.z <= 0) return p;
+  p.lambda_o = ggx_lambda(b.alpha, wo);
+  p.es_o = dielectric_specular_albedo(b, wo.z);
+  p.diffuse_norm = b.specular > 0 ? (1.0f - p.es_o) / (1.0f - dielectric_specular_average(b)) : 1.0f;
+  p.p_spec = specular_lobe_probability(b, p.es_o);
+  return p;
+}
+
+BsdfEval eval_bsdf(const BsdfAtWo& p, Vec3f wi) {
+  const Bsdf& b = p.bsdf;
+  const Vec3f wo = p.wo;
   if (wo.z <= 0 || wi.z <= 0) return {};
   const Vec3f h_sum = wo + wi;
   const float h_len2 = length_squared(h_sum);
@@ -168,8 +182,7 @@ BsdfEval eval_bsdf(const Bsdf& b, Vec3f wo, Vec3f wi) {
   const Vec3f h = h_sum * (1.0f / std::sqrt(h_len2));
   const float cos_oh = std::clamp(dot(wo, h), 0.0f, 1.0f);
   const float d = ggx_d(b.alpha, h.z);
-  const float lambda_o = ggx_lambda(b.alpha, wo);
-  const float g2 = 1.0f / (1.0f + lambda_o + ggx_lambda(b.alpha, wi));
+  const float g2 = 1.0f / (1.0f + p.lambda_o + ggx_lambda(b.alpha, wi));
   const float spec = d * g2 / (4.0f * wo.z * wi.z);
   const float fw = schlick_weight(cos_oh);
   const Rgb metal = (b.base_color + (Rgb{1, 1, 1} - b.base_color) * fw) * spec;
@@ -178,34 +191,35 @@ BsdfEval eval_bsdf(const Bsdf& b, Vec3f wo, Vec3f wi) {
   // 2001; Kulla & Conty 2017): reciprocal, and its albedo is E_s(wo) + c (1 - E_s(wo)) <= 1.
   // glTF's fresnel_mix(F(wo.h)) is not energy conserving at grazing angles (albedo > 1).
   const float f_dielectric = b.specular * (0.04f + 0.96f * fw);
-  const float es_o = dielectric_specular_albedo(b, wo.z);
-  const float diffuse_scale = b.specular > 0 ? (1.0f - es_o) * (1.0f - dielectric_specular_albedo(b, wi.z)) /
-                                                   (1.0f - dielectric_specular_average(b))
-                                             : 1.0f;
+  const float diffuse_scale = b.specular > 0 ? p.diffuse_norm * (1.0f - dielectric_specular_albedo(b, wi.z)) : 1.0f;
   const Rgb dielectric = b.base_color * (diffuse_scale * kInvPi) + Rgb{1, 1, 1} * (f_dielectric * spec);
   const Rgb f = dielectric * (1.0f - b.metallic) + metal * b.metallic;
 
   // pdf of the VNDF reflection: D_wo(h) / (4 wo.h) = G1(wo) D(h) / (4 wo.z).
-  const float p_spec = specular_lobe_probability(b, es_o);
-  const float pdf_spec = d / ((1.0f + lambda_o) * 4.0f * wo.z);
-  const float pdf = p_spec * pdf_spec + (1.0f - p_spec) * wi.z * kInvPi;
+  const float pdf_spec = d / ((1.0f + p.lambda_o) * 4.0f * wo.z);
+  const float pdf = p.p_spec * pdf_spec + (1.0f - p.p_spec) * wi.z * kInvPi;
   return {f, pdf};
 }
 
-std::optional<BsdfSample> sample_bsdf(const Bsdf& b, Vec3f wo, float u_lobe, Vec2f u) {
-  if (wo.z <= 0) return std::nullopt;
-  const float p_spec = specular_lobe_probability(b, dielectric_specular_albedo(b, wo.z));
+BsdfEval eval_bsdf(const Bsdf& b, Vec3f wo, Vec3f wi) { return eval_bsdf(prepare_bsdf(b, wo), wi); }
+
+std::optional<BsdfSample> sample_bsdf(const BsdfAtWo& p, float u_lobe, Vec2f u) {
+  if (p.wo.z <= 0) return std::nullopt;
   Vec3f wi;
-  if (u_lobe < p_spec) {
-    const Vec3f m = sample_ggx_visible_normal(b.alpha, wo, u);
-    wi = m * (2.0f * dot(wo, m)) - wo;
+  if (u_lobe < p.p_spec) {
+    const Vec3f m = sample_ggx_visible_normal(p.bsdf.alpha, p.wo, u);
+    wi = m * (2.0f * dot(p.wo, m)) - p.wo;
   } else {
     wi = cosine_sample_hemisphere(u);
   }
   if (wi.z <= 0) return std::nullopt;
-  const BsdfEval e = eval_bsdf(b, wo, wi);
+  const BsdfEval e = eval_bsdf(p, wi);
   if (!(e.pdf > 0) || max_component(e.f) <= 0) return std::nullopt;
   return BsdfSample{wi, e.f * (wi.z / e.pdf), e.pdf};
+}
+
+std::optional<BsdfSample> sample_bsdf(const Bsdf& b, Vec3f wo, float u_lobe, Vec2f u) {
+  return sample_bsdf(prepare_bsdf(b, wo), u_lobe, u);
 }
 
 Rgb emitted_radiance(const Scene& scene, const Material& m, const Vec2f uv[2]) {

@@ -64,6 +64,20 @@ struct BsdfSample {
 // u_lobe picks the lobe, u the direction. nullopt when the sample has no contribution.
 std::optional<BsdfSample> sample_bsdf(const Bsdf& bsdf, Vec3f wo, float u_lobe, Vec2f u);
 
+// The terms that depend only on wo, computed once per path vertex and shared by the
+// light sample's evaluation and the BSDF sample.
+struct BsdfAtWo {
+  Bsdf bsdf;
+  Vec3f wo;
+  float lambda_o = 0;      // Smith Lambda(wo)
+  float es_o = 0;          // dielectric lobe albedo at wo
+  float diffuse_norm = 1;  // (1 - E_s(wo)) / (1 - E_s,avg)
+  float p_spec = 0;        // probability of sampling the specular lobe
+};
+BsdfAtWo prepare_bsdf(const Bsdf& bsdf, Vec3f wo);
+BsdfEval eval_bsdf(const BsdfAtWo& prepared, Vec3f wi);
+std::optional<BsdfSample> sample_bsdf(const BsdfAtWo& prepared, float u_lobe, Vec2f u);
+
 // ---- materials against a scene ----
 // Emitted radiance of a material at texture coordinates uv (both sets).
 Rgb emitted_radiance(const Scene& scene, const Material& material, const Vec2f uv[2]);
