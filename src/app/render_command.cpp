@@ -1,5 +1,6 @@
 #include "app/render_command.h"
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -35,6 +36,15 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// User + system CPU time of the whole process, all threads: on a shared machine, samples per
+// CPU second say more about the renderer than samples per wall-clock second.
+double process_cpu_seconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  auto seconds = [](const timeval& t) { return double(t.tv_sec) + 1e-6 * double(t.tv_usec); };
+  return seconds(usage.ru_utime) + seconds(usage.ru_stime);
+}
 
 // ---------- parsing of small option values ----------
 
@@ -256,12 +266,14 @@ double autofocus_film_distance_mm(const Accel& accel, const Mat4& world_from_fil
   return film_mm;
 }
 
-void add_stats_fields(std::string& json, const RenderStats& s, const std::string& indent) {
+void add_stats_fields(std::string& json, const RenderStats& s, double render_cpu_s, const std::string& indent) {
   auto field = [&](const std::string& key, double value) {
     json += indent + "\"" + key + "\": " + (std::isfinite(value) ? format_number(value, 9) : std::string("null")) + ",\n";
   };
   const double render_s = s.render_s;
   field("render_s", render_s);
+  field("render_cpu_s", render_cpu_s);
+  field("samples_per_cpu_s", render_cpu_s > 0 ? double(s.camera_samples) / render_cpu_s : 0);
   field("camera_samples", double(s.camera_samples));
   field("camera_rays_passed", double(s.camera_rays_passed));
   field("scene_rays", double(s.scene_rays));
@@ -517,6 +529,7 @@ void run_render_command(const RenderOptions& o, Clock::time_point start) {
   WrittenFiles written;
   RenderStats total;
   std::vector<RenderStats> per_image;
+  std::vector<double> render_cpu_s;
   std::vector<ImageRgb> thumbnails;
   std::vector<std::string> written_list;
   ContactSheetLayout layout;
@@ -540,7 +553,9 @@ void run_render_command(const RenderOptions& o, Clock::time_point start) {
       written_list.push_back(o.dump_rays);
     }
 
+    const double cpu_before_s = process_cpu_seconds();
     const RenderResult result = render_image(accel, camera, settings);
+    render_cpu_s.push_back(process_cpu_seconds() - cpu_before_s);
     accumulate(total, result.stats);
     per_image.push_back(result.stats);
 
@@ -591,7 +606,10 @@ void run_render_command(const RenderOptions& o, Clock::time_point start) {
   if (!o.stats_path.empty()) {
     std::string json = "{\n";
     json += "  \"wall_s\": " + format_number(wall_s, 9) + ",\n";
-    add_stats_fields(json, total, "  ");
+    double total_cpu_s = 0;
+    for (const double c : render_cpu_s) total_cpu_s += c;
+    json += "  \"cpu_s\": " + format_number(process_cpu_seconds(), 9) + ",\n";
+    add_stats_fields(json, total, total_cpu_s, "  ");
     json += "  \"images\": " + std::to_string(plan.size()) + ",\n";
     json += "  \"width\": " + std::to_string(width) + ",\n  \"height\": " + std::to_string(height) + ",\n";
     json += "  \"spp\": " + std::to_string(o.spp) + ",\n  \"max_depth\": " + std::to_string(o.max_depth) + ",\n";
@@ -608,7 +626,7 @@ void run_render_command(const RenderOptions& o, Clock::time_point start) {
       json += "      \"f_number\": " + format_number(plan[i].f_number, 9) + ",\n";
       json += "      \"focus_distance_m\": " + (std::isfinite(plan[i].focus_m) ? format_number(plan[i].focus_m, 9) : "null") + ",\n";
       std::string fields;
-      add_stats_fields(fields, per_image[i], "      ");
+      add_stats_fields(fields, per_image[i], render_cpu_s[i], "      ");
       fields.resize(fields.size() - 2);  // drop the last ",\n"
       json += fields + "\n    }" + (i + 1 < plan.size() ? ",\n" : "\n");
     }
