@@ -235,6 +235,7 @@ MaterialTable::MaterialTable(const Scene& scene) : m_scene(scene) {
   m_default.name = "default";
   m_default.base_color = {0.8f, 0.8f, 0.8f};
   m_default.specular = 0;  // the default is grey Lambertian
+  specular_albedo_table();  // build it now, not inside the first render tile
 }
 
 const Material& MaterialTable::material(int index) const {
