@@ -168,8 +168,9 @@ TEST_F(Cli, UsageLineWorksAsWritten) {
 }
 
 TEST_F(Cli, RenderSubcommandIsTheSameCommand) {
-  ASSERT_EQ(run("--lens dgauss --film 36.36 -o a scene.gltf" + kTiny).exit_code, 0);
-  const RunResult r = run("render --lens dgauss --film 36.36 -o b scene.gltf" + kTiny);
+  // Also: the same seed gives the same pixels on 1 and 2 threads.
+  ASSERT_EQ(run("--lens dgauss --film 36.36 -o a --threads 1 scene.gltf" + kTiny).exit_code, 0);
+  const RunResult r = run("render --lens dgauss --film 36.36 -o b --threads 2 scene.gltf" + kTiny);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(read_image(m_dir / "a.exr").pixels, read_image(m_dir / "b.exr").pixels);
 }
@@ -264,7 +265,8 @@ TEST_F(Cli, StatsFileHasTheDocumentedKeys) {
 }
 
 TEST_F(Cli, SweepWritesTheGridWithMetadataAndOneExposure) {
-  const RunResult r = run("--film 36.2,36.5 --aperture 17.1,8.55 -o out/s scene.gltf" + kTiny);
+  // --exposure -2 keeps the open images' PNG below clipping.
+  const RunResult r = run("--film 36.2,36.5 --aperture 17.1,8.55 -o out/s --exposure -2 scene.gltf" + kTiny);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::vector<std::string> expected = {
       "out/s_film36.2_ap17.1.exr", "out/s_film36.2_ap17.1.png", "out/s_film36.2_ap8.55.exr",
@@ -286,6 +288,25 @@ TEST_F(Cli, SweepWritesTheGridWithMetadataAndOneExposure) {
   const float n_open = read_image(m_dir / "out/s_film36.2_ap17.1.exr").attr("lensrender:f_number");
   const float n_half = read_image(m_dir / "out/s_film36.2_ap8.55.exr").attr("lensrender:f_number");
   EXPECT_NEAR(n_half / n_open, 2.0, 1e-3);
+  // One exposure for the series: halving the stop diameter quarters the on-axis irradiance
+  // of this uniformly bright plane (the stop limits the axial beam), in the EXR and the PNG.
+  // Mean of the central 16 x 12 pixels (away from the field edge, where the rims vignette
+  // the open lens), sRGB decoded (IEC 61966-2-1).
+  auto mean_linear = [](const ReadImage& png) {
+    double sum = 0;
+    for (int y = 6; y < 18; ++y)
+      for (int x = 8; x < 24; ++x) {
+        const double v = png.pixels[(size_t(y) * size_t(png.width) + size_t(x)) * size_t(png.channels)];
+        sum += v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4);
+      }
+    return sum / (16 * 12);
+  };
+  const double open_exr = read_image(m_dir / "out/s_film36.2_ap17.1.exr").centre();
+  const double half_exr = read_image(m_dir / "out/s_film36.2_ap8.55.exr").centre();
+  EXPECT_NEAR(open_exr / half_exr, 4.0, 0.6);
+  EXPECT_NEAR(mean_linear(read_image(m_dir / "out/s_film36.2_ap17.1.png")) /
+                  mean_linear(read_image(m_dir / "out/s_film36.2_ap8.55.png")),
+              4.0, 0.8);
   const ReadImage sheet = read_image(m_dir / "out/s_sheet.png");
   EXPECT_GT(sheet.width, 2 * 32);
   EXPECT_GT(sheet.height, 2 * 24);
