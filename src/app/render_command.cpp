@@ -151,6 +151,9 @@ struct PlannedImage {
   double f_number = 0;
   double focus_m = 0;  // where the real lens focuses at film_mm, from the film plane
   std::vector<std::string> outputs;
+  // Filled by the render.
+  RenderStats stats;
+  double render_cpu_s = 0;
 };
 
 struct OutputEntry {
@@ -299,6 +302,48 @@ std::string json_string(const std::string& s) {
     }
   }
   return out + "\"";
+}
+
+struct StatsContext {
+  double wall_s;
+  int width, height;
+  uint64_t triangles;
+  std::string lens_path;
+  std::string lens_sampling;
+};
+
+// The --stats document: run totals at the top level (the keys scripts read), then one
+// entry per image of the series with its settings and its own figures.
+std::string make_stats_json(const RenderOptions& o, const StatsContext& c, const std::vector<PlannedImage>& plan,
+                            const RenderStats& total) {
+  double total_cpu_s = 0;
+  for (const auto& image : plan) total_cpu_s += image.render_cpu_s;
+  std::string json = "{\n";
+  json += "  \"wall_s\": " + format_number(c.wall_s, 9) + ",\n";
+  json += "  \"cpu_s\": " + format_number(process_cpu_seconds(), 9) + ",\n";
+  add_stats_fields(json, total, total_cpu_s, "  ");
+  json += "  \"images\": " + std::to_string(plan.size()) + ",\n";
+  json += "  \"width\": " + std::to_string(c.width) + ",\n  \"height\": " + std::to_string(c.height) + ",\n";
+  json += "  \"spp\": " + std::to_string(o.spp) + ",\n  \"max_depth\": " + std::to_string(o.max_depth) + ",\n";
+  json += "  \"threads\": " + std::to_string(o.threads) + ",\n";
+  json += "  \"triangles\": " + std::to_string(c.triangles) + ",\n";
+  json += "  \"camera_model\": " + json_string(o.camera_model) + ",\n";
+  json += "  \"lens_sampling\": " + json_string(c.lens_sampling) + ",\n";
+  json += "  \"lens\": " + json_string(c.lens_path) + ",\n";
+  json += "  \"per_image\": [\n";
+  for (size_t i = 0; i < plan.size(); ++i) {
+    const PlannedImage& image = plan[i];
+    json += "    {\n      \"file\": " + json_string(image.outputs.front()) + ",\n";
+    json += "      \"film_distance_mm\": " + format_number(image.film_mm, 9) + ",\n";
+    json += "      \"stop_diameter_mm\": " + format_number(image.stop_mm, 9) + ",\n";
+    json += "      \"f_number\": " + format_number(image.f_number, 9) + ",\n";
+    json += "      \"focus_distance_m\": " + (std::isfinite(image.focus_m) ? format_number(image.focus_m, 9) : "null") + ",\n";
+    std::string fields;
+    add_stats_fields(fields, image.stats, image.render_cpu_s, "      ");
+    fields.resize(fields.size() - 2);  // drop the last ",\n"
+    json += fields + "\n    }" + (i + 1 < plan.size() ? ",\n" : "\n");
+  }
+  return json + "  ]\n}\n";
 }
 
 void write_text_atomically(const std::string& path, const std::string& text) {
@@ -528,8 +573,6 @@ void run_render_command(const RenderOptions& o, Clock::time_point start) {
   // ---- render ----
   WrittenFiles written;
   RenderStats total;
-  std::vector<RenderStats> per_image;
-  std::vector<double> render_cpu_s;
   std::vector<ImageRgb> thumbnails;
   std::vector<std::string> written_list;
   ContactSheetLayout layout;
@@ -555,9 +598,9 @@ void run_render_command(const RenderOptions& o, Clock::time_point start) {
 
     const double cpu_before_s = process_cpu_seconds();
     const RenderResult result = render_image(accel, camera, settings);
-    render_cpu_s.push_back(process_cpu_seconds() - cpu_before_s);
+    plan[i].render_cpu_s = process_cpu_seconds() - cpu_before_s;
+    plan[i].stats = result.stats;
     accumulate(total, result.stats);
-    per_image.push_back(result.stats);
 
     ImageMetadata md;
     md.strings = {{"lensrender:version", LR_VERSION},
@@ -604,33 +647,8 @@ void run_render_command(const RenderOptions& o, Clock::time_point start) {
 
   const double wall_s = seconds_since(start);
   if (!o.stats_path.empty()) {
-    std::string json = "{\n";
-    json += "  \"wall_s\": " + format_number(wall_s, 9) + ",\n";
-    double total_cpu_s = 0;
-    for (const double c : render_cpu_s) total_cpu_s += c;
-    json += "  \"cpu_s\": " + format_number(process_cpu_seconds(), 9) + ",\n";
-    add_stats_fields(json, total, total_cpu_s, "  ");
-    json += "  \"images\": " + std::to_string(plan.size()) + ",\n";
-    json += "  \"width\": " + std::to_string(width) + ",\n  \"height\": " + std::to_string(height) + ",\n";
-    json += "  \"spp\": " + std::to_string(o.spp) + ",\n  \"max_depth\": " + std::to_string(o.max_depth) + ",\n";
-    json += "  \"threads\": " + std::to_string(o.threads) + ",\n";
-    json += "  \"triangles\": " + std::to_string(scene.stats.triangles) + ",\n";
-    json += "  \"camera_model\": " + json_string(o.camera_model) + ",\n";
-    json += "  \"lens_sampling\": " + json_string(realistic ? o.lens_sampling : "none") + ",\n";
-    json += "  \"lens\": " + json_string(lens_path) + ",\n";
-    json += "  \"per_image\": [\n";
-    for (size_t i = 0; i < plan.size(); ++i) {
-      json += "    {\n      \"file\": " + json_string(plan[i].outputs.front()) + ",\n";
-      json += "      \"film_distance_mm\": " + format_number(plan[i].film_mm, 9) + ",\n";
-      json += "      \"stop_diameter_mm\": " + format_number(plan[i].stop_mm, 9) + ",\n";
-      json += "      \"f_number\": " + format_number(plan[i].f_number, 9) + ",\n";
-      json += "      \"focus_distance_m\": " + (std::isfinite(plan[i].focus_m) ? format_number(plan[i].focus_m, 9) : "null") + ",\n";
-      std::string fields;
-      add_stats_fields(fields, per_image[i], render_cpu_s[i], "      ");
-      fields.resize(fields.size() - 2);  // drop the last ",\n"
-      json += fields + "\n    }" + (i + 1 < plan.size() ? ",\n" : "\n");
-    }
-    json += "  ]\n}\n";
+    StatsContext context{wall_s, width, height, scene.stats.triangles, lens_path, realistic ? o.lens_sampling : "none"};
+    const std::string json = make_stats_json(o, context, plan, total);
     fs::create_directories(fs::absolute(o.stats_path).parent_path());
     write_text_atomically(o.stats_path, json);
     written.add(o.stats_path);
