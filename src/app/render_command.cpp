@@ -550,6 +550,9 @@ void run_render_command(const RenderOptions& o, Clock::time_point start) {
     const ParaxialProperties para = compute_paraxial_properties(*image.lens);
     image.f_number = para.f_number;
     image.focus_m = focus_distance_for_film(*image.lens, image.film_mm);
+    if (focus_pixel && !o.quiet)
+      std::printf("autofocus on pixel %s: film %s mm (in focus at %s m from the film)\n", o.focus_on->c_str(),
+                  format_number(image.film_mm).c_str(), format_number(image.focus_m, 4).c_str());
   }
 
   // One exposure for the whole run, from the lens fully open (issue 3): the film irradiance
