@@ -38,16 +38,34 @@ uint32_t nested_uniform_scramble(uint32_t v, uint32_t seed) {
   return reverse_bits_u32(v);
 }
 
+namespace {
+
+// Sobol dimension 1 is linear over GF(2): x(index) = XOR of direction numbers v_k for the set
+// bits k of index, with v_0 = 2^31 and v_k = v_{k-1} ^ (v_{k-1} >> 1). Tabulating the XOR of
+// each byte's direction numbers turns the 32-step loop into four lookups.
+struct SobolDimension1Table {
+  uint32_t byte_xor[4][256];
+  constexpr SobolDimension1Table() : byte_xor{} {
+    uint32_t direction[32] = {};
+    direction[0] = 0x80000000u;
+    for (int k = 1; k < 32; ++k) direction[k] = direction[k - 1] ^ (direction[k - 1] >> 1);
+    for (int byte = 0; byte < 4; ++byte)
+      for (uint32_t bits = 0; bits < 256; ++bits) {
+        uint32_t x = 0;
+        for (int j = 0; j < 8; ++j)
+          if (bits & (1u << j)) x ^= direction[byte * 8 + j];
+        byte_xor[byte][bits] = x;
+      }
+  }
+};
+constexpr SobolDimension1Table kSobolDimension1;
+
+}  // namespace
+
 uint32_t sobol_u32(uint32_t index, int dimension) {
   if (dimension == 0) return reverse_bits_u32(index);
-  // Dimension 1: direction numbers v_k = v_{k-1} ^ (v_{k-1} >> 1), v_0 = 2^31.
-  uint32_t result = 0;
-  uint32_t direction = 0x80000000u;
-  for (; index != 0; index >>= 1) {
-    if (index & 1u) result ^= direction;
-    direction ^= direction >> 1;
-  }
-  return result;
+  const auto& t = kSobolDimension1.byte_xor;
+  return t[0][index & 0xffu] ^ t[1][(index >> 8) & 0xffu] ^ t[2][(index >> 16) & 0xffu] ^ t[3][index >> 24];
 }
 
 Sampler::Sampler(uint64_t seed, uint64_t pixel_index, uint32_t sample_index)

@@ -230,3 +230,30 @@ TEST(InputError, FormatsPathLineColumn) {
 
 }  // namespace
 }  // namespace lr
+
+namespace lr {
+namespace {
+
+// Sobol dimension 1 from its definition: the generator matrix columns v_k = v_{k-1} ^ (v_{k-1} >> 1).
+uint32_t sobol_dimension1_by_definition(uint32_t index) {
+  uint32_t x = 0, v = 0x80000000u;
+  for (int k = 0; k < 32; ++k, v ^= v >> 1)
+    if (index & (1u << k)) x ^= v;
+  return x;
+}
+
+TEST(Sobol, TabulatedDimensionOneMatchesTheDefinition) {
+  Pcg32 rng(77);
+  for (uint32_t i = 0; i < 4096; ++i) ASSERT_EQ(sobol_u32(i, 1), sobol_dimension1_by_definition(i)) << i;
+  for (int i = 0; i < 100000; ++i) {
+    const uint32_t index = rng.next_u32();
+    ASSERT_EQ(sobol_u32(index, 1), sobol_dimension1_by_definition(index)) << index;
+  }
+  // The first points of dimension 1 are 0, 1/2, 3/4, 1/4 (as 32-bit fractions).
+  EXPECT_EQ(sobol_u32(1, 1), 0x80000000u);
+  EXPECT_EQ(sobol_u32(2, 1), 0xc0000000u);
+  EXPECT_EQ(sobol_u32(3, 1), 0x40000000u);
+}
+
+}  // namespace
+}  // namespace lr
