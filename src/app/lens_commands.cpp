@@ -7,11 +7,13 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "core/error.h"
+#include "lens/exit_pupil.h"
 #include "lens/lens_analysis.h"
 #include "lens/lens_file.h"
 #include "lens/lens_system.h"
@@ -104,6 +106,13 @@ struct LensOptions {
   bool json = false;
 };
 
+// `lens info` only: the traced field survey (issue 4).
+struct InfoOptions {
+  LensOptions lens;
+  double film_diag_mm = 43.27;  // the renderer's default: 36 x 24 mm full frame
+  int field_rays = 100000;      // per sampling mode and field position; 0: no survey
+};
+
 void add_lens_options(CLI::App* cmd, LensOptions* o) {
   cmd->add_option("LENS", o->lens, "lens file, or the name of a shipped lens (dgauss, wide.22mm, ...)")->required();
   cmd->add_option("--lens-format", o->format, "file format: auto, pbrt, axpos (Kolb) or iset")
@@ -144,9 +153,23 @@ double paraxial_film_for_focus(const ParaxialProperties& p, double focus_distanc
 
 // --- lens info ---
 
-void run_lens_info(const LensOptions& o, std::ostream& out) {
+// Field positions of the survey, as fractions of the film half-diagonal: the centre, half-way
+// and the corner (issue 4).
+constexpr double kSurveyFields[] = {0.0, 0.5, 1.0};
+
+void run_lens_info(const InfoOptions& info, std::ostream& out) {
+  const LensOptions& o = info.lens;
   if (o.film_mm < 0) throw InputError::for_option("--film", "the film distance must be positive, found " + fixed(o.film_mm));
+  if (!(info.film_diag_mm > 0))
+    throw InputError::for_option("--film-diag", "the film diagonal must be a positive number of mm, found " + fixed(info.film_diag_mm));
+  if (info.field_rays < 0)
+    throw InputError::for_option("--field-rays", "the number of rays must not be negative, found " + std::to_string(info.field_rays));
   const LensSystem lens = open_lens(o);
+  // Relative illumination and survival by tracing, at the film distance shown (given, or
+  // infinity focus) and the requested stop.
+  const double half_diagonal_mm = 0.5 * info.film_diag_mm;
+  std::optional<FieldSurvey> survey;
+  if (info.field_rays > 0) survey = compute_field_survey(lens, half_diagonal_mm, kSurveyFields, info.field_rays);
   const LensPrescription& rx = lens.prescription();
   const ParaxialProperties p = compute_paraxial_properties(lens);
   const double infinity_mm = infinity_focus_film_distance(lens);
@@ -195,6 +218,24 @@ void run_lens_info(const LensOptions& o, std::ostream& out) {
         .add("film_mm", lens.film_distance_mm())
         .add("focus_distance_m", focus_m)
         .raw("surfaces", json_array(rows));
+    if (survey) {
+      std::vector<std::string> points;
+      for (const FieldSurveyPoint& s : survey->points) {
+        JsonObject point;
+        point.add("field_fraction", s.field_fraction)
+            .add("film_radius_mm", s.film_radius_mm)
+            .add("irradiance_sr", s.irradiance_sr)
+            .add("irradiance_std_error_sr", s.irradiance_std_error_sr)
+            .add("relative_illumination", s.relative_illumination)
+            .add("survival_rear", s.survival_rear)
+            .add("survival_pupil", s.survival_pupil);
+        points.push_back(point.str());
+      }
+      j.add("film_diagonal_mm", info.film_diag_mm)
+          .add("field_rays", info.field_rays)
+          .add("pupil_build_s", survey->pupil_build_seconds)
+          .raw("field_survey", json_array(points));
+    }
     out << j.str() << "\n";
     return;
   }
@@ -243,6 +284,21 @@ void run_lens_info(const LensOptions& o, std::ostream& out) {
   out << "  film for infinity focus    " << fixed(infinity_mm) << " mm (thick lens from near-axis real rays)\n";
   if (o.film_mm > 0)
     out << "  at film " << fixed(o.film_mm) << " mm the lens focuses at " << fixed(focus_m) << " m from the film\n";
+  if (!survey) return;
+  out << "\nfield survey by tracing, film " << fixed(lens.film_distance_mm()) << " mm, stop " << fixed(lens.stop_diameter_mm())
+      << " mm, film diagonal " << fixed(info.film_diag_mm) << " mm; " << info.field_rays << " rays per mode and point:\n";
+  char row[160];
+  std::snprintf(row, sizeof row, "  %7s %10s %13s %14s %14s\n", "field", "radius_mm", "rel. illum.", "survival rear",
+                "survival pupil");
+  out << row;
+  for (const FieldSurveyPoint& s : survey->points) {
+    std::snprintf(row, sizeof row, "  %6.0f%% %10.3f %13.4f %13.1f%% %13.1f%%\n", 100 * s.field_fraction, s.film_radius_mm,
+                  s.relative_illumination, 100 * s.survival_rear, 100 * s.survival_pupil);
+    out << row;
+  }
+  out << "  relative illumination: film irradiance / irradiance at the centre (vignetting and cos^4 together);\n"
+      << "  survival: fraction of camera rays that leave the front element, rear-element vs exit-pupil sampling\n"
+      << "  exit-pupil tables built in " << fixed(survey->pupil_build_seconds) << " s\n";
 }
 
 // --- lens focus ---
@@ -372,10 +428,15 @@ CLI::App* add_lens_commands(CLI::App& app) {
   CLI::App* lens = app.add_subcommand("lens", "lens tools: info, focus, list");
   lens->require_subcommand(1);
 
-  auto info = std::make_shared<LensOptions>();
-  CLI::App* info_cmd = lens->add_subcommand("info", "surface table, focal lengths, principal planes, pupils, f-number");
-  add_lens_options(info_cmd, info.get());
-  info_cmd->add_option("--film", info->film_mm, "film distance (rear vertex to film), mm; default: infinity focus");
+  auto info = std::make_shared<InfoOptions>();
+  CLI::App* info_cmd = lens->add_subcommand(
+      "info", "surface table, focal lengths, principal planes, pupils, f-number; vignetting and ray survival by tracing");
+  add_lens_options(info_cmd, &info->lens);
+  info_cmd->add_option("--film", info->lens.film_mm, "film distance (rear vertex to film), mm; default: infinity focus");
+  info_cmd->add_option("--film-diag", info->film_diag_mm, "film diagonal for the field survey, mm")->capture_default_str();
+  info_cmd->add_option("--field-rays", info->field_rays,
+                       "rays per sampling mode and field position (centre, 50%, 100% of the half-diagonal); 0: no survey")
+      ->capture_default_str();
   info_cmd->callback([info] { run_lens_info(*info, std::cout); });
 
   auto focus = std::make_shared<FocusOptions>();
