@@ -667,10 +667,19 @@ void run_render_command(const RenderOptions& o, Clock::time_point start) {
     } else {
       for (const auto& f : written_list) files += (files.empty() ? "" : ", ") + f;
     }
-    std::printf("lensrender: %s wall (%s rendering), %s M samples/s, %s Mrays/s, lens survival %.1f%%; wrote %s\n",
+    // Survival by film radius (issue 4): bins of 5% of the half-diagonal at the centre, at
+    // half-way and at the corner, where rear-element sampling wastes the most rays.
+    std::string by_radius;
+    if (realistic) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, " (centre %.1f%%, 50%% %.1f%%, corner %.1f%%)", 100.0 * total.lens_survival_at(0.0),
+                    100.0 * total.lens_survival_at(0.5), 100.0 * total.lens_survival_at(1.0));
+      by_radius = buf;
+    }
+    std::printf("lensrender: %s wall (%s rendering), %s M samples/s, %s Mrays/s, lens survival %.1f%%%s; wrote %s\n",
                 format_duration(wall_s).c_str(), format_duration(total.render_s).c_str(),
                 format_number(samples_per_s * 1e-6, 3).c_str(), format_number(rays_per_s * 1e-6, 3).c_str(),
-                100.0 * total.lens_survival(), files.c_str());
+                100.0 * total.lens_survival(), by_radius.c_str(), files.c_str());
     std::fflush(stdout);
   }
 }
