@@ -29,3 +29,12 @@ if(LR_PYTHON3 AND TARGET lensrender)
                    ${CMAKE_CURRENT_BINARY_DIR}/lens_drawings_lensrender
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endif()
+# The camera experiments as tests: sharpness peak at the predicted focus, irradiance against
+# stop area, autofocus on the focus chart (renders through the built executable).
+if(TARGET lensrender)
+  lr_add_test_executable(test_experiments experiments_test.cpp)
+  target_link_libraries(test_experiments PRIVATE lr_lens lr_io PkgConfig::OIIO)
+  target_compile_definitions(test_experiments PRIVATE LR_LENSRENDER_BINARY="$<TARGET_FILE:lensrender>"
+                                                      LR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(test_experiments lensrender)
+endif()
