@@ -145,14 +145,17 @@ std::string draw_lens_cross_section_svg(const LensSystem& lens, const LensDrawin
   int passed = 0, total = 0;
   bool fate_seen[5] = {};
   const double y_lens = std::max(max_aperture, half_diagonal);
-  double y_hits = 0;
+  double y_hits = 0, y_stop_deaths = 0;
   for (double fraction : options.field_fractions) {
     fans.push_back(trace_meridional_fan(lens, fraction * half_diagonal, options.rays_per_fan));
     for (const DrawnRay& r : fans.back()) {
       ++total;
       passed += r.outcome.passed();
       fate_seen[int(r.outcome.fate)] = true;
-      for (const LensHit& h : r.path) y_hits = std::max(y_hits, std::abs(h.point.y));
+      for (const LensHit& h : r.path) {
+        y_hits = std::max(y_hits, std::abs(h.point.y));
+        if (h.fate == RayFate::BlockedByStop) y_stop_deaths = std::max(y_stop_deaths, std::abs(h.point.y));
+      }
     }
   }
   const double y_ext = 1.1 * std::max(1.05 * y_lens, std::min(y_hits, 2.5 * y_lens));
@@ -186,10 +189,14 @@ std::string draw_lens_cross_section_svg(const LensSystem& lens, const LensDrawin
   }
   svg.end_group();
 
-  // The stop: a line across the beam with a gap of the current diameter.
+  // The stop: a line across the beam with a gap of the current diameter. Its plane is opaque
+  // outside the gap, so the bars reach past every ray that dies on it (the marks sit on a
+  // bar, and the label clears them), within the drawing.
   const auto& stop = surfaces[lens.stop_index()];
   const double stop_r = stop.aperture_radius_mm;
-  const double stop_outer = std::max(0.5 * 1.4 * lens.max_stop_diameter_mm(), stop_r + 0.1 * y_ext);
+  const double stop_outer = std::min(
+      std::max({0.5 * 1.4 * lens.max_stop_diameter_mm(), stop_r + 0.1 * y_ext, y_stop_deaths + 0.03 * y_ext}),
+      0.97 * y_ext);
   for (double sign : {1.0, -1.0})
     svg.line(to_px(stop.vertex_z_mm, sign * stop_r), to_px(stop.vertex_z_mm, sign * stop_outer),
              "class=\"stop\" stroke=\"#000000\" stroke-width=\"3\"");
