@@ -166,14 +166,8 @@ class GltfLoader {
     m_mesh_map.assign(m_model.meshes.size(), {});
     m_mesh_done.assign(m_model.meshes.size(), false);
     load_nodes();
-    bool has_light = !m_scene.lights.empty();
-    for (const MeshInstance& inst : m_scene.instances) {
-      const Mesh& mesh = m_scene.meshes[size_t(inst.mesh)];
-      if (!mesh.indices.empty() && mesh.material >= 0 && m_scene.materials[size_t(mesh.material)].is_emissive())
-        has_light = true;
-    }
+    // A scene without lights is not an error here: the app warns when there is no --env either.
     if (m_scene.stats.triangles == 0) warn("the scene has no triangles");
-    if (!has_light) warn("no emissive material and no KHR_lights_punctual light: only an environment (--env) lights it");
     return std::move(m_scene);
   }
 

@@ -51,15 +51,12 @@ class ObjLoader {
     for (const tinyobj::shape_t& shape : reader.GetShapes()) add_shape(shape, attrib);
 
     const Mat4 world = Mat4::scale({m_options.scene_scale_m, m_options.scene_scale_m, m_options.scene_scale_m});
-    bool has_light = false;
     for (size_t i = 0; i < m_scene.meshes.size(); ++i) {
       const Mesh& mesh = m_scene.meshes[i];
       m_scene.instances.push_back({int(i), world});
       m_scene.stats.triangles += mesh.indices.size() / 3;
-      if (mesh.material >= 0 && m_scene.materials[size_t(mesh.material)].is_emissive()) has_light = true;
     }
     if (m_scene.stats.triangles == 0) warn("the scene has no triangles");
-    if (!has_light) warn("no emissive material (Ke): only an environment (--env) lights it");
     return std::move(m_scene);
   }
 
@@ -130,7 +127,9 @@ class ObjLoader {
     } else if (std::max({t.specular[0], t.specular[1], t.specular[2]}) > 0) {
       m.roughness = roughness_from_phong(float(t.shininess));
     } else {
+      // Kd only: the pure Lambertian that OBJ means, no dielectric specular layer.
       m.roughness = 1;
+      m.specular = 0;
     }
     if (!t.diffuse_texname.empty())
       m.base_color_texture.texture =

@@ -6,6 +6,7 @@
 #include "core/error.h"
 #include "scene/load_gltf.h"
 #include "scene/load_obj.h"
+#include "scene/texture.h"
 
 namespace lr {
 
@@ -34,6 +35,7 @@ Texture make_texture(const LoadedImage& image, const std::string& name, bool srg
         v = srgb_to_linear(v);
       }
   }
+  if (image.is_8bit_or_16bit) pack_texels(t, image.pixels);
   return t;
 }
 

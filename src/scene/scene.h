@@ -1,6 +1,7 @@
 // Plain scene data, filled by load_gltf / load_obj, consumed by the accelerator and the
 // renderer. World units are metres; +Y up (glTF).
 #pragma once
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -13,11 +14,23 @@ namespace lr {
 
 enum class WrapMode : unsigned char { Repeat, ClampToEdge, MirroredRepeat };
 
+// A texture whose values came from an 8-bit file, stored for lookups in a quarter of the
+// memory of `texels` (a 512x512 RGB texture: 1 MB instead of 3, so lookups stay in cache):
+// one uint32 per texel, byte c the level of RGBA channel c (expanded as lookup_texture
+// does), decoded exactly by levels[c][byte] (each level holds the float `texels` has for
+// it). Filled by pack_texels (scene/texture.h) only when that is lossless; empty otherwise.
+struct PackedTexels {
+  std::vector<uint32_t> rgba;
+  std::array<std::array<float, 256>, 4> levels{};
+  bool empty() const { return rgba.empty(); }
+};
+
 // Decoded texture, texels stored linear (sRGB decoded on load where the use is colour).
 struct Texture {
   std::string path;  // for messages; "<embedded>" for data URIs and .glb buffers
   int width = 0, height = 0, channels = 0;
   std::vector<float> texels;  // row-major, top row first, `channels` floats per texel
+  PackedTexels packed;        // the same values, compact; optional (lookups fall back to texels)
   WrapMode wrap_s = WrapMode::Repeat, wrap_t = WrapMode::Repeat;
   bool nearest = false;  // glTF sampler filter NEAREST
 };

@@ -3,6 +3,7 @@
 // loader flips v on load so that every Scene uses this convention.
 #pragma once
 #include <array>
+#include <span>
 
 #include "core/vec.h"
 #include "scene/scene.h"
@@ -19,6 +20,12 @@ inline Vec2f transform_uv(const TextureRef& ref, Vec2f uv) {
 // Fewer than four channels expand as glTF does: 1 = grey, 2 = grey + alpha, 3 = RGB; a
 // missing alpha reads 1.
 std::array<float, 4> lookup_texture(const Texture& texture, Vec2f uv);
+
+// Fills texture.packed from `file_values`, the values as the 8-bit file stored them (scaled
+// to [0, 1], before any sRGB decoding; same layout as texture.texels), when every texel of
+// texture.texels is then exactly one of 256 levels per channel; otherwise leaves it empty.
+// Returns whether it packed. Lookups give bit-identical results either way.
+bool pack_texels(Texture& texture, std::span<const float> file_values);
 
 // The alpha used by alpha masking: base_alpha times the base colour texture's alpha at uv
 // (uv before the texture transform; the transform is applied here).

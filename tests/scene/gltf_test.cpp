@@ -98,7 +98,6 @@ TEST(Gltf, LoadsExternalBufferEmbeddedDataUriAndGlb) {
     SCOPED_TRACE(f);
     const Scene s = load_gltf(dir.file(f));
     expect_quad(s);
-    EXPECT_TRUE(has_warning(s, "no emissive material"));
   }
 }
 
@@ -239,7 +238,6 @@ TEST(Gltf, EmissiveStrengthAndPunctualLights) {
   EXPECT_FLOAT_EQ(s.materials[0].emissive.x, 4);
   EXPECT_FLOAT_EQ(s.materials[0].emissive.y, 2);
   EXPECT_FLOAT_EQ(s.materials[0].emissive.z, 1);
-  EXPECT_FALSE(has_warning(s, "no emissive material"));
   ASSERT_EQ(s.lights.size(), 3u);
   EXPECT_EQ(s.lights[0].type, PunctualLight::Type::Point);
   EXPECT_EQ(s.lights[0].name, "bulb");
@@ -255,13 +253,19 @@ TEST(Gltf, EmissiveStrengthAndPunctualLights) {
   EXPECT_NEAR(s.lights[2].direction.z, -1, 1e-6);
 }
 
-TEST(Gltf, NoLightWarningOnlyWithoutLights) {
+TEST(Gltf, LoaderLeavesTheNoLightWarningToTheApp) {
+  // Only the app knows whether --env lights the scene, so it alone warns (once); the
+  // loader stays silent about lights either way.
   TempDir dir("nolight");
   GltfBuilder b = quad_builder();
+  b.write_glb(dir.file("dark.glb"));
+  const Scene dark = load_gltf(dir.file("dark.glb"));
+  EXPECT_FALSE(has_warning(dark, "light"));
+  EXPECT_FALSE(has_warning(dark, "emissive"));
   b.lights.push_back(R"({"type":"point"})");
   b.add_node(R"("extensions":{"KHR_lights_punctual":{"light":0}})");
   b.write_glb(dir.file("a.glb"));
-  EXPECT_FALSE(has_warning(load_gltf(dir.file("a.glb")), "no emissive material"));
+  EXPECT_FALSE(has_warning(load_gltf(dir.file("a.glb")), "light"));
 }
 
 TEST(Gltf, SparseAccessorReplacesElements) {

@@ -4,9 +4,12 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
+#include <utility>
 
 #include "core/error.h"
 #include "io/image_io.h"
+#include "render/materials.h"
 #include "scene/accel.h"
 #include "scene/load_obj.h"
 #include "scene/load_scene.h"
@@ -97,8 +100,30 @@ TEST(Obj, LoadsGroupsMaterialsTexturesAndTriangulates) {
   const Material& glow = s.materials[size_t(lamp->material)];
   EXPECT_FLOAT_EQ(glow.emissive.x, 5);
   EXPECT_FLOAT_EQ(glow.roughness, 1);  // no Ks: Lambertian
+  EXPECT_FLOAT_EQ(glow.specular, 0);
+  EXPECT_FLOAT_EQ(checker.specular, 1);  // Ks/Ns: glossy (the dielectric specular layer)
   EXPECT_FALSE(std::any_of(s.warnings.begin(), s.warnings.end(),
                            [](const std::string& w) { return w.find("no emissive") != std::string::npos; }));
+}
+
+TEST(Obj, KdOnlyMaterialIsPureLambertianAndKsMaterialIsGlossy) {
+  TempDir dir("lambert");
+  write_scene(dir, "newmtl checker\nKd 0.6 0.5 0.4\nnewmtl glow\nKd 0.2 0.2 0.2\nKs 1 1 1\nNs 200\nKe 1 1 1\n");
+  const Scene s = load_obj(dir.file("scene.obj"));
+  const Material& matte = s.materials[size_t(find_mesh(s, "floor/checker")->material)];
+  const Material& shiny = s.materials[size_t(find_mesh(s, "lamp/glow")->material)];
+  // Lambertian: f = Kd / pi for every pair of directions, grazing included, where a
+  // dielectric specular layer would add its Fresnel peak and darken the base.
+  const Bsdf lambert = make_bsdf(matte.base_color, matte.metallic, matte.roughness, matte.specular);
+  const Vec3f normal{0, 0, 1}, grazing = normalize(Vec3f{1, 0, 0.05f}), mirror = normalize(Vec3f{-1, 0, 0.05f});
+  for (const auto& [wo, wi] : {std::pair{normal, normal}, std::pair{grazing, mirror}, std::pair{grazing, normal}}) {
+    const BsdfEval e = eval_bsdf(lambert, wo, wi);
+    EXPECT_NEAR(e.f.x, 0.6f / std::numbers::pi_v<float>, 1e-6);
+    EXPECT_NEAR(e.f.z, 0.4f / std::numbers::pi_v<float>, 1e-6);
+  }
+  // Ks/Ns keeps the specular layer: at grazing mirror directions f exceeds the base's Kd / pi.
+  const Bsdf glossy = make_bsdf(shiny.base_color, shiny.metallic, shiny.roughness, shiny.specular);
+  EXPECT_GT(eval_bsdf(glossy, grazing, mirror).f.x, 10 * 0.2f / std::numbers::pi_v<float>);
 }
 
 TEST(Obj, SceneScaleConvertsUnitsToMetres) {
