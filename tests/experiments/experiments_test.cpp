@@ -65,6 +65,13 @@ class Experiment : public ::testing::Test {
   std::string m_stderr;
 };
 
+// A float attribute of an image file's header ("lensrender:film_distance_mm"); NaN if absent.
+float read_float_attribute(const std::string& path, const std::string& name) {
+  auto in = OIIO::ImageInput::open(path);
+  EXPECT_TRUE(in) << path << ": " << OIIO::geterror();
+  return in ? in->spec().get_float_attribute(name, NAN) : NAN;
+}
+
 LensSystem load_dgauss(double film_mm) {
   return LensSystem(load_lens_file(kSourceDir + "/lenses/dgauss.dat"), film_mm);
 }
@@ -128,9 +135,8 @@ TEST_F(Experiment, TargetSharpnessPeaksAtTheFilmDistanceLensFocusPredicts) {
     if (entry.path().extension() != ".exr") continue;
     const LoadedImage img = read_image(entry.path().string());
     ASSERT_EQ(img.width, 64);
-    // The film distance from the file name: chart_film<value>.exr.
-    const std::string stem = entry.path().stem().string();
-    by_film.emplace_back(std::stod(stem.substr(stem.find("_film") + 5)), normalised_laplacian_variance(img, 40));
+    by_film.emplace_back(read_float_attribute(entry.path().string(), "lensrender:film_distance_mm"),
+                         normalised_laplacian_variance(img, 40));
   }
   ASSERT_EQ(by_film.size(), size_t(kPoints));
   std::sort(by_film.begin(), by_film.end());
@@ -223,10 +229,42 @@ TEST_F(Experiment, AutofocusOnTheChartCentreGivesTheFocusOfItsDepth) {
             0)
       << m_stderr;
   const double predicted_mm = film_distance_for_focus(load_dgauss(36.36), 2.0);
-  auto in = OIIO::ImageInput::open(out("af.exr"));
-  ASSERT_TRUE(in) << OIIO::geterror();
-  const float film_mm = in->spec().get_float_attribute("lensrender:film_distance_mm", NAN);
-  EXPECT_NEAR(film_mm, predicted_mm, 0.02);
+  EXPECT_NEAR(read_float_attribute(out("af.exr"), "lensrender:film_distance_mm"), predicted_mm, 0.02);
+}
+
+TEST_F(Experiment, FocusAndFstopGridWritesOneImagePerPointWithItsValues) {
+  // 3 focus distances x 2 f-numbers: 6 images (EXR only, the output has an extension) and
+  // the contact sheet; each carries its focus distance, the film distance that focuses it,
+  // its f-number and the stop diameter that gives it, and the series' one exposure scale.
+  ASSERT_EQ(run("--lens lenses/dgauss.dat scenes/focus_chart.gltf --focus 1,2,4 --fstop 4,8 --resolution 8x8 --spp 1 "
+                "-o " + out("grid.exr")),
+            0)
+      << m_stderr;
+  std::vector<std::string> files;
+  for (const auto& entry : fs::directory_iterator(m_dir))
+    if (entry.path().filename() != "stderr.txt") files.push_back(entry.path().filename().string());
+  std::sort(files.begin(), files.end());
+  EXPECT_EQ(files, (std::vector<std::string>{"grid_focus1_f4.exr", "grid_focus1_f8.exr", "grid_focus2_f4.exr",
+                                             "grid_focus2_f8.exr", "grid_focus4_f4.exr", "grid_focus4_f8.exr",
+                                             "grid_sheet.png"}));
+  LensSystem lens = load_dgauss(36.36);
+  const float scale = read_float_attribute(out("grid_focus1_f4.exr"), "lensrender:exposure_scale");
+  EXPECT_GT(scale, 0);
+  for (const double focus_m : {1.0, 2.0, 4.0})
+    for (const double n : {4.0, 8.0}) {
+      std::ostringstream name;
+      name << "grid_focus" << focus_m << "_f" << n << ".exr";
+      const std::string path = out(name.str());
+      lens.set_stop_diameter_mm(stop_diameter_for_f_number(lens, n));
+      EXPECT_NEAR(read_float_attribute(path, "lensrender:focus_distance_m"), focus_m, 1e-4) << name.str();
+      EXPECT_NEAR(read_float_attribute(path, "lensrender:film_distance_mm"), film_distance_for_focus(lens, focus_m),
+                  1e-4)
+          << name.str();
+      EXPECT_NEAR(read_float_attribute(path, "lensrender:f_number"), n, 0.01 * n) << name.str();
+      EXPECT_NEAR(read_float_attribute(path, "lensrender:stop_diameter_mm"), lens.stop_diameter_mm(), 1e-3)
+          << name.str();
+      EXPECT_EQ(read_float_attribute(path, "lensrender:exposure_scale"), scale) << name.str();
+    }
 }
 
 }  // namespace
