@@ -7,7 +7,6 @@
 #include <numbers>
 
 #include "core/error.h"
-#include "core/sampling.h"
 #include "lens/lens_analysis.h"
 #include "lens/lens_diagram.h"
 #include "lens/svg.h"
@@ -210,19 +209,24 @@ RelativeIllumination compute_relative_illumination(const LensSystem& lens, doubl
     const double aim = rear_aim_radius_mm(lens, r);
     double sum_cos4 = 0;
     int passed = 0;
-    for (int i = 0; i < rays_per_axis; ++i)
-      for (int j = 0; j < rays_per_axis; ++j) {
-        // Centres of a regular grid on the square, mapped to the disk area-preservingly:
-        // equal-area cells, so the plain average estimates the integral over the disk.
-        const Vec2d u = concentric_sample_disk({(i + 0.5) / rays_per_axis, (j + 0.5) / rays_per_axis}) * aim;
-        const Vec3d dir = normalize(Vec3d{u.x, u.y, d} - film);
-        if (lens.trace_from_film({film, dir}, nullptr).passed()) {
-          const double c2 = dir.z * dir.z;
-          sum_cos4 += c2 * c2;
-          ++passed;
-        }
+    // A Fibonacci (golden-angle) spiral of N equal-area points on the disk: point k at radius
+    // sqrt((k + 1/2) / N) and angle k times the golden angle, so the plain average estimates
+    // the integral over the disk. Unlike a concentric-mapped grid, whose points lie on
+    // rays_per_axis / 2 rings, every point has its own radius: a circular pupil edge then
+    // costs ~1/N of the area instead of up to a ring's width (1 % at the centre of the
+    // telephoto at 160 points per axis, where a grid put the centre below its neighbours).
+    const int count = rays_per_axis * rays_per_axis;
+    const double golden_angle = std::numbers::pi * (3 - std::sqrt(5.0));
+    for (int k = 0; k < count; ++k) {
+      const double rho = aim * std::sqrt((k + 0.5) / count), phi = golden_angle * k;
+      const Vec3d dir = normalize(Vec3d{rho * std::cos(phi), rho * std::sin(phi), d} - film);
+      if (lens.trace_from_film({film, dir}, nullptr).passed()) {
+        const double c2 = dir.z * dir.z;
+        sum_cos4 += c2 * c2;
+        ++passed;
       }
-    const double n = double(rays_per_axis) * rays_per_axis;
+    }
+    const double n = count;
     // E = A / d^2 * mean(cos^4 theta) over the disk of area A (Kolb et al. 1995, eq. 4).
     result.film_radius_mm.push_back(r);
     result.irradiance.push_back(std::numbers::pi * aim * aim / (d * d) * sum_cos4 / n);

@@ -32,7 +32,7 @@ std::string render_chart_svg(const Chart& chart);
 std::string render_chart_csv(const Chart& chart);
 
 // Relative illumination at film points (0, r, 0), r from 0 to max_film_radius_mm in
-// `positions` steps: rays to a grid of rays_per_axis^2 concentric-mapped points on the
+// `positions` steps: rays to rays_per_axis^2 equal-area points (a golden-angle spiral) on the
 // rear-vertex plane (a disk of rear_aim_radius_mm), each passing ray weighted by Kolb
 // et al.'s A cos^4(theta) / d^2 (eq. 4 with the sample area on the plane at distance d),
 // so the value is the film irradiance under a uniform scene of unit radiance; `relative`

@@ -26,6 +26,7 @@
 #include "io/image_io.h"
 #include "lens/lens_analysis.h"
 #include "lens/lens_file.h"
+#include "lens/lens_plots.h"
 #include "lens/lens_system.h"
 
 namespace fs = std::filesystem;
@@ -265,6 +266,26 @@ TEST_F(Experiment, FocusAndFstopGridWritesOneImagePerPointWithItsValues) {
           << name.str();
       EXPECT_EQ(read_float_attribute(path, "lensrender:exposure_scale"), scale) << name.str();
     }
+}
+
+TEST(LensCharts, CentreIrradianceOfTheVignettingChartIsThatOfTheMarginalCone) {
+  // The relative-illumination chart (`lens plot --what vignetting`) normalises by its value at
+  // the film centre, so that value must be right: there the beam is a cone of half angle
+  // theta_marginal and E = pi sin^2(theta) per unit radiance. 160 x 160 rays as the chart uses;
+  // a concentric grid put these 1 % low for the telephoto (its points lie on 80 rings, and a
+  // circular pupil edge falls between them), and the chart rose to 1.01 off the centre.
+  struct Case {
+    const char* lens;
+    double film_mm;
+    double stop_mm;  // 0: fully open
+  };
+  for (const Case& c : {Case{"telephoto.250mm", 123.7439, 0}, Case{"dgauss.50mm", 36.36, 8}, Case{"fisheye.10mm", 23.192, 0}}) {
+    LensSystem lens(load_lens_file(resolve_lens_path(c.lens)), c.film_mm);
+    if (c.stop_mm > 0) lens.set_stop_diameter_mm(c.stop_mm);
+    const RelativeIllumination ri = compute_relative_illumination(lens, 1.0, 2, 160);
+    const double expected = std::numbers::pi * marginal_sin2(lens);
+    EXPECT_NEAR(ri.irradiance[0], expected, 0.002 * expected) << c.lens;
+  }
 }
 
 }  // namespace
