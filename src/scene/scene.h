@@ -14,15 +14,18 @@ namespace lr {
 
 enum class WrapMode : unsigned char { Repeat, ClampToEdge, MirroredRepeat };
 
-// A texture whose values came from an 8-bit file, stored for lookups in a quarter of the
-// memory of `texels` (a 512x512 RGB texture: 1 MB instead of 3, so lookups stay in cache):
-// one uint32 per texel, byte c the level of RGBA channel c (expanded as lookup_texture
-// does), decoded exactly by levels[c][byte] (each level holds the float `texels` has for
-// it). Filled by pack_texels (scene/texture.h) only when that is lossless; empty otherwise.
+// A texture whose values came from an 8-bit file, stored for lookups in far less memory
+// than `texels`, so that lookups stay in cache (the default scene's 512x512 grey RGB
+// textures: 256 KB instead of 3 MB each): per texel one byte per RGBA channel that varies,
+// the level, decoded exactly by levels[c][level] (each level holds the float `texels` has
+// for it). Grey textures (R = G = B levels) keep one byte for the three; an alpha that is
+// missing or constant keeps none (it reads levels[3][0]). Filled by pack_texels
+// (scene/texture.h) only when that is lossless; empty otherwise.
 struct PackedTexels {
-  std::vector<uint32_t> rgba;
+  std::vector<uint8_t> bytes;
+  int bytes_per_texel = 0;  // 1: grey, 2: grey + alpha, 3: RGB, 4: RGBA
   std::array<std::array<float, 256>, 4> levels{};
-  bool empty() const { return rgba.empty(); }
+  bool empty() const { return bytes.empty(); }
 };
 
 // Decoded texture, texels stored linear (sRGB decoded on load where the use is colour).

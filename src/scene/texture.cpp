@@ -51,10 +51,15 @@ std::array<float, 4> fetch(const Texture& t, int x, int y) {
   return {p[0], p[1], p[2], p[3]};
 }
 
+// A packed texel (PackedTexels); B = bytes per texel.
+template <int B>
 std::array<float, 4> fetch_packed(const Texture& t, int x, int y) {
-  const uint32_t v = t.packed.rgba[size_t(y) * size_t(t.width) + size_t(x)];
+  const uint8_t* p = &t.packed.bytes[(size_t(y) * size_t(t.width) + size_t(x)) * size_t(B)];
   const auto& l = t.packed.levels;
-  return {l[0][v & 0xffu], l[1][(v >> 8) & 0xffu], l[2][(v >> 16) & 0xffu], l[3][v >> 24]};
+  if constexpr (B == 1) return {l[0][p[0]], l[1][p[0]], l[2][p[0]], l[3][0]};
+  if constexpr (B == 2) return {l[0][p[0]], l[1][p[0]], l[2][p[0]], l[3][p[1]]};
+  if constexpr (B == 3) return {l[0][p[0]], l[1][p[1]], l[2][p[2]], l[3][0]};
+  return {l[0][p[0]], l[1][p[1]], l[2][p[2]], l[3][p[3]]};
 }
 
 // Bilinear (or nearest) lookup with texel fetches by Fetch(t, x, y).
@@ -85,20 +90,18 @@ std::array<float, 4> lookup_texture(const Texture& t, Vec2f uv) {
   const float fx = uv.x * float(t.width) - 0.5f;
   const float fy = uv.y * float(t.height) - 0.5f;
   const bool finite = std::isfinite(fx) && std::isfinite(fy);
-  if (!t.packed.empty()) return finite ? filtered_lookup<fetch_packed>(t, fx, fy) : fetch_packed(t, 0, 0);
-  if (!finite) {
-    switch (t.channels) {
-      case 1: return fetch<1>(t, 0, 0);
-      case 2: return fetch<2>(t, 0, 0);
-      case 3: return fetch<3>(t, 0, 0);
-      default: return fetch<4>(t, 0, 0);
-    }
+  switch (t.packed.bytes_per_texel) {
+    case 1: return finite ? filtered_lookup<fetch_packed<1>>(t, fx, fy) : fetch_packed<1>(t, 0, 0);
+    case 2: return finite ? filtered_lookup<fetch_packed<2>>(t, fx, fy) : fetch_packed<2>(t, 0, 0);
+    case 3: return finite ? filtered_lookup<fetch_packed<3>>(t, fx, fy) : fetch_packed<3>(t, 0, 0);
+    case 4: return finite ? filtered_lookup<fetch_packed<4>>(t, fx, fy) : fetch_packed<4>(t, 0, 0);
+    default: break;  // not packed
   }
   switch (t.channels) {
-    case 1: return filtered_lookup<fetch<1>>(t, fx, fy);
-    case 2: return filtered_lookup<fetch<2>>(t, fx, fy);
-    case 3: return filtered_lookup<fetch<3>>(t, fx, fy);
-    default: return filtered_lookup<fetch<4>>(t, fx, fy);
+    case 1: return finite ? filtered_lookup<fetch<1>>(t, fx, fy) : fetch<1>(t, 0, 0);
+    case 2: return finite ? filtered_lookup<fetch<2>>(t, fx, fy) : fetch<2>(t, 0, 0);
+    case 3: return finite ? filtered_lookup<fetch<3>>(t, fx, fy) : fetch<3>(t, 0, 0);
+    default: return finite ? filtered_lookup<fetch<4>>(t, fx, fy) : fetch<4>(t, 0, 0);
   }
 }
 
@@ -108,13 +111,14 @@ bool pack_texels(Texture& t, std::span<const float> file_values) {
   const size_t n = size_t(t.width) * size_t(t.height);
   if (ch < 1 || ch > 4 || n == 0 || t.texels.size() != n * size_t(ch) || file_values.size() != t.texels.size())
     return false;
-  // Stored channel s feeds RGBA channel c: grey feeds R, G and B; alpha is channel 3.
+  // Stored channel feeding RGBA channel c (-1: none, alpha reads 1): grey feeds R, G and B.
   auto source_of = [ch](int c) { return ch <= 2 ? (c < 3 ? 0 : (ch == 2 ? 1 : -1)) : (c < ch ? c : -1); };
   PackedTexels p;
   std::array<std::array<bool, 256>, 4> seen{};
-  p.rgba.resize(n);
+  std::vector<uint32_t> words(n);  // byte c: the level of RGBA channel c
+  bool grey = true, alpha_constant = true;
   for (int c = 0; c < 4; ++c)
-    if (source_of(c) < 0) p.levels[size_t(c)][0] = 1.0f;  // a missing alpha reads 1 (level 0)
+    if (source_of(c) < 0) p.levels[size_t(c)][0] = 1.0f;
   for (size_t i = 0; i < n; ++i) {
     uint32_t word = 0;
     for (int c = 0; c < 4; ++c) {
@@ -135,7 +139,20 @@ bool pack_texels(Texture& t, std::span<const float> file_values) {
       }
       word |= uint32_t(level) << (8 * c);
     }
-    p.rgba[i] = word;
+    words[i] = word;
+    const uint32_t r = word & 0xffu;
+    grey = grey && ((word >> 8) & 0xffu) == r && ((word >> 16) & 0xffu) == r;
+    alpha_constant = alpha_constant && (word >> 24) == (words[0] >> 24);
+  }
+  if (alpha_constant) p.levels[3][0] = p.levels[3][words[0] >> 24];
+  p.bytes_per_texel = (grey ? 1 : 3) + (alpha_constant ? 0 : 1);
+  p.bytes.resize(n * size_t(p.bytes_per_texel));
+  for (size_t i = 0; i < n; ++i) {
+    uint8_t* out = &p.bytes[i * size_t(p.bytes_per_texel)];
+    const uint32_t w = words[i];
+    int b = 0;
+    for (int c = 0; c < (grey ? 1 : 3); ++c) out[b++] = uint8_t((w >> (8 * c)) & 0xffu);
+    if (!alpha_constant) out[b] = uint8_t(w >> 24);
   }
   t.packed = std::move(p);
   return true;

@@ -12,8 +12,9 @@
 namespace lr {
 namespace {
 
-// A w x h image of 8-bit levels (as read from a PNG: level / 255), pseudo-random content.
-LoadedImage eight_bit_image(int w, int h, int channels, uint32_t seed) {
+// A w x h image of 8-bit levels (as read from a PNG: level / 255), pseudo-random content;
+// with `grey`, R = G = B; with `opaque`, alpha 255.
+LoadedImage eight_bit_image(int w, int h, int channels, uint32_t seed, bool grey = false, bool opaque = false) {
   LoadedImage img;
   img.width = w;
   img.height = h;
@@ -23,6 +24,11 @@ LoadedImage eight_bit_image(int w, int h, int channels, uint32_t seed) {
   std::uniform_int_distribution<int> level(0, 255);
   img.pixels.resize(size_t(w) * size_t(h) * size_t(channels));
   for (float& v : img.pixels) v = float(level(rng)) / 255.0f;
+  for (size_t i = 0; i < size_t(w) * size_t(h); ++i) {
+    float* p = &img.pixels[i * size_t(channels)];
+    if (grey && channels >= 3) p[1] = p[2] = p[0];
+    if (opaque && (channels == 2 || channels == 4)) p[channels - 1] = 1.0f;
+  }
   return img;
 }
 
@@ -34,14 +40,22 @@ Texture without_packing(Texture t) {
 TEST(Texture, PackedLookupsEqualPlainLookupsBitForBit) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> coord(-3.0f, 3.0f);
-  for (int channels = 1; channels <= 4; ++channels)
+  // Packed layouts: grey (1 byte per texel), grey + alpha (2), RGB (3), RGBA (4).
+  struct Case {
+    int channels;
+    bool grey, opaque;
+    int bytes_per_texel;
+  };
+  for (const Case k : {Case{1, false, false, 1}, Case{2, false, true, 1}, Case{2, false, false, 2}, Case{3, true, false, 1},
+                       Case{3, false, false, 3}, Case{4, true, false, 2}, Case{4, false, true, 3}, Case{4, false, false, 4}})
     for (bool srgb : {false, true})
       for (WrapMode wrap : {WrapMode::Repeat, WrapMode::ClampToEdge, WrapMode::MirroredRepeat})
         for (bool nearest : {false, true}) {
-          SCOPED_TRACE(testing::Message() << channels << " channels, srgb " << srgb << ", wrap " << int(wrap)
-                                          << ", nearest " << nearest);
-          Texture packed = make_texture(eight_bit_image(13, 7, channels, uint32_t(channels)), "t", srgb);
-          ASSERT_FALSE(packed.packed.empty());
+          SCOPED_TRACE(testing::Message() << k.channels << " channels, grey " << k.grey << ", opaque " << k.opaque
+                                          << ", srgb " << srgb << ", wrap " << int(wrap) << ", nearest " << nearest);
+          Texture packed =
+              make_texture(eight_bit_image(13, 7, k.channels, uint32_t(k.channels), k.grey, k.opaque), "t", srgb);
+          ASSERT_EQ(packed.packed.bytes_per_texel, k.bytes_per_texel);
           packed.wrap_s = wrap;
           packed.wrap_t = wrap == WrapMode::Repeat ? WrapMode::MirroredRepeat : WrapMode::Repeat;
           packed.nearest = nearest;
