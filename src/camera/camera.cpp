@@ -1,5 +1,6 @@
 #include "camera/camera.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -21,6 +22,13 @@ Vec2d centred_image_coordinates(const FilmGeometry& film, Vec2d raster) {
 // The lens frame (mm, +z toward the scene, film centre at the origin) and camera space
 // (m, looking down -Z, +X right, +Y up, film centre at the origin) share x and y; only z
 // flips. The lens is rotationally symmetric, so this mirror leaves the optics unchanged.
+// film_point_mm with the film's size computed once.
+Vec2d film_point_from_raster(const FilmGeometry& film, double width_mm, double height_mm, Vec2d raster) {
+  const Vec2d s = centred_image_coordinates(film, raster);
+  // The lens forms an inverted image: the scene's right/up lands at film -x/-y.
+  return {-s.x * width_mm, -s.y * height_mm};
+}
+
 Vec3d camera_point_from_lens(Vec3d p_mm) { return {p_mm.x * m_per_mm, p_mm.y * m_per_mm, -p_mm.z * m_per_mm}; }
 Vec3d camera_vector_from_lens(Vec3d v) { return {v.x, v.y, -v.z}; }
 
@@ -55,6 +63,78 @@ std::optional<CameraRay> generate(const RealisticCamera& camera, const CameraSam
                   camera_vector_from_lens(lens_ray->ray.direction), lens_ray->weight);
 }
 
+void check_pupil_tables(const RealisticCamera& camera) {
+  // The tables hold for the film distance and stop they were built for.
+  if (camera.sampling == LensSampling::ExitPupil)
+    LR_CHECK(camera.pupil != nullptr && camera.pupil->film_distance_mm() == camera.lens->film_distance_mm() &&
+             camera.pupil->stop_diameter_mm() == camera.lens->stop_diameter_mm());
+}
+
+struct RearPoint {
+  Vec2d point_mm;      // on the rear-vertex plane
+  double pdf_per_mm2;  // its density
+};
+// The rear-plane point for a film point with the camera's LensSampling; nullopt when no
+// light reaches the film point. Exit-pupil tables cover film radii up to the half-diagonal
+// they were built for; a film point beyond (a film larger than the pupil's) falls back to
+// the rear disk.
+std::optional<RearPoint> sample_rear_point(const RealisticCamera& camera, Vec2d film_point, Vec2d lens_sample) {
+  if (camera.sampling == LensSampling::ExitPupil && camera.pupil->covers(film_point)) {
+    const auto s = camera.pupil->sample(film_point, lens_sample);
+    if (!s) return std::nullopt;
+    return RearPoint{s->point_mm, s->pdf_per_mm2};
+  }
+  // Not the clear aperture itself: see rear_sampling_radius_mm (exit_pupil.h).
+  const double r = rear_sampling_radius_mm(*camera.lens, std::sqrt(film_point.x * film_point.x + film_point.y * film_point.y));
+  return RearPoint{concentric_sample_disk(lens_sample) * r, 1.0 / (std::numbers::pi * r * r)};
+}
+
+Vec3d film_to_rear_direction(Vec2d film_point, Vec2d rear_point, double rear_z_mm) {
+  return normalize(Vec3d{rear_point.x - film_point.x, rear_point.y - film_point.y, rear_z_mm});
+}
+
+void generate_batch(const RealisticCamera& camera, std::span<const CameraSample> samples,
+                    std::span<std::optional<CameraRay>> rays) {
+  const LensSystem& lens = *camera.lens;
+  check_pupil_tables(camera);
+  const double d = lens.rear_z_mm();
+  const double film_w = camera.film.width_mm(), film_h = camera.film.height_mm();
+  LensRayBatch batch;
+  int slot[kCameraRayBatch];
+  double cos_theta[kCameraRayBatch], pdf_per_mm2[kCameraRayBatch];
+  for (size_t first = 0; first < samples.size(); first += kCameraRayBatch) {
+    const int count = int(std::min<size_t>(kCameraRayBatch, samples.size() - first));
+    int n = 0;
+    for (int i = 0; i < count; ++i) {
+      const CameraSample& sample = samples[first + size_t(i)];
+      rays[first + size_t(i)].reset();
+      const Vec2d film_point = film_point_from_raster(camera.film, film_w, film_h, sample.raster);
+      const auto rear = sample_rear_point(camera, film_point, sample.lens);
+      if (!rear) continue;
+      const Vec3d direction = film_to_rear_direction(film_point, rear->point_mm, d);
+      batch.set(n, {{film_point.x, film_point.y, 0.0}, direction});
+      slot[n] = i;
+      cos_theta[n] = direction.z;
+      pdf_per_mm2[n] = rear->pdf_per_mm2;
+      ++n;
+    }
+    batch.count = n;
+    lens.trace_from_film_batch(batch);
+    for (int j = 0; j < n; ++j) {
+      if (batch.fate[j] != RayFate::Passed) continue;
+      const LensRay out = batch.ray(j);
+      rays[first + size_t(slot[j])] =
+          to_world(camera.world_from_camera, camera_point_from_lens(out.origin), camera_vector_from_lens(out.direction),
+                   irradiance_weight(cos_theta[j], d, pdf_per_mm2[j]));
+    }
+  }
+}
+
+template <class C>
+void generate_batch(const C& camera, std::span<const CameraSample> samples, std::span<std::optional<CameraRay>> rays) {
+  for (size_t i = 0; i < samples.size(); ++i) rays[i] = generate(camera, samples[i]);
+}
+
 }  // namespace
 
 double FilmGeometry::width_mm() const {
@@ -65,46 +145,31 @@ double FilmGeometry::width_mm() const {
 double FilmGeometry::height_mm() const { return width_mm() * double(height_px) / double(width_px); }
 
 Vec2d film_point_mm(const RealisticCamera& camera, Vec2d raster) {
-  const Vec2d s = centred_image_coordinates(camera.film, raster);
-  // The lens forms an inverted image: the scene's right/up lands at film -x/-y.
-  return {-s.x * camera.film.width_mm(), -s.y * camera.film.height_mm()};
+  return film_point_from_raster(camera.film, camera.film.width_mm(), camera.film.height_mm(), raster);
 }
 
 std::optional<LensCameraRay> generate_lens_ray(const RealisticCamera& camera, Vec2d film_point, Vec2d lens_sample) {
   const LensSystem& lens = *camera.lens;
+  check_pupil_tables(camera);
+  const auto rear = sample_rear_point(camera, film_point, lens_sample);
+  if (!rear) return std::nullopt;
   const double d = lens.rear_z_mm();
-  Vec2d rear{};
-  double pdf_per_mm2 = 0;  // density of the rear-plane point
-  const double h = std::hypot(film_point.x, film_point.y);
-  // Exit-pupil tables cover film radii up to the half-diagonal they were built for; a film
-  // point beyond (a film larger than the pupil's) falls back to the rear disk.
-  if (camera.sampling == LensSampling::ExitPupil) {
-    // The tables hold for the film distance and stop they were built for.
-    LR_CHECK(camera.pupil != nullptr && camera.pupil->film_distance_mm() == lens.film_distance_mm() &&
-             camera.pupil->stop_diameter_mm() == lens.stop_diameter_mm());
-  }
-  if (camera.sampling == LensSampling::ExitPupil && camera.pupil->covers(film_point)) {
-    const auto s = camera.pupil->sample(film_point, lens_sample);
-    if (!s) return std::nullopt;  // no light reaches this film point
-    rear = s->point_mm;
-    pdf_per_mm2 = s->pdf_per_mm2;
-  } else {
-    // Not the clear aperture itself: see rear_sampling_radius_mm (exit_pupil.h).
-    const double r = rear_sampling_radius_mm(lens, h);
-    rear = concentric_sample_disk(lens_sample) * r;
-    pdf_per_mm2 = 1.0 / (std::numbers::pi * r * r);
-  }
-  const Vec3d origin{film_point.x, film_point.y, 0.0};
-  const Vec3d direction = normalize(Vec3d{rear.x, rear.y, d} - origin);
+  const Vec3d direction = film_to_rear_direction(film_point, rear->point_mm, d);
   LensRay out;
-  if (!lens.trace_from_film({origin, direction}, &out).passed()) return std::nullopt;
+  if (!lens.trace_from_film({{film_point.x, film_point.y, 0.0}, direction}, &out).passed()) return std::nullopt;
   // Kolb et al. 1995 eq. 4 with x' on the rear-vertex plane: the exact cos(theta)
   // cos(theta') / |x' - x|^2 integrand equals cos^4(theta) / d^2 there (irradiance_weight).
-  return LensCameraRay{out, irradiance_weight(direction.z, d, pdf_per_mm2)};
+  return LensCameraRay{out, irradiance_weight(direction.z, d, rear->pdf_per_mm2)};
 }
 
 std::optional<CameraRay> generate_ray(const Camera& camera, const CameraSample& sample) {
   return std::visit([&](const auto& c) { return generate(c, sample); }, camera);
+}
+
+void generate_rays_batch(const Camera& camera, std::span<const CameraSample> samples,
+                         std::span<std::optional<CameraRay>> rays) {
+  LR_CHECK(samples.size() == rays.size());
+  std::visit([&](const auto& c) { generate_batch(c, samples, rays); }, camera);
 }
 
 }  // namespace lr

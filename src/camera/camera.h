@@ -9,6 +9,7 @@
 #pragma once
 #include <memory>
 #include <optional>
+#include <span>
 #include <variant>
 
 #include "core/transform.h"
@@ -65,6 +66,15 @@ using Camera = std::variant<PinholeCamera, ThinLensCamera, RealisticCamera>;
 
 // nullopt when the ray dies inside the lens (the sample then counts as zero).
 std::optional<CameraRay> generate_ray(const Camera& camera, const CameraSample& sample);
+
+// rays[i] = generate_ray(camera, samples[i]) for every i (the spans have equal sizes), up to
+// rounding: the realistic camera draws the rear-plane points as generate_ray does and
+// traces them kCameraRayBatch at a time with LensSystem::trace_from_film_batch, whose
+// vectorised arithmetic may round differently (same fates, rays equal to about 1e-12 mm).
+// Several times cheaper per ray than generate_ray: use it wherever many rays are needed.
+inline constexpr int kCameraRayBatch = LensRayBatch::kCapacity;
+void generate_rays_batch(const Camera& camera, std::span<const CameraSample> samples,
+                         std::span<std::optional<CameraRay>> rays);
 
 // --- the realistic camera's lens-frame steps, for tests, statistics and tools ---
 // Film point (mm, lens frame, z = 0) that a raster position maps to. The lens inverts the

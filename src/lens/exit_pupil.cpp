@@ -109,8 +109,10 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
     : m_tables(size_t(options.radial_tables)),
       m_max_radius_mm(film_half_diagonal_mm),
       m_film_distance_mm(lens.film_distance_mm()),
-      m_stop_diameter_mm(lens.stop_diameter_mm()) {
-  LR_CHECK(options.radial_tables > 0 && options.grid >= 4 && options.grid % 2 == 0 && options.rays_per_cell > 0);
+      m_stop_diameter_mm(lens.stop_diameter_mm()),
+      m_tables_per_mm(options.radial_tables / film_half_diagonal_mm) {
+  LR_CHECK(options.radial_tables > 0 && options.grid >= 4 && options.grid <= 256 && options.grid % 2 == 0 &&
+           options.rays_per_cell > 0);
   LR_CHECK(film_half_diagonal_mm > 0);
   const auto start = std::chrono::steady_clock::now();
   const int n_tables = options.radial_tables;
@@ -331,9 +333,10 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
     grow(grid, grid, grid / 2, [&](int idx) { return pass[size_t(idx)] != 0; }, activate_fine, fine_point, k_grow);
     // 4) Dilate by one cell (8-neighbourhood) so that boundary cells whose passing part the
     //    trials missed are still sampled.
-    std::vector<double> weights(pass.size(), 0.0);
-    int active = 0;
-    for (int row = 0; row < grid; ++row)
+    table.cols = table.rows = grid;
+    table.active_bits.assign((size_t(grid) * size_t(grid) + 63) / 64, 0);
+    table.row_start.assign(size_t(grid) + 1, 0);
+    for (int row = 0; row < grid; ++row) {
       for (int col = 0; col < grid; ++col) {
         bool on = false;
         for (int dr = -1; dr <= 1 && !on; ++dr)
@@ -341,20 +344,24 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
             const int r2 = row + dr, c2 = col + dc;
             on = r2 >= 0 && r2 < grid && c2 >= 0 && c2 < grid && pass[size_t(r2) * grid + c2];
           }
-        if (on) {
-          weights[size_t(row) * grid + col] = 1.0;
-          ++active;
-        }
+        if (!on) continue;
+        const size_t idx = size_t(row) * size_t(grid) + size_t(col);
+        table.active_bits[idx >> 6] |= uint64_t(1) << (idx & 63);
+        table.cells.push_back(uint16_t(row << 8 | col));
       }
+      table.row_start[size_t(row) + 1] = uint32_t(table.cells.size());
+      const uint32_t in_row = table.row_start[size_t(row) + 1] - table.row_start[size_t(row)];
+      table.inv_row_count.push_back(in_row ? 1.0 / in_row : 0.0);
+    }
     trial_rays += rays;
-    if (active == 0) return;
+    if (table.cells.empty()) return;
     table.x0 = tight.x0;
     table.y0 = -tight.y1;
-    table.width = tight.x1 - tight.x0;
-    table.height = 2.0 * tight.y1;
-    table.area_mm2 = active * cw * ch;
+    table.cell_w = cw;
+    table.cell_h = ch;
+    table.area_mm2 = double(table.cells.size()) * cw * ch;
+    table.inv_area_mm2 = 1.0 / table.area_mm2;
     table.empty = false;
-    table.distribution = Distribution2D(weights, size_t(grid), size_t(grid));
   });
   m_trial_rays = trial_rays + chief_rays;
   m_build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -362,34 +369,50 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
 
 int ExitPupilSampler::table_index(double film_radius_mm) const {
   const int n = int(m_tables.size());
-  return std::clamp(int(film_radius_mm / m_max_radius_mm * n), 0, n - 1);
+  return std::clamp(int(film_radius_mm * m_tables_per_mm), 0, n - 1);
 }
 
 bool ExitPupilSampler::covers(Vec2d film_point_mm) const {
-  return std::hypot(film_point_mm.x, film_point_mm.y) <= m_max_radius_mm;
+  return film_point_mm.x * film_point_mm.x + film_point_mm.y * film_point_mm.y <= m_max_radius_mm * m_max_radius_mm;
 }
 
 double ExitPupilSampler::sampled_area_mm2(int table) const { return m_tables[size_t(table)].area_mm2; }
 
 std::optional<ExitPupilSampler::Sample> ExitPupilSampler::sample(Vec2d film_point_mm, Vec2d u) const {
-  const double h = std::hypot(film_point_mm.x, film_point_mm.y);
+  // Not std::hypot: several times slower, and film coordinates (mm) cannot overflow.
+  const double h = std::sqrt(film_point_mm.x * film_point_mm.x + film_point_mm.y * film_point_mm.y);
   const Table& t = m_tables[size_t(table_index(h))];
   if (t.empty) return std::nullopt;
-  double pdf_unit = 0;
-  const Vec2d p = t.distribution.sample(u, &pdf_unit);
-  const Vec2d local{t.x0 + p.x * t.width + t.shift_at(h), t.y0 + p.y * t.height};
+  // Inverse CDF of the uniform density over the active cells: u.y picks the row by its share
+  // of active cells and the position within it, u.x the cell within the row's run and the
+  // position within the cell (the marginal-conditional warp, stratification preserved).
+  constexpr double below_one = 0x1.fffffffffffffp-1;
+  const uint32_t n = uint32_t(t.cells.size());
+  const double ty = u.y * double(n);
+  const int row = t.cells[std::min(uint32_t(ty), n - 1)] >> 8;
+  const uint32_t begin = t.row_start[size_t(row)], m = t.row_start[size_t(row) + 1] - begin;
+  const double fy = std::clamp((ty - double(begin)) * t.inv_row_count[size_t(row)], 0.0, below_one);
+  const double tx = u.x * double(m);
+  const uint32_t j = std::min(uint32_t(tx), m - 1);
+  const int col = t.cells[begin + j] & 0xff;
+  const double fx = std::min(tx - double(j), below_one);
+  const Vec2d local{t.x0 + (col + fx) * t.cell_w + t.shift_at(h), t.y0 + (row + fy) * t.cell_h};
   // Rotate from the table's frame (film point on +x) to the film point's angle.
-  const double c = h > 0 ? film_point_mm.x / h : 1.0, s = h > 0 ? film_point_mm.y / h : 0.0;
-  return Sample{{c * local.x - s * local.y, s * local.x + c * local.y}, pdf_unit / (t.width * t.height)};
+  const double inv_h = h > 0 ? 1.0 / h : 0.0;
+  const double c = h > 0 ? film_point_mm.x * inv_h : 1.0, s = film_point_mm.y * inv_h;
+  return Sample{{c * local.x - s * local.y, s * local.x + c * local.y}, t.inv_area_mm2};
 }
 
 double ExitPupilSampler::pdf(Vec2d film_point_mm, Vec2d rear_point_mm) const {
-  const double h = std::hypot(film_point_mm.x, film_point_mm.y);
+  // Not std::hypot: several times slower, and film coordinates (mm) cannot overflow.
+  const double h = std::sqrt(film_point_mm.x * film_point_mm.x + film_point_mm.y * film_point_mm.y);
   const Table& t = m_tables[size_t(table_index(h))];
   if (t.empty) return 0.0;
   const double c = h > 0 ? film_point_mm.x / h : 1.0, s = h > 0 ? film_point_mm.y / h : 0.0;
   const Vec2d local{c * rear_point_mm.x + s * rear_point_mm.y - t.shift_at(h), -s * rear_point_mm.x + c * rear_point_mm.y};
-  return t.distribution.pdf({(local.x - t.x0) / t.width, (local.y - t.y0) / t.height}) / (t.width * t.height);
+  const double gx = (local.x - t.x0) / t.cell_w, gy = (local.y - t.y0) / t.cell_h;
+  if (!(gx >= 0 && gx < t.cols && gy >= 0 && gy < t.rows)) return 0.0;
+  return t.active(int(gy), int(gx)) ? t.inv_area_mm2 : 0.0;
 }
 
 FieldSurvey compute_field_survey(const LensSystem& lens, double film_half_diagonal_mm,

@@ -11,6 +11,7 @@
 // Exit-pupil sampling (issue 4): ExitPupilSampler draws points only where light from the
 // film point can pass, from tables built by tracing.
 #pragma once
+#include <cstdint>
 #include <optional>
 #include <span>
 #include <vector>
@@ -45,7 +46,7 @@ std::optional<double> find_chief_ray_rear_x_mm(const LensSystem& lens, double fi
 
 struct ExitPupilOptions {
   int radial_tables = 64;  // film radii over [0, half-diagonal]
-  int grid = 128;          // cells per side of each table's fine grid
+  int grid = 128;          // cells per side of each table's fine grid (at most 256)
   int rays_per_cell = 2;   // trial rays per traced fine cell (jittered over the cell and the radius interval)
 };
 
@@ -60,8 +61,9 @@ struct ExitPupilOptions {
 // for tiny stops), a 32 x 16 pass over that box that classifies cells as full, empty or
 // partial, and a fine grid over the tightened box in which only cells near a partial or
 // mixed neighbourhood are traced (cells deep inside are taken as passing: conservative).
-// Passing cells are dilated by one cell, then sampled uniformly (piecewise-constant
-// Distribution2D). Built for one film distance and stop; rebuild when either changes.
+// Passing cells are dilated by one cell, then sampled uniformly (a piecewise-constant
+// density warped in O(1), see Table). Built for one film distance and stop; rebuild when
+// either changes.
 class ExitPupilSampler {
  public:
   ExitPupilSampler(const LensSystem& lens, double film_half_diagonal_mm, const ExitPupilOptions& options = {});
@@ -90,10 +92,21 @@ class ExitPupilSampler {
     // chief ray's crossing, interpolated over the interval: shift_mm + shift_per_mm (h - h0).
     double h0 = 0, shift_mm = 0, shift_per_mm = 0;
     double shift_at(double h) const { return shift_mm + shift_per_mm * (h - h0); }
-    double x0 = 0, y0 = 0, width = 0, height = 0;  // rectangle of the grid (table frame)
-    double area_mm2 = 0;                             // of the active cells
+    double x0 = 0, y0 = 0, cell_w = 0, cell_h = 0;  // grid origin and cell size (table frame)
+    int cols = 0, rows = 0;
+    double area_mm2 = 0, inv_area_mm2 = 0;  // of the active cells; the density is uniform over them
     bool empty = true;
-    Distribution2D distribution;
+    // Active cells in row-major order, packed as row << 8 | col, and where each row's run of
+    // them starts (rows + 1 entries): the inverse-CDF warp of the piecewise-constant density
+    // (marginal over rows, then conditional within the row) in O(1), no search.
+    std::vector<uint16_t> cells;
+    std::vector<uint32_t> row_start;
+    std::vector<double> inv_row_count;  // 1 / active cells of each row (0 for an empty row)
+    std::vector<uint64_t> active_bits;  // rows * cols bits, row-major: pdf() lookups
+    bool active(int row, int col) const {
+      const size_t i = size_t(row) * size_t(cols) + size_t(col);
+      return (active_bits[i >> 6] >> (i & 63)) & 1;
+    }
   };
   int table_index(double film_radius_mm) const;
 
@@ -101,6 +114,7 @@ class ExitPupilSampler {
   double m_max_radius_mm = 0;
   double m_film_distance_mm = 0;
   double m_stop_diameter_mm = 0;
+  double m_tables_per_mm = 0;  // tables / m_max_radius_mm
   double m_build_seconds = 0;
   long long m_trial_rays = 0;
 };

@@ -5,10 +5,13 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <optional>
+#include <span>
 #include <vector>
 
 #include "core/error.h"
@@ -73,32 +76,53 @@ RenderResult render_image(const Accel& accel, const Camera& camera, const Render
     const int x1 = std::min(w, x0 + kTileSize), y1 = std::min(h, y0 + kTileSize);
     auto film_tile = std::make_unique<FilmTile>(film.make_tile(x0, y0, x1, y1));
     TileCounters c;  // local: neighbouring tiles' counters would share cache lines
-    for (int y = y0; y < y1; ++y)
-      for (int x = x0; x < x1; ++x) {
+    // The tile's (pixel, sample) pairs in pixel-major order, in chunks of kCameraRayBatch:
+    // each chunk's camera rays are generated together (the lens traced in one vectorised
+    // batch), then its paths are traced and splatted in the same order as one by one. Every
+    // pair keeps its own Sampler, so the result does not depend on the chunking.
+    const int tile_w = x1 - x0;
+    const uint64_t pairs = uint64_t(tile_w) * uint64_t(y1 - y0) * uint64_t(settings.spp);
+    std::vector<Sampler> samplers;
+    samplers.reserve(kCameraRayBatch);
+    std::array<CameraSample, kCameraRayBatch> camera_samples;
+    std::array<std::optional<CameraRay>, kCameraRayBatch> camera_rays;
+    std::array<int, kCameraRayBatch> bins;
+    for (uint64_t first = 0; first < pairs; first += kCameraRayBatch) {
+      const int count = int(std::min<uint64_t>(kCameraRayBatch, pairs - first));
+      samplers.clear();
+      for (int k = 0; k < count; ++k) {
+        const uint64_t pair = first + uint64_t(k);
+        const uint64_t local_pixel = pair / uint64_t(settings.spp);
+        const int x = x0 + int(local_pixel % uint64_t(tile_w)), y = y0 + int(local_pixel / uint64_t(tile_w));
         const uint64_t pixel_index = uint64_t(y) * uint64_t(w) + uint64_t(x);
-        for (int s = 0; s < settings.spp; ++s) {
-          Sampler sampler(settings.seed, pixel_index, uint32_t(s));
-          const Vec2d film_u = sampler.get_2d_double();
-          const Vec2d lens_u = sampler.get_2d_double();
-          const Vec2d raster{double(x) + film_u.x, double(y) + film_u.y};
-          const double rx = raster.x - cx, ry = raster.y - cy;
-          const int bin = std::min(int(std::sqrt(rx * rx + ry * ry) * inv_half_diagonal * kSurvivalBins), kSurvivalBins - 1);
-          ++c.camera_samples;
-          ++c.samples_by_radius[size_t(bin)];
-          Rgb value{0, 0, 0};
-          if (const std::optional<CameraRay> cr = generate_ray(camera, {raster, lens_u})) {
-            ++c.camera_rays_passed;
-            ++c.passed_by_radius[size_t(bin)];
-            const Rgb l = trace_path(tracer, Ray3f{cr->origin, cr->direction}, sampler, &c.scene_rays);
-            value = l * cr->weight;
-          }
-          if (!is_finite(value)) {
-            ++c.nonfinite_samples;
-            continue;
-          }
-          film_tile->add_sample(raster, value);
-        }
+        Sampler& sampler = samplers.emplace_back(settings.seed, pixel_index, uint32_t(pair % uint64_t(settings.spp)));
+        const Vec2d film_u = sampler.get_2d_double();
+        const Vec2d lens_u = sampler.get_2d_double();
+        const Vec2d raster{double(x) + film_u.x, double(y) + film_u.y};
+        const double rx = raster.x - cx, ry = raster.y - cy;
+        bins[size_t(k)] = std::min(int(std::sqrt(rx * rx + ry * ry) * inv_half_diagonal * kSurvivalBins), kSurvivalBins - 1);
+        camera_samples[size_t(k)] = {raster, lens_u};
       }
+      generate_rays_batch(camera, std::span(camera_samples.data(), size_t(count)),
+                          std::span(camera_rays.data(), size_t(count)));
+      for (int k = 0; k < count; ++k) {
+        const int bin = bins[size_t(k)];
+        ++c.camera_samples;
+        ++c.samples_by_radius[size_t(bin)];
+        Rgb value{0, 0, 0};
+        if (const std::optional<CameraRay>& cr = camera_rays[size_t(k)]) {
+          ++c.camera_rays_passed;
+          ++c.passed_by_radius[size_t(bin)];
+          const Rgb l = trace_path(tracer, Ray3f{cr->origin, cr->direction}, samplers[size_t(k)], &c.scene_rays);
+          value = l * cr->weight;
+        }
+        if (!is_finite(value)) {
+          ++c.nonfinite_samples;
+          continue;
+        }
+        film_tile->add_sample(camera_samples[size_t(k)].raster, value);
+      }
+    }
     counters[tile] = c;
     if (defer_merge)
       deferred[tile] = std::move(film_tile);

@@ -9,6 +9,9 @@
 #include <filesystem>
 #include <memory>
 #include <numbers>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "camera/camera.h"
 #include "camera/camera_factory.h"
@@ -252,6 +255,47 @@ TEST(MatchedCameras, ThinLensRaysFromOneFilmPointMeetOnThePlaneOfFocus) {
   const Vec2d img = image_centroid_on_film(*real.lens, {0, 0, -plane_z * 1e3}, 5000);
   EXPECT_NEAR(img.x, 0, 1e-3);
   EXPECT_NEAR(img.y, 0, 1e-3);
+}
+
+TEST(CameraBatch, SameRaysAndWeightsAsOneByOne) {
+  // generate_rays_batch against generate_ray for every camera model and both lens sampling
+  // modes, on lenses with few and many rays lost (the double Gauss, the wide angle at the
+  // film corners): the same samples must give the same fates and, to rounding (the batch
+  // tracer may contract multiply-adds; the rays are float), the same rays and weights. 1000
+  // samples: 15 full batches and a partial one.
+  const Mat4 pose = Mat4::look_at({1, 2, 3}, {0, 0.5, -2}, {0, 1, 0});
+  for (const char* name : {"dgauss.dat", "wide.22mm.dat"}) {
+    const auto lens = load_lens(name);
+    const FilmGeometry film = full_frame();
+    const RealisticCamera rear = make_realistic_camera(pose, lens, film, LensSampling::RearElement);
+    const RealisticCamera pupil = make_realistic_camera(pose, lens, film, LensSampling::ExitPupil);
+    const std::vector<std::pair<std::string, Camera>> cameras = {
+        {"rear", rear}, {"pupil", pupil}, {"pinhole", make_pinhole_matching(rear)}, {"thin lens", make_thin_lens_matching(rear)}};
+    for (const auto& [model, camera] : cameras) {
+      SCOPED_TRACE(std::string(name) + " " + model);
+      Pcg32 rng(5);
+      std::vector<CameraSample> samples(1000);
+      for (CameraSample& s : samples)
+        s = {{film.width_px * rng.next_double(), film.height_px * rng.next_double()}, {rng.next_double(), rng.next_double()}};
+      std::vector<std::optional<CameraRay>> batch(samples.size());
+      generate_rays_batch(camera, samples, batch);
+      int passed = 0, fate_mismatches = 0;
+      for (size_t i = 0; i < samples.size(); ++i) {
+        const auto one = generate_ray(camera, samples[i]);
+        if (one.has_value() != batch[i].has_value()) {
+          ++fate_mismatches;
+          continue;
+        }
+        if (!one) continue;
+        ++passed;
+        EXPECT_LT(length(to_d(one->origin) - to_d(batch[i]->origin)), 1e-6) << "sample " << i;  // m
+        EXPECT_LT(length(to_d(one->direction) - to_d(batch[i]->direction)), 1e-5) << "sample " << i;
+        EXPECT_NEAR(batch[i]->weight, one->weight, 1e-5 * one->weight) << "sample " << i;
+      }
+      EXPECT_EQ(fate_mismatches, 0);
+      EXPECT_GT(passed, 50);  // the wide angle passes about 7% of its rear-disk samples
+    }
+  }
 }
 
 }  // namespace
