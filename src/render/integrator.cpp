@@ -63,7 +63,7 @@ Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, Sampler& sampler, 
 
     // Next-event estimation: one light sample, weighted against BSDF sampling.
     if (use_nee) {
-      const LightSample ls = tr.lights.sample(si.position, si.shading_normal, u_choice.x, u_light);
+      const LightSample ls = tr.lights.sample_in_frame(si.position, frame, u_choice.x, u_light);
       if (ls.pdf > 0 && !is_black(ls.li) && dot(ls.wi, si.geometric_normal) > 0) {
         const Vec3f wi_local = frame.to_local(ls.wi);
         const BsdfEval e = eval_bsdf(bsdf, wi_local);

@@ -119,9 +119,12 @@ LightSet::LightSet(const Scene& scene, Vec3f bounds_min, Vec3f bounds_max) : m_s
       const Vec3f c = cross(tri.e1, tri.e2);
       const float len = length(c);
       tri.area = 0.5f * len;
+      tri.inv_area = tri.area > 0 ? 1.0f / tri.area : 0.0f;
       tri.normal = len > 0 ? c * (winding / len) : Vec3f{0, 0, 1};
       tri.material = mesh.material;
       tri.double_sided = mat.double_sided;
+      tri.textured = mat.emissive_texture.present();
+      tri.radiance = mat.emissive;
       m_triangles.push_back(tri);
       power.push_back(double(lum) * double(tri.area) * std::numbers::pi * (tri.double_sided ? 2.0 : 1.0));
     }
@@ -177,6 +180,13 @@ LightSet::LightSet(const Scene& scene, Vec3f bounds_min, Vec3f bounds_max) : m_s
     if (!(m_env_distribution.total() > 0)) m_has_environment = false;  // black image
   }
   m_environment_probability = m_has_environment ? (any_local ? 0.5f : 1.0f) : 0.0f;
+  if (m_selection.size() > 0)
+    for (size_t i = 0; i < m_triangles.size(); ++i)
+      m_triangles[i].selection = (1.0f - m_environment_probability) * float(m_selection.pmf(i));
+}
+
+Rgb LightSet::triangle_radiance(const EmissiveTriangle& tri, const Vec2f uv[2]) const {
+  return tri.textured ? emitted_radiance(m_scene, m_scene.materials[size_t(tri.material)], uv) : tri.radiance;
 }
 
 Rgb LightSet::eval_environment(Vec3f d) const {
@@ -203,27 +213,28 @@ Rgb LightSet::emitted_at_hit(uint32_t instance, uint32_t triangle, const Vec2f u
   }
   const EmissiveTriangle& tri = m_triangles[size_t(m_first_triangle_of_instance[instance]) + triangle];
   if (!tri.double_sided && dot(tri.normal, toward_viewer) <= 0) return {};
-  return emitted_radiance(m_scene, m_scene.materials[size_t(tri.material)], uv);
+  return triangle_radiance(tri, uv);
 }
 
 float LightSet::pdf_emitter_hit(uint32_t instance, uint32_t triangle, Vec3f from, Vec3f p) const {
   if (instance >= m_first_triangle_of_instance.size() || m_first_triangle_of_instance[instance] < 0) return 0.0f;
-  if (m_selection.size() == 0) return 0.0f;
-  const size_t index = size_t(m_first_triangle_of_instance[instance]) + triangle;
-  const EmissiveTriangle& tri = m_triangles[index];
+  const EmissiveTriangle& tri = m_triangles[size_t(m_first_triangle_of_instance[instance]) + triangle];
+  if (!(tri.selection > 0)) return 0.0f;
   const Vec3f d = p - from;
   const float dist2 = length_squared(d);
   const float cos_l = std::abs(dot(tri.normal, d)) / std::sqrt(dist2);
   if (!(cos_l > 0) || !(tri.area > 0)) return 0.0f;
-  const float pmf = (1.0f - m_environment_probability) * float(m_selection.pmf(index));
-  return pmf * dist2 / (cos_l * tri.area);
+  return tri.selection * dist2 / (cos_l * tri.area);
 }
 
 LightSample LightSet::sample(Vec3f p, Vec3f n, float u_select, Vec2f u) const {
+  return sample_in_frame(p, Framef::from_normal(n), u_select, u);
+}
+
+LightSample LightSet::sample_in_frame(Vec3f p, const Framef& frame, float u_select, Vec2f u) const {
   LightSample s;
   if (u_select < m_environment_probability) {
     if (!m_env_texture) {
-      const Framef frame = Framef::from_normal(n);
       const Vec3f local = cosine_sample_hemisphere(u);
       if (local.z <= 0) return s;
       s.wi = normalize(frame.to_world(local));
@@ -260,13 +271,17 @@ LightSample LightSet::sample(Vec3f p, Vec3f n, float u_select, Vec2f u) const {
     const float cos_l = -dot(tri.normal, s.wi);
     if (!tri.double_sided && cos_l <= 0) return s;
     if (cos_l == 0) return s;
-    Vec2f uv[2];
-    const float b0 = 1.0f - b.x - b.y;
-    for (int set = 0; set < 2; ++set)
-      uv[set] = tri.uv[set][0] * b0 + tri.uv[set][1] * b.x + tri.uv[set][2] * b.y;
-    s.li = emitted_radiance(m_scene, m_scene.materials[size_t(tri.material)], uv);
+    if (tri.textured) {
+      Vec2f uv[2];
+      const float b0 = 1.0f - b.x - b.y;
+      for (int set = 0; set < 2; ++set)
+        uv[set] = tri.uv[set][0] * b0 + tri.uv[set][1] * b.x + tri.uv[set][2] * b.y;
+      s.li = triangle_radiance(tri, uv);
+    } else {
+      s.li = tri.radiance;
+    }
     s.distance = dist;
-    s.pdf = selection * dist2 / (std::abs(cos_l) * tri.area);
+    s.pdf = selection * dist2 * tri.inv_area / std::abs(cos_l);
     return s;
   }
 

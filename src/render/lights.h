@@ -33,8 +33,12 @@ struct EmissiveTriangle {
   Vec3f p0, e1, e2;    // p = p0 + b1 e1 + b2 e2
   Vec3f normal;        // unit, the front side (winding order, mirrored transforms accounted for)
   float area = 0;
+  float inv_area = 0;  // 1 / area (0 for a zero-area triangle)
+  float selection = 0; // probability that sample() picks this triangle (environment share included)
   int material = -1;
   bool double_sided = false;
+  bool textured = false;  // emission varies over the triangle (an emissive texture)
+  Rgb radiance;           // the emitted radiance when not textured
   Vec2f uv[2][3];      // texture coordinates of the three vertices, both sets
 };
 
@@ -47,6 +51,8 @@ class LightSet {
   bool has_environment() const { return m_has_environment; }
   // Draws a light for shading point p with shading normal n (unit). pdf == 0: no sample.
   LightSample sample(Vec3f p, Vec3f n, float u_select, Vec2f u) const;
+  // The same with the shading frame (z = n) that the caller has built already.
+  LightSample sample_in_frame(Vec3f p, const Framef& shading_frame, float u_select, Vec2f u) const;
 
   // Emitted radiance of an emitter hit from direction `toward_viewer` (unit, from the hit
   // toward where the ray came from); zero on the back of a one-sided emitter.
@@ -61,6 +67,8 @@ class LightSet {
   const std::vector<EmissiveTriangle>& emissive_triangles() const { return m_triangles; }
 
  private:
+  Rgb triangle_radiance(const EmissiveTriangle& tri, const Vec2f uv[2]) const;
+
   const Scene& m_scene;
   std::vector<EmissiveTriangle> m_triangles;
   std::vector<int64_t> m_first_triangle_of_instance;  // -1: the instance does not emit
