@@ -110,7 +110,7 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
       m_max_radius_mm(film_half_diagonal_mm),
       m_film_distance_mm(lens.film_distance_mm()),
       m_stop_diameter_mm(lens.stop_diameter_mm()),
-      m_tables_per_mm(options.radial_tables / film_half_diagonal_mm) {
+      m_inv_max_radius_mm(1.0 / film_half_diagonal_mm) {
   LR_CHECK(options.radial_tables > 0 && options.grid >= 4 && options.grid <= 256 && options.grid % 2 == 0 &&
            options.rays_per_cell > 0);
   LR_CHECK(film_half_diagonal_mm > 0);
@@ -125,7 +125,7 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
   // interpolated linearly across its interval (the union over the interval stays tight).
   std::vector<std::optional<double>> chief(size_t(n_tables) + 1);
   tbb::parallel_for(0, n_tables + 1, [&](int i) {
-    chief[size_t(i)] = find_chief_ray_rear_x_mm(lens, film_half_diagonal_mm * i / n_tables);
+    chief[size_t(i)] = find_chief_ray_rear_x_mm(lens, table_edge_mm(i));
   });
   long long chief_rays = 200LL * (n_tables + 1);
 
@@ -133,8 +133,7 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
     // Deterministic per table, whatever thread builds it.
     Pcg32 rng(uint64_t(i) + 1, 0x5eed00e1ULL);
     long long rays = 0;
-    const double h0 = film_half_diagonal_mm * i / n_tables;
-    const double h1 = film_half_diagonal_mm * (i + 1) / n_tables;
+    const double h0 = table_edge_mm(i), h1 = table_edge_mm(i + 1);
     const double d = lens.rear_z_mm();
     Table& table = m_tables[size_t(i)];
     table.h0 = h0;
@@ -262,7 +261,8 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
 
     // 2) Classify a 32 x 16 grid over the box (y >= 0) by k_mid trial rays per cell (count
     //    of passing rays), grow it, and take the tight box of passing points.
-    constexpr int mid_x = 32, mid_y = 16, k_mid = 2, k_grow_mid = 8;
+    constexpr int mid_x = 32, mid_y = 16;
+    constexpr int k_mid = 2, k_grow_mid = 8;
     const double mw = (box.x1 - box.x0) / mid_x, mh = box.y1 / mid_y;
     std::vector<int> mid_count(size_t(mid_x) * mid_y, 0);
     auto mid_point = [&](int col, int row) {
@@ -292,21 +292,26 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
     } else {
       tight = box;  // the stop-preimage bound found nothing either: search it finely
     }
-    // State of the 3 x 3 neighbourhood of the mid cell containing q: +1 all full, -1 all
-    // empty (cells outside the box count as empty), 0 mixed.
+    // State of the 3 x 3 neighbourhood of each mid cell: +1 all full, -1 all empty (cells
+    // outside the box count as empty), 0 mixed; looked up for the mid cell containing q.
+    std::vector<signed char> mid_state(mid_count.size());
+    for (int r = 0; r < mid_y; ++r)
+      for (int c = 0; c < mid_x; ++c) {
+        bool all_full = true, all_empty = true;
+        for (int dr = -1; dr <= 1; ++dr)
+          for (int dc = -1; dc <= 1; ++dc) {
+            // Row -1 mirrors row 0 (the box is symmetric about y = 0).
+            const int r2 = r + dr < 0 ? 0 : r + dr, c2 = c + dc;
+            const int n = (r2 < mid_y && c2 >= 0 && c2 < mid_x) ? mid_count[size_t(r2) * mid_x + c2] : 0;
+            all_full = all_full && n == k_mid;
+            all_empty = all_empty && n == 0;
+          }
+        mid_state[size_t(r) * mid_x + c] = all_full ? 1 : (all_empty ? -1 : 0);
+      }
     auto neighbourhood = [&](Vec2d q) {
       const int c = std::clamp(int((q.x - box.x0) / mw), 0, mid_x - 1);
       const int r = std::clamp(int(std::abs(q.y) / mh), 0, mid_y - 1);
-      bool all_full = true, all_empty = true;
-      for (int dr = -1; dr <= 1; ++dr)
-        for (int dc = -1; dc <= 1; ++dc) {
-          // Row -1 mirrors row 0 (the box is symmetric about y = 0).
-          const int r2 = r + dr < 0 ? 0 : r + dr, c2 = c + dc;
-          const int n = (r2 < mid_y && c2 >= 0 && c2 < mid_x) ? mid_count[size_t(r2) * mid_x + c2] : 0;
-          all_full = all_full && n == k_mid;
-          all_empty = all_empty && n == 0;
-        }
-      return all_full ? 1 : (all_empty ? -1 : 0);
+      return int(mid_state[size_t(r) * mid_x + c]);
     };
 
     // 3) Fine grid over the tight box (rows y >= 0 traced, mirrored): cells deep inside
@@ -336,17 +341,20 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
     table.cols = table.rows = grid;
     table.active_bits.assign((size_t(grid) * size_t(grid) + 63) / 64, 0);
     table.row_start.assign(size_t(grid) + 1, 0);
+    // The 3 x 3 dilation as two passes: along rows, then along columns.
+    std::vector<unsigned char> row_dilated(pass.size(), 0);
+    for (int row = 0; row < grid; ++row)
+      for (int col = 0; col < grid; ++col) {
+        const size_t i = size_t(row) * size_t(grid) + size_t(col);
+        row_dilated[i] = pass[i] || (col > 0 && pass[i - 1]) || (col + 1 < grid && pass[i + 1]);
+      }
     for (int row = 0; row < grid; ++row) {
       for (int col = 0; col < grid; ++col) {
-        bool on = false;
-        for (int dr = -1; dr <= 1 && !on; ++dr)
-          for (int dc = -1; dc <= 1 && !on; ++dc) {
-            const int r2 = row + dr, c2 = col + dc;
-            on = r2 >= 0 && r2 < grid && c2 >= 0 && c2 < grid && pass[size_t(r2) * grid + c2];
-          }
+        const size_t i = size_t(row) * size_t(grid) + size_t(col);
+        const bool on = row_dilated[i] || (row > 0 && row_dilated[i - size_t(grid)]) ||
+                        (row + 1 < grid && row_dilated[i + size_t(grid)]);
         if (!on) continue;
-        const size_t idx = size_t(row) * size_t(grid) + size_t(col);
-        table.active_bits[idx >> 6] |= uint64_t(1) << (idx & 63);
+        table.active_bits[i >> 6] |= uint64_t(1) << (i & 63);
         table.cells.push_back(uint16_t(row << 8 | col));
       }
       table.row_start[size_t(row) + 1] = uint32_t(table.cells.size());
@@ -367,9 +375,19 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
   m_build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+// Table i serves the film radii h with f(h / R) in [i / N, (i + 1) / N), f(u) = (1 - a) u + a u^2
+// (a = kTableWarp): intervals R / ((1 - a) N) wide at the centre, R / ((1 + a) N) at the corner.
 int ExitPupilSampler::table_index(double film_radius_mm) const {
   const int n = int(m_tables.size());
-  return std::clamp(int(film_radius_mm * m_tables_per_mm), 0, n - 1);
+  const double u = film_radius_mm * m_inv_max_radius_mm;
+  return std::clamp(int(u * (1.0 - kTableWarp + kTableWarp * u) * n), 0, n - 1);
+}
+
+double ExitPupilSampler::table_edge_mm(int i) const {
+  // The inverse of f: the root in [0, 1] of a u^2 + (1 - a) u - v = 0.
+  const double v = double(i) / double(m_tables.size()), a = kTableWarp;
+  const double u = i == int(m_tables.size()) ? 1.0 : 2.0 * v / ((1.0 - a) + std::sqrt((1.0 - a) * (1.0 - a) + 4.0 * a * v));
+  return u * m_max_radius_mm;
 }
 
 bool ExitPupilSampler::covers(Vec2d film_point_mm) const {

@@ -46,24 +46,25 @@ std::optional<double> find_chief_ray_rear_x_mm(const LensSystem& lens, double fi
 
 struct ExitPupilOptions {
   int radial_tables = 64;  // film radii over [0, half-diagonal]
-  int grid = 128;          // cells per side of each table's fine grid (at most 256)
+  int grid = 192;          // cells per side of each table's fine grid (at most 256)
   int rays_per_cell = 2;   // trial rays per traced fine cell (jittered over the cell and the radius interval)
 };
 
-// Exit-pupil tables. Table i covers film radii [r_i, r_{i+1}] (r_i = i R / N, R the film
-// half-diagonal): its cells are those through which some ray from SOME film point in that
-// interval passes (trial rays jitter the film radius across the interval), so a table
-// never leaves out light for any film point it serves. The lens is rotationally
-// symmetric: tables are built for film points on +x and rotated to the film point's angle;
-// the pupil is mirror symmetric about the meridional plane, which is enforced.
+// Exit-pupil tables. Table i covers film radii [r_i, r_{i+1}] (R the film half-diagonal;
+// the intervals narrow toward the corner, see table_index): its cells are those through
+// which some ray from SOME film point in that interval passes (trial rays jitter the film
+// radius across the interval), so a table never leaves out light for any film point it
+// serves. The lens is rotationally symmetric: tables are built for film points on +x and
+// rotated to the film point's angle; the pupil is mirror symmetric about the meridional
+// plane, which is enforced.
 // Each table is found in three passes of trial rays: a coarse search of the whole rear disk
 // (plus, when it finds almost nothing, a bound on the stop's preimage around the chief ray,
 // for tiny stops), a 32 x 16 pass over that box that classifies cells as full, empty or
-// partial, and a fine grid over the tightened box in which only cells near a partial or
-// mixed neighbourhood are traced (cells deep inside are taken as passing: conservative).
-// Passing cells are dilated by one cell, then sampled uniformly (a piecewise-constant
-// density warped in O(1), see Table). Built for one film distance and stop; rebuild when
-// either changes.
+// partial, and a fine grid over the tightened box in which only cells near a
+// partial or mixed neighbourhood are traced (cells deep inside are taken as passing:
+// conservative). Passing cells are dilated by one cell, then sampled uniformly (a
+// piecewise-constant density warped in O(1), see Table). Built for one film distance and
+// stop; rebuild when either changes.
 class ExitPupilSampler {
  public:
   ExitPupilSampler(const LensSystem& lens, double film_half_diagonal_mm, const ExitPupilOptions& options = {});
@@ -108,13 +109,17 @@ class ExitPupilSampler {
       return (active_bits[i >> 6] >> (i & 63)) & 1;
     }
   };
+  // Film radii of the tables: narrower intervals toward the film corner, where the pupil
+  // changes fastest with the radius (vignetting, cat's eyes); see table_index.
+  static constexpr double kTableWarp = 0.5;
   int table_index(double film_radius_mm) const;
+  double table_edge_mm(int i) const;  // r_i; r_N = the half-diagonal
 
   std::vector<Table> m_tables;
   double m_max_radius_mm = 0;
   double m_film_distance_mm = 0;
   double m_stop_diameter_mm = 0;
-  double m_tables_per_mm = 0;  // tables / m_max_radius_mm
+  double m_inv_max_radius_mm = 0;
   double m_build_seconds = 0;
   long long m_trial_rays = 0;
 };
