@@ -169,6 +169,8 @@ BsdfAtWo prepare_bsdf(const Bsdf& b, Vec3f wo) {
   p.es_o = dielectric_specular_albedo(b, wo.z);
   p.diffuse_norm = b.specular > 0 ? (1.0f - p.es_o) / (1.0f - dielectric_specular_average(b)) : 1.0f;
   p.p_spec = specular_lobe_probability(b, p.es_o);
+  p.inv_4_cos_o = 1.0f / (4.0f * wo.z);
+  p.inv_vndf_norm = p.inv_4_cos_o / (1.0f + p.lambda_o);
   return p;
 }
 
@@ -182,8 +184,8 @@ BsdfEval eval_bsdf(const BsdfAtWo& p, Vec3f wi) {
   const Vec3f h = h_sum * (1.0f / std::sqrt(h_len2));
   const float cos_oh = std::clamp(dot(wo, h), 0.0f, 1.0f);
   const float d = ggx_d(b.alpha, h.z);
-  const float g2 = 1.0f / (1.0f + p.lambda_o + ggx_lambda(b.alpha, wi));
-  const float spec = d * g2 / (4.0f * wo.z * wi.z);
+  // D G2 / (4 wo.z wi.z) with G2 = 1 / (1 + Lambda(wo) + Lambda(wi)), one division.
+  const float spec = d * p.inv_4_cos_o / ((1.0f + p.lambda_o + ggx_lambda(b.alpha, wi)) * wi.z);
   const float fw = schlick_weight(cos_oh);
   const Rgb metal = (b.base_color + (Rgb{1, 1, 1} - b.base_color) * fw) * spec;
   // Dielectric: the specular lobe with Schlick's F over a diffuse base scaled by the energy
@@ -196,7 +198,7 @@ BsdfEval eval_bsdf(const BsdfAtWo& p, Vec3f wi) {
   const Rgb f = dielectric * (1.0f - b.metallic) + metal * b.metallic;
 
   // pdf of the VNDF reflection: D_wo(h) / (4 wo.h) = G1(wo) D(h) / (4 wo.z).
-  const float pdf_spec = d / ((1.0f + p.lambda_o) * 4.0f * wo.z);
+  const float pdf_spec = d * p.inv_vndf_norm;
   const float pdf = p.p_spec * pdf_spec + (1.0f - p.p_spec) * wi.z * kInvPi;
   return {f, pdf};
 }

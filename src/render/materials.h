@@ -73,6 +73,8 @@ struct BsdfAtWo {
   float es_o = 0;          // dielectric lobe albedo at wo
   float diffuse_norm = 1;  // (1 - E_s(wo)) / (1 - E_s,avg)
   float p_spec = 0;        // probability of sampling the specular lobe
+  float inv_4_cos_o = 0;   // 1 / (4 wo.z)
+  float inv_vndf_norm = 0; // 1 / ((1 + Lambda(wo)) 4 wo.z): the VNDF reflection pdf is D(h) times this
 };
 BsdfAtWo prepare_bsdf(const Bsdf& bsdf, Vec3f wo);
 BsdfEval eval_bsdf(const BsdfAtWo& prepared, Vec3f wi);
