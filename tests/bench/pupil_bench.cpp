@@ -5,7 +5,10 @@
 //  - exit-pupil table build time;
 //  - variance of the irradiance estimate per camera sample (mean over film points spread
 //    evenly in radius) and the time per sample, both modes; variance x time is the cost of a
-//    given noise level, so rear/pupil of that product is the speed-up at equal render time.
+//    given noise level, so rear/pupil of that product is the speed-up at equal render time;
+//  - the lens stage of the renderer: thread CPU time per camera ray of generate_ray and
+//    generate_rays_batch (64 at a time) for the double Gauss on a 512 x 512 film, samples in
+//    the renderer's order (16 x 16 tiles, 16 per pixel), and of the matched pinhole.
 // Usage: pupil_bench [samples_per_point] (run from the repository root).
 #include <algorithm>
 #include <chrono>
@@ -13,8 +16,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <time.h>
 #include <filesystem>
 #include <memory>
+#include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -66,6 +72,55 @@ ModeStats measure(const RealisticCamera& camera, int n_points, int samples_per_p
   return {var_sum / n_points, 1e9 * seconds / double(total), double(passed) / double(total)};
 }
 
+double thread_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+// ns of thread CPU time per camera ray, one by one or in batches of kCameraRayBatch, over a
+// 512 x 512 film in the renderer's order: 16 x 16 tiles, 16 samples per pixel, each tile's
+// samples drawn (untimed) into a buffer that stays in cache, as the renderer's chunks do.
+double camera_ns_per_ray(const Camera& camera, bool batched) {
+  constexpr int res = 512, tile = 16, spp = 16;
+  std::vector<CameraSample> samples(size_t(tile * tile * spp));
+  std::vector<std::optional<CameraRay>> rays(samples.size(), CameraRay{});
+  Pcg32 rng(3);
+  double seconds = 0;
+  for (int ty = 0; ty < res; ty += tile)
+    for (int tx = 0; tx < res; tx += tile) {
+      size_t i = 0;
+      for (int y = ty; y < ty + tile; ++y)
+        for (int x = tx; x < tx + tile; ++x)
+          for (int k = 0; k < spp; ++k)
+            samples[i++] = {{x + rng.next_double(), y + rng.next_double()}, {rng.next_double(), rng.next_double()}};
+      const double t0 = thread_cpu_seconds();
+      if (batched) {
+        for (size_t j = 0; j < samples.size(); j += kCameraRayBatch)
+          generate_rays_batch(camera, std::span(samples).subspan(j, kCameraRayBatch),
+                              std::span(rays).subspan(j, kCameraRayBatch));
+      } else {
+        for (size_t j = 0; j < samples.size(); ++j) rays[j] = generate_ray(camera, samples[j]);
+      }
+      seconds += thread_cpu_seconds() - t0;
+    }
+  return 1e9 * seconds / (double(res) * res * spp);
+}
+
+void print_lens_stage() {
+  auto lens = std::make_shared<LensSystem>(load_lens_file("lenses/dgauss.dat"), 36.36);
+  const FilmGeometry film{512, 512, 43.27};
+  const RealisticCamera pupil = make_realistic_camera(Mat4::identity(), lens, film, LensSampling::ExitPupil);
+  const RealisticCamera rear = make_realistic_camera(Mat4::identity(), lens, film, LensSampling::RearElement);
+  std::printf("\nlens stage, lenses/dgauss.dat film 36.36 mm, 512x512 x 16 samples, ns of thread CPU time per camera ray:\n");
+  std::printf("  realistic pupil: generate_ray %.0f, generate_rays_batch %.0f\n", camera_ns_per_ray(pupil, false),
+              camera_ns_per_ray(pupil, true));
+  std::printf("  realistic rear:  generate_ray %.0f, generate_rays_batch %.0f\n", camera_ns_per_ray(rear, false),
+              camera_ns_per_ray(rear, true));
+  std::printf("  matched pinhole: generate_rays_batch %.0f (target for the lens stage: <= 100)\n",
+              camera_ns_per_ray(make_pinhole_matching(pupil), true));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -101,5 +156,6 @@ int main(int argc, char** argv) {
                   pupil.pupil->build_seconds(), build_cpu_s, r.variance, r.ns_per_sample, p.variance, p.ns_per_sample, ratio);
     }
   }
+  print_lens_stage();
   return 0;
 }
