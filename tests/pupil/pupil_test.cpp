@@ -137,6 +137,25 @@ TEST(ExitPupil, SurvivalAboveNinetyPercentAtFilmCentre) {
     }
 }
 
+TEST(ExitPupil, SurvivalAboveNinetyPercentWhereverLightPasses) {
+  // Issue 4's target off axis too: at half the half-diagonal, at 90% and at the film corner
+  // (the far end of the last, narrowest radius interval, where the table's union over the
+  // interval is loosest), wherever rear-element sampling finds light. 20000 samples per
+  // point: standard error about 0.2%.
+  for (const std::string& path : shipped_lens_paths())
+    for (const double stop : {1.0, 0.5}) {
+      const auto lens = load_focused(path, stop);
+      const double fractions[] = {0.5, 0.9, 1.0};
+      const FieldSurvey survey = compute_field_survey(*lens, half_diagonal_mm, fractions, 20000);
+      for (const FieldSurveyPoint& p : survey.points) {
+        SCOPED_TRACE(path + " stop fraction " + std::to_string(stop) + " field " + std::to_string(p.field_fraction));
+        if (p.survival_rear > 0) {
+          EXPECT_GT(p.survival_pupil, 0.90);
+        }
+      }
+    }
+}
+
 TEST(FieldSurvey, IrradianceMatchesProjectedSolidAngleByDirections) {
   // Independent reference: cosine-weighted directions from the film point traced straight
   // through the lens; pi times the passing fraction is the projected solid angle E / L.
