@@ -106,8 +106,7 @@ std::optional<double> find_chief_ray_rear_x_mm(const LensSystem& lens, double fi
 
 ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diagonal_mm,
                                    const ExitPupilOptions& options)
-    : m_tables(size_t(options.radial_tables)),
-      m_max_radius_mm(film_half_diagonal_mm),
+    : m_max_radius_mm(film_half_diagonal_mm),
       m_film_distance_mm(lens.film_distance_mm()),
       m_stop_diameter_mm(lens.stop_diameter_mm()),
       m_inv_max_radius_mm(1.0 / film_half_diagonal_mm) {
@@ -120,26 +119,21 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
   const int k_fine = options.rays_per_cell;
   std::atomic<long long> trial_rays{0};
 
-  // Chief-ray crossings at the table boundaries: the pupil moves with the film radius
-  // about as the chief ray does, so each table is stored relative to the chief crossing
-  // interpolated linearly across its interval (the union over the interval stays tight).
-  std::vector<std::optional<double>> chief(size_t(n_tables) + 1);
-  tbb::parallel_for(0, n_tables + 1, [&](int i) {
-    chief[size_t(i)] = find_chief_ray_rear_x_mm(lens, table_edge_mm(i));
-  });
-  long long chief_rays = 200LL * (n_tables + 1);
-
-  tbb::parallel_for(0, n_tables, [&](int i) {
-    // Deterministic per table, whatever thread builds it.
-    Pcg32 rng(uint64_t(i) + 1, 0x5eed00e1ULL);
+  // Builds the table for film radii [h0, h1] from the chief-ray crossings at both ends; the
+  // rng stream is keyed on the interval, so the table does not depend on the thread.
+  auto build_table = [&](double h0, double h1, const std::optional<double>& chief0,
+                         const std::optional<double>& chief1, uint64_t seed) {
+    Table table;
+    Pcg32 rng(seed, 0x5eed00e1ULL);
     long long rays = 0;
-    const double h0 = table_edge_mm(i), h1 = table_edge_mm(i + 1);
     const double d = lens.rear_z_mm();
-    Table& table = m_tables[size_t(i)];
     table.h0 = h0;
-    if (chief[size_t(i)] && chief[size_t(i) + 1]) {
-      table.shift_mm = *chief[size_t(i)];
-      table.shift_per_mm = (*chief[size_t(i) + 1] - *chief[size_t(i)]) / (h1 - h0);
+    // The pupil moves with the film radius about as the chief ray does, so the table is
+    // stored relative to the chief crossing interpolated linearly across its interval (the
+    // union over the interval stays tight).
+    if (chief0 && chief1) {
+      table.shift_mm = *chief0;
+      table.shift_per_mm = (*chief1 - *chief0) / (h1 - h0);
     }
     // Trial rays: from a film radius drawn in [h0, h1] through the table-frame point q,
     // traced in batches by the vectorised tracer; run() calls on_pass for those that pass.
@@ -199,7 +193,7 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
       std::vector<LensHit> path;
       const double r_stop = 0.5 * lens.stop_diameter_mm();
       for (const int end : {0, 1}) {
-        const auto& xc = chief[size_t(i + end)];
+        const auto& xc = end ? chief1 : chief0;
         if (!xc) continue;
         const double h = end ? h1 : h0;
         const double eps = 1e-4 * s_abs;
@@ -217,7 +211,7 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
     }
     if (!box.valid) {
       trial_rays += rays;
-      return;
+      return table;
     }
     box.x0 = std::max(box.x0, lo);
     box.x1 = std::min(box.x1, hi);
@@ -362,7 +356,7 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
       table.inv_row_count.push_back(in_row ? 1.0 / in_row : 0.0);
     }
     trial_rays += rays;
-    if (table.cells.empty()) return;
+    if (table.cells.empty()) return table;
     table.x0 = tight.x0;
     table.y0 = -tight.y1;
     table.cell_w = cw;
@@ -370,23 +364,101 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
     table.area_mm2 = double(table.cells.size()) * cw * ch;
     table.inv_area_mm2 = 1.0 / table.area_mm2;
     table.empty = false;
-  });
+    return table;
+  };
+
+  // Fraction of rays drawn from the table that pass, at the worse end of its interval.
+  auto end_survival = [&](const Table& table, double h0, double h1) {
+    constexpr int kBatches = 4;
+    Pcg32 rng(17, 0x5eed00e2ULL);
+    LensRayBatch batch;
+    int passed = 0;
+    double worst = 1.0;
+    for (const double h : {h0, h1}) {
+      passed = 0;
+      for (int k = 0; k < kBatches; ++k) {
+        batch.count = LensRayBatch::kCapacity;
+        for (int j = 0; j < batch.count; ++j) {
+          const Vec2d q = sample_in_table(table, h, {rng.next_double(), rng.next_double()});
+          const Vec3d o{h, 0, 0};
+          batch.set(j, {o, normalize(Vec3d{q.x, q.y, lens.rear_z_mm()} - o)});
+        }
+        lens.trace_from_film_batch(batch);
+        for (int j = 0; j < batch.count; ++j) passed += batch.fate[j] == RayFate::Passed;
+      }
+      worst = std::min(worst, double(passed) / (kBatches * LensRayBatch::kCapacity));
+    }
+    trial_rays += 2 * kBatches * LensRayBatch::kCapacity;
+    return worst;
+  };
+
+  // Film-radius intervals in units of 1 / (N 2^S) of v = f(h / R) (see table_index): N equal
+  // intervals, each halved (up to S = kMaxSplits times) while its table, sampled at either
+  // end, passes fewer than kSplitSurvival of its rays. A table is the union of the pupils
+  // over its interval, loose where the pupil shrinks fast with the radius (vignetting toward
+  // the corners, the rim of a fisheye's image circle): those intervals get narrower.
+  m_bin_count = n_tables << kMaxSplits;
+  auto edge_mm = [&](int bin) { return radius_for_v(double(bin) / m_bin_count); };
+  struct Leaf {
+    int bin0 = 0, bin1 = 0;
+    std::optional<double> chief0, chief1, chief_mid;
+    Table table;
+    bool done = false;
+  };
+  std::vector<std::optional<double>> chief(size_t(n_tables) + 1);
+  tbb::parallel_for(0, n_tables + 1,
+                    [&](int i) { chief[size_t(i)] = find_chief_ray_rear_x_mm(lens, edge_mm(i << kMaxSplits)); });
+  long long chief_rays = 200LL * (n_tables + 1);
+  std::vector<Leaf> leaves(static_cast<size_t>(n_tables));
+  for (int i = 0; i < n_tables; ++i)
+    leaves[size_t(i)] = {i << kMaxSplits, (i + 1) << kMaxSplits, chief[size_t(i)], chief[size_t(i) + 1], {}, {}, false};
+  for (int splits = 0;; ++splits) {
+    tbb::parallel_for(size_t(0), leaves.size(), [&](size_t k) {
+      Leaf& leaf = leaves[k];
+      if (leaf.done) return;
+      const double h0 = edge_mm(leaf.bin0), h1 = edge_mm(leaf.bin1);
+      leaf.table = build_table(h0, h1, leaf.chief0, leaf.chief1, (uint64_t(leaf.bin0) << 32 | uint64_t(leaf.bin1)) + 1);
+      leaf.done = splits == kMaxSplits || leaf.table.empty || end_survival(leaf.table, h0, h1) >= kSplitSurvival;
+      if (!leaf.done) leaf.chief_mid = find_chief_ray_rear_x_mm(lens, edge_mm((leaf.bin0 + leaf.bin1) / 2));
+    });
+    std::vector<Leaf> next;
+    bool split_any = false;
+    for (Leaf& leaf : leaves) {
+      if (leaf.done) {
+        next.push_back(std::move(leaf));
+        continue;
+      }
+      split_any = true;
+      chief_rays += 200;
+      const int mid = (leaf.bin0 + leaf.bin1) / 2;
+      next.push_back({leaf.bin0, mid, leaf.chief0, leaf.chief_mid, {}, {}, false});
+      next.push_back({mid, leaf.bin1, leaf.chief_mid, leaf.chief1, {}, {}, false});
+    }
+    leaves.swap(next);
+    if (!split_any) break;
+  }
+  m_bin_table.resize(size_t(m_bin_count));
+  for (Leaf& leaf : leaves) {
+    for (int b = leaf.bin0; b < leaf.bin1; ++b) m_bin_table[size_t(b)] = int(m_tables.size());
+    m_tables.push_back(std::move(leaf.table));
+  }
   m_trial_rays = trial_rays + chief_rays;
   m_build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-// Table i serves the film radii h with f(h / R) in [i / N, (i + 1) / N), f(u) = (1 - a) u + a u^2
-// (a = kTableWarp): intervals R / ((1 - a) N) wide at the centre, R / ((1 + a) N) at the corner.
+// Bin b of the m_bin_count equal bins of v = f(h / R), f(u) = (1 - a) u + a u^2 (a =
+// kTableWarp), maps to the table whose interval contains it: before any splitting, intervals
+// R / ((1 - a) N) wide at the centre and R / ((1 + a) N) at the corner.
 int ExitPupilSampler::table_index(double film_radius_mm) const {
-  const int n = int(m_tables.size());
   const double u = film_radius_mm * m_inv_max_radius_mm;
-  return std::clamp(int(u * (1.0 - kTableWarp + kTableWarp * u) * n), 0, n - 1);
+  const int bin = std::clamp(int(u * (1.0 - kTableWarp + kTableWarp * u) * m_bin_count), 0, m_bin_count - 1);
+  return m_bin_table[size_t(bin)];
 }
 
-double ExitPupilSampler::table_edge_mm(int i) const {
+double ExitPupilSampler::radius_for_v(double v) const {
   // The inverse of f: the root in [0, 1] of a u^2 + (1 - a) u - v = 0.
-  const double v = double(i) / double(m_tables.size()), a = kTableWarp;
-  const double u = i == int(m_tables.size()) ? 1.0 : 2.0 * v / ((1.0 - a) + std::sqrt((1.0 - a) * (1.0 - a) + 4.0 * a * v));
+  constexpr double a = kTableWarp;
+  const double u = v >= 1.0 ? 1.0 : 2.0 * v / ((1.0 - a) + std::sqrt((1.0 - a) * (1.0 - a) + 4.0 * a * v));
   return u * m_max_radius_mm;
 }
 
@@ -396,11 +468,7 @@ bool ExitPupilSampler::covers(Vec2d film_point_mm) const {
 
 double ExitPupilSampler::sampled_area_mm2(int table) const { return m_tables[size_t(table)].area_mm2; }
 
-std::optional<ExitPupilSampler::Sample> ExitPupilSampler::sample(Vec2d film_point_mm, Vec2d u) const {
-  // Not std::hypot: several times slower, and film coordinates (mm) cannot overflow.
-  const double h = std::sqrt(film_point_mm.x * film_point_mm.x + film_point_mm.y * film_point_mm.y);
-  const Table& t = m_tables[size_t(table_index(h))];
-  if (t.empty) return std::nullopt;
+Vec2d ExitPupilSampler::sample_in_table(const Table& t, double h, Vec2d u) {
   // Inverse CDF of the uniform density over the active cells: u.y picks the row by its share
   // of active cells and the position within it, u.x the cell within the row's run and the
   // position within the cell (the marginal-conditional warp, stratification preserved).
@@ -414,7 +482,15 @@ std::optional<ExitPupilSampler::Sample> ExitPupilSampler::sample(Vec2d film_poin
   const uint32_t j = std::min(uint32_t(tx), m - 1);
   const int col = t.cells[begin + j] & 0xff;
   const double fx = std::min(tx - double(j), below_one);
-  const Vec2d local{t.x0 + (col + fx) * t.cell_w + t.shift_at(h), t.y0 + (row + fy) * t.cell_h};
+  return {t.x0 + (col + fx) * t.cell_w + t.shift_at(h), t.y0 + (row + fy) * t.cell_h};
+}
+
+std::optional<ExitPupilSampler::Sample> ExitPupilSampler::sample(Vec2d film_point_mm, Vec2d u) const {
+  // Not std::hypot: several times slower, and film coordinates (mm) cannot overflow.
+  const double h = std::sqrt(film_point_mm.x * film_point_mm.x + film_point_mm.y * film_point_mm.y);
+  const Table& t = m_tables[size_t(table_index(h))];
+  if (t.empty) return std::nullopt;
+  const Vec2d local = sample_in_table(t, h, u);
   // Rotate from the table's frame (film point on +x) to the film point's angle.
   const double inv_h = h > 0 ? 1.0 / h : 0.0;
   const double c = h > 0 ? film_point_mm.x * inv_h : 1.0, s = film_point_mm.y * inv_h;

@@ -110,12 +110,19 @@ class ExitPupilSampler {
     }
   };
   // Film radii of the tables: narrower intervals toward the film corner, where the pupil
-  // changes fastest with the radius (vignetting, cat's eyes); see table_index.
+  // changes fastest with the radius (vignetting, cat's eyes), and halved where a table
+  // wastes rays at an end of its interval; see table_index and the constructor.
   static constexpr double kTableWarp = 0.5;
+  static constexpr int kMaxSplits = 3;
+  static constexpr double kSplitSurvival = 0.94;
   int table_index(double film_radius_mm) const;
-  double table_edge_mm(int i) const;  // r_i; r_N = the half-diagonal
+  double radius_for_v(double v) const;  // film radius at v = f(h / R) (table_index)
+  // A table-frame point (film point on +x at radius h) drawn with the table's density.
+  static Vec2d sample_in_table(const Table& table, double h, Vec2d u);
 
-  std::vector<Table> m_tables;
+  std::vector<Table> m_tables;  // by film radius
+  int m_bin_count = 0;
+  std::vector<int> m_bin_table;  // bin of v (table_index) -> table
   double m_max_radius_mm = 0;
   double m_film_distance_mm = 0;
   double m_stop_diameter_mm = 0;
