@@ -334,7 +334,6 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
     //    trials missed are still sampled.
     table.cols = table.rows = grid;
     table.active_bits.assign((size_t(grid) * size_t(grid) + 63) / 64, 0);
-    table.row_start.assign(size_t(grid) + 1, 0);
     // The 3 x 3 dilation as two passes: along rows, then along columns.
     std::vector<unsigned char> row_dilated(pass.size(), 0);
     for (int row = 0; row < grid; ++row)
@@ -342,26 +341,37 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
         const size_t i = size_t(row) * size_t(grid) + size_t(col);
         row_dilated[i] = pass[i] || (col > 0 && pass[i - 1]) || (col + 1 < grid && pass[i + 1]);
       }
+    table.row_info.resize(size_t(grid));
     for (int row = 0; row < grid; ++row) {
+      Table::Row& info = table.row_info[size_t(row)];
+      info.begin = uint32_t(table.columns.size());
       for (int col = 0; col < grid; ++col) {
         const size_t i = size_t(row) * size_t(grid) + size_t(col);
         const bool on = row_dilated[i] || (row > 0 && row_dilated[i - size_t(grid)]) ||
                         (row + 1 < grid && row_dilated[i + size_t(grid)]);
         if (!on) continue;
         table.active_bits[i >> 6] |= uint64_t(1) << (i & 63);
-        table.cells.push_back(uint16_t(row << 8 | col));
+        if (info.count == 0) info.first_col = uint8_t(col);
+        info.contiguous = info.contiguous && col == info.first_col + int(info.count);
+        table.columns.push_back(uint8_t(col));
+        ++info.count;
       }
-      table.row_start[size_t(row) + 1] = uint32_t(table.cells.size());
-      const uint32_t in_row = table.row_start[size_t(row) + 1] - table.row_start[size_t(row)];
-      table.inv_row_count.push_back(in_row ? 1.0 / in_row : 0.0);
+      info.inv_count = info.count ? 1.0 / info.count : 0.0;
     }
     trial_rays += rays;
-    if (table.cells.empty()) return table;
+    table.active_count = uint32_t(table.columns.size());
+    if (table.active_count == 0) return table;
+    table.guide.resize(Table::kGuide);
+    for (int g = 0, row = 0; g < Table::kGuide; ++g) {
+      const uint32_t k = uint32_t(double(g) / Table::kGuide * table.active_count);
+      while (table.row_info[size_t(row)].begin + table.row_info[size_t(row)].count <= k) ++row;
+      table.guide[size_t(g)] = uint8_t(row);
+    }
     table.x0 = tight.x0;
     table.y0 = -tight.y1;
     table.cell_w = cw;
     table.cell_h = ch;
-    table.area_mm2 = double(table.cells.size()) * cw * ch;
+    table.area_mm2 = double(table.active_count) * cw * ch;
     table.inv_area_mm2 = 1.0 / table.area_mm2;
     table.empty = false;
     return table;
@@ -473,14 +483,16 @@ Vec2d ExitPupilSampler::sample_in_table(const Table& t, double h, Vec2d u) {
   // of active cells and the position within it, u.x the cell within the row's run and the
   // position within the cell (the marginal-conditional warp, stratification preserved).
   constexpr double below_one = 0x1.fffffffffffffp-1;
-  const uint32_t n = uint32_t(t.cells.size());
+  const uint32_t n = t.active_count;
   const double ty = u.y * double(n);
-  const int row = t.cells[std::min(uint32_t(ty), n - 1)] >> 8;
-  const uint32_t begin = t.row_start[size_t(row)], m = t.row_start[size_t(row) + 1] - begin;
-  const double fy = std::clamp((ty - double(begin)) * t.inv_row_count[size_t(row)], 0.0, below_one);
-  const double tx = u.x * double(m);
-  const uint32_t j = std::min(uint32_t(tx), m - 1);
-  const int col = t.cells[begin + j] & 0xff;
+  const uint32_t k = std::min(uint32_t(ty), n - 1);
+  int row = t.guide[std::min(size_t(u.y * Table::kGuide), size_t(Table::kGuide - 1))];
+  while (t.row_info[size_t(row)].begin + t.row_info[size_t(row)].count <= k) ++row;
+  const Table::Row& r = t.row_info[size_t(row)];
+  const double fy = std::clamp((ty - double(r.begin)) * r.inv_count, 0.0, below_one);
+  const double tx = u.x * double(r.count);
+  const uint32_t j = std::min(uint32_t(tx), r.count - 1);
+  const int col = r.contiguous ? r.first_col + int(j) : t.columns[r.begin + j];
   const double fx = std::min(tx - double(j), below_one);
   return {t.x0 + (col + fx) * t.cell_w + t.shift_at(h), t.y0 + (row + fy) * t.cell_h};
 }

@@ -97,12 +97,22 @@ class ExitPupilSampler {
     int cols = 0, rows = 0;
     double area_mm2 = 0, inv_area_mm2 = 0;  // of the active cells; the density is uniform over them
     bool empty = true;
-    // Active cells in row-major order, packed as row << 8 | col, and where each row's run of
-    // them starts (rows + 1 entries): the inverse-CDF warp of the piecewise-constant density
-    // (marginal over rows, then conditional within the row) in O(1), no search.
-    std::vector<uint16_t> cells;
-    std::vector<uint32_t> row_start;
-    std::vector<double> inv_row_count;  // 1 / active cells of each row (0 for an empty row)
+    // The inverse-CDF warp of the piecewise-constant density (marginal over rows, then
+    // conditional within the row) without a search: active cells are numbered row-major;
+    // a row holds numbers [begin, begin + count), usually of one run of columns starting at
+    // first_col (else their columns are listed in `columns`), and guide[g] is the row holding
+    // number floor(g n / kGuide), from which a short forward scan finds the row of any number.
+    struct Row {
+      uint32_t begin = 0, count = 0;
+      double inv_count = 0;  // 0 for an empty row
+      uint8_t first_col = 0;
+      bool contiguous = true;
+    };
+    static constexpr int kGuide = 256;
+    uint32_t active_count = 0;
+    std::vector<Row> row_info;
+    std::vector<uint8_t> columns;  // of every active cell, row-major
+    std::vector<uint8_t> guide;    // kGuide entries
     std::vector<uint64_t> active_bits;  // rows * cols bits, row-major: pdf() lookups
     bool active(int row, int col) const {
       const size_t i = size_t(row) * size_t(cols) + size_t(col);
