@@ -228,6 +228,8 @@ Accel::Accel(const Scene& scene, const AccelOptions& options) : m_impl(std::make
 Accel::~Accel() = default;
 
 std::optional<Hit> Accel::intersect(const Ray3f& ray) const {
+  // rtcInitIntersectContext already sets RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT (the flag
+  // only steers Embree's ray-stream APIs; single rays traverse the same way either way).
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRayHit rh;
