@@ -93,6 +93,47 @@ Vec3d film_to_rear_direction(Vec2d film_point, Vec2d rear_point, double rear_z_m
   return normalize(Vec3d{rear_point.x - film_point.x, rear_point.y - film_point.y, rear_z_mm});
 }
 
+// Structure-of-arrays steps of generate_batch that the compiler vectorises (sqrt and divide
+// per ray; each ray waits on nothing but its own numbers), as trace_from_film_batch does.
+struct RearPointBatch {
+  alignas(64) double film_x[kCameraRayBatch], film_y[kCameraRayBatch];
+  alignas(64) double rear_x[kCameraRayBatch], rear_y[kCameraRayBatch];
+  alignas(64) double pdf_per_mm2[kCameraRayBatch], cos_theta[kCameraRayBatch];
+};
+
+// Film point -> rear-plane point rays (film_to_rear_direction) into the lens batch.
+__attribute__((target_clones("avx512f", "avx2", "default")))
+void set_film_rays(RearPointBatch& p, double rear_z_mm, LensRayBatch& batch) {
+  for (int j = 0; j < batch.count; ++j) {
+    const double dx = p.rear_x[j] - p.film_x[j], dy = p.rear_y[j] - p.film_y[j], dz = rear_z_mm;
+    const double inv_len = 1.0 / std::sqrt(dx * dx + dy * dy + dz * dz);
+    batch.ox[j] = p.film_x[j], batch.oy[j] = p.film_y[j], batch.oz[j] = 0.0;
+    batch.dx[j] = dx * inv_len, batch.dy[j] = dy * inv_len, batch.dz[j] = dz * inv_len;
+    p.cos_theta[j] = dz * inv_len;
+  }
+}
+
+// The traced rays, lens frame -> world (camera_point_from_lens, camera_vector_from_lens,
+// to_world), in place; weights from irradiance_weight into weight[].
+__attribute__((target_clones("avx512f", "avx2", "default")))
+void lens_batch_to_world(const Mat4& world_from_camera, const RearPointBatch& p, double rear_z_mm, LensRayBatch& b,
+                         double* weight) {
+  const auto& m = world_from_camera.m;
+  for (int j = 0; j < b.count; ++j) {
+    const double px = b.ox[j] * m_per_mm, py = b.oy[j] * m_per_mm, pz = -b.oz[j] * m_per_mm;
+    const double vx = b.dx[j], vy = b.dy[j], vz = -b.dz[j];
+    b.ox[j] = m[0][0] * px + m[0][1] * py + m[0][2] * pz + m[0][3];
+    b.oy[j] = m[1][0] * px + m[1][1] * py + m[1][2] * pz + m[1][3];
+    b.oz[j] = m[2][0] * px + m[2][1] * py + m[2][2] * pz + m[2][3];
+    const double wx = m[0][0] * vx + m[0][1] * vy + m[0][2] * vz;
+    const double wy = m[1][0] * vx + m[1][1] * vy + m[1][2] * vz;
+    const double wz = m[2][0] * vx + m[2][1] * vy + m[2][2] * vz;
+    const double inv_len = 1.0 / std::sqrt(wx * wx + wy * wy + wz * wz);
+    b.dx[j] = wx * inv_len, b.dy[j] = wy * inv_len, b.dz[j] = wz * inv_len;
+    weight[j] = irradiance_weight(p.cos_theta[j], rear_z_mm, p.pdf_per_mm2[j]);
+  }
+}
+
 void generate_batch(const RealisticCamera& camera, std::span<const CameraSample> samples,
                     std::span<std::optional<CameraRay>> rays) {
   const LensSystem& lens = *camera.lens;
@@ -100,8 +141,9 @@ void generate_batch(const RealisticCamera& camera, std::span<const CameraSample>
   const double d = lens.rear_z_mm();
   const double film_w = camera.film.width_mm(), film_h = camera.film.height_mm();
   LensRayBatch batch;
+  RearPointBatch points;
   int slot[kCameraRayBatch];
-  double cos_theta[kCameraRayBatch], pdf_per_mm2[kCameraRayBatch];
+  alignas(64) double weight[kCameraRayBatch];
   for (size_t first = 0; first < samples.size(); first += kCameraRayBatch) {
     const int count = int(std::min<size_t>(kCameraRayBatch, samples.size() - first));
     int n = 0;
@@ -111,22 +153,21 @@ void generate_batch(const RealisticCamera& camera, std::span<const CameraSample>
       const Vec2d film_point = film_point_from_raster(camera.film, film_w, film_h, sample.raster);
       const auto rear = sample_rear_point(camera, film_point, sample.lens);
       if (!rear) continue;
-      const Vec3d direction = film_to_rear_direction(film_point, rear->point_mm, d);
-      batch.set(n, {{film_point.x, film_point.y, 0.0}, direction});
+      points.film_x[n] = film_point.x, points.film_y[n] = film_point.y;
+      points.rear_x[n] = rear->point_mm.x, points.rear_y[n] = rear->point_mm.y;
+      points.pdf_per_mm2[n] = rear->pdf_per_mm2;
       slot[n] = i;
-      cos_theta[n] = direction.z;
-      pdf_per_mm2[n] = rear->pdf_per_mm2;
       ++n;
     }
     batch.count = n;
+    set_film_rays(points, d, batch);
     lens.trace_from_film_batch(batch);
-    for (int j = 0; j < n; ++j) {
-      if (batch.fate[j] != RayFate::Passed) continue;
-      const LensRay out = batch.ray(j);
-      rays[first + size_t(slot[j])] =
-          to_world(camera.world_from_camera, camera_point_from_lens(out.origin), camera_vector_from_lens(out.direction),
-                   irradiance_weight(cos_theta[j], d, pdf_per_mm2[j]));
-    }
+    lens_batch_to_world(camera.world_from_camera, points, d, batch, weight);
+    for (int j = 0; j < n; ++j)
+      if (batch.fate[j] == RayFate::Passed)
+        rays[first + size_t(slot[j])] = CameraRay{{float(batch.ox[j]), float(batch.oy[j]), float(batch.oz[j])},
+                                                  {float(batch.dx[j]), float(batch.dy[j]), float(batch.dz[j])},
+                                                  float(weight[j])};
   }
 }
 
