@@ -5,7 +5,11 @@
 //  - z_mean: the mean difference over its standard error, the error from the spread of the
 //    per-pixel differences (pixels are independent estimates), a test for bias between them;
 //  - blocks, max_abs_z_block, blocks_over_4: the same z per block of block_px^2 pixels;
-//  - black_mismatch_blocks: blocks that are all zero in one image and not in the other.
+//  - black_mismatch_blocks: blocks that are all zero in one image while the other's block
+//    mean is above 1e-3 of its image mean (a visible region: the ring artifact of pbrt-v3
+//    #162); black_in_image_blocks: of those, the ones black in IMAGE (the rest are black in
+//    REFERENCE); faint_mismatch_blocks: the same below that level (slivers of light, e.g. at
+//    a fisheye's image-circle edge, that the noisier mode can miss by chance).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -46,42 +50,60 @@ int main(int argc, char** argv) {
       return 2;
     }
     const int bx_count = (a.width + block - 1) / block, by_count = (a.height + block - 1) / block;
+    auto pixel = [](const lr::LoadedImage& im, int x, int y) {
+      const size_t i = (size_t(y) * size_t(im.width) + size_t(x)) * size_t(im.channels);
+      return (double(im.pixels[i]) + im.pixels[i + 1] + im.pixels[i + 2]) / 3.0;
+    };
+    double sum_a = 0, sum_b = 0;
+    for (int y = 0; y < a.height; ++y)
+      for (int x = 0; x < a.width; ++x) {
+        sum_a += pixel(a, x, y);
+        sum_b += pixel(b, x, y);
+      }
+    const double pixels = double(a.width) * a.height, mean_a = sum_a / pixels, mean_b = sum_b / pixels;
+    constexpr double kVisible = 1e-3;  // of the image mean
     Moments all;
-    double sum_sq = 0, sum_a = 0, sum_b = 0;
+    double sum_sq = 0;
     double max_abs_z = 0;
-    int over_4 = 0, black_mismatch = 0;
+    int over_4 = 0, black_mismatch = 0, black_in_image = 0, faint_mismatch = 0;
     for (int by = 0; by < by_count; ++by)
       for (int bx = 0; bx < bx_count; ++bx) {
         Moments m;
         bool lit_a = false, lit_b = false;
+        double block_a = 0, block_b = 0;
         for (int y = by * block; y < std::min(a.height, (by + 1) * block); ++y)
           for (int x = bx * block; x < std::min(a.width, (bx + 1) * block); ++x) {
-            double pa = 0, pb = 0;
             for (int c = 0; c < 3; ++c) {
               const float va = a.pixels[(size_t(y) * size_t(a.width) + size_t(x)) * size_t(a.channels) + size_t(c)];
               const float vb = b.pixels[(size_t(y) * size_t(b.width) + size_t(x)) * size_t(b.channels) + size_t(c)];
               sum_sq += (double(va) - vb) * (double(va) - vb);
-              pa += va / 3.0;
-              pb += vb / 3.0;
             }
+            const double pa = pixel(a, x, y), pb = pixel(b, x, y);
             lit_a = lit_a || pa > 0;
             lit_b = lit_b || pb > 0;
-            sum_a += pa;
-            sum_b += pb;
+            block_a += pa;
+            block_b += pb;
             m.add(pa - pb);
             all.add(pa - pb);
           }
         const double z = m.z();
         max_abs_z = std::max(max_abs_z, std::abs(z));
         if (std::abs(z) > 4) ++over_4;
-        if (lit_a != lit_b) ++black_mismatch;
+        if (lit_a != lit_b) {
+          const bool visible = lit_a ? block_a / m.n > kVisible * mean_a : block_b / m.n > kVisible * mean_b;
+          if (!visible) {
+            ++faint_mismatch;
+          } else {
+            ++black_mismatch;
+            if (!lit_a) ++black_in_image;
+          }
+        }
       }
-    const double pixels = double(a.width) * a.height;
     std::printf(
         "{\"rmse\": %.9g, \"mean_image\": %.9g, \"mean_reference\": %.9g, \"z_mean\": %.4f, \"blocks\": %d, "
-        "\"max_abs_z_block\": %.4f, \"blocks_over_4\": %d, \"black_mismatch_blocks\": %d}\n",
-        std::sqrt(sum_sq / (3 * pixels)), sum_a / pixels, sum_b / pixels, all.z(), bx_count * by_count, max_abs_z,
-        over_4, black_mismatch);
+        "\"max_abs_z_block\": %.4f, \"blocks_over_4\": %d, \"black_mismatch_blocks\": %d, \"black_in_image_blocks\": %d, \"faint_mismatch_blocks\": %d}\n",
+        std::sqrt(sum_sq / (3 * pixels)), mean_a, mean_b, all.z(), bx_count * by_count, max_abs_z,
+        over_4, black_mismatch, black_in_image, faint_mismatch);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "exr_compare: %s\n", e.what());
     return 2;
