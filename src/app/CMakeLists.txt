@@ -2,6 +2,7 @@
 # sweep parser and the contact sheet without running the executable.
 add_library(lr_app STATIC
   contact_sheet.cpp
+  json_text.cpp
   lens_commands.cpp
   lens_drawing_commands.cpp
   options.cpp

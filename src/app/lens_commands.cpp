@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "app/json_text.h"
 #include "core/error.h"
 #include "lens/exit_pupil.h"
 #include "lens/lens_analysis.h"
@@ -21,40 +22,7 @@
 namespace lr {
 namespace {
 
-// --- JSON, written by hand (no JSON library among the dependencies) ---
-
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (const char ch : s) {
-    const unsigned char c = static_cast<unsigned char>(ch);
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\r': out += "\\r"; break;
-      case '\t': out += "\\t"; break;
-      case '\b': out += "\\b"; break;
-      case '\f': out += "\\f"; break;
-      default:
-        if (c < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", c);
-          out += buf;
-        } else {
-          out += ch;
-        }
-    }
-  }
-  return out + "\"";
-}
-
-// JSON has no infinity or NaN: those become null.
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
-}
+// --- JSON output (strings and numbers from app/json_text.h) ---
 
 class JsonObject {
  public:

@@ -1,5 +1,7 @@
 #include "app/render_command.h"
 
+#include "app/json_text.h"
+
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -287,21 +289,6 @@ void add_stats_fields(std::string& json, const RenderStats& s, double render_cpu
   field("lens_survival_50", s.lens_survival_at(0.5));
   field("lens_survival_100", s.lens_survival_at(1.0));
   field("nonfinite_samples", double(s.nonfinite_samples));
-}
-
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    if (static_cast<unsigned char>(c) < 0x20) {
-      char buffer[8];
-      std::snprintf(buffer, sizeof buffer, "\\u%04x", c);
-      out += buffer;
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
 }
 
 struct StatsContext {
