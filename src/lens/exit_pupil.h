@@ -123,7 +123,7 @@ class ExitPupilSampler {
   // changes fastest with the radius (vignetting, cat's eyes), and halved where a table
   // wastes rays at an end of its interval; see table_index and the constructor.
   static constexpr double kTableWarp = 0.5;
-  static constexpr int kMaxSplits = 3;
+  static constexpr int kMaxSplits = 5;
   static constexpr double kSplitSurvival = 0.94;
   int table_index(double film_radius_mm) const;
   double radius_for_v(double v) const;  // film radius at v = f(h / R) (table_index)
