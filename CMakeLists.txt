@@ -13,8 +13,8 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(LR_WERROR "Treat warnings as errors (CI)" OFF)
 option(LR_BUILD_TESTS "Build the test suite" ON)
-# lensrender is built from source where it runs; the host's vector units give ~7% more
-# samples/s on the benchmark scene (measured: 1.30 -> 1.39 M samples per CPU-second, pinhole).
+# lensrender is built from source where it runs; the host's vector units give a few per cent
+# more samples/s on the benchmark scene (2-7% measured, within run-to-run noise of ~10% here).
 option(LR_NATIVE "Optimise for the building machine's CPU (-march=native)" ON)
 if(LR_NATIVE)
   add_compile_options(-march=native)
