@@ -89,16 +89,9 @@ void add_lens_options(CLI::App* cmd, LensOptions* o) {
   cmd->add_flag("--json", o->json, "print one JSON object");
 }
 
-LensFileFormat parse_format(const std::string& s) {
-  if (s == "pbrt") return LensFileFormat::Pbrt;
-  if (s == "axpos") return LensFileFormat::Axpos;
-  if (s == "iset") return LensFileFormat::Iset;
-  return LensFileFormat::Auto;
-}
-
 // The lens at the requested stop, with the film at `film_mm` or, when 0, at infinity focus.
 LensSystem open_lens(const LensOptions& o) {
-  LensPrescription p = load_lens_file(resolve_lens_path(o.lens), parse_format(o.format));
+  LensPrescription p = load_lens_file(resolve_lens_path(o.lens), lens_file_format_from_name(o.format));
   std::optional<double> stop;
   if (o.aperture_mm != 0) stop = o.aperture_mm;
   LensSystem lens(std::move(p), o.film_mm > 0 ? o.film_mm : 1.0, stop);

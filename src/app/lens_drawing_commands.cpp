@@ -41,13 +41,6 @@ void add_common_options(CLI::App* cmd, DrawingLensOptions* o, const std::string&
       ->capture_default_str();
 }
 
-LensFileFormat parse_format(const std::string& s) {
-  if (s == "pbrt") return LensFileFormat::Pbrt;
-  if (s == "axpos") return LensFileFormat::Axpos;
-  if (s == "iset") return LensFileFormat::Iset;
-  return LensFileFormat::Auto;
-}
-
 // Validates the options and opens the lens with the film at --film or at infinity focus.
 LensSystem open_lens(const DrawingLensOptions& o) {
   if (o.film_mm < 0) throw InputError::for_option("--film", "the film distance must be a positive number of mm");
@@ -61,7 +54,7 @@ LensSystem open_lens(const DrawingLensOptions& o) {
     throw InputError::for_option("--output", "'" + o.output + "' is the lens file being read");
   std::optional<double> stop;
   if (o.aperture_mm > 0) stop = o.aperture_mm;
-  LensSystem lens(load_lens_file(path, parse_format(o.format)), o.film_mm > 0 ? o.film_mm : 1.0, stop);
+  LensSystem lens(load_lens_file(path, lens_file_format_from_name(o.format)), o.film_mm > 0 ? o.film_mm : 1.0, stop);
   if (o.film_mm == 0) {
     const double infinity_mm = infinity_focus_film_distance(lens);
     if (!(infinity_mm > 0))

@@ -103,13 +103,6 @@ std::pair<int, int> parse_resolution(const std::string& text) {
   return {w, h};
 }
 
-LensFileFormat parse_lens_format(const std::string& s) {
-  if (s == "pbrt") return LensFileFormat::Pbrt;
-  if (s == "axpos") return LensFileFormat::Axpos;
-  if (s == "iset") return LensFileFormat::Iset;
-  return LensFileFormat::Auto;
-}
-
 std::string format_number(double v, int precision = 6) {
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
   char buffer[64];
@@ -434,7 +427,7 @@ void run_render_command(const RenderOptions& o, Clock::time_point start) {
 
   // ---- lens ----
   const std::string lens_path = resolve_lens_path(o.lens);
-  const LensPrescription prescription = load_lens_file(lens_path, parse_lens_format(o.lens_format));
+  const LensPrescription prescription = load_lens_file(lens_path, lens_file_format_from_name(o.lens_format));
   const LensSystem open_lens = [&] {
     LensSystem probe(prescription, 1.0);
     const double bfd = compute_paraxial_properties(probe).bfd_mm;

@@ -395,4 +395,11 @@ std::string resolve_lens_path(const std::string& name_or_path) {
                                              dir.string() + " (`lensrender lens list` shows them)");
 }
 
+LensFileFormat lens_file_format_from_name(std::string_view name) {
+  if (name == "pbrt") return LensFileFormat::Pbrt;
+  if (name == "axpos") return LensFileFormat::Axpos;
+  if (name == "iset") return LensFileFormat::Iset;
+  return LensFileFormat::Auto;
+}
+
 }  // namespace lr

@@ -31,6 +31,10 @@ struct LensPrescription {
   int stop_index = -1;
 };
 
+// The format named as `--lens-format` takes it: "pbrt", "axpos", "iset"; anything else
+// (the CLI only lets "auto" through) is Auto.
+LensFileFormat lens_file_format_from_name(std::string_view name);
+
 // Parses and validates; throws InputError("path:line:col: ...") on any problem.
 LensPrescription parse_lens_text(std::string_view text, const std::string& path,
                                  LensFileFormat format = LensFileFormat::Auto);
