@@ -342,18 +342,6 @@ void write_text_atomically(const std::string& path, const std::string& text) {
   }
 }
 
-void accumulate(RenderStats& total, const RenderStats& s) {
-  total.render_s += s.render_s;
-  total.camera_samples += s.camera_samples;
-  total.camera_rays_passed += s.camera_rays_passed;
-  total.scene_rays += s.scene_rays;
-  total.nonfinite_samples += s.nonfinite_samples;
-  for (int i = 0; i < kSurvivalBins; ++i) {
-    total.samples_by_radius[size_t(i)] += s.samples_by_radius[size_t(i)];
-    total.passed_by_radius[size_t(i)] += s.passed_by_radius[size_t(i)];
-  }
-}
-
 }  // namespace
 
 bool has_image_extension(const std::string& path) {
@@ -583,7 +571,7 @@ void run_render_command(const RenderOptions& o, Clock::time_point start) {
     const RenderResult result = render_image(accel, camera, settings);
     plan[i].render_cpu_s = process_cpu_seconds() - cpu_before_s;
     plan[i].stats = result.stats;
-    accumulate(total, result.stats);
+    total += result.stats;
 
     ImageMetadata md;
     md.strings = {{"lensrender:version", LR_VERSION},

@@ -35,13 +35,20 @@ void validate(const RenderSettings& s) {
     throw InputError::for_option("--filter", "Gaussian radius and sigma must be positive");
 }
 
-struct TileCounters {
-  uint64_t camera_samples = 0, camera_rays_passed = 0, scene_rays = 0, nonfinite_samples = 0;
-  std::array<uint64_t, kSurvivalBins> samples_by_radius{};
-  std::array<uint64_t, kSurvivalBins> passed_by_radius{};
-};
-
 }  // namespace
+
+RenderStats& RenderStats::operator+=(const RenderStats& other) {
+  render_s += other.render_s;
+  camera_samples += other.camera_samples;
+  camera_rays_passed += other.camera_rays_passed;
+  scene_rays += other.scene_rays;
+  nonfinite_samples += other.nonfinite_samples;
+  for (int b = 0; b < kSurvivalBins; ++b) {
+    samples_by_radius[size_t(b)] += other.samples_by_radius[size_t(b)];
+    passed_by_radius[size_t(b)] += other.passed_by_radius[size_t(b)];
+  }
+  return *this;
+}
 
 double RenderStats::lens_survival_at(double relative_radius) const {
   const int bin = std::clamp(int(relative_radius * kSurvivalBins), 0, kSurvivalBins - 1);
@@ -68,14 +75,14 @@ RenderResult render_image(const Accel& accel, const Camera& camera, const Render
 
   const double cx = 0.5 * w, cy = 0.5 * h;
   const double inv_half_diagonal = 1.0 / std::sqrt(cx * cx + cy * cy);
-  std::vector<TileCounters> counters(tile_count);
+  std::vector<RenderStats> counters(tile_count);  // per tile: the sum is independent of the thread count
   ProgressBar progress("render", tile_count, settings.quiet);
 
   auto render_tile = [&](size_t tile) {
     const int x0 = int(tile % size_t(tiles_x)) * kTileSize, y0 = int(tile / size_t(tiles_x)) * kTileSize;
     const int x1 = std::min(w, x0 + kTileSize), y1 = std::min(h, y0 + kTileSize);
     auto film_tile = std::make_unique<FilmTile>(film.make_tile(x0, y0, x1, y1));
-    TileCounters c;  // local: neighbouring tiles' counters would share cache lines
+    RenderStats c;  // local: neighbouring tiles' counters would share cache lines
     // The tile's (pixel, sample) pairs in pixel-major order, in chunks of kCameraRayBatch:
     // each chunk's camera rays are generated together (the lens traced in one vectorised
     // batch), then its paths are traced and splatted in the same order as one by one. Every
@@ -143,16 +150,7 @@ RenderResult render_image(const Accel& accel, const Camera& camera, const Render
   RenderResult result;
   result.image = film.develop();
   RenderStats& st = result.stats;
-  for (const TileCounters& c : counters) {
-    st.camera_samples += c.camera_samples;
-    st.camera_rays_passed += c.camera_rays_passed;
-    st.scene_rays += c.scene_rays;
-    st.nonfinite_samples += c.nonfinite_samples;
-    for (int b = 0; b < kSurvivalBins; ++b) {
-      st.samples_by_radius[size_t(b)] += c.samples_by_radius[size_t(b)];
-      st.passed_by_radius[size_t(b)] += c.passed_by_radius[size_t(b)];
-    }
-  }
+  for (const RenderStats& c : counters) st += c;
   st.render_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return result;
 }

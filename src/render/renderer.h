@@ -43,6 +43,8 @@ struct RenderStats {
   double lens_survival() const { return camera_samples ? double(camera_rays_passed) / double(camera_samples) : 0.0; }
   // Survival near relative film radius r in [0,1] (0 = centre, 1 = corner).
   double lens_survival_at(double relative_radius) const;
+  // Adds another render's (or tile's) times and counters.
+  RenderStats& operator+=(const RenderStats& other);
 };
 
 struct RenderResult {
