@@ -48,12 +48,21 @@ class Sampler {
   Vec2d get_2d_double();
 
  private:
+  struct Bits {
+    uint32_t x, y;  // the pair as 32-bit fractions
+    uint64_t key;   // the dimension's hash
+  };
+  Bits next_bits();
+
   uint64_t m_pixel_key;
   uint32_t m_sample_index;
+  uint32_t m_reversed_index;  // reverse_bits_u32(m_sample_index)
   uint32_t m_dimension = 0;
 };
 
 uint32_t reverse_bits_u32(uint32_t v);
+// Hash-based nested uniform scramble: reverse, permute with a hash whose bits only depend
+// on lower bits (Laine-Karras, constants by Vegdahl), reverse back.
 uint32_t nested_uniform_scramble(uint32_t v, uint32_t seed);
 // Sobol dimensions 0 and 1 (together a (0,2)-sequence in base 2), as 32-bit fractions.
 uint32_t sobol_u32(uint32_t index, int dimension);

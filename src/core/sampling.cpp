@@ -8,21 +8,28 @@
 
 namespace lr {
 
-Vec2d concentric_sample_disk(Vec2d u) {
-  const double ox = 2.0 * u.x - 1.0;
-  const double oy = 2.0 * u.y - 1.0;
-  if (ox == 0.0 && oy == 0.0) return {0.0, 0.0};
-  constexpr double pi_over_4 = std::numbers::pi / 4.0;
-  double r, theta;
+namespace {
+
+template <typename T>
+Vec2<T> concentric_map(Vec2<T> u) {
+  const T ox = T(2) * u.x - T(1);
+  const T oy = T(2) * u.y - T(1);
+  if (ox == T(0) && oy == T(0)) return {T(0), T(0)};
+  constexpr T pi_over_4 = std::numbers::pi_v<T> / T(4);
+  T r, theta;
   if (std::abs(ox) > std::abs(oy)) {
     r = ox;
     theta = pi_over_4 * (oy / ox);
   } else {
     r = oy;
-    theta = 2.0 * pi_over_4 - pi_over_4 * (ox / oy);
+    theta = T(2) * pi_over_4 - pi_over_4 * (ox / oy);
   }
   return {r * std::cos(theta), r * std::sin(theta)};
 }
+
+}  // namespace
+
+Vec2d concentric_sample_disk(Vec2d u) { return concentric_map(u); }
 
 Vec2d inverse_concentric_sample_disk(Vec2d p) {
   const double r = std::sqrt(p.x * p.x + p.y * p.y);
@@ -48,9 +55,8 @@ Vec2d inverse_concentric_sample_disk(Vec2d p) {
 }
 
 Vec3f cosine_sample_hemisphere(Vec2f u) {
-  const Vec2d d = concentric_sample_disk({u.x, u.y});
-  const double z = std::sqrt(std::max(0.0, 1.0 - d.x * d.x - d.y * d.y));
-  return {float(d.x), float(d.y), float(z)};
+  const Vec2f d = concentric_map(u);  // float: sincosf, not the double sincos
+  return {d.x, d.y, std::sqrt(std::max(0.0f, 1.0f - d.x * d.x - d.y * d.y))};
 }
 
 Vec3f uniform_sample_sphere(Vec2f u) {

@@ -115,6 +115,53 @@ TEST(Sampler, FirstPowerOfTwoSamplesAreStratifiedInEveryElementaryInterval) {
   }
 }
 
+TEST(Sampler, FloatSamplesAreStratifiedLikeDoubles) {
+  // get_2d() keeps the top 24 bits of the same scrambled pair: the same elementary intervals.
+  const int m = 10, n = 1 << m;
+  for (int dim_pair = 0; dim_pair < 4; ++dim_pair) {
+    std::vector<Vec2f> pts;
+    for (int i = 0; i < n; ++i) {
+      Sampler s(7, 31337, uint32_t(i));
+      for (int d = 0; d < dim_pair; ++d) s.get_2d();
+      pts.push_back(s.get_2d());
+    }
+    for (int a = 0; a <= m; ++a) {
+      const int nx = 1 << a, ny = 1 << (m - a);
+      std::set<int> cells;
+      for (const Vec2f& p : pts) cells.insert(int(p.y * float(ny)) * nx + int(p.x * float(nx)));
+      EXPECT_EQ(int(cells.size()), n) << "dimension pair " << dim_pair << ", intervals " << nx << "x" << ny;
+    }
+  }
+}
+
+TEST(Sampler, DoubleAndFloatDrawTheSamePoint) {
+  for (uint32_t i = 0; i < 1000; ++i) {
+    Sampler a(5, 77, i), b(5, 77, i);
+    for (int d = 0; d < 6; ++d) {
+      const Vec2d u = a.get_2d_double();
+      const Vec2f f = b.get_2d();
+      ASSERT_NEAR(u.x, double(f.x), 0x1p-24);
+      ASSERT_NEAR(u.y, double(f.y), 0x1p-24);
+    }
+  }
+}
+
+TEST(Sampler, NestedUniformScrambleIsAPermutationThatKeepsPrefixes) {
+  // Owen scrambling maps each dyadic interval [k 2^-j, (k+1) 2^-j) onto another one: values
+  // sharing their top j bits keep sharing them, and 2^16 distinct inputs stay distinct.
+  std::set<uint32_t> images;
+  for (uint32_t v = 0; v < 65536; ++v) images.insert(nested_uniform_scramble(v << 16, 0x1234567u));
+  EXPECT_EQ(images.size(), 65536u);
+  Pcg32 rng(11);
+  for (int trial = 0; trial < 10000; ++trial) {
+    const uint32_t a = rng.next_u32(), seed = rng.next_u32();
+    const int j = int(rng.next_u32() % 32);
+    const uint32_t mask = j == 0 ? 0u : ~0u << (32 - j);
+    const uint32_t b = (a & mask) | (rng.next_u32() & ~mask);
+    ASSERT_EQ(nested_uniform_scramble(a, seed) & mask, nested_uniform_scramble(b, seed) & mask);
+  }
+}
+
 TEST(Sampler, ValuesStayInsideTheUnitSquare) {
   for (uint32_t i = 0; i < 4096; ++i) {
     Sampler s(1, 2, i);
