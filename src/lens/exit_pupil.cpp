@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <numbers>
 
 #include "core/error.h"
@@ -29,12 +30,6 @@ double rear_sampling_radius_mm(const LensSystem& lens, double film_radius_mm) {
 }
 
 namespace {
-
-bool passes(const LensSystem& lens, Vec3d film_point, Vec2d rear_point) {
-  const LensRay in{film_point, normalize(Vec3d{rear_point.x, rear_point.y, lens.rear_z_mm()} - film_point)};
-  LensRay out;
-  return lens.trace_from_film(in, &out).passed();
-}
 
 // Where the ray from film point (h, 0, 0) toward rear-plane point q crosses the stop plane,
 // whether or not the stop (at its current size) lets it through; nullopt if it dies before.
@@ -121,13 +116,19 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
 
   // Builds the table for film radii [h0, h1] from the chief-ray crossings at both ends; the
   // rng stream is keyed on the interval, so the table does not depend on the thread.
+  // `inherited`: passing points (rear plane, absolute; film radius) of the table of the
+  // interval this one halves; where it passed light, this one's search starts too. The
+  // table's own passing points go to seeds_out for its halves.
+  using Seeds = std::vector<std::pair<Vec2d, double>>;
   auto build_table = [&](double h0, double h1, const std::optional<double>& chief0,
-                         const std::optional<double>& chief1, uint64_t seed) {
+                         const std::optional<double>& chief1, uint64_t seed, const Seeds* inherited,
+                         Seeds* seeds_out) {
     Table table;
     Pcg32 rng(seed, 0x5eed00e1ULL);
     long long rays = 0;
     const double d = lens.rear_z_mm();
     table.h0 = h0;
+    table.h1 = h1;
     // The pupil moves with the film radius about as the chief ray does, so the table is
     // stored relative to the chief crossing interpolated linearly across its interval (the
     // union over the interval stays tight).
@@ -140,6 +141,7 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
     struct Trial {
       Vec2d q;
       int cell;
+      double h = 0;  // the film radius it was traced from (set by run)
     };
     std::vector<Trial> trials;
     LensRayBatch batch;
@@ -148,10 +150,12 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
         const int n = int(std::min<size_t>(LensRayBatch::kCapacity, trials.size() - first));
         batch.count = n;
         for (int j = 0; j < n; ++j) {
-          const Vec2d q = trials[first + size_t(j)].q;
-          const double h = h0 + (h1 - h0) * rng.next_double();
+          Trial& t = trials[first + size_t(j)];
+          const Vec2d q = t.q;
+          const double h = t.h = h0 + (h1 - h0) * rng.next_double();
           const Vec3d o{h, 0, 0};
-          batch.set(j, {o, normalize(Vec3d{q.x + table.shift_at(h), q.y, d} - o)});
+          const Vec2d p = table.to_rear(q, h);
+          batch.set(j, {o, normalize(Vec3d{p.x, p.y, d} - o)});
         }
         lens.trace_from_film_batch(batch);
         for (int j = 0; j < n; ++j)
@@ -161,16 +165,24 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
       trials.clear();
     };
     // Every crossing lies within this disk (absolute frame): in the table frame, x within
-    // [lo, hi] over the interval's shifts and |y| below s_abs.
+    // [lo, hi] over the interval's shifts and |y| below y_lim (changed with the frame).
     const double s_abs = rear_sampling_radius_mm(lens, h1);
-    const double lo = -s_abs - std::max(table.shift_mm, table.shift_at(h1));
-    const double hi = s_abs - std::min(table.shift_mm, table.shift_at(h1));
+    double lo = -s_abs - std::max(table.shift_mm, table.shift_at(h1));
+    double hi = s_abs - std::min(table.shift_mm, table.shift_at(h1));
+    double y_lim = s_abs;
 
     // 1) Coarse search of that half box (y >= 0; the pupil is symmetric).
     constexpr int coarse_x = 24, coarse_y = 12, k_coarse = 2;
     const double cell_x = (hi - lo) / coarse_x, cell_y = s_abs / coarse_y;
     Rect box;
     int coarse_passed = 0;
+    // Passing trial points (point, film radius) handed from one search stage to the next:
+    // a pupil much smaller than the box may get no hit from the next stage's uniform trials.
+    constexpr size_t max_seeds = 256;
+    Seeds seeds;
+    auto keep_seed = [&](const Trial& t, Seeds& out) {
+      if (out.size() < max_seeds) out.push_back({t.q, t.h});
+    };
     for (int row = 0; row < coarse_y; ++row)
       for (int col = 0; col < coarse_x; ++col)
         for (int k = 0; k < k_coarse; ++k)
@@ -178,7 +190,18 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
     run([&](const Trial& t) {
       box.include(t.q.x, t.q.y);
       ++coarse_passed;
+      keep_seed(t, seeds);
     });
+    // A pupil far smaller than the coarse cells (near the rim of an image circle) is found
+    // by the coarse trials only by chance; the parent table's passing points find it.
+    if (inherited)
+      for (const auto& [p, h] : *inherited) {
+        if (h < h0 || h > h1) continue;
+        const Vec2d q = table.from_rear(p, h);
+        box.include(q.x, q.y);
+        ++coarse_passed;
+        if (seeds.size() < max_seeds) seeds.push_back({q, h});
+      }
     if (box.valid) {
       // Coarse cells near a detected one may pass light that their few trials missed (thin
       // cusps of cat's-eye pupils): two cells of margin.
@@ -254,40 +277,144 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
     };
 
     // 2) Classify a 32 x 16 grid over the box (y >= 0) by k_mid trial rays per cell (count
-    //    of passing rays), grow it, and take the tight box of passing points.
+    //    of passing rays), grow it, and take the tight box of passing points. Repeated over
+    //    that tight box while the passing points fill less than half of the grid's box in x
+    //    or y: a pupil thinner than a mid cell (the sliver at the rim of a fisheye's image
+    //    circle) would otherwise span few fine cells, and the one-cell dilation below would
+    //    dominate its area.
     constexpr int mid_x = 32, mid_y = 16;
-    constexpr int k_mid = 2, k_grow_mid = 8;
-    const double mw = (box.x1 - box.x0) / mid_x, mh = box.y1 / mid_y;
-    std::vector<int> mid_count(size_t(mid_x) * mid_y, 0);
-    auto mid_point = [&](int col, int row) {
-      return Vec2d{box.x0 + (col + rng.next_double()) * mw, (row + rng.next_double()) * mh};
-    };
+    constexpr int k_mid = 2, k_grow_mid = 8, max_mid_passes = 4;
+    Rect mid_box;  // the box the mid grid spans (y in [0, y1])
+    double mw = 0, mh = 0;
+    std::vector<int> mid_count;
     Rect tight;
-    for (int row = 0; row < mid_y; ++row)
-      for (int col = 0; col < mid_x; ++col)
-        for (int k = 0; k < k_mid; ++k) trials.push_back({mid_point(col, row), row * mid_x + col});
-    run([&](const Trial& t) {
-      ++mid_count[size_t(t.cell)];
-      tight.include(t.q.x, t.q.y);
-    });
-    grow(
-        mid_x, mid_y, 0, [&](int idx) { return mid_count[size_t(idx)] > 0; },
-        [&](const Trial& t) {
-          mid_count[size_t(t.cell)] = 1;  // partial: traced finely below
-          tight.include(t.q.x, t.q.y);
-        },
-        mid_point, k_grow_mid);
-    const bool mid_found = tight.valid;
+    bool mid_found = false;
+    auto mid_stage = [&](const Rect& start) {
+      mid_box = start;
+      mid_found = false;
+      for (int mid_pass = 0; mid_pass < max_mid_passes; ++mid_pass) {
+        const double pw = (mid_box.x1 - mid_box.x0) / mid_x, ph = mid_box.y1 / mid_y;
+        std::vector<int> count(size_t(mid_x) * mid_y, 0);
+        auto point = [&](int col, int row) {
+          return Vec2d{mid_box.x0 + (col + rng.next_double()) * pw, (row + rng.next_double()) * ph};
+        };
+        Rect found;
+        Seeds next_seeds;
+        for (int row = 0; row < mid_y; ++row)
+          for (int col = 0; col < mid_x; ++col)
+            for (int k = 0; k < k_mid; ++k) trials.push_back({point(col, row), row * mid_x + col});
+        run([&](const Trial& t) {
+          ++count[size_t(t.cell)];
+          found.include(t.q.x, t.q.y);
+          keep_seed(t, next_seeds);
+        });
+        // The previous stage's passing points mark their cells partial (never full: that
+        // takes k_mid passing trials of this stage).
+        for (const auto& [q, h] : seeds) {
+          const double gx = (q.x - mid_box.x0) / pw, gy = std::abs(q.y) / ph;
+          if (!(gx >= 0 && gx < mid_x && gy < mid_y)) continue;
+          int& n = count[size_t(gy) * mid_x + size_t(gx)];
+          n = std::max(n, 1);
+          found.include(q.x, q.y);
+          if (next_seeds.size() < max_seeds) next_seeds.push_back({q, h});
+        }
+        grow(
+            mid_x, mid_y, 0, [&](int idx) { return count[size_t(idx)] > 0; },
+            [&](const Trial& t) {
+              count[size_t(t.cell)] = 1;  // partial: traced finely below
+              found.include(t.q.x, t.q.y);
+              keep_seed(t, next_seeds);
+            },
+            point, k_grow_mid);
+        seeds.swap(next_seeds);
+        if (!found.valid) {
+          if (mid_pass > 0) break;  // keep the previous pass (it found light in this box)
+          tight = mid_box;  // the stop-preimage bound found nothing either: search it finely
+          mw = pw, mh = ph;
+          mid_count = std::move(count);
+          break;
+        }
+        mid_found = true;
+        mw = pw, mh = ph;
+        mid_count = std::move(count);
+        const bool thin = found.x1 - found.x0 < 0.5 * (mid_box.x1 - mid_box.x0) || found.y1 < 0.5 * mid_box.y1;
+        // Two cells of margin: room for the fine region growing to follow thin cusps.
+        tight.x0 = std::max(mid_box.x0, found.x0 - 2 * mw);
+        tight.x1 = std::min(mid_box.x1, found.x1 + 2 * mw);
+        tight.y1 = std::min(mid_box.y1, found.y1 + 2 * mh);
+        tight.valid = true;
+        if (!thin || mid_pass + 1 == max_mid_passes) break;
+        mid_box = tight;
+      }
+    };
+    mid_stage(box);
+
+    // 2b) Where the pupil's extent changes across the interval faster than the chief ray
+    //     moves (one edge of a sliver sweeps while the other stays), the union over the
+    //     interval is much larger than the pupil at any one radius. Measure the extent at
+    //     both ends (rays from exactly h0 and h1, uniform over the tight box), and if the
+    //     union is more than 8% wider or taller than the larger end, map both ends' extents
+    //     onto each other (Table::to_rear) and redo the mid stage in that frame.
     if (mid_found) {
-      // Two cells of margin: room for the fine region growing to follow thin cusps.
-      tight.x0 = std::max(box.x0, tight.x0 - 2 * mw);
-      tight.x1 = std::min(box.x1, tight.x1 + 2 * mw);
-      tight.y1 = std::min(box.y1, tight.y1 + 2 * mh);
-    } else {
-      tight = box;  // the stop-preimage bound found nothing either: search it finely
+      constexpr int k_end = 2048;
+      Rect ends[2];
+      int end_passed[2] = {0, 0};
+      for (const int e : {0, 1}) {
+        const double h = e ? h1 : h0;
+        const Vec3d o{h, 0, 0};
+        for (int first = 0; first < k_end; first += LensRayBatch::kCapacity) {
+          Vec2d p[LensRayBatch::kCapacity];
+          batch.count = LensRayBatch::kCapacity;
+          for (int j = 0; j < batch.count; ++j) {
+            p[j] = table.to_rear({tight.x0 + (tight.x1 - tight.x0) * rng.next_double(), tight.y1 * rng.next_double()}, h);
+            batch.set(j, {o, normalize(Vec3d{p[j].x, p[j].y, d} - o)});
+          }
+          lens.trace_from_film_batch(batch);
+          for (int j = 0; j < batch.count; ++j)
+            if (batch.fate[j] == RayFate::Passed) {
+              ends[e].include(p[j].x, p[j].y);
+              ++end_passed[e];
+            }
+        }
+        rays += k_end;
+      }
+      if (end_passed[0] >= 32 && end_passed[1] >= 32) {
+        // Extents in the current frame (union) and of each end (absolute).
+        const double u0 = std::min(ends[0].x0 - table.shift_at(h0), ends[1].x0 - table.shift_at(h1));
+        const double u1 = std::max(ends[0].x1 - table.shift_at(h0), ends[1].x1 - table.shift_at(h1));
+        const double w0 = ends[0].x1 - ends[0].x0, w1 = ends[1].x1 - ends[1].x0;
+        const double y0 = ends[0].y1, y1 = ends[1].y1;
+        const bool loose = u1 - u0 > 1.08 * std::max(w0, w1) || std::max(y0, y1) > 1.08 * std::min(y0, y1);
+        if (loose && w0 > 0 && w1 > 0 && y0 > 0 && y1 > 0) {
+          Table frame = table;
+          frame.shift_mm = ends[0].x0;
+          frame.shift_per_mm = (ends[1].x0 - ends[0].x0) / (h1 - h0);
+          frame.scale_x_per_mm = (w1 / w0 - 1.0) / (h1 - h0);
+          frame.scale_y_per_mm = (y1 / y0 - 1.0) / (h1 - h0);
+          // A box in the old frame, in the new one: at fixed h the map between them is affine
+          // and its coefficients are ratios of linear functions of h (monotonic), so the
+          // corners at both ends bound it.
+          auto convert = [&](double x0, double x1, double ymax) {
+            Rect r;
+            for (const double h : {h0, h1})
+              for (const double x : {x0, x1}) {
+                const Vec2d q = frame.from_rear(table.to_rear({x, ymax}, h), h);
+                r.include(q.x, q.y);
+              }
+            return r;
+          };
+          const Rect limits = convert(lo, hi, y_lim);
+          const Rect start = convert(mid_box.x0, mid_box.x1, mid_box.y1);
+          for (auto& [q, h] : seeds) q = frame.from_rear(table.to_rear(q, h), h);
+          table = frame;
+          lo = limits.x0, hi = limits.x1, y_lim = limits.y1;
+          mid_stage(start);
+        }
+      }
     }
     // State of the 3 x 3 neighbourhood of each mid cell: +1 all full, -1 all empty (cells
-    // outside the box count as empty), 0 mixed; looked up for the mid cell containing q.
+    // outside the box count as empty), 0 mixed; looked up for the mid cell containing q
+    // (0 outside the mid grid's box).
     std::vector<signed char> mid_state(mid_count.size());
     for (int r = 0; r < mid_y; ++r)
       for (int c = 0; c < mid_x; ++c) {
@@ -303,33 +430,68 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
         mid_state[size_t(r) * mid_x + c] = all_full ? 1 : (all_empty ? -1 : 0);
       }
     auto neighbourhood = [&](Vec2d q) {
-      const int c = std::clamp(int((q.x - box.x0) / mw), 0, mid_x - 1);
-      const int r = std::clamp(int(std::abs(q.y) / mh), 0, mid_y - 1);
-      return int(mid_state[size_t(r) * mid_x + c]);
+      const double gx = (q.x - mid_box.x0) / mw, gy = std::abs(q.y) / mh;
+      if (!(gx >= 0 && gx < mid_x && gy < mid_y)) return 0;
+      return int(mid_state[size_t(gy) * mid_x + size_t(gx)]);
     };
 
     // 3) Fine grid over the tight box (rows y >= 0 traced, mirrored): cells deep inside
-    //    the pupil pass, cells far outside do not, the rest are traced; then grown.
-    const double cw = (tight.x1 - tight.x0) / grid, ch = 2.0 * tight.y1 / grid;
+    //    the pupil pass, cells far outside do not, the rest are traced; then grown. Where
+    //    passing cells reach an edge of the box that is not the bound of all crossings
+    //    (lo, hi, y_lim), the pupil may go on beyond it: that edge moves out by a quarter of
+    //    the box and the grid is traced again.
     std::vector<unsigned char> pass(size_t(grid) * size_t(grid), 0);
-    auto fine_point = [&](int col, int row) {
-      return Vec2d{tight.x0 + (col + rng.next_double()) * cw, -tight.y1 + (row + rng.next_double()) * ch};
-    };
-    auto activate_fine = [&](const Trial& t) {
-      const int row = t.cell / grid, col = t.cell % grid;
-      pass[size_t(t.cell)] = pass[size_t(grid - 1 - row) * grid + col] = 1;
-    };
-    for (int row = grid / 2; row < grid; ++row)
-      for (int col = 0; col < grid; ++col) {
-        const Vec2d centre{tight.x0 + (col + 0.5) * cw, -tight.y1 + (row + 0.5) * ch};
-        const int state = mid_found ? neighbourhood(centre) : 0;
-        if (state == 1) activate_fine({centre, row * grid + col});
-        if (state != 0) continue;
-        for (int k = 0; k < k_fine; ++k) trials.push_back({fine_point(col, row), row * grid + col});
+    double cw = 0, ch = 0;
+    // A uniform sample (reservoir) of the fine stage's passing trials: the seeds handed on.
+    Seeds fine_seeds;
+    long long fine_passed = 0;
+    for (int attempt = 0;; ++attempt) {
+      fine_seeds.clear();
+      fine_passed = 0;
+      cw = (tight.x1 - tight.x0) / grid, ch = 2.0 * tight.y1 / grid;
+      std::fill(pass.begin(), pass.end(), 0);
+      auto fine_point = [&](int col, int row) {
+        return Vec2d{tight.x0 + (col + rng.next_double()) * cw, -tight.y1 + (row + rng.next_double()) * ch};
+      };
+      auto activate_fine = [&](const Trial& t) {
+        const int row = t.cell / grid, col = t.cell % grid;
+        pass[size_t(t.cell)] = pass[size_t(grid - 1 - row) * grid + col] = 1;
+      };
+      auto fine_pass = [&](const Trial& t) {
+        activate_fine(t);
+        if (fine_seeds.size() < max_seeds) {
+          fine_seeds.push_back({t.q, t.h});
+        } else if (const uint64_t j = rng.next_u32() % uint64_t(fine_passed + 1); j < max_seeds) {
+          fine_seeds[size_t(j)] = {t.q, t.h};
+        }
+        ++fine_passed;
+      };
+      for (int row = grid / 2; row < grid; ++row)
+        for (int col = 0; col < grid; ++col) {
+          const Vec2d centre{tight.x0 + (col + 0.5) * cw, -tight.y1 + (row + 0.5) * ch};
+          const int state = mid_found ? neighbourhood(centre) : 0;
+          if (state == 1) activate_fine({centre, row * grid + col});
+          if (state != 0) continue;
+          for (int k = 0; k < k_fine; ++k) trials.push_back({fine_point(col, row), row * grid + col});
+        }
+      run(fine_pass);
+      constexpr int k_grow = 8;
+      grow(grid, grid, grid / 2, [&](int idx) { return pass[size_t(idx)] != 0; }, fine_pass, fine_point, k_grow);
+      bool left = false, right = false, top = false;
+      for (int i = 0; i < grid; ++i) {
+        left = left || pass[size_t(i) * grid];
+        right = right || pass[size_t(i) * grid + grid - 1];
+        top = top || pass[size_t(grid - 1) * grid + size_t(i)];
       }
-    run(activate_fine);
-    constexpr int k_grow = 8;
-    grow(grid, grid, grid / 2, [&](int idx) { return pass[size_t(idx)] != 0; }, activate_fine, fine_point, k_grow);
+      left = left && tight.x0 > lo;
+      right = right && tight.x1 < hi;
+      top = top && tight.y1 < y_lim;
+      if (!(left || right || top) || attempt == 3) break;
+      const double grow_x = 0.25 * (tight.x1 - tight.x0), grow_y = 0.25 * tight.y1;
+      if (left) tight.x0 = std::max(lo, tight.x0 - grow_x);
+      if (right) tight.x1 = std::min(hi, tight.x1 + grow_x);
+      if (top) tight.y1 = std::min(y_lim, tight.y1 + grow_y);
+    }
     // 4) Dilate by one cell (8-neighbourhood) so that boundary cells whose passing part the
     //    trials missed are still sampled.
     table.cols = table.rows = grid;
@@ -359,6 +521,8 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
       info.inv_count = info.count ? 1.0 / info.count : 0.0;
     }
     trial_rays += rays;
+    if (seeds_out)
+      for (const auto& [q, h] : fine_seeds.empty() ? seeds : fine_seeds) seeds_out->push_back({table.to_rear(q, h), h});
     table.active_count = uint32_t(table.columns.size());
     if (table.active_count == 0) return table;
     table.guide.resize(Table::kGuide);
@@ -406,13 +570,19 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
   // intervals, each halved (up to S = kMaxSplits times) while its table, sampled at either
   // end, passes fewer than kSplitSurvival of its rays. A table is the union of the pupils
   // over its interval, loose where the pupil shrinks fast with the radius (vignetting toward
-  // the corners, the rim of a fisheye's image circle): those intervals get narrower.
-  m_bin_count = n_tables << kMaxSplits;
-  auto edge_mm = [&](int bin) { return radius_for_v(double(bin) / m_bin_count); };
+  // the corners, the rim of a fisheye's image circle): those intervals get narrower. Only
+  // the intervals next to such a rim go deep (the pupil's area goes to zero there, so the
+  // interval that holds the rim never passes the test): a few tables per level.
+  LR_CHECK(n_tables <= (1 << 14) && options.max_splits >= 0 && options.max_splits <= kMaxSplits);
+  const int fine_count = n_tables << kMaxSplits;
+  auto edge_mm = [&](int edge) { return radius_for_v(double(edge) / fine_count); };
   struct Leaf {
-    int bin0 = 0, bin1 = 0;
+    int edge0 = 0, edge1 = 0;
     std::optional<double> chief0, chief1, chief_mid;
     Table table;
+    Seeds seeds;                          // the table's passing points
+    std::shared_ptr<const Table> parent;  // the table of the interval this one halves
+    std::shared_ptr<const Seeds> parent_seeds;
     bool done = false;
   };
   std::vector<std::optional<double>> chief(size_t(n_tables) + 1);
@@ -421,15 +591,24 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
   long long chief_rays = 200LL * (n_tables + 1);
   std::vector<Leaf> leaves(static_cast<size_t>(n_tables));
   for (int i = 0; i < n_tables; ++i)
-    leaves[size_t(i)] = {i << kMaxSplits, (i + 1) << kMaxSplits, chief[size_t(i)], chief[size_t(i) + 1], {}, {}, false};
+    leaves[size_t(i)] = {i << kMaxSplits, (i + 1) << kMaxSplits, chief[size_t(i)], chief[size_t(i) + 1], {}, {}, {}, {}, {}, false};
   for (int splits = 0;; ++splits) {
     tbb::parallel_for(size_t(0), leaves.size(), [&](size_t k) {
       Leaf& leaf = leaves[k];
       if (leaf.done) return;
-      const double h0 = edge_mm(leaf.bin0), h1 = edge_mm(leaf.bin1);
-      leaf.table = build_table(h0, h1, leaf.chief0, leaf.chief1, (uint64_t(leaf.bin0) << 32 | uint64_t(leaf.bin1)) + 1);
-      leaf.done = splits == kMaxSplits || leaf.table.empty || end_survival(leaf.table, h0, h1) >= kSplitSurvival;
-      if (!leaf.done) leaf.chief_mid = find_chief_ray_rear_x_mm(lens, edge_mm((leaf.bin0 + leaf.bin1) / 2));
+      const double h0 = edge_mm(leaf.edge0), h1 = edge_mm(leaf.edge1);
+      leaf.table = build_table(h0, h1, leaf.chief0, leaf.chief1, (uint64_t(leaf.edge0) << 32 | uint64_t(leaf.edge1)) + 1,
+                               leaf.parent_seeds.get(), &leaf.seeds);
+      if (leaf.table.empty && leaf.parent && !leaf.parent->empty) {
+        // The trials found no light here, but the parent's did somewhere in this half: light
+        // this close to a rim can be too rare for them. The parent's table covers this half
+        // too (it was built for both), so it serves in its place.
+        leaf.table = *leaf.parent;
+        leaf.done = true;
+        return;
+      }
+      leaf.done = splits == options.max_splits || leaf.table.empty || end_survival(leaf.table, h0, h1) >= kSplitSurvival;
+      if (!leaf.done) leaf.chief_mid = find_chief_ray_rear_x_mm(lens, edge_mm((leaf.edge0 + leaf.edge1) / 2));
     });
     std::vector<Leaf> next;
     bool split_any = false;
@@ -440,16 +619,24 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
       }
       split_any = true;
       chief_rays += 200;
-      const int mid = (leaf.bin0 + leaf.bin1) / 2;
-      next.push_back({leaf.bin0, mid, leaf.chief0, leaf.chief_mid, {}, {}, false});
-      next.push_back({mid, leaf.bin1, leaf.chief_mid, leaf.chief1, {}, {}, false});
+      const int mid = (leaf.edge0 + leaf.edge1) / 2;
+      auto parent = std::make_shared<const Table>(std::move(leaf.table));
+      auto parent_seeds = std::make_shared<const Seeds>(std::move(leaf.seeds));
+      next.push_back({leaf.edge0, mid, leaf.chief0, leaf.chief_mid, {}, {}, {}, parent, parent_seeds, false});
+      next.push_back({mid, leaf.edge1, leaf.chief_mid, leaf.chief1, {}, {}, {}, parent, parent_seeds, false});
     }
     leaves.swap(next);
     if (!split_any) break;
   }
+  // Lookup: the table holding the start of each of the m_bin_count coarse bins of v, from
+  // which table_index scans forward past the (rare) narrower intervals inside the bin.
+  m_bin_count = n_tables << kBinSplits;
   m_bin_table.resize(size_t(m_bin_count));
+  constexpr int shift = kMaxSplits - kBinSplits;
   for (Leaf& leaf : leaves) {
-    for (int b = leaf.bin0; b < leaf.bin1; ++b) m_bin_table[size_t(b)] = int(m_tables.size());
+    for (int b = (leaf.edge0 + (1 << shift) - 1) >> shift; (b << shift) < leaf.edge1; ++b)
+      m_bin_table[size_t(b)] = int(m_tables.size());
+    m_table_v_end.push_back(double(leaf.edge1) / fine_count);
     m_tables.push_back(std::move(leaf.table));
   }
   m_trial_rays = trial_rays + chief_rays;
@@ -461,8 +648,10 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
 // R / ((1 - a) N) wide at the centre and R / ((1 + a) N) at the corner.
 int ExitPupilSampler::table_index(double film_radius_mm) const {
   const double u = film_radius_mm * m_inv_max_radius_mm;
-  const int bin = std::clamp(int(u * (1.0 - kTableWarp + kTableWarp * u) * m_bin_count), 0, m_bin_count - 1);
-  return m_bin_table[size_t(bin)];
+  const double v = u * (1.0 - kTableWarp + kTableWarp * u);
+  int t = m_bin_table[size_t(std::clamp(int(v * m_bin_count), 0, m_bin_count - 1))];
+  while (size_t(t) + 1 < m_tables.size() && v >= m_table_v_end[size_t(t)]) ++t;
+  return t;
 }
 
 double ExitPupilSampler::radius_for_v(double v) const {
@@ -477,6 +666,11 @@ bool ExitPupilSampler::covers(Vec2d film_point_mm) const {
 }
 
 double ExitPupilSampler::sampled_area_mm2(int table) const { return m_tables[size_t(table)].area_mm2; }
+
+ExitPupilSampler::TableInfo ExitPupilSampler::table_info(int table) const {
+  const Table& t = m_tables[size_t(table)];
+  return {t.h0, t.h1, t.cell_w, t.cell_h, t.cols, t.rows, int(t.active_count)};
+}
 
 Vec2d ExitPupilSampler::sample_in_table(const Table& t, double h, Vec2d u) {
   // Inverse CDF of the uniform density over the active cells: u.y picks the row by its share
@@ -494,7 +688,7 @@ Vec2d ExitPupilSampler::sample_in_table(const Table& t, double h, Vec2d u) {
   const uint32_t j = std::min(uint32_t(tx), r.count - 1);
   const int col = r.contiguous ? r.first_col + int(j) : t.columns[r.begin + j];
   const double fx = std::min(tx - double(j), below_one);
-  return {t.x0 + (col + fx) * t.cell_w + t.shift_at(h), t.y0 + (row + fy) * t.cell_h};
+  return t.to_rear({t.x0 + (col + fx) * t.cell_w, t.y0 + (row + fy) * t.cell_h}, h);
 }
 
 std::optional<ExitPupilSampler::Sample> ExitPupilSampler::sample(Vec2d film_point_mm, Vec2d u) const {
@@ -506,7 +700,8 @@ std::optional<ExitPupilSampler::Sample> ExitPupilSampler::sample(Vec2d film_poin
   // Rotate from the table's frame (film point on +x) to the film point's angle.
   const double inv_h = h > 0 ? 1.0 / h : 0.0;
   const double c = h > 0 ? film_point_mm.x * inv_h : 1.0, s = film_point_mm.y * inv_h;
-  return Sample{{c * local.x - s * local.y, s * local.x + c * local.y}, t.inv_area_mm2};
+  return Sample{{c * local.x - s * local.y, s * local.x + c * local.y},
+                t.inv_area_mm2 / (t.scale_x_at(h) * t.scale_y_at(h))};
 }
 
 double ExitPupilSampler::pdf(Vec2d film_point_mm, Vec2d rear_point_mm) const {
@@ -515,15 +710,23 @@ double ExitPupilSampler::pdf(Vec2d film_point_mm, Vec2d rear_point_mm) const {
   const Table& t = m_tables[size_t(table_index(h))];
   if (t.empty) return 0.0;
   const double c = h > 0 ? film_point_mm.x / h : 1.0, s = h > 0 ? film_point_mm.y / h : 0.0;
-  const Vec2d local{c * rear_point_mm.x + s * rear_point_mm.y - t.shift_at(h), -s * rear_point_mm.x + c * rear_point_mm.y};
+  const Vec2d local =
+      t.from_rear({c * rear_point_mm.x + s * rear_point_mm.y, -s * rear_point_mm.x + c * rear_point_mm.y}, h);
   const double gx = (local.x - t.x0) / t.cell_w, gy = (local.y - t.y0) / t.cell_h;
   if (!(gx >= 0 && gx < t.cols && gy >= 0 && gy < t.rows)) return 0.0;
-  return t.active(int(gy), int(gx)) ? t.inv_area_mm2 : 0.0;
+  return t.active(int(gy), int(gx)) ? t.inv_area_mm2 / (t.scale_x_at(h) * t.scale_y_at(h)) : 0.0;
 }
 
 FieldSurvey compute_field_survey(const LensSystem& lens, double film_half_diagonal_mm,
                                  std::span<const double> field_fractions, int rays_per_point) {
   const ExitPupilSampler pupil(lens, film_half_diagonal_mm);
+  return compute_field_survey(lens, pupil, field_fractions, rays_per_point);
+}
+
+FieldSurvey compute_field_survey(const LensSystem& lens, const ExitPupilSampler& pupil,
+                                 std::span<const double> field_fractions, int rays_per_point) {
+  LR_CHECK(pupil.film_distance_mm() == lens.film_distance_mm() && pupil.stop_diameter_mm() == lens.stop_diameter_mm());
+  const double film_half_diagonal_mm = pupil.film_half_diagonal_mm();
   FieldSurvey survey;
   survey.pupil_build_seconds = pupil.build_seconds();
   survey.points.resize(field_fractions.size());
@@ -537,18 +740,34 @@ FieldSurvey compute_field_survey(const LensSystem& lens, double film_half_diagon
     const double r_rear = rear_sampling_radius_mm(lens, p.film_radius_mm);
     long long rear_passed = 0, pupil_passed = 0;
     double irradiance_sum = 0, irradiance_sum2 = 0;
-    for (int k = 0; k < rays_per_point; ++k) {
-      const Vec2d u{rng.next_double(), rng.next_double()};
-      if (passes(lens, x, concentric_sample_disk(u) * r_rear)) ++rear_passed;
-      const auto s = pupil.sample({x.x, x.y}, {rng.next_double(), rng.next_double()});
-      if (!s) continue;
-      const Vec3d dir = normalize(Vec3d{s->point_mm.x, s->point_mm.y, d} - x);
-      LensRay out;
-      if (!lens.trace_from_film({x, dir}, &out).passed()) continue;
-      ++pupil_passed;
-      const double w = irradiance_weight(dir.z, d, s->pdf_per_mm2);
-      irradiance_sum += w;
-      irradiance_sum2 += w * w;
+    // Both modes traced 64 rays at a time (the batch tracer, as the camera does).
+    LensRayBatch rear, sampled;
+    double cos_theta[LensRayBatch::kCapacity], pdf[LensRayBatch::kCapacity];
+    for (int first = 0; first < rays_per_point; first += LensRayBatch::kCapacity) {
+      const int n = std::min(LensRayBatch::kCapacity, rays_per_point - first);
+      rear.count = n;
+      sampled.count = 0;
+      for (int j = 0; j < n; ++j) {
+        const Vec2d q = concentric_sample_disk({rng.next_double(), rng.next_double()}) * r_rear;
+        rear.set(j, {x, normalize(Vec3d{q.x, q.y, d} - x)});
+        const auto s = pupil.sample({x.x, x.y}, {rng.next_double(), rng.next_double()});
+        if (!s) continue;
+        const Vec3d dir = normalize(Vec3d{s->point_mm.x, s->point_mm.y, d} - x);
+        cos_theta[sampled.count] = dir.z;
+        pdf[sampled.count] = s->pdf_per_mm2;
+        sampled.set(sampled.count++, {x, dir});
+      }
+      lens.trace_from_film_batch(rear);
+      for (int j = 0; j < n; ++j) rear_passed += rear.fate[j] == RayFate::Passed;
+      if (sampled.count == 0) continue;
+      lens.trace_from_film_batch(sampled);
+      for (int j = 0; j < sampled.count; ++j) {
+        if (sampled.fate[j] != RayFate::Passed) continue;
+        ++pupil_passed;
+        const double w = irradiance_weight(cos_theta[j], d, pdf[j]);
+        irradiance_sum += w;
+        irradiance_sum2 += w * w;
+      }
     }
     p.irradiance_sr = irradiance_sum / rays_per_point;
     p.irradiance_std_error_sr =
@@ -562,7 +781,7 @@ FieldSurvey compute_field_survey(const LensSystem& lens, double film_half_diagon
     if (p.field_fraction == 0.0) centre = p.irradiance_sr;
   if (centre == 0.0) {
     const double zero = 0.0;
-    centre = compute_field_survey(lens, film_half_diagonal_mm, std::span<const double>(&zero, 1), rays_per_point)
+    centre = compute_field_survey(lens, pupil, std::span<const double>(&zero, 1), rays_per_point)
                  .points[0]
                  .irradiance_sr;
   }

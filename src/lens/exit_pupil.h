@@ -48,6 +48,9 @@ struct ExitPupilOptions {
   int radial_tables = 64;  // film radii over [0, half-diagonal]
   int grid = 192;          // cells per side of each table's fine grid (at most 256)
   int rays_per_cell = 2;   // trial rays per traced fine cell (jittered over the cell and the radius interval)
+  // Each film-radius interval is halved at most this many times (see the constructor; at
+  // most ExitPupilSampler::kMaxSplits).
+  int max_splits = 8;
 };
 
 // Exit-pupil tables. Table i covers film radii [r_i, r_{i+1}] (R the film half-diagonal;
@@ -83,19 +86,38 @@ class ExitPupilSampler {
   double stop_diameter_mm() const { return m_stop_diameter_mm; }
   double film_half_diagonal_mm() const { return m_max_radius_mm; }
   int table_count() const { return int(m_tables.size()); }
-  // Area (mm^2) of the cells table i samples: a measure of the pupil's size.
+  // Area (mm^2) of the cells table i samples at the near end of its interval: a measure of
+  // the pupil's size.
   double sampled_area_mm2(int table) const;
+  // The table that serves film radius h, and what it is (diagnostics: scripts, tests).
+  int table_at(double film_radius_mm) const { return table_index(film_radius_mm); }
+  struct TableInfo {
+    double h0_mm = 0, h1_mm = 0;          // film radii served
+    double cell_w_mm = 0, cell_h_mm = 0;  // fine cell size
+    int cols = 0, rows = 0;
+    int active_cells = 0;  // after dilation
+  };
+  TableInfo table_info(int table) const;
   long long trial_rays() const { return m_trial_rays; }
 
  private:
   struct Table {
-    // Table frame: rotated so that the film point is on +x, then shifted along x by the
-    // chief ray's crossing, interpolated over the interval: shift_mm + shift_per_mm (h - h0).
-    double h0 = 0, shift_mm = 0, shift_per_mm = 0;
+    // Table frame: rotated so that the film point is on +x; then the table point q maps to
+    // the rear-plane point (shift(h) + sx(h) q.x, sy(h) q.y), all three linear in h across
+    // the interval and sx(h0) = sy(h0) = 1. The shift follows the chief ray's crossing, or,
+    // where the pupil's extent changes fast with h (at the rim of a fisheye's image circle
+    // one edge of the sliver is fixed while the other sweeps across it), shift and scales
+    // follow the pupil's extent measured at both ends, so that the union over the interval
+    // stays tight. The density picks up the Jacobian 1 / (sx sy).
+    double h0 = 0, h1 = 0, shift_mm = 0, shift_per_mm = 0, scale_x_per_mm = 0, scale_y_per_mm = 0;
     double shift_at(double h) const { return shift_mm + shift_per_mm * (h - h0); }
+    double scale_x_at(double h) const { return 1.0 + scale_x_per_mm * (h - h0); }
+    double scale_y_at(double h) const { return 1.0 + scale_y_per_mm * (h - h0); }
+    Vec2d to_rear(Vec2d q, double h) const { return {shift_at(h) + scale_x_at(h) * q.x, scale_y_at(h) * q.y}; }
+    Vec2d from_rear(Vec2d p, double h) const { return {(p.x - shift_at(h)) / scale_x_at(h), p.y / scale_y_at(h)}; }
     double x0 = 0, y0 = 0, cell_w = 0, cell_h = 0;  // grid origin and cell size (table frame)
     int cols = 0, rows = 0;
-    double area_mm2 = 0, inv_area_mm2 = 0;  // of the active cells; the density is uniform over them
+    double area_mm2 = 0, inv_area_mm2 = 0;  // of the active cells (table frame); the density is uniform over them
     bool empty = true;
     // The inverse-CDF warp of the piecewise-constant density (marginal over rows, then
     // conditional within the row) without a search: active cells are numbered row-major;
@@ -123,7 +145,12 @@ class ExitPupilSampler {
   // changes fastest with the radius (vignetting, cat's eyes), and halved where a table
   // wastes rays at an end of its interval; see table_index and the constructor.
   static constexpr double kTableWarp = 0.5;
-  static constexpr int kMaxSplits = 5;
+
+ public:
+  static constexpr int kMaxSplits = 16;
+
+ private:
+  static constexpr int kBinSplits = 5;  // lookup bins: N 2^kBinSplits equal bins of v
   static constexpr double kSplitSurvival = 0.94;
   int table_index(double film_radius_mm) const;
   double radius_for_v(double v) const;  // film radius at v = f(h / R) (table_index)
@@ -132,7 +159,8 @@ class ExitPupilSampler {
 
   std::vector<Table> m_tables;  // by film radius
   int m_bin_count = 0;
-  std::vector<int> m_bin_table;  // bin of v (table_index) -> table
+  std::vector<int> m_bin_table;      // bin of v (table_index) -> the table holding the bin's start
+  std::vector<double> m_table_v_end;  // by table: the end of its interval of v
   double m_max_radius_mm = 0;
   double m_film_distance_mm = 0;
   double m_stop_diameter_mm = 0;
@@ -158,6 +186,10 @@ struct FieldSurvey {
 // Uses `rays_per_point` samples per mode and point (fixed seed). The film point lies on the
 // +x axis; irradiance from exit-pupil sampling (the lower-variance estimate).
 FieldSurvey compute_field_survey(const LensSystem& lens, double film_half_diagonal_mm,
+                                 std::span<const double> field_fractions, int rays_per_point = 100000);
+// The same with tables already built for this lens, film distance and stop (their film
+// half-diagonal is the survey's).
+FieldSurvey compute_field_survey(const LensSystem& lens, const ExitPupilSampler& pupil,
                                  std::span<const double> field_fractions, int rays_per_point = 100000);
 
 }  // namespace lr

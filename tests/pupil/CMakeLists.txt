@@ -2,3 +2,6 @@ lr_add_test_executable(test_pupil pupil_test.cpp)
 target_link_libraries(test_pupil PRIVATE lr_camera)
 lr_add_test_executable(test_pupil_render pupil_render_test.cpp)
 target_link_libraries(test_pupil_render PRIVATE lr_render lr_lens)
+# Dense survival survey (a tool, not a test): build/tests/pupil/pupil_survey, run from the repo root.
+add_executable(pupil_survey pupil_survey.cpp)
+target_link_libraries(pupil_survey PRIVATE lr_lens lr_warnings)
