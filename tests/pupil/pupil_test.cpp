@@ -138,21 +138,55 @@ TEST(ExitPupil, SurvivalAboveNinetyPercentAtFilmCentre) {
 }
 
 TEST(ExitPupil, SurvivalAboveNinetyPercentWhereverLightPasses) {
-  // Issue 4's target off axis too: at half the half-diagonal, at 90% and at the film corner
-  // (the far end of the last, narrowest radius interval, where the table's union over the
-  // interval is loosest), wherever rear-element sampling finds light. 20000 samples per
-  // point: standard error about 0.2%.
+  // Issue 4's target off axis too: at 101 film radii, 0, 1%, ..., 100% of the half-diagonal
+  // (the fisheyes' image-circle edges, 62% and 99.5%, fall among them), wherever rear-element
+  // sampling finds light, for every shipped lens open and at half stop. 20000 samples per
+  // point: standard error about 0.2% at 90-95% (the tables are built for >= 94% at the ends
+  // of each film-radius interval; measured worst 92.1%). Within about a micrometre of a
+  // fisheye's image-circle edge survival falls below 90% (see docs/pupil_benchmark.md); no
+  // radius of this grid lies that close.
+  std::vector<double> fractions(101);
+  for (size_t i = 0; i < fractions.size(); ++i) fractions[i] = double(i) / 100.0;
   for (const std::string& path : shipped_lens_paths())
     for (const double stop : {1.0, 0.5}) {
       const auto lens = load_focused(path, stop);
-      const double fractions[] = {0.5, 0.9, 1.0};
-      const FieldSurvey survey = compute_field_survey(*lens, half_diagonal_mm, fractions, 20000);
+      const ExitPupilSampler pupil(*lens, half_diagonal_mm);
+      const FieldSurvey survey = compute_field_survey(*lens, pupil, fractions, 20000);
+      int lit = 0;
       for (const FieldSurveyPoint& p : survey.points) {
         SCOPED_TRACE(path + " stop fraction " + std::to_string(stop) + " field " + std::to_string(p.field_fraction));
         if (p.survival_rear > 0) {
+          ++lit;
           EXPECT_GT(p.survival_pupil, 0.90);
+        } else {
+          EXPECT_EQ(p.survival_pupil, 0.0);  // no light where rear sampling finds none (20000 rays)
         }
       }
+      EXPECT_GE(lit, 62) << path;  // the fisheye.10mm's image circle ends at 62% of the half-diagonal
+    }
+}
+
+TEST(ExitPupil, CoversTheRimOfTheFisheyeImageCircle) {
+  // The pupil is a thin sliver there and the tables are narrowest: random film radii in the
+  // last 60 micrometres before the image circle ends (measured: 13.4445 mm and 21.532 mm),
+  // random rear-disk points; no passing ray may have pdf 0.
+  for (const auto& [path, rim_mm] : {std::pair{"lenses/fisheye.10mm.dat", 13.4445}, std::pair{"lenses/fisheye.16mm.dat", 21.532}})
+    for (const double stop : {1.0, 0.5}) {
+      SCOPED_TRACE(std::string(path) + " stop fraction " + std::to_string(stop));
+      const auto lens = load_focused(path, stop);
+      const ExitPupilSampler pupil(*lens, half_diagonal_mm);
+      Pcg32 rng(11);
+      int passed = 0, uncovered = 0;
+      for (int k = 0; k < 300000; ++k) {
+        const double r = rim_mm - 0.06 + 0.07 * rng.next_double(), phi = 2 * std::numbers::pi * rng.next_double();
+        const Vec2d film{r * std::cos(phi), r * std::sin(phi)};
+        const Vec2d rear = concentric_sample_disk({rng.next_double(), rng.next_double()}) * rear_sampling_radius_mm(*lens, r);
+        if (!passes(*lens, film, rear)) continue;
+        ++passed;
+        if (pupil.pdf(film, rear) <= 0.0) ++uncovered;
+      }
+      EXPECT_GT(passed, 20);
+      EXPECT_EQ(uncovered, 0) << "of " << passed << " passing rays";
     }
 }
 
