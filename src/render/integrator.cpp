@@ -60,6 +60,9 @@ Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, Sampler& sampler, 
     const Vec2f u_choice = sampler.get_2d();  // (light selection, BSDF lobe)
     const Vec2f u_light = sampler.get_2d();
     const Vec2f u_bsdf = sampler.get_2d();
+    // Both rays that leave this vertex (shadow and continuation) go to the side the
+    // geometric normal faces (checked below), so they share one offset origin.
+    const Vec3f origin = offset_ray_origin(si.position, si.geometric_normal, si.geometric_normal);
 
     // Next-event estimation: one light sample, weighted against BSDF sampling.
     if (use_nee) {
@@ -68,7 +71,7 @@ Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, Sampler& sampler, 
         const Vec3f wi_local = frame.to_local(ls.wi);
         const BsdfEval e = eval_bsdf(bsdf, wi_local);
         if (!is_black(e.f)) {
-          Ray3f shadow{offset_ray_origin(si.position, si.geometric_normal, ls.wi), ls.wi, 0.0f,
+          Ray3f shadow{origin, ls.wi, 0.0f,
                        std::isfinite(ls.distance) ? ls.distance * (1.0f - kShadowRayShortening) : 3.0e38f};
           ++rays;
           if (!tr.accel.occluded(shadow)) {
@@ -96,7 +99,7 @@ Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, Sampler& sampler, 
       if (!(u_roulette < survive)) break;
       beta /= survive;
     }
-    ray = Ray3f{offset_ray_origin(si.position, si.geometric_normal, wi), wi};
+    ray = Ray3f{origin, wi};
   }
   *scene_rays += rays;
   return radiance;

@@ -83,21 +83,21 @@ TableCoordinate table_coordinate(float x) {
   return {i0, i0 + 1, f - float(i0)};
 }
 
-// Albedo of the dielectric specular lobe at cos_o and its hemispherical average.
-float dielectric_specular_albedo(const Bsdf& b, float cos_o) {
+// Albedo of the dielectric specular lobe at cos_o (roughness coordinate r) and its
+// hemispherical average.
+float dielectric_specular_albedo(const Bsdf& b, const TableCoordinate& r, float cos_o) {
   if (b.specular <= 0) return 0.0f;
   const SpecularAlbedoTable& t = specular_albedo_table();
-  const TableCoordinate r = table_coordinate(b.roughness), m = table_coordinate(cos_o);
+  const TableCoordinate m = table_coordinate(cos_o);
   auto lerp2 = [&](const float (&e)[SpecularAlbedoTable::kN][SpecularAlbedoTable::kN]) {
     return (1 - r.t) * ((1 - m.t) * e[r.i0][m.i0] + m.t * e[r.i0][m.i1]) +
            r.t * ((1 - m.t) * e[r.i1][m.i0] + m.t * e[r.i1][m.i1]);
   };
   return b.specular * (0.04f * lerp2(t.e0) + 0.96f * lerp2(t.e1));
 }
-float dielectric_specular_average(const Bsdf& b) {
+float dielectric_specular_average(const Bsdf& b, const TableCoordinate& r) {
   if (b.specular <= 0) return 0.0f;
   const SpecularAlbedoTable& t = specular_albedo_table();
-  const TableCoordinate r = table_coordinate(b.roughness);
   const float a0 = (1 - r.t) * t.avg0[r.i0] + r.t * t.avg0[r.i1];
   const float a1 = (1 - r.t) * t.avg1[r.i0] + r.t * t.avg1[r.i1];
   return b.specular * (0.04f * a0 + 0.96f * a1);
@@ -165,9 +165,12 @@ BsdfAtWo prepare_bsdf(const Bsdf& b, Vec3f wo) {
   p.bsdf = b;
   p.wo = wo;
   if (wo.z <= 0) return p;
+  const TableCoordinate r = table_coordinate(b.roughness);
+  p.roughness_node = r.i0;
+  p.roughness_t = r.t;
   p.lambda_o = ggx_lambda(b.alpha, wo);
-  p.es_o = dielectric_specular_albedo(b, wo.z);
-  p.diffuse_norm = b.specular > 0 ? (1.0f - p.es_o) / (1.0f - dielectric_specular_average(b)) : 1.0f;
+  p.es_o = dielectric_specular_albedo(b, r, wo.z);
+  p.diffuse_norm = b.specular > 0 ? (1.0f - p.es_o) / (1.0f - dielectric_specular_average(b, r)) : 1.0f;
   p.p_spec = specular_lobe_probability(b, p.es_o);
   p.inv_4_cos_o = 1.0f / (4.0f * wo.z);
   p.inv_vndf_norm = p.inv_4_cos_o / (1.0f + p.lambda_o);
@@ -187,15 +190,20 @@ BsdfEval eval_bsdf(const BsdfAtWo& p, Vec3f wi) {
   // D G2 / (4 wo.z wi.z) with G2 = 1 / (1 + Lambda(wo) + Lambda(wi)), one division.
   const float spec = d * p.inv_4_cos_o / ((1.0f + p.lambda_o + ggx_lambda(b.alpha, wi)) * wi.z);
   const float fw = schlick_weight(cos_oh);
-  const Rgb metal = (b.base_color + (Rgb{1, 1, 1} - b.base_color) * fw) * spec;
-  // Dielectric: the specular lobe with Schlick's F over a diffuse base scaled by the energy
-  // the lobe leaves, (1 - E_s(wo)) (1 - E_s(wi)) / (1 - E_s,avg) (Kelemen & Szirmay-Kalos
-  // 2001; Kulla & Conty 2017): reciprocal, and its albedo is E_s(wo) + c (1 - E_s(wo)) <= 1.
-  // glTF's fresnel_mix(F(wo.h)) is not energy conserving at grazing angles (albedo > 1).
-  const float f_dielectric = b.specular * (0.04f + 0.96f * fw);
-  const float diffuse_scale = b.specular > 0 ? p.diffuse_norm * (1.0f - dielectric_specular_albedo(b, wi.z)) : 1.0f;
-  const Rgb dielectric = b.base_color * (diffuse_scale * kInvPi) + Rgb{1, 1, 1} * (f_dielectric * spec);
-  const Rgb f = dielectric * (1.0f - b.metallic) + metal * b.metallic;
+  // f = mix(dielectric, metal, metallic); the branches skip a lobe whose weight is 0.
+  Rgb f{0, 0, 0};
+  if (b.metallic < 1) {
+    // Dielectric: the specular lobe with Schlick's F over a diffuse base scaled by the energy
+    // the lobe leaves, (1 - E_s(wo)) (1 - E_s(wi)) / (1 - E_s,avg) (Kelemen & Szirmay-Kalos
+    // 2001; Kulla & Conty 2017): reciprocal, and its albedo is E_s(wo) + c (1 - E_s(wo)) <= 1.
+    // glTF's fresnel_mix(F(wo.h)) is not energy conserving at grazing angles (albedo > 1).
+    const float f_dielectric = b.specular * (0.04f + 0.96f * fw);
+    const TableCoordinate r{p.roughness_node, p.roughness_node + 1, p.roughness_t};
+    const float diffuse_scale =
+        b.specular > 0 ? p.diffuse_norm * (1.0f - dielectric_specular_albedo(b, r, wi.z)) : 1.0f;
+    f = (b.base_color * (diffuse_scale * kInvPi) + Rgb{1, 1, 1} * (f_dielectric * spec)) * (1.0f - b.metallic);
+  }
+  if (b.metallic > 0) f += (b.base_color + (Rgb{1, 1, 1} - b.base_color) * fw) * (spec * b.metallic);
 
   // pdf of the VNDF reflection: D_wo(h) / (4 wo.h) = G1(wo) D(h) / (4 wo.z).
   const float pdf_spec = d * p.inv_vndf_norm;

@@ -75,6 +75,8 @@ struct BsdfAtWo {
   float p_spec = 0;        // probability of sampling the specular lobe
   float inv_4_cos_o = 0;   // 1 / (4 wo.z)
   float inv_vndf_norm = 0; // 1 / ((1 + Lambda(wo)) 4 wo.z): the VNDF reflection pdf is D(h) times this
+  int roughness_node = 0;  // albedo-table row below the roughness, and the weight of the next
+  float roughness_t = 0;
 };
 BsdfAtWo prepare_bsdf(const Bsdf& bsdf, Vec3f wo);
 BsdfEval eval_bsdf(const BsdfAtWo& prepared, Vec3f wi);

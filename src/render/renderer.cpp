@@ -14,6 +14,7 @@
 #include <span>
 #include <vector>
 
+#include "core/denormals.h"
 #include "core/error.h"
 #include "core/progress.h"
 #include "core/rng.h"
@@ -79,6 +80,7 @@ RenderResult render_image(const Accel& accel, const Camera& camera, const Render
   ProgressBar progress("render", tile_count, settings.quiet);
 
   auto render_tile = [&](size_t tile) {
+    const FlushDenormalsScope flush_denormals;
     const int x0 = int(tile % size_t(tiles_x)) * kTileSize, y0 = int(tile / size_t(tiles_x)) * kTileSize;
     const int x1 = std::min(w, x0 + kTileSize), y1 = std::min(h, y0 + kTileSize);
     auto film_tile = std::make_unique<FilmTile>(film.make_tile(x0, y0, x1, y1));

@@ -78,6 +78,9 @@ struct Accel::Impl {
     int mesh_index = -1;
     const float* vertices = nullptr;  // Embree's buffer: world space if baked, else object space
     bool baked = true;
+    // Vertex normals in world space (baked instances; the normal matrix applied once at
+    // build, exact because it is linear), else null and normal_matrix applies per hit.
+    const Vec3f* world_normals = nullptr;
     float world_from_object[12];  // row-major 3x4; used when !baked
     float normal_matrix[9];       // inverse transpose of the 3x3 part, row-major
   };
@@ -89,6 +92,7 @@ struct Accel::Impl {
   std::vector<const float*> prototype_vertices;
   std::vector<InstanceData> instances;
   std::vector<AlphaGeometry> alpha_geometries;  // stable: reserved before use
+  std::vector<std::vector<Vec3f>> baked_normals;  // per instance (empty unless baked with normals)
   Vec3f lower, upper;
 
   std::mutex error_mutex;
@@ -168,6 +172,7 @@ Accel::Accel(const Scene& scene, const AccelOptions& options) : m_impl(std::make
 
   im.top = im.new_scene();
   im.instances.resize(scene.instances.size());
+  im.baked_normals.resize(scene.instances.size());
   std::vector<Vec3f> scratch;
   for (size_t i = 0; i < scene.instances.size(); ++i) {
     const MeshInstance& inst = scene.instances[i];
@@ -192,6 +197,17 @@ Accel::Accel(const Scene& scene, const AccelOptions& options) : m_impl(std::make
         scratch[k] = vec_cast<float>(m.apply_point(vec_cast<double>(mesh.positions[k])));
       g = im.make_triangles(mesh, scratch, &d.vertices);
       d.baked = true;
+      if (!mesh.normals.empty()) {
+        std::vector<Vec3f>& normals = im.baked_normals[i];
+        normals.resize(mesh.normals.size());
+        const float* nm = d.normal_matrix;
+        for (size_t k = 0; k < normals.size(); ++k) {
+          const Vec3f n = mesh.normals[k];
+          normals[k] = {nm[0] * n.x + nm[1] * n.y + nm[2] * n.z, nm[3] * n.x + nm[4] * n.y + nm[5] * n.z,
+                        nm[6] * n.x + nm[7] * n.y + nm[8] * n.z};
+        }
+        d.world_normals = normals.data();
+      }
     } else {
       RTCScene& proto = im.prototypes[size_t(inst.mesh)];
       if (!proto) {
@@ -306,10 +322,13 @@ SurfaceInteraction Accel::interaction(const Ray3f& ray, const Hit& hit) const {
 
   si.shading_normal = si.geometric_normal;
   if (!mesh.normals.empty()) {
-    Vec3f n = mesh.normals[tri[0]] * w + mesh.normals[tri[1]] * u + mesh.normals[tri[2]] * v;
-    const float* nm = d.normal_matrix;
-    n = {nm[0] * n.x + nm[1] * n.y + nm[2] * n.z, nm[3] * n.x + nm[4] * n.y + nm[5] * n.z,
-         nm[6] * n.x + nm[7] * n.y + nm[8] * n.z};
+    const Vec3f* normals = d.world_normals ? d.world_normals : mesh.normals.data();
+    Vec3f n = normals[tri[0]] * w + normals[tri[1]] * u + normals[tri[2]] * v;
+    if (!d.world_normals) {
+      const float* nm = d.normal_matrix;
+      n = {nm[0] * n.x + nm[1] * n.y + nm[2] * n.z, nm[3] * n.x + nm[4] * n.y + nm[5] * n.z,
+           nm[6] * n.x + nm[7] * n.y + nm[8] * n.z};
+    }
     const float len = length(n);
     if (len > 0 && std::isfinite(len)) {
       n = n / len;
