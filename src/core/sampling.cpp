@@ -8,28 +8,21 @@
 
 namespace lr {
 
-namespace {
-
-template <typename T>
-Vec2<T> concentric_map(Vec2<T> u) {
-  const T ox = T(2) * u.x - T(1);
-  const T oy = T(2) * u.y - T(1);
-  if (ox == T(0) && oy == T(0)) return {T(0), T(0)};
-  constexpr T pi_over_4 = std::numbers::pi_v<T> / T(4);
-  T r, theta;
+Vec2d concentric_sample_disk(Vec2d u) {
+  const double ox = 2.0 * u.x - 1.0;
+  const double oy = 2.0 * u.y - 1.0;
+  if (ox == 0.0 && oy == 0.0) return {0.0, 0.0};
+  constexpr double pi_over_4 = std::numbers::pi / 4.0;
+  double r, theta;
   if (std::abs(ox) > std::abs(oy)) {
     r = ox;
     theta = pi_over_4 * (oy / ox);
   } else {
     r = oy;
-    theta = T(2) * pi_over_4 - pi_over_4 * (ox / oy);
+    theta = 2.0 * pi_over_4 - pi_over_4 * (ox / oy);
   }
   return {r * std::cos(theta), r * std::sin(theta)};
 }
-
-}  // namespace
-
-Vec2d concentric_sample_disk(Vec2d u) { return concentric_map(u); }
 
 Vec2d inverse_concentric_sample_disk(Vec2d p) {
   const double r = std::sqrt(p.x * p.x + p.y * p.y);
@@ -54,8 +47,34 @@ Vec2d inverse_concentric_sample_disk(Vec2d p) {
   return {(a + 1.0) * 0.5, (b + 1.0) * 0.5};
 }
 
+namespace {
+
+// cos and sin of x for |x| <= pi/4 by their Taylor series to x^10 and x^11: truncation
+// below 2e-9, under float rounding, and no libm call or range reduction.
+Vec2f cos_sin_small(float x) {
+  const float x2 = x * x;
+  const float c = 1.0f + x2 * (-1.0f / 2 + x2 * (1.0f / 24 + x2 * (-1.0f / 720 + x2 * (1.0f / 40320 + x2 * (-1.0f / 3628800)))));
+  const float s = x * (1.0f + x2 * (-1.0f / 6 + x2 * (1.0f / 120 + x2 * (-1.0f / 5040 + x2 * (1.0f / 362880 + x2 * (-1.0f / 39916800))))));
+  return {c, s};
+}
+
+}  // namespace
+
 Vec3f cosine_sample_hemisphere(Vec2f u) {
-  const Vec2f d = concentric_map(u);  // float: sincosf, not the double sincos
+  // The concentric map in float; its angle is pi/4 * t (|t| <= 1) from the x axis in the
+  // left and right wedges, and pi/2 - pi/4 * t in the top and bottom ones, where cos and
+  // sin swap.
+  const float ox = 2.0f * u.x - 1.0f, oy = 2.0f * u.y - 1.0f;
+  if (ox == 0.0f && oy == 0.0f) return {0.0f, 0.0f, 1.0f};
+  constexpr float pi_over_4 = std::numbers::pi_v<float> / 4.0f;
+  Vec2f d;
+  if (std::abs(ox) > std::abs(oy)) {
+    const Vec2f cs = cos_sin_small(pi_over_4 * (oy / ox));
+    d = {ox * cs.x, ox * cs.y};
+  } else {
+    const Vec2f cs = cos_sin_small(pi_over_4 * (ox / oy));
+    d = {oy * cs.y, oy * cs.x};
+  }
   return {d.x, d.y, std::sqrt(std::max(0.0f, 1.0f - d.x * d.x - d.y * d.y))};
 }
 

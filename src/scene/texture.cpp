@@ -5,21 +5,34 @@
 namespace lr {
 namespace {
 
-// Texel index for an integer coordinate under a wrap mode.
+// Texel index for an integer coordinate under a wrap mode. The lookups pass coordinates
+// already reduced to about one period (reduce_to_period), so one conditional add or
+// subtract wraps them: integer division, dozens of cycles, is left for anything else.
 int wrap_index(int i, int n, WrapMode mode) {
   switch (mode) {
     case WrapMode::ClampToEdge:
       return i < 0 ? 0 : (i >= n ? n - 1 : i);
     case WrapMode::MirroredRepeat: {
       const int period = 2 * n;
-      int k = i % period;
+      int k = i;
       if (k < 0) k += period;
+      if (k >= period) k -= period;
+      if (k < 0 || k >= period) {
+        k = i % period;
+        if (k < 0) k += period;
+      }
       return k < n ? k : period - 1 - k;
     }
     case WrapMode::Repeat:
     default: {
-      int k = i % n;
-      return k < 0 ? k + n : k;
+      int k = i;
+      if (k < 0) k += n;
+      if (k >= n) k -= n;
+      if (k < 0 || k >= n) {
+        k = i % n;
+        if (k < 0) k += n;
+      }
+      return k;
     }
   }
 }

@@ -175,6 +175,21 @@ TEST(Sampler, ValuesStayInsideTheUnitSquare) {
   }
 }
 
+TEST(Sampling, CosineHemisphereIsTheConcentricDiskLifted) {
+  // The float map (polynomial cos/sin) against the double concentric map: same point to
+  // float precision, everywhere on a fine grid including the wedge boundaries.
+  for (int i = 0; i <= 400; ++i)
+    for (int j = 0; j <= 400; ++j) {
+      const Vec2f u{std::min(i / 400.0f, 0x1.fffffep-1f), std::min(j / 400.0f, 0x1.fffffep-1f)};
+      const Vec2d d = concentric_sample_disk({double(u.x), double(u.y)});
+      const Vec3f w = cosine_sample_hemisphere(u);
+      ASSERT_NEAR(w.x, d.x, 2e-6) << u.x << " " << u.y;
+      ASSERT_NEAR(w.y, d.y, 2e-6) << u.x << " " << u.y;
+      ASSERT_NEAR(w.z, std::sqrt(std::max(0.0, 1.0 - d.x * d.x - d.y * d.y)), 2e-3) << u.x << " " << u.y;
+      ASSERT_NEAR(length(w), 1.0f, 1e-5f);
+    }
+}
+
 TEST(Sampling, CosineHemisphereFollowsCosineLawByChiSquare) {
   // Bin cos(theta)^2, which is uniform on [0,1) for a cosine-weighted hemisphere.
   Pcg32 rng(3);
