@@ -18,7 +18,8 @@ bool is_black(Rgb c) { return c.x <= 0 && c.y <= 0 && c.z <= 0; }
 
 }  // namespace
 
-Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, Sampler& sampler, uint64_t* scene_rays) {
+Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, const std::optional<Hit>& first_hit, Sampler& sampler,
+               uint64_t* scene_rays) {
   const bool use_nee = tr.transport != LightTransport::BsdfSamplingOnly;
   const bool use_bsdf_hits = tr.transport != LightTransport::LightSamplingOnly;
   Rgb radiance{0, 0, 0};
@@ -31,7 +32,7 @@ Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, Sampler& sampler, 
 
   for (int vertex = 1;; ++vertex) {
     ++rays;
-    const std::optional<Hit> hit = tr.accel.intersect(ray);
+    const std::optional<Hit> hit = vertex == 1 ? first_hit : tr.accel.intersect(ray);
     if (!hit) {
       if (tr.lights.has_environment() && (vertex == 1 || use_bsdf_hits)) {
         const Rgb le = tr.lights.eval_environment(ray.direction);

@@ -9,6 +9,7 @@
 // vertices without roulette do not draw its pair.
 #pragma once
 #include <cstdint>
+#include <optional>
 
 #include "core/rng.h"
 #include "render/lights.h"
@@ -26,8 +27,11 @@ struct PathTracer {
   LightTransport transport = LightTransport::Mis;
 };
 
-// Radiance arriving at the camera along `ray` (direction unit). *scene_rays counts the
-// Embree queries (intersections and occlusion tests).
-Rgb trace_path(const PathTracer& tracer, const Ray3f& ray, Sampler& sampler, uint64_t* scene_rays);
+// Radiance arriving at the camera along `ray` (direction unit), whose closest hit
+// `first_hit` the caller has found (camera rays are intersected in coherent batches).
+// *scene_rays counts the Embree queries (intersections and occlusion tests), the camera
+// ray's included.
+Rgb trace_path(const PathTracer& tracer, const Ray3f& ray, const std::optional<Hit>& first_hit, Sampler& sampler,
+               uint64_t* scene_rays);
 
 }  // namespace lr

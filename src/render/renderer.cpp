@@ -96,6 +96,9 @@ RenderResult render_image(const Accel& accel, const Camera& camera, const Render
     std::array<CameraSample, kCameraRayBatch> camera_samples;
     std::array<std::optional<CameraRay>, kCameraRayBatch> camera_rays;
     std::array<int, kCameraRayBatch> bins;
+    std::array<Ray3f, kCameraRayBatch> primary;
+    std::array<std::optional<Hit>, kCameraRayBatch> primary_hits;
+    static_assert(kCameraRayBatch <= Accel::kCoherentBatchMax);
     for (uint64_t first = 0; first < pairs; first += kCameraRayBatch) {
       const int count = int(std::min<uint64_t>(kCameraRayBatch, pairs - first));
       samplers.clear();
@@ -114,6 +117,12 @@ RenderResult render_image(const Accel& accel, const Camera& camera, const Render
       }
       generate_rays_batch(camera, std::span(camera_samples.data(), size_t(count)),
                           std::span(camera_rays.data(), size_t(count)));
+      // The chunk's surviving camera rays, neighbours on the film, intersected together.
+      int traced = 0;
+      for (int k = 0; k < count; ++k)
+        if (const std::optional<CameraRay>& cr = camera_rays[size_t(k)]) primary[size_t(traced++)] = {cr->origin, cr->direction};
+      accel.intersect_coherent(std::span(primary.data(), size_t(traced)), std::span(primary_hits.data(), size_t(traced)));
+      traced = 0;
       for (int k = 0; k < count; ++k) {
         const int bin = bins[size_t(k)];
         ++c.camera_samples;
@@ -122,7 +131,9 @@ RenderResult render_image(const Accel& accel, const Camera& camera, const Render
         if (const std::optional<CameraRay>& cr = camera_rays[size_t(k)]) {
           ++c.camera_rays_passed;
           ++c.passed_by_radius[size_t(bin)];
-          const Rgb l = trace_path(tracer, Ray3f{cr->origin, cr->direction}, samplers[size_t(k)], &c.scene_rays);
+          const Rgb l = trace_path(tracer, primary[size_t(traced)], primary_hits[size_t(traced)], samplers[size_t(k)],
+                                   &c.scene_rays);
+          ++traced;
           value = l * cr->weight;
         }
         if (!is_finite(value)) {

@@ -243,12 +243,9 @@ Accel::Accel(const Scene& scene, const AccelOptions& options) : m_impl(std::make
 
 Accel::~Accel() = default;
 
-std::optional<Hit> Accel::intersect(const Ray3f& ray) const {
-  // rtcInitIntersectContext already sets RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT (the flag
-  // only steers Embree's ray-stream APIs; single rays traverse the same way either way).
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  RTCRayHit rh;
+namespace {
+
+void set_ray_hit(const Ray3f& ray, RTCRayHit& rh) {
   rh.ray.org_x = ray.origin.x;
   rh.ray.org_y = ray.origin.y;
   rh.ray.org_z = ray.origin.z;
@@ -263,7 +260,9 @@ std::optional<Hit> Accel::intersect(const Ray3f& ray) const {
   rh.ray.flags = 0;
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-  rtcIntersect1(m_impl->top, &context, &rh);
+}
+
+std::optional<Hit> hit_of(const RTCRayHit& rh) {
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
   Hit hit;
   hit.t = rh.ray.tfar;
@@ -271,6 +270,30 @@ std::optional<Hit> Accel::intersect(const Ray3f& ray) const {
   hit.triangle = rh.hit.primID;
   hit.barycentric = {rh.hit.u, rh.hit.v};
   return hit;
+}
+
+}  // namespace
+
+std::optional<Hit> Accel::intersect(const Ray3f& ray) const {
+  // rtcInitIntersectContext sets RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT (the flag only
+  // steers Embree's ray-stream APIs; single rays traverse the same way either way).
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRayHit rh;
+  set_ray_hit(ray, rh);
+  rtcIntersect1(m_impl->top, &context, &rh);
+  return hit_of(rh);
+}
+
+void Accel::intersect_coherent(std::span<const Ray3f> rays, std::span<std::optional<Hit>> hits) const {
+  LR_CHECK(rays.size() == hits.size() && rays.size() <= kCoherentBatchMax);
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  RTCRayHit rh[kCoherentBatchMax];
+  for (size_t i = 0; i < rays.size(); ++i) set_ray_hit(rays[i], rh[i]);
+  rtcIntersect1M(m_impl->top, &context, rh, unsigned(rays.size()), sizeof(RTCRayHit));
+  for (size_t i = 0; i < rays.size(); ++i) hits[i] = hit_of(rh[i]);
 }
 
 bool Accel::occluded(const Ray3f& ray) const {

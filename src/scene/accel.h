@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <span>
 
 #include "core/vec.h"
 #include "scene/scene.h"
@@ -55,6 +56,11 @@ class Accel {
 
   // Closest hit; alpha-masked texels are skipped.
   std::optional<Hit> intersect(const Ray3f& ray) const;
+  // Closest hits of a batch of coherent rays (camera rays of neighbouring pixels), traced
+  // as one Embree ray stream flagged coherent, which Embree traces in SIMD packets. The same
+  // hits as intersect() ray by ray. hits.size() == rays.size() <= kCoherentBatchMax.
+  static constexpr size_t kCoherentBatchMax = 64;
+  void intersect_coherent(std::span<const Ray3f> rays, std::span<std::optional<Hit>> hits) const;
   bool occluded(const Ray3f& ray) const;
   SurfaceInteraction interaction(const Ray3f& ray, const Hit& hit) const;
   const Scene& scene() const;

@@ -111,6 +111,47 @@ TEST(Accel, MatchesMollerTrumboreOnRandomTriangles) {
   EXPECT_GT(misses, 200);
 }
 
+TEST(Accel, CoherentBatchFindsTheSameHitsAsSingleRays) {
+  // A sphere over a quad; 64-ray batches fanned from one point (camera-like) and scattered
+  // ones, some missing everything, some with a short t_max: each hit equal to intersect()'s
+  // (same triangle, t and barycentrics to float rounding), and misses where it misses.
+  Scene s;
+  s.meshes = {make_sphere({0, 0, -3}, 1, 24, 48), make_quad("floor", 5, -4.5f)};
+  s.instances = {{0, Mat4::identity()}, {1, Mat4::identity()}};
+  Accel accel(s);
+  std::mt19937 rng(99);
+  std::uniform_real_distribution<float> U(-1, 1);
+  int hits = 0, misses = 0;
+  for (int batch = 0; batch < 40; ++batch) {
+    const size_t n = batch % 5 == 0 ? 37 : Accel::kCoherentBatchMax;
+    std::vector<Ray3f> rays(n);
+    for (Ray3f& r : rays) {
+      const bool scattered = batch % 2 == 1;
+      r.origin = scattered ? Vec3f{U(rng) * 3, U(rng) * 3, 1 + U(rng)} : Vec3f{0.01f * U(rng), 0.01f * U(rng), 1};
+      r.direction = normalize(Vec3f{U(rng) * 0.8f, U(rng) * 0.8f, -1});
+      if (batch % 3 == 2) r.t_max = 3.5f;
+    }
+    std::vector<std::optional<Hit>> batch_hits(n);
+    accel.intersect_coherent(rays, batch_hits);
+    for (size_t i = 0; i < n; ++i) {
+      const std::optional<Hit> single = accel.intersect(rays[i]);
+      ASSERT_EQ(bool(single), bool(batch_hits[i])) << "batch " << batch << " ray " << i;
+      if (!single) {
+        ++misses;
+        continue;
+      }
+      ++hits;
+      EXPECT_EQ(single->instance, batch_hits[i]->instance);
+      EXPECT_EQ(single->triangle, batch_hits[i]->triangle);
+      EXPECT_NEAR(single->t, batch_hits[i]->t, 1e-6f * single->t);
+      EXPECT_NEAR(single->barycentric.x, batch_hits[i]->barycentric.x, 1e-5f);
+      EXPECT_NEAR(single->barycentric.y, batch_hits[i]->barycentric.y, 1e-5f);
+    }
+  }
+  EXPECT_GT(hits, 500);
+  EXPECT_GT(misses, 100);
+}
+
 TEST(Accel, EmptySceneHitsNothing) {
   Scene s;
   Accel accel(s);
