@@ -94,17 +94,18 @@ TEST(Sampler, SamePixelAndIndexGiveTheSameValues) {
   EXPECT_NE(a0.x, c0.x);
 }
 
-TEST(Sampler, FirstPowerOfTwoSamplesAreStratifiedInEveryElementaryInterval) {
-  // A (0,2)-sequence in base 2: the first 2^m points put exactly one point in each
-  // elementary interval of area 2^-m, for every shape 2^-a x 2^-(m-a). Owen scrambling
-  // and index shuffling preserve this.
-  const int m = 8, n = 1 << m;
-  for (int dim_pair = 0; dim_pair < 3; ++dim_pair) {
+// A (0,2)-sequence in base 2: the first 2^m points put exactly one point in each elementary
+// interval of area 2^-m, for every shape 2^-a x 2^-(m-a). Owen scrambling and index
+// shuffling preserve this. `draw(sampler)` returns one dimension pair's point.
+template <typename Draw>
+void expect_elementary_intervals_stratified(int m, int dim_pairs, uint64_t seed, uint64_t pixel, Draw draw) {
+  const int n = 1 << m;
+  for (int dim_pair = 0; dim_pair < dim_pairs; ++dim_pair) {
     std::vector<Vec2d> pts;
     for (int i = 0; i < n; ++i) {
-      Sampler s(99, 555, uint32_t(i));
+      Sampler s(seed, pixel, uint32_t(i));
       for (int d = 0; d < dim_pair; ++d) s.get_2d();
-      pts.push_back(s.get_2d_double());
+      pts.push_back(draw(s));
     }
     for (int a = 0; a <= m; ++a) {
       const int nx = 1 << a, ny = 1 << (m - a);
@@ -115,23 +116,16 @@ TEST(Sampler, FirstPowerOfTwoSamplesAreStratifiedInEveryElementaryInterval) {
   }
 }
 
+TEST(Sampler, FirstPowerOfTwoSamplesAreStratifiedInEveryElementaryInterval) {
+  expect_elementary_intervals_stratified(8, 3, 99, 555, [](Sampler& s) { return s.get_2d_double(); });
+}
+
 TEST(Sampler, FloatSamplesAreStratifiedLikeDoubles) {
   // get_2d() keeps the top 24 bits of the same scrambled pair: the same elementary intervals.
-  const int m = 10, n = 1 << m;
-  for (int dim_pair = 0; dim_pair < 4; ++dim_pair) {
-    std::vector<Vec2f> pts;
-    for (int i = 0; i < n; ++i) {
-      Sampler s(7, 31337, uint32_t(i));
-      for (int d = 0; d < dim_pair; ++d) s.get_2d();
-      pts.push_back(s.get_2d());
-    }
-    for (int a = 0; a <= m; ++a) {
-      const int nx = 1 << a, ny = 1 << (m - a);
-      std::set<int> cells;
-      for (const Vec2f& p : pts) cells.insert(int(p.y * float(ny)) * nx + int(p.x * float(nx)));
-      EXPECT_EQ(int(cells.size()), n) << "dimension pair " << dim_pair << ", intervals " << nx << "x" << ny;
-    }
-  }
+  expect_elementary_intervals_stratified(10, 4, 7, 31337, [](Sampler& s) {
+    const Vec2f u = s.get_2d();
+    return Vec2d{double(u.x), double(u.y)};
+  });
 }
 
 TEST(Sampler, DoubleAndFloatDrawTheSamePoint) {
