@@ -7,6 +7,7 @@
 #include <set>
 #include <vector>
 
+#include "core/denormals.h"
 #include "core/error.h"
 #include "core/rng.h"
 #include "core/sampling.h"
@@ -276,6 +277,19 @@ TEST(Frame, IsOrthonormalForAnyNormal) {
     ASSERT_NEAR(length(f.s), 1, 1e-5);
     ASSERT_NEAR(length(f.t), 1, 1e-5);
   }
+}
+
+TEST(FlushDenormalsScope, FlushesInsideAndRestoresIeeeAfter) {
+  volatile float denormal = 1e-39f;  // below FLT_MIN = 1.18e-38
+  volatile float one = 1.0f;
+  ASSERT_GT(denormal * one, 0.0f);
+  {
+    const FlushDenormalsScope scope;
+#if defined(__SSE__) || defined(_M_X64)
+    EXPECT_EQ(denormal * one, 0.0f);  // DAZ: the denormal input reads as zero
+#endif
+  }
+  EXPECT_GT(denormal * one, 0.0f);
 }
 
 TEST(InputError, FormatsPathLineColumn) {
