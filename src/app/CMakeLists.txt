@@ -5,6 +5,7 @@ add_library(lr_app STATIC
   json_text.cpp
   lens_commands.cpp
   lens_drawing_commands.cpp
+  lens_tool_options.cpp
   options.cpp
   ray_dump.cpp
   render_command.cpp

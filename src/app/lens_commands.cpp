@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "app/json_text.h"
+#include "app/lens_tool_options.h"
 #include "core/error.h"
 #include "lens/exit_pupil.h"
 #include "lens/lens_analysis.h"
@@ -67,10 +68,7 @@ const char* format_name(LensFileFormat f) {
 // --- shared options ---
 
 struct LensOptions {
-  std::string lens;
-  std::string format = "auto";
-  double aperture_mm = 0;  // 0: fully open
-  double film_mm = 0;      // 0: not given
+  LensToolOptions file;  // LENS, --lens-format, --aperture, --film
   bool json = false;
 };
 
@@ -82,25 +80,12 @@ struct InfoOptions {
 };
 
 void add_lens_options(CLI::App* cmd, LensOptions* o) {
-  cmd->add_option("LENS", o->lens, "lens file, or the name of a shipped lens (dgauss, wide.22mm, ...)")->required();
-  cmd->add_option("--lens-format", o->format, "file format: auto, pbrt, axpos (Kolb) or iset")
-      ->check(CLI::IsMember({"auto", "pbrt", "axpos", "iset"}));
-  cmd->add_option("--aperture", o->aperture_mm, "aperture stop diameter, mm (default: fully open)");
+  add_lens_tool_options(cmd, &o->file);
   cmd->add_flag("--json", o->json, "print one JSON object");
 }
 
-// The lens at the requested stop, with the film at `film_mm` or, when 0, at infinity focus.
-LensSystem open_lens(const LensOptions& o) {
-  LensPrescription p = load_lens_file(resolve_lens_path(o.lens), lens_file_format_from_name(o.format));
-  std::optional<double> stop;
-  if (o.aperture_mm != 0) stop = o.aperture_mm;
-  LensSystem lens(std::move(p), o.film_mm > 0 ? o.film_mm : 1.0, stop);
-  if (o.film_mm == 0) {
-    const double infinity_mm = infinity_focus_film_distance(lens);
-    if (infinity_mm > 0) lens.set_film_distance_mm(infinity_mm);
-  }
-  return lens;
-}
+// Info and focus also describe a lens without a real infinity focus (a diverging one).
+LensSystem open_lens(const LensOptions& o) { return open_lens_for_tool(o.file, InfinityFocus::IfReal); }
 
 // Film distance by the paraxial thick-lens model (matrices), to show that the real-ray
 // method agrees: Gauss 1/s + 1/s' = 1/f with s, s' from the principal planes.
@@ -120,7 +105,6 @@ constexpr double kSurveyFields[] = {0.0, 0.5, 1.0};
 
 void run_lens_info(const InfoOptions& info, std::ostream& out) {
   const LensOptions& o = info.lens;
-  if (o.film_mm < 0) throw InputError::for_option("--film", "the film distance must be positive, found " + fixed(o.film_mm));
   if (!(info.film_diag_mm > 0))
     throw InputError::for_option("--film-diag", "the film diagonal must be a positive number of mm, found " + fixed(info.film_diag_mm));
   if (info.field_rays < 0)
@@ -134,7 +118,7 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
   const LensPrescription& rx = lens.prescription();
   const ParaxialProperties p = compute_paraxial_properties(lens);
   const double infinity_mm = infinity_focus_film_distance(lens);
-  const double focus_m = o.film_mm > 0 ? focus_distance_for_film(lens, o.film_mm) : INFINITY;
+  const double focus_m = o.file.film_mm > 0 ? focus_distance_for_film(lens, o.file.film_mm) : INFINITY;
   const auto surfaces = lens.surfaces();
 
   if (o.json) {
@@ -243,8 +227,8 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
         << ") clips the paraxial axial beam before the stop does\n";
   out << "  total track                " << fixed(p.total_track_mm) << " mm (front vertex to rear vertex)\n";
   out << "  film for infinity focus    " << fixed(infinity_mm) << " mm (thick lens from near-axis real rays)\n";
-  if (o.film_mm > 0)
-    out << "  at film " << fixed(o.film_mm) << " mm the lens focuses at " << fixed(focus_m) << " m from the film\n";
+  if (o.file.film_mm > 0)
+    out << "  at film " << fixed(o.file.film_mm) << " mm the lens focuses at " << fixed(focus_m) << " m from the film\n";
   if (!survey) return;
   out << "\nfield survey by tracing, film " << fixed(lens.film_distance_mm()) << " mm, stop " << fixed(lens.stop_diameter_mm())
       << " mm, film diagonal " << fixed(info.film_diag_mm) << " mm; " << info.field_rays << " rays per mode and point:\n";
@@ -274,8 +258,7 @@ struct FocusOptions {
 void run_lens_focus(const FocusOptions& f, std::ostream& out) {
   LensOptions o = f.lens;
   if (f.film_mm != 0) {
-    if (!(f.film_mm > 0)) throw InputError::for_option("--film", "the film distance must be positive, found " + fixed(f.film_mm));
-    o.film_mm = f.film_mm;
+    o.file.film_mm = f.film_mm;
     const LensSystem lens = open_lens(o);
     const double focus_m = focus_distance_for_film(lens, f.film_mm);
     if (o.json) {
@@ -393,7 +376,7 @@ CLI::App* add_lens_commands(CLI::App& app) {
   CLI::App* info_cmd = lens->add_subcommand(
       "info", "surface table, focal lengths, principal planes, pupils, f-number; vignetting and ray survival by tracing");
   add_lens_options(info_cmd, &info->lens);
-  info_cmd->add_option("--film", info->lens.film_mm, "film distance (rear vertex to film), mm; default: infinity focus");
+  info_cmd->add_option("--film", info->lens.file.film_mm, "film distance (rear vertex to film), mm; default: infinity focus");
   info_cmd->add_option("--film-diag", info->film_diag_mm, "film diagonal for the field survey, mm")->capture_default_str();
   info_cmd->add_option("--field-rays", info->field_rays,
                        "rays per sampling mode and field position (centre, 50%, 100% of the half-diagonal); 0: no survey")

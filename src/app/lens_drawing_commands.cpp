@@ -12,6 +12,7 @@
 #include "lens/lens_analysis.h"
 #include "lens/lens_diagram.h"
 #include "lens/lens_file.h"
+#include "app/lens_tool_options.h"
 #include "lens/lens_plots.h"
 #include "lens/lens_system.h"
 
@@ -21,48 +22,29 @@ namespace {
 namespace fs = std::filesystem;
 
 struct DrawingLensOptions {
-  std::string lens;
-  std::string format = "auto";
-  double film_mm = 0;      // 0: infinity focus
-  double aperture_mm = 0;  // 0: fully open
+  LensToolOptions file;  // LENS, --lens-format, --aperture, --film
   double film_diag_mm = 43.27;  // the renderer's default: 36 x 24 mm full frame
   std::string output;
 };
 
 void add_common_options(CLI::App* cmd, DrawingLensOptions* o, const std::string& default_output) {
   o->output = default_output;
-  cmd->add_option("LENS", o->lens, "lens file, or the name of a shipped lens (dgauss, wide.22mm, ...)")->required();
+  add_lens_tool_options(cmd, &o->file);
   cmd->add_option("-o,--output", o->output, "output SVG file")->capture_default_str();
-  cmd->add_option("--film", o->film_mm, "film distance (rear vertex to film), mm; default: infinity focus");
-  cmd->add_option("--aperture", o->aperture_mm, "aperture stop diameter, mm; default: fully open");
+  cmd->add_option("--film", o->file.film_mm, "film distance (rear vertex to film), mm; default: infinity focus");
   cmd->add_option("--film-diag", o->film_diag_mm, "film diagonal, mm")->capture_default_str();
-  cmd->add_option("--lens-format", o->format, "file format: auto, pbrt, axpos (Kolb) or iset")
-      ->check(CLI::IsMember({"auto", "pbrt", "axpos", "iset"}))
-      ->capture_default_str();
 }
 
-// Validates the options and opens the lens with the film at --film or at infinity focus.
+// Validates the options and opens the lens with the film at --film or at infinity focus
+// (ray fans need a real focus).
 LensSystem open_lens(const DrawingLensOptions& o) {
-  if (o.film_mm < 0) throw InputError::for_option("--film", "the film distance must be a positive number of mm");
   if (!(o.film_diag_mm > 0)) throw InputError::for_option("--film-diag", "the film diagonal must be a positive number of mm");
-  if (o.aperture_mm < 0) throw InputError::for_option("--aperture", "the stop diameter must be a positive number of mm");
   if (fs::path(o.output).extension() != ".svg")
     throw InputError::for_option("--output", "the output must be an .svg file, found '" + o.output + "'");
-  const std::string path = resolve_lens_path(o.lens);
   std::error_code ec;
-  if (fs::exists(o.output, ec) && fs::equivalent(path, o.output, ec))
+  if (fs::exists(o.output, ec) && fs::equivalent(resolve_lens_path(o.file.lens), o.output, ec))
     throw InputError::for_option("--output", "'" + o.output + "' is the lens file being read");
-  std::optional<double> stop;
-  if (o.aperture_mm > 0) stop = o.aperture_mm;
-  LensSystem lens(load_lens_file(path, lens_file_format_from_name(o.format)), o.film_mm > 0 ? o.film_mm : 1.0, stop);
-  if (o.film_mm == 0) {
-    const double infinity_mm = infinity_focus_film_distance(lens);
-    if (!(infinity_mm > 0))
-      throw InputError::for_option("--film", "this lens has no real infinity focus (BFD " +
-                                                 std::to_string(infinity_mm) + " mm): give --film");
-    lens.set_film_distance_mm(infinity_mm);
-  }
-  return lens;
+  return open_lens_for_tool(o.file, InfinityFocus::Required);
 }
 
 // Writes to a hidden temporary name in the same folder, then renames it (atomic on POSIX),

@@ -1,0 +1,34 @@
+// The options every `lensrender lens ...` tool shares (LENS, --lens-format, --aperture and
+// --film) and opening the lens they name, validated one way for all tools.
+#pragma once
+#include <CLI/CLI.hpp>
+
+#include <string>
+
+#include "lens/lens_system.h"
+
+namespace lr {
+
+struct LensToolOptions {
+  std::string lens;  // file, or the name of a shipped lens
+  std::string format = "auto";
+  double aperture_mm = 0;  // stop diameter; 0: fully open
+  double film_mm = 0;      // film distance; 0: infinity focus
+};
+
+// LENS (positional, required), --lens-format and --aperture. --film is added by each tool:
+// its meaning differs (`lens focus --film` asks for the focus distance of that film).
+void add_lens_tool_options(CLI::App* cmd, LensToolOptions* options);
+
+enum class InfinityFocus {
+  Required,  // no --film and no real infinity focus: an error that asks for --film
+  IfReal,    // no --film: infinity focus where the lens has a real one (a diverging lens keeps a 1 mm film)
+};
+
+// The lens at the requested stop with the film at --film or at infinity focus. Throws
+// InputError naming the option for a bad --film or --aperture (not positive, a stop larger
+// than the lens allows) or, with Required, for a lens without a real infinity focus and no
+// --film.
+LensSystem open_lens_for_tool(const LensToolOptions& options, InfinityFocus infinity_focus);
+
+}  // namespace lr
