@@ -384,7 +384,7 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
         const double u1 = std::max(ends[0].x1 - table.shift_at(h0), ends[1].x1 - table.shift_at(h1));
         const double w0 = ends[0].x1 - ends[0].x0, w1 = ends[1].x1 - ends[1].x0;
         const double y0 = ends[0].y1, y1 = ends[1].y1;
-        const bool loose = u1 - u0 > 1.08 * std::max(w0, w1) || std::max(y0, y1) > 1.08 * std::min(y0, y1);
+        const bool loose = u1 - u0 > 1.03 * std::max(w0, w1) || std::max(y0, y1) > 1.03 * std::min(y0, y1);
         if (loose && w0 > 0 && w1 > 0 && y0 > 0 && y1 > 0) {
           Table frame = table;
           frame.shift_mm = ends[0].x0;
@@ -541,16 +541,17 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
     return table;
   };
 
-  // Fraction of rays drawn from the table that pass, at the worse end of its interval.
-  auto end_survival = [&](const Table& table, double h0, double h1) {
-    constexpr int kBatches = 4;
+  // Fraction of rays drawn from the table that pass, at the worst of `points` film radii
+  // spread evenly over its interval, ends included (next to the rim of an image circle the
+  // inside of an interval can waste more than either end), from `batches` x 64 rays each.
+  auto end_survival = [&](const Table& table, double h0, double h1, int points, int batches) {
     Pcg32 rng(17, 0x5eed00e2ULL);
     LensRayBatch batch;
-    int passed = 0;
     double worst = 1.0;
-    for (const double h : {h0, h1}) {
-      passed = 0;
-      for (int k = 0; k < kBatches; ++k) {
+    for (int i = 0; i < points; ++i) {
+      const double h = h0 + (h1 - h0) * i / (points - 1);
+      int passed = 0;
+      for (int k = 0; k < batches; ++k) {
         batch.count = LensRayBatch::kCapacity;
         for (int j = 0; j < batch.count; ++j) {
           const Vec2d q = sample_in_table(table, h, {rng.next_double(), rng.next_double()});
@@ -560,10 +561,39 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
         lens.trace_from_film_batch(batch);
         for (int j = 0; j < batch.count; ++j) passed += batch.fate[j] == RayFate::Passed;
       }
-      worst = std::min(worst, double(passed) / (kBatches * LensRayBatch::kCapacity));
+      worst = std::min(worst, double(passed) / (batches * LensRayBatch::kCapacity));
+      trial_rays += batches * LensRayBatch::kCapacity;
     }
-    trial_rays += 2 * kBatches * LensRayBatch::kCapacity;
     return worst;
+  };
+
+  // Up to 256 passing rays (rear-plane point, film radius) among 4096 drawn from `table` at
+  // film radii in [h0, h1]: half uniform, half at distances from h0 spread evenly in log
+  // scale down to 1 / 4096 of the interval (in the interval that holds the rim of an image
+  // circle, light passes only between h0 and the rim, which may be very close to h0).
+  auto passing_draws = [&](const Table& table, double h0, double h1, uint64_t seed) {
+    constexpr int kBatches = 64;
+    constexpr size_t kMaxDrawn = 256;
+    Pcg32 rng(seed, 0x5eed00e3ULL);
+    LensRayBatch batch;
+    Seeds drawn;
+    double h[LensRayBatch::kCapacity];
+    Vec2d q[LensRayBatch::kCapacity];
+    for (int k = 0; k < kBatches && drawn.size() < kMaxDrawn; ++k) {
+      batch.count = LensRayBatch::kCapacity;
+      for (int j = 0; j < batch.count; ++j) {
+        const double u = rng.next_double();
+        h[j] = h0 + (h1 - h0) * (j % 2 ? u : std::exp2(-12.0 * u));
+        q[j] = sample_in_table(table, h[j], {rng.next_double(), rng.next_double()});
+        const Vec3d o{h[j], 0, 0};
+        batch.set(j, {o, normalize(Vec3d{q[j].x, q[j].y, lens.rear_z_mm()} - o)});
+      }
+      lens.trace_from_film_batch(batch);
+      trial_rays += batch.count;
+      for (int j = 0; j < batch.count && drawn.size() < kMaxDrawn; ++j)
+        if (batch.fate[j] == RayFate::Passed) drawn.push_back({q[j], h[j]});
+    }
+    return drawn;
   };
 
   // Film-radius intervals in units of 1 / (N 2^S) of v = f(h / R) (see table_index): N equal
@@ -600,14 +630,29 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
       leaf.table = build_table(h0, h1, leaf.chief0, leaf.chief1, (uint64_t(leaf.edge0) << 32 | uint64_t(leaf.edge1)) + 1,
                                leaf.parent_seeds.get(), &leaf.seeds);
       if (leaf.table.empty && leaf.parent && !leaf.parent->empty) {
-        // The trials found no light here, but the parent's did somewhere in this half: light
-        // this close to a rim can be too rare for them. The parent's table covers this half
-        // too (it was built for both), so it serves in its place.
+        // The trials found no light here, but the parent's did somewhere in this half or the
+        // other: light this close to a rim can be too rare for them (the pupil's area goes to
+        // zero at the rim). Draw from the parent's table at this half's radii (it covers
+        // them) and build again from the rays that pass, so that the interval holding the
+        // rim keeps being halved; where none passes, the parent's table serves this half.
+        const Seeds drawn = passing_draws(*leaf.parent, h0, h1, (uint64_t(leaf.edge0) << 32 | uint64_t(leaf.edge1)) + 2);
+        if (!drawn.empty())
+          leaf.table = build_table(h0, h1, leaf.chief0, leaf.chief1,
+                                   (uint64_t(leaf.edge0) << 32 | uint64_t(leaf.edge1)) + 3, &drawn, &leaf.seeds);
+      }
+      if (leaf.table.empty && leaf.parent && !leaf.parent->empty) {
         leaf.table = *leaf.parent;
         leaf.done = true;
         return;
       }
-      leaf.done = splits == options.max_splits || leaf.table.empty || end_survival(leaf.table, h0, h1) >= kSplitSurvival;
+      // Intervals halved kDeepSplits times or more lie next to a rim, where the pupil's
+      // area goes to zero: there a table is checked at more radii with more rays, against a
+      // lower bar that a table this close to the rim can reach (the one-cell dilation of a
+      // sliver costs a few percent), so that survival stays above 90% up to the rim.
+      const bool deep = splits >= kDeepSplits;
+      leaf.done = splits == options.max_splits || leaf.table.empty ||
+                  end_survival(leaf.table, h0, h1, deep ? 5 : 2, deep ? 16 : 4) >=
+                      (deep ? kDeepSplitSurvival : kSplitSurvival);
       if (!leaf.done) leaf.chief_mid = find_chief_ray_rear_x_mm(lens, edge_mm((leaf.edge0 + leaf.edge1) / 2));
     });
     std::vector<Leaf> next;

@@ -50,7 +50,7 @@ struct ExitPupilOptions {
   int rays_per_cell = 2;   // trial rays per traced fine cell (jittered over the cell and the radius interval)
   // Each film-radius interval is halved at most this many times (see the constructor; at
   // most ExitPupilSampler::kMaxSplits).
-  int max_splits = 8;
+  int max_splits = 16;
 };
 
 // Exit-pupil tables. Table i covers film radii [r_i, r_{i+1}] (R the film half-diagonal;
@@ -152,6 +152,8 @@ class ExitPupilSampler {
  private:
   static constexpr int kBinSplits = 5;  // lookup bins: N 2^kBinSplits equal bins of v
   static constexpr double kSplitSurvival = 0.94;
+  static constexpr int kDeepSplits = 8;
+  static constexpr double kDeepSplitSurvival = 0.92;
   int table_index(double film_radius_mm) const;
   double radius_for_v(double v) const;  // film radius at v = f(h / R) (table_index)
   // A table-frame point (film point on +x at radius h) drawn with the table's density.
