@@ -187,8 +187,13 @@ BsdfEval eval_bsdf(const BsdfAtWo& p, Vec3f wi) {
   const Vec3f h = h_sum * (1.0f / std::sqrt(h_len2));
   const float cos_oh = std::clamp(dot(wo, h), 0.0f, 1.0f);
   const float d = ggx_d(b.alpha, h.z);
-  // D G2 / (4 wo.z wi.z) with G2 = 1 / (1 + Lambda(wo) + Lambda(wi)), one division.
-  const float spec = d * p.inv_4_cos_o / ((1.0f + p.lambda_o + ggx_lambda(b.alpha, wi)) * wi.z);
+  // D G2 / (4 wo.z wi.z) with G2 = 1 / (1 + Lambda(wo) + Lambda(wi)). With c = wi.z and
+  // Lambda(wi) = (sqrt(c^2 + alpha^2 (1 - c^2)) - c) / (2 c) (Heitz 2014, eq. 72) this is
+  // 2 D / (4 wo.z) / (c (1 + 2 Lambda(wo)) + sqrt(c^2 + alpha^2 (1 - c^2))): one division,
+  // and no cancellation at grazing wi.
+  const float c2 = wi.z * wi.z;
+  const float spec = 2.0f * d * p.inv_4_cos_o /
+                     (wi.z * (1.0f + 2.0f * p.lambda_o) + std::sqrt(c2 + b.alpha * b.alpha * std::max(0.0f, 1.0f - c2)));
   const float fw = schlick_weight(cos_oh);
   // f = mix(dielectric, metal, metallic); the branches skip a lobe whose weight is 0.
   Rgb f{0, 0, 0};

@@ -81,6 +81,31 @@ Estimate albedo(const Bsdf& b, Vec3f wo, int channel, int n = 200000, uint64_t s
   return integrate(b, wo, n, seed, [&](Vec3f wi) { return double(eval_bsdf(b, wo, wi).f[channel]) * wi.z; });
 }
 
+TEST(Bsdf, SmoothMetalIsTheMicrofacetFormula) {
+  // A white metal (F = 1): f = D(h) G2(wo, wi) / (4 cos_o cos_i), evaluated here in double
+  // from Walter et al. 2007 eq. 33 (D) and Heitz 2014 eqs. 72 and 99 (height-correlated G2).
+  for (const float roughness : {0.2f, 0.5f, 0.9f}) {
+    const Bsdf b = make_bsdf({1, 1, 1}, 1.0f, roughness, 1.0f);
+    const double a2 = double(b.alpha) * b.alpha;
+    auto lambda = [&](Vec3f w) {
+      const double c2 = double(w.z) * w.z;
+      return (std::sqrt(1.0 + a2 * (1.0 - c2) / c2) - 1.0) / 2.0;
+    };
+    for (const float theta_o : {0.1f, 0.7f, 1.3f, 1.55f})
+      for (const float theta_i : {0.05f, 0.6f, 1.2f, 1.56f}) {
+        const Vec3f wo = direction_at_theta(theta_o);
+        const Vec3f wi{std::sin(theta_i) * std::cos(2.0f), std::sin(theta_i) * std::sin(2.0f), std::cos(theta_i)};
+        const Vec3d h = normalize(vec_cast<double>(wo) + vec_cast<double>(wi));
+        const double t = h.z * h.z * (a2 - 1.0) + 1.0;
+        const double d = a2 / (std::numbers::pi * t * t);
+        const double g2 = 1.0 / (1.0 + lambda(wo) + lambda(wi));
+        const double expected = d * g2 / (4.0 * double(wo.z) * double(wi.z));
+        EXPECT_NEAR(eval_bsdf(b, wo, wi).f.x, expected, 1e-4 * expected + 1e-6)
+            << "roughness " << roughness << " theta_o " << theta_o << " theta_i " << theta_i;
+      }
+  }
+}
+
 TEST(Bsdf, LambertianReflectsItsAlbedo) {
   const Bsdf b = make_bsdf({0.3f, 0.6f, 0.9f}, 0.0f, 0.7f, 0.0f);
   for (float theta : {0.0f, 0.7f, 1.4f}) {
