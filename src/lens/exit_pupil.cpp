@@ -152,7 +152,16 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
         for (int j = 0; j < n; ++j) {
           Trial& t = trials[first + size_t(j)];
           const Vec2d q = t.q;
-          const double h = t.h = h0 + (h1 - h0) * rng.next_double();
+          // The film radius: uniform over the interval for a third of the trials, and for the
+          // others at distances from one end spread evenly in log scale down to 1 / 4096 of
+          // the interval. Parts of the union that only the pupils at (or very near) an end
+          // reach, as at the start of the interval holding the rim of an image circle where
+          // the pupil shrinks to nothing, would otherwise get too few trials (missed light:
+          // bias).
+          const double u = rng.next_double();
+          const int mode = int((first + size_t(j)) % 3);
+          const double t_end = std::exp2(-12.0 * u);
+          const double h = t.h = mode == 0 ? h0 + (h1 - h0) * u : mode == 1 ? h0 + (h1 - h0) * t_end : h1 - (h1 - h0) * t_end;
           const Vec3d o{h, 0, 0};
           const Vec2d p = table.to_rear(q, h);
           batch.set(j, {o, normalize(Vec3d{p.x, p.y, d} - o)});

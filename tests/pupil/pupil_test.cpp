@@ -7,9 +7,11 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <numbers>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "camera/camera.h"
@@ -40,6 +42,22 @@ std::shared_ptr<LensSystem> load_focused(const std::string& path, double stop_fr
   return lens;
 }
 
+// A focused lens and its exit-pupil tables (default options), built once per lens and stop
+// for all the tests of this binary (the fisheyes' tables take most of a second each).
+struct Focused {
+  std::shared_ptr<LensSystem> lens;
+  std::unique_ptr<ExitPupilSampler> pupil;
+};
+const Focused& focused_with_tables(const std::string& path, double stop_fraction) {
+  static std::map<std::pair<std::string, double>, Focused> cache;
+  Focused& f = cache[{path, stop_fraction}];
+  if (!f.lens) {
+    f.lens = load_focused(path, stop_fraction);
+    f.pupil = std::make_unique<ExitPupilSampler>(*f.lens, half_diagonal_mm);
+  }
+  return f;
+}
+
 bool passes(const LensSystem& lens, Vec2d film, Vec2d rear) {
   const Vec3d o{film.x, film.y, 0};
   LensRay out;
@@ -59,8 +77,8 @@ TEST(ExitPupil, SamplesFollowTheClaimedDensity) {
   for (const auto& [path, field] : {std::pair{"lenses/dgauss.dat", 0.6}, std::pair{"lenses/fisheye.10mm.dat", 0.45},
                                     std::pair{"lenses/wide.22mm.dat", 0.95}}) {
     SCOPED_TRACE(path);
-    const auto lens = load_focused(path, 1.0);
-    const ExitPupilSampler pupil(*lens, half_diagonal_mm);
+    const auto& [lens, tables] = focused_with_tables(path, 1.0);
+    const ExitPupilSampler& pupil = *tables;
     const double phi = 0.52;  // about 30 degrees: exercises the rotation
     const Vec2d film{field * half_diagonal_mm * std::cos(phi), field * half_diagonal_mm * std::sin(phi)};
     // Bins over the box of a first batch of samples (plus 10%), samples outside it pooled.
@@ -142,16 +160,14 @@ TEST(ExitPupil, SurvivalAboveNinetyPercentWhereverLightPasses) {
   // (the fisheyes' image-circle edges, 62% and 99.5%, fall among them), wherever rear-element
   // sampling finds light, for every shipped lens open and at half stop. 20000 samples per
   // point: standard error about 0.2% at 90-95% (the tables are built for >= 94% at the ends
-  // of each film-radius interval; measured worst 92.1%). Within about a micrometre of a
-  // fisheye's image-circle edge survival falls below 90% (see docs/pupil_benchmark.md); no
-  // radius of this grid lies that close.
+  // of each film-radius interval; measured worst 93.2%). The last micrometres of the
+  // fisheyes' image circles: SurvivalAboveNinetyPercentUpToTheFisheyeRim.
   std::vector<double> fractions(101);
   for (size_t i = 0; i < fractions.size(); ++i) fractions[i] = double(i) / 100.0;
   for (const std::string& path : shipped_lens_paths())
     for (const double stop : {1.0, 0.5}) {
-      const auto lens = load_focused(path, stop);
-      const ExitPupilSampler pupil(*lens, half_diagonal_mm);
-      const FieldSurvey survey = compute_field_survey(*lens, pupil, fractions, 20000);
+      const auto& [lens, tables] = focused_with_tables(path, stop);
+      const FieldSurvey survey = compute_field_survey(*lens, *tables, fractions, 20000);
       int lit = 0;
       for (const FieldSurveyPoint& p : survey.points) {
         SCOPED_TRACE(path + " stop fraction " + std::to_string(stop) + " field " + std::to_string(p.field_fraction));
@@ -166,15 +182,26 @@ TEST(ExitPupil, SurvivalAboveNinetyPercentWhereverLightPasses) {
     }
 }
 
+// Film radius (mm) where each fisheye's image circle ends, focused at 10 m (open and half
+// stop alike), found by bisection on "some ray drawn from the exit-pupil tables passes"
+// (those rays are traced, so where one passes, light passes; the coverage tests below check
+// that the tables leave out no light). Rear-element sampling with 50,000 rays stops finding
+// light some 0.2-0.5 um inside these radii: the pupil's area goes to zero there.
+constexpr std::pair<const char*, double> kFisheyeRims[] = {{"lenses/fisheye.10mm.dat", 13.4449287},
+                                                           {"lenses/fisheye.16mm.dat", 21.5345818}};
+
 TEST(ExitPupil, CoversTheRimOfTheFisheyeImageCircle) {
-  // The pupil is a thin sliver there and the tables are narrowest: random film radii in the
-  // last 60 micrometres before the image circle ends (measured: 13.4445 mm and 21.532 mm),
-  // random rear-disk points; no passing ray may have pdf 0.
-  for (const auto& [path, rim_mm] : {std::pair{"lenses/fisheye.10mm.dat", 13.4445}, std::pair{"lenses/fisheye.16mm.dat", 21.532}})
+  // The pupil is a thin sliver there and the tables are narrowest. (a) Random film radii in
+  // the last 60 micrometres before the image circle ends, random rear-disk points. (b) The
+  // last micrometre, where rear-disk points almost never pass: film radii at distances from
+  // the rim spread evenly in log scale from 1 um to 0.3 nm (and a few beyond it), rear points
+  // drawn from the tables at a radius up to 30 nm away (a neighbouring table), moved by up
+  // to 10^-4..10^-1 of the rear radius. No passing ray may have pdf 0 in either.
+  for (const auto& [path, rim_mm] : kFisheyeRims)
     for (const double stop : {1.0, 0.5}) {
       SCOPED_TRACE(std::string(path) + " stop fraction " + std::to_string(stop));
-      const auto lens = load_focused(path, stop);
-      const ExitPupilSampler pupil(*lens, half_diagonal_mm);
+      const auto& [lens, tables] = focused_with_tables(path, stop);
+      const ExitPupilSampler& pupil = *tables;
       Pcg32 rng(11);
       int passed = 0, uncovered = 0;
       for (int k = 0; k < 300000; ++k) {
@@ -186,7 +213,49 @@ TEST(ExitPupil, CoversTheRimOfTheFisheyeImageCircle) {
         if (pupil.pdf(film, rear) <= 0.0) ++uncovered;
       }
       EXPECT_GT(passed, 20);
-      EXPECT_EQ(uncovered, 0) << "of " << passed << " passing rays";
+      EXPECT_EQ(uncovered, 0) << "of " << passed << " passing rays (uniform rear points)";
+      passed = uncovered = 0;
+      for (int k = 0; k < 100000; ++k) {
+        const double r = rim_mm + 2e-6 - std::pow(10.0, -3.0 - 3.5 * rng.next_double());
+        const double r_draw = std::max(0.0, r + 3e-5 * (2 * rng.next_double() - 1));
+        const double phi = 2 * std::numbers::pi * rng.next_double(), c = std::cos(phi), s = std::sin(phi);
+        const auto drawn = pupil.sample({r_draw * c, r_draw * s}, {rng.next_double(), rng.next_double()});
+        if (!drawn) continue;
+        const double jitter = rear_sampling_radius_mm(*lens, r) * std::pow(10.0, -4.0 + 3.0 * rng.next_double());
+        const Vec2d rear = drawn->point_mm + concentric_sample_disk({rng.next_double(), rng.next_double()}) * jitter;
+        const Vec2d film{r * c, r * s};
+        if (!passes(*lens, film, rear)) continue;
+        ++passed;
+        if (pupil.pdf(film, rear) <= 0.0) ++uncovered;
+      }
+      EXPECT_GT(passed, 1000);
+      EXPECT_EQ(uncovered, 0) << "of " << passed << " passing rays (points near the tables' samples)";
+    }
+}
+
+TEST(ExitPupil, SurvivalAboveNinetyPercentUpToTheFisheyeRim) {
+  // Issue 4's target where the fisheyes' pupils vanish: 30 film radii in the last 30 um
+  // before each image circle ends (24 evenly spaced from 30 um to 1 um inside, then 500,
+  // 250, 120, 60, 30 and 15 nm inside), 20000 rays per mode and radius (standard error about
+  // 0.2%), open and at half stop. Survival > 90% at every one of them (measured >= 91.5%;
+  // it falls below 90% only within 8 nm of the rim, see docs/pupil_benchmark.md), and
+  // rear-element sampling finds light at most of them (so the test is not vacuous).
+  for (const auto& [path, rim_mm] : kFisheyeRims)
+    for (const double stop : {1.0, 0.5}) {
+      const auto& [lens, tables] = focused_with_tables(path, stop);
+      std::vector<double> fractions;
+      for (int i = 0; i < 24; ++i) fractions.push_back((rim_mm - 0.030 + 0.029 * i / 23.0) / half_diagonal_mm);
+      for (const double inside_nm : {500.0, 250.0, 120.0, 60.0, 30.0, 15.0})
+        fractions.push_back((rim_mm - 1e-6 * inside_nm) / half_diagonal_mm);
+      const FieldSurvey survey = compute_field_survey(*lens, *tables, fractions, 20000);
+      int lit = 0;
+      for (const FieldSurveyPoint& p : survey.points) {
+        SCOPED_TRACE(std::string(path) + " stop fraction " + std::to_string(stop) + " film radius " +
+                     std::to_string(p.film_radius_mm) + " mm");
+        lit += p.survival_rear > 0;
+        EXPECT_GT(p.survival_pupil, 0.90) << "rear survival " << p.survival_rear;
+      }
+      EXPECT_GE(lit, 20) << path;
     }
 }
 
@@ -237,8 +306,8 @@ TEST(ExitPupil, CoversEveryRearPointThatPassesLight) {
   // points through random points of the rear disk; no passing ray may have pdf 0.
   for (const auto& [path, stop] : configurations()) {
     SCOPED_TRACE(path + " stop fraction " + std::to_string(stop));
-    const auto lens = load_focused(path, stop);
-    const ExitPupilSampler pupil(*lens, half_diagonal_mm);
+    const auto& [lens, tables] = focused_with_tables(path, stop);
+    const ExitPupilSampler& pupil = *tables;
     Pcg32 rng(7);
     int passed = 0, uncovered = 0;
     for (int k = 0; k < 100000; ++k) {
