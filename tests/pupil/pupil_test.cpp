@@ -194,7 +194,8 @@ TEST(ExitPupil, CoversTheRimOfTheFisheyeImageCircle) {
   // The pupil is a thin sliver there and the tables are narrowest. (a) Random film radii in
   // the last 60 micrometres before the image circle ends, random rear-disk points. (b) The
   // last micrometre, where rear-disk points almost never pass: film radii at distances from
-  // the rim spread evenly in log scale from 1 um to 0.3 nm (and a few beyond it), rear points
+  // the rim spread evenly in log scale from 1 um to 0.3 nm, less 2 nm (some lie just beyond
+  // the rim), rear points
   // drawn from the tables at a radius up to 30 nm away (a neighbouring table), moved by up
   // to 10^-4..10^-1 of the rear radius. No passing ray may have pdf 0 in either.
   for (const auto& [path, rim_mm] : kFisheyeRims)
