@@ -122,7 +122,7 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
   using Seeds = std::vector<std::pair<Vec2d, double>>;
   auto build_table = [&](double h0, double h1, const std::optional<double>& chief0,
                          const std::optional<double>& chief1, uint64_t seed, const Seeds* inherited,
-                         Seeds* seeds_out) {
+                         Seeds* seeds_out, int dilation) {
     Table table;
     Pcg32 rng(seed, 0x5eed00e1ULL);
     long long rays = 0;
@@ -501,16 +501,18 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
       if (right) tight.x1 = std::min(hi, tight.x1 + grow_x);
       if (top) tight.y1 = std::min(y_lim, tight.y1 + grow_y);
     }
-    // 4) Dilate by one cell (8-neighbourhood) so that boundary cells whose passing part the
-    //    trials missed are still sampled.
+    // 4) Dilate by `dilation` cells (one, except at the rim of an image circle: see the
+    //    split loop) so that boundary cells whose passing part the trials missed are still
+    //    sampled.
     table.cols = table.rows = grid;
     table.active_bits.assign((size_t(grid) * size_t(grid) + 63) / 64, 0);
-    // The 3 x 3 dilation as two passes: along rows, then along columns.
+    // The (2 dilation + 1)^2 dilation as two passes: along rows, then along columns.
     std::vector<unsigned char> row_dilated(pass.size(), 0);
     for (int row = 0; row < grid; ++row)
       for (int col = 0; col < grid; ++col) {
         const size_t i = size_t(row) * size_t(grid) + size_t(col);
-        row_dilated[i] = pass[i] || (col > 0 && pass[i - 1]) || (col + 1 < grid && pass[i + 1]);
+        for (int c = std::max(0, col - dilation); c <= std::min(grid - 1, col + dilation) && !row_dilated[i]; ++c)
+          row_dilated[i] = pass[size_t(row) * size_t(grid) + size_t(c)];
       }
     table.row_info.resize(size_t(grid));
     for (int row = 0; row < grid; ++row) {
@@ -518,8 +520,9 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
       info.begin = uint32_t(table.columns.size());
       for (int col = 0; col < grid; ++col) {
         const size_t i = size_t(row) * size_t(grid) + size_t(col);
-        const bool on = row_dilated[i] || (row > 0 && row_dilated[i - size_t(grid)]) ||
-                        (row + 1 < grid && row_dilated[i + size_t(grid)]);
+        bool on = false;
+        for (int r = std::max(0, row - dilation); r <= std::min(grid - 1, row + dilation) && !on; ++r)
+          on = row_dilated[size_t(r) * size_t(grid) + size_t(col)];
         if (!on) continue;
         table.active_bits[i >> 6] |= uint64_t(1) << (i & 63);
         if (info.count == 0) info.first_col = uint8_t(col);
@@ -622,6 +625,7 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
     Seeds seeds;                          // the table's passing points
     std::shared_ptr<const Table> parent;  // the table of the interval this one halves
     std::shared_ptr<const Seeds> parent_seeds;
+    Seeds drawn;  // rays drawn from the parent's table that pass (when its own search found nothing)
     bool done = false;
   };
   std::vector<std::optional<double>> chief(size_t(n_tables) + 1);
@@ -630,24 +634,27 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
   long long chief_rays = 200LL * (n_tables + 1);
   std::vector<Leaf> leaves(static_cast<size_t>(n_tables));
   for (int i = 0; i < n_tables; ++i)
-    leaves[size_t(i)] = {i << kMaxSplits, (i + 1) << kMaxSplits, chief[size_t(i)], chief[size_t(i) + 1], {}, {}, {}, {}, {}, false};
+    leaves[size_t(i)] = {i << kMaxSplits, (i + 1) << kMaxSplits, chief[size_t(i)], chief[size_t(i) + 1], {}, {}, {}, {}, {}, {}, false};
   for (int splits = 0;; ++splits) {
     tbb::parallel_for(size_t(0), leaves.size(), [&](size_t k) {
       Leaf& leaf = leaves[k];
       if (leaf.done) return;
       const double h0 = edge_mm(leaf.edge0), h1 = edge_mm(leaf.edge1);
-      leaf.table = build_table(h0, h1, leaf.chief0, leaf.chief1, (uint64_t(leaf.edge0) << 32 | uint64_t(leaf.edge1)) + 1,
-                               leaf.parent_seeds.get(), &leaf.seeds);
+      uint64_t seed = (uint64_t(leaf.edge0) << 32 | uint64_t(leaf.edge1)) + 1;
+      const Seeds* inherited = leaf.parent_seeds.get();
+      leaf.table = build_table(h0, h1, leaf.chief0, leaf.chief1, seed, inherited, &leaf.seeds, 1);
       if (leaf.table.empty && leaf.parent && !leaf.parent->empty) {
         // The trials found no light here, but the parent's did somewhere in this half or the
         // other: light this close to a rim can be too rare for them (the pupil's area goes to
         // zero at the rim). Draw from the parent's table at this half's radii (it covers
         // them) and build again from the rays that pass, so that the interval holding the
         // rim keeps being halved; where none passes, the parent's table serves this half.
-        const Seeds drawn = passing_draws(*leaf.parent, h0, h1, (uint64_t(leaf.edge0) << 32 | uint64_t(leaf.edge1)) + 2);
-        if (!drawn.empty())
-          leaf.table = build_table(h0, h1, leaf.chief0, leaf.chief1,
-                                   (uint64_t(leaf.edge0) << 32 | uint64_t(leaf.edge1)) + 3, &drawn, &leaf.seeds);
+        leaf.drawn = passing_draws(*leaf.parent, h0, h1, (uint64_t(leaf.edge0) << 32 | uint64_t(leaf.edge1)) + 2);
+        if (!leaf.drawn.empty()) {
+          seed = (uint64_t(leaf.edge0) << 32 | uint64_t(leaf.edge1)) + 3;
+          inherited = &leaf.drawn;
+          leaf.table = build_table(h0, h1, leaf.chief0, leaf.chief1, seed, inherited, &leaf.seeds, 1);
+        }
       }
       if (leaf.table.empty && leaf.parent && !leaf.parent->empty) {
         leaf.table = *leaf.parent;
@@ -659,9 +666,20 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
       // lower bar that a table this close to the rim can reach (the one-cell dilation of a
       // sliver costs a few percent), so that survival stays above 90% up to the rim.
       const bool deep = splits >= kDeepSplits;
-      leaf.done = splits == options.max_splits || leaf.table.empty ||
-                  end_survival(leaf.table, h0, h1, deep ? 5 : 2, deep ? 16 : 4) >=
-                      (deep ? kDeepSplitSurvival : kSplitSurvival);
+      leaf.done = leaf.table.empty || end_survival(leaf.table, h0, h1, deep ? 5 : 2, deep ? 16 : 4) >=
+                                          (deep ? kDeepSplitSurvival : kSplitSurvival);
+      if (!leaf.done && splits == options.max_splits) {
+        // The last halving and still wasteful. Where the table passes less than half of its
+        // rays at an end, the interval holds the rim itself (the pupil shrinks to nothing
+        // across it), and the trials, few at the radii where the pupil is largest, can miss
+        // its thinnest parts by more than a cell (measured: 1 passing ray with pdf 0 in
+        // 64,000 traced 2 nm inside the rim of fisheye.16mm). Built again from the same
+        // trials with a three-cell dilation: it serves a few nanometres of film radius
+        // where almost no light passes, so the rays it wastes do not matter.
+        if (std::min(end_survival(leaf.table, h0, h0, 2, 4), end_survival(leaf.table, h1, h1, 2, 4)) < 0.5)
+          leaf.table = build_table(h0, h1, leaf.chief0, leaf.chief1, seed, inherited, nullptr, 3);
+        leaf.done = true;
+      }
       if (!leaf.done) leaf.chief_mid = find_chief_ray_rear_x_mm(lens, edge_mm((leaf.edge0 + leaf.edge1) / 2));
     });
     std::vector<Leaf> next;
@@ -676,8 +694,8 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
       const int mid = (leaf.edge0 + leaf.edge1) / 2;
       auto parent = std::make_shared<const Table>(std::move(leaf.table));
       auto parent_seeds = std::make_shared<const Seeds>(std::move(leaf.seeds));
-      next.push_back({leaf.edge0, mid, leaf.chief0, leaf.chief_mid, {}, {}, {}, parent, parent_seeds, false});
-      next.push_back({mid, leaf.edge1, leaf.chief_mid, leaf.chief1, {}, {}, {}, parent, parent_seeds, false});
+      next.push_back({leaf.edge0, mid, leaf.chief0, leaf.chief_mid, {}, {}, {}, parent, parent_seeds, {}, false});
+      next.push_back({mid, leaf.edge1, leaf.chief_mid, leaf.chief1, {}, {}, {}, parent, parent_seeds, {}, false});
     }
     leaves.swap(next);
     if (!split_any) break;
