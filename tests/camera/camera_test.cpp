@@ -20,6 +20,7 @@
 #include "lens/lens_analysis.h"
 #include "lens/lens_file.h"
 #include "lens/lens_system.h"
+#include "support/lens_estimates.h"
 
 namespace lr {
 namespace {
@@ -126,36 +127,6 @@ TEST(RealisticCamera, WorldTransformIsApplied) {
   EXPECT_NEAR(rb->origin.y, 2, 1e-6);
 }
 
-// E(x) / L = integral over the directions that pass the lens of cos(theta) d omega, the
-// projected solid angle of the exit pupil seen from x. Independent estimate: cosine-weighted
-// directions from x traced straight through the lens; the passing fraction times pi.
-double projected_solid_angle_by_directions(const LensSystem& lens, Vec2d x, int n, double* std_error) {
-  Pcg32 rng(12345);
-  int passed = 0;
-  for (int i = 0; i < n; ++i) {
-    const Vec3f w = cosine_sample_hemisphere({rng.next_float(), rng.next_float()});
-    LensRay out;
-    if (lens.trace_from_film({{x.x, x.y, 0}, normalize(vec_cast<double>(w))}, &out).passed()) ++passed;
-  }
-  const double p = double(passed) / n;
-  *std_error = pi * std::sqrt(p * (1 - p) / n);
-  return pi * p;
-}
-
-double mean_camera_weight(const RealisticCamera& camera, Vec2d x, int n, double* std_error) {
-  Pcg32 rng(999);
-  double sum = 0, sum2 = 0;
-  for (int i = 0; i < n; ++i) {
-    const auto r = generate_lens_ray(camera, x, {rng.next_double(), rng.next_double()});
-    const double w = r ? r->weight : 0.0;
-    sum += w;
-    sum2 += w * w;
-  }
-  const double mean = sum / n;
-  *std_error = std::sqrt(std::max(0.0, sum2 / n - mean * mean) / n);
-  return mean;
-}
-
 TEST(RealisticCamera, WeightIntegratesToProjectedSolidAngleOfExitPupil) {
   // Two-sided z-test at 4 sigma (false alarm about 6e-5), fixed seeds.
   struct Case {
@@ -170,12 +141,12 @@ TEST(RealisticCamera, WeightIntegratesToProjectedSolidAngleOfExitPupil) {
     for (const double frac : {0.0, 0.5, 0.9}) {
       SCOPED_TRACE(c.lens + " field " + std::to_string(frac));
       const Vec2d x{frac * 0.5 * camera.film.diagonal_mm * 0.8, frac * 0.5 * camera.film.diagonal_mm * 0.6};
-      double se_ref = 0, se_cam = 0;
-      const double ref = projected_solid_angle_by_directions(*camera.lens, x, 200000, &se_ref);
-      const double est = mean_camera_weight(camera, x, 100000, &se_cam);
-      EXPECT_LT(std::abs(est - ref), 4 * std::hypot(se_ref, se_cam) + 1e-12) << "ref " << ref << " est " << est;
+      const test::Estimate ref = test::projected_solid_angle_by_directions(*camera.lens, x, 200000, 12345);
+      const test::Estimate est = test::mean_camera_weight(camera, x, 100000, 999);
+      EXPECT_LT(std::abs(est.mean - ref.mean), 4 * std::hypot(ref.std_error, est.std_error) + 1e-12)
+          << "ref " << ref.mean << " est " << est.mean;
       if (frac == 0.0) {
-        EXPECT_GT(ref, 0.0);
+        EXPECT_GT(ref.mean, 0.0);
       }
     }
   }

@@ -21,6 +21,7 @@
 #include "lens/exit_pupil.h"
 #include "lens/lens_analysis.h"
 #include "lens/lens_file.h"
+#include "support/lens_estimates.h"
 
 namespace lr {
 namespace {
@@ -182,13 +183,30 @@ TEST(ExitPupil, SurvivalAboveNinetyPercentWhereverLightPasses) {
     }
 }
 
-// Film radius (mm) where each fisheye's image circle ends, focused at 10 m (open and half
-// stop alike), found by bisection on "some ray drawn from the exit-pupil tables passes"
-// (those rays are traced, so where one passes, light passes; the coverage tests below check
-// that the tables leave out no light). Rear-element sampling with 50,000 rays stops finding
-// light some 0.2-0.5 um inside these radii: the pupil's area goes to zero there.
-constexpr std::pair<const char*, double> kFisheyeRims[] = {{"lenses/fisheye.10mm.dat", 13.4449287},
-                                                           {"lenses/fisheye.16mm.dat", 21.5345818}};
+const char* const kFisheyes[] = {"lenses/fisheye.10mm.dat", "lenses/fisheye.16mm.dat"};
+
+// Film radius (mm) where a fisheye's image circle ends on the film: bisection on "some ray
+// drawn from the exit-pupil tables passes" (those rays are traced, so where one passes,
+// light passes; the coverage test below checks that no light passes where the tables draw
+// nothing). Rear-element sampling with 50,000 rays stops finding light some 0.1-0.5 um
+// inside this radius: the pupil's area goes to zero there.
+double image_circle_rim_mm(const LensSystem& lens, const ExitPupilSampler& pupil) {
+  auto lit = [&](double r) {
+    Pcg32 rng(5);
+    for (int k = 0; k < 4000; ++k)
+      if (const auto s = pupil.sample({r, 0}, {rng.next_double(), rng.next_double()}); s && passes(lens, {r, 0}, s->point_mm))
+        return true;
+    return false;
+  };
+  double lo = 0.5 * half_diagonal_mm, hi = half_diagonal_mm;
+  EXPECT_TRUE(lit(lo));
+  EXPECT_FALSE(lit(hi)) << "the image circle should end on the film";
+  for (int i = 0; i < 45; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (lit(mid) ? lo : hi) = mid;
+  }
+  return lo;
+}
 
 TEST(ExitPupil, CoversTheRimOfTheFisheyeImageCircle) {
   // The pupil is a thin sliver there and the tables are narrowest. (a) Random film radii in
@@ -198,11 +216,12 @@ TEST(ExitPupil, CoversTheRimOfTheFisheyeImageCircle) {
   // the rim), rear points
   // drawn from the tables at a radius up to 30 nm away (a neighbouring table), moved by up
   // to 10^-4..10^-1 of the rear radius. No passing ray may have pdf 0 in either.
-  for (const auto& [path, rim_mm] : kFisheyeRims)
+  for (const char* path : kFisheyes)
     for (const double stop : {1.0, 0.5}) {
       SCOPED_TRACE(std::string(path) + " stop fraction " + std::to_string(stop));
       const auto& [lens, tables] = focused_with_tables(path, stop);
       const ExitPupilSampler& pupil = *tables;
+      const double rim_mm = image_circle_rim_mm(*lens, pupil);
       Pcg32 rng(11);
       int passed = 0, uncovered = 0;
       for (int k = 0; k < 300000; ++k) {
@@ -241,9 +260,10 @@ TEST(ExitPupil, SurvivalAboveNinetyPercentUpToTheFisheyeRim) {
   // 0.2%), open and at half stop. Survival > 90% at every one of them (measured >= 91.5%;
   // it falls below 90% only within 8 nm of the rim, see docs/pupil_benchmark.md), and
   // rear-element sampling finds light at most of them (so the test is not vacuous).
-  for (const auto& [path, rim_mm] : kFisheyeRims)
+  for (const char* path : kFisheyes)
     for (const double stop : {1.0, 0.5}) {
       const auto& [lens, tables] = focused_with_tables(path, stop);
+      const double rim_mm = image_circle_rim_mm(*lens, *tables);
       std::vector<double> fractions;
       for (int i = 0; i < 24; ++i) fractions.push_back((rim_mm - 0.030 + 0.029 * i / 23.0) / half_diagonal_mm);
       for (const double inside_nm : {500.0, 250.0, 120.0, 60.0, 30.0, 15.0})
@@ -271,17 +291,9 @@ TEST(FieldSurvey, IrradianceMatchesProjectedSolidAngleByDirections) {
     const FieldSurvey survey = compute_field_survey(*lens, half_diagonal_mm, fractions, 40000);
     EXPECT_DOUBLE_EQ(survey.points[0].relative_illumination, 1.0);
     for (const FieldSurveyPoint& p : survey.points) {
-      Pcg32 rng(77);
-      constexpr int n = 200000;
-      int passed = 0;
-      for (int k = 0; k < n; ++k) {
-        const Vec3f w = cosine_sample_hemisphere({rng.next_float(), rng.next_float()});
-        LensRay out;
-        passed += lens->trace_from_film({{p.film_radius_mm, 0, 0}, normalize(vec_cast<double>(w))}, &out).passed();
-      }
-      const double f = double(passed) / n, ref = std::numbers::pi * f;
-      const double se_ref = std::numbers::pi * std::sqrt(f * (1 - f) / n);
-      EXPECT_NEAR(p.irradiance_sr, ref, 4 * std::hypot(se_ref, p.irradiance_std_error_sr)) << "field " << p.field_fraction;
+      const test::Estimate ref = test::projected_solid_angle_by_directions(*lens, {p.film_radius_mm, 0}, 200000, 77);
+      EXPECT_NEAR(p.irradiance_sr, ref.mean, 4 * std::hypot(ref.std_error, p.irradiance_std_error_sr))
+          << "field " << p.field_fraction;
       EXPECT_GT(p.irradiance_std_error_sr, 0.0);
       EXPECT_GT(p.survival_pupil, p.survival_rear);
     }
@@ -324,22 +336,6 @@ TEST(ExitPupil, CoversEveryRearPointThatPassesLight) {
   }
 }
 
-struct Estimate {
-  double mean = 0, std_error = 0;
-};
-Estimate estimate_irradiance(const RealisticCamera& camera, Vec2d film, int n, uint64_t seed) {
-  Pcg32 rng(seed);
-  double sum = 0, sum2 = 0;
-  for (int k = 0; k < n; ++k) {
-    const auto r = generate_lens_ray(camera, film, {rng.next_double(), rng.next_double()});
-    const double w = r ? r->weight : 0.0;
-    sum += w;
-    sum2 += w * w;
-  }
-  const double mean = sum / n;
-  return {mean, std::sqrt(std::max(0.0, sum2 / n - mean * mean) / n)};
-}
-
 TEST(ExitPupil, SameIrradianceAsRearElementSampling) {
   // Two-sided z-test per film point at 4.4 sigma (about 1e-5 each; some 150 comparisons in
   // all, family-wise false alarm about 2e-3), fixed seeds. Film radii between and on table
@@ -352,8 +348,8 @@ TEST(ExitPupil, SameIrradianceAsRearElementSampling) {
     for (const double field : {0.0, 0.12, 0.25, 0.4, 0.5, 0.625, 0.75, 0.87, 0.97}) {
       SCOPED_TRACE(path + " stop fraction " + std::to_string(stop) + " field " + std::to_string(field));
       const Vec2d film{-field * half_diagonal_mm * 0.6, field * half_diagonal_mm * 0.8};
-      const Estimate a = estimate_irradiance(rear, film, 40000, 1);
-      const Estimate b = estimate_irradiance(pupil, film, 12000, 2);
+      const test::Estimate a = test::mean_camera_weight(rear, film, 40000, 1);
+      const test::Estimate b = test::mean_camera_weight(pupil, film, 12000, 2);
       // No black ring: exit-pupil sampling is never dark where the rear disk finds light.
       if (a.mean > 0) {
         EXPECT_GT(b.mean, 0);
