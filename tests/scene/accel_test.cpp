@@ -259,6 +259,20 @@ TEST(Accel, AlphaMaskSkipsTransparentTexels) {
   EXPECT_EQ(h->instance, 0u);
   EXPECT_NEAR(h->t, 1, 1e-5);
   EXPECT_TRUE(accel.occluded({{0.5f, 0, 1}, {0, 0, -1}, 0, 1.5f}));
+
+  // The same through a coherent batch (Embree calls the filter with packets of rays): rays
+  // across both halves, each hitting what a single ray finds.
+  std::vector<Ray3f> rays;
+  for (int i = 0; i < 64; ++i) rays.push_back({{-0.95f + 1.9f * float(i) / 63.0f, 0.3f * float(i % 7) / 7.0f, 1}, {0, 0, -1}});
+  std::vector<std::optional<Hit>> hits(rays.size());
+  accel.intersect_coherent(rays, hits);
+  int skipped = 0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    ASSERT_TRUE(hits[i]);
+    EXPECT_EQ(hits[i]->instance, rays[i].origin.x < 0 ? 1u : 0u) << "ray " << i;
+    skipped += hits[i]->instance == 1u;
+  }
+  EXPECT_EQ(skipped, 32);
 }
 
 TEST(Accel, AlphaBlendIsStochasticAndConsistent) {
