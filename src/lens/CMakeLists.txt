@@ -3,6 +3,7 @@ add_library(lr_lens STATIC
   lens_system.cpp
   lens_analysis.cpp
   exit_pupil.cpp
+  exit_pupil_build.cpp
   lens_diagram.cpp
   lens_plots.cpp
   svg.cpp)

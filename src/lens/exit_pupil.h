@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <optional>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "core/sampling.h"
@@ -143,7 +144,7 @@ class ExitPupilSampler {
   };
   // Film radii of the tables: narrower intervals toward the film corner, where the pupil
   // changes fastest with the radius (vignetting, cat's eyes), and halved where a table
-  // wastes rays at an end of its interval; see table_index and the constructor.
+  // wastes rays at an end of its interval; see table_index and IntervalSplitter.
   static constexpr double kTableWarp = 0.5;
 
  public:
@@ -158,6 +159,17 @@ class ExitPupilSampler {
   double radius_for_v(double v) const;  // film radius at v = f(h / R) (table_index)
   // A table-frame point (film point on +x at radius h) drawn with the table's density.
   static Vec2d sample_in_table(const Table& table, double h, Vec2d u);
+
+  // Building, in exit_pupil_build.h: passing points (rear plane point, film radius) handed
+  // between search stages and from a table to its halves; the builder of one table; the
+  // split loop that picks the film-radius intervals and builds their tables.
+  using Seeds = std::vector<std::pair<Vec2d, double>>;
+  class TableBuilder;
+  struct Interval;
+  class IntervalSplitter;
+  // Takes the tables of the final intervals (by film radius; the radial_tables equal
+  // intervals, split) and sets up table_index's lookup.
+  void index_tables(std::vector<Interval>& intervals, int n_tables);
 
   std::vector<Table> m_tables;  // by film radius
   int m_bin_count = 0;
