@@ -49,7 +49,7 @@ struct ExitPupilOptions {
   int radial_tables = 64;  // film radii over [0, half-diagonal]
   int grid = 192;          // cells per side of each table's fine grid (at most 256)
   int rays_per_cell = 2;   // trial rays per traced fine cell (jittered over the cell and the radius interval)
-  // Each film-radius interval is halved at most this many times (see the constructor; at
+  // Each film-radius interval is halved at most this many times (see IntervalSplitter; at
   // most ExitPupilSampler::kMaxSplits).
   int max_splits = 16;
 };
