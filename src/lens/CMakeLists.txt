@@ -1,5 +1,6 @@
 add_library(lr_lens STATIC
   lens_file.cpp
+  iris.cpp
   lens_system.cpp
   lens_analysis.cpp
   exit_pupil.cpp
