@@ -1,4 +1,5 @@
 add_library(lr_lens STATIC
+  glass.cpp
   lens_file.cpp
   lens_system.cpp
   lens_analysis.cpp
