@@ -89,8 +89,8 @@ Sampler::Sampler(uint64_t seed, uint64_t pixel_index, uint32_t sample_index)
 //   shuffled = S(index, k_s),  x = S(sobol_0(shuffled), k_x),  y = S(sobol_1(shuffled), k_y)
 // simplifies to x = reverse(P_kx(shuffled)) and y = reverse(P_ky(reverse(sobol_1(shuffled)))),
 // with reverse(sobol_1) tabulated: three bit reversals per pair instead of eight.
-Sampler::Bits Sampler::next_bits() {
-  const uint64_t key = hash_combine(m_pixel_key, m_dimension++);
+Sampler::Bits Sampler::bits_at(uint32_t dimension) const {
+  const uint64_t key = hash_combine(m_pixel_key, dimension);
   const uint32_t shuffled = reverse_bits_u32(scramble_reversed(m_reversed_index, uint32_t(key)));
   return {reverse_bits_u32(scramble_reversed(shuffled, uint32_t(key >> 32))),
           reverse_bits_u32(scramble_reversed(sobol_dimension1(kSobolDimension1.reversed, shuffled),
@@ -98,8 +98,11 @@ Sampler::Bits Sampler::next_bits() {
           key};
 }
 
-Vec2d Sampler::get_2d_double() {
-  const Bits b = next_bits();
+Vec2d Sampler::get_2d_double() { return to_unit_doubles(next_bits()); }
+
+Vec2d Sampler::get_2d_double_reserved(uint32_t dimension) const { return to_unit_doubles(bits_at(dimension)); }
+
+Vec2d Sampler::to_unit_doubles(const Bits& b) const {
   // Scrambling randomises the digits below 2^-32; add a hashed sub-ulp jitter so the
   // doubles are not restricted to a 2^-32 grid (matters for fine pupil tables).
   const uint64_t low = mix_bits(b.key ^ m_sample_index);

@@ -46,13 +46,21 @@ class Sampler {
   float get_1d();
   Vec2f get_2d();
   Vec2d get_2d_double();
+  // A pair from a reserved dimension, outside the sequence get_2d walks through, so that
+  // drawing it (or not) leaves every other dimension unchanged. Stratified over the sample
+  // indices like any other dimension.
+  Vec2d get_2d_double_reserved(uint32_t dimension) const;
+  // The spectral camera's wavelength (issue 9).
+  static constexpr uint32_t kWavelengthDimension = 0x80000000u;
 
  private:
   struct Bits {
     uint32_t x, y;  // the pair as 32-bit fractions
     uint64_t key;   // the dimension's hash
   };
-  Bits next_bits();
+  Bits next_bits() { return bits_at(m_dimension++); }
+  Bits bits_at(uint32_t dimension) const;
+  Vec2d to_unit_doubles(const Bits& b) const;
 
   uint64_t m_pixel_key;
   uint32_t m_sample_index;

@@ -1,0 +1,86 @@
+#include "core/spectrum.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+
+namespace lr {
+namespace {
+
+constexpr double kCie1931[kSpectrumBins + 1][3] = {
+#include "core/cie_1931_table.inc"
+};
+
+}  // namespace
+
+Vec3d cie_1931_table_xyz(int index) {
+  LR_CHECK(index >= 0 && index <= kSpectrumBins);
+  return {kCie1931[index][0], kCie1931[index][1], kCie1931[index][2]};
+}
+
+Vec3d linear_srgb_from_xyz(const Vec3d& v) {
+  return {3.2406 * v.x - 1.5372 * v.y - 0.4986 * v.z, -0.9689 * v.x + 1.8758 * v.y + 0.0415 * v.z,
+          0.0557 * v.x - 0.2040 * v.y + 1.0570 * v.z};
+}
+
+SpectralSampler::SpectralSampler() {
+  // Bin sensitivities (trapezoid rule), then per-channel normalisation to unit integral.
+  Vec3d total{0, 0, 0};
+  for (int i = 0; i < kSpectrumBins; ++i) {
+    const Vec3d s = (linear_srgb_from_xyz(cie_1931_table_xyz(i)) + linear_srgb_from_xyz(cie_1931_table_xyz(i + 1))) * 0.5;
+    m_sensitivity[size_t(i)] = s;
+    total += s;
+  }
+  double abs_total = 0;
+  Vec3d lambda_sum{0, 0, 0};
+  for (int i = 0; i < kSpectrumBins; ++i) {
+    Vec3d& s = m_sensitivity[size_t(i)];
+    s = {s.x / total.x, s.y / total.y, s.z / total.z};
+    m_pdf[size_t(i)] = std::abs(s.x) + std::abs(s.y) + std::abs(s.z);
+    abs_total += m_pdf[size_t(i)];
+    lambda_sum += s * (kSpectrumMin_nm + i + 0.5);  // the bin's mean wavelength
+  }
+  m_mean_nm = {lambda_sum.x, lambda_sum.y, lambda_sum.z};
+  m_cdf[0] = 0;
+  for (int i = 0; i < kSpectrumBins; ++i) {
+    double& p = m_pdf[size_t(i)];
+    p /= abs_total;
+    LR_CHECK(p > 0);
+    m_cdf[size_t(i) + 1] = m_cdf[size_t(i)] + p;
+    const Vec3d w = m_sensitivity[size_t(i)] / p;
+    m_film_weight[size_t(i)] = vec_cast<float>(w);
+  }
+  m_cdf[kSpectrumBins] = 1.0;
+}
+
+const SpectralSampler& SpectralSampler::srgb() {
+  static const SpectralSampler sampler;
+  return sampler;
+}
+
+int SpectralSampler::bin_of(double wavelength_nm) {
+  if (!(wavelength_nm >= kSpectrumMin_nm && wavelength_nm < kSpectrumMax_nm)) return -1;
+  return std::min(int(wavelength_nm - kSpectrumMin_nm), kSpectrumBins - 1);
+}
+
+WavelengthSample SpectralSampler::sample(double u) const {
+  // The bin i with cdf[i] <= u < cdf[i + 1].
+  const auto it = std::upper_bound(m_cdf.begin() + 1, m_cdf.end() - 1, u);
+  const int i = int(it - m_cdf.begin()) - 1;
+  const double p = m_pdf[size_t(i)];
+  const double within = std::clamp((u - m_cdf[size_t(i)]) / p, 0.0, std::nextafter(1.0, 0.0));
+  return {kSpectrumMin_nm + i + within, p, m_film_weight[size_t(i)]};
+}
+
+double SpectralSampler::pdf(double wavelength_nm) const {
+  const int i = bin_of(wavelength_nm);
+  return i < 0 ? 0.0 : m_pdf[size_t(i)];
+}
+
+Vec3d SpectralSampler::sensitivity(double wavelength_nm) const {
+  const int i = bin_of(wavelength_nm);
+  return i < 0 ? Vec3d{0, 0, 0} : m_sensitivity[size_t(i)];
+}
+
+}  // namespace lr
