@@ -2,13 +2,19 @@
 # sweep parser and the contact sheet without running the executable.
 add_library(lr_app STATIC
   contact_sheet.cpp
+  image_writer.cpp
   json_text.cpp
   lens_commands.cpp
   lens_drawing_commands.cpp
   lens_tool_options.cpp
+  option_values.cpp
   options.cpp
+  output_files.cpp
   ray_dump.cpp
   render_command.cpp
+  render_plan.cpp
+  render_stats.cpp
+  scene_setup.cpp
   sweep.cpp)
 target_link_libraries(lr_app
   PUBLIC lr_render lr_io lr_scene lr_camera lr_lens lr_core CLI11::CLI11 TBB::tbb

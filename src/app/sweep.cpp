@@ -32,7 +32,11 @@ double parse_number(const std::string& option, const std::string& token_in, cons
 
 }  // namespace
 
-std::vector<double> parse_sweep_spec(const std::string& option, const std::string& spec_in) {
+void check_sweep_value_positive(const std::string& option, double value) {
+  if (!(value > 0)) throw InputError::for_option(option, "values must be positive (got " + format_distinct_values({value})[0] + ")");
+}
+
+std::vector<double> parse_sweep_spec(const std::string& option, const std::string& spec_in, SweepValueCheck check) {
   const std::string spec = trim(spec_in);
   if (spec.empty()) throw InputError::for_option(option, "empty value (expected a number, a list a,b,c or start:stop:count)");
 
@@ -74,7 +78,7 @@ std::vector<double> parse_sweep_spec(const std::string& option, const std::strin
 
   std::set<double> seen;
   for (const double v : values) {
-    if (!(v > 0)) throw InputError::for_option(option, "values must be positive (got " + format_distinct_values({v})[0] + ")");
+    check(option, v);
     if (!seen.insert(v).second) throw InputError::for_option(option, "value " + format_distinct_values({v})[0] + " appears twice in '" + spec + "'");
   }
   return values;
@@ -95,6 +99,12 @@ std::vector<std::string> format_distinct_values(const std::vector<double>& value
   return out;
 }
 
+std::optional<double> SweepPoint::value(std::string_view option) const {
+  for (const auto& [name, v] : values)
+    if (name == option) return v;
+  return std::nullopt;
+}
+
 std::vector<SweepPoint> make_sweep_grid(const std::vector<SweepAxis>& axes) {
   std::vector<SweepPoint> points(1);
   for (const SweepAxis& axis : axes) {
@@ -105,12 +115,7 @@ std::vector<SweepPoint> make_sweep_grid(const std::vector<SweepAxis>& axes) {
     for (const SweepPoint& base : points) {
       for (size_t i = 0; i < axis.values.size(); ++i) {
         SweepPoint p = base;
-        const double v = axis.values[i];
-        if (axis.option == "--film") p.film_mm = v;
-        else if (axis.option == "--focus") p.focus_m = v;
-        else if (axis.option == "--aperture") p.aperture_mm = v;
-        else if (axis.option == "--fstop") p.f_number = v;
-        else LR_CHECK(!"unknown sweep axis");
+        p.values.emplace_back(axis.option, axis.values[i]);
         if (axis.swept()) p.file_suffix += "_" + axis.name_tag + labels[i];
         next.push_back(std::move(p));
       }

@@ -4,17 +4,25 @@
 #pragma once
 #include <optional>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 namespace lr {
 
+// Checks one value of a sweep; throws InputError::for_option(option, ...) when it is out of range.
+using SweepValueCheck = void (*)(const std::string& option, double value);
+// The default check: finite and > 0.
+void check_sweep_value_positive(const std::string& option, double value);
+
 // Parses one specification: a number, a comma-separated list, or start:stop:count
 // (count >= 2 evenly spaced values from start to stop inclusive, start < stop).
-// Every value must be finite and > 0, and no value may repeat. Throws
+// Every value must be finite and pass `check`, and no value may repeat. Throws
 // InputError::for_option(option, ...) for an empty, non-numeric, reversed or zero-count spec.
-std::vector<double> parse_sweep_spec(const std::string& option, const std::string& spec);
+std::vector<double> parse_sweep_spec(const std::string& option, const std::string& spec,
+                                     SweepValueCheck check = check_sweep_value_positive);
 
-// One swept quantity, e.g. {"film", "mm", {36.15, 36.36}}.
+// One swept quantity, e.g. {"--film", "film", {36.15, 36.36}}.
 struct SweepAxis {
   std::string option;      // "--film"
   std::string name_tag;    // in file names: "film", "ap", "f", "focus"
@@ -22,14 +30,12 @@ struct SweepAxis {
   bool swept() const { return values.size() > 1; }
 };
 
-// The four sweepable quantities at one grid point; at most one of film/focus and one of
-// aperture/fstop is set (the options exclude each other).
+// One grid point: the value of every axis given (swept or single), by option.
 struct SweepPoint {
-  std::optional<double> film_mm;
-  std::optional<double> focus_m;
-  std::optional<double> aperture_mm;
-  std::optional<double> f_number;
+  std::vector<std::pair<std::string, double>> values;  // {"--film", 36.36}, in axis order
   std::string file_suffix;  // "_film36.36_ap17.1"; empty when nothing is swept
+  // The value of `option` ("--film") at this point; nullopt when that option was not given.
+  std::optional<double> value(std::string_view option) const;
 };
 
 // Cartesian product of the axes, the first axis outermost. An empty axis list gives one

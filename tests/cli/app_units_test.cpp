@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "app/contact_sheet.h"
-#include "app/render_command.h"
+#include "app/output_files.h"
 #include "app/sweep.h"
 #include "core/error.h"
 
@@ -42,6 +42,14 @@ TEST(SweepSpec, BadSpecsNameTheOption) {
   EXPECT_NE(error_of([] { parse_sweep_spec("--film", ""); }).find("empty"), std::string::npos);
 }
 
+TEST(SweepSpec, AnAxisCanAllowOtherValues) {
+  // An axis whose values may be zero or negative (e.g. an angle) passes its own check.
+  const SweepValueCheck any = [](const std::string&, double) {};
+  EXPECT_EQ(parse_sweep_spec("--angle", "-10:10:3", any), (std::vector<double>{-10, 0, 10}));
+  EXPECT_NE(error_of([] { parse_sweep_spec("--film", "-10:10:3"); }).find("positive"), std::string::npos);
+  EXPECT_NE(error_of([&] { parse_sweep_spec("--angle", "0,0", any); }).find("twice"), std::string::npos);
+}
+
 TEST(SweepGrid, CartesianProductWithNamesOfSweptAxesOnly) {
   const std::vector<SweepAxis> axes = {{"--film", "film", {36.15, 36.36, 36.6}}, {"--aperture", "ap", {17.1, 8.55}}};
   const auto grid = make_sweep_grid(axes);
@@ -49,15 +57,15 @@ TEST(SweepGrid, CartesianProductWithNamesOfSweptAxesOnly) {
   EXPECT_EQ(grid[0].file_suffix, "_film36.15_ap17.1");
   EXPECT_EQ(grid[1].file_suffix, "_film36.15_ap8.55");
   EXPECT_EQ(grid[5].file_suffix, "_film36.6_ap8.55");
-  EXPECT_EQ(*grid[3].film_mm, 36.36);
-  EXPECT_EQ(*grid[3].aperture_mm, 8.55);
-  EXPECT_FALSE(grid[3].focus_m || grid[3].f_number);
+  EXPECT_EQ(*grid[3].value("--film"), 36.36);
+  EXPECT_EQ(*grid[3].value("--aperture"), 8.55);
+  EXPECT_FALSE(grid[3].value("--focus") || grid[3].value("--fstop"));
 
   // A one-value axis is set but not part of the names.
   const auto single = make_sweep_grid({{"--fstop", "f", {2.8}}, {"--focus", "focus", {1, 2}}});
   ASSERT_EQ(single.size(), 2u);
   EXPECT_EQ(single[1].file_suffix, "_focus2");
-  EXPECT_EQ(*single[1].f_number, 2.8);
+  EXPECT_EQ(*single[1].value("--fstop"), 2.8);
   EXPECT_EQ(make_sweep_grid({}).size(), 1u);
   EXPECT_EQ(make_sweep_grid({}).front().file_suffix, "");
 }

@@ -1,0 +1,50 @@
+// The render command's output files: names for one image or a series point, checks before
+// the render (writable, never an input, never twice), atomic text writes, and removal of
+// what a failed run had already written.
+#pragma once
+#include <string>
+#include <vector>
+
+namespace lr {
+
+// Output files for one image: BASE.exr + BASE.png, or exactly `output` when it carries an
+// image extension. `suffix` (a sweep point's "_film36.36") goes before the extension.
+std::vector<std::string> output_paths_for(const std::string& output, const std::string& suffix);
+// The base (without an image extension) used for sweep names and the contact sheet.
+std::string output_base(const std::string& output);
+// Does `path` end in an image extension lensrender writes (.exr .png .tif .hdr .jpg ...)?
+bool has_image_extension(const std::string& path);
+
+// One file the run will write, with the option that named it (for messages).
+struct OutputEntry {
+  std::string option;
+  std::string path;
+};
+
+// Throws InputError::for_option when an output is one of `inputs` or appears twice (paths
+// compared after resolving ".", ".." and symbolic links).
+void check_outputs_against(const std::vector<OutputEntry>& outputs, const std::vector<std::string>& inputs);
+// The nearest existing ancestor of `path` must be a writable directory, and `path` no directory.
+void check_writable(const std::string& option, const std::string& path);
+
+// Writes through a registered temporary in the same folder, then renames (InputError naming
+// `path` on failure, nothing left behind).
+void write_text_atomically(const std::string& path, const std::string& text);
+
+// Removes the files this run has finished writing if the run fails before committing.
+class WrittenFiles {
+ public:
+  WrittenFiles() = default;
+  WrittenFiles(const WrittenFiles&) = delete;
+  WrittenFiles& operator=(const WrittenFiles&) = delete;
+  ~WrittenFiles();
+  void add(const std::string& path) { m_paths.push_back(path); }
+  void commit() { m_committed = true; }
+  const std::vector<std::string>& paths() const { return m_paths; }
+
+ private:
+  std::vector<std::string> m_paths;
+  bool m_committed = false;
+};
+
+}  // namespace lr

@@ -1,0 +1,197 @@
+#include "app/render_plan.h"
+
+#include <cmath>
+#include <filesystem>
+#include <numbers>
+
+#include "app/option_values.h"
+#include "core/error.h"
+
+namespace lr {
+namespace fs = std::filesystem;
+
+namespace {
+
+// The options that render a series when given a list or start:stop:count. Each given option
+// is one axis of the grid, the first row outermost; its value at a grid point takes effect
+// in configure_image.
+struct SeriesOption {
+  const char* option;    // "--film"
+  const char* name_tag;  // in file names: "_film36.36"
+  std::optional<std::string> RenderOptions::*text;
+  SweepValueCheck check = check_sweep_value_positive;
+};
+const SeriesOption kSeriesOptions[] = {
+    {"--film", "film", &RenderOptions::film_mm},
+    {"--focus", "focus", &RenderOptions::focus_m},
+    {"--aperture", "ap", &RenderOptions::aperture_mm},
+    {"--fstop", "f", &RenderOptions::f_number},
+};
+
+// CLI11 enforces these on one command line; a config file and the `render` subcommand can
+// still combine them.
+void check_exclusive_options(const RenderOptions& o) {
+  if (o.film_mm && o.focus_m) throw InputError::for_option("--film", "excludes --focus");
+  if (o.aperture_mm && o.f_number) throw InputError::for_option("--aperture", "excludes --fstop");
+  if (o.focus_on && (o.film_mm || o.focus_m)) throw InputError::for_option("--focus-on", "excludes --film and --focus");
+}
+
+std::vector<SweepAxis> parse_series_axes(const RenderOptions& o) {
+  std::vector<SweepAxis> axes;
+  for (const SeriesOption& s : kSeriesOptions)
+    if (const std::optional<std::string>& text = o.*s.text)
+      axes.push_back({s.option, s.name_tag, parse_sweep_spec(s.option, *text, s.check)});
+  return axes;
+}
+
+std::optional<Vec2d> parse_focus_pixel(const RenderOptions& o, int width, int height) {
+  if (!o.focus_on) return std::nullopt;
+  const auto v = parse_numbers("--focus-on", *o.focus_on, 2, "a pixel X,Y");
+  if (v[0] < 0 || v[1] < 0 || v[0] >= width || v[1] >= height)
+    throw InputError::for_option("--focus-on", "pixel " + *o.focus_on + " is outside the " + o.resolution + " image");
+  return Vec2d{v[0], v[1]};
+}
+
+EnvironmentChoice parse_environment(const std::string& env) {
+  EnvironmentChoice choice;
+  if (env.empty()) return choice;
+  const auto parts = split(env, ',');
+  std::vector<double> values;
+  for (const auto& p : parts)
+    if (const auto v = to_double(p)) values.push_back(*v);
+  if (values.size() == parts.size() && (values.size() == 1 || values.size() == 3)) {
+    for (const double v : values)
+      if (v < 0) throw InputError::for_option("--env", "radiance must not be negative, got '" + env + "'");
+    choice.constant = values.size() == 1 ? Rgb{float(values[0]), float(values[0]), float(values[0])}
+                                         : Rgb{float(values[0]), float(values[1]), float(values[2])};
+  } else if (!values.empty() || env.find(',') != std::string::npos) {
+    throw InputError::for_option("--env", "expected r,g,b, a single number or an image path, got '" + env + "'");
+  } else {
+    choice.path = env;
+    std::error_code ec;
+    if (!fs::is_regular_file(choice.path, ec)) throw InputError::for_option("--env", "no such file '" + choice.path + "'");
+  }
+  return choice;
+}
+
+void check_scene_file(const std::string& scene) {
+  std::error_code ec;
+  if (!fs::exists(scene, ec)) throw InputError(FileLoc{scene}, "no such file");
+  if (!fs::is_regular_file(scene, ec)) throw InputError(FileLoc{scene}, "not a regular file");
+}
+
+// The lens file, and the lens fully open at its back focal distance: the start of every
+// image's lens and the reference for the run's exposure.
+void load_lens(RenderPlan& plan) {
+  const RenderOptions& o = plan.options;
+  plan.lens_path = resolve_lens_path(o.lens);
+  plan.prescription = load_lens_file(plan.lens_path, lens_file_format_from_name(o.lens_format));
+  auto open = std::make_shared<LensSystem>(plan.prescription, 1.0);
+  const double bfd = compute_paraxial_properties(*open).bfd_mm;
+  if (bfd > 0) open->set_film_distance_mm(bfd);
+  plan.open_paraxial = compute_paraxial_properties(*open);
+  plan.open_lens = std::move(open);
+}
+
+// One image per grid point with its output names; then every output checked against the
+// inputs, against each other and for writability.
+void plan_outputs(RenderPlan& plan, const std::vector<SweepPoint>& points) {
+  const RenderOptions& o = plan.options;
+  plan.output = o.output.empty() ? "out/" + fs::path(o.scene).stem().string() : o.output;
+  plan.images.resize(points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    plan.images[i].point = points[i];
+    plan.images[i].outputs = output_paths_for(plan.output, points[i].file_suffix);
+    for (const auto& p : plan.images[i].outputs) plan.outputs.push_back({"--output", p});
+  }
+  if (plan.series() && o.contact_sheet) {
+    plan.sheet_path = output_base(plan.output) + "_sheet.png";
+    plan.outputs.push_back({"--output", plan.sheet_path});
+  }
+  if (!o.stats_path.empty()) plan.outputs.push_back({"--stats", o.stats_path});
+  if (!o.dump_rays.empty()) plan.outputs.push_back({"--dump-rays", o.dump_rays});
+
+  plan.inputs = {o.scene, plan.lens_path};
+  if (!plan.environment.path.empty()) plan.inputs.push_back(plan.environment.path);
+  check_outputs_against(plan.outputs, plan.inputs);
+  for (const auto& out : plan.outputs) check_writable(out.option, out.path);
+}
+
+// Applies the image's series values to its own copy of the open lens.
+void configure_image(const RenderPlan& plan, PlannedImage& image) {
+  const SweepPoint& p = image.point;
+  auto lens = std::make_shared<LensSystem>(*plan.open_lens);
+  if (const auto aperture_mm = p.value("--aperture")) {
+    if (*aperture_mm > lens->max_stop_diameter_mm())
+      throw InputError::for_option("--aperture", "stop diameter " + format_significant(*aperture_mm) +
+                                                     " mm exceeds the fully open stop of " + plan.prescription.name +
+                                                     " (" + format_significant(lens->max_stop_diameter_mm()) + " mm)");
+    lens->set_stop_diameter_mm(*aperture_mm);
+  } else if (const auto f_number = p.value("--fstop")) {
+    lens->set_stop_diameter_mm(stop_diameter_for_f_number(*lens, *f_number));
+  }
+  if (const auto film_mm = p.value("--film")) {
+    lens->set_film_distance_mm(*film_mm);
+  } else if (!plan.focus_pixel) {
+    const double focus_m = p.value("--focus").value_or(kDefaultFocusDistanceM);
+    try {
+      lens->set_film_distance_mm(film_distance_for_focus(*lens, focus_m));
+    } catch (const InputError& e) {
+      throw InputError::for_option("--focus", e.message());
+    }
+  }
+  image.lens = std::move(lens);
+}
+
+// The renderer's settings, the camera model and the run's exposure.
+void plan_rendering(RenderPlan& plan) {
+  const RenderOptions& o = plan.options;
+  // One exposure for the whole run, from the lens fully open (issue 3): the film irradiance
+  // on axis is about pi L / (4 N^2) (Kolb et al. 1995 eq. 4 for a distant object), so
+  // 4 N_open^2 / pi brings a white diffuse surface under unit radiance near 1.
+  plan.realistic = o.camera_model == "realistic";
+  const double n_open = plan.open_paraxial.f_number_open;
+  const double base_scale = plan.realistic ? 4 * n_open * n_open / std::numbers::pi : 1.0;
+  plan.exposure_scale = float(base_scale * std::exp2(o.exposure_ev));
+  plan.sampling = o.lens_sampling == "rear" ? LensSampling::RearElement : LensSampling::ExitPupil;
+
+  RenderSettings& s = plan.settings;
+  s.width = plan.width;
+  s.height = plan.height;
+  s.spp = o.spp;
+  s.max_depth = o.max_depth;
+  s.seed = o.seed;
+  s.threads = o.threads;
+  s.quiet = o.quiet;
+  s.filter = o.filter == "gaussian" ? PixelFilter::Gaussian : PixelFilter::Box;
+}
+
+}  // namespace
+
+FilmGeometry RenderPlan::film() const {
+  FilmGeometry film;
+  film.width_px = width;
+  film.height_px = height;
+  film.diagonal_mm = options.film_diagonal_mm;
+  return film;
+}
+
+RenderPlan make_render_plan(const RenderOptions& o) {
+  RenderPlan plan;
+  plan.options = o;
+  if (o.scene.empty()) throw InputError::for_option("scene", "a scene file is required (see --help)");
+  std::tie(plan.width, plan.height) = parse_resolution(o.resolution);
+  check_exclusive_options(o);
+  plan.axes = parse_series_axes(o);
+  const std::vector<SweepPoint> points = make_sweep_grid(plan.axes);
+  plan.focus_pixel = parse_focus_pixel(o, plan.width, plan.height);
+  plan.environment = parse_environment(o.env);
+  check_scene_file(o.scene);
+  load_lens(plan);
+  plan_outputs(plan, points);
+  for (PlannedImage& image : plan.images) configure_image(plan, image);
+  plan_rendering(plan);
+  return plan;
+}
+
+}  // namespace lr

@@ -1,0 +1,82 @@
+// The render command's plan (plan -> load -> render -> accumulate -> write): every option
+// parsed and validated, the lens loaded, and the images of the run — one, or one per point
+// of a series — each with its lens settings and output files, all before the scene loads.
+//
+// Where things go:
+//  - a new render option: a field in RenderOptions (options.h), its CLI line in options.cpp,
+//    its validation and translation into RenderSettings in make_render_plan (render_plan.cpp);
+//  - a new series axis (an option that takes a list or start:stop:count): one row in
+//    kSeriesOptions (render_plan.cpp) and where its value takes effect in configure_image
+//    (same file); its file-name tag, the contact sheet and the EXR metadata follow from the row
+//    (metadata and labels: image_writer.cpp).
+#pragma once
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "app/options.h"
+#include "app/output_files.h"
+#include "app/sweep.h"
+#include "camera/camera.h"
+#include "core/vec.h"
+#include "lens/lens_analysis.h"
+#include "lens/lens_file.h"
+#include "lens/lens_system.h"
+#include "render/renderer.h"
+
+namespace lr {
+
+// One image of the run.
+struct PlannedImage {
+  SweepPoint point;
+  // This image's lens: stop and film distance set (with --focus-on the film distance is
+  // final only after focus_planned_images, which needs the scene).
+  std::shared_ptr<LensSystem> lens;
+  std::vector<std::string> outputs;  // BASE_suffix.exr/.png, or the one file named
+  // Derived from the final lens (set by focus_planned_images).
+  double film_mm = 0;
+  double stop_mm = 0;
+  double f_number = 0;
+  double focus_m = 0;  // where the real lens focuses at film_mm, from the film plane
+};
+
+// --env: a constant radiance, an image path, or neither (the scene's own environment).
+struct EnvironmentChoice {
+  std::optional<Rgb> constant;
+  std::string path;
+};
+
+struct RenderPlan {
+  RenderOptions options;  // as given
+  int width = 0, height = 0;
+  std::vector<SweepAxis> axes;  // the series options given, in kSeriesOptions order
+  std::vector<PlannedImage> images;
+  std::optional<Vec2d> focus_pixel;  // --focus-on
+  EnvironmentChoice environment;
+
+  std::string lens_path;
+  LensPrescription prescription;
+  std::shared_ptr<const LensSystem> open_lens;  // fully open, at its back focal distance
+  ParaxialProperties open_paraxial;
+
+  std::string output;      // -o, or out/<scene stem>
+  std::string sheet_path;  // the contact sheet; empty when none is written
+  std::vector<OutputEntry> outputs;  // every file the run writes
+  std::vector<std::string> inputs;   // every file it reads (textures added when the scene loads)
+
+  bool realistic = true;  // --camera-model realistic
+  LensSampling sampling = LensSampling::ExitPupil;
+  // One exposure for the whole run (PNG and contact sheet), from the lens fully open.
+  float exposure_scale = 1;
+  RenderSettings settings;
+
+  bool series() const { return images.size() > 1; }
+  FilmGeometry film() const;
+};
+
+// Validates everything that needs no scene (options, lens file, output paths against the
+// inputs, every image's lens settings). Throws InputError naming the option or file.
+RenderPlan make_render_plan(const RenderOptions& options);
+
+}  // namespace lr

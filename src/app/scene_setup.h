@@ -1,0 +1,27 @@
+// The render command's load step: the scene with its --env, the camera placement, the BVH,
+// and what needs them — autofocus (--focus-on) and each image's final lens figures.
+#pragma once
+#include <memory>
+
+#include "app/render_plan.h"
+#include "core/transform.h"
+#include "scene/accel.h"
+#include "scene/scene.h"
+
+namespace lr {
+
+struct LoadedScene {
+  Scene scene;
+  std::unique_ptr<Accel> accel;  // built over `scene`, which therefore never moves
+  Mat4 world_from_film;          // the film centre's frame
+};
+
+// Loads the scene, applies --env, checks the textures it reads against the plan's outputs,
+// prints its warnings, places the camera and builds the BVH. Textures join plan.inputs.
+std::unique_ptr<const LoadedScene> load_planned_scene(RenderPlan& plan);
+
+// Autofocus (--focus-on) of every image, then each image's film distance, stop, f-number
+// and focus distance from its final lens.
+void focus_planned_images(RenderPlan& plan, const LoadedScene& loaded);
+
+}  // namespace lr
