@@ -30,12 +30,28 @@ ImageMetadata make_image_metadata(const RenderPlan& plan, const PlannedImage& im
                {"lensrender:render_time_s", float(stats.render_s)},
                {"lensrender:lens_survival", float(stats.lens_survival())}};
   md.ints = {{"lensrender:spp", o.spp}, {"lensrender:max_depth", o.max_depth}};
+  if (plan.iris) {
+    const IrisShape& iris = image.lens->iris_shape();
+    md.ints.push_back({"lensrender:iris_blades", iris.blades});
+    md.floats.push_back({"lensrender:iris_rotation_deg", float(iris.rotation_deg)});
+    md.floats.push_back({"lensrender:iris_curvature", float(iris.curvature)});
+    if (plan.aperture_mask) md.strings.push_back({"lensrender:aperture_mask", o.aperture_mask});
+  }
   return md;
 }
 
-std::vector<std::string> contact_sheet_label(const PlannedImage& image) {
-  return {"FILM " + format_significant(image.film_mm, 5) + " MM  STOP " + format_significant(image.stop_mm, 4) + " MM",
-          "F/" + format_significant(image.f_number, 3) + "  FOCUS " + format_significant(image.focus_m, 4) + " M"};
+std::vector<std::string> contact_sheet_label(const RenderPlan& plan, const PlannedImage& image) {
+  std::vector<std::string> label = {
+      "FILM " + format_significant(image.film_mm, 5) + " MM  STOP " + format_significant(image.stop_mm, 4) + " MM",
+      "F/" + format_significant(image.f_number, 3) + "  FOCUS " + format_significant(image.focus_m, 4) + " M"};
+  if (plan.iris) {
+    const IrisShape& iris = image.lens->iris_shape();
+    label.push_back(iris.blades == 0 ? std::string("CIRCULAR STOP")
+                                     : std::to_string(iris.blades) + " BLADES  ROT " +
+                                           format_significant(iris.rotation_deg, 4) + "  CURV " +
+                                           format_significant(iris.curvature, 3));
+  }
+  return label;
 }
 
 void RunWriter::created(const std::string& path, bool listed) {
@@ -65,7 +81,7 @@ void RunWriter::write_image(const PlannedImage& image, const ImageRgb& pixels, c
 void RunWriter::write_contact_sheet() {
   if (m_plan.sheet_path.empty()) return;
   std::vector<ContactSheetEntry> entries;
-  for (size_t i = 0; i < m_thumbnails.size(); ++i) entries.push_back({&m_thumbnails[i], contact_sheet_label(m_plan.images[i])});
+  for (size_t i = 0; i < m_thumbnails.size(); ++i) entries.push_back({&m_thumbnails[i], contact_sheet_label(m_plan, m_plan.images[i])});
   // Rows follow the outer sweep axis when there are two.
   const auto& axes = m_plan.axes;
   m_layout.columns = axes.size() == 2 && axes[1].swept() && axes[0].swept()

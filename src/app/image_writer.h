@@ -16,8 +16,8 @@ namespace lr {
 
 // The run's settings, this image's lens and its statistics, as EXR/PNG attributes.
 ImageMetadata make_image_metadata(const RenderPlan& plan, const PlannedImage& image, const RenderStats& stats);
-// The two lines under an image's thumbnail on the contact sheet.
-std::vector<std::string> contact_sheet_label(const PlannedImage& image);
+// The lines under an image's thumbnail on the contact sheet (a third with the iris).
+std::vector<std::string> contact_sheet_label(const RenderPlan& plan, const PlannedImage& image);
 
 class RunWriter {
  public:

@@ -99,6 +99,51 @@ double paraxial_film_for_focus(const ParaxialProperties& p, double focus_distanc
 
 // --- lens info ---
 
+// The iris line(s) of `lens info` (issue 11); empty for the plain circular stop.
+std::string describe_iris(const LensSystem& lens) {
+  const Iris* iris = lens.iris();
+  if (!iris) return "";
+  std::ostringstream out;
+  const IrisShape& s = iris->shape();
+  out << "  iris                       ";
+  if (s.blades == 0) {
+    out << "circular";
+  } else {
+    out << s.blades << " blades, rotation " << fixed(s.rotation_deg, 2) << " deg (counter-clockwise seen from the film), "
+        << "curvature " << fixed(s.curvature, 3);
+  }
+  out << "\n";
+  if (iris->has_blades()) {
+    out << "                             corners on a " << fixed(2 * iris->circumradius_mm()) << " mm circle"
+        << (iris->circumradius_mm() > iris->housing_radius_mm() ? " (clipped by the fully open stop)" : "") << "; area "
+        << fixed(iris->area_mm2()) << " mm^2 = the circle of the equivalent diameter " << fixed(iris->equivalent_diameter_mm())
+        << " mm\n";
+  } else if (s.blades != 0) {
+    out << "                             blades retracted (fully open): the stop is the " << fixed(2 * iris->outer_radius_mm())
+        << " mm circle\n";
+  }
+  if (const TransmissionMask* mask = iris->mask())
+    out << "  aperture mask              " << mask->name() << " (" << mask->width() << " x " << mask->height()
+        << "), mean transmission " << fixed(mask->mean_over_disk(), 4) << " over the disk it is mapped onto\n";
+  return out.str();
+}
+
+std::string iris_json(const LensSystem& lens) {
+  const Iris* iris = lens.iris();
+  if (!iris) return "null";
+  JsonObject j;
+  j.add("blades", iris->shape().blades)
+      .add("rotation_deg", iris->shape().rotation_deg)
+      .add("curvature", iris->shape().curvature)
+      .add("blades_showing", iris->has_blades())
+      .add("equivalent_diameter_mm", iris->equivalent_diameter_mm())
+      .add("corner_circle_diameter_mm", 2 * iris->circumradius_mm())
+      .add("area_mm2", iris->area_mm2())
+      .raw("mask", iris->mask() ? json_string(iris->mask()->name()) : "null")
+      .raw("mask_mean_transmission", iris->mask() ? json_number(iris->mask()->mean_over_disk()) : "null");
+  return j.str();
+}
+
 // Field positions of the survey, as fractions of the film half-diagonal: the centre, half-way
 // and the corner (issue 4).
 constexpr double kSurveyFields[] = {0.0, 0.5, 1.0};
@@ -154,6 +199,7 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
         .add("stop_diameter_mm", lens.stop_diameter_mm())
         .add("max_stop_diameter_mm", lens.max_stop_diameter_mm())
         .add("stop_surface", lens.stop_index())
+        .raw("iris", iris_json(lens))
         .add("limiting_surface", p.limiting_surface)
         .add("f_number", p.f_number)
         .add("f_number_open", p.f_number_open)
@@ -221,6 +267,7 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
       << fixed(p.exit_pupil_position_mm) << " mm from the rear vertex (+ toward the film)\n";
   out << "  aperture stop              " << fixed(lens.stop_diameter_mm()) << " mm (fully open " << fixed(lens.max_stop_diameter_mm())
       << " mm), surface " << lens.stop_index() << "\n";
+  out << describe_iris(lens);
   out << "  f-number                   f/" << fixed(p.f_number, 2) << " (fully open f/" << fixed(p.f_number_open, 2) << ")\n";
   if (p.limiting_surface != lens.stop_index())
     out << "  note: surface " << p.limiting_surface << " (line " << rx.surfaces[p.limiting_surface].source_line

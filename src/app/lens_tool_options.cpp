@@ -3,6 +3,7 @@
 #include <optional>
 #include <string>
 
+#include "app/aperture_mask.h"
 #include "core/error.h"
 #include "lens/lens_analysis.h"
 #include "lens/lens_file.h"
@@ -15,6 +16,14 @@ void add_lens_tool_options(CLI::App* cmd, LensToolOptions* o) {
       ->check(CLI::IsMember({"auto", "pbrt", "axpos", "iset"}))
       ->capture_default_str();
   cmd->add_option("--aperture", o->aperture_mm, "aperture stop diameter, mm; default: fully open");
+  cmd->add_option_function<int>("--blades", [o](int n) { o->blades = n; },
+                                "iris blades N >= 3 (0: circular stop), with the area of the --aperture circle");
+  cmd->add_option_function<double>("--blade-rotation", [o](double d) { o->blade_rotation_deg = d; },
+                                   "iris rotation, degrees counter-clockwise seen from the film; 0: a corner up");
+  cmd->add_option_function<double>("--blade-curvature", [o](double c) { o->blade_curvature = c; },
+                                   "blade edges: 0 straight ... 1 circle");
+  cmd->add_option("--aperture-mask", o->aperture_mask,
+                  "transmission mask over the stop: grey image file, or star, pentagon, square, gaussian");
 }
 
 LensSystem open_lens_for_tool(const LensToolOptions& o, InfinityFocus infinity_focus) {
@@ -32,6 +41,13 @@ LensSystem open_lens_for_tool(const LensToolOptions& o, InfinityFocus infinity_f
       throw InputError::for_option("--film", "this lens has no real infinity focus (BFD " + std::to_string(infinity_mm) +
                                                  " mm): give --film");
   }
+  if ((o.blade_rotation_deg || o.blade_curvature) && !o.blades)
+    throw InputError::for_option(o.blade_rotation_deg ? "--blade-rotation" : "--blade-curvature", "needs --blades");
+  if (o.blades || !o.aperture_mask.empty())
+    lens.set_iris({.blades = o.blades.value_or(0),
+                   .rotation_deg = o.blade_rotation_deg.value_or(0.0),
+                   .curvature = o.blade_curvature.value_or(0.0)},
+                  o.aperture_mask.empty() ? nullptr : load_aperture_mask(o.aperture_mask));
   return lens;
 }
 

@@ -1,8 +1,9 @@
-// The options every `lensrender lens ...` tool shares (LENS, --lens-format, --aperture and
-// --film) and opening the lens they name, validated one way for all tools.
+// The options every `lensrender lens ...` tool shares (LENS, --lens-format, --aperture,
+// --film and the iris) and opening the lens they name, validated one way for all tools.
 #pragma once
 #include <CLI/CLI.hpp>
 
+#include <optional>
 #include <string>
 
 #include "lens/lens_system.h"
@@ -14,9 +15,15 @@ struct LensToolOptions {
   std::string format = "auto";
   double aperture_mm = 0;  // stop diameter; 0: fully open
   double film_mm = 0;      // film distance; 0: infinity focus
+  // The iris (issue 11), as for rendering; nullopt: not given.
+  std::optional<int> blades = std::nullopt;
+  std::optional<double> blade_rotation_deg = std::nullopt;
+  std::optional<double> blade_curvature = std::nullopt;
+  std::string aperture_mask = "";
 };
 
-// LENS (positional, required), --lens-format and --aperture. --film is added by each tool:
+// LENS (positional, required), --lens-format, --aperture and the iris options (--blades,
+// --blade-rotation, --blade-curvature, --aperture-mask). --film is added by each tool:
 // its meaning differs (`lens focus --film` asks for the focus distance of that film).
 void add_lens_tool_options(CLI::App* cmd, LensToolOptions* options);
 
@@ -27,8 +34,8 @@ enum class InfinityFocus {
 
 // The lens at the requested stop with the film at --film or at infinity focus. Throws
 // InputError naming the option for a bad --film or --aperture (not positive, a stop larger
-// than the lens allows) or, with Required, for a lens without a real infinity focus and no
-// --film.
+// than the lens allows), a bad iris option or mask, or, with Required, for a lens without a
+// real infinity focus and no --film.
 LensSystem open_lens_for_tool(const LensToolOptions& options, InfinityFocus infinity_focus);
 
 }  // namespace lr

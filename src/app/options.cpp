@@ -43,6 +43,22 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
                                "f-number N = EFL / entrance-pupil diameter [1]; sets the stop diameter." + sweep)
                     ->default_str("fully open");
   aperture->excludes(fstop);
+  add_optional(app, "--blades", o.blades,
+               "Iris blades N >= 3 (0: the circular stop). The iris has the area of the circular stop of the "
+               "--aperture / --fstop diameter (exposure follows the f-number); its corners stay inside the "
+               "fully open stop, so fully open the blades are retracted." + sweep)
+      ->default_str("0");
+  add_optional(app, "--blade-rotation", o.blade_rotation_deg,
+               "Iris rotation [deg], counter-clockwise seen from the film; 0 puts a corner straight up." + sweep)
+      ->default_str("0");
+  app.add_option_function<double>("--blade-curvature", [&o](double c) { o.blade_curvature = c; },
+                 "Blade edges: 0 straight (a polygon) ... 1 a circle; each edge is the arc of radius R / C "
+                 "through two corners (R: the corners' radius)")
+      ->default_str("0");
+  app.add_option("--aperture-mask", o.aperture_mask,
+                 "Transmission mask over the stop: a grey image (PNG/EXR, values as stored in [0,1], row 0 at the "
+                 "top seen from the film) or a built-in: star, pentagon, square, gaussian")
+      ->default_str("none");
 
   app.add_option("--spp", o.spp, "Camera samples per pixel")->check(CLI::Range(1, 1 << 20));
   app.add_option("--resolution", o.resolution, "Image size WxH [px]");

@@ -1,9 +1,11 @@
 #include "app/render_plan.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <numbers>
 
+#include "app/aperture_mask.h"
 #include "app/option_values.h"
 #include "core/error.h"
 
@@ -21,11 +23,19 @@ struct SeriesOption {
   std::optional<std::string> RenderOptions::*text;
   SweepValueCheck check = check_sweep_value_positive;
 };
+void check_blade_count(const std::string& option, double value) {
+  if (value != std::floor(value)) throw InputError::for_option(option, "the number of blades must be a whole number, got " + format_significant(value));
+  validate_iris_shape({.blades = int(std::clamp(value, -1.0, 1e6))});
+}
+void check_any_finite(const std::string&, double) {}  // parse_sweep_spec rejects non-finite values
+
 const SeriesOption kSeriesOptions[] = {
     {"--film", "film", &RenderOptions::film_mm},
     {"--focus", "focus", &RenderOptions::focus_m},
     {"--aperture", "ap", &RenderOptions::aperture_mm},
     {"--fstop", "f", &RenderOptions::f_number},
+    {"--blades", "blades", &RenderOptions::blades, check_blade_count},
+    {"--blade-rotation", "rot", &RenderOptions::blade_rotation_deg, check_any_finite},
 };
 
 // CLI11 enforces these on one command line; a config file and the `render` subcommand can
@@ -34,6 +44,17 @@ void check_exclusive_options(const RenderOptions& o) {
   if (o.film_mm && o.focus_m) throw InputError::for_option("--film", "excludes --focus");
   if (o.aperture_mm && o.f_number) throw InputError::for_option("--aperture", "excludes --fstop");
   if (o.focus_on && (o.film_mm || o.focus_m)) throw InputError::for_option("--focus-on", "excludes --film and --focus");
+  if ((o.blade_rotation_deg || o.blade_curvature) && !o.blades)
+    throw InputError::for_option(o.blade_rotation_deg ? "--blade-rotation" : "--blade-curvature", "needs --blades");
+}
+
+// The iris options that are not series axes: the curvature (checked with a valid blade
+// count) and the mask, loaded once for every image.
+void plan_iris(RenderPlan& plan) {
+  const RenderOptions& o = plan.options;
+  plan.iris = o.blades || !o.aperture_mask.empty();
+  if (o.blade_curvature) validate_iris_shape({.blades = 3, .curvature = *o.blade_curvature});
+  if (!o.aperture_mask.empty()) plan.aperture_mask = load_aperture_mask(o.aperture_mask);
 }
 
 std::vector<SweepAxis> parse_series_axes(const RenderOptions& o) {
@@ -113,6 +134,7 @@ void plan_outputs(RenderPlan& plan, const std::vector<SweepPoint>& points) {
 
   plan.inputs = {o.scene, plan.lens_path};
   if (!plan.environment.path.empty()) plan.inputs.push_back(plan.environment.path);
+  if (plan.aperture_mask && !TransmissionMask::is_builtin(o.aperture_mask)) plan.inputs.push_back(o.aperture_mask);
   check_outputs_against(plan.outputs, plan.inputs);
   for (const auto& out : plan.outputs) check_writable(out.option, out.path);
 }
@@ -121,6 +143,11 @@ void plan_outputs(RenderPlan& plan, const std::vector<SweepPoint>& points) {
 void configure_image(const RenderPlan& plan, PlannedImage& image) {
   const SweepPoint& p = image.point;
   auto lens = std::make_shared<LensSystem>(*plan.open_lens);
+  if (plan.iris)
+    lens->set_iris({.blades = int(p.value("--blades").value_or(0)),
+                    .rotation_deg = p.value("--blade-rotation").value_or(0.0),
+                    .curvature = plan.options.blade_curvature.value_or(0.0)},
+                   plan.aperture_mask);
   if (const auto aperture_mm = p.value("--aperture")) {
     if (*aperture_mm > lens->max_stop_diameter_mm())
       throw InputError::for_option("--aperture", "stop diameter " + format_significant(*aperture_mm) +
@@ -186,6 +213,7 @@ RenderPlan make_render_plan(const RenderOptions& o) {
   const std::vector<SweepPoint> points = make_sweep_grid(plan.axes);
   plan.focus_pixel = parse_focus_pixel(o, plan.width, plan.height);
   plan.environment = parse_environment(o.env);
+  plan_iris(plan);
   check_scene_file(o.scene);
   load_lens(plan);
   plan_outputs(plan, points);

@@ -53,6 +53,8 @@ struct RenderPlan {
   std::vector<SweepAxis> axes;  // the series options given, in kSeriesOptions order
   std::vector<PlannedImage> images;
   std::optional<Vec2d> focus_pixel;  // --focus-on
+  bool iris = false;  // --blades, --blade-rotation, --blade-curvature or --aperture-mask given
+  std::shared_ptr<const TransmissionMask> aperture_mask;  // --aperture-mask; null without
   EnvironmentChoice environment;
 
   std::string lens_path;

@@ -114,7 +114,8 @@ void set_film_rays(RearPointBatch& p, double rear_z_mm, LensRayBatch& batch) {
 }
 
 // The traced rays, lens frame -> world (camera_point_from_lens, camera_vector_from_lens,
-// to_world), in place; weights from irradiance_weight into weight[].
+// to_world), in place; weights from irradiance_weight (times the iris mask's transmission)
+// into weight[].
 __attribute__((target_clones("avx512f", "avx2", "default")))
 void lens_batch_to_world(const Mat4& world_from_camera, const RearPointBatch& p, double rear_z_mm, LensRayBatch& b,
                          double* weight) {
@@ -130,7 +131,7 @@ void lens_batch_to_world(const Mat4& world_from_camera, const RearPointBatch& p,
     const double wz = m[2][0] * vx + m[2][1] * vy + m[2][2] * vz;
     const double inv_len = 1.0 / std::sqrt(wx * wx + wy * wy + wz * wz);
     b.dx[j] = wx * inv_len, b.dy[j] = wy * inv_len, b.dz[j] = wz * inv_len;
-    weight[j] = irradiance_weight(p.cos_theta[j], rear_z_mm, p.pdf_per_mm2[j]);
+    weight[j] = irradiance_weight(p.cos_theta[j], rear_z_mm, p.pdf_per_mm2[j]) * b.transmission[j];
   }
 }
 
@@ -197,10 +198,12 @@ std::optional<LensCameraRay> generate_lens_ray(const RealisticCamera& camera, Ve
   const double d = lens.rear_z_mm();
   const Vec3d direction = film_to_rear_direction(film_point, rear->point_mm, d);
   LensRay out;
-  if (!lens.trace_from_film({{film_point.x, film_point.y, 0.0}, direction}, &out).passed()) return std::nullopt;
+  const TraceOutcome traced = lens.trace_from_film({{film_point.x, film_point.y, 0.0}, direction}, &out);
+  if (!traced.passed()) return std::nullopt;
   // Kolb et al. 1995 eq. 4 with x' on the rear-vertex plane: the exact cos(theta)
-  // cos(theta') / |x' - x|^2 integrand equals cos^4(theta) / d^2 there (irradiance_weight).
-  return LensCameraRay{out, irradiance_weight(direction.z, d, rear->pdf_per_mm2)};
+  // cos(theta') / |x' - x|^2 integrand equals cos^4(theta) / d^2 there (irradiance_weight),
+  // times the iris mask's transmission where the ray crossed the stop.
+  return LensCameraRay{out, irradiance_weight(direction.z, d, rear->pdf_per_mm2) * traced.transmission};
 }
 
 std::optional<CameraRay> generate_ray(const Camera& camera, const CameraSample& sample) {

@@ -6,6 +6,7 @@ add_library(lr_lens STATIC
   lens_analysis.cpp
   exit_pupil.cpp
   exit_pupil_build.cpp
+  exit_pupil_iris.cpp
   lens_diagram.cpp
   lens_plots.cpp
   svg.cpp)

@@ -3,12 +3,15 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <numbers>
 
 #include "core/error.h"
 #include "core/rng.h"
 #include "lens/exit_pupil_build.h"
+#include "lens/exit_pupil_iris.h"
 
 namespace lr {
 
@@ -27,6 +30,25 @@ double rear_sampling_radius_mm(const LensSystem& lens, double film_radius_mm) {
   return a * g + std::abs(film_radius_mm) * std::abs(1.0 - g);
 }
 
+namespace {
+
+// Relative growth of the union of an opening turned over [-t / 2, t / 2], per radian of t:
+// to first order the edge in direction psi moves out by |dr/dpsi| t / 2, so the union gains
+// integral of r |dr/dpsi| dpsi t / 2 (for a regular N-gon: tan(pi / N) / 2 per radian).
+double union_growth_per_rad(const Iris& iris) {
+  constexpr int n = 8192;
+  std::vector<double> r(n + 1);
+  for (int i = 0; i <= n; ++i) r[size_t(i)] = iris.boundary_radius_mm(2.0 * std::numbers::pi * i / n);
+  double area = 0, growth = 0;
+  for (int i = 0; i < n; ++i) {
+    area += 0.5 * r[size_t(i)] * r[size_t(i)] * (2.0 * std::numbers::pi / n);
+    growth += 0.5 * (r[size_t(i)] + r[size_t(i) + 1]) * std::abs(r[size_t(i) + 1] - r[size_t(i)]);
+  }
+  return 0.5 * growth / area;
+}
+
+}  // namespace
+
 ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diagonal_mm,
                                    const ExitPupilOptions& options)
     : m_max_radius_mm(film_half_diagonal_mm),
@@ -37,48 +59,89 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
            options.rays_per_cell > 0);
   LR_CHECK(film_half_diagonal_mm > 0);
   LR_CHECK(options.radial_tables <= (1 << 14) && options.max_splits >= 0 && options.max_splits <= kMaxSplits);
+  LR_CHECK(options.angle_bin_growth > 0);
   const auto start = std::chrono::steady_clock::now();
-  IntervalSplitter splitter(lens, *this, options);
-  std::vector<Interval> intervals = splitter.split();
-  index_tables(intervals, options.radial_tables);
-  m_trial_rays = splitter.trial_rays();
+  m_iris_shape = lens.iris_shape();
+  const Iris* iris = lens.iris();
+  if (!iris || !iris->has_blades()) {
+    IntervalSplitter splitter(lens, *this, options);
+    std::vector<Interval> intervals = splitter.split();
+    index_tables(m_sets.emplace_back(), intervals, options.radial_tables);
+    m_trial_rays = splitter.trial_rays();
+  } else {
+    // Blades: the tables of the lens with the circular stop of the iris's bounding circle
+    // (every ray through the iris passes it), carved per bin of corner angles.
+    LensSystem envelope = lens;
+    envelope.set_iris({});
+    envelope.set_stop_diameter_mm(std::min(2.0 * iris->outer_radius_mm(), lens.max_stop_diameter_mm()));
+    IntervalSplitter splitter(envelope, *this, options);
+    std::vector<Interval> intervals = splitter.split();
+    TableSet circle;
+    index_tables(circle, intervals, options.radial_tables);
+    const double period = 2.0 * std::numbers::pi / iris->shape().blades;
+    // At most 64 bins (33 sets; a 3-blade iris would ask for about 120).
+    m_angle_bins =
+        2 * std::clamp(int(std::ceil(period * union_growth_per_rad(*iris) / (2.0 * options.angle_bin_growth))), 1, 32);
+    m_first_corner_rad = iris->first_corner_rad();
+    m_bins_per_rad = m_angle_bins / period;
+    const IrisCarver carver(lens, *iris, m_angle_bins);
+    m_sets.assign(size_t(m_angle_bins / 2 + 1), TableSet{{}, circle.bin_table, circle.table_v_end});
+    for (TableSet& set : m_sets) set.tables.resize(circle.tables.size());
+    std::atomic<long long> carving_rays{0};
+    tbb::parallel_for(size_t(0), circle.tables.size(), [&](size_t t) {
+      std::vector<Table> carved = carver.carve(circle.tables[t], carving_rays);
+      for (size_t k = 0; k < m_sets.size(); ++k) m_sets[k].tables[t] = std::move(carved[k]);
+    });
+    m_trial_rays = splitter.trial_rays() + carving_rays;
+  }
   m_build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-void ExitPupilSampler::index_tables(std::vector<Interval>& intervals, int n_tables) {
+void ExitPupilSampler::index_tables(TableSet& set, std::vector<Interval>& intervals, int n_tables) {
   // Lookup: the table holding the start of each of the m_bin_count coarse bins of v, from
   // which table_index scans forward past the (rare) narrower intervals inside the bin.
   const int fine_count = n_tables << kMaxSplits;
   m_bin_count = n_tables << kBinSplits;
-  m_bin_table.resize(size_t(m_bin_count));
+  set.bin_table.resize(size_t(m_bin_count));
   constexpr int shift = kMaxSplits - kBinSplits;
   for (Interval& interval : intervals) {
     for (int b = (interval.edge0 + (1 << shift) - 1) >> shift; (b << shift) < interval.edge1; ++b)
-      m_bin_table[size_t(b)] = int(m_tables.size());
-    m_table_v_end.push_back(double(interval.edge1) / fine_count);
-    m_tables.push_back(std::move(interval.table));
+      set.bin_table[size_t(b)] = int(set.tables.size());
+    set.table_v_end.push_back(double(interval.edge1) / fine_count);
+    set.tables.push_back(std::move(interval.table));
   }
 }
 
 // Bin b of the m_bin_count equal bins of v = f(h / R), f(u) = (1 - a) u + a u^2 (a =
 // kTableWarp), maps to the table whose interval contains it: before any splitting, intervals
 // R / ((1 - a) N) wide at the centre and R / ((1 + a) N) at the corner.
-int ExitPupilSampler::table_index(double film_radius_mm) const {
+int ExitPupilSampler::table_index(const TableSet& set, double film_radius_mm) const {
   const double u = film_radius_mm * m_inv_max_radius_mm;
   const double v = u * (1.0 - kTableWarp + kTableWarp * u);
-  int t = m_bin_table[size_t(std::clamp(int(v * m_bin_count), 0, m_bin_count - 1))];
-  while (size_t(t) + 1 < m_tables.size() && v >= m_table_v_end[size_t(t)]) ++t;
+  int t = set.bin_table[size_t(std::clamp(int(v * m_bin_count), 0, m_bin_count - 1))];
+  while (size_t(t) + 1 < set.tables.size() && v >= set.table_v_end[size_t(t)]) ++t;
   return t;
+}
+
+std::pair<int, bool> ExitPupilSampler::angle_set(double c, double s) const {
+  if (m_angle_bins == 1) return {0, false};
+  // gamma = corner - phi in bins, reduced to [0, K); bin k > K / 2 mirrors bin K - k.
+  double g = (m_first_corner_rad - std::atan2(s, c)) * m_bins_per_rad;
+  g -= m_angle_bins * std::floor(g / m_angle_bins);
+  const int k = int(g + 0.5) % m_angle_bins;
+  return k <= m_angle_bins / 2 ? std::pair{k, false} : std::pair{m_angle_bins - k, true};
 }
 
 bool ExitPupilSampler::covers(Vec2d film_point_mm) const {
   return film_point_mm.x * film_point_mm.x + film_point_mm.y * film_point_mm.y <= m_max_radius_mm * m_max_radius_mm;
 }
 
-double ExitPupilSampler::sampled_area_mm2(int table) const { return m_tables[size_t(table)].area_mm2; }
+double ExitPupilSampler::sampled_area_mm2(int table, int set) const {
+  return m_sets[size_t(set)].tables[size_t(table)].area_mm2;
+}
 
-ExitPupilSampler::TableInfo ExitPupilSampler::table_info(int table) const {
-  const Table& t = m_tables[size_t(table)];
+ExitPupilSampler::TableInfo ExitPupilSampler::table_info(int table, int set) const {
+  const Table& t = m_sets[size_t(set)].tables[size_t(table)];
   return {t.h0, t.h1, t.cell_w, t.cell_h, t.cols, t.rows, int(t.active_count)};
 }
 
@@ -104,12 +167,14 @@ Vec2d ExitPupilSampler::sample_in_table(const Table& t, double h, Vec2d u) {
 std::optional<ExitPupilSampler::Sample> ExitPupilSampler::sample(Vec2d film_point_mm, Vec2d u) const {
   // Not std::hypot: several times slower, and film coordinates (mm) cannot overflow.
   const double h = std::sqrt(film_point_mm.x * film_point_mm.x + film_point_mm.y * film_point_mm.y);
-  const Table& t = m_tables[size_t(table_index(h))];
-  if (t.empty) return std::nullopt;
-  const Vec2d local = sample_in_table(t, h, u);
-  // Rotate from the table's frame (film point on +x) to the film point's angle.
   const double inv_h = h > 0 ? 1.0 / h : 0.0;
   const double c = h > 0 ? film_point_mm.x * inv_h : 1.0, s = film_point_mm.y * inv_h;
+  const auto [set, mirrored] = angle_set(c, s);
+  const Table& t = m_sets[size_t(set)].tables[size_t(table_index(m_sets[size_t(set)], h))];
+  if (t.empty) return std::nullopt;
+  Vec2d local = sample_in_table(t, h, u);
+  if (mirrored) local.y = -local.y;
+  // Rotate from the table's frame (film point on +x) to the film point's angle.
   return Sample{{c * local.x - s * local.y, s * local.x + c * local.y},
                 t.inv_area_mm2 / (t.scale_x_at(h) * t.scale_y_at(h))};
 }
@@ -117,11 +182,12 @@ std::optional<ExitPupilSampler::Sample> ExitPupilSampler::sample(Vec2d film_poin
 double ExitPupilSampler::pdf(Vec2d film_point_mm, Vec2d rear_point_mm) const {
   // Not std::hypot: several times slower, and film coordinates (mm) cannot overflow.
   const double h = std::sqrt(film_point_mm.x * film_point_mm.x + film_point_mm.y * film_point_mm.y);
-  const Table& t = m_tables[size_t(table_index(h))];
-  if (t.empty) return 0.0;
   const double c = h > 0 ? film_point_mm.x / h : 1.0, s = h > 0 ? film_point_mm.y / h : 0.0;
-  const Vec2d local =
-      t.from_rear({c * rear_point_mm.x + s * rear_point_mm.y, -s * rear_point_mm.x + c * rear_point_mm.y}, h);
+  const auto [set, mirrored] = angle_set(c, s);
+  const Table& t = m_sets[size_t(set)].tables[size_t(table_index(m_sets[size_t(set)], h))];
+  if (t.empty) return 0.0;
+  const double y_table = -s * rear_point_mm.x + c * rear_point_mm.y;
+  const Vec2d local = t.from_rear({c * rear_point_mm.x + s * rear_point_mm.y, mirrored ? -y_table : y_table}, h);
   const double gx = (local.x - t.x0) / t.cell_w, gy = (local.y - t.y0) / t.cell_h;
   if (!(gx >= 0 && gx < t.cols && gy >= 0 && gy < t.rows)) return 0.0;
   return t.active(int(gy), int(gx)) ? t.inv_area_mm2 / (t.scale_x_at(h) * t.scale_y_at(h)) : 0.0;
@@ -135,7 +201,8 @@ FieldSurvey compute_field_survey(const LensSystem& lens, double film_half_diagon
 
 FieldSurvey compute_field_survey(const LensSystem& lens, const ExitPupilSampler& pupil,
                                  std::span<const double> field_fractions, int rays_per_point) {
-  LR_CHECK(pupil.film_distance_mm() == lens.film_distance_mm() && pupil.stop_diameter_mm() == lens.stop_diameter_mm());
+  LR_CHECK(pupil.film_distance_mm() == lens.film_distance_mm() && pupil.stop_diameter_mm() == lens.stop_diameter_mm() &&
+           pupil.iris_shape() == lens.iris_shape());
   const double film_half_diagonal_mm = pupil.film_half_diagonal_mm();
   FieldSurvey survey;
   survey.pupil_build_seconds = pupil.build_seconds();
@@ -174,7 +241,7 @@ FieldSurvey compute_field_survey(const LensSystem& lens, const ExitPupilSampler&
       for (int j = 0; j < sampled.count; ++j) {
         if (sampled.fate[j] != RayFate::Passed) continue;
         ++pupil_passed;
-        const double w = irradiance_weight(cos_theta[j], d, pdf[j]);
+        const double w = irradiance_weight(cos_theta[j], d, pdf[j]) * sampled.transmission[j];
         irradiance_sum += w;
         irradiance_sum2 += w * w;
       }

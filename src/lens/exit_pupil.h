@@ -52,6 +52,9 @@ struct ExitPupilOptions {
   // Each film-radius interval is halved at most this many times (see IntervalSplitter; at
   // most ExitPupilSampler::kMaxSplits).
   int max_splits = 16;
+  // With an iris (see ExitPupilSampler): how much larger than one pupil the union over an
+  // angle bin may be (it sets the number of bins).
+  double angle_bin_growth = 0.015;
 };
 
 // Exit-pupil tables. Table i covers film radii [r_i, r_{i+1}] (R the film half-diagonal;
@@ -69,6 +72,17 @@ struct ExitPupilOptions {
 // conservative). Passing cells are dilated by one cell, then sampled uniformly (a
 // piecewise-constant density warped in O(1), see Table). Built for one film distance and
 // stop; rebuild when either changes.
+// An iris with blades (issue 11) breaks the rotational symmetry: the pupil then also depends
+// on the angle gamma of the iris's corners relative to the film point's direction (period
+// 2 pi / N). The tables come in sets, one per bin of gamma (angle_bins() = K bins centred
+// on k 2 pi / (N K)), made from the tables of the same lens with the circular stop of the
+// iris's bounding circle (which every ray through the iris passes): each of those tables is
+// carved, per bin, down to the cells through which some ray from its film radii can cross
+// the stop inside the iris turned anywhere over the bin (IrisCarver, exit_pupil_iris.h: the
+// crossings are traced, the iris test is analytic). Bins are narrow enough that the union
+// of the turned irises is about 1.5% larger than one (angle_bin_growth). The pupil for
+// -gamma is the mirror image of that for gamma, so bins k and K - k share a set (mirrored
+// in y). The mask (a weight) does not change the tables.
 class ExitPupilSampler {
  public:
   ExitPupilSampler(const LensSystem& lens, double film_half_diagonal_mm, const ExitPupilOptions& options = {});
@@ -85,20 +99,26 @@ class ExitPupilSampler {
   double build_seconds() const { return m_build_seconds; }
   double film_distance_mm() const { return m_film_distance_mm; }
   double stop_diameter_mm() const { return m_stop_diameter_mm; }
+  const IrisShape& iris_shape() const { return m_iris_shape; }  // the tables hold for this iris
+  // Bins of the corner angle (1 for a circular stop) and the table sets built for them.
+  int angle_bins() const { return m_angle_bins; }
+  int table_sets() const { return int(m_sets.size()); }
   double film_half_diagonal_mm() const { return m_max_radius_mm; }
-  int table_count() const { return int(m_tables.size()); }
+  // Tables of set `set` (the first set: the circular stop's only one, or the bin whose
+  // corner points at the film point).
+  int table_count(int set = 0) const { return int(m_sets[size_t(set)].tables.size()); }
   // Area (mm^2) of the cells table i samples at the near end of its interval: a measure of
   // the pupil's size.
-  double sampled_area_mm2(int table) const;
+  double sampled_area_mm2(int table, int set = 0) const;
   // The table that serves film radius h, and what it is (diagnostics: scripts, tests).
-  int table_at(double film_radius_mm) const { return table_index(film_radius_mm); }
+  int table_at(double film_radius_mm, int set = 0) const { return table_index(m_sets[size_t(set)], film_radius_mm); }
   struct TableInfo {
     double h0_mm = 0, h1_mm = 0;          // film radii served
     double cell_w_mm = 0, cell_h_mm = 0;  // fine cell size
     int cols = 0, rows = 0;
     int active_cells = 0;  // after dilation
   };
-  TableInfo table_info(int table) const;
+  TableInfo table_info(int table, int set = 0) const;
   long long trial_rays() const { return m_trial_rays; }
 
  private:
@@ -155,7 +175,16 @@ class ExitPupilSampler {
   static constexpr double kSplitSurvival = 0.94;
   static constexpr int kDeepSplits = 8;
   static constexpr double kDeepSplitSurvival = 0.92;
-  int table_index(double film_radius_mm) const;
+  // Tables by film radius, with table_index's lookup (m_bin_count bins of v).
+  struct TableSet {
+    std::vector<Table> tables;
+    std::vector<int> bin_table;      // bin of v (table_index) -> the table holding the bin's start
+    std::vector<double> table_v_end;  // by table: the end of its interval of v
+  };
+  int table_index(const TableSet& set, double film_radius_mm) const;
+  // The set serving a film point in direction (c, s) (unit), and whether its tables are
+  // mirrored (y -> -y in the table frame) for it.
+  std::pair<int, bool> angle_set(double c, double s) const;
   double radius_for_v(double v) const;  // film radius at v = f(h / R) (table_index)
   // A table-frame point (film point on +x at radius h) drawn with the table's density.
   static Vec2d sample_in_table(const Table& table, double h, Vec2d u);
@@ -165,16 +194,21 @@ class ExitPupilSampler {
   // split loop that picks the film-radius intervals and builds their tables.
   using Seeds = std::vector<std::pair<Vec2d, double>>;
   class TableBuilder;
+  class IrisCarver;
+  // Numbers the cells that are `on` (rows * cols, row-major) of a table whose grid is set
+  // and builds its warp; a table without such cells stays empty. (TableBuilder, IrisCarver.)
+  static void set_active_cells(Table& table, const std::vector<unsigned char>& on);
   struct Interval;
   class IntervalSplitter;
   // Takes the tables of the final intervals (by film radius; the radial_tables equal
   // intervals, split) and sets up table_index's lookup.
-  void index_tables(std::vector<Interval>& intervals, int n_tables);
+  void index_tables(TableSet& set, std::vector<Interval>& intervals, int n_tables);
 
-  std::vector<Table> m_tables;  // by film radius
+  std::vector<TableSet> m_sets;  // by angle bin 0 .. K / 2 (one for a circular stop)
   int m_bin_count = 0;
-  std::vector<int> m_bin_table;      // bin of v (table_index) -> the table holding the bin's start
-  std::vector<double> m_table_v_end;  // by table: the end of its interval of v
+  int m_angle_bins = 1;
+  double m_first_corner_rad = 0, m_bins_per_rad = 0;  // bin of gamma = (corner - phi) K N / (2 pi)
+  IrisShape m_iris_shape;
   double m_max_radius_mm = 0;
   double m_film_distance_mm = 0;
   double m_stop_diameter_mm = 0;

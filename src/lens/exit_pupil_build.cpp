@@ -116,7 +116,6 @@ ExitPupilSampler::Table ExitPupilSampler::TableBuilder::build(const Seeds* inher
   if (seeds_out)
     for (const auto& [q, h] : m_fine_seeds.empty() ? m_seeds : m_fine_seeds)
       seeds_out->push_back({m_table.to_rear(q, h), h});
-  build_warp();
   return std::move(m_table);
 }
 
@@ -469,30 +468,48 @@ void ExitPupilSampler::TableBuilder::trace_fine_grid() {
 
 // 4) Dilate by `dilation` cells (one, except at the rim of an image circle: see
 //    IntervalSplitter::settle) so that boundary cells whose passing part the trials missed
-//    are still sampled; the active cells are numbered row-major for the warp.
+//    are still sampled; then the grid's place and the warp over the active cells.
 void ExitPupilSampler::TableBuilder::fill_cells(int dilation) {
   const int grid = m_grid;
   Table& table = m_table;
   table.cols = table.rows = grid;
-  table.active_bits.assign((size_t(grid) * size_t(grid) + 63) / 64, 0);
   // The (2 dilation + 1)^2 dilation as two passes: along rows, then along columns.
-  std::vector<unsigned char> row_dilated(m_pass.size(), 0);
+  std::vector<unsigned char> row_dilated(m_pass.size(), 0), on(m_pass.size(), 0);
   for (int row = 0; row < grid; ++row)
     for (int col = 0; col < grid; ++col) {
       const size_t i = size_t(row) * size_t(grid) + size_t(col);
       for (int c = std::max(0, col - dilation); c <= std::min(grid - 1, col + dilation) && !row_dilated[i]; ++c)
         row_dilated[i] = m_pass[size_t(row) * size_t(grid) + size_t(c)];
     }
-  table.row_info.resize(size_t(grid));
-  for (int row = 0; row < grid; ++row) {
+  bool any = false;
+  for (int row = 0; row < grid; ++row)
+    for (int col = 0; col < grid; ++col) {
+      unsigned char& o = on[size_t(row) * size_t(grid) + size_t(col)];
+      for (int r = std::max(0, row - dilation); r <= std::min(grid - 1, row + dilation) && !o; ++r)
+        o = row_dilated[size_t(r) * size_t(grid) + size_t(col)];
+      any = any || o;
+    }
+  // A table without active cells stays empty (and without a grid place).
+  if (any) {
+    table.x0 = m_tight.x0;
+    table.y0 = -m_tight.y1;
+    table.cell_w = m_cell_w;
+    table.cell_h = m_cell_h;
+  }
+  set_active_cells(table, on);
+}
+
+void ExitPupilSampler::set_active_cells(Table& table, const std::vector<unsigned char>& on) {
+  const int rows = table.rows, cols = table.cols;
+  table.active_bits.assign((size_t(rows) * size_t(cols) + 63) / 64, 0);
+  table.row_info.assign(size_t(rows), {});
+  table.columns.clear();
+  for (int row = 0; row < rows; ++row) {
     Table::Row& info = table.row_info[size_t(row)];
     info.begin = uint32_t(table.columns.size());
-    for (int col = 0; col < grid; ++col) {
-      const size_t i = size_t(row) * size_t(grid) + size_t(col);
-      bool on = false;
-      for (int r = std::max(0, row - dilation); r <= std::min(grid - 1, row + dilation) && !on; ++r)
-        on = row_dilated[size_t(r) * size_t(grid) + size_t(col)];
-      if (!on) continue;
+    for (int col = 0; col < cols; ++col) {
+      const size_t i = size_t(row) * size_t(cols) + size_t(col);
+      if (!on[i]) continue;
       table.active_bits[i >> 6] |= uint64_t(1) << (i & 63);
       if (info.count == 0) info.first_col = uint8_t(col);
       info.contiguous = info.contiguous && col == info.first_col + int(info.count);
@@ -502,26 +519,21 @@ void ExitPupilSampler::TableBuilder::fill_cells(int dilation) {
     info.inv_count = info.count ? 1.0 / info.count : 0.0;
   }
   table.active_count = uint32_t(table.columns.size());
-}
-
-// The guide of the warp (Table), the grid's place and the uniform density over the active
-// cells; a table without active cells stays empty.
-void ExitPupilSampler::TableBuilder::build_warp() {
-  Table& table = m_table;
-  if (table.active_count == 0) return;
+  table.guide.clear();
+  table.empty = table.active_count == 0;
+  if (table.empty) {
+    table.area_mm2 = table.inv_area_mm2 = 0;
+    return;
+  }
+  // The guide of the warp (Table) and the uniform density over the active cells.
   table.guide.resize(Table::kGuide);
   for (int g = 0, row = 0; g < Table::kGuide; ++g) {
     const uint32_t k = uint32_t(double(g) / Table::kGuide * table.active_count);
     while (table.row_info[size_t(row)].begin + table.row_info[size_t(row)].count <= k) ++row;
     table.guide[size_t(g)] = uint8_t(row);
   }
-  table.x0 = m_tight.x0;
-  table.y0 = -m_tight.y1;
-  table.cell_w = m_cell_w;
-  table.cell_h = m_cell_h;
-  table.area_mm2 = double(table.active_count) * m_cell_w * m_cell_h;
+  table.area_mm2 = double(table.active_count) * table.cell_w * table.cell_h;
   table.inv_area_mm2 = 1.0 / table.area_mm2;
-  table.empty = false;
 }
 
 ExitPupilSampler::IntervalSplitter::IntervalSplitter(const LensSystem& lens, const ExitPupilSampler& sampler,

@@ -60,7 +60,6 @@ class ExitPupilSampler::TableBuilder {
   std::vector<signed char> classify_mid_neighbourhoods() const;
   void trace_fine_grid();
   void fill_cells(int dilation);
-  void build_warp();
 
   const LensSystem& m_lens;
   const double m_h0, m_h1;

@@ -87,8 +87,29 @@ void LensSystem::update_geometry() {
                        .eta_from_film = s.ior_behind / s.ior_in_front,
                        .eta_from_scene = s.ior_in_front / s.ior_behind,
                        .refracts = s.ior_behind != s.ior_in_front,
-                       .block_fate = s.is_stop ? RayFate::BlockedByStop : RayFate::BlockedByRim});
+                       .block_fate = s.is_stop ? RayFate::BlockedByStop : RayFate::BlockedByRim,
+                       .iris = false});
   }
+  if (m_iris) {
+    // The stop's rim test becomes the opening's bounding circle; the iris test follows it.
+    TraceSurface& stop = m_trace[size_t(stop_index())];
+    stop.aperture_radius2_mm2 = m_iris->outer_radius_mm() * m_iris->outer_radius_mm();
+    stop.iris = true;
+  }
+}
+
+void LensSystem::set_iris(const IrisShape& shape, std::shared_ptr<const TransmissionMask> mask) {
+  validate_iris_shape(shape);
+  m_iris_shape = shape;
+  m_mask = std::move(mask);
+  update_iris();
+}
+
+void LensSystem::update_iris() {
+  m_iris.reset();
+  if (m_iris_shape.blades != 0 || m_mask)
+    m_iris.emplace(m_iris_shape, stop_diameter_mm(), 0.5 * max_stop_diameter_mm(), m_mask);
+  update_geometry();
 }
 
 void LensSystem::set_film_distance_mm(double film_distance_mm) {
@@ -109,12 +130,14 @@ void LensSystem::set_stop_diameter_mm(double diameter_mm) {
                                                    m_prescription.name + ", " + format_mm(max_stop_diameter_mm()) + " mm");
   m_surfaces[stop_index()].aperture_radius_mm = 0.5 * diameter_mm;
   if (!m_trace.empty()) m_trace[stop_index()].aperture_radius2_mm2 = 0.25 * diameter_mm * diameter_mm;
+  if (m_iris) update_iris();
 }
 
 template <bool FromFilm>
 TraceOutcome LensSystem::trace(const LensRay& in, LensRay* out, std::vector<LensHit>* path) const {
   Vec3d o = in.origin;
   Vec3d d = in.direction;
+  double transmission = 1.0;
   const int n = int(m_trace.size());
   for (int step = 0; step < n; ++step) {
     const int i = FromFilm ? n - 1 - step : step;
@@ -150,6 +173,13 @@ TraceOutcome LensSystem::trace(const LensRay& in, LensRay* out, std::vector<Lens
       if (path) path->push_back({i, p, s.block_fate});
       return {s.block_fate, i};
     }
+    if (s.iris) {
+      if (!m_iris->inside(p.x, p.y)) {
+        if (path) path->push_back({i, p, RayFate::BlockedByStop});
+        return {RayFate::BlockedByStop, i};
+      }
+      transmission = m_iris->mask_transmission(p.x, p.y);
+    }
     if (s.refracts) {
       // n = (p - centre) / R points to +z; toward the scene the incident ray runs along it.
       const double inv_r = s.inv_radius_mm;
@@ -169,7 +199,7 @@ TraceOutcome LensSystem::trace(const LensRay& in, LensRay* out, std::vector<Lens
     if (path) path->push_back({i, p, RayFate::Passed});
   }
   if (out) *out = {o, d};
-  return {RayFate::Passed, -1};
+  return {RayFate::Passed, -1, transmission};
 }
 
 TraceOutcome LensSystem::trace_from_film(const LensRay& in, LensRay* out, std::vector<LensHit>* path) const {
@@ -276,7 +306,7 @@ void LensSystem::trace_from_film_batch(LensRayBatch& batch) const {
   LR_CHECK(batch.count >= 0 && batch.count <= LensRayBatch::kCapacity);
   alignas(64) int code[LensRayBatch::kCapacity] = {};
   const int n = batch.count;
-  for (int i = 0; i < n; ++i) batch.surface[i] = -1;
+  for (int i = 0; i < n; ++i) batch.surface[i] = -1, batch.transmission[i] = 1.0;
   for (int i = int(m_trace.size()) - 1; i >= 0; --i) {
     const TraceSurface& t = m_trace[i];
     const BatchSurface s{.vertex_z = t.vertex_z_mm,
@@ -290,8 +320,25 @@ void LensSystem::trace_from_film_batch(LensRayBatch& batch) const {
                          .block_code = 1 + int(t.block_fate),
                          .index = i};
     trace_batch_surface(s, n, batch.ox, batch.oy, batch.oz, batch.dx, batch.dy, batch.dz, code, batch.surface);
+    if (t.iris) apply_iris_batch(batch, code);
   }
   for (int i = 0; i < n; ++i) batch.fate[i] = code[i] == 0 ? RayFate::Passed : RayFate(code[i] - 1);
+}
+
+// The iris step at the stop for the rays still alive there (their origins are the stop hits):
+// outside the blades they die at the stop; the mask sets their transmission.
+void LensSystem::apply_iris_batch(LensRayBatch& batch, int* code) const {
+  const int n = batch.count;
+  if (m_iris->has_blades()) {
+    alignas(64) unsigned char inside[LensRayBatch::kCapacity];
+    m_iris->test_inside(n, batch.ox, batch.oy, inside);
+    const int blocked = 1 + int(RayFate::BlockedByStop);
+    for (int i = 0; i < n; ++i)
+      if (code[i] == 0 && !inside[i]) code[i] = blocked, batch.surface[i] = stop_index();
+  }
+  if (m_iris->mask())
+    for (int i = 0; i < n; ++i)
+      if (code[i] == 0) batch.transmission[i] = m_iris->mask_transmission(batch.ox[i], batch.oy[i]);
 }
 
 TraceOutcome LensSystem::trace_from_scene(const LensRay& in, LensRay* out, std::vector<LensHit>* path) const {

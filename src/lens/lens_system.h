@@ -6,11 +6,13 @@
 // negative toward the scene, hence its z_v + R). Its sag toward the film at height h is
 // R - sign(R) sqrt(R^2 - h^2). The stop is a disc at its vertex with the current diameter.
 #pragma once
+#include <memory>
 #include <optional>
 #include <span>
 #include <vector>
 
 #include "core/vec.h"
+#include "lens/iris.h"
 #include "lens/lens_file.h"
 
 namespace lr {
@@ -24,7 +26,7 @@ enum class RayFate : unsigned char {
   Passed,                   // left the last surface
   MissedSurface,            // no intersection with a surface's sphere
   BlockedByRim,             // hit a surface outside its clear aperture (vignetting)
-  BlockedByStop,            // outside the stop's current diameter
+  BlockedByStop,            // outside the stop's opening (its current diameter, or the iris)
   TotalInternalReflection,  // Snell has no solution
 };
 const char* to_string(RayFate fate);
@@ -32,6 +34,7 @@ const char* to_string(RayFate fate);
 struct TraceOutcome {
   RayFate fate = RayFate::Passed;
   int surface = -1;  // index (file order) of the surface where the ray died; -1 if it passed
+  double transmission = 1.0;  // the iris's mask where the ray crossed the stop (1 without a mask)
   bool passed() const { return fate == RayFate::Passed; }
 };
 
@@ -45,8 +48,8 @@ struct LensHit {
 // Up to kCapacity rays in structure-of-arrays form for trace_from_film_batch: the same
 // arithmetic for every ray, surface after surface, so the compiler vectorises across rays
 // (AVX-512 / AVX2 where the CPU has them). Fill origin, direction and count; the trace
-// writes fate and surface (as TraceOutcome) and, for rays that passed, the ray leaving
-// the front element in place of the input.
+// writes fate, surface and transmission (as TraceOutcome) and, for rays that passed, the ray
+// leaving the front element in place of the input.
 struct LensRayBatch {
   static constexpr int kCapacity = 64;
   int count = 0;
@@ -54,6 +57,7 @@ struct LensRayBatch {
   alignas(64) double dx[kCapacity], dy[kCapacity], dz[kCapacity];
   alignas(64) RayFate fate[kCapacity];
   alignas(64) int surface[kCapacity];  // where the ray died; -1 if it passed
+  alignas(64) double transmission[kCapacity];  // as TraceOutcome::transmission
   void set(int i, const LensRay& r) {
     ox[i] = r.origin.x, oy[i] = r.origin.y, oz[i] = r.origin.z;
     dx[i] = r.direction.x, dy[i] = r.direction.y, dz[i] = r.direction.z;
@@ -86,6 +90,15 @@ class LensSystem {
   double max_stop_diameter_mm() const;
   void set_stop_diameter_mm(double diameter_mm);  // throws InputError as the constructor
 
+  // The stop's shape and transmission (lens/iris.h): the circle by default. With blades the
+  // stop diameter is the iris's equivalent diameter (same area); the blades sit in the
+  // fully open stop's disk. Throws InputError as validate_iris_shape.
+  void set_iris(const IrisShape& shape, std::shared_ptr<const TransmissionMask> mask = nullptr);
+  const IrisShape& iris_shape() const { return m_iris_shape; }
+  // nullptr for the plain circular stop (no blades, no mask): then the tracers test the
+  // stop exactly as before the iris existed.
+  const Iris* iris() const { return m_iris ? &*m_iris : nullptr; }
+
   double total_track_mm() const { return m_total_track_mm; }  // front vertex to rear vertex
   double rear_z_mm() const { return m_film_distance_mm; }
   double front_z_mm() const { return m_film_distance_mm + m_total_track_mm; }
@@ -111,16 +124,22 @@ class LensSystem {
     double eta_from_scene;       // n_in_front / n_behind
     bool refracts;               // the index changes across the surface
     RayFate block_fate;          // BlockedByStop on the stop, BlockedByRim elsewhere
+    bool iris;                   // the stop with an iris: its test follows the rim test
   };
   template <bool FromFilm>
   TraceOutcome trace(const LensRay& in, LensRay* out, std::vector<LensHit>* path) const;
   void update_geometry();
+  void update_iris();
+  void apply_iris_batch(LensRayBatch& batch, int* code) const;
 
   LensPrescription m_prescription;
   std::vector<Surface> m_surfaces;
   std::vector<TraceSurface> m_trace;
   double m_film_distance_mm;
   double m_total_track_mm;
+  IrisShape m_iris_shape;
+  std::shared_ptr<const TransmissionMask> m_mask;
+  std::optional<Iris> m_iris;  // with blades or a mask
 };
 
 }  // namespace lr

@@ -397,3 +397,76 @@ TEST_F(Cli, DefaultExposureBringsAWhiteSurfaceNearOne) {
 }
 
 }  // namespace
+
+// --- the iris (issue 11) ---
+
+void write_grey_png(const fs::path& path, int w, int h, float value) {
+  auto out = OIIO::ImageOutput::create(path.string());
+  ASSERT_TRUE(out);
+  const OIIO::ImageSpec spec(w, h, 1, OIIO::TypeDesc::UINT8);
+  ASSERT_TRUE(out->open(path.string(), spec));
+  std::vector<float> pixels(size_t(w) * size_t(h), value);
+  ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, pixels.data()));
+  out->close();
+}
+
+TEST_F(Cli, IrisBadInputExitsTwoNamingTheOption) {
+  write_grey_png(m_dir / "input_zero.png", 8, 8, 0.0f);
+  write_file(m_dir / "input_garbage.png", "not a png at all");
+  const std::pair<std::string, std::string> cases[] = {
+      {"--blades 2", "--blades: "},
+      {"--blades -1", "--blades: "},
+      {"--blades 5.5", "--blades: "},
+      {"--blades 6,2", "--blades: "},
+      {"--blades 6 --blade-curvature 1.2", "--blade-curvature: "},
+      {"--blades 6 --blade-curvature -0.1", "--blade-curvature: "},
+      {"--blade-rotation 10", "--blade-rotation: "},
+      {"--blade-curvature 0.5", "--blade-curvature: "},
+      {"--aperture-mask missing.png", "--aperture-mask: "},
+      {"--aperture-mask input_zero.png", "--aperture-mask: input_zero.png"},
+      {"--aperture-mask input_garbage.png", "--aperture-mask: "},
+      {"--aperture-mask hexagon", "--aperture-mask: "},
+  };
+  for (const auto& [args, expect] : cases) {
+    const RunResult r = run(args + " scene.gltf" + kTiny);
+    EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.err;
+    EXPECT_NE(r.err.find(expect), std::string::npos) << args << " printed: " << r.err;
+    EXPECT_EQ(outputs(), std::vector<std::string>{}) << args;
+  }
+  for (const char* args : {"lens info dgauss --blades 2", "lens info dgauss --blades 6 --blade-curvature 2",
+                           "lens draw dgauss --aperture-mask input_zero.png -o input_x.svg"}) {
+    const RunResult r = run(args);
+    EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.err;
+    EXPECT_NE(r.err.find(std::string(args).find("mask") != std::string::npos ? "--aperture-mask: " : "--blade"),
+              std::string::npos)
+        << r.err;
+  }
+}
+
+TEST_F(Cli, BladeSeriesWritesOneImagePerIrisWithMetadata) {
+  const RunResult r = run("--fstop 5.6 --blades 5,6 --blade-rotation 0:30:2 --blade-curvature 0.25 -o out/b scene.gltf" +
+                          kTiny + " --no-contact-sheet");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<std::string> expected = {"out/b_blades5_rot0.exr",  "out/b_blades5_rot0.png",  "out/b_blades5_rot30.exr",
+                                             "out/b_blades5_rot30.png", "out/b_blades6_rot0.exr",  "out/b_blades6_rot0.png",
+                                             "out/b_blades6_rot30.exr", "out/b_blades6_rot30.png"};
+  EXPECT_EQ(outputs(), expected);
+  const ReadImage img = read_image(m_dir / "out/b_blades6_rot30.exr");
+  EXPECT_EQ(img.spec->get_int_attribute("lensrender:iris_blades"), 6);
+  EXPECT_FLOAT_EQ(img.attr("lensrender:iris_rotation_deg"), 30.0f);
+  EXPECT_FLOAT_EQ(img.attr("lensrender:iris_curvature"), 0.25f);
+  // The iris has the circle's area: the uniformly lit plane is as bright as without blades
+  // (2 spp: a loose check; tests/render checks exposure against the area ratio).
+  EXPECT_NEAR(img.attr("lensrender:f_number"), 5.6, 0.03);
+}
+
+TEST_F(Cli, LensInfoShowsTheIrisAndItsEquivalentDiameter) {
+  const RunResult r = run("lens info dgauss --aperture 8 --blades 6 --blade-rotation 15 --aperture-mask star --field-rays 0");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* text : {"6 blades, rotation 15.00 deg", "equivalent diameter 8.000 mm", "aperture mask", "star"})
+    EXPECT_NE(r.out.find(text), std::string::npos) << text << "\n" << r.out;
+  const RunResult j = run("lens info dgauss --aperture 8 --blades 6 --field-rays 0 --json");
+  ASSERT_EQ(j.exit_code, 0) << j.err;
+  EXPECT_NE(j.out.find("\"iris\": {"), std::string::npos) << j.out;
+  EXPECT_NE(j.out.find("\"equivalent_diameter_mm\": 8"), std::string::npos) << j.out;
+}

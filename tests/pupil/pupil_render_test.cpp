@@ -100,6 +100,7 @@ Blocks block_statistics(const TwoRenders& r) {
 struct Config {
   const char* lens;
   double stop_fraction;  // of the fully open stop diameter
+  IrisShape iris = {};   // issue 11: the tables are carved for the blades
 };
 
 // Per configuration: 24 blocks, |z| < 4 each (two-sided p = 6e-5 per block under the null,
@@ -110,12 +111,14 @@ struct Config {
 // black in the other is the ring artifact. Fainter slivers at the edge of a fisheye's image
 // circle are allowed to be missed by the mode with fewer useful samples.
 void expect_same_image(const Config& c) {
-  SCOPED_TRACE(std::string(c.lens) + " at " + std::to_string(c.stop_fraction) + " of the open stop");
+  SCOPED_TRACE(std::string(c.lens) + " at " + std::to_string(c.stop_fraction) + " of the open stop, " +
+               std::to_string(c.iris.blades) + " blades");
   const Scene scene = checker_scene();
   const Accel accel(scene);
   LensPrescription rx = load_lens_file(std::string("lenses/") + c.lens + ".dat");
   auto lens = std::make_shared<LensSystem>(std::move(rx), 1.0);
   lens->set_stop_diameter_mm(c.stop_fraction * lens->max_stop_diameter_mm());
+  lens->set_iris(c.iris);
   lens->set_film_distance_mm(film_distance_for_focus(*lens, 2.0));
   FilmGeometry film;
   film.width_px = kWidth;
@@ -155,6 +158,12 @@ TEST(PupilRender, SameImageAsRearSamplingFullyOpen) { expect_same_image({"dgauss
 TEST(PupilRender, SameImageAsRearSamplingStoppedDown) {
   expect_same_image({"dgauss", 0.5});
   expect_same_image({"wide.22mm", 0.5});
+}
+
+TEST(PupilRender, SameImageAsRearSamplingWithAnIris) {
+  // Issue 11: exit-pupil tables carved for 5 and 6 blades, turned and curved.
+  expect_same_image({"dgauss", 0.5, {.blades = 6, .rotation_deg = 15}});
+  expect_same_image({"wide.22mm", 0.6, {.blades = 5, .curvature = 0.4}});
 }
 
 TEST(PupilRender, SameImageAsRearSamplingThroughTheFisheye) {
