@@ -31,6 +31,7 @@ void add_stats_fields(std::string& json, const RenderStats& s, double render_cpu
   field("lens_survival_50", s.lens_survival_at(0.5));
   field("lens_survival_100", s.lens_survival_at(1.0));
   field("nonfinite_samples", double(s.nonfinite_samples));
+  field("out_of_range_samples", double(s.out_of_range_samples));
 }
 
 std::string per_image_entry(const PlannedImage& image, const ImageStats& stats) {

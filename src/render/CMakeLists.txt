@@ -1,4 +1,5 @@
 add_library(lr_render STATIC
+  accumulator.cpp
   film.cpp
   integrator.cpp
   lights.cpp

@@ -20,9 +20,7 @@ FilmTile::FilmTile(int x0, int y0, int x1, int y1, int image_width, int image_he
   m_by0 = std::max(0, y0 - margin);
   m_bx1 = std::min(image_width, x1 + margin);
   m_by1 = std::min(image_height, y1 + margin);
-  const size_t n = size_t(m_bx1 - m_bx0) * size_t(m_by1 - m_by0);
-  m_sum.assign(n, Rgb{0, 0, 0});
-  m_weight.assign(n, 0.0f);
+  m_sums.resize(size_t(m_bx1 - m_bx0) * size_t(m_by1 - m_by0));
 }
 
 void FilmTile::add_sample(Vec2d raster, Rgb value) {
@@ -30,9 +28,7 @@ void FilmTile::add_sample(Vec2d raster, Rgb value) {
   if (m_filter.filter == PixelFilter::Box) {
     const int x = std::clamp(int(std::floor(raster.x)), m_bx0, m_bx1 - 1);
     const int y = std::clamp(int(std::floor(raster.y)), m_by0, m_by1 - 1);
-    const size_t i = size_t(y - m_by0) * size_t(stride) + size_t(x - m_bx0);
-    m_sum[i] += value;
-    m_weight[i] += 1.0f;
+    m_sums[size_t(y - m_by0) * size_t(stride) + size_t(x - m_bx0)].add_unit_weight(value);
     return;
   }
   const float r = m_filter.radius_px;
@@ -47,22 +43,23 @@ void FilmTile::add_sample(Vec2d raster, Rgb value) {
       const float d2 = dx * dx + dy * dy;
       if (d2 >= r * r) continue;
       const float w = std::exp(-d2 * m_inv_two_sigma2) - m_gauss_offset;
-      const size_t i = size_t(y - m_by0) * size_t(stride) + size_t(x - m_bx0);
-      m_sum[i] += value * w;
-      m_weight[i] += w;
+      m_sums[size_t(y - m_by0) * size_t(stride) + size_t(x - m_bx0)].add(value, w);
     }
   }
 }
 
-Film::Film(int width, int height, const FilterSettings& filter)
-    : m_width(width), m_height(height), m_filter(filter),
-      m_sum(size_t(width) * size_t(height), Rgb{0, 0, 0}), m_weight(size_t(width) * size_t(height), 0.0f) {
-  LR_CHECK(width > 0 && height > 0);
+Film::Film(int width, int height, const FilterSettings& filter) : m_filter(filter), m_sums(width, height) {
   LR_CHECK(filter.filter == PixelFilter::Box || (filter.radius_px > 0 && filter.sigma_px > 0));
 }
 
+int Film::footprint_px() const {
+  if (m_filter.filter == PixelFilter::Box) return 1;
+  const int side = 2 * int(std::ceil(m_filter.radius_px)) + 1;
+  return side * side;
+}
+
 FilmTile Film::make_tile(int x0, int y0, int x1, int y1) const {
-  return FilmTile(x0, y0, x1, y1, m_width, m_height, m_filter);
+  return FilmTile(x0, y0, x1, y1, width(), height(), m_filter);
 }
 
 void Film::merge_tile(const FilmTile& tile) {
@@ -70,17 +67,8 @@ void Film::merge_tile(const FilmTile& tile) {
   for (int y = tile.m_by0; y < tile.m_by1; ++y)
     for (int x = tile.m_bx0; x < tile.m_bx1; ++x) {
       const size_t src = size_t(y - tile.m_by0) * size_t(stride) + size_t(x - tile.m_bx0);
-      const size_t dst = size_t(y) * size_t(m_width) + size_t(x);
-      m_sum[dst] += tile.m_sum[src];
-      m_weight[dst] += tile.m_weight[src];
+      m_sums.at(x, y) += tile.m_sums[src];
     }
-}
-
-ImageRgb Film::develop() const {
-  ImageRgb image(m_width, m_height);
-  for (size_t i = 0; i < m_sum.size(); ++i)
-    image.pixels[i] = m_weight[i] > 0 ? m_sum[i] / m_weight[i] : Rgb{0, 0, 0};
-  return image;
 }
 
 }  // namespace lr

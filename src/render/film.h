@@ -1,4 +1,5 @@
-// Film: float RGB accumulation of camera samples with a reconstruction filter.
+// Film: accumulation of camera samples with a reconstruction filter, in exact fixed-point
+// sums (accumulator.h).
 //  - Box (default): a sample counts in the pixel it falls in, with weight 1.
 //  - Gaussian: a sample is splatted to every pixel whose centre lies within the radius,
 //    weight exp(-d^2 / 2 sigma^2) - exp(-r^2 / 2 sigma^2) (truncated, shifted to 0 at r).
@@ -6,16 +7,19 @@
 // (it still has weight); a non-finite sample is dropped by the caller and not added at all.
 //
 // Determinism: samples go into a FilmTile, which owns a rectangle of pixels (plus the
-// filter's margin). Tiles are accumulated in a fixed sample order and merged into the
-// Film in tile order, so the sums do not depend on how threads were scheduled.
+// filter's margin), and tiles are merged into the Film. The sums are exact integers, so
+// neither the order of samples in a tile nor the order of merges changes a bit: one render,
+// a resumed render and shards merged afterwards hold the same sums.
 #pragma once
 #include <vector>
 
 #include "core/image.h"
 #include "core/vec.h"
-#include "render/renderer.h"
+#include "render/accumulator.h"
 
 namespace lr {
+
+enum class PixelFilter { Box, Gaussian };
 
 struct FilterSettings {
   PixelFilter filter = PixelFilter::Box;
@@ -29,6 +33,7 @@ class FilmTile {
   // filter radius and clipped to the image.
   FilmTile(int x0, int y0, int x1, int y1, int image_width, int image_height, const FilterSettings& filter);
   // raster: continuous pixel coordinates of the sample; it must lie in the tile's own pixels.
+  // Every component of value must be finite and below FixedSum::kMaxSampleValue in magnitude.
   void add_sample(Vec2d raster, Rgb value);
 
  private:
@@ -37,24 +42,27 @@ class FilmTile {
   float m_gauss_offset = 0;  // exp(-r^2 / 2 sigma^2)
   float m_inv_two_sigma2 = 0;
   int m_bx0, m_by0, m_bx1, m_by1;  // buffer bounds (pixels)
-  std::vector<Rgb> m_sum;
-  std::vector<float> m_weight;
+  std::vector<PixelSums> m_sums;
 };
 
 class Film {
  public:
   Film(int width, int height, const FilterSettings& filter);
   FilmTile make_tile(int x0, int y0, int x1, int y1) const;
-  void merge_tile(const FilmTile& tile);  // call in a fixed order
-  ImageRgb develop() const;
-  int width() const { return m_width; }
-  int height() const { return m_height; }
+  // Any order; not safe to call concurrently for tiles whose buffers overlap.
+  void merge_tile(const FilmTile& tile);
+  ImageRgb develop() const { return m_sums.develop(); }
+  int width() const { return m_sums.width(); }
+  int height() const { return m_sums.height(); }
+  const FilterSettings& filter() const { return m_filter; }
+  // Samples from any pixel reach at most this many pixels (the filter's footprint).
+  int footprint_px() const;
+  Accumulator& sums() { return m_sums; }
+  const Accumulator& sums() const { return m_sums; }
 
  private:
-  int m_width, m_height;
   FilterSettings m_filter;
-  std::vector<Rgb> m_sum;
-  std::vector<float> m_weight;
+  Accumulator m_sums;
 };
 
 }  // namespace lr

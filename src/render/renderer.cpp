@@ -6,26 +6,26 @@
 
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <memory>
+#include <mutex>
 #include <optional>
 #include <span>
-#include <vector>
 
 #include "core/denormals.h"
 #include "core/error.h"
 #include "core/progress.h"
 #include "core/rng.h"
-#include "render/film.h"
 #include "render/integrator.h"
 
 namespace lr {
 
 namespace {
 
-constexpr int kTileSize = 16;
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+FilterSettings filter_of(const RenderSettings& s) { return {s.filter, s.gaussian_radius_px, s.gaussian_sigma_px}; }
 
 void validate(const RenderSettings& s) {
   if (s.width <= 0 || s.height <= 0) throw InputError::for_option("--resolution", "width and height must be positive");
@@ -34,6 +34,133 @@ void validate(const RenderSettings& s) {
   if (s.threads < 0) throw InputError::for_option("--threads", "must be 0 (all cores) or positive");
   if (s.filter == PixelFilter::Gaussian && !(s.gaussian_radius_px > 0 && s.gaussian_sigma_px > 0))
     throw InputError::for_option("--filter", "Gaussian radius and sigma must be positive");
+  // The fixed-point sums' range (accumulator.h) holds for this many samples reaching a pixel.
+  const uint64_t footprint = uint64_t(Film(1, 1, filter_of(s)).footprint_px());
+  if (uint64_t(s.spp) * footprint > FixedSum::kMaxContributions)
+    throw InputError::for_option("--spp", "at most " + std::to_string(FixedSum::kMaxContributions / footprint) +
+                                              " with this filter, got " + std::to_string(s.spp));
+}
+
+struct TileRect {
+  int x0, y0, x1, y1;
+};
+
+// Path traces the samples of a range for the pixels of one tile.
+class TileRenderer {
+ public:
+  TileRenderer(const Accel& accel, const Camera& camera, const RenderSettings& settings)
+      : m_camera(camera), m_settings(settings), m_materials(accel.scene()),
+        m_lights(accel.scene(), accel.bounds_min(), accel.bounds_max()),
+        m_tracer{accel, m_materials, m_lights, settings.max_depth, settings.transport} {
+    const double cx = 0.5 * settings.width, cy = 0.5 * settings.height;
+    m_centre = {cx, cy};
+    m_inv_half_diagonal = 1.0 / std::sqrt(cx * cx + cy * cy);
+  }
+
+  // The tile's (pixel, sample) pairs in pixel-major order, in chunks of kCameraRayBatch:
+  // each chunk's camera rays are generated together (the lens traced in one vectorised
+  // batch), then its paths are traced and splatted. Every pair has its own Sampler, keyed on
+  // (seed, pixel, sample index), so neither the chunking nor the passes change a sample.
+  void render(const TileRect& rect, SampleRange samples, FilmTile& film_tile, RenderStats& c) const {
+    const uint64_t tile_w = uint64_t(rect.x1 - rect.x0), n = samples.count();
+    const uint64_t pairs = tile_w * uint64_t(rect.y1 - rect.y0) * n;
+    Chunk chunk;
+    for (uint64_t first = 0; first < pairs; first += kCameraRayBatch) {
+      chunk.samplers.clear();
+      const int count = int(std::min<uint64_t>(kCameraRayBatch, pairs - first));
+      for (int k = 0; k < count; ++k) {
+        const uint64_t pair = first + uint64_t(k);
+        const uint64_t local_pixel = pair / n;
+        const int x = rect.x0 + int(local_pixel % tile_w), y = rect.y0 + int(local_pixel / tile_w);
+        start_sample(chunk, k, x, y, samples.begin + uint32_t(pair % n));
+      }
+      trace_chunk(chunk, count, film_tile, c);
+    }
+  }
+
+ private:
+  struct Chunk {
+    std::vector<Sampler> samplers;
+    std::array<CameraSample, kCameraRayBatch> camera_samples;
+    std::array<std::optional<CameraRay>, kCameraRayBatch> camera_rays;
+    std::array<int, kCameraRayBatch> bins;
+    std::array<Ray3f, kCameraRayBatch> primary;
+    std::array<std::optional<Hit>, kCameraRayBatch> primary_hits;
+    Chunk() { samplers.reserve(kCameraRayBatch); }
+  };
+  static_assert(kCameraRayBatch <= Accel::kCoherentBatchMax);
+
+  void start_sample(Chunk& chunk, int k, int x, int y, uint32_t sample_index) const {
+    const uint64_t pixel_index = uint64_t(y) * uint64_t(m_settings.width) + uint64_t(x);
+    Sampler& sampler = chunk.samplers.emplace_back(m_settings.seed, pixel_index, sample_index);
+    const Vec2d film_u = sampler.get_2d_double();
+    const Vec2d lens_u = sampler.get_2d_double();
+    const Vec2d raster{double(x) + film_u.x, double(y) + film_u.y};
+    const double rx = raster.x - m_centre.x, ry = raster.y - m_centre.y;
+    chunk.bins[size_t(k)] = std::min(int(std::sqrt(rx * rx + ry * ry) * m_inv_half_diagonal * kSurvivalBins), kSurvivalBins - 1);
+    chunk.camera_samples[size_t(k)] = {raster, lens_u};
+  }
+
+  void trace_chunk(Chunk& chunk, int count, FilmTile& film_tile, RenderStats& c) const {
+    generate_rays_batch(m_camera, std::span(chunk.camera_samples.data(), size_t(count)),
+                        std::span(chunk.camera_rays.data(), size_t(count)));
+    // The chunk's surviving camera rays, neighbours on the film, intersected together.
+    int traced = 0;
+    for (int k = 0; k < count; ++k)
+      if (const std::optional<CameraRay>& cr = chunk.camera_rays[size_t(k)]) chunk.primary[size_t(traced++)] = {cr->origin, cr->direction};
+    m_tracer.accel.intersect_coherent(std::span(chunk.primary.data(), size_t(traced)),
+                                      std::span(chunk.primary_hits.data(), size_t(traced)));
+    traced = 0;
+    for (int k = 0; k < count; ++k) {
+      const int bin = chunk.bins[size_t(k)];
+      ++c.camera_samples;
+      ++c.samples_by_radius[size_t(bin)];
+      Rgb value{0, 0, 0};
+      if (const std::optional<CameraRay>& cr = chunk.camera_rays[size_t(k)]) {
+        ++c.camera_rays_passed;
+        ++c.passed_by_radius[size_t(bin)];
+        value = trace_path(m_tracer, chunk.primary[size_t(traced)], chunk.primary_hits[size_t(traced)],
+                           chunk.samplers[size_t(k)], &c.scene_rays) *
+                cr->weight;
+        ++traced;
+      }
+      if (!is_finite(value)) {
+        ++c.nonfinite_samples;
+        continue;
+      }
+      if (!(max_abs_component(value) < FixedSum::kMaxSampleValue)) {
+        ++c.out_of_range_samples;
+        continue;
+      }
+      film_tile.add_sample(chunk.camera_samples[size_t(k)].raster, value);
+    }
+  }
+
+  static float max_abs_component(Rgb v) { return std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)}); }
+
+  const Camera& m_camera;
+  const RenderSettings& m_settings;
+  MaterialTable m_materials;
+  LightSet m_lights;
+  PathTracer m_tracer;
+  Vec2d m_centre;
+  double m_inv_half_diagonal = 0;
+};
+
+TileRect tile_rect(size_t tile, int width, int height) {
+  const size_t tiles_x = size_t((width + kTileSize - 1) / kTileSize);
+  const int x0 = int(tile % tiles_x) * kTileSize, y0 = int(tile / tiles_x) * kTileSize;
+  return {x0, y0, std::min(width, x0 + kTileSize), std::min(height, y0 + kTileSize)};
+}
+
+uint64_t remaining_tile_passes(const RenderState& state) {
+  uint64_t passes = 0;
+  for (const uint32_t done : state.tile_samples) passes += (state.range.count() - done + kPassSamples - 1) / kPassSamples;
+  return passes;
+}
+
+bool stop_requested(const RenderControl& control) {
+  return control.stop && control.stop->load(std::memory_order_relaxed);
 }
 
 }  // namespace
@@ -44,6 +171,7 @@ RenderStats& RenderStats::operator+=(const RenderStats& other) {
   camera_rays_passed += other.camera_rays_passed;
   scene_rays += other.scene_rays;
   nonfinite_samples += other.nonfinite_samples;
+  out_of_range_samples += other.out_of_range_samples;
   for (int b = 0; b < kSurvivalBins; ++b) {
     samples_by_radius[size_t(b)] += other.samples_by_radius[size_t(b)];
     passed_by_radius[size_t(b)] += other.passed_by_radius[size_t(b)];
@@ -57,115 +185,80 @@ double RenderStats::lens_survival_at(double relative_radius) const {
   return n ? double(passed_by_radius[size_t(bin)]) / double(n) : 0.0;
 }
 
-RenderResult render_image(const Accel& accel, const Camera& camera, const RenderSettings& settings) {
+int tile_count(int width, int height) {
+  return ((width + kTileSize - 1) / kTileSize) * ((height + kTileSize - 1) / kTileSize);
+}
+
+bool RenderState::complete() const { return min_tile_samples() == range.count(); }
+uint32_t RenderState::min_tile_samples() const { return *std::min_element(tile_samples.begin(), tile_samples.end()); }
+uint32_t RenderState::max_tile_samples() const { return *std::max_element(tile_samples.begin(), tile_samples.end()); }
+
+RenderState make_render_state(const RenderSettings& settings, SampleRange range) {
   validate(settings);
-  const auto t0 = std::chrono::steady_clock::now();
-  const Scene& scene = accel.scene();
-  const MaterialTable materials(scene);
-  const LightSet lights(scene, accel.bounds_min(), accel.bounds_max());
-  const PathTracer tracer{accel, materials, lights, settings.max_depth, settings.transport};
+  if (!(range.begin < range.end && range.end <= uint32_t(settings.spp)))
+    throw InputError::for_option("--spp", "sample range [" + std::to_string(range.begin) + ", " + std::to_string(range.end) +
+                                              ") is empty or beyond " + std::to_string(settings.spp) + " samples per pixel");
+  return {range, Film(settings.width, settings.height, filter_of(settings)),
+          std::vector<uint32_t>(size_t(tile_count(settings.width, settings.height)), 0u), RenderStats{}};
+}
 
-  const int w = settings.width, h = settings.height;
-  Film film(w, h, {settings.filter, settings.gaussian_radius_px, settings.gaussian_sigma_px});
-  const int tiles_x = (w + kTileSize - 1) / kTileSize, tiles_y = (h + kTileSize - 1) / kTileSize;
-  const size_t tile_count = size_t(tiles_x) * size_t(tiles_y);
-  // Box tiles own disjoint pixels and merge at once; Gaussian tiles overlap by the filter
-  // margin and are merged afterwards in tile order, for sums independent of scheduling.
-  const bool defer_merge = settings.filter != PixelFilter::Box;
-  std::vector<std::unique_ptr<FilmTile>> deferred(defer_merge ? tile_count : 0);
+void render_passes(const Accel& accel, const Camera& camera, const RenderSettings& settings, RenderState& state,
+                   const RenderControl& control) {
+  validate(settings);
+  LR_CHECK(state.film.width() == settings.width && state.film.height() == settings.height);
+  LR_CHECK(state.tile_samples.size() == size_t(tile_count(settings.width, settings.height)));
+  const auto start = Clock::now();
+  const double render_s_before = state.stats.render_s;
+  const TileRenderer renderer(accel, camera, settings);
+  // Box tiles own disjoint pixels; Gaussian tiles overlap by the filter margin.
+  const bool overlapping = settings.filter != PixelFilter::Box;
+  std::mutex merge_mutex;
+  ProgressBar progress("render", remaining_tile_passes(state), settings.quiet);
+  std::vector<RenderStats> counters(state.tile_samples.size());  // per tile: no shared cache lines
 
-  const double cx = 0.5 * w, cy = 0.5 * h;
-  const double inv_half_diagonal = 1.0 / std::sqrt(cx * cx + cy * cy);
-  std::vector<RenderStats> counters(tile_count);  // per tile: the sum is independent of the thread count
-  ProgressBar progress("render", tile_count, settings.quiet);
-
-  auto render_tile = [&](size_t tile) {
+  auto tile_pass = [&](size_t tile) {
+    uint32_t& done = state.tile_samples[tile];
+    if (done == state.range.count() || stop_requested(control)) return;
     const FlushDenormalsScope flush_denormals;
-    const int x0 = int(tile % size_t(tiles_x)) * kTileSize, y0 = int(tile / size_t(tiles_x)) * kTileSize;
-    const int x1 = std::min(w, x0 + kTileSize), y1 = std::min(h, y0 + kTileSize);
-    auto film_tile = std::make_unique<FilmTile>(film.make_tile(x0, y0, x1, y1));
-    RenderStats c;  // local: neighbouring tiles' counters would share cache lines
-    // The tile's (pixel, sample) pairs in pixel-major order, in chunks of kCameraRayBatch:
-    // each chunk's camera rays are generated together (the lens traced in one vectorised
-    // batch), then its paths are traced and splatted in the same order as one by one. Every
-    // pair keeps its own Sampler, so the result does not depend on the chunking.
-    const int tile_w = x1 - x0;
-    const uint64_t pairs = uint64_t(tile_w) * uint64_t(y1 - y0) * uint64_t(settings.spp);
-    std::vector<Sampler> samplers;
-    samplers.reserve(kCameraRayBatch);
-    std::array<CameraSample, kCameraRayBatch> camera_samples;
-    std::array<std::optional<CameraRay>, kCameraRayBatch> camera_rays;
-    std::array<int, kCameraRayBatch> bins;
-    std::array<Ray3f, kCameraRayBatch> primary;
-    std::array<std::optional<Hit>, kCameraRayBatch> primary_hits;
-    static_assert(kCameraRayBatch <= Accel::kCoherentBatchMax);
-    for (uint64_t first = 0; first < pairs; first += kCameraRayBatch) {
-      const int count = int(std::min<uint64_t>(kCameraRayBatch, pairs - first));
-      samplers.clear();
-      for (int k = 0; k < count; ++k) {
-        const uint64_t pair = first + uint64_t(k);
-        const uint64_t local_pixel = pair / uint64_t(settings.spp);
-        const int x = x0 + int(local_pixel % uint64_t(tile_w)), y = y0 + int(local_pixel / uint64_t(tile_w));
-        const uint64_t pixel_index = uint64_t(y) * uint64_t(w) + uint64_t(x);
-        Sampler& sampler = samplers.emplace_back(settings.seed, pixel_index, uint32_t(pair % uint64_t(settings.spp)));
-        const Vec2d film_u = sampler.get_2d_double();
-        const Vec2d lens_u = sampler.get_2d_double();
-        const Vec2d raster{double(x) + film_u.x, double(y) + film_u.y};
-        const double rx = raster.x - cx, ry = raster.y - cy;
-        bins[size_t(k)] = std::min(int(std::sqrt(rx * rx + ry * ry) * inv_half_diagonal * kSurvivalBins), kSurvivalBins - 1);
-        camera_samples[size_t(k)] = {raster, lens_u};
-      }
-      generate_rays_batch(camera, std::span(camera_samples.data(), size_t(count)),
-                          std::span(camera_rays.data(), size_t(count)));
-      // The chunk's surviving camera rays, neighbours on the film, intersected together.
-      int traced = 0;
-      for (int k = 0; k < count; ++k)
-        if (const std::optional<CameraRay>& cr = camera_rays[size_t(k)]) primary[size_t(traced++)] = {cr->origin, cr->direction};
-      accel.intersect_coherent(std::span(primary.data(), size_t(traced)), std::span(primary_hits.data(), size_t(traced)));
-      traced = 0;
-      for (int k = 0; k < count; ++k) {
-        const int bin = bins[size_t(k)];
-        ++c.camera_samples;
-        ++c.samples_by_radius[size_t(bin)];
-        Rgb value{0, 0, 0};
-        if (const std::optional<CameraRay>& cr = camera_rays[size_t(k)]) {
-          ++c.camera_rays_passed;
-          ++c.passed_by_radius[size_t(bin)];
-          const Rgb l = trace_path(tracer, primary[size_t(traced)], primary_hits[size_t(traced)], samplers[size_t(k)],
-                                   &c.scene_rays);
-          ++traced;
-          value = l * cr->weight;
-        }
-        if (!is_finite(value)) {
-          ++c.nonfinite_samples;
-          continue;
-        }
-        film_tile->add_sample(camera_samples[size_t(k)].raster, value);
-      }
+    const uint32_t n = std::min(kPassSamples, state.range.count() - done);
+    const TileRect rect = tile_rect(tile, settings.width, settings.height);
+    FilmTile film_tile = state.film.make_tile(rect.x0, rect.y0, rect.x1, rect.y1);
+    renderer.render(rect, {state.range.begin + done, state.range.begin + done + n}, film_tile, counters[tile]);
+    if (overlapping) {
+      const std::lock_guard lock(merge_mutex);
+      state.film.merge_tile(film_tile);
+    } else {
+      state.film.merge_tile(film_tile);
     }
-    counters[tile] = c;
-    if (defer_merge)
-      deferred[tile] = std::move(film_tile);
-    else
-      film.merge_tile(*film_tile);
+    done += n;
     progress.advance();
   };
 
   tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
-  arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, tile_count, 1), [&](const tbb::blocked_range<size_t>& r) {
-      for (size_t t = r.begin(); t != r.end(); ++t) render_tile(t);
+  auto last_checkpoint = start;
+  while (!state.complete() && !stop_requested(control)) {
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, state.tile_samples.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t t = r.begin(); t != r.end(); ++t) tile_pass(t);
+      });
     });
-  });
-  for (const auto& t : deferred) film.merge_tile(*t);
+    for (RenderStats& c : counters) {
+      state.stats += c;
+      c = {};
+    }
+    state.stats.render_s = render_s_before + seconds_since(start);
+    if (control.checkpoint && !state.complete() && seconds_since(last_checkpoint) >= control.checkpoint_interval_s) {
+      control.checkpoint(state);
+      last_checkpoint = Clock::now();
+    }
+  }
   progress.finish();
+}
 
-  RenderResult result;
-  result.image = film.develop();
-  RenderStats& st = result.stats;
-  for (const RenderStats& c : counters) st += c;
-  st.render_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return result;
+RenderResult render_image(const Accel& accel, const Camera& camera, const RenderSettings& settings) {
+  RenderState state = make_render_state(settings, {0, uint32_t(settings.spp)});
+  render_passes(accel, camera, settings, state, {});
+  return {state.film.develop(), state.stats};
 }
 
 }  // namespace lr
