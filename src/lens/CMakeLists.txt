@@ -6,6 +6,7 @@ add_library(lr_lens STATIC
   exit_pupil_build.cpp
   lens_diagram.cpp
   lens_plots.cpp
+  surface.cpp
   svg.cpp)
 target_link_libraries(lr_lens PUBLIC lr_core PRIVATE lr_warnings TBB::tbb)
 # Last place resolve_lens_path looks for the shipped lenses: the source tree.

@@ -16,9 +16,8 @@ double rear_sampling_radius_mm(const LensSystem& lens, double film_radius_mm) {
   const LensSystem::Surface& rear = lens.surfaces().back();
   const double a = rear.aperture_radius_mm;
   const double d = lens.rear_z_mm();
-  const double r = rear.radius_mm;
-  // Rim position: sag toward the film R - sign(R) sqrt(R^2 - a^2) (lens_system.h).
-  const double z_rim = r == 0.0 ? d : d - (r - std::copysign(std::sqrt(std::max(0.0, r * r - a * a)), r));
+  // Rim position: the rear surface's sag toward the film at its clear semi-aperture.
+  const double z_rim = d - rear.shape.sag_toward_film_mm(a);
   LR_CHECK(z_rim > 0.0);
   // The crossing height f(rho) = rho g + h |1 - g|, g = d / z(rho), grows with the height
   // rho on the surface (z(rho) is monotonic; for g decreasing, df/drho = g + (rho - h) g' > 0

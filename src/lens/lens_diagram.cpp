@@ -56,12 +56,7 @@ Vec3d death_point(const DrawnRay& ray) { return ray.path.empty() ? ray.film_poin
 }  // namespace
 
 double surface_z_at_height_mm(const LensSystem::Surface& s, double height_mm) {
-  if (s.radius_mm == 0) return s.vertex_z_mm;
-  const double r = std::abs(s.radius_mm);
-  const double h = std::min(std::abs(height_mm), r);
-  // Centre at z_v - R (lens_system.h); the cap through the vertex is on the vertex's side.
-  const double sag = s.radius_mm - std::copysign(std::sqrt(r * r - h * h), s.radius_mm);
-  return s.vertex_z_mm - sag;
+  return s.vertex_z_mm - s.shape.sag_toward_film_mm(height_mm);
 }
 
 std::vector<ElementOutline> compute_element_outlines(const LensSystem& lens) {

@@ -16,6 +16,7 @@
 #include <system_error>
 
 #include "core/error.h"
+#include "lens/surface.h"
 
 namespace lr {
 namespace {
@@ -90,16 +91,6 @@ void tokenize(std::string_view text, const std::string& path, std::vector<Row>* 
 struct SurfaceSource {
   FileLoc radius, thickness, ior, aperture, abbe;
 };
-
-// Sag of a spherical cap at height h, as an axial displacement toward the film from the
-// vertex plane (file sign convention: R > 0 has its centre toward the film, so its rim
-// lies toward the film). Written as h^2 / (R (1 + sqrt(1 - h^2/R^2))) to stay exact for
-// nearly flat surfaces (R = 50000 mm plates). Requires |h| <= |R|.
-double sag_toward_film_mm(double radius_mm, double h_mm) {
-  if (radius_mm == 0) return 0;
-  const double q = std::max(0.0, 1.0 - (h_mm * h_mm) / (radius_mm * radius_mm));
-  return h_mm * h_mm / (radius_mm * (1.0 + std::sqrt(q)));
-}
 
 // Surface that limits an axial beam from infinity, by a paraxial marginal ray (y-nu trace,
 // Smith, Modern Optical Engineering §3): the one with the smallest aperture radius / |y|.
@@ -279,7 +270,8 @@ LensPrescription parse_lens_text(std::string_view text, const std::string& path,
     LensSurfaceSpec& a = lens.surfaces[k];
     LensSurfaceSpec& b = lens.surfaces[k + 1];
     const double h_max = 0.5 * std::min(a.aperture_diameter_mm, b.aperture_diameter_mm);
-    auto gap = [&](double h) { return a.thickness_mm + sag_toward_film_mm(b.radius_mm, h) - sag_toward_film_mm(a.radius_mm, h); };
+    const SurfaceShape shape_a = SurfaceShape::from_radius(a.radius_mm), shape_b = SurfaceShape::from_radius(b.radius_mm);
+    auto gap = [&](double h) { return a.thickness_mm + shape_b.sag_toward_film_mm(h) - shape_a.sag_toward_film_mm(h); };
     constexpr int steps = 256;
     constexpr double tolerance_mm = 1e-9;
     for (int j = 0; j <= steps; ++j) {

@@ -1,17 +1,13 @@
-// Exact ray tracing through a spherical lens system (Kolb, Mitchell, Hanrahan 1995, §3).
+// Exact ray tracing through a lens system (Kolb, Mitchell, Hanrahan 1995, §3).
 //
-// Frame: film at z = 0, +z toward the scene, rear vertex at z = film distance. File radius
-// R > 0 puts the centre of curvature toward the film, i.e. at z_c = z_v - R here. Writing
-// the sphere relative to its vertex, o' = o - (0, 0, z_v), the intersection quadratic
-//   t^2 + 2 b t + c = 0,  b = o'.d + R d_z,  c = |o'|^2 + 2 R o'_z
-// has no |o - centre|^2 - R^2 cancellation, so nearly flat surfaces (R = 50000 mm) stay exact.
-// Which root is the cap through the vertex: toward the scene (d_z > 0) a surface with R > 0
-// (centre behind it, toward the film) is met at the far root and one with R < 0 at the near
-// root; toward the film the reverse. The hit must also lie on the vertex's hemisphere,
-// (z - z_c) R > 0, which rejects steep rays that cross the sphere on the other side.
-// The unit normal (p - centre) / R points to +z on the cap for either sign of R.
-// Refraction: vector Snell's law, d' = eta d + (eta cos_i - cos_t) n with n facing the
-// incident ray; sin^2_t = eta^2 (1 - cos_i^2) > 1 is total internal reflection (ray dies).
+// Frame: film at z = 0, +z toward the scene, rear vertex at z = film distance. Each surface
+// is traced in three steps, in both tracers:
+//   1. intersection: the surface's shape (surface.h) gives the crossing and the normal;
+//   2. aperture test: outside the clear aperture (the stop's current radius on the stop)
+//      the ray is blocked;
+//   3. refraction with the index ratio eta of the two media: vector Snell's law,
+//      d' = eta d + (eta cos_i - cos_t) n with n facing the incident ray;
+//      sin^2_t = eta^2 (1 - cos_i^2) > 1 is total internal reflection (the ray dies).
 #include "lens/lens_system.h"
 
 #include <cmath>
@@ -62,6 +58,7 @@ LensSystem::LensSystem(LensPrescription prescription, double film_distance_mm, s
     const double n_behind = (s.ior == 0) ? 1.0 : s.ior;  // pbrt's stop rows use 0 for air
     m_surfaces.push_back({.vertex_z_mm = 0,
                           .radius_mm = s.radius_mm,
+                          .shape = SurfaceShape::from_radius(s.radius_mm),
                           .ior_behind = n_behind,
                           .ior_in_front = n_in_front,
                           .aperture_radius_mm = 0.5 * s.aperture_diameter_mm,
@@ -81,8 +78,7 @@ void LensSystem::update_geometry() {
     s.vertex_z_mm = z;
     z -= specs[i].thickness_mm;
     m_trace.push_back({.vertex_z_mm = s.vertex_z_mm,
-                       .radius_mm = s.radius_mm,
-                       .inv_radius_mm = s.radius_mm == 0 ? 0.0 : 1.0 / s.radius_mm,
+                       .shape = s.shape,
                        .aperture_radius2_mm2 = s.aperture_radius_mm * s.aperture_radius_mm,
                        .eta_from_film = s.ior_behind / s.ior_in_front,
                        .eta_from_scene = s.ior_in_front / s.ior_behind,
@@ -120,40 +116,39 @@ TraceOutcome LensSystem::trace(const LensRay& in, LensRay* out, std::vector<Lens
     const int i = FromFilm ? n - 1 - step : step;
     const TraceSurface& s = m_trace[i];
     const double oz = o.z - s.vertex_z_mm;  // vertex-relative origin height
-    double t;
-    if (s.radius_mm == 0) {
-      t = -oz / d.z;
-    } else {
-      const double b = o.x * d.x + o.y * d.y + oz * d.z + s.radius_mm * d.z;
-      const double c = o.x * o.x + o.y * o.y + oz * oz + 2.0 * s.radius_mm * oz;
-      const double disc = b * b - c;
-      if (disc < 0) {
-        if (path) path->push_back({i, o, RayFate::MissedSurface});
-        return {RayFate::MissedSurface, i};
-      }
-      const double root = std::sqrt(disc);
-      // Roots -b -+ root, each in the form without cancellation.
-      const bool near_root = FromFilm ? (s.radius_mm < 0) : (s.radius_mm > 0);
-      if (near_root)
-        t = b > 0 ? -b - root : c / (root - b);
-      else
-        t = b < 0 ? root - b : c / (-b - root);
-    }
-    const Vec3d p{o.x + t * d.x, o.y + t * d.y, o.z + t * d.z};
-    const double pz = p.z - s.vertex_z_mm;
-    // Behind the ray, NaN (tangent), or on the sphere's other hemisphere: the cap is missed.
-    if (!(t > 0) || (s.radius_mm != 0 && s.radius_mm * (pz + s.radius_mm) <= 0)) {
+    // 1. Intersection.
+    const SurfaceShape& shape = s.shape;
+    SurfaceCrossing crossing;
+    if (shape.kind == SurfaceKind::Flat)
+      crossing = intersect_flat(oz, d.z);
+    else if (sphere_near_root(shape.radius_mm, FromFilm))
+      crossing = intersect_sphere<true>(shape.radius_mm, o.x, o.y, oz, d.x, d.y, d.z);
+    else
+      crossing = intersect_sphere<false>(shape.radius_mm, o.x, o.y, oz, d.x, d.y, d.z);
+    if (!crossing.real) {
       if (path) path->push_back({i, o, RayFate::MissedSurface});
       return {RayFate::MissedSurface, i};
     }
+    const double t = crossing.t;
+    const Vec3d p{o.x + t * d.x, o.y + t * d.y, o.z + t * d.z};
+    const double pz = p.z - s.vertex_z_mm;
+    // Behind the ray, NaN (tangent), or on the far side of the surface: the cap is missed.
+    if (!(t > 0) || !shape.on_vertex_side(pz)) {
+      if (path) path->push_back({i, o, RayFate::MissedSurface});
+      return {RayFate::MissedSurface, i};
+    }
+    // 2. Aperture test.
     if (p.x * p.x + p.y * p.y > s.aperture_radius2_mm2) {
       if (path) path->push_back({i, p, s.block_fate});
       return {s.block_fate, i};
     }
+    // 3. Refraction.
     if (s.refracts) {
-      // n = (p - centre) / R points to +z; toward the scene the incident ray runs along it.
-      const double inv_r = s.inv_radius_mm;
-      const Vec3d normal = s.radius_mm == 0 ? Vec3d{0, 0, 1} : Vec3d{p.x * inv_r, p.y * inv_r, (pz + s.radius_mm) * inv_r};
+      // The normal points to +z; toward the scene the incident ray runs along it.
+      const SurfaceNormal nn = shape.kind == SurfaceKind::Flat
+                                   ? SurfaceNormal{0, 0, 1}
+                                   : sphere_normal(shape.curvature_per_mm, shape.radius_mm, p.x, p.y, pz);
+      const Vec3d normal{nn.x, nn.y, nn.z};
       const double eta = FromFilm ? s.eta_from_film : s.eta_from_scene;
       const double cos_i = FromFilm ? dot(normal, d) : -dot(normal, d);
       const double sin2_t = eta * eta * (1.0 - cos_i * cos_i);
@@ -178,59 +173,52 @@ TraceOutcome LensSystem::trace_from_film(const LensRay& in, LensRay* out, std::v
 
 namespace {
 
-// One surface for a batch of rays travelling toward the scene: the scalar trace's
-// arithmetic without early exits, so every lane does the same work; `code` holds
-// 0 while a ray is alive, else 1 + its RayFate, and `died_at` the surface. Dead lanes keep
-// computing on stale (possibly non-finite) values, which is harmless and never stored.
+// One surface for a batch of rays travelling toward the scene: the scalar trace's three
+// steps without early exits, so every lane does the same work; `code` holds 0 while a ray is
+// alive, else 1 + its RayFate, and `died_at` the surface. Dead lanes keep computing on stale
+// (possibly non-finite) values, which is harmless and never stored.
 // Cloned for AVX-512 and AVX2 and picked at load time (GCC function multiversioning).
 struct BatchSurface {
-  double vertex_z, radius, inv_radius, aperture_radius2, eta;
-  bool flat, refracts, near_root;
+  double vertex_z;
+  SurfaceShape shape;
+  double aperture_radius2, eta;
+  bool refracts;
   int block_code;
   int index;
 };
 
-template <bool Flat, bool Refracts, bool NearRoot>
+template <SurfaceKind Kind, bool Refracts, bool NearRoot>
 __attribute__((always_inline)) inline void trace_batch_loop(const BatchSurface& surface, int n, double* __restrict ox,
                                                             double* __restrict oy, double* __restrict oz,
                                                             double* __restrict dx, double* __restrict dy,
                                                             double* __restrict dz, int* __restrict code,
                                                             int* __restrict died_at) {
   // Locals, so that the stores to the ray arrays cannot be taken to alias the constants.
-  const double vertex_z = surface.vertex_z, radius = surface.radius, inv_radius = surface.inv_radius;
+  const double vertex_z = surface.vertex_z, radius = surface.shape.radius_mm;
+  const double inv_radius = surface.shape.curvature_per_mm;
   const double aperture_radius2 = surface.aperture_radius2, eta = surface.eta;
   const int block_code = surface.block_code, index = surface.index;
   const int miss_code = 1 + int(RayFate::MissedSurface);
   const int tir_code = 1 + int(RayFate::TotalInternalReflection);
+  constexpr bool kFlat = Kind == SurfaceKind::Flat;
   for (int i = 0; i < n; ++i) {
     const double x = ox[i], y = oy[i], zr = oz[i] - vertex_z;
     const double ux = dx[i], uy = dy[i], uz = dz[i];
-    double t;
-    bool miss;
-    if constexpr (Flat) {
-      t = -zr / uz;
-      miss = !(t > 0);
-    } else {
-      const double b = x * ux + y * uy + zr * uz + radius * uz;
-      const double c = x * x + y * y + zr * zr + 2.0 * radius * zr;
-      const double disc = b * b - c;
-      const double root = std::sqrt(std::max(disc, 0.0));
-      // The cancellation-free form of the chosen root (see trace()): one division.
-      const bool direct = NearRoot ? (b > 0) : (b < 0);
-      const double num = direct ? (NearRoot ? -b - root : root - b) : c;
-      const double den = direct ? 1.0 : (NearRoot ? root - b : -b - root);
-      t = num / den;
-      const double pz_rel = zr + t * uz;
-      miss = (disc < 0) | !(t > 0) | (radius * (pz_rel + radius) <= 0);
-    }
+    // 1. Intersection.
+    const SurfaceCrossing crossing =
+        kFlat ? intersect_flat(zr, uz) : intersect_sphere<NearRoot>(radius, x, y, zr, ux, uy, uz);
+    const double t = crossing.t;
     const double px = x + t * ux, py = y + t * uy, pzr = zr + t * uz;
+    const bool on_cap = kFlat || !(radius * (pzr + radius) <= 0);  // SurfaceShape::on_vertex_side
+    const bool miss = !crossing.real | !(t > 0) | !on_cap;
+    // 2. Aperture test.
     const bool blocked = px * px + py * py > aperture_radius2;
     int new_code = miss ? miss_code : (blocked ? block_code : 0);
+    // 3. Refraction.
     double vx = ux, vy = uy, vz = uz;
     if constexpr (Refracts) {
-      const double nx = Flat ? 0.0 : px * inv_radius;
-      const double ny = Flat ? 0.0 : py * inv_radius;
-      const double nz = Flat ? 1.0 : (pzr + radius) * inv_radius;
+      const SurfaceNormal nn = kFlat ? SurfaceNormal{0, 0, 1} : sphere_normal(inv_radius, radius, px, py, pzr);
+      const double nx = nn.x, ny = nn.y, nz = nn.z;
       const double cos_i = nx * ux + ny * uy + nz * uz;
       const double sin2_t = eta * eta * (1.0 - cos_i * cos_i);
       const double cos_t = std::sqrt(std::max(1.0 - sin2_t, 0.0));
@@ -259,14 +247,19 @@ __attribute__((target_clones("avx512f", "avx2", "default")))
 void trace_batch_surface(const BatchSurface& s, int n, double* __restrict ox, double* __restrict oy,
                          double* __restrict oz, double* __restrict dx, double* __restrict dy, double* __restrict dz,
                          int* __restrict code, int* __restrict died_at) {
-  const int variant = (s.flat ? 4 : 0) | (s.refracts ? 2 : 0) | (s.near_root ? 1 : 0);
+  // This dispatch keeps the one from before the surface model: GCC's code for the loops, and
+  // with it the last bits of the results (it contracts multiply-adds), depends on it, and
+  // spherical lenses trace bit for bit as they did.
+  constexpr SurfaceKind kSphere = SurfaceKind::Sphere, kFlat = SurfaceKind::Flat;
+  const bool flat = s.shape.kind == SurfaceKind::Flat;
+  const int variant = (flat ? 4 : 0) | (s.refracts ? 2 : 0) | (sphere_near_root(s.shape.radius_mm, true) ? 1 : 0);
   switch (variant) {
-    case 0: return trace_batch_loop<false, false, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
-    case 1: return trace_batch_loop<false, false, true>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
-    case 2: return trace_batch_loop<false, true, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
-    case 3: return trace_batch_loop<false, true, true>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
-    case 4: case 5: return trace_batch_loop<true, false, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
-    default: return trace_batch_loop<true, true, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+    case 0: return trace_batch_loop<kSphere, false, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+    case 1: return trace_batch_loop<kSphere, false, true>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+    case 2: return trace_batch_loop<kSphere, true, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+    case 3: return trace_batch_loop<kSphere, true, true>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+    case 4: case 5: return trace_batch_loop<kFlat, false, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+    default: return trace_batch_loop<kFlat, true, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
   }
 }
 
@@ -280,13 +273,10 @@ void LensSystem::trace_from_film_batch(LensRayBatch& batch) const {
   for (int i = int(m_trace.size()) - 1; i >= 0; --i) {
     const TraceSurface& t = m_trace[i];
     const BatchSurface s{.vertex_z = t.vertex_z_mm,
-                         .radius = t.radius_mm,
-                         .inv_radius = t.inv_radius_mm,
+                         .shape = t.shape,
                          .aperture_radius2 = t.aperture_radius2_mm2,
                          .eta = t.eta_from_film,
-                         .flat = t.radius_mm == 0,
                          .refracts = t.refracts,
-                         .near_root = t.radius_mm < 0,
                          .block_code = 1 + int(t.block_fate),
                          .index = i};
     trace_batch_surface(s, n, batch.ox, batch.oy, batch.oz, batch.dx, batch.dy, batch.dz, code, batch.surface);

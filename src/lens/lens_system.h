@@ -12,6 +12,7 @@
 
 #include "core/vec.h"
 #include "lens/lens_file.h"
+#include "lens/surface.h"
 
 namespace lr {
 
@@ -22,7 +23,7 @@ struct LensRay {
 
 enum class RayFate : unsigned char {
   Passed,                   // left the last surface
-  MissedSurface,            // no intersection with a surface's sphere
+  MissedSurface,            // no intersection with a surface
   BlockedByRim,             // hit a surface outside its clear aperture (vignetting)
   BlockedByStop,            // outside the stop's current diameter
   TotalInternalReflection,  // Snell has no solution
@@ -65,7 +66,8 @@ class LensSystem {
  public:
   struct Surface {
     double vertex_z_mm;         // axial position, film at 0
-    double radius_mm;           // signed as in the file; 0 = flat
+    double radius_mm;           // base radius, signed as in the file; 0 = flat (paraxial data read it)
+    SurfaceShape shape;         // the exact surface (intersection, normal, sag)
     double ior_behind;          // medium on the film side of this surface
     double ior_in_front;        // medium on the scene side (1 for the front surface)
     double aperture_radius_mm;  // clear semi-aperture (for the stop: the current stop radius)
@@ -104,8 +106,7 @@ class LensSystem {
   // Per-surface constants of the tracer, kept in file order (see lens_system.cpp).
   struct TraceSurface {
     double vertex_z_mm;
-    double radius_mm;            // 0: flat
-    double inv_radius_mm;        // 1 / R (0 when flat): the unit normal is (p - centre) / R
+    SurfaceShape shape;
     double aperture_radius2_mm2; // squared clear semi-aperture (current stop radius on the stop)
     double eta_from_film;        // n_behind / n_in_front (Snell's n1 / n2 going toward the scene)
     double eta_from_scene;       // n_in_front / n_behind

@@ -33,15 +33,17 @@ LensSystem make_bare_stop(double diameter_mm, double film_mm) {
 
 TEST(LensDiagram, SurfaceSagFollowsTheSphere) {
   // R = +50 (centre toward the film): at height 30 the cap is 50 - 40 = 10 mm nearer the film.
-  LensSystem::Surface convex{.vertex_z_mm = 100, .radius_mm = 50, .ior_behind = 1.5, .ior_in_front = 1,
-                             .aperture_radius_mm = 30, .is_stop = false};
+  LensSystem::Surface convex{.vertex_z_mm = 100, .radius_mm = 50, .shape = SurfaceShape::from_radius(50),
+                             .ior_behind = 1.5, .ior_in_front = 1, .aperture_radius_mm = 30, .is_stop = false};
   EXPECT_NEAR(surface_z_at_height_mm(convex, 30), 90.0, 1e-12);
   EXPECT_NEAR(surface_z_at_height_mm(convex, -30), 90.0, 1e-12);
   LensSystem::Surface concave = convex;
   concave.radius_mm = -50;
+  concave.shape = SurfaceShape::from_radius(-50);
   EXPECT_NEAR(surface_z_at_height_mm(concave, 30), 110.0, 1e-12);
   LensSystem::Surface flat = convex;
   flat.radius_mm = 0;
+  flat.shape = SurfaceShape::from_radius(0);
   EXPECT_EQ(surface_z_at_height_mm(flat, 30), 100.0);
 }
 
