@@ -1,6 +1,7 @@
 add_library(lr_lens STATIC
   glass.cpp
   lens_file.cpp
+  iris.cpp
   lens_system.cpp
   lens_analysis.cpp
   exit_pupil.cpp
