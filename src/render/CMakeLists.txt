@@ -2,6 +2,8 @@ add_library(lr_render STATIC
   film.cpp
   integrator.cpp
   lights.cpp
+  dielectric.cpp
+  glass_albedo_table.cpp
   materials.cpp
   renderer.cpp)
 target_link_libraries(lr_render PUBLIC lr_camera lr_scene PRIVATE TBB::tbb lr_warnings)

@@ -16,6 +16,14 @@ constexpr int kRouletteFromVertex = 3;
 
 bool is_black(Rgb c) { return c.x <= 0 && c.y <= 0 && c.z <= 0; }
 
+// Beer-Lambert transmittance exp(-sigma_a d) over a distance d (d may be infinite; a zero
+// coefficient transmits everything).
+Rgb transmittance(Rgb sigma_a, float d) {
+  Rgb t;
+  for (int c = 0; c < 3; ++c) t[c] = sigma_a[c] > 0 ? std::exp(-sigma_a[c] * d) : 1.0f;
+  return t;
+}
+
 }  // namespace
 
 Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, const std::optional<Hit>& first_hit, Sampler& sampler,
@@ -26,30 +34,40 @@ Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, const std::optiona
   Rgb beta{1, 1, 1};
   Ray3f ray = camera_ray;
   // The previous scattering vertex, for the MIS weight of emitters found by BSDF sampling.
+  // After a delta lobe (and for the camera ray) light sampling could not have found what
+  // the ray hits: it counts in full.
+  bool prev_delta = true;
   float prev_bsdf_pdf = 0;
   Vec3f prev_position, prev_normal;
+  // Product of eta^2 over the refractions so far: beta * eta_scale is the path's energy
+  // throughput, which Russian roulette should see (radiance scales by 1/eta^2 inside glass).
+  float eta_scale = 1;
+  // Absorption coefficient of the medium the ray travels in (inside volumetric glass), 1/m.
+  Rgb sigma_a{0, 0, 0};
+  bool in_medium = false;
   uint64_t rays = 0;
 
   for (int vertex = 1;; ++vertex) {
     ++rays;
     const std::optional<Hit> hit = vertex == 1 ? first_hit : tr.accel.intersect(ray);
     if (!hit) {
-      if (tr.lights.has_environment() && (vertex == 1 || use_bsdf_hits)) {
+      if (tr.lights.has_environment() && (prev_delta || use_bsdf_hits)) {
         const Rgb le = tr.lights.eval_environment(ray.direction);
         float w = 1;
-        if (vertex > 1 && use_nee) w = power_heuristic(prev_bsdf_pdf, tr.lights.pdf_environment(prev_normal, ray.direction));
+        if (!prev_delta && use_nee) w = power_heuristic(prev_bsdf_pdf, tr.lights.pdf_environment(prev_normal, ray.direction));
         radiance += beta * le * w;
       }
       break;
     }
+    if (in_medium) beta *= transmittance(sigma_a, hit->t);  // ray.direction is unit: t in metres
     const SurfaceInteraction si = tr.accel.interaction(ray, *hit);
     const Vec3f wo = -ray.direction;
 
-    if (tr.materials.is_emissive(si.material) && (vertex == 1 || use_bsdf_hits)) {
+    if (tr.materials.is_emissive(si.material) && (prev_delta || use_bsdf_hits)) {
       const Rgb le = tr.lights.emitted_at_hit(si.instance, si.triangle, si.uv, wo);
       if (!is_black(le)) {
         float w = 1;
-        if (vertex > 1 && use_nee)
+        if (!prev_delta && use_nee)
           w = power_heuristic(prev_bsdf_pdf, tr.lights.pdf_emitter_hit(si.instance, si.triangle, prev_position, si.position));
         radiance += beta * le * w;
       }
@@ -61,23 +79,34 @@ Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, const std::optiona
     const Vec2f u_choice = sampler.get_2d();  // (light selection, BSDF lobe)
     const Vec2f u_light = sampler.get_2d();
     const Vec2f u_bsdf = sampler.get_2d();
-    // Both rays that leave this vertex (shadow and continuation) go to the side the
-    // geometric normal faces (checked below), so they share one offset origin.
+    // Rays that leave this vertex to the side the geometric normal faces (reflections)
+    // share one offset origin; transmissions start on the other side.
     const Vec3f origin = offset_ray_origin(si.position, si.geometric_normal, si.geometric_normal);
+    // The medium beyond the surface, for rays that cross it: a volumetric glass is entered
+    // through its front face and left through its back face; anything else changes nothing.
+    const bool volume_boundary = tr.materials.is_volume_boundary(si.material);
+    const bool medium_beyond = volume_boundary ? si.front_face : in_medium;
+    const Rgb sigma_beyond = volume_boundary ? (si.front_face ? tr.materials.absorption(si.material) : Rgb{0, 0, 0}) : sigma_a;
 
-    // Next-event estimation: one light sample, weighted against BSDF sampling.
-    if (use_nee) {
+    // Next-event estimation: one light sample, weighted against BSDF sampling. Not at a
+    // vertex whose lobes are all deltas: no light sample can lie on them.
+    if (use_nee && !bsdf.all_delta()) {
       const LightSample ls = tr.lights.sample_in_frame(si.position, frame, u_choice.x, u_light);
-      if (ls.pdf > 0 && !is_black(ls.li) && dot(ls.wi, si.geometric_normal) > 0) {
+      const float cos_g = dot(ls.wi, si.geometric_normal);
+      const bool through = cos_g < 0 && bsdf.p_glass > 0;  // through rough glass
+      if (ls.pdf > 0 && !is_black(ls.li) && (cos_g > 0 || through)) {
         const Vec3f wi_local = frame.to_local(ls.wi);
         const BsdfEval e = eval_bsdf(bsdf, wi_local);
         if (!is_black(e.f)) {
-          Ray3f shadow{origin, ls.wi, 0.0f,
+          Ray3f shadow{through ? offset_ray_origin(si.position, si.geometric_normal, ls.wi) : origin, ls.wi, 0.0f,
                        std::isfinite(ls.distance) ? ls.distance * (1.0f - kShadowRayShortening) : 3.0e38f};
           ++rays;
           if (!tr.accel.occluded(shadow)) {
             const float w = (ls.delta || !use_bsdf_hits) ? 1.0f : power_heuristic(ls.pdf, e.pdf);
-            radiance += beta * e.f * ls.li * (wi_local.z * w / ls.pdf);
+            Rgb contribution = beta * e.f * ls.li * (std::abs(wi_local.z) * w / ls.pdf);
+            if (through ? medium_beyond : in_medium)
+              contribution *= transmittance(through ? sigma_beyond : sigma_a, ls.distance);
+            radiance += contribution;
           }
         }
       }
@@ -87,20 +116,29 @@ Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, const std::optiona
     const std::optional<BsdfSample> bs = sample_bsdf(bsdf, u_choice.y, u_bsdf);
     if (!bs) break;
     const Vec3f wi = normalize(frame.to_world(bs->wi));
-    if (dot(wi, si.geometric_normal) <= 0) break;  // below the true surface: no light leaks
+    // The true surface must agree with the shading frame on the side wi leaves to: no light
+    // leaks through an opaque surface, none is reflected from inside glass.
+    const float cos_g = dot(wi, si.geometric_normal);
+    if (bs->transmitted ? cos_g >= 0 : cos_g <= 0) break;
     beta *= bs->weight;
+    eta_scale *= bs->eta_scale;
+    prev_delta = bs->delta;
     prev_bsdf_pdf = bs->pdf;
     prev_position = si.position;
     prev_normal = si.shading_normal;
+    if (bs->transmitted) {
+      in_medium = medium_beyond;
+      sigma_a = sigma_beyond;
+    }
 
     // Russian roulette (unbiased: survivors are divided by the survival probability).
     if (vertex >= kRouletteFromVertex) {
       const float u_roulette = sampler.get_2d().x;
-      const float survive = std::min(1.0f, max_component(beta));
+      const float survive = std::min(1.0f, max_component(beta) * eta_scale);
       if (!(u_roulette < survive)) break;
       beta /= survive;
     }
-    ray = Ray3f{origin, wi};
+    ray = Ray3f{bs->transmitted ? offset_ray_origin(si.position, si.geometric_normal, wi) : origin, wi};
   }
   *scene_rays += rays;
   return radiance;

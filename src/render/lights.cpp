@@ -122,7 +122,7 @@ LightSet::LightSet(const Scene& scene, Vec3f bounds_min, Vec3f bounds_max) : m_s
       tri.inv_area = tri.area > 0 ? 1.0f / tri.area : 0.0f;
       tri.normal = len > 0 ? c * (winding / len) : Vec3f{0, 0, 1};
       tri.material = mesh.material;
-      tri.double_sided = mat.double_sided;
+      tri.double_sided = mat.double_sided && mat.emits_both_sides;
       tri.textured = mat.emissive_texture.present();
       tri.radiance = mat.emissive;
       m_triangles.push_back(tri);

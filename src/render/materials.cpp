@@ -93,20 +93,21 @@ float dielectric_specular_albedo(const Bsdf& b, const TableCoordinate& r, float 
     return (1 - r.t) * ((1 - m.t) * e[r.i0][m.i0] + m.t * e[r.i0][m.i1]) +
            r.t * ((1 - m.t) * e[r.i1][m.i0] + m.t * e[r.i1][m.i1]);
   };
-  return b.specular * (0.04f * lerp2(t.e0) + 0.96f * lerp2(t.e1));
+  return b.specular * (b.f0 * lerp2(t.e0) + b.one_minus_f0 * lerp2(t.e1));
 }
 float dielectric_specular_average(const Bsdf& b, const TableCoordinate& r) {
   if (b.specular <= 0) return 0.0f;
   const SpecularAlbedoTable& t = specular_albedo_table();
   const float a0 = (1 - r.t) * t.avg0[r.i0] + r.t * t.avg0[r.i1];
   const float a1 = (1 - r.t) * t.avg1[r.i0] + r.t * t.avg1[r.i1];
-  return b.specular * (0.04f * a0 + 0.96f * a1);
+  return b.specular * (b.f0 * a0 + b.one_minus_f0 * a1);
 }
 
-// Probability of drawing the specular lobe: the lobes' albedos at wo (metal taken as 1).
-float specular_lobe_probability(const Bsdf& b, float es_o) {
-  const float w_spec = b.metallic + (1.0f - b.metallic) * es_o;
-  const float w_diff = (1.0f - b.metallic) * luminance(b.base_color) * (1.0f - es_o);
+// Probability of drawing the specular lobe rather than the diffuse one: the lobes' albedos
+// at wo (metal taken as 1); w_dielectric is the opaque dielectric's weight.
+float specular_lobe_probability(const Bsdf& b, float w_dielectric, float es_o) {
+  const float w_spec = b.metallic + w_dielectric * es_o;
+  const float w_diff = w_dielectric * luminance(b.base_color) * (1.0f - es_o);
   const float total = w_spec + w_diff;
   return total > 0 ? w_spec / total : 0.5f;
 }
@@ -171,13 +172,34 @@ BsdfAtWo prepare_bsdf(const Bsdf& b, Vec3f wo) {
   p.lambda_o = ggx_lambda(b.alpha, wo);
   p.es_o = dielectric_specular_albedo(b, r, wo.z);
   p.diffuse_norm = b.specular > 0 ? (1.0f - p.es_o) / (1.0f - dielectric_specular_average(b, r)) : 1.0f;
-  p.p_spec = specular_lobe_probability(b, p.es_o);
+  p.w_dielectric = (1.0f - b.metallic) * (1.0f - b.transmission);
+  p.p_spec = specular_lobe_probability(b, p.w_dielectric, p.es_o);
   p.inv_4_cos_o = 1.0f / (4.0f * wo.z);
   p.inv_vndf_norm = p.inv_4_cos_o / (1.0f + p.lambda_o);
+  p.smooth = b.roughness <= kDeltaRoughness;
+  if (b.transmission > 0) {
+    p.p_glass = (1.0f - b.metallic) * b.transmission;
+    p.glass = prepare_glass(b.alpha, b.roughness, b.eta, b.thin_walled, wo);
+  }
   return p;
 }
 
-BsdfEval eval_bsdf(const BsdfAtWo& p, Vec3f wi) {
+void set_glass(Bsdf& b, float transmission, float ior, bool thin_walled, bool entering) {
+  b.transmission = std::clamp(transmission, 0.0f, 1.0f);
+  b.thin_walled = thin_walled;
+  b.eta = thin_walled || entering ? ior : 1.0f / ior;
+  b.transmission_tint = b.base_color;
+  if (ior != 1.5f) {
+    const float r = (ior - 1.0f) / (ior + 1.0f);
+    b.f0 = r * r;
+    b.one_minus_f0 = 1.0f - b.f0;
+  }
+}
+
+namespace {
+
+// The opaque lobes (dielectric layer over the diffuse base, metal), non-delta parts only.
+BsdfEval eval_opaque(const BsdfAtWo& p, Vec3f wi) {
   const Bsdf& b = p.bsdf;
   const Vec3f wo = p.wo;
   if (wo.z <= 0 || wi.z <= 0) return {};
@@ -192,8 +214,11 @@ BsdfEval eval_bsdf(const BsdfAtWo& p, Vec3f wi) {
   // 2 D / (4 wo.z) / (c (1 + 2 Lambda(wo)) + sqrt(c^2 + alpha^2 (1 - c^2))): one division,
   // and no cancellation at grazing wi.
   const float c2 = wi.z * wi.z;
-  const float spec = 2.0f * d * p.inv_4_cos_o /
-                     (wi.z * (1.0f + 2.0f * p.lambda_o) + std::sqrt(c2 + b.alpha * b.alpha * std::max(0.0f, 1.0f - c2)));
+  // A smooth layer is a delta lobe: nothing in a given direction.
+  const float spec = p.smooth ? 0.0f
+                              : 2.0f * d * p.inv_4_cos_o /
+                                    (wi.z * (1.0f + 2.0f * p.lambda_o) +
+                                     std::sqrt(c2 + b.alpha * b.alpha * std::max(0.0f, 1.0f - c2)));
   const float fw = schlick_weight(cos_oh);
   // f = mix(dielectric, metal, metallic); the branches skip a lobe whose weight is 0.
   Rgb f{0, 0, 0};
@@ -202,26 +227,79 @@ BsdfEval eval_bsdf(const BsdfAtWo& p, Vec3f wi) {
     // the lobe leaves, (1 - E_s(wo)) (1 - E_s(wi)) / (1 - E_s,avg) (Kelemen & Szirmay-Kalos
     // 2001; Kulla & Conty 2017): reciprocal, and its albedo is E_s(wo) + c (1 - E_s(wo)) <= 1.
     // glTF's fresnel_mix(F(wo.h)) is not energy conserving at grazing angles (albedo > 1).
-    const float f_dielectric = b.specular * (0.04f + 0.96f * fw);
+    const float f_dielectric = b.specular * (b.f0 + b.one_minus_f0 * fw);
     const TableCoordinate r{p.roughness_node, p.roughness_node + 1, p.roughness_t};
     const float diffuse_scale =
         b.specular > 0 ? p.diffuse_norm * (1.0f - dielectric_specular_albedo(b, r, wi.z)) : 1.0f;
-    f = (b.base_color * (diffuse_scale * kInvPi) + Rgb{1, 1, 1} * (f_dielectric * spec)) * (1.0f - b.metallic);
+    f = (b.base_color * (diffuse_scale * kInvPi) + Rgb{1, 1, 1} * (f_dielectric * spec)) * p.w_dielectric;
   }
   if (b.metallic > 0) f += (b.base_color + (Rgb{1, 1, 1} - b.base_color) * fw) * (spec * b.metallic);
 
   // pdf of the VNDF reflection: D_wo(h) / (4 wo.h) = G1(wo) D(h) / (4 wo.z).
-  const float pdf_spec = d * p.inv_vndf_norm;
+  const float pdf_spec = p.smooth ? 0.0f : d * p.inv_vndf_norm;
   const float pdf = p.p_spec * pdf_spec + (1.0f - p.p_spec) * wi.z * kInvPi;
   return {f, pdf};
+}
+
+Rgb glass_tint(const BsdfAtWo& p, bool transmitted) { return transmitted ? p.bsdf.transmission_tint : Rgb{1, 1, 1}; }
+
+// The glass lobe drawn (u_select already rescaled to [0, 1)).
+std::optional<BsdfSample> sample_glass_lobe(const BsdfAtWo& p, float u_select, Vec2f u) {
+  const std::optional<GlassSample> g = sample_glass(p.glass, u_select, u);
+  if (!g) return std::nullopt;
+  BsdfSample s{.wi = g->wi, .weight = {}, .pdf = 0, .delta = g->delta, .transmitted = g->transmitted,
+               .eta_scale = g->eta_scale};
+  // Glass is the only lobe (transmission 1, not metallic): its own weight. A delta lobe has
+  // no density in common with the others either. Otherwise the one-sample mixture of all
+  // non-delta lobes, as for the opaque lobes.
+  // (The glass lobe's weight in f equals its selection probability p_glass, so they cancel.)
+  if (g->delta || p.p_glass >= 1) {
+    s.weight = glass_tint(p, g->transmitted) * g->weight;
+    s.pdf = p.p_glass * g->pdf;
+  } else {
+    const BsdfEval e = eval_bsdf(p, g->wi);
+    if (!(e.pdf > 0)) return std::nullopt;
+    s.weight = e.f * (std::abs(g->wi.z) / e.pdf);
+    s.pdf = e.pdf;
+  }
+  if (max_component(s.weight) <= 0 || !is_finite(s.weight)) return std::nullopt;
+  return s;
+}
+
+}  // namespace
+
+BsdfEval eval_bsdf(const BsdfAtWo& p, Vec3f wi) {
+  BsdfEval e = eval_opaque(p, wi);
+  if (p.p_glass > 0) {
+    const GlassEval g = eval_glass(p.glass, wi);
+    e.f += glass_tint(p, g.transmitted) * (g.f * p.p_glass);
+    e.pdf = p.p_glass * g.pdf + (1.0f - p.p_glass) * e.pdf;
+  }
+  return e;
 }
 
 BsdfEval eval_bsdf(const Bsdf& b, Vec3f wo, Vec3f wi) { return eval_bsdf(prepare_bsdf(b, wo), wi); }
 
 std::optional<BsdfSample> sample_bsdf(const BsdfAtWo& p, float u_lobe, Vec2f u) {
   if (p.wo.z <= 0) return std::nullopt;
+  if (p.p_glass > 0) {
+    if (u_lobe < p.p_glass) return sample_glass_lobe(p, u_lobe / p.p_glass, u);
+    u_lobe = (u_lobe - p.p_glass) / (1.0f - p.p_glass);
+  }
+  const float p_opaque = 1.0f - p.p_glass;
   Vec3f wi;
   if (u_lobe < p.p_spec) {
+    if (p.smooth) {
+      // Delta reflection: the mirror direction, weight F(wo) / (probability of the lobe).
+      const Bsdf& b = p.bsdf;
+      const float fw = schlick_weight(p.wo.z);
+      Rgb f{0, 0, 0};
+      if (p.w_dielectric > 0) f = Rgb{1, 1, 1} * (b.specular * (b.f0 + b.one_minus_f0 * fw) * p.w_dielectric);
+      if (b.metallic > 0) f += (b.base_color + (Rgb{1, 1, 1} - b.base_color) * fw) * b.metallic;
+      const float pdf = p.p_spec * p_opaque;
+      if (!(pdf > 0) || max_component(f) <= 0) return std::nullopt;
+      return BsdfSample{.wi = {-p.wo.x, -p.wo.y, p.wo.z}, .weight = f * (1.0f / pdf), .pdf = pdf, .delta = true};
+    }
     const Vec3f m = sample_ggx_visible_normal(p.bsdf.alpha, p.wo, u);
     wi = m * (2.0f * dot(p.wo, m)) - p.wo;
   } else {
@@ -251,6 +329,18 @@ MaterialTable::MaterialTable(const Scene& scene) : m_scene(scene) {
   m_default.base_color = {0.8f, 0.8f, 0.8f};
   m_default.specular = 0;  // the default is grey Lambertian
   specular_albedo_table();  // build it now, not inside the first render tile
+  for (const Material& m : scene.materials) {
+    const bool volume = m.is_glass() && !m.thin_walled;
+    Rgb sigma{0, 0, 0};
+    if (volume && m.attenuation_distance_m > 0 && std::isfinite(m.attenuation_distance_m))
+      for (int c = 0; c < 3; ++c) {
+        // A channel with attenuation colour 0 absorbs everything: a large finite coefficient.
+        const float t = std::clamp(m.attenuation_color[c], 1e-30f, 1.0f);
+        sigma[c] = -std::log(t) / m.attenuation_distance_m;
+      }
+    m_absorption.push_back(sigma);
+    m_volume.push_back(volume);
+  }
 }
 
 const Material& MaterialTable::material(int index) const {
@@ -278,7 +368,15 @@ Bsdf MaterialTable::bsdf_at(const SurfaceInteraction& si) const {
     roughness *= t[1];
     metallic *= t[2];
   }
-  return make_bsdf(base, metallic, roughness, m.specular);
+  Bsdf b = make_bsdf(base, metallic, roughness, m.specular);
+  if (m.transmission > 0 || m.ior != 1.5f) {
+    float transmission = m.transmission;
+    if (m.transmission_texture.present())
+      transmission *= lookup_texture(m_scene.textures[size_t(m.transmission_texture.texture)],
+                                     texcoord_for(m.transmission_texture, si.uv))[0];
+    set_glass(b, transmission, m.ior, m.thin_walled, si.front_face);
+  }
+  return b;
 }
 
 }  // namespace lr

@@ -1,8 +1,8 @@
 // BSDFs of the glTF 2.0 metallic-roughness model (glTF spec, appendix B) and texture lookups.
 //
-// All BSDF directions are in the local shading frame (z = shading normal), unit length,
-// both pointing away from the surface. Only reflection: an opaque surface has f = 0 when
-// wo or wi lies below the shading horizon.
+// All BSDF directions are in the local shading frame (z = shading normal, on the side wo
+// arrives from), unit length, both pointing away from the surface. An opaque surface has
+// f = 0 when wo or wi lies below the shading horizon; only glass transmits.
 //
 //   specular_brdf = D(h) G2(wo, wi) / (4 |n.wo| |n.wi|)         GGX (Trowbridge-Reitz) with
 //                                                               Smith height-correlated G2
@@ -16,11 +16,22 @@
 // uses for its layer), which keeps the albedo <= 1 and exactly 1 for a white base.
 // Sampling: one-sample mixture of the GGX visible-normal distribution (Heitz 2018,
 // "Sampling the GGX Distribution of Visible Normals") and the cosine lobe.
+//
+// Glass (KHR_materials_transmission; MTL illum 4-7): the dielectric part splits into an
+// opaque share (1 - transmission) and a glass share, the lobe of render/dielectric.h tinted
+// by the base colour on transmission (the spec's specular_btdf(baseColor)):
+//   f = (1 - metallic) ((1 - transmission) dielectric + transmission glass) + metallic metal.
+// Delta lobes: at roughness <= kDeltaRoughness the specular reflections (metal, the
+// dielectric's layer) and the glass become perfectly smooth: sample_bsdf draws them with
+// their discrete probability and flags the sample `delta`; eval_bsdf returns only the
+// non-delta lobes (f and pdf of a delta lobe in a given direction are zero), which is
+// what light sampling can reach.
 #pragma once
 #include <optional>
 #include <vector>
 
 #include "core/vec.h"
+#include "render/dielectric.h"
 #include "scene/accel.h"
 #include "scene/scene.h"
 #include "scene/texture.h"
@@ -37,11 +48,24 @@ struct Bsdf {
   Rgb base_color{0.8f, 0.8f, 0.8f};  // diffuse albedo (dielectric) and F0 (metal)
   float metallic = 0;
   float alpha = 1;     // GGX alpha = roughness^2 (glTF), >= kMinGgxAlpha
-  float roughness = 1; // perceptual roughness, [0, 1]
+  float roughness = 1; // perceptual roughness, [0, 1]; <= kDeltaRoughness: delta lobes
   float specular = 1;  // dielectric specular strength s
+  // Normal-incidence reflectance of the dielectric layer, ((ior - 1) / (ior + 1))^2
+  // (KHR_materials_ior; 0.04 for glTF's default 1.5), and 1 - f0.
+  float f0 = 0.04f, one_minus_f0 = 0.96f;
+  float transmission = 0;  // glass share of the dielectric part, [0, 1]
+  float eta = 1.5f;        // the glass lobe's eta (render/dielectric.h)
+  bool thin_walled = false;
+  Rgb transmission_tint{1, 1, 1};
 };
 
 Bsdf make_bsdf(Rgb base_color, float metallic, float roughness, float specular);
+
+// The glass share of a BSDF: `transmission` of the dielectric part, index `ior` with the
+// path on the side `entering` says (volumetric glass: eta = ior entering, 1 / ior leaving;
+// thin-walled: the interface is the same from both sides), transmission tinted by the base
+// colour. Also sets the dielectric layer's f0 from the IOR.
+void set_glass(Bsdf& bsdf, float transmission, float ior, bool thin_walled, bool entering);
 
 // GGX normal distribution D(m) for cos(theta_m) = m.z (Walter et al. 2007, eq. 33).
 float ggx_d(float alpha, float cos_theta_m);
@@ -58,8 +82,11 @@ BsdfEval eval_bsdf(const Bsdf& bsdf, Vec3f wo, Vec3f wi);
 
 struct BsdfSample {
   Vec3f wi;
-  Rgb weight;     // f cos(theta_i) / pdf
-  float pdf = 0;
+  Rgb weight;     // f |cos(theta_i)| / pdf
+  float pdf = 0;  // solid-angle density; for a delta lobe the probability of choosing it
+  bool delta = false;        // from a delta lobe: no MIS against light sampling
+  bool transmitted = false;  // wi is below the surface (wi.z < 0)
+  float eta_scale = 1;       // eta^2 after a volumetric refraction (the radiance factor), else 1
 };
 // u_lobe picks the lobe, u the direction. nullopt when the sample has no contribution.
 std::optional<BsdfSample> sample_bsdf(const Bsdf& bsdf, Vec3f wo, float u_lobe, Vec2f u);
@@ -77,6 +104,12 @@ struct BsdfAtWo {
   float inv_vndf_norm = 0; // 1 / ((1 + Lambda(wo)) 4 wo.z): the VNDF reflection pdf is D(h) times this
   int roughness_node = 0;  // albedo-table row below the roughness, and the weight of the next
   float roughness_t = 0;
+  float w_dielectric = 1;  // (1 - metallic)(1 - transmission): the opaque dielectric's weight
+  bool smooth = false;     // the specular reflection lobes are deltas
+  float p_glass = 0;       // probability of sampling the glass lobe ((1 - metallic) transmission)
+  GlassLobe glass;
+  // Whether every lobe is a delta: light sampling can contribute nothing.
+  bool all_delta() const { return smooth && !(w_dielectric > 0) && (p_glass <= 0 || glass.smooth); }
 };
 BsdfAtWo prepare_bsdf(const Bsdf& bsdf, Vec3f wo);
 BsdfEval eval_bsdf(const BsdfAtWo& prepared, Vec3f wi);
@@ -94,10 +127,20 @@ class MaterialTable {
   bool is_emissive(int material) const;
   Rgb emitted_at(const SurfaceInteraction& si) const;
   const Material& material(int index) const;
+  // Whether the material bounds a volume (glass that is not thin-walled): a transmitted
+  // path enters it through a front face and leaves it through a back face.
+  bool is_volume_boundary(int material) const {
+    return material >= 0 && size_t(material) < m_absorption.size() && m_volume[size_t(material)];
+  }
+  // Beer-Lambert absorption coefficient inside the material's volume, 1/m (KHR_materials_volume:
+  // sigma_a = -ln(attenuationColor) / attenuationDistance).
+  Rgb absorption(int material) const { return m_absorption[size_t(material)]; }
 
  private:
   const Scene& m_scene;
   Material m_default;
+  std::vector<Rgb> m_absorption;  // per scene material
+  std::vector<bool> m_volume;
 };
 
 }  // namespace lr

@@ -83,6 +83,9 @@ struct Accel::Impl {
     const Vec3f* world_normals = nullptr;
     float world_from_object[12];  // row-major 3x4; used when !baked
     float normal_matrix[9];       // inverse transpose of the 3x3 part, row-major
+    // The transform mirrors (negative determinant): the winding order that means front is
+    // reversed in world space (glTF 2.0, 3.7.4 "Transformations").
+    bool mirrored = false;
   };
 
   const Scene* scene = nullptr;
@@ -183,6 +186,7 @@ Accel::Accel(const Scene& scene, const AccelOptions& options) : m_impl(std::make
     LR_CHECK(inst.world_from_object.is_finite());
     const Mat4& m = inst.world_from_object;
     const Mat4 inv = inverse_affine(m);
+    d.mirrored = m.determinant3x3() < 0;
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 4; ++c) d.world_from_object[r * 4 + c] = float(m.m[r][c]);
     for (int r = 0; r < 3; ++r)
@@ -340,8 +344,9 @@ SurfaceInteraction Accel::interaction(const Ray3f& ray, const Hit& hit) const {
   Vec3f ng = cross(p[1] - p[0], p[2] - p[0]);
   const float ng_len = length(ng);
   ng = ng_len > 0 ? ng / ng_len : normalize(-ray.direction);
-  si.front_face = dot(ng, ray.direction) < 0;
-  si.geometric_normal = si.front_face ? ng : -ng;
+  const bool toward_ray = dot(ng, ray.direction) < 0;
+  si.front_face = toward_ray != d.mirrored;
+  si.geometric_normal = toward_ray ? ng : -ng;
 
   si.shading_normal = si.geometric_normal;
   if (!mesh.normals.empty()) {

@@ -65,7 +65,26 @@ struct Material {
   TextureRef emissive_texture;            // sRGB
   AlphaMode alpha_mode = AlphaMode::Opaque;
   float alpha_cutoff = 0.5f;
+  // glTF doubleSided: false culls back faces (invisible from behind, to every ray), except
+  // on glass, whose inside the path must reach.
   bool double_sided = true;
+  // Emission leaves the back face too only when double_sided && emits_both_sides (glTF:
+  // doubleSided; OBJ: --two-sided-emitters); otherwise only the front, the side the winding
+  // order makes counter-clockwise.
+  bool emits_both_sides = true;
+  // Glass (KHR_materials_transmission, MTL illum 4-7): the share of the dielectric that
+  // transmits, times the R channel of transmission_texture (linear).
+  float transmission = 0;
+  TextureRef transmission_texture;
+  float ior = 1.5f;  // KHR_materials_ior, MTL Ni; also sets the dielectric layer's F0
+  // false (KHR_materials_volume with thicknessFactor > 0, MTL glass): a solid bounded by the
+  // mesh, refracting at its surface and absorbing inside by Beer-Lambert with
+  // sigma_a = -ln(attenuation_color) / attenuation_distance_m. true: a glass surface without
+  // inside (transmission leaves straight through), the glTF default.
+  bool thin_walled = true;
+  Rgb attenuation_color{1, 1, 1};
+  float attenuation_distance_m = 3.0e38f;  // "infinite": no absorption
+  bool is_glass() const { return transmission > 0; }
   bool is_emissive() const { return emissive.x > 0 || emissive.y > 0 || emissive.z > 0; }
 };
 

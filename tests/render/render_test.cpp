@@ -8,6 +8,7 @@
 #include <limits>
 #include <memory>
 #include <numbers>
+#include <optional>
 #include <vector>
 
 #include "camera/camera_factory.h"
@@ -30,12 +31,13 @@ using test::make_pinhole;
 
 // A white sphere resting on a white floor under a uniform environment of radiance 1:
 // light bounces between them before escaping (not a convex object).
-Scene furnace_scene(Material white) {
+Scene furnace_scene(Material white, std::optional<Material> floor = std::nullopt) {
   Scene s;
   s.environment.constant = {1, 1, 1};
   const int m = add_material(s, std::move(white));
+  const int f = floor ? add_material(s, *floor) : m;
   add_sphere(s, {0, 0, 0}, 0.5f, m);
-  add_quad(s, {-1.5f, -0.5f, 1.5f}, {3, 0, 0}, {0, 0, -3}, m);  // faces +y
+  add_quad(s, {-1.5f, -0.5f, 1.5f}, {3, 0, 0}, {0, 0, -3}, f);  // faces +y
   return s;
 }
 
@@ -58,14 +60,24 @@ RenderSettings small_settings(int spp, int max_depth) {
 // errors of 1 (t with 15 dof: P(|t| > 5) ~ 2e-4 per block, ~1% over 64 blocks; fixed seeds
 // make the outcome reproducible), the whole-image mean within 0.3%, and every pixel of
 // the 64-spp average within 0.3 of 1.
-void expect_furnace(const Scene& scene, double mean_tolerance) {
+// Options for glass: block_bias, a systematic deviation the model is allowed (rough glass:
+// its tabulated energy compensation), added to each block's tolerance; max_depth, for light
+// trapped by total internal reflection in a faceted sphere (0.3% of the paths through its
+// centre take more than 64 vertices); pixel_tolerance, for the noisier rough-glass paths.
+struct FurnaceOptions {
+  double block_bias = 0;
+  int max_depth = 64;
+  double pixel_tolerance = 0.3;
+};
+
+void expect_furnace(const Scene& scene, double mean_tolerance, const FurnaceOptions& options = {}) {
   const Accel accel(scene);
   const Camera camera = make_pinhole({0, 0.6, 3}, {0, -0.2, 0}, 0.5, 64, 64);
   constexpr int kSeeds = 16, kBlock = 8, kBlocks = (64 / kBlock) * (64 / kBlock);
   std::vector<double> block_sum(kBlocks), block_sum2(kBlocks);
   std::vector<double> pixel_sum(64 * 64);
   for (int seed = 0; seed < kSeeds; ++seed) {
-    RenderSettings rs = small_settings(4, 64);
+    RenderSettings rs = small_settings(4, options.max_depth);
     rs.seed = uint64_t(seed);
     const RenderResult r = render_image(accel, camera, rs);
     EXPECT_EQ(r.stats.nonfinite_samples, 0u);
@@ -88,11 +100,11 @@ void expect_furnace(const Scene& scene, double mean_tolerance) {
   for (int b = 0; b < kBlocks; ++b) {
     const double m = block_sum[size_t(b)] / kSeeds;
     const double var = std::max(0.0, (block_sum2[size_t(b)] / kSeeds - m * m) * kSeeds / (kSeeds - 1));
-    EXPECT_LE(std::abs(m - 1.0), 5 * std::sqrt(var / kSeeds) + 1e-4) << "block " << b << " mean " << m;
+    EXPECT_LE(std::abs(m - 1.0), 5 * std::sqrt(var / kSeeds) + 1e-4 + options.block_bias) << "block " << b << " mean " << m;
     image_mean += m / kBlocks;
   }
   EXPECT_NEAR(image_mean, 1.0, mean_tolerance);
-  for (double p : pixel_sum) EXPECT_NEAR(p, 1.0, 0.3);
+  for (double p : pixel_sum) EXPECT_NEAR(p, 1.0, options.pixel_tolerance);
 }
 
 TEST(Furnace, WhiteLambertianUnderUnitEnvironmentIsOneEverywhere) {
@@ -108,6 +120,75 @@ TEST(Furnace, WhiteGlossyDielectricIsOneEverywhere) {
   m.roughness = 0.4f;
   m.metallic = 0;
   expect_furnace(furnace_scene(m), 5e-3);
+}
+
+// Clear, non-absorbing glass on a white floor: every path still ends in the environment
+// with its radiance (refraction compresses radiance by 1/eta^2 entering and restores it
+// leaving), so the image is 1 everywhere, reflections, refractions and total internal
+// reflection included. The box: rays that entered through a face meet the side faces
+// beyond the critical angle (41.8 degrees) and are totally reflected.
+TEST(Furnace, SmoothGlassSphereAndBoxAreOneEverywhere) {
+  expect_furnace(furnace_scene(test::glass(0.0f), lambertian({1, 1, 1})), 3e-3, {.max_depth = 256});
+  Scene box;
+  box.environment.constant = {1, 1, 1};
+  test::add_box(box, {-0.4f, -0.5f, -0.4f}, {0.4f, 0.3f, 0.4f}, add_material(box, test::glass(0.0f)));
+  add_quad(box, {-1.5f, -0.5f, 1.5f}, {3, 0, 0}, {0, 0, -3}, add_material(box, lambertian({1, 1, 1})));
+  expect_furnace(box, 3e-3, {.max_depth = 256});
+}
+
+// Rough glass conserves energy to the accuracy of its tabulated compensation (2%, the
+// claim of render/dielectric.h, tested there lobe by lobe).
+TEST(Furnace, RoughGlassSphereIsOneWithinTwoPercent) {
+  expect_furnace(furnace_scene(test::glass(0.5f), lambertian({1, 1, 1})), 1e-2,
+                 {.block_bias = 0.02, .max_depth = 256, .pixel_tolerance = 0.5});
+}
+
+// A perfect mirror (metallic 1, base colour 1, roughness 0: a delta lobe with reflectance 1).
+TEST(Furnace, MirrorSphereIsOneEverywhere) {
+  Material mirror;
+  mirror.base_color = {1, 1, 1};
+  mirror.metallic = 1;
+  mirror.roughness = 0;
+  expect_furnace(furnace_scene(mirror, lambertian({1, 1, 1})), 3e-3);
+}
+
+// Beer-Lambert through a slab: a camera looks at normal incidence through a glass slab of
+// thickness d (index 1.5, attenuationColor c at attenuationDistance D, so sigma_a =
+// -ln(c)/D) at an emitter of radiance 1; the environment is black. Summing the internal
+// reflections (incoherently), T = (1 - R)^2 tau / (1 - R^2 tau^2) with tau = exp(-sigma_a d)
+// and R = ((n - 1)/(n + 1))^2 = 0.04.
+TEST(BeerLambert, SlabTransmittanceMatchesTheClosedForm) {
+  Scene s;
+  Material slab = test::glass(0.0f);
+  slab.attenuation_color = {0.5f, 0.8f, 0.2f};
+  slab.attenuation_distance_m = 0.25f;
+  const float d = 0.5f;
+  test::add_box(s, {-1, -1, -1 - d}, {1, 1, -1}, add_material(s, slab));
+  Material lamp;
+  lamp.base_color = {0, 0, 0};
+  lamp.emissive = {1, 1, 1};
+  add_quad(s, {-5, -5, -3}, {10, 0, 0}, {0, 10, 0}, add_material(s, lamp));  // faces +z
+  const Accel accel(s);
+  const Camera camera = make_pinhole({0, 0, 0}, {0, 0, -1}, 0.01, 8, 8);
+  RenderSettings rs = small_settings(512, 64);
+  rs.width = rs.height = 8;
+  const RenderResult r = render_image(accel, camera, rs);
+  const double rf = 0.04;
+  for (int c = 0; c < 3; ++c) {
+    const double tau = std::pow(double(slab.attenuation_color[c]), d / slab.attenuation_distance_m);
+    const double expected = (1 - rf) * (1 - rf) * tau / (1 - rf * rf * tau * tau);
+    double sum = 0, sum2 = 0;
+    for (int y = 0; y < 8; ++y)
+      for (int x = 0; x < 8; ++x) {
+        const double v = r.image.at(x, y)[c];
+        sum += v;
+        sum2 += v * v;
+      }
+    const double mean = sum / 64, se = std::sqrt(std::max(0.0, sum2 / 64 - mean * mean) / 63);
+    // Per sample the path either reaches the lamp with weight tau^k (k = 1, 3, ...) or not:
+    // the spread between pixels (512 samples each) gives the standard error; 5 sigma.
+    EXPECT_NEAR(mean, expected, 5 * se + 1e-4) << "channel " << c;
+  }
 }
 
 // Through the double Gauss, a uniform environment of radiance 1 gives the film irradiance

@@ -60,6 +60,28 @@ inline void add_sphere(Scene& scene, Vec3f centre, float radius, int material, i
   add_mesh(scene, std::move(m));
 }
 
+// Axis-aligned box, outward counter-clockwise faces (a closed surface: glass bounds a volume).
+inline void add_box(Scene& scene, Vec3f lo, Vec3f hi, int material) {
+  const Vec3f d = hi - lo;
+  add_quad(scene, {lo.x, lo.y, hi.z}, {d.x, 0, 0}, {0, d.y, 0}, material);   // +z
+  add_quad(scene, {hi.x, lo.y, lo.z}, {-d.x, 0, 0}, {0, d.y, 0}, material);  // -z
+  add_quad(scene, {hi.x, lo.y, hi.z}, {0, 0, -d.z}, {0, d.y, 0}, material);  // +x
+  add_quad(scene, {lo.x, lo.y, lo.z}, {0, 0, d.z}, {0, d.y, 0}, material);   // -x
+  add_quad(scene, {lo.x, hi.y, hi.z}, {d.x, 0, 0}, {0, 0, -d.z}, material);  // +y
+  add_quad(scene, {lo.x, lo.y, lo.z}, {d.x, 0, 0}, {0, 0, d.z}, material);   // -y
+}
+
+// Clear glass (KHR_materials_transmission 1 + KHR_materials_volume): a solid of index ior.
+inline Material glass(float roughness, float ior = 1.5f) {
+  Material m;
+  m.base_color = {1, 1, 1};
+  m.roughness = roughness;
+  m.transmission = 1;
+  m.ior = ior;
+  m.thin_walled = false;
+  return m;
+}
+
 inline PinholeCamera make_pinhole(Vec3d from, Vec3d at, double tan_half_width, int width, int height) {
   PinholeCamera c;
   c.world_from_camera = Mat4::look_at(from, at, {0, 1, 0});
