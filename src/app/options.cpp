@@ -66,6 +66,8 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
   app.add_option("--env-scale", o.env_scale, "Multiplier for an --env image")->check(CLI::NonNegativeNumber);
   app.add_flag("--allow-missing-textures", o.allow_missing_textures,
                "A missing texture becomes a warning and a grey fallback instead of an error");
+  app.add_flag("--two-sided-emitters", o.two_sided_emitters,
+               "OBJ: Ke emitters emit from both faces (default: the front face, counter-clockwise winding, only)");
   app.add_option("--max-depth", o.max_depth, "Maximum path vertices after the camera")->check(CLI::Range(1, 1000));
   app.add_option("--seed", o.seed, "Random seed (same seed: bit-identical image for any --threads)");
   app.add_option("--threads", o.threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 4096));

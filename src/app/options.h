@@ -31,6 +31,7 @@ struct RenderOptions {
   std::string env;              // "r,g,b", "v", or a lat-long image path
   float env_scale = 1.0f;
   bool allow_missing_textures = false;
+  bool two_sided_emitters = false;  // OBJ emitters emit from both faces
   int max_depth = 5;
   uint64_t seed = 0;
   int threads = 0;

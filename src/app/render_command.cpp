@@ -486,6 +486,7 @@ void run_render_command(const RenderOptions& o, Clock::time_point start) {
   LoadOptions load_options;
   load_options.scene_scale_m = o.scene_scale;
   load_options.allow_missing_textures = o.allow_missing_textures;
+  load_options.two_sided_emitters = o.two_sided_emitters;
   Scene scene = load_scene(o.scene, load_options);
   if (env_constant) {
     scene.environment = Environment{};

@@ -184,11 +184,23 @@ class GltfLoader {
   std::string mesh_label(int i) const { return label("mesh", i, m_model.meshes[size_t(i)].name); }
   std::string material_label(int i) const { return label("material", i, m_model.materials[size_t(i)].name); }
 
-  void check_extensions() const {
-    static const std::set<std::string> supported = {"KHR_texture_transform", "KHR_materials_emissive_strength",
-                                                    "KHR_lights_punctual", "KHR_mesh_quantization"};
-    for (const std::string& ext : m_model.extensionsRequired)
-      if (!supported.count(ext)) fail("requires extension " + ext + ", which lensrender does not support");
+  // Extensions the file requires but lensrender cannot honour are an error naming them all;
+  // ones it merely uses are a single warning (the asset still renders, without them).
+  void check_extensions() {
+    static const std::set<std::string> supported = {
+        "KHR_texture_transform",        "KHR_materials_emissive_strength", "KHR_lights_punctual",
+        "KHR_mesh_quantization",        "KHR_materials_transmission",      "KHR_materials_ior",
+        "KHR_materials_volume",         "KHR_materials_specular"};
+    auto unsupported = [&](const std::vector<std::string>& list) {
+      std::string names;
+      for (const std::string& ext : list)
+        if (!supported.count(ext)) names += (names.empty() ? "" : ", ") + ext;
+      return names;
+    };
+    if (const std::string r = unsupported(m_model.extensionsRequired); !r.empty())
+      fail("requires extension(s) " + r + ", which lensrender does not support");
+    if (const std::string u = unsupported(m_model.extensionsUsed); !u.empty())
+      warn("uses extension(s) " + u + ", which lensrender ignores");
   }
 
   // "Buffers shorter than their views": checked for every view, used or not.
@@ -365,6 +377,73 @@ class GltfLoader {
     return ref;
   }
 
+  // A textureInfo object inside an extension (tinygltf parses only the core ones).
+  TextureRef extension_texture(const tinygltf::Value& ext, const char* key, bool srgb, const std::string& use) {
+    if (!ext.Has(key)) return {};
+    const tinygltf::Value& v = ext.Get(key);
+    if (!v.IsObject() || !v.Has("index") || !v.Get("index").IsNumber()) fail(use + ": " + key + " needs an index");
+    tinygltf::TextureInfo info;
+    info.index = int(number_or(v, "index", -1));
+    info.texCoord = int(number_or(v, "texCoord", 0));
+    if (v.Has("extensions") && v.Get("extensions").IsObject()) {
+      const tinygltf::Value& e = v.Get("extensions");
+      for (const std::string& k : e.Keys()) info.extensions[k] = e.Get(k);
+    }
+    return texture_ref(info, srgb, use + " " + key);
+  }
+
+  double extension_number(const tinygltf::Value& ext, const char* key, double fallback, const std::string& what) {
+    const double v = number_or(ext, key, fallback);
+    if (!std::isfinite(v)) fail(what + ": " + key + " is not finite");
+    return v;
+  }
+
+  // KHR_materials_transmission, _ior, _volume and _specular (factors; the specular colour
+  // and textures are not modelled and are reported once per material).
+  void convert_material_extensions(const tinygltf::Material& g, Material& m, const std::string& what) {
+    if (auto it = g.extensions.find("KHR_materials_transmission"); it != g.extensions.end()) {
+      const std::string w = what + " KHR_materials_transmission";
+      m.transmission = float(std::clamp(extension_number(it->second, "transmissionFactor", 0, w), 0.0, 1.0));
+      m.transmission_texture = extension_texture(it->second, "transmissionTexture", false, w);
+    }
+    if (auto it = g.extensions.find("KHR_materials_ior"); it != g.extensions.end()) {
+      const double ior = extension_number(it->second, "ior", 1.5, what + " KHR_materials_ior");
+      if (ior < 1) fail(what + " KHR_materials_ior: ior " + std::to_string(ior) + " is below 1");
+      m.ior = float(ior);
+    }
+    if (auto it = g.extensions.find("KHR_materials_volume"); it != g.extensions.end()) {
+      const std::string w = what + " KHR_materials_volume";
+      const tinygltf::Value& v = it->second;
+      const double thickness = extension_number(v, "thicknessFactor", 0, w);
+      const double distance = number_or(v, "attenuationDistance", 3.0e38);
+      if (thickness < 0 || !(distance > 0)) fail(w + ": thicknessFactor must be >= 0 and attenuationDistance > 0");
+      // The spec: thickness 0 means thin-walled; any thickness makes the mesh a volume, whose
+      // real path lengths the path tracer measures (thicknessFactor itself only serves
+      // rasterisers that cannot).
+      m.thin_walled = !(thickness > 0);
+      m.attenuation_distance_m = float(std::min(distance, 3.0e38));
+      if (v.Has("attenuationColor")) {
+        const tinygltf::Value& c = v.Get("attenuationColor");
+        if (!c.IsArray() || c.ArrayLen() != 3) fail(w + ": attenuationColor needs 3 numbers");
+        for (int k = 0; k < 3; ++k) {
+          const double x = c.Get(k).GetNumberAsDouble();
+          if (!(x >= 0 && x <= 1)) fail(w + ": attenuationColor components must lie in [0, 1]");
+          m.attenuation_color[k] = float(x);
+        }
+      }
+    }
+    if (auto it = g.extensions.find("KHR_materials_specular"); it != g.extensions.end()) {
+      const std::string w = what + " KHR_materials_specular";
+      m.specular = float(std::clamp(extension_number(it->second, "specularFactor", 1, w), 0.0, 1.0));
+      const tinygltf::Value& v = it->second;
+      bool coloured = v.Has("specularTexture") || v.Has("specularColorTexture");
+      if (v.Has("specularColorFactor") && v.Get("specularColorFactor").IsArray())
+        for (size_t k = 0; k < v.Get("specularColorFactor").ArrayLen(); ++k)
+          coloured = coloured || v.Get("specularColorFactor").Get(int(k)).GetNumberAsDouble() != 1.0;
+      if (coloured) warn(w + ": specularColorFactor and the specular textures are ignored (only specularFactor is used)");
+    }
+  }
+
   Material convert_material(int index) {
     const tinygltf::Material& g = m_model.materials[size_t(index)];
     const std::string what = material_label(index);
@@ -393,6 +472,7 @@ class GltfLoader {
     else fail(what + ": alphaMode '" + g.alphaMode + "' is not OPAQUE, MASK or BLEND");
     m.alpha_cutoff = float(g.alphaCutoff);
     m.double_sided = g.doubleSided;
+    convert_material_extensions(g, m, what);
     return m;
   }
 

@@ -120,7 +120,31 @@ class ObjLoader {
     if (!is_finite(m.base_color) || !is_finite(m.emissive) || !std::isfinite(t.shininess))
       fail(what + ": a colour or exponent is not finite");
     m.metallic = 0;
-    if (t.roughness > 0 || t.metallic > 0) {
+    // Emission leaves the front face only (the one the winding order makes counter-clockwise),
+    // as MTL's Ke on a light quad means, unless --two-sided-emitters.
+    m.emits_both_sides = m_options.two_sided_emitters;
+    const bool mirror = t.illum == 3 || t.illum == 5;
+    const bool glass = t.illum == 4 || t.illum == 6 || t.illum == 7;
+    if (mirror || glass) {
+      // The ray-traced terms of illum 3-7 are perfect: a mirror (reflectance Ks, as a metal
+      // whose F0 is Ks) or clear glass of index Ni tinted by Tf. Ns is left to the Phong
+      // highlight it describes; only Pr (the PBR extension) roughens them.
+      m.roughness = std::clamp(float(t.roughness), 0.0f, 1.0f);
+      m.specular = 1;
+      if (mirror) {
+        m.metallic = 1;
+        m.base_color = {float(t.specular[0]), float(t.specular[1]), float(t.specular[2])};
+        if (!is_finite(m.base_color)) fail(what + ": Ks is not finite");
+      } else {
+        m.transmission = 1;
+        m.thin_walled = false;
+        // tinyobjloader's defaults when absent: Ni 1, Tf 0 0 0; neither makes sense for glass.
+        m.ior = t.ior > 1.0f && std::isfinite(t.ior) ? float(t.ior) : 1.5f;
+        const Rgb tf{float(t.transmittance[0]), float(t.transmittance[1]), float(t.transmittance[2])};
+        if (!is_finite(tf)) fail(what + ": Tf is not finite");
+        m.base_color = max_component(tf) > 0 ? tf : Rgb{1, 1, 1};
+      }
+    } else if (t.roughness > 0 || t.metallic > 0) {
       // PBR extension (Pr / Pm) given: it says what we want directly.
       m.roughness = std::clamp(float(t.roughness), 0.0f, 1.0f);
       m.metallic = std::clamp(float(t.metallic), 0.0f, 1.0f);
@@ -131,7 +155,7 @@ class ObjLoader {
       m.roughness = 1;
       m.specular = 0;
     }
-    if (!t.diffuse_texname.empty())
+    if (!t.diffuse_texname.empty() && !mirror && !glass)
       m.base_color_texture.texture =
           texture_for(t.diffuse_texname, t.diffuse_texopt, true, what + " map_Kd", m.base_color_texture);
     if (!t.emissive_texname.empty())

@@ -10,11 +10,16 @@ namespace lr {
 // Polygons are triangulated; each (shape, material) pair becomes one Mesh named
 // "shape/material", placed once with world_from_object = scale(options.scene_scale_m).
 // MTL: Kd -> base colour, map_Kd -> base colour texture (sRGB, multiplied by Kd as the MTL
-// spec says), Ke -> emission, map_Ke -> emissive texture (sRGB); Ks/Ns -> roughness
-// sqrt(sqrt(2 / (Ns + 2))), metallic 0 (see load_obj.cpp); Pr/Pm, when given, directly.
-// d / map_d (dissolve) are not supported. Texture options -s / -o become the uv transform.
-// Texture paths may use Windows separators. OBJ v = 0 is the bottom row; v is flipped to
-// glTF's convention on load. OBJ has no camera.
+// spec says), Ks/Ns -> roughness sqrt(sqrt(2 / (Ns + 2))) (Blinn-Phong exponent to Beckmann
+// slope, Walter et al. 2007 eq. 33; see load_obj.cpp), metallic 0; Pr/Pm, when given,
+// directly. illum 3 and 5: a perfect mirror of reflectance Ks (metallic 1, roughness 0);
+// illum 4, 6 and 7: clear solid glass of index Ni (1.5 when absent) tinted by Tf (white when
+// absent), roughness 0; Pr roughens either; Ns does not (it describes the Phong highlight,
+// not the ray-traced term). Ke -> emission from the front face only (counter-clockwise
+// winding), or both faces with options.two_sided_emitters; map_Ke -> emissive texture
+// (sRGB). d / map_d (dissolve) are not supported. Texture options -s / -o become the uv
+// transform. Texture paths may use Windows separators. OBJ v = 0 is the bottom row; v is
+// flipped to glTF's convention on load. OBJ has no camera.
 Scene load_obj(const std::string& path, const ObjLoadOptions& options = {});
 
 }  // namespace lr

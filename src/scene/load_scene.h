@@ -14,6 +14,9 @@ struct LoadOptions {
   // Metres per scene unit for OBJ (--scene-scale); glTF is in metres by definition and
   // ignores it.
   double scene_scale_m = 1.0;
+  // OBJ: emitters (Ke) emit from both faces instead of only the front one
+  // (--two-sided-emitters), for files that rely on that; glTF says it with doubleSided.
+  bool two_sided_emitters = false;
 };
 using ObjLoadOptions = LoadOptions;
 
