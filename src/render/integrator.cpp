@@ -103,10 +103,11 @@ Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, const std::optiona
           ++rays;
           if (!tr.accel.occluded(shadow)) {
             const float w = (ls.delta || !use_bsdf_hits) ? 1.0f : power_heuristic(ls.pdf, e.pdf);
-            Rgb contribution = beta * e.f * ls.li * (std::abs(wi_local.z) * w / ls.pdf);
-            if (through ? medium_beyond : in_medium)
-              contribution *= transmittance(through ? sigma_beyond : sigma_a, ls.distance);
-            radiance += contribution;
+            // (One expression for both cases: the same arithmetic as without media.)
+            const Rgb li = (through ? medium_beyond : in_medium)
+                               ? ls.li * transmittance(through ? sigma_beyond : sigma_a, ls.distance)
+                               : ls.li;
+            radiance += beta * e.f * li * (std::abs(wi_local.z) * w / ls.pdf);
           }
         }
       }

@@ -191,16 +191,18 @@ class GltfLoader {
         "KHR_texture_transform",        "KHR_materials_emissive_strength", "KHR_lights_punctual",
         "KHR_mesh_quantization",        "KHR_materials_transmission",      "KHR_materials_ior",
         "KHR_materials_volume",         "KHR_materials_specular"};
+    // "extension A" or "extensions A, B".
     auto unsupported = [&](const std::vector<std::string>& list) {
-      std::string names;
+      std::vector<std::string> names;
       for (const std::string& ext : list)
-        if (!supported.count(ext)) names += (names.empty() ? "" : ", ") + ext;
-      return names;
+        if (!supported.count(ext) && std::find(names.begin(), names.end(), ext) == names.end()) names.push_back(ext);
+      std::string text = names.size() == 1 ? "extension " : "extensions ";
+      for (size_t i = 0; i < names.size(); ++i) text += (i ? ", " : "") + names[i];
+      return names.empty() ? std::string() : text;
     };
     if (const std::string r = unsupported(m_model.extensionsRequired); !r.empty())
-      fail("requires extension(s) " + r + ", which lensrender does not support");
-    if (const std::string u = unsupported(m_model.extensionsUsed); !u.empty())
-      warn("uses extension(s) " + u + ", which lensrender ignores");
+      fail("requires " + r + ", which lensrender does not support");
+    if (const std::string u = unsupported(m_model.extensionsUsed); !u.empty()) warn("uses " + u + ", which lensrender ignores");
   }
 
   // "Buffers shorter than their views": checked for every view, used or not.

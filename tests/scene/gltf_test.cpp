@@ -521,12 +521,49 @@ TEST(GltfRejects, MissingTextureUnlessAllowed) {
   EXPECT_FLOAT_EQ(s.textures[0].texels[0], 0.5f);
 }
 
+// Required extensions that lensrender lacks are named in one error; merely used ones give
+// one warning; the material extensions it supports are read.
+TEST(Gltf, MaterialExtensionsAndUnsupportedOnes) {
+  TempDir dir("matext");
+  GltfBuilder b = quad_builder();
+  b.materials[0] = R"({"name":"glass","pbrMetallicRoughness":{"roughnessFactor":0.2},"extensions":{)"
+                   R"("KHR_materials_transmission":{"transmissionFactor":0.9},"KHR_materials_ior":{"ior":1.33},)"
+                   R"("KHR_materials_volume":{"thicknessFactor":0.1,"attenuationDistance":0.5,"attenuationColor":[0.5,0.8,1]},)"
+                   R"("KHR_materials_specular":{"specularFactor":0.5}}})";
+  b.extensions_used = {"KHR_materials_transmission", "KHR_materials_ior", "KHR_materials_volume",
+                       "KHR_materials_specular", "KHR_materials_sheen", "KHR_materials_clearcoat"};
+  b.write_glb(dir.file("g.glb"));
+  const Scene s = load_gltf(dir.file("g.glb"));
+  const Material& m = s.materials[0];
+  EXPECT_FLOAT_EQ(m.transmission, 0.9f);
+  EXPECT_FLOAT_EQ(m.ior, 1.33f);
+  EXPECT_FALSE(m.thin_walled);
+  EXPECT_FLOAT_EQ(m.attenuation_distance_m, 0.5f);
+  EXPECT_FLOAT_EQ(m.attenuation_color.y, 0.8f);
+  EXPECT_FLOAT_EQ(m.specular, 0.5f);
+  int ignored = 0;
+  for (const auto& w : s.warnings) ignored += w.find("uses extensions KHR_materials_sheen, KHR_materials_clearcoat") != std::string::npos;
+  EXPECT_EQ(ignored, 1);
+  // Transmission without KHR_materials_volume: thin-walled (the spec's default).
+  b.materials[0] = R"({"extensions":{"KHR_materials_transmission":{"transmissionFactor":1}}})";
+  b.extensions_required = {"KHR_materials_transmission", "KHR_materials_sheen", "KHR_materials_anisotropy"};
+  b.write_glb(dir.file("r.glb"));
+  EXPECT_NE(error_of(dir.file("r.glb")).find("requires extensions KHR_materials_sheen, KHR_materials_anisotropy, which"),
+            std::string::npos);
+  b.extensions_required = {"KHR_materials_transmission"};
+  b.write_glb(dir.file("t.glb"));
+  EXPECT_TRUE(load_gltf(dir.file("t.glb")).materials[0].thin_walled);
+  b.materials[0] = R"({"extensions":{"KHR_materials_ior":{"ior":0.5}}})";
+  b.write_glb(dir.file("i.glb"));
+  EXPECT_NE(error_of(dir.file("i.glb")).find("ior 0.5"), std::string::npos);
+}
+
 TEST(GltfRejects, UnsupportedRequiredExtensionAndMissingFile) {
   TempDir dir("ext");
   GltfBuilder b = quad_builder();
   b.extensions_used = b.extensions_required = {"KHR_draco_mesh_compression"};
   b.write_glb(dir.file("d.glb"));
-  EXPECT_NE(error_of(dir.file("d.glb")).find("requires extension KHR_draco_mesh_compression"), std::string::npos);
+  EXPECT_NE(error_of(dir.file("d.glb")).find("requires extension KHR_draco_mesh_compression, which"), std::string::npos);
   EXPECT_NE(error_of(dir.file("absent.gltf")).find("absent.gltf: file not found"), std::string::npos);
   std::ofstream(dir.file("junk.gltf")) << "{ not json";
   EXPECT_NE(error_of(dir.file("junk.gltf")).find("junk.gltf: invalid glTF"), std::string::npos);

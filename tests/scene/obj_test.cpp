@@ -215,5 +215,41 @@ TEST(Environment, AddsLatLongTexture) {
   }
 }
 
+// MTL illumination models 3-7 are the perfect ray-traced terms: illum 3/5 a mirror of
+// reflectance Ks, illum 4/6/7 clear glass of index Ni tinted by Tf; Ke emits from the
+// front face unless two_sided_emitters.
+TEST(Obj, IllumModelsGiveMirrorsAndGlassAndEmittersAreOneSided) {
+  TempDir dir("illum");
+  std::ofstream(dir.file("scene.obj")) << "mtllib scene.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\n"
+                                          "usemtl mirror\nf 1 2 3\nusemtl water\nf 1 2 3\nusemtl glass\nf 1 2 3\n"
+                                          "usemtl lamp\nf 1 2 3\n";
+  std::ofstream(dir.file("scene.mtl")) << "newmtl mirror\nKd 0 0 0\nKs 0.9 0.8 0.7\nNs 10\nillum 3\n"
+                                          "newmtl water\nKd 0.2 0.2 0.2\nNi 1.33\nTf 0.9 1 1\nillum 7\n"
+                                          "newmtl glass\nillum 4\n"
+                                          "newmtl lamp\nKd 0 0 0\nKe 5 5 5\n";
+  for (const bool two_sided : {false, true}) {
+    ObjLoadOptions options;
+    options.two_sided_emitters = two_sided;
+    const Scene s = load_obj(dir.file("scene.obj"), options);
+    ASSERT_EQ(s.materials.size(), 4u);
+    const Material& mirror = s.materials[0];
+    EXPECT_EQ(mirror.metallic, 1.0f);
+    EXPECT_EQ(mirror.roughness, 0.0f);  // not Ns 10's roughness 0.64
+    EXPECT_FLOAT_EQ(mirror.base_color.y, 0.8f);
+    const Material& water = s.materials[1];
+    EXPECT_EQ(water.transmission, 1.0f);
+    EXPECT_FALSE(water.thin_walled);
+    EXPECT_FLOAT_EQ(water.ior, 1.33f);
+    EXPECT_FLOAT_EQ(water.base_color.x, 0.9f);
+    EXPECT_EQ(water.roughness, 0.0f);
+    const Material& glass = s.materials[2];
+    EXPECT_FLOAT_EQ(glass.ior, 1.5f);
+    EXPECT_EQ(glass.base_color, (Rgb{1, 1, 1}));
+    EXPECT_TRUE(s.materials[3].double_sided);  // visible from behind (black there)
+    EXPECT_EQ(s.materials[3].emits_both_sides, two_sided);
+    EXPECT_TRUE(s.materials[0].double_sided);
+  }
+}
+
 }  // namespace
 }  // namespace lr

@@ -1,0 +1,162 @@
+// Scenes as files bring them, rendered: one-sided OBJ emitters (dark behind, no halo on the
+// ceiling of a Cornell box whose light hangs 1 cm below it).
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include "render/renderer.h"
+#include "scene/accel.h"
+#include "scene/load_scene.h"
+#include "scene/temp_dir.h"
+#include "test_scenes.h"
+
+namespace lr {
+namespace {
+
+RenderSettings settings(int size, int spp, int max_depth, uint64_t seed = 1) {
+  RenderSettings rs;
+  rs.width = rs.height = size;
+  rs.spp = spp;
+  rs.max_depth = max_depth;
+  rs.seed = seed;
+  rs.quiet = true;
+  rs.threads = 2;
+  return rs;
+}
+
+// An OBJ light quad at z = 0 whose winding faces +z, a white wall 1 m behind it (z = -1,
+// facing +z), nothing else, black environment.
+const char* k_lamp_obj = R"(mtllib lamp.mtl
+v -0.2 -0.2 0
+v 0.2 -0.2 0
+v 0.2 0.2 0
+v -0.2 0.2 0
+v -3 -3 -1
+v 3 -3 -1
+v 3 3 -1
+v -3 3 -1
+usemtl lamp
+f 1 2 3 4
+usemtl wall
+f 5 6 7 8
+)";
+const char* k_lamp_mtl = R"(newmtl lamp
+Kd 0 0 0
+Ke 10 10 10
+newmtl wall
+Kd 0.8 0.8 0.8
+)";
+
+// The MTL convention (and the glTF one): Ke leaves the front face. Behind the lamp the wall
+// gets no light at all, and the lamp's back is black; --two-sided-emitters restores the
+// other convention (the wall is lit).
+TEST(ObjEmitters, OneSidedLampLeavesTheWallBehindItDark) {
+  const test::TempDir dir("lamp");
+  std::ofstream(dir.file("lamp.obj")) << k_lamp_obj;
+  std::ofstream(dir.file("lamp.mtl")) << k_lamp_mtl;
+  for (const bool two_sided : {false, true}) {
+    LoadOptions options;
+    options.two_sided_emitters = two_sided;
+    const Scene scene = load_scene(dir.file("lamp.obj"), options);
+    const Accel accel(scene);
+    // From in front: the lamp in the middle, the wall around it.
+    const Camera front = test::make_pinhole({0, 0, 2}, {0, 0, -1}, 0.5, 32, 32);
+    const RenderResult a = render_image(accel, front, settings(32, 4, 4));
+    EXPECT_FLOAT_EQ(a.image.at(16, 16).x, 10.0f);
+    double wall = 0;
+    for (int x = 0; x < 32; ++x) wall += a.image.at(x, 1).x + a.image.at(x, 30).x;
+    // From between the lamp and the wall, looking at the lamp's back.
+    const Camera behind = test::make_pinhole({0, 0, -0.5}, {0, 0, 1}, 0.2, 8, 8);
+    const RenderResult b = render_image(accel, behind, settings(8, 4, 4));
+    if (!two_sided) {
+      EXPECT_EQ(wall, 0.0) << "light behind a one-sided emitter";
+      EXPECT_EQ(b.image.at(4, 4).x, 0.0f);
+    } else {
+      EXPECT_GT(wall, 0.0);
+      EXPECT_FLOAT_EQ(b.image.at(4, 4).x, 10.0f);
+    }
+  }
+}
+
+// A Cornell box as users bring it (McGuire's layout: the light a quad 1 cm below the
+// ceiling, facing down): a 1 m room, white walls (Kd 0.7), the light 0.3 m square.
+std::string cornell_obj() {
+  std::string s = "mtllib box.mtl\n";
+  int base = 1;
+  auto quad = [&](const char* mtl, float ax, float ay, float az, float bx, float by, float bz, float cx, float cy,
+                  float cz, float dx, float dy, float dz) {
+    s += std::string("usemtl ") + mtl + "\n";
+    char line[200];
+    for (const auto& v : {std::array{ax, ay, az}, std::array{bx, by, bz}, std::array{cx, cy, cz}, std::array{dx, dy, dz}}) {
+      std::snprintf(line, sizeof line, "v %g %g %g\n", v[0], v[1], v[2]);
+      s += line;
+    }
+    std::snprintf(line, sizeof line, "f %d %d %d %d\n", base, base + 1, base + 2, base + 3);
+    s += line;
+    base += 4;
+  };
+  // Faces wound counter-clockwise seen from inside the room.
+  quad("white", 0, 0, 0, 0, 0, 1, 1, 0, 1, 1, 0, 0);  // floor, faces +y
+  quad("white", 0, 1, 0, 1, 1, 0, 1, 1, 1, 0, 1, 1);  // ceiling, faces -y
+  quad("white", 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0);  // back wall z = 0, faces +z
+  quad("white", 0, 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1);  // left x = 0, faces +x
+  quad("white", 1, 0, 0, 1, 0, 1, 1, 1, 1, 1, 1, 0);  // right x = 1, faces -x
+  quad("light", 0.35f, 0.99f, 0.35f, 0.65f, 0.99f, 0.35f, 0.65f, 0.99f, 0.65f, 0.35f, 0.99f, 0.65f);  // faces -y
+  return s;
+}
+
+// Where the ceiling meets the light, the MTL convention puts no direct light: the light's
+// front faces the room, its back the ceiling. The ceiling right beside the light (within
+// 2 cm of its edge) then sees only the room's indirect light, like the rest of the ceiling,
+// so it may not be brighter than the ceiling 10-20 cm away (10% margin for the light's
+// black back, which hides part of the room from it, and for noise). Emission from both
+// faces (the old behaviour, here --two-sided-emitters) makes the 1 cm gap glow: a halo
+// several times brighter.
+TEST(CornellBox, CeilingBesideTheLightIsNoBrighterThanTheRestOfTheCeiling) {
+  const test::TempDir dir("cornell");
+  std::ofstream(dir.file("box.obj")) << cornell_obj();
+  std::ofstream(dir.file("box.mtl")) << "newmtl white\nKd 0.7 0.7 0.7\nnewmtl light\nKd 0 0 0\nKe 15 15 15\n";
+  double ratio[2] = {0, 0};
+  for (const bool two_sided : {false, true}) {
+    LoadOptions options;
+    options.two_sided_emitters = two_sided;
+    const Scene scene = load_scene(dir.file("box.obj"), options);
+    const Accel accel(scene);
+    // Looking straight up at the ceiling from 0.6 m below it.
+    PinholeCamera cam = test::make_pinhole({0.5, 0.4, 0.5}, {0.5, 1, 0.5}, 0.45, 48, 48);
+    cam.world_from_camera = Mat4::look_at({0.5, 0.4, 0.5}, {0.5, 1, 0.5}, {0, 0, 1});
+    const RenderResult r = render_image(accel, Camera(cam), settings(48, 64, 6));
+    double ring = 0, far = 0;
+    int n_ring = 0, n_far = 0;
+    for (int y = 0; y < 48; ++y)
+      for (int x = 0; x < 48; ++x) {
+        // Where the pixel centre's ray meets the ceiling plane (the classes are symmetric
+        // about the image centre, so the image's orientation does not matter).
+        const double px = (2 * (x + 0.5) / 48 - 1) * 0.45, py = (1 - 2 * (y + 0.5) / 48) * 0.45;
+        const Vec3d right = cam.world_from_camera.apply_vector({1, 0, 0}), up = cam.world_from_camera.apply_vector({0, 1, 0});
+        const Vec3d d = Vec3d{0, 1, 0} + right * px + up * py;
+        const Vec3d hit = Vec3d{0.5, 0.4, 0.5} + d * (0.6 / d.y);
+        const double edge = std::max(std::abs(hit.x - 0.5), std::abs(hit.z - 0.5)) - 0.15;  // distance beyond the light
+        const double v = r.image.at(x, y).y;
+        if (edge > 0.005 && edge < 0.02) {
+          ring += v;
+          ++n_ring;
+        } else if (edge > 0.1 && edge < 0.2) {
+          far += v;
+          ++n_far;
+        }
+      }
+    ASSERT_GT(n_ring, 20);
+    ASSERT_GT(n_far, 100);
+    ratio[two_sided] = (ring / n_ring) / (far / n_far);
+  }
+  EXPECT_LT(ratio[0], 1.1) << "halo around a one-sided light";
+  EXPECT_GT(ratio[1], 2.0) << ratio[0] << " " << ratio[1] << ": the test must see the halo of a two-sided light";
+}
+
+}  // namespace
+}  // namespace lr
