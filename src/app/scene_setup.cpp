@@ -131,6 +131,7 @@ std::unique_ptr<const LoadedScene> load_planned_scene(RenderPlan& plan) {
   LoadOptions load_options;
   load_options.scene_scale_m = o.scene_scale;
   load_options.allow_missing_textures = o.allow_missing_textures;
+  load_options.two_sided_emitters = o.two_sided_emitters;
   auto loaded = std::make_unique<LoadedScene>();
   Scene& scene = loaded->scene;
   scene = load_scene(o.scene, load_options);
