@@ -1,5 +1,6 @@
 #include "app/lens_drawing_commands.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -9,7 +10,9 @@
 #include <vector>
 
 #include "core/error.h"
+#include "io/image_io.h"
 #include "lens/lens_analysis.h"
+#include "lens/lens_bokeh.h"
 #include "lens/lens_diagram.h"
 #include "lens/lens_file.h"
 #include "app/lens_tool_options.h"
@@ -98,10 +101,39 @@ void run_draw(const DrawOptions& o) {
 struct PlotOptions {
   DrawingLensOptions lens;
   std::string what;
+  double point_m = 2.0;  // bokeh: the point source's distance from the film
 };
+
+// `--what bokeh` (issue 11): the point-spread panels as a PNG beside the SVG that shows it,
+// and their values as CSV. One grey scale for all panels (their brightness compares).
+void run_bokeh_plot(const PlotOptions& o, const LensSystem& lens) {
+  const std::vector<PointSpread> panels = compute_bokeh_panels(lens, o.lens.film_diag_mm, o.point_m);
+  const int size = panels.front().size_px, gap = 8;
+  ImageRgb image(int(panels.size()) * size + (int(panels.size()) - 1) * gap, size);
+  double peak = 0;
+  for (const PointSpread& p : panels) peak = std::max(peak, *std::max_element(p.values.begin(), p.values.end()));
+  for (size_t i = 0; i < panels.size(); ++i)
+    for (int row = 0; row < size; ++row)
+      for (int col = 0; col < size; ++col) {
+        const float v = float(panels[i].values[size_t(row) * size_t(size) + size_t(col)] / peak);
+        image.at(int(i) * (size + gap) + col, row) = {v, v, v};
+      }
+  for (size_t i = 1; i < panels.size(); ++i)
+    for (int row = 0; row < size; ++row)
+      for (int col = 0; col < gap; ++col) image.at(int(i) * (size + gap) - gap + col, row) = {1, 1, 1};
+  const fs::path svg_path(o.lens.output);
+  const std::string png_path = fs::path(svg_path).replace_extension(".png").string();
+  const std::string csv_path = fs::path(svg_path).replace_extension(".csv").string();
+  write_image_srgb(png_path, image, 1.0f);
+  write_text_file(csv_path, render_bokeh_csv(panels), "--output");
+  write_text_file(o.lens.output, render_bokeh_svg(lens, panels, fs::path(png_path).filename().string()), "--output");
+  std::printf("lensrender: wrote %s, %s and %s (%zu panels, %.4f mm pixels)\n", o.lens.output.c_str(), png_path.c_str(),
+              csv_path.c_str(), panels.size(), panels.front().pixel_mm);
+}
 
 void run_plot(const PlotOptions& o) {
   const LensSystem lens = open_lens(o.lens);
+  if (o.what == "bokeh") return run_bokeh_plot(o, lens);
   Chart chart;
   if (o.what == "vignetting")
     chart = make_vignetting_chart(lens, o.lens.film_diag_mm);
@@ -137,9 +169,13 @@ void add_lens_drawing_commands(CLI::App& lens_subcommand) {
   CLI::App* plot_cmd = lens_subcommand.add_subcommand(
       "plot", "SVG chart + CSV: relative illumination, chief-ray distortion, or focus distance against film distance");
   add_common_options(plot_cmd, &plot->lens, "chart.svg");
-  plot_cmd->add_option("--what", plot->what, "vignetting, distortion or focus")
+  plot_cmd->add_option("--what", plot->what,
+                       "vignetting, distortion, focus, or bokeh (the point-spread function of a defocused point at "
+                       "the centre and the corner: SVG + PNG + CSV)")
       ->required()
-      ->check(CLI::IsMember({"vignetting", "distortion", "focus"}));
+      ->check(CLI::IsMember({"vignetting", "distortion", "focus", "bokeh"}));
+  plot_cmd->add_option("--point", plot->point_m, "bokeh: distance of the point source from the film, m")
+      ->capture_default_str();
   plot_cmd->callback([plot] { run_plot(*plot); });
 }
 

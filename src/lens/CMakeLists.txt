@@ -9,6 +9,7 @@ add_library(lr_lens STATIC
   exit_pupil_iris.cpp
   lens_diagram.cpp
   lens_plots.cpp
+  lens_bokeh.cpp
   surface.cpp
   svg.cpp)
 target_link_libraries(lr_lens PUBLIC lr_core PRIVATE lr_warnings TBB::tbb)

@@ -123,6 +123,35 @@ std::vector<DrawnRay> trace_meridional_fan(const LensSystem& lens, double film_h
   return rays;
 }
 
+// The iris as seen from the film (issue 11) in a size x size box at `corner`: the fully open
+// stop's circle (dashed), the opening (class "iris"), its corners' circle (dotted), and a
+// caption with the blades, the rotation and the equivalent diameter.
+void draw_iris_inset(SvgWriter& svg, const Iris& iris, Vec2d corner, double size) {
+  const double scale = 0.5 * (size - 10) / iris.housing_radius_mm();
+  const Vec2d c = corner + Vec2d{0.5 * size, 0.5 * size};
+  // Seen from the film: +x right, +y up (SVG y grows downward).
+  const auto to_px = [&](Vec2d p) { return Vec2d{c.x + p.x * scale, c.y - p.y * scale}; };
+  svg.begin_group("class=\"iris-inset\"");
+  svg.rect(corner, {size, size}, "fill=\"#ffffff\" stroke=\"#888888\" stroke-width=\"0.5\"");
+  svg.circle(c, iris.housing_radius_mm() * scale, "class=\"housing\" fill=\"#444444\" stroke=\"#000000\" stroke-dasharray=\"4 2\"");
+  std::vector<Vec2d> px;
+  for (Vec2d p : iris.outline(360)) px.push_back(to_px(p));
+  svg.polygon(px, "class=\"iris\" fill=\"#fff6d0\" stroke=\"#000000\" stroke-width=\"1\"");
+  if (iris.has_blades())
+    svg.circle(c, std::min(iris.circumradius_mm(), iris.housing_radius_mm()) * scale,
+               "fill=\"none\" stroke=\"#b00000\" stroke-width=\"0.6\" stroke-dasharray=\"1 2\"");
+  const IrisShape& s = iris.shape();
+  const std::string caption = s.blades == 0 ? std::string("circular stop")
+                                            : std::to_string(s.blades) + " blades, " + format_number(s.rotation_deg, 1) +
+                                                  " deg, curvature " + format_number(s.curvature, 2);
+  svg.text(corner + Vec2d{0, size + 14}, "iris seen from the film: " + caption, "font-size=\"11\"");
+  svg.text(corner + Vec2d{0, size + 28},
+           "area of a " + format_number(iris.equivalent_diameter_mm(), 2) + " mm circle" +
+               (iris.mask() ? "; mask " + iris.mask()->name() : std::string()),
+           "font-size=\"11\"");
+  svg.end_group();
+}
+
 std::string draw_lens_cross_section_svg(const LensSystem& lens, const LensDrawingOptions& options) {
   LR_CHECK(options.rays_per_fan >= 1 && options.film_diagonal_mm > 0);
   const auto surfaces = lens.surfaces();
@@ -161,8 +190,9 @@ std::string draw_lens_cross_section_svg(const LensSystem& lens, const LensDrawin
   int legend_lines = int(fans.size()) + 1;
   for (RayFate f : kDeathFates) legend_lines += fate_seen[int(f)];
   const double legend_top = top + draw_h + 50;
-  const double width = std::max(draw_w + 2 * margin, 640.0);
-  const double height = legend_top + 18.0 * legend_lines + 20;
+  const Iris* iris = lens.iris();  // drawn in an inset beside the legend
+  const double width = std::max(draw_w + 2 * margin, iris ? 820.0 : 640.0);
+  const double height = std::max(legend_top + 18.0 * legend_lines + 20, iris ? legend_top + 190 : 0.0);
 
   SvgWriter svg(width, height, "Cross-section of " + lens_title(lens));
   svg.text({margin, 24}, "Cross-section of " + lens_title(lens), "class=\"title\" font-size=\"16\" font-weight=\"bold\"");
@@ -187,14 +217,18 @@ std::string draw_lens_cross_section_svg(const LensSystem& lens, const LensDrawin
   // The stop: a line across the beam with a gap of the current diameter. Its plane is opaque
   // outside the gap, so the bars reach past every ray that dies on it (the marks sit on a
   // bar, and the label clears them), within the drawing.
+  // With an iris the gap is the opening's extent along +y and -y (the meridional section).
   const auto& stop = surfaces[lens.stop_index()];
   const double stop_r = stop.aperture_radius_mm;
   const double stop_outer = std::min(
       std::max({0.5 * 1.4 * lens.max_stop_diameter_mm(), stop_r + 0.1 * y_ext, y_stop_deaths + 0.03 * y_ext}),
       0.97 * y_ext);
-  for (double sign : {1.0, -1.0})
-    svg.line(to_px(stop.vertex_z_mm, sign * stop_r), to_px(stop.vertex_z_mm, sign * stop_outer),
+  for (double sign : {1.0, -1.0}) {
+    const double gap = iris ? iris->boundary_radius_mm(sign * 0.5 * std::numbers::pi) : stop_r;
+    svg.line(to_px(stop.vertex_z_mm, sign * gap), to_px(stop.vertex_z_mm, sign * stop_outer),
              "class=\"stop\" stroke=\"#000000\" stroke-width=\"3\"");
+  }
+  if (iris) draw_iris_inset(svg, *iris, {width - margin - 150, legend_top - 6}, 150);
   svg.text(to_px(stop.vertex_z_mm, stop_outer) - Vec2d{0, 6}, "stop", "font-size=\"12\" text-anchor=\"middle\"");
 
   // The film plane, as tall as the film diagonal.
@@ -308,6 +342,13 @@ std::string draw_lens_hits_3d_svg(const LensSystem& lens, const LensDrawingOptio
   for (const auto& s : surfaces) {
     rims.push_back(circle(s.aperture_radius_mm, surface_z_at_height_mm(s, s.aperture_radius_mm)));
     rim_is_stop.push_back(s.is_stop);
+    if (s.is_stop && lens.iris()) {
+      // The iris's opening in place of the stop's circle (issue 11).
+      rims.back().clear();
+      std::vector<Vec2d> outline = lens.iris()->outline(360);
+      outline.push_back(outline.front());
+      for (Vec2d p : outline) rims.back().push_back(project({p.x, p.y, s.vertex_z_mm}));
+    }
   }
   const std::vector<Vec2d> film_circle = circle(half_diagonal, 0);
 

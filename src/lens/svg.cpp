@@ -97,6 +97,13 @@ void SvgWriter::rect(Vec2d corner, Vec2d size, std::string_view attributes) {
         << format_number(size.x, 2) << "\" height=\"" << format_number(size.y, 2) << "\" " << attributes << "/>\n";
 }
 
+void SvgWriter::image(Vec2d corner, Vec2d size, std::string_view href, std::string_view attributes) {
+  const std::string h = escape_xml(href);
+  m_out << "<image xmlns:xlink=\"http://www.w3.org/1999/xlink\" x=\"" << format_number(corner.x, 2) << "\" y=\""
+        << format_number(corner.y, 2) << "\" width=\"" << format_number(size.x, 2) << "\" height=\""
+        << format_number(size.y, 2) << "\" href=\"" << h << "\" xlink:href=\"" << h << "\" " << attributes << "/>\n";
+}
+
 void SvgWriter::cross(Vec2d c, double h, std::string_view attributes) {
   m_out << "<path d=\"M" << format_number(c.x - h, 2) << ' ' << format_number(c.y - h, 2) << " L"
         << format_number(c.x + h, 2) << ' ' << format_number(c.y + h, 2) << " M" << format_number(c.x - h, 2) << ' '

@@ -28,6 +28,8 @@ class SvgWriter {
   void path(std::string_view d, std::string_view attributes);
   void circle(Vec2d centre, double radius, std::string_view attributes);
   void rect(Vec2d corner, Vec2d size, std::string_view attributes);
+  // An image file drawn into the rectangle (href and SVG 1.1's xlink:href).
+  void image(Vec2d corner, Vec2d size, std::string_view href, std::string_view attributes);
   // A small "x" marker (two lines in one path).
   void cross(Vec2d centre, double half_size, std::string_view attributes);
   void text(Vec2d at, std::string_view text, std::string_view attributes);
