@@ -51,9 +51,9 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
   add_optional(app, "--blade-rotation", o.blade_rotation_deg,
                "Iris rotation [deg], counter-clockwise seen from the film; 0 puts a corner straight up." + sweep)
       ->default_str("0");
-  app.add_option_function<double>("--blade-curvature", [&o](double c) { o.blade_curvature = c; },
-                 "Blade edges: 0 straight (a polygon) ... 1 a circle; each edge is the arc of radius R / C "
-                 "through two corners (R: the corners' radius)")
+  add_optional(app, "--blade-curvature", o.blade_curvature,
+               "Blade edges: 0 straight (a polygon) ... 1 a circle; each edge is the arc of radius R / C "
+               "through two corners (R: the corners' radius)." + sweep)
       ->default_str("0");
   app.add_option("--aperture-mask", o.aperture_mask,
                  "Transmission mask over the stop: a grey image (PNG/EXR, values as stored in [0,1], row 0 at the "

@@ -24,10 +24,10 @@ struct RenderOptions {
   std::optional<std::string> aperture_mm;
   std::optional<std::string> f_number;
   std::optional<std::string> focus_on;  // "X,Y" pixel for autofocus
-  // The iris (issue 11); --blades and --blade-rotation are sweepable too.
+  // The iris (issue 11), sweepable too.
   std::optional<std::string> blades;              // 0 (circular stop) or >= 3
   std::optional<std::string> blade_rotation_deg;  // counter-clockwise seen from the film
-  std::optional<double> blade_curvature;          // 0 straight ... 1 circle
+  std::optional<std::string> blade_curvature;     // 0 straight ... 1 circle
   std::string aperture_mask;                      // file or built-in name; "" = none
   double film_diagonal_mm = 43.27;
   std::string camera;           // glTF camera name or index

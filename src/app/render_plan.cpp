@@ -28,6 +28,7 @@ void check_blade_count(const std::string& option, double value) {
   validate_iris_shape({.blades = int(std::clamp(value, -1.0, 1e6))});
 }
 void check_any_finite(const std::string&, double) {}  // parse_sweep_spec rejects non-finite values
+void check_blade_curvature(const std::string&, double value) { validate_iris_shape({.blades = 3, .curvature = value}); }
 
 const SeriesOption kSeriesOptions[] = {
     {"--film", "film", &RenderOptions::film_mm},
@@ -36,6 +37,7 @@ const SeriesOption kSeriesOptions[] = {
     {"--fstop", "f", &RenderOptions::f_number},
     {"--blades", "blades", &RenderOptions::blades, check_blade_count},
     {"--blade-rotation", "rot", &RenderOptions::blade_rotation_deg, check_any_finite},
+    {"--blade-curvature", "curv", &RenderOptions::blade_curvature, check_blade_curvature},
 };
 
 // CLI11 enforces these on one command line; a config file and the `render` subcommand can
@@ -48,12 +50,10 @@ void check_exclusive_options(const RenderOptions& o) {
     throw InputError::for_option(o.blade_rotation_deg ? "--blade-rotation" : "--blade-curvature", "needs --blades");
 }
 
-// The iris options that are not series axes: the curvature (checked with a valid blade
-// count) and the mask, loaded once for every image.
+// The iris options that are not series axes: the mask, loaded once for every image.
 void plan_iris(RenderPlan& plan) {
   const RenderOptions& o = plan.options;
   plan.iris = o.blades || !o.aperture_mask.empty();
-  if (o.blade_curvature) validate_iris_shape({.blades = 3, .curvature = *o.blade_curvature});
   if (!o.aperture_mask.empty()) plan.aperture_mask = load_aperture_mask(o.aperture_mask);
 }
 
@@ -146,7 +146,7 @@ void configure_image(const RenderPlan& plan, PlannedImage& image) {
   if (plan.iris)
     lens->set_iris({.blades = int(p.value("--blades").value_or(0)),
                     .rotation_deg = p.value("--blade-rotation").value_or(0.0),
-                    .curvature = plan.options.blade_curvature.value_or(0.0)},
+                    .curvature = p.value("--blade-curvature").value_or(0.0)},
                    plan.aperture_mask);
   if (const auto aperture_mm = p.value("--aperture")) {
     if (*aperture_mm > lens->max_stop_diameter_mm())

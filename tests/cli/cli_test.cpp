@@ -420,6 +420,7 @@ TEST_F(Cli, IrisBadInputExitsTwoNamingTheOption) {
       {"--blades 6,2", "--blades: "},
       {"--blades 6 --blade-curvature 1.2", "--blade-curvature: "},
       {"--blades 6 --blade-curvature -0.1", "--blade-curvature: "},
+      {"--blades 6 --blade-curvature 0,1.5", "--blade-curvature: "},
       {"--blade-rotation 10", "--blade-rotation: "},
       {"--blade-curvature 0.5", "--blade-curvature: "},
       {"--aperture-mask missing.png", "--aperture-mask: "},
