@@ -30,6 +30,7 @@ find_package(TBB REQUIRED CONFIG)
 find_package(TinyGLTF REQUIRED CONFIG)
 find_package(tinyobjloader REQUIRED CONFIG)
 find_package(CLI11 REQUIRED CONFIG)
+find_package(nlohmann_json 3 REQUIRED CONFIG)
 find_package(Threads REQUIRED)
 # OpenImageIO's CMake config on Debian 12 names /usr/include/opencv4, which only exists
 # with OpenCV installed; pkg-config has no such problem.

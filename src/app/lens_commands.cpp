@@ -18,6 +18,7 @@
 #include "lens/exit_pupil.h"
 #include "lens/lens_analysis.h"
 #include "lens/lens_file.h"
+#include "lens/lens_json.h"
 #include "lens/lens_system.h"
 
 namespace lr {
@@ -53,16 +54,6 @@ std::string fixed(double v, int digits = 3) {
   char buf[48];
   std::snprintf(buf, sizeof buf, "%.*f", digits, v);
   return buf;
-}
-
-const char* format_name(LensFileFormat f) {
-  switch (f) {
-    case LensFileFormat::Pbrt: return "pbrt";
-    case LensFileFormat::Axpos: return "axpos";
-    case LensFileFormat::Iset: return "iset";
-    case LensFileFormat::Auto: return "auto";
-  }
-  return "auto";
 }
 
 // --- shared options ---
@@ -133,6 +124,12 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
           .add("ior", surfaces[i].ior_behind)
           .add("aperture_diameter_mm", 2 * surfaces[i].aperture_radius_mm)
           .raw("abbe_number", s.abbe_number ? json_number(*s.abbe_number) : "null")
+          .add("conic", s.conic)
+          .raw("asphere_coefficients", json_array([&] {
+            std::vector<std::string> a;
+            for (double c : s.asphere_coefficients) a.push_back(json_number(c));
+            return a;
+          }()))
           .add("is_stop", s.is_stop)
           .add("vertex_z_mm", surfaces[i].vertex_z_mm);
       rows.push_back(row.str());
@@ -140,7 +137,7 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
     JsonObject j;
     j.add("name", rx.name)
         .add("path", rx.path)
-        .add("format", format_name(rx.format))
+        .add("format", lens_file_format_name(rx.format))
         .raw("nominal_focal_length_mm", rx.nominal_focal_length_mm ? json_number(*rx.nominal_focal_length_mm) : "null")
         .add("efl_mm", p.efl_mm)
         .add("bfd_mm", p.bfd_mm)
@@ -185,7 +182,7 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
     return;
   }
 
-  out << "lens " << rx.name << " (" << rx.path << ", " << format_name(rx.format) << " format";
+  out << "lens " << rx.name << " (" << rx.path << ", " << lens_file_format_name(rx.format) << " format";
   if (rx.nominal_focal_length_mm) out << ", nominal focal length " << fixed(*rx.nominal_focal_length_mm) << " mm";
   out << ")\n";
   for (const std::string& c : rx.comments) {
@@ -205,6 +202,13 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
                   s.abbe_number ? fixed(*s.abbe_number, 2).c_str() : "-", surfaces[i].vertex_z_mm,
                   s.is_stop ? (s.radius_mm == 0 ? "  stop" : "  stop (iris at this surface)") : "");
     out << buf;
+    if (surfaces[i].shape.kind == SurfaceKind::Conic || surfaces[i].shape.kind == SurfaceKind::EvenAsphere) {
+      out << "        " << (surfaces[i].shape.kind == SurfaceKind::Conic ? "conic" : "even asphere") << ": k "
+          << s.conic;
+      for (size_t k = 0; k < s.asphere_coefficients.size(); ++k)
+        if (s.asphere_coefficients[k] != 0) out << ", A" << 2 * (k + 1) << " " << s.asphere_coefficients[k];
+      out << "\n";
+    }
   }
   if (rx.surfaces.back().thickness_mm != 0)
     out << "  (the last thickness, " << fixed(rx.surfaces.back().thickness_mm)
@@ -313,7 +317,7 @@ void run_lens_focus(const FocusOptions& f, std::ostream& out) {
 // --- lens list ---
 
 struct ShippedLens {
-  std::string name;  // relative to the lens folder, without ".dat"
+  std::string name;  // relative to the lens folder, without ".dat" (".zmx", ".json")
   std::string path;
 };
 
@@ -323,9 +327,10 @@ std::vector<ShippedLens> find_shipped_lenses() {
   std::vector<ShippedLens> found;
   std::error_code ec;
   for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
-    if (!it->is_regular_file(ec) || it->path().extension() != ".dat") continue;
+    const std::string ext = it->path().extension().string();
+    if (!it->is_regular_file(ec) || (ext != ".dat" && ext != ".zmx" && ext != ".json")) continue;
     std::string rel = fs::relative(it->path(), dir, ec).generic_string();
-    rel.resize(rel.size() - 4);
+    rel.resize(rel.size() - ext.size());
     found.push_back({rel, it->path().string()});
   }
   // Top level first, then the subfolders; alphabetical within each.
@@ -366,10 +371,30 @@ void run_lens_list(bool json, std::ostream& out) {
   if (json) out << JsonObject().add("lens_directory", shipped_lens_directory()).raw("lenses", json_array(rows)).str() << "\n";
 }
 
+// --- lens convert ---
+
+struct ConvertOptions {
+  LensToolOptions file;  // LENS, --lens-format, --verbose
+  std::string output;
+};
+
+// The prescription as lensrender's JSON (lenses/FORMAT.md "JSON"), after the same checks as
+// every other use of the lens (so a converted file always loads).
+void run_lens_convert(const ConvertOptions& o) {
+  namespace fs = std::filesystem;
+  if (fs::path(o.output).extension() != ".json")
+    throw InputError::for_option("--output", "the output must be a .json file, found '" + o.output + "'");
+  check_output_is_not_the_lens(o.file, o.output, "--output");
+  LensPrescription prescription = load_lens_file(resolve_lens_path(o.file.lens), lens_file_format_from_name(o.file.format));
+  if (o.file.verbose) print_skipped_keywords(prescription, std::cerr);
+  const LensSystem lens(prescription, 1.0);  // the tracer's checks too
+  write_tool_output(o.output, write_lens_json(prescription), "--output");
+}
+
 }  // namespace
 
 CLI::App* add_lens_commands(CLI::App& app) {
-  CLI::App* lens = app.add_subcommand("lens", "lens tools: info, focus, list");
+  CLI::App* lens = app.add_subcommand("lens", "lens tools: info, focus, list, convert");
   lens->require_subcommand(1);
 
   auto info = std::make_shared<InfoOptions>();
@@ -401,6 +426,13 @@ CLI::App* add_lens_commands(CLI::App& app) {
   CLI::App* list_cmd = lens->add_subcommand("list", "the shipped lenses with focal length and f-number");
   list_cmd->add_flag("--json", *list_json, "print one JSON object");
   list_cmd->callback([list_json] { run_lens_list(*list_json, std::cout); });
+
+  auto convert = std::make_shared<ConvertOptions>();
+  CLI::App* convert_cmd =
+      lens->add_subcommand("convert", "write a lens in any supported format as lensrender's JSON lens file (lossless)");
+  add_lens_file_options(convert_cmd, &convert->file);
+  convert_cmd->add_option("-o,--output", convert->output, "output .json file")->required();
+  convert_cmd->callback([convert] { run_lens_convert(*convert); });
   return lens;
 }
 

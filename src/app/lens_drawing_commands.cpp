@@ -2,10 +2,8 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 #include "core/error.h"
@@ -41,34 +39,8 @@ LensSystem open_lens(const DrawingLensOptions& o) {
   if (!(o.film_diag_mm > 0)) throw InputError::for_option("--film-diag", "the film diagonal must be a positive number of mm");
   if (fs::path(o.output).extension() != ".svg")
     throw InputError::for_option("--output", "the output must be an .svg file, found '" + o.output + "'");
-  std::error_code ec;
-  if (fs::exists(o.output, ec) && fs::equivalent(resolve_lens_path(o.file.lens), o.output, ec))
-    throw InputError::for_option("--output", "'" + o.output + "' is the lens file being read");
+  check_output_is_not_the_lens(o.file, o.output, "--output");
   return open_lens_for_tool(o.file, InfinityFocus::Required);
-}
-
-// Writes to a hidden temporary name in the same folder, then renames it (atomic on POSIX),
-// so no half-written file is left behind; the temporary is removed on any failure.
-void write_text_file(const std::string& path, const std::string& text, const char* option) {
-  const fs::path p(path);
-  const std::string tmp =
-      (p.parent_path() / ("." + p.stem().string() + ".lrtmp-" + std::to_string(::getpid()) + p.extension().string())).string();
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out << text;
-    out.close();
-    if (!out) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw InputError::for_option(option, "cannot write '" + path + "'");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw InputError::for_option(option, "cannot write '" + path + "': " + ec.message());
-  }
 }
 
 struct DrawOptions {
@@ -90,7 +62,7 @@ void run_draw(const DrawOptions& o) {
   options.field_fractions = o.fields;
   if (o.rays > 0) options.rays_per_fan = options.rays_per_field_3d = o.rays;
   const std::string svg = o.view == "3d" ? draw_lens_hits_3d_svg(lens, options) : draw_lens_cross_section_svg(lens, options);
-  write_text_file(o.lens.output, svg, "--output");
+  write_tool_output(o.lens.output, svg, "--output");
   std::printf("lensrender: wrote %s (%s view of %s, film %.3f mm, stop %.3f mm)\n", o.lens.output.c_str(),
               o.view.c_str(), lens.prescription().name.c_str(), lens.film_distance_mm(), lens.stop_diameter_mm());
 }
@@ -112,8 +84,8 @@ void run_plot(const PlotOptions& o) {
   if (chart.csv_rows.empty())
     throw InputError::for_option("--what", "nothing to plot: no " + o.what + " data for this lens at these settings");
   const std::string csv_path = fs::path(o.lens.output).replace_extension(".csv").string();
-  write_text_file(o.lens.output, render_chart_svg(chart), "--output");
-  write_text_file(csv_path, render_chart_csv(chart), "--output");
+  write_tool_output(o.lens.output, render_chart_svg(chart), "--output");
+  write_tool_output(csv_path, render_chart_csv(chart), "--output");
   std::printf("lensrender: wrote %s and %s (%zu points)\n", o.lens.output.c_str(), csv_path.c_str(), chart.csv_rows.size());
 }
 

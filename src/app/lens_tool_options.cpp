@@ -1,7 +1,11 @@
 #include "app/lens_tool_options.h"
 
+#include <filesystem>
+#include <fstream>
+#include <iostream>
 #include <optional>
 #include <string>
+#include <unistd.h>
 
 #include "core/error.h"
 #include "lens/lens_analysis.h"
@@ -9,12 +13,27 @@
 
 namespace lr {
 
-void add_lens_tool_options(CLI::App* cmd, LensToolOptions* o) {
+namespace fs = std::filesystem;
+
+void add_lens_file_options(CLI::App* cmd, LensToolOptions* o) {
   cmd->add_option("LENS", o->lens, "lens file, or the name of a shipped lens (dgauss, wide.22mm, ...)")->required();
-  cmd->add_option("--lens-format", o->format, "file format: auto, pbrt, axpos (Kolb) or iset")
-      ->check(CLI::IsMember({"auto", "pbrt", "axpos", "iset"}))
+  cmd->add_option("--lens-format", o->format,
+                  "file format: auto (by extension: .zmx Zemax, .json JSON; else the tables), pbrt, axpos (Kolb), iset, "
+                  "zemax or json")
+      ->check(CLI::IsMember({"auto", "pbrt", "axpos", "iset", "zemax", "json"}))
       ->capture_default_str();
+  cmd->add_flag("--verbose", o->verbose, "list on stderr what the lens reader skipped (keywords of a .zmx file that do not change the optics)");
+}
+
+void add_lens_tool_options(CLI::App* cmd, LensToolOptions* o) {
+  add_lens_file_options(cmd, o);
   cmd->add_option("--aperture", o->aperture_mm, "aperture stop diameter, mm; default: fully open");
+}
+
+void print_skipped_keywords(const LensPrescription& lens, std::ostream& out) {
+  if (lens.skipped.empty()) return;
+  out << lens.path << ": skipped " << lens.skipped.size() << " keyword lines that do not change the optics:\n";
+  for (const std::string& s : lens.skipped) out << "  " << s << "\n";
 }
 
 LensSystem open_lens_for_tool(const LensToolOptions& o, InfinityFocus infinity_focus) {
@@ -22,8 +41,9 @@ LensSystem open_lens_for_tool(const LensToolOptions& o, InfinityFocus infinity_f
   // naming --aperture and --film.
   std::optional<double> stop;
   if (o.aperture_mm != 0) stop = o.aperture_mm;
-  LensSystem lens(load_lens_file(resolve_lens_path(o.lens), lens_file_format_from_name(o.format)),
-                  o.film_mm != 0 ? o.film_mm : 1.0, stop);
+  LensPrescription prescription = load_lens_file(resolve_lens_path(o.lens), lens_file_format_from_name(o.format));
+  if (o.verbose) print_skipped_keywords(prescription, std::cerr);
+  LensSystem lens(std::move(prescription), o.film_mm != 0 ? o.film_mm : 1.0, stop);
   if (o.film_mm == 0) {
     const double infinity_mm = infinity_focus_film_distance(lens);
     if (infinity_mm > 0)
@@ -33,6 +53,36 @@ LensSystem open_lens_for_tool(const LensToolOptions& o, InfinityFocus infinity_f
                                                  " mm): give --film");
   }
   return lens;
+}
+
+void check_output_is_not_the_lens(const LensToolOptions& o, const std::string& output, const char* option) {
+  std::error_code ec;
+  if (fs::exists(output, ec) && fs::equivalent(resolve_lens_path(o.lens), output, ec))
+    throw InputError::for_option(option, "'" + output + "' is the lens file being read");
+}
+
+// Writes to a hidden temporary name in the same folder, then renames it (atomic on POSIX),
+// so no half-written file is left behind; the temporary is removed on any failure.
+void write_tool_output(const std::string& path, const std::string& text, const char* option) {
+  const fs::path p(path);
+  const std::string tmp =
+      (p.parent_path() / ("." + p.stem().string() + ".lrtmp-" + std::to_string(::getpid()) + p.extension().string())).string();
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    out << text;
+    out.close();
+    if (!out) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw InputError::for_option(option, "cannot write '" + path + "'");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw InputError::for_option(option, "cannot write '" + path + "': " + ec.message());
+  }
 }
 
 }  // namespace lr

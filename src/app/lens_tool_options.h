@@ -3,6 +3,7 @@
 #pragma once
 #include <CLI/CLI.hpp>
 
+#include <ostream>
 #include <string>
 
 #include "lens/lens_system.h"
@@ -14,11 +15,14 @@ struct LensToolOptions {
   std::string format = "auto";
   double aperture_mm = 0;  // stop diameter; 0: fully open
   double film_mm = 0;      // film distance; 0: infinity focus
+  bool verbose = false;    // list the reader's skipped keywords on stderr
 };
 
-// LENS (positional, required), --lens-format and --aperture. --film is added by each tool:
+// LENS (positional, required), --lens-format, --aperture and --verbose. --film is added by each tool:
 // its meaning differs (`lens focus --film` asks for the focus distance of that film).
 void add_lens_tool_options(CLI::App* cmd, LensToolOptions* options);
+// LENS, --lens-format and --verbose only (tools that do not trace: `lens convert`).
+void add_lens_file_options(CLI::App* cmd, LensToolOptions* options);
 
 enum class InfinityFocus {
   Required,  // no --film and no real infinity focus: an error that asks for --film
@@ -30,5 +34,16 @@ enum class InfinityFocus {
 // than the lens allows) or, with Required, for a lens without a real infinity focus and no
 // --film.
 LensSystem open_lens_for_tool(const LensToolOptions& options, InfinityFocus infinity_focus);
+
+// The keyword lines the lens reader skipped (LensPrescription::skipped), for --verbose.
+void print_skipped_keywords(const LensPrescription& lens, std::ostream& out);
+
+// Throws InputError naming `option` when `output` is the lens file LENS names.
+void check_output_is_not_the_lens(const LensToolOptions& options, const std::string& output, const char* option);
+
+// Writes a tool's output file: to a hidden temporary name in the same folder, then renamed
+// over `path` (atomic on POSIX), so no half-written file is left behind. Throws InputError
+// naming `option` when it cannot be written.
+void write_tool_output(const std::string& path, const std::string& text, const char* option);
 
 }  // namespace lr

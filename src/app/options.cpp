@@ -49,7 +49,7 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
   app.add_option("--lens", o.lens,
                  "Lens prescription: a file path or a shipped lens name (dgauss, telephoto, fisheye, wide, ...)");
   app.add_option("--lens-format", o.lens_format, "Lens file format")
-      ->check(CLI::IsMember({"auto", "pbrt", "axpos", "iset"}));
+      ->check(CLI::IsMember({"auto", "pbrt", "axpos", "iset", "zemax", "json"}));
   app.add_option("--film-diag", o.film_diagonal_mm, "Film diagonal [mm] (43.27 = 36x24 full frame)")
       ->check(CLI::PositiveNumber);
   app.add_option("--camera", o.camera,

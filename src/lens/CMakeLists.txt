@@ -1,6 +1,9 @@
 add_library(lr_lens STATIC
   glass.cpp
   lens_file.cpp
+  lens_checks.cpp
+  lens_json.cpp
+  zemax_file.cpp
   iris.cpp
   lens_system.cpp
   lens_analysis.cpp
@@ -10,7 +13,7 @@ add_library(lr_lens STATIC
   lens_plots.cpp
   surface.cpp
   svg.cpp)
-target_link_libraries(lr_lens PUBLIC lr_core PRIVATE lr_warnings TBB::tbb)
+target_link_libraries(lr_lens PUBLIC lr_core PRIVATE lr_warnings TBB::tbb nlohmann_json::nlohmann_json)
 # Last place resolve_lens_path looks for the shipped lenses: the source tree.
 target_compile_definitions(lr_lens PRIVATE LR_SOURCE_LENS_DIR="${PROJECT_SOURCE_DIR}/lenses")
 # The tracer never reads errno or floating-point exception flags; without these, GCC keeps a

@@ -22,8 +22,18 @@ double rear_sampling_radius_mm(const LensSystem& lens, double film_radius_mm) {
   // The crossing height f(rho) = rho g + h |1 - g|, g = d / z(rho), grows with the height
   // rho on the surface (z(rho) is monotonic; for g decreasing, df/drho = g + (rho - h) g' > 0
   // both for rho >= h and rho < h), so the rim bounds it.
-  const double g = d / z_rim;
-  return a * g + std::abs(film_radius_mm) * std::abs(1.0 - g);
+  if (rear.shape.kind != SurfaceKind::EvenAsphere) {
+    const double g = d / z_rim;
+    return a * g + std::abs(film_radius_mm) * std::abs(1.0 - g);
+  }
+  // An even asphere's sag need not grow with the height, so bound f by the sag's range over
+  // the aperture (SurfaceShape's sag_min/max): rho g(rho) <= a max g and |1 - g| <= its
+  // larger value at the two extremes of z.
+  const double z_near = d - rear.shape.sag_max_mm, z_far = d - rear.shape.sag_min_mm;
+  LR_CHECK(z_near > 0.0);
+  const double g_max = d / z_near;
+  const double spread = std::max(std::abs(1.0 - d / z_near), std::abs(1.0 - d / z_far));
+  return a * g_max + std::abs(film_radius_mm) * spread;
 }
 
 ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diagonal_mm,

@@ -16,7 +16,10 @@
 #include <system_error>
 
 #include "core/error.h"
-#include "lens/surface.h"
+#include "lens/glass.h"
+#include "lens/lens_checks.h"
+#include "lens/lens_json.h"
+#include "lens/zemax_file.h"
 
 namespace lr {
 namespace {
@@ -86,11 +89,6 @@ void tokenize(std::string_view text, const std::string& path, std::vector<Row>* 
     pos = end + 1;
   }
 }
-
-// Where each value of a surface came from, for messages after the format conversion.
-struct SurfaceSource {
-  FileLoc radius, thickness, ior, aperture, abbe;
-};
 
 // Surface that limits an axial beam from infinity, by a paraxial marginal ray (y-nu trace,
 // Smith, Modern Optical Engineering §3): the one with the smallest aperture radius / |y|.
@@ -228,79 +226,7 @@ LensPrescription parse_lens_text(std::string_view text, const std::string& path,
     }
   }
 
-  // Row checks.
-  int first_stop_line = 0;
-  for (size_t k = 0; k < lens.surfaces.size(); ++k) {
-    LensSurfaceSpec& s = lens.surfaces[k];
-    const SurfaceSource& src = sources[k];
-    if (s.thickness_mm < 0) throw InputError(src.thickness, "negative thickness " + format_number(s.thickness_mm));
-    if (s.aperture_diameter_mm <= 0)
-      throw InputError(src.aperture, "aperture diameter must be positive, found " + format_number(s.aperture_diameter_mm));
-    if (s.abbe_number && *s.abbe_number <= 0)
-      throw InputError(src.abbe, "Abbe number must be positive, found " + format_number(*s.abbe_number));
-    if (s.radius_mm == 0) {
-      if (s.ior != 0 && s.ior != 1)
-        throw InputError(src.ior, "the aperture stop (radius 0) must be in air, index 0 or 1, found " + format_number(s.ior));
-      if (first_stop_line != 0)
-        throw InputError(src.radius, "second aperture stop (radius 0); the first is on line " + std::to_string(first_stop_line));
-      first_stop_line = s.source_line;
-      s.is_stop = true;
-      lens.stop_index = int(k);
-    } else {
-      if (s.ior < 1)
-        throw InputError(src.ior, "refractive index must be at least 1 on a glass surface, found " + format_number(s.ior));
-      if (s.aperture_diameter_mm > 2 * std::abs(s.radius_mm))
-        throw InputError(src.aperture, "aperture diameter " + format_number(s.aperture_diameter_mm) +
-                                           " is larger than the sphere allows (2|R| = " +
-                                           format_number(2 * std::abs(s.radius_mm)) + ")");
-    }
-  }
-  if (lens.surfaces.back().ior != 1 && !lens.surfaces.back().is_stop)
-    throw InputError(sources.back().ior, "the medium behind the last surface (toward the film) must be air, index 1, found " +
-                                             format_number(lens.surfaces.back().ior));
-
-  // Neighbouring caps must not cross inside the smaller clear aperture: the axial gap
-  // g(h) = t + sag_next(h) - sag_this(h) must stay >= 0 up to that aperture. Published
-  // tables (ISET's fisheye.87deg, reversed.telephoto.42deg) state clear apertures a little
-  // larger than the mounts allow, so the caps cross in the outer rim; when the crossing
-  // height h0 is in the outer 10% of the aperture, the two elements simply meet there and
-  // both clear apertures are trimmed to 2 h0 (noted in the comments). Crossing further in
-  // is an inconsistent table (FORMAT.md).
-  for (size_t k = 0; k + 1 < lens.surfaces.size(); ++k) {
-    LensSurfaceSpec& a = lens.surfaces[k];
-    LensSurfaceSpec& b = lens.surfaces[k + 1];
-    const double h_max = 0.5 * std::min(a.aperture_diameter_mm, b.aperture_diameter_mm);
-    const SurfaceShape shape_a = SurfaceShape::from_radius(a.radius_mm), shape_b = SurfaceShape::from_radius(b.radius_mm);
-    auto gap = [&](double h) { return a.thickness_mm + shape_b.sag_toward_film_mm(h) - shape_a.sag_toward_film_mm(h); };
-    constexpr int steps = 256;
-    constexpr double tolerance_mm = 1e-9;
-    for (int j = 0; j <= steps; ++j) {
-      const double h = h_max * j / steps;
-      if (gap(h) >= -tolerance_mm) continue;
-      // Bisect for the crossing height between the last sample with a gap and this one.
-      double lo = h_max * (j - 1) / steps, hi = h;
-      for (int it = 0; j > 0 && it < 60; ++it) {
-        const double mid = 0.5 * (lo + hi);
-        (gap(mid) >= -tolerance_mm ? lo : hi) = mid;
-      }
-      const double h0 = j > 0 ? lo : 0.0;
-      if (h0 < 0.9 * h_max || a.is_stop || b.is_stop) {
-        std::ostringstream msg;
-        msg.precision(4);
-        msg << "this surface crosses the surface on line " << a.source_line << " at height " << h0
-            << " mm, inside the clear semi-aperture of " << h_max << " mm; the elements intersect";
-        throw InputError(sources[k + 1].radius, msg.str());
-      }
-      std::ostringstream note;
-      note.precision(6);
-      note << " lensrender: the caps on lines " << a.source_line << " and " << b.source_line << " meet at height " << h0
-           << " mm; their clear apertures are trimmed to " << 2 * h0 << " mm";
-      lens.comments.push_back(note.str());
-      a.aperture_diameter_mm = std::min(a.aperture_diameter_mm, 2 * h0);
-      b.aperture_diameter_mm = std::min(b.aperture_diameter_mm, 2 * h0);
-      break;
-    }
-  }
+  check_lens_rows(lens, sources, StopRule::FlatRow);
 
   if (lens.stop_index < 0) {
     if (!dropped_image_marker) throw InputError({path, 0, 0}, "no aperture stop (a row with radius 0)");
@@ -313,13 +239,51 @@ LensPrescription parse_lens_text(std::string_view text, const std::string& path,
   return lens;
 }
 
+namespace {
+
+// A .zmx GLAS name through the shipped glass catalogue (glass.h): the file's GCAT makers
+// first, then the others (GCAT also names catalogues that are not shipped, e.g. MISC).
+GlassIndex lookup_catalogue_glass(std::string_view name, std::span<const std::string> gcat, const FileLoc& where) {
+  const GlassCatalogue& catalogue = shipped_glass_catalogue();
+  std::vector<std::string> order;
+  for (const std::string& maker : gcat)
+    for (const std::string& known : catalogue.makers())
+      if (std::equal(maker.begin(), maker.end(), known.begin(), known.end(),
+                     [](char x, char y) { return std::toupper((unsigned char)x) == std::toupper((unsigned char)y); }) &&
+          std::find(order.begin(), order.end(), known) == order.end())
+        order.push_back(known);
+  for (const std::string& known : catalogue.makers())
+    if (std::find(order.begin(), order.end(), known) == order.end()) order.push_back(known);
+  const CatalogueGlass& glass = catalogue.lookup(name, order, where);
+  return {catalogue_glass_index(glass, kWavelengthD_nm), Medium::from_glass(glass, where).abbe_number()};
+}
+
+bool has_extension(const std::string& path, std::string_view extension) {
+  std::string e = std::filesystem::path(path).extension().string();
+  for (char& c : e) c = char(std::tolower((unsigned char)c));
+  return e == extension;
+}
+
+}  // namespace
+
 LensPrescription load_lens_file(const std::string& path, LensFileFormat format) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError({path, 0, 0}, "cannot open the lens file");
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw InputError({path, 0, 0}, "cannot read the lens file");
-  return parse_lens_text(text.str(), path, format);
+  if (format == LensFileFormat::Auto && has_extension(path, ".zmx")) format = LensFileFormat::Zemax;
+  if (format == LensFileFormat::Auto && has_extension(path, ".json")) format = LensFileFormat::Json;
+  LensPrescription lens;
+  if (format == LensFileFormat::Zemax) {
+    lens = parse_zemax_text(decode_lens_file_text(text.str()), path, lookup_catalogue_glass);
+  } else if (format == LensFileFormat::Json || format == LensFileFormat::IsetJson) {
+    lens = parse_lens_json(text.str(), path);
+  } else {
+    return parse_lens_text(text.str(), path, format);
+  }
+  lens.name = std::filesystem::path(path).stem().string();
+  return lens;
 }
 
 namespace {
@@ -366,7 +330,8 @@ std::string resolve_lens_path(const std::string& name_or_path) {
   if (name_or_path.empty()) throw InputError::for_option("--lens", "empty lens name");
   if (path_is_file(name_or_path)) return name_or_path;
   const fs::path dir = shipped_lens_directory();
-  const std::vector<std::string> names = {name_or_path, name_or_path + ".dat"};
+  const std::vector<std::string> names = {name_or_path, name_or_path + ".dat", name_or_path + ".zmx",
+                                          name_or_path + ".json"};
   // The top level first (lenses/dgauss.dat is the 50 mm lens), then the subfolders in
   // name order (kolb/, iset/ ...), so the answer never depends on directory order.
   for (const std::string& n : names) {
@@ -391,7 +356,22 @@ LensFileFormat lens_file_format_from_name(std::string_view name) {
   if (name == "pbrt") return LensFileFormat::Pbrt;
   if (name == "axpos") return LensFileFormat::Axpos;
   if (name == "iset") return LensFileFormat::Iset;
+  if (name == "zemax") return LensFileFormat::Zemax;
+  if (name == "json") return LensFileFormat::Json;
   return LensFileFormat::Auto;
+}
+
+const char* lens_file_format_name(LensFileFormat format) {
+  switch (format) {
+    case LensFileFormat::Auto: return "auto";
+    case LensFileFormat::Pbrt: return "pbrt";
+    case LensFileFormat::Axpos: return "axpos";
+    case LensFileFormat::Iset: return "iset";
+    case LensFileFormat::Zemax: return "zemax";
+    case LensFileFormat::Json: return "json";
+    case LensFileFormat::IsetJson: return "iset-json";
+  }
+  return "unknown";
 }
 
 }  // namespace lr

@@ -1,6 +1,8 @@
-// Lens prescription files: pbrt, Kolb/CS348b "axpos" and ISET formats
-// (../shared/DESIGN.md §3, lenses/FORMAT.md). All lengths in millimetres.
+// Lens prescription files: pbrt, Kolb/CS348b "axpos" and ISET tables, Zemax .zmx, and JSON
+// (lensrender's own and ISET3d's) (../shared/DESIGN.md §3, lenses/FORMAT.md). All lengths
+// in millimetres.
 #pragma once
+#include <array>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -8,7 +10,7 @@
 
 namespace lr {
 
-enum class LensFileFormat { Auto, Pbrt, Axpos, Iset };
+enum class LensFileFormat { Auto, Pbrt, Axpos, Iset, Zemax, Json, IsetJson };
 
 // One row of a prescription, normalised to pbrt's meaning whatever the file's format.
 struct LensSurfaceSpec {
@@ -19,6 +21,10 @@ struct LensSurfaceSpec {
   std::optional<double> abbe_number; // optional 5th column, V_d
   bool is_stop = false;
   int source_line = 0;               // 1-based line in the file, for messages
+  // Aspheric shape (surface.h): sag = c r^2 / (1 + sqrt(1 - (1 + k) c^2 r^2)) + A2 r^2 + ... + A16 r^16.
+  double conic = 0;                                // k; 0 = sphere
+  std::array<double, 8> asphere_coefficients{};   // A2, A4, ..., A16 (mm^(1-2i)); all 0 = no polynomial
+  std::string glass_name;                          // catalogue glass of the medium behind ("" if given by index)
 };
 
 struct LensPrescription {
@@ -29,16 +35,21 @@ struct LensPrescription {
   std::vector<std::string> comments;  // '#' comment lines, without the '#'
   std::vector<LensSurfaceSpec> surfaces;  // front (scene side) to back (film side)
   int stop_index = -1;
+  std::vector<std::string> skipped;   // keywords the reader skipped as harmless ("line 12: COAT"), for --verbose
 };
 
-// The format named as `--lens-format` takes it: "pbrt", "axpos", "iset"; anything else
-// (the CLI only lets "auto" through) is Auto.
+// The format named as `--lens-format` takes it: "pbrt", "axpos", "iset", "zemax", "json";
+// anything else (the CLI only lets "auto" through) is Auto.
 LensFileFormat lens_file_format_from_name(std::string_view name);
 
 // Parses and validates; throws InputError("path:line:col: ...") on any problem.
 LensPrescription parse_lens_text(std::string_view text, const std::string& path,
                                  LensFileFormat format = LensFileFormat::Auto);
+// Reads the file; Auto picks the format by extension (.zmx: Zemax, .json: JSON, anything
+// else: the tables, detected as above).
 LensPrescription load_lens_file(const std::string& path, LensFileFormat format = LensFileFormat::Auto);
+// Name of the format for messages and `lens info`: "pbrt", "axpos", "iset", "zemax", "json", "iset-json".
+const char* lens_file_format_name(LensFileFormat format);
 
 // `--lens NAME`: an existing path is used as is; otherwise NAME is looked up among the
 // shipped lenses ("dgauss", "dgauss.dat", "dgauss.50mm"). Throws InputError naming the

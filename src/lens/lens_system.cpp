@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "lens/lens_checks.h"
 
 namespace lr {
 
@@ -56,9 +57,12 @@ LensSystem::LensSystem(LensPrescription prescription, double film_distance_mm, s
   double n_in_front = 1;
   for (const LensSurfaceSpec& s : specs) {
     const double n_behind = (s.ior == 0) ? 1.0 : s.ior;  // pbrt's stop rows use 0 for air
+    const SurfaceShape shape = surface_shape_of(s);
+    const double paraxial_c = shape.paraxial_curvature_per_mm();
     m_surfaces.push_back({.vertex_z_mm = 0,
-                          .radius_mm = s.radius_mm,
-                          .shape = SurfaceShape::from_radius(s.radius_mm),
+                          // Spheres keep the file's radius bit for bit (1 / (1 / R) may differ).
+                          .radius_mm = s.asphere_coefficients[0] == 0 ? s.radius_mm : (paraxial_c == 0 ? 0.0 : 1.0 / paraxial_c),
+                          .shape = shape,
                           .ior_behind = n_behind,
                           .ior_in_front = n_in_front,
                           .aperture_radius_mm = 0.5 * s.aperture_diameter_mm,
@@ -119,12 +123,32 @@ TraceOutcome LensSystem::trace(const LensRay& in, LensRay* out, std::vector<Lens
     // 1. Intersection.
     const SurfaceShape& shape = s.shape;
     SurfaceCrossing crossing;
-    if (shape.kind == SurfaceKind::Flat)
-      crossing = intersect_flat(oz, d.z);
-    else if (sphere_near_root(shape.radius_mm, FromFilm))
-      crossing = intersect_sphere<true>(shape.radius_mm, o.x, o.y, oz, d.x, d.y, d.z);
-    else
-      crossing = intersect_sphere<false>(shape.radius_mm, o.x, o.y, oz, d.x, d.y, d.z);
+    double asphere_slope = 0;  // ds/d(r^2) at the even asphere's crossing, for its normal
+    switch (shape.kind) {
+      case SurfaceKind::Flat: crossing = intersect_flat(oz, d.z); break;
+      case SurfaceKind::Sphere:
+        crossing = sphere_near_root(shape.radius_mm, FromFilm)
+                       ? intersect_sphere<true>(shape.radius_mm, o.x, o.y, oz, d.x, d.y, d.z)
+                       : intersect_sphere<false>(shape.radius_mm, o.x, o.y, oz, d.x, d.y, d.z);
+        break;
+      case SurfaceKind::Conic:
+        crossing = intersect_conic<FromFilm>(shape.curvature_per_mm, shape.conic_factor(), o.x, o.y, oz, d.x, d.y, d.z);
+        break;
+      case SurfaceKind::EvenAsphere: {
+        const AsphereSearch search = intersect_even_asphere<FromFilm>(shape, o.x, o.y, oz, d.x, d.y, d.z);
+        const AsphereResult result = even_asphere_result(search);
+        if (result == AsphereResult::OutsideExtent) {
+          // The ray passes the surface outside its clear aperture: the mount blocks it (the
+          // recorded point is where it crosses the rim's plane).
+          const double t_rim = (-shape.sag_at_extent_mm - oz) / d.z;
+          if (path) path->push_back({i, {o.x + t_rim * d.x, o.y + t_rim * d.y, o.z + t_rim * d.z}, s.block_fate});
+          return {s.block_fate, i};
+        }
+        crossing = {search.t, result == AsphereResult::Hit};  // no convergence: a reported miss
+        asphere_slope = search.slope;
+        break;
+      }
+    }
     if (!crossing.real) {
       if (path) path->push_back({i, o, RayFate::MissedSurface});
       return {RayFate::MissedSurface, i};
@@ -145,9 +169,13 @@ TraceOutcome LensSystem::trace(const LensRay& in, LensRay* out, std::vector<Lens
     // 3. Refraction.
     if (s.refracts) {
       // The normal points to +z; toward the scene the incident ray runs along it.
-      const SurfaceNormal nn = shape.kind == SurfaceKind::Flat
-                                   ? SurfaceNormal{0, 0, 1}
-                                   : sphere_normal(shape.curvature_per_mm, shape.radius_mm, p.x, p.y, pz);
+      SurfaceNormal nn{0, 0, 1};
+      switch (shape.kind) {
+        case SurfaceKind::Flat: break;
+        case SurfaceKind::Sphere: nn = sphere_normal(shape.curvature_per_mm, shape.radius_mm, p.x, p.y, pz); break;
+        case SurfaceKind::Conic: nn = conic_normal(shape.curvature_per_mm, shape.conic_factor(), p.x, p.y, pz); break;
+        case SurfaceKind::EvenAsphere: nn = even_asphere_normal(asphere_slope, p.x, p.y); break;
+      }
       const Vec3d normal{nn.x, nn.y, nn.z};
       const double eta = FromFilm ? s.eta_from_film : s.eta_from_scene;
       const double cos_i = FromFilm ? dot(normal, d) : -dot(normal, d);
@@ -187,12 +215,14 @@ struct BatchSurface {
   int index;
 };
 
+// `asphere` holds the even asphere's crossings (intersect_even_asphere_batch), else null.
 template <SurfaceKind Kind, bool Refracts, bool NearRoot>
 __attribute__((always_inline)) inline void trace_batch_loop(const BatchSurface& surface, int n, double* __restrict ox,
                                                             double* __restrict oy, double* __restrict oz,
                                                             double* __restrict dx, double* __restrict dy,
                                                             double* __restrict dz, int* __restrict code,
-                                                            int* __restrict died_at) {
+                                                            int* __restrict died_at,
+                                                            const AsphereBatchResult* __restrict asphere = nullptr) {
   // Locals, so that the stores to the ray arrays cannot be taken to alias the constants.
   const double vertex_z = surface.vertex_z, radius = surface.shape.radius_mm;
   const double inv_radius = surface.shape.curvature_per_mm;
@@ -200,24 +230,37 @@ __attribute__((always_inline)) inline void trace_batch_loop(const BatchSurface& 
   const int block_code = surface.block_code, index = surface.index;
   const int miss_code = 1 + int(RayFate::MissedSurface);
   const int tir_code = 1 + int(RayFate::TotalInternalReflection);
+  const double conic_c = surface.shape.curvature_per_mm, conic_factor = surface.shape.conic_factor();
   constexpr bool kFlat = Kind == SurfaceKind::Flat;
+  constexpr bool kConic = Kind == SurfaceKind::Conic, kAsphere = Kind == SurfaceKind::EvenAsphere;
   for (int i = 0; i < n; ++i) {
     const double x = ox[i], y = oy[i], zr = oz[i] - vertex_z;
     const double ux = dx[i], uy = dy[i], uz = dz[i];
     // 1. Intersection.
-    const SurfaceCrossing crossing =
-        kFlat ? intersect_flat(zr, uz) : intersect_sphere<NearRoot>(radius, x, y, zr, ux, uy, uz);
+    SurfaceCrossing crossing;
+    if constexpr (kFlat) crossing = intersect_flat(zr, uz);
+    else if constexpr (kConic) crossing = intersect_conic<true>(conic_c, conic_factor, x, y, zr, ux, uy, uz);
+    else if constexpr (kAsphere) crossing = {asphere->t[i], asphere->result[i] == AsphereResult::Hit};
+    else crossing = intersect_sphere<NearRoot>(radius, x, y, zr, ux, uy, uz);
     const double t = crossing.t;
     const double px = x + t * ux, py = y + t * uy, pzr = zr + t * uz;
-    const bool on_cap = kFlat || !(radius * (pzr + radius) <= 0);  // SurfaceShape::on_vertex_side
+    // SurfaceShape::on_vertex_side
+    bool on_cap = true;
+    if constexpr (kConic) on_cap = !(1.0 + conic_factor * conic_c * pzr < 0);
+    else if constexpr (!kFlat && !kAsphere) on_cap = !(radius * (pzr + radius) <= 0);
     const bool miss = !crossing.real | !(t > 0) | !on_cap;
-    // 2. Aperture test.
-    const bool blocked = px * px + py * py > aperture_radius2;
-    int new_code = miss ? miss_code : (blocked ? block_code : 0);
+    // 2. Aperture test (an even asphere crossed outside its extent is blocked by its rim).
+    bool blocked = px * px + py * py > aperture_radius2;
+    if constexpr (kAsphere) blocked |= asphere->result[i] == AsphereResult::OutsideExtent;
+    int new_code = (kAsphere && blocked) ? block_code : (miss ? miss_code : (blocked ? block_code : 0));
     // 3. Refraction.
     double vx = ux, vy = uy, vz = uz;
     if constexpr (Refracts) {
-      const SurfaceNormal nn = kFlat ? SurfaceNormal{0, 0, 1} : sphere_normal(inv_radius, radius, px, py, pzr);
+      SurfaceNormal nn;
+      if constexpr (kFlat) nn = SurfaceNormal{0, 0, 1};
+      else if constexpr (kConic) nn = conic_normal(conic_c, conic_factor, px, py, pzr);
+      else if constexpr (kAsphere) nn = even_asphere_normal(asphere->slope[i], px, py);
+      else nn = sphere_normal(inv_radius, radius, px, py, pzr);
       const double nx = nn.x, ny = nn.y, nz = nn.z;
       const double cos_i = nx * ux + ny * uy + nz * uz;
       const double sin2_t = eta * eta * (1.0 - cos_i * cos_i);
@@ -263,6 +306,23 @@ void trace_batch_surface(const BatchSurface& s, int n, double* __restrict ox, do
   }
 }
 
+// Conics and even aspheres, kept apart from trace_batch_surface so that its code (and the
+// spheres' last bits) stays as it was.
+__attribute__((target_clones("avx512f", "avx2", "default")))
+void trace_batch_aspheric_surface(const BatchSurface& s, int n, double* __restrict ox, double* __restrict oy,
+                                  double* __restrict oz, double* __restrict dx, double* __restrict dy,
+                                  double* __restrict dz, int* __restrict code, int* __restrict died_at) {
+  constexpr SurfaceKind kConic = SurfaceKind::Conic, kAsphere = SurfaceKind::EvenAsphere;
+  if (s.shape.kind == kConic) {
+    if (s.refracts) return trace_batch_loop<kConic, true, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+    return trace_batch_loop<kConic, false, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+  }
+  alignas(64) AsphereBatchResult crossings;
+  intersect_even_asphere_batch(s.shape, s.vertex_z, n, ox, oy, oz, dx, dy, dz, code, crossings);
+  if (s.refracts) return trace_batch_loop<kAsphere, true, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at, &crossings);
+  return trace_batch_loop<kAsphere, false, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at, &crossings);
+}
+
 }  // namespace
 
 void LensSystem::trace_from_film_batch(LensRayBatch& batch) const {
@@ -279,7 +339,10 @@ void LensSystem::trace_from_film_batch(LensRayBatch& batch) const {
                          .refracts = t.refracts,
                          .block_code = 1 + int(t.block_fate),
                          .index = i};
-    trace_batch_surface(s, n, batch.ox, batch.oy, batch.oz, batch.dx, batch.dy, batch.dz, code, batch.surface);
+    if (t.shape.kind == SurfaceKind::Flat || t.shape.kind == SurfaceKind::Sphere)
+      trace_batch_surface(s, n, batch.ox, batch.oy, batch.oz, batch.dx, batch.dy, batch.dz, code, batch.surface);
+    else
+      trace_batch_aspheric_surface(s, n, batch.ox, batch.oy, batch.oz, batch.dx, batch.dy, batch.dz, code, batch.surface);
   }
   for (int i = 0; i < n; ++i) batch.fate[i] = code[i] == 0 ? RayFate::Passed : RayFate(code[i] - 1);
 }

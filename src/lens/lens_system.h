@@ -1,5 +1,5 @@
-// A lens system as Kolb et al. 1995 trace it: spherical caps with finite clear apertures
-// and an aperture stop, film at z = 0, optical axis +z toward the scene, rear vertex at
+// A lens system as Kolb et al. 1995 trace it: surfaces (spheres, conics, even aspheres:
+// surface.h) with finite clear apertures and an aperture stop, film at z = 0, optical axis +z toward the scene, rear vertex at
 // z = film distance (../shared/DESIGN.md §4). Millimetres, double precision.
 // A surface with file radius R (> 0: centre toward the film) and vertex at z_v has its
 // centre of curvature at z = z_v - R in this frame (pbrt-v4 uses the mirrored frame, z
@@ -66,7 +66,7 @@ class LensSystem {
  public:
   struct Surface {
     double vertex_z_mm;         // axial position, film at 0
-    double radius_mm;           // base radius, signed as in the file; 0 = flat (paraxial data read it)
+    double radius_mm;           // paraxial radius 1 / (c + 2 A2), signed as in the file; 0 = flat (paraxial data read it)
     SurfaceShape shape;         // the exact surface (intersection, normal, sag)
     double ior_behind;          // medium on the film side of this surface
     double ior_in_front;        // medium on the scene side (1 for the front surface)

@@ -7,7 +7,12 @@
 // Times are this thread's CPU time, best of 5 runs. Columns: survival fraction; scalar trace_from_film ns/ray over all rays, over the rays
 // that pass and over those that die (each subset timed on its own); the 64-ray SoA batch
 // (trace_from_film_batch) ns/ray over all rays.
+// A second table traces the same lens (dgauss.dat, or the first lens given) with its curved
+// surfaces as spheres, as conics (k = 1e-6: the closed-form conic intersection) and as even
+// aspheres (k = 1e-6 and A4 giving 1 um at the rim: the Newton search), for the cost of a
+// surface kind per ray; the geometry is the same to a micrometre, so are the rays' fates.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -92,6 +97,43 @@ double time_batch(const LensSystem& lens, const std::vector<LensRay>& rays, int 
   });
 }
 
+// The lens with every curved surface made `kind` (see the header comment).
+LensSystem with_surface_kind(const LensPrescription& base, SurfaceKind kind) {
+  LensPrescription p = base;
+  for (LensSurfaceSpec& s : p.surfaces) {
+    if (s.radius_mm == 0 || kind == SurfaceKind::Sphere) continue;
+    s.conic = 1e-6;
+    if (kind == SurfaceKind::EvenAsphere) s.asphere_coefficients[1] = 1e-3 / std::pow(0.5 * s.aperture_diameter_mm, 4);
+  }
+  LensSystem lens(p, 10.0);
+  const double film = infinity_focus_film_distance(lens);
+  if (film > 0) lens.set_film_distance_mm(film);
+  return lens;
+}
+
+void print_surface_kinds(const std::string& file, int n) {
+  const LensPrescription base = load_lens_file(file);
+  int curved = 0;
+  for (const LensSurfaceSpec& s : base.surfaces) curved += s.radius_mm != 0;
+  std::printf("\n# %s: its %d curved surfaces as each kind; same rays (film at the sphere lens's infinity focus)\n",
+              std::filesystem::path(file).filename().string().c_str(), curved);
+  std::printf("%-14s %8s %9s %9s %14s\n", "surfaces", "passed", "ns_all", "ns_batch", "batch/sphere");
+  const LensSystem sphere = with_surface_kind(base, SurfaceKind::Sphere);
+  const std::vector<LensRay> rays = make_rays(sphere, n, 1);
+  double sphere_batch = 0;
+  for (const SurfaceKind kind : {SurfaceKind::Sphere, SurfaceKind::Conic, SurfaceKind::EvenAsphere}) {
+    LensSystem lens = with_surface_kind(base, kind);
+    lens.set_film_distance_mm(sphere.film_distance_mm());
+    int passed = 0;
+    for (const LensRay& r : rays) passed += lens.trace_from_film(r, nullptr).passed();
+    const double all = time_scalar(lens, rays, 5);
+    const double batch = time_batch(lens, rays, 5);
+    if (kind == SurfaceKind::Sphere) sphere_batch = batch;
+    const char* name = kind == SurfaceKind::Sphere ? "sphere" : kind == SurfaceKind::Conic ? "conic" : "even asphere";
+    std::printf("%-14s %8.4f %9.1f %9.1f %14.2f\n", name, double(passed) / n, all, batch, batch / sphere_batch);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -101,9 +143,11 @@ int main(int argc, char** argv) {
   if (files.empty()) {
     const std::filesystem::path dir = shipped_lens_directory();
     for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
-      if (e.is_regular_file() && e.path().extension() == ".dat") files.push_back(e.path().string());
+      if (e.is_regular_file() && (e.path().extension() == ".dat" || e.path().extension() == ".zmx"))
+        files.push_back(e.path().string());
     std::sort(files.begin(), files.end());
   }
+  const bool default_files = argc <= 2;
   std::printf("# %d rays per lens, 36x24 mm film at infinity focus, rear-element disk sampling, 1 thread, seed 1\n", n);
   std::printf("%-48s %4s %8s %9s %9s %9s %9s\n", "lens", "surf", "passed", "ns_all", "ns_passed", "ns_dead", "ns_batch");
   try {
@@ -123,6 +167,8 @@ int main(int argc, char** argv) {
                   std::filesystem::relative(f, shipped_lens_directory()).string().c_str(), lens.surfaces().size(),
                   double(passed.size()) / n, all, ns_passed, ns_dead, batch);
     }
+    print_surface_kinds(default_files ? (std::filesystem::path(shipped_lens_directory()) / "dgauss.dat").string()
+                                      : files.front(), n);
   } catch (const InputError& e) {
     std::fprintf(stderr, "%s\n", e.what());
     return 2;

@@ -1,0 +1,251 @@
+// JSON lens files through nlohmann::json (lens_json.h, lenses/FORMAT.md "JSON").
+#include "lens/lens_json.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <filesystem>
+
+#include "core/error.h"
+#include "lens/lens_checks.h"
+
+namespace lr {
+namespace {
+
+using nlohmann::json;
+
+constexpr const char* kFormatTag = "lensrender-lens";
+constexpr int kVersion = 1;
+
+// 1-based line and column of a byte offset.
+FileLoc location_of(const std::string& path, std::string_view text, size_t offset) {
+  int line = 1, column = 1;
+  for (size_t i = 0; i < std::min(offset, text.size()); ++i) {
+    if (text[i] == '\n') ++line, column = 1;
+    else ++column;
+  }
+  return {path, line, column};
+}
+
+class Reader {
+ public:
+  explicit Reader(const std::string& path) : m_path(path) {}
+
+  [[noreturn]] void fail(const std::string& where, const std::string& message) const {
+    throw InputError({m_path, 0, 0}, where + ": " + message);
+  }
+
+  const json& member(const json& object, const std::string& where, const char* key) const {
+    const auto it = object.find(key);
+    if (it == object.end()) fail(where, std::string("missing \"") + key + "\"");
+    return *it;
+  }
+  double number(const json& value, const std::string& where) const {
+    if (!value.is_number()) fail(where, "expected a number, found " + value.dump());
+    const double v = value.get<double>();
+    if (!std::isfinite(v)) fail(where, "expected a finite number");
+    return v;
+  }
+  // Keys not in `known` are errors (a misspelt key would otherwise be silently ignored).
+  void check_keys(const json& object, const std::string& where, std::initializer_list<const char*> known) const {
+    for (const auto& [key, value] : object.items()) {
+      bool found = false;
+      for (const char* k : known) found |= key == k;
+      if (!found) fail(where + "/" + key, "unknown key");
+    }
+  }
+
+ private:
+  std::string m_path;
+};
+
+LensPrescription read_lensrender(const json& root, const std::string& path) {
+  const Reader r(path);
+  r.check_keys(root, "", {"format", "version", "name", "nominal_focal_length_mm", "comments", "surfaces"});
+  const json& version = r.member(root, "", "version");
+  if (!version.is_number_integer() || version.get<int>() != kVersion)
+    r.fail("/version", "expected version " + std::to_string(kVersion) + ", found " + version.dump());
+  LensPrescription lens;
+  lens.path = path;
+  lens.format = LensFileFormat::Json;
+  if (const auto it = root.find("name"); it != root.end()) {
+    if (!it->is_string()) r.fail("/name", "expected a string");
+    lens.name = it->get<std::string>();
+  }
+  if (const auto it = root.find("nominal_focal_length_mm"); it != root.end())
+    lens.nominal_focal_length_mm = r.number(*it, "/nominal_focal_length_mm");
+  if (const auto it = root.find("comments"); it != root.end()) {
+    if (!it->is_array()) r.fail("/comments", "expected an array of strings");
+    for (size_t i = 0; i < it->size(); ++i) {
+      if (!(*it)[i].is_string()) r.fail("/comments/" + std::to_string(i), "expected a string");
+      lens.comments.push_back((*it)[i].get<std::string>());
+    }
+  }
+  const json& surfaces = r.member(root, "", "surfaces");
+  if (!surfaces.is_array() || surfaces.empty()) r.fail("/surfaces", "expected a non-empty array of surfaces");
+  for (size_t i = 0; i < surfaces.size(); ++i) {
+    const std::string where = "/surfaces/" + std::to_string(i);
+    const json& s = surfaces[i];
+    if (!s.is_object()) r.fail(where, "expected an object");
+    r.check_keys(s, where, {"radius_mm", "curvature_per_mm", "thickness_mm", "ior", "abbe_number", "glass",
+                            "semi_aperture_mm", "stop", "conic", "asphere_coefficients"});
+    LensSurfaceSpec spec;
+    spec.source_line = int(i) + 1;
+    const bool has_radius = s.contains("radius_mm"), has_curvature = s.contains("curvature_per_mm");
+    if (has_radius == has_curvature) r.fail(where, "give exactly one of \"radius_mm\" and \"curvature_per_mm\"");
+    if (has_radius) {
+      spec.radius_mm = r.number(s["radius_mm"], where + "/radius_mm");
+    } else {
+      const double c = r.number(s["curvature_per_mm"], where + "/curvature_per_mm");
+      spec.radius_mm = c == 0 ? 0.0 : 1.0 / c;
+    }
+    spec.thickness_mm = r.number(r.member(s, where, "thickness_mm"), where + "/thickness_mm");
+    spec.ior = r.number(r.member(s, where, "ior"), where + "/ior");
+    if (s.contains("abbe_number")) spec.abbe_number = r.number(s["abbe_number"], where + "/abbe_number");
+    if (s.contains("glass")) {
+      if (!s["glass"].is_string()) r.fail(where + "/glass", "expected a glass name");
+      spec.glass_name = s["glass"].get<std::string>();
+    }
+    spec.aperture_diameter_mm = 2 * r.number(r.member(s, where, "semi_aperture_mm"), where + "/semi_aperture_mm");
+    if (s.contains("stop")) {
+      if (!s["stop"].is_boolean()) r.fail(where + "/stop", "expected true or false");
+      spec.is_stop = s["stop"].get<bool>();
+    }
+    if (s.contains("conic")) spec.conic = r.number(s["conic"], where + "/conic");
+    if (s.contains("asphere_coefficients")) {
+      const json& a = s["asphere_coefficients"];
+      if (!a.is_array() || a.size() > spec.asphere_coefficients.size())
+        r.fail(where + "/asphere_coefficients", "expected an array of up to 8 numbers (A2, A4, ..., A16)");
+      for (size_t k = 0; k < a.size(); ++k)
+        spec.asphere_coefficients[k] = r.number(a[k], where + "/asphere_coefficients/" + std::to_string(k));
+    }
+    lens.surfaces.push_back(spec);
+  }
+  std::vector<SurfaceSource> sources;
+  for (size_t i = 0; i < lens.surfaces.size(); ++i) {
+    const FileLoc at{path + ": /surfaces/" + std::to_string(i), 0, 0};
+    sources.push_back({at, at, at, at, at});
+  }
+  check_lens_rows(lens, sources, StopRule::Flagged);
+  return lens;
+}
+
+// ISET3d's lens JSON (isetlens lensC.fileWrite, read by ISET's pbrt-v4 omni camera): rows as
+// in a pbrt table, radius 0 = the stop, ior of the medium behind, lengths in mm.
+LensPrescription read_iset(const json& root, const std::string& path) {
+  const Reader r(path);
+  LensPrescription lens;
+  lens.path = path;
+  lens.format = LensFileFormat::IsetJson;
+  if (const auto it = root.find("name"); it != root.end() && it->is_string()) lens.name = it->get<std::string>();
+  if (const auto it = root.find("description"); it != root.end() && it->is_string())
+    lens.comments.push_back(" " + it->get<std::string>());
+  const json& surfaces = r.member(root, "", "surfaces");
+  if (!surfaces.is_array() || surfaces.empty()) r.fail("/surfaces", "expected a non-empty array of surfaces");
+  for (size_t i = 0; i < surfaces.size(); ++i) {
+    const std::string where = "/surfaces/" + std::to_string(i);
+    const json& s = surfaces[i];
+    if (!s.is_object()) r.fail(where, "expected an object");
+    LensSurfaceSpec spec;
+    spec.source_line = int(i) + 1;
+    spec.radius_mm = r.number(r.member(s, where, "radius"), where + "/radius");
+    spec.thickness_mm = r.number(r.member(s, where, "thickness"), where + "/thickness");
+    spec.ior = r.number(r.member(s, where, "ior"), where + "/ior");
+    const json& a = r.member(s, where, "semi_aperture");
+    double semi = 0;
+    if (a.is_array()) {
+      if (a.size() != 2 || r.number(a[0], where + "/semi_aperture/0") != r.number(a[1], where + "/semi_aperture/1"))
+        r.fail(where + "/semi_aperture", "an elliptical aperture is not supported (the two semi-apertures differ)");
+      semi = a[0].get<double>();
+    } else {
+      semi = r.number(a, where + "/semi_aperture");
+    }
+    spec.aperture_diameter_mm = 2 * semi;
+    if (const auto it = s.find("conic_constant"); it != s.end()) {
+      const json& k = *it;
+      if (k.is_array()) {
+        if (k.size() != 2 || r.number(k[0], where + "/conic_constant/0") != r.number(k[1], where + "/conic_constant/1"))
+          r.fail(where + "/conic_constant", "a biconic surface is not supported (the two conic constants differ)");
+        spec.conic = k[0].get<double>();
+      } else {
+        spec.conic = r.number(k, where + "/conic_constant");
+      }
+    }
+    if (const auto it = s.find("transform"); it != s.end() && !it->is_null()) {
+      const json& t = *it;
+      bool identity = t.is_array() && t.size() == 4;
+      for (size_t row = 0; identity && row < 4; ++row) {
+        identity = t[row].is_array() && t[row].size() == 4;
+        for (size_t col = 0; identity && col < 4; ++col)
+          identity = t[row][col].is_number() && t[row][col].get<double>() == (row == col ? 1.0 : 0.0);
+      }
+      if (!identity) r.fail(where + "/transform", "a tilted or decentred surface is not supported");
+    }
+    lens.surfaces.push_back(spec);
+  }
+  std::vector<SurfaceSource> sources;
+  for (size_t i = 0; i < lens.surfaces.size(); ++i) {
+    const FileLoc at{path + ": /surfaces/" + std::to_string(i), 0, 0};
+    sources.push_back({at, at, at, at, at});
+  }
+  check_lens_rows(lens, sources, StopRule::FlatRow);
+  return lens;
+}
+
+}  // namespace
+
+LensPrescription parse_lens_json(std::string_view text, const std::string& path) {
+  if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);
+  json root;
+  try {
+    root = json::parse(text.begin(), text.end());
+  } catch (const json::parse_error& e) {
+    // e.byte is 1-based, the character after the error.
+    const FileLoc at = location_of(path, text, e.byte == 0 ? 0 : e.byte - 1);
+    std::string what = e.what();
+    const size_t colon = what.find(": ", what.find("parse error"));
+    throw InputError(at, "invalid JSON: " + (colon == std::string::npos ? what : what.substr(colon + 2)));
+  }
+  if (!root.is_object()) throw InputError({path, 1, 1}, "expected a JSON object with \"surfaces\"");
+  LensPrescription lens;
+  if (const auto it = root.find("format"); it != root.end()) {
+    if (!it->is_string() || it->get<std::string>() != kFormatTag)
+      throw InputError({path, 0, 0}, "/format: expected \"" + std::string(kFormatTag) + "\", found " + it->dump());
+    lens = read_lensrender(root, path);
+  } else {
+    lens = read_iset(root, path);
+  }
+  if (lens.name.empty()) lens.name = std::filesystem::path(path).stem().string();
+  return lens;
+}
+
+std::string write_lens_json(const LensPrescription& lens) {
+  json root = json::object();
+  root["format"] = kFormatTag;
+  root["version"] = kVersion;
+  root["name"] = lens.name;
+  if (lens.nominal_focal_length_mm) root["nominal_focal_length_mm"] = *lens.nominal_focal_length_mm;
+  if (!lens.comments.empty()) root["comments"] = lens.comments;
+  json surfaces = json::array();
+  for (const LensSurfaceSpec& s : lens.surfaces) {
+    json j = json::object();
+    j["radius_mm"] = s.radius_mm;
+    j["thickness_mm"] = s.thickness_mm;
+    j["ior"] = s.ior;
+    if (s.abbe_number) j["abbe_number"] = *s.abbe_number;
+    if (!s.glass_name.empty()) j["glass"] = s.glass_name;
+    j["semi_aperture_mm"] = 0.5 * s.aperture_diameter_mm;
+    if (s.is_stop) j["stop"] = true;
+    if (s.conic != 0) j["conic"] = s.conic;
+    size_t last = s.asphere_coefficients.size();
+    while (last > 0 && s.asphere_coefficients[last - 1] == 0) --last;
+    if (last > 0)
+      j["asphere_coefficients"] = std::vector<double>(s.asphere_coefficients.begin(), s.asphere_coefficients.begin() + last);
+    surfaces.push_back(std::move(j));
+  }
+  root["surfaces"] = std::move(surfaces);
+  // nlohmann writes doubles with the shortest digits that read back to the same value.
+  return root.dump(2) + "\n";
+}
+
+}  // namespace lr

@@ -1,0 +1,128 @@
+// JSON lens files (lens_json.h): lossless round trip of every shipped lens, ISET3d's JSON
+// lenses against the same lens as a table, and the messages for bad files.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "core/error.h"
+#include "lens/lens_file.h"
+#include "lens/lens_json.h"
+#include "lens/lens_system.h"
+
+namespace lr {
+namespace {
+
+namespace fs = std::filesystem;
+
+void expect_same(const LensPrescription& a, const LensPrescription& b) {
+  EXPECT_EQ(a.name, b.name);
+  EXPECT_EQ(a.nominal_focal_length_mm, b.nominal_focal_length_mm);
+  EXPECT_EQ(a.comments, b.comments);
+  EXPECT_EQ(a.stop_index, b.stop_index);
+  ASSERT_EQ(a.surfaces.size(), b.surfaces.size());
+  for (size_t i = 0; i < a.surfaces.size(); ++i) {
+    SCOPED_TRACE(i);
+    const LensSurfaceSpec &x = a.surfaces[i], &y = b.surfaces[i];
+    EXPECT_EQ(x.radius_mm, y.radius_mm);
+    EXPECT_EQ(x.thickness_mm, y.thickness_mm);
+    EXPECT_EQ(x.ior, y.ior);
+    EXPECT_EQ(x.aperture_diameter_mm, y.aperture_diameter_mm);
+    EXPECT_EQ(x.abbe_number, y.abbe_number);
+    EXPECT_EQ(x.is_stop, y.is_stop);
+    EXPECT_EQ(x.conic, y.conic);
+    EXPECT_EQ(x.asphere_coefficients, y.asphere_coefficients);
+    EXPECT_EQ(x.glass_name, y.glass_name);
+  }
+}
+
+TEST(LensJson, EveryShippedLensRoundTripsBitForBit) {
+  int lenses = 0;
+  for (const auto& entry : fs::recursive_directory_iterator("lenses")) {
+    const std::string ext = entry.path().extension().string();
+    if (ext != ".dat" && ext != ".zmx") continue;
+    SCOPED_TRACE(entry.path().string());
+    const LensPrescription original = load_lens_file(entry.path().string());
+    const std::string json = write_lens_json(original);
+    const LensPrescription back = parse_lens_json(json, "back.json");
+    expect_same(original, back);
+    EXPECT_EQ(write_lens_json(back), json);  // and writing is stable
+    ++lenses;
+  }
+  EXPECT_GE(lenses, 25);
+}
+
+TEST(LensJson, RadiusOrCurvatureAndDefaults) {
+  const char* text = R"({"format": "lensrender-lens", "version": 1, "name": "t",
+    "surfaces": [
+      {"curvature_per_mm": 0.03125, "thickness_mm": 4, "ior": 1.62, "abbe_number": 60, "semi_aperture_mm": 12},
+      {"radius_mm": -512, "thickness_mm": 3, "ior": 1, "semi_aperture_mm": 12},
+      {"radius_mm": 0, "thickness_mm": 5, "ior": 1, "semi_aperture_mm": 7, "stop": true},
+      {"radius_mm": -30, "thickness_mm": 2, "ior": 1.5, "semi_aperture_mm": 9, "conic": -1.5,
+       "asphere_coefficients": [0, 1e-5, -2e-8]},
+      {"radius_mm": 0, "thickness_mm": 40, "ior": 1, "semi_aperture_mm": 9}]})";
+  const LensPrescription p = parse_lens_json(text, "t.json");
+  ASSERT_EQ(p.surfaces.size(), 5u);
+  EXPECT_EQ(p.surfaces[0].radius_mm, 32);
+  EXPECT_EQ(p.surfaces[0].abbe_number, 60);
+  EXPECT_EQ(p.stop_index, 2);
+  EXPECT_EQ(p.surfaces[3].conic, -1.5);
+  EXPECT_EQ(p.surfaces[3].asphere_coefficients[1], 1e-5);
+  EXPECT_EQ(p.surfaces[3].asphere_coefficients[3], 0);
+  EXPECT_EQ(p.surfaces[4].thickness_mm, 40);  // the image distance
+  const LensSystem lens(p, 40);
+  EXPECT_EQ(lens.surfaces()[3].shape.kind, SurfaceKind::EvenAsphere);
+  EXPECT_EQ(lens.surfaces()[4].shape.kind, SurfaceKind::Flat);
+}
+
+TEST(LensJson, ReadsIsetJsonLensesAsTheirTables) {
+  // ISET3d's JSON (isetlens lensC.fileWrite) of a pbrt-style table: radius 0 is the stop.
+  const char* iset = R"({"name": "dgauss.22deg.3.0mm", "description": "Double Gauss", "type": "multi element lens",
+    "surfaces": [
+      {"conic_constant": 0, "ior": 1.67, "radius": 29.475, "semi_aperture": 12.7, "thickness": 3.76},
+      {"conic_constant": 0, "ior": 1, "radius": 84.83, "semi_aperture": 12.7, "thickness": 2},
+      {"conic_constant": 0, "ior": 1, "radius": 0, "semi_aperture": [7, 7], "thickness": 4},
+      {"conic_constant": 0, "ior": 1.603, "radius": -40, "semi_aperture": 8, "thickness": 2},
+      {"conic_constant": 0, "ior": 1, "radius": -60, "semi_aperture": 8, "thickness": 0}]})";
+  const char* table =
+      "29.475 3.76 1.67 25.4\n84.83 2 1 25.4\n0 4 0 14\n-40 2 1.603 16\n-60 0 1 16\n";
+  const LensPrescription a = parse_lens_json(iset, "d.json");
+  const LensPrescription b = parse_lens_text(table, "d.dat", LensFileFormat::Pbrt);
+  EXPECT_EQ(a.format, LensFileFormat::IsetJson);
+  ASSERT_EQ(a.surfaces.size(), b.surfaces.size());
+  EXPECT_EQ(a.stop_index, b.stop_index);
+  for (size_t i = 0; i < a.surfaces.size(); ++i) {
+    EXPECT_EQ(a.surfaces[i].radius_mm, b.surfaces[i].radius_mm);
+    EXPECT_EQ(a.surfaces[i].aperture_diameter_mm, b.surfaces[i].aperture_diameter_mm);
+    EXPECT_EQ(a.surfaces[i].thickness_mm, b.surfaces[i].thickness_mm);
+  }
+}
+
+void expect_error(const std::string& text, const std::string& message) {
+  try {
+    parse_lens_json(text, "bad.json");
+    ADD_FAILURE() << "no error; expected: " << message;
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), message);
+  }
+}
+
+TEST(LensJson, BadFilesNameTheValue) {
+  const std::string head = R"({"format": "lensrender-lens", "version": 1, "surfaces": [)";
+  const std::string stop = R"({"radius_mm": 0, "thickness_mm": 1, "ior": 1, "semi_aperture_mm": 5, "stop": true})";
+  expect_error("{\"surfaces\": [\n  {\"radius\": 1,,}]}", "bad.json:2:16: invalid JSON: syntax error while parsing object key - unexpected ','; expected string literal");
+  expect_error(head + stop + R"(, {"radius_mm": 10, "thickness": 1, "ior": 1, "semi_aperture_mm": 5}]})",
+               "bad.json: /surfaces/1/thickness: unknown key");
+  expect_error(head + R"({"radius_mm": 10, "curvature_per_mm": 0.1, "thickness_mm": 1, "ior": 1, "semi_aperture_mm": 5}]})",
+               "bad.json: /surfaces/0: give exactly one of \"radius_mm\" and \"curvature_per_mm\"");
+  expect_error(head + R"({"radius_mm": 10, "thickness_mm": 1, "ior": 1}]})", "bad.json: /surfaces/0: missing \"semi_aperture_mm\"");
+  expect_error(head + R"({"radius_mm": "ten", "thickness_mm": 1, "ior": 1, "semi_aperture_mm": 5}]})",
+               "bad.json: /surfaces/0/radius_mm: expected a number, found \"ten\"");
+  expect_error(head + R"({"radius_mm": 10, "thickness_mm": 1, "ior": 1, "semi_aperture_mm": 5}]})",
+               "bad.json: /surfaces/0: no aperture stop");
+  expect_error(R"({"format": "lensrender-lens", "version": 2, "surfaces": []})", "bad.json: /version: expected version 1, found 2");
+  expect_error(R"({"surfaces": [{"radius": 10, "thickness": 1, "ior": 1.5, "semi_aperture": [5, 4]}]})",
+               "bad.json: /surfaces/0/semi_aperture: an elliptical aperture is not supported (the two semi-apertures differ)");
+}
+
+}  // namespace
+}  // namespace lr
