@@ -104,10 +104,26 @@ LoadedImage read_from_input(const std::string& name, std::unique_ptr<OIIO::Image
   img.height = spec.height;
   img.channels = spec.nchannels;
   const auto base = spec.format.basetype;
-  img.is_8bit_or_16bit = base == OIIO::TypeDesc::UINT8 || base == OIIO::TypeDesc::INT8 ||
-                         base == OIIO::TypeDesc::UINT16 || base == OIIO::TypeDesc::INT16;
-  img.pixels.resize(size_t(img.width) * size_t(img.height) * size_t(img.channels));
-  if (!in->read_image(0, 0, 0, img.channels, OIIO::TypeDesc::FLOAT, img.pixels.data())) {
+  const bool eight = base == OIIO::TypeDesc::UINT8 || base == OIIO::TypeDesc::INT8;
+  const bool sixteen = base == OIIO::TypeDesc::UINT16 || base == OIIO::TypeDesc::INT16;
+  img.is_8bit_or_16bit = eight || sixteen;
+  // Kept in the file's precision: a 2048^2 RGB JPEG is 12 MB, not 48 MB of floats.
+  const size_t n = size_t(img.width) * size_t(img.height) * size_t(img.channels);
+  void* data = nullptr;
+  OIIO::TypeDesc type = OIIO::TypeDesc::FLOAT;
+  if (eight) {
+    img.pixels8.resize(n);
+    data = img.pixels8.data();
+    type = OIIO::TypeDesc::UINT8;
+  } else if (sixteen) {
+    img.pixels16.resize(n);
+    data = img.pixels16.data();
+    type = OIIO::TypeDesc::UINT16;
+  } else {
+    img.pixels.resize(n);
+    data = img.pixels.data();
+  }
+  if (!in->read_image(0, 0, 0, img.channels, type, data)) {
     const std::string why = in->geterror();
     throw InputError(FileLoc{name}, "cannot decode image: " + why);
   }
@@ -116,6 +132,18 @@ LoadedImage read_from_input(const std::string& name, std::unique_ptr<OIIO::Image
 }
 
 }  // namespace
+
+float unorm8_value(uint8_t v) {
+  float f = 0;
+  OIIO::convert_pixel_values(OIIO::TypeDesc::UINT8, &v, OIIO::TypeDesc::FLOAT, &f, 1);
+  return f;
+}
+
+float unorm16_value(uint16_t v) {
+  float f = 0;
+  OIIO::convert_pixel_values(OIIO::TypeDesc::UINT16, &v, OIIO::TypeDesc::FLOAT, &f, 1);
+  return f;
+}
 
 float srgb_to_linear(float v) {
   // IEC 61966-2-1.

@@ -1,6 +1,7 @@
 // Image files through OpenImageIO. Every write goes to a temporary name in the same
 // folder and is renamed when complete, so no half-written file is ever left behind.
 #pragma once
+#include <cstdint>
 #include <string>
 #include <utility>
 #include <vector>
@@ -24,11 +25,20 @@ void write_image_srgb(const std::string& path, const ImageRgb& image, float expo
 // Writes by extension: .exr/.hdr/.tif(f)/.pfm linear float; anything else 8-bit sRGB.
 void write_image(const std::string& path, const ImageRgb& image, float exposure_scale, const ImageMetadata& metadata);
 
+// An image as its file stores it: 8-bit formats in pixels8, 16-bit ones in pixels16 (no
+// colour decoding; unorm8_value / unorm16_value give the [0, 1] floats), anything else as
+// float in pixels. Interleaved, top row first.
 struct LoadedImage {
   int width = 0, height = 0, channels = 0;
-  std::vector<float> pixels;  // as stored (8-bit formats scaled to [0,1], no colour decoding)
+  std::vector<float> pixels;
+  std::vector<uint8_t> pixels8;
+  std::vector<uint16_t> pixels16;
   bool is_8bit_or_16bit = false;  // integer formats (colour textures in such files are sRGB)
 };
+// The float OpenImageIO makes of an 8- or 16-bit integer value (v / 255, v / 65535), so
+// that integer texels decode to exactly what a float read gives.
+float unorm8_value(uint8_t v);
+float unorm16_value(uint16_t v);
 // Throws InputError naming the path if it cannot be read.
 LoadedImage read_image(const std::string& path);
 // Decodes an image from memory (data URIs, .glb buffers); `name` is for messages.

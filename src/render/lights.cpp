@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "core/error.h"
+#include "scene/texture.h"
 
 namespace lr {
 
@@ -19,18 +20,6 @@ constexpr int kMaxEnvCellsU = 1024, kMaxEnvCellsV = 512;
 float luminance(Rgb c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
 
 Vec3f to_vec3f(Vec3d v) { return {float(v.x), float(v.y), float(v.z)}; }
-
-// Mean of a texture's RGB, for the power of a textured emitter.
-Rgb mean_texel(const Texture& t) {
-  if (t.width <= 0 || t.height <= 0 || t.channels <= 0) return {1, 1, 1};
-  double sum[3] = {0, 0, 0};
-  const size_t n = size_t(t.width) * size_t(t.height);
-  for (size_t i = 0; i < n; ++i) {
-    const float* p = &t.texels[i * size_t(t.channels)];
-    for (int c = 0; c < 3; ++c) sum[c] += p[t.channels >= 3 ? c : 0];
-  }
-  return {float(sum[0] / double(n)), float(sum[1] / double(n)), float(sum[2] / double(n))};
-}
 
 // KHR_lights_punctual recommended range window: smooth cutoff to zero at `range`.
 float range_attenuation(float distance, float range) {
@@ -50,8 +39,8 @@ float spot_attenuation(const PunctualLight& l, Vec3f light_to_point) {
 }
 
 Rgb env_texel(const Texture& t, int x, int y) {
-  const float* p = &t.texels[(size_t(y) * size_t(t.width) + size_t(x)) * size_t(t.channels)];
-  return t.channels >= 3 ? Rgb{p[0], p[1], p[2]} : Rgb{p[0], p[0], p[0]};
+  const auto v = fetch_texel(t, x, y);
+  return {v[0], v[1], v[2]};
 }
 
 // Bilinear lookup of a lat-long image: u wraps around (phi is periodic), v clamps at the poles.

@@ -355,7 +355,7 @@ Rgb MaterialTable::emitted_at(const SurfaceInteraction& si) const {
 
 Bsdf MaterialTable::bsdf_at(const SurfaceInteraction& si) const {
   const Material& m = material(si.material);
-  Rgb base = m.base_color;
+  Rgb base = m.base_color * si.vertex_color;
   float metallic = m.metallic, roughness = m.roughness;
   if (m.base_color_texture.present()) {
     const auto t = lookup_texture(m_scene.textures[size_t(m.base_color_texture.texture)],

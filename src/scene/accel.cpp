@@ -25,11 +25,17 @@ namespace {
 // scenes, so the cheaper build wins; RTC_SCENE_FLAG_ROBUST gives the robustness.
 constexpr RTCBuildQuality k_build_quality = RTC_BUILD_QUALITY_MEDIUM;
 
-// Data the alpha filter needs, one per Embree triangle geometry of a masked material.
-struct AlphaGeometry {
+// Data the hit filter needs, one per Embree triangle geometry whose material is alpha
+// masked or single-sided.
+struct FilterGeometry {
   const Scene* scene = nullptr;
   const Material* material = nullptr;
   const Mesh* mesh = nullptr;
+  bool alpha = false;      // alphaMode MASK or BLEND
+  bool cull_back = false;  // doubleSided false (and not glass): back faces are not hit
+  // The front face is the side Embree's geometric normal points to, unless the vertices
+  // were baked through a mirroring transform (glTF: the winding that means front flips).
+  bool front_is_reversed = false;
 };
 
 // Stochastic transparency for alphaMode BLEND: a hash of (primitive, barycentrics) gives a
@@ -45,12 +51,28 @@ float blend_threshold(unsigned prim, float u, float v) {
   return float(h >> 8) * (1.0f / 16777216.0f);
 }
 
-// Intersection and occlusion filter: rejects hits on texels whose alpha is below the cutoff.
-void alpha_filter(const RTCFilterFunctionNArguments* args) {
-  const auto* g = static_cast<const AlphaGeometry*>(args->geometryUserPtr);
+// Intersection and occlusion filter: rejects hits on back faces of single-sided materials
+// (glTF doubleSided false: every ray, so that light sampling and BSDF sampling agree on
+// what is visible) and on texels whose alpha is below the cutoff. Embree passes the ray
+// and the hit in the space of the geometry (an instance's object space), so the
+// orientation test is the same for baked and instanced meshes.
+void hit_filter(const RTCFilterFunctionNArguments* args) {
+  const auto* g = static_cast<const FilterGeometry*>(args->geometryUserPtr);
   const Mesh& mesh = *g->mesh;
   for (unsigned i = 0; i < args->N; ++i) {
     if (args->valid[i] != -1) continue;
+    if (g->cull_back) {
+      const float d = RTCRayN_dir_x(args->ray, args->N, i) * RTCHitN_Ng_x(args->hit, args->N, i) +
+                      RTCRayN_dir_y(args->ray, args->N, i) * RTCHitN_Ng_y(args->hit, args->N, i) +
+                      RTCRayN_dir_z(args->ray, args->N, i) * RTCHitN_Ng_z(args->hit, args->N, i);
+      // Front face: the ray travels against the front normal.
+      const bool front = g->front_is_reversed ? d > 0 : d < 0;
+      if (!front) {
+        args->valid[i] = 0;
+        continue;
+      }
+    }
+    if (!g->alpha) continue;
     const unsigned prim = RTCHitN_primID(args->hit, args->N, i);
     const float u = RTCHitN_u(args->hit, args->N, i), v = RTCHitN_v(args->hit, args->N, i);
     const uint32_t* tri = &mesh.indices[size_t(prim) * 3];
@@ -60,7 +82,9 @@ void alpha_filter(const RTCFilterFunctionNArguments* args) {
       if (tc.empty()) continue;
       uv[s] = tc[tri[0]] * (1 - u - v) + tc[tri[1]] * u + tc[tri[2]] * v;
     }
-    const float alpha = lookup_base_alpha(*g->scene, *g->material, uv);
+    float alpha = lookup_base_alpha(*g->scene, *g->material, uv);
+    if (!mesh.color_alphas.empty())
+      alpha *= mesh.color_alphas[tri[0]] * (1 - u - v) + mesh.color_alphas[tri[1]] * u + mesh.color_alphas[tri[2]] * v;
     const float threshold = g->material->alpha_mode == AlphaMode::Mask ? g->material->alpha_cutoff
                                                                        : blend_threshold(prim, u, v);
     if (alpha < threshold) args->valid[i] = 0;
@@ -94,7 +118,7 @@ struct Accel::Impl {
   std::vector<RTCScene> prototypes;  // per mesh; null if the mesh is baked or unused
   std::vector<const float*> prototype_vertices;
   std::vector<InstanceData> instances;
-  std::vector<AlphaGeometry> alpha_geometries;  // stable: reserved before use
+  std::vector<FilterGeometry> filter_geometries;  // stable: reserved before use
   std::vector<std::vector<Vec3f>> baked_normals;  // per instance (empty unless baked with normals)
   Vec3f lower, upper;
 
@@ -119,8 +143,10 @@ struct Accel::Impl {
     if (device) rtcReleaseDevice(device);
   }
 
-  // One triangle geometry; vertices already in the space the geometry lives in.
-  RTCGeometry make_triangles(const Mesh& mesh, const std::vector<Vec3f>& vertices, const float** out_vertices) {
+  // One triangle geometry; vertices already in the space the geometry lives in (`mirrored`:
+  // baked through a transform with negative determinant).
+  RTCGeometry make_triangles(const Mesh& mesh, const std::vector<Vec3f>& vertices, bool mirrored,
+                             const float** out_vertices) {
     RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
     // rtcSetNewGeometryBuffer pads the allocation as Embree's SSE loads require.
     auto* v = static_cast<float*>(
@@ -133,11 +159,14 @@ struct Accel::Impl {
     rtcSetGeometryBuildQuality(g, k_build_quality);
     if (mesh.material >= 0) {
       const Material& m = scene->materials[size_t(mesh.material)];
-      if (m.alpha_mode != AlphaMode::Opaque) {
-        alpha_geometries.push_back({scene, &m, &mesh});
-        rtcSetGeometryUserData(g, &alpha_geometries.back());
-        rtcSetGeometryIntersectFilterFunction(g, alpha_filter);
-        rtcSetGeometryOccludedFilterFunction(g, alpha_filter);
+      const bool alpha = m.alpha_mode != AlphaMode::Opaque;
+      // Glass keeps its back faces: a path inside must be able to leave.
+      const bool cull_back = !m.double_sided && !m.is_glass();
+      if (alpha || cull_back) {
+        filter_geometries.push_back({scene, &m, &mesh, alpha, cull_back, mirrored});
+        rtcSetGeometryUserData(g, &filter_geometries.back());
+        rtcSetGeometryIntersectFilterFunction(g, hit_filter);
+        rtcSetGeometryOccludedFilterFunction(g, hit_filter);
       }
     }
     rtcCommitGeometry(g);
@@ -168,8 +197,8 @@ Accel::Accel(const Scene& scene, const AccelOptions& options) : m_impl(std::make
     LR_CHECK(inst.mesh >= 0 && size_t(inst.mesh) < n_meshes);
     ++uses[size_t(inst.mesh)];
   }
-  // Upper bound on alpha geometries, so pointers into the vector stay valid.
-  im.alpha_geometries.reserve(n_meshes + scene.instances.size());
+  // Upper bound on filtered geometries, so pointers into the vector stay valid.
+  im.filter_geometries.reserve(n_meshes + scene.instances.size());
   im.prototypes.assign(n_meshes, nullptr);
   im.prototype_vertices.assign(n_meshes, nullptr);
 
@@ -199,7 +228,7 @@ Accel::Accel(const Scene& scene, const AccelOptions& options) : m_impl(std::make
       scratch.resize(mesh.positions.size());
       for (size_t k = 0; k < scratch.size(); ++k)
         scratch[k] = vec_cast<float>(m.apply_point(vec_cast<double>(mesh.positions[k])));
-      g = im.make_triangles(mesh, scratch, &d.vertices);
+      g = im.make_triangles(mesh, scratch, d.mirrored, &d.vertices);
       d.baked = true;
       if (!mesh.normals.empty()) {
         std::vector<Vec3f>& normals = im.baked_normals[i];
@@ -216,7 +245,7 @@ Accel::Accel(const Scene& scene, const AccelOptions& options) : m_impl(std::make
       RTCScene& proto = im.prototypes[size_t(inst.mesh)];
       if (!proto) {
         proto = im.new_scene();
-        RTCGeometry tri = im.make_triangles(mesh, mesh.positions, &im.prototype_vertices[size_t(inst.mesh)]);
+        RTCGeometry tri = im.make_triangles(mesh, mesh.positions, false, &im.prototype_vertices[size_t(inst.mesh)]);
         rtcAttachGeometryByID(proto, tri, 0);
         rtcReleaseGeometry(tri);
         rtcCommitScene(proto);
@@ -367,6 +396,8 @@ SurfaceInteraction Accel::interaction(const Ray3f& ray, const Hit& hit) const {
     const auto& tc = mesh.texcoords[s];
     if (!tc.empty()) si.uv[s] = tc[tri[0]] * w + tc[tri[1]] * u + tc[tri[2]] * v;
   }
+  if (!mesh.colors.empty())
+    si.vertex_color = mesh.colors[tri[0]] * w + mesh.colors[tri[1]] * u + mesh.colors[tri[2]] * v;
   si.material = mesh.material;
   si.mesh = d.mesh_index;
   si.triangle = hit.triangle;

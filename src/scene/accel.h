@@ -31,6 +31,7 @@ struct SurfaceInteraction {
   Vec3f geometric_normal;  // unit, faces the incoming ray side (flipped toward -ray)
   Vec3f shading_normal;    // unit, same hemisphere as geometric_normal
   Vec2f uv[2];
+  Rgb vertex_color{1, 1, 1};  // interpolated Mesh::colors (1 without them)
   int material = -1;
   int mesh = -1;
   uint32_t triangle = 0;

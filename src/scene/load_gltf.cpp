@@ -291,7 +291,7 @@ class GltfLoader {
 
   // ---- textures and materials ----
 
-  const LoadedImage* image_for(int image_index, std::string* missing_file) {
+  LoadedImage* image_for(int image_index, std::string* missing_file) {
     auto it = m_images.decoded.find(image_index);
     if (it != m_images.decoded.end()) return &it->second;
     const tinygltf::Image& img = m_model.images[size_t(image_index)];
@@ -321,11 +321,17 @@ class GltfLoader {
         fail(use + ": texture " + std::to_string(gltf_texture) + " names image " + std::to_string(t.source) +
              ", which does not exist");
       std::string missing;
-      const LoadedImage* image = image_for(t.source, &missing);
       Texture tex;
-      if (image) {
+      if (auto done = m_image_texture.find(t.source); done != m_image_texture.end()) {
+        // The image already became a texture (its pixels were moved there): a copy, with
+        // this use's colour decoding.
+        const Texture& first = m_scene.textures[size_t(done->second)];
+        tex = first;
+        tex.srgb = srgb && (!first.texels8.empty() || !first.texels16.empty());
+      } else if (LoadedImage* image = image_for(t.source, &missing)) {
         const tinygltf::Image& gi = m_model.images[size_t(t.source)];
-        tex = make_texture(*image, gi.uri.empty() ? "<embedded>" : image_file(m_images, gi.uri), srgb);
+        tex = make_texture(std::move(*image), gi.uri.empty() ? "<embedded>" : image_file(m_images, gi.uri), srgb);
+        m_image_texture[t.source] = int(m_scene.textures.size());
       } else if (m_options.allow_missing_textures) {
         warn(use + ": texture file not found: " + missing + " (using grey)");
         tex = make_grey_texture(missing);
@@ -507,6 +513,27 @@ class GltfLoader {
     for (int s = 0; s < 2; ++s)
       if (auto it = p.attributes.find("TEXCOORD_" + std::to_string(s)); it != p.attributes.end())
         uvs[s] = read_accessor(it->second, 2, what + " TEXCOORD_" + std::to_string(s));
+    // COLOR_0: RGB or RGBA, float or normalised unsigned byte/short (glTF 2.0, 3.7.2.1).
+    std::vector<double> colors;
+    int color_components = 0;
+    if (auto it = p.attributes.find("COLOR_0"); it != p.attributes.end()) {
+      const std::string cw = what + " COLOR_0";
+      if (it->second < 0 || size_t(it->second) >= m_model.accessors.size())
+        fail(cw + ": accessor " + std::to_string(it->second) + " does not exist");
+      const tinygltf::Accessor& ca = m_model.accessors[size_t(it->second)];
+      color_components = type_components(ca.type);
+      if (color_components != 3 && color_components != 4) fail(cw + ": must be VEC3 or VEC4");
+      const bool integer = ca.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
+                           ca.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
+      if (!(ca.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT || (integer && ca.normalized)))
+        fail(cw + ": must be float or normalized unsigned byte/short");
+      colors = read_accessor(it->second, color_components, cw);
+      if (colors.size() / size_t(color_components) != n_vertices)
+        fail(what + ": COLOR_0 has " + std::to_string(colors.size() / size_t(color_components)) + " elements, POSITION " +
+             std::to_string(n_vertices));
+      for (double c : colors)
+        if (!std::isfinite(c)) fail(cw + ": a colour is not finite");
+    }
     if (!normals.empty() && normals.size() != pos.size())
       fail(what + ": NORMAL has " + std::to_string(normals.size() / 3) + " elements, POSITION " + std::to_string(n_vertices));
     for (int s = 0; s < 2; ++s)
@@ -568,6 +595,11 @@ class GltfLoader {
         }
         for (int s = 0; s < 2; ++s)
           if (!uvs[s].empty()) mesh.texcoords[s].push_back({float(uvs[s][2 * v]), float(uvs[s][2 * v + 1])});
+        if (!colors.empty()) {
+          const double* c = &colors[size_t(color_components) * v];
+          mesh.colors.push_back({float(c[0]), float(c[1]), float(c[2])});
+          mesh.color_alphas.push_back(color_components == 4 ? float(c[3]) : 1.0f);
+        }
       }
       mesh.indices.push_back(remap[v]);
     }
@@ -576,6 +608,8 @@ class GltfLoader {
         fail(what + ": material " + std::to_string(p.material) + " does not exist");
       mesh.material = p.material;
     }
+    if (std::all_of(mesh.color_alphas.begin(), mesh.color_alphas.end(), [](float a) { return a == 1.0f; }))
+      mesh.color_alphas.clear();
     m_scene.stats.degenerate_triangles_skipped += remove_degenerate_triangles(mesh);
     return mesh;
   }
@@ -766,6 +800,7 @@ class GltfLoader {
   std::vector<std::vector<int>> m_mesh_map;  // glTF mesh -> lr meshes (one per triangle primitive)
   std::vector<bool> m_mesh_done;
   std::map<std::pair<int, bool>, int> m_texture_map;  // (glTF texture, sRGB) -> Scene::textures
+  std::map<int, int> m_image_texture;  // glTF image -> the first Scene::textures entry made of it
 };
 
 }  // namespace

@@ -202,6 +202,12 @@ class ObjLoader {
           const Vec3f p{float(attrib.vertices[3 * v]), float(attrib.vertices[3 * v + 1]), float(attrib.vertices[3 * v + 2])};
           if (!is_finite(p)) fail(what + ": vertex " + std::to_string(v + 1) + " is not finite");
           mesh.positions.push_back(p);
+          // `v x y z r g b` (tinyobjloader keeps colours only when every vertex has them).
+          if (attrib.colors.size() == attrib.vertices.size()) {
+            const Rgb c{float(attrib.colors[3 * v]), float(attrib.colors[3 * v + 1]), float(attrib.colors[3 * v + 2])};
+            if (!is_finite(c)) fail(what + ": the colour of vertex " + std::to_string(v + 1) + " is not finite");
+            mesh.colors.push_back(c);
+          }
           if (idx.normal_index >= 0) {
             const size_t n = size_t(idx.normal_index);
             Vec3f nv{float(attrib.normals[3 * n]), float(attrib.normals[3 * n + 1]), float(attrib.normals[3 * n + 2])};

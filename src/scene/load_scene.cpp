@@ -18,24 +18,50 @@ Scene load_scene(const std::string& path, const LoadOptions& options) {
   throw InputError(FileLoc{path}, "unknown scene format '" + ext + "' (expected .gltf, .glb or .obj)");
 }
 
-Texture make_texture(const LoadedImage& image, const std::string& name, bool srgb) {
+namespace {
+
+// 8-bit texels as few channels as carry information: RGB with R = G = B everywhere becomes
+// grey (1 channel, or 2 with alpha), an alpha of 255 everywhere is dropped. Lookups expand
+// them back to the same values (glTF's rules for 1 and 2 channels), in a third of the memory.
+void drop_redundant_channels(Texture& t) {
+  const int ch = t.channels;
+  if (ch < 2 || ch > 4) return;
+  const size_t n = t.texel_count();
+  const bool has_alpha = ch == 2 || ch == 4;
+  const int colour = ch >= 3 ? 3 : 1;
+  bool grey = colour == 3, opaque = has_alpha;
+  for (size_t i = 0; i < n && (grey || opaque); ++i) {
+    const uint8_t* p = &t.texels8[i * size_t(ch)];
+    grey = grey && p[1] == p[0] && p[2] == p[0];
+    opaque = opaque && p[ch - 1] == 255;
+  }
+  if (!grey && !opaque) return;
+  const int out_colour = grey ? 1 : colour, out_ch = out_colour + (has_alpha && !opaque ? 1 : 0);
+  std::vector<uint8_t> out(n * size_t(out_ch));
+  for (size_t i = 0; i < n; ++i) {
+    const uint8_t* p = &t.texels8[i * size_t(ch)];
+    uint8_t* q = &out[i * size_t(out_ch)];
+    for (int c = 0; c < out_colour; ++c) q[c] = p[c];
+    if (out_ch > out_colour) q[out_colour] = p[ch - 1];
+  }
+  t.texels8 = std::move(out);
+  t.channels = out_ch;
+}
+
+}  // namespace
+
+Texture make_texture(LoadedImage image, const std::string& name, bool srgb) {
   Texture t;
   t.path = name;
   t.width = image.width;
   t.height = image.height;
   t.channels = image.channels;
-  t.texels = image.pixels;
-  if (srgb && image.is_8bit_or_16bit) {
-    // Colour channels: RGB, or the grey channel of a 1- or 2-channel image.
-    const int colour = image.channels >= 3 ? 3 : 1;
-    const size_t n = size_t(image.width) * size_t(image.height);
-    for (size_t i = 0; i < n; ++i)
-      for (int c = 0; c < colour; ++c) {
-        float& v = t.texels[i * size_t(image.channels) + size_t(c)];
-        v = srgb_to_linear(v);
-      }
-  }
-  if (image.is_8bit_or_16bit) pack_texels(t, image.pixels);
+  // Integer texels stay as stored; colour ones are decoded from sRGB on every fetch.
+  t.srgb = srgb && image.is_8bit_or_16bit;
+  t.texels = std::move(image.pixels);
+  t.texels8 = std::move(image.pixels8);
+  t.texels16 = std::move(image.pixels16);
+  if (!t.texels8.empty()) drop_redundant_channels(t);
   return t;
 }
 
@@ -49,8 +75,7 @@ Texture make_grey_texture(const std::string& name) {
 }
 
 int add_environment_texture(Scene& scene, const std::string& path) {
-  const LoadedImage image = read_image(path);
-  Texture t = make_texture(image, path, /*srgb=*/true);
+  Texture t = make_texture(read_image(path), path, /*srgb=*/true);
   // Lat-long maps wrap around in longitude and stop at the poles.
   t.wrap_s = WrapMode::Repeat;
   t.wrap_t = WrapMode::ClampToEdge;

@@ -29,9 +29,10 @@ Scene load_scene(const std::string& path, const LoadOptions& options = {});
 // from sRGB. Throws InputError naming the file if it cannot be read.
 int add_environment_texture(Scene& scene, const std::string& path);
 
-// A decoded image as a Texture. With `srgb`, integer-format colour channels are decoded
-// from sRGB to linear (alpha stays linear; float formats are already linear).
-Texture make_texture(const LoadedImage& image, const std::string& name, bool srgb);
+// A decoded image as a Texture, its texels moved in as stored. With `srgb`, integer-format
+// colour channels are decoded from sRGB to linear on fetch (alpha stays linear; float
+// formats are already linear).
+Texture make_texture(LoadedImage image, const std::string& name, bool srgb);
 
 // 1x1 grey (0.5) texture: the fallback for missing files under allow_missing_textures.
 Texture make_grey_texture(const std::string& name);

@@ -14,28 +14,26 @@ namespace lr {
 
 enum class WrapMode : unsigned char { Repeat, ClampToEdge, MirroredRepeat };
 
-// A texture whose values came from an 8-bit file, stored for lookups in far less memory
-// than `texels`, so that lookups stay in cache (the default scene's 512x512 grey RGB
-// textures: 256 KB instead of 3 MB each): per texel one byte per RGBA channel that varies,
-// the level, decoded exactly by levels[c][level] (each level holds the float `texels` has
-// for it). Grey textures (R = G = B levels) keep one byte for the three; an alpha that is
-// missing or constant keeps none (it reads levels[3][0]). Filled by pack_texels
-// (scene/texture.h) only when that is lossless; empty otherwise.
-struct PackedTexels {
-  std::vector<uint8_t> bytes;
-  int bytes_per_texel = 0;  // 1: grey, 2: grey + alpha, 3: RGB, 4: RGBA
-  std::array<std::array<float, 256>, 4> levels{};
-  bool empty() const { return bytes.empty(); }
-};
-
-// Decoded texture, texels stored linear (sRGB decoded on load where the use is colour).
+// A texture, its texels kept as the file stored them so that a model's textures cost what
+// its image files decode to: 8-bit files stay 8-bit (texels8), 16-bit files 16-bit
+// (texels16), decoded on every fetch through tables (scene/texture.h) -- with `srgb`, the
+// colour channels (RGB, or the grey of a 1- or 2-channel image) from sRGB to linear, alpha
+// and non-colour textures linear. Float files, and textures built in code, hold linear
+// floats (texels). Exactly one of the three is filled; row-major, top row first,
+// `channels` values per texel.
 struct Texture {
   std::string path;  // for messages; "<embedded>" for data URIs and .glb buffers
   int width = 0, height = 0, channels = 0;
-  std::vector<float> texels;  // row-major, top row first, `channels` floats per texel
-  PackedTexels packed;        // the same values, compact; optional (lookups fall back to texels)
+  std::vector<float> texels;
+  std::vector<uint8_t> texels8;
+  std::vector<uint16_t> texels16;
+  bool srgb = false;
   WrapMode wrap_s = WrapMode::Repeat, wrap_t = WrapMode::Repeat;
   bool nearest = false;  // glTF sampler filter NEAREST
+  size_t texel_count() const { return size_t(width) * size_t(height); }
+  size_t memory_bytes() const {
+    return texels.size() * sizeof(float) + texels8.size() + texels16.size() * sizeof(uint16_t);
+  }
 };
 
 // A material's reference to a texture, with KHR_texture_transform.
@@ -94,6 +92,11 @@ struct Mesh {
   std::vector<Vec3f> positions;
   std::vector<Vec3f> normals;               // empty or one per position
   std::vector<Vec2f> texcoords[2];          // TEXCOORD_0, TEXCOORD_1; empty or one per position
+  // glTF COLOR_0 / OBJ `v x y z r g b`: linear RGB multiplying the base colour; empty or one
+  // per position. color_alphas: COLOR_0's alpha (multiplies the base alpha); empty unless
+  // the file gave RGBA with some alpha below 1.
+  std::vector<Rgb> colors;
+  std::vector<float> color_alphas;
   std::vector<uint32_t> indices;            // 3 per triangle, degenerate triangles removed
   int material = -1;                        // -1 = default grey diffuse
 };

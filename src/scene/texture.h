@@ -3,7 +3,6 @@
 // loader flips v on load so that every Scene uses this convention.
 #pragma once
 #include <array>
-#include <span>
 
 #include "core/vec.h"
 #include "scene/scene.h"
@@ -21,11 +20,11 @@ inline Vec2f transform_uv(const TextureRef& ref, Vec2f uv) {
 // missing alpha reads 1.
 std::array<float, 4> lookup_texture(const Texture& texture, Vec2f uv);
 
-// Fills texture.packed from `file_values`, the values as the 8-bit file stored them (scaled
-// to [0, 1], before any sRGB decoding; same layout as texture.texels), when every texel of
-// texture.texels is then exactly one of 256 levels per channel; otherwise leaves it empty.
-// Returns whether it packed. Lookups give bit-identical results either way.
-bool pack_texels(Texture& texture, std::span<const float> file_values);
+// One texel as linear RGBA (integer texels decoded, fewer channels expanded as above).
+std::array<float, 4> fetch_texel(const Texture& texture, int x, int y);
+
+// Mean linear RGB over all texels (the power of a textured emitter).
+Rgb mean_texel(const Texture& texture);
 
 // The alpha used by alpha masking: base_alpha times the base colour texture's alpha at uv
 // (uv before the texture transform; the transform is applied here).

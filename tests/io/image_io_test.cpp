@@ -93,7 +93,8 @@ TEST(ImageIo, PngEncodesSrgbAsPublished) {
   LoadedImage back = read_image(path);
   ASSERT_TRUE(back.is_8bit_or_16bit);
   ASSERT_EQ(back.channels, 3);
-  auto code = [&](int x, int y, int c) { return int(std::lround(back.pixels[size_t((y * 4 + x) * 3 + c)] * 255)); };
+  ASSERT_EQ(back.pixels8.size(), 4u * 2u * 3u);  // kept as 8-bit codes
+  auto code = [&](int x, int y, int c) { return int(back.pixels8[size_t((y * 4 + x) * 3 + c)]); };
   EXPECT_EQ(code(0, 0, 0), 0);
   EXPECT_EQ(code(0, 0, 1), 118);
   EXPECT_EQ(code(0, 0, 2), 188);

@@ -3,11 +3,14 @@
 // integral by quadrature, KHR_lights_punctual falloffs, the lat-long convention.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
 #include "core/rng.h"
 #include "render/lights.h"
+#include "render/renderer.h"
+#include "scene/accel.h"
 #include "test_scenes.h"
 
 namespace lr {
@@ -198,6 +201,67 @@ TEST(LightSet, PunctualLightsFollowKhrLightsPunctual) {
     EXPECT_NEAR(s.wi.x, -std::sqrt(0.5f), 1e-6f);
     EXPECT_NEAR(s.wi.y, std::sqrt(0.5f), 1e-6f);
     EXPECT_TRUE(std::isinf(s.distance));
+  }
+}
+
+// The photometric-to-radiometric convention (README, "Lights"): a KHR_lights_punctual
+// intensity of I candela is a radiant intensity of I in the renderer's units (W/sr), so a
+// point light at distance r gives a patch facing it the irradiance E = I / r^2 (lux as
+// W/m^2), and a white-ish Lambertian patch of albedo rho shows the radiance rho E / pi.
+// Spot lights follow the spec's cone: full intensity inside innerConeAngle, none outside
+// outerConeAngle, (saturate(cos * scale + offset))^2 between. Rendered through a pinhole
+// whose single pixel sees one point, direct light only.
+double rendered_radiance_at(const Scene& scene, Vec3d from, Vec3d at) {
+  const Accel accel(scene);
+  const Camera camera = test::make_pinhole(from, at, 1e-4, 1, 1);
+  RenderSettings rs;
+  rs.width = rs.height = 1;
+  rs.spp = 4;
+  rs.max_depth = 2;
+  rs.quiet = true;
+  return render_image(accel, camera, rs).image.at(0, 0).y;
+}
+
+TEST(PunctualLights, PointLightIrradianceIsIntensityOverDistanceSquared) {
+  for (const double r : {0.5, 2.0, 7.0}) {
+    Scene scene;
+    test::add_quad(scene, {-50, -50, 0}, {100, 0, 0}, {0, 100, 0}, test::add_material(scene, test::lambertian({0.5f, 0.5f, 0.5f})));
+    PunctualLight l;
+    l.type = PunctualLight::Type::Point;
+    l.intensity = 8;  // candela
+    l.position = {0, 0, float(r)};
+    scene.lights.push_back(l);
+    const double expected = 0.5 / kPi * 8 / (r * r);
+    EXPECT_NEAR(rendered_radiance_at(scene, {0.3, 0, r}, {0, 0, 0}), expected, 1e-4 * expected) << "r " << r;
+  }
+}
+
+TEST(PunctualLights, SpotConeEdgesFollowTheSpec) {
+  Scene scene;
+  test::add_quad(scene, {-50, 0, 50}, {100, 0, 0}, {0, 0, -100}, test::add_material(scene, test::lambertian({1, 1, 1})));
+  PunctualLight l;
+  l.type = PunctualLight::Type::Spot;
+  l.intensity = 10;
+  l.position = {0, 3, 0};
+  l.direction = {0, -1, 0};
+  l.inner_cone_rad = 0.2f;
+  l.outer_cone_rad = 0.4f;
+  scene.lights.push_back(l);
+  for (const double theta : {0.0, 0.19, 0.25, 0.3, 0.35, 0.41, 0.6}) {
+    // The floor point at angle theta off the axis: distance 3 / cos, incidence theta.
+    const Vec3d p{3 * std::tan(theta), 0, 0};
+    const double d2 = 9 + p.x * p.x;
+    const double scale = 1 / (std::cos(0.2) - std::cos(0.4)), offset = -std::cos(0.4) * scale;
+    const double t = std::clamp(std::cos(theta) * scale + offset, 0.0, 1.0);
+    const double expected = 1 / kPi * 10 * t * t * std::cos(theta) / d2;
+    const double got = rendered_radiance_at(scene, {p.x + 0.01, 1, 0}, p);
+    EXPECT_NEAR(got, expected, 1e-3 * expected + 1e-7) << "theta " << theta;
+    if (theta < 0.2) {
+      EXPECT_NEAR(got, 10 / kPi * std::cos(theta) / d2, 1e-3 * got);
+    }
+    if (theta > 0.4) {
+      EXPECT_EQ(got, 0.0);
+    }
   }
 }
 

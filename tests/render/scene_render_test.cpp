@@ -1,5 +1,5 @@
 // Scenes as files bring them, rendered: one-sided OBJ emitters (dark behind, no halo on the
-// ceiling of a Cornell box whose light hangs 1 cm below it).
+// ceiling of a Cornell box whose light hangs 1 cm below it), vertex colours, doubleSided.
 #include <gtest/gtest.h>
 
 #include <array>
@@ -11,6 +11,7 @@
 #include "render/renderer.h"
 #include "scene/accel.h"
 #include "scene/load_scene.h"
+#include "scene/gltf_builder.h"
 #include "scene/temp_dir.h"
 #include "test_scenes.h"
 
@@ -156,6 +157,89 @@ TEST(CornellBox, CeilingBesideTheLightIsNoBrighterThanTheRestOfTheCeiling) {
   }
   EXPECT_LT(ratio[0], 1.1) << "halo around a one-sided light";
   EXPECT_GT(ratio[1], 2.0) << ratio[0] << " " << ratio[1] << ": the test must see the halo of a two-sided light";
+}
+
+}  // namespace
+}  // namespace lr
+
+namespace lr {
+namespace {
+
+// A unit quad in z = 0 facing +z (counter-clockwise seen from +z), white Lambertian, with
+// per-vertex COLOR_0 (normalised unsigned bytes, RGBA): red, green, blue and white corners,
+// like Khronos' BoxVertexColors. `double_sided` sets the material's doubleSided.
+std::string write_coloured_quad(const test::TempDir& dir, bool double_sided) {
+  test::GltfBuilder b;
+  const int pos = b.add_floats({-1, -1, 0, 1, -1, 0, 1, 1, 0, -1, 1, 0}, "VEC3", 3);
+  const std::vector<uint8_t> rgba = {255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 255, 255, 255, 255, 255};
+  const int col = b.add_accessor(b.add_view(rgba), test::k_ubyte, 4, "VEC4", ",\"normalized\":true");
+  const std::vector<uint16_t> idx = {0, 1, 2, 0, 2, 3};
+  const int ind = b.add_accessor(b.add_view(idx), test::k_ushort, 6, "SCALAR");
+  b.materials.push_back(std::string(R"({"pbrMetallicRoughness":{"baseColorFactor":[1,1,1,1],"metallicFactor":0,)"
+                                    R"("roughnessFactor":1},"extensions":{"KHR_materials_specular":{"specularFactor":0}})") +
+                        (double_sided ? R"(,"doubleSided":true})" : "}"));
+  b.extensions_used = {"KHR_materials_specular"};
+  b.add_mesh("quad", "\"POSITION\":" + std::to_string(pos) + ",\"COLOR_0\":" + std::to_string(col), ind, 0);
+  b.add_node(R"("mesh":0)");
+  const std::string path = dir.file(double_sided ? "two.glb" : "one.glb");
+  b.write_glb(path);
+  return path;
+}
+
+// A white Lambertian under a uniform environment of radiance 1 reflects radiance equal to
+// its albedo, here the interpolated vertex colour: each corner pixel shows its corner's
+// colour.
+TEST(VertexColors, Color0MultipliesTheBaseColour) {
+  const test::TempDir dir("vcol");
+  Scene scene = load_scene(write_coloured_quad(dir, true));
+  scene.environment.constant = {1, 1, 1};
+  const Accel accel(scene);
+  const Camera camera = test::make_pinhole({0, 0, 1}, {0, 0, 0}, 1.0, 16, 16);  // sees exactly the quad
+  const RenderResult r = render_image(accel, camera, settings(16, 16, 2));
+  auto expect_rgb = [&](int x, int y, Rgb c, double tol) {
+    const Rgb p = r.image.at(x, y);
+    EXPECT_NEAR(p.x, c.x, tol) << x << "," << y;
+    EXPECT_NEAR(p.y, c.y, tol) << x << "," << y;
+    EXPECT_NEAR(p.z, c.z, tol) << x << "," << y;
+  };
+  // Image row 0 is the top (+y): vertex 3 (white) top left, 2 (blue) top right, 0 (red)
+  // bottom left, 1 (green) bottom right. Corner pixels sit 1/32 of the side in from them.
+  expect_rgb(0, 15, {1, 0, 0}, 0.12);
+  expect_rgb(15, 15, {0, 1, 0}, 0.12);
+  expect_rgb(15, 0, {0, 0, 1}, 0.12);
+  expect_rgb(0, 0, {1, 1, 1}, 0.12);
+  // The quad's diagonal runs from vertex 0 (red) to 2 (blue): colours interpolate over each
+  // triangle, so the two pixels on it either side of the centre average to (red + blue) / 2.
+  const Rgb centre = (r.image.at(7, 8) + r.image.at(8, 7)) * 0.5f;
+  EXPECT_NEAR(centre.x, 0.5, 0.05);
+  EXPECT_NEAR(centre.y, 0.0, 0.05);  // the pixels' footprints reach off the diagonal
+  EXPECT_NEAR(centre.z, 0.5, 0.05);
+}
+
+// doubleSided false: from behind, the quad is not there for any ray (the environment shows
+// through, and it casts no shadow on a floor behind it); from the front it is.
+TEST(DoubleSided, SingleSidedQuadIsInvisibleFromBehind) {
+  const test::TempDir dir("cull");
+  for (const bool double_sided : {false, true}) {
+    Scene scene = load_scene(write_coloured_quad(dir, double_sided));
+    scene.environment.constant = {0.25f, 0.5f, 0.75f};
+    const Accel accel(scene);
+    const Camera behind = test::make_pinhole({0, 0, -1}, {0, 0, 0}, 0.5, 8, 8);
+    const RenderResult b = render_image(accel, behind, settings(8, 4, 3));
+    const Rgb p = b.image.at(4, 4);
+    if (!double_sided) {
+      EXPECT_FLOAT_EQ(p.x, 0.25f);
+      EXPECT_FLOAT_EQ(p.z, 0.75f);
+      EXPECT_FALSE(accel.occluded(Ray3f{{0, 0, -1}, {0, 0, 1}, 0, 5}));
+    } else {
+      EXPECT_NE(p.z, 0.75f);
+      EXPECT_TRUE(accel.occluded(Ray3f{{0, 0, -1}, {0, 0, 1}, 0, 5}));
+    }
+    EXPECT_TRUE(accel.occluded(Ray3f{{0, 0, 1}, {0, 0, -1}, 0, 5}));  // the front is always there
+    const auto hit = accel.intersect(Ray3f{{0.3f, 0.2f, 1}, {0, 0, -1}});
+    ASSERT_TRUE(hit.has_value());
+    EXPECT_TRUE(accel.interaction(Ray3f{{0.3f, 0.2f, 1}, {0, 0, -1}}, *hit).front_face);
+  }
 }
 
 }  // namespace

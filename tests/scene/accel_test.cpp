@@ -224,6 +224,43 @@ TEST_P(AccelPlacement, TwoInstancesOfOneMeshAreBothHit) {
 }
 INSTANTIATE_TEST_SUITE_P(InstancedAndBaked, AccelPlacement, ::testing::Values(uint64_t(0), uint64_t(1000)));
 
+// doubleSided false culls back faces for every ray; the front is the counter-clockwise side
+// in object space, which a mirroring placement keeps (glTF: the determinant flips the
+// winding order that means front), for baked and instanced meshes alike. Glass keeps its
+// back faces (a path inside must leave).
+TEST(Accel, SingleSidedMaterialsCullBackFacesUnderAnyPlacement) {
+  for (const bool instanced : {false, true})
+    for (const bool mirrored : {false, true})
+      for (const bool glass : {false, true}) {
+        Scene scene;
+        Material m;
+        m.double_sided = false;
+        if (glass) m.transmission = 1;
+        scene.materials.push_back(m);
+        scene.meshes.push_back(make_quad("q", 0.5f, 0.0f, 0));  // counter-clockwise seen from +z
+        const Mat4 place = mirrored ? Mat4::scale({-1, 1, 1}) : Mat4::identity();
+        scene.instances.push_back({0, place});
+        scene.instances.push_back({0, Mat4::translate({10, 0, 0}) * place});
+        AccelOptions options;
+        options.bake_max_extra_triangles = instanced ? 0 : 1000;
+        const Accel accel(scene, options);
+        const std::string what = std::string(instanced ? "instanced" : "baked") + (mirrored ? " mirrored" : "") +
+                                 (glass ? " glass" : "");
+        for (const float x : {0.1f, 10.1f}) {
+          const Ray3f from_front{{x, 0.2f, 1}, {0, 0, -1}}, from_back{{x, 0.2f, -1}, {0, 0, 1}};
+          const auto hit = accel.intersect(from_front);
+          ASSERT_TRUE(hit.has_value()) << what;
+          EXPECT_TRUE(accel.interaction(from_front, *hit).front_face) << what;
+          EXPECT_TRUE(accel.occluded(from_front)) << what;
+          EXPECT_EQ(accel.intersect(from_back).has_value(), glass) << what;
+          EXPECT_EQ(accel.occluded(from_back), glass) << what;
+          if (glass) {
+            EXPECT_FALSE(accel.interaction(from_back, *accel.intersect(from_back)).front_face) << what;
+          }
+        }
+      }
+}
+
 TEST(Accel, AlphaMaskSkipsTransparentTexels) {
   Scene s;
   Texture tex;

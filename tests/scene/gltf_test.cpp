@@ -209,11 +209,11 @@ TEST(Gltf, TextureTransformSamplerAndSrgbDecoding) {
   EXPECT_EQ(colour.wrap_s, WrapMode::ClampToEdge);
   EXPECT_EQ(colour.wrap_t, WrapMode::MirroredRepeat);
   EXPECT_TRUE(colour.nearest);
-  EXPECT_NEAR(colour.texels[0], 0.50289f, 1e-4);  // sRGB 188 decoded
+  EXPECT_NEAR(fetch_texel(colour, 0, 0)[0], 0.50289f, 1e-4);  // sRGB 188 decoded
   // The same image as metallic-roughness stays linear: a second Texture.
   ASSERT_TRUE(m.metallic_roughness_texture.present());
   EXPECT_NE(m.metallic_roughness_texture.texture, m.base_color_texture.texture);
-  EXPECT_NEAR(s.textures[size_t(m.metallic_roughness_texture.texture)].texels[0], 188.0f / 255, 1e-6);
+  EXPECT_NEAR(fetch_texel(s.textures[size_t(m.metallic_roughness_texture.texture)], 0, 0)[0], 188.0f / 255, 1e-6);
   EXPECT_EQ(m.alpha_mode, AlphaMode::Mask);
   EXPECT_FLOAT_EQ(m.alpha_cutoff, 0.3f);
   EXPECT_TRUE(m.double_sided);
@@ -403,8 +403,8 @@ TEST(Gltf, EmbeddedImageInGlbBufferView) {
   const Scene s = load_gltf(dir.file("g.glb"));
   ASSERT_EQ(s.textures.size(), 1u);
   EXPECT_EQ(s.textures[0].width, 1);
-  EXPECT_FLOAT_EQ(s.textures[0].texels[0], 1);
-  EXPECT_FLOAT_EQ(s.textures[0].texels[1], 0);
+  EXPECT_FLOAT_EQ(fetch_texel(s.textures[0], 0, 0)[0], 1);
+  EXPECT_FLOAT_EQ(fetch_texel(s.textures[0], 0, 0)[1], 0);
 }
 
 // ---- rejections ----
@@ -518,7 +518,7 @@ TEST(GltfRejects, MissingTextureUnlessAllowed) {
   const Scene s = load_gltf(dir.file("m.gltf"), allow);
   EXPECT_TRUE(has_warning(s, "texture file not found: " + dir.file("textures/nowhere.png")));
   ASSERT_EQ(s.textures.size(), 1u);
-  EXPECT_FLOAT_EQ(s.textures[0].texels[0], 0.5f);
+  EXPECT_FLOAT_EQ(fetch_texel(s.textures[0], 0, 0)[0], 0.5f);
 }
 
 // Required extensions that lensrender lacks are named in one error; merely used ones give

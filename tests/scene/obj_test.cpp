@@ -13,6 +13,7 @@
 #include "scene/accel.h"
 #include "scene/load_obj.h"
 #include "scene/load_scene.h"
+#include "scene/texture.h"
 #include "temp_dir.h"
 
 namespace lr {
@@ -96,7 +97,7 @@ TEST(Obj, LoadsGroupsMaterialsTexturesAndTriangulates) {
   ASSERT_TRUE(checker.base_color_texture.present());
   const Texture& t = s.textures[size_t(checker.base_color_texture.texture)];
   EXPECT_EQ(t.path, dir.file("textures/checker.png"));  // Windows backslash resolved
-  EXPECT_NEAR(t.texels[0], 0.50289f, 1e-4);              // sRGB decoded
+  EXPECT_NEAR(fetch_texel(t, 0, 0)[0], 0.50289f, 1e-4);              // sRGB decoded
   const Material& glow = s.materials[size_t(lamp->material)];
   EXPECT_FLOAT_EQ(glow.emissive.x, 5);
   EXPECT_FLOAT_EQ(glow.roughness, 1);  // no Ks: Lambertian
@@ -155,7 +156,7 @@ TEST(Obj, MissingTextureIsAnErrorUnlessAllowed) {
   const Scene s = load_obj(dir.file("scene.obj"), allow);
   EXPECT_FALSE(s.warnings.empty());
   ASSERT_EQ(s.textures.size(), 1u);
-  EXPECT_FLOAT_EQ(s.textures[0].texels[0], 0.5f);
+  EXPECT_FLOAT_EQ(fetch_texel(s.textures[0], 0, 0)[0], 0.5f);
 }
 
 TEST(Obj, RejectsOutOfRangeAndNonFiniteVertices) {
@@ -204,7 +205,7 @@ TEST(Environment, AddsLatLongTexture) {
   EXPECT_EQ(s.environment.texture, t);
   ASSERT_EQ(s.textures.size(), 1u);
   EXPECT_EQ(s.textures[0].width, 8);
-  EXPECT_FLOAT_EQ(s.textures[0].texels[0], 2.5f);  // linear HDR stays as is
+  EXPECT_FLOAT_EQ(fetch_texel(s.textures[0], 0, 0)[0], 2.5f);  // linear HDR stays as is
   EXPECT_EQ(s.textures[0].wrap_t, WrapMode::ClampToEdge);
   EXPECT_TRUE(s.environment.present());
   try {

@@ -1,5 +1,6 @@
-// Texture lookups: the packed 8-bit layout gives exactly the floats of the plain one, and
-// huge texture coordinates wrap without overflow.
+// Texture lookups: 8- and 16-bit texels stay as stored and decode to exactly the floats a
+// load-time decoding gives; bilinear filtering; huge texture coordinates wrap without
+// overflow.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -12,8 +13,8 @@
 namespace lr {
 namespace {
 
-// A w x h image of 8-bit levels (as read from a PNG: level / 255), pseudo-random content;
-// with `grey`, R = G = B; with `opaque`, alpha 255.
+// A w x h image of 8-bit codes, pseudo-random content; with `grey`, R = G = B; with
+// `opaque`, alpha 255.
 LoadedImage eight_bit_image(int w, int h, int channels, uint32_t seed, bool grey = false, bool opaque = false) {
   LoadedImage img;
   img.width = w;
@@ -22,29 +23,41 @@ LoadedImage eight_bit_image(int w, int h, int channels, uint32_t seed, bool grey
   img.is_8bit_or_16bit = true;
   std::mt19937 rng(seed);
   std::uniform_int_distribution<int> level(0, 255);
-  img.pixels.resize(size_t(w) * size_t(h) * size_t(channels));
-  for (float& v : img.pixels) v = float(level(rng)) / 255.0f;
+  img.pixels8.resize(size_t(w) * size_t(h) * size_t(channels));
+  for (uint8_t& v : img.pixels8) v = uint8_t(level(rng));
   for (size_t i = 0; i < size_t(w) * size_t(h); ++i) {
-    float* p = &img.pixels[i * size_t(channels)];
+    uint8_t* p = &img.pixels8[i * size_t(channels)];
     if (grey && channels >= 3) p[1] = p[2] = p[0];
-    if (opaque && (channels == 2 || channels == 4)) p[channels - 1] = 1.0f;
+    if (opaque && (channels == 2 || channels == 4)) p[channels - 1] = 255;
   }
   return img;
 }
 
-Texture without_packing(Texture t) {
-  t.packed = {};
+// The float texture the same file gives when read as float and decoded once at load time
+// (what textures were before): OpenImageIO's code / 255, and the sRGB curve on colour
+// channels (RGB, or the grey of 1 and 2 channels).
+Texture float_copy(const LoadedImage& img, bool srgb) {
+  Texture t;
+  t.width = img.width;
+  t.height = img.height;
+  t.channels = img.channels;
+  const int colour = img.channels >= 3 ? 3 : 1;
+  for (size_t i = 0; i < img.pixels8.size(); ++i) {
+    const float v = unorm8_value(img.pixels8[i]);
+    t.texels.push_back(srgb && int(i % size_t(img.channels)) < colour ? srgb_to_linear(v) : v);
+  }
   return t;
 }
 
-TEST(Texture, PackedLookupsEqualPlainLookupsBitForBit) {
+// 8-bit textures stay 8-bit in memory (w h channels bytes, fewer channels when grey or
+// opaque) and every lookup gives exactly the floats of the texture decoded at load time.
+TEST(Texture, EightBitTexelsStayEightBitAndLookUpLikeTheDecodedFloats) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> coord(-3.0f, 3.0f);
-  // Packed layouts: grey (1 byte per texel), grey + alpha (2), RGB (3), RGBA (4).
   struct Case {
     int channels;
     bool grey, opaque;
-    int bytes_per_texel;
+    int stored_channels;
   };
   for (const Case k : {Case{1, false, false, 1}, Case{2, false, true, 1}, Case{2, false, false, 2}, Case{3, true, false, 1},
                        Case{3, false, false, 3}, Case{4, true, false, 2}, Case{4, false, true, 3}, Case{4, false, false, 4}})
@@ -53,19 +66,38 @@ TEST(Texture, PackedLookupsEqualPlainLookupsBitForBit) {
         for (bool nearest : {false, true}) {
           SCOPED_TRACE(testing::Message() << k.channels << " channels, grey " << k.grey << ", opaque " << k.opaque
                                           << ", srgb " << srgb << ", wrap " << int(wrap) << ", nearest " << nearest);
-          Texture packed =
-              make_texture(eight_bit_image(13, 7, k.channels, uint32_t(k.channels), k.grey, k.opaque), "t", srgb);
-          ASSERT_EQ(packed.packed.bytes_per_texel, k.bytes_per_texel);
-          packed.wrap_s = wrap;
-          packed.wrap_t = wrap == WrapMode::Repeat ? WrapMode::MirroredRepeat : WrapMode::Repeat;
-          packed.nearest = nearest;
-          const Texture plain = without_packing(packed);
+          const LoadedImage img = eight_bit_image(13, 7, k.channels, uint32_t(k.channels), k.grey, k.opaque);
+          Texture t = make_texture(img, "t", srgb);
+          ASSERT_EQ(t.channels, k.stored_channels);
+          ASSERT_EQ(t.memory_bytes(), size_t(13 * 7 * k.stored_channels));
+          Texture plain = float_copy(img, srgb);
+          for (Texture* x : {&t, &plain}) {
+            x->wrap_s = wrap;
+            x->wrap_t = wrap == WrapMode::Repeat ? WrapMode::MirroredRepeat : WrapMode::Repeat;
+            x->nearest = nearest;
+          }
           for (int i = 0; i < 500; ++i) {
             const Vec2f uv{coord(rng), coord(rng)};
-            const auto a = lookup_texture(packed, uv), b = lookup_texture(plain, uv);
+            const auto a = lookup_texture(t, uv), b = lookup_texture(plain, uv);
             for (int c = 0; c < 4; ++c) ASSERT_EQ(a[size_t(c)], b[size_t(c)]) << "uv " << uv.x << " " << uv.y;
           }
         }
+}
+
+// 16-bit texels stay 16-bit and decode by code / 65535 (and the sRGB curve for colour).
+TEST(Texture, SixteenBitTexelsStaySixteenBit) {
+  LoadedImage img;
+  img.width = 2;
+  img.height = 1;
+  img.channels = 2;
+  img.is_8bit_or_16bit = true;
+  img.pixels16 = {0, 65535, 32768, 1000};
+  const Texture t = make_texture(img, "t", true);
+  EXPECT_EQ(t.memory_bytes(), 8u);
+  EXPECT_EQ(fetch_texel(t, 0, 0)[0], 0.0f);
+  EXPECT_EQ(fetch_texel(t, 0, 0)[3], 1.0f);
+  EXPECT_NEAR(fetch_texel(t, 1, 0)[1], srgb_to_linear(32768.0f / 65535), 1e-6);
+  EXPECT_NEAR(fetch_texel(t, 1, 0)[3], 1000.0 / 65535, 1e-7);  // alpha stays linear
 }
 
 TEST(Texture, PlainLookupFollowsBilinearInterpolation) {
@@ -90,21 +122,6 @@ TEST(Texture, PlainLookupFollowsBilinearInterpolation) {
   EXPECT_NEAR(ga[0], 0.5f, 1e-6);
   EXPECT_NEAR(ga[2], 0.5f, 1e-6);
   EXPECT_NEAR(ga[3], 0.75f, 1e-6);
-}
-
-TEST(Texture, ValuesOffTheEightBitLevelsAreNotPacked) {
-  LoadedImage img = eight_bit_image(4, 4, 3, 1);
-  img.pixels[5] = 1000.0f / 65535.0f;  // a 16-bit level
-  EXPECT_TRUE(make_texture(img, "t", true).packed.empty());
-  // One level that would have to decode to two different floats (texels edited after
-  // loading) is refused too.
-  Texture t = make_texture(eight_bit_image(4, 4, 1, 2), "t", false);
-  EXPECT_FALSE(t.packed.empty());
-  std::vector<float> file_values = t.texels;
-  file_values[1] = file_values[0];
-  t.texels[1] = t.texels[0] + 0.5f / 255.0f;
-  EXPECT_FALSE(pack_texels(t, file_values));
-  EXPECT_TRUE(t.packed.empty());
 }
 
 TEST(Texture, HugeCoordinatesWrapWithoutOverflow) {
