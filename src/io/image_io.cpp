@@ -217,6 +217,19 @@ LoadedImage read_image(const std::string& path) {
   return read_from_input(path, OIIO::ImageInput::open(path));
 }
 
+void check_image_header(const std::string& name, const unsigned char* data, size_t size) {
+  if (size == 0) throw InputError(FileLoc{name}, "image data is empty");
+  OIIO::Filesystem::IOMemReader reader(data, size);
+  auto in = OIIO::ImageInput::open(name_for_magic(data, size), nullptr, &reader);
+  if (!in) {
+    const std::string why = OIIO::geterror();
+    throw InputError(FileLoc{name}, "cannot read image" + (why.empty() ? std::string() : ": " + why));
+  }
+  const OIIO::ImageSpec& spec = in->spec();
+  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) throw InputError(FileLoc{name}, "image has no pixels");
+  in->close();
+}
+
 LoadedImage read_image_from_memory(const std::string& name, const unsigned char* data, size_t size) {
   if (size == 0) throw InputError(FileLoc{name}, "image data is empty");
   OIIO::Filesystem::IOMemReader reader(data, size);

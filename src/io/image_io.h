@@ -43,6 +43,9 @@ float unorm16_value(uint16_t v);
 LoadedImage read_image(const std::string& path);
 // Decodes an image from memory (data URIs, .glb buffers); `name` is for messages.
 LoadedImage read_image_from_memory(const std::string& name, const unsigned char* data, size_t size);
+// Reads only the header of an image in memory: throws the InputError read_image_from_memory
+// would for a file that is not an image or has no pixels, without decoding any pixel.
+void check_image_header(const std::string& name, const unsigned char* data, size_t size);
 
 // Temporary outputs: register before writing, so `main` can remove them on failure.
 std::string temporary_path_for(const std::string& final_path);

@@ -40,11 +40,15 @@ std::string decode_uri(const std::string& uri) {
   return out;
 }
 
+// Images are decoded only when a texture the scene uses needs them (a model's normal and
+// occlusion maps, which lensrender does not use, would cost their decoded size): tinygltf's
+// callback checks each header and keeps the file's bytes.
 struct ImageContext {
   std::string gltf_path;
   std::string base_dir;
-  std::map<int, LoadedImage> decoded;  // by glTF image index
-  std::string error;                   // the InputError text of a failed decode
+  std::map<int, std::vector<unsigned char>> encoded;  // by glTF image index
+  std::map<int, std::string> names;                    // for messages
+  std::string error;                                   // the InputError text of a bad image
 };
 
 std::string image_file(const ImageContext& ctx, const std::string& uri) {
@@ -60,11 +64,9 @@ bool decode_image(tinygltf::Image* image, int index, std::string* err, std::stri
   const std::string name =
       image->uri.empty() ? ctx->gltf_path + " (image " + std::to_string(index) + ")" : image_file(*ctx, image->uri);
   try {
-    LoadedImage decoded = read_image_from_memory(name, bytes, size_t(std::max(size, 0)));
-    image->width = decoded.width;
-    image->height = decoded.height;
-    image->component = decoded.channels;
-    ctx->decoded[index] = std::move(decoded);
+    check_image_header(name, bytes, size_t(std::max(size, 0)));
+    ctx->encoded[index].assign(bytes, bytes + std::max(size, 0));
+    ctx->names[index] = name;
   } catch (const InputError& e) {
     ctx->error = e.what();
     if (err) *err += ctx->error + "\n";
@@ -291,20 +293,23 @@ class GltfLoader {
 
   // ---- textures and materials ----
 
-  LoadedImage* image_for(int image_index, std::string* missing_file) {
-    auto it = m_images.decoded.find(image_index);
-    if (it != m_images.decoded.end()) return &it->second;
+  // The decoded image, or nullopt for an external file tinygltf could not open.
+  std::optional<LoadedImage> image_for(int image_index, std::string* missing_file) {
+    if (auto it = m_images.encoded.find(image_index); it != m_images.encoded.end()) {
+      LoadedImage decoded = read_image_from_memory(m_images.names[image_index], it->second.data(), it->second.size());
+      m_images.encoded.erase(it);  // its pixels live on in the texture
+      return decoded;
+    }
     const tinygltf::Image& img = m_model.images[size_t(image_index)];
     if (img.bufferView >= 0) {
       const std::string what = label("image", image_index, img.name);
       const tinygltf::BufferView& v = m_model.bufferViews[size_t(img.bufferView)];  // index checked by tinygltf
       const unsigned char* p = view_bytes(img.bufferView, 0, 1, v.byteLength, v.byteLength, what);
-      LoadedImage decoded = read_image_from_memory(m_scene.path + " (" + what + ")", p, v.byteLength);
-      return &(m_images.decoded[image_index] = std::move(decoded));
+      return read_image_from_memory(m_scene.path + " (" + what + ")", p, v.byteLength);
     }
     // An external file tinygltf could not open: it keeps the uri and decodes nothing.
     *missing_file = image_file(m_images, img.uri);
-    return nullptr;
+    return std::nullopt;
   }
 
   int texture_for(int gltf_texture, bool srgb, const std::string& use) {
@@ -328,7 +333,7 @@ class GltfLoader {
         const Texture& first = m_scene.textures[size_t(done->second)];
         tex = first;
         tex.srgb = srgb && (!first.texels8.empty() || !first.texels16.empty());
-      } else if (LoadedImage* image = image_for(t.source, &missing)) {
+      } else if (std::optional<LoadedImage> image = image_for(t.source, &missing)) {
         const tinygltf::Image& gi = m_model.images[size_t(t.source)];
         tex = make_texture(std::move(*image), gi.uri.empty() ? "<embedded>" : image_file(m_images, gi.uri), srgb);
         m_image_texture[t.source] = int(m_scene.textures.size());
