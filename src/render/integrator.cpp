@@ -16,6 +16,12 @@ constexpr int kRouletteFromVertex = 3;
 
 bool is_black(Rgb c) { return c.x <= 0 && c.y <= 0 && c.z <= 0; }
 
+// The origin of a ray that crosses the surface (a transmission): out of line, so that the
+// reflection path keeps offset_ray_origin inlined.
+[[gnu::noinline]] Vec3f far_side_origin(const SurfaceInteraction& si, Vec3f direction) {
+  return offset_ray_origin(si.position, si.geometric_normal, direction);
+}
+
 // Beer-Lambert transmittance exp(-sigma_a d) over a distance d (d may be infinite; a zero
 // coefficient transmits everything).
 Rgb transmittance(Rgb sigma_a, float d) {
@@ -84,9 +90,14 @@ Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, const std::optiona
     const Vec3f origin = offset_ray_origin(si.position, si.geometric_normal, si.geometric_normal);
     // The medium beyond the surface, for rays that cross it: a volumetric glass is entered
     // through its front face and left through its back face; anything else changes nothing.
-    const bool volume_boundary = tr.materials.is_volume_boundary(si.material);
-    const bool medium_beyond = volume_boundary ? si.front_face : in_medium;
-    const Rgb sigma_beyond = volume_boundary ? (si.front_face ? tr.materials.absorption(si.material) : Rgb{0, 0, 0}) : sigma_a;
+    auto medium_beyond = [&](Rgb* sigma) {
+      if (!tr.materials.is_volume_boundary(si.material)) {
+        *sigma = sigma_a;
+        return in_medium;
+      }
+      *sigma = si.front_face ? tr.materials.absorption(si.material) : Rgb{0, 0, 0};
+      return si.front_face;
+    };
 
     // Next-event estimation: one light sample, weighted against BSDF sampling. Not at a
     // vertex whose lobes are all deltas: no light sample can lie on them.
@@ -98,15 +109,17 @@ Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, const std::optiona
         const Vec3f wi_local = frame.to_local(ls.wi);
         const BsdfEval e = eval_bsdf(bsdf, wi_local);
         if (!is_black(e.f)) {
-          Ray3f shadow{through ? offset_ray_origin(si.position, si.geometric_normal, ls.wi) : origin, ls.wi, 0.0f,
+          Ray3f shadow{through ? far_side_origin(si, ls.wi) : origin, ls.wi, 0.0f,
                        std::isfinite(ls.distance) ? ls.distance * (1.0f - kShadowRayShortening) : 3.0e38f};
           ++rays;
           if (!tr.accel.occluded(shadow)) {
             const float w = (ls.delta || !use_bsdf_hits) ? 1.0f : power_heuristic(ls.pdf, e.pdf);
             // (One expression for both cases: the same arithmetic as without media.)
-            const Rgb li = (through ? medium_beyond : in_medium)
-                               ? ls.li * transmittance(through ? sigma_beyond : sigma_a, ls.distance)
-                               : ls.li;
+            Rgb li = ls.li;
+            if (in_medium || through) [[unlikely]] {
+              Rgb sigma = sigma_a;
+              if (!through || medium_beyond(&sigma)) li *= transmittance(sigma, ls.distance);
+            }
             radiance += beta * e.f * li * (std::abs(wi_local.z) * w / ls.pdf);
           }
         }
@@ -127,10 +140,7 @@ Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, const std::optiona
     prev_bsdf_pdf = bs->pdf;
     prev_position = si.position;
     prev_normal = si.shading_normal;
-    if (bs->transmitted) {
-      in_medium = medium_beyond;
-      sigma_a = sigma_beyond;
-    }
+    if (bs->transmitted) [[unlikely]] in_medium = medium_beyond(&sigma_a);
 
     // Russian roulette (unbiased: survivors are divided by the survival probability).
     if (vertex >= kRouletteFromVertex) {
@@ -139,7 +149,7 @@ Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, const std::optiona
       if (!(u_roulette < survive)) break;
       beta /= survive;
     }
-    ray = Ray3f{bs->transmitted ? offset_ray_origin(si.position, si.geometric_normal, wi) : origin, wi};
+    ray = Ray3f{bs->transmitted ? far_side_origin(si, wi) : origin, wi};
   }
   *scene_rays += rays;
   return radiance;

@@ -199,7 +199,7 @@ void set_glass(Bsdf& b, float transmission, float ior, bool thin_walled, bool en
 namespace {
 
 // The opaque lobes (dielectric layer over the diffuse base, metal), non-delta parts only.
-BsdfEval eval_opaque(const BsdfAtWo& p, Vec3f wi) {
+inline BsdfEval eval_opaque(const BsdfAtWo& p, Vec3f wi) {
   const Bsdf& b = p.bsdf;
   const Vec3f wo = p.wo;
   if (wo.z <= 0 || wi.z <= 0) return {};
@@ -266,16 +266,20 @@ std::optional<BsdfSample> sample_glass_lobe(const BsdfAtWo& p, float u_select, V
   return s;
 }
 
+// The opaque lobes and the glass lobe.
+[[gnu::noinline]] BsdfEval eval_with_glass(const BsdfAtWo& p, Vec3f wi) {
+  BsdfEval e = eval_opaque(p, wi);
+  const GlassEval g = eval_glass(p.glass, wi);
+  e.f += glass_tint(p, g.transmitted) * (g.f * p.p_glass);
+  e.pdf = p.p_glass * g.pdf + (1.0f - p.p_glass) * e.pdf;
+  return e;
+}
+
 }  // namespace
 
 BsdfEval eval_bsdf(const BsdfAtWo& p, Vec3f wi) {
-  BsdfEval e = eval_opaque(p, wi);
-  if (p.p_glass > 0) {
-    const GlassEval g = eval_glass(p.glass, wi);
-    e.f += glass_tint(p, g.transmitted) * (g.f * p.p_glass);
-    e.pdf = p.p_glass * g.pdf + (1.0f - p.p_glass) * e.pdf;
-  }
-  return e;
+  if (p.p_glass > 0) [[unlikely]] return eval_with_glass(p, wi);
+  return eval_opaque(p, wi);
 }
 
 BsdfEval eval_bsdf(const Bsdf& b, Vec3f wo, Vec3f wi) { return eval_bsdf(prepare_bsdf(b, wo), wi); }

@@ -62,7 +62,9 @@ struct DecodeTable8 {
   float linear[256], srgb[256];
   DecodeTable8() {
     for (int i = 0; i < 256; ++i) {
-      linear[i] = unorm8_value(uint8_t(i));
+      // OpenImageIO's uint8 -> float conversion (v * (1/255)); unorm8_value is the same, but
+      // this table is built before OpenImageIO may be used.
+      linear[i] = float(i) * (1.0f / 255.0f);
       srgb[i] = srgb_to_linear(linear[i]);
     }
   }
@@ -76,10 +78,9 @@ struct DecodeTable16 {
     }
   }
 };
-const DecodeTable8& decode_table8() {
-  static const DecodeTable8 table;
-  return table;
-}
+// Built at start-up (not on first use): a lookup then reads the table without a guard.
+const DecodeTable8 g_decode_table8;
+const DecodeTable8& decode_table8() { return g_decode_table8; }
 const DecodeTable16& decode_table16() {
   static const DecodeTable16 table;
   return table;
@@ -141,7 +142,7 @@ std::array<float, 4> filtered_lookup(const Fetch& fetch, const Texture& t, float
 
 // Calls f with the fetch functor for the texture's storage and channel count.
 template <class F>
-auto with_fetch(const Texture& t, F&& f) {
+[[gnu::always_inline]] inline auto with_fetch(const Texture& t, F&& f) {
   auto by_channels = [&](auto make) {
     switch (t.channels) {
       case 1: return f(make(std::integral_constant<int, 1>{}));
