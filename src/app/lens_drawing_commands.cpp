@@ -97,8 +97,8 @@ void run_bokeh_plot(const PlotOptions& o, const LensSystem& lens) {
   const std::string png_path = fs::path(svg_path).replace_extension(".png").string();
   const std::string csv_path = fs::path(svg_path).replace_extension(".csv").string();
   write_image_srgb(png_path, image, 1.0f);
-  write_text_file(csv_path, render_bokeh_csv(panels), "--output");
-  write_text_file(o.lens.output, render_bokeh_svg(lens, panels, fs::path(png_path).filename().string()), "--output");
+  write_tool_output(csv_path, render_bokeh_csv(panels), "--output");
+  write_tool_output(o.lens.output, render_bokeh_svg(lens, panels, fs::path(png_path).filename().string()), "--output");
   std::printf("lensrender: wrote %s, %s and %s (%zu panels, %.4f mm pixels)\n", o.lens.output.c_str(), png_path.c_str(),
               csv_path.c_str(), panels.size(), panels.front().pixel_mm);
 }
