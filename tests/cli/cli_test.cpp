@@ -400,10 +400,10 @@ TEST_F(Cli, DefaultExposureBringsAWhiteSurfaceNearOne) {
 
 // --- the iris (issue 11) ---
 
-void write_grey_png(const fs::path& path, int w, int h, float value) {
+void write_grey_png(const fs::path& path, int w, int h, float value, OIIO::TypeDesc depth = OIIO::TypeDesc::UINT8) {
   auto out = OIIO::ImageOutput::create(path.string());
   ASSERT_TRUE(out);
-  const OIIO::ImageSpec spec(w, h, 1, OIIO::TypeDesc::UINT8);
+  const OIIO::ImageSpec spec(w, h, 1, depth);
   ASSERT_TRUE(out->open(path.string(), spec));
   std::vector<float> pixels(size_t(w) * size_t(h), value);
   ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, pixels.data()));
@@ -442,6 +442,33 @@ TEST_F(Cli, IrisBadInputExitsTwoNamingTheOption) {
               std::string::npos)
         << r.err;
   }
+}
+
+// A mask file's values are transmissions whatever its depth: 8-bit 255 = clear (the same
+// image as without a mask), a float EXR of 0.5 halves every pixel, 16-bit 16384 = 16384/65535.
+TEST_F(Cli, MaskFilesOfAnyDepthScaleTheImageByTheirTransmission) {
+  write_grey_png(m_dir / "input_clear.png", 8, 8, 1.0f);
+  write_grey_png(m_dir / "input_half.exr", 16, 16, 0.5f, OIIO::TypeDesc::FLOAT);
+  write_grey_png(m_dir / "input_quarter.png", 4, 4, 16384.0f / 65535.0f, OIIO::TypeDesc::UINT16);
+  const std::string common = "--fstop 4 --blades 6 scene.gltf" + kTiny + " --no-contact-sheet -o ";
+  for (const char* name : {"none", "clear", "half", "quarter"}) {
+    const std::string mask = std::string(name) == "none" ? "" : " --aperture-mask input_" + std::string(name) +
+                                                                    (std::string(name) == "half" ? ".exr" : ".png");
+    const RunResult r = run(common + "out/" + name + ".exr" + mask);
+    ASSERT_EQ(r.exit_code, 0) << name << "\n" << r.err;
+  }
+  const ReadImage none = read_image(m_dir / "out/none.exr");
+  EXPECT_EQ(read_image(m_dir / "out/clear.exr").pixels, none.pixels);
+  const ReadImage half = read_image(m_dir / "out/half.exr"), quarter = read_image(m_dir / "out/quarter.exr");
+  ASSERT_EQ(half.pixels.size(), none.pixels.size());
+  ASSERT_EQ(quarter.pixels.size(), none.pixels.size());
+  double lit = 0;
+  for (size_t i = 0; i < none.pixels.size(); ++i) {
+    lit += none.pixels[i];
+    EXPECT_NEAR(half.pixels[i], 0.5 * none.pixels[i], 1e-6 * none.pixels[i] + 1e-9) << i;
+    EXPECT_NEAR(quarter.pixels[i], 16384.0 / 65535.0 * none.pixels[i], 1e-6 * none.pixels[i] + 1e-9) << i;
+  }
+  EXPECT_GT(lit, 0);
 }
 
 TEST_F(Cli, BladeSeriesWritesOneImagePerIrisWithMetadata) {
