@@ -1,12 +1,16 @@
 // lensrender: parse, validate, run one command, report (../shared/DESIGN.md §2).
 // Exit codes: 0 success, 2 bad input or usage (an InputError or a CLI11 parse error),
-// 1 any other failure. Temporary outputs are removed on every failure path.
+// 1 any other failure. Temporary outputs are removed on every failure path. Messages echo
+// user input escaped and cut (printable_message), so no binary or escape sequence reaches
+// the terminal.
 #include <chrono>
 #include <cstdio>
 #include <exception>
+#include <memory>
 
 #include <CLI/CLI.hpp>
 
+#include "app/config_file.h"
 #include "app/lens_commands.h"
 #include "app/lens_drawing_commands.h"
 #include "app/options.h"
@@ -25,6 +29,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", LR_VERSION);
   app.set_config("--config", "", "Read options from a TOML file (key = value, one per line; e.g. spp = 4)");
   app.allow_config_extras(CLI::config_extras_mode::error);  // an unknown key is an error, not ignored
+  app.config_formatter(std::make_shared<lr::StrictTomlConfig>(app));  // before the subcommands copy it
   app.require_subcommand(0, 1);
 
   // The render options exist at the top level (the usage line) and under `render` (the same
@@ -46,7 +51,7 @@ int main(int argc, char** argv) {
     } catch (const CLI::CallForVersion& e) {
       return app.exit(e);
     } catch (const CLI::ParseError& e) {
-      std::fprintf(stderr, "lensrender: %s\nRun with --help for more information.\n", e.what());
+      std::fprintf(stderr, "lensrender: %s\nRun with --help for more information.\n", lr::printable_message(e.what()).c_str());
       return 2;
     }
     // Lens tools run from their own callbacks during parse; otherwise this is a render.
@@ -55,11 +60,11 @@ int main(int argc, char** argv) {
     return 0;
   } catch (const lr::InputError& e) {
     lr::remove_registered_temporaries();
-    std::fprintf(stderr, "lensrender: %s\n", e.what());
+    std::fprintf(stderr, "lensrender: %s\n", lr::printable_message(e.what()).c_str());
     return 2;
   } catch (const std::exception& e) {
     lr::remove_registered_temporaries();
-    std::fprintf(stderr, "lensrender: error: %s\n", e.what());
+    std::fprintf(stderr, "lensrender: error: %s\n", lr::printable_message(e.what()).c_str());
     return 1;
   }
 }

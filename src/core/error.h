@@ -5,6 +5,7 @@
 #pragma once
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace lr {
 
@@ -31,6 +32,15 @@ class InputError : public std::runtime_error {
 };
 
 [[noreturn]] void check_failed(const char* expr, const char* file, int line);
+
+// A piece of user input for a message, in single quotes: bytes that are not printable
+// UTF-8 (control characters, escape sequences, invalid or binary bytes) as \xNN, and cut
+// to about max_chars characters with "..." and the full length, so that a 1 MB line or
+// raw binary never reaches the terminal.
+std::string quote_input(std::string_view text, size_t max_chars = 60);
+// A whole message for the terminal: the same escaping (newlines and tabs kept), cut to
+// max_chars. `main` passes every message it prints through this.
+std::string printable_message(std::string_view text, size_t max_chars = 2000);
 
 }  // namespace lr
 
