@@ -93,8 +93,8 @@ double paraxial_film_for_focus(const ParaxialProperties& p, double focus_distanc
   const double a = p.total_track_mm - p.front_principal_plane_mm;  // z_H - rear vertex
   const double b = -p.rear_principal_plane_mm;                      // z_H' - rear vertex
   const double l = focus_distance_m * 1000.0 - a + b;  // s + s', see film_distance_for_focus
-  const double disc = l * l - 4.0 * l * p.efl_mm;
-  return disc < 0 ? NAN : 0.5 * (l - std::sqrt(disc)) - b;
+  const double q = 1.0 - 4.0 * p.efl_mm / l;           // the same cancellation-free root
+  return q < 0 || p.efl_mm <= 0 ? NAN : 2.0 * p.efl_mm / (1.0 + std::sqrt(q)) - b;
 }
 
 // --- lens info ---
@@ -113,12 +113,20 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
   // Relative illumination and survival by tracing, at the film distance shown (given, or
   // infinity focus) and the requested stop.
   const double half_diagonal_mm = 0.5 * info.film_diag_mm;
+  const double infinity_mm = infinity_focus_film_distance(lens);
+  const bool film_given = o.file.film_mm > 0;
   std::optional<FieldSurvey> survey;
-  if (info.field_rays > 0) survey = compute_field_survey(lens, half_diagonal_mm, kSurveyFields, info.field_rays);
+  std::string no_survey_reason;
+  if (info.field_rays > 0 && !film_given && !(infinity_mm > 0))
+    no_survey_reason = "the lens forms no real image of a distant object (film for infinity focus " + fixed(infinity_mm) +
+                       " mm); give --film for a survey";
+  else if (info.field_rays > 0)
+    survey = compute_field_survey(lens, half_diagonal_mm, kSurveyFields, info.field_rays);
   const LensPrescription& rx = lens.prescription();
   const ParaxialProperties p = compute_paraxial_properties(lens);
-  const double infinity_mm = infinity_focus_film_distance(lens);
-  const double focus_m = o.file.film_mm > 0 ? focus_distance_for_film(lens, o.file.film_mm) : INFINITY;
+  // A diverging lens has no focus distance for any film distance.
+  double focus_m = film_given ? NAN : INFINITY;
+  if (film_given && p.efl_mm > 0) focus_m = focus_distance_for_film(lens, o.file.film_mm);
   const auto surfaces = lens.surfaces();
 
   if (o.json) {
@@ -229,6 +237,7 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
   out << "  film for infinity focus    " << fixed(infinity_mm) << " mm (thick lens from near-axis real rays)\n";
   if (o.file.film_mm > 0)
     out << "  at film " << fixed(o.file.film_mm) << " mm the lens focuses at " << fixed(focus_m) << " m from the film\n";
+  if (!no_survey_reason.empty()) out << "\nno field survey: " << no_survey_reason << "\n";
   if (!survey) return;
   out << "\nfield survey by tracing, film " << fixed(lens.film_distance_mm()) << " mm, stop " << fixed(lens.stop_diameter_mm())
       << " mm, film diagonal " << fixed(info.film_diag_mm) << " mm; " << info.field_rays << " rays per mode and point:\n";
@@ -286,6 +295,8 @@ void run_lens_focus(const FocusOptions& f, std::ostream& out) {
   try {
     film_mm = film_distance_for_focus(lens, f.distance_m);
   } catch (const InputError& e) {
+    // The distance's own errors name --focus there; those of the lens name its file.
+    if (e.location().path != "--focus") throw;
     throw InputError::for_option("--distance", e.message());
   }
   const ParaxialProperties p = compute_paraxial_properties(lens);
@@ -303,7 +314,10 @@ void run_lens_focus(const FocusOptions& f, std::ostream& out) {
     out << j.str() << "\n";
     return;
   }
-  out << "focus at " << fixed(f.distance_m, 4) << " m from the film: film " << fixed(film_mm) << " mm"
+  char distance[64];
+  std::snprintf(distance, sizeof distance, f.distance_m < 1e6 ? "%.4f" : "%.6g", f.distance_m);
+  out << (std::isfinite(f.distance_m) ? "focus at " + std::string(distance) + " m from the film" : std::string("focus at infinity"))
+      << ": film " << fixed(film_mm) << " mm"
       << " (thick lens from near-axis real rays; paraxial " << fixed(paraxial_mm) << " mm)\n";
   if (f.best)
     out << "smallest RMS spot at f/" << fixed(p.f_number, 2) << ": film " << fixed(best_mm) << " mm ("
@@ -386,7 +400,8 @@ CLI::App* add_lens_commands(CLI::App& app) {
   auto focus = std::make_shared<FocusOptions>();
   CLI::App* focus_cmd = lens->add_subcommand("focus", "film distance for a focus distance, or the reverse");
   add_lens_options(focus_cmd, &focus->lens);
-  CLI::Option* distance = focus_cmd->add_option("--distance", focus->distance_m, "focus distance from the film plane, m");
+  CLI::Option* distance =
+      focus_cmd->add_option("--distance", focus->distance_m, "focus distance from the film plane, m (inf: infinity)");
   CLI::Option* film = focus_cmd->add_option("--film", focus->film_mm, "film distance (rear vertex to film), mm: prints the focus distance");
   distance->excludes(film);
   CLI::Option* best = focus_cmd->add_flag("--best", focus->best, "also find the film distance of the smallest RMS spot at the stop");

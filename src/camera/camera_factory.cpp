@@ -30,6 +30,7 @@ std::optional<LensRay> trace_chief_ray(const LensSystem& lens, double h) {
 RealisticCamera make_realistic_camera(const Mat4& world_from_film, std::shared_ptr<const LensSystem> lens,
                                       const FilmGeometry& film, LensSampling sampling) {
   LR_CHECK(lens != nullptr && film.width_px > 0 && film.height_px > 0);
+  check_rear_rim_clears_film(*lens);
   RealisticCamera camera{world_from_film, std::move(lens), film, sampling, nullptr};
   if (sampling == LensSampling::ExitPupil)
     camera.pupil = std::make_shared<const ExitPupilSampler>(*camera.lens, 0.5 * film.diagonal_mm);
@@ -42,7 +43,10 @@ MatchedProjection compute_matched_projection(const LensSystem& lens, const FilmG
   // and, where it crosses the axis in object space, the entrance pupil.
   const double h_small = 1e-3 * half_diag_mm;
   const auto small = trace_chief_ray(lens, h_small);
-  LR_CHECK(small.has_value());
+  if (!small || small->direction.x == 0)
+    throw InputError({lens.prescription().path, 0, 0},
+                     "no chief ray near the centre of the film passes the lens, so no pinhole or thin-lens camera "
+                     "matches it (use --camera-model realistic)");
   const Vec3d o = small->origin, d = small->direction;
   MatchedProjection result;
   result.pupil_z_mm = o.z - o.x * d.z / d.x;

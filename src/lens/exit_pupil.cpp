@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "core/error.h"
 #include "core/rng.h"
@@ -12,14 +13,38 @@
 
 namespace lr {
 
+namespace {
+
+// Axial position of the rear surface's rim (film at 0): the vertex minus the sag toward the
+// film, R - sign(R) sqrt(R^2 - a^2) (lens_system.h).
+double rear_rim_z_mm(const LensSystem& lens) {
+  const LensSystem::Surface& rear = lens.surfaces().back();
+  const double a = rear.aperture_radius_mm;
+  const double r = rear.radius_mm;
+  const double d = lens.rear_z_mm();
+  return r == 0.0 ? d : d - (r - std::copysign(std::sqrt(std::max(0.0, r * r - a * a)), r));
+}
+
+}  // namespace
+
+void check_rear_rim_clears_film(const LensSystem& lens) {
+  const double z_rim = rear_rim_z_mm(lens);
+  if (z_rim > 0.0) return;
+  const LensPrescription& rx = lens.prescription();
+  char msg[320];
+  std::snprintf(msg, sizeof msg,
+                "at film %.6g mm the rim of the rear surface (line %d) lies %.6g mm behind the film plane: the film "
+                "must be more than %.6g mm from the rear vertex",
+                lens.film_distance_mm(), rx.surfaces.back().source_line, -z_rim, lens.film_distance_mm() - z_rim);
+  throw InputError::for_option("--film", msg);
+}
+
 double rear_sampling_radius_mm(const LensSystem& lens, double film_radius_mm) {
   const LensSystem::Surface& rear = lens.surfaces().back();
   const double a = rear.aperture_radius_mm;
   const double d = lens.rear_z_mm();
-  const double r = rear.radius_mm;
-  // Rim position: sag toward the film R - sign(R) sqrt(R^2 - a^2) (lens_system.h).
-  const double z_rim = r == 0.0 ? d : d - (r - std::copysign(std::sqrt(std::max(0.0, r * r - a * a)), r));
-  LR_CHECK(z_rim > 0.0);
+  const double z_rim = rear_rim_z_mm(lens);
+  LR_CHECK(z_rim > 0.0);  // check_rear_rim_clears_film, called where the lens is set up
   // The crossing height f(rho) = rho g + h |1 - g|, g = d / z(rho), grows with the height
   // rho on the surface (z(rho) is monotonic; for g decreasing, df/drho = g + (rho - h) g' > 0
   // both for rho >= h and rho < h), so the rim bounds it.
@@ -37,6 +62,7 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
            options.rays_per_cell > 0);
   LR_CHECK(film_half_diagonal_mm > 0);
   LR_CHECK(options.radial_tables <= (1 << 14) && options.max_splits >= 0 && options.max_splits <= kMaxSplits);
+  check_rear_rim_clears_film(lens);
   const auto start = std::chrono::steady_clock::now();
   IntervalSplitter splitter(lens, *this, options);
   std::vector<Interval> intervals = splitter.split();
@@ -136,6 +162,7 @@ FieldSurvey compute_field_survey(const LensSystem& lens, double film_half_diagon
 FieldSurvey compute_field_survey(const LensSystem& lens, const ExitPupilSampler& pupil,
                                  std::span<const double> field_fractions, int rays_per_point) {
   LR_CHECK(pupil.film_distance_mm() == lens.film_distance_mm() && pupil.stop_diameter_mm() == lens.stop_diameter_mm());
+  check_rear_rim_clears_film(lens);
   const double film_half_diagonal_mm = pupil.film_half_diagonal_mm();
   FieldSurvey survey;
   survey.pupil_build_seconds = pupil.build_seconds();
@@ -185,17 +212,18 @@ FieldSurvey compute_field_survey(const LensSystem& lens, const ExitPupilSampler&
     p.survival_rear = double(rear_passed) / rays_per_point;
     p.survival_pupil = double(pupil_passed) / rays_per_point;
   });
-  // Relative to the axis (computed here if the caller did not ask for field 0).
-  double centre = 0;
+  // Relative to the axis (surveyed here if the caller did not ask for field 0; once: a
+  // centre that no light reaches stays 0, and so does every relative illumination).
+  std::optional<double> centre;
   for (const FieldSurveyPoint& p : survey.points)
     if (p.field_fraction == 0.0) centre = p.irradiance_sr;
-  if (centre == 0.0) {
+  if (!centre) {
     const double zero = 0.0;
     centre = compute_field_survey(lens, pupil, std::span<const double>(&zero, 1), rays_per_point)
                  .points[0]
                  .irradiance_sr;
   }
-  for (FieldSurveyPoint& p : survey.points) p.relative_illumination = centre > 0 ? p.irradiance_sr / centre : 0.0;
+  for (FieldSurveyPoint& p : survey.points) p.relative_illumination = *centre > 0 ? p.irradiance_sr / *centre : 0.0;
   return survey;
 }
 

@@ -28,7 +28,12 @@ namespace lr {
 // surface inside its clear aperture. With the rim at axial position z_rim (film at 0) and
 // the vertex plane at d, the line from film height h through the rim point at height a
 // meets the plane at height a d / z_rim + h |1 - d / z_rim| at most.
+// Requires the rear surface's rim in front of the film (check_rear_rim_clears_film).
 double rear_sampling_radius_mm(const LensSystem& lens, double film_radius_mm);
+// Throws InputError naming --film when the film plane cuts the rear surface (its rim lies
+// behind the film: a lens too close to the film, or a rear surface bulging toward it).
+// Called by everything that samples the rear plane (pupil tables, surveys, the camera).
+void check_rear_rim_clears_film(const LensSystem& lens);
 
 // Film irradiance per unit radiance carried by one camera ray (Kolb et al. 1995 eq. 4):
 // E = integral of L cos(theta) cos(theta') / |x' - x|^2 dA'. With x' on the rear-vertex
@@ -154,6 +159,7 @@ class ExitPupilSampler {
   static constexpr int kBinSplits = 5;  // lookup bins: N 2^kBinSplits equal bins of v
   static constexpr double kSplitSurvival = 0.94;
   static constexpr int kDeepSplits = 8;
+  static constexpr int kMaxTablesPerRadialTable = 4;  // the split budget (IntervalSplitter::split)
   static constexpr double kDeepSplitSurvival = 0.92;
   int table_index(double film_radius_mm) const;
   double radius_for_v(double v) const;  // film radius at v = f(h / R) (table_index)

@@ -663,8 +663,15 @@ std::vector<ExitPupilSampler::Interval> ExitPupilSampler::IntervalSplitter::spli
   for (int i = 0; i < n_tables; ++i)
     leaves[size_t(i)] = {
         i << kMaxSplits, (i + 1) << kMaxSplits, chief[size_t(i)], chief[size_t(i) + 1], {}, {}, {}, {}, {}, {}, false};
+  // Bounded work: on a lens whose tables waste rays everywhere (a garbled prescription),
+  // every interval would be halved kMaxSplits times (2^16 tables each, hours of tracing).
+  // The tables of a level are complete, only looser than wanted, so the halving stops
+  // when the next level would exceed the budget (the shipped lenses use at most 143).
+  const size_t max_tables = size_t(kMaxTablesPerRadialTable) * size_t(n_tables);
   for (int splits = 0;; ++splits) {
     tbb::parallel_for(size_t(0), leaves.size(), [&](size_t k) { settle(leaves[k], splits); });
+    const size_t halved = size_t(std::count_if(leaves.begin(), leaves.end(), [](const Interval& l) { return !l.done; }));
+    if (leaves.size() + halved > max_tables) break;
     std::vector<Interval> next;
     bool split_any = false;
     for (Interval& leaf : leaves) {

@@ -74,24 +74,48 @@ struct ThickLens {
   double rear_principal_offset_mm;   // z_H' - rear vertex z
 };
 
+// A near-axis ray that does not get through is a property of the lens file (a surface that
+// blocks the axis, caps touching at the vertex, a rim past the film), not a bug.
+void require_passed(const LensSystem& lens, const TraceOutcome& r, double h_mm, const char* from) {
+  if (r.passed()) return;
+  const LensPrescription& rx = lens.prescription();
+  throw InputError({rx.path, 0, 0}, "a ray " + format_number(h_mm) + " mm from the axis, parallel to it from the " +
+                                        from + ", does not pass the lens: " + to_string(r.fate) + " at surface " +
+                                        std::to_string(r.surface) + " (line " +
+                                        std::to_string(rx.surfaces[size_t(r.surface)].source_line) +
+                                        "); the thick-lens model needs rays near the axis");
+}
+
 ThickLens measure_thick_lens(const LensSystem& lens) {
   const auto s = lens.surfaces();
   const double h = 1e-3 * std::min({s.front().aperture_radius_mm, s.back().aperture_radius_mm,
                                     s[lens.stop_index()].aperture_radius_mm});
+  const std::string& path = lens.prescription().path;
   // From the scene, parallel to the axis: crosses the axis at F', meets the incoming
   // line's height at the rear principal plane H'.
   LensRay out;
   TraceOutcome r = lens.trace_from_scene({{h, 0, lens.front_z_mm() + 1}, {0, 0, -1}}, &out);
-  LR_CHECK(r.passed());
-  if (out.direction.x == 0) throw InputError({lens.prescription().path, 0, 0}, "the lens is afocal (no focal length)");
+  require_passed(lens, r, h, "scene");
+  if (out.direction.x == 0) throw InputError({path, 0, 0}, "the lens is afocal (no focal length)");
   const double z_rear_principal = out.origin.z + (h - out.origin.x) / out.direction.x * out.direction.z;
   const double z_rear_focus = out.origin.z - out.origin.x / out.direction.x * out.direction.z;
   // From the film side, parallel to the axis: the front principal plane H.
   r = lens.trace_from_film({{h, 0, 0}, {0, 0, 1}}, &out);
-  LR_CHECK(r.passed());
+  require_passed(lens, r, h, "film");
+  if (out.direction.x == 0) throw InputError({path, 0, 0}, "the lens is afocal (no focal length)");
   const double z_front_principal = out.origin.z + (h - out.origin.x) / out.direction.x * out.direction.z;
   const double rear = lens.rear_z_mm();
-  return {z_rear_principal - z_rear_focus, z_front_principal - rear, z_rear_principal - rear};
+  const ThickLens t{z_rear_principal - z_rear_focus, z_front_principal - rear, z_rear_principal - rear};
+  if (!std::isfinite(t.efl_mm) || !std::isfinite(t.front_principal_offset_mm) || !std::isfinite(t.rear_principal_offset_mm))
+    throw InputError({path, 0, 0}, "the near-axis rays give no finite focal length (EFL " + format_number(t.efl_mm) + " mm)");
+  return t;
+}
+
+// Focusing needs a converging lens: a diverging one forms only virtual images.
+void require_real_image(const LensSystem& lens, const ThickLens& t) {
+  if (t.efl_mm <= 0)
+    throw InputError({lens.prescription().path, 0, 0},
+                     "the lens forms no real image (EFL " + format_number(t.efl_mm) + " mm)");
 }
 
 }  // namespace
@@ -138,23 +162,27 @@ ParaxialProperties compute_paraxial_properties(const LensSystem& lens) {
 }
 
 double film_distance_for_focus(const LensSystem& lens, double focus_distance_m) {
-  if (!(focus_distance_m > 0) || !std::isfinite(focus_distance_m))
-    throw InputError::for_option("--focus", "the focus distance must be a positive number of metres, found " +
-                                                         format_number(focus_distance_m));
+  if (!(focus_distance_m > 0))
+    throw InputError::for_option("--focus", "the focus distance must be a positive number of metres (or inf), found " +
+                                                format_number(focus_distance_m));
   const ThickLens t = measure_thick_lens(lens);
+  require_real_image(lens, t);
   // Gauss: 1/s + 1/s' = 1/f with s = D - z_H and s' = z_H' (film at z = 0). With the film
   // distance F, z_H = F + a and z_H' = F + b, so s' = x = F + b and s = L - x with
   // L = D - a + b; then x^2 - L x + L f = 0. The smaller root is the image behind the lens
-  // (it tends to f as D grows); it exists for L >= 4 f.
+  // (it tends to f as D grows); it exists for L >= 4 f. Written as
+  // x = 2 f / (1 + sqrt(1 - 4 f / L)) (the product of the roots is L f), it has no
+  // cancellation for distant objects (the textbook form loses 0.02 mm at 1e12 m) and
+  // gives x = f at infinity.
   const double f = t.efl_mm;
   const double l = focus_distance_m * 1000.0 - t.front_principal_offset_mm + t.rear_principal_offset_mm;
-  const double disc = l * l - 4.0 * l * f;
-  const double film_mm = disc < 0 ? -1.0 : 0.5 * (l - std::sqrt(disc)) - t.rear_principal_offset_mm;
+  const double q = l > 0 ? 1.0 - 4.0 * f / l : -1.0;
+  const double film_mm = q < 0 ? -1.0 : 2.0 * f / (1.0 + std::sqrt(q)) - t.rear_principal_offset_mm;
   if (!(film_mm > 0)) {
     const double closest_m = (4.0 * f + t.front_principal_offset_mm - t.rear_principal_offset_mm) / 1000.0;
     throw InputError::for_option("--focus", format_number(focus_distance_m) + " m is closer than " +
-                                                         lens.prescription().name + " can focus (about " +
-                                                         format_number(closest_m) + " m from the film)");
+                                                lens.prescription().name + " can focus (about " +
+                                                format_number(closest_m) + " m from the film)");
   }
   return film_mm;
 }
@@ -166,10 +194,14 @@ double infinity_focus_film_distance(const LensSystem& lens) {
 
 double focus_distance_for_film(const LensSystem& lens, double film_distance_mm) {
   const ThickLens t = measure_thick_lens(lens);
+  require_real_image(lens, t);
   const double f = t.efl_mm;
-  const double image_mm = film_distance_mm + t.rear_principal_offset_mm;  // s'
-  if (image_mm <= f) return std::numeric_limits<double>::infinity();
-  const double object_mm = f * image_mm / (image_mm - f);  // s, from H
+  // Newton's form: with the image x' = s' - f behind the rear focal point, the object lies
+  // f^2 / x' in front of the front focal point (x x' = f^2); x' is taken from the film's
+  // distance to F' directly, so distant objects keep their precision.
+  const double behind_focus_mm = film_distance_mm - (f - t.rear_principal_offset_mm);  // x'
+  if (!(behind_focus_mm > 0)) return std::numeric_limits<double>::infinity();
+  const double object_mm = f + f * f / behind_focus_mm;  // s, from H
   return (object_mm + film_distance_mm + t.front_principal_offset_mm) / 1000.0;
 }
 
@@ -190,8 +222,12 @@ double best_focus_film_distance(const LensSystem& lens, double focus_distance_m)
     double sum_w = 0, sum_wx2 = 0;
     for (int i = 0; i < fan_rays; ++i) {
       const double r = (i + 0.5) / fan_rays * fan_radius_mm;
+      // An object at infinity sends rays parallel to the axis.
+      const LensRay in = std::isfinite(object_z_mm)
+                             ? LensRay{object, normalize(Vec3d{r, 0, pupil_z} - object)}
+                             : LensRay{{r, 0, probe.front_z_mm() + 1.0}, {0, 0, -1}};
       LensRay out;
-      if (!probe.trace_from_scene({object, normalize(Vec3d{r, 0, pupil_z} - object)}, &out).passed()) continue;
+      if (!probe.trace_from_scene(in, &out).passed()) continue;
       const double x = out.origin.x - out.origin.z * out.direction.x / out.direction.z;
       sum_w += r;
       sum_wx2 += r * x * x;

@@ -26,15 +26,18 @@ struct ParaxialProperties {
 ParaxialProperties compute_paraxial_properties(const LensSystem& lens);
 
 // Film distance (rear vertex to film, mm) that focuses an object at focus_distance_m from
-// the film plane, by the thick-lens model fitted to near-axis real rays (pbrt's method);
-// agrees with the paraxial value. Throws InputError (naming --focus) if the distance is closer
-// than the lens can focus (about 4 EFL).
+// the film plane (+infinity: infinity focus), by the thick-lens model fitted to near-axis
+// real rays (pbrt's method); agrees with the paraxial value. Throws InputError naming
+// --focus if the distance is closer than the lens can focus (about 4 EFL), and naming the
+// lens file if the lens forms no real image (EFL <= 0) or rays near the axis do not pass.
 double film_distance_for_focus(const LensSystem& lens, double focus_distance_m);
 // Film distance that focuses at infinity by the same thick-lens model (= BFD up to the
-// near-axis ray's aberration, ~1e-7 relative).
+// near-axis ray's aberration, ~1e-7 relative); negative for a diverging lens.
 double infinity_focus_film_distance(const LensSystem& lens);
 // Inverse: object distance from the film plane (m) that is in focus at film_distance_mm;
-// +infinity at or beyond... the infinity film distance.
+// +infinity at or inside the infinity film distance. Throws like film_distance_for_focus
+// for a lens without a real image. Beyond ~1e6 EFL the answer is limited by the film
+// distance's own rounding (the film moves by f^2 / D).
 double focus_distance_for_film(const LensSystem& lens, double film_distance_mm);
 // Film distance of the smallest RMS spot (real rays filling the current stop) for an
 // on-axis point at focus_distance_m; spherical aberration moves it away from the paraxial focus.

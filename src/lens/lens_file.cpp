@@ -43,6 +43,8 @@ bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' |
 // finite number.
 void tokenize(std::string_view text, const std::string& path, std::vector<Row>* rows,
               std::vector<std::string>* comments) {
+  // A UTF-8 byte order mark, as Windows editors save it, is not part of the first line.
+  if (text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);
   int line_number = 0;
   size_t pos = 0;
   while (pos <= text.size()) {
@@ -74,9 +76,9 @@ void tokenize(std::string_view text, const std::string& path, std::vector<Row>* 
       if (digits.size() > 1 && digits[0] == '+') digits.remove_prefix(1);
       const auto [ptr, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
       if (ec != std::errc() || ptr != digits.data() + digits.size())
-        throw InputError({path, line_number, column}, "expected a number, found '" + std::string(word) + "'");
+        throw InputError({path, line_number, column}, "expected a number, found " + quote_input(word));
       if (!std::isfinite(value))
-        throw InputError({path, line_number, column}, "expected a finite number, found '" + std::string(word) + "'");
+        throw InputError({path, line_number, column}, "expected a finite number, found " + quote_input(word));
       row.tokens.push_back({value, column});
       i = j;
     }
@@ -85,6 +87,16 @@ void tokenize(std::string_view text, const std::string& path, std::vector<Row>* 
     pos = end + 1;
   }
 }
+
+// Ranges that keep every quantity where the tracer's double arithmetic holds (the ray
+// quadratic squares |R| times the track) and that every real lens is well inside: radii
+// up to 1000 km (a nearly flat surface in the pbrt format, where 0 means the stop),
+// thicknesses and apertures from 1 nm to 1 km, indices up to 5 (germanium, about 4 in the
+// infrared, is the densest optical material in use).
+constexpr double kMaxRadiusMm = 1e9;
+constexpr double kMaxLengthMm = 1e6;
+constexpr double kMinApertureMm = 1e-6;
+constexpr double kMaxIndex = 5;
 
 // Where each value of a surface came from, for messages after the format conversion.
 struct SurfaceSource {
@@ -243,8 +255,21 @@ LensPrescription parse_lens_text(std::string_view text, const std::string& path,
     LensSurfaceSpec& s = lens.surfaces[k];
     const SurfaceSource& src = sources[k];
     if (s.thickness_mm < 0) throw InputError(src.thickness, "negative thickness " + format_number(s.thickness_mm));
+    if (s.thickness_mm > kMaxLengthMm)
+      throw InputError(src.thickness, "thickness " + format_number(s.thickness_mm) + " mm is out of range (at most " +
+                                          format_number(kMaxLengthMm) + " mm)");
     if (s.aperture_diameter_mm <= 0)
       throw InputError(src.aperture, "aperture diameter must be positive, found " + format_number(s.aperture_diameter_mm));
+    if (s.aperture_diameter_mm < kMinApertureMm || s.aperture_diameter_mm > kMaxLengthMm)
+      throw InputError(src.aperture, "aperture diameter " + format_number(s.aperture_diameter_mm) +
+                                         " mm is out of range (" + format_number(kMinApertureMm) + " to " +
+                                         format_number(kMaxLengthMm) + " mm)");
+    if (std::abs(s.radius_mm) > kMaxRadiusMm)
+      throw InputError(src.radius, "radius " + format_number(s.radius_mm) + " mm is out of range (|R| at most " +
+                                       format_number(kMaxRadiusMm) + " mm)");
+    if (s.ior > kMaxIndex)
+      throw InputError(src.ior, "refractive index " + format_number(s.ior) + " is out of range (at most " +
+                                    format_number(kMaxIndex) + ")");
     if (s.abbe_number && *s.abbe_number <= 0)
       throw InputError(src.abbe, "Abbe number must be positive, found " + format_number(*s.abbe_number));
     if (s.radius_mm == 0) {
@@ -282,6 +307,14 @@ LensPrescription parse_lens_text(std::string_view text, const std::string& path,
     auto gap = [&](double h) { return a.thickness_mm + sag_toward_film_mm(b.radius_mm, h) - sag_toward_film_mm(a.radius_mm, h); };
     constexpr int steps = 256;
     constexpr double tolerance_mm = 1e-9;
+    double widest_gap_mm = 0;
+    for (int j = 0; j <= steps; ++j) widest_gap_mm = std::max(widest_gap_mm, gap(h_max * j / steps));
+    // Two caps that touch across the whole aperture (a row repeated with thickness 0) leave
+    // no room for the ray between them.
+    if (widest_gap_mm <= tolerance_mm)
+      throw InputError(sources[k + 1].radius, "this surface coincides with the surface on line " +
+                                                  std::to_string(a.source_line) +
+                                                  " (no gap between them anywhere in the clear aperture)");
     for (int j = 0; j <= steps; ++j) {
       const double h = h_max * j / steps;
       if (gap(h) >= -tolerance_mm) continue;

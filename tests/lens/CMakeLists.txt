@@ -1,4 +1,4 @@
-lr_add_test_executable(test_lens lens_file_test.cpp lens_system_test.cpp lens_analysis_test.cpp)
+lr_add_test_executable(test_lens lens_file_test.cpp lens_system_test.cpp lens_analysis_test.cpp lens_hardening_test.cpp)
 target_link_libraries(test_lens PRIVATE lr_lens)
 
 # The lens commands and the ray dump, compiled here from src/app so that these tests need
@@ -6,4 +6,4 @@ target_link_libraries(test_lens PRIVATE lr_lens)
 lr_add_test_executable(test_lens_commands lens_commands_test.cpp lens_tool_options_test.cpp
   ${PROJECT_SOURCE_DIR}/src/app/lens_commands.cpp ${PROJECT_SOURCE_DIR}/src/app/ray_dump.cpp
   ${PROJECT_SOURCE_DIR}/src/app/json_text.cpp ${PROJECT_SOURCE_DIR}/src/app/lens_tool_options.cpp)
-target_link_libraries(test_lens_commands PRIVATE lr_lens CLI11::CLI11)
+target_link_libraries(test_lens_commands PRIVATE lr_lens lr_io CLI11::CLI11)
