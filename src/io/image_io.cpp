@@ -5,10 +5,10 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <filesystem>
-#include <mutex>
+#include <fstream>
+#include <iterator>
 #include <string_view>
 
 #include "core/error.h"
@@ -17,20 +17,6 @@ namespace lr {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::mutex g_temporaries_mutex;
-std::vector<std::string> g_temporaries;  // registered, not yet renamed or removed
-
-void unregister_temporary(const std::string& tmp) {
-  std::lock_guard lock(g_temporaries_mutex);
-  std::erase(g_temporaries, tmp);
-}
-
-void remove_temporary(const std::string& tmp) {
-  std::error_code ec;
-  fs::remove(tmp, ec);
-  unregister_temporary(tmp);
-}
 
 std::string lower_extension(const std::string& path) {
   std::string ext = fs::path(path).extension().string();
@@ -44,32 +30,38 @@ void apply_metadata(OIIO::ImageSpec& spec, const ImageMetadata& md) {
   for (const auto& [name, value] : md.ints) spec.attribute(name, value);
 }
 
-// Writes `pixels` (spec.format, interleaved) to a temporary next to `path`, then renames it.
-// On any failure the temporary is gone and InputError names the path.
+// Encodes `pixels` (spec.format, interleaved) in memory in the format of `path`'s extension
+// and writes the bytes through OutputFile (temporary + rename, or written through a device,
+// FIFO or link: output_file.h). On any failure nothing is left and InputError names the path.
 void write_atomically(const std::string& path, const OIIO::ImageSpec& spec, const void* pixels) {
   auto out = OIIO::ImageOutput::create(path);
   if (!out) {
     (void)OIIO::geterror();
     throw InputError(FileLoc{path}, "no image format writes the extension '" + fs::path(path).extension().string() + "'");
   }
-  const std::string tmp = temporary_path_for(path);
-  bool ok = out->open(tmp, spec);
-  if (ok) ok = out->write_image(spec.format, pixels);
-  if (ok) ok = out->close();
+  std::vector<unsigned char> encoded;
+  bool ok = true;
+  if (out->supports("ioproxy")) {
+    OIIO::Filesystem::IOVecOutput memory(encoded);
+    ok = out->set_ioproxy(&memory) && out->open(path, spec) && out->write_image(spec.format, pixels) && out->close();
+  } else {
+    // A format without in-memory output goes through a private temporary file.
+    const std::string scratch = temporary_path_for((fs::temp_directory_path() / fs::path(path).filename()).string());
+    ok = out->open(scratch, spec) && out->write_image(spec.format, pixels) && out->close();
+    if (ok) {
+      std::ifstream in(scratch, std::ios::binary);
+      encoded.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+      ok = !in.bad();
+    }
+    std::error_code ec;
+    fs::remove(scratch, ec);
+  }
   if (!ok) {
     const std::string why = out->geterror();
-    out.reset();
-    remove_temporary(tmp);
-    throw InputError(FileLoc{path}, "cannot write image: " + (why.empty() ? std::string("unknown error") : why));
+    throw InputError(FileLoc{path}, "cannot encode the image: " + (why.empty() ? std::string("unknown error") : why));
   }
   out.reset();
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    remove_temporary(tmp);
-    throw InputError(FileLoc{path}, "cannot write image: " + ec.message());
-  }
-  unregister_temporary(tmp);
+  write_output_file(path, std::string_view(reinterpret_cast<const char*>(encoded.data()), encoded.size()));
 }
 
 // Picks a file name OIIO recognises for in-memory data, from the format's magic bytes.
@@ -91,6 +83,9 @@ std::string name_for_magic(const unsigned char* d, size_t n) {
   return "memory.tga";  // TGA has no magic number; a wrong guess fails with a clear message
 }
 
+constexpr uint64_t kMaxImagePixels = uint64_t(1) << 28;
+constexpr uint64_t kMaxImageValues = uint64_t(1) << 30;  // 4 GiB of floats
+
 LoadedImage read_from_input(const std::string& name, std::unique_ptr<OIIO::ImageInput> in) {
   if (!in) {
     const std::string why = OIIO::geterror();
@@ -99,6 +94,15 @@ LoadedImage read_from_input(const std::string& name, std::unique_ptr<OIIO::Image
   const OIIO::ImageSpec& spec = in->spec();
   if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
     throw InputError(FileLoc{name}, "image has no pixels");
+  // Pixels are held as floats, allocated from the header's size before a byte is decoded:
+  // a header declaring 10^6 x 10^6 px would ask for terabytes.
+  const uint64_t pixels = uint64_t(spec.width) * uint64_t(spec.height);
+  if (pixels > kMaxImagePixels || pixels * uint64_t(spec.nchannels) > kMaxImageValues)
+    throw InputError(FileLoc{name}, "image is " + std::to_string(spec.width) + " x " + std::to_string(spec.height) +
+                                        " px with " + std::to_string(spec.nchannels) +
+                                        " channels; lensrender reads images of up to " +
+                                        std::to_string(kMaxImagePixels) + " px (16384 x 16384) and " +
+                                        std::to_string(kMaxImageValues) + " values");
   LoadedImage img;
   img.width = spec.width;
   img.height = spec.height;
@@ -124,28 +128,6 @@ float srgb_to_linear(float v) {
 
 float linear_to_srgb(float v) {
   return v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
-}
-
-std::string temporary_path_for(const std::string& final_path) {
-  static std::atomic<unsigned> counter{0};
-  const fs::path p(final_path);
-  // Same folder (so rename is atomic), hidden, keeps the extension (so OIIO and anyone
-  // looking at the folder can tell what it is).
-  const std::string name = "." + p.stem().string() + ".lrtmp-" + std::to_string(::getpid()) + "-" +
-                           std::to_string(counter.fetch_add(1)) + p.extension().string();
-  const std::string tmp = (p.parent_path() / name).string();
-  std::lock_guard lock(g_temporaries_mutex);
-  g_temporaries.push_back(tmp);
-  return tmp;
-}
-
-void remove_registered_temporaries() {
-  std::lock_guard lock(g_temporaries_mutex);
-  for (const std::string& tmp : g_temporaries) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-  }
-  g_temporaries.clear();
 }
 
 void write_image_linear(const std::string& path, const ImageRgb& image, const ImageMetadata& metadata) {
@@ -185,7 +167,9 @@ void write_image(const std::string& path, const ImageRgb& image, float exposure_
 
 LoadedImage read_image(const std::string& path) {
   std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) throw InputError(FileLoc{path}, "image file not found");
+  // Only regular files: a FIFO would block the read forever, a device never end.
+  if (!fs::exists(path, ec)) throw InputError(FileLoc{path}, "image file not found");
+  if (!fs::is_regular_file(path, ec)) throw InputError(FileLoc{path}, "not a regular file");
   return read_from_input(path, OIIO::ImageInput::open(path));
 }
 

@@ -1,11 +1,13 @@
-// Image files through OpenImageIO. Every write goes to a temporary name in the same
-// folder and is renamed when complete, so no half-written file is ever left behind.
+// Image files through OpenImageIO. Images are encoded in memory and written through
+// OutputFile (output_file.h): a temporary renamed over a regular file, never a replaced
+// device, FIFO or link, no half-written file left behind.
 #pragma once
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "core/image.h"
+#include "io/output_file.h"  // temporary_path_for, remove_registered_temporaries
 
 namespace lr {
 
@@ -33,10 +35,6 @@ struct LoadedImage {
 LoadedImage read_image(const std::string& path);
 // Decodes an image from memory (data URIs, .glb buffers); `name` is for messages.
 LoadedImage read_image_from_memory(const std::string& name, const unsigned char* data, size_t size);
-
-// Temporary outputs: register before writing, so `main` can remove them on failure.
-std::string temporary_path_for(const std::string& final_path);
-void remove_registered_temporaries();
 
 float srgb_to_linear(float v);
 float linear_to_srgb(float v);

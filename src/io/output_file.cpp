@@ -1,0 +1,167 @@
+#include "io/output_file.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <mutex>
+#include <vector>
+
+#include "core/error.h"
+
+namespace lr {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::mutex g_temporaries_mutex;
+std::vector<std::string> g_temporaries;  // registered, not yet renamed or removed
+
+void unregister_temporary(const std::string& tmp) {
+  std::lock_guard lock(g_temporaries_mutex);
+  std::erase(g_temporaries, tmp);
+}
+
+std::string describe_errno(int error_number) {
+  if (error_number == ENOSPC) return "no space left on the device (the disk is full)";
+  if (error_number == EDQUOT) return "disk quota exceeded";
+  return std::strerror(error_number);
+}
+
+const char* refused_kind(mode_t mode) {
+  if (S_ISDIR(mode)) return "a directory";
+  if (S_ISBLK(mode)) return "a block device";
+  if (S_ISSOCK(mode)) return "a socket";
+  return nullptr;
+}
+
+// The folder a new file at `path` lands in, and the nearest part of it that exists.
+fs::path nearest_existing_folder(const std::string& path) {
+  fs::path dir = fs::absolute(path).parent_path();
+  std::error_code ec;
+  while (!dir.empty() && !fs::exists(dir, ec) && dir != dir.parent_path()) dir = dir.parent_path();
+  return dir;
+}
+
+}  // namespace
+
+OutputKind classify_output(const std::string& path) {
+  struct stat link_info {};
+  if (::lstat(path.c_str(), &link_info) != 0) return OutputKind::Replace;  // a new file
+  if (S_ISREG(link_info.st_mode)) return OutputKind::Replace;
+  struct stat info {};
+  // A link is written through to what it names; a dangling one creates its target.
+  if (S_ISLNK(link_info.st_mode) && ::stat(path.c_str(), &info) != 0) return OutputKind::WriteThrough;
+  const mode_t mode = S_ISLNK(link_info.st_mode) ? info.st_mode : link_info.st_mode;
+  if (const char* kind = refused_kind(mode))
+    throw InputError(FileLoc{path}, std::string("is ") + kind + "; refusing to write an output onto it");
+  return OutputKind::WriteThrough;
+}
+
+void check_output_writable(const std::string& path) {
+  if (classify_output(path) == OutputKind::WriteThrough) {
+    struct stat info {};
+    if (::stat(path.c_str(), &info) == 0 && ::access(path.c_str(), W_OK) != 0)
+      throw InputError(FileLoc{path}, "cannot write: " + describe_errno(errno));
+    return;
+  }
+  const fs::path dir = nearest_existing_folder(path);
+  std::error_code ec;
+  if (dir.empty() || !fs::is_directory(dir, ec))
+    throw InputError(FileLoc{path}, "cannot create the file: '" + dir.string() + "' is not a directory");
+  // Try: a read-only mount or a folder without write permission fails here, also for root.
+  const std::string probe = (dir / (".lensrender-probe-" + std::to_string(::getpid()))).string();
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+  if (fd < 0)
+    throw InputError(FileLoc{path}, "cannot create a file in '" + dir.string() + "': " + describe_errno(errno));
+  ::close(fd);
+  ::unlink(probe.c_str());
+}
+
+OutputFile::OutputFile(const std::string& path) : m_path(path) {
+  const OutputKind kind = classify_output(path);
+  if (kind == OutputKind::WriteThrough) {
+    m_fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_NOCTTY | O_CLOEXEC, 0666);
+    if (m_fd < 0) fail("cannot open", errno);
+    return;
+  }
+  m_temporary = temporary_path_for(path);
+  m_fd = ::open(m_temporary.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  if (m_fd < 0) fail("cannot create", errno);
+}
+
+OutputFile::~OutputFile() {
+  close_fd();
+  if (!m_temporary.empty()) {
+    ::unlink(m_temporary.c_str());
+    unregister_temporary(m_temporary);
+  }
+}
+
+void OutputFile::close_fd() {
+  if (m_fd >= 0) ::close(m_fd);
+  m_fd = -1;
+}
+
+void OutputFile::fail(const std::string& action, int error_number) {
+  close_fd();
+  if (!m_temporary.empty()) {
+    ::unlink(m_temporary.c_str());
+    unregister_temporary(m_temporary);
+    m_temporary.clear();
+  }
+  throw InputError(FileLoc{m_path}, action + ": " + describe_errno(error_number));
+}
+
+void OutputFile::write(std::string_view bytes) {
+  LR_CHECK(m_fd >= 0);
+  while (!bytes.empty()) {
+    const ssize_t n = ::write(m_fd, bytes.data(), bytes.size());
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) fail("cannot write", n < 0 ? errno : ENOSPC);
+    bytes.remove_prefix(size_t(n));
+  }
+}
+
+void OutputFile::commit() {
+  LR_CHECK(m_fd >= 0);
+  // close() reports errors that write() deferred (NFS, quotas).
+  const int fd = m_fd;
+  m_fd = -1;
+  if (::close(fd) != 0) fail("cannot write", errno);
+  if (m_temporary.empty()) return;
+  if (::rename(m_temporary.c_str(), m_path.c_str()) != 0) fail("cannot write", errno);
+  unregister_temporary(m_temporary);
+  m_temporary.clear();
+}
+
+void write_output_file(const std::string& path, std::string_view bytes) {
+  OutputFile out(path);
+  out.write(bytes);
+  out.commit();
+}
+
+std::string temporary_path_for(const std::string& final_path) {
+  static std::atomic<unsigned> counter{0};
+  const fs::path p(final_path);
+  // Same folder (so rename is atomic), hidden, keeps the extension (so anyone looking at
+  // the folder can tell what it is).
+  const std::string name = "." + p.stem().string() + ".lrtmp-" + std::to_string(::getpid()) + "-" +
+                           std::to_string(counter.fetch_add(1)) + p.extension().string();
+  const std::string tmp = (p.parent_path() / name).string();
+  std::lock_guard lock(g_temporaries_mutex);
+  g_temporaries.push_back(tmp);
+  return tmp;
+}
+
+void remove_registered_temporaries() {
+  std::lock_guard lock(g_temporaries_mutex);
+  for (const std::string& tmp : g_temporaries) ::unlink(tmp.c_str());
+  g_temporaries.clear();
+}
+
+}  // namespace lr
