@@ -47,6 +47,52 @@ struct ImageContext {
   std::string error;                   // the InputError text of a failed decode
 };
 
+// The largest external buffer or image file read (the glTF's own file too): far more than
+// any scene lensrender renders, far less than what a uri naming a device could feed it.
+constexpr uint64_t kMaxFileBytes = uint64_t(4) << 30;
+
+// Reads a whole regular file; a directory, FIFO or device (which would never end, or block
+// forever) and a file over kMaxFileBytes are refused with `why`.
+bool read_regular_file(const std::string& path, std::vector<unsigned char>* out, std::string* why) {
+  std::error_code ec;
+  const fs::file_status status = fs::status(path, ec);
+  if (ec || !fs::exists(status)) return *why = "file not found", false;
+  if (!fs::is_regular_file(status)) return *why = "not a regular file", false;
+  const uint64_t size = fs::file_size(path, ec);
+  if (ec) return *why = "cannot read the file: " + ec.message(), false;
+  if (size > kMaxFileBytes)
+    return *why = "the file is " + std::to_string(size) + " bytes; lensrender reads at most " +
+                  std::to_string(kMaxFileBytes) + " bytes per file",
+           false;
+  std::ifstream in(path, std::ios::binary);
+  out->resize(size_t(size));
+  if (size > 0) in.read(reinterpret_cast<char*>(out->data()), std::streamsize(size));
+  if (!in || size_t(in.gcount()) != size) return *why = "cannot read the file", false;
+  return true;
+}
+
+// tinygltf's file access for external buffers and images. Paths are used as written
+// (tinygltf's default expands them with wordexp), only regular files are read, and only
+// next to the glTF file: tinygltf also looks in the current directory, which has nothing
+// to do with the scene.
+bool file_exists(const std::string& abs_filename, void* user) {
+  const auto* ctx = static_cast<const ImageContext*>(user);
+  if (abs_filename.starts_with("./") && !ctx->base_dir.empty() && ctx->base_dir != ".") return false;
+  std::error_code ec;
+  return fs::exists(abs_filename, ec);
+}
+std::string expand_file_path(const std::string& path, void*) { return path; }
+bool read_whole_file(std::vector<unsigned char>* out, std::string* err, const std::string& path, void*) {
+  std::string why;
+  if (read_regular_file(path, out, &why)) return true;
+  if (err) *err += why;
+  return false;
+}
+bool write_whole_file(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
+  if (err) *err += "lensrender does not write glTF files";
+  return false;
+}
+
 std::string image_file(const ImageContext& ctx, const std::string& uri) {
   return (fs::path(ctx.base_dir) / decode_uri(uri)).lexically_normal().string();
 }
@@ -152,6 +198,12 @@ double number_or(const tinygltf::Value& obj, const char* key, double fallback) {
   return v.IsNumber() ? v.GetNumberAsDouble() : fallback;
 }
 
+// The largest base colour or emission (times emissiveStrength) accepted.
+constexpr double kMaxColourFactor = 1e30;
+
+// Elements of an accessor without a bufferView (all zeros but its sparse values).
+constexpr size_t kMaxUnbackedCount = size_t(1) << 24;
+
 class GltfLoader {
  public:
   GltfLoader(const tinygltf::Model& model, ImageContext& images, const std::string& path, const LoadOptions& options)
@@ -236,16 +288,24 @@ class GltfLoader {
       fail(where + ": has " + std::to_string(type_components(a.type)) + " components, expected " +
            std::to_string(n_components));
     const size_t elem = size_t(comp_bytes) * size_t(n_components);
-    std::vector<double> out;
-    if (a.count > (size_t(1) << 31)) fail(where + ": count " + std::to_string(a.count) + " is too large");
-    out.assign(a.count * size_t(n_components), 0.0);
+    // Every size is checked against the bytes that back it before anything is allocated: a
+    // 300-byte file may declare a count of 2^31.
+    const unsigned char* p = nullptr;
+    size_t stride = elem;
     if (a.bufferView >= 0) {
       if (size_t(a.bufferView) >= m_model.bufferViews.size())
         fail(where + ": bufferView " + std::to_string(a.bufferView) + " does not exist");
       const tinygltf::BufferView& v = m_model.bufferViews[size_t(a.bufferView)];
-      const size_t stride = v.byteStride ? v.byteStride : elem;
+      stride = v.byteStride ? v.byteStride : elem;
       if (stride < elem) fail(where + ": byteStride " + std::to_string(stride) + " is smaller than an element");
-      const unsigned char* p = view_bytes(a.bufferView, a.byteOffset, a.count, elem, stride, where);
+      p = view_bytes(a.bufferView, a.byteOffset, a.count, elem, stride, where);
+    } else if (a.count > kMaxUnbackedCount) {
+      // No bufferView: zeros (plus sparse values), backed by nothing in the file.
+      fail(where + ": count " + std::to_string(a.count) + " without a bufferView is too large (at most " +
+           std::to_string(kMaxUnbackedCount) + ")");
+    }
+    std::vector<double> out(a.count * size_t(n_components), 0.0);
+    if (p != nullptr) {
       for (size_t i = 0; i < a.count; ++i)
         for (int c = 0; c < n_components; ++c)
           out[i * size_t(n_components) + size_t(c)] =
@@ -379,6 +439,12 @@ class GltfLoader {
     if (!all_finite(bc) || !all_finite(em) || !all_finite({pbr.metallicFactor, pbr.roughnessFactor, strength, g.alphaCutoff}))
       fail(what + ": a factor is not finite");
     if (strength < 0) fail(what + ": emissiveStrength is negative");
+    // The renderer holds colours as float: a factor beyond float's range (1e39) would be
+    // infinite radiance, whose samples are dropped silently.
+    for (const double v : {bc[0], bc[1], bc[2], bc[3], em[0] * strength, em[1] * strength, em[2] * strength})
+      if (!(std::fabs(v) <= kMaxColourFactor))
+        fail(what + ": a colour factor (" + std::to_string(v) + ") is out of range (at most 1e30)");
+    if (std::min({em[0], em[1], em[2]}) < 0) fail(what + ": emissiveFactor is negative");
     m.base_color = {float(bc[0]), float(bc[1]), float(bc[2])};
     m.base_alpha = float(bc[3]);
     m.metallic = float(std::clamp(pbr.metallicFactor, 0.0, 1.0));
@@ -597,6 +663,8 @@ class GltfLoader {
       if (visited[size_t(i)]) fail(node_label(i) + ": is listed more than once in the scene");
       visited[size_t(i)] = true;
       const Mat4 world = parent_world * local_transform(i);
+      // Finite factors can still multiply to infinity down a deep hierarchy.
+      if (!world.is_finite()) fail(node_label(i) + ": world transform is not finite (the scales along its parents overflow)");
       visit_node(i, world);
       const auto& children = m_model.nodes[size_t(i)].children;
       for (auto c = children.rbegin(); c != children.rend(); ++c) stack.push_back({*c, world});
@@ -690,23 +758,31 @@ class GltfLoader {
 
 Scene load_gltf(const std::string& path, const LoadOptions& options) {
   std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) throw InputError(FileLoc{path}, "file not found");
-  char magic[4] = {};
-  {
-    std::ifstream in(path, std::ios::binary);
-    in.read(magic, 4);
-  }
-  const bool binary = std::memcmp(magic, "glTF", 4) == 0;
+  if (!fs::exists(path, ec)) throw InputError(FileLoc{path}, "file not found");
+  if (!fs::is_regular_file(path, ec)) throw InputError(FileLoc{path}, "not a regular file");
+  std::vector<unsigned char> bytes;
+  std::string why;
+  if (!read_regular_file(path, &bytes, &why)) throw InputError(FileLoc{path}, why);
+  return load_gltf_from_memory(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), path,
+                               options);
+}
+
+Scene load_gltf_from_memory(std::string_view bytes, const std::string& path, const LoadOptions& options) {
+  const bool binary = bytes.size() >= 4 && bytes.substr(0, 4) == "glTF";
 
   ImageContext images;
   images.gltf_path = path;
   images.base_dir = fs::path(path).parent_path().string();
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(&decode_image, &images);
+  loader.SetFsCallbacks({&file_exists, &expand_file_path, &read_whole_file, &write_whole_file, &images});
   tinygltf::Model model;
   std::string err, warn;
-  const bool ok = binary ? loader.LoadBinaryFromFile(&model, &err, &warn, path)
-                         : loader.LoadASCIIFromFile(&model, &err, &warn, path);
+  const bool ok =
+      binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()),
+                                           unsigned(std::min<size_t>(bytes.size(), UINT32_MAX)), images.base_dir)
+             : loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(),
+                                          unsigned(std::min<size_t>(bytes.size(), UINT32_MAX)), images.base_dir);
   if (!images.error.empty()) throw InputError(FileLoc{path}, "cannot decode texture: " + images.error);
   if (!ok) throw InputError(FileLoc{path}, "invalid glTF: " + (err.empty() ? std::string("unknown error") : trim_lines(err)));
 

@@ -1,6 +1,7 @@
 // glTF 2.0 (.gltf with external or data-URI buffers, .glb) into a Scene.
 #pragma once
 #include <string>
+#include <string_view>
 
 #include "scene/load_scene.h"
 #include "scene/scene.h"
@@ -17,6 +18,11 @@ namespace lr {
 // Throws InputError "path: what" for anything malformed that tinygltf lets through:
 // out-of-range indices, non-finite positions or transforms, node cycles, views past the end
 // of their buffer, missing texture files (unless options.allow_missing_textures).
+// Only regular files are read (the glTF, its buffers and images): a uri naming a directory,
+// a FIFO or a device is an InputError, as is any file over 4 GiB.
 Scene load_gltf(const std::string& path, const LoadOptions& options = {});
+// The same from the file's bytes (.glb when they start with "glTF"); `path` names it in
+// messages, and external uris are resolved against its folder.
+Scene load_gltf_from_memory(std::string_view bytes, const std::string& path, const LoadOptions& options = {});
 
 }  // namespace lr

@@ -4,9 +4,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <charconv>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <sstream>
+#include <string_view>
 #include <unordered_map>
 
 #include "core/error.h"
@@ -26,6 +30,185 @@ float roughness_from_phong(float ns) {
   return float(std::sqrt(alpha));
 }
 
+// The largest OBJ or MTL file read.
+constexpr uint64_t kMaxFileBytes = uint64_t(4) << 30;
+
+// A whole regular file (a FIFO or device would block or never end); InputError otherwise.
+std::string read_regular_file(const std::string& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw InputError(FileLoc{path}, "file not found");
+  if (!fs::is_regular_file(path, ec)) throw InputError(FileLoc{path}, "not a regular file");
+  const uint64_t size = fs::file_size(path, ec);
+  if (ec || size > kMaxFileBytes)
+    throw InputError(FileLoc{path}, ec ? "cannot read the file: " + ec.message()
+                                       : "the file is " + std::to_string(size) + " bytes; lensrender reads at most " +
+                                             std::to_string(kMaxFileBytes));
+  std::ifstream in(path, std::ios::binary);
+  std::string text(size_t(size), '\0');
+  if (size > 0) in.read(text.data(), std::streamsize(size));
+  if (!in || size_t(in.gcount()) != size) throw InputError(FileLoc{path}, "cannot read the file");
+  return text;
+}
+
+// `mtllib NAME` next to the OBJ file, regular files only (tinyobjloader's own reader opens
+// whatever the name says, a FIFO included).
+class MtlFileReader : public tinyobj::MaterialReader {
+ public:
+  explicit MtlFileReader(fs::path dir) : m_dir(std::move(dir)) {}
+  bool operator()(const std::string& name, std::vector<tinyobj::material_t>* materials,
+                  std::map<std::string, int>* material_map, std::string* warn, std::string* err) override {
+    std::string rel = name;
+    std::replace(rel.begin(), rel.end(), '\\', '/');
+    const std::string file = (m_dir / rel).lexically_normal().string();
+    try {
+      std::istringstream text(read_regular_file(file));
+      tinyobj::LoadMtl(material_map, materials, &text, warn, err);
+      return true;
+    } catch (const InputError& e) {
+      if (warn) *warn += "material library " + std::string(e.what()) + "\n";
+      return false;
+    }
+  }
+
+ private:
+  fs::path m_dir;
+};
+
+// MTL text given in memory answers every `mtllib`.
+class MtlTextReader : public tinyobj::MaterialReader {
+ public:
+  explicit MtlTextReader(std::string_view text) : m_text(text) {}
+  bool operator()(const std::string&, std::vector<tinyobj::material_t>* materials,
+                  std::map<std::string, int>* material_map, std::string* warn, std::string* err) override {
+    std::istringstream text(m_text);
+    tinyobj::LoadMtl(material_map, materials, &text, warn, err);
+    return true;
+  }
+
+ private:
+  std::string m_text;
+};
+
+// What tinyobjloader does not say: it keeps no line numbers (an index error could only
+// name the shape and face) and reads a coordinate "nan" without complaint. One pass over
+// the text first checks every v / vt / vn number and every face index, naming the line;
+// a normal index out of range is a warning (that corner falls back to the geometric
+// normal, as tinyobjloader's own reader does).
+class ObjTextCheck {
+ public:
+  ObjTextCheck(const std::string& path, std::vector<std::string>* warnings) : m_path(path), m_warnings(warnings) {}
+
+  void run(std::string_view text) {
+    int line = 0;
+    for (size_t pos = 0; pos <= text.size();) {
+      size_t end = text.find('\n', pos);
+      if (end == std::string_view::npos) end = text.size();
+      ++line;
+      check_line(text.substr(pos, end - pos), line);
+      pos = end + 1;
+    }
+    check_forward(m_max_v, m_nv, "vertex", "vertices");
+    check_forward(m_max_vt, m_nvt, "texture coordinate", "texture coordinates");
+    if (m_max_vn.value > m_nvn) warn_normal(m_max_vn, m_nvn);
+  }
+
+ private:
+  struct IndexUse {
+    long long value = 0;
+    int line = 0, column = 0;
+  };
+
+  [[noreturn]] void fail(int line, int column, const std::string& what) const {
+    throw InputError({m_path, line, column}, what);
+  }
+
+  static bool blank(char c) { return c == ' ' || c == '\t' || c == '\r'; }
+
+  void check_line(std::string_view l, int line) {
+    std::vector<std::pair<std::string_view, int>> words;  // (word, column)
+    for (size_t i = 0; i < l.size();) {
+      while (i < l.size() && blank(l[i])) ++i;
+      if (i >= l.size() || l[i] == '#') break;
+      size_t j = i;
+      while (j < l.size() && !blank(l[j])) ++j;
+      words.push_back({l.substr(i, j - i), int(i) + 1});
+      i = j;
+    }
+    if (words.empty()) return;
+    const std::string_view key = words[0].first;
+    if (key == "v" || key == "vn" || key == "vt") {
+      for (size_t k = 1; k < words.size(); ++k) {
+        const std::string word(words[k].first);
+        char* end = nullptr;
+        const double v = std::strtod(word.c_str(), &end);
+        if (end != word.c_str() + word.size())
+          fail(line, words[k].second, "coordinate " + quote_input(word) + " is not a number");
+        if (!std::isfinite(v) || std::fabs(v) > 1e30)
+          fail(line, words[k].second, "coordinate " + quote_input(word) + " is not finite (or beyond 1e30)");
+      }
+      (key == "v" ? m_nv : key == "vn" ? m_nvn : m_nvt) += 1;
+    } else if (key == "f") {
+      for (size_t k = 1; k < words.size(); ++k) check_corner(words[k].first, line, words[k].second);
+    }
+  }
+
+  // One face corner v, v/vt, v//vn or v/vt/vn; negative indices count back from the last
+  // element read so far, positive ones may refer forward (checked at the end).
+  void check_corner(std::string_view corner, int line, int column) {
+    std::string_view part[3];
+    size_t n = 0;
+    for (size_t start = 0; n < 3;) {
+      const size_t slash = corner.find('/', start);
+      part[n++] = corner.substr(start, slash == std::string_view::npos ? std::string_view::npos : slash - start);
+      if (slash == std::string_view::npos) break;
+      start = slash + 1;
+    }
+    const long long counts[3] = {m_nv, m_nvt, m_nvn};
+    const char* names[3] = {"vertex", "texture coordinate", "normal"};
+    IndexUse* maxima[3] = {&m_max_v, &m_max_vt, &m_max_vn};
+    for (size_t i = 0; i < n; ++i) {
+      if (part[i].empty()) {
+        if (i == 0) fail(line, column, "face corner " + quote_input(corner) + " has no vertex index");
+        continue;
+      }
+      long long index = 0;
+      const auto [ptr, ec] = std::from_chars(part[i].data(), part[i].data() + part[i].size(), index);
+      if (ec != std::errc() || ptr != part[i].data() + part[i].size() || index == 0)
+        fail(line, column, std::string(names[i]) + " index " + quote_input(part[i]) +
+                               " is not a valid OBJ index (1, 2, ... or -1, -2, ...)");
+      if (index < 0 && -index > counts[i]) {
+        if (i == 2) {
+          warn_normal({index, line, column}, counts[i]);
+          continue;
+        }
+        fail(line, column, std::string(names[i]) + " index " + std::to_string(index) + " is out of range (" +
+                               std::to_string(counts[i]) + " so far)");
+      }
+      if (index > maxima[i]->value) *maxima[i] = {index, line, column};
+    }
+  }
+
+  void check_forward(const IndexUse& use, long long count, const char* name, const char* plural) const {
+    if (use.value > count)
+      fail(use.line, use.column, std::string(name) + " index " + std::to_string(use.value) + " is out of range (" +
+                                     std::to_string(count) + " " + plural + ")");
+  }
+
+  void warn_normal(const IndexUse& use, long long count) {
+    if (m_normal_warned) return;
+    m_normal_warned = true;
+    m_warnings->push_back(FileLoc{m_path, use.line, use.column}.to_string() + ": normal index " +
+                          std::to_string(use.value) + " is out of range (" + std::to_string(count) +
+                          " normals); such corners use the geometric normal");
+  }
+
+  const std::string& m_path;
+  std::vector<std::string>* m_warnings;
+  long long m_nv = 0, m_nvt = 0, m_nvn = 0;
+  IndexUse m_max_v, m_max_vt, m_max_vn;
+  bool m_normal_warned = false;
+};
+
 class ObjLoader {
  public:
   ObjLoader(const std::string& path, const ObjLoadOptions& options) : m_path(path), m_options(options) {
@@ -33,22 +216,22 @@ class ObjLoader {
     m_dir = fs::path(path).parent_path();
   }
 
-  Scene load() {
+  // `mtl`: where `mtllib` finds its materials.
+  Scene load(std::string_view text, tinyobj::MaterialReader& mtl) {
     if (!(m_options.scene_scale_m > 0) || !std::isfinite(m_options.scene_scale_m))
       throw InputError::for_option("--scene-scale", "must be a positive number of metres per unit");
-    std::error_code ec;
-    if (!fs::is_regular_file(m_path, ec)) fail("file not found");
-    tinyobj::ObjReaderConfig config;
-    config.triangulate = true;
-    config.vertex_color = false;
-    config.mtl_search_path = m_dir.string();
-    tinyobj::ObjReader reader;
-    if (!reader.ParseFromFile(m_path, config)) fail("invalid OBJ: " + trim(reader.Error()));
-    forward_warnings(reader.Warning());
-    const tinyobj::attrib_t& attrib = reader.GetAttrib();
-    for (size_t i = 0; i < reader.GetMaterials().size(); ++i)
-      m_scene.materials.push_back(convert_material(reader.GetMaterials()[i]));
-    for (const tinyobj::shape_t& shape : reader.GetShapes()) add_shape(shape, attrib);
+    ObjTextCheck(m_path, &m_scene.warnings).run(text);
+    tinyobj::attrib_t attrib;
+    std::vector<tinyobj::shape_t> shapes;
+    std::vector<tinyobj::material_t> materials;
+    std::string warnings, errors;
+    std::istringstream stream{std::string(text)};
+    if (!tinyobj::LoadObj(&attrib, &shapes, &materials, &warnings, &errors, &stream, &mtl, /*triangulate=*/true,
+                          /*default_vcols_fallback=*/false))
+      fail("invalid OBJ: " + trim(errors));
+    forward_warnings(warnings);
+    for (size_t i = 0; i < materials.size(); ++i) m_scene.materials.push_back(convert_material(materials[i]));
+    for (const tinyobj::shape_t& shape : shapes) add_shape(shape, attrib);
 
     const Mat4 world = Mat4::scale({m_options.scene_scale_m, m_options.scene_scale_m, m_options.scene_scale_m});
     for (size_t i = 0; i < m_scene.meshes.size(); ++i) {
@@ -164,9 +347,6 @@ class ObjLoader {
         if (idx.vertex_index < 0 || size_t(idx.vertex_index) >= n_v)
           fail(what + " face " + std::to_string(f) + ": vertex index " + std::to_string(idx.vertex_index + 1) +
                " is out of range (" + std::to_string(n_v) + " vertices)");
-        if (idx.normal_index >= 0 && size_t(idx.normal_index) >= n_n)
-          fail(what + " face " + std::to_string(f) + ": normal index " + std::to_string(idx.normal_index + 1) +
-               " is out of range (" + std::to_string(n_n) + " normals)");
         if (idx.texcoord_index >= 0 && size_t(idx.texcoord_index) >= n_t)
           fail(what + " face " + std::to_string(f) + ": texture coordinate index " +
                std::to_string(idx.texcoord_index + 1) + " is out of range (" + std::to_string(n_t) + ")");
@@ -178,7 +358,8 @@ class ObjLoader {
           const Vec3f p{float(attrib.vertices[3 * v]), float(attrib.vertices[3 * v + 1]), float(attrib.vertices[3 * v + 2])};
           if (!is_finite(p)) fail(what + ": vertex " + std::to_string(v + 1) + " is not finite");
           mesh.positions.push_back(p);
-          if (idx.normal_index >= 0) {
+          // A normal index out of range was a warning (ObjTextCheck): the geometric normal.
+          if (idx.normal_index >= 0 && size_t(idx.normal_index) < n_n) {
             const size_t n = size_t(idx.normal_index);
             Vec3f nv{float(attrib.normals[3 * n]), float(attrib.normals[3 * n + 1]), float(attrib.normals[3 * n + 2])};
             const float len = length(nv);
@@ -217,6 +398,16 @@ class ObjLoader {
 
 }  // namespace
 
-Scene load_obj(const std::string& path, const ObjLoadOptions& options) { return ObjLoader(path, options).load(); }
+Scene load_obj(const std::string& path, const ObjLoadOptions& options) {
+  const std::string text = read_regular_file(path);
+  MtlFileReader mtl(fs::path(path).parent_path());
+  return ObjLoader(path, options).load(text, mtl);
+}
+
+Scene load_obj_from_memory(std::string_view obj_text, std::string_view mtl_text, const std::string& path,
+                           const ObjLoadOptions& options) {
+  MtlTextReader mtl(mtl_text);
+  return ObjLoader(path, options).load(obj_text, mtl);
+}
 
 }  // namespace lr

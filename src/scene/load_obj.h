@@ -1,6 +1,7 @@
 // Wavefront OBJ + MTL into a Scene (tinyobjloader).
 #pragma once
 #include <string>
+#include <string_view>
 
 #include "scene/load_scene.h"
 #include "scene/scene.h"
@@ -15,6 +16,13 @@ namespace lr {
 // d / map_d (dissolve) are not supported. Texture options -s / -o become the uv transform.
 // Texture paths may use Windows separators. OBJ v = 0 is the bottom row; v is flipped to
 // glTF's convention on load. OBJ has no camera.
+// Errors name the line (file:line:col): a coordinate that is not a finite number, a face
+// index out of range; a normal index out of range is a warning and that corner uses the
+// geometric normal. Only regular files are read (the OBJ, its MTL files, textures).
 Scene load_obj(const std::string& path, const ObjLoadOptions& options = {});
+// The same from text in memory; `mtl_text` answers every `mtllib` line and `path` names the
+// scene in messages (textures are looked up next to it).
+Scene load_obj_from_memory(std::string_view obj_text, std::string_view mtl_text, const std::string& path,
+                           const ObjLoadOptions& options = {});
 
 }  // namespace lr
