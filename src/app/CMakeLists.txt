@@ -1,6 +1,7 @@
 # The command-line program. Everything but main() is in lr_app, so tests can reach the
 # sweep parser and the contact sheet without running the executable.
 add_library(lr_app STATIC
+  config_file.cpp
   contact_sheet.cpp
   json_text.cpp
   lens_commands.cpp

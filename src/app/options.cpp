@@ -1,7 +1,41 @@
 #include "app/options.h"
 
+#include <charconv>
+#include <cmath>
+#include <functional>
+
+#include "core/error.h"
+
 namespace lr {
 namespace {
+
+// A real number validator. CLI11's Range lets NaN through (every comparison with NaN is
+// false) and prints its bounds with std::to_string (PositiveNumber's upper bound is a
+// 309-digit DBL_MAX); this one rejects NaN and infinities and says what it wants.
+CLI::Validator real_number(const std::string& requirement, std::function<bool(double)> accept) {
+  return CLI::Validator(
+      [requirement, accept](std::string& text) -> std::string {
+        double v = 0;
+        if (!CLI::detail::lexical_cast(text, v) || !std::isfinite(v) || !accept(v))
+          return "must be " + requirement + ", got " + quote_input(text);
+        return {};
+      },
+      "NUMBER");
+}
+
+// The random seed: a whole number that fits 64 bits. CLI11's unsigned conversion lets "-1"
+// wrap to 2^64 - 1.
+CLI::Validator seed_number() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        uint64_t v = 0;
+        const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+        if (text.empty() || ec != std::errc() || ptr != text.data() + text.size())
+          return "must be a whole number from 0 to 18446744073709551615, got " + quote_input(text);
+        return {};
+      },
+      "UINT64");
+}
 
 // A string option whose absence is distinguishable from an empty value.
 CLI::Option* add_optional(CLI::App& app, const std::string& name, std::optional<std::string>& target,
@@ -51,7 +85,7 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
   app.add_option("--lens-format", o.lens_format, "Lens file format")
       ->check(CLI::IsMember({"auto", "pbrt", "axpos", "iset"}));
   app.add_option("--film-diag", o.film_diagonal_mm, "Film diagonal [mm] (43.27 = 36x24 full frame)")
-      ->check(CLI::PositiveNumber);
+      ->check(real_number("a positive number of mm", [](double v) { return v > 0; }));
   app.add_option("--camera", o.camera,
                  "Scene camera by name or index. Default: the scene's first camera, else --look-from/--look-at")
       ->default_str("first scene camera");
@@ -59,21 +93,23 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
                         ->default_str("");
   app.add_option("--look-at", o.look_at, "Point the optical axis passes through x,y,z [m]")->default_str("")->needs(look_from);
   app.add_option("--up", o.up, "Up direction x,y,z (with --look-from)");
-  app.add_option("--scene-scale", o.scene_scale, "Metres per OBJ unit")->check(CLI::PositiveNumber);
+  app.add_option("--scene-scale", o.scene_scale, "Metres per OBJ unit")
+      ->check(real_number("a positive number of metres", [](double v) { return v > 0; }));
   app.add_option("--env", o.env,
                  "Environment light: constant radiance r,g,b or v [W/(m^2 sr)], or a lat-long .hdr/.exr image")
       ->default_str("the scene's, else none");
-  app.add_option("--env-scale", o.env_scale, "Multiplier for an --env image")->check(CLI::NonNegativeNumber);
+  app.add_option("--env-scale", o.env_scale, "Multiplier for an --env image")->check(real_number("a number >= 0", [](double v) { return v >= 0; }));
   app.add_flag("--allow-missing-textures", o.allow_missing_textures,
                "A missing texture becomes a warning and a grey fallback instead of an error");
   app.add_option("--max-depth", o.max_depth, "Maximum path vertices after the camera")->check(CLI::Range(1, 1000));
-  app.add_option("--seed", o.seed, "Random seed (same seed: bit-identical image for any --threads)");
+  app.add_option("--seed", o.seed, "Random seed (same seed: bit-identical image for any --threads)")
+      ->check(seed_number());
   app.add_option("--threads", o.threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 4096));
   app.add_option("--exposure", o.exposure_ev,
                  "Exposure correction for the PNG [EV], added to the default (4 N_open^2 / pi for the real "
                  "lens, so a white diffuse surface under unit radiance is ~1 fully open; 1 for pinhole and "
                  "thin lens)")
-      ->check(CLI::Range(-50.0, 50.0));
+      ->check(real_number("a number of EV from -50 to 50", [](double v) { return v >= -50 && v <= 50; }));
   app.add_option("--camera-model", o.camera_model,
                  "realistic: trace the lens; pinhole / thin-lens: matched placement and field of view")
       ->check(CLI::IsMember({"realistic", "thin-lens", "pinhole"}));

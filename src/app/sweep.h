@@ -2,6 +2,7 @@
 // `--aperture 17.1,8.55`, `--fstop 2,2.8,4`, `--focus 1,2,4,8`. The specified axes form a
 // grid; every grid point is one image, named by the swept values.
 #pragma once
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -12,7 +13,11 @@ namespace lr {
 // (count >= 2 evenly spaced values from start to stop inclusive, start < stop).
 // Every value must be finite and > 0, and no value may repeat. Throws
 // InputError::for_option(option, ...) for an empty, non-numeric, reversed or zero-count spec.
-std::vector<double> parse_sweep_spec(const std::string& option, const std::string& spec);
+// A series has at most kMaxSeriesImages images (a range or list beyond it, or a grid of
+// axes whose product exceeds it, is an error). With `allow_infinity` (--focus) a list may
+// hold "inf"; range ends are always finite.
+inline constexpr int kMaxSeriesImages = 10000;
+std::vector<double> parse_sweep_spec(const std::string& option, const std::string& spec, bool allow_infinity = false);
 
 // One swept quantity, e.g. {"film", "mm", {36.15, 36.36}}.
 struct SweepAxis {
@@ -34,7 +39,12 @@ struct SweepPoint {
 
 // Cartesian product of the axes, the first axis outermost. An empty axis list gives one
 // point with nothing set.
+// Throws InputError naming the axis whose values make the grid larger than kMaxSeriesImages.
 std::vector<SweepPoint> make_sweep_grid(const std::vector<SweepAxis>& axes);
+
+// Camera samples of a run, spp x width x height x images; throws InputError naming --spp
+// when that overflows 64 bits.
+uint64_t total_camera_samples(uint64_t spp, uint64_t width_px, uint64_t height_px, uint64_t images);
 
 // Shortest "%g" rendering (at least 4 significant digits, more when needed) that keeps
 // every value of the list distinct, so file names never collide.
