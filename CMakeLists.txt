@@ -22,7 +22,24 @@ endif()
 
 add_library(lr_warnings INTERFACE)
 # -Wno-restrict: GCC 12 at -O3 reports false positives inside std::string (GCC bug 105329).
-target_compile_options(lr_warnings INTERFACE -Wall -Wextra -Wno-restrict $<$<BOOL:${LR_WERROR}>:-Werror>)
+target_compile_options(lr_warnings INTERFACE -Wall -Wextra $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
+                                             $<$<BOOL:${LR_WERROR}>:-Werror>)
+
+# Hardening builds (issue 14; .ci/run, scripts/fuzz). LR_SANITIZE: AddressSanitizer and
+# UndefinedBehaviorSanitizer in every target, any report fatal. LR_FUZZ (clang): coverage
+# instrumentation for libFuzzer everywhere and the fuzz_NAME targets in tests/fuzz.
+option(LR_SANITIZE "Build with -fsanitize=address,undefined (reports abort)" OFF)
+option(LR_FUZZ "Build the libFuzzer targets (clang)" OFF)
+if(LR_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
+endif()
+if(LR_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "LR_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 # ---- dependencies: Debian packages (scripts/setup installs them) ----
 find_package(embree 3 REQUIRED CONFIG)

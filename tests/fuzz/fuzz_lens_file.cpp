@@ -1,0 +1,50 @@
+// Fuzz target: a lens file as `lensrender lens info` and the renderer read it: the parser,
+// LensSystem, paraxial and thick-lens analysis, focusing, an f-number, exit-pupil tables
+// (fewer and coarser than the renderer's, so each input costs milliseconds; the same code)
+// and a field survey. Bad input must end in InputError (exit 2); anything else escaping,
+// an abort or a sanitizer report is a finding.
+#include <cstdint>
+#include <string_view>
+
+#include "core/error.h"
+#include "lens/exit_pupil.h"
+#include "lens/lens_analysis.h"
+#include "lens/lens_file.h"
+
+namespace {
+
+void exercise(std::string_view text) {
+  using namespace lr;
+  LensSystem lens(parse_lens_text(text, "fuzz.dat"), 1.0);
+  const ParaxialProperties p = compute_paraxial_properties(lens);
+  const double infinity_mm = infinity_focus_film_distance(lens);
+  if (infinity_mm > 0) lens.set_film_distance_mm(infinity_mm);
+  try {
+    const double film_mm = film_distance_for_focus(lens, 10.0);
+    (void)focus_distance_for_film(lens, film_mm);
+  } catch (const InputError&) {
+  }
+  if (p.f_number > 0) {
+    try {
+      lens.set_stop_diameter_mm(stop_diameter_for_f_number(lens, 2 * p.f_number));
+    } catch (const InputError&) {
+    }
+  }
+  ExitPupilOptions options;
+  options.radial_tables = 4;
+  options.grid = 32;
+  options.max_splits = 3;
+  const ExitPupilSampler pupil(lens, 21.6, options);
+  const double fields[] = {0.0, 1.0};
+  (void)compute_field_survey(lens, pupil, fields, 256);
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  try {
+    exercise(std::string_view(reinterpret_cast<const char*>(data), size));
+  } catch (const lr::InputError&) {
+  }
+  return 0;
+}

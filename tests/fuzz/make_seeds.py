@@ -1,0 +1,110 @@
+#!/usr/bin/env python3
+"""Writes the fuzz targets' seed corpora (tests/fuzz/seeds/NAME/) from the project's own
+files: the shipped lenses and the hardening examples, the shipped scenes made
+self-contained (buffers and a tiny PNG as data URIs, and a .glb), the OBJ scene with its
+MTL, TOML configs and series specs like the tests use. Run from the repository root;
+the output is committed (the replay tests read it)."""
+import base64, json, os, shutil, struct, zlib
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+SEEDS = os.path.join(ROOT, "tests", "fuzz", "seeds")
+
+
+def out(target, name, data):
+    d = os.path.join(SEEDS, target)
+    os.makedirs(d, exist_ok=True)
+    with open(os.path.join(d, name), "wb") as f:
+        f.write(data if isinstance(data, bytes) else data.encode())
+
+
+def tiny_png(w=4, h=4):
+    raw = b"".join(b"\0" + b"".join(bytes((x * 60 % 256, y * 60 % 256, 128, 255)) for x in range(w)) for y in range(h))
+    def chunk(tag, body):
+        return struct.pack(">I", len(body)) + tag + body + struct.pack(">I", zlib.crc32(tag + body) & 0xffffffff)
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 6, 0, 0, 0)) +
+            chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
+
+
+def data_uri(mime, data):
+    return "data:%s;base64,%s" % (mime, base64.b64encode(data).decode())
+
+
+def glb(doc, binary):
+    binary += b"\0" * (-len(binary) % 4)
+    js = json.dumps(doc, separators=(",", ":")).encode()
+    js += b" " * (-len(js) % 4)
+    body = struct.pack("<II", len(js), 0x4E4F534A) + js + struct.pack("<II", len(binary), 0x004E4942) + binary
+    return struct.pack("<III", 0x46546C67, 2, 12 + len(body)) + body
+
+
+def lens_seeds():
+    for base, _, files in os.walk(os.path.join(ROOT, "lenses")):
+        for f in sorted(files):
+            if f.endswith(".dat"):
+                rel = os.path.relpath(os.path.join(base, f), os.path.join(ROOT, "lenses")).replace("/", "_")
+                shutil.copy(os.path.join(base, f), os.path.join(SEEDS, "lens_file", rel))
+    ex = os.path.join(ROOT, "tests", "data", "hardening")
+    for f in sorted(os.listdir(ex)):
+        if f.endswith(".dat"):
+            shutil.copy(os.path.join(ex, f), os.path.join(SEEDS, "lens_file", "hardening_" + f))
+
+
+def gltf_seeds():
+    for scene in ["focus_chart"]:
+        path = os.path.join(ROOT, "scenes", scene + ".gltf")
+        doc = json.load(open(path))
+        for b in doc.get("buffers", []):
+            data = open(os.path.join(ROOT, "scenes", b["uri"]), "rb").read()
+            b["uri"] = data_uri("application/octet-stream", data)
+        for im in doc.get("images", []):
+            im["uri"] = data_uri("image/png", tiny_png())
+        out("gltf", scene + ".gltf", json.dumps(doc, indent=1))
+        # The same as .glb: buffer 0 in the binary chunk, the image in a bufferView.
+        bin_data = base64.b64decode(doc["buffers"][0]["uri"].split(",", 1)[1])
+        png = tiny_png()
+        g = json.loads(json.dumps(doc))
+        g["buffers"] = [{"byteLength": 0}]
+        offset = len(bin_data) + (-len(bin_data) % 4)
+        blob = bin_data + b"\0" * (offset - len(bin_data)) + png
+        g["buffers"][0]["byteLength"] = len(blob)
+        for im in g.get("images", []):
+            im.pop("uri", None)
+            im["bufferView"] = len(g["bufferViews"])
+            im["mimeType"] = "image/png"
+        if g.get("images"):
+            g["bufferViews"].append({"buffer": 0, "byteOffset": offset, "byteLength": len(png)})
+        out("gltf", scene + ".glb", glb(g, blob))
+
+
+def obj_seeds():
+    obj = open(os.path.join(ROOT, "scenes", "dof.obj"), "rb").read()
+    mtl = open(os.path.join(ROOT, "scenes", "dof.mtl"), "rb").read()
+    quad = (b"mtllib dof.mtl\no quad\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n"
+            b"vn 0 0 1\nusemtl " + mtl.split(b"newmtl ")[1].split(b"\n")[0].strip() + b"\nf 1/1/1 2/2/1 3/3/1 4/4/1\n"
+            b"f -4/-4/-1 -3/-3/-1 -2/-2/-1\n")
+    out("obj", "quad_with_mtl.obj", quad + b"\0" + mtl)
+    out("obj", "quad.obj", quad)
+    cube = b"o cube\n" + b"".join(b"v %d %d %d\n" % (x, y, z) for x in (0, 1) for y in (0, 1) for z in (0, 1)) + (
+        b"f 1 2 4 3\nf 5 7 8 6\nf 1 5 6 2\nf 3 4 8 7\nf 1 3 7 5\nf 2 6 8 4\n")
+    out("obj", "cube.obj", cube)
+
+
+def config_seeds():
+    out("config", "basic.toml", 'spp = 4\nresolution = "64x48"\nlens = "dgauss"\nquiet = true\n')
+    out("config", "series.toml", '# a series\nfilm = "36,36.5"\naperture = "17.1:8.55:3"\nseed = 7\n')
+    out("config", "render_section.toml", '[render]\nspp = 2\nfocus = "1,2,inf"\nexposure = -1.5\n')
+    out("config", "flags.toml", 'no-contact-sheet = true\nallow-missing-textures = false\nthreads = 2\n')
+
+
+def sweep_seeds():
+    for i, spec in enumerate(["\x00" + "36.36", "\x00" + "36.15, 36.36,36.60", "\x00" + "36.0:36.8:9",
+                              "\x01" + "1,2,4,8,inf", "\x02" + "17.1,8.55\n4:8:3", "\x03" + "2,2.8,4"]):
+        out("sweep", "spec%d" % i, spec)
+
+
+if __name__ == "__main__":
+    for t in ["lens_file", "gltf", "obj", "config", "sweep"]:
+        d = os.path.join(SEEDS, t)
+        shutil.rmtree(d, ignore_errors=True)
+        os.makedirs(d)
+    lens_seeds(); gltf_seeds(); obj_seeds(); config_seeds(); sweep_seeds()
