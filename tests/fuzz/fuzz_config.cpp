@@ -27,7 +27,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     app.parse_from_stream(in);
     std::vector<SweepAxis> axes;
     if (options.film_mm) axes.push_back({"--film", "film", parse_sweep_spec("--film", *options.film_mm)});
-    if (options.focus_m) axes.push_back({"--focus", "focus", parse_sweep_spec("--focus", *options.focus_m, true)});
+    if (options.focus_m) axes.push_back({"--focus", "focus", parse_sweep_spec("--focus", *options.focus_m, check_sweep_value_distance)});
     if (options.aperture_mm) axes.push_back({"--aperture", "ap", parse_sweep_spec("--aperture", *options.aperture_mm)});
     if (options.f_number) axes.push_back({"--fstop", "f", parse_sweep_spec("--fstop", *options.f_number)});
     (void)make_sweep_grid(axes);

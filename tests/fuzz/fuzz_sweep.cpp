@@ -18,7 +18,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const size_t newline = text.find('\n');
   try {
     std::vector<SweepAxis> axes;
-    axes.push_back({option, "a", parse_sweep_spec(option, std::string(text.substr(0, newline)), option == "--focus")});
+    const SweepValueCheck check = option == "--focus" ? check_sweep_value_distance : check_sweep_value_positive;
+    axes.push_back({option, "a", parse_sweep_spec(option, std::string(text.substr(0, newline)), check)});
     if (newline != std::string_view::npos)
       axes.push_back({"--aperture", "ap", parse_sweep_spec("--aperture", std::string(text.substr(newline + 1)))});
     const auto grid = make_sweep_grid(axes);
