@@ -37,7 +37,7 @@ std::vector<double> parse_numbers(const std::string& option, const std::string& 
     values.push_back(*v);
   }
   if (parts.size() != count || values.size() != count)
-    throw InputError::for_option(option, "expected " + what + ", got '" + text + "'");
+    throw InputError::for_option(option, "expected " + what + ", got " + quote_input(text));
   return values;
 }
 
@@ -55,9 +55,9 @@ std::pair<int, int> parse_resolution(const std::string& text) {
     const auto [p2, e2] = std::from_chars(text.data() + x + 1, text.data() + text.size(), h);
     ok = e1 == std::errc() && p1 == text.data() + x && e2 == std::errc() && p2 == text.data() + text.size() && x > 0;
   }
-  if (!ok) throw InputError::for_option("--resolution", "expected WxH in pixels, e.g. 640x426, got '" + text + "'");
+  if (!ok) throw InputError::for_option("--resolution", "expected WxH in pixels, e.g. 640x426, got " + quote_input(text));
   if (w < 1 || h < 1 || w > 32768 || h > 32768)
-    throw InputError::for_option("--resolution", "width and height must be 1 to 32768 px, got '" + text + "'");
+    throw InputError::for_option("--resolution", "width and height must be 1 to 32768 px, got " + quote_input(text));
   return {w, h};
 }
 

@@ -61,8 +61,8 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
                               "Film distance, rear lens vertex to film [mm]." + sweep)
                    ->default_str("from --focus");
   auto* focus = add_optional(app, "--focus", o.focus_m,
-                               "Focus distance from the film plane [m]; sets the film distance with real "
-                               "rays." + sweep)
+                               "Focus distance from the film plane [m], or inf; sets the film distance with "
+                               "real rays." + sweep)
                     ->default_str(std::to_string(int(kDefaultFocusDistanceM)));
   auto* focus_on = add_optional(app, "--focus-on", o.focus_on,
                                   "Autofocus on pixel X,Y [px from the top-left]: focus at the scene depth "

@@ -1,14 +1,12 @@
 #include "app/output_files.h"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
 #include <set>
 
 #include "core/error.h"
 #include "io/image_io.h"
+#include "io/output_file.h"
 
 namespace lr {
 namespace fs = std::filesystem;
@@ -57,37 +55,26 @@ void check_outputs_against(const std::vector<OutputEntry>& outputs, const std::v
 }
 
 void check_writable(const std::string& option, const std::string& path) {
-  std::error_code ec;
-  if (fs::is_directory(path, ec)) throw InputError::for_option(option, "'" + path + "' is a directory");
-  fs::path dir = fs::absolute(path).parent_path();
-  while (!dir.empty() && !fs::exists(dir, ec)) dir = dir.parent_path();
-  if (dir.empty() || !fs::is_directory(dir, ec))
-    throw InputError::for_option(option, "cannot create '" + path + "': '" + dir.string() + "' is not a directory");
-  if (::access(dir.c_str(), W_OK) != 0)
-    throw InputError::for_option(option, "cannot write '" + path + "': '" + dir.string() + "' is not writable");
+  try {
+    // An existing device or FIFO without an image extension cannot be an image's base name.
+    if (option == "--output" && classify_output(path) == OutputKind::WriteThrough && !has_image_extension(path))
+      throw InputError(FileLoc{path}, "is not a regular file; -o takes a file name (with an image extension to "
+                                      "write one file through it) or a base name");
+    check_output_writable(path);
+  } catch (const InputError& e) {
+    throw InputError::for_option(option, e.what());
+  }
 }
 
-void write_text_atomically(const std::string& path, const std::string& text) {
-  const std::string tmp = temporary_path_for(path);
-  {
-    std::ofstream file(tmp, std::ios::binary);
-    file << text;
-    file.close();
-    if (!file) throw InputError(FileLoc{path}, "cannot write file");
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw InputError(FileLoc{path}, "cannot write file: " + ec.message());
-  }
-}
+void write_text_atomically(const std::string& path, const std::string& text) { write_output_file(path, text); }
 
 WrittenFiles::~WrittenFiles() {
   if (m_committed) return;
+  // Only the regular files this run created or replaced: a device, FIFO or symbolic link
+  // written through is not ours to remove.
   for (const auto& path : m_paths) {
     std::error_code ec;
-    fs::remove(path, ec);
+    if (fs::is_regular_file(fs::symlink_status(path, ec))) fs::remove(path, ec);
   }
 }
 

@@ -24,14 +24,16 @@ struct OutputEntry {
 // Throws InputError::for_option when an output is one of `inputs` or appears twice (paths
 // compared after resolving ".", ".." and symbolic links).
 void check_outputs_against(const std::vector<OutputEntry>& outputs, const std::vector<std::string>& inputs);
-// The nearest existing ancestor of `path` must be a writable directory, and `path` no directory.
+// Before the render: `path` can be written (io/output_file.h check_output_writable: a file
+// can be created in the nearest existing folder, or a device, FIFO or link written through);
+// InputError naming `option` and the path otherwise.
 void check_writable(const std::string& option, const std::string& path);
 
-// Writes through a registered temporary in the same folder, then renames (InputError naming
-// `path` on failure, nothing left behind).
+// Through OutputFile (a temporary renamed over a new path or regular file, or written
+// through a device, FIFO or link; InputError naming `path` on failure, nothing left behind).
 void write_text_atomically(const std::string& path, const std::string& text);
 
-// Removes the files this run has finished writing if the run fails before committing.
+// Removes the regular files this run has finished writing if the run fails before committing.
 class WrittenFiles {
  public:
   WrittenFiles() = default;

@@ -23,7 +23,7 @@ struct SeriesOption {
 };
 const SeriesOption kSeriesOptions[] = {
     {"--film", "film", &RenderOptions::film_mm},
-    {"--focus", "focus", &RenderOptions::focus_m},
+    {"--focus", "focus", &RenderOptions::focus_m, check_sweep_value_distance},  // inf: infinity focus
     {"--aperture", "ap", &RenderOptions::aperture_mm},
     {"--fstop", "f", &RenderOptions::f_number},
 };
@@ -61,15 +61,15 @@ EnvironmentChoice parse_environment(const std::string& env) {
     if (const auto v = to_double(p)) values.push_back(*v);
   if (values.size() == parts.size() && (values.size() == 1 || values.size() == 3)) {
     for (const double v : values)
-      if (v < 0) throw InputError::for_option("--env", "radiance must not be negative, got '" + env + "'");
+      if (v < 0) throw InputError::for_option("--env", "radiance must not be negative, got " + quote_input(env));
     choice.constant = values.size() == 1 ? Rgb{float(values[0]), float(values[0]), float(values[0])}
                                          : Rgb{float(values[0]), float(values[1]), float(values[2])};
   } else if (!values.empty() || env.find(',') != std::string::npos) {
-    throw InputError::for_option("--env", "expected r,g,b, a single number or an image path, got '" + env + "'");
+    throw InputError::for_option("--env", "expected r,g,b, a single number or an image path, got " + quote_input(env));
   } else {
     choice.path = env;
     std::error_code ec;
-    if (!fs::is_regular_file(choice.path, ec)) throw InputError::for_option("--env", "no such file '" + choice.path + "'");
+    if (!fs::is_regular_file(choice.path, ec)) throw InputError::for_option("--env", "no such file " + quote_input(choice.path, 200));
   }
   return choice;
 }
@@ -134,11 +134,8 @@ void configure_image(const RenderPlan& plan, PlannedImage& image) {
     lens->set_film_distance_mm(*film_mm);
   } else if (!plan.focus_pixel) {
     const double focus_m = p.value("--focus").value_or(kDefaultFocusDistanceM);
-    try {
-      lens->set_film_distance_mm(film_distance_for_focus(*lens, focus_m));
-    } catch (const InputError& e) {
-      throw InputError::for_option("--focus", e.message());
-    }
+    // Its errors name --focus, or the lens file for a lens that forms no real image.
+    lens->set_film_distance_mm(film_distance_for_focus(*lens, focus_m));
   }
   image.lens = std::move(lens);
 }
@@ -184,6 +181,7 @@ RenderPlan make_render_plan(const RenderOptions& o) {
   check_exclusive_options(o);
   plan.axes = parse_series_axes(o);
   const std::vector<SweepPoint> points = make_sweep_grid(plan.axes);
+  (void)total_camera_samples(uint64_t(o.spp), uint64_t(plan.width), uint64_t(plan.height), points.size());
   plan.focus_pixel = parse_focus_pixel(o, plan.width, plan.height);
   plan.environment = parse_environment(o.env);
   check_scene_file(o.scene);

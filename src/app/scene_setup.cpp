@@ -53,7 +53,7 @@ Mat4 place_camera(const RenderOptions& o, const Scene& scene) {
   std::string names;
   for (size_t i = 0; i < scene.cameras.size(); ++i)
     names += (i ? ", " : "") + std::to_string(i) + " '" + scene.cameras[i].name + "'";
-  throw InputError::for_option("--camera", "no camera '" + o.camera + "' in the scene (cameras: " + names + ")");
+  throw InputError::for_option("--camera", "no camera " + quote_input(o.camera) + " in the scene (cameras: " + names + ")");
 }
 
 void apply_environment(const RenderPlan& plan, Scene& scene) {
@@ -138,7 +138,7 @@ std::unique_ptr<const LoadedScene> load_planned_scene(RenderPlan& plan) {
   for (const auto& t : scene.textures)
     if (t.path != "<embedded>" && !t.path.empty()) plan.inputs.push_back(t.path);
   check_outputs_against(plan.outputs, plan.inputs);
-  for (const auto& w : scene.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  for (const auto& w : scene.warnings) std::fprintf(stderr, "warning: %s\n", printable_message(w).c_str());
   if (!scene_has_light(scene))
     std::fprintf(stderr, "warning: %s: the scene has no light and no --env; the image will be black\n", o.scene.c_str());
   loaded->world_from_film = place_camera(o, scene);
@@ -155,7 +155,10 @@ void focus_planned_images(RenderPlan& plan, const LoadedScene& loaded) {
     image.film_mm = image.lens->film_distance_mm();
     image.stop_mm = image.lens->stop_diameter_mm();
     image.f_number = compute_paraxial_properties(*image.lens).f_number;
-    image.focus_m = focus_distance_for_film(*image.lens, image.film_mm);
+    // A focus distance asked for is recorded as given: beyond ~1e6 focal lengths the film
+    // distance (rounded to 1e-15 of itself) no longer resolves it.
+    const std::optional<double> asked_m = image.point.value("--focus");
+    image.focus_m = asked_m ? *asked_m : focus_distance_for_film(*image.lens, image.film_mm);
     if (plan.focus_pixel && !plan.options.quiet)
       std::printf("autofocus on pixel %s: film %s mm (in focus at %s m from the film)\n", plan.options.focus_on->c_str(),
                   format_significant(image.film_mm).c_str(), format_significant(image.focus_m, 4).c_str());

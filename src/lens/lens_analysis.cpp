@@ -252,7 +252,9 @@ double best_focus_film_distance(const LensSystem& lens, double focus_distance_m)
   const double inv_phi = (std::sqrt(5.0) - 1) / 2;
   double x1 = hi - inv_phi * (hi - lo), x2 = lo + inv_phi * (hi - lo);
   double f1 = rms_spot(x1), f2 = rms_spot(x2);
-  while (hi - lo > 1e-6) {
+  // To 1e-6 mm, or to the film distance's own resolution for a lens focusing kilometres
+  // behind its rear vertex; a cap on the iterations besides (bounded work whatever the lens).
+  for (int iteration = 0; iteration < 200 && hi - lo > 1e-6 * std::max(1.0, std::abs(hi)); ++iteration) {
     if (f1 < f2) {
       hi = x2;
       x2 = x1;

@@ -424,7 +424,7 @@ std::string resolve_lens_path(const std::string& name_or_path) {
       if (path_is_file(sub / n)) return (sub / n).string();
     }
   }
-  throw InputError::for_option("--lens", "no lens file '" + name_or_path + "' and no shipped lens of that name in " +
+  throw InputError::for_option("--lens", "no lens file " + quote_input(name_or_path, 200) + " and no shipped lens of that name in " +
                                              dir.string() + " (`lensrender lens list` shows them)");
 }
 

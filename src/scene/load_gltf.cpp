@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -442,8 +443,11 @@ class GltfLoader {
     // The renderer holds colours as float: a factor beyond float's range (1e39) would be
     // infinite radiance, whose samples are dropped silently.
     for (const double v : {bc[0], bc[1], bc[2], bc[3], em[0] * strength, em[1] * strength, em[2] * strength})
-      if (!(std::fabs(v) <= kMaxColourFactor))
-        fail(what + ": a colour factor (" + std::to_string(v) + ") is out of range (at most 1e30)");
+      if (!(std::fabs(v) <= kMaxColourFactor)) {
+        char value[32];
+        std::snprintf(value, sizeof value, "%g", v);
+        fail(what + ": a colour factor (" + value + ") is out of range (at most 1e30)");
+      }
     if (std::min({em[0], em[1], em[2]}) < 0) fail(what + ": emissiveFactor is negative");
     m.base_color = {float(bc[0]), float(bc[1]), float(bc[2])};
     m.base_alpha = float(bc[3]);
@@ -729,7 +733,7 @@ class GltfLoader {
     if (g.type == "point") l.type = PunctualLight::Type::Point;
     else if (g.type == "spot") l.type = PunctualLight::Type::Spot;
     else if (g.type == "directional") l.type = PunctualLight::Type::Directional;
-    else fail(what + ": light " + std::to_string(index) + " has unknown type '" + g.type + "'");
+    else fail(what + ": light " + std::to_string(index) + " has unknown type " + quote_input(g.type));
     if (g.color.size() == 3) l.color = {float(g.color[0]), float(g.color[1]), float(g.color[2])};
     if (!all_finite(g.color) || !all_finite({g.intensity, g.range, g.spot.innerConeAngle, g.spot.outerConeAngle}) ||
         g.intensity < 0)

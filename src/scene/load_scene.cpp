@@ -15,7 +15,7 @@ Scene load_scene(const std::string& path, const LoadOptions& options) {
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
   if (ext == ".gltf" || ext == ".glb") return load_gltf(path, options);
   if (ext == ".obj") return load_obj(path, options);
-  throw InputError(FileLoc{path}, "unknown scene format '" + ext + "' (expected .gltf, .glb or .obj)");
+  throw InputError(FileLoc{path}, "unknown scene format " + quote_input(ext) + " (expected .gltf, .glb or .obj)");
 }
 
 Texture make_texture(const LoadedImage& image, const std::string& name, bool srgb) {
