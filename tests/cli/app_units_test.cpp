@@ -2,24 +2,18 @@
 // running the executable.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "app/contact_sheet.h"
 #include "app/output_files.h"
 #include "app/sweep.h"
 #include "core/error.h"
+#include "support/input_error.h"
 
 namespace lr {
 namespace {
 
-// The message of the InputError that `f` throws ("" if none).
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
+using test::error_of;
 
 TEST(SweepSpec, SingleNumberListAndRange) {
   EXPECT_EQ(parse_sweep_spec("--film", "36.36"), std::vector<double>{36.36});
@@ -129,6 +123,38 @@ TEST(ContactSheet, GlyphsDifferAndUnknownCharactersShowABox) {
   for (const float f : box) lit += f == 1.0f;
   EXPECT_EQ(lit, 20);
   EXPECT_EQ(text_width_px("AB"), 11);
+}
+
+TEST(SweepSpec, SeriesHaveAtMostTenThousandImages) {
+  EXPECT_EQ(parse_sweep_spec("--film", "36:37:10000").size(), 10000u);
+  const std::string range = error_of([] { parse_sweep_spec("--film", "36:36.01:1000000"); });
+  EXPECT_EQ(range, "--film: a range of 1000000 values is more than a series may have (10000 images)");
+  std::string list = "1";
+  for (int i = 2; i <= 10001; ++i) list += "," + std::to_string(i);
+  EXPECT_NE(error_of([&] { parse_sweep_spec("--aperture", list); }).find("more than a series may have"), std::string::npos);
+  // A grid's size is its product: 200 x 100 images.
+  std::vector<double> film(200), aperture(100);
+  for (size_t i = 0; i < film.size(); ++i) film[i] = 36 + 0.001 * double(i);
+  for (size_t i = 0; i < aperture.size(); ++i) aperture[i] = 1 + 0.1 * double(i);
+  const std::string grid = error_of([&] { make_sweep_grid({{"--film", "film", film}, {"--aperture", "ap", aperture}}); });
+  EXPECT_EQ(grid.rfind("--aperture: the series would have 20000 images", 0), 0u) << grid;
+}
+
+TEST(SweepSpec, InfinityWhereTheValueCheckTakesIt) {
+  const auto focus = parse_sweep_spec("--focus", "1, inf", check_sweep_value_distance);
+  ASSERT_EQ(focus.size(), 2u);
+  EXPECT_TRUE(std::isinf(focus[1]));
+  EXPECT_NE(error_of([] { parse_sweep_spec("--film", "1,inf"); }).find("positive numbers"), std::string::npos);
+  EXPECT_NE(error_of([] { parse_sweep_spec("--focus", "1:inf:3", check_sweep_value_distance); }).find("not a number"),
+            std::string::npos);
+}
+
+TEST(TotalWork, SamplesThatOverflow64BitsAreAnError) {
+  EXPECT_EQ(total_camera_samples(16, 640, 426, 3), 16u * 640u * 426u * 3u);
+  const std::string message = error_of([] { total_camera_samples(uint64_t(1) << 40, 1 << 20, 1 << 10, 1); });
+  EXPECT_EQ(message.rfind("--spp: spp x pixels x images (1099511627776 x 1048576 x 1024 x 1) does not fit in 64 bits", 0),
+            0u)
+      << message;
 }
 
 }  // namespace

@@ -12,24 +12,15 @@
 #include "lens/exit_pupil.h"
 #include "lens/lens_analysis.h"
 #include "lens/lens_file.h"
+#include "support/input_error.h"
 
 namespace lr {
 namespace {
 
 const std::string kExamples = "tests/data/hardening/";
 
-// The InputError message `f` throws ("" if none).
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
-
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+using test::contains;
+using test::error_of;
 
 TEST(LensHardening, ByteOrderMarkAndCrlfLoad) {
   // Thick singlet R1 = 50, R2 = -50, t = 5, n = 1.5; the lensmaker's formula

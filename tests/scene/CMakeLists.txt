@@ -1,6 +1,6 @@
 lr_add_test_executable(test_accel accel_test.cpp)
 target_link_libraries(test_accel PRIVATE lr_scene)
-lr_add_test_executable(test_gltf gltf_test.cpp)
+lr_add_test_executable(test_gltf gltf_test.cpp loader_hardening_test.cpp)
 target_link_libraries(test_gltf PRIVATE lr_scene lr_io)
 lr_add_test_executable(test_obj obj_test.cpp)
 target_link_libraries(test_obj PRIVATE lr_scene lr_io lr_render)
