@@ -101,6 +101,8 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
   app.add_option("--env-scale", o.env_scale, "Multiplier for an --env image")->check(real_number("a number >= 0", [](double v) { return v >= 0; }));
   app.add_flag("--allow-missing-textures", o.allow_missing_textures,
                "A missing texture becomes a warning and a grey fallback instead of an error");
+  app.add_flag("--two-sided-emitters", o.two_sided_emitters,
+               "OBJ: Ke emitters emit from both faces (default: the front face, counter-clockwise winding, only)");
   app.add_option("--max-depth", o.max_depth, "Maximum path vertices after the camera")->check(CLI::Range(1, 1000));
   app.add_option("--seed", o.seed, "Random seed (same seed: bit-identical image for any --threads)")
       ->check(seed_number());

@@ -15,14 +15,11 @@ namespace lr {
 
 namespace {
 
-// Axial position of the rear surface's rim (film at 0): the vertex minus the sag toward the
-// film, R - sign(R) sqrt(R^2 - a^2) (lens_system.h).
+// Axial position of the rear surface's rim (film at 0): the vertex minus the surface's sag
+// toward the film at its clear semi-aperture.
 double rear_rim_z_mm(const LensSystem& lens) {
   const LensSystem::Surface& rear = lens.surfaces().back();
-  const double a = rear.aperture_radius_mm;
-  const double r = rear.radius_mm;
-  const double d = lens.rear_z_mm();
-  return r == 0.0 ? d : d - (r - std::copysign(std::sqrt(std::max(0.0, r * r - a * a)), r));
+  return lens.rear_z_mm() - rear.shape.sag_toward_film_mm(rear.aperture_radius_mm);
 }
 
 }  // namespace
