@@ -382,6 +382,12 @@ class ObjLoader {
           const Vec3f p{float(attrib.vertices[3 * v]), float(attrib.vertices[3 * v + 1]), float(attrib.vertices[3 * v + 2])};
           if (!is_finite(p)) fail(what + ": vertex " + std::to_string(v + 1) + " is not finite");
           mesh.positions.push_back(p);
+          // `v x y z r g b` (tinyobjloader keeps colours only when every vertex has them).
+          if (attrib.colors.size() == attrib.vertices.size()) {
+            const Rgb c{float(attrib.colors[3 * v]), float(attrib.colors[3 * v + 1]), float(attrib.colors[3 * v + 2])};
+            if (!is_finite(c)) fail(what + ": the colour of vertex " + std::to_string(v + 1) + " is not finite");
+            mesh.colors.push_back(c);
+          }
           // A normal index out of range was a warning (ObjTextCheck): the geometric normal.
           if (idx.normal_index >= 0 && size_t(idx.normal_index) < n_n) {
             const size_t n = size_t(idx.normal_index);
