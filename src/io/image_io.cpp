@@ -84,18 +84,12 @@ std::string name_for_magic(const unsigned char* d, size_t n) {
 }
 
 constexpr uint64_t kMaxImagePixels = uint64_t(1) << 28;
-constexpr uint64_t kMaxImageValues = uint64_t(1) << 30;  // 4 GiB of floats
+constexpr uint64_t kMaxImageValues = uint64_t(1) << 30;  // 4 GiB as floats
 
-LoadedImage read_from_input(const std::string& name, std::unique_ptr<OIIO::ImageInput> in) {
-  if (!in) {
-    const std::string why = OIIO::geterror();
-    throw InputError(FileLoc{name}, "cannot read image" + (why.empty() ? std::string() : ": " + why));
-  }
-  const OIIO::ImageSpec& spec = in->spec();
-  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
-    throw InputError(FileLoc{name}, "image has no pixels");
-  // Pixels are held as floats, allocated from the header's size before a byte is decoded:
-  // a header declaring 10^6 x 10^6 px would ask for terabytes.
+// Pixels are allocated from the header's size before a byte is decoded: a header declaring
+// 10^6 x 10^6 px would ask for terabytes.
+void check_image_size(const std::string& name, const OIIO::ImageSpec& spec) {
+  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) throw InputError(FileLoc{name}, "image has no pixels");
   const uint64_t pixels = uint64_t(spec.width) * uint64_t(spec.height);
   if (pixels > kMaxImagePixels || pixels * uint64_t(spec.nchannels) > kMaxImageValues)
     throw InputError(FileLoc{name}, "image is " + std::to_string(spec.width) + " x " + std::to_string(spec.height) +
@@ -103,6 +97,15 @@ LoadedImage read_from_input(const std::string& name, std::unique_ptr<OIIO::Image
                                         " channels; lensrender reads images of up to " +
                                         std::to_string(kMaxImagePixels) + " px (16384 x 16384) and " +
                                         std::to_string(kMaxImageValues) + " values");
+}
+
+LoadedImage read_from_input(const std::string& name, std::unique_ptr<OIIO::ImageInput> in) {
+  if (!in) {
+    const std::string why = OIIO::geterror();
+    throw InputError(FileLoc{name}, "cannot read image" + (why.empty() ? std::string() : ": " + why));
+  }
+  const OIIO::ImageSpec& spec = in->spec();
+  check_image_size(name, spec);
   LoadedImage img;
   img.width = spec.width;
   img.height = spec.height;
@@ -209,8 +212,7 @@ void check_image_header(const std::string& name, const unsigned char* data, size
     const std::string why = OIIO::geterror();
     throw InputError(FileLoc{name}, "cannot read image" + (why.empty() ? std::string() : ": " + why));
   }
-  const OIIO::ImageSpec& spec = in->spec();
-  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) throw InputError(FileLoc{name}, "image has no pixels");
+  check_image_size(name, in->spec());
   in->close();
 }
 

@@ -46,7 +46,8 @@ LoadedImage read_image(const std::string& path);
 // Decodes an image from memory (data URIs, .glb buffers); `name` is for messages.
 LoadedImage read_image_from_memory(const std::string& name, const unsigned char* data, size_t size);
 // Reads only the header of an image in memory: throws the InputError read_image_from_memory
-// would for a file that is not an image or has no pixels, without decoding any pixel.
+// would for a file that is not an image, has no pixels or declares more than the size
+// limit (2^28 px), without decoding any pixel.
 void check_image_header(const std::string& name, const unsigned char* data, size_t size);
 
 float srgb_to_linear(float v);
