@@ -1,5 +1,7 @@
-// Fuzz target: a lens file as `lensrender lens info` and the renderer read it: the parser,
-// LensSystem, paraxial and thick-lens analysis, focusing, an f-number, exit-pupil tables
+// Fuzz target: a lens file as `lensrender lens info` and the renderer read it. The first
+// byte picks the file name's extension, hence the format (.dat: pbrt, axpos, ISET tables;
+// .zmx: Zemax; .json); the rest is the file: the parser (parse_lens_file_bytes, what
+// load_lens_file does), LensSystem, paraxial and thick-lens analysis, focusing, an f-number, exit-pupil tables
 // (fewer and coarser than the renderer's, so each input costs milliseconds; the same code)
 // and a field survey. Bad input must end in InputError (exit 2); anything else escaping,
 // an abort or a sanitizer report is a finding.
@@ -13,9 +15,12 @@
 
 namespace {
 
-void exercise(std::string_view text) {
+void exercise(std::string_view bytes) {
   using namespace lr;
-  LensSystem lens(parse_lens_text(text, "fuzz.dat"), 1.0);
+  if (bytes.empty()) return;
+  static const char* names[] = {"fuzz.dat", "fuzz.zmx", "fuzz.json"};
+  const std::string name = names[static_cast<unsigned char>(bytes[0]) % 3];
+  LensSystem lens(parse_lens_file_bytes(bytes.substr(1), name), 1.0);
   const ParaxialProperties p = compute_paraxial_properties(lens);
   const double infinity_mm = infinity_focus_film_distance(lens);
   if (infinity_mm > 0) lens.set_film_distance_mm(infinity_mm);

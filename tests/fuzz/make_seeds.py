@@ -38,15 +38,18 @@ def glb(doc, binary):
 
 
 def lens_seeds():
+    # The first byte picks the format (fuzz_lens_file.cpp): 0 tables, 1 Zemax, 2 JSON.
+    prefix = {".dat": b"\x00", ".zmx": b"\x01", ".json": b"\x02"}
     for base, _, files in os.walk(os.path.join(ROOT, "lenses")):
         for f in sorted(files):
-            if f.endswith(".dat"):
+            ext = os.path.splitext(f)[1]
+            if ext in prefix:
                 rel = os.path.relpath(os.path.join(base, f), os.path.join(ROOT, "lenses")).replace("/", "_")
-                shutil.copy(os.path.join(base, f), os.path.join(SEEDS, "lens_file", rel))
+                out("lens_file", rel, prefix[ext] + open(os.path.join(base, f), "rb").read())
     ex = os.path.join(ROOT, "tests", "data", "hardening")
     for f in sorted(os.listdir(ex)):
         if f.endswith(".dat"):
-            shutil.copy(os.path.join(ex, f), os.path.join(SEEDS, "lens_file", "hardening_" + f))
+            out("lens_file", "hardening_" + f, b"\x00" + open(os.path.join(ex, f), "rb").read())
 
 
 def gltf_seeds():
