@@ -2,6 +2,7 @@
 # sweep parser and the contact sheet without running the executable.
 add_library(lr_app STATIC
   aperture_mask.cpp
+  config_file.cpp
   contact_sheet.cpp
   image_writer.cpp
   json_text.cpp

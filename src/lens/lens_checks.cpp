@@ -14,6 +14,44 @@ std::string format_number(double v) {
   return s.str();
 }
 
+// Ranges that keep every quantity where the tracer's double arithmetic holds (the ray
+// quadratic squares |R| times the track) and that every real lens is well inside: radii
+// up to 1000 km (a nearly flat surface in the pbrt format, where 0 means the stop),
+// thicknesses and apertures from 1 nm to 1 km, indices up to 5 (germanium, about 4 in the
+// infrared, is the densest optical material in use). Issue 14: 1e308 and 1e-301 reached
+// internal checks.
+constexpr double kMaxRadiusMm = 1e9;
+constexpr double kMaxLengthMm = 1e6;
+constexpr double kMinApertureMm = 1e-6;
+constexpr double kMaxIndex = 5;
+
+void check_ranges(const LensSurfaceSpec& s, const SurfaceSource& src) {
+  if (s.thickness_mm > kMaxLengthMm)
+    throw InputError(src.thickness, "thickness " + format_number(s.thickness_mm) + " mm is out of range (at most " +
+                                        format_number(kMaxLengthMm) + " mm)");
+  if (s.aperture_diameter_mm < kMinApertureMm || s.aperture_diameter_mm > kMaxLengthMm)
+    throw InputError(src.aperture, "aperture diameter " + format_number(s.aperture_diameter_mm) + " mm is out of range (" +
+                                       format_number(kMinApertureMm) + " to " + format_number(kMaxLengthMm) + " mm)");
+  if (std::abs(s.radius_mm) > kMaxRadiusMm)
+    throw InputError(src.radius, "radius " + format_number(s.radius_mm) + " mm is out of range (|R| at most " +
+                                     format_number(kMaxRadiusMm) + " mm)");
+  if (s.ior > kMaxIndex)
+    throw InputError(src.ior, "refractive index " + format_number(s.ior) + " is out of range (at most " +
+                                  format_number(kMaxIndex) + ")");
+}
+
+// The widest axial gap between the caps of rows a and b up to h_max (0 when they coincide).
+double caps_widest_gap_mm(const LensSurfaceSpec& a, const LensSurfaceSpec& b, double h_max) {
+  const SurfaceShape shape_a = surface_shape_of(a), shape_b = surface_shape_of(b);
+  constexpr int steps = 256;
+  double widest = 0;
+  for (int j = 0; j <= steps; ++j) {
+    const double h = h_max * j / steps;
+    widest = std::max(widest, a.thickness_mm + shape_b.sag_toward_film_mm(h) - shape_a.sag_toward_film_mm(h));
+  }
+  return widest;
+}
+
 }  // namespace
 
 std::optional<double> caps_crossing_height_mm(const LensSurfaceSpec& a, const LensSurfaceSpec& b, double h_max) {
@@ -48,6 +86,7 @@ void check_lens_rows(LensPrescription& lens, const std::vector<SurfaceSource>& s
     if (s.thickness_mm < 0) throw InputError(src.thickness, "negative thickness " + format_number(s.thickness_mm));
     if (s.aperture_diameter_mm <= 0)
       throw InputError(src.aperture, "aperture diameter must be positive, found " + format_number(s.aperture_diameter_mm));
+    check_ranges(s, src);
     if (s.abbe_number && *s.abbe_number <= 0)
       throw InputError(src.abbe, "Abbe number must be positive, found " + format_number(*s.abbe_number));
     const bool stop_row = rule == StopRule::FlatRow ? s.radius_mm == 0 : s.is_stop;
@@ -98,6 +137,12 @@ void check_lens_rows(LensPrescription& lens, const std::vector<SurfaceSource>& s
     LensSurfaceSpec& a = lens.surfaces[k];
     LensSurfaceSpec& b = lens.surfaces[k + 1];
     const double h_max = 0.5 * std::min(a.aperture_diameter_mm, b.aperture_diameter_mm);
+    // Two caps that touch across the whole aperture (a row repeated with thickness 0) leave
+    // no room for a ray between them.
+    if (caps_widest_gap_mm(a, b, h_max) <= 1e-9)
+      throw InputError(sources[k + 1].radius, "this surface coincides with the surface on line " +
+                                                  std::to_string(a.source_line) +
+                                                  " (no gap between them anywhere in the clear aperture)");
     const std::optional<double> crossing = caps_crossing_height_mm(a, b, h_max);
     if (crossing) {
       const double h0 = *crossing;

@@ -29,7 +29,8 @@ SurfaceShape surface_shape_of(const LensSurfaceSpec& spec);
 std::optional<double> caps_crossing_height_mm(const LensSurfaceSpec& a, const LensSurfaceSpec& b, double h_max);
 
 // Row checks (thickness >= 0, aperture > 0 and within the surface, index >= 1, one stop, air
-// behind the last surface) and the neighbouring-caps test with its outer-10% trimming rule.
+// behind the last surface, every value within the ranges the tracer holds: FORMAT.md) and
+// the neighbouring-caps test (no coincident caps) with its outer-10% trimming rule.
 // Sets is_stop / stop_index under StopRule::FlatRow. With FlatRow a table without a stop
 // row passes (the caller decides: ISET image-plane markers).
 void check_lens_rows(LensPrescription& lens, const std::vector<SurfaceSource>& sources, StopRule rule);
