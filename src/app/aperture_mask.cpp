@@ -13,7 +13,7 @@ std::shared_ptr<const TransmissionMask> load_aperture_mask(const std::string& sp
   if (TransmissionMask::is_builtin(spec)) return std::make_shared<const TransmissionMask>(TransmissionMask::make_builtin(spec));
   std::error_code ec;
   if (!std::filesystem::is_regular_file(spec, ec))
-    throw InputError::for_option("--aperture-mask", "no such file '" + spec + "' (built-in masks: " +
+    throw InputError::for_option("--aperture-mask", "no such file " + quote_input(spec, 200) + " (built-in masks: " +
                                                         TransmissionMask::builtin_names() + ")");
   LoadedImage image;
   try {

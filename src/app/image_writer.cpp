@@ -82,11 +82,13 @@ void RunWriter::write_contact_sheet() {
   if (m_plan.sheet_path.empty()) return;
   std::vector<ContactSheetEntry> entries;
   for (size_t i = 0; i < m_thumbnails.size(); ++i) entries.push_back({&m_thumbnails[i], contact_sheet_label(m_plan, m_plan.images[i])});
-  // Rows follow the outer sweep axis when there are two.
-  const auto& axes = m_plan.axes;
-  m_layout.columns = axes.size() == 2 && axes[1].swept() && axes[0].swept()
-                         ? int(axes[1].values.size())
-                         : int(std::ceil(std::sqrt(double(m_thumbnails.size()))));
+  // Rows follow the outer sweep axis when two axes are swept (single values, such as
+  // --fstop 2.8 beside --blades 5,6,9 --blade-curvature 0,0.7, do not count).
+  std::vector<const SweepAxis*> swept;
+  for (const SweepAxis& axis : m_plan.axes)
+    if (axis.swept()) swept.push_back(&axis);
+  m_layout.columns = swept.size() == 2 ? int(swept[1]->values.size())
+                                       : int(std::ceil(std::sqrt(double(m_thumbnails.size()))));
   const ImageRgb sheet = make_contact_sheet(entries, m_plan.exposure_scale, m_layout);
   write_image_srgb(m_plan.sheet_path, sheet, 1.0f);
   created(m_plan.sheet_path, true);

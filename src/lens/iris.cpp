@@ -160,7 +160,7 @@ TransmissionMask TransmissionMask::make_builtin(const std::string& name) {
   } else if (name == "pentagon") {
     polygon = star_polygon(5, 1.0, std::cos(0.2 * kPi));  // inner "corners" on the edges' midpoints
   } else if (!is_builtin(name)) {
-    throw InputError::for_option("--aperture-mask", "no file and no built-in mask named '" + name + "' (built-ins: " +
+    throw InputError::for_option("--aperture-mask", "no file and no built-in mask named " + quote_input(name) + " (built-ins: " +
                                                         builtin_names() + ")");
   }
   const bool gaussian = name == "gaussian", square = name == "square";

@@ -64,7 +64,7 @@ class TransmissionMask {
   TransmissionMask(int width, int height, std::vector<float> values, std::string name);
   // "star" (five-pointed, corner up), "pentagon" (corner up), "square" (inscribed in the
   // disk, sides horizontal and vertical), "gaussian" (exp(-r^2 / (2 sigma^2)), sigma = half
-  // the disk's radius): procedural, 512 x 512, each pixel the mean of 4 x 4 sub-samples.
+  // the disk's radius): procedural, 256 x 256, each pixel the mean of 4 x 4 sub-samples.
   static TransmissionMask make_builtin(const std::string& name);
   static bool is_builtin(const std::string& name);
   static const char* builtin_names();  // "star, pentagon, square, gaussian"

@@ -363,6 +363,20 @@ TEST_F(Cli, BladeSeriesWritesOneImagePerIrisWithMetadata) {
   EXPECT_NEAR(img.attr("lensrender:f_number"), 5.6, 0.03);
 }
 
+// Two swept axes lay the sheet out as a grid (rows: the outer axis) also when a third
+// option is given one value: 5,6,7 blades x 2 curvatures at f/5.6 is 2 columns wide, as
+// without --fstop (not ceil(sqrt(6)) = 3).
+TEST_F(Cli, SheetOfTwoSweptAxesIsAGridBesideASingleValue) {
+  const std::string series = " --blades 5,6,7 --blade-curvature 0,0.5 scene.gltf" + kTiny;
+  ASSERT_EQ(run("-o out/a" + series).exit_code, 0);
+  ASSERT_EQ(run("--fstop 5.6 -o out/b" + series).exit_code, 0);
+  const ReadImage a = read_image(m_dir / "out/a_sheet.png"), b = read_image(m_dir / "out/b_sheet.png");
+  // The labels (wider than the 32 px thumbnails) set the cells' width: 2 columns of about
+  // 180 px each, 3 rows of about 60.
+  EXPECT_EQ(a.height, b.height);
+  EXPECT_LT(b.width, 1.2 * a.width) << a.width << " x " << a.height << " vs " << b.width << " x " << b.height;
+}
+
 TEST_F(Cli, LensInfoShowsTheIrisAndItsEquivalentDiameter) {
   const RunResult r = run("lens info dgauss --aperture 8 --blades 6 --blade-rotation 15 --aperture-mask star --field-rays 0");
   ASSERT_EQ(r.exit_code, 0) << r.err;
