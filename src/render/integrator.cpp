@@ -30,10 +30,12 @@ Rgb transmittance(Rgb sigma_a, float d) {
   return t;
 }
 
-}  // namespace
-
-Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, const std::optional<Hit>& first_hit, Sampler& sampler,
-               uint64_t* scene_rays) {
+// The path tracer for scenes with glass (kGlass) or without: without, no path refracts, and
+// the constant folds away the media, the far-side origins and the eta^2 bookkeeping, which
+// cost a scene without glass about 1% of its render time per vertex.
+template <bool kGlass>
+Rgb trace_path_in(const PathTracer& tr, const Ray3f& camera_ray, const std::optional<Hit>& first_hit, Sampler& sampler,
+                  uint64_t* scene_rays) {
   const bool use_nee = tr.transport != LightTransport::BsdfSamplingOnly;
   const bool use_bsdf_hits = tr.transport != LightTransport::LightSamplingOnly;
   Rgb radiance{0, 0, 0};
@@ -65,7 +67,7 @@ Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, const std::optiona
       }
       break;
     }
-    if (in_medium) beta *= transmittance(sigma_a, hit->t);  // ray.direction is unit: t in metres
+    if (kGlass && in_medium) beta *= transmittance(sigma_a, hit->t);  // ray.direction is unit: t in metres
     const SurfaceInteraction si = tr.accel.interaction(ray, *hit);
     const Vec3f wo = -ray.direction;
 
@@ -104,7 +106,7 @@ Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, const std::optiona
     if (use_nee && !bsdf.all_delta()) {
       const LightSample ls = tr.lights.sample_in_frame(si.position, frame, u_choice.x, u_light);
       const float cos_g = dot(ls.wi, si.geometric_normal);
-      const bool through = cos_g < 0 && bsdf.p_glass > 0;  // through rough glass
+      const bool through = kGlass && cos_g < 0 && bsdf.p_glass > 0;  // through rough glass
       if (ls.pdf > 0 && !is_black(ls.li) && (cos_g > 0 || through)) {
         const Vec3f wi_local = frame.to_local(ls.wi);
         const BsdfEval e = eval_bsdf(bsdf, wi_local);
@@ -116,7 +118,7 @@ Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, const std::optiona
             const float w = (ls.delta || !use_bsdf_hits) ? 1.0f : power_heuristic(ls.pdf, e.pdf);
             // (One expression for both cases: the same arithmetic as without media.)
             Rgb li = ls.li;
-            if (in_medium || through) [[unlikely]] {
+            if (kGlass && (in_medium || through)) [[unlikely]] {
               Rgb sigma = sigma_a;
               if (!through || medium_beyond(&sigma)) li *= transmittance(sigma, ls.distance);
             }
@@ -133,14 +135,14 @@ Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, const std::optiona
     // The true surface must agree with the shading frame on the side wi leaves to: no light
     // leaks through an opaque surface, none is reflected from inside glass.
     const float cos_g = dot(wi, si.geometric_normal);
-    if (bs->transmitted ? cos_g >= 0 : cos_g <= 0) break;
+    if ((kGlass && bs->transmitted) ? cos_g >= 0 : cos_g <= 0) break;
     beta *= bs->weight;
-    eta_scale *= bs->eta_scale;
+    if (kGlass) eta_scale *= bs->eta_scale;
     prev_delta = bs->delta;
     prev_bsdf_pdf = bs->pdf;
     prev_position = si.position;
     prev_normal = si.shading_normal;
-    if (bs->transmitted) [[unlikely]] in_medium = medium_beyond(&sigma_a);
+    if (kGlass && bs->transmitted) [[unlikely]] in_medium = medium_beyond(&sigma_a);
 
     // Russian roulette (unbiased: survivors are divided by the survival probability).
     if (vertex >= kRouletteFromVertex) {
@@ -149,10 +151,18 @@ Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, const std::optiona
       if (!(u_roulette < survive)) break;
       beta /= survive;
     }
-    ray = Ray3f{bs->transmitted ? far_side_origin(si, wi) : origin, wi};
+    ray = Ray3f{(kGlass && bs->transmitted) ? far_side_origin(si, wi) : origin, wi};
   }
   *scene_rays += rays;
   return radiance;
+}
+
+}  // namespace
+
+Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, const std::optional<Hit>& first_hit, Sampler& sampler,
+               uint64_t* scene_rays) {
+  return tr.materials.has_glass() ? trace_path_in<true>(tr, camera_ray, first_hit, sampler, scene_rays)
+                                  : trace_path_in<false>(tr, camera_ray, first_hit, sampler, scene_rays);
 }
 
 }  // namespace lr

@@ -44,7 +44,9 @@ Rgb env_texel(const Texture& t, int x, int y) {
 }
 
 // Bilinear lookup of a lat-long image: u wraps around (phi is periodic), v clamps at the poles.
-Rgb lookup_latlong(const Texture& t, Vec2f uv) {
+// Out of line: inlined, it would make every call of eval_environment, constant ones
+// included, save and restore the registers it needs.
+[[gnu::noinline]] Rgb lookup_latlong(const Texture& t, Vec2f uv) {
   const float fx = uv.x * float(t.width) - 0.5f, fy = uv.y * float(t.height) - 0.5f;
   const float x0f = std::floor(fx), y0f = std::floor(fy);
   const float ax = fx - x0f, ay = fy - y0f;

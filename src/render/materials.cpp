@@ -162,26 +162,30 @@ Vec3f sample_ggx_visible_normal(float alpha, Vec3f wo, Vec2f u) {
 }
 
 BsdfAtWo prepare_bsdf(const Bsdf& b, Vec3f wo) {
-  BsdfAtWo p;
-  p.bsdf = b;
-  p.wo = wo;
-  if (wo.z <= 0) return p;
+  // Below the shading horizon nothing scatters (sample_bsdf and the opaque lobes test wo.z).
+  if (wo.z <= 0) [[unlikely]] return {.bsdf = b, .wo = wo};
+  // One aggregate initialisation: declaring the struct first and assigning its fields made
+  // GCC initialise all 148 bytes from a constant (a memcpy call per path vertex) first.
   const TableCoordinate r = table_coordinate(b.roughness);
-  p.roughness_node = r.i0;
-  p.roughness_t = r.t;
-  p.lambda_o = ggx_lambda(b.alpha, wo);
-  p.es_o = dielectric_specular_albedo(b, r, wo.z);
-  p.diffuse_norm = b.specular > 0 ? (1.0f - p.es_o) / (1.0f - dielectric_specular_average(b, r)) : 1.0f;
-  p.w_dielectric = (1.0f - b.metallic) * (1.0f - b.transmission);
-  p.p_spec = specular_lobe_probability(b, p.w_dielectric, p.es_o);
-  p.inv_4_cos_o = 1.0f / (4.0f * wo.z);
-  p.inv_vndf_norm = p.inv_4_cos_o / (1.0f + p.lambda_o);
-  p.smooth = b.roughness <= kDeltaRoughness;
-  if (b.transmission > 0) {
-    p.p_glass = (1.0f - b.metallic) * b.transmission;
-    p.glass = prepare_glass(b.alpha, b.roughness, b.eta, b.thin_walled, wo);
-  }
-  return p;
+  const float lambda_o = ggx_lambda(b.alpha, wo);
+  const float es_o = dielectric_specular_albedo(b, r, wo.z);
+  const float w_dielectric = (1.0f - b.metallic) * (1.0f - b.transmission);
+  const float inv_4_cos_o = 1.0f / (4.0f * wo.z);
+  const bool glass = b.transmission > 0;
+  return {.bsdf = b,
+          .wo = wo,
+          .lambda_o = lambda_o,
+          .es_o = es_o,
+          .diffuse_norm = b.specular > 0 ? (1.0f - es_o) / (1.0f - dielectric_specular_average(b, r)) : 1.0f,
+          .p_spec = specular_lobe_probability(b, w_dielectric, es_o),
+          .inv_4_cos_o = inv_4_cos_o,
+          .inv_vndf_norm = inv_4_cos_o / (1.0f + lambda_o),
+          .roughness_node = r.i0,
+          .roughness_t = r.t,
+          .w_dielectric = w_dielectric,
+          .smooth = b.roughness <= kDeltaRoughness,
+          .p_glass = glass ? (1.0f - b.metallic) * b.transmission : 0.0f,
+          .glass = glass ? prepare_glass(b.alpha, b.roughness, b.eta, b.thin_walled, wo) : GlassLobe{}};
 }
 
 void set_glass(Bsdf& b, float transmission, float ior, bool thin_walled, bool entering) {
@@ -344,6 +348,7 @@ MaterialTable::MaterialTable(const Scene& scene) : m_scene(scene) {
       }
     m_absorption.push_back(sigma);
     m_volume.push_back(volume);
+    m_has_glass = m_has_glass || m.is_glass();
   }
 }
 
@@ -379,6 +384,7 @@ Bsdf MaterialTable::bsdf_at(const SurfaceInteraction& si) const {
       transmission *= lookup_texture(m_scene.textures[size_t(m.transmission_texture.texture)],
                                      texcoord_for(m.transmission_texture, si.uv))[0];
     set_glass(b, transmission, m.ior, m.thin_walled, si.front_face);
+    if (m.transmission_tint) b.transmission_tint = *m.transmission_tint;
   }
   return b;
 }

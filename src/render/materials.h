@@ -19,7 +19,8 @@
 //
 // Glass (KHR_materials_transmission; MTL illum 4-7): the dielectric part splits into an
 // opaque share (1 - transmission) and a glass share, the lobe of render/dielectric.h tinted
-// by the base colour on transmission (the spec's specular_btdf(baseColor)):
+// by the base colour on transmission (the spec's specular_btdf(baseColor); an MTL material
+// tints by its Tf instead, Material::transmission_tint):
 //   f = (1 - metallic) ((1 - transmission) dielectric + transmission glass) + metallic metal.
 // Delta lobes: at roughness <= kDeltaRoughness the specular reflections (metal, the
 // dielectric's layer) and the glass become perfectly smooth: sample_bsdf draws them with
@@ -107,7 +108,7 @@ struct BsdfAtWo {
   float w_dielectric = 1;  // (1 - metallic)(1 - transmission): the opaque dielectric's weight
   bool smooth = false;     // the specular reflection lobes are deltas
   float p_glass = 0;       // probability of sampling the glass lobe ((1 - metallic) transmission)
-  GlassLobe glass;
+  GlassLobe glass{};
   // Whether every lobe is a delta: light sampling can contribute nothing.
   bool all_delta() const { return smooth && !(w_dielectric > 0) && (p_glass <= 0 || glass.smooth); }
 };
@@ -135,12 +136,16 @@ class MaterialTable {
   // Beer-Lambert absorption coefficient inside the material's volume, 1/m (KHR_materials_volume:
   // sigma_a = -ln(attenuationColor) / attenuationDistance).
   Rgb absorption(int material) const { return m_absorption[size_t(material)]; }
+  // Whether any material transmits (Material::is_glass): without glass no path refracts, and
+  // the path tracer leaves out the bookkeeping of media and far-side origins.
+  bool has_glass() const { return m_has_glass; }
 
  private:
   const Scene& m_scene;
   Material m_default;
   std::vector<Rgb> m_absorption;  // per scene material
   std::vector<bool> m_volume;
+  bool m_has_glass = false;
 };
 
 }  // namespace lr

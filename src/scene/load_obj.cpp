@@ -48,6 +48,7 @@ class ObjLoader {
     const tinyobj::attrib_t& attrib = reader.GetAttrib();
     for (size_t i = 0; i < reader.GetMaterials().size(); ++i)
       m_scene.materials.push_back(convert_material(reader.GetMaterials()[i]));
+    warn_opaque_dissolved();
     for (const tinyobj::shape_t& shape : reader.GetShapes()) add_shape(shape, attrib);
 
     const Mat4 world = Mat4::scale({m_options.scene_scale_m, m_options.scene_scale_m, m_options.scene_scale_m});
@@ -127,8 +128,8 @@ class ObjLoader {
     const bool glass = t.illum == 4 || t.illum == 6 || t.illum == 7;
     if (mirror || glass) {
       // The ray-traced terms of illum 3-7 are perfect: a mirror (reflectance Ks, as a metal
-      // whose F0 is Ks) or clear glass of index Ni tinted by Tf. Ns is left to the Phong
-      // highlight it describes; only Pr (the PBR extension) roughens them.
+      // whose F0 is Ks) or clear glass of index Ni tinted by Tf, covering 1 - d. Ns is left
+      // to the Phong highlight it describes; only Pr (the PBR extension) roughens them.
       m.roughness = std::clamp(float(t.roughness), 0.0f, 1.0f);
       m.specular = 1;
       if (mirror) {
@@ -136,13 +137,21 @@ class ObjLoader {
         m.base_color = {float(t.specular[0]), float(t.specular[1]), float(t.specular[2])};
         if (!is_finite(m.base_color)) fail(what + ": Ks is not finite");
       } else {
-        m.transmission = 1;
+        // Dissolve d (tinyobjloader reads Tr as 1 - d; d wins when both are given) is the
+        // surface's opacity, so the glass covers 1 - d of it, as KHR_materials_transmission's
+        // factor: d 0.2 is 80% glass over 20% opaque Kd dielectric. d 1 -- the default, and
+        // what exporters write when they mean nothing -- leaves it all glass: illum 4-7 say
+        // so, and the file cannot say "opaque" any other way.
+        const float d = float(t.dissolve);
+        if (!std::isfinite(d)) fail(what + ": d (or Tr) is not finite");
+        m.transmission = d < 1 ? 1 - std::clamp(d, 0.0f, 1.0f) : 1.0f;
         m.thin_walled = false;
         // tinyobjloader's defaults when absent: Ni 1, Tf 0 0 0; neither makes sense for glass.
         m.ior = t.ior > 1.0f && std::isfinite(t.ior) ? float(t.ior) : 1.5f;
         const Rgb tf{float(t.transmittance[0]), float(t.transmittance[1]), float(t.transmittance[2])};
         if (!is_finite(tf)) fail(what + ": Tf is not finite");
-        m.base_color = max_component(tf) > 0 ? tf : Rgb{1, 1, 1};
+        // Tf tints what the glass transmits; Kd (the base colour) is the opaque share's.
+        m.transmission_tint = max_component(tf) > 0 ? tf : Rgb{1, 1, 1};
       }
     } else if (t.roughness > 0 || t.metallic > 0) {
       // PBR extension (Pr / Pm) given: it says what we want directly.
@@ -155,13 +164,25 @@ class ObjLoader {
       m.roughness = 1;
       m.specular = 0;
     }
-    if (!t.diffuse_texname.empty() && !mirror && !glass)
+    if (!glass && t.dissolve < 1) m_opaque_dissolved.push_back(t.name);
+    if (!t.diffuse_texname.empty() && !mirror && !(glass && m.transmission >= 1))
       m.base_color_texture.texture =
           texture_for(t.diffuse_texname, t.diffuse_texopt, true, what + " map_Kd", m.base_color_texture);
     if (!t.emissive_texname.empty())
       m.emissive_texture.texture =
           texture_for(t.emissive_texname, t.emissive_texopt, true, what + " map_Ke", m.emissive_texture);
     return m;
+  }
+
+  // Dissolve on a surface that is not glass (a see-through lampshade) would be coverage,
+  // which MTL cannot tie to anything physical: one warning for all such materials.
+  void warn_opaque_dissolved() {
+    if (m_opaque_dissolved.empty()) return;
+    std::string names;
+    for (size_t i = 0; i < std::min<size_t>(3, m_opaque_dissolved.size()); ++i)
+      names += (i ? ", '" : "'") + m_opaque_dissolved[i] + "'";
+    if (m_opaque_dissolved.size() > 3) names += " and " + std::to_string(m_opaque_dissolved.size() - 3) + " more";
+    warn("d/Tr (dissolve) below 1 is modelled only on glass (illum 4, 6, 7); rendered opaque: material " + names);
   }
 
   void add_shape(const tinyobj::shape_t& shape, const tinyobj::attrib_t& attrib) {
@@ -243,6 +264,7 @@ class ObjLoader {
   ObjLoadOptions m_options;
   Scene m_scene;
   std::map<std::pair<std::string, bool>, int> m_textures;
+  std::vector<std::string> m_opaque_dissolved;  // non-glass materials with d < 1
 };
 
 }  // namespace

@@ -74,6 +74,9 @@ struct Material {
   // transmits, times the R channel of transmission_texture (linear).
   float transmission = 0;
   TextureRef transmission_texture;
+  // The colour the glass share transmits when it is not the base colour (glTF tints by the
+  // base colour: unset; MTL: Tf, while Kd colours the opaque share that d leaves).
+  std::optional<Rgb> transmission_tint;
   float ior = 1.5f;  // KHR_materials_ior, MTL Ni; also sets the dielectric layer's F0
   // false (KHR_materials_volume with thicknessFactor > 0, MTL glass): a solid bounded by the
   // mesh, refracting at its surface and absorbing inside by Beer-Lambert with

@@ -241,15 +241,68 @@ TEST(Obj, IllumModelsGiveMirrorsAndGlassAndEmittersAreOneSided) {
     EXPECT_EQ(water.transmission, 1.0f);
     EXPECT_FALSE(water.thin_walled);
     EXPECT_FLOAT_EQ(water.ior, 1.33f);
-    EXPECT_FLOAT_EQ(water.base_color.x, 0.9f);
+    ASSERT_TRUE(water.transmission_tint.has_value());
+    EXPECT_FLOAT_EQ(water.transmission_tint->x, 0.9f);
+    EXPECT_FLOAT_EQ(water.base_color.x, 0.2f);  // Kd: the opaque share's (none here)
     EXPECT_EQ(water.roughness, 0.0f);
     const Material& glass = s.materials[2];
     EXPECT_FLOAT_EQ(glass.ior, 1.5f);
-    EXPECT_EQ(glass.base_color, (Rgb{1, 1, 1}));
+    EXPECT_EQ(glass.transmission_tint, (Rgb{1, 1, 1}));
     EXPECT_TRUE(s.materials[3].double_sided);  // visible from behind (black there)
     EXPECT_EQ(s.materials[3].emits_both_sides, two_sided);
     EXPECT_TRUE(s.materials[0].double_sided);
   }
+}
+
+// Dissolve on glass: d (or Tr = 1 - d) is the opacity, so the glass covers 1 - d of the
+// surface and the opaque Kd dielectric the rest; d 1 (the default) is all glass. At normal
+// incidence a smooth glass of index n then transmits (1 - d)(1 - F0) Tf of the energy, with
+// F0 = ((n - 1) / (n + 1))^2 (Fresnel at normal incidence).
+TEST(Obj, DissolveIsTheOpaqueShareOfGlassAndTfItsTint) {
+  TempDir dir("dissolve");
+  std::ofstream(dir.file("scene.obj")) << "mtllib scene.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\n"
+                                          "usemtl tinted\nf 1 2 3\nusemtl tr\nf 1 2 3\nusemtl both\nf 1 2 3\n"
+                                          "usemtl whole\nf 1 2 3\nusemtl shade\nf 1 2 3\n";
+  std::ofstream(dir.file("scene.mtl")) << "newmtl tinted\nKd 0.5 0.4 0.3\nTf 0.9 0.8 0.7\nNi 1.5\nd 0.25\nillum 7\n"
+                                          "newmtl tr\nKd 0 0 0\nTr 0.6\nillum 6\n"
+                                          "newmtl both\nd 0.9\nTr 0.9\nillum 4\n"
+                                          "newmtl whole\nd 1\nillum 7\n"
+                                          "newmtl shade\nKd 0.8 0.8 0.8\nd 0.5\n";
+  const Scene s = load_obj(dir.file("scene.obj"));
+  ASSERT_EQ(s.materials.size(), 5u);
+  const Material& tinted = s.materials[0];
+  EXPECT_FLOAT_EQ(tinted.transmission, 0.75f);
+  EXPECT_EQ(tinted.base_color, (Rgb{0.5f, 0.4f, 0.3f}));
+  EXPECT_EQ(tinted.transmission_tint, (Rgb{0.9f, 0.8f, 0.7f}));
+  EXPECT_FLOAT_EQ(s.materials[1].transmission, 0.6f);  // Tr 0.6 = d 0.4
+  EXPECT_EQ(s.materials[1].transmission_tint, (Rgb{1, 1, 1}));  // no Tf: clear
+  EXPECT_NEAR(s.materials[2].transmission, 0.1f, 1e-6f);  // d wins over Tr
+  EXPECT_EQ(s.materials[3].transmission, 1.0f);
+  // Not glass: dissolve is not modelled; the surface stays opaque, with one warning.
+  EXPECT_EQ(s.materials[4].transmission, 0.0f);
+  size_t dissolve_warnings = 0;
+  for (const std::string& w : s.warnings)
+    if (w.find("modelled only on glass") != std::string::npos) {  // (tinyobjloader's d-and-Tr note aside)
+      ++dissolve_warnings;
+      EXPECT_NE(w.find("'shade'"), std::string::npos) << w;
+    }
+  EXPECT_EQ(dissolve_warnings, 1u);
+
+  // The energy the BSDF sends through at normal incidence, by stratified lobe choices (the
+  // smooth lobes are deltas: u picks nothing).
+  const MaterialTable table(s);
+  SurfaceInteraction si;
+  si.material = 0;
+  si.front_face = true;
+  const BsdfAtWo b = prepare_bsdf(table.bsdf_at(si), {0, 0, 1});
+  constexpr int kN = 4096;
+  Rgb transmitted{0, 0, 0};
+  for (int i = 0; i < kN; ++i)
+    if (const auto bs = sample_bsdf(b, (i + 0.5f) / kN, {0.5f, 0.5f}); bs && bs->transmitted)
+      transmitted += bs->weight * (bs->eta_scale / kN);  // energy form: radiance times eta^2
+  const float f0 = 0.04f;  // ((1.5 - 1) / (1.5 + 1))^2
+  for (int c = 0; c < 3; ++c)
+    EXPECT_NEAR(transmitted[c], 0.75f * (1 - f0) * tinted.transmission_tint.value()[c], 2e-3f) << c;
 }
 
 }  // namespace
