@@ -18,6 +18,7 @@
 #include "lens/exit_pupil.h"
 #include "lens/lens_analysis.h"
 #include "lens/lens_file.h"
+#include "lens/lens_json.h"
 #include "lens/lens_system.h"
 
 namespace lr {
@@ -55,16 +56,6 @@ std::string fixed(double v, int digits = 3) {
   return buf;
 }
 
-const char* format_name(LensFileFormat f) {
-  switch (f) {
-    case LensFileFormat::Pbrt: return "pbrt";
-    case LensFileFormat::Axpos: return "axpos";
-    case LensFileFormat::Iset: return "iset";
-    case LensFileFormat::Auto: return "auto";
-  }
-  return "auto";
-}
-
 // --- shared options ---
 
 struct LensOptions {
@@ -93,8 +84,8 @@ double paraxial_film_for_focus(const ParaxialProperties& p, double focus_distanc
   const double a = p.total_track_mm - p.front_principal_plane_mm;  // z_H - rear vertex
   const double b = -p.rear_principal_plane_mm;                      // z_H' - rear vertex
   const double l = focus_distance_m * 1000.0 - a + b;  // s + s', see film_distance_for_focus
-  const double disc = l * l - 4.0 * l * p.efl_mm;
-  return disc < 0 ? NAN : 0.5 * (l - std::sqrt(disc)) - b;
+  const double q = 1.0 - 4.0 * p.efl_mm / l;           // the same cancellation-free root
+  return q < 0 || p.efl_mm <= 0 ? NAN : 2.0 * p.efl_mm / (1.0 + std::sqrt(q)) - b;
 }
 
 // --- lens info ---
@@ -113,12 +104,20 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
   // Relative illumination and survival by tracing, at the film distance shown (given, or
   // infinity focus) and the requested stop.
   const double half_diagonal_mm = 0.5 * info.film_diag_mm;
+  const double infinity_mm = infinity_focus_film_distance(lens);
+  const bool film_given = o.file.film_mm > 0;
   std::optional<FieldSurvey> survey;
-  if (info.field_rays > 0) survey = compute_field_survey(lens, half_diagonal_mm, kSurveyFields, info.field_rays);
+  std::string no_survey_reason;
+  if (info.field_rays > 0 && !film_given && !(infinity_mm > 0))
+    no_survey_reason = "the lens forms no real image of a distant object (film for infinity focus " + fixed(infinity_mm) +
+                       " mm); give --film for a survey";
+  else if (info.field_rays > 0)
+    survey = compute_field_survey(lens, half_diagonal_mm, kSurveyFields, info.field_rays);
   const LensPrescription& rx = lens.prescription();
   const ParaxialProperties p = compute_paraxial_properties(lens);
-  const double infinity_mm = infinity_focus_film_distance(lens);
-  const double focus_m = o.file.film_mm > 0 ? focus_distance_for_film(lens, o.file.film_mm) : INFINITY;
+  // A diverging lens has no focus distance for any film distance.
+  double focus_m = film_given ? NAN : INFINITY;
+  if (film_given && p.efl_mm > 0) focus_m = focus_distance_for_film(lens, o.file.film_mm);
   const auto surfaces = lens.surfaces();
 
   if (o.json) {
@@ -133,6 +132,12 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
           .add("ior", surfaces[i].ior_behind)
           .add("aperture_diameter_mm", 2 * surfaces[i].aperture_radius_mm)
           .raw("abbe_number", s.abbe_number ? json_number(*s.abbe_number) : "null")
+          .add("conic", s.conic)
+          .raw("asphere_coefficients", json_array([&] {
+            std::vector<std::string> a;
+            for (double c : s.asphere_coefficients) a.push_back(json_number(c));
+            return a;
+          }()))
           .add("is_stop", s.is_stop)
           .add("vertex_z_mm", surfaces[i].vertex_z_mm);
       rows.push_back(row.str());
@@ -140,7 +145,7 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
     JsonObject j;
     j.add("name", rx.name)
         .add("path", rx.path)
-        .add("format", format_name(rx.format))
+        .add("format", lens_file_format_name(rx.format))
         .raw("nominal_focal_length_mm", rx.nominal_focal_length_mm ? json_number(*rx.nominal_focal_length_mm) : "null")
         .add("efl_mm", p.efl_mm)
         .add("bfd_mm", p.bfd_mm)
@@ -185,7 +190,7 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
     return;
   }
 
-  out << "lens " << rx.name << " (" << rx.path << ", " << format_name(rx.format) << " format";
+  out << "lens " << rx.name << " (" << rx.path << ", " << lens_file_format_name(rx.format) << " format";
   if (rx.nominal_focal_length_mm) out << ", nominal focal length " << fixed(*rx.nominal_focal_length_mm) << " mm";
   out << ")\n";
   for (const std::string& c : rx.comments) {
@@ -205,6 +210,13 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
                   s.abbe_number ? fixed(*s.abbe_number, 2).c_str() : "-", surfaces[i].vertex_z_mm,
                   s.is_stop ? (s.radius_mm == 0 ? "  stop" : "  stop (iris at this surface)") : "");
     out << buf;
+    if (surfaces[i].shape.kind == SurfaceKind::Conic || surfaces[i].shape.kind == SurfaceKind::EvenAsphere) {
+      out << "        " << (surfaces[i].shape.kind == SurfaceKind::Conic ? "conic" : "even asphere") << ": k "
+          << s.conic;
+      for (size_t k = 0; k < s.asphere_coefficients.size(); ++k)
+        if (s.asphere_coefficients[k] != 0) out << ", A" << 2 * (k + 1) << " " << s.asphere_coefficients[k];
+      out << "\n";
+    }
   }
   if (rx.surfaces.back().thickness_mm != 0)
     out << "  (the last thickness, " << fixed(rx.surfaces.back().thickness_mm)
@@ -229,6 +241,7 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
   out << "  film for infinity focus    " << fixed(infinity_mm) << " mm (thick lens from near-axis real rays)\n";
   if (o.file.film_mm > 0)
     out << "  at film " << fixed(o.file.film_mm) << " mm the lens focuses at " << fixed(focus_m) << " m from the film\n";
+  if (!no_survey_reason.empty()) out << "\nno field survey: " << no_survey_reason << "\n";
   if (!survey) return;
   out << "\nfield survey by tracing, film " << fixed(lens.film_distance_mm()) << " mm, stop " << fixed(lens.stop_diameter_mm())
       << " mm, film diagonal " << fixed(info.film_diag_mm) << " mm; " << info.field_rays << " rays per mode and point:\n";
@@ -286,6 +299,8 @@ void run_lens_focus(const FocusOptions& f, std::ostream& out) {
   try {
     film_mm = film_distance_for_focus(lens, f.distance_m);
   } catch (const InputError& e) {
+    // The distance's own errors name --focus there; those of the lens name its file.
+    if (e.location().path != "--focus") throw;
     throw InputError::for_option("--distance", e.message());
   }
   const ParaxialProperties p = compute_paraxial_properties(lens);
@@ -303,7 +318,10 @@ void run_lens_focus(const FocusOptions& f, std::ostream& out) {
     out << j.str() << "\n";
     return;
   }
-  out << "focus at " << fixed(f.distance_m, 4) << " m from the film: film " << fixed(film_mm) << " mm"
+  char distance[64];
+  std::snprintf(distance, sizeof distance, f.distance_m < 1e6 ? "%.4f" : "%.6g", f.distance_m);
+  out << (std::isfinite(f.distance_m) ? "focus at " + std::string(distance) + " m from the film" : std::string("focus at infinity"))
+      << ": film " << fixed(film_mm) << " mm"
       << " (thick lens from near-axis real rays; paraxial " << fixed(paraxial_mm) << " mm)\n";
   if (f.best)
     out << "smallest RMS spot at f/" << fixed(p.f_number, 2) << ": film " << fixed(best_mm) << " mm ("
@@ -313,7 +331,7 @@ void run_lens_focus(const FocusOptions& f, std::ostream& out) {
 // --- lens list ---
 
 struct ShippedLens {
-  std::string name;  // relative to the lens folder, without ".dat"
+  std::string name;  // relative to the lens folder, without ".dat" (".zmx", ".json")
   std::string path;
 };
 
@@ -323,9 +341,10 @@ std::vector<ShippedLens> find_shipped_lenses() {
   std::vector<ShippedLens> found;
   std::error_code ec;
   for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
-    if (!it->is_regular_file(ec) || it->path().extension() != ".dat") continue;
+    const std::string ext = it->path().extension().string();
+    if (!it->is_regular_file(ec) || (ext != ".dat" && ext != ".zmx" && ext != ".json")) continue;
     std::string rel = fs::relative(it->path(), dir, ec).generic_string();
-    rel.resize(rel.size() - 4);
+    rel.resize(rel.size() - ext.size());
     found.push_back({rel, it->path().string()});
   }
   // Top level first, then the subfolders; alphabetical within each.
@@ -366,10 +385,30 @@ void run_lens_list(bool json, std::ostream& out) {
   if (json) out << JsonObject().add("lens_directory", shipped_lens_directory()).raw("lenses", json_array(rows)).str() << "\n";
 }
 
+// --- lens convert ---
+
+struct ConvertOptions {
+  LensToolOptions file;  // LENS, --lens-format, --verbose
+  std::string output;
+};
+
+// The prescription as lensrender's JSON (lenses/FORMAT.md "JSON"), after the same checks as
+// every other use of the lens (so a converted file always loads).
+void run_lens_convert(const ConvertOptions& o) {
+  namespace fs = std::filesystem;
+  if (fs::path(o.output).extension() != ".json")
+    throw InputError::for_option("--output", "the output must be a .json file, found '" + o.output + "'");
+  check_output_is_not_the_lens(o.file, o.output, "--output");
+  LensPrescription prescription = load_lens_file(resolve_lens_path(o.file.lens), lens_file_format_from_name(o.file.format));
+  if (o.file.verbose) print_skipped_keywords(prescription, std::cerr);
+  const LensSystem lens(prescription, 1.0);  // the tracer's checks too
+  write_tool_output(o.output, write_lens_json(prescription), "--output");
+}
+
 }  // namespace
 
 CLI::App* add_lens_commands(CLI::App& app) {
-  CLI::App* lens = app.add_subcommand("lens", "lens tools: info, focus, list");
+  CLI::App* lens = app.add_subcommand("lens", "lens tools: info, focus, list, convert");
   lens->require_subcommand(1);
 
   auto info = std::make_shared<InfoOptions>();
@@ -386,7 +425,8 @@ CLI::App* add_lens_commands(CLI::App& app) {
   auto focus = std::make_shared<FocusOptions>();
   CLI::App* focus_cmd = lens->add_subcommand("focus", "film distance for a focus distance, or the reverse");
   add_lens_options(focus_cmd, &focus->lens);
-  CLI::Option* distance = focus_cmd->add_option("--distance", focus->distance_m, "focus distance from the film plane, m");
+  CLI::Option* distance =
+      focus_cmd->add_option("--distance", focus->distance_m, "focus distance from the film plane, m (inf: infinity)");
   CLI::Option* film = focus_cmd->add_option("--film", focus->film_mm, "film distance (rear vertex to film), mm: prints the focus distance");
   distance->excludes(film);
   CLI::Option* best = focus_cmd->add_flag("--best", focus->best, "also find the film distance of the smallest RMS spot at the stop");
@@ -401,6 +441,13 @@ CLI::App* add_lens_commands(CLI::App& app) {
   CLI::App* list_cmd = lens->add_subcommand("list", "the shipped lenses with focal length and f-number");
   list_cmd->add_flag("--json", *list_json, "print one JSON object");
   list_cmd->callback([list_json] { run_lens_list(*list_json, std::cout); });
+
+  auto convert = std::make_shared<ConvertOptions>();
+  CLI::App* convert_cmd =
+      lens->add_subcommand("convert", "write a lens in any supported format as lensrender's JSON lens file (lossless)");
+  add_lens_file_options(convert_cmd, &convert->file);
+  convert_cmd->add_option("-o,--output", convert->output, "output .json file")->required();
+  convert_cmd->callback([convert] { run_lens_convert(*convert); });
   return lens;
 }
 

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "core/error.h"
 #include "core/rng.h"
@@ -12,18 +13,50 @@
 
 namespace lr {
 
+namespace {
+
+// Axial position of the rear surface's rim (film at 0): the vertex minus the surface's sag
+// toward the film at its clear semi-aperture.
+double rear_rim_z_mm(const LensSystem& lens) {
+  const LensSystem::Surface& rear = lens.surfaces().back();
+  return lens.rear_z_mm() - rear.shape.sag_toward_film_mm(rear.aperture_radius_mm);
+}
+
+}  // namespace
+
+void check_rear_rim_clears_film(const LensSystem& lens) {
+  const double z_rim = rear_rim_z_mm(lens);
+  if (z_rim > 0.0) return;
+  const LensPrescription& rx = lens.prescription();
+  char msg[320];
+  std::snprintf(msg, sizeof msg,
+                "at film %.6g mm the rim of the rear surface (line %d) lies %.6g mm behind the film plane: the film "
+                "must be more than %.6g mm from the rear vertex",
+                lens.film_distance_mm(), rx.surfaces.back().source_line, -z_rim, lens.film_distance_mm() - z_rim);
+  throw InputError::for_option("--film", msg);
+}
+
 double rear_sampling_radius_mm(const LensSystem& lens, double film_radius_mm) {
   const LensSystem::Surface& rear = lens.surfaces().back();
   const double a = rear.aperture_radius_mm;
   const double d = lens.rear_z_mm();
-  // Rim position: the rear surface's sag toward the film at its clear semi-aperture.
-  const double z_rim = d - rear.shape.sag_toward_film_mm(a);
-  LR_CHECK(z_rim > 0.0);
+  const double z_rim = rear_rim_z_mm(lens);
+  LR_CHECK(z_rim > 0.0);  // check_rear_rim_clears_film, called where the lens is set up
   // The crossing height f(rho) = rho g + h |1 - g|, g = d / z(rho), grows with the height
   // rho on the surface (z(rho) is monotonic; for g decreasing, df/drho = g + (rho - h) g' > 0
   // both for rho >= h and rho < h), so the rim bounds it.
-  const double g = d / z_rim;
-  return a * g + std::abs(film_radius_mm) * std::abs(1.0 - g);
+  if (rear.shape.kind != SurfaceKind::EvenAsphere) {
+    const double g = d / z_rim;
+    return a * g + std::abs(film_radius_mm) * std::abs(1.0 - g);
+  }
+  // An even asphere's sag need not grow with the height, so bound f by the sag's range over
+  // the aperture (SurfaceShape's sag_min/max): rho g(rho) <= a max g and |1 - g| <= its
+  // larger value at the two extremes of z.
+  const double z_near = d - rear.shape.sag_max_mm, z_far = d - rear.shape.sag_min_mm;
+  LR_CHECK(z_near > 0.0);
+  const double g_max = d / z_near;
+  const double spread = std::max(std::abs(1.0 - d / z_near), std::abs(1.0 - d / z_far));
+  return a * g_max + std::abs(film_radius_mm) * spread;
 }
 
 ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diagonal_mm,
@@ -36,6 +69,7 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
            options.rays_per_cell > 0);
   LR_CHECK(film_half_diagonal_mm > 0);
   LR_CHECK(options.radial_tables <= (1 << 14) && options.max_splits >= 0 && options.max_splits <= kMaxSplits);
+  check_rear_rim_clears_film(lens);
   const auto start = std::chrono::steady_clock::now();
   IntervalSplitter splitter(lens, *this, options);
   std::vector<Interval> intervals = splitter.split();
@@ -135,6 +169,7 @@ FieldSurvey compute_field_survey(const LensSystem& lens, double film_half_diagon
 FieldSurvey compute_field_survey(const LensSystem& lens, const ExitPupilSampler& pupil,
                                  std::span<const double> field_fractions, int rays_per_point) {
   LR_CHECK(pupil.film_distance_mm() == lens.film_distance_mm() && pupil.stop_diameter_mm() == lens.stop_diameter_mm());
+  check_rear_rim_clears_film(lens);
   const double film_half_diagonal_mm = pupil.film_half_diagonal_mm();
   FieldSurvey survey;
   survey.pupil_build_seconds = pupil.build_seconds();
@@ -184,17 +219,18 @@ FieldSurvey compute_field_survey(const LensSystem& lens, const ExitPupilSampler&
     p.survival_rear = double(rear_passed) / rays_per_point;
     p.survival_pupil = double(pupil_passed) / rays_per_point;
   });
-  // Relative to the axis (computed here if the caller did not ask for field 0).
-  double centre = 0;
+  // Relative to the axis (surveyed here if the caller did not ask for field 0; once: a
+  // centre that no light reaches stays 0, and so does every relative illumination).
+  std::optional<double> centre;
   for (const FieldSurveyPoint& p : survey.points)
     if (p.field_fraction == 0.0) centre = p.irradiance_sr;
-  if (centre == 0.0) {
+  if (!centre) {
     const double zero = 0.0;
     centre = compute_field_survey(lens, pupil, std::span<const double>(&zero, 1), rays_per_point)
                  .points[0]
                  .irradiance_sr;
   }
-  for (FieldSurveyPoint& p : survey.points) p.relative_illumination = centre > 0 ? p.irradiance_sr / centre : 0.0;
+  for (FieldSurveyPoint& p : survey.points) p.relative_illumination = *centre > 0 ? p.irradiance_sr / *centre : 0.0;
   return survey;
 }
 
