@@ -11,6 +11,7 @@
 #include <set>
 #include <sstream>
 
+#include "core/error.h"
 #include "lens/lens_checks.h"
 #include "lens/surface.h"
 
@@ -158,6 +159,7 @@ class ZemaxParser {
     fail(line, "SURF " + std::to_string(s.number) + ": " + message);
   }
   double number(const Line& l, size_t index) const;
+  int whole_number(const Line& l, size_t index) const;
   void read_top_level(const Line& l);
   void read_surface_keyword(const Line& l, ZemaxSurface& s);
   void skip(const Line& l) { m_skipped.push_back("line " + std::to_string(l.number) + ": " + l.keyword()); }
@@ -192,6 +194,16 @@ double ZemaxParser::number(const Line& l, size_t index) const {
   if (ec != std::errc() || ptr != digits.data() + digits.size() || !std::isfinite(value))
     fail(l.number, l.keyword() + ": expected a finite number, found '" + w + "'");
   return value;
+}
+
+// A count, a type code or a surface number: a whole number that an int holds (a cast of
+// 280813217163 to int would be undefined behaviour).
+int ZemaxParser::whole_number(const Line& l, size_t index) const {
+  const double value = number(l, index);
+  if (value != std::trunc(value) || std::abs(value) > 1e9)
+    fail(l.number, l.keyword() + ": expected a whole number of at most 10^9 as value " + std::to_string(index) +
+                       ", found " + quote_input(l.words[index].text));
+  return int(value);
 }
 
 // Keywords that change what the optics would be and that the renderer cannot represent.
@@ -251,8 +263,8 @@ void ZemaxParser::read_top_level(const Line& l) {
     // FTYP type telecentric fields wavelengths ... afocal (optiland's reading).
     if (l.words.size() >= 3 && number(l, 2) != 0) fail(l.number, "FTYP: telecentric object space is not supported");
     if (l.words.size() >= 8 && number(l, 7) != 0) fail(l.number, "FTYP: afocal image space is not supported");
-    m_field_type = l.words.size() >= 2 ? int(number(l, 1)) : 0;
-    if (l.words.size() >= 4) m_field_count = int(number(l, 3));
+    m_field_type = l.words.size() >= 2 ? whole_number(l, 1) : 0;
+    if (l.words.size() >= 4) m_field_count = whole_number(l, 3);
   } else if (k == "XFLN" || k == "YFLN") {
     // Field values; with FTYP's count, only the first ones are in use.
     const size_t used = m_field_count < 0 ? l.words.size() - 1 : std::min(l.words.size() - 1, size_t(m_field_count));
@@ -298,12 +310,12 @@ void ZemaxParser::read_surface_keyword(const Line& l, ZemaxSurface& s) {
     s.glass_line = l.number;
     s.glass_name = l.words[1].text;
     if (s.glass_name == "MIRROR") fail_surface(l.number, s, "GLAS MIRROR (a mirror) is not supported");
-    s.glass_mode = l.words.size() >= 3 ? int(number(l, 2)) : 0;
+    s.glass_mode = l.words.size() >= 3 ? whole_number(l, 2) : 0;
     if (s.glass_mode == 1) {
       s.model_nd = number(l, 4);
       s.model_vd = l.words.size() >= 6 ? number(l, 5) : 0;
     } else if (s.glass_mode == 2) {
-      s.glass_pickup = int(number(l, 3));
+      s.glass_pickup = whole_number(l, 3);
     } else if (s.glass_mode != 0) {
       fail_surface(l.number, s, "GLAS " + s.glass_name + ": glass solve type " + l.words[2].text + " is not supported");
     }

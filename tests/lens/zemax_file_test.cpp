@@ -262,6 +262,14 @@ TEST(ZemaxFile, MalformedValuesNameTheirLine) {
   inf.replace(inf.find("DISZ 3\n"), 7, "DISZ INFINITY\n");
   expect_error(inf, "test.zmx:20: SURF 2: DISZ INFINITY is only allowed on the object surface");
 }
+TEST(ZemaxFile, CountsAndTypeCodesMustBeWholeNumbersAnIntHolds) {
+  // Found by fuzz_lens_file: FTYP 0280813217163 was cast to int (undefined behaviour).
+  expect_error(with_line("GCAT", "FTYP 0280813217163"),
+               "test.zmx:7: FTYP: expected a whole number of at most 10^9 as value 1, found '0280813217163'");
+  expect_error(with_line("GCAT", "FTYP 0 0 2.5"), "test.zmx:7: FTYP: expected a whole number of at most 10^9 as value 3, found '2.5'");
+  expect_error(with_line("SURF 3", "  GLAS N-BK7 1e300"),
+               "test.zmx:23: GLAS: expected a whole number of at most 10^9 as value 2, found '1e300'");
+}
 
 TEST(ZemaxFile, CatalogueGlassesGoThroughTheLookupAndPickupsFollow) {
   std::string text = triplet_zmx();
