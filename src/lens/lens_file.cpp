@@ -172,21 +172,19 @@ LensPrescription parse_lens_text(std::string_view text, const std::string& path,
   auto loc = [&](size_t k, int col) { return FileLoc{path, row_at(k).line, row_at(k).tokens[col].column}; };
 
   // pbrt ends with thickness 0 (the film distance is not in the table); axpos starts with
-  // position 0 (there is no previous surface).
+  // position 0 (there is no previous surface). A table whose first thickness is not 0 cannot
+  // be axpos: it is pbrt, and a last thickness other than 0 is the image distance (the patent
+  // lenses in lenses/patents/).
   if (format == LensFileFormat::Auto) {
     const bool first_zero = row_at(0).tokens[1].value == 0;
     const bool last_zero = row_at(n - 1).tokens[1].value == 0;
-    if (n == 1 || (!first_zero && last_zero)) {
+    if (n == 1 || !first_zero) {
       format = LensFileFormat::Pbrt;
-    } else if (first_zero && !last_zero) {
+    } else if (!last_zero) {
       format = LensFileFormat::Axpos;
-    } else if (first_zero) {
-      throw InputError(loc(0, 1),
-                       "cannot tell the format: the first and the last row both have thickness 0 (pbrt files end "
-                       "with 0, Kolb axpos files start with 0); name it with --lens-format");
     } else {
       throw InputError(loc(0, 1),
-                       "cannot tell the format: neither the first nor the last row has thickness 0 (pbrt files end "
+                       "cannot tell the format: the first and the last row both have thickness 0 (pbrt files end "
                        "with 0, Kolb axpos files start with 0); name it with --lens-format");
     }
   }

@@ -246,6 +246,9 @@ TEST_F(LensCommands, ListShowsTheShippedLenses) {
     EXPECT_NE(out.find(name), std::string::npos) << name;
   EXPECT_EQ(out.find("\"error\""), std::string::npos) << out;
   EXPECT_NE(run("lens list").find("wide.35mm"), std::string::npos);
+  // The patent lenses, one line each with EFL and f-number (lenses/patents/README.md: 99.9397 mm, f/1.14).
+  EXPECT_NE(run("lens list").find("patents/1953-angenieux-double-gauss-us2701982 EFL   99.940 mm  f/1.14\n"),
+            std::string::npos);
 }
 
 TEST_F(LensCommands, JsonEscapesStrings) {

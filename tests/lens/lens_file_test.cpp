@@ -199,12 +199,18 @@ TEST(LensFile, RejectsEmptyFile) {
   EXPECT_EQ(message_of("# only a comment\r\n\r\n"), "t.dat: no lens surfaces (the file is empty or holds only comments)");
 }
 
+TEST(LensFile, ReadsATableWithoutZeroThicknessAsPbrtWithAnImageDistance) {
+  // Axpos tables start with 0, so this one is pbrt; its last thickness is the image distance.
+  const LensPrescription p = parse_lens_text("20 3 1.6 16 60\n0 2 1 10\n-20 5 1 16\n", "t.dat");
+  EXPECT_EQ(p.format, LensFileFormat::Pbrt);
+  EXPECT_DOUBLE_EQ(p.surfaces[2].thickness_mm, 5);
+  EXPECT_EQ(*p.surfaces[0].abbe_number, 60);
+}
+
 TEST(LensFile, RejectsAmbiguousFormat) {
-  EXPECT_EQ(message_of("20 3 1.6 16\n0 2 0 10\n-20 5 1 16\n"),
-            "t.dat:1:4: cannot tell the format: neither the first nor the last row has thickness 0 (pbrt files end "
+  EXPECT_EQ(message_of("20 0 1.6 16\n0 2 0 10\n-20 0 1 16\n"),
+            "t.dat:1:4: cannot tell the format: the first and the last row both have thickness 0 (pbrt files end "
             "with 0, Kolb axpos files start with 0); name it with --lens-format");
-  // Named explicitly, the last thickness is an image distance.
-  EXPECT_DOUBLE_EQ(parse_lens_text("20 3 1.6 16\n0 2 0 10\n-20 5 1 16\n", "t.dat", LensFileFormat::Pbrt).surfaces[2].thickness_mm, 5);
 }
 
 TEST(LensFile, RejectsFilmSideGlass) {
@@ -224,7 +230,7 @@ std::vector<fs::path> dat_files_under(const fs::path& dir) {
 
 TEST(LensFile, LoadsEveryShippedLens) {
   const std::vector<fs::path> files = dat_files_under("lenses");
-  EXPECT_EQ(files.size(), 20u);  // 7 at the top, 4 in kolb/, 9 in iset/
+  EXPECT_EQ(files.size(), 35u);  // 7 at the top, 4 in kolb/, 9 in iset/, 15 in patents/
   for (const fs::path& f : files) {
     SCOPED_TRACE(f.string());
     const LensPrescription p = load_lens_file(f.string());
