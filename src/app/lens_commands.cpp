@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <iomanip>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -15,6 +16,7 @@
 #include "app/json_text.h"
 #include "app/lens_tool_options.h"
 #include "core/error.h"
+#include "lens/chromatic.h"
 #include "lens/exit_pupil.h"
 #include "lens/lens_analysis.h"
 #include "lens/lens_file.h"
@@ -87,21 +89,40 @@ void add_lens_options(CLI::App* cmd, LensOptions* o) {
 // Info and focus also describe a lens without a real infinity focus (a diverging one).
 LensSystem open_lens(const LensOptions& o) { return open_lens_for_tool(o.file, InfinityFocus::IfReal); }
 
-// Film distance by the paraxial thick-lens model (matrices), to show that the real-ray
-// method agrees: Gauss 1/s + 1/s' = 1/f with s, s' from the principal planes.
-double paraxial_film_for_focus(const ParaxialProperties& p, double focus_distance_m) {
-  const double a = p.total_track_mm - p.front_principal_plane_mm;  // z_H - rear vertex
-  const double b = -p.rear_principal_plane_mm;                      // z_H' - rear vertex
-  const double l = focus_distance_m * 1000.0 - a + b;  // s + s', see film_distance_for_focus
-  const double disc = l * l - 4.0 * l * p.efl_mm;
-  return disc < 0 ? NAN : 0.5 * (l - std::sqrt(disc)) - b;
-}
-
 // --- lens info ---
 
 // Field positions of the survey, as fractions of the film half-diagonal: the centre, half-way
 // and the corner (issue 4).
 constexpr double kSurveyFields[] = {0.0, 0.5, 1.0};
+// Lateral colour at 70% and 100% of the half-diagonal (issue 9).
+constexpr double kLateralColorFields[] = {0.7, 1.0};
+
+// How a medium disperses, for the surface table.
+std::string glass_description(const Medium& m) {
+  switch (m.kind()) {
+    case Medium::Kind::Constant: return "-";
+    case Medium::Kind::AbbeModel: return "nd/Vd model";
+    case Medium::Kind::Catalogue: return m.glass_label();
+  }
+  return "-";
+}
+std::string optional_json(const std::optional<double>& v) { return v ? json_number(*v) : "null"; }
+
+void print_colour_errors(const LensSystem& lens, const AxialColor& axial, const std::vector<LateralColor>& lateral,
+                         double focus_m, std::ostream& out) {
+  out << "\ncolour (F 486.1 nm minus C 656.3 nm, object in focus at the d line: "
+      << (std::isfinite(focus_m) ? fixed(focus_m) + " m" : std::string("infinity")) << "):\n";
+  if (!lens.is_dispersive()) {
+    out << "  none: no glass has dispersion data (no Abbe numbers or glass names in the file)\n";
+    return;
+  }
+  out << "  axial colour               " << fixed(axial.paraxial_mm, 4) << " mm paraxial, " << fixed(axial.real_mm, 4)
+      << " mm best focus of real rays at the stop (film distance F - C)\n";
+  for (const LateralColor& c : lateral)
+    out << "  lateral colour at " << std::setw(3) << int(std::lround(100 * c.field_fraction)) << "%     "
+        << (c.f_minus_c_mm ? fixed(1000 * *c.f_minus_c_mm, 2) + " um" : std::string("-")) << " (chief-ray height F - C, film radius "
+        << fixed(c.film_radius_mm) << " mm)\n";
+}
 
 void run_lens_info(const InfoOptions& info, std::ostream& out) {
   const LensOptions& o = info.lens;
@@ -109,7 +130,9 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
     throw InputError::for_option("--film-diag", "the film diagonal must be a positive number of mm, found " + fixed(info.film_diag_mm));
   if (info.field_rays < 0)
     throw InputError::for_option("--field-rays", "the number of rays must not be negative, found " + std::to_string(info.field_rays));
-  const LensSystem lens = open_lens(o);
+  const LensSystem dispersive = open_lens(o);
+  // Everything but the colour errors at --wavelength (the d line by default).
+  const LensSystem lens = dispersive.at_wavelength(o.file.wavelength_nm);
   // Relative illumination and survival by tracing, at the film distance shown (given, or
   // infinity focus) and the requested stop.
   const double half_diagonal_mm = 0.5 * info.film_diag_mm;
@@ -120,6 +143,17 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
   const double infinity_mm = infinity_focus_film_distance(lens);
   const double focus_m = o.file.film_mm > 0 ? focus_distance_for_film(lens, o.file.film_mm) : INFINITY;
   const auto surfaces = lens.surfaces();
+  const auto media = dispersive.media();
+  // Colour errors for the object in focus at the d line (film as shown).
+  const double d_focus_m = focus_distance_for_film(dispersive.at_wavelength(kWavelengthD_nm), lens.film_distance_mm());
+  const AxialColor axial = compute_axial_color(dispersive, d_focus_m);
+  const std::vector<LateralColor> lateral =
+      dispersive.is_dispersive() ? compute_lateral_color(dispersive, half_diagonal_mm, kLateralColorFields, d_focus_m)
+                                 : std::vector<LateralColor>{};
+  auto lateral_at = [&](size_t i) -> std::optional<double> {
+    if (!dispersive.is_dispersive()) return 0.0;
+    return lateral[i].f_minus_c_mm;
+  };
 
   if (o.json) {
     std::vector<std::string> rows;
@@ -133,6 +167,11 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
           .add("ior", surfaces[i].ior_behind)
           .add("aperture_diameter_mm", 2 * surfaces[i].aperture_radius_mm)
           .raw("abbe_number", s.abbe_number ? json_number(*s.abbe_number) : "null")
+          .add("nd", dispersive.surfaces()[i].ior_behind)
+          .raw("vd", optional_json(media[size_t(surfaces[i].medium_behind)].abbe_number()))
+          .raw("glass", media[size_t(surfaces[i].medium_behind)].kind() == Medium::Kind::Catalogue
+                            ? json_string(media[size_t(surfaces[i].medium_behind)].glass_label())
+                            : "null")
           .add("is_stop", s.is_stop)
           .add("vertex_z_mm", surfaces[i].vertex_z_mm);
       rows.push_back(row.str());
@@ -162,6 +201,14 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
         .add("image_distance_in_file_mm", rx.surfaces.back().thickness_mm)
         .add("film_mm", lens.film_distance_mm())
         .add("focus_distance_m", focus_m)
+        .add("wavelength_nm", o.file.wavelength_nm)
+        .add("dispersive", dispersive.is_dispersive())
+        .add("axial_color_mm", axial.paraxial_mm)
+        .add("axial_color_real_mm", axial.real_mm)
+        .raw("lateral_color_mm", JsonObject()
+                                     .raw("field_70", optional_json(lateral_at(0)))
+                                     .raw("field_100", optional_json(lateral_at(1)))
+                                     .str())
         .raw("surfaces", json_array(rows));
     if (survey) {
       std::vector<std::string> points;
@@ -193,23 +240,29 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
     if (first != std::string::npos) out << "  #" << c << "\n";
   }
   out << "\nsurfaces, front (scene side) to back (film side); z from the film at film " << fixed(lens.film_distance_mm())
-      << " mm:\n";
-  char buf[256];
-  std::snprintf(buf, sizeof buf, "  %3s %5s %12s %12s %8s %12s %7s %10s\n", "#", "line", "radius_mm", "thickness_mm",
-                "index", "aperture_mm", "abbe", "z_mm");
+      << " mm";
+  if (o.file.wavelength_nm != kWavelengthD_nm) out << "; index at " << fixed(o.file.wavelength_nm, 1) << " nm";
+  out << ":\n";
+  char buf[320];
+  std::snprintf(buf, sizeof buf, "  %3s %5s %12s %12s %8s %12s %7s %10s  %s\n", "#", "line", "radius_mm", "thickness_mm",
+                "index", "aperture_mm", "Vd", "z_mm", "glass");
   out << buf;
   for (size_t i = 0; i < rx.surfaces.size(); ++i) {
     const LensSurfaceSpec& s = rx.surfaces[i];
-    std::snprintf(buf, sizeof buf, "  %3zu %5d %12.4f %12.4f %8.4f %12.4f %7s %10.4f%s\n", i, s.source_line, s.radius_mm,
-                  s.thickness_mm, surfaces[i].ior_behind, 2 * surfaces[i].aperture_radius_mm,
-                  s.abbe_number ? fixed(*s.abbe_number, 2).c_str() : "-", surfaces[i].vertex_z_mm,
+    const Medium& m = media[size_t(surfaces[i].medium_behind)];
+    const auto vd = m.abbe_number();
+    std::snprintf(buf, sizeof buf, "  %3zu %5d %12.4f %12.4f %8.4f %12.4f %7s %10.4f  %s%s\n", i, s.source_line,
+                  s.radius_mm, s.thickness_mm, surfaces[i].ior_behind, 2 * surfaces[i].aperture_radius_mm,
+                  vd ? fixed(*vd, 2).c_str() : "-", surfaces[i].vertex_z_mm, glass_description(m).c_str(),
                   s.is_stop ? (s.radius_mm == 0 ? "  stop" : "  stop (iris at this surface)") : "");
     out << buf;
   }
   if (rx.surfaces.back().thickness_mm != 0)
     out << "  (the last thickness, " << fixed(rx.surfaces.back().thickness_mm)
         << " mm, is the file's image distance; it is not part of the lens)\n";
-  out << "\nparaxial (y-nu) data:\n";
+  out << "\nparaxial (y-nu) data";
+  if (o.file.wavelength_nm != kWavelengthD_nm) out << " at " << fixed(o.file.wavelength_nm, 1) << " nm";
+  out << ":\n";
   out << "  effective focal length     " << fixed(p.efl_mm) << " mm\n";
   out << "  back focal distance        " << fixed(p.bfd_mm) << " mm (rear vertex to rear focal point)\n";
   out << "  front focal distance       " << fixed(p.ffd_mm) << " mm (front focal point to front vertex)\n";
@@ -229,6 +282,7 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
   out << "  film for infinity focus    " << fixed(infinity_mm) << " mm (thick lens from near-axis real rays)\n";
   if (o.file.film_mm > 0)
     out << "  at film " << fixed(o.file.film_mm) << " mm the lens focuses at " << fixed(focus_m) << " m from the film\n";
+  print_colour_errors(dispersive, axial, lateral, d_focus_m, out);
   if (!survey) return;
   out << "\nfield survey by tracing, film " << fixed(lens.film_distance_mm()) << " mm, stop " << fixed(lens.stop_diameter_mm())
       << " mm, film diagonal " << fixed(info.film_diag_mm) << " mm; " << info.field_rays << " rays per mode and point:\n";
@@ -259,7 +313,7 @@ void run_lens_focus(const FocusOptions& f, std::ostream& out) {
   LensOptions o = f.lens;
   if (f.film_mm != 0) {
     o.file.film_mm = f.film_mm;
-    const LensSystem lens = open_lens(o);
+    const LensSystem lens = open_lens(o).at_wavelength(o.file.wavelength_nm);
     const double focus_m = focus_distance_for_film(lens, f.film_mm);
     if (o.json) {
       JsonObject j;
@@ -281,7 +335,7 @@ void run_lens_focus(const FocusOptions& f, std::ostream& out) {
   if (!(f.distance_m > 0))
     throw InputError::for_option("--distance", "the focus distance must be a positive number of metres, found " +
                                                    fixed(f.distance_m));
-  LensSystem lens = open_lens(o);
+  LensSystem lens = open_lens(o).at_wavelength(o.file.wavelength_nm);
   double film_mm = 0;
   try {
     film_mm = film_distance_for_focus(lens, f.distance_m);
@@ -289,7 +343,7 @@ void run_lens_focus(const FocusOptions& f, std::ostream& out) {
     throw InputError::for_option("--distance", e.message());
   }
   const ParaxialProperties p = compute_paraxial_properties(lens);
-  const double paraxial_mm = paraxial_film_for_focus(p, f.distance_m);
+  const double paraxial_mm = paraxial_film_distance_for_focus(p, f.distance_m);
   const double best_mm = f.best ? best_focus_film_distance(lens, f.distance_m) : NAN;
   if (o.json) {
     JsonObject j;
@@ -376,6 +430,7 @@ CLI::App* add_lens_commands(CLI::App& app) {
   CLI::App* info_cmd = lens->add_subcommand(
       "info", "surface table, focal lengths, principal planes, pupils, f-number; vignetting and ray survival by tracing");
   add_lens_options(info_cmd, &info->lens);
+  add_wavelength_option(info_cmd, &info->lens.file);
   info_cmd->add_option("--film", info->lens.file.film_mm, "film distance (rear vertex to film), mm; default: infinity focus");
   info_cmd->add_option("--film-diag", info->film_diag_mm, "film diagonal for the field survey, mm")->capture_default_str();
   info_cmd->add_option("--field-rays", info->field_rays,
@@ -386,6 +441,7 @@ CLI::App* add_lens_commands(CLI::App& app) {
   auto focus = std::make_shared<FocusOptions>();
   CLI::App* focus_cmd = lens->add_subcommand("focus", "film distance for a focus distance, or the reverse");
   add_lens_options(focus_cmd, &focus->lens);
+  add_wavelength_option(focus_cmd, &focus->lens.file);
   CLI::Option* distance = focus_cmd->add_option("--distance", focus->distance_m, "focus distance from the film plane, m");
   CLI::Option* film = focus_cmd->add_option("--film", focus->film_mm, "film distance (rear vertex to film), mm: prints the focus distance");
   distance->excludes(film);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "lens/chromatic.h"
 #include "lens/lens_analysis.h"
 #include "lens/lens_diagram.h"
 #include "lens/lens_file.h"
@@ -76,6 +77,7 @@ struct DrawOptions {
   int rays = 0;  // 0: the view's default
   std::string view = "2d";
   std::vector<double> fields{0.0, 0.5, 1.0};
+  bool chromatic = false;
 };
 
 void run_draw(const DrawOptions& o) {
@@ -89,6 +91,13 @@ void run_draw(const DrawOptions& o) {
   options.film_diagonal_mm = o.lens.film_diag_mm;
   options.field_fractions = o.fields;
   if (o.rays > 0) options.rays_per_fan = options.rays_per_field_3d = o.rays;
+  if (o.chromatic) {
+    if (o.view != "2d") throw InputError::for_option("--chromatic", "draws the 2d cross-section's fans; use --view 2d");
+    if (!lens.is_dispersive())
+      throw InputError::for_option("--chromatic", lens.prescription().name +
+                                                      " has no dispersion data (no Abbe numbers or glass names)");
+    options.wavelengths_nm = {kWavelengthF_nm, kWavelengthD_nm, kWavelengthC_nm};
+  }
   const std::string svg = o.view == "3d" ? draw_lens_hits_3d_svg(lens, options) : draw_lens_cross_section_svg(lens, options);
   write_text_file(o.lens.output, svg, "--output");
   std::printf("lensrender: wrote %s (%s view of %s, film %.3f mm, stop %.3f mm)\n", o.lens.output.c_str(),
@@ -107,6 +116,8 @@ void run_plot(const PlotOptions& o) {
     chart = make_vignetting_chart(lens, o.lens.film_diag_mm);
   else if (o.what == "distortion")
     chart = make_distortion_chart(lens, o.lens.film_diag_mm);
+  else if (o.what == "chromatic")
+    chart = make_chromatic_chart(lens);
   else
     chart = make_focus_chart(lens);
   if (chart.csv_rows.empty())
@@ -131,15 +142,20 @@ void add_lens_drawing_commands(CLI::App& lens_subcommand) {
   draw_cmd->add_option("--field", draw->fields, "film heights of the fans, fractions of the half-diagonal")
       ->delimiter(',')
       ->capture_default_str();
+  draw_cmd->add_flag("--chromatic", draw->chromatic,
+                     "trace every fan at the F, d and C lines (486.1, 587.6, 656.3 nm) and draw it in that colour");
   draw_cmd->callback([draw] { run_draw(*draw); });
 
   auto plot = std::make_shared<PlotOptions>();
   CLI::App* plot_cmd = lens_subcommand.add_subcommand(
-      "plot", "SVG chart + CSV: relative illumination, chief-ray distortion, or focus distance against film distance");
+      "plot", "SVG chart + CSV: relative illumination, chief-ray distortion, focus distance against film distance, or "
+      "chromatic focal shift");
   add_common_options(plot_cmd, &plot->lens, "chart.svg");
-  plot_cmd->add_option("--what", plot->what, "vignetting, distortion or focus")
+  plot_cmd->add_option("--what", plot->what,
+                       "vignetting, distortion, focus, or chromatic (focus shift against wavelength, 400-700 nm; "
+                       "lenses with dispersion data)")
       ->required()
-      ->check(CLI::IsMember({"vignetting", "distortion", "focus"}));
+      ->check(CLI::IsMember({"vignetting", "distortion", "focus", "chromatic"}));
   plot_cmd->callback([plot] { run_plot(*plot); });
 }
 

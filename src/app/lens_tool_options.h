@@ -14,18 +14,23 @@ struct LensToolOptions {
   std::string format = "auto";
   double aperture_mm = 0;  // stop diameter; 0: fully open
   double film_mm = 0;      // film distance; 0: infinity focus
+  double wavelength_nm = kWavelengthD_nm;  // --wavelength (lens info, lens focus): infinity focus at it
 };
 
 // LENS (positional, required), --lens-format and --aperture. --film is added by each tool:
 // its meaning differs (`lens focus --film` asks for the focus distance of that film).
 void add_lens_tool_options(CLI::App* cmd, LensToolOptions* options);
+// --wavelength NM: the tool's paraxial data and focus at that wavelength (issue 9).
+void add_wavelength_option(CLI::App* cmd, LensToolOptions* options);
 
 enum class InfinityFocus {
   Required,  // no --film and no real infinity focus: an error that asks for --film
   IfReal,    // no --film: infinity focus where the lens has a real one (a diverging lens keeps a 1 mm film)
 };
 
-// The lens at the requested stop with the film at --film or at infinity focus. Throws
+// The lens at the requested stop with the film at --film or at infinity focus (at
+// --wavelength; the lens keeps its dispersion, LensSystem::at_wavelength gives it at one
+// wavelength). Throws
 // InputError naming the option for a bad --film or --aperture (not positive, a stop larger
 // than the lens allows) or, with Required, for a lens without a real infinity focus and no
 // --film.

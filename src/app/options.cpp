@@ -80,6 +80,13 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
   app.add_option("--lens-sampling", o.lens_sampling,
                  "Where camera rays aim: pupil (exit-pupil bounds, few dead rays) or rear (the rear element disk)")
       ->check(CLI::IsMember({"pupil", "rear"}));
+  app.add_option("--dispersion", o.dispersion,
+                 "auto: the lens disperses when its file gives Abbe numbers or glass names (each camera sample "
+                 "then carries a wavelength, 380-780 nm, and the film weights it by the sRGB sensitivities); "
+                 "on: the same, and an error for a lens without such data; off: every glass at its d-line "
+                 "(587.6 nm) index, the image without colour errors")
+      ->check(CLI::IsMember({"auto", "on", "off"}))
+      ->capture_default_str();
   app.add_option("--filter", o.filter, "Pixel reconstruction filter")->check(CLI::IsMember({"box", "gaussian"}));
   app.add_option("--dump-rays", o.dump_rays,
                  "Write every surface hit of a sample of camera rays through the lens to FILE.csv (first image)")

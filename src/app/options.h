@@ -37,6 +37,7 @@ struct RenderOptions {
   double exposure_ev = 0;
   std::string camera_model = "realistic";
   std::string lens_sampling = "pupil";
+  std::string dispersion = "auto";  // auto | on | off (issue 9)
   std::string filter = "box";
   std::string dump_rays;
   int dump_rays_points = 5;     // film points per axis

@@ -87,6 +87,11 @@ void load_lens(RenderPlan& plan) {
   plan.lens_path = resolve_lens_path(o.lens);
   plan.prescription = load_lens_file(plan.lens_path, lens_file_format_from_name(o.lens_format));
   auto open = std::make_shared<LensSystem>(plan.prescription, 1.0);
+  if (o.dispersion == "on" && !open->is_dispersive())
+    throw InputError::for_option("--dispersion", plan.prescription.name +
+                                                     " has no dispersion data (no Abbe numbers or glass names): "
+                                                     "every glass has one index at all wavelengths");
+  if (o.dispersion == "off") *open = open->at_wavelength(kWavelengthD_nm);
   const double bfd = compute_paraxial_properties(*open).bfd_mm;
   if (bfd > 0) open->set_film_distance_mm(bfd);
   plan.open_paraxial = compute_paraxial_properties(*open);

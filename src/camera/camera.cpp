@@ -57,17 +57,26 @@ std::optional<CameraRay> generate(const ThinLensCamera& camera, const CameraSamp
 }
 
 std::optional<CameraRay> generate(const RealisticCamera& camera, const CameraSample& sample) {
-  const auto lens_ray = generate_lens_ray(camera, film_point_mm(camera, sample.raster), sample.lens);
+  const auto lens_ray = generate_lens_ray(camera, film_point_mm(camera, sample.raster), sample.lens, sample.wavelength_nm);
   if (!lens_ray) return std::nullopt;
   return to_world(camera.world_from_camera, camera_point_from_lens(lens_ray->ray.origin),
                   camera_vector_from_lens(lens_ray->ray.direction), lens_ray->weight);
 }
 
+// The exit-pupil tables for a camera sample's wavelength.
+const ExitPupilSampler& pupil_for(const RealisticCamera& camera, double wavelength_nm) {
+  if (camera.pupil_bands.empty()) return *camera.pupil;
+  return *camera.pupil_bands[size_t(pupil_band_of(camera.spectral ? wavelength_nm : kWavelengthD_nm))];
+}
+
 void check_pupil_tables(const RealisticCamera& camera) {
   // The tables hold for the film distance and stop they were built for.
-  if (camera.sampling == LensSampling::ExitPupil)
-    LR_CHECK(camera.pupil != nullptr && camera.pupil->film_distance_mm() == camera.lens->film_distance_mm() &&
-             camera.pupil->stop_diameter_mm() == camera.lens->stop_diameter_mm());
+  if (camera.sampling != LensSampling::ExitPupil) return;
+  LR_CHECK(camera.pupil != nullptr || int(camera.pupil_bands.size()) == kPupilWavelengthBands);
+  for (int band = 0; band < (camera.pupil_bands.empty() ? 1 : kPupilWavelengthBands); ++band) {
+    const ExitPupilSampler& p = pupil_for(camera, pupil_band_edge_nm(band));
+    LR_CHECK(p.film_distance_mm() == camera.lens->film_distance_mm() && p.stop_diameter_mm() == camera.lens->stop_diameter_mm());
+  }
 }
 
 struct RearPoint {
@@ -78,9 +87,10 @@ struct RearPoint {
 // light reaches the film point. Exit-pupil tables cover film radii up to the half-diagonal
 // they were built for; a film point beyond (a film larger than the pupil's) falls back to
 // the rear disk.
-std::optional<RearPoint> sample_rear_point(const RealisticCamera& camera, Vec2d film_point, Vec2d lens_sample) {
-  if (camera.sampling == LensSampling::ExitPupil && camera.pupil->covers(film_point)) {
-    const auto s = camera.pupil->sample(film_point, lens_sample);
+std::optional<RearPoint> sample_rear_point(const RealisticCamera& camera, Vec2d film_point, Vec2d lens_sample,
+                                          double wavelength_nm) {
+  if (camera.sampling == LensSampling::ExitPupil && pupil_for(camera, wavelength_nm).covers(film_point)) {
+    const auto s = pupil_for(camera, wavelength_nm).sample(film_point, lens_sample);
     if (!s) return std::nullopt;
     return RearPoint{s->point_mm, s->pdf_per_mm2};
   }
@@ -151,15 +161,17 @@ void generate_batch(const RealisticCamera& camera, std::span<const CameraSample>
       const CameraSample& sample = samples[first + size_t(i)];
       rays[first + size_t(i)].reset();
       const Vec2d film_point = film_point_from_raster(camera.film, film_w, film_h, sample.raster);
-      const auto rear = sample_rear_point(camera, film_point, sample.lens);
+      const auto rear = sample_rear_point(camera, film_point, sample.lens, sample.wavelength_nm);
       if (!rear) continue;
       points.film_x[n] = film_point.x, points.film_y[n] = film_point.y;
       points.rear_x[n] = rear->point_mm.x, points.rear_y[n] = rear->point_mm.y;
       points.pdf_per_mm2[n] = rear->pdf_per_mm2;
+      batch.wavelength_nm[n] = sample.wavelength_nm;
       slot[n] = i;
       ++n;
     }
     batch.count = n;
+    batch.spectral = camera.spectral;
     set_film_rays(points, d, batch);
     lens.trace_from_film_batch(batch);
     lens_batch_to_world(camera.world_from_camera, points, d, batch, weight);
@@ -189,15 +201,18 @@ Vec2d film_point_mm(const RealisticCamera& camera, Vec2d raster) {
   return film_point_from_raster(camera.film, camera.film.width_mm(), camera.film.height_mm(), raster);
 }
 
-std::optional<LensCameraRay> generate_lens_ray(const RealisticCamera& camera, Vec2d film_point, Vec2d lens_sample) {
+std::optional<LensCameraRay> generate_lens_ray(const RealisticCamera& camera, Vec2d film_point, Vec2d lens_sample,
+                                               double wavelength_nm) {
   const LensSystem& lens = *camera.lens;
   check_pupil_tables(camera);
-  const auto rear = sample_rear_point(camera, film_point, lens_sample);
+  const auto rear = sample_rear_point(camera, film_point, lens_sample, wavelength_nm);
   if (!rear) return std::nullopt;
   const double d = lens.rear_z_mm();
   const Vec3d direction = film_to_rear_direction(film_point, rear->point_mm, d);
   LensRay out;
-  if (!lens.trace_from_film({{film_point.x, film_point.y, 0.0}, direction}, &out).passed()) return std::nullopt;
+  const double trace_nm = camera.spectral ? wavelength_nm : kWavelengthD_nm;
+  if (!lens.trace_from_film({{film_point.x, film_point.y, 0.0}, direction}, &out, nullptr, trace_nm).passed())
+    return std::nullopt;
   // Kolb et al. 1995 eq. 4 with x' on the rear-vertex plane: the exact cos(theta)
   // cos(theta') / |x' - x|^2 integrand equals cos^4(theta) / d^2 there (irradiance_weight).
   return LensCameraRay{out, irradiance_weight(direction.z, d, rear->pdf_per_mm2)};
@@ -205,6 +220,11 @@ std::optional<LensCameraRay> generate_lens_ray(const RealisticCamera& camera, Ve
 
 std::optional<CameraRay> generate_ray(const Camera& camera, const CameraSample& sample) {
   return std::visit([&](const auto& c) { return generate(c, sample); }, camera);
+}
+
+bool camera_is_spectral(const Camera& camera) {
+  const auto* realistic = std::get_if<RealisticCamera>(&camera);
+  return realistic != nullptr && realistic->spectral;
 }
 
 void generate_rays_batch(const Camera& camera, std::span<const CameraSample> samples,

@@ -11,9 +11,11 @@
 #include <optional>
 #include <span>
 #include <variant>
+#include <vector>
 
 #include "core/transform.h"
 #include "core/vec.h"
+#include "lens/glass.h"
 #include "lens/lens_system.h"
 
 namespace lr {
@@ -28,6 +30,9 @@ struct FilmGeometry {
 struct CameraSample {
   Vec2d raster;  // continuous pixel coordinates in [0, W) x [0, H)
   Vec2d lens;    // [0,1)^2, for the aperture / rear element
+  // The spectral realistic camera traces its lens at this wavelength (issue 9); the others
+  // ignore it.
+  double wavelength_nm = kWavelengthD_nm;
 };
 
 struct CameraRay {
@@ -59,13 +64,22 @@ struct RealisticCamera {
   std::shared_ptr<const LensSystem> lens;
   FilmGeometry film;
   LensSampling sampling = LensSampling::RearElement;
-  std::shared_ptr<const ExitPupilSampler> pupil;  // required for LensSampling::ExitPupil
+  // LensSampling::ExitPupil: the tables, or for a dispersive lens one set per wavelength band
+  // (pupil_band_of) in pupil_bands.
+  std::shared_ptr<const ExitPupilSampler> pupil;
+  std::vector<std::shared_ptr<const ExitPupilSampler>> pupil_bands;
+  // Spectral: every camera sample carries its own wavelength, the lens is traced at it and
+  // the renderer weights the sample's RGB radiance by the channel sensitivities there
+  // (core/spectrum.h). make_realistic_camera turns it on for a lens that disperses.
+  bool spectral = false;
 };
 
 using Camera = std::variant<PinholeCamera, ThinLensCamera, RealisticCamera>;
 
 // nullopt when the ray dies inside the lens (the sample then counts as zero).
 std::optional<CameraRay> generate_ray(const Camera& camera, const CameraSample& sample);
+// Whether camera samples need a wavelength (a spectral realistic camera).
+bool camera_is_spectral(const Camera& camera);
 
 // rays[i] = generate_ray(camera, samples[i]) for every i (the spans have equal sizes), up to
 // rounding: the realistic camera draws the rear-plane points as generate_ray does and
@@ -84,8 +98,10 @@ struct LensCameraRay {
   LensRay ray;    // leaving the front element, lens frame (mm, +z toward the scene)
   double weight;  // film irradiance per unit radiance (sr), Kolb et al. 1995 eq. 4
 };
-// Samples a rear-plane point for film_point_mm with the camera's LensSampling and traces it;
-// nullopt when the ray dies in the lens or no rear point can be drawn.
-std::optional<LensCameraRay> generate_lens_ray(const RealisticCamera& camera, Vec2d film_point_mm, Vec2d lens_sample);
+// Samples a rear-plane point for film_point_mm with the camera's LensSampling and traces it
+// (at wavelength_nm when the camera is spectral, else at the d line); nullopt when the ray
+// dies in the lens or no rear point can be drawn.
+std::optional<LensCameraRay> generate_lens_ray(const RealisticCamera& camera, Vec2d film_point_mm, Vec2d lens_sample,
+                                               double wavelength_nm = kWavelengthD_nm);
 
 }  // namespace lr

@@ -30,9 +30,15 @@ std::optional<LensRay> trace_chief_ray(const LensSystem& lens, double h) {
 RealisticCamera make_realistic_camera(const Mat4& world_from_film, std::shared_ptr<const LensSystem> lens,
                                       const FilmGeometry& film, LensSampling sampling) {
   LR_CHECK(lens != nullptr && film.width_px > 0 && film.height_px > 0);
-  RealisticCamera camera{world_from_film, std::move(lens), film, sampling, nullptr};
-  if (sampling == LensSampling::ExitPupil)
+  RealisticCamera camera{world_from_film, std::move(lens), film, sampling, nullptr, {}, false};
+  camera.spectral = camera.lens->is_dispersive();
+  if (sampling == LensSampling::ExitPupil && camera.lens->is_dispersive()) {
+    for (int band = 0; band < kPupilWavelengthBands; ++band)
+      camera.pupil_bands.push_back(
+          std::make_shared<const ExitPupilSampler>(*camera.lens, 0.5 * film.diagonal_mm, pupil_band_options(band)));
+  } else if (sampling == LensSampling::ExitPupil) {
     camera.pupil = std::make_shared<const ExitPupilSampler>(*camera.lens, 0.5 * film.diagonal_mm);
+  }
   return camera;
 }
 

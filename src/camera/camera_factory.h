@@ -12,7 +12,8 @@
 namespace lr {
 
 // world_from_film: the film centre's frame (camera space: looking down -Z, +Y up, metres).
-// LensSampling::ExitPupil builds the lens's exit-pupil tables for the film diagonal.
+// LensSampling::ExitPupil builds the lens's exit-pupil tables for the film diagonal. The
+// camera is spectral when the lens disperses (LensSystem::is_dispersive).
 RealisticCamera make_realistic_camera(const Mat4& world_from_film, std::shared_ptr<const LensSystem> lens,
                                       const FilmGeometry& film, LensSampling sampling = LensSampling::RearElement);
 

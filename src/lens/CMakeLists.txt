@@ -1,5 +1,7 @@
 add_library(lr_lens STATIC
   glass.cpp
+  index_table.cpp
+  chromatic.cpp
   lens_file.cpp
   iris.cpp
   lens_system.cpp

@@ -199,4 +199,23 @@ FieldSurvey compute_field_survey(const LensSystem& lens, const ExitPupilSampler&
   return survey;
 }
 
+double pupil_band_edge_nm(int edge) {
+  // Equal steps of x = 1/λ² between 380 and 780 nm.
+  const double x_min = 1 / (780.0 * 780.0), x_max = 1 / (380.0 * 380.0);
+  const double x = x_max - (x_max - x_min) * double(edge) / kPupilWavelengthBands;
+  return edge == 0 ? 380.0 : edge == kPupilWavelengthBands ? 780.0 : 1 / std::sqrt(x);
+}
+
+int pupil_band_of(double wavelength_nm) {
+  int band = 0;
+  while (band + 1 < kPupilWavelengthBands && wavelength_nm >= pupil_band_edge_nm(band + 1)) ++band;
+  return band;
+}
+
+ExitPupilOptions pupil_band_options(int band, ExitPupilOptions options) {
+  options.wavelength_min_nm = pupil_band_edge_nm(band);
+  options.wavelength_max_nm = pupil_band_edge_nm(band + 1);
+  return options;
+}
+
 }  // namespace lr

@@ -52,6 +52,9 @@ struct ExitPupilOptions {
   // Each film-radius interval is halved at most this many times (see IntervalSplitter; at
   // most ExitPupilSampler::kMaxSplits).
   int max_splits = 16;
+  // Dispersive lenses: the trial rays' wavelengths are spread over this range (nm), and the
+  // tables hold for every wavelength in it.
+  double wavelength_min_nm = 380, wavelength_max_nm = 780;
 };
 
 // Exit-pupil tables. Table i covers film radii [r_i, r_{i+1}] (R the film half-diagonal;
@@ -182,6 +185,18 @@ class ExitPupilSampler {
   double m_build_seconds = 0;
   long long m_trial_rays = 0;
 };
+
+// Wavelength bands of a dispersive lens's exit-pupil tables (issue 9): one ExitPupilSampler
+// per band, built with ExitPupilOptions::wavelength_min/max_nm at the band's edges. A single
+// set over 380-780 nm also holds at every wavelength, but with a small stop the union of the
+// pupils over the whole range is so much larger than the pupil at one wavelength that the
+// interval splitter halves in vain (measured: the 1953 Angenieux at 0.3 of its stop, 5419
+// tables and 290 s instead of 64 tables and 1.2 s). Three bands equal in 1/λ² (the variable
+// in which dispersion is nearly linear) keep 64 tables and >= 95% survival there.
+inline constexpr int kPupilWavelengthBands = 3;
+double pupil_band_edge_nm(int edge);   // edge in [0, kPupilWavelengthBands]: 380, 440, 542, 780
+int pupil_band_of(double wavelength_nm);  // clamped to the bands
+ExitPupilOptions pupil_band_options(int band, ExitPupilOptions options = {});
 
 // Field survey (issue 4, `lens info --film F --aperture A`): at each film radius, by tracing.
 struct FieldSurveyPoint {

@@ -27,6 +27,22 @@ std::optional<Vec2d> stop_crossing_mm(const LensSystem& lens, double h, Vec2d q,
 
 }  // namespace
 
+// A dispersive lens's tables must hold at every wavelength of their band: trial rays carry
+// wavelengths spread evenly over it (the golden-ratio additive sequence,
+// so that any run of consecutive trials covers the range), and a cell passes if light of
+// some wavelength passes there. `counter` numbers the trials; a lens that does not disperse
+// traces as before.
+void spread_trial_wavelengths(const LensSystem& lens, const ExitPupilOptions& options, LensRayBatch& batch,
+                              uint64_t& counter) {
+  batch.spectral = lens.is_dispersive();
+  if (!batch.spectral) return;
+  constexpr double golden = 0.6180339887498949;
+  for (int j = 0; j < batch.count; ++j) {
+    const double u = std::fmod(0.5 + golden * double(counter++), 1.0);
+    batch.wavelength_nm[j] = options.wavelength_min_nm + (options.wavelength_max_nm - options.wavelength_min_nm) * u;
+  }
+}
+
 std::optional<double> find_chief_ray_rear_x_mm(const LensSystem& lens, double film_radius_mm) {
   const double r = rear_sampling_radius_mm(lens, film_radius_mm);
   constexpr int n_scan = 129;
@@ -79,6 +95,7 @@ ExitPupilSampler::TableBuilder::TableBuilder(const LensSystem& lens, double h0, 
                                              const std::optional<double>& chief0, const std::optional<double>& chief1,
                                              uint64_t seed, const ExitPupilOptions& options)
     : m_lens(lens),
+      m_options(options),
       m_h0(h0),
       m_h1(h1),
       m_chief0(chief0),
@@ -144,6 +161,7 @@ void ExitPupilSampler::TableBuilder::run(OnPass&& on_pass) {
       const Vec2d p = m_table.to_rear(q, h);
       m_batch.set(j, {o, normalize(Vec3d{p.x, p.y, m_rear_z_mm} - o)});
     }
+    spread_trial_wavelengths(m_lens, m_options, m_batch, m_wavelength_counter);
     m_lens.trace_from_film_batch(m_batch);
     for (int j = 0; j < n; ++j)
       if (m_batch.fate[j] == RayFate::Passed) on_pass(m_trials[first + size_t(j)]);
@@ -338,6 +356,7 @@ void ExitPupilSampler::TableBuilder::change_frame_if_loose() {
             {m_tight.x0 + (m_tight.x1 - m_tight.x0) * m_rng.next_double(), m_tight.y1 * m_rng.next_double()}, h);
         m_batch.set(j, {o, normalize(Vec3d{p[j].x, p[j].y, m_rear_z_mm} - o)});
       }
+      spread_trial_wavelengths(m_lens, m_options, m_batch, m_wavelength_counter);
       m_lens.trace_from_film_batch(m_batch);
       for (int j = 0; j < m_batch.count; ++j)
         if (m_batch.fate[j] == RayFate::Passed) {
@@ -555,6 +574,7 @@ double ExitPupilSampler::IntervalSplitter::end_survival(const Table& table, doub
                                                         int batches) {
   Pcg32 rng(17, 0x5eed00e2ULL);
   LensRayBatch batch;
+  uint64_t wavelength_counter = 0;
   double worst = 1.0;
   for (int i = 0; i < points; ++i) {
     const double h = h0 + (h1 - h0) * i / (points - 1);
@@ -566,6 +586,7 @@ double ExitPupilSampler::IntervalSplitter::end_survival(const Table& table, doub
         const Vec3d o{h, 0, 0};
         batch.set(j, {o, normalize(Vec3d{q.x, q.y, m_lens.rear_z_mm()} - o)});
       }
+      spread_trial_wavelengths(m_lens, m_options, batch, wavelength_counter);
       m_lens.trace_from_film_batch(batch);
       for (int j = 0; j < batch.count; ++j) passed += batch.fate[j] == RayFate::Passed;
     }
@@ -585,6 +606,7 @@ ExitPupilSampler::Seeds ExitPupilSampler::IntervalSplitter::passing_draws(const 
   constexpr size_t kMaxDrawn = 256;
   Pcg32 rng(seed, 0x5eed00e3ULL);
   LensRayBatch batch;
+  uint64_t wavelength_counter = 0;
   Seeds drawn;
   double h[LensRayBatch::kCapacity];
   Vec2d q[LensRayBatch::kCapacity];
@@ -597,6 +619,7 @@ ExitPupilSampler::Seeds ExitPupilSampler::IntervalSplitter::passing_draws(const 
       const Vec3d o{h[j], 0, 0};
       batch.set(j, {o, normalize(Vec3d{q[j].x, q[j].y, m_lens.rear_z_mm()} - o)});
     }
+    spread_trial_wavelengths(m_lens, m_options, batch, wavelength_counter);
     m_lens.trace_from_film_batch(batch);
     m_trial_rays += batch.count;
     for (int j = 0; j < batch.count && drawn.size() < kMaxDrawn; ++j)

@@ -14,6 +14,11 @@
 
 namespace lr {
 
+// Sets batch.spectral for a dispersive lens and gives its rays wavelengths spread over the
+// spectral camera's range (exit_pupil_build.cpp).
+void spread_trial_wavelengths(const LensSystem& lens, const ExitPupilOptions& options, LensRayBatch& batch,
+                              uint64_t& counter);
+
 // Builds the table for film radii [h0, h1] from the chief-ray crossings at both ends; the
 // rng stream is keyed on the interval (`seed`), so the table does not depend on the thread.
 // Stages: coarse search, mid stage (with a change of frame where the pupil's extent changes
@@ -63,6 +68,7 @@ class ExitPupilSampler::TableBuilder {
   void build_warp();
 
   const LensSystem& m_lens;
+  const ExitPupilOptions& m_options;
   const double m_h0, m_h1;
   const std::optional<double> m_chief0, m_chief1;  // chief-ray crossings at h0 and h1
   const int m_grid, m_rays_per_cell;
@@ -72,6 +78,7 @@ class ExitPupilSampler::TableBuilder {
   Table m_table;
   std::vector<Trial> m_trials;
   LensRayBatch m_batch;
+  uint64_t m_wavelength_counter = 0;  // spread_trial_wavelengths
   // Every crossing lies within the disk of radius m_s_abs (absolute frame): in the table
   // frame, x within [m_lo, m_hi] over the interval's shifts and |y| below m_y_lim (changed
   // with the frame).

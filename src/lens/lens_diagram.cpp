@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "core/error.h"
 #include "core/sampling.h"
+#include "core/spectrum.h"
 #include "lens/svg.h"
 
 namespace lr {
@@ -15,6 +17,20 @@ namespace {
 constexpr const char* kFieldColors[] = {"#1f77b4", "#2ca02c", "#17becf", "#8c564b", "#e377c2", "#bcbd22"};
 
 const char* field_color(size_t i) { return kFieldColors[i % std::size(kFieldColors)]; }
+
+// The colour of monochromatic light: CIE 1931 matching functions at the nearest tabulated
+// nanometre to linear sRGB, out-of-gamut negatives clipped, scaled to the largest channel,
+// sRGB-encoded (gamma 1/2.4 approximation).
+std::string wavelength_color(double nm) {
+  const int i = std::clamp(int(std::lround(nm - kSpectrumMin_nm)), 0, kSpectrumBins);
+  Vec3d rgb = linear_srgb_from_xyz(cie_1931_table_xyz(i));
+  rgb = {std::max(rgb.x, 0.0), std::max(rgb.y, 0.0), std::max(rgb.z, 0.0)};
+  const double top = std::max({rgb.x, rgb.y, rgb.z, 1e-12});
+  char hex[8];
+  auto channel = [&](double v) { return int(std::lround(255 * std::pow(v / top, 1 / 2.2))); };
+  std::snprintf(hex, sizeof hex, "#%02x%02x%02x", channel(rgb.x), channel(rgb.y), channel(rgb.z));
+  return hex;
+}
 
 const char* fate_color(RayFate fate) {
   switch (fate) {
@@ -142,19 +158,25 @@ std::string draw_lens_cross_section_svg(const LensSystem& lens, const LensDrawin
   // hold every hit (rays blocked by the stop die where they cross its plane, which can be
   // well outside the glass).
   std::vector<std::vector<DrawnRay>> fans;
+  std::vector<std::string> fan_colors;
   int passed = 0, total = 0;
   bool fate_seen[5] = {};
   const double y_lens = std::max(max_aperture, half_diagonal);
   double y_hits = 0, y_stop_deaths = 0;
-  for (double fraction : options.field_fractions) {
-    fans.push_back(trace_meridional_fan(lens, fraction * half_diagonal, options.rays_per_fan));
-    for (const DrawnRay& r : fans.back()) {
-      ++total;
-      passed += r.outcome.passed();
-      fate_seen[int(r.outcome.fate)] = true;
-      for (const LensHit& h : r.path) {
-        y_hits = std::max(y_hits, std::abs(h.point.y));
-        if (h.fate == RayFate::BlockedByStop) y_stop_deaths = std::max(y_stop_deaths, std::abs(h.point.y));
+  const std::vector<double> fan_wavelengths = options.wavelengths_nm.empty() ? std::vector<double>{0.0} : options.wavelengths_nm;
+  for (size_t field = 0; field < options.field_fractions.size(); ++field) {
+    for (double nm : fan_wavelengths) {
+      const double film_height = options.field_fractions[field] * half_diagonal;
+      fans.push_back(trace_meridional_fan(nm > 0 ? lens.at_wavelength(nm) : lens, film_height, options.rays_per_fan));
+      fan_colors.push_back(nm > 0 ? wavelength_color(nm) : field_color(field));
+      for (const DrawnRay& r : fans.back()) {
+        ++total;
+        passed += r.outcome.passed();
+        fate_seen[int(r.outcome.fate)] = true;
+        for (const LensHit& h : r.path) {
+          y_hits = std::max(y_hits, std::abs(h.point.y));
+          if (h.fate == RayFate::BlockedByStop) y_stop_deaths = std::max(y_stop_deaths, std::abs(h.point.y));
+        }
       }
     }
   }
@@ -163,7 +185,7 @@ std::string draw_lens_cross_section_svg(const LensSystem& lens, const LensDrawin
   const double margin = 40, top = 70;
   const double draw_w = (z_max - z_min) * scale, draw_h = 2 * y_ext * scale;
   const auto to_px = [&](double z, double y) { return Vec2d{margin + (z_max - z) * scale, top + (y_ext - y) * scale}; };
-  int legend_lines = int(fans.size()) + 1;
+  int legend_lines = int(options.field_fractions.size() + options.wavelengths_nm.size()) + 1;
   for (RayFate f : kDeathFates) legend_lines += fate_seen[int(f)];
   const double legend_top = top + draw_h + 50;
   const double width = std::max(draw_w + 2 * margin, 640.0);
@@ -208,7 +230,7 @@ std::string draw_lens_cross_section_svg(const LensSystem& lens, const LensDrawin
 
   // Rays, drawn to where they die; passing rays continue a little into the scene.
   for (size_t f = 0; f < fans.size(); ++f) {
-    svg.begin_group(std::string("class=\"fan\" stroke=\"") + field_color(f) + "\" stroke-width=\"0.9\"");
+    svg.begin_group("class=\"fan\" stroke=\"" + fan_colors[f] + "\" stroke-width=\"0.9\"");
     for (const DrawnRay& r : fans[f]) {
       std::vector<Vec2d> px{to_px(r.film_point.z, r.film_point.y)};
       // A miss is recorded at the ray's origin for that step, i.e. the previous hit.
@@ -241,8 +263,14 @@ std::string draw_lens_cross_section_svg(const LensSystem& lens, const LensDrawin
   // Legend.
   double y = legend_top;
   svg.begin_group("class=\"legend\" font-size=\"12\"");
-  for (size_t f = 0; f < fans.size(); ++f, y += 18) {
-    svg.line({margin, y}, {margin + 24, y}, std::string("stroke=\"") + field_color(f) + "\" stroke-width=\"2\"");
+  for (double nm : options.wavelengths_nm) {
+    svg.line({margin, y}, {margin + 24, y}, "stroke=\"" + wavelength_color(nm) + "\" stroke-width=\"2\"");
+    svg.text({margin + 32, y + 4}, "rays at " + format_number(nm, 1) + " nm", "");
+    y += 18;
+  }
+  for (size_t f = 0; f < options.field_fractions.size(); ++f, y += 18) {
+    if (options.wavelengths_nm.empty())
+      svg.line({margin, y}, {margin + 24, y}, std::string("stroke=\"") + field_color(f) + "\" stroke-width=\"2\"");
     svg.text({margin + 32, y + 4},
              "rays from film height " + format_number(options.field_fractions[f] * half_diagonal, 2) + " mm (" +
                  format_number(100 * options.field_fractions[f], 0) + "% of the half-diagonal)",

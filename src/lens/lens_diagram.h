@@ -55,6 +55,9 @@ struct LensDrawingOptions {
   int rays_per_fan = 11;
   // 3D view: rays from each field point, aimed at a concentric-mapped grid over the rear cap.
   int rays_per_field_3d = 144;
+  // Cross-section: when not empty, every fan is traced at each of these wavelengths (nm,
+  // LensSystem::at_wavelength) and drawn in that wavelength's colour (issue 9: F, d, C).
+  std::vector<double> wavelengths_nm;
 };
 
 // Cross-section to scale: each element as one <path class="element">, the stop as a line

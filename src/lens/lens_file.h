@@ -6,6 +6,8 @@
 #include <string_view>
 #include <vector>
 
+#include "lens/glass.h"
+
 namespace lr {
 
 enum class LensFileFormat { Auto, Pbrt, Axpos, Iset };
@@ -17,6 +19,9 @@ struct LensSurfaceSpec {
   double ior = 1;                    // refractive index (d line) of the medium behind (film side)
   double aperture_diameter_mm = 0;   // clear aperture; on the stop row the fully open stop
   std::optional<double> abbe_number; // optional 5th column, V_d
+  // A named catalogue glass behind the surface (lens/glass.h; e.g. a Zemax GLAS row): it
+  // gives n(λ), and `ior` is its index at the d line.
+  std::optional<CatalogueGlass> glass;
   bool is_stop = false;
   int source_line = 0;               // 1-based line in the file, for messages
 };

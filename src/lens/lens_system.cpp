@@ -14,6 +14,7 @@
 // incident ray; sin^2_t = eta^2 (1 - cos_i^2) > 1 is total internal reflection (ray dies).
 #include "lens/lens_system.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -47,6 +48,15 @@ void check_film_distance(double film_distance_mm) {
                                                format_mm(film_distance_mm));
 }
 
+// What the file says about the medium behind a surface (lenses/FORMAT.md "Dispersion").
+Medium medium_behind(const LensSurfaceSpec& s, const std::string& path) {
+  const FileLoc where{path, s.source_line, 0};
+  if (s.glass) return Medium::from_glass(*s.glass, where);
+  const double nd = s.ior == 0 ? 1.0 : s.ior;  // pbrt's stop rows use 0 for air
+  if (s.abbe_number && nd > 1) return Medium::from_abbe(nd, *s.abbe_number, where);
+  return Medium::constant(nd);
+}
+
 }  // namespace
 
 LensSystem::LensSystem(LensPrescription prescription, double film_distance_mm, std::optional<double> stop_diameter_mm)
@@ -57,19 +67,59 @@ LensSystem::LensSystem(LensPrescription prescription, double film_distance_mm, s
   const auto& specs = m_prescription.surfaces;
   // The last row's thickness is the file's image distance (0 in pbrt files): not track.
   for (size_t i = 0; i + 1 < specs.size(); ++i) m_total_track_mm += specs[i].thickness_mm;
+  m_media.push_back(Medium());  // air
   double n_in_front = 1;
   for (const LensSurfaceSpec& s : specs) {
-    const double n_behind = (s.ior == 0) ? 1.0 : s.ior;  // pbrt's stop rows use 0 for air
+    const int medium = add_medium(medium_behind(s, m_prescription.path));
+    const double n_behind = m_media[size_t(medium)].nd();
     m_surfaces.push_back({.vertex_z_mm = 0,
                           .radius_mm = s.radius_mm,
                           .ior_behind = n_behind,
                           .ior_in_front = n_in_front,
                           .aperture_radius_mm = 0.5 * s.aperture_diameter_mm,
-                          .is_stop = s.is_stop});
+                          .is_stop = s.is_stop,
+                          .medium_behind = medium});
     n_in_front = n_behind;
   }
+  m_dispersive = std::any_of(m_media.begin(), m_media.end(), [](const Medium& m) { return m.dispersive(); });
+  build_index_tables();
   if (stop_diameter_mm) set_stop_diameter_mm(*stop_diameter_mm);
   update_geometry();
+}
+
+int LensSystem::add_medium(const Medium& medium) {
+  const auto it = std::find(m_media.begin(), m_media.end(), medium);
+  if (it != m_media.end()) return int(it - m_media.begin());
+  m_media.push_back(medium);
+  return int(m_media.size()) - 1;
+}
+
+void LensSystem::build_index_tables() {
+  if (!m_dispersive) {
+    m_index_tables.reset();
+    return;
+  }
+  auto tables = std::make_shared<std::vector<IndexTable>>();
+  for (const Medium& m : m_media) tables->emplace_back(m);
+  m_index_tables = std::move(tables);
+}
+
+double LensSystem::index_behind(int surface, double wavelength_nm) const {
+  return m_media[size_t(m_surfaces[size_t(surface)].medium_behind)].index_at(wavelength_nm);
+}
+
+LensSystem LensSystem::at_wavelength(double wavelength_nm) const {
+  LensSystem copy = *this;
+  for (Medium& m : copy.m_media) m = Medium::constant(m.index_at(wavelength_nm));
+  double n_in_front = 1;
+  for (Surface& s : copy.m_surfaces) {
+    s.ior_in_front = n_in_front;
+    s.ior_behind = n_in_front = copy.m_media[size_t(s.medium_behind)].nd();
+  }
+  copy.m_dispersive = false;
+  copy.build_index_tables();
+  copy.update_geometry();
+  return copy;
 }
 
 void LensSystem::update_geometry() {
@@ -78,6 +128,7 @@ void LensSystem::update_geometry() {
   m_trace.clear();
   for (size_t i = 0; i < m_surfaces.size(); ++i) {
     Surface& s = m_surfaces[i];
+    const int medium_in_front = i == 0 ? 0 : m_surfaces[i - 1].medium_behind;
     s.vertex_z_mm = z;
     z -= specs[i].thickness_mm;
     m_trace.push_back({.vertex_z_mm = s.vertex_z_mm,
@@ -86,8 +137,10 @@ void LensSystem::update_geometry() {
                        .aperture_radius2_mm2 = s.aperture_radius_mm * s.aperture_radius_mm,
                        .eta_from_film = s.ior_behind / s.ior_in_front,
                        .eta_from_scene = s.ior_in_front / s.ior_behind,
-                       .refracts = s.ior_behind != s.ior_in_front,
-                       .block_fate = s.is_stop ? RayFate::BlockedByStop : RayFate::BlockedByRim});
+                       .refracts = s.ior_behind != s.ior_in_front || s.medium_behind != medium_in_front,
+                       .block_fate = s.is_stop ? RayFate::BlockedByStop : RayFate::BlockedByRim,
+                       .medium_behind = s.medium_behind,
+                       .medium_in_front = medium_in_front});
   }
 }
 
@@ -112,7 +165,9 @@ void LensSystem::set_stop_diameter_mm(double diameter_mm) {
 }
 
 template <bool FromFilm>
-TraceOutcome LensSystem::trace(const LensRay& in, LensRay* out, std::vector<LensHit>* path) const {
+TraceOutcome LensSystem::trace(const LensRay& in, LensRay* out, std::vector<LensHit>* path, double wavelength_nm) const {
+  // At the d line every medium's index is its nd: the precomputed ratios are exact there.
+  const bool per_ray_index = m_dispersive && wavelength_nm != kWavelengthD_nm;
   Vec3d o = in.origin;
   Vec3d d = in.direction;
   const int n = int(m_trace.size());
@@ -154,7 +209,12 @@ TraceOutcome LensSystem::trace(const LensRay& in, LensRay* out, std::vector<Lens
       // n = (p - centre) / R points to +z; toward the scene the incident ray runs along it.
       const double inv_r = s.inv_radius_mm;
       const Vec3d normal = s.radius_mm == 0 ? Vec3d{0, 0, 1} : Vec3d{p.x * inv_r, p.y * inv_r, (pz + s.radius_mm) * inv_r};
-      const double eta = FromFilm ? s.eta_from_film : s.eta_from_scene;
+      double eta = FromFilm ? s.eta_from_film : s.eta_from_scene;
+      if (per_ray_index) {
+        const double n_behind = m_media[size_t(s.medium_behind)].index_at(wavelength_nm);
+        const double n_in_front = m_media[size_t(s.medium_in_front)].index_at(wavelength_nm);
+        eta = FromFilm ? n_behind / n_in_front : n_in_front / n_behind;
+      }
       const double cos_i = FromFilm ? dot(normal, d) : -dot(normal, d);
       const double sin2_t = eta * eta * (1.0 - cos_i * cos_i);
       if (sin2_t > 1.0) {
@@ -172,8 +232,9 @@ TraceOutcome LensSystem::trace(const LensRay& in, LensRay* out, std::vector<Lens
   return {RayFate::Passed, -1};
 }
 
-TraceOutcome LensSystem::trace_from_film(const LensRay& in, LensRay* out, std::vector<LensHit>* path) const {
-  return trace<true>(in, out, path);
+TraceOutcome LensSystem::trace_from_film(const LensRay& in, LensRay* out, std::vector<LensHit>* path,
+                                         double wavelength_nm) const {
+  return trace<true>(in, out, path, wavelength_nm);
 }
 
 namespace {
@@ -185,12 +246,13 @@ namespace {
 // Cloned for AVX-512 and AVX2 and picked at load time (GCC function multiversioning).
 struct BatchSurface {
   double vertex_z, radius, inv_radius, aperture_radius2, eta;
+  const double* eta_per_ray;  // spectral batches: each ray's eta (else nullptr: `eta` for all)
   bool flat, refracts, near_root;
   int block_code;
   int index;
 };
 
-template <bool Flat, bool Refracts, bool NearRoot>
+template <bool Flat, bool Refracts, bool NearRoot, bool EtaPerRay = false>
 __attribute__((always_inline)) inline void trace_batch_loop(const BatchSurface& surface, int n, double* __restrict ox,
                                                             double* __restrict oy, double* __restrict oz,
                                                             double* __restrict dx, double* __restrict dy,
@@ -198,7 +260,8 @@ __attribute__((always_inline)) inline void trace_batch_loop(const BatchSurface& 
                                                             int* __restrict died_at) {
   // Locals, so that the stores to the ray arrays cannot be taken to alias the constants.
   const double vertex_z = surface.vertex_z, radius = surface.radius, inv_radius = surface.inv_radius;
-  const double aperture_radius2 = surface.aperture_radius2, eta = surface.eta;
+  const double aperture_radius2 = surface.aperture_radius2, eta_all = surface.eta;
+  const double* __restrict eta_per_ray = surface.eta_per_ray;
   const int block_code = surface.block_code, index = surface.index;
   const int miss_code = 1 + int(RayFate::MissedSurface);
   const int tir_code = 1 + int(RayFate::TotalInternalReflection);
@@ -228,6 +291,7 @@ __attribute__((always_inline)) inline void trace_batch_loop(const BatchSurface& 
     int new_code = miss ? miss_code : (blocked ? block_code : 0);
     double vx = ux, vy = uy, vz = uz;
     if constexpr (Refracts) {
+      const double eta = EtaPerRay ? eta_per_ray[i] : eta_all;
       const double nx = Flat ? 0.0 : px * inv_radius;
       const double ny = Flat ? 0.0 : py * inv_radius;
       const double nz = Flat ? 1.0 : (pzr + radius) * inv_radius;
@@ -260,6 +324,13 @@ void trace_batch_surface(const BatchSurface& s, int n, double* __restrict ox, do
                          double* __restrict oz, double* __restrict dx, double* __restrict dy, double* __restrict dz,
                          int* __restrict code, int* __restrict died_at) {
   const int variant = (s.flat ? 4 : 0) | (s.refracts ? 2 : 0) | (s.near_root ? 1 : 0);
+  if (s.refracts && s.eta_per_ray != nullptr) {
+    switch (variant) {
+      case 2: return trace_batch_loop<false, true, false, true>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+      case 3: return trace_batch_loop<false, true, true, true>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+      default: return trace_batch_loop<true, true, false, true>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+    }
+  }
   switch (variant) {
     case 0: return trace_batch_loop<false, false, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
     case 1: return trace_batch_loop<false, false, true>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
@@ -272,18 +343,39 @@ void trace_batch_surface(const BatchSurface& s, int n, double* __restrict ox, do
 
 }  // namespace
 
+void LensSystem::medium_indices(int medium, const LensRayBatch& batch, double* n) const {
+  const Medium& m = m_media[size_t(medium)];
+  if (!m.dispersive()) {
+    std::fill(n, n + batch.count, m.nd());
+    return;
+  }
+  (*m_index_tables)[size_t(medium)].evaluate(batch.wavelength_nm, batch.count, n);
+}
+
 void LensSystem::trace_from_film_batch(LensRayBatch& batch) const {
   LR_CHECK(batch.count >= 0 && batch.count <= LensRayBatch::kCapacity);
   alignas(64) int code[LensRayBatch::kCapacity] = {};
   const int n = batch.count;
   for (int i = 0; i < n; ++i) batch.surface[i] = -1;
+  // Spectral: each ray's indices on the film side and the scene side of the surface at
+  // hand; walking toward the scene, the scene side of one surface is the film side of the next.
+  const bool per_ray = batch.spectral && m_dispersive;
+  alignas(64) double n_film_side[LensRayBatch::kCapacity], n_scene_side[LensRayBatch::kCapacity];
+  alignas(64) double eta_per_ray[LensRayBatch::kCapacity];
+  if (per_ray) medium_indices(m_trace.back().medium_behind, batch, n_film_side);
   for (int i = int(m_trace.size()) - 1; i >= 0; --i) {
     const TraceSurface& t = m_trace[i];
+    if (per_ray) {
+      medium_indices(t.medium_in_front, batch, n_scene_side);
+      for (int j = 0; j < n; ++j) eta_per_ray[j] = n_film_side[j] / n_scene_side[j];
+      std::copy(n_scene_side, n_scene_side + n, n_film_side);
+    }
     const BatchSurface s{.vertex_z = t.vertex_z_mm,
                          .radius = t.radius_mm,
                          .inv_radius = t.inv_radius_mm,
                          .aperture_radius2 = t.aperture_radius2_mm2,
                          .eta = t.eta_from_film,
+                         .eta_per_ray = per_ray ? eta_per_ray : nullptr,
                          .flat = t.radius_mm == 0,
                          .refracts = t.refracts,
                          .near_root = t.radius_mm < 0,
@@ -294,8 +386,9 @@ void LensSystem::trace_from_film_batch(LensRayBatch& batch) const {
   for (int i = 0; i < n; ++i) batch.fate[i] = code[i] == 0 ? RayFate::Passed : RayFate(code[i] - 1);
 }
 
-TraceOutcome LensSystem::trace_from_scene(const LensRay& in, LensRay* out, std::vector<LensHit>* path) const {
-  return trace<false>(in, out, path);
+TraceOutcome LensSystem::trace_from_scene(const LensRay& in, LensRay* out, std::vector<LensHit>* path,
+                                          double wavelength_nm) const {
+  return trace<false>(in, out, path, wavelength_nm);
 }
 
 }  // namespace lr

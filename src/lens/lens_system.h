@@ -6,11 +6,14 @@
 // negative toward the scene, hence its z_v + R). Its sag toward the film at height h is
 // R - sign(R) sqrt(R^2 - h^2). The stop is a disc at its vertex with the current diameter.
 #pragma once
+#include <memory>
 #include <optional>
 #include <span>
 #include <vector>
 
 #include "core/vec.h"
+#include "lens/glass.h"
+#include "lens/index_table.h"
 #include "lens/lens_file.h"
 
 namespace lr {
@@ -44,12 +47,16 @@ struct LensHit {
 
 // Up to kCapacity rays in structure-of-arrays form for trace_from_film_batch: the same
 // arithmetic for every ray, surface after surface, so the compiler vectorises across rays
-// (AVX-512 / AVX2 where the CPU has them). Fill origin, direction and count; the trace
-// writes fate and surface (as TraceOutcome) and, for rays that passed, the ray leaving
-// the front element in place of the input.
+// (AVX-512 / AVX2 where the CPU has them). Fill origin, direction and count (and, with
+// `spectral`, each ray's wavelength); the trace writes fate and surface (as TraceOutcome)
+// and, for rays that passed, the ray leaving the front element in place of the input.
 struct LensRayBatch {
   static constexpr int kCapacity = 64;
   int count = 0;
+  // Each ray is traced at its own wavelength_nm (in [380, 780]) through a dispersive lens;
+  // otherwise (or when the lens does not disperse) every ray sees the d-line indices.
+  bool spectral = false;
+  alignas(64) double wavelength_nm[kCapacity];
   alignas(64) double ox[kCapacity], oy[kCapacity], oz[kCapacity];
   alignas(64) double dx[kCapacity], dy[kCapacity], dz[kCapacity];
   alignas(64) RayFate fate[kCapacity];
@@ -70,6 +77,7 @@ class LensSystem {
     double ior_in_front;        // medium on the scene side (1 for the front surface)
     double aperture_radius_mm;  // clear semi-aperture (for the stop: the current stop radius)
     bool is_stop;
+    int medium_behind = 0;      // index into media(); ior_behind is its d-line index
   };
 
   // Throws InputError if stop_diameter_mm exceeds the file's maximum (naming it) or is <= 0.
@@ -91,13 +99,29 @@ class LensSystem {
   double front_z_mm() const { return m_film_distance_mm + m_total_track_mm; }
   double rear_aperture_radius_mm() const { return m_surfaces.back().aperture_radius_mm; }
 
+  // The distinct media behind the surfaces (media()[0] is air), each with its n(λ): a
+  // catalogue glass, the nd/Vd model on rows with an Abbe number, else the constant nd
+  // (lens/glass.h, lenses/FORMAT.md "Dispersion").
+  std::span<const Medium> media() const { return m_media; }
+  bool is_dispersive() const { return m_dispersive; }
+  // Index of the medium behind surface i at a wavelength, by the exact formula.
+  double index_behind(int surface, double wavelength_nm) const;
+  // A copy whose media have their index at wavelength_nm at every wavelength (no
+  // dispersion): paraxial data, focus and drawings at one wavelength, and `--dispersion
+  // off` (at the d line every index is the file's, bit for bit).
+  LensSystem at_wavelength(double wavelength_nm) const;
+
   // Film -> scene: through the surfaces back to front. On success *out is the ray leaving
-  // the front element. `path`, when given, receives every surface hit in order.
-  TraceOutcome trace_from_film(const LensRay& in, LensRay* out, std::vector<LensHit>* path = nullptr) const;
+  // the front element. `path`, when given, receives every surface hit in order. A
+  // dispersive lens is traced at wavelength_nm with the exact n(λ) of each medium.
+  TraceOutcome trace_from_film(const LensRay& in, LensRay* out, std::vector<LensHit>* path = nullptr,
+                               double wavelength_nm = kWavelengthD_nm) const;
   // Scene -> film: front to back; *out leaves the rear element toward the film.
-  TraceOutcome trace_from_scene(const LensRay& in, LensRay* out, std::vector<LensHit>* path = nullptr) const;
+  TraceOutcome trace_from_scene(const LensRay& in, LensRay* out, std::vector<LensHit>* path = nullptr,
+                                double wavelength_nm = kWavelengthD_nm) const;
   // trace_from_film for batch.count rays at once (same fates; results equal to rounding,
-  // since the vector code may contract multiply-adds).
+  // since the vector code may contract multiply-adds; a spectral batch takes each ray's
+  // indices from IndexTable, within 1e-8 of the exact n(λ)).
   void trace_from_film_batch(LensRayBatch& batch) const;
 
  private:
@@ -109,16 +133,25 @@ class LensSystem {
     double aperture_radius2_mm2; // squared clear semi-aperture (current stop radius on the stop)
     double eta_from_film;        // n_behind / n_in_front (Snell's n1 / n2 going toward the scene)
     double eta_from_scene;       // n_in_front / n_behind
-    bool refracts;               // the index changes across the surface
+    bool refracts;               // the index changes across the surface (at some wavelength)
     RayFate block_fate;          // BlockedByStop on the stop, BlockedByRim elsewhere
+    int medium_behind, medium_in_front;  // indices into m_media
   };
   template <bool FromFilm>
-  TraceOutcome trace(const LensRay& in, LensRay* out, std::vector<LensHit>* path) const;
+  TraceOutcome trace(const LensRay& in, LensRay* out, std::vector<LensHit>* path, double wavelength_nm) const;
   void update_geometry();
+  int add_medium(const Medium& medium);  // index of an equal medium, or of the one appended
+  void build_index_tables();
+  // batch.count indices of medium m at the batch's wavelengths.
+  void medium_indices(int medium, const LensRayBatch& batch, double* n) const;
 
   LensPrescription m_prescription;
   std::vector<Surface> m_surfaces;
   std::vector<TraceSurface> m_trace;
+  std::vector<Medium> m_media;
+  bool m_dispersive = false;
+  // Per medium, for spectral batches (shared by copies: they are large and never change).
+  std::shared_ptr<const std::vector<IndexTable>> m_index_tables;
   double m_film_distance_mm;
   double m_total_track_mm;
 };

@@ -6,7 +6,9 @@
 // deterministic: [film jitter] [lens] — drawn by the renderer — then per path vertex that
 // scatters: (light selection, BSDF lobe), light position, BSDF direction, and from the
 // third vertex on (roulette, -). The Sampler is the main cost per vertex after Embree, so
-// vertices without roulette do not draw its pair.
+// vertices without roulette do not draw its pair. The spectral camera's wavelength comes
+// from a reserved dimension outside this sequence (Sampler::kWavelengthDimension), so the
+// sequence is the same with and without it.
 #pragma once
 #include <cstdint>
 #include <optional>

@@ -18,6 +18,7 @@
 #include "core/error.h"
 #include "core/progress.h"
 #include "core/rng.h"
+#include "core/spectrum.h"
 #include "render/film.h"
 #include "render/integrator.h"
 
@@ -74,6 +75,8 @@ RenderResult render_image(const Accel& accel, const Camera& camera, const Render
   const bool defer_merge = settings.filter != PixelFilter::Box;
   std::vector<std::unique_ptr<FilmTile>> deferred(defer_merge ? tile_count : 0);
 
+  const bool spectral = camera_is_spectral(camera);
+  const SpectralSampler& spectrum = SpectralSampler::srgb();
   const double cx = 0.5 * w, cy = 0.5 * h;
   const double inv_half_diagonal = 1.0 / std::sqrt(cx * cx + cy * cy);
   std::vector<RenderStats> counters(tile_count);  // per tile: the sum is independent of the thread count
@@ -96,6 +99,7 @@ RenderResult render_image(const Accel& accel, const Camera& camera, const Render
     std::array<CameraSample, kCameraRayBatch> camera_samples;
     std::array<std::optional<CameraRay>, kCameraRayBatch> camera_rays;
     std::array<int, kCameraRayBatch> bins;
+    std::array<Vec3f, kCameraRayBatch> film_weights;  // spectral camera: w(λ) / p(λ) per sample
     std::array<Ray3f, kCameraRayBatch> primary;
     std::array<std::optional<Hit>, kCameraRayBatch> primary_hits;
     static_assert(kCameraRayBatch <= Accel::kCoherentBatchMax);
@@ -114,6 +118,13 @@ RenderResult render_image(const Accel& accel, const Camera& camera, const Render
         const double rx = raster.x - cx, ry = raster.y - cy;
         bins[size_t(k)] = std::min(int(std::sqrt(rx * rx + ry * ry) * inv_half_diagonal * kSurvivalBins), kSurvivalBins - 1);
         camera_samples[size_t(k)] = {raster, lens_u};
+        if (spectral) {
+          // Its own sampler dimension, outside the sequence: the other dimensions are those of
+          // the RGB camera (core/spectrum.h).
+          const WavelengthSample ws = spectrum.sample(sampler.get_2d_double_reserved(Sampler::kWavelengthDimension).x);
+          camera_samples[size_t(k)].wavelength_nm = ws.wavelength_nm;
+          film_weights[size_t(k)] = ws.film_weight;
+        }
       }
       generate_rays_batch(camera, std::span(camera_samples.data(), size_t(count)),
                           std::span(camera_rays.data(), size_t(count)));
@@ -135,6 +146,7 @@ RenderResult render_image(const Accel& accel, const Camera& camera, const Render
                                    &c.scene_rays);
           ++traced;
           value = l * cr->weight;
+          if (spectral) value *= film_weights[size_t(k)];
         }
         if (!is_finite(value)) {
           ++c.nonfinite_samples;

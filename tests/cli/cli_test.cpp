@@ -13,7 +13,9 @@
 #include <memory>
 #include <numbers>
 #include <sstream>
+#include <iterator>
 #include <string>
+#include <vector>
 
 #include "lens/lens_analysis.h"
 #include "lens/lens_file.h"
@@ -394,6 +396,41 @@ TEST_F(Cli, DefaultExposureBringsAWhiteSurfaceNearOne) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NEAR(read_image(m_dir / "dark.exr").attr("lensrender:exposure_scale") * 2,
               read_image(m_dir / "real.exr").attr("lensrender:exposure_scale"), 1e-4);
+}
+
+// --dispersion (issue 9): a patent lens disperses by default; `off` renders bit for bit what
+// the same rows render without their Abbe numbers (the image before dispersion existed); `on`
+// with a lens without dispersion data is an error.
+TEST_F(Cli, DispersionOffIsTheLensWithoutAbbeNumbersBitForBit) {
+  const std::string patent = "lenses/patents/1953-angenieux-double-gauss-us2701982.dat";
+  // The same file without its fifth column.
+  std::istringstream in(read_file(kSourceDir + "/" + patent));
+  std::string line, stripped;
+  while (std::getline(in, line)) {
+    std::istringstream words(line);
+    std::vector<std::string> w{std::istream_iterator<std::string>(words), {}};
+    if (!w.empty() && w[0][0] != '#' && w.size() == 5) line = w[0] + " " + w[1] + " " + w[2] + " " + w[3];
+    stripped += line + "\n";
+  }
+  write_file(m_dir / "input_no_vd.dat", stripped);
+  const std::string common = " --film 56 --look-from 0,0,0 --look-at 0,0,-1 scene.gltf" + kTiny;
+  ASSERT_EQ(run("--lens input_no_vd.dat -o plain" + common).exit_code, 0);
+  RunResult r = run("--lens " + patent + " --dispersion off -o off" + common);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run("--lens patents/1953-angenieux-double-gauss-us2701982 -o spectral" + common);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(read_image(m_dir / "off.exr").pixels, read_image(m_dir / "plain.exr").pixels);
+  EXPECT_NE(read_image(m_dir / "spectral.exr").pixels, read_image(m_dir / "plain.exr").pixels);
+  EXPECT_EQ(read_image(m_dir / "spectral.exr").str("lensrender:dispersion"), "on");
+  EXPECT_EQ(read_image(m_dir / "off.exr").str("lensrender:dispersion"), "off");
+
+  r = run("--lens dgauss --dispersion on -o x scene.gltf" + kTiny);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--dispersion: dgauss has no dispersion data"), std::string::npos) << r.err;
+  EXPECT_TRUE(outputs().size() == 6u) << "nothing written for the failed run";
+  r = run("--dispersion maybe scene.gltf" + kTiny);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(run("--help").out.find("--dispersion"), std::string::npos);
 }
 
 }  // namespace

@@ -142,6 +142,39 @@ def main(program, out):
         check(all(b < a for a, b in zip(dist_m, dist_m[1:])), "focus: focus distances not decreasing")
         check(film[0] > 36.106 - 1e-3, "focus: starts before the infinity film distance 36.106 mm")
 
+    # Colour (issue 9): a patent lens with Vd per glass. F, d and C fans in three colours.
+    patent = "patents/1953-angenieux-double-gauss-us2701982"
+    path = os.path.join(out, "fdc.svg")
+    run(program, ["lens", "draw", patent, "--chromatic", "--field", "0,1", "--rays", "5", "-o", path])
+    root = parse_svg(path)
+    if root is not None:
+        fans = with_class(root, "g", "fan")
+        check(len(fans) == 6, "--chromatic: expected 2 fields x 3 wavelengths = 6 fans, found %d" % len(fans))
+        check(len({f.get("stroke") for f in fans}) == 3, "--chromatic: expected 3 fan colours")
+        for label in ("rays at 486.1 nm", "rays at 587.6 nm", "rays at 656.3 nm"):
+            check(label in texts(root), "--chromatic: legend lacks %r" % label)
+    path = os.path.join(out, "chromatic.svg")
+    run(program, ["lens", "plot", patent, "--what", "chromatic", "-o", path])
+    root = parse_svg(path)
+    if root is not None:
+        check(len(with_class(root, "polyline", "series")) == 2, "chromatic chart: expected 2 series")
+    csv_path = path[:-4] + ".csv"
+    if check(os.path.exists(csv_path), "chromatic: no CSV written"):
+        with open(csv_path) as f:
+            rows = list(csv.DictReader(f))
+        nm = [float(r["wavelength_nm"]) for r in rows]
+        check(nm == [400.0 + 10 * i for i in range(31)], "chromatic: wavelengths not 400..700 step 10")
+        shift = {float(r["wavelength_nm"]): float(r["paraxial_shift_mm"]) for r in rows}
+        span = max(shift.values()) - min(shift.values())
+        # The shift is 0 at the d line (587.6 nm), between the 580 and 590 rows.
+        check(span > 0 and abs(shift[590.0]) < 0.2 * span and abs(shift[580.0]) < 0.2 * span,
+              "chromatic: the d-line shift is not near 0 (%r)" % shift.get(590.0))
+    bad = os.path.join(out, "bad.svg")
+    r = run(program, ["lens", "draw", "dgauss.50mm", "--chromatic", "-o", bad], expect_rc=2)
+    check("--chromatic" in r.stderr, "--chromatic without glass data: message does not name the option: %r" % r.stderr)
+    r = run(program, ["lens", "plot", "dgauss.50mm", "--what", "chromatic", "-o", bad], expect_rc=2)
+    check("--what" in r.stderr, "chromatic chart without glass data: message does not name the option: %r" % r.stderr)
+
     # Bad input: a message naming the option, exit 2, nothing written.
     bad = os.path.join(out, "bad.svg")
     r = run(program, ["lens", "draw", "dgauss.50mm", "--rays", "-3", "-o", bad], expect_rc=2)

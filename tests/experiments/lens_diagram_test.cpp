@@ -26,7 +26,7 @@ LensSystem make_bare_stop(double diameter_mm, double film_mm) {
   LensPrescription p;
   p.path = p.name = "bare-stop";
   p.surfaces.push_back({.radius_mm = 0, .thickness_mm = 0, .ior = 1, .aperture_diameter_mm = diameter_mm,
-                        .abbe_number = std::nullopt, .is_stop = true, .source_line = 1});
+                        .abbe_number = std::nullopt, .glass = std::nullopt, .is_stop = true, .source_line = 1});
   p.stop_index = 0;
   return LensSystem(p, film_mm);
 }

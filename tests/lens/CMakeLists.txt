@@ -1,4 +1,4 @@
-lr_add_test_executable(test_lens glass_test.cpp lens_file_test.cpp patent_lenses_test.cpp lens_system_test.cpp lens_analysis_test.cpp
+lr_add_test_executable(test_lens glass_test.cpp index_table_test.cpp chromatic_test.cpp lens_file_test.cpp patent_lenses_test.cpp lens_system_test.cpp lens_analysis_test.cpp
   iris_test.cpp)
 target_link_libraries(test_lens PRIVATE lr_lens)
 

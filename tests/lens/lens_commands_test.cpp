@@ -288,5 +288,54 @@ TEST(RayDump, WritesOneRowPerSurfaceHit) {
   EXPECT_THROW(write_ray_dump("/nonexistent-dir/x.csv", lens, 36, 24, 1, 1, 1), InputError);
 }
 
+// Colour (issue 9): per-element nd / Vd / glass, axial and lateral colour, --wavelength.
+TEST_F(LensCommands, InfoShowsGlassDataAndColourErrors) {
+  const std::string patent = "patents/1953-angenieux-double-gauss-us2701982";
+  const std::string text = run("lens info " + patent + " --field-rays 0");
+  EXPECT_NE(text.find("nd/Vd model"), std::string::npos) << text;
+  EXPECT_NE(text.find("axial colour"), std::string::npos) << text;
+  EXPECT_NE(text.find("lateral colour at  70%"), std::string::npos) << text;
+  EXPECT_NE(text.find("lateral colour at 100%"), std::string::npos) << text;
+  const std::string json = run("lens info " + patent + " --field-rays 0 --json");
+  EXPECT_NE(json.find("\"dispersive\": true"), std::string::npos);
+  // axial_color_mm: the paraxial film distance at F minus at C for the current focus (here
+  // infinity: the back focal distances).
+  const LensSystem lens(load_lens_file("lenses/" + patent + ".dat"), 50);
+  const double axial = compute_paraxial_properties(lens.at_wavelength(kWavelengthF_nm)).bfd_mm -
+                       compute_paraxial_properties(lens.at_wavelength(kWavelengthC_nm)).bfd_mm;
+  EXPECT_NEAR(json_value(json, "axial_color_mm"), axial, 1e-6);
+  EXPECT_NE(axial, 0);
+  EXPECT_TRUE(std::isfinite(json_value(json, "axial_color_real_mm")));
+  EXPECT_TRUE(std::isfinite(json_value(json, "field_70")));
+  EXPECT_TRUE(std::isfinite(json_value(json, "field_100")));
+  EXPECT_NE(json.find("\"vd\": 32.3,"), std::string::npos) << json;  // the first glass row's Vd
+  // A lens without Vd: no colour, and says so.
+  const std::string plain = run("lens info dgauss --field-rays 0 --json");
+  EXPECT_NE(plain.find("\"dispersive\": false"), std::string::npos);
+  EXPECT_EQ(json_value(plain, "axial_color_mm"), 0);
+  EXPECT_NE(run("lens info dgauss --field-rays 0").find("none: no glass has dispersion data"), std::string::npos);
+}
+
+TEST_F(LensCommands, InfoAndFocusAtAWavelength) {
+  const std::string patent = "patents/1953-angenieux-double-gauss-us2701982";
+  const LensSystem lens(load_lens_file("lenses/" + patent + ".dat"), 50);
+  const std::string json = run("lens info " + patent + " --field-rays 0 --json --wavelength 486.1327");
+  EXPECT_NEAR(json_value(json, "efl_mm"), compute_paraxial_properties(lens.at_wavelength(kWavelengthF_nm)).efl_mm, 1e-6);
+  EXPECT_NEAR(json_value(json, "wavelength_nm"), 486.1327, 1e-9);
+  // The default is the d line: the file's indices.
+  EXPECT_NEAR(json_value(run("lens info " + patent + " --field-rays 0 --json"), "efl_mm"),
+              compute_paraxial_properties(lens).efl_mm, 1e-9);
+  const double film_d = json_value(run("lens focus " + patent + " --distance 10 --json"), "film_mm");
+  const double film_c = json_value(run("lens focus " + patent + " --distance 10 --json --wavelength 656.2725"), "film_mm");
+  EXPECT_NEAR(film_c, film_distance_for_focus(lens.at_wavelength(kWavelengthC_nm), 10), 1e-9);
+  EXPECT_NE(film_c, film_d);
+  try {
+    run("lens focus " + patent + " --distance 10 --wavelength 100");
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("--wavelength: give a wavelength from 300 to 2500 nm", 0), 0u) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace lr

@@ -1,4 +1,4 @@
-lr_add_test_executable(test_pupil pupil_test.cpp)
+lr_add_test_executable(test_pupil pupil_test.cpp spectral_pupil_test.cpp)
 target_link_libraries(test_pupil PRIVATE lr_camera)
 lr_add_test_executable(test_pupil_render pupil_render_test.cpp)
 target_link_libraries(test_pupil_render PRIVATE lr_render lr_lens)
