@@ -1,6 +1,7 @@
 // Compares two linear images of the same size (issue 4 benchmark, scripts/bench-pupil):
 // `exr_compare IMAGE REFERENCE [block_px]` prints one JSON object with
-//  - rmse: sqrt of the mean over pixels and RGB channels of (image - reference)^2;
+//  - rmse: sqrt of the mean over pixels and RGB channels of (image - reference)^2, and
+//    rmse_r, rmse_g, rmse_b per channel (colour noise: the spectral camera, issue 9);
 //  - mean_image, mean_reference: the mean over pixels and channels;
 //  - z_mean: the mean difference over its standard error, the error from the spread of the
 //    per-pixel differences (pixels are independent estimates), a test for bias between them;
@@ -63,7 +64,7 @@ int main(int argc, char** argv) {
     const double pixels = double(a.width) * a.height, mean_a = sum_a / pixels, mean_b = sum_b / pixels;
     constexpr double kVisible = 1e-3;  // of the image mean
     Moments all;
-    double sum_sq = 0;
+    double sum_sq = 0, sum_sq_channel[3] = {0, 0, 0};
     double max_abs_z = 0;
     int over_4 = 0, black_mismatch = 0, black_in_image = 0, faint_mismatch = 0;
     for (int by = 0; by < by_count; ++by)
@@ -77,6 +78,7 @@ int main(int argc, char** argv) {
               const float va = a.pixels[(size_t(y) * size_t(a.width) + size_t(x)) * size_t(a.channels) + size_t(c)];
               const float vb = b.pixels[(size_t(y) * size_t(b.width) + size_t(x)) * size_t(b.channels) + size_t(c)];
               sum_sq += (double(va) - vb) * (double(va) - vb);
+              sum_sq_channel[c] += (double(va) - vb) * (double(va) - vb);
             }
             const double pa = pixel(a, x, y), pb = pixel(b, x, y);
             lit_a = lit_a || pa > 0;
@@ -100,9 +102,10 @@ int main(int argc, char** argv) {
         }
       }
     std::printf(
-        "{\"rmse\": %.9g, \"mean_image\": %.9g, \"mean_reference\": %.9g, \"z_mean\": %.4f, \"blocks\": %d, "
+        "{\"rmse\": %.9g, \"rmse_r\": %.9g, \"rmse_g\": %.9g, \"rmse_b\": %.9g, \"mean_image\": %.9g, \"mean_reference\": %.9g, \"z_mean\": %.4f, \"blocks\": %d, "
         "\"max_abs_z_block\": %.4f, \"blocks_over_4\": %d, \"black_mismatch_blocks\": %d, \"black_in_image_blocks\": %d, \"faint_mismatch_blocks\": %d}\n",
-        std::sqrt(sum_sq / (3 * pixels)), mean_a, mean_b, all.z(), bx_count * by_count, max_abs_z,
+        std::sqrt(sum_sq / (3 * pixels)), std::sqrt(sum_sq_channel[0] / pixels), std::sqrt(sum_sq_channel[1] / pixels),
+        std::sqrt(sum_sq_channel[2] / pixels), mean_a, mean_b, all.z(), bx_count * by_count, max_abs_z,
         over_4, black_mismatch, black_in_image, faint_mismatch);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "exr_compare: %s\n", e.what());
