@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "camera/camera_factory.h"
@@ -262,19 +263,50 @@ TEST(SpectralRender, AxialColourBestFocusPerChannelFollowsThePerWavelengthParaxi
 // point at height object_mm, object_z_mm from the film, for a lens at one wavelength; by
 // bisection on the film height (the image is inverted: object +x comes to film -x).
 double chief_ray_height_for_object(const LensSystem& lens, double object_mm, double object_z_mm) {
-  auto object_x = [&](double h) {
-    const double x = *find_chief_ray_rear_x_mm(lens, h);
+  // nullopt where no chief ray gets through: beyond the field, so the bisection steps back.
+  auto object_x = [&](double h) -> std::optional<double> {
+    const auto x = find_chief_ray_rear_x_mm(lens, h);
+    if (!x) return std::nullopt;
     const Vec3d o{h, 0, 0};
     LensRay out;
-    EXPECT_TRUE(lens.trace_from_film({o, normalize(Vec3d{x, 0, lens.rear_z_mm()} - o)}, &out).passed());
+    if (!lens.trace_from_film({o, normalize(Vec3d{*x, 0, lens.rear_z_mm()} - o)}, &out).passed()) return std::nullopt;
     return out.origin.x + (object_z_mm - out.origin.z) * out.direction.x / out.direction.z;
   };
-  double lo = 0, hi = 8;
+  double lo = 0, hi = 30;
   for (int i = 0; i < 60; ++i) {
     const double mid = 0.5 * (lo + hi);
-    (object_x(mid) > -object_mm ? lo : hi) = mid;
+    const auto x = object_x(mid);
+    (x && *x > -object_mm ? lo : hi) = mid;
   }
   return 0.5 * (lo + hi);
+}
+
+struct LateralMeasurement {
+  double measured[3], predicted[3];
+};
+LateralMeasurement measure_lateral_colour(std::shared_ptr<LensSystem> lens, double object_mm, double focus_m,
+                                          double sphere_m, double diag_mm, int px, int spp) {
+  Scene scene;
+  Material glow = lambertian({0, 0, 0});
+  glow.emissive = {1, 1, 1};
+  // On the film diagonal of the square film (its half-diagonal is diag / 2, its half-width diag / 2.83).
+  const float off_axis = float(object_mm * 1e-3 / std::sqrt(2.0));
+  add_sphere(scene, {off_axis, off_axis, -float(focus_m)}, float(sphere_m), add_material(scene, glow));
+  const Accel accel(scene);
+  const double pixel_mm = diag_mm / std::sqrt(2.0) / px;
+  const RealisticCamera camera = make_realistic_camera(Mat4::identity(), lens, film(px, px, diag_mm), LensSampling::ExitPupil);
+  EXPECT_TRUE(camera.spectral);
+  const Moments m = image_moments(render_image(accel, camera, settings(px, px, spp, 1)).image, pixel_mm);
+  const double centre = 0.5 * px * pixel_mm;
+  LateralMeasurement r{};
+  const SpectralSampler& s = SpectralSampler::srgb();
+  for (int c = 0; c < 3; ++c) {
+    r.measured[c] = std::hypot(m.cx[c] - centre, m.cy[c] - centre);
+    r.predicted[c] = chief_ray_height_for_object(lens->at_wavelength(s.channel_mean_wavelength_nm(c)), object_mm, focus_m * 1000);
+  }
+  std::printf("centroid radius R %.4f G %.4f B %.4f mm; chief rays at the mean wavelengths %.4f %.4f %.4f mm\n",
+              r.measured[0], r.measured[1], r.measured[2], r.predicted[0], r.predicted[1], r.predicted[2]);
+  return r;
 }
 
 TEST(SpectralRender, LateralColourOfAnOffAxisPointFollowsTheChiefRaysAtTheChannelWavelengths) {
@@ -282,37 +314,33 @@ TEST(SpectralRender, LateralColourOfAnOffAxisPointFollowsTheChiefRaysAtTheChanne
   // colour), a small bright sphere 5 m away and 0.6 m off the axis, film at the d-line
   // focus. The R and B image centroids' distances from the image centre against the real
   // chief rays at the channels' mean wavelengths.
-  constexpr double kFocusM = 5.0, kObjectMm = 600;
+  constexpr double kFocusM = 5.0;
   LensPrescription p = parse_lens_text("50 5 1.6 24\n-50 15 1 24\n0 0 0 2\n", "f2_singlet_far_stop.dat");
   const GlassCatalogue catalogue = GlassCatalogue::load("lenses/glass/catalog.tsv");
   p.surfaces[0].glass = *catalogue.find("SCHOTT", "F2");
   p.surfaces[0].ior = catalogue_glass_index(*p.surfaces[0].glass, kWavelengthD_nm);
   auto lens = std::make_shared<LensSystem>(p, 40);
   lens->set_film_distance_mm(paraxial_film_distance_at(*lens, kWavelengthD_nm, kFocusM));
-  Scene scene;
-  Material glow = lambertian({0, 0, 0});
-  glow.emissive = {1, 1, 1};
-  // On the film diagonal (the square film's half-diagonal is 6 mm, its half-width 4.2 mm).
-  const float off_axis = float(kObjectMm * 1e-3 / std::sqrt(2.0));
-  add_sphere(scene, {off_axis, off_axis, -float(kFocusM)}, 0.01f, add_material(scene, glow));
-  const Accel accel(scene);
-  constexpr int kPx = 320;
-  const double diag_mm = 12, pixel_mm = diag_mm / std::sqrt(2.0) / kPx;
-  const RealisticCamera camera = make_realistic_camera(Mat4::identity(), lens, film(kPx, kPx, diag_mm), LensSampling::ExitPupil);
-  const Moments m = image_moments(render_image(accel, camera, settings(kPx, kPx, 16, 1)).image, pixel_mm);
-  const double centre = 0.5 * kPx * pixel_mm;
-  double radius[3];
-  for (int c = 0; c < 3; ++c) radius[c] = std::hypot(m.cx[c] - centre, m.cy[c] - centre);
-  const SpectralSampler& s = SpectralSampler::srgb();
-  double predicted[3];
-  for (int c = 0; c < 3; ++c)
-    predicted[c] = chief_ray_height_for_object(lens->at_wavelength(s.channel_mean_wavelength_nm(c)), kObjectMm, kFocusM * 1000);
-  std::printf("centroid radius R %.4f G %.4f B %.4f mm; chief rays at the mean wavelengths %.4f %.4f %.4f mm\n",
-              radius[0], radius[1], radius[2], predicted[0], predicted[1], predicted[2]);
-  const double spread = predicted[0] - predicted[2];
-  EXPECT_GT(std::abs(spread), 0.01);  // at least a third of a pixel
-  EXPECT_NEAR(radius[0] - radius[2], spread, 0.15 * std::abs(spread));
-  EXPECT_NEAR(radius[1], predicted[1], 0.05);
+  const LateralMeasurement m = measure_lateral_colour(lens, 600, kFocusM, 0.01, 12, 320, 16);
+  const double spread = m.predicted[0] - m.predicted[2];
+  EXPECT_GT(std::abs(spread), 0.1);  // three pixels
+  EXPECT_NEAR(m.measured[0] - m.measured[2], spread, 0.15 * std::abs(spread));
+  EXPECT_NEAR(m.measured[1], m.predicted[1], 0.05);
+}
+
+TEST(SpectralRender, LateralColourOfAPatentLens) {
+  // The 1971 Nikon retrofocus (nd/Vd model glasses) at f/8, focused at 5 m, a point at 70%
+  // of the full-frame half-diagonal: its R - B shift (about +40 um: blue
+  // images closer to the axis) against the chief rays at the channels' mean wavelengths.
+  constexpr double kFocusM = 5.0;
+  auto lens = std::make_shared<LensSystem>(load_lens_file("lenses/patents/1971-nikon-retrofocus-wideangle-us3583791.dat"), 130);
+  lens->set_film_distance_mm(film_distance_for_focus(*lens, kFocusM));
+  lens->set_stop_diameter_mm(stop_diameter_for_f_number(*lens, 8));
+  const double object_mm = 0.7 * 21.635 / 100.0 * kFocusM * 1000;  // about 70% of the field
+  const LateralMeasurement m = measure_lateral_colour(lens, object_mm, kFocusM, 0.004, 43.27, 640, 8);
+  const double spread = m.predicted[0] - m.predicted[2];
+  EXPECT_GT(std::abs(spread), 0.01);
+  EXPECT_NEAR(m.measured[0] - m.measured[2], spread, 0.25 * std::abs(spread) + 0.002);
 }
 
 }  // namespace
