@@ -35,8 +35,10 @@ double paraxial_film_distance_for_focus(const ParaxialProperties& p, double focu
   const double a = p.total_track_mm - p.front_principal_plane_mm;
   const double b = -p.rear_principal_plane_mm;
   const double l = focus_distance_m * 1000.0 - a + b;  // s + s'
-  const double disc = l * l - 4.0 * l * p.efl_mm;
-  return disc < 0 ? std::numeric_limits<double>::quiet_NaN() : 0.5 * (l - std::sqrt(disc)) - b;
+  // s' = (l - sqrt(l^2 - 4 l f)) / 2 = 2 f / (1 + sqrt(1 - 4 f / l)): the second form has no
+  // cancellation for distant objects (as film_distance_for_focus).
+  const double q = 1.0 - 4.0 * p.efl_mm / l;
+  return q < 0 || p.efl_mm <= 0 ? std::numeric_limits<double>::quiet_NaN() : 2.0 * p.efl_mm / (1.0 + std::sqrt(q)) - b;
 }
 
 double paraxial_film_distance_at(const LensSystem& lens, double wavelength_nm, double focus_distance_m) {

@@ -65,6 +65,28 @@ TEST(Chromatic, CatalogueSingletFollowsTheLensmakersFormulaAtFDAndC) {
   EXPECT_NEAR(axial.real_mm, axial.paraxial_mm, 0.05 * std::abs(axial.paraxial_mm));
 }
 
+TEST(Chromatic, ZemaxCatalogueGlassDispersesWithTheMakersFormula) {
+  // The same singlet as a .zmx whose GLAS row names the catalogue glass: the file gives no
+  // index, the shipped catalogue's SCHOTT N-BK7 gives n(lambda) for the spectral camera.
+  const std::string zmx =
+      "MODE SEQ\nUNIT MM X W X CM MR CPMM\nGCAT SCHOTT\n"
+      "SURF 0\n  CURV 0\n  DISZ INFINITY\n"
+      "SURF 1\n  CURV 0.02\n  DISZ 6\n  GLAS N-BK7\n  DIAM 10\n"
+      "SURF 2\n  CURV -0.02\n  DISZ 10\n  DIAM 10\n"
+      "SURF 3\n  STOP\n  CURV 0\n  DISZ 40\n  DIAM 4\n"
+      "SURF 4\n  CURV 0\n  DISZ 0\n";
+  const LensPrescription p = parse_lens_file_bytes(zmx, "singlet.zmx");
+  ASSERT_TRUE(p.surfaces[0].glass.has_value());
+  EXPECT_EQ(p.surfaces[0].glass_name, "N-BK7");
+  const LensSystem lens(p, 40);
+  EXPECT_TRUE(lens.is_dispersive());
+  for (double nm : {kWavelengthF_nm, kWavelengthD_nm, kWavelengthC_nm, 400.0, 700.0}) {
+    SCOPED_TRACE(nm);
+    EXPECT_NEAR(lens.at_wavelength(nm).surfaces()[0].ior_behind, n_bk7(nm), 1e-9);
+    EXPECT_NEAR(compute_paraxial_properties(lens.at_wavelength(nm)).efl_mm, thick_lens_efl(n_bk7(nm)), 1e-9);
+  }
+}
+
 TEST(Chromatic, AtTheDLineTheLensTracesBitForBitAsWithoutDispersion) {
   // A patent lens with Vd on every glass row, and the same rows without Vd.
   const LensPrescription with_vd = load_lens_file("lenses/patents/1953-angenieux-double-gauss-us2701982.dat");
