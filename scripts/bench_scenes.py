@@ -11,6 +11,11 @@
                           (N = 1 gives 2 triangles): same power and image whatever N, so
                           render times compare the light sampler's cost. Writes
                           DIR/emitters_N.gltf.
+  spheres DIR N           a stand-in for Khronos' MetalRoughSpheres at N triangles (1M for
+                          the memory target): a 7 x 7 grid of spheres in one primitive,
+                          metallic rising along the rows and roughness along the columns
+                          through a 1024^2 metallic-roughness PNG, a 1024^2 base colour
+                          PNG. Writes DIR/spheres.gltf.
 """
 import json
 import math
@@ -123,8 +128,47 @@ def emitters(out_dir, n):
     print(json.dumps({"path": path, "emissive_triangles": (len(idx) - 6) // 3}))
 
 
+def spheres(out_dir, triangles):
+    """7 x 7 unit spheres 2.5 m apart in the z = 0 plane; sphere (i, j) samples cell (i, j) of
+    both textures (metallic = i / 6 in blue, roughness = j / 6 in green, as glTF packs them)."""
+    from make_scenes import png_bytes, srgb_byte  # same folder
+    grid, size = 7, 1024
+    rings = max(2, round(math.sqrt(triangles / (grid * grid) / 4)))
+    segments = max(3, round(triangles / (grid * grid) / (2 * rings)))
+    s_pos, s_nrm, s_uv, s_idx = sphere(segments, rings)
+    pos, nrm, uv, idx = [], [], [], []
+    for i in range(grid):
+        for j in range(grid):
+            base = len(pos) // 3
+            cx, cy = 2.5 * (i - (grid - 1) / 2), 2.5 * (j - (grid - 1) / 2)
+            for k in range(0, len(s_pos), 3):
+                pos += (s_pos[k] + cx, s_pos[k + 1] + cy, s_pos[k + 2])
+            nrm += s_nrm
+            for k in range(0, len(s_uv), 2):  # into the cell's middle 80%
+                uv += ((i + 0.1 + 0.8 * s_uv[k]) / grid, (j + 0.1 + 0.8 * s_uv[k + 1]) / grid)
+            idx += [base + v for v in s_idx]
+    cell = size // grid
+    def cell_of(x):
+        return min(grid - 1, x // cell)
+    mr = [bytes(b for x in range(size) for b in (255, round(255 * cell_of(y) / (grid - 1)),
+                                                  round(255 * cell_of(x) / (grid - 1)))) for y in range(size)]
+    colour = [bytes(b for x in range(size) for b in (srgb_byte(0.9), srgb_byte(0.2 + 0.1 * cell_of(x)),
+                                                      srgb_byte(0.1 + 0.1 * cell_of(y)))) for y in range(size)]
+    for name, rows in (("spheres_metal_rough.png", mr), ("spheres_base_color.png", colour)):
+        with open(os.path.join(out_dir, name), "wb") as f:
+            f.write(png_bytes(size, size, rows))
+    tex = {"images": [{"uri": "spheres_base_color.png"}, {"uri": "spheres_metal_rough.png"}],
+           "textures": [{"source": 0}, {"source": 1}], "samplers": [{"magFilter": 9729, "minFilter": 9987}]}
+    material = {"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "metallicRoughnessTexture": {"index": 1}}}
+    path = os.path.join(out_dir, "spheres.gltf")
+    write_gltf(path, pos, nrm, uv, idx, [material], [(0, len(idx), 0)], tex)
+    print(json.dumps({"path": path, "triangles": len(idx) // 3}))
+
+
 if __name__ == "__main__":
     if sys.argv[1] == "helmet":
         helmet(sys.argv[2], sys.argv[3])
+    elif sys.argv[1] == "spheres":
+        spheres(sys.argv[2], int(sys.argv[3]))
     else:
         emitters(sys.argv[2], int(sys.argv[3]))
