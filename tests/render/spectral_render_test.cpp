@@ -192,38 +192,39 @@ Moments image_moments(const ImageRgb& image, double pixel_mm) {
   return m;
 }
 
-TEST(SpectralRender, AxialColourBestFocusPerChannelFollowsThePerWavelengthParaxialFocus) {
-  // A small bright sphere on the axis 5 m away, black elsewhere. Film sweep around the d-line
-  // focus; per channel a parabola fitted to the blur's second moment gives the best focus.
-  constexpr double kFocusM = 5.0;
-  auto lens = f2_singlet(40);
-  const double d_focus = paraxial_film_distance_at(*lens, kWavelengthD_nm, kFocusM);
+struct AxialMeasurement {
+  double best[3], paraxial[3], real[3];  // film distance of best focus per channel, mm
+};
+
+// A small bright sphere (radius sphere_m) on the axis focus_m away, black elsewhere. A film
+// sweep of nine renders, step_mm apart, starting start_mm from the d-line paraxial focus;
+// per channel a parabola fitted to the blur's second moment gives the best focus, against
+// the channel's sensitivity-weighted mean of the paraxial and real-ray focus per wavelength.
+AxialMeasurement measure_axial_colour(const std::shared_ptr<LensSystem>& lens, double focus_m, double sphere_m,
+                                      double start_mm, double step_mm, double diag_mm, int spp) {
+  const double d_focus = paraxial_film_distance_at(*lens, kWavelengthD_nm, focus_m);
   Scene scene;
-  // 5 mm radius: its image (0.04 mm) only adds a constant to the blur's second moment.
-  add_sphere(scene, {0, 0, -float(kFocusM)}, 0.005f, [&] {
+  add_sphere(scene, {0, 0, -float(focus_m)}, float(sphere_m), [&] {
     Material m = lambertian({0, 0, 0});
     m.emissive = {1, 1, 1};
     return add_material(scene, m);
   }());
   const Accel accel(scene);
-  // F2 (Vd 36) at f = 41 mm: the blue channel focuses ~1.3 mm in front of the d line, the
-  // red one ~0.1 mm behind. The sweep covers both, and the film window holds the widest blur.
   constexpr int kPx = 96;
-  const double diag_mm = 0.9, pixel_mm = diag_mm / std::sqrt(2.0) / kPx;
+  const double pixel_mm = diag_mm / std::sqrt(2.0) / kPx;
   constexpr int kSteps = 9;
-  const double step_mm = 0.3;
   std::vector<double> zs, m2[3];
   for (int k = 0; k < kSteps; ++k) {
-    const double z = d_focus - 1.8 + k * step_mm;
+    const double z = d_focus + start_mm + k * step_mm;
     auto at = std::make_shared<LensSystem>(*lens);
     at->set_film_distance_mm(z);
     const RealisticCamera camera = make_realistic_camera(Mat4::identity(), at, film(kPx, kPx, diag_mm), LensSampling::ExitPupil);
-    ASSERT_TRUE(camera.spectral);
-    const Moments m = image_moments(render_image(accel, camera, settings(kPx, kPx, 24, 1, uint64_t(k))).image, pixel_mm);
+    EXPECT_TRUE(camera.spectral);
+    const Moments m = image_moments(render_image(accel, camera, settings(kPx, kPx, spp, 1, uint64_t(k))).image, pixel_mm);
     zs.push_back(z - d_focus);
     for (int c = 0; c < 3; ++c) m2[c].push_back(m.m2[c]);
   }
-  double best[3];
+  AxialMeasurement r{};
   for (int c = 0; c < 3; ++c) {
     // Least-squares parabola m2 = a z^2 + b z + c0 (normal equations, z in mm around the d focus).
     double s[5] = {}, t[3] = {};
@@ -239,24 +240,44 @@ TEST(SpectralRender, AxialColourBestFocusPerChannelFollowsThePerWavelengthParaxi
     const double det = det3(s[4], s[3], s[2], s[3], s[2], s[1], s[2], s[1], s[0]);
     const double a = det3(t[2], s[3], s[2], t[1], s[2], s[1], t[0], s[1], s[0]) / det;
     const double b = det3(s[4], t[2], s[2], s[3], t[1], s[1], s[2], t[0], s[0]) / det;
-    ASSERT_GT(a, 0) << "channel " << c;
-    best[c] = d_focus - b / (2 * a);
+    EXPECT_GT(a, 0) << "channel " << c;
+    r.best[c] = d_focus - b / (2 * a);
+    r.paraxial[c] = predicted_channel_focus_mm(*lens, c, focus_m);
+    r.real[c] = predicted_channel_focus_mm(*lens, c, focus_m, true);
   }
-  const double predicted[3] = {predicted_channel_focus_mm(*lens, 0, kFocusM), predicted_channel_focus_mm(*lens, 1, kFocusM),
-                               predicted_channel_focus_mm(*lens, 2, kFocusM)};
-  const double real[3] = {predicted_channel_focus_mm(*lens, 0, kFocusM, true), predicted_channel_focus_mm(*lens, 1, kFocusM, true),
-                          predicted_channel_focus_mm(*lens, 2, kFocusM, true)};
   std::printf("best focus R %.4f G %.4f B %.4f mm; predicted paraxial %.4f %.4f %.4f, real rays %.4f %.4f %.4f mm\n",
-              best[0], best[1], best[2], predicted[0], predicted[1], predicted[2], real[0], real[1], real[2]);
+              r.best[0], r.best[1], r.best[2], r.paraxial[0], r.paraxial[1], r.paraxial[2], r.real[0], r.real[1],
+              r.real[2]);
+  return r;
+}
+
+TEST(SpectralRender, AxialColourBestFocusPerChannelFollowsThePerWavelengthParaxialFocus) {
+  // F2 (Vd 36) at f = 41 mm, f/8: the blue channel focuses ~1.3 mm in front of the d line,
+  // the red one ~0.1 mm behind. The sweep covers both, and the film window holds the widest
+  // blur. The sphere (5 mm radius: its image, 0.04 mm, only adds a constant to the blur's
+  // second moment) is 5 m away.
+  const AxialMeasurement m = measure_axial_colour(f2_singlet(40), 5.0, 0.005, -1.8, 0.3, 0.9, 24);
   // F2 at f ~ 41 mm: the red channel focuses ~1.2 mm behind the blue one.
-  const double spread = predicted[0] - predicted[2];
+  const double spread = m.paraxial[0] - m.paraxial[2];
   EXPECT_GT(spread, 0.8);
   // Between channels: the paraxial colour. Each channel's own focus: spherical aberration at
   // f/8 moves it ~0.2 mm toward the lens, which the real-ray focus per wavelength includes.
   for (int c = 0; c < 3; ++c) {
-    EXPECT_NEAR(best[c] - best[1], predicted[c] - predicted[1], 0.05 * spread) << "channel " << c;
-    EXPECT_NEAR(best[c], real[c], 0.03 * spread) << "channel " << c;
+    EXPECT_NEAR(m.best[c] - m.best[1], m.paraxial[c] - m.paraxial[1], 0.05 * spread) << "channel " << c;
+    EXPECT_NEAR(m.best[c], m.real[c], 0.03 * spread) << "channel " << c;
   }
+}
+
+TEST(SpectralRender, AxialColourOfAPatentLens) {
+  // The 1971 Nikon retrofocus (EFL 100 mm, nd/Vd model glasses) at f/8, a point 5 m away
+  // (2 mm radius: a 0.04 mm image): per channel the best focus of the render against the
+  // real-ray focus per wavelength (the R - B colour is about 1 mm).
+  auto lens = std::make_shared<LensSystem>(load_lens_file("lenses/patents/1971-nikon-retrofocus-wideangle-us3583791.dat"), 130);
+  lens->set_stop_diameter_mm(stop_diameter_for_f_number(*lens, 8));
+  const AxialMeasurement m = measure_axial_colour(lens, 5.0, 0.002, -1.4, 0.25, 0.6, 8);
+  const double spread = m.real[0] - m.real[2];
+  EXPECT_GT(spread, 0.3);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(m.best[c] - m.best[1], m.real[c] - m.real[1], 0.1 * spread) << "channel " << c;
 }
 
 // Film height of the real chief ray (through the stop centre) that comes from the object
