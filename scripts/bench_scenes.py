@@ -118,7 +118,7 @@ def emitters(out_dir, n):
         for j in range(m):
             a = base + i * (m + 1) + j
             b, c, d = a + 1, a + (m + 1), a + (m + 1) + 1
-            idx += [a, b, c, b, d, c]  # counter-clockwise seen from below (facing -y)
+            idx += [a, c, b, b, c, d]  # counter-clockwise seen from below: emits down (-y)
     materials = [{"pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.8, 0.8, 1], "metallicFactor": 0}},
                  {"pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, 1]}, "emissiveFactor": [1, 1, 1],
                   "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 10}}}]

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "core/error.h"
@@ -98,7 +99,7 @@ Vec2f uniform_sample_triangle(Vec2f u) {
   return {b1, 1.0f - b0 - b1};
 }
 
-Distribution1D::Distribution1D(std::span<const double> weights)
+Distribution1D::Distribution1D(std::span<const double> weights, bool guided)
     : m_weights(weights.begin(), weights.end()), m_cdf(weights.size() + 1, 0.0) {
   LR_CHECK(!weights.empty());
   for (size_t i = 0; i < weights.size(); ++i) {
@@ -111,11 +112,34 @@ Distribution1D::Distribution1D(std::span<const double> weights)
   else
     for (size_t i = 0; i <= weights.size(); ++i) m_cdf[i] = double(i) / double(weights.size());
   m_cdf.back() = 1.0;
+  if (guided && weights.size() <= std::numeric_limits<uint32_t>::max()) {
+    const size_t n = weights.size();
+    m_guide.resize(n);
+    size_t i = 0;
+    for (size_t j = 0; j < n; ++j) {
+      const double u = double(j) / double(n);
+      while (i + 1 < n && m_cdf[i + 1] <= u) ++i;
+      m_guide[j] = uint32_t(i);
+    }
+  }
+}
+
+size_t Distribution1D::find_cell(double u) const {
+  const size_t n = m_weights.size();
+  if (!m_guide.empty() && u >= 0.0 && u < 1.0) {
+    // The guide entry of u's n-th is within a few cells of the answer (one on average); the
+    // backward step covers u * n rounding up to the next entry.
+    size_t i = m_guide[std::min(size_t(u * double(n)), n - 1)];
+    while (i > 0 && m_cdf[i] > u) --i;
+    while (i + 1 < n && m_cdf[i + 1] <= u) ++i;
+    return i;
+  }
+  const auto it = std::upper_bound(m_cdf.begin(), m_cdf.end(), u);
+  return size_t(std::clamp<ptrdiff_t>(it - m_cdf.begin() - 1, 0, ptrdiff_t(n) - 1));
 }
 
 size_t Distribution1D::sample_discrete(double u, double* pmf_out, double* u_remapped) const {
-  const auto it = std::upper_bound(m_cdf.begin(), m_cdf.end(), u);
-  size_t i = size_t(std::clamp<ptrdiff_t>(it - m_cdf.begin() - 1, 0, ptrdiff_t(m_weights.size()) - 1));
+  size_t i = find_cell(u);
   // Skip zero-width cells that upper_bound can land on at their shared edge.
   while (m_cdf[i + 1] - m_cdf[i] <= 0.0 && i + 1 < m_weights.size()) ++i;
   const double width = m_cdf[i + 1] - m_cdf[i];

@@ -1,5 +1,6 @@
 // Warps from the unit square and piecewise-constant distributions.
 #pragma once
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -31,7 +32,11 @@ inline float power_heuristic(float pdf_a, float pdf_b) {
 class Distribution1D {
  public:
   Distribution1D() = default;
-  explicit Distribution1D(std::span<const double> weights);
+  // `guided`: also build a guide table (Chen and Asau 1974), one entry per cell, so that
+  // sample_discrete starts next to its answer instead of bisecting the CDF: constant
+  // expected time however many cells (the light sampler's 10,000 emissive triangles)
+  // for 4 more bytes a cell. The cell drawn for a given u is the same either way.
+  explicit Distribution1D(std::span<const double> weights, bool guided = false);
   size_t size() const { return m_weights.size(); }
   double total() const { return m_total; }
   // Discrete: index with probability w_i / total; *pmf receives that probability.
@@ -42,8 +47,12 @@ class Distribution1D {
   double pdf(double x) const;
 
  private:
+  // The largest cell i with cdf[i] <= u (clamped to the cells): upper_bound's answer.
+  size_t find_cell(double u) const;
   std::vector<double> m_weights;
   std::vector<double> m_cdf;  // size n + 1, normalised
+  // Guided: m_guide[j] is the cell holding u = j / n, the largest i < n with cdf[i] <= j / n.
+  std::vector<uint32_t> m_guide;
   double m_total = 0;
 };
 

@@ -140,7 +140,7 @@ LightSet::LightSet(const Scene& scene, Vec3f bounds_min, Vec3f bounds_max) : m_s
   }
 
   const bool any_local = !power.empty() && std::any_of(power.begin(), power.end(), [](double p) { return p > 0; });
-  if (any_local) m_selection = Distribution1D(power);
+  if (any_local) m_selection = Distribution1D(power, /*guided=*/true);
 
   const Environment& env = scene.environment;
   m_has_environment = env.present();

@@ -221,6 +221,42 @@ TEST(Distribution1D, SamplesFollowWeightsAndPdfIntegratesToOne) {
   EXPECT_LT(chi2, 13.8);  // chi-square, 2 dof, alpha = 0.001
 }
 
+// The guide table only changes where the search starts: for every u the guided
+// distribution draws the cell the bisection draws, with the same pmf and remapped u. Weight
+// sets with zero cells (leading, trailing, in runs), one dominant cell and 10,000 uneven
+// ones; u at every CDF edge, just below and above it, at the guide's j / n points and
+// random, plus 0, the largest double below 1 and values outside [0, 1).
+TEST(Distribution1D, GuidedDrawsTheSameCellsAsBisection) {
+  Pcg32 rng(17);
+  std::vector<std::vector<double>> sets{{1}, {0, 0, 2, 0}, {5, 0, 0, 0, 0, 1e-9, 0}, {1, 1, 1, 1, 1, 1, 1, 1}};
+  std::vector<double> uneven(10000), dominant(300, 1e-6);
+  for (double& w : uneven) w = rng.next_double() < 0.2 ? 0.0 : std::pow(rng.next_double(), 6.0);
+  dominant[123] = 1e6;
+  sets.push_back(uneven);
+  sets.push_back(dominant);
+  for (const std::vector<double>& w : sets) {
+    const Distribution1D plain(w), guided(w, true);
+    std::vector<double> us{0.0, 0x1.fffffffffffffp-1, -0.25, 1.0, 1.5};
+    double edge = 0;
+    for (double x : w) {
+      edge += x / plain.total();
+      us.insert(us.end(), {edge, std::nextafter(edge, 0.0), std::nextafter(edge, 1.0)});
+    }
+    for (size_t j = 0; j < w.size(); ++j) {
+      const double u = double(j) / double(w.size());
+      us.insert(us.end(), {u, std::nextafter(u, 0.0), std::nextafter(u, 1.0)});
+    }
+    for (int i = 0; i < 20000; ++i) us.push_back(rng.next_double());
+    for (double u : us) {
+      double pmf_a = -1, pmf_b = -1, rest_a = -1, rest_b = -1;
+      const size_t a = plain.sample_discrete(u, &pmf_a, &rest_a), b = guided.sample_discrete(u, &pmf_b, &rest_b);
+      ASSERT_EQ(a, b) << "u = " << u << ", " << w.size() << " cells";
+      ASSERT_EQ(pmf_a, pmf_b);
+      ASSERT_EQ(rest_a, rest_b);
+    }
+  }
+}
+
 TEST(Distribution2D, PdfMatchesSampleDensityAndIntegratesToOne) {
   const size_t nx = 4, ny = 3;
   std::vector<double> w(nx * ny);
