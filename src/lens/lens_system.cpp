@@ -123,7 +123,7 @@ TraceOutcome LensSystem::trace(const LensRay& in, LensRay* out, std::vector<Lens
     // 1. Intersection.
     const SurfaceShape& shape = s.shape;
     SurfaceCrossing crossing;
-    double asphere_slope = 0;  // ds/d(r^2) at the even asphere's crossing, for its normal
+    double asphere_radial = 0, asphere_axial = 1;  // the even asphere's gradient at the crossing, for its normal
     switch (shape.kind) {
       case SurfaceKind::Flat: crossing = intersect_flat(oz, d.z); break;
       case SurfaceKind::Sphere:
@@ -135,17 +135,16 @@ TraceOutcome LensSystem::trace(const LensRay& in, LensRay* out, std::vector<Lens
         crossing = intersect_conic<FromFilm>(shape.curvature_per_mm, shape.conic_factor(), o.x, o.y, oz, d.x, d.y, d.z);
         break;
       case SurfaceKind::EvenAsphere: {
-        const AsphereSearch search = intersect_even_asphere<FromFilm>(shape, o.x, o.y, oz, d.x, d.y, d.z);
-        const AsphereResult result = even_asphere_result(search);
-        if (result == AsphereResult::OutsideExtent) {
+        const AsphereCrossing search = intersect_even_asphere<FromFilm>(shape, o.x, o.y, oz, d.x, d.y, d.z);
+        if (search.result == AsphereResult::OutsideExtent) {
           // The ray passes the surface outside its clear aperture: the mount blocks it (the
           // recorded point is where it crosses the rim's plane).
           const double t_rim = (-shape.sag_at_extent_mm - oz) / d.z;
           if (path) path->push_back({i, {o.x + t_rim * d.x, o.y + t_rim * d.y, o.z + t_rim * d.z}, s.block_fate});
           return {s.block_fate, i};
         }
-        crossing = {search.t, result == AsphereResult::Hit};  // no convergence: a reported miss
-        asphere_slope = search.slope;
+        crossing = {search.t, search.result == AsphereResult::Hit};  // no convergence: a reported miss
+        asphere_radial = search.radial, asphere_axial = search.axial;
         break;
       }
     }
@@ -174,7 +173,7 @@ TraceOutcome LensSystem::trace(const LensRay& in, LensRay* out, std::vector<Lens
         case SurfaceKind::Flat: break;
         case SurfaceKind::Sphere: nn = sphere_normal(shape.curvature_per_mm, shape.radius_mm, p.x, p.y, pz); break;
         case SurfaceKind::Conic: nn = conic_normal(shape.curvature_per_mm, shape.conic_factor(), p.x, p.y, pz); break;
-        case SurfaceKind::EvenAsphere: nn = even_asphere_normal(asphere_slope, p.x, p.y); break;
+        case SurfaceKind::EvenAsphere: nn = even_asphere_normal(asphere_radial, asphere_axial, p.x, p.y); break;
       }
       const Vec3d normal{nn.x, nn.y, nn.z};
       const double eta = FromFilm ? s.eta_from_film : s.eta_from_scene;
@@ -259,7 +258,7 @@ __attribute__((always_inline)) inline void trace_batch_loop(const BatchSurface& 
       SurfaceNormal nn;
       if constexpr (kFlat) nn = SurfaceNormal{0, 0, 1};
       else if constexpr (kConic) nn = conic_normal(conic_c, conic_factor, px, py, pzr);
-      else if constexpr (kAsphere) nn = even_asphere_normal(asphere->slope[i], px, py);
+      else if constexpr (kAsphere) nn = even_asphere_normal(asphere->radial[i], asphere->axial[i], px, py);
       else nn = sphere_normal(inv_radius, radius, px, py, pzr);
       const double nx = nn.x, ny = nn.y, nz = nn.z;
       const double cos_i = nx * ux + ny * uy + nz * uz;

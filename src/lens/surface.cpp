@@ -82,36 +82,57 @@ double SurfaceShape::sag_slope(double height_mm) const {
 
 namespace lr {
 
+namespace {
+
+// The vectorised part of intersect_even_asphere_batch, for a polynomial of `Terms`
+// coefficients (fewer terms, fewer multiply-adds; the same results). Returns whether a live
+// lane was left without an acceptable crossing.
+template <int Terms>
+__attribute__((always_inline)) inline bool even_asphere_batch_lanes(const SurfaceShape& s, double vertex_z_mm, int n,
+                                                                     const double* __restrict ox, const double* __restrict oy,
+                                                                     const double* __restrict oz, const double* __restrict dx,
+                                                                     const double* __restrict dy, const double* __restrict dz,
+                                                                     const int* __restrict code, double* __restrict t,
+                                                                     int64_t* __restrict settled, AsphereBatchResult& out) {
+  int64_t unfinished = 0;
+  for (int i = 0; i < n; ++i) {
+    const double x = ox[i], y = oy[i], z = oz[i] - vertex_z_mm, ux = dx[i], uy = dy[i], uz = dz[i];
+    const double ti = even_asphere_first_steps<true, Terms>(s, x, y, z, ux, uy, uz);
+    const AsphereNewtonPoint e = evaluate_even_asphere<true, Terms>(s, x, y, z, ux, uy, uz, ti);
+    const bool hit = even_asphere_accepted<true>(s, e, ti);
+    t[i] = ti, settled[i] = even_asphere_settled(e);
+    out.t[i] = ti - e.step, out.radial[i] = e.radial, out.axial[i] = e.axial;
+    out.result[i] = hit ? AsphereResult::Hit : AsphereResult::NotConverged;
+    unfinished |= int64_t(code[i] == 0) & int64_t(!hit);
+  }
+  return unfinished != 0;
+}
+
+}  // namespace
+
 __attribute__((target_clones("avx512f", "avx2", "default")))
 void intersect_even_asphere_batch(const SurfaceShape& shape, double vertex_z_mm, int n, const double* __restrict ox,
                                   const double* __restrict oy, const double* __restrict oz, const double* __restrict dx,
                                   const double* __restrict dy, const double* __restrict dz, const int* __restrict code,
                                   AsphereBatchResult& out) {
   const SurfaceShape s = shape;  // a local copy: the stores below cannot alias it
-  alignas(64) double t[64], lo[64], hi[64], slope[64];
-  alignas(64) int64_t done[64], bracketed[64];
+  alignas(64) double t[64];
+  alignas(64) int64_t settled[64];
+  const int terms = asphere_polynomial_terms(s.coefficients);
+  const bool unfinished =
+      terms <= 2   ? even_asphere_batch_lanes<2>(s, vertex_z_mm, n, ox, oy, oz, dx, dy, dz, code, t, settled, out)
+      : terms <= 4 ? even_asphere_batch_lanes<4>(s, vertex_z_mm, n, ox, oy, oz, dx, dy, dz, code, t, settled, out)
+                   : even_asphere_batch_lanes<8>(s, vertex_z_mm, n, ox, oy, oz, dx, dy, dz, code, t, settled, out);
+  if (!unfinished) return;
   for (int i = 0; i < n; ++i) {
-    const AsphereSearch st = start_even_asphere<true>(s, ox[i], oy[i], oz[i] - vertex_z_mm, dx[i], dy[i], dz[i]);
-    t[i] = st.t, lo[i] = st.lo, hi[i] = st.hi, slope[i] = st.slope;
-    done[i] = st.done, bracketed[i] = st.bracketed;
-  }
-  for (int i = 0; i < n; ++i) done[i] |= code[i] != 0;  // dead rays are not searched
-  for (int iteration = 0; iteration < kAsphereMaxIterations; ++iteration) {
-    int64_t searching = 0;
-    for (int i = 0; i < n; ++i) searching |= done[i] == 0;
-    if (searching == 0) break;
-    for (int i = 0; i < n; ++i) {
-      const AsphereSearch in{.t = t[i], .lo = lo[i], .hi = hi[i], .slope = slope[i], .done = done[i] != 0,
-                             .bracketed = bracketed[i] != 0};
-      const AsphereSearch st = step_even_asphere<true>(s, ox[i], oy[i], oz[i] - vertex_z_mm, dx[i], dy[i], dz[i], in);
-      t[i] = st.t, lo[i] = st.lo, hi[i] = st.hi, slope[i] = st.slope, done[i] = st.done;
-    }
-  }
-  for (int i = 0; i < n; ++i) {
-    out.t[i] = t[i];
-    out.slope[i] = slope[i];
-    out.result[i] = bracketed[i] == 0 ? AsphereResult::OutsideExtent
-                                      : (done[i] != 0 ? AsphereResult::Hit : AsphereResult::NotConverged);
+    if (code[i] != 0 || out.result[i] == AsphereResult::Hit) continue;
+    const double x = ox[i], y = oy[i], z = oz[i] - vertex_z_mm, ux = dx[i], uy = dy[i], uz = dz[i];
+    // A settled lane was not accepted: to the bracketed search at once.
+    const AsphereCrossing c = settled[i] != 0
+                                  ? bracketed_even_asphere_search<true>(s, x, y, z, ux, uy, uz)
+                                  : finish_even_asphere<true>(s, x, y, z, ux, uy, uz, t[i],
+                                                              evaluate_even_asphere<true>(s, x, y, z, ux, uy, uz, t[i]));
+    out.t[i] = c.t, out.radial[i] = c.radial, out.axial[i] = c.axial, out.result[i] = c.result;
   }
 }
 

@@ -175,30 +175,166 @@ struct SagAndSlope {
   double sag;    // s
   double slope;  // ds / d(rho)
 };
+// The polynomial part of the sag, P(rho) = sum A_{2i} rho^i (i = 1..8), and its first two
+// rho-derivatives, by Horner's scheme with derivatives (Knuth, TAOCP vol. 2, §4.6.4): one
+// multiply-add per derivative and coefficient, on the coefficients themselves (few
+// constants for the vectorised loops to hold in registers). Unrolled: GCC vectorises the
+// batch loops only without an inner loop.
+struct AspherePolynomial {
+  double p;    // P / rho = sum A_{2i} rho^(i-1): the polynomial sag is p rho
+  double dp;   // dP / d(rho)
+  double ddp;  // d^2 P / d(rho)^2 (only with Second)
+};
+// Terms: the polynomial is taken to end at A_{2 Terms} (the ones above are 0: then the result
+// is the same to the bit, for finite rho, as zeros add nothing exactly).
+template <bool Second = false, int Terms = SurfaceShape::kCoefficients>
+inline AspherePolynomial asphere_polynomial(const std::array<double, SurfaceShape::kCoefficients>& A, double rho) {
+  static_assert(Terms >= 1 && Terms <= SurfaceShape::kCoefficients);
+  // b: P / rho so far (the sum over A[k..Terms-1]); d: its derivative; e: half its second
+  // (the first step, from d = e = 0, written out: 0 rho + b is b).
+  double b = A[Terms - 1], d = 0, e = 0;
+  if constexpr (Terms >= 2) d = b, b = b * rho + A[Terms - 2];
+#pragma GCC unroll 8
+  for (int k = Terms - 3; k >= 0; --k) {
+    if constexpr (Second) e = e * rho + d;
+    d = d * rho + b;
+    b = b * rho + A[k];
+  }
+  // P = rho b: P' = b + rho b', P'' = 2 b' + rho b''.
+  return {b, b + rho * d, Second ? 2.0 * (d + rho * e) : 0.0};
+}
+// How many of the coefficients the polynomial uses (the index of its last nonzero one + 1).
+inline int asphere_polynomial_terms(const std::array<double, SurfaceShape::kCoefficients>& A) {
+  int terms = SurfaceShape::kCoefficients;
+  while (terms > 1 && A[terms - 1] == 0) --terms;
+  return terms;
+}
+
 inline SagAndSlope even_asphere_sag(const SurfaceShape& s, double rho) {
   const double c = s.curvature_per_mm;
   const double q = std::sqrt(std::max(1.0 - s.conic_factor() * c * c * rho, std::numeric_limits<double>::min()));
   const double inv = 1.0 / (q * (1.0 + q));
-  const auto& A = s.coefficients;
-  // Horner in rho for sum A_{2i} rho^i and its derivative sum i A_{2i} rho^(i-1), written
-  // out (GCC vectorises the batch loops only without an inner loop).
-  const double p = A[0] + rho * (A[1] + rho * (A[2] + rho * (A[3] + rho * (A[4] + rho * (A[5] + rho * (A[6] + rho * A[7]))))));
-  const double dp = A[0] + rho * (2 * A[1] + rho * (3 * A[2] + rho * (4 * A[3] + rho * (5 * A[4] + rho * (6 * A[5] + rho * (7 * A[6] + rho * 8 * A[7]))))));
-  return {c * rho * q * inv + p * rho, 0.5 * c * (1.0 + q) * inv + dp};
+  const AspherePolynomial poly = asphere_polynomial(s.coefficients, rho);
+  return {c * rho * q * inv + poly.p * rho, 0.5 * c * (1.0 + q) * inv + poly.dp};
 }
 
-// Newton iteration state for one ray: the root is bracketed in [lo, hi] (the implicit
-// function g(t) = z(t) + s(r(t)^2), negative on the film side of the surface, changes sign
-// there); `done` once a Newton step moved t by at most kAsphereTolerance_mm.
-struct AsphereSearch {
-  double t, lo, hi;
-  double slope;   // ds/d(rho) at the last evaluated point, for the normal
-  // 64-bit flags, as wide as the doubles: GCC vectorises the batch loops only then.
-  int64_t done;       // 1 once converged
-  int64_t bracketed;  // 0: the ray does not cross the surface inside its extent
+// The crossing of an even asphere: ray parameter t, the normal's direction (the surface's
+// gradient is proportional to (radial x, radial y, axial), axial > 0 on the vertex side)
+// and the outcome.
+enum class AsphereResult : int64_t { Hit, OutsideExtent, NotConverged };
+struct AsphereCrossing {
+  double t;
+  double radial, axial;
+  AsphereResult result;
 };
 
+// Unit normal from the gradient (radial x, radial y, axial), facing +z.
+inline SurfaceNormal even_asphere_normal(double radial, double axial, double x, double y) {
+  const double gx = radial * x, gy = radial * y;
+  const double inv = 1.0 / std::sqrt(gx * gx + gy * gy + axial * axial);
+  return {gx * inv, gy * inv, axial * inv};
+}
+
+// -- The Newton search (every ray; the batch tracer runs it on all lanes at once).
+// The surface z = -s(rho) in the implicit form of its base conic: with w = z + p(rho) rho
+// (the height that the conic part of the sag must take), the surface is the sheet through
+// the vertex of
+//   G = c rho + K c w^2 + 2 w = 0,  where h = 1 + K c w = sqrt(1 - K c^2 rho) > 0
+// (the conic's Q of intersect_conic with z replaced by w; the other sheet has h < 0). G
+// needs no square root, so a Newton step on G(t) along the ray costs the polynomials and
+// one division: G' = c rho' + 2 h w', rho' = 2 (x ux + y uy), w' = uz + dp rho'. Its
+// gradient is 2 (x m, y m, h) with m = c + 2 h dp: the normal, with no square root either.
+// The search starts at the base conic's crossing (closed form), which the polynomial part
+// of the sag moves by little on usual aspheres, so that Newton converges quadratically from
+// the first step.
+//
+// Convergence: after a Newton step delta = G / G' from t, the error left is
+//   e = -G'' delta^2 / (2 G')   (Taylor to second order; Numerical Recipes §9.4)
+// with G'' = c rho'' + 2 K c w'^2 + 2 h w'', rho'' = 2 (ux^2 + uy^2),
+// w'' = ddp rho'^2 + dp rho''. So the point after the step is accepted once |e| <=
+// kAsphereTolerance_mm and the step itself is at most kAsphereSettleStep_mm (so that a
+// point where G'' happens to vanish is not taken for one on the quadratic model, and the
+// normal, from the gradient at t, is off by at most that times the surface's curvature):
+// where the start is close, one step already leaves an error far below the tolerance, and
+// the search evaluates G twice per ray instead of three times (the step test |delta| <=
+// tolerance would need a third evaluation).
+struct AsphereNewtonPoint {
+  double step;           // delta = G / G': the next Newton step is t - delta
+  double dg;             // dG/dt (its sign: the direction of the crossing)
+  double error;          // |G''| delta^2, to compare with 2 |G'| times the tolerance
+  double radial, axial;  // m and h
+  double rho;            // x^2 + y^2
+};
+template <bool WithError, int Terms = SurfaceShape::kCoefficients>
+inline AsphereNewtonPoint evaluate_even_asphere(const SurfaceShape& s, double x, double y, double z, double ux,
+                                                double uy, double uz, double t) {
+  const double c = s.curvature_per_mm, K = s.conic_factor();
+  const double px = x + t * ux, py = y + t * uy, pz = z + t * uz;
+  const double rho = px * px + py * py;
+  const AspherePolynomial poly = asphere_polynomial<WithError, Terms>(s.coefficients, rho);
+  const double w = pz + poly.p * rho;
+  const double h = 1.0 + K * c * w;
+  const double drho = 2.0 * (px * ux + py * uy);
+  const double dw = uz + poly.dp * drho;
+  const double g = c * rho + (h + 1.0) * w, dg = c * drho + 2.0 * h * dw;
+  const double step = g / dg;
+  double error = 0;
+  if constexpr (WithError) {
+    const double ddrho = 2.0 * (ux * ux + uy * uy);
+    const double ddw = poly.ddp * drho * drho + poly.dp * ddrho;
+    const double ddg = c * ddrho + 2.0 * K * c * dw * dw + 2.0 * h * ddw;
+    error = std::abs(ddg) * step * step;
+  }
+  return {.step = step, .dg = dg, .error = error, .radial = c + 2.0 * h * poly.dp, .axial = h, .rho = rho};
+}
+
+// Newton steps taken before convergence is first checked, and the most in all (then the
+// bracketed search takes over); the tolerance on the crossing along the ray.
+inline constexpr int kAsphereNewtonSteps = 1;
+inline constexpr int kAsphereNewtonMaxSteps = 6;
 inline constexpr double kAsphereTolerance_mm = 1e-9;
+inline constexpr double kAsphereSettleStep_mm = 1e-6;
+
+template <bool TowardScene>
+inline double even_asphere_newton_start(const SurfaceShape& s, double x, double y, double z, double ux, double uy,
+                                        double uz) {
+  // Where the ray misses the conic, t is still finite (the conic's closest approach, or
+  // the like): a start as good as any, with no division of its own.
+  const SurfaceCrossing base = intersect_conic<TowardScene>(s.curvature_per_mm, s.conic_factor(), x, y, z, ux, uy, uz);
+  return std::abs(base.t) <= std::numeric_limits<double>::max() ? base.t : 0.0;
+}
+// One more Newton step from the point leaves it within kAsphereTolerance_mm of the root.
+inline bool even_asphere_converged(const AsphereNewtonPoint& e) {
+  return (std::abs(e.step) <= kAsphereSettleStep_mm) & (e.error <= 2.0 * kAsphereTolerance_mm * std::abs(e.dg));
+}
+// The search stops at the point: converged, or not finite (it has diverged: the bracketed
+// search takes over).
+inline bool even_asphere_settled(const AsphereNewtonPoint& e) {
+  // (error = |G''| delta^2 is not finite where delta is not.)
+  return even_asphere_converged(e) | !(e.error <= std::numeric_limits<double>::max());
+}
+// A point t is the crossing (at t - delta) when it has converged to a root ahead of the
+// ray, within the clear aperture (rho <= a^2), on the sheet through the vertex (h > 0), and
+// crossed in the direction of travel (G rises toward the scene: from the film side, as in
+// sequential tracing). Anything else goes to the bracketed search.
+template <bool TowardScene>
+inline bool even_asphere_accepted(const SurfaceShape& s, const AsphereNewtonPoint& e, double t) {
+  const double a2 = s.extent_radius_mm * s.extent_radius_mm;
+  return even_asphere_converged(e) & ((TowardScene ? e.dg : -e.dg) > 0) & (e.axial > 0) & (e.rho <= a2) &
+         (t - e.step > 0);
+}
+
+// -- The bracketed search (Numerical Recipes §9.4, rtsafe), for the rays the Newton search
+// does not settle on an acceptable crossing (grazing rays, strongly curved polynomials, rays
+// outside the clear aperture): slower, never wrong. It iterates on the sag form
+// g(t) = z(t) + s(r(t)^2), negative on the film side of the surface, inside a bracket
+// [lo, hi] where g changes sign.
+struct AsphereSearch {
+  double t, lo, hi;
+  double slope;    // ds/d(rho) at the last evaluated point, for the normal
+  bool done;       // a Newton step moved t by at most kAsphereTolerance_mm
+  bool bracketed;  // false: the ray does not cross the surface inside its extent
+};
 inline constexpr int kAsphereMaxIterations = 40;
 
 // The bracket: the part of the ray inside the extent's cylinder r <= a, inside the slab
@@ -222,9 +358,7 @@ inline AsphereSearch start_even_asphere(const SurfaceShape& s, double x, double 
   const bool axial = !(ca > 0);
   const double cq = cb > 0 ? -cb - croot : croot - cb;
   const double r1 = cq / ca, r2 = cc / cq;
-  // (An empty interval is written as [inf, -inf]; only double selects here, so that the batch
-  // loop vectorises.)
-  const double r_min = r1 < r2 ? r1 : r2, r_max = r1 < r2 ? r2 : r1;
+  const double r_min = std::min(r1, r2), r_max = std::max(r1, r2);
   const double c_lo = axial ? (cc <= 0 ? -inf : inf) : (cdisc < 0 ? inf : r_min);
   const double c_hi = axial ? (cc <= 0 ? inf : -inf) : (cdisc < 0 ? -inf : r_max);
   // Slab in z, entered from the film side toward the scene (sigma > 0) or the reverse.
@@ -233,26 +367,24 @@ inline AsphereSearch start_even_asphere(const SurfaceShape& s, double x, double 
   const double s_lo = TowardScene ? t_film : t_scene, s_hi = TowardScene ? t_scene : t_film;
   const bool moving = TowardScene ? uz > 0 : uz < 0;
   const double slab_lo = moving ? s_lo : -inf, slab_hi = moving ? s_hi : inf;
-  const double lo0 = c_lo > 0 ? c_lo : 0.0;
-  const double lo = lo0 > slab_lo ? lo0 : slab_lo;
-  const double hi = c_hi < slab_hi ? c_hi : slab_hi;
+  const double lo = std::max(std::max(c_lo, 0.0), slab_lo);
+  const double hi = std::min(c_hi, slab_hi);
   // g at the ends (its sign only, where an end lies on the slab's faces or at t = 0).
-  const bool lo_on_wall = (c_lo >= slab_lo) & (c_lo > 0);
+  const bool lo_on_wall = c_lo >= slab_lo && c_lo > 0;
   const bool hi_on_wall = c_hi <= slab_hi;
   const double g_lo = lo_on_wall ? sigma * (z + lo * uz + s.sag_at_extent_mm) : -1.0;
   const double g_hi = hi_on_wall ? sigma * (z + hi * uz + s.sag_at_extent_mm) : 1.0;
-  const bool bracketed = moving & (lo < hi) & (g_lo <= 0) & (g_hi > 0);
+  const bool bracketed = moving && lo < hi && g_lo <= 0 && g_hi > 0;
   // Start: the base conic's crossing, else the middle.
   const SurfaceCrossing base = intersect_conic<TowardScene>(s.curvature_per_mm, s.conic_factor(), x, y, z, ux, uy, uz);
-  const bool use_base = base.real & (base.t > lo) & (base.t < hi);
+  const bool use_base = base.real && base.t > lo && base.t < hi;
   return {.t = use_base ? base.t : 0.5 * (lo + hi), .lo = lo, .hi = hi, .slope = 0, .done = !bracketed,
           .bracketed = bracketed};
 }
 
-// One safeguarded Newton step (Numerical Recipes §9.4, rtsafe): evaluate g and g' at t,
-// shrink the bracket by the sign of g, step t - g/g' if that stays inside the bracket, else
-// bisect (a NaN step, from g' = 0, bisects too). A finished search is returned unchanged, so that extra steps (the batch runs
-// until every lane is done) never change a lane's result.
+// One safeguarded Newton step: evaluate g and g' at t, shrink the bracket by the sign of g,
+// step t - g/g' if that stays inside the bracket, else bisect (a NaN step, from g' = 0,
+// bisects too).
 template <bool TowardScene>
 inline AsphereSearch step_even_asphere(const SurfaceShape& s, double x, double y, double z, double ux, double uy,
                                        double uz, AsphereSearch st) {
@@ -269,49 +401,61 @@ inline AsphereSearch step_even_asphere(const SurfaceShape& s, double x, double y
   // the step squared times the curvature, far below it); it may then touch the bracket's end
   // that t itself just set.
   const bool converged = std::abs(step) <= kAsphereTolerance_mm;
-  const bool inside = (newton > lo) & (newton < hi);
-  const double next = (converged | inside) ? newton : 0.5 * (lo + hi);
-  // Field by field (a select of whole structs goes through memory and stops vectorisation).
-  const bool keep = st.done != 0;
-  return {.t = keep ? st.t : next,
-          .lo = keep ? st.lo : lo,
-          .hi = keep ? st.hi : hi,
-          .slope = keep ? st.slope : v.slope,
-          .done = keep ? st.done : int64_t(converged),
-          .bracketed = st.bracketed};
+  const bool inside = newton > lo && newton < hi;
+  return {.t = (converged || inside) ? newton : 0.5 * (lo + hi), .lo = lo, .hi = hi, .slope = v.slope,
+          .done = converged, .bracketed = st.bracketed};
 }
 
-// Normal from the sag's gradient: the surface is f = z + s(x^2 + y^2) = 0, grad f =
-// (2 s' x, 2 s' y, 1) with s' = ds/d(rho).
-inline SurfaceNormal even_asphere_normal(double slope, double x, double y) {
-  const double gx = 2.0 * slope * x, gy = 2.0 * slope * y;
-  const double inv = 1.0 / std::sqrt(gx * gx + gy * gy + 1.0);
-  return {gx * inv, gy * inv, inv};
-}
-
-// Status of an even-asphere search after the iterations.
-enum class AsphereResult : int { Hit, OutsideExtent, NotConverged };
-inline AsphereResult even_asphere_result(const AsphereSearch& st) {
-  return !st.bracketed ? AsphereResult::OutsideExtent : (st.done ? AsphereResult::Hit : AsphereResult::NotConverged);
-}
-
-// The whole search for one ray (the scalar tracer).
 template <bool TowardScene>
-inline AsphereSearch intersect_even_asphere(const SurfaceShape& s, double x, double y, double z, double ux, double uy,
-                                            double uz) {
+inline AsphereCrossing bracketed_even_asphere_search(const SurfaceShape& s, double x, double y, double z, double ux,
+                                                     double uy, double uz) {
   AsphereSearch st = start_even_asphere<TowardScene>(s, x, y, z, ux, uy, uz);
   for (int i = 0; i < kAsphereMaxIterations && !st.done; ++i) st = step_even_asphere<TowardScene>(s, x, y, z, ux, uy, uz, st);
-  return st;
+  // The sag form's gradient is (2 s' x, 2 s' y, 1).
+  return {.t = st.t, .radial = 2.0 * st.slope, .axial = 1.0,
+          .result = !st.bracketed ? AsphereResult::OutsideExtent : (st.done ? AsphereResult::Hit : AsphereResult::NotConverged)};
 }
 
-// The even-asphere crossing for a batch of rays travelling toward the scene, in structure-of-
-// arrays form: start_even_asphere on every lane, then step_even_asphere on every lane until
-// none is left searching (at most kAsphereMaxIterations); a lane whose `alive` is 0 is not
-// searched. Each lane's result equals intersect_even_asphere's for the same ray, since a
-// finished search does not change. Vertex-relative z = oz - vertex_z_mm.
+// -- The whole intersection for one ray. The search from point t (evaluated: e) on: more
+// Newton steps until the point settles (kAsphereNewtonMaxSteps in all), the crossing if it
+// is acceptable, else the bracketed search's result.
+template <bool TowardScene>
+inline AsphereCrossing finish_even_asphere(const SurfaceShape& s, double x, double y, double z, double ux, double uy,
+                                           double uz, double t, AsphereNewtonPoint e) {
+  for (int step = kAsphereNewtonSteps; step < kAsphereNewtonMaxSteps && !even_asphere_settled(e); ++step) {
+    t -= e.step;
+    e = evaluate_even_asphere<true>(s, x, y, z, ux, uy, uz, t);
+  }
+  if (even_asphere_accepted<TowardScene>(s, e, t)) return {t - e.step, e.radial, e.axial, AsphereResult::Hit};
+  return bracketed_even_asphere_search<TowardScene>(s, x, y, z, ux, uy, uz);
+}
+// The start and the first kAsphereNewtonSteps steps (the batch tracer runs them on all
+// lanes at once), then the rest.
+template <bool TowardScene, int Terms = SurfaceShape::kCoefficients>
+inline double even_asphere_first_steps(const SurfaceShape& s, double x, double y, double z, double ux, double uy,
+                                       double uz) {
+  double t = even_asphere_newton_start<TowardScene>(s, x, y, z, ux, uy, uz);
+  for (int step = 0; step < kAsphereNewtonSteps; ++step)
+    t -= evaluate_even_asphere<false, Terms>(s, x, y, z, ux, uy, uz, t).step;
+  return t;
+}
+template <bool TowardScene>
+inline AsphereCrossing intersect_even_asphere(const SurfaceShape& s, double x, double y, double z, double ux, double uy,
+                                              double uz) {
+  const double t = even_asphere_first_steps<TowardScene>(s, x, y, z, ux, uy, uz);
+  return finish_even_asphere<TowardScene>(s, x, y, z, ux, uy, uz, t, evaluate_even_asphere<true>(s, x, y, z, ux, uy, uz, t));
+}
+
+// The same for a batch of rays travelling toward the scene, in structure-of-arrays form:
+// the start, the first steps and the convergence test on all lanes at once (vectorised),
+// then finish_even_asphere for the lanes left without an acceptable crossing, one by one
+// (on usual aspheres a few rays at the rim: so no lane waits for another's extra steps). A
+// lane whose code is not 0 (a dead ray) is not searched. Each lane's result equals
+// intersect_even_asphere's for the same ray (to the rounding of contracted multiply-adds).
+// Vertex-relative z = oz - vertex_z_mm.
 struct AsphereBatchResult {
   double t[64];
-  double slope[64];
+  double radial[64], axial[64];
   AsphereResult result[64];
 };
 void intersect_even_asphere_batch(const SurfaceShape& s, double vertex_z_mm, int n, const double* ox, const double* oy,

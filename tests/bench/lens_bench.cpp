@@ -9,8 +9,14 @@
 // (trace_from_film_batch) ns/ray over all rays.
 // A second table traces the same lens (dgauss.dat, or the first lens given) with its curved
 // surfaces as spheres, as conics (k = 1e-6: the closed-form conic intersection) and as even
-// aspheres (k = 1e-6 and A4 giving 1 um at the rim: the Newton search), for the cost of a
-// surface kind per ray; the geometry is the same to a micrometre, so are the rays' fates.
+// aspheres (k = 1e-6 and A4 giving 1 um at the rim; and A4..A16 giving 1 um in all: the
+// Newton search), for the cost of a surface kind per ray; the geometry is the same to a
+// micrometre, so are the rays' fates.
+//
+// `lens_bench --batch-only sphere|conic|asphere|asphere16 [rays] [lens]` traces that table's rays once
+// through the batch tracer with the lens's curved surfaces of that kind and prints how many
+// passed: for instruction counts, e.g. valgrind --tool=callgrind
+// --toggle-collect='lr::LensSystem::trace_from_film_batch*' (repeatable on a shared machine).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -97,13 +103,31 @@ double time_batch(const LensSystem& lens, const std::vector<LensRay>& rays, int 
   });
 }
 
-// The lens with every curved surface made `kind` (see the header comment).
-LensSystem with_surface_kind(const LensPrescription& base, SurfaceKind kind) {
+// The surface kinds of the second table (see the header comment): the even asphere with A4
+// alone, and with all of A4..A16 (1/7 um each at the rim: the same 1 um in all), for the
+// cost of a longer polynomial.
+struct SurfaceVariant {
+  const char* name;      // for --batch-only
+  const char* label;     // in the table
+  SurfaceKind kind;
+  bool all_terms;
+};
+constexpr SurfaceVariant kVariants[] = {{"sphere", "sphere", SurfaceKind::Sphere, false},
+                                        {"conic", "conic", SurfaceKind::Conic, false},
+                                        {"asphere", "asphere A4", SurfaceKind::EvenAsphere, false},
+                                        {"asphere16", "asphere A4-A16", SurfaceKind::EvenAsphere, true}};
+
+// The lens with every curved surface made `variant`'s kind.
+LensSystem with_surface_kind(const LensPrescription& base, const SurfaceVariant& variant) {
   LensPrescription p = base;
   for (LensSurfaceSpec& s : p.surfaces) {
-    if (s.radius_mm == 0 || kind == SurfaceKind::Sphere) continue;
+    if (s.radius_mm == 0 || variant.kind == SurfaceKind::Sphere) continue;
     s.conic = 1e-6;
-    if (kind == SurfaceKind::EvenAsphere) s.asphere_coefficients[1] = 1e-3 / std::pow(0.5 * s.aperture_diameter_mm, 4);
+    if (variant.kind != SurfaceKind::EvenAsphere) continue;
+    const double a = 0.5 * s.aperture_diameter_mm;
+    if (!variant.all_terms) s.asphere_coefficients[1] = 1e-3 / std::pow(a, 4);
+    else
+      for (int i = 1; i < 8; ++i) s.asphere_coefficients[size_t(i)] = (1e-3 / 7) / std::pow(a, 2 * (i + 1));
   }
   LensSystem lens(p, 10.0);
   const double film = infinity_focus_film_distance(lens);
@@ -117,26 +141,62 @@ void print_surface_kinds(const std::string& file, int n) {
   for (const LensSurfaceSpec& s : base.surfaces) curved += s.radius_mm != 0;
   std::printf("\n# %s: its %d curved surfaces as each kind; same rays (film at the sphere lens's infinity focus)\n",
               std::filesystem::path(file).filename().string().c_str(), curved);
-  std::printf("%-14s %8s %9s %9s %14s\n", "surfaces", "passed", "ns_all", "ns_batch", "batch/sphere");
-  const LensSystem sphere = with_surface_kind(base, SurfaceKind::Sphere);
+  std::printf("%-16s %8s %9s %9s %14s\n", "surfaces", "passed", "ns_all", "ns_batch", "batch/sphere");
+  const LensSystem sphere = with_surface_kind(base, kVariants[0]);
   const std::vector<LensRay> rays = make_rays(sphere, n, 1);
   double sphere_batch = 0;
-  for (const SurfaceKind kind : {SurfaceKind::Sphere, SurfaceKind::Conic, SurfaceKind::EvenAsphere}) {
-    LensSystem lens = with_surface_kind(base, kind);
+  for (const SurfaceVariant& variant : kVariants) {
+    LensSystem lens = with_surface_kind(base, variant);
     lens.set_film_distance_mm(sphere.film_distance_mm());
     int passed = 0;
     for (const LensRay& r : rays) passed += lens.trace_from_film(r, nullptr).passed();
     const double all = time_scalar(lens, rays, 5);
     const double batch = time_batch(lens, rays, 5);
-    if (kind == SurfaceKind::Sphere) sphere_batch = batch;
-    const char* name = kind == SurfaceKind::Sphere ? "sphere" : kind == SurfaceKind::Conic ? "conic" : "even asphere";
-    std::printf("%-14s %8.4f %9.1f %9.1f %14.2f\n", name, double(passed) / n, all, batch, batch / sphere_batch);
+    if (variant.kind == SurfaceKind::Sphere) sphere_batch = batch;
+    std::printf("%-16s %8.4f %9.1f %9.1f %14.2f\n", variant.label, double(passed) / n, all, batch, batch / sphere_batch);
   }
+}
+
+// --batch-only: one pass of the batch tracer, nothing timed.
+int trace_batch_once(const std::string& kind_name, int n, const std::string& file) {
+  const SurfaceVariant* variant = nullptr;
+  for (const SurfaceVariant& v : kVariants)
+    if (kind_name == v.name) variant = &v;
+  if (!variant) {
+    std::fprintf(stderr, "--batch-only: expected sphere, conic, asphere or asphere16, found '%s'\n", kind_name.c_str());
+    return 2;
+  }
+  const LensPrescription base = load_lens_file(file);
+  const LensSystem sphere = with_surface_kind(base, kVariants[0]);
+  LensSystem lens = with_surface_kind(base, *variant);
+  lens.set_film_distance_mm(sphere.film_distance_mm());
+  const std::vector<LensRay> rays = make_rays(sphere, n, 1);
+  int passed = 0;
+  LensRayBatch batch;
+  for (size_t i = 0; i < rays.size(); i += LensRayBatch::kCapacity) {
+    batch.count = int(std::min<size_t>(LensRayBatch::kCapacity, rays.size() - i));
+    for (int k = 0; k < batch.count; ++k) batch.set(k, rays[i + size_t(k)]);
+    lens.trace_from_film_batch(batch);
+    for (int k = 0; k < batch.count; ++k) passed += batch.fate[k] == RayFate::Passed;
+  }
+  std::printf("%s: %d of %d rays passed\n", kind_name.c_str(), passed, n);
+  return 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc > 2 && std::string(argv[1]) == "--batch-only") {
+    try {
+      const int n = argc > 3 ? std::max(1, std::atoi(argv[3])) : 20000;
+      const std::string file =
+          argc > 4 ? argv[4] : (std::filesystem::path(shipped_lens_directory()) / "dgauss.dat").string();
+      return trace_batch_once(argv[2], n, file);
+    } catch (const InputError& e) {
+      std::fprintf(stderr, "%s\n", e.what());
+      return 2;
+    }
+  }
   const int n = argc > 1 ? std::max(1000, std::atoi(argv[1])) : 200000;
   std::vector<std::string> files;
   for (int i = 2; i < argc; ++i) files.push_back(argv[i]);

@@ -61,7 +61,8 @@ TEST(Surface, EvenAsphereNormalIsPerpendicularToTheSurface) {
     const double rho = x * x + y * y;
     if (rho > 81) continue;
     const SagAndSlope v = even_asphere_sag(s, rho);
-    const SurfaceNormal n = even_asphere_normal(v.slope, x, y);
+    // The sag form's gradient (2 s' x, 2 s' y, 1).
+    const SurfaceNormal n = even_asphere_normal(2 * v.slope, 1.0, x, y);
     // Tangents of the surface z = -s(x, y) by finite differences of the reference sag.
     const long double e = 1e-6;
     auto z = [&](long double px, long double py) { return -reference_sag(c, -1.1, thorlabs_coefficients(), std::hypot(px, py)); };
@@ -160,10 +161,10 @@ TEST(Surface, NewtonSearchAgreesWithBisectionOverTheClearAperture) {
           const double sz = -double(reference_sag(c, -1.1, thorlabs_coefficients(), std::hypot(hx, hy)));
           const double dir = toward_scene ? 1.0 : -1.0;
           const double ox = hx - dir * 10 * ux, oy = hy, oz = sz - dir * 10 * uz;
-          const AsphereSearch st = toward_scene
+          const AsphereCrossing st = toward_scene
                                        ? intersect_even_asphere<true>(s, ox, oy, oz, dir * ux, 0, dir * uz)
                                        : intersect_even_asphere<false>(s, ox, oy, oz, dir * ux, 0, dir * uz);
-          ASSERT_EQ(even_asphere_result(st), AsphereResult::Hit) << hx << " " << hy;
+          ASSERT_EQ(st.result, AsphereResult::Hit) << hx << " " << hy;
           // The ray passes through (hx, hy, sz) at t = 10, a root; it is the only one near.
           EXPECT_NEAR(st.t, 10.0, 1e-9);
           const double px = ox + st.t * dir * ux, pz = oz + st.t * dir * uz;
@@ -176,15 +177,34 @@ TEST(Surface, NewtonSearchAgreesWithBisectionOverTheClearAperture) {
   EXPECT_GT(rays, 4000);
 }
 
+TEST(Surface, NewtonConvergenceTestReadsTheSecondDerivative) {
+  // The convergence test's |G''| (error / step^2) against a central difference of G' along
+  // the ray (step 1e-4 mm: error ~ G'''' 1e-8 / 6, far below the tolerance).
+  const double c = 8.583690987124463500E-002;
+  const SurfaceShape s = SurfaceShape::make(1 / c, -1.1, thorlabs_coefficients(), 9.0);
+  Pcg32 rng(21);
+  for (int i = 0; i < 100; ++i) {
+    const double x = (rng.next_double() - 0.5) * 12, y = (rng.next_double() - 0.5) * 12, z = -5;
+    const double ux = (rng.next_double() - 0.5) * 0.6, uy = (rng.next_double() - 0.5) * 0.6;
+    const double uz = std::sqrt(1 - ux * ux - uy * uy);
+    const double t = 2 + 6 * rng.next_double(), h = 1e-4;
+    const AsphereNewtonPoint e = evaluate_even_asphere<true>(s, x, y, z, ux, uy, uz, t);
+    const double ddg = e.error / (e.step * e.step);
+    const double fd = (evaluate_even_asphere<true>(s, x, y, z, ux, uy, uz, t + h).dg -
+                       evaluate_even_asphere<true>(s, x, y, z, ux, uy, uz, t - h).dg) / (2 * h);
+    EXPECT_NEAR(ddg, std::abs(fd), 1e-6 * (1 + std::abs(fd))) << i;
+  }
+}
+
 TEST(Surface, RaysOutsideTheExtentOrMovingAwayAreReported) {
   const double c = 8.583690987124463500E-002;
   const SurfaceShape s = SurfaceShape::make(1 / c, -1.1, thorlabs_coefficients(), 9.0);
   // Parallel to the axis at 9.5 mm: outside the 9 mm extent.
-  EXPECT_EQ(even_asphere_result(intersect_even_asphere<true>(s, 9.5, 0, -20, 0, 0, 1)), AsphereResult::OutsideExtent);
+  EXPECT_EQ(intersect_even_asphere<true>(s, 9.5, 0, -20, 0, 0, 1).result, AsphereResult::OutsideExtent);
   // Moving away from the surface.
-  EXPECT_EQ(even_asphere_result(intersect_even_asphere<true>(s, 1, 0, -20, 0, 0, -1)), AsphereResult::OutsideExtent);
+  EXPECT_EQ(intersect_even_asphere<true>(s, 1, 0, -20, 0, 0, -1).result, AsphereResult::OutsideExtent);
   // Inside: a hit.
-  EXPECT_EQ(even_asphere_result(intersect_even_asphere<true>(s, 1, 0, -20, 0, 0, 1)), AsphereResult::Hit);
+  EXPECT_EQ(intersect_even_asphere<true>(s, 1, 0, -20, 0, 0, 1).result, AsphereResult::Hit);
   // An oblate ellipsoid (k = 3) of radius 10 ends at r = 5: a ray at r = 6 misses it.
   const SurfaceCrossing miss = intersect_conic<true>(0.1, 4.0, 6, 0, -20, 0, 0, 1);
   EXPECT_FALSE(miss.real);
