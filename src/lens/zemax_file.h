@@ -20,10 +20,12 @@
 
 namespace lr {
 
-// A catalogue glass's d-line index and Abbe number.
+// A glass's d-line index and Abbe number, and for a catalogue glass the glass itself (its
+// formula gives the spectral camera n(lambda)).
 struct GlassIndex {
   double nd = 1;
   std::optional<double> vd;
+  std::optional<CatalogueGlass> glass;
 };
 
 // Looks up a catalogue glass by name, with the file's GCAT makers in order (may be empty);

@@ -16,6 +16,7 @@
 #include "core/error.h"
 #include "core/progress.h"
 #include "core/rng.h"
+#include "core/spectrum.h"
 #include "render/integrator.h"
 
 namespace lr {
@@ -49,7 +50,7 @@ struct TileRect {
 class TileRenderer {
  public:
   TileRenderer(const Accel& accel, const Camera& camera, const RenderSettings& settings)
-      : m_camera(camera), m_settings(settings), m_materials(accel.scene()),
+      : m_camera(camera), m_spectral(camera_is_spectral(camera)), m_settings(settings), m_materials(accel.scene()),
         m_lights(accel.scene(), accel.bounds_min(), accel.bounds_max()),
         m_tracer{accel, m_materials, m_lights, settings.max_depth, settings.transport} {
     const double cx = 0.5 * settings.width, cy = 0.5 * settings.height;
@@ -84,6 +85,7 @@ class TileRenderer {
     std::array<CameraSample, kCameraRayBatch> camera_samples;
     std::array<std::optional<CameraRay>, kCameraRayBatch> camera_rays;
     std::array<int, kCameraRayBatch> bins;
+    std::array<Vec3f, kCameraRayBatch> film_weights;  // spectral camera: w(λ) / p(λ) per sample
     std::array<Ray3f, kCameraRayBatch> primary;
     std::array<std::optional<Hit>, kCameraRayBatch> primary_hits;
     Chunk() { samplers.reserve(kCameraRayBatch); }
@@ -99,6 +101,14 @@ class TileRenderer {
     const double rx = raster.x - m_centre.x, ry = raster.y - m_centre.y;
     chunk.bins[size_t(k)] = std::min(int(std::sqrt(rx * rx + ry * ry) * m_inv_half_diagonal * kSurvivalBins), kSurvivalBins - 1);
     chunk.camera_samples[size_t(k)] = {raster, lens_u};
+    if (m_spectral) {
+      // Its own sampler dimension, outside the sequence: the other dimensions are those of the
+      // RGB camera (core/spectrum.h).
+      const WavelengthSample ws =
+          SpectralSampler::srgb().sample(sampler.get_2d_double_reserved(Sampler::kWavelengthDimension).x);
+      chunk.camera_samples[size_t(k)].wavelength_nm = ws.wavelength_nm;
+      chunk.film_weights[size_t(k)] = ws.film_weight;
+    }
   }
 
   void trace_chunk(Chunk& chunk, int count, FilmTile& film_tile, RenderStats& c) const {
@@ -122,6 +132,7 @@ class TileRenderer {
         value = trace_path(m_tracer, chunk.primary[size_t(traced)], chunk.primary_hits[size_t(traced)],
                            chunk.samplers[size_t(k)], &c.scene_rays) *
                 cr->weight;
+        if (m_spectral) value *= chunk.film_weights[size_t(k)];
         ++traced;
       }
       if (!is_finite(value)) {
@@ -139,6 +150,7 @@ class TileRenderer {
   static float max_abs_component(Rgb v) { return std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)}); }
 
   const Camera& m_camera;
+  const bool m_spectral;
   const RenderSettings& m_settings;
   MaterialTable m_materials;
   LightSet m_lights;
