@@ -470,7 +470,7 @@ CLI::App* add_lens_commands(CLI::App& app) {
       "info", "surface table, focal lengths, principal planes, pupils, f-number; vignetting and ray survival by tracing");
   add_lens_options(info_cmd, &info->lens);
   add_wavelength_option(info_cmd, &info->lens.file);
-  info_cmd->add_option("--film", info->lens.file.film_mm, "film distance (rear vertex to film), mm; default: infinity focus");
+  info_cmd->add_option("--film", info->lens.file.film_mm, "film distance (rear vertex to film), mm; default: a .zmx's image surface, else infinity focus");
   info_cmd->add_option("--film-diag", info->film_diag_mm, "film diagonal for the field survey, mm")->capture_default_str();
   info_cmd->add_option("--field-rays", info->field_rays,
                        "rays per sampling mode and field position (centre, 50%, 100% of the half-diagonal); 0: no survey")

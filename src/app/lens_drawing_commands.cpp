@@ -30,7 +30,7 @@ void add_common_options(CLI::App* cmd, DrawingLensOptions* o, const std::string&
   o->output = default_output;
   add_lens_tool_options(cmd, &o->file);
   cmd->add_option("-o,--output", o->output, "output SVG file")->capture_default_str();
-  cmd->add_option("--film", o->file.film_mm, "film distance (rear vertex to film), mm; default: infinity focus");
+  cmd->add_option("--film", o->file.film_mm, "film distance (rear vertex to film), mm; default: a .zmx's image surface, else infinity focus");
   cmd->add_option("--film-diag", o->film_diag_mm, "film diagonal, mm")->capture_default_str();
 }
 

@@ -51,8 +51,9 @@ LensSystem open_lens_for_tool(const LensToolOptions& o, InfinityFocus infinity_f
   if (o.aperture_mm != 0) stop = o.aperture_mm;
   LensPrescription prescription = load_lens_file(resolve_lens_path(o.lens), lens_file_format_from_name(o.format));
   if (o.verbose) print_skipped_keywords(prescription, std::cerr);
-  LensSystem lens(std::move(prescription), o.film_mm != 0 ? o.film_mm : 1.0, stop);
-  if (o.film_mm == 0) {
+  const std::optional<double> file_film_mm = file_film_distance_mm(prescription);
+  LensSystem lens(std::move(prescription), o.film_mm != 0 ? o.film_mm : file_film_mm.value_or(1.0), stop);
+  if (o.film_mm == 0 && !file_film_mm) {
     const double infinity_mm = infinity_focus_film_distance(lens.at_wavelength(o.wavelength_nm));
     if (infinity_mm > 0)
       lens.set_film_distance_mm(infinity_mm);

@@ -32,7 +32,8 @@ enum class InfinityFocus {
   IfReal,    // no --film: infinity focus where the lens has a real one (a diverging lens keeps a 1 mm film)
 };
 
-// The lens at the requested stop with the film at --film or at infinity focus (at
+// The lens at the requested stop with the film at --film, else where a .zmx puts its image
+// surface (file_film_distance_mm), else at infinity focus (at
 // --wavelength; the lens keeps its dispersion, LensSystem::at_wavelength gives it at one
 // wavelength). Throws
 // InputError naming the option for a bad --film or --aperture (not positive, a stop larger

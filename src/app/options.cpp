@@ -59,7 +59,7 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
   const std::string sweep = " A list a,b,c or a range start:stop:count renders a series.";
   auto* film = add_optional(app, "--film", o.film_mm,
                               "Film distance, rear lens vertex to film [mm]." + sweep)
-                   ->default_str("from --focus");
+                   ->default_str("a .zmx's image surface, else from --focus");
   auto* focus = add_optional(app, "--focus", o.focus_m,
                                "Focus distance from the film plane [m], or inf; sets the film distance with "
                                "real rays." + sweep)

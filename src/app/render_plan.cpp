@@ -135,8 +135,11 @@ void configure_image(const RenderPlan& plan, PlannedImage& image) {
   } else if (const auto f_number = p.value("--fstop")) {
     lens->set_stop_diameter_mm(stop_diameter_for_f_number(*lens, *f_number));
   }
+  const std::optional<double> file_film_mm = file_film_distance_mm(plan.prescription);
   if (const auto film_mm = p.value("--film")) {
     lens->set_film_distance_mm(*film_mm);
+  } else if (file_film_mm && !p.value("--focus") && !plan.focus_pixel) {
+    lens->set_film_distance_mm(*file_film_mm);  // a .zmx's image surface
   } else if (!plan.focus_pixel) {
     const double focus_m = p.value("--focus").value_or(kDefaultFocusDistanceM);
     // Its errors name --focus, or the lens file for a lens that forms no real image.

@@ -365,6 +365,12 @@ LensFileFormat lens_file_format_from_name(std::string_view name) {
   return LensFileFormat::Auto;
 }
 
+std::optional<double> file_film_distance_mm(const LensPrescription& lens) {
+  if (lens.format != LensFileFormat::Zemax || lens.surfaces.empty() || !(lens.surfaces.back().thickness_mm > 0))
+    return std::nullopt;
+  return lens.surfaces.back().thickness_mm;
+}
+
 const char* lens_file_format_name(LensFileFormat format) {
   switch (format) {
     case LensFileFormat::Auto: return "auto";

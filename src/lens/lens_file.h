@@ -57,6 +57,11 @@ LensPrescription load_lens_file(const std::string& path, LensFileFormat format =
 // extension (.zmx, .json), else the table formats.
 LensPrescription parse_lens_file_bytes(std::string_view bytes, const std::string& path,
                                        LensFileFormat format = LensFileFormat::Auto);
+// The film distance the file itself sets, the default where no --film is given: for a .zmx
+// the distance from the last lens surface to the image surface (its DISZ, the last row's
+// thickness), where > 0. Other formats set none (their last thickness, where not 0, is
+// information only: lenses/FORMAT.md), nor does a lens converted to JSON.
+std::optional<double> file_film_distance_mm(const LensPrescription& lens);
 // Name of the format for messages and `lens info`: "pbrt", "axpos", "iset", "zemax", "json", "iset-json".
 const char* lens_file_format_name(LensFileFormat format);
 

@@ -3,8 +3,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <string_view>
+#include <vector>
 
 #include "core/error.h"
 #include "lens/lens_checks.h"
@@ -27,12 +30,119 @@ FileLoc location_of(const std::string& path, std::string_view text, size_t offse
   return {path, line, column};
 }
 
+// Where the value at a JSON pointer of the reader's own ("/surfaces/3/ior": object keys and
+// array indices, no escapes) starts in text that has parsed, by a walk over the JSON grammar
+// (RFC 8259): nlohmann::json 3.11 keeps no positions, and messages should name the line.
+// npos where the pointer names nothing (or a key written with escapes).
+class PointerLocator {
+ public:
+  explicit PointerLocator(std::string_view text) : m_text(text) {}
+
+  size_t find(std::string_view pointer) {
+    m_i = 0;
+    while (!pointer.empty()) {
+      pointer.remove_prefix(1);  // the '/'
+      const size_t slash = pointer.find('/');
+      const std::string_view token = pointer.substr(0, slash);
+      pointer = slash == std::string_view::npos ? std::string_view{} : pointer.substr(slash);
+      if (!enter(token)) return std::string_view::npos;
+    }
+    skip_space();
+    return m_i;
+  }
+
+ private:
+  char at() const { return m_i < m_text.size() ? m_text[m_i] : '\0'; }
+  void skip_space() {
+    while (at() == ' ' || at() == '\t' || at() == '\n' || at() == '\r') ++m_i;
+  }
+  // At a '"': the string's raw contents; m_i then follows the closing quote.
+  std::string_view string_token() {
+    const size_t start = ++m_i;
+    while (m_i < m_text.size() && m_text[m_i] != '"') m_i += m_text[m_i] == '\\' ? 2 : 1;
+    const std::string_view s = m_text.substr(start, std::min(m_i, m_text.size()) - start);
+    ++m_i;
+    return s;
+  }
+  void skip_value() {
+    skip_space();
+    if (at() == '"') {
+      string_token();
+    } else if (at() == '{' || at() == '[') {
+      int depth = 0;
+      do {
+        if (at() == '"') {
+          string_token();
+          continue;
+        }
+        depth += (at() == '{' || at() == '[') ? 1 : (at() == '}' || at() == ']') ? -1 : 0;
+        ++m_i;
+      } while (depth > 0 && m_i < m_text.size());
+    } else {
+      while (m_i < m_text.size() && std::string_view(",]} \t\r\n").find(at()) == std::string_view::npos) ++m_i;
+    }
+  }
+  // From the value at m_i to its member or element `token`.
+  bool enter(std::string_view token) {
+    skip_space();
+    if (at() == '{') {
+      ++m_i;
+      for (;;) {
+        skip_space();
+        if (at() != '"') return false;
+        const std::string_view key = string_token();
+        skip_space();
+        ++m_i;  // the ':'
+        if (key == token) return true;
+        skip_value();
+        skip_space();
+        if (at() != ',') return false;
+        ++m_i;
+      }
+    }
+    if (at() == '[') {
+      ++m_i;
+      size_t index = 0;
+      for (const char c : token) {
+        if (c < '0' || c > '9') return false;
+        index = index * 10 + size_t(c - '0');
+      }
+      for (size_t k = 0; k < index; ++k) {
+        skip_value();
+        skip_space();
+        if (at() != ',') return false;
+        ++m_i;
+      }
+      skip_space();
+      return at() != ']';
+    }
+    return false;
+  }
+
+  std::string_view m_text;
+  size_t m_i = 0;
+};
+
 class Reader {
  public:
-  explicit Reader(const std::string& path) : m_path(path) {}
+  Reader(const std::string& path, std::string_view text) : m_path(path), m_text(text) {}
 
+  // path:line:column of the value at a JSON pointer (path alone where it cannot be found).
+  FileLoc locate(const std::string& where) const {
+    const size_t offset = PointerLocator(m_text).find(where);
+    return offset == std::string_view::npos ? FileLoc{m_path, 0, 0} : location_of(m_path, m_text, offset);
+  }
   [[noreturn]] void fail(const std::string& where, const std::string& message) const {
-    throw InputError({m_path, 0, 0}, where + ": " + message);
+    throw InputError(locate(where), where.empty() ? message : where + ": " + message);
+  }
+  // The surfaces' locations, for check_lens_rows.
+  std::vector<SurfaceSource> surface_sources(size_t count) const {
+    std::vector<SurfaceSource> sources;
+    for (size_t i = 0; i < count; ++i) {
+      const FileLoc at = locate("/surfaces/" + std::to_string(i));
+      sources.push_back({at, at, at, at, at});
+    }
+    return sources;
   }
 
   const json& member(const json& object, const std::string& where, const char* key) const {
@@ -57,10 +167,11 @@ class Reader {
 
  private:
   std::string m_path;
+  std::string_view m_text;
 };
 
-LensPrescription read_lensrender(const json& root, const std::string& path) {
-  const Reader r(path);
+LensPrescription read_lensrender(const json& root, const std::string& path, std::string_view text) {
+  const Reader r(path, text);
   r.check_keys(root, "", {"format", "version", "name", "nominal_focal_length_mm", "comments", "surfaces"});
   const json& version = r.member(root, "", "version");
   if (!version.is_number_integer() || version.get<int>() != kVersion)
@@ -121,19 +232,14 @@ LensPrescription read_lensrender(const json& root, const std::string& path) {
     }
     lens.surfaces.push_back(spec);
   }
-  std::vector<SurfaceSource> sources;
-  for (size_t i = 0; i < lens.surfaces.size(); ++i) {
-    const FileLoc at{path + ": /surfaces/" + std::to_string(i), 0, 0};
-    sources.push_back({at, at, at, at, at});
-  }
-  check_lens_rows(lens, sources, StopRule::Flagged);
+  check_lens_rows(lens, r.surface_sources(lens.surfaces.size()), StopRule::Flagged);
   return lens;
 }
 
 // ISET3d's lens JSON (isetlens lensC.fileWrite, read by ISET's pbrt-v4 omni camera): rows as
 // in a pbrt table, radius 0 = the stop, ior of the medium behind, lengths in mm.
-LensPrescription read_iset(const json& root, const std::string& path) {
-  const Reader r(path);
+LensPrescription read_iset(const json& root, const std::string& path, std::string_view text) {
+  const Reader r(path, text);
   LensPrescription lens;
   lens.path = path;
   lens.format = LensFileFormat::IsetJson;
@@ -183,12 +289,7 @@ LensPrescription read_iset(const json& root, const std::string& path) {
     }
     lens.surfaces.push_back(spec);
   }
-  std::vector<SurfaceSource> sources;
-  for (size_t i = 0; i < lens.surfaces.size(); ++i) {
-    const FileLoc at{path + ": /surfaces/" + std::to_string(i), 0, 0};
-    sources.push_back({at, at, at, at, at});
-  }
-  check_lens_rows(lens, sources, StopRule::FlatRow);
+  check_lens_rows(lens, r.surface_sources(lens.surfaces.size()), StopRule::FlatRow);
   return lens;
 }
 
@@ -210,10 +311,10 @@ LensPrescription parse_lens_json(std::string_view text, const std::string& path)
   LensPrescription lens;
   if (const auto it = root.find("format"); it != root.end()) {
     if (!it->is_string() || it->get<std::string>() != kFormatTag)
-      throw InputError({path, 0, 0}, "/format: expected \"" + std::string(kFormatTag) + "\", found " + it->dump());
-    lens = read_lensrender(root, path);
+      Reader(path, text).fail("/format", "expected \"" + std::string(kFormatTag) + "\", found " + it->dump());
+    lens = read_lensrender(root, path, text);
   } else {
-    lens = read_iset(root, path);
+    lens = read_iset(root, path, text);
   }
   if (lens.name.empty()) lens.name = std::filesystem::path(path).stem().string();
   return lens;

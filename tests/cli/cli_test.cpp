@@ -308,4 +308,27 @@ TEST_F(Cli, DispersionOffIsTheLensWithoutAbbeNumbersBitForBit) {
   EXPECT_NE(run("--help").out.find("--dispersion"), std::string::npos);
 }
 
+TEST_F(Cli, ZemaxLensPutsTheFilmAtItsImageSurfaceUnlessToldOtherwise) {
+  // lenses/zemax/lens1.zmx: the last lens surface's DISZ (to the image surface) is 18.66008 mm
+  // (a few tenths from the 10 m focus the renderer defaults to otherwise).
+  const std::string lens = " --lens " + kSourceDir + "/lenses/zemax/lens1.zmx";
+  const std::string text = read_file(kSourceDir + "/lenses/zemax/lens1.zmx");
+  ASSERT_NE(text.find("DISZ 18.660079956054688"), std::string::npos);
+  RunResult r = run("-o z.exr" + lens + " scene.gltf" + kTiny);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NEAR(read_image(m_dir / "z.exr").attr("lensrender:film_distance_mm"), 18.660079956054688, 1e-5);
+  r = run("-o f.exr --film 18.9" + lens + " scene.gltf" + kTiny);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NEAR(read_image(m_dir / "f.exr").attr("lensrender:film_distance_mm"), 18.9, 1e-5);
+  r = run("-o d.exr --focus 10" + lens + " scene.gltf" + kTiny);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  lr::LensSystem system(lr::load_lens_file(kSourceDir + "/lenses/zemax/lens1.zmx"), 18.0);
+  EXPECT_NEAR(read_image(m_dir / "d.exr").attr("lensrender:film_distance_mm"), lr::film_distance_for_focus(system, 10.0),
+              1e-5);
+  // The lens tools too.
+  r = run("lens info " + kSourceDir + "/lenses/zemax/lens1.zmx --field-rays 0");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("at film 18.660 mm"), std::string::npos) << r.out;
+}
+
 }  // namespace

@@ -2,6 +2,7 @@
 // lenses against the same lens as a table, and the messages for bad files.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include "core/error.h"
@@ -106,22 +107,38 @@ void expect_error(const std::string& text, const std::string& message) {
   }
 }
 
-TEST(LensJson, BadFilesNameTheValue) {
-  const std::string head = R"({"format": "lensrender-lens", "version": 1, "surfaces": [)";
+// "bad.json:LINE:COLUMN" of the first `needle` after `from` in `text`, by counting newlines.
+std::string where_in(const std::string& text, const std::string& needle, const std::string& from = "") {
+  const size_t offset = text.find(needle, text.find(from));
+  EXPECT_NE(offset, std::string::npos) << needle;
+  const size_t line_start = text.rfind('\n', offset);
+  const size_t line = 1 + size_t(std::count(text.begin(), text.begin() + std::ptrdiff_t(offset), '\n'));
+  const size_t column = offset - (line_start == std::string::npos ? 0 : line_start + 1) + 1;
+  return "bad.json:" + std::to_string(line) + ":" + std::to_string(column);
+}
+
+TEST(LensJson, BadFilesNameTheValueAndItsLine) {
+  const std::string head = "{\"format\": \"lensrender-lens\", \"version\": 1,\n \"surfaces\": [\n  ";
   const std::string stop = R"({"radius_mm": 0, "thickness_mm": 1, "ior": 1, "semi_aperture_mm": 5, "stop": true})";
   expect_error("{\"surfaces\": [\n  {\"radius\": 1,,}]}", "bad.json:2:16: invalid JSON: syntax error while parsing object key - unexpected ','; expected string literal");
-  expect_error(head + stop + R"(, {"radius_mm": 10, "thickness": 1, "ior": 1, "semi_aperture_mm": 5}]})",
-               "bad.json: /surfaces/1/thickness: unknown key");
-  expect_error(head + R"({"radius_mm": 10, "curvature_per_mm": 0.1, "thickness_mm": 1, "ior": 1, "semi_aperture_mm": 5}]})",
-               "bad.json: /surfaces/0: give exactly one of \"radius_mm\" and \"curvature_per_mm\"");
-  expect_error(head + R"({"radius_mm": 10, "thickness_mm": 1, "ior": 1}]})", "bad.json: /surfaces/0: missing \"semi_aperture_mm\"");
-  expect_error(head + R"({"radius_mm": "ten", "thickness_mm": 1, "ior": 1, "semi_aperture_mm": 5}]})",
-               "bad.json: /surfaces/0/radius_mm: expected a number, found \"ten\"");
-  expect_error(head + R"({"radius_mm": 10, "thickness_mm": 1, "ior": 1, "semi_aperture_mm": 5}]})",
-               "bad.json: /surfaces/0: no aperture stop");
-  expect_error(R"({"format": "lensrender-lens", "version": 2, "surfaces": []})", "bad.json: /version: expected version 1, found 2");
-  expect_error(R"({"surfaces": [{"radius": 10, "thickness": 1, "ior": 1.5, "semi_aperture": [5, 4]}]})",
-               "bad.json: /surfaces/0/semi_aperture: an elliptical aperture is not supported (the two semi-apertures differ)");
+  std::string text = head + stop + ",\n  " + R"({"radius_mm": 10, "thickness": 1, "ior": 1, "semi_aperture_mm": 5}]})";
+  expect_error(text, where_in(text, "1, \"ior\": 1, \"semi", "\"thickness\"") + ": /surfaces/1/thickness: unknown key");
+  text = head + R"({"radius_mm": 10, "curvature_per_mm": 0.1, "thickness_mm": 1, "ior": 1, "semi_aperture_mm": 5}]})";
+  expect_error(text, where_in(text, "{\"radius_mm\"") + ": /surfaces/0: give exactly one of \"radius_mm\" and \"curvature_per_mm\"");
+  text = head + stop + ",\n\n  " + R"({"radius_mm": 10, "thickness_mm": 1, "ior": 1}]})";
+  expect_error(text, "bad.json:5:3: /surfaces/1: missing \"semi_aperture_mm\"");
+  text = head + R"({"radius_mm": "ten", "thickness_mm": 1, "ior": 1, "semi_aperture_mm": 5}]})";
+  expect_error(text, where_in(text, "\"ten\"") + ": /surfaces/0/radius_mm: expected a number, found \"ten\"");
+  // The whole-lens checks name the surface's line.
+  text = head + R"({"radius_mm": 10, "thickness_mm": 1, "ior": 1, "semi_aperture_mm": 5}]})";
+  expect_error(text, "bad.json:3:3: no aperture stop");
+  expect_error(R"({"format": "lensrender-lens", "version": 2, "surfaces": []})", "bad.json:1:42: /version: expected version 1, found 2");
+  text = "{\"surfaces\": [{\"radius\": 10, \"thickness\": 1, \"ior\": 1.5,\n \"semi_aperture\": [5, 4]}]}";
+  expect_error(text, "bad.json:2:19: /surfaces/0/semi_aperture: an elliptical aperture is not supported (the two semi-apertures differ)");
+  // Keys and strings holding brackets, commas and escaped quotes do not mislead the walk.
+  text = "{\"format\": \"lensrender-lens\", \"version\": 1, \"comments\": [\"a],{\\\"b\\\"\", \"[\"],\n \"surfaces\": [\n  " +
+         stop + ",\n  " + R"({"radius_mm": 10, "thickness_mm": 1, "ior": "x", "semi_aperture_mm": 5}]})";
+  expect_error(text, "bad.json:4:47: /surfaces/1/ior: expected a number, found \"x\"");
 }
 
 }  // namespace

@@ -6,6 +6,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <optional>
 #include <sstream>
 
 #include "core/error.h"
@@ -345,6 +347,67 @@ TEST(ZemaxFile, AplanaticSingletsFocusOnAxisAtTheirStatedBackFocus) {
     LensSystem lens(load_lens_file((lens_dir() / file).string()), 50);
     EXPECT_NEAR(compute_paraxial_properties(lens).bfd_mm, 50, 1e-6);
     EXPECT_NEAR(best_focus_film_distance(lens, 1e9), 50, 1e-3);
+  }
+}
+
+// The DISZ of the SURF block before the last one (the image surface), read from the text
+// line by line: the distance to the image surface as the file writes it.
+double distance_to_image_in_text(const std::string& text) {
+  std::istringstream in(text);
+  std::string line, disz_of_block, disz_before_last;
+  while (std::getline(in, line)) {
+    std::istringstream words(line);
+    std::string key, value;
+    words >> key >> value;
+    if (key == "SURF") disz_before_last = disz_of_block, disz_of_block.clear();
+    if (key == "DISZ") disz_of_block = value;
+  }
+  return std::stod(disz_before_last);
+}
+
+TEST(ZemaxFile, TheImageSurfaceSetsTheDefaultFilmDistance) {
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(lens_dir())) {
+    if (entry.path().extension() != ".zmx") continue;
+    SCOPED_TRACE(entry.path().string());
+    std::ifstream f(entry.path(), std::ios::binary);
+    const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    const std::optional<double> film = file_film_distance_mm(load_lens_file(entry.path().string()));
+    ASSERT_TRUE(film.has_value());
+    EXPECT_EQ(*film, distance_to_image_in_text(text));  // all shipped files are in mm
+    ++files;
+  }
+  EXPECT_GE(files, 5);
+  // In inches, scaled; other formats set none (their last thickness is information only).
+  std::string inches = triplet_zmx();
+  inches.replace(inches.find("UNIT MM"), 7, "UNIT IN");
+  EXPECT_NEAR(file_film_distance_mm(parse(inches)).value(), 25.4 * distance_to_image_in_text(triplet_zmx()), 1e-12);
+  EXPECT_FALSE(file_film_distance_mm(load_lens_file("lenses/dgauss.dat")).has_value());
+  EXPECT_FALSE(file_film_distance_mm(load_lens_file("lenses/patents/1927-zeiss-biotar-de485798c.dat")).has_value());
+}
+
+TEST(ZemaxFile, StopSizingGivesTheFNumberTheSourceStates) {
+  // ../shared/zemax/README.md: US00583336-2-scaled.zmx states F/4.5 (FNUM 4.5); lens2.zmx
+  // "47728 Asphere F/1.5" (ENPD 15 over its 22.5 mm EFL). Shipped: lens1.zmx is optiland's
+  // f/3 Cooke triplet (ENPD 8.333, EFL 25); the aplanatic singlets are f/2.08 by design
+  // (ENPD 24, f = 50 mm: scripts/make_aspheric_lenses.py). The f-number here is the lens
+  // library's EFL / entrance pupil from the sized stop, not the file's numbers.
+  struct Case {
+    fs::path file;
+    double f_number, tolerance;
+  };
+  std::vector<Case> cases = {{lens_dir() / "lens1.zmx", 3.0, 2e-3},
+                             {lens_dir() / "even_asphere_50mm.zmx", 50.0 / 24.0, 1e-4},
+                             {lens_dir() / "plano_hyperbolic_50mm.zmx", 50.0 / 24.0, 1e-4}};
+  const fs::path shared = fs::path("..") / "shared" / "zemax";
+  if (fs::is_directory(shared)) {
+    cases.push_back({shared / "US00583336-2-scaled.zmx", 4.5, 1e-6});
+    cases.push_back({shared / "lens2.zmx", 1.5, 1e-3});
+  }
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.file.string());
+    const LensSystem lens(load_lens_file(c.file.string()), 40);
+    EXPECT_NEAR(compute_paraxial_properties(lens).f_number, c.f_number, c.tolerance * c.f_number);
   }
 }
 

@@ -113,7 +113,9 @@ void expect_same_image(const Config& c) {
   SCOPED_TRACE(std::string(c.lens) + " at " + std::to_string(c.stop_fraction) + " of the open stop");
   const Scene scene = checker_scene();
   const Accel accel(scene);
-  LensPrescription rx = load_lens_file(std::string("lenses/") + c.lens + ".dat");
+  std::string path = std::string("lenses/") + c.lens;
+  if (!path.ends_with(".zmx")) path += ".dat";
+  LensPrescription rx = load_lens_file(path);
   auto lens = std::make_shared<LensSystem>(std::move(rx), 1.0);
   lens->set_stop_diameter_mm(c.stop_fraction * lens->max_stop_diameter_mm());
   lens->set_film_distance_mm(film_distance_for_focus(*lens, 2.0));
@@ -161,6 +163,13 @@ TEST(PupilRender, SameImageAsRearSamplingThroughTheFisheye) {
   // The 10 mm fisheye's image circle is smaller than the full-frame film: the corner blocks
   // are black in both modes and the edge of the circle must match.
   expect_same_image({"fisheye.10mm", 1.0});
+}
+
+TEST(PupilRender, SameImageAsRearSamplingThroughAnEvenAsphere) {
+  // Issue 10: the 50 mm singlet whose rear surface is an even asphere (the Newton search in
+  // both the table build and the batch tracer), open and stopped down.
+  expect_same_image({"zemax/even_asphere_50mm.zmx", 1.0});
+  expect_same_image({"zemax/even_asphere_50mm.zmx", 0.5});
 }
 
 }  // namespace

@@ -183,6 +183,29 @@ TEST(ExitPupil, SurvivalAboveNinetyPercentWhereverLightPasses) {
     }
 }
 
+TEST(ExitPupil, SurvivalAboveNinetyPercentThroughAsphericLenses) {
+  // Issue 10: the shipped aspheric singlets (a conic; the same surface as an even asphere:
+  // the Newton search), as SurvivalAboveNinetyPercentWhereverLightPasses, at 51 film radii.
+  std::vector<double> fractions(51);
+  for (size_t i = 0; i < fractions.size(); ++i) fractions[i] = double(i) / 50.0;
+  for (const char* path : {"lenses/zemax/even_asphere_50mm.zmx", "lenses/zemax/plano_hyperbolic_50mm.zmx"})
+    for (const double stop : {1.0, 0.5}) {
+      const auto& [lens, tables] = focused_with_tables(path, stop);
+      const FieldSurvey survey = compute_field_survey(*lens, *tables, fractions, 20000);
+      int lit = 0;
+      for (const FieldSurveyPoint& p : survey.points) {
+        SCOPED_TRACE(std::string(path) + " stop fraction " + std::to_string(stop) + " field " + std::to_string(p.field_fraction));
+        if (p.survival_rear > 0) {
+          ++lit;
+          EXPECT_GT(p.survival_pupil, 0.90);
+        } else {
+          EXPECT_EQ(p.survival_pupil, 0.0);
+        }
+      }
+      EXPECT_GE(lit, 40) << path;
+    }
+}
+
 const char* const kFisheyes[] = {"lenses/fisheye.10mm.dat", "lenses/fisheye.16mm.dat"};
 
 // Film radius (mm) where a fisheye's image circle ends on the film: bisection on "some ray
