@@ -115,8 +115,7 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
     // At most 64 bins (33 sets; a 3-blade iris would ask for about 120).
     m_angle_bins =
         2 * std::clamp(int(std::ceil(period * union_growth_per_rad(*iris) / (2.0 * options.angle_bin_growth))), 1, 32);
-    m_first_corner_rad = iris->first_corner_rad();
-    m_bins_per_rad = m_angle_bins / period;
+    set_up_angle_bins(iris->first_corner_rad(), iris->shape().blades);
     const IrisCarver carver(lens, *iris, m_angle_bins);
     m_sets.assign(size_t(m_angle_bins / 2 + 1), TableSet{{}, circle.bin_table, circle.table_v_end});
     for (TableSet& set : m_sets) set.tables.resize(circle.tables.size());
@@ -156,12 +155,48 @@ int ExitPupilSampler::table_index(const TableSet& set, double film_radius_mm) co
   return t;
 }
 
+namespace {
+// A pseudo-angle of the direction (x, y) != 0: increases with the angle from +x
+// counter-clockwise as it, from 0 to 4 over a full turn, one unit per quadrant (the
+// "diamond angle": the position on the unit L1 circle), at the cost of one division.
+double pseudo_angle(double x, double y) {
+  if (y >= 0) return x >= 0 ? y / (x + y) : 1 - x / (y - x);
+  return x < 0 ? 2 - y / (-x - y) : 3 + x / (x - y);
+}
+}  // namespace
+
+void ExitPupilSampler::set_up_angle_bins(double first_corner_rad, int blades) {
+  // gamma = corner - phi in bins of 2 pi / (N K): bin k holds gamma within half a bin of
+  // k 2 pi / (N K) (mod the iris's period 2 pi / N), i.e. theta = alpha - phi, alpha the
+  // corner plus half a bin, in [k, k + 1) bins (mod K).
+  const int sectors = blades * m_angle_bins;
+  const double bin_rad = 2.0 * std::numbers::pi / sectors;
+  const double alpha = first_corner_rad + 0.5 * bin_rad;
+  m_alpha_cos = std::cos(alpha), m_alpha_sin = std::sin(alpha);
+  m_sector_edges.resize(size_t(sectors) + 1);
+  for (int j = 0; j < sectors; ++j) m_sector_edges[size_t(j)] = pseudo_angle(std::cos(j * bin_rad), std::sin(j * bin_rad));
+  m_sector_edges[0] = 0.0, m_sector_edges[size_t(sectors)] = 4.0;
+  // d(pseudo-angle)/d(angle) >= 1/2, so a sector spans at least pi / (N K) of pseudo-angle,
+  // more than a cell of 4 / (2 N K): a cell holds at most one sector start.
+  const int cells = 2 * sectors;
+  m_cells_per_pseudo_angle = cells / 4.0;
+  m_sector_at_cell.resize(size_t(cells));
+  int j = 0;
+  for (int cell = 0; cell < cells; ++cell) {
+    const double start = cell / m_cells_per_pseudo_angle;
+    while (j + 1 < sectors && m_sector_edges[size_t(j) + 1] <= start) ++j;
+    m_sector_at_cell[size_t(cell)] = j;
+  }
+}
+
 std::pair<int, bool> ExitPupilSampler::angle_set(double c, double s) const {
   if (m_angle_bins == 1) return {0, false};
-  // gamma = corner - phi in bins, reduced to [0, K); bin k > K / 2 mirrors bin K - k.
-  double g = (m_first_corner_rad - std::atan2(s, c)) * m_bins_per_rad;
-  g -= m_angle_bins * std::floor(g / m_angle_bins);
-  const int k = int(g + 0.5) % m_angle_bins;
+  // theta = alpha - phi: (cos theta, sin theta) from (c, s) = (cos phi, sin phi).
+  const double p = pseudo_angle(m_alpha_cos * c + m_alpha_sin * s, m_alpha_sin * c - m_alpha_cos * s);
+  const int last_sector = int(m_sector_edges.size()) - 2;
+  int j = m_sector_at_cell[size_t(std::clamp(int(p * m_cells_per_pseudo_angle), 0, int(m_sector_at_cell.size()) - 1))];
+  if (j < last_sector && p >= m_sector_edges[size_t(j) + 1]) ++j;
+  const int k = j % m_angle_bins;  // bin k > K / 2 mirrors bin K - k
   return k <= m_angle_bins / 2 ? std::pair{k, false} : std::pair{m_angle_bins - k, true};
 }
 

@@ -194,6 +194,7 @@ class ExitPupilSampler {
   // The set serving a film point in direction (c, s) (unit), and whether its tables are
   // mirrored (y -> -y in the table frame) for it.
   std::pair<int, bool> angle_set(double c, double s) const;
+  void set_up_angle_bins(double first_corner_rad, int blades);
   double radius_for_v(double v) const;  // film radius at v = f(h / R) (table_index)
   // A table-frame point (film point on +x at radius h) drawn with the table's density.
   static Vec2d sample_in_table(const Table& table, double h, Vec2d u);
@@ -216,7 +217,14 @@ class ExitPupilSampler {
   std::vector<TableSet> m_sets;  // by angle bin 0 .. K / 2 (one for a circular stop)
   int m_bin_count = 0;
   int m_angle_bins = 1;
-  double m_first_corner_rad = 0, m_bins_per_rad = 0;  // bin of gamma = (corner - phi) K N / (2 pi)
+  // The bin of a film direction without atan2 (angle_set): theta = alpha - phi, with alpha
+  // the first corner plus half a bin, is cut into N K sectors of 2 pi / (N K); sector j
+  // starts at the pseudo-angle m_sector_edges[j], and the sector at the start of each of the
+  // cells of equal pseudo-angle m_sector_at_cell (narrower than any sector).
+  double m_alpha_cos = 1, m_alpha_sin = 0;
+  std::vector<double> m_sector_edges;  // N K + 1, the last = 4 (a full turn)
+  std::vector<int> m_sector_at_cell;
+  double m_cells_per_pseudo_angle = 0;
   IrisShape m_iris_shape;
   double m_max_radius_mm = 0;
   double m_film_distance_mm = 0;
