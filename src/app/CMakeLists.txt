@@ -3,17 +3,21 @@
 add_library(lr_app STATIC
   contact_sheet.cpp
   image_writer.cpp
+  interrupts.cpp
   json_text.cpp
   lens_commands.cpp
   lens_drawing_commands.cpp
   lens_tool_options.cpp
+  merge_command.cpp
   option_values.cpp
   options.cpp
   output_files.cpp
+  partial_render_file.cpp
   ray_dump.cpp
   render_command.cpp
   render_plan.cpp
   render_stats.cpp
+  run_identity.cpp
   scene_setup.cpp
   sweep.cpp)
 target_link_libraries(lr_app

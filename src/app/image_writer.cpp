@@ -9,7 +9,7 @@
 namespace lr {
 namespace fs = std::filesystem;
 
-ImageMetadata make_image_metadata(const RenderPlan& plan, const PlannedImage& image, const RenderStats& stats) {
+ImageMetadata make_image_metadata(const RenderPlan& plan, const PlannedImage& image) {
   const RenderOptions& o = plan.options;
   ImageMetadata md;
   md.strings = {{"lensrender:version", LR_VERSION},
@@ -26,16 +26,58 @@ ImageMetadata make_image_metadata(const RenderPlan& plan, const PlannedImage& im
                {"lensrender:f_number", float(image.f_number)},
                {"lensrender:focus_distance_m", float(image.focus_m)},
                {"lensrender:film_diagonal_mm", float(o.film_diagonal_mm)},
-               {"lensrender:exposure_scale", float(plan.exposure_scale)},
-               {"lensrender:render_time_s", float(stats.render_s)},
-               {"lensrender:lens_survival", float(stats.lens_survival())}};
+               {"lensrender:exposure_scale", float(plan.exposure_scale)}};
   md.ints = {{"lensrender:spp", o.spp}, {"lensrender:max_depth", o.max_depth}};
   return md;
+}
+
+void add_render_metadata(ImageMetadata& md, const RenderStats& stats, uint32_t spp_done_min, uint32_t spp_done_max,
+                         bool interrupted) {
+  md.floats.emplace_back("lensrender:render_time_s", float(stats.render_s));
+  md.floats.emplace_back("lensrender:lens_survival", float(stats.lens_survival()));
+  if (!interrupted) return;
+  md.ints.emplace_back("lensrender:interrupted", 1);
+  md.ints.emplace_back("lensrender:spp_done", int(spp_done_min));
+  md.ints.emplace_back("lensrender:spp_done_max", int(spp_done_max));
 }
 
 std::vector<std::string> contact_sheet_label(const PlannedImage& image) {
   return {"FILM " + format_significant(image.film_mm, 5) + " MM  STOP " + format_significant(image.stop_mm, 4) + " MM",
           "F/" + format_significant(image.f_number, 3) + "  FOCUS " + format_significant(image.focus_m, 4) + " M"};
+}
+
+void write_contact_sheet_file(const std::string& path, const std::vector<ImageRgb>& thumbnails,
+                              const std::vector<std::vector<std::string>>& labels, int columns, float exposure_scale) {
+  std::vector<ContactSheetEntry> entries;
+  for (size_t i = 0; i < thumbnails.size(); ++i) entries.push_back({&thumbnails[i], labels[i]});
+  ContactSheetLayout layout;
+  layout.columns = columns;
+  layout.max_thumbnail_width_px = kThumbnailWidthPx;
+  write_image_srgb(path, make_contact_sheet(entries, exposure_scale, layout), 1.0f);
+}
+
+PartialRender describe_partial_render(const RenderPlan& plan, const PlannedImage& image, const RenderState& state,
+                                      const RunIdentity& identity) {
+  PartialRender p;
+  p.identity = identity;
+  if (plan.shard) {
+    p.shard = plan.shard->index;
+    p.shards = plan.shard->count;
+  }
+  p.image = image.index;
+  p.images = plan.series_images;
+  p.suffix = image.point.file_suffix;
+  p.width = plan.width;
+  p.height = plan.height;
+  p.spp = plan.options.spp;
+  p.range = state.range;
+  p.tile_samples = state.tile_samples;
+  p.stats = state.stats;
+  p.label = contact_sheet_label(image);
+  p.sheet_columns = plan.sheet_columns;
+  p.exposure_scale = plan.exposure_scale;
+  p.image_metadata = make_image_metadata(plan, image);
+  return p;
 }
 
 void RunWriter::created(const std::string& path, bool listed) {
@@ -48,31 +90,34 @@ void RunWriter::write_ray_dump(const PlannedImage& image) {
   if (o.dump_rays.empty()) return;
   const FilmGeometry film = m_plan.film();
   lr::write_ray_dump(o.dump_rays, *image.lens, film.width_mm(), film.height_mm(), o.dump_rays_points, o.dump_rays_per_point,
-                 o.seed);
+                     o.seed);
   created(o.dump_rays, true);
 }
 
-void RunWriter::write_image(const PlannedImage& image, const ImageRgb& pixels, const RenderStats& stats) {
-  const ImageMetadata md = make_image_metadata(m_plan, image, stats);
+void RunWriter::write_image(const PlannedImage& image, const RenderState& state) {
+  const ImageRgb pixels = state.film.develop();
+  ImageMetadata md = make_image_metadata(m_plan, image);
+  add_render_metadata(md, state.stats, state.min_tile_samples(), state.max_tile_samples(), !state.complete());
   for (const auto& path : image.outputs) {
     fs::create_directories(fs::absolute(path).parent_path());
     lr::write_image(path, pixels, m_plan.exposure_scale, md);
     created(path, true);
   }
-  if (!m_plan.sheet_path.empty()) m_thumbnails.push_back(make_thumbnail(pixels, m_layout.max_thumbnail_width_px));
+  if (!m_plan.sheet_path.empty()) {
+    m_thumbnails.push_back(make_thumbnail(pixels, kThumbnailWidthPx));
+    m_labels.push_back(contact_sheet_label(image));
+  }
+}
+
+void RunWriter::write_shard(const PlannedImage& image, const RenderState& state, const RunIdentity& identity) {
+  fs::create_directories(fs::absolute(image.part_path).parent_path());
+  write_partial_render(image.part_path, describe_partial_render(m_plan, image, state, identity), state.film.sums());
+  created(image.part_path, true);
 }
 
 void RunWriter::write_contact_sheet() {
   if (m_plan.sheet_path.empty()) return;
-  std::vector<ContactSheetEntry> entries;
-  for (size_t i = 0; i < m_thumbnails.size(); ++i) entries.push_back({&m_thumbnails[i], contact_sheet_label(m_plan.images[i])});
-  // Rows follow the outer sweep axis when there are two.
-  const auto& axes = m_plan.axes;
-  m_layout.columns = axes.size() == 2 && axes[1].swept() && axes[0].swept()
-                         ? int(axes[1].values.size())
-                         : int(std::ceil(std::sqrt(double(m_thumbnails.size()))));
-  const ImageRgb sheet = make_contact_sheet(entries, m_plan.exposure_scale, m_layout);
-  write_image_srgb(m_plan.sheet_path, sheet, 1.0f);
+  write_contact_sheet_file(m_plan.sheet_path, m_thumbnails, m_labels, m_plan.sheet_columns, m_plan.exposure_scale);
   created(m_plan.sheet_path, true);
 }
 

@@ -1,14 +1,17 @@
 // lensrender: parse, validate, run one command, report (../shared/DESIGN.md §2).
 // Exit codes: 0 success, 2 bad input or usage (an InputError or a CLI11 parse error),
-// 1 any other failure. Temporary outputs are removed on every failure path.
+// 1 any other failure, 128 + signal after SIGINT (130) or SIGTERM (143). Temporary outputs
+// are removed on every failure path.
 #include <chrono>
 #include <cstdio>
 #include <exception>
 
 #include <CLI/CLI.hpp>
 
+#include "app/interrupts.h"
 #include "app/lens_commands.h"
 #include "app/lens_drawing_commands.h"
+#include "app/merge_command.h"
 #include "app/options.h"
 #include "app/render_command.h"
 #include "core/error.h"
@@ -16,10 +19,12 @@
 
 int main(int argc, char** argv) {
   const auto start = std::chrono::steady_clock::now();
+  lr::start_watching_interrupts();  // before any other thread exists (they inherit the signal mask)
   CLI::App app{"lensrender " LR_VERSION
                ": a path tracer whose camera is a real lens (Kolb, Mitchell, Hanrahan 1995).\n"
                "  lensrender [render] [OPTIONS] SCENE      render a glTF/OBJ scene through a lens\n"
                "  lensrender lens info|focus|list|draw|plot lens tools\n"
+               "  lensrender merge SHARD... -o BASE        merge the shards of a render (--shard K/N)\n"
                "Writes OUT.exr (linear film irradiance, metadata) and OUT.png (sRGB); list or range values\n"
                "of --film/--focus/--aperture/--fstop render a series. The summary line goes to stdout."};
   app.set_version_flag("--version", LR_VERSION);
@@ -35,6 +40,7 @@ int main(int argc, char** argv) {
   lr::add_render_options(*render, options);
   render->fallthrough();  // `lensrender render --config run.toml ...`
   lr::add_lens_drawing_commands(*lr::add_lens_commands(app));
+  lr::add_merge_command(app);
 
   try {
     try {
@@ -53,6 +59,10 @@ int main(int argc, char** argv) {
     const bool other_command = !app.get_subcommands().empty() && app.get_subcommands().front() != render;
     if (!other_command) lr::run_render_command(options, start);
     return 0;
+  } catch (const lr::Interrupted& e) {
+    lr::remove_registered_temporaries();
+    std::fprintf(stderr, "lensrender: %s; what was rendered is written\n", e.what());
+    return 128 + e.signal_number;
   } catch (const lr::InputError& e) {
     lr::remove_registered_temporaries();
     std::fprintf(stderr, "lensrender: %s\n", e.what());

@@ -98,6 +98,27 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
       ->default_str("");
   app.add_flag("!--no-contact-sheet", o.contact_sheet, "Do not write BASE_sheet.png for a series");
   app.add_flag("-q,--quiet", o.quiet, "No progress bar and no summary line (warnings and errors still print)");
+
+  const std::string distributed = "Distributed renders (docs/distributed.md)";
+  app.add_option("--shard", o.shard,
+                 "Render shard K of N: samples [(K-1) spp/N, K spp/N) of every pixel, written as the exact "
+                 "partial sums BASE.shard-K-of-N.exr (one per image of a series) for `lensrender merge`")
+      ->default_str("")
+      ->group(distributed);
+  app.add_option("--image", o.image, "Render only image I (1-based, in file-name order) of a series")
+      ->default_str("all")
+      ->check(CLI::PositiveNumber)
+      ->group(distributed);
+  app.add_option("--checkpoint", o.checkpoint_s,
+                 "Write the partial sums atomically every SECONDS [s] (BASE.checkpoint.exr, or the shard file "
+                 "with --shard), and on SIGINT/SIGTERM; --resume continues from it")
+      ->default_str("off")
+      ->check(CLI::PositiveNumber)
+      ->group(distributed);
+  app.add_flag("--resume", o.resume,
+               "Continue from the checkpoint of the same command (bit-identical to an uninterrupted render); "
+               "starts afresh when there is none")
+      ->group(distributed);
 }
 
 }  // namespace lr

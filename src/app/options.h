@@ -45,6 +45,11 @@ struct RenderOptions {
   std::string stats_path;
   bool contact_sheet = true;
   bool quiet = false;
+  // Distributed renders (docs/distributed.md).
+  std::string shard;            // "K/N": samples [(K-1) spp / N, K spp / N) into BASE.shard-K-of-N.exr
+  int image = 0;                // 1-based image of a series to render alone; 0 = all
+  double checkpoint_s = 0;      // write the partial sums every so many seconds; 0 = never
+  bool resume = false;          // continue from the checkpoint (or partial shard) of the same run
 };
 
 // Default focus distance when neither --film nor --focus nor --focus-on is given (m, from

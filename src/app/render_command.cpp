@@ -1,19 +1,25 @@
 #include "app/render_command.h"
 
 #include <cstdio>
+#include <filesystem>
 #include <optional>
 
 #include <tbb/global_control.h>
 
 #include "app/image_writer.h"
+#include "app/interrupts.h"
 #include "app/option_values.h"
+#include "app/partial_render_file.h"
 #include "app/render_plan.h"
 #include "app/render_stats.h"
+#include "app/run_identity.h"
 #include "app/scene_setup.h"
 #include "camera/camera_factory.h"
+#include "core/error.h"
 #include "render/renderer.h"
 
 namespace lr {
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -21,10 +27,9 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 // "[2/6] film 36.2 mm, stop 8 mm (f/5.9), focus 3.1 m" before each image of a series.
-void announce_image(const RenderPlan& plan, size_t index) {
-  const PlannedImage& image = plan.images[index];
+void announce_image(const RenderPlan& plan, const PlannedImage& image) {
   if (plan.series() && !plan.options.quiet)
-    std::printf("[%zu/%zu] film %s mm, stop %s mm (f/%s), focus %s m\n", index + 1, plan.images.size(),
+    std::printf("[%d/%d] film %s mm, stop %s mm (f/%s), focus %s m\n", image.index + 1, plan.series_images,
                 format_significant(image.film_mm).c_str(), format_significant(image.stop_mm).c_str(),
                 format_significant(image.f_number, 3).c_str(), format_significant(image.focus_m, 4).c_str());
   std::fflush(stdout);
@@ -39,34 +44,108 @@ Camera make_planned_camera(const RenderPlan& plan, const PlannedImage& image, co
   return real;
 }
 
+// The image's render state: nothing rendered, or with --resume what its partial render file
+// holds (when it exists and belongs to this run).
+RenderState start_render_state(const RenderPlan& plan, const PlannedImage& image, const RunIdentity* identity) {
+  RenderState state = make_render_state(plan.settings, image.range);
+  std::error_code ec;
+  if (!plan.options.resume || image.part_path.empty() || !fs::exists(image.part_path, ec)) return state;
+  const PartialRender part = read_partial_render(image.part_path);
+  if (const auto difference = describe_difference(*identity, "this command", part.identity, image.part_path))
+    throw InputError::for_option("--resume", "'" + image.part_path + "' is from another run: " + *difference + " differs");
+  if (part.range != image.range || part.image != image.index)
+    throw InputError::for_option("--resume", "'" + image.part_path + "' holds other samples or another image of the series");
+  add_partial_render_sums(image.part_path, state.film.sums());
+  state.tile_samples = part.tile_samples;
+  state.stats = part.stats;
+  return state;
+}
+
+// Everything a run shares between its images.
+struct RunContext {
+  const RenderPlan& plan;
+  const LoadedScene& loaded;
+  RunWriter& writer;
+  const RunIdentity* identity;  // when the run writes or reads partial render files
+  const InterruptListener& interrupts;
+};
+
+void write_checkpoint(const RunContext& run, const PlannedImage& image, const RenderState& state) {
+  fs::create_directories(fs::absolute(image.part_path).parent_path());
+  write_partial_render(image.part_path, describe_partial_render(run.plan, image, state, *run.identity), state.film.sums());
+}
+
+// Renders one image (or its shard) and writes it; returns its figures. After an interrupt
+// it writes what it has: the checkpoint when checkpointing, else the image (or shard) with
+// the samples done so far, unless there are none.
+ImageStats render_and_write(const RunContext& run, const PlannedImage& image, bool first) {
+  const RenderPlan& plan = run.plan;
+  announce_image(plan, image);
+  const Camera camera = make_planned_camera(plan, image, run.loaded);
+  if (first) run.writer.write_ray_dump(image);
+  RenderState state = start_render_state(plan, image, run.identity);
+  RenderControl control;
+  control.stop = &run.interrupts.stop();
+  if (plan.options.checkpoint_s > 0) {
+    control.checkpoint_interval_s = plan.options.checkpoint_s;
+    control.checkpoint = [&](const RenderState& s) { write_checkpoint(run, image, s); };
+  }
+  const double cpu_before_s = process_cpu_seconds();
+  render_passes(*run.loaded.accel, camera, plan.settings, state, control);
+  const ImageStats stats{state.stats, process_cpu_seconds() - cpu_before_s};
+  const bool checkpointing = plan.options.checkpoint_s > 0 && !image.part_path.empty();
+  if (!state.complete() && checkpointing) {
+    write_checkpoint(run, image, state);
+  } else if (state.max_tile_samples() == 0) {
+    // Interrupted before any sample: nothing to write.
+  } else if (plan.shard) {
+    run.writer.write_shard(image, state, *run.identity);
+  } else {
+    run.writer.write_image(image, state);
+    // A finished image keeps a complete checkpoint until the whole run is done, so that a
+    // resumed series does not render it again.
+    if (checkpointing) write_checkpoint(run, image, state);
+  }
+  return stats;
+}
+
+void remove_checkpoints(const RenderPlan& plan) {
+  if (plan.shard) return;  // a shard file is the result, not a checkpoint
+  for (const PlannedImage& image : plan.images) {
+    std::error_code ec;
+    if (!image.part_path.empty()) fs::remove(image.part_path, ec);
+  }
+}
+
 }  // namespace
 
 void run_render_command(const RenderOptions& options, Clock::time_point start) {
   RenderPlan plan = make_render_plan(options);
+  const InterruptListener interrupts;
 
   std::optional<tbb::global_control> thread_limit;
   if (options.threads > 0) thread_limit.emplace(tbb::global_control::max_allowed_parallelism, size_t(options.threads));
   const auto loaded = load_planned_scene(plan);
   focus_planned_images(plan, *loaded);
+  const bool partial_files = plan.shard || options.checkpoint_s > 0 || options.resume;
+  const std::optional<RunIdentity> identity = partial_files ? std::optional(make_run_identity(plan)) : std::nullopt;
 
   RunWriter writer(plan);
+  const RunContext context{plan, *loaded, writer, identity ? &*identity : nullptr, interrupts};
   RunStats run;
   run.triangles = loaded->scene.stats.triangles;
-  for (size_t i = 0; i < plan.images.size(); ++i) {
-    const PlannedImage& image = plan.images[i];
-    announce_image(plan, i);
-    const Camera camera = make_planned_camera(plan, image, *loaded);
-    if (i == 0) writer.write_ray_dump(image);
-    const double cpu_before_s = process_cpu_seconds();
-    const RenderResult result = render_image(*loaded->accel, camera, plan.settings);
-    run.add({result.stats, process_cpu_seconds() - cpu_before_s});
-    writer.write_image(image, result.image, result.stats);
+  for (size_t i = 0; i < plan.images.size() && !interrupts.stop().load(); ++i)
+    run.add(render_and_write(context, plan.images[i], i == 0));
+  if (interrupts.stop().load()) {
+    writer.commit();  // what was written stays: finished images and the interrupted one
+    throw Interrupted(interrupts.signal_number());
   }
   writer.write_contact_sheet();
 
   run.wall_s = seconds_since(start);
   if (!options.stats_path.empty()) writer.write_stats(make_stats_json(plan, run));
   writer.commit();
+  remove_checkpoints(plan);
   if (!options.quiet) print_summary_line(plan, run, writer.listed_files());
 }
 

@@ -1,10 +1,12 @@
 #include "app/render_plan.h"
 
+#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <numbers>
 
 #include "app/option_values.h"
+#include "app/partial_render_file.h"
 #include "core/error.h"
 
 namespace lr {
@@ -74,6 +76,42 @@ EnvironmentChoice parse_environment(const std::string& env) {
   return choice;
 }
 
+std::optional<ShardChoice> parse_shard(const RenderOptions& o) {
+  if (o.shard.empty()) return std::nullopt;
+  const auto slash = o.shard.find('/');
+  ShardChoice s;
+  bool ok = slash != std::string::npos;
+  if (ok) {
+    const char* text = o.shard.data();
+    const auto [p1, e1] = std::from_chars(text, text + slash, s.index);
+    const auto [p2, e2] = std::from_chars(text + slash + 1, text + o.shard.size(), s.count);
+    ok = e1 == std::errc() && p1 == text + slash && e2 == std::errc() && p2 == text + o.shard.size();
+  }
+  if (!ok) throw InputError::for_option("--shard", "expected K/N (shard K of N, e.g. 3/8), got '" + o.shard + "'");
+  if (s.count < 1 || s.index < 1 || s.index > s.count)
+    throw InputError::for_option("--shard", "K must be 1 to N, got '" + o.shard + "'");
+  if (s.count > o.spp)
+    throw InputError::for_option("--shard", "more shards (" + std::to_string(s.count) + ") than samples per pixel (--spp " +
+                                                std::to_string(o.spp) + ")");
+  return s;
+}
+
+// Keeps only the --image of the series (all of them without it).
+std::vector<SweepPoint> select_images(const RenderOptions& o, const std::vector<SweepPoint>& points,
+                                      std::vector<int>& indices) {
+  indices.clear();
+  if (o.image > int(points.size()))
+    throw InputError::for_option("--image", "the series has " + std::to_string(points.size()) + " image" +
+                                                (points.size() == 1 ? "" : "s") + ", got " + std::to_string(o.image));
+  std::vector<SweepPoint> kept;
+  for (size_t i = 0; i < points.size(); ++i)
+    if (o.image == 0 || int(i) + 1 == o.image) {
+      kept.push_back(points[i]);
+      indices.push_back(int(i));
+    }
+  return kept;
+}
+
 void check_scene_file(const std::string& scene) {
   std::error_code ec;
   if (!fs::exists(scene, ec)) throw InputError(FileLoc{scene}, "no such file");
@@ -93,18 +131,33 @@ void load_lens(RenderPlan& plan) {
   plan.open_lens = std::move(open);
 }
 
-// One image per grid point with its output names; then every output checked against the
-// inputs, against each other and for writability.
-void plan_outputs(RenderPlan& plan, const std::vector<SweepPoint>& points) {
+// One image per grid point with its output names (final images, or the shard) and its
+// partial render file; then every output checked against the inputs, against each other
+// and for writability.
+void plan_outputs(RenderPlan& plan, const std::vector<SweepPoint>& points, const std::vector<int>& indices) {
   const RenderOptions& o = plan.options;
   plan.output = o.output.empty() ? "out/" + fs::path(o.scene).stem().string() : o.output;
   plan.images.resize(points.size());
   for (size_t i = 0; i < points.size(); ++i) {
-    plan.images[i].point = points[i];
-    plan.images[i].outputs = output_paths_for(plan.output, points[i].file_suffix);
-    for (const auto& p : plan.images[i].outputs) plan.outputs.push_back({"--output", p});
+    PlannedImage& image = plan.images[i];
+    image.index = indices[i];
+    image.point = points[i];
+    const std::string& suffix = points[i].file_suffix;
+    if (plan.shard) {
+      image.range = shard_range(plan.shard->index, plan.shard->count, o.spp);
+      image.part_path = shard_path(plan.output, suffix, plan.shard->index, plan.shard->count);
+      plan.outputs.push_back({"--shard", image.part_path});
+    } else {
+      image.range = {0, uint32_t(o.spp)};
+      image.outputs = output_paths_for(plan.output, suffix);
+      for (const auto& p : image.outputs) plan.outputs.push_back({"--output", p});
+      if (o.checkpoint_s > 0 || o.resume) {
+        image.part_path = checkpoint_path(plan.output, suffix);
+        plan.outputs.push_back({"--checkpoint", image.part_path});
+      }
+    }
   }
-  if (plan.series() && o.contact_sheet) {
+  if (plan.series() && o.contact_sheet && !plan.shard && o.image == 0) {
     plan.sheet_path = output_base(plan.output) + "_sheet.png";
     plan.outputs.push_back({"--output", plan.sheet_path});
   }
@@ -166,7 +219,21 @@ void plan_rendering(RenderPlan& plan) {
   s.filter = o.filter == "gaussian" ? PixelFilter::Gaussian : PixelFilter::Box;
 }
 
+// Rows follow the outer sweep axis when there are two.
+int sheet_columns(const std::vector<SweepAxis>& axes, size_t images) {
+  if (axes.size() == 2 && axes[1].swept() && axes[0].swept()) return int(axes[1].values.size());
+  return int(std::ceil(std::sqrt(double(images))));
+}
+
 }  // namespace
+
+std::string shard_path(const std::string& output, const std::string& suffix, int shard, int shards) {
+  return output_base(output) + suffix + ".shard-" + std::to_string(shard) + "-of-" + std::to_string(shards) + ".exr";
+}
+
+std::string checkpoint_path(const std::string& output, const std::string& suffix) {
+  return output_base(output) + suffix + ".checkpoint.exr";
+}
 
 FilmGeometry RenderPlan::film() const {
   FilmGeometry film;
@@ -183,12 +250,17 @@ RenderPlan make_render_plan(const RenderOptions& o) {
   std::tie(plan.width, plan.height) = parse_resolution(o.resolution);
   check_exclusive_options(o);
   plan.axes = parse_series_axes(o);
-  const std::vector<SweepPoint> points = make_sweep_grid(plan.axes);
+  const std::vector<SweepPoint> all_points = make_sweep_grid(plan.axes);
+  plan.series_images = int(all_points.size());
+  plan.sheet_columns = sheet_columns(plan.axes, all_points.size());
+  plan.shard = parse_shard(o);
+  std::vector<int> indices;
+  const std::vector<SweepPoint> points = select_images(o, all_points, indices);
   plan.focus_pixel = parse_focus_pixel(o, plan.width, plan.height);
   plan.environment = parse_environment(o.env);
   check_scene_file(o.scene);
   load_lens(plan);
-  plan_outputs(plan, points);
+  plan_outputs(plan, points, indices);
   for (PlannedImage& image : plan.images) configure_image(plan, image);
   plan_rendering(plan);
   return plan;

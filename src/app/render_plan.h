@@ -29,11 +29,16 @@ namespace lr {
 
 // One image of the run.
 struct PlannedImage {
+  int index = 0;  // in the series (0-based), also when --image renders it alone
   SweepPoint point;
   // This image's lens: stop and film distance set (with --focus-on the film distance is
   // final only after focus_planned_images, which needs the scene).
   std::shared_ptr<LensSystem> lens;
-  std::vector<std::string> outputs;  // BASE_suffix.exr/.png, or the one file named
+  std::vector<std::string> outputs;  // BASE_suffix.exr/.png, or the one file named; none for a shard
+  SampleRange range;                 // the samples this run renders: [0, spp), or the shard's
+  // The partial render file: the shard (--shard), else the checkpoint (--checkpoint,
+  // --resume); empty when neither.
+  std::string part_path;
   // Derived from the final lens (set by focus_planned_images).
   double film_mm = 0;
   double stop_mm = 0;
@@ -47,11 +52,19 @@ struct EnvironmentChoice {
   std::string path;
 };
 
+// --shard K/N.
+struct ShardChoice {
+  int index = 1, count = 1;  // K, N
+};
+
 struct RenderPlan {
   RenderOptions options;  // as given
   int width = 0, height = 0;
   std::vector<SweepAxis> axes;  // the series options given, in kSeriesOptions order
-  std::vector<PlannedImage> images;
+  std::vector<PlannedImage> images;  // the images this run renders (one with --image)
+  int series_images = 1;             // images in the whole series
+  int sheet_columns = 1;             // contact-sheet columns for the whole series
+  std::optional<ShardChoice> shard;
   std::optional<Vec2d> focus_pixel;  // --focus-on
   EnvironmentChoice environment;
 
@@ -71,9 +84,13 @@ struct RenderPlan {
   float exposure_scale = 1;
   RenderSettings settings;
 
-  bool series() const { return images.size() > 1; }
+  bool series() const { return series_images > 1; }
   FilmGeometry film() const;
 };
+
+// The partial render file names: BASE_suffix.shard-K-of-N.exr and BASE_suffix.checkpoint.exr.
+std::string shard_path(const std::string& output, const std::string& suffix, int shard, int shards);
+std::string checkpoint_path(const std::string& output, const std::string& suffix);
 
 // Validates everything that needs no scene (options, lens file, output paths against the
 // inputs, every image's lens settings). Throws InputError naming the option or file.

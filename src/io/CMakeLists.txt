@@ -1,4 +1,5 @@
 add_library(lr_io STATIC
+  exr_channels.cpp
   image_io.cpp)
 target_link_libraries(lr_io
   PUBLIC lr_core

@@ -148,6 +148,18 @@ void remove_registered_temporaries() {
   g_temporaries.clear();
 }
 
+void exit_removing_temporaries(int status) {
+  // The lock is never released: no temporary is registered (or created) after this. One
+  // registered just before may not exist yet (its writer registers, then creates it), so
+  // the list is removed twice, 50 ms apart.
+  g_temporaries_mutex.lock();
+  for (int round = 0; round < 2; ++round) {
+    for (const std::string& tmp : g_temporaries) ::unlink(tmp.c_str());
+    if (round == 0) ::usleep(50000);
+  }
+  ::_exit(status);
+}
+
 void write_image_linear(const std::string& path, const ImageRgb& image, const ImageMetadata& metadata) {
   LR_CHECK(image.width > 0 && image.height > 0 && image.pixels.size() == size_t(image.width) * size_t(image.height));
   OIIO::ImageSpec spec(image.width, image.height, 3, OIIO::TypeDesc::FLOAT);

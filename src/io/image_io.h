@@ -37,6 +37,9 @@ LoadedImage read_image_from_memory(const std::string& name, const unsigned char*
 // Temporary outputs: register before writing, so `main` can remove them on failure.
 std::string temporary_path_for(const std::string& final_path);
 void remove_registered_temporaries();
+// Removes every registered temporary and ends the process at once with `status` (a second
+// SIGINT/SIGTERM); callable from any thread, never returns, runs no destructors.
+[[noreturn]] void exit_removing_temporaries(int status);
 
 float srgb_to_linear(float v);
 float linear_to_srgb(float v);

@@ -1,0 +1,35 @@
+// SIGINT and SIGTERM (docs/distributed.md). main() starts watching before any other thread
+// exists, so every thread inherits the blocked signals and one watcher thread receives them:
+//  - the first signal while a render listens (InterruptListener) asks it to stop: the render
+//    stops between tile passes, writes what it has (the image marked interrupted, or its
+//    checkpoint) and main exits with 128 + the signal (130 for SIGINT, 143 for SIGTERM);
+//  - a second signal, or the first when nothing listens, removes the temporary files and
+//    exits at once with 128 + the signal.
+#pragma once
+#include <atomic>
+#include <stdexcept>
+
+namespace lr {
+
+// Blocks SIGINT and SIGTERM in the calling thread (and every thread it starts later) and
+// starts the watcher thread. Call once, first thing in main().
+void start_watching_interrupts();
+
+// Thrown after an interrupted render has written what it had; main returns 128 + signal.
+struct Interrupted : std::runtime_error {
+  explicit Interrupted(int signal_number);
+  int signal_number;
+};
+
+// While one exists, the first signal sets stop() instead of ending the process.
+class InterruptListener {
+ public:
+  InterruptListener();
+  ~InterruptListener();
+  InterruptListener(const InterruptListener&) = delete;
+  InterruptListener& operator=(const InterruptListener&) = delete;
+  const std::atomic<bool>& stop() const;
+  int signal_number() const;  // 0 until a signal came
+};
+
+}  // namespace lr
