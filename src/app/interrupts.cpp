@@ -1,7 +1,7 @@
 #include "app/interrupts.h"
 
-#include <pthread.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <string>
 #include <thread>
@@ -15,19 +15,20 @@ namespace {
 std::atomic<bool> g_listening{false};
 std::atomic<bool> g_stop{false};
 std::atomic<int> g_signal{0};
+int g_pipe[2] = {-1, -1};
 
-sigset_t interrupt_signals() {
-  sigset_t set;
-  sigemptyset(&set);
-  sigaddset(&set, SIGINT);
-  sigaddset(&set, SIGTERM);
-  return set;
+// Any thread may receive the signal (libraries start threads before main): the handler only
+// writes the signal number to a pipe (async-signal-safe), the watcher thread does the rest.
+void on_signal(int signal_number) {
+  const auto byte = static_cast<unsigned char>(signal_number);
+  [[maybe_unused]] const ssize_t n = ::write(g_pipe[1], &byte, 1);
 }
 
-void watch(sigset_t set) {
+void watch() {
   for (;;) {
-    int signal_number = 0;
-    if (sigwait(&set, &signal_number) != 0) continue;
+    unsigned char byte = 0;
+    if (::read(g_pipe[0], &byte, 1) != 1) continue;
+    const int signal_number = byte;
     const bool first = g_signal.exchange(signal_number) == 0;
     if (first && g_listening.load()) {
       g_stop.store(true);
@@ -40,9 +41,14 @@ void watch(sigset_t set) {
 }  // namespace
 
 void start_watching_interrupts() {
-  const sigset_t set = interrupt_signals();
-  pthread_sigmask(SIG_BLOCK, &set, nullptr);
-  std::thread(watch, set).detach();
+  if (::pipe(g_pipe) != 0) return;  // no pipe: the default actions stay
+  std::thread(watch).detach();
+  struct sigaction action {};
+  action.sa_handler = on_signal;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = SA_RESTART;
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
 }
 
 Interrupted::Interrupted(int s) : std::runtime_error("interrupted by signal " + std::to_string(s)), signal_number(s) {}

@@ -1,5 +1,5 @@
-// SIGINT and SIGTERM (docs/distributed.md). main() starts watching before any other thread
-// exists, so every thread inherits the blocked signals and one watcher thread receives them:
+// SIGINT and SIGTERM (docs/distributed.md). A handler passes each signal to a watcher thread
+// (through a pipe, the one async-signal-safe step), which acts on it:
 //  - the first signal while a render listens (InterruptListener) asks it to stop: the render
 //    stops between tile passes, writes what it has (the image marked interrupted, or its
 //    checkpoint) and main exits with 128 + the signal (130 for SIGINT, 143 for SIGTERM);
@@ -11,8 +11,7 @@
 
 namespace lr {
 
-// Blocks SIGINT and SIGTERM in the calling thread (and every thread it starts later) and
-// starts the watcher thread. Call once, first thing in main().
+// Installs the handlers and starts the watcher thread. Call once, first thing in main().
 void start_watching_interrupts();
 
 // Thrown after an interrupted render has written what it had; main returns 128 + signal.

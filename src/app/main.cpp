@@ -19,7 +19,7 @@
 
 int main(int argc, char** argv) {
   const auto start = std::chrono::steady_clock::now();
-  lr::start_watching_interrupts();  // before any other thread exists (they inherit the signal mask)
+  lr::start_watching_interrupts();
   CLI::App app{"lensrender " LR_VERSION
                ": a path tracer whose camera is a real lens (Kolb, Mitchell, Hanrahan 1995).\n"
                "  lensrender [render] [OPTIONS] SCENE      render a glTF/OBJ scene through a lens\n"

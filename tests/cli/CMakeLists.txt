@@ -8,3 +8,10 @@ target_link_libraries(test_cli PRIVATE lr_lens PkgConfig::OIIO)
 target_compile_definitions(test_cli PRIVATE LR_LENSRENDER_BINARY="$<TARGET_FILE:lensrender>"
                                             LR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_cli lensrender)
+
+# Shards, merge, checkpoints, resume and interrupts through the executable (docs/distributed.md).
+lr_add_test_executable(test_distributed distributed_test.cpp)
+target_link_libraries(test_distributed PRIVATE PkgConfig::OIIO)
+target_compile_definitions(test_distributed PRIVATE LR_LENSRENDER_BINARY="$<TARGET_FILE:lensrender>"
+                                                    LR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_distributed lensrender)

@@ -2,8 +2,13 @@
 // running the executable.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "app/contact_sheet.h"
+#include "app/options.h"
 #include "app/output_files.h"
+#include "app/partial_render_file.h"
+#include "app/run_identity.h"
 #include "app/sweep.h"
 #include "core/error.h"
 
@@ -68,6 +73,51 @@ TEST(SweepGrid, CartesianProductWithNamesOfSweptAxesOnly) {
   EXPECT_EQ(*single[1].value("--fstop"), 2.8);
   EXPECT_EQ(make_sweep_grid({}).size(), 1u);
   EXPECT_EQ(make_sweep_grid({}).front().file_suffix, "");
+}
+
+// A render option either changes the samples (then shards and checkpoints of runs that differ
+// in it must not mix) or it does not; every option must be classified (run_identity.cpp).
+TEST(RunIdentity, EveryRenderOptionIsInOrOutOfTheIdentity) {
+  CLI::App app;
+  RenderOptions options;
+  add_render_options(app, options);
+  std::vector<std::string> known = identity_option_names();
+  for (const auto& n : non_identity_option_names()) known.push_back(n);
+  int checked = 0;
+  for (const CLI::Option* option : app.get_options()) {
+    if (option->get_positional() || option->get_name() == "--help") continue;
+    const std::string name = "--" + option->get_lnames().front();
+    EXPECT_NE(std::find(known.begin(), known.end(), name), known.end()) << name << " is neither in nor out of the run identity";
+    ++checked;
+  }
+  EXPECT_GT(checked, 30);
+}
+
+TEST(RunIdentity, DifferenceNamesTheFirstDifferingField) {
+  const RunIdentity a = make_run_identity({{"--spp", "16"}, {"--seed", "1"}, {"version", "0.1"}});
+  const RunIdentity b = make_run_identity({{"version", "0.1"}, {"--seed", "2"}, {"--spp", "16"}});
+  EXPECT_EQ(describe_difference(a, "a", a, "a2"), std::nullopt);
+  EXPECT_EQ(describe_difference(a, "a", b, "b"), "--seed (1 in a, 2 in b)");
+  const RunIdentity c = make_run_identity({{"--spp", "16"}, {"version", "0.1"}});
+  EXPECT_EQ(describe_difference(a, "a", c, "c"), "--seed (1 in a, (absent) in c)");
+  EXPECT_NE(a.hash, b.hash);
+  EXPECT_EQ(a.hash, make_run_identity(a.fields).hash);
+}
+
+TEST(ShardRange, ShardsTileTheSamplesInOrder) {
+  for (const int spp : {1, 7, 16, 4096})
+    for (const int n : {1, 2, 3, 7, 64}) {
+      if (n > spp) continue;
+      uint32_t next = 0;
+      for (int k = 1; k <= n; ++k) {
+        const SampleRange r = shard_range(k, n, spp);
+        EXPECT_EQ(r.begin, next);
+        EXPECT_GE(r.count(), uint32_t(spp / n));
+        EXPECT_LE(r.count(), uint32_t(spp / n + 1));
+        next = r.end;
+      }
+      EXPECT_EQ(next, uint32_t(spp));
+    }
 }
 
 TEST(SweepGrid, NamesStayDistinctForCloseValues) {

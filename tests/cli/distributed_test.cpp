@@ -1,0 +1,286 @@
+// Distributed renders end to end, through the built executable on the default scene at a
+// small size: shards merged bit for bit equal to one render (N = 1, 2, 3, 7; a series),
+// merge refusing shards of other runs (naming the option) and reporting missing, duplicate
+// and incomplete ranges without writing anything, SIGINT/SIGTERM exit codes and what they
+// leave behind, checkpoint + resume bit for bit equal to an uninterrupted render.
+#include <gtest/gtest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <OpenImageIO/imageio.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+extern char** environ;
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kBinary = LR_LENSRENDER_BINARY;
+const std::string kScene = std::string(LR_SOURCE_DIR) + "/scenes/dof.gltf";
+// Rear-element sampling builds no exit-pupil tables: quicker to start.
+const std::vector<std::string> kSmall = {kScene, "--resolution", "40x24", "--lens-sampling", "rear", "--seed", "3", "-q"};
+
+std::string read_file(const fs::path& path) {
+  std::ifstream f(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+struct Pixels {
+  int width = 0, height = 0, channels = 0;
+  std::vector<unsigned char> bytes;  // as stored: float for EXR, 8-bit for PNG
+  std::unique_ptr<OIIO::ImageSpec> spec;
+  int attr(const std::string& name) const { return spec->get_int_attribute(name, -1); }
+};
+
+Pixels read_pixels(const fs::path& path) {
+  Pixels p;
+  auto in = OIIO::ImageInput::open(path.string());
+  if (!in) {
+    ADD_FAILURE() << path << ": " << OIIO::geterror();
+    return p;
+  }
+  p.spec = std::make_unique<OIIO::ImageSpec>(in->spec());
+  p.width = p.spec->width;
+  p.height = p.spec->height;
+  p.channels = p.spec->nchannels;
+  p.bytes.resize(p.spec->image_bytes());
+  in->read_image(0, 0, 0, p.channels, p.spec->format, p.bytes.data());
+  return p;
+}
+
+// Same size and bit-identical pixels.
+::testing::AssertionResult same_pixels(const fs::path& a, const fs::path& b) {
+  const Pixels pa = read_pixels(a), pb = read_pixels(b);
+  if (pa.bytes.empty() || pa.width != pb.width || pa.height != pb.height || pa.bytes != pb.bytes)
+    return ::testing::AssertionFailure() << a << " and " << b << " differ";
+  return ::testing::AssertionSuccess();
+}
+
+class Distributed : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    m_dir = fs::temp_directory_path() / ("lensrender_distributed_" + std::to_string(::getpid()) + "_" + info->name());
+    fs::remove_all(m_dir);
+    fs::create_directories(m_dir);
+  }
+  void TearDown() override {
+    if (!HasFailure()) fs::remove_all(m_dir);
+  }
+
+  // Starts lensrender in the test folder, stdout and stderr to files there.
+  pid_t start(std::vector<std::string> args) {
+    args.insert(args.begin(), kBinary);
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 1, (m_dir / "stdout.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&actions, 2, (m_dir / "stderr.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    pid_t pid = 0;
+    const fs::path cwd = fs::current_path();
+    fs::current_path(m_dir);
+    EXPECT_EQ(posix_spawn(&pid, kBinary.c_str(), &actions, nullptr, argv.data(), environ), 0);
+    fs::current_path(cwd);
+    posix_spawn_file_actions_destroy(&actions);
+    return pid;
+  }
+  int wait_for(pid_t pid) {
+    int status = 0;
+    waitpid(pid, &status, 0);
+    m_err = read_file(m_dir / "stderr.txt");
+    fs::remove(m_dir / "stdout.txt");
+    fs::remove(m_dir / "stderr.txt");
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 1000 + WTERMSIG(status);
+  }
+  int run(const std::vector<std::string>& args) { return wait_for(start(args)); }
+  static std::vector<std::string> with(std::vector<std::string> args, const std::vector<std::string>& more) {
+    args.insert(args.end(), more.begin(), more.end());
+    return args;
+  }
+  // Files in the test folder, sorted; temporaries included (their names start with '.').
+  std::vector<std::string> files() const {
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(m_dir)) names.push_back(e.path().filename().string());
+    std::sort(names.begin(), names.end());
+    return names;
+  }
+  bool no_temporaries() const {
+    for (const auto& name : files())
+      if (name.find(".lrtmp-") != std::string::npos) return false;
+    return true;
+  }
+  fs::path path(const std::string& name) const { return m_dir / name; }
+
+  fs::path m_dir;
+  std::string m_err;
+};
+
+TEST_F(Distributed, ShardsMergeToTheSingleRenderBitForBit) {
+  const auto base = with(kSmall, {"--spp", "7"});
+  ASSERT_EQ(run(with(base, {"-o", "single"})), 0) << m_err;
+  for (const int n : {1, 2, 3, 7}) {
+    std::vector<std::string> merge = {"merge"};
+    for (int k = 1; k <= n; ++k) {
+      const std::string shard = std::to_string(k) + "/" + std::to_string(n);
+      ASSERT_EQ(run(with(base, {"--shard", shard, "-o", "part"})), 0) << m_err;
+      merge.push_back("part.shard-" + std::to_string(k) + "-of-" + std::to_string(n) + ".exr");
+    }
+    ASSERT_EQ(run(with(merge, {"-o", "merged" + std::to_string(n), "-q"})), 0) << m_err;
+    EXPECT_TRUE(same_pixels(path("single.exr"), path("merged" + std::to_string(n) + ".exr"))) << n << " shards";
+    EXPECT_TRUE(same_pixels(path("single.png"), path("merged" + std::to_string(n) + ".png"))) << n << " shards";
+    EXPECT_EQ(read_pixels(path("merged" + std::to_string(n) + ".exr")).attr("lensrender:spp"), 7);
+  }
+}
+
+TEST_F(Distributed, EveryImageOfASeriesIsItsOwnShardSetWithTheContactSheet) {
+  const auto base = with(kSmall, {"--spp", "4", "--film", "36.2,36.5"});
+  ASSERT_EQ(run(with(base, {"-o", "single"})), 0) << m_err;
+  ASSERT_EQ(run(with(base, {"--shard", "1/2", "-o", "s"})), 0) << m_err;
+  // The second shard one image at a time (what a Slurm array task does).
+  ASSERT_EQ(run(with(base, {"--shard", "2/2", "--image", "2", "-o", "s"})), 0) << m_err;
+  ASSERT_EQ(run(with(base, {"--shard", "2/2", "--image", "1", "-o", "s"})), 0) << m_err;
+  ASSERT_EQ(run({"merge", "s_film36.2.shard-1-of-2.exr", "s_film36.5.shard-1-of-2.exr", "s_film36.2.shard-2-of-2.exr",
+                 "s_film36.5.shard-2-of-2.exr", "-o", "m", "-q"}),
+            0)
+      << m_err;
+  for (const char* name : {"_film36.2.exr", "_film36.5.exr", "_film36.2.png", "_film36.5.png", "_sheet.png"})
+    EXPECT_TRUE(same_pixels(path(std::string("single") + name), path(std::string("m") + name))) << name;
+}
+
+TEST_F(Distributed, MergeRefusesShardsOfAnotherRunNamingTheOption) {
+  ASSERT_EQ(run(with(kSmall, {"--spp", "4", "--shard", "1/2", "-o", "a"})), 0) << m_err;
+  ASSERT_EQ(run(with(kSmall, {"--spp", "4", "--shard", "2/2", "--max-depth", "3", "-o", "b"})), 0) << m_err;
+  EXPECT_EQ(run({"merge", "a.shard-1-of-2.exr", "b.shard-2-of-2.exr", "-o", "m"}), 2);
+  EXPECT_NE(m_err.find("--max-depth (5 in a.shard-1-of-2.exr, 3 in b.shard-2-of-2.exr) differs"), std::string::npos)
+      << m_err;
+  EXPECT_EQ(files(), (std::vector<std::string>{"a.shard-1-of-2.exr", "b.shard-2-of-2.exr"}));
+}
+
+TEST_F(Distributed, MergeReportsMissingDuplicateAndIncompleteRangesAndWritesNothing) {
+  for (const char* k : {"1/3", "3/3"}) ASSERT_EQ(run(with(kSmall, {"--spp", "6", "--shard", k, "-o", "p"})), 0) << m_err;
+  EXPECT_EQ(run({"merge", "p.shard-1-of-3.exr", "p.shard-3-of-3.exr", "-o", "m"}), 2);
+  EXPECT_NE(m_err.find("samples [2, 4) of 6 are missing: shard 2 of 3 ('p.shard-2-of-3.exr')"), std::string::npos) << m_err;
+  EXPECT_NE(m_err.find("nothing written"), std::string::npos) << m_err;
+
+  EXPECT_EQ(run({"merge", "p.shard-1-of-3.exr", "p.shard-3-of-3.exr", "p.shard-1-of-3.exr", "-o", "m"}), 2);
+  EXPECT_NE(m_err.find("samples [0, 2) are in both 'p.shard-1-of-3.exr' and 'p.shard-1-of-3.exr' (duplicate)"),
+            std::string::npos)
+      << m_err;
+  // Shards of other splits may mix when their ranges tile the samples: 1/3 is [0, 2), 2/3 of
+  // a 2-split would be [3, 6) and overlaps 3/3's [4, 6).
+  ASSERT_EQ(run(with(kSmall, {"--spp", "6", "--shard", "2/2", "-o", "q"})), 0) << m_err;
+  EXPECT_EQ(run({"merge", "p.shard-1-of-3.exr", "q.shard-2-of-2.exr", "p.shard-3-of-3.exr", "-o", "m"}), 2);
+  EXPECT_NE(m_err.find("samples [2, 3) of 6 are missing"), std::string::npos) << m_err;
+  EXPECT_NE(m_err.find("samples [4, 6) are in both 'q.shard-2-of-2.exr' and 'p.shard-3-of-3.exr'"), std::string::npos) << m_err;
+  for (const auto& name : files()) EXPECT_EQ(name.rfind("m", 0), std::string::npos) << name;
+}
+
+TEST_F(Distributed, BadShardAndImageOptionsExitTwoNamingTheOption) {
+  for (const char* bad : {"0/3", "4/3", "3", "a/b", "1/5"}) {
+    EXPECT_EQ(run(with(kSmall, {"--spp", "4", "--shard", bad})), 2) << bad;
+    EXPECT_EQ(m_err.rfind("lensrender: --shard: ", 0), 0u) << bad << ": " << m_err;
+  }
+  EXPECT_EQ(run(with(kSmall, {"--spp", "4", "--film", "36.2,36.5", "--image", "3"})), 2);
+  EXPECT_EQ(m_err.rfind("lensrender: --image: the series has 2 images", 0), 0u) << m_err;
+  EXPECT_TRUE(files().empty());
+}
+
+// A render long enough to be interrupted: 4096 spp of 40x24 take seconds.
+std::vector<std::string> long_render(const std::string& output) {
+  std::vector<std::string> args = kSmall;
+  args.insert(args.end(), {"--spp", "4096", "--threads", "2", "-o", output});
+  return args;
+}
+
+void wait_until_exists(const fs::path& p, double timeout_s) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (!fs::exists(p) && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+}
+
+TEST_F(Distributed, InterruptWritesTheSamplesDoneWithinASecondAndExits130) {
+  const pid_t pid = start(long_render("img"));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  const auto signalled = std::chrono::steady_clock::now();
+  kill(pid, SIGINT);
+  EXPECT_EQ(wait_for(pid), 130) << m_err;
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - signalled).count(), 1.0);
+  const Pixels image = read_pixels(path("img.exr"));
+  EXPECT_EQ(image.attr("lensrender:interrupted"), 1);
+  const int done = image.attr("lensrender:spp_done"), done_max = image.attr("lensrender:spp_done_max");
+  EXPECT_GE(done, 0);
+  EXPECT_LT(done_max, 4096);
+  EXPECT_LE(done_max - done, 16);  // one pass
+  EXPECT_TRUE(fs::exists(path("img.png")));
+  EXPECT_TRUE(no_temporaries());
+  EXPECT_NE(m_err.find("interrupted by signal 2"), std::string::npos) << m_err;
+}
+
+// The first signal stops the render and starts writing the image; a second one 30 ms later,
+// while the image is being written (a 1000x750 EXR takes longer than that to compress), ends
+// the process at once, with its own exit code, leaving no file and no temporary behind.
+TEST_F(Distributed, SecondSignalWhileWritingExitsAtOnceLeavingNothing) {
+  auto args = kSmall;
+  args.insert(args.end(), {"--resolution", "1000x750", "--threads", "2", "-o", "img"});
+  // The whole of a 1-spp render (setup, render, write) takes longer than the setup alone:
+  // after that long the 256-spp render is rendering.
+  const auto before = std::chrono::steady_clock::now();
+  ASSERT_EQ(run(with(args, {"--spp", "1"})), 0) << m_err;
+  const auto setup = std::chrono::steady_clock::now() - before;
+  for (const auto& name : files()) fs::remove(path(name));
+  const pid_t pid = start(with(args, {"--spp", "256"}));
+  std::this_thread::sleep_for(setup);
+  kill(pid, SIGINT);
+  std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  kill(pid, SIGTERM);
+  EXPECT_EQ(wait_for(pid), 143) << m_err;
+  EXPECT_TRUE(files().empty()) << files().front();
+}
+
+TEST_F(Distributed, TerminatedCheckpointedRenderResumesBitIdentical) {
+  auto args = kSmall;
+  args.insert(args.end(), {"--spp", "1500", "--threads", "2"});
+  ASSERT_EQ(run(with(args, {"-o", "whole"})), 0) << m_err;
+  const pid_t pid = start(with(args, {"-o", "cp", "--checkpoint", "0.05"}));
+  wait_until_exists(path("cp.checkpoint.exr"), 20);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  kill(pid, SIGTERM);
+  ASSERT_EQ(wait_for(pid), 143) << m_err;
+  EXPECT_TRUE(no_temporaries());
+  EXPECT_FALSE(fs::exists(path("cp.exr")));
+  // Another run's checkpoint is refused, naming the option ...
+  EXPECT_EQ(run(with(kSmall, {"--spp", "1500", "--seed", "4", "-o", "cp", "--resume"})), 2);
+  EXPECT_NE(m_err.find("--resume: 'cp.checkpoint.exr' is from another run: --seed (4 in this command, 3 in cp.checkpoint.exr) differs"),
+            std::string::npos)
+      << m_err;
+  // ... and the same command resumes to the same bits, then removes its checkpoint.
+  ASSERT_EQ(run(with(args, {"-o", "cp", "--checkpoint", "0.05", "--resume"})), 0) << m_err;
+  EXPECT_TRUE(same_pixels(path("whole.exr"), path("cp.exr")));
+  EXPECT_FALSE(fs::exists(path("cp.checkpoint.exr")));
+}
+
+TEST_F(Distributed, AnInterruptedShardIsIncompleteUntilResumed) {
+  auto args = kSmall;
+  args.insert(args.end(), {"--spp", "3000", "--threads", "2", "--shard", "2/2", "-o", "p"});
+  const pid_t pid = start(with(args, {"--checkpoint", "0.05"}));
+  wait_until_exists(path("p.shard-2-of-2.exr"), 20);
+  kill(pid, SIGINT);
+  ASSERT_EQ(wait_for(pid), 130) << m_err;
+  ASSERT_EQ(run(with(kSmall, {"--spp", "3000", "--shard", "1/2", "-o", "p", "--max-depth", "5"})), 0) << m_err;
+  EXPECT_EQ(run({"merge", "p.shard-1-of-2.exr", "p.shard-2-of-2.exr", "-o", "m"}), 2);
+  EXPECT_NE(m_err.find("'p.shard-2-of-2.exr': shard 2 of 2 is incomplete"), std::string::npos) << m_err;
+  ASSERT_EQ(run(with(args, {"--resume"})), 0) << m_err;
+  EXPECT_EQ(run({"merge", "p.shard-1-of-2.exr", "p.shard-2-of-2.exr", "-o", "m", "-q"}), 0) << m_err;
+}
+
+}  // namespace
