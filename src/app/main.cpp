@@ -14,6 +14,7 @@
 #include "app/merge_command.h"
 #include "app/options.h"
 #include "app/render_command.h"
+#include "app/slurm_command.h"
 #include "core/error.h"
 #include "io/image_io.h"
 
@@ -25,6 +26,7 @@ int main(int argc, char** argv) {
                "  lensrender [render] [OPTIONS] SCENE      render a glTF/OBJ scene through a lens\n"
                "  lensrender lens info|focus|list|draw|plot lens tools\n"
                "  lensrender merge SHARD... -o BASE        merge the shards of a render (--shard K/N)\n"
+               "  lensrender slurm SCENE --shards N ...    render on a Slurm cluster (job array + merge job)\n"
                "Writes OUT.exr (linear film irradiance, metadata) and OUT.png (sRGB); list or range values\n"
                "of --film/--focus/--aperture/--fstop render a series. The summary line goes to stdout."};
   app.set_version_flag("--version", LR_VERSION);
@@ -41,6 +43,7 @@ int main(int argc, char** argv) {
   render->fallthrough();  // `lensrender render --config run.toml ...`
   lr::add_lens_drawing_commands(*lr::add_lens_commands(app));
   lr::add_merge_command(app);
+  lr::add_slurm_command(app);
 
   try {
     try {

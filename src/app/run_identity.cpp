@@ -1,6 +1,7 @@
 #include "app/run_identity.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -16,12 +17,15 @@ namespace {
 
 std::string text_of(int v) { return std::to_string(v); }
 std::string text_of(uint64_t v) { return std::to_string(v); }
-std::string text_of(double v) {
+// The shortest text that reads back as the same value.
+template <class F>
+std::string shortest_text(F v) {
   char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.17g", v);
-  return buffer;
+  const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, v);
+  return std::string(buffer, ec == std::errc() ? end : buffer);
 }
-std::string text_of(float v) { return text_of(double(v)); }
+std::string text_of(double v) { return shortest_text(v); }
+std::string text_of(float v) { return shortest_text(v); }
 
 // One render option that changes the samples: its name and its value as typed (nullopt: not
 // given, or a flag that is off).

@@ -196,10 +196,11 @@ TEST_F(Distributed, BadShardAndImageOptionsExitTwoNamingTheOption) {
   EXPECT_TRUE(files().empty());
 }
 
-// A render long enough to be interrupted: 4096 spp of 40x24 take seconds.
+// A render long enough to be interrupted (4096 spp of 40x24 take seconds). Its --dump-rays
+// file is written just before the render starts: a sign that it is under way.
 std::vector<std::string> long_render(const std::string& output) {
   std::vector<std::string> args = kSmall;
-  args.insert(args.end(), {"--spp", "4096", "--threads", "2", "-o", output});
+  args.insert(args.end(), {"--spp", "4096", "--threads", "2", "--dump-rays", "rays.csv", "-o", output});
   return args;
 }
 
@@ -210,7 +211,8 @@ void wait_until_exists(const fs::path& p, double timeout_s) {
 
 TEST_F(Distributed, InterruptWritesTheSamplesDoneWithinASecondAndExits130) {
   const pid_t pid = start(long_render("img"));
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  wait_until_exists(path("rays.csv"), 30);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const auto signalled = std::chrono::steady_clock::now();
   kill(pid, SIGINT);
   EXPECT_EQ(wait_for(pid), 130) << m_err;
@@ -230,21 +232,16 @@ TEST_F(Distributed, InterruptWritesTheSamplesDoneWithinASecondAndExits130) {
 // while the image is being written (a 1000x750 EXR takes longer than that to compress), ends
 // the process at once, with its own exit code, leaving no file and no temporary behind.
 TEST_F(Distributed, SecondSignalWhileWritingExitsAtOnceLeavingNothing) {
-  auto args = kSmall;
-  args.insert(args.end(), {"--resolution", "1000x750", "--threads", "2", "-o", "img"});
-  // The whole of a 1-spp render (setup, render, write) takes longer than the setup alone:
-  // after that long the 256-spp render is rendering.
-  const auto before = std::chrono::steady_clock::now();
-  ASSERT_EQ(run(with(args, {"--spp", "1"})), 0) << m_err;
-  const auto setup = std::chrono::steady_clock::now() - before;
-  for (const auto& name : files()) fs::remove(path(name));
-  const pid_t pid = start(with(args, {"--spp", "256"}));
-  std::this_thread::sleep_for(setup);
+  auto args = long_render("img");
+  args.insert(args.end(), {"--resolution", "1000x750"});
+  const pid_t pid = start(args);
+  wait_until_exists(path("rays.csv"), 30);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
   kill(pid, SIGINT);
   std::this_thread::sleep_for(std::chrono::milliseconds(30));
   kill(pid, SIGTERM);
   EXPECT_EQ(wait_for(pid), 143) << m_err;
-  EXPECT_TRUE(files().empty()) << files().front();
+  EXPECT_EQ(files(), std::vector<std::string>{"rays.csv"});  // written before the render
 }
 
 TEST_F(Distributed, TerminatedCheckpointedRenderResumesBitIdentical) {

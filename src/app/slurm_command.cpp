@@ -1,0 +1,206 @@
+#include "app/slurm_command.h"
+
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <vector>
+
+#include "app/output_files.h"
+#include "app/partial_render_file.h"
+#include "app/render_plan.h"
+#include "app/run_identity.h"
+#include "core/error.h"
+
+extern char** environ;
+
+namespace lr {
+namespace fs = std::filesystem;
+
+namespace {
+
+// One shard of one image that the cluster still has to render.
+struct Task {
+  int image = 1;  // 1-based, as --image takes it
+  int shard = 1;
+};
+
+struct SlurmRun {
+  RenderPlan plan;
+  RunIdentity identity;
+  std::string executable;
+  std::string output;                    // absolute -o
+  std::vector<std::string> shard_files;  // every shard of every image
+  std::vector<Task> missing;
+};
+
+std::string quoted(const std::string& s) {
+  std::string out = "'";
+  for (const char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+std::string absolute(const std::string& path) { return fs::absolute(path).lexically_normal().string(); }
+
+void check_options(const RenderOptions& r, const SlurmOptions& s) {
+  if (s.shards < 1) throw InputError::for_option("--shards", "required: the number of shards per image (1 or more)");
+  if (!r.shard.empty()) throw InputError::for_option("--shard", "lensrender slurm gives each task its shard; use --shards N");
+  if (r.image != 0) throw InputError::for_option("--image", "lensrender slurm renders every image of the series");
+  if (r.resume) throw InputError::for_option("--resume", "lensrender slurm tasks always resume what a task left");
+  for (const auto& [option, value] : {std::pair{"--partition", s.partition}, {"--time", s.time}, {"--mem", s.mem}})
+    for (const char c : value)
+      if (!(std::isalnum(static_cast<unsigned char>(c)) || std::string(":-_.,+").find(c) != std::string::npos))
+        throw InputError::for_option(option, "unexpected character '" + std::string(1, c) + "' in '" + value + "'");
+}
+
+// Which shards exist complete (skipped), exist incomplete (resumed) or are missing.
+SlurmRun plan_slurm_run(const RenderOptions& r, const SlurmOptions& s) {
+  RenderOptions options = r;
+  options.shard = "1/" + std::to_string(s.shards);  // validates N against --spp
+  options.output = absolute(r.output.empty() ? "out/" + fs::path(r.scene).stem().string() : r.output);
+  SlurmRun run{make_render_plan(options), {}, fs::canonical("/proc/self/exe").string(), options.output, {}, {}};
+  run.identity = make_run_identity(run.plan);
+  for (const PlannedImage& image : run.plan.images)
+    for (int k = 1; k <= s.shards; ++k) {
+      const std::string path = shard_path(run.output, image.point.file_suffix, k, s.shards);
+      run.shard_files.push_back(path);
+      std::error_code ec;
+      if (fs::exists(path, ec)) {
+        const PartialRender part = read_partial_render(path);
+        if (const auto difference = describe_difference(run.identity, "this command", part.identity, path))
+          throw InputError::for_option("--output", "'" + path + "' is a shard of another run: " + *difference +
+                                                       " differs; remove it or choose another --output");
+        if (part.complete()) continue;
+      }
+      run.missing.push_back({image.index + 1, k});
+    }
+  return run;
+}
+
+std::string sbatch_header(const SlurmOptions& s, const std::string& name, const std::string& log) {
+  std::string h = "#!/bin/bash\n# Written by lensrender slurm (docs/distributed.md).\n";
+  h += "#SBATCH --job-name=" + name + "\n#SBATCH --output=" + log + "\n";
+  if (!s.partition.empty()) h += "#SBATCH --partition=" + s.partition + "\n";
+  if (!s.time.empty()) h += "#SBATCH --time=" + s.time + "\n";
+  if (!s.mem.empty()) h += "#SBATCH --mem=" + s.mem + "\n";
+  return h;
+}
+
+std::string render_script(const SlurmRun& run, const SlurmOptions& s) {
+  const std::string name = "lensrender-" + fs::path(run.output).filename().string();
+  std::string script = sbatch_header(s, name, run.output + ".slurm-%A_%a.log");
+  if (run.plan.options.threads > 0) script += "#SBATCH --cpus-per-task=" + std::to_string(run.plan.options.threads) + "\n";
+  script += "#SBATCH --array=0-" + std::to_string(run.missing.size() - 1) + "\nset -euo pipefail\n";
+  script += "# One task per missing shard: image shard\ntasks=(";
+  for (const Task& t : run.missing) script += " \"" + std::to_string(t.image) + " " + std::to_string(t.shard) + "\"";
+  script += " )\nset -- ${tasks[$SLURM_ARRAY_TASK_ID]}\n";
+  script += "exec " + quoted(run.executable) + " render";
+  for (const std::string& arg : render_arguments(run.plan)) script += " " + quoted(arg);
+  if (run.plan.options.threads > 0) script += " --threads " + std::to_string(run.plan.options.threads);
+  if (run.plan.options.checkpoint_s > 0) script += " --checkpoint " + std::to_string(run.plan.options.checkpoint_s);
+  script += " --image \"$1\" --shard \"$2/" + std::to_string(s.shards) + "\" --resume -q -o " + quoted(run.output) + "\n";
+  return script;
+}
+
+std::string merge_script(const SlurmRun& run, const SlurmOptions& s) {
+  const std::string name = "lensrender-" + fs::path(run.output).filename().string() + "-merge";
+  std::string script = sbatch_header(s, name, run.output + ".slurm-merge-%j.log") + "set -euo pipefail\n";
+  script += "exec " + quoted(run.executable) + " merge";
+  for (const std::string& f : run.shard_files) script += " " + quoted(f);
+  if (!run.plan.options.contact_sheet) script += " --no-contact-sheet";
+  return script + " -q -o " + quoted(run.output) + "\n";
+}
+
+// Runs `sbatch --parsable [extra] SCRIPT`; returns the job id it prints.
+std::string sbatch(const std::string& script_path, const std::vector<std::string>& extra) {
+  std::vector<std::string> args = {"sbatch", "--parsable"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  args.push_back(script_path);
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  int out[2];
+  if (::pipe(out) != 0) throw std::runtime_error("cannot create a pipe for sbatch");
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, out[1], 1);
+  posix_spawn_file_actions_addclose(&actions, out[0]);
+  pid_t pid = 0;
+  const int spawned = posix_spawnp(&pid, "sbatch", &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  ::close(out[1]);
+  std::string printed;
+  char buffer[256];
+  for (ssize_t n; spawned == 0 && (n = ::read(out[0], buffer, sizeof buffer)) > 0;) printed.append(buffer, size_t(n));
+  ::close(out[0]);
+  if (spawned != 0) throw InputError::for_option("slurm", "cannot run sbatch (is Slurm installed and on PATH?)");
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  const std::string id = printed.substr(0, printed.find_first_of(";\n"));
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || id.empty())
+    throw InputError::for_option("slurm", "sbatch refused '" + script_path + "' (its message is above)");
+  return id;
+}
+
+void write_script(const std::string& path, const std::string& text) {
+  fs::create_directories(fs::path(path).parent_path());
+  write_text_atomically(path, text);
+  fs::permissions(path, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
+}
+
+}  // namespace
+
+void run_slurm_command(const RenderOptions& r, const SlurmOptions& s) {
+  check_options(r, s);
+  const SlurmRun run = plan_slurm_run(r, s);
+  const size_t total = run.shard_files.size();
+  const std::string render_path = run.output + ".slurm-render.sh", merge_path = run.output + ".slurm-merge.sh";
+  const std::string render = run.missing.empty() ? "" : render_script(run, s), merge = merge_script(run, s);
+  if (s.dry_run) {
+    std::printf("# %zu of %zu shards to render; %s would be submitted with sbatch --parsable:\n%s", run.missing.size(),
+                total, render_path.c_str(), render.c_str());
+    std::printf("# then %s, with --dependency=afterok on the array:\n%s", merge_path.c_str(), merge.c_str());
+    return;
+  }
+  std::string array_id;
+  if (!render.empty()) {
+    write_script(render_path, render);
+    array_id = sbatch(render_path, {});
+  }
+  write_script(merge_path, merge);
+  const std::string merge_id = sbatch(merge_path, array_id.empty() ? std::vector<std::string>{}
+                                                                   : std::vector<std::string>{"--dependency=afterok:" + array_id});
+  if (array_id.empty())
+    std::printf("lensrender slurm: all %zu shards are done; submitted merge job %s\n", total, merge_id.c_str());
+  else
+    std::printf("lensrender slurm: submitted job array %s (%zu of %zu shards) and merge job %s (after the array succeeds)\n",
+                array_id.c_str(), run.missing.size(), total, merge_id.c_str());
+  std::printf("  follow: squeue -j %s%s; logs: %s.slurm-*.log; result: %s (the same command again resubmits what failed)\n",
+              array_id.empty() ? "" : (array_id + ",").c_str(), merge_id.c_str(), run.output.c_str(),
+              run.plan.series() ? (run.output + "_*").c_str() : (output_paths_for(run.output, "").front()).c_str());
+  std::fflush(stdout);
+}
+
+void add_slurm_command(CLI::App& app) {
+  auto render = std::make_shared<RenderOptions>();
+  auto slurm = std::make_shared<SlurmOptions>();
+  CLI::App* cmd = app.add_subcommand("slurm",
+                                     "Render on a Slurm cluster: a job array of shards (one task per shard per image) "
+                                     "and a merge job after it; the executable, scene and lens must be on shared storage");
+  add_render_options(*cmd, *render);
+  const std::string group = "Slurm";
+  cmd->add_option("--shards", slurm->shards, "Shards per image (tasks of the job array per image)")
+      ->required()
+      ->check(CLI::PositiveNumber)
+      ->group(group);
+  cmd->add_option("--partition", slurm->partition, "sbatch --partition")->default_str("the cluster's default")->group(group);
+  cmd->add_option("--time", slurm->time, "sbatch --time: limit per task, e.g. 2:00:00")->default_str("the partition's")->group(group);
+  cmd->add_option("--mem", slurm->mem, "sbatch --mem: memory per task, e.g. 4G")->default_str("the partition's")->group(group);
+  cmd->add_flag("--dry-run", slurm->dry_run, "Print the two scripts instead of submitting them")->group(group);
+  cmd->callback([render, slurm] { run_slurm_command(*render, *slurm); });
+}
+
+}  // namespace lr
