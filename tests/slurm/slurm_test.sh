@@ -11,10 +11,14 @@
 #    the merge job never runs, re-runs the same command, checks that it submits only the
 #    missing shard and that the merged image equals the single-process render.
 # 5. Cancels whatever is left of its jobs, stops exactly the daemons it started (by pid) and
-#    removes the folder. Every wait is bounded. Exit 77 (CTest: skipped) without root or
+#    removes the folder, then checks that no process of its cluster is left (slurmstepd and
+#    job processes carry SLURM_CONF=<its folder>/slurm.conf). Every wait and command is
+#    bounded, and all of them together by one deadline (LR_SLURM_TEST_BUDGET_S, default
+#    1000 s; CTest's TIMEOUT is 1200 s, so the cleanup still runs). Exit 77 (CTest: skipped) without root or
 #    apt-get, unless LR_REQUIRE_SLURM_TEST=1 (CI), which makes that a failure.
 set -euo pipefail
 lensrender=$1 same_pixels=$2 scene=$3
+deadline=$((SECONDS + ${LR_SLURM_TEST_BUDGET_S:-1000}))
 
 skip() {
   echo "slurm test: $1"
@@ -37,7 +41,7 @@ install_slurm() {
   done
   ((${#missing[@]})) || return 0
   log "installing ${missing[*]}"
-  if ! apt-cache show slurm-wlm >/dev/null 2>&1; then timeout 600 apt-get update -qq; fi
+  if ! apt-cache show slurm-wlm >/dev/null 2>&1; then timeout 240 apt-get update -qq; fi
   local own_policy=0
   if [ ! -e /usr/sbin/policy-rc.d ]; then
     printf '#!/bin/sh\nexit 101\n' >/usr/sbin/policy-rc.d
@@ -45,14 +49,43 @@ install_slurm() {
     own_policy=1
   fi
   local rc=0
-  DEBIAN_FRONTEND=noninteractive timeout 900 apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null || rc=$?
+  DEBIAN_FRONTEND=noninteractive timeout 420 apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null || rc=$?
   if [ "$own_policy" = 1 ]; then rm -f /usr/sbin/policy-rc.d; fi
   [ "$rc" = 0 ] || fail "apt-get install ${missing[*]} failed ($rc)"
 }
 install_slurm
 
+# Slurm's clients retry an unresponsive controller for long: each call gets 20 s at most.
+for client in sinfo squeue scontrol scancel; do
+  eval "$client() { timeout 20 $client \"\$@\"; }"
+done
+
 tmp=$(mktemp -d /tmp/lensrender_slurm.XXXXXX)
 daemon_pids=()
+# The processes slurmd started (slurmstepd and the job's own): they inherit SLURM_CONF from
+# slurmd or sbatch; the job's ones also carry SLURM_JOB_ID (this script has no SLURM_JOB_ID).
+cluster_processes() {
+  local d pid env
+  for d in /proc/[0-9]*; do
+    pid=${d#/proc/}
+    [ "$pid" != $$ ] && [ "$pid" != "$BASHPID" ] || continue
+    env=$(tr '\0' '\n' 2>/dev/null <"$d/environ") || continue
+    grep -qxF "SLURM_CONF=$tmp/slurm.conf" <<<"$env" || continue
+    if [ "$(cat "$d/comm" 2>/dev/null)" = slurmstepd ] || grep -q '^SLURM_JOB_ID=' <<<"$env"; then
+      printf '%s ' "$pid"
+    fi
+  done
+}
+stop_cluster_processes() {
+  local pids
+  pids=$(cluster_processes)
+  [ -n "$pids" ] || return 0
+  kill -"$1" $pids 2>/dev/null
+  for _ in $(seq 1 20); do
+    [ -z "$(cluster_processes)" ] && return 0
+    sleep 0.25
+  done
+}
 cleanup() {
   set +e
   if ((${#daemon_pids[@]} >= 2)); then
@@ -75,19 +108,40 @@ cleanup() {
     kill -9 "$pid" 2>/dev/null
     wait "$pid" 2>/dev/null
   done
+  stop_cluster_processes TERM
+  stop_cluster_processes KILL
+  local left
+  left=$(cluster_processes)
+  if [ -n "$left" ]; then
+    echo "slurm test: FAILED: processes of the test cluster still running: $left" >&2
+    exit_code=1
+  fi
   if [ "${LR_KEEP_SLURM_TEST_DIR:-0}" = 1 ]; then echo "slurm test: kept $tmp"; else rm -rf "$tmp"; fi
 }
-trap cleanup EXIT
+exit_code=0
+trap 'rc=$?; cleanup; exit $((rc ? rc : exit_code))' EXIT
 
-# Waits until `$@` succeeds, at most $timeout seconds.
+# Waits until `$@` succeeds, at most $timeout seconds and never past the test's deadline.
 wait_for() {
   local timeout=$1 what=$2
   shift 2
+  ((timeout <= deadline - SECONDS)) || timeout=$((deadline - SECONDS))
   local until=$((SECONDS + timeout))
   until "$@"; do
     ((SECONDS < until)) || fail "timed out after $timeout s waiting for $what"
     sleep 0.5
   done
+}
+# Runs `$@` with at most $1 seconds, never past the deadline (a render, an sbatch call).
+bounded() {
+  local limit=$1
+  shift
+  ((limit <= deadline - SECONDS)) || limit=$((deadline - SECONDS))
+  ((limit > 0)) || fail "out of time before: $*"
+  local rc=0
+  timeout -k 5 "$limit" "$@" || rc=$?
+  ((rc != 124 && rc != 137)) || fail "timed out after $limit s: $*"
+  return "$rc"
 }
 
 free_port() {
@@ -157,8 +211,8 @@ job_state() { scontrol show job "$1" 2>/dev/null | grep -oE 'JobState=[A-Z_]+' |
 
 # ---- 1. four shards of the default scene, merged, against one process ----
 args=("$scene" --resolution 64x40 --spp 8 --seed 1)
-"$lensrender" "${args[@]}" -q -o "$tmp/single"
-"$lensrender" slurm "${args[@]}" --shards 4 -o "$tmp/a/dof" | tee "$tmp/submit-a.txt"
+bounded 300 "$lensrender" "${args[@]}" -q -o "$tmp/single"
+bounded 120 "$lensrender" slurm "${args[@]}" --shards 4 -o "$tmp/a/dof" | tee "$tmp/submit-a.txt"
 read -r array merge <<<"$(job_ids "$tmp/submit-a.txt")"
 [ -n "${merge:-}" ] || fail "no job ids in: $(cat "$tmp/submit-a.txt")"
 wait_for 600 "jobs $array and $merge" jobs_gone "$array,$merge"
@@ -169,20 +223,20 @@ log "4 shards through Slurm: merged image bit-identical to the single-process re
 
 # ---- 2. a task killed while running; the re-run submits only its shard ----
 args=("$scene" --resolution 160x100 --spp 256 --seed 2 --threads 1)
-"$lensrender" slurm "${args[@]}" --shards 4 -o "$tmp/b/dof" | tee "$tmp/submit-b.txt"
+bounded 120 "$lensrender" slurm "${args[@]}" --shards 4 -o "$tmp/b/dof" | tee "$tmp/submit-b.txt"
 read -r array merge <<<"$(job_ids "$tmp/submit-b.txt")"
 task_running() { [ "$(squeue -h -j "${array}_1" -o %T 2>/dev/null)" = RUNNING ]; }
 wait_for 300 "task ${array}_1 to run" task_running
 scancel --signal=KILL --full "${array}_1"
 log "killed task ${array}_1 while it ran"
-"$lensrender" "${args[@]}" -q -o "$tmp/single-b"  # the reference, while the other tasks run
+bounded 300 "$lensrender" "${args[@]}" -q -o "$tmp/single-b"  # the reference, while the other tasks run
 array_done() { [ -z "$(squeue -h -j "$array" -o %A 2>/dev/null)" ]; }
 wait_for 600 "the other tasks of $array" array_done
 merge_blocked() { squeue -h -j "$merge" -o %r 2>/dev/null | grep -q DependencyNeverSatisfied; }
 wait_for 60 "merge job $merge to wait for good" merge_blocked
 scancel "$merge"
 [ ! -e "$tmp/b/dof.exr" ] || fail "a merged image exists although a shard failed"
-"$lensrender" slurm "${args[@]}" --shards 4 -o "$tmp/b/dof" | tee "$tmp/resubmit-b.txt"
+bounded 120 "$lensrender" slurm "${args[@]}" --shards 4 -o "$tmp/b/dof" | tee "$tmp/resubmit-b.txt"
 grep -q "(1 of 4 shards)" "$tmp/resubmit-b.txt" || fail "the re-run should submit exactly the killed shard"
 read -r array merge <<<"$(job_ids "$tmp/resubmit-b.txt")"
 wait_for 600 "jobs $array and $merge" jobs_gone "$array,$merge"
