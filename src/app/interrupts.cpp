@@ -6,7 +6,7 @@
 #include <string>
 #include <thread>
 
-#include "io/image_io.h"
+#include "io/output_file.h"
 
 namespace lr {
 

@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "core/error.h"
+#include "io/output_file.h"
 
 namespace lr {
 namespace fs = std::filesystem;
@@ -21,10 +22,14 @@ void write_uint_exr(const std::string& path, int width, int height, const std::v
   for (const auto& [name, value] : metadata.floats) spec.attribute(name, value);
   for (const auto& [name, value] : metadata.ints) spec.attribute(name, value);
 
-  const std::string tmp = temporary_path_for(path);
+  // As output_file.h: a regular file (or none) is replaced through a temporary; a link, a
+  // device or a FIFO is written through; a folder is refused. Streamed in strips to the file
+  // (not encoded in memory first, as OutputFile would need): a 4K shard is 531 MB of sums.
+  const bool replace = classify_output(path) == OutputKind::Replace;
+  const std::string tmp = replace ? temporary_path_for(path) : path;
   auto fail = [&](const std::string& why) {
     std::error_code ec;
-    fs::remove(tmp, ec);
+    if (replace) fs::remove(tmp, ec);
     throw InputError(FileLoc{path}, "cannot write file: " + (why.empty() ? std::string("unknown error") : why));
   };
   {
@@ -39,6 +44,7 @@ void write_uint_exr(const std::string& path, int width, int height, const std::v
     }
     if (!out->close()) fail(out->geterror());
   }
+  if (!replace) return;
   std::error_code ec;
   fs::rename(tmp, path, ec);
   if (ec) fail(ec.message());

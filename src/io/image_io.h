@@ -1,5 +1,6 @@
-// Image files through OpenImageIO. Every write goes to a temporary name in the same
-// folder and is renamed when complete, so no half-written file is ever left behind.
+// Image files through OpenImageIO. Images are encoded in memory and written through
+// OutputFile (output_file.h): a temporary renamed over a regular file, never a replaced
+// device, FIFO or link, no half-written file left behind.
 #pragma once
 #include <cstdint>
 #include <string>
@@ -7,6 +8,7 @@
 #include <vector>
 
 #include "core/image.h"
+#include "io/output_file.h"  // temporary_path_for, remove_registered_temporaries
 
 namespace lr {
 
@@ -44,15 +46,9 @@ LoadedImage read_image(const std::string& path);
 // Decodes an image from memory (data URIs, .glb buffers); `name` is for messages.
 LoadedImage read_image_from_memory(const std::string& name, const unsigned char* data, size_t size);
 // Reads only the header of an image in memory: throws the InputError read_image_from_memory
-// would for a file that is not an image or has no pixels, without decoding any pixel.
+// would for a file that is not an image, has no pixels or declares more than the size
+// limit (2^28 px), without decoding any pixel.
 void check_image_header(const std::string& name, const unsigned char* data, size_t size);
-
-// Temporary outputs: register before writing, so `main` can remove them on failure.
-std::string temporary_path_for(const std::string& final_path);
-void remove_registered_temporaries();
-// Removes every registered temporary and ends the process at once with `status` (a second
-// SIGINT/SIGTERM); callable from any thread, never returns, runs no destructors.
-[[noreturn]] void exit_removing_temporaries(int status);
 
 float srgb_to_linear(float v);
 float linear_to_srgb(float v);

@@ -47,6 +47,8 @@ bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' |
 // finite number.
 void tokenize(std::string_view text, const std::string& path, std::vector<Row>* rows,
               std::vector<std::string>* comments) {
+  // A UTF-8 byte order mark, as Windows editors save it, is not part of the first line.
+  if (text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);
   int line_number = 0;
   size_t pos = 0;
   while (pos <= text.size()) {
@@ -78,9 +80,9 @@ void tokenize(std::string_view text, const std::string& path, std::vector<Row>* 
       if (digits.size() > 1 && digits[0] == '+') digits.remove_prefix(1);
       const auto [ptr, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
       if (ec != std::errc() || ptr != digits.data() + digits.size())
-        throw InputError({path, line_number, column}, "expected a number, found '" + std::string(word) + "'");
+        throw InputError({path, line_number, column}, "expected a number, found " + quote_input(word));
       if (!std::isfinite(value))
-        throw InputError({path, line_number, column}, "expected a finite number, found '" + std::string(word) + "'");
+        throw InputError({path, line_number, column}, "expected a finite number, found " + quote_input(word));
       row.tokens.push_back({value, column});
       i = j;
     }
@@ -272,15 +274,19 @@ LensPrescription load_lens_file(const std::string& path, LensFileFormat format) 
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw InputError({path, 0, 0}, "cannot read the lens file");
+  return parse_lens_file_bytes(text.str(), path, format);
+}
+
+LensPrescription parse_lens_file_bytes(std::string_view bytes, const std::string& path, LensFileFormat format) {
   if (format == LensFileFormat::Auto && has_extension(path, ".zmx")) format = LensFileFormat::Zemax;
   if (format == LensFileFormat::Auto && has_extension(path, ".json")) format = LensFileFormat::Json;
   LensPrescription lens;
   if (format == LensFileFormat::Zemax) {
-    lens = parse_zemax_text(decode_lens_file_text(text.str()), path, lookup_catalogue_glass);
+    lens = parse_zemax_text(decode_lens_file_text(bytes), path, lookup_catalogue_glass);
   } else if (format == LensFileFormat::Json || format == LensFileFormat::IsetJson) {
-    lens = parse_lens_json(text.str(), path);
+    lens = parse_lens_json(bytes, path);
   } else {
-    return parse_lens_text(text.str(), path, format);
+    return parse_lens_text(bytes, path, format);
   }
   lens.name = std::filesystem::path(path).stem().string();
   return lens;
@@ -348,7 +354,7 @@ std::string resolve_lens_path(const std::string& name_or_path) {
       if (path_is_file(sub / n)) return (sub / n).string();
     }
   }
-  throw InputError::for_option("--lens", "no lens file '" + name_or_path + "' and no shipped lens of that name in " +
+  throw InputError::for_option("--lens", "no lens file " + quote_input(name_or_path, 200) + " and no shipped lens of that name in " +
                                              dir.string() + " (`lensrender lens list` shows them)");
 }
 

@@ -48,6 +48,10 @@ LensPrescription parse_lens_text(std::string_view text, const std::string& path,
 // Reads the file; Auto picks the format by extension (.zmx: Zemax, .json: JSON, anything
 // else: the tables, detected as above).
 LensPrescription load_lens_file(const std::string& path, LensFileFormat format = LensFileFormat::Auto);
+// What load_lens_file does with the file's bytes: the format named, or by `path`'s
+// extension (.zmx, .json), else the table formats.
+LensPrescription parse_lens_file_bytes(std::string_view bytes, const std::string& path,
+                                       LensFileFormat format = LensFileFormat::Auto);
 // Name of the format for messages and `lens info`: "pbrt", "axpos", "iset", "zemax", "json", "iset-json".
 const char* lens_file_format_name(LensFileFormat format);
 
