@@ -7,10 +7,13 @@
                             configurations interleaved BENCH_REPEAT times (default 3); prints
                             the median total CPU time (user + sys of every process, getrusage)
                             of each and its ratio to the unsharded render.
-  merge LENSRENDER DIR      64 shards of a 3840x2160 render (1 spp each: --spp 64 --shard K/64,
-                            rendered by lensrender itself through the double Gauss, depth 1),
-                            then `lensrender merge` of all 64, BENCH_REPEAT times: median wall
-                            time, CPU time and peak resident memory of the merge.
+  merge LENSRENDER DIR      64 shards of a 3840x2160 render: shard 1 of `--spp 64 --shard 1/64`
+                            (1 spp) rendered by lensrender through the double Gauss, depth 1;
+                            shards 2..64 written from it by copy_shard (tests/tools: lensrender's
+                            own shard writer, shard 1's sums under shard k's header), so no
+                            63 more renders are needed. Then `lensrender merge` of all 64
+                            (EXR + PNG out), BENCH_REPEAT times: median wall time, CPU time and
+                            peak resident memory of the merge. BENCH_MERGE_SHARDS changes 64.
 
 Each prints its table and, as the last line, one JSON object for scripts/bench.
 """
@@ -78,8 +81,12 @@ def merge(binary, tmp, repeat):
     base = os.path.join(tmp, "m4k")
     render = [binary, "scenes/dof.gltf", "--lens", "dgauss", "--film", "36.36", "--resolution", "3840x2160",
               "--spp", str(shards), "--max-depth", "1", "--env", "0.3,0.35,0.45", "--seed", "1", "-q"]
-    gen_cpu = sum(run(render + ["--shard", f"{k}/{shards}", "-o", base])["cpu_s"] for k in range(1, shards + 1))
+    copy_shard = os.path.join(os.path.dirname(binary), "..", "..", "tests", "tools", "copy_shard")
+    gen_cpu = run(render + ["--shard", f"1/{shards}", "-o", base])["cpu_s"]
+    gen_cpu += run([copy_shard, f"{base}.shard-1-of-{shards}.exr", base])["cpu_s"]
     files = sorted(glob.glob(base + ".shard-*.exr"))
+    if len(files) != shards:
+        sys.exit(f"bench_distributed: {len(files)} shard files, not {shards}")
     size_mb = sum(os.path.getsize(f) for f in files) / 2**20
     runs = []
     for _ in range(repeat):
@@ -87,8 +94,8 @@ def merge(binary, tmp, repeat):
             os.remove(f)
         runs.append(run([binary, "merge", "-q", "-o", os.path.join(tmp, "merged")] + files))
     m = sorted(runs, key=lambda r: r["wall_s"])[len(runs) // 2]
-    print(f"merge of {shards} shards of 3840x2160 (1 spp each, dgauss, depth 1; {size_mb:.0f} MB of shard files, "
-          f"generated in {gen_cpu:.0f} CPU-s): wall {m['wall_s']:.2f} s, CPU {m['cpu_s']:.2f} s, peak memory "
+    print(f"merge of {shards} shards of 3840x2160 (1 spp each, dgauss, depth 1; shard 1 rendered, 2..{shards} "
+          f"copied by copy_shard; {size_mb:.0f} MB of shard files, made in {gen_cpu:.0f} CPU-s): wall {m['wall_s']:.2f} s, CPU {m['cpu_s']:.2f} s, peak memory "
           f"{m['peak_mb']:.0f} MB (median of {repeat}; wall range {min(r['wall_s'] for r in runs):.2f}-"
           f"{max(r['wall_s'] for r in runs):.2f} s)")
     return {"shards": shards, "shard_files_mb": size_mb, **m}
