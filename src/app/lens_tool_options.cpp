@@ -30,6 +30,12 @@ void add_lens_tool_options(CLI::App* cmd, LensToolOptions* o) {
   cmd->add_option("--aperture", o->aperture_mm, "aperture stop diameter, mm; default: fully open");
 }
 
+void add_wavelength_option(CLI::App* cmd, LensToolOptions* o) {
+  cmd->add_option("--wavelength", o->wavelength_nm,
+                  "wavelength for the paraxial data and the focus, nm (300-2500); default: the d line, 587.6 nm")
+      ->default_str("587.5618");
+}
+
 void print_skipped_keywords(const LensPrescription& lens, std::ostream& out) {
   if (lens.skipped.empty()) return;
   out << lens.path << ": skipped " << lens.skipped.size() << " keyword lines that do not change the optics:\n";
@@ -37,6 +43,8 @@ void print_skipped_keywords(const LensPrescription& lens, std::ostream& out) {
 }
 
 LensSystem open_lens_for_tool(const LensToolOptions& o, InfinityFocus infinity_focus) {
+  if (!(o.wavelength_nm >= 300 && o.wavelength_nm <= 2500))
+    throw InputError::for_option("--wavelength", "give a wavelength from 300 to 2500 nm, found " + std::to_string(o.wavelength_nm));
   // LensSystem rejects a negative or too large stop and a negative film distance itself,
   // naming --aperture and --film.
   std::optional<double> stop;
@@ -45,7 +53,7 @@ LensSystem open_lens_for_tool(const LensToolOptions& o, InfinityFocus infinity_f
   if (o.verbose) print_skipped_keywords(prescription, std::cerr);
   LensSystem lens(std::move(prescription), o.film_mm != 0 ? o.film_mm : 1.0, stop);
   if (o.film_mm == 0) {
-    const double infinity_mm = infinity_focus_film_distance(lens);
+    const double infinity_mm = infinity_focus_film_distance(lens.at_wavelength(o.wavelength_nm));
     if (infinity_mm > 0)
       lens.set_film_distance_mm(infinity_mm);
     else if (infinity_focus == InfinityFocus::Required)

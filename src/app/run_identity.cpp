@@ -84,6 +84,7 @@ const std::vector<IdentityOption>& identity_options() {
       option("--exposure", &RenderOptions::exposure_ev),
       option("--camera-model", &RenderOptions::camera_model),
       option("--lens-sampling", &RenderOptions::lens_sampling),
+      option("--dispersion", &RenderOptions::dispersion),
       option("--filter", &RenderOptions::filter),
   };
   return options;

@@ -376,8 +376,8 @@ GlassIndex ZemaxParser::resolve_glass(const ZemaxSurface& s, int depth) const {
   switch (s.glass_mode) {
     case 1:
       if (!(s.model_nd >= 1)) fail_surface(s.glass_line, s, "GLAS: model glass index " + format_number(s.model_nd) + " < 1");
-      if (s.model_vd > 0) return {s.model_nd, s.model_vd};
-      return {s.model_nd, std::nullopt};
+      if (s.model_vd > 0) return {s.model_nd, s.model_vd, std::nullopt};
+      return {s.model_nd, std::nullopt, std::nullopt};
     case 2:
       if (s.glass_pickup < 0 || s.glass_pickup >= s.number || depth > int(m_surfaces.size()))
         fail_surface(s.glass_line, s, "GLAS pickup from surface " + std::to_string(s.glass_pickup) +
@@ -440,6 +440,7 @@ LensPrescription ZemaxParser::build() {
     const GlassIndex g = resolve_glass(s, 0);
     row.ior = g.nd;
     row.abbe_number = g.vd;
+    row.glass = g.glass;
     if (s.has_glass && s.glass_mode == 0) row.glass_name = s.glass_name;
     row.conic = s.conic;
     if (s.type == "EVENASPH") {

@@ -278,7 +278,7 @@ TEST(ZemaxFile, CatalogueGlassesGoThroughTheLookupAndPickupsFollow) {
   const GlassLookup lookup = [](std::string_view name, std::span<const std::string> makers, const FileLoc&) {
     EXPECT_EQ(name, "SF2");
     EXPECT_EQ(makers.size(), 1u);
-    return GlassIndex{1.64769, 33.85};
+    return GlassIndex{1.64769, 33.85, std::nullopt};
   };
   const LensPrescription p = parse_zemax_text(text, "t.zmx", lookup);
   EXPECT_EQ(p.surfaces[2].ior, 1.64769);
