@@ -29,6 +29,13 @@ ImageMetadata make_image_metadata(const RenderPlan& plan, const PlannedImage& im
                {"lensrender:film_diagonal_mm", float(o.film_diagonal_mm)},
                {"lensrender:exposure_scale", float(plan.exposure_scale)}};
   md.ints = {{"lensrender:spp", o.spp}, {"lensrender:max_depth", o.max_depth}};
+  if (plan.iris) {
+    const IrisShape& iris = image.lens->iris_shape();
+    md.ints.push_back({"lensrender:iris_blades", iris.blades});
+    md.floats.push_back({"lensrender:iris_rotation_deg", float(iris.rotation_deg)});
+    md.floats.push_back({"lensrender:iris_curvature", float(iris.curvature)});
+    if (plan.aperture_mask) md.strings.push_back({"lensrender:aperture_mask", o.aperture_mask});
+  }
   return md;
 }
 
@@ -42,9 +49,18 @@ void add_render_metadata(ImageMetadata& md, const RenderStats& stats, uint32_t s
   md.ints.emplace_back("lensrender:spp_done_max", int(spp_done_max));
 }
 
-std::vector<std::string> contact_sheet_label(const PlannedImage& image) {
-  return {"FILM " + format_significant(image.film_mm, 5) + " MM  STOP " + format_significant(image.stop_mm, 4) + " MM",
-          "F/" + format_significant(image.f_number, 3) + "  FOCUS " + format_significant(image.focus_m, 4) + " M"};
+std::vector<std::string> contact_sheet_label(const RenderPlan& plan, const PlannedImage& image) {
+  std::vector<std::string> label = {
+      "FILM " + format_significant(image.film_mm, 5) + " MM  STOP " + format_significant(image.stop_mm, 4) + " MM",
+      "F/" + format_significant(image.f_number, 3) + "  FOCUS " + format_significant(image.focus_m, 4) + " M"};
+  if (plan.iris) {
+    const IrisShape& iris = image.lens->iris_shape();
+    label.push_back(iris.blades == 0 ? std::string("CIRCULAR STOP")
+                                     : std::to_string(iris.blades) + " BLADES  ROT " +
+                                           format_significant(iris.rotation_deg, 4) + "  CURV " +
+                                           format_significant(iris.curvature, 3));
+  }
+  return label;
 }
 
 void write_contact_sheet_file(const std::string& path, const std::vector<ImageRgb>& thumbnails,
@@ -74,7 +90,7 @@ PartialRender describe_partial_render(const RenderPlan& plan, const PlannedImage
   p.range = state.range;
   p.tile_samples = state.tile_samples;
   p.stats = state.stats;
-  p.label = contact_sheet_label(image);
+  p.label = contact_sheet_label(plan, image);
   p.sheet_columns = plan.sheet_columns;
   p.exposure_scale = plan.exposure_scale;
   p.image_metadata = make_image_metadata(plan, image);
@@ -106,7 +122,7 @@ void RunWriter::write_image(const PlannedImage& image, const RenderState& state)
   }
   if (!m_plan.sheet_path.empty()) {
     m_thumbnails.push_back(make_thumbnail(pixels, kThumbnailWidthPx));
-    m_labels.push_back(contact_sheet_label(image));
+    m_labels.push_back(contact_sheet_label(m_plan, image));
   }
 }
 

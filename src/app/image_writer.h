@@ -25,8 +25,8 @@ ImageMetadata make_image_metadata(const RenderPlan& plan, const PlannedImage& im
 // and the most over the tiles: they differ by at most one pass).
 void add_render_metadata(ImageMetadata& md, const RenderStats& stats, uint32_t spp_done_min, uint32_t spp_done_max,
                          bool interrupted);
-// The two lines under an image's thumbnail on the contact sheet.
-std::vector<std::string> contact_sheet_label(const PlannedImage& image);
+// The lines under an image's thumbnail on the contact sheet (a third with the iris).
+std::vector<std::string> contact_sheet_label(const RenderPlan& plan, const PlannedImage& image);
 // The thumbnails (of equal size) with their labels, `columns` wide, as an sRGB PNG.
 void write_contact_sheet_file(const std::string& path, const std::vector<ImageRgb>& thumbnails,
                               const std::vector<std::vector<std::string>>& labels, int columns, float exposure_scale);

@@ -1,8 +1,9 @@
-// The options every `lensrender lens ...` tool shares (LENS, --lens-format, --aperture and
-// --film) and opening the lens they name, validated one way for all tools.
+// The options every `lensrender lens ...` tool shares (LENS, --lens-format, --aperture,
+// --film and the iris) and opening the lens they name, validated one way for all tools.
 #pragma once
 #include <CLI/CLI.hpp>
 
+#include <optional>
 #include <ostream>
 #include <string>
 
@@ -17,9 +18,15 @@ struct LensToolOptions {
   double film_mm = 0;      // film distance; 0: infinity focus
   double wavelength_nm = kWavelengthD_nm;  // --wavelength (lens info, lens focus): infinity focus at it
   bool verbose = false;    // list the reader's skipped keywords on stderr
+  // The iris (issue 11), as for rendering; nullopt: not given.
+  std::optional<int> blades = std::nullopt;
+  std::optional<double> blade_rotation_deg = std::nullopt;
+  std::optional<double> blade_curvature = std::nullopt;
+  std::string aperture_mask = "";
 };
 
-// LENS (positional, required), --lens-format, --aperture and --verbose. --film is added by each tool:
+// LENS (positional, required), --lens-format, --aperture, --verbose and the iris options
+// (--blades, --blade-rotation, --blade-curvature, --aperture-mask). --film is added by each tool:
 // its meaning differs (`lens focus --film` asks for the focus distance of that film).
 void add_lens_tool_options(CLI::App* cmd, LensToolOptions* options);
 // --wavelength NM: the tool's paraxial data and focus at that wavelength (issue 9).
@@ -37,8 +44,8 @@ enum class InfinityFocus {
 // --wavelength; the lens keeps its dispersion, LensSystem::at_wavelength gives it at one
 // wavelength). Throws
 // InputError naming the option for a bad --film or --aperture (not positive, a stop larger
-// than the lens allows) or, with Required, for a lens without a real infinity focus and no
-// --film.
+// than the lens allows), a bad iris option or mask, or, with Required, for a lens without a
+// real infinity focus and no --film.
 LensSystem open_lens_for_tool(const LensToolOptions& options, InfinityFocus infinity_focus);
 
 // The keyword lines the lens reader skipped (LensPrescription::skipped), for --verbose.

@@ -66,6 +66,8 @@ struct RenderPlan {
   int sheet_columns = 1;             // contact-sheet columns for the whole series
   std::optional<ShardChoice> shard;
   std::optional<Vec2d> focus_pixel;  // --focus-on
+  bool iris = false;  // --blades, --blade-rotation, --blade-curvature or --aperture-mask given
+  std::shared_ptr<const TransmissionMask> aperture_mask;  // --aperture-mask; null without
   EnvironmentChoice environment;
 
   std::string lens_path;

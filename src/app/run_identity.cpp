@@ -69,6 +69,10 @@ const std::vector<IdentityOption>& identity_options() {
       option("--focus", &RenderOptions::focus_m),
       option("--aperture", &RenderOptions::aperture_mm),
       option("--fstop", &RenderOptions::f_number),
+      option("--blades", &RenderOptions::blades),
+      option("--blade-rotation", &RenderOptions::blade_rotation_deg),
+      option("--blade-curvature", &RenderOptions::blade_curvature),
+      option("--aperture-mask", &RenderOptions::aperture_mask),  // by name or path, not content
       option("--focus-on", &RenderOptions::focus_on),
       option("--film-diag", &RenderOptions::film_diagonal_mm),
       option("--camera", &RenderOptions::camera),

@@ -11,8 +11,10 @@ add_library(lr_lens STATIC
   lens_analysis.cpp
   exit_pupil.cpp
   exit_pupil_build.cpp
+  exit_pupil_iris.cpp
   lens_diagram.cpp
   lens_plots.cpp
+  lens_bokeh.cpp
   surface.cpp
   svg.cpp)
 target_link_libraries(lr_lens PUBLIC lr_core PRIVATE lr_warnings TBB::tbb nlohmann_json::nlohmann_json)

@@ -4,7 +4,8 @@
 // is traced in three steps, in both tracers:
 //   1. intersection: the surface's shape (surface.h) gives the crossing and the normal;
 //   2. aperture test: outside the clear aperture (the stop's current radius on the stop)
-//      the ray is blocked;
+//      the ray is blocked; with an iris (lens/iris.h) the stop's radius is the opening's
+//      bounding circle, and then the blades' half-planes decide and the mask weights;
 //   3. refraction with the index ratio eta of the two media (at the ray's wavelength for a
 //      dispersive lens: exact n(λ) in the scalar tracer, IndexTable in the batch): vector Snell's law,
 //      d' = eta d + (eta cos_i - cos_t) n with n facing the incident ray;
@@ -141,8 +142,29 @@ void LensSystem::update_geometry() {
                        .refracts = s.ior_behind != s.ior_in_front || s.medium_behind != medium_in_front,
                        .block_fate = s.is_stop ? RayFate::BlockedByStop : RayFate::BlockedByRim,
                        .medium_behind = s.medium_behind,
-                       .medium_in_front = medium_in_front});
+                       .medium_in_front = medium_in_front,
+                       .iris = false});
   }
+  if (m_iris) {
+    // The stop's rim test becomes the opening's bounding circle; the iris test follows it.
+    TraceSurface& stop = m_trace[size_t(stop_index())];
+    stop.aperture_radius2_mm2 = m_iris->outer_radius_mm() * m_iris->outer_radius_mm();
+    stop.iris = true;
+  }
+}
+
+void LensSystem::set_iris(const IrisShape& shape, std::shared_ptr<const TransmissionMask> mask) {
+  validate_iris_shape(shape);
+  m_iris_shape = shape;
+  m_mask = std::move(mask);
+  update_iris();
+}
+
+void LensSystem::update_iris() {
+  m_iris.reset();
+  if (m_iris_shape.blades != 0 || m_mask)
+    m_iris.emplace(m_iris_shape, stop_diameter_mm(), 0.5 * max_stop_diameter_mm(), m_mask);
+  update_geometry();
 }
 
 void LensSystem::set_film_distance_mm(double film_distance_mm) {
@@ -163,6 +185,7 @@ void LensSystem::set_stop_diameter_mm(double diameter_mm) {
                                                    m_prescription.name + ", " + format_mm(max_stop_diameter_mm()) + " mm");
   m_surfaces[stop_index()].aperture_radius_mm = 0.5 * diameter_mm;
   if (!m_trace.empty()) m_trace[stop_index()].aperture_radius2_mm2 = 0.25 * diameter_mm * diameter_mm;
+  if (m_iris) update_iris();
 }
 
 template <bool FromFilm>
@@ -171,6 +194,7 @@ TraceOutcome LensSystem::trace(const LensRay& in, LensRay* out, std::vector<Lens
   const bool per_ray_index = m_dispersive && wavelength_nm != kWavelengthD_nm;
   Vec3d o = in.origin;
   Vec3d d = in.direction;
+  double transmission = 1.0;
   const int n = int(m_trace.size());
   for (int step = 0; step < n; ++step) {
     const int i = FromFilm ? n - 1 - step : step;
@@ -221,6 +245,14 @@ TraceOutcome LensSystem::trace(const LensRay& in, LensRay* out, std::vector<Lens
       if (path) path->push_back({i, p, s.block_fate});
       return {s.block_fate, i};
     }
+    // The iris (issue 11): the rim test above used its bounding circle.
+    if (s.iris) {
+      if (!m_iris->inside(p.x, p.y)) {
+        if (path) path->push_back({i, p, RayFate::BlockedByStop});
+        return {RayFate::BlockedByStop, i};
+      }
+      transmission = m_iris->mask_transmission(p.x, p.y);
+    }
     // 3. Refraction.
     if (s.refracts) {
       // The normal points to +z; toward the scene the incident ray runs along it.
@@ -252,7 +284,7 @@ TraceOutcome LensSystem::trace(const LensRay& in, LensRay* out, std::vector<Lens
     if (path) path->push_back({i, p, RayFate::Passed});
   }
   if (out) *out = {o, d};
-  return {RayFate::Passed, -1};
+  return {RayFate::Passed, -1, transmission};
 }
 
 TraceOutcome LensSystem::trace_from_film(const LensRay& in, LensRay* out, std::vector<LensHit>* path,
@@ -414,7 +446,7 @@ void LensSystem::trace_from_film_batch(LensRayBatch& batch) const {
   LR_CHECK(batch.count >= 0 && batch.count <= LensRayBatch::kCapacity);
   alignas(64) int code[LensRayBatch::kCapacity] = {};
   const int n = batch.count;
-  for (int i = 0; i < n; ++i) batch.surface[i] = -1;
+  for (int i = 0; i < n; ++i) batch.surface[i] = -1, batch.transmission[i] = 1.0;
   // Spectral: each ray's indices on the film side and the scene side of the surface at
   // hand; walking toward the scene, the scene side of one surface is the film side of the next.
   const bool per_ray = batch.spectral && m_dispersive;
@@ -440,8 +472,25 @@ void LensSystem::trace_from_film_batch(LensRayBatch& batch) const {
       trace_batch_surface(s, n, batch.ox, batch.oy, batch.oz, batch.dx, batch.dy, batch.dz, code, batch.surface);
     else
       trace_batch_aspheric_surface(s, n, batch.ox, batch.oy, batch.oz, batch.dx, batch.dy, batch.dz, code, batch.surface);
+    if (t.iris) apply_iris_batch(batch, code);
   }
   for (int i = 0; i < n; ++i) batch.fate[i] = code[i] == 0 ? RayFate::Passed : RayFate(code[i] - 1);
+}
+
+// The iris step at the stop for the rays still alive there (their origins are the stop hits):
+// outside the blades they die at the stop; the mask sets their transmission.
+void LensSystem::apply_iris_batch(LensRayBatch& batch, int* code) const {
+  const int n = batch.count;
+  if (m_iris->has_blades()) {
+    alignas(64) unsigned char inside[LensRayBatch::kCapacity];
+    m_iris->test_inside(n, batch.ox, batch.oy, inside);
+    const int blocked = 1 + int(RayFate::BlockedByStop);
+    for (int i = 0; i < n; ++i)
+      if (code[i] == 0 && !inside[i]) code[i] = blocked, batch.surface[i] = stop_index();
+  }
+  if (m_iris->mask())
+    for (int i = 0; i < n; ++i)
+      if (code[i] == 0) batch.transmission[i] = m_iris->mask_transmission(batch.ox[i], batch.oy[i]);
 }
 
 TraceOutcome LensSystem::trace_from_scene(const LensRay& in, LensRay* out, std::vector<LensHit>* path,

@@ -332,3 +332,118 @@ TEST_F(Cli, ZemaxLensPutsTheFilmAtItsImageSurfaceUnlessToldOtherwise) {
 }
 
 }  // namespace
+
+// --- the iris (issue 11) ---
+
+void write_grey_png(const fs::path& path, int w, int h, float value, OIIO::TypeDesc depth = OIIO::TypeDesc::UINT8) {
+  auto out = OIIO::ImageOutput::create(path.string());
+  ASSERT_TRUE(out);
+  const OIIO::ImageSpec spec(w, h, 1, depth);
+  ASSERT_TRUE(out->open(path.string(), spec));
+  std::vector<float> pixels(size_t(w) * size_t(h), value);
+  ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, pixels.data()));
+  out->close();
+}
+
+TEST_F(Cli, IrisBadInputExitsTwoNamingTheOption) {
+  write_grey_png(m_dir / "input_zero.png", 8, 8, 0.0f);
+  write_file(m_dir / "input_garbage.png", "not a png at all");
+  const std::pair<std::string, std::string> cases[] = {
+      {"--blades 2", "--blades: "},
+      {"--blades -1", "--blades: "},
+      {"--blades 5.5", "--blades: "},
+      {"--blades 6,2", "--blades: "},
+      {"--blades 6 --blade-curvature 1.2", "--blade-curvature: "},
+      {"--blades 6 --blade-curvature -0.1", "--blade-curvature: "},
+      {"--blades 6 --blade-curvature 0,1.5", "--blade-curvature: "},
+      {"--blade-rotation 10", "--blade-rotation: "},
+      {"--blade-curvature 0.5", "--blade-curvature: "},
+      {"--aperture-mask missing.png", "--aperture-mask: "},
+      {"--aperture-mask input_zero.png", "--aperture-mask: input_zero.png"},
+      {"--aperture-mask input_garbage.png", "--aperture-mask: "},
+      {"--aperture-mask hexagon", "--aperture-mask: "},
+  };
+  for (const auto& [args, expect] : cases) {
+    const RunResult r = run(args + " scene.gltf" + kTiny);
+    EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.err;
+    EXPECT_NE(r.err.find(expect), std::string::npos) << args << " printed: " << r.err;
+    EXPECT_EQ(outputs(), std::vector<std::string>{}) << args;
+  }
+  for (const char* args : {"lens info dgauss --blades 2", "lens info dgauss --blades 6 --blade-curvature 2",
+                           "lens draw dgauss --aperture-mask input_zero.png -o input_x.svg"}) {
+    const RunResult r = run(args);
+    EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.err;
+    EXPECT_NE(r.err.find(std::string(args).find("mask") != std::string::npos ? "--aperture-mask: " : "--blade"),
+              std::string::npos)
+        << r.err;
+  }
+}
+
+// A mask file's values are transmissions whatever its depth: 8-bit 255 = clear (the same
+// image as without a mask), a float EXR of 0.5 halves every pixel, 16-bit 16384 = 16384/65535.
+TEST_F(Cli, MaskFilesOfAnyDepthScaleTheImageByTheirTransmission) {
+  write_grey_png(m_dir / "input_clear.png", 8, 8, 1.0f);
+  write_grey_png(m_dir / "input_half.exr", 16, 16, 0.5f, OIIO::TypeDesc::FLOAT);
+  write_grey_png(m_dir / "input_quarter.png", 4, 4, 16384.0f / 65535.0f, OIIO::TypeDesc::UINT16);
+  const std::string common = "--fstop 4 --blades 6 scene.gltf" + kTiny + " --no-contact-sheet -o ";
+  for (const char* name : {"none", "clear", "half", "quarter"}) {
+    const std::string mask = std::string(name) == "none" ? "" : " --aperture-mask input_" + std::string(name) +
+                                                                    (std::string(name) == "half" ? ".exr" : ".png");
+    const RunResult r = run(common + "out/" + name + ".exr" + mask);
+    ASSERT_EQ(r.exit_code, 0) << name << "\n" << r.err;
+  }
+  const ReadImage none = read_image(m_dir / "out/none.exr");
+  EXPECT_EQ(read_image(m_dir / "out/clear.exr").pixels, none.pixels);
+  const ReadImage half = read_image(m_dir / "out/half.exr"), quarter = read_image(m_dir / "out/quarter.exr");
+  ASSERT_EQ(half.pixels.size(), none.pixels.size());
+  ASSERT_EQ(quarter.pixels.size(), none.pixels.size());
+  double lit = 0;
+  for (size_t i = 0; i < none.pixels.size(); ++i) {
+    lit += none.pixels[i];
+    EXPECT_NEAR(half.pixels[i], 0.5 * none.pixels[i], 1e-6 * none.pixels[i] + 1e-9) << i;
+    EXPECT_NEAR(quarter.pixels[i], 16384.0 / 65535.0 * none.pixels[i], 1e-6 * none.pixels[i] + 1e-9) << i;
+  }
+  EXPECT_GT(lit, 0);
+}
+
+TEST_F(Cli, BladeSeriesWritesOneImagePerIrisWithMetadata) {
+  const RunResult r = run("--fstop 5.6 --blades 5,6 --blade-rotation 0:30:2 --blade-curvature 0.25 -o out/b scene.gltf" +
+                          kTiny + " --no-contact-sheet");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<std::string> expected = {"out/b_blades5_rot0.exr",  "out/b_blades5_rot0.png",  "out/b_blades5_rot30.exr",
+                                             "out/b_blades5_rot30.png", "out/b_blades6_rot0.exr",  "out/b_blades6_rot0.png",
+                                             "out/b_blades6_rot30.exr", "out/b_blades6_rot30.png"};
+  EXPECT_EQ(outputs(), expected);
+  const ReadImage img = read_image(m_dir / "out/b_blades6_rot30.exr");
+  EXPECT_EQ(img.spec->get_int_attribute("lensrender:iris_blades"), 6);
+  EXPECT_FLOAT_EQ(img.attr("lensrender:iris_rotation_deg"), 30.0f);
+  EXPECT_FLOAT_EQ(img.attr("lensrender:iris_curvature"), 0.25f);
+  // The iris has the circle's area: the uniformly lit plane is as bright as without blades
+  // (2 spp: a loose check; tests/render checks exposure against the area ratio).
+  EXPECT_NEAR(img.attr("lensrender:f_number"), 5.6, 0.03);
+}
+
+// Two swept axes lay the sheet out as a grid (rows: the outer axis) also when a third
+// option is given one value: 5,6,7 blades x 2 curvatures at f/5.6 is 2 columns wide, as
+// without --fstop (not ceil(sqrt(6)) = 3).
+TEST_F(Cli, SheetOfTwoSweptAxesIsAGridBesideASingleValue) {
+  const std::string series = " --blades 5,6,7 --blade-curvature 0,0.5 scene.gltf" + kTiny;
+  ASSERT_EQ(run("-o out/a" + series).exit_code, 0);
+  ASSERT_EQ(run("--fstop 5.6 -o out/b" + series).exit_code, 0);
+  const ReadImage a = read_image(m_dir / "out/a_sheet.png"), b = read_image(m_dir / "out/b_sheet.png");
+  // The labels (wider than the 32 px thumbnails) set the cells' width: 2 columns of about
+  // 180 px each, 3 rows of about 60.
+  EXPECT_EQ(a.height, b.height);
+  EXPECT_LT(b.width, 1.2 * a.width) << a.width << " x " << a.height << " vs " << b.width << " x " << b.height;
+}
+
+TEST_F(Cli, LensInfoShowsTheIrisAndItsEquivalentDiameter) {
+  const RunResult r = run("lens info dgauss --aperture 8 --blades 6 --blade-rotation 15 --aperture-mask star --field-rays 0");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* text : {"6 blades, rotation 15.00 deg", "equivalent diameter 8.000 mm", "aperture mask", "star"})
+    EXPECT_NE(r.out.find(text), std::string::npos) << text << "\n" << r.out;
+  const RunResult j = run("lens info dgauss --aperture 8 --blades 6 --field-rays 0 --json");
+  ASSERT_EQ(j.exit_code, 0) << j.err;
+  EXPECT_NE(j.out.find("\"iris\": {"), std::string::npos) << j.out;
+  EXPECT_NE(j.out.find("\"equivalent_diameter_mm\": 8"), std::string::npos) << j.out;
+}
