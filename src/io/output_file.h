@@ -53,5 +53,8 @@ void write_output_file(const std::string& path, std::string_view bytes);
 // Temporary outputs: registered while they exist, so `main` can remove them on failure.
 std::string temporary_path_for(const std::string& final_path);
 void remove_registered_temporaries();
+// Removes every registered temporary and ends the process at once with `status` (a second
+// SIGINT/SIGTERM, issue 13); callable from any thread, never returns, runs no destructors.
+[[noreturn]] void exit_removing_temporaries(int status);
 
 }  // namespace lr
