@@ -108,13 +108,14 @@ __attribute__((always_inline)) inline bool even_asphere_batch_lanes(const Surfac
   return unfinished != 0;
 }
 
-}  // namespace
-
+// Cloned per instruction set inside this file only: clang 14 binds callers in other files of
+// an exported target_clones function (declared without the attribute) to its first clone,
+// AVX-512, which is an illegal instruction on machines without it.
 __attribute__((target_clones("avx512f", "avx2", "default")))
-void intersect_even_asphere_batch(const SurfaceShape& shape, double vertex_z_mm, int n, const double* __restrict ox,
-                                  const double* __restrict oy, const double* __restrict oz, const double* __restrict dx,
-                                  const double* __restrict dy, const double* __restrict dz, const int* __restrict code,
-                                  AsphereBatchResult& out) {
+void even_asphere_batch(const SurfaceShape& shape, double vertex_z_mm, int n, const double* __restrict ox,
+                        const double* __restrict oy, const double* __restrict oz, const double* __restrict dx,
+                        const double* __restrict dy, const double* __restrict dz, const int* __restrict code,
+                        AsphereBatchResult& out) {
   const SurfaceShape s = shape;  // a local copy: the stores below cannot alias it
   alignas(64) double t[64];
   alignas(64) int64_t settled[64];
@@ -135,5 +136,14 @@ void intersect_even_asphere_batch(const SurfaceShape& shape, double vertex_z_mm,
     out.t[i] = c.t, out.radial[i] = c.radial, out.axial[i] = c.axial, out.result[i] = c.result;
   }
 }
+
+}  // namespace
+
+void intersect_even_asphere_batch(const SurfaceShape& shape, double vertex_z_mm, int n, const double* ox,
+                                  const double* oy, const double* oz, const double* dx, const double* dy,
+                                  const double* dz, const int* code, AsphereBatchResult& out) {
+  even_asphere_batch(shape, vertex_z_mm, n, ox, oy, oz, dx, dy, dz, code, out);
+}
+
 
 }  // namespace lr
