@@ -1,5 +1,8 @@
 #include "lens/surface.h"
 
+#include <bit>
+#include <cstring>
+
 namespace lr {
 
 SurfaceShape SurfaceShape::from_radius(double radius_mm) {
@@ -85,16 +88,17 @@ namespace lr {
 namespace {
 
 // The vectorised part of intersect_even_asphere_batch, for a polynomial of `Terms`
-// coefficients (fewer terms, fewer multiply-adds; the same results). Returns whether a live
-// lane was left without an acceptable crossing.
+// coefficients (fewer terms, fewer multiply-adds; the same results). It reads and writes
+// doubles and 64-bit integers only (not the 32-bit ray codes), so that GCC vectorises it with
+// one register per value (4 lanes in AVX2) instead of two (8 lanes, to match 32-bit lanes),
+// which spilled half its values to the stack.
 template <int Terms>
-__attribute__((always_inline)) inline bool even_asphere_batch_lanes(const SurfaceShape& s, double vertex_z_mm, int n,
+__attribute__((always_inline)) inline void even_asphere_batch_lanes(const SurfaceShape& s, double vertex_z_mm, int n,
                                                                      const double* __restrict ox, const double* __restrict oy,
                                                                      const double* __restrict oz, const double* __restrict dx,
                                                                      const double* __restrict dy, const double* __restrict dz,
-                                                                     const int* __restrict code, double* __restrict t,
-                                                                     int64_t* __restrict settled, AsphereBatchResult& out) {
-  int64_t unfinished = 0;
+                                                                     double* __restrict t, int64_t* __restrict settled,
+                                                                     AsphereBatchResult& out) {
   for (int i = 0; i < n; ++i) {
     const double x = ox[i], y = oy[i], z = oz[i] - vertex_z_mm, ux = dx[i], uy = dy[i], uz = dz[i];
     const double ti = even_asphere_first_steps<true, Terms>(s, x, y, z, ux, uy, uz);
@@ -103,9 +107,24 @@ __attribute__((always_inline)) inline bool even_asphere_batch_lanes(const Surfac
     t[i] = ti, settled[i] = even_asphere_settled(e);
     out.t[i] = ti - e.step, out.radial[i] = e.radial, out.axial[i] = e.axial;
     out.result[i] = hit ? AsphereResult::Hit : AsphereResult::NotConverged;
-    unfinished |= int64_t(code[i] == 0) & int64_t(!hit);
   }
-  return unfinished != 0;
+}
+
+// Bit i: lane i is alive and was left without an acceptable crossing. The flags are made as
+// bytes (a vectorised loop) and packed eight at a time (bytes of 0 or 1 times
+// 0x0102040810204080 gather their low bits into the top byte, no carries), so that finding
+// the few lanes left costs a handful of instructions instead of a test per lane.
+inline uint64_t even_asphere_lanes_left(int n, const int* __restrict code, const AsphereBatchResult& out) {
+  alignas(8) unsigned char left[64] = {};
+  for (int i = 0; i < n; ++i) left[i] = (code[i] == 0) & (out.result[i] != AsphereResult::Hit);
+  uint64_t mask = 0;
+  for (int w = 0; w < 8; ++w) {
+    uint64_t bytes;
+    std::memcpy(&bytes, left + 8 * w, 8);
+    // Byte k (bit 8k) lands on bit 56 + k: the top byte holds the 8 flags in lane order.
+    mask |= ((bytes * 0x0102040810204080ull) >> 56) << (8 * w);
+  }
+  return mask;
 }
 
 // Cloned per instruction set inside this file only: clang 14 binds callers in other files of
@@ -120,13 +139,11 @@ void even_asphere_batch(const SurfaceShape& shape, double vertex_z_mm, int n, co
   alignas(64) double t[64];
   alignas(64) int64_t settled[64];
   const int terms = asphere_polynomial_terms(s.coefficients);
-  const bool unfinished =
-      terms <= 2   ? even_asphere_batch_lanes<2>(s, vertex_z_mm, n, ox, oy, oz, dx, dy, dz, code, t, settled, out)
-      : terms <= 4 ? even_asphere_batch_lanes<4>(s, vertex_z_mm, n, ox, oy, oz, dx, dy, dz, code, t, settled, out)
-                   : even_asphere_batch_lanes<8>(s, vertex_z_mm, n, ox, oy, oz, dx, dy, dz, code, t, settled, out);
-  if (!unfinished) return;
-  for (int i = 0; i < n; ++i) {
-    if (code[i] != 0 || out.result[i] == AsphereResult::Hit) continue;
+  if (terms <= 2) even_asphere_batch_lanes<2>(s, vertex_z_mm, n, ox, oy, oz, dx, dy, dz, t, settled, out);
+  else if (terms <= 4) even_asphere_batch_lanes<4>(s, vertex_z_mm, n, ox, oy, oz, dx, dy, dz, t, settled, out);
+  else even_asphere_batch_lanes<8>(s, vertex_z_mm, n, ox, oy, oz, dx, dy, dz, t, settled, out);
+  for (uint64_t left = even_asphere_lanes_left(n, code, out); left != 0; left &= left - 1) {
+    const int i = std::countr_zero(left);
     const double x = ox[i], y = oy[i], z = oz[i] - vertex_z_mm, ux = dx[i], uy = dy[i], uz = dz[i];
     // A settled lane was not accepted: to the bracketed search at once.
     const AsphereCrossing c = settled[i] != 0
