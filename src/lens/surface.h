@@ -375,11 +375,12 @@ inline AsphereSearch start_even_asphere(const SurfaceShape& s, double x, double 
   const double g_lo = lo_on_wall ? sigma * (z + lo * uz + s.sag_at_extent_mm) : -1.0;
   const double g_hi = hi_on_wall ? sigma * (z + hi * uz + s.sag_at_extent_mm) : 1.0;
   const bool bracketed = moving && lo < hi && g_lo <= 0 && g_hi > 0;
+  // No crossing in the extent (e.g. a ray past the rim): no start to look for.
+  if (!bracketed) return {.t = 0.5 * (lo + hi), .lo = lo, .hi = hi, .slope = 0, .done = true, .bracketed = false};
   // Start: the base conic's crossing, else the middle.
   const SurfaceCrossing base = intersect_conic<TowardScene>(s.curvature_per_mm, s.conic_factor(), x, y, z, ux, uy, uz);
   const bool use_base = base.real && base.t > lo && base.t < hi;
-  return {.t = use_base ? base.t : 0.5 * (lo + hi), .lo = lo, .hi = hi, .slope = 0, .done = !bracketed,
-          .bracketed = bracketed};
+  return {.t = use_base ? base.t : 0.5 * (lo + hi), .lo = lo, .hi = hi, .slope = 0, .done = false, .bracketed = true};
 }
 
 // One safeguarded Newton step: evaluate g and g' at t, shrink the bracket by the sign of g,
