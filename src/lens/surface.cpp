@@ -37,6 +37,12 @@ SurfaceShape SurfaceShape::make(double radius_mm, double conic, const std::array
     s.sag_min_mm = lo - margin;
     s.sag_max_mm = hi + margin;
     s.sag_at_extent_mm = s.sag_toward_film_mm(s.extent_radius_mm);
+    // P(rho) = sum_k A[k] rho^(k+1), so |P''| <= sum_k (k+1) k |A[k]| rho_max^(k-1) on
+    // [0, rho_max] (each term's magnitude rises with rho).
+    const double rho_max = s.extent_radius_mm * s.extent_radius_mm;
+    double bound = 0, power = 1;
+    for (int k = 1; k < kCoefficients; ++k, power *= rho_max) bound += (k + 1) * k * std::abs(coefficients[size_t(k)]) * power;
+    s.polynomial_second_derivative_bound = bound;
   }
   return s;
 }

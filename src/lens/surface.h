@@ -45,6 +45,9 @@ struct SurfaceShape {
   double extent_radius_mm = 0;
   double sag_min_mm = 0, sag_max_mm = 0;  // widened by a margin (SurfaceShape::make)
   double sag_at_extent_mm = 0;
+  // An upper bound on |P''(rho)| over the extent (rho <= extent^2), P the polynomial part of
+  // the sag as a function of rho = r^2, for the Newton search's convergence test.
+  double polynomial_second_derivative_bound = 0;
 
   // A sphere of file radius R; R = 0 is the flat surface (the pbrt files' convention).
   static SurfaceShape from_radius(double radius_mm);
@@ -175,33 +178,31 @@ struct SagAndSlope {
   double sag;    // s
   double slope;  // ds / d(rho)
 };
-// The polynomial part of the sag, P(rho) = sum A_{2i} rho^i (i = 1..8), and its first two
-// rho-derivatives, by Horner's scheme with derivatives (Knuth, TAOCP vol. 2, §4.6.4): one
+// The polynomial part of the sag, P(rho) = sum A_{2i} rho^i (i = 1..8), and its first
+// rho-derivative, by Horner's scheme with derivatives (Knuth, TAOCP vol. 2, §4.6.4): one
 // multiply-add per derivative and coefficient, on the coefficients themselves (few
 // constants for the vectorised loops to hold in registers). Unrolled: GCC vectorises the
 // batch loops only without an inner loop.
 struct AspherePolynomial {
   double p;    // P / rho = sum A_{2i} rho^(i-1): the polynomial sag is p rho
   double dp;   // dP / d(rho)
-  double ddp;  // d^2 P / d(rho)^2 (only with Second)
 };
 // Terms: the polynomial is taken to end at A_{2 Terms} (the ones above are 0: then the result
 // is the same to the bit, for finite rho, as zeros add nothing exactly).
-template <bool Second = false, int Terms = SurfaceShape::kCoefficients>
+template <int Terms = SurfaceShape::kCoefficients>
 inline AspherePolynomial asphere_polynomial(const std::array<double, SurfaceShape::kCoefficients>& A, double rho) {
   static_assert(Terms >= 1 && Terms <= SurfaceShape::kCoefficients);
-  // b: P / rho so far (the sum over A[k..Terms-1]); d: its derivative; e: half its second
-  // (the first step, from d = e = 0, written out: 0 rho + b is b).
-  double b = A[Terms - 1], d = 0, e = 0;
+  // b: P / rho so far (the sum over A[k..Terms-1]); d: its derivative (the first step, from
+  // d = 0, written out: 0 rho + b is b).
+  double b = A[Terms - 1], d = 0;
   if constexpr (Terms >= 2) d = b, b = b * rho + A[Terms - 2];
 #pragma GCC unroll 8
   for (int k = Terms - 3; k >= 0; --k) {
-    if constexpr (Second) e = e * rho + d;
     d = d * rho + b;
     b = b * rho + A[k];
   }
-  // P = rho b: P' = b + rho b', P'' = 2 b' + rho b''.
-  return {b, b + rho * d, Second ? 2.0 * (d + rho * e) : 0.0};
+  // P = rho b: P' = b + rho b'.
+  return {b, b + rho * d};
 }
 // How many of the coefficients the polynomial uses (the index of its last nonzero one + 1).
 inline int asphere_polynomial_terms(const std::array<double, SurfaceShape::kCoefficients>& A) {
@@ -251,7 +252,13 @@ inline SurfaceNormal even_asphere_normal(double radial, double axial, double x, 
 // Convergence: after a Newton step delta = G / G' from t, the error left is
 //   e = -G'' delta^2 / (2 G')   (Taylor to second order; Numerical Recipes §9.4)
 // with G'' = c rho'' + 2 K c w'^2 + 2 h w'', rho'' = 2 (ux^2 + uy^2),
-// w'' = ddp rho'^2 + dp rho''. So the point after the step is accepted once |e| <=
+// w'' = P'' rho'^2 + dp rho''. |G''| is bounded from above, with the polynomial's second
+// derivative replaced by its bound over the extent (SurfaceShape::polynomial_second_
+// derivative_bound, B >= |P''|):
+//   |G''| <= |c rho'' + 2 K c w'^2 + 2 h dp rho''| + 2 |h| B rho'^2,
+// which spares evaluating P'' (a multiply-add per coefficient) and can only make the test
+// stricter than one with G'' itself (a point that passes would pass that one too). So the
+// point after the step is accepted once the bound on |e| is <=
 // kAsphereTolerance_mm and the step itself is at most kAsphereSettleStep_mm (so that a
 // point where G'' happens to vanish is not taken for one on the quadratic model, and the
 // normal, from the gradient at t, is off by at most that times the surface's curvature):
@@ -261,7 +268,7 @@ inline SurfaceNormal even_asphere_normal(double radial, double axial, double x, 
 struct AsphereNewtonPoint {
   double step;           // delta = G / G': the next Newton step is t - delta
   double dg;             // dG/dt (its sign: the direction of the crossing)
-  double error;          // |G''| delta^2, to compare with 2 |G'| times the tolerance
+  double error;          // (bound on |G''|) delta^2, to compare with 2 |G'| times the tolerance
   double radial, axial;  // m and h
   double rho;            // x^2 + y^2
 };
@@ -271,7 +278,7 @@ inline AsphereNewtonPoint evaluate_even_asphere(const SurfaceShape& s, double x,
   const double c = s.curvature_per_mm, K = s.conic_factor();
   const double px = x + t * ux, py = y + t * uy, pz = z + t * uz;
   const double rho = px * px + py * py;
-  const AspherePolynomial poly = asphere_polynomial<WithError, Terms>(s.coefficients, rho);
+  const AspherePolynomial poly = asphere_polynomial<Terms>(s.coefficients, rho);
   const double w = pz + poly.p * rho;
   const double h = 1.0 + K * c * w;
   const double drho = 2.0 * (px * ux + py * uy);
@@ -281,9 +288,10 @@ inline AsphereNewtonPoint evaluate_even_asphere(const SurfaceShape& s, double x,
   double error = 0;
   if constexpr (WithError) {
     const double ddrho = 2.0 * (ux * ux + uy * uy);
-    const double ddw = poly.ddp * drho * drho + poly.dp * ddrho;
-    const double ddg = c * ddrho + 2.0 * K * c * dw * dw + 2.0 * h * ddw;
-    error = std::abs(ddg) * step * step;
+    const double ddg_without_p2 = c * ddrho + 2.0 * K * c * dw * dw + 2.0 * h * poly.dp * ddrho;
+    const double ddg_bound =
+        std::abs(ddg_without_p2) + 2.0 * std::abs(h) * s.polynomial_second_derivative_bound * drho * drho;
+    error = ddg_bound * step * step;
   }
   return {.step = step, .dg = dg, .error = error, .radial = c + 2.0 * h * poly.dp, .axial = h, .rho = rho};
 }

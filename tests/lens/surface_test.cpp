@@ -177,23 +177,45 @@ TEST(Surface, NewtonSearchAgreesWithBisectionOverTheClearAperture) {
   EXPECT_GT(rays, 4000);
 }
 
-TEST(Surface, NewtonConvergenceTestReadsTheSecondDerivative) {
-  // The convergence test's |G''| (error / step^2) against a central difference of G' along
-  // the ray (step 1e-4 mm: error ~ G'''' 1e-8 / 6, far below the tolerance).
+TEST(Surface, NewtonConvergenceTestBoundsTheSecondDerivative) {
+  // The convergence test's bound on |G''| (error / step^2) against a central difference of G'
+  // along the ray (step 1e-4 mm: error ~ G'''' 1e-8 / 6, far below the tolerance): never
+  // below it inside the extent, and above it by no more than the polynomial's share, 2 |h|
+  // rho'^2 times the bound on |P''|. That bound against an independent P'': the second
+  // difference of the long-double reference sag less its conic part, over the extent.
   const double c = 8.583690987124463500E-002;
   const SurfaceShape s = SurfaceShape::make(1 / c, -1.1, thorlabs_coefficients(), 9.0);
+  auto poly = [&](long double rho) {
+    const long double r = std::sqrt(std::max(rho, 0.0L));
+    return reference_sag(c, -1.1, thorlabs_coefficients(), r) - reference_sag(c, -1.1, {}, r);
+  };
+  double largest = 0;
+  for (int i = 1; i < 900; ++i) {
+    const long double rho = 81.0L * i / 900, d = 1e-2L;
+    const long double p2 = (poly(rho + d) - 2 * poly(rho) + poly(rho - d)) / (d * d);
+    largest = std::max(largest, std::abs(double(p2)));
+  }
+  EXPECT_LE(largest, s.polynomial_second_derivative_bound);
+  EXPECT_GT(largest, 0.1 * s.polynomial_second_derivative_bound);  // a bound, not a wild one
   Pcg32 rng(21);
-  for (int i = 0; i < 100; ++i) {
+  int compared = 0;
+  for (int i = 0; i < 200; ++i) {
     const double x = (rng.next_double() - 0.5) * 12, y = (rng.next_double() - 0.5) * 12, z = -5;
     const double ux = (rng.next_double() - 0.5) * 0.6, uy = (rng.next_double() - 0.5) * 0.6;
     const double uz = std::sqrt(1 - ux * ux - uy * uy);
     const double t = 2 + 6 * rng.next_double(), h = 1e-4;
     const AsphereNewtonPoint e = evaluate_even_asphere<true>(s, x, y, z, ux, uy, uz, t);
-    const double ddg = e.error / (e.step * e.step);
+    if (e.rho > 81) continue;
+    const double bound = e.error / (e.step * e.step);
     const double fd = (evaluate_even_asphere<true>(s, x, y, z, ux, uy, uz, t + h).dg -
                        evaluate_even_asphere<true>(s, x, y, z, ux, uy, uz, t - h).dg) / (2 * h);
-    EXPECT_NEAR(ddg, std::abs(fd), 1e-6 * (1 + std::abs(fd))) << i;
+    const double drho = 2 * ((x + t * ux) * ux + (y + t * uy) * uy);
+    const double share = 2 * std::abs(e.axial) * s.polynomial_second_derivative_bound * drho * drho;
+    EXPECT_GE(bound, std::abs(fd) - 1e-6 * (1 + std::abs(fd))) << i;
+    EXPECT_LE(bound, std::abs(fd) + 2 * share + 1e-6 * (1 + std::abs(fd))) << i;
+    ++compared;
   }
+  EXPECT_GT(compared, 100);
 }
 
 TEST(Surface, RaysOutsideTheExtentOrMovingAwayAreReported) {
