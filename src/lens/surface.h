@@ -36,6 +36,12 @@ struct SurfaceShape {
   static constexpr int kCoefficients = 8;  // A_2, A_4, ..., A_16
 
   SurfaceKind kind = SurfaceKind::Flat;
+  // Even asphere: an upper bound on |P''(rho)| over the extent (rho <= extent^2), P the
+  // polynomial part of the sag as a function of rho = r^2, for the Newton search's
+  // convergence test. A float rounded up, in the padding after `kind`: the shape stays 128
+  // bytes, which GCC copies inline (the batch tracer copies it per surface and batch; at 136
+  // bytes it became a call to memcpy, in the spheres' trace too).
+  float polynomial_second_derivative_bound = 0;
   double radius_mm = 0;         // signed file radius; 0 when flat (c = 0)
   double curvature_per_mm = 0;  // c = 1 / R; 0 when flat
   double conic = 0;             // k
@@ -45,9 +51,6 @@ struct SurfaceShape {
   double extent_radius_mm = 0;
   double sag_min_mm = 0, sag_max_mm = 0;  // widened by a margin (SurfaceShape::make)
   double sag_at_extent_mm = 0;
-  // An upper bound on |P''(rho)| over the extent (rho <= extent^2), P the polynomial part of
-  // the sag as a function of rho = r^2, for the Newton search's convergence test.
-  double polynomial_second_derivative_bound = 0;
 
   // A sphere of file radius R; R = 0 is the flat surface (the pbrt files' convention).
   static SurfaceShape from_radius(double radius_mm);
@@ -82,6 +85,8 @@ struct SurfaceShape {
     }
   }
 };
+
+static_assert(sizeof(SurfaceShape) <= 128, "see polynomial_second_derivative_bound");
 
 // A ray's crossing of a surface: ray parameter t (the ray is origin + t direction) and
 // whether the equation has a real solution. t may still be <= 0 or NaN (tangent rays), and
