@@ -336,7 +336,7 @@ __attribute__((always_inline)) inline void trace_batch_loop(const BatchSurface& 
     SurfaceCrossing crossing;
     if constexpr (kFlat) crossing = intersect_flat(zr, uz);
     else if constexpr (kConic) crossing = intersect_conic<true>(conic_c, conic_factor, x, y, zr, ux, uy, uz);
-    else if constexpr (kAsphere) crossing = {asphere->t[i], asphere->result[i] == AsphereResult::Hit};
+    else if constexpr (kAsphere) crossing = {asphere->t[i], true};  // a NaN t (none found) is a miss below
     else crossing = intersect_sphere<NearRoot>(radius, x, y, zr, ux, uy, uz);
     const double t = crossing.t;
     const double px = x + t * ux, py = y + t * uy, pzr = zr + t * uz;
@@ -347,7 +347,7 @@ __attribute__((always_inline)) inline void trace_batch_loop(const BatchSurface& 
     const bool miss = !crossing.real | !(t > 0) | !on_cap;
     // 2. Aperture test (an even asphere crossed outside its extent is blocked by its rim).
     bool blocked = px * px + py * py > aperture_radius2;
-    if constexpr (kAsphere) blocked |= asphere->result[i] == AsphereResult::OutsideExtent;
+    if constexpr (kAsphere) blocked |= asphere->t[i] == -std::numeric_limits<double>::infinity();
     int new_code = (kAsphere && blocked) ? block_code : (miss ? miss_code : (blocked ? block_code : 0));
     // 3. Refraction.
     double vx = ux, vy = uy, vz = uz;

@@ -113,8 +113,8 @@ __attribute__((always_inline)) inline void even_asphere_batch_lanes(const Surfac
     const AsphereNewtonPoint e = evaluate_even_asphere<true, Terms>(s, x, y, z, ux, uy, uz, ti);
     const bool hit = even_asphere_accepted<true>(s, e, ti);
     t[i] = ti, settled[i] = even_asphere_settled(e);
-    out.t[i] = ti - e.step, out.radial[i] = e.radial, out.axial[i] = e.axial;
-    out.result[i] = hit ? AsphereResult::Hit : AsphereResult::NotConverged;
+    out.t[i] = hit ? ti - e.step : std::numeric_limits<double>::quiet_NaN();  // batch_asphere_t
+    out.radial[i] = e.radial, out.axial[i] = e.axial;
   }
 }
 
@@ -124,7 +124,7 @@ __attribute__((always_inline)) inline void even_asphere_batch_lanes(const Surfac
 // the few lanes left costs a handful of instructions instead of a test per lane.
 inline uint64_t even_asphere_lanes_left(int n, const int* __restrict code, const AsphereBatchResult& out) {
   alignas(8) unsigned char left[64] = {};
-  for (int i = 0; i < n; ++i) left[i] = (code[i] == 0) & (out.result[i] != AsphereResult::Hit);
+  for (int i = 0; i < n; ++i) left[i] = (code[i] == 0) & (out.t[i] != out.t[i]);  // NaN: not accepted
   uint64_t mask = 0;
   for (int w = 0; w < 8; ++w) {
     uint64_t bytes;
@@ -158,7 +158,7 @@ void even_asphere_batch(const SurfaceShape& shape, double vertex_z_mm, int n, co
                                   ? bracketed_even_asphere_search<true>(s, x, y, z, ux, uy, uz)
                                   : finish_even_asphere<true>(s, x, y, z, ux, uy, uz, t[i],
                                                               evaluate_even_asphere<true>(s, x, y, z, ux, uy, uz, t[i]));
-    out.t[i] = c.t, out.radial[i] = c.radial, out.axial[i] = c.axial, out.result[i] = c.result;
+    out.t[i] = batch_asphere_t(c), out.radial[i] = c.radial, out.axial[i] = c.axial;
   }
 }
 

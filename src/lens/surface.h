@@ -466,12 +466,21 @@ inline AsphereCrossing intersect_even_asphere(const SurfaceShape& s, double x, d
 // (on usual aspheres a few rays at the rim: so no lane waits for another's extra steps). A
 // lane whose code is not 0 (a dead ray) is not searched. Each lane's result equals
 // intersect_even_asphere's for the same ray (to the rounding of contracted multiply-adds).
-// Vertex-relative z = oz - vertex_z_mm.
+// Vertex-relative z = oz - vertex_z_mm. The outcome is carried by t, so that the batch
+// tracer reads one array per lane, of the width of its other values, instead of a separate
+// code (see batch_asphere_t).
 struct AsphereBatchResult {
-  double t[64];
+  double t[64];  // the crossing (Hit); -infinity: OutsideExtent; NaN: NotConverged
   double radial[64], axial[64];
-  AsphereResult result[64];
 };
+inline double batch_asphere_t(const AsphereCrossing& c) {
+  switch (c.result) {
+    case AsphereResult::Hit: return c.t;
+    case AsphereResult::OutsideExtent: return -std::numeric_limits<double>::infinity();
+    case AsphereResult::NotConverged: break;
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
 void intersect_even_asphere_batch(const SurfaceShape& s, double vertex_z_mm, int n, const double* ox, const double* oy,
                                   const double* oz, const double* dx, const double* dy, const double* dz,
                                   const int* code, AsphereBatchResult& out);
