@@ -45,6 +45,7 @@ SurfaceShape SurfaceShape::make(double radius_mm, double conic, const std::array
     float rounded = float(bound);  // inf beyond float's range: then no point passes the test
     if (double(rounded) < bound) rounded = std::nextafter(rounded, std::numeric_limits<float>::infinity());
     s.polynomial_second_derivative_bound = rounded;
+    s.polynomial_terms = (unsigned char)asphere_polynomial_terms(coefficients);
   }
   return s;
 }
@@ -146,7 +147,7 @@ void even_asphere_batch(const SurfaceShape& shape, double vertex_z_mm, int n, co
   const SurfaceShape s = shape;  // a local copy: the stores below cannot alias it
   alignas(64) double t[64];
   alignas(64) int64_t settled[64];
-  const int terms = asphere_polynomial_terms(s.coefficients);
+  const int terms = s.polynomial_terms;
   if (terms <= 2) even_asphere_batch_lanes<2>(s, vertex_z_mm, n, ox, oy, oz, dx, dy, dz, t, settled, out);
   else if (terms <= 4) even_asphere_batch_lanes<4>(s, vertex_z_mm, n, ox, oy, oz, dx, dy, dz, t, settled, out);
   else even_asphere_batch_lanes<8>(s, vertex_z_mm, n, ox, oy, oz, dx, dy, dz, t, settled, out);

@@ -36,11 +36,14 @@ struct SurfaceShape {
   static constexpr int kCoefficients = 8;  // A_2, A_4, ..., A_16
 
   SurfaceKind kind = SurfaceKind::Flat;
-  // Even asphere: an upper bound on |P''(rho)| over the extent (rho <= extent^2), P the
-  // polynomial part of the sag as a function of rho = r^2, for the Newton search's
-  // convergence test. A float rounded up, in the padding after `kind`: the shape stays 128
-  // bytes, which GCC copies inline (the batch tracer copies it per surface and batch; at 136
-  // bytes it became a call to memcpy, in the spheres' trace too).
+  // Even asphere: how many of the coefficients the polynomial uses (asphere_polynomial_terms),
+  // which picks the batch search's unrolled polynomial; and an upper bound on |P''(rho)| over
+  // the extent (rho <= extent^2), P the polynomial part of the sag as a function of
+  // rho = r^2, for the Newton search's convergence test (a float rounded up). Both sit in the
+  // padding after `kind`: the shape stays 128 bytes, which GCC copies inline (the batch
+  // tracer copies it per surface and batch; at 136 bytes it became a call to memcpy, in the
+  // spheres' trace too).
+  unsigned char polynomial_terms = 0;
   float polynomial_second_derivative_bound = 0;
   double radius_mm = 0;         // signed file radius; 0 when flat (c = 0)
   double curvature_per_mm = 0;  // c = 1 / R; 0 when flat
