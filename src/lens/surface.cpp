@@ -100,7 +100,11 @@ namespace {
 // coefficients (fewer terms, fewer multiply-adds; the same results). It reads and writes
 // doubles and 64-bit integers only (not the 32-bit ray codes), so that GCC vectorises it with
 // one register per value (4 lanes in AVX2) instead of two (8 lanes, to match 32-bit lanes),
-// which spilled half its values to the stack.
+// which spilled half its values to the stack. Two loops, the start and first step in one, the
+// evaluation that tests convergence in the other: each lane's work is one long chain of
+// dependent operations (the polynomials by Horner's scheme, three divisions), and in shorter
+// loop bodies the processor overlaps more lanes' chains (lens_bench CPU time with A4..A16:
+// 259 -> 204 ns/ray, for 4% more instructions: the inputs are loaded twice).
 template <int Terms>
 __attribute__((always_inline)) inline void even_asphere_batch_lanes(const SurfaceShape& s, double vertex_z_mm, int n,
                                                                      const double* __restrict ox, const double* __restrict oy,
@@ -108,12 +112,14 @@ __attribute__((always_inline)) inline void even_asphere_batch_lanes(const Surfac
                                                                      const double* __restrict dy, const double* __restrict dz,
                                                                      double* __restrict t, int64_t* __restrict settled,
                                                                      AsphereBatchResult& out) {
+  for (int i = 0; i < n; ++i)
+    t[i] = even_asphere_first_steps<true, Terms>(s, ox[i], oy[i], oz[i] - vertex_z_mm, dx[i], dy[i], dz[i]);
   for (int i = 0; i < n; ++i) {
     const double x = ox[i], y = oy[i], z = oz[i] - vertex_z_mm, ux = dx[i], uy = dy[i], uz = dz[i];
-    const double ti = even_asphere_first_steps<true, Terms>(s, x, y, z, ux, uy, uz);
+    const double ti = t[i];
     const AsphereNewtonPoint e = evaluate_even_asphere<true, Terms>(s, x, y, z, ux, uy, uz, ti);
     const bool hit = even_asphere_accepted<true>(s, e, ti);
-    t[i] = ti, settled[i] = even_asphere_settled(e);
+    settled[i] = even_asphere_settled(e);
     out.t[i] = hit ? ti - e.step : std::numeric_limits<double>::quiet_NaN();  // batch_asphere_t
     out.radial[i] = e.radial, out.axial[i] = e.axial;
   }
