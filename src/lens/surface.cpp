@@ -41,7 +41,8 @@ SurfaceShape SurfaceShape::make(double radius_mm, double conic, const std::array
     // [0, rho_max] (each term's magnitude rises with rho).
     const double rho_max = s.extent_radius_mm * s.extent_radius_mm;
     double bound = 0, power = 1;
-    for (int k = 1; k < kCoefficients; ++k, power *= rho_max) bound += (k + 1) * k * std::abs(coefficients[size_t(k)]) * power;
+    for (int k = 1; k < kCoefficients; ++k, power *= rho_max)
+      bound += (k + 1) * k * std::abs(coefficients[size_t(k)]) * power;
     float rounded = float(bound);  // inf beyond float's range: then no point passes the test
     if (double(rounded) < bound) rounded = std::nextafter(rounded, std::numeric_limits<float>::infinity());
     s.polynomial_second_derivative_bound = rounded;

@@ -277,9 +277,15 @@ TEST(Surface, AplanaticHyperboloidFocusesParallelRaysToOnePoint) {
 TEST(Surface, BatchTraceMatchesScalarTraceThroughAspheres) {
   const double n = 1.5168, R = -(n - 1) * 50;
   const double c = -1 / 25.84;
-  // A polynomial strong enough to matter (a few micrometres at the rim).
+  // A polynomial strong enough to matter (a few micrometres at the rim); also A4 alone and
+  // all of A2..A16 (micrometres each), so that each of the batch search's unrolled
+  // polynomial lengths (2, 4, 8 terms) is compared. Among these rays the batch leaves lanes
+  // both to the bracketed search and to further Newton steps (hundreds of each).
   const Coefficients a = {0, 1e-6 * c, -1e-9, 0, 0, 0, 0, 0};
-  for (const LensSystem& lens : {singlet(n, R, -n * n, {}, 48), singlet(n, R, -2.0, a, 48)}) {
+  const Coefficients a4 = {0, 1e-6 * c, 0, 0, 0, 0, 0, 0};
+  const Coefficients all = {1e-5, 1e-6 * c, -1e-9, 1e-12, -1e-14, 1e-17, -1e-19, 1e-22};
+  for (const LensSystem& lens : {singlet(n, R, -n * n, {}, 48), singlet(n, R, -2.0, a, 48), singlet(n, R, -2.0, a4, 48),
+                                 singlet(n, R, -2.0, all, 48)}) {
     Pcg32 rng(3);
     LensRayBatch batch;
     batch.count = LensRayBatch::kCapacity;
