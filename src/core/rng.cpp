@@ -91,24 +91,40 @@ Sampler::Sampler(uint64_t seed, uint64_t pixel_index, uint32_t sample_index)
 // with reverse(sobol_1) tabulated: three bit reversals per pair instead of eight.
 Sampler::Bits Sampler::bits_at(uint32_t dimension) const {
   const uint64_t key = hash_combine(m_pixel_key, dimension);
-  const uint32_t shuffled = reverse_bits_u32(scramble_reversed(m_reversed_index, uint32_t(key)));
-  return {reverse_bits_u32(scramble_reversed(shuffled, uint32_t(key >> 32))),
+  const uint32_t shuffled = shuffled_index(key);
+  return {first_coordinate_bits(shuffled, key),
           reverse_bits_u32(scramble_reversed(sobol_dimension1(kSobolDimension1.reversed, shuffled),
                                              uint32_t(mix_bits(key) >> 32))),
           key};
+}
+
+uint32_t Sampler::shuffled_index(uint64_t key) const {
+  return reverse_bits_u32(scramble_reversed(m_reversed_index, uint32_t(key)));
+}
+
+uint32_t Sampler::first_coordinate_bits(uint32_t shuffled, uint64_t key) {
+  return reverse_bits_u32(scramble_reversed(shuffled, uint32_t(key >> 32)));
 }
 
 Vec2d Sampler::get_2d_double() { return to_unit_doubles(next_bits()); }
 
 Vec2d Sampler::get_2d_double_reserved(uint32_t dimension) const { return to_unit_doubles(bits_at(dimension)); }
 
-Vec2d Sampler::to_unit_doubles(const Bits& b) const {
-  // Scrambling randomises the digits below 2^-32; add a hashed sub-ulp jitter so the
-  // doubles are not restricted to a 2^-32 grid (matters for fine pupil tables).
-  const uint64_t low = mix_bits(b.key ^ m_sample_index);
+double Sampler::get_1d_double_reserved(uint32_t dimension) const {
+  const uint64_t key = hash_combine(m_pixel_key, dimension);
+  return to_unit_double(first_coordinate_bits(shuffled_index(key), key), uint32_t(mix_bits(key ^ m_sample_index)));
+}
+
+// Scrambling randomises the digits below 2^-32; a hashed sub-ulp jitter (`low`) keeps the
+// doubles off a 2^-32 grid (matters for fine pupil tables).
+double Sampler::to_unit_double(uint32_t bits, uint32_t low) {
   constexpr double one_minus_epsilon = 0x1.fffffffffffffp-1;
-  return {std::min((double(b.x) + double(low & 0xffffffffu) * 0x1p-32) * 0x1p-32, one_minus_epsilon),
-          std::min((double(b.y) + double(low >> 32) * 0x1p-32) * 0x1p-32, one_minus_epsilon)};
+  return std::min((double(bits) + double(low) * 0x1p-32) * 0x1p-32, one_minus_epsilon);
+}
+
+Vec2d Sampler::to_unit_doubles(const Bits& b) const {
+  const uint64_t low = mix_bits(b.key ^ m_sample_index);
+  return {to_unit_double(b.x, uint32_t(low)), to_unit_double(b.y, uint32_t(low >> 32))};
 }
 
 // Floats keep the top 24 of the 32 scrambled bits (round down, so never 1).

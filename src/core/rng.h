@@ -50,6 +50,8 @@ class Sampler {
   // drawing it (or not) leaves every other dimension unchanged. Stratified over the sample
   // indices like any other dimension.
   Vec2d get_2d_double_reserved(uint32_t dimension) const;
+  // Its first coordinate alone (the spectral camera's wavelength), for half the hashing.
+  double get_1d_double_reserved(uint32_t dimension) const;
   // The spectral camera's wavelength (issue 9).
   static constexpr uint32_t kWavelengthDimension = 0x80000000u;
 
@@ -61,6 +63,9 @@ class Sampler {
   Bits next_bits() { return bits_at(m_dimension++); }
   Bits bits_at(uint32_t dimension) const;
   Vec2d to_unit_doubles(const Bits& b) const;
+  uint32_t shuffled_index(uint64_t key) const;  // the sample index, shuffled per dimension
+  static uint32_t first_coordinate_bits(uint32_t shuffled, uint64_t key);  // Bits::x
+  static double to_unit_double(uint32_t bits, uint32_t low);
 
   uint64_t m_pixel_key;
   uint32_t m_sample_index;

@@ -52,6 +52,12 @@ SpectralSampler::SpectralSampler() {
     m_film_weight[size_t(i)] = vec_cast<float>(w);
   }
   m_cdf[kSpectrumBins] = 1.0;
+  int bin = 0;
+  for (int j = 0; j < kGuideSize; ++j) {
+    const double u = double(j) / kGuideSize;
+    while (bin + 1 < kSpectrumBins && m_cdf[size_t(bin) + 1] <= u) ++bin;
+    m_guide[size_t(j)] = uint16_t(bin);
+  }
 }
 
 const SpectralSampler& SpectralSampler::srgb() {
@@ -65,12 +71,16 @@ int SpectralSampler::bin_of(double wavelength_nm) {
 }
 
 WavelengthSample SpectralSampler::sample(double u) const {
-  // The bin i with cdf[i] <= u < cdf[i + 1].
-  const auto it = std::upper_bound(m_cdf.begin() + 1, m_cdf.end() - 1, u);
-  const int i = int(it - m_cdf.begin()) - 1;
+  // The largest bin i with cdf[i] <= u (cdf[i] <= u < cdf[i + 1] for u < 1), from the guide
+  // entry at or below u: the same bin as bisection would give.
+  int i = m_guide[size_t(std::min(int(u * kGuideSize), kGuideSize - 1))];
+  while (i + 1 < kSpectrumBins && m_cdf[size_t(i) + 1] <= u) ++i;
   const double p = m_pdf[size_t(i)];
-  const double within = std::clamp((u - m_cdf[size_t(i)]) / p, 0.0, std::nextafter(1.0, 0.0));
-  return {kSpectrumMin_nm + i + within, p, m_film_weight[size_t(i)]};
+  const double within = std::clamp((u - m_cdf[size_t(i)]) / p, 0.0, 1.0);
+  // Inside the bin even where the sum rounds up to the next bin's start (its pdf is p).
+  const double start = kSpectrumMin_nm + i;
+  const double wavelength_nm = std::min(start + within, std::nextafter(start + 1.0, 0.0));
+  return {wavelength_nm, p, m_film_weight[size_t(i)]};
 }
 
 double SpectralSampler::pdf(double wavelength_nm) const {

@@ -15,6 +15,7 @@
 // normalisation holds exactly for the sums the estimator sees.
 #pragma once
 #include <array>
+#include <cstdint>
 
 #include "core/vec.h"
 
@@ -42,7 +43,8 @@ class SpectralSampler {
   static const SpectralSampler& srgb();  // the one the camera uses (built once)
 
   // u in [0, 1) (the sample's own stratified dimension): inverse CDF over the bins, then
-  // uniform within the bin. Monotone in u.
+  // uniform within the bin. Monotone in u. Called once per camera sample: the bin is found
+  // through a guide table (Chen and Asau 1974) in one or two steps, not by bisection.
   WavelengthSample sample(double u) const;
   double pdf(double wavelength_nm) const;  // 0 outside [380, 780)
   // The normalised sensitivities w_c(λ) (1/nm; 0 outside [380, 780)).
@@ -57,6 +59,10 @@ class SpectralSampler {
   std::array<Vec3d, kSpectrumBins> m_sensitivity{};
   std::array<double, kSpectrumBins> m_pdf{};
   std::array<double, kSpectrumBins + 1> m_cdf{};
+  // m_guide[j]: the largest bin i with cdf[i] <= j / kGuideSize, where the search for u in
+  // [j, j + 1) / kGuideSize starts (kGuideSize a power of two: j / kGuideSize is exact).
+  static constexpr int kGuideSize = 1024;
+  std::array<uint16_t, kGuideSize> m_guide{};
   std::array<Vec3f, kSpectrumBins> m_film_weight{};
   std::array<double, 3> m_mean_nm{};
 };

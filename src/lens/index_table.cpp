@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "core/error.h"
+
 namespace lr {
 
 IndexTable::IndexTable(const Medium& medium) {
@@ -22,27 +24,53 @@ IndexTable::IndexTable(const Medium& medium) {
 
 namespace {
 
-inline double evaluate_one(const double* c0, const double* c1, const double* c2, const double* c3, double nm) {
+struct Position {
+  int interval;
+  double u;
+};
+
+inline Position locate_one(double nm) {
   const double t = std::clamp((nm - IndexTable::kMin_nm) * (1.0 / IndexTable::kStep_nm), 0.0, double(IndexTable::kIntervals));
   const int i = std::min(int(t), IndexTable::kIntervals - 1);
-  const double u = t - i;
+  return {i, t - i};
+}
+
+inline double evaluate_one(const double* c0, const double* c1, const double* c2, const double* c3, Position p) {
+  const int i = p.interval;
+  const double u = p.u;
   return c0[i] + u * (c1[i] + u * (c2[i] + u * c3[i]));
 }
 
 __attribute__((target_clones("avx512f", "avx2", "default")))
+void locate_many(const double* __restrict nm, int count, int* __restrict interval, double* __restrict u) {
+  for (int i = 0; i < count; ++i) {
+    const Position p = locate_one(nm[i]);
+    interval[i] = p.interval;
+    u[i] = p.u;
+  }
+}
+
+__attribute__((target_clones("avx512f", "avx2", "default")))
 void evaluate_many(const double* __restrict c0, const double* __restrict c1, const double* __restrict c2,
-                   const double* __restrict c3, const double* __restrict nm, int count, double* __restrict n) {
-  for (int i = 0; i < count; ++i) n[i] = evaluate_one(c0, c1, c2, c3, nm[i]);
+                   const double* __restrict c3, const int* __restrict interval, const double* __restrict u, int count,
+                   double* __restrict n) {
+  for (int i = 0; i < count; ++i) n[i] = evaluate_one(c0, c1, c2, c3, {interval[i], u[i]});
 }
 
 }  // namespace
 
 double IndexTable::at(double wavelength_nm) const {
-  return evaluate_one(m_c0.data(), m_c1.data(), m_c2.data(), m_c3.data(), wavelength_nm);
+  return evaluate_one(m_c0.data(), m_c1.data(), m_c2.data(), m_c3.data(), locate_one(wavelength_nm));
 }
 
-void IndexTable::evaluate(const double* wavelength_nm, int count, double* n) const {
-  evaluate_many(m_c0.data(), m_c1.data(), m_c2.data(), m_c3.data(), wavelength_nm, count, n);
+void IndexTable::locate(const double* wavelength_nm, int count, Positions& positions) {
+  LR_CHECK(count >= 0 && count <= Positions::kCapacity);
+  positions.count = count;
+  locate_many(wavelength_nm, count, positions.interval, positions.u);
+}
+
+void IndexTable::evaluate(const Positions& positions, double* n) const {
+  evaluate_many(m_c0.data(), m_c1.data(), m_c2.data(), m_c3.data(), positions.interval, positions.u, positions.count, n);
 }
 
 }  // namespace lr

@@ -21,8 +21,17 @@ class IndexTable {
   explicit IndexTable(const Medium& medium);
   // Wavelengths outside [380, 780] nm are clamped to it.
   double at(double wavelength_nm) const;
-  // n[i] = at(wavelength_nm[i]) for i < count (vectorised).
-  void evaluate(const double* wavelength_nm, int count, double* n) const;
+  // Where wavelengths fall among the knots, which every table shares: a batch locates its
+  // rays once and then evaluates each medium from these positions.
+  struct Positions {
+    static constexpr int kCapacity = 64;  // LensRayBatch::kCapacity
+    alignas(64) int interval[kCapacity];
+    alignas(64) double u[kCapacity];  // in [0, 1] across the interval
+    int count = 0;
+  };
+  static void locate(const double* wavelength_nm, int count, Positions& positions);
+  // n[i] = at(wavelength_nm[i]) for the located wavelengths (vectorised).
+  void evaluate(const Positions& positions, double* n) const;
 
  private:
   // n = c0 + u (c1 + u (c2 + u c3)) with u in [0, 1] across interval i.

@@ -433,32 +433,40 @@ void trace_batch_aspheric_surface(const BatchSurface& s, int n, double* __restri
 
 }  // namespace
 
-void LensSystem::medium_indices(int medium, const LensRayBatch& batch, double* n) const {
+void LensSystem::medium_indices(int medium, const IndexTable::Positions& positions, double* n) const {
   const Medium& m = m_media[size_t(medium)];
   if (!m.dispersive()) {
-    std::fill(n, n + batch.count, m.nd());
+    std::fill(n, n + positions.count, m.nd());
     return;
   }
-  (*m_index_tables)[size_t(medium)].evaluate(batch.wavelength_nm, batch.count, n);
+  (*m_index_tables)[size_t(medium)].evaluate(positions, n);
 }
 
 void LensSystem::trace_from_film_batch(LensRayBatch& batch) const {
+  static_assert(IndexTable::Positions::kCapacity == LensRayBatch::kCapacity);
   LR_CHECK(batch.count >= 0 && batch.count <= LensRayBatch::kCapacity);
   alignas(64) int code[LensRayBatch::kCapacity] = {};
   const int n = batch.count;
   for (int i = 0; i < n; ++i) batch.surface[i] = -1, batch.transmission[i] = 1.0;
   // Spectral: each ray's indices on the film side and the scene side of the surface at
-  // hand; walking toward the scene, the scene side of one surface is the film side of the next.
+  // hand; walking toward the scene, the scene side of one surface is the film side of the
+  // next (the two buffers swap roles). The rays' places among the table knots are found once.
   const bool per_ray = batch.spectral && m_dispersive;
-  alignas(64) double n_film_side[LensRayBatch::kCapacity], n_scene_side[LensRayBatch::kCapacity];
+  IndexTable::Positions positions;
+  alignas(64) double index_buffers[2][LensRayBatch::kCapacity];
+  double* n_film_side = index_buffers[0];
+  double* n_scene_side = index_buffers[1];
   alignas(64) double eta_per_ray[LensRayBatch::kCapacity];
-  if (per_ray) medium_indices(m_trace.back().medium_behind, batch, n_film_side);
+  if (per_ray) {
+    IndexTable::locate(batch.wavelength_nm, n, positions);
+    medium_indices(m_trace.back().medium_behind, positions, n_film_side);
+  }
   for (int i = int(m_trace.size()) - 1; i >= 0; --i) {
     const TraceSurface& t = m_trace[i];
     if (per_ray) {
-      medium_indices(t.medium_in_front, batch, n_scene_side);
+      medium_indices(t.medium_in_front, positions, n_scene_side);
       for (int j = 0; j < n; ++j) eta_per_ray[j] = n_film_side[j] / n_scene_side[j];
-      std::copy(n_scene_side, n_scene_side + n, n_film_side);
+      std::swap(n_film_side, n_scene_side);
     }
     const BatchSurface s{.vertex_z = t.vertex_z_mm,
                          .shape = t.shape,

@@ -159,8 +159,8 @@ class LensSystem {
   void apply_iris_batch(LensRayBatch& batch, int* code) const;
   int add_medium(const Medium& medium);  // index of an equal medium, or of the one appended
   void build_index_tables();
-  // batch.count indices of medium m at the batch's wavelengths.
-  void medium_indices(int medium, const LensRayBatch& batch, double* n) const;
+  // The indices of medium m at a batch's located wavelengths.
+  void medium_indices(int medium, const IndexTable::Positions& positions, double* n) const;
 
   LensPrescription m_prescription;
   std::vector<Surface> m_surfaces;

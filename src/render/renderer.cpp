@@ -105,7 +105,7 @@ class TileRenderer {
       // Its own sampler dimension, outside the sequence: the other dimensions are those of the
       // RGB camera (core/spectrum.h).
       const WavelengthSample ws =
-          SpectralSampler::srgb().sample(sampler.get_2d_double_reserved(Sampler::kWavelengthDimension).x);
+          SpectralSampler::srgb().sample(sampler.get_1d_double_reserved(Sampler::kWavelengthDimension));
       chunk.camera_samples[size_t(k)].wavelength_nm = ws.wavelength_nm;
       chunk.film_weights[size_t(k)] = ws.film_weight;
     }

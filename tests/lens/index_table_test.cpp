@@ -37,7 +37,9 @@ TEST(IndexTable, BatchEvaluationEqualsTheScalarOneAndClampsTheRange) {
   const IndexTable table(Medium::from_abbe(1.7, 30, {}));
   double nm[64], n[64];
   for (int i = 0; i < 64; ++i) nm[i] = 370 + 6.5 * i;  // 370 .. 779.5: the first two clamp to 380
-  table.evaluate(nm, 64, n);
+  IndexTable::Positions positions;
+  IndexTable::locate(nm, 64, positions);
+  table.evaluate(positions, n);
   for (int i = 0; i < 64; ++i) EXPECT_NEAR(n[i], table.at(nm[i]), 1e-15) << nm[i];
   EXPECT_EQ(table.at(370), table.at(380));
   EXPECT_EQ(table.at(800), table.at(780));

@@ -3,6 +3,7 @@
 // sampler dimension.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -156,13 +157,44 @@ TEST(Spectrum, SampleIsMonotoneInUAndUniformWithinABin) {
   EXPECT_LT(s.sample(std::nextafter(1.0, 0.0)).wavelength_nm, 780.0);
 }
 
+TEST(Spectrum, GuidedSampleFindsTheBisectionBinAtEveryCdfEdge) {
+  // The CDF rebuilt from the sampler's own pdf, summed in the same order (so the same doubles
+  // as its table); the bin for u is the largest i with cdf[i] <= u, which upper_bound gives.
+  // Checked at each edge, just below it and at 1e5 points from a fixed PCG stream: u = edge
+  // lies in the upper bin, nextafter(edge, 0) in the lower one (and its wavelength inside that bin,
+  // not rounded up to the next bin's start).
+  const SpectralSampler& s = SpectralSampler::srgb();
+  std::vector<double> cdf(kSpectrumBins + 1, 0.0);
+  for (int i = 0; i < kSpectrumBins; ++i) cdf[size_t(i) + 1] = cdf[size_t(i)] + s.pdf(380 + i + 0.5);
+  cdf[kSpectrumBins] = 1.0;
+  auto bisection_bin = [&](double u) {
+    return int(std::upper_bound(cdf.begin() + 1, cdf.end() - 1, u) - cdf.begin()) - 1;
+  };
+  auto sampled_bin = [&](double u) { return int(s.sample(u).wavelength_nm - 380.0); };
+  std::vector<double> us;
+  for (int i = 0; i < kSpectrumBins; ++i) {
+    us.push_back(cdf[size_t(i)]);
+    if (i > 0) us.push_back(std::nextafter(cdf[size_t(i)], 0.0));
+  }
+  us.push_back(std::nextafter(1.0, 0.0));
+  Pcg32 rng(17);
+  for (int k = 0; k < 100000; ++k) us.push_back(rng.next_double());
+  for (double u : us) {
+    ASSERT_EQ(sampled_bin(u), bisection_bin(u)) << "u = " << u;
+    const WavelengthSample w = s.sample(u);
+    ASSERT_EQ(w.pdf_per_nm, s.pdf(w.wavelength_nm)) << "u = " << u;  // the wavelength stays in its bin
+  }
+}
+
 TEST(Spectrum, ReservedSamplerDimensionIsStratifiedAndLeavesTheSequenceAlone) {
   constexpr int spp = 64;
   std::vector<int> strata(spp, 0);
   for (int i = 0; i < spp; ++i) {
     Sampler with(7, 1234, uint32_t(i)), without(7, 1234, uint32_t(i));
     const Vec2d a0 = with.get_2d_double();
-    const double u = with.get_2d_double_reserved(Sampler::kWavelengthDimension).x;
+    const double u = with.get_1d_double_reserved(Sampler::kWavelengthDimension);
+    // The 1D draw is the first coordinate of the reserved pair.
+    EXPECT_EQ(u, with.get_2d_double_reserved(Sampler::kWavelengthDimension).x);
     const Vec2d a1 = with.get_2d_double();
     const Vec2d b0 = without.get_2d_double(), b1 = without.get_2d_double();
     EXPECT_TRUE(a0.x == b0.x && a0.y == b0.y && a1.x == b1.x && a1.y == b1.y);
