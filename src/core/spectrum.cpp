@@ -47,6 +47,7 @@ SpectralSampler::SpectralSampler() {
     double& p = m_pdf[size_t(i)];
     p /= abs_total;
     LR_CHECK(p > 0);
+    m_inv_pdf[size_t(i)] = 1.0 / p;
     m_cdf[size_t(i) + 1] = m_cdf[size_t(i)] + p;
     const Vec3d w = m_sensitivity[size_t(i)] / p;
     m_film_weight[size_t(i)] = vec_cast<float>(w);
@@ -76,11 +77,11 @@ WavelengthSample SpectralSampler::sample(double u) const {
   int i = m_guide[size_t(std::min(int(u * kGuideSize), kGuideSize - 1))];
   while (i + 1 < kSpectrumBins && m_cdf[size_t(i) + 1] <= u) ++i;
   const double p = m_pdf[size_t(i)];
-  const double within = std::clamp((u - m_cdf[size_t(i)]) / p, 0.0, 1.0);
-  // Inside the bin even where the sum rounds up to the next bin's start (its pdf is p).
-  const double start = kSpectrumMin_nm + i;
-  const double wavelength_nm = std::min(start + within, std::nextafter(start + 1.0, 0.0));
-  return {wavelength_nm, p, m_film_weight[size_t(i)]};
+  // Inside the bin: 1 - 2^-40 nm is at least 8 ulps of a wavelength below the bin's end, so the sum
+  // cannot round up to the next bin's start (whose pdf is not p).
+  constexpr double below_one = 1.0 - 0x1p-40;
+  const double within = std::clamp((u - m_cdf[size_t(i)]) * m_inv_pdf[size_t(i)], 0.0, below_one);
+  return {kSpectrumMin_nm + i + within, p, m_film_weight[size_t(i)]};
 }
 
 double SpectralSampler::pdf(double wavelength_nm) const {

@@ -58,6 +58,7 @@ class SpectralSampler {
   static int bin_of(double wavelength_nm);  // -1 outside
   std::array<Vec3d, kSpectrumBins> m_sensitivity{};
   std::array<double, kSpectrumBins> m_pdf{};
+  std::array<double, kSpectrumBins> m_inv_pdf{};  // 1 / m_pdf: a multiplication per sample
   std::array<double, kSpectrumBins + 1> m_cdf{};
   // m_guide[j]: the largest bin i with cdf[i] <= j / kGuideSize, where the search for u in
   // [j, j + 1) / kGuideSize starts (kGuideSize a power of two: j / kGuideSize is exact).

@@ -116,7 +116,7 @@ ExitPupilSampler::ExitPupilSampler(const LensSystem& lens, double film_half_diag
     m_angle_bins =
         2 * std::clamp(int(std::ceil(period * union_growth_per_rad(*iris) / (2.0 * options.angle_bin_growth))), 1, 32);
     set_up_angle_bins(iris->first_corner_rad(), iris->shape().blades);
-    const IrisCarver carver(lens, *iris, m_angle_bins);
+    const IrisCarver carver(lens, *iris, m_angle_bins, options);
     m_sets.assign(size_t(m_angle_bins / 2 + 1), TableSet{{}, circle.bin_table, circle.table_v_end});
     for (TableSet& set : m_sets) set.tables.resize(circle.tables.size());
     std::atomic<long long> carving_rays{0};

@@ -30,9 +30,16 @@ struct Box {
 
 }  // namespace
 
-ExitPupilSampler::IrisCarver::IrisCarver(const LensSystem& lens, const Iris& iris, int angle_bins)
+ExitPupilSampler::IrisCarver::IrisCarver(const LensSystem& lens, const Iris& iris, int angle_bins,
+                                         const ExitPupilOptions& options)
     : m_behind_stop(stop_and_behind(lens.prescription()), lens.film_distance_mm()), m_bins(angle_bins) {
   LR_CHECK(iris.has_blades() && angle_bins >= 2 && angle_bins % 2 == 0);
+  // A dispersive lens behind the stop moves the crossings with the wavelength: the band's
+  // ends and its middle in 1 / lambda^2 (in which an index is nearly linear: Cauchy).
+  if (m_behind_stop.is_dispersive()) {
+    const double a = options.wavelength_min_nm, b = options.wavelength_max_nm;
+    m_wavelengths_nm = {a, 1.0 / std::sqrt(0.5 * (1.0 / (a * a) + 1.0 / (b * b))), b};
+  }
   m_period = 2.0 * std::numbers::pi / iris.shape().blades;
   m_sample_rad = m_period / kBoundarySamples;
   std::vector<double> r(kBoundarySamples);
@@ -74,9 +81,11 @@ std::vector<ExitPupilSampler::Table> ExitPupilSampler::IrisCarver::carve(const T
   // Blocks of b x b cells; the corner rows are symmetric about y = 0 (the circle table is).
   const int b = (cols % 4 == 0 && rows % 8 == 0) ? 4 : (cols % 2 == 0 && rows % 4 == 0) ? 2 : 1;
   const int ni = cols / b + 1, nj = rows / b + 1, j_axis = (nj - 1) / 2;
+  // Samples s = 3 w + h: wavelength w (one for a lens that does not disperse), film radius h.
   const double hs[3] = {circle.h0, 0.5 * (circle.h0 + circle.h1), circle.h1};
-  auto at = [&](int h, int j, int i) { return (size_t(h) * size_t(nj) + size_t(j)) * size_t(ni) + size_t(i); };
-  std::vector<Vec2d> crossing(size_t(3 * nj * ni));
+  const int n_wavelengths = int(m_wavelengths_nm.size()), n_samples = 3 * n_wavelengths;
+  auto at = [&](int s, int j, int i) { return (size_t(s) * size_t(nj) + size_t(j)) * size_t(ni) + size_t(i); };
+  std::vector<Vec2d> crossing(size_t(n_samples * nj * ni));
   std::vector<unsigned char> reached(crossing.size(), 0);
 
   // Crossings at the block corners with y >= 0, mirrored below.
@@ -94,33 +103,35 @@ std::vector<ExitPupilSampler::Table> ExitPupilSampler::IrisCarver::carve(const T
     batch.count = 0;
   };
   batch.count = 0;
-  for (int h = 0; h < 3; ++h)
+  batch.spectral = m_behind_stop.is_dispersive();
+  for (int s = 0; s < n_samples; ++s)
     for (int j = j_axis; j < nj; ++j)
       for (int i = 0; i < ni; ++i) {
         const Vec2d q{circle.x0 + double(i * b) * circle.cell_w, circle.y0 + double(j * b) * circle.cell_h};
-        const Vec2d p = circle.to_rear(q, hs[h]);
-        const Vec3d o{hs[h], 0, 0};
-        slot[batch.count] = at(h, j, i);
+        const Vec2d p = circle.to_rear(q, hs[s % 3]);
+        const Vec3d o{hs[s % 3], 0, 0};
+        slot[batch.count] = at(s, j, i);
+        if (batch.spectral) batch.wavelength_nm[batch.count] = m_wavelengths_nm[size_t(s / 3)];
         batch.set(batch.count++, {o, normalize(Vec3d{p.x, p.y, rear_z} - o)});
         if (batch.count == LensRayBatch::kCapacity) flush();
       }
   if (batch.count > 0) flush();
-  for (int h = 0; h < 3; ++h)
+  for (int s = 0; s < n_samples; ++s)
     for (int j = 0; j < j_axis; ++j)
       for (int i = 0; i < ni; ++i) {
-        const size_t from = at(h, nj - 1 - j, i);
-        crossing[at(h, j, i)] = {crossing[from].x, -crossing[from].y};
-        reached[at(h, j, i)] = reached[from];
+        const size_t from = at(s, nj - 1 - j, i);
+        crossing[at(s, j, i)] = {crossing[from].x, -crossing[from].y};
+        reached[at(s, j, i)] = reached[from];
       }
 
   // Second difference of the crossings along a grid direction at a corner (central, else
   // one-sided); < 0 when it cannot be formed from corners that reached the stop.
-  auto second_difference = [&](int h, int j, int i, int dj, int di) {
+  auto second_difference = [&](int s, int j, int i, int dj, int di) {
     for (const int centre_shift : {0, 1, -1}) {
       const int j0 = j + (centre_shift - 1) * dj, i0 = i + (centre_shift - 1) * di;
       const int j2 = j0 + 2 * dj, i2 = i0 + 2 * di;
       if (j0 < 0 || i0 < 0 || j2 >= nj || i2 >= ni) continue;
-      const size_t a = at(h, j0, i0), m = at(h, j0 + dj, i0 + di), c = at(h, j2, i2);
+      const size_t a = at(s, j0, i0), m = at(s, j0 + dj, i0 + di), c = at(s, j2, i2);
       if (!reached[a] || !reached[m] || !reached[c]) continue;
       return std::hypot(crossing[a].x - 2 * crossing[m].x + crossing[c].x, crossing[a].y - 2 * crossing[m].y + crossing[c].y);
     }
@@ -132,20 +143,30 @@ std::vector<ExitPupilSampler::Table> ExitPupilSampler::IrisCarver::carve(const T
   const double eps = 1e-9 * (1.0 + m_outer_mm);
   for (int bj = 0; bj < bj_count; ++bj)
     for (int bi = 0; bi < bi_count; ++bi) {
-      double dxx = 0, dyy = 0, dev = 0;
+      double dxx = 0, dyy = 0, dev = 0, dev_wavelength = 0;
       bool known = true;
+      // How far a sample's middle lies from the mean of its ends (bounding, twice, the
+      // crossings' departure from linear between the samples).
+      auto midpoint_deviation = [&](size_t end0, size_t middle, size_t end1) {
+        const Vec2d s0 = crossing[end0], s1 = crossing[middle], s2 = crossing[end1];
+        return std::hypot(s1.x - 0.5 * (s0.x + s2.x), s1.y - 0.5 * (s0.y + s2.y));
+      };
       for (int cj = bj; cj <= bj + 1 && known; ++cj)
         for (int ci = bi; ci <= bi + 1 && known; ++ci) {
-          for (int h = 0; h < 3 && known; ++h) {
-            const double sx = second_difference(h, cj, ci, 0, 1), sy = second_difference(h, cj, ci, 1, 0);
-            known = reached[at(h, cj, ci)] && sx >= 0 && sy >= 0;
+          for (int s = 0; s < n_samples && known; ++s) {
+            const double sx = second_difference(s, cj, ci, 0, 1), sy = second_difference(s, cj, ci, 1, 0);
+            known = reached[at(s, cj, ci)] && sx >= 0 && sy >= 0;
             dxx = std::max(dxx, sx), dyy = std::max(dyy, sy);
           }
           if (!known) break;
-          const Vec2d s0 = crossing[at(0, cj, ci)], s1 = crossing[at(1, cj, ci)], s2 = crossing[at(2, cj, ci)];
-          dev = std::max(dev, std::hypot(s1.x - 0.5 * (s0.x + s2.x), s1.y - 0.5 * (s0.y + s2.y)));
+          for (int w = 0; w < n_wavelengths; ++w)
+            dev = std::max(dev, midpoint_deviation(at(3 * w, cj, ci), at(3 * w + 1, cj, ci), at(3 * w + 2, cj, ci)));
+          if (n_wavelengths == 3)
+            for (int h = 0; h < 3; ++h)
+              dev_wavelength = std::max(dev_wavelength, midpoint_deviation(at(h, cj, ci), at(3 + h, cj, ci), at(6 + h, cj, ci)));
         }
-      margin[size_t(bj * bi_count + bi)] = known ? 3.0 * (dxx + dyy) / 8.0 + 2.0 * dev + eps : -1.0;
+      margin[size_t(bj * bi_count + bi)] =
+          known ? 3.0 * (dxx + dyy) / 8.0 + 2.0 * dev + 2.0 * dev_wavelength + eps : -1.0;
     }
 
   // Each active cell: kept for every bin, dropped for every bin, or tested per bin with the
@@ -162,9 +183,9 @@ std::vector<ExitPupilSampler::Table> ExitPupilSampler::IrisCarver::carve(const T
       double r_min = 0, angle0 = 0, angle1 = 0;
       if (m >= 0) {
         Box box{1e300, -1e300, 1e300, -1e300};
-        for (int h = 0; h < 3; ++h) {
-          const Vec2d c00 = crossing[at(h, bj, bi)], c10 = crossing[at(h, bj, bi + 1)];
-          const Vec2d c01 = crossing[at(h, bj + 1, bi)], c11 = crossing[at(h, bj + 1, bi + 1)];
+        for (int s = 0; s < n_samples; ++s) {
+          const Vec2d c00 = crossing[at(s, bj, bi)], c10 = crossing[at(s, bj, bi + 1)];
+          const Vec2d c01 = crossing[at(s, bj + 1, bi)], c11 = crossing[at(s, bj + 1, bi + 1)];
           for (const int dv : {0, 1})
             for (const int du : {0, 1}) {
               const double u = double(col % b + du) / b, v = double(row % b + dv) / b;

@@ -20,7 +20,9 @@ namespace lr {
 // in the box of the bilinearly interpolated crossings at its corners, widened by the
 // interpolation's error bound, (D_xx + D_yy) / 8 from the second differences D of the
 // crossings at neighbouring block corners (times 3), and by the crossings' deviation from
-// linear in the film radius (twice the midpoint's). Blocks with a corner whose ray does not
+// linear in the film radius (twice the midpoint's). A dispersive lens behind the stop is
+// traced at the band's two ends and its middle in 1/lambda^2, the box taken over all three
+// and widened by the deviation from linear in wavelength as well (twice the middle's). Blocks with a corner whose ray does not
 // reach the stop, or whose second differences are unknown, keep their cells (conservative).
 // The iris test of a box is analytic: the box meets the union of the turned irises only if
 // its nearest point to the axis lies within the largest boundary radius of the iris over
@@ -28,7 +30,8 @@ namespace lr {
 // plus the radius's Lipschitz bound over one sample).
 class ExitPupilSampler::IrisCarver {
  public:
-  IrisCarver(const LensSystem& lens, const Iris& iris, int angle_bins);
+  // A dispersive lens: for the wavelength band of `options`.
+  IrisCarver(const LensSystem& lens, const Iris& iris, int angle_bins, const ExitPupilOptions& options);
   // One table per set (bins 0 .. K / 2) from a circle table; `rays` counts the traced rays.
   std::vector<Table> carve(const Table& circle, std::atomic<long long>& rays) const;
 
@@ -38,6 +41,7 @@ class ExitPupilSampler::IrisCarver {
 
   LensSystem m_behind_stop;  // the surfaces from the stop to the rear, the stop unbounded
   int m_bins;
+  std::vector<double> m_wavelengths_nm{kWavelengthD_nm};  // where the crossings are traced
   double m_period = 0;           // 2 pi / N
   double m_sample_rad = 0;       // spacing of the boundary samples
   double m_slack_mm = 0;         // Lipschitz bound of the boundary radius over one spacing

@@ -5,11 +5,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cctype>
 #include <filesystem>
+#include <sstream>
 #include <string_view>
 #include <vector>
 
 #include "core/error.h"
+#include "lens/glass.h"
 #include "lens/lens_checks.h"
 
 namespace lr {
@@ -170,6 +173,56 @@ class Reader {
   std::string_view m_text;
 };
 
+bool same_ignoring_case(std::string_view a, std::string_view b) {
+  return std::equal(a.begin(), a.end(), b.begin(), b.end(),
+                    [](char x, char y) { return std::toupper((unsigned char)x) == std::toupper((unsigned char)y); });
+}
+
+std::string shortest(double v, int digits) {
+  std::ostringstream out;
+  out.precision(digits);
+  out << v;
+  return out.str();
+}
+
+// "glass" (and optionally "glass_catalog", the maker) names a catalogue glass: the medium
+// behind disperses by the maker's formula, and nd and Vd come from it. "ior" and
+// "abbe_number" may accompany it (lens convert writes them, to be read by eye) but must then
+// be the glass's own, to the catalogue's 4 and 1 decimals, so that a file cannot say two things.
+void read_catalogue_glass(const Reader& r, const json& s, const std::string& where, LensSurfaceSpec& spec) {
+  if (!s["glass"].is_string()) r.fail(where + "/glass", "expected a glass name");
+  const GlassCatalogue& catalogue = shipped_glass_catalogue();
+  std::vector<std::string> makers;
+  if (s.contains("glass_catalog")) {
+    const json& maker = s["glass_catalog"];
+    for (const std::string& known : catalogue.makers())
+      if (maker.is_string() && same_ignoring_case(maker.get<std::string>(), known)) makers.push_back(known);
+    if (makers.empty()) {
+      std::string list;
+      for (const std::string& known : catalogue.makers()) list += (list.empty() ? "" : ", ") + known;
+      r.fail(where + "/glass_catalog", "expected one of the catalogue's makers (" + list + "), found " + maker.dump());
+    }
+  }
+  const CatalogueGlass& glass = catalogue.lookup(s["glass"].get<std::string>(), makers, r.locate(where + "/glass"));
+  const Medium medium = Medium::from_glass(glass, r.locate(where + "/glass"));
+  spec.glass = glass;
+  spec.glass_name = glass.name;
+  spec.ior = medium.nd();
+  spec.abbe_number = medium.abbe_number();
+  if (s.contains("ior")) {
+    const double ior = r.number(s["ior"], where + "/ior");
+    if (!(std::abs(ior - spec.ior) <= 5e-5))
+      r.fail(where + "/ior", "is not the nd of " + glass.label() + " (" + shortest(spec.ior, 6) +
+                                 "); give the glass or the index, or both the same");
+  }
+  if (s.contains("abbe_number")) {
+    const double vd = r.number(s["abbe_number"], where + "/abbe_number");
+    if (!(std::abs(vd - *spec.abbe_number) <= 0.05))
+      r.fail(where + "/abbe_number", "is not the Vd of " + glass.label() + " (" + shortest(*spec.abbe_number, 4) +
+                                         "); give the glass or the Abbe number, or both the same");
+  }
+}
+
 LensPrescription read_lensrender(const json& root, const std::string& path, std::string_view text) {
   const Reader r(path, text);
   r.check_keys(root, "", {"format", "version", "name", "nominal_focal_length_mm", "comments", "surfaces"});
@@ -199,7 +252,7 @@ LensPrescription read_lensrender(const json& root, const std::string& path, std:
     const json& s = surfaces[i];
     if (!s.is_object()) r.fail(where, "expected an object");
     r.check_keys(s, where, {"radius_mm", "curvature_per_mm", "thickness_mm", "ior", "abbe_number", "glass",
-                            "semi_aperture_mm", "stop", "conic", "asphere_coefficients"});
+                            "glass_catalog", "semi_aperture_mm", "stop", "conic", "asphere_coefficients"});
     LensSurfaceSpec spec;
     spec.source_line = int(i) + 1;
     const bool has_radius = s.contains("radius_mm"), has_curvature = s.contains("curvature_per_mm");
@@ -211,11 +264,11 @@ LensPrescription read_lensrender(const json& root, const std::string& path, std:
       spec.radius_mm = c == 0 ? 0.0 : 1.0 / c;
     }
     spec.thickness_mm = r.number(r.member(s, where, "thickness_mm"), where + "/thickness_mm");
-    spec.ior = r.number(r.member(s, where, "ior"), where + "/ior");
-    if (s.contains("abbe_number")) spec.abbe_number = r.number(s["abbe_number"], where + "/abbe_number");
-    if (s.contains("glass")) {
-      if (!s["glass"].is_string()) r.fail(where + "/glass", "expected a glass name");
-      spec.glass_name = s["glass"].get<std::string>();
+    if (s.contains("glass")) read_catalogue_glass(r, s, where, spec);
+    else if (s.contains("glass_catalog")) r.fail(where + "/glass_catalog", "only with \"glass\" (the glass's name)");
+    if (!spec.glass) {
+      spec.ior = r.number(r.member(s, where, "ior"), where + "/ior");
+      if (s.contains("abbe_number")) spec.abbe_number = r.number(s["abbe_number"], where + "/abbe_number");
     }
     spec.aperture_diameter_mm = 2 * r.number(r.member(s, where, "semi_aperture_mm"), where + "/semi_aperture_mm");
     if (s.contains("stop")) {
@@ -334,7 +387,10 @@ std::string write_lens_json(const LensPrescription& lens) {
     j["thickness_mm"] = s.thickness_mm;
     j["ior"] = s.ior;
     if (s.abbe_number) j["abbe_number"] = *s.abbe_number;
-    if (!s.glass_name.empty()) j["glass"] = s.glass_name;
+    if (s.glass) {
+      j["glass"] = s.glass->name;
+      j["glass_catalog"] = s.glass->maker;
+    }
     j["semi_aperture_mm"] = 0.5 * s.aperture_diameter_mm;
     if (s.is_stop) j["stop"] = true;
     if (s.conic != 0) j["conic"] = s.conic;

@@ -33,6 +33,10 @@ void expect_same(const LensPrescription& a, const LensPrescription& b) {
     EXPECT_EQ(x.conic, y.conic);
     EXPECT_EQ(x.asphere_coefficients, y.asphere_coefficients);
     EXPECT_EQ(x.glass_name, y.glass_name);
+    EXPECT_EQ(x.glass.has_value(), y.glass.has_value());
+    if (x.glass && y.glass) {
+      EXPECT_EQ(x.glass->label(), y.glass->label());
+    }
   }
 }
 
@@ -50,6 +54,64 @@ TEST(LensJson, EveryShippedLensRoundTripsBitForBit) {
     ++lenses;
   }
   EXPECT_GE(lenses, 25);
+}
+
+// A singlet (stop in front) with the glass behind its first surface given by `glass_keys`.
+std::string singlet_json(const std::string& glass_keys) {
+  return R"({"format": "lensrender-lens", "version": 1, "name": "t", "surfaces": [
+      {"radius_mm": 0, "thickness_mm": 2, "ior": 1, "semi_aperture_mm": 8, "stop": true},
+      {"radius_mm": 50, "thickness_mm": 5, )" + glass_keys + R"(, "semi_aperture_mm": 10},
+      {"radius_mm": -50, "thickness_mm": 40, "ior": 1, "semi_aperture_mm": 10}]})";
+}
+
+TEST(LensJson, AGlassNameMakesTheMediumTheCatalogueGlass) {
+  // SCHOTT N-BK7's published nd = 1.5168 and Vd = 64.17 (SCHOTT data sheet), so
+  // nF - nC = (nd - 1) / Vd = 0.008054; CDGM's F2 (nd 1.61293) is not SCHOTT's (1.62004).
+  const LensPrescription bk7 = parse_lens_json(singlet_json(R"("glass": "n-bk7", "glass_catalog": "schott")"), "g.json");
+  const LensSurfaceSpec& s = bk7.surfaces[1];
+  ASSERT_TRUE(s.glass.has_value());
+  EXPECT_EQ(s.glass->label(), "SCHOTT N-BK7");
+  EXPECT_NEAR(s.ior, 1.5168, 1e-5);
+  ASSERT_TRUE(s.abbe_number.has_value());
+  EXPECT_NEAR(*s.abbe_number, 64.17, 0.01);
+  const LensSystem lens(bk7, 40);
+  EXPECT_TRUE(lens.is_dispersive());
+  EXPECT_NEAR(lens.index_behind(1, 486.1327) - lens.index_behind(1, 656.2725), 0.5168 / 64.17, 2e-6);
+  EXPECT_EQ(lens.index_behind(1, kWavelengthD_nm), s.ior);
+  const LensPrescription f2 = parse_lens_json(singlet_json(R"("glass": "F2", "glass_catalog": "CDGM")"), "g.json");
+  EXPECT_NEAR(f2.surfaces[1].ior, 1.61293, 1e-5);
+  // Beside the glass, ior and abbe_number are allowed when they are the glass's own.
+  EXPECT_NO_THROW(parse_lens_json(singlet_json(R"("glass": "N-BK7", "ior": 1.5168, "abbe_number": 64.17)"), "g.json"));
+  // And written back by lens convert with its maker: the same glass after a round trip.
+  const LensPrescription back = parse_lens_json(write_lens_json(f2), "back.json");
+  ASSERT_TRUE(back.surfaces[1].glass.has_value());
+  EXPECT_EQ(back.surfaces[1].glass->label(), "CDGM F2");
+  EXPECT_EQ(back.surfaces[1].ior, f2.surfaces[1].ior);
+}
+
+TEST(LensJson, BadGlassesNameTheValueItsLineAndTheClosestNames) {
+  auto message = [](const std::string& keys) {
+    try {
+      parse_lens_json(singlet_json(keys), "g.json");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string unknown = message(R"("glass": "N-BK8")");
+  EXPECT_NE(unknown.find("g.json:3:"), std::string::npos) << unknown;
+  EXPECT_NE(unknown.find("N-BK7"), std::string::npos) << unknown;  // among the closest names
+  const std::string maker = message(R"("glass": "N-BK7", "glass_catalog": "ACME")");
+  EXPECT_NE(maker.find("/surfaces/1/glass_catalog"), std::string::npos) << maker;
+  EXPECT_NE(maker.find("SCHOTT"), std::string::npos) << maker;
+  const std::string ior = message(R"("glass": "N-BK7", "ior": 1.6)");
+  EXPECT_NE(ior.find("/surfaces/1/ior: is not the nd of SCHOTT N-BK7"), std::string::npos) << ior;
+  const std::string vd = message(R"("glass": "N-BK7", "abbe_number": 40)");
+  EXPECT_NE(vd.find("/surfaces/1/abbe_number: is not the Vd"), std::string::npos) << vd;
+  const std::string alone = message(R"("ior": 1.5, "glass_catalog": "SCHOTT")");
+  EXPECT_NE(alone.find("/surfaces/1/glass_catalog: only with"), std::string::npos) << alone;
+  EXPECT_NE(message(R"("glass": 7)").find("expected a glass name"), std::string::npos);
+  EXPECT_NE(message(R"("abbe_number": 60)").find("missing \"ior\""), std::string::npos);
 }
 
 TEST(LensJson, RadiusOrCurvatureAndDefaults) {

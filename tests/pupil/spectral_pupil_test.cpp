@@ -1,7 +1,8 @@
 // Exit-pupil tables of dispersive lenses (issue 9), one set per wavelength band, hold at every
 // wavelength: at 400, 550 and 700 nm, rays drawn from the band's tables survive >= 90%
 // wherever light passes, and every ray that passes (found by rear-element sampling, traced
-// at that wavelength) lies where the tables' pdf is positive (no light left out: unbiased).
+// at that wavelength) lies where the tables' pdf is positive (no light left out: unbiased);
+// also behind a bladed iris.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -41,20 +42,28 @@ TEST(SpectralExitPupil, TablesHoldAt400_550And700Nanometres) {
   struct Case {
     const char* file;
     double stop_fraction;
+    IrisShape iris{};
   };
   constexpr double half_diagonal_mm = 0.5 * 43.27;
   // A fast double Gauss stopped down (where one table set over 380-780 nm would halve in
   // vain) and a retrofocus wide angle fully open (vignetting at the corners).
-  for (const Case& c : {Case{"1953-angenieux-double-gauss-us2701982", 0.3}, Case{"1971-nikon-retrofocus-wideangle-us3583791", 1.0}}) {
-    SCOPED_TRACE(std::string(c.file) + " stop " + std::to_string(c.stop_fraction));
+  // And the double Gauss half open behind a 6-blade iris (issue 11): the bands' tables are
+  // carved by the blades as well.
+  for (const Case& c : {Case{"1953-angenieux-double-gauss-us2701982", 0.3}, Case{"1971-nikon-retrofocus-wideangle-us3583791", 1.0},
+                        Case{"1953-angenieux-double-gauss-us2701982", 0.5, IrisShape{.blades = 6, .rotation_deg = 15}}}) {
+    SCOPED_TRACE(std::string(c.file) + " stop " + std::to_string(c.stop_fraction) + ", " + std::to_string(c.iris.blades) +
+                 " blades");
     LensSystem lens(load_lens_file(std::string("lenses/patents/") + c.file + ".dat"), 50);
     ASSERT_TRUE(lens.is_dispersive());
     lens.set_film_distance_mm(film_distance_for_focus(lens, 10.0));
     lens.set_stop_diameter_mm(c.stop_fraction * lens.max_stop_diameter_mm());
+    if (c.iris.blades > 0) lens.set_iris(c.iris);
     std::vector<std::unique_ptr<ExitPupilSampler>> bands;
     for (int b = 0; b < kPupilWavelengthBands; ++b)
       bands.push_back(std::make_unique<ExitPupilSampler>(lens, half_diagonal_mm, pupil_band_options(b)));
-    EXPECT_EQ(bands[0]->table_count(), 64);  // no futile halving (see exit_pupil.h)
+    if (c.iris.blades == 0) {
+      EXPECT_EQ(bands[0]->table_count(), 64);  // no futile halving (see exit_pupil.h)
+    }
     Pcg32 rng(11);
     for (double nm : {400.0, 550.0, 700.0}) {
       const ExitPupilSampler& pupil = *bands[size_t(pupil_band_of(nm))];
