@@ -7,12 +7,15 @@
 #include <map>
 #include <memory>
 
+#include <tbb/parallel_for.h>
+
 #include "app/image_writer.h"
 #include "app/option_values.h"
 #include "app/output_files.h"
 #include "app/partial_render_file.h"
 #include "core/error.h"
 #include "core/progress.h"
+#include "io/exr_channels.h"
 
 namespace lr {
 namespace fs = std::filesystem;
@@ -135,10 +138,16 @@ MergedImage merge_image(const std::vector<const Part*>& parts) {
   const PartialRender& first = parts.front()->header;
   Accumulator sums(first.width, first.height);
   MergedImage merged;
-  for (const Part* p : parts) {
-    add_partial_render_sums(p->path, sums);
-    merged.stats += p->header.stats;
-  }
+  for (const Part* p : parts) merged.stats += p->header.stats;
+  // Bands of rows in parallel, each reading its rows of every shard: decoding the shards'
+  // compressed sums is the merge's cost (64 4K shards: 34 GB of sums), and the sums are
+  // exact fixed point, so the order of the additions cannot change the image.
+  const int band_rows = 4 * kExrStripRows;
+  const int bands = (first.height + band_rows - 1) / band_rows;
+  tbb::parallel_for(0, bands, [&](int band) {
+    const int y0 = band * band_rows, y1 = std::min(first.height, y0 + band_rows);
+    for (const Part* p : parts) add_partial_render_sums(p->path, sums, y0, y1);
+  });
   merged.pixels = sums.develop();
   return merged;
 }

@@ -196,14 +196,15 @@ PartialRender read_partial_render(const std::string& path) {
   return p;
 }
 
-void add_partial_render_sums(const std::string& path, Accumulator& sums) {
+void add_partial_render_sums(const std::string& path, Accumulator& sums, int y_begin, int y_end) {
   UintExrReader reader(path, channel_names());
   LR_CHECK(reader.width() == sums.width() && reader.height() == sums.height());
+  LR_CHECK(0 <= y_begin && y_begin <= y_end && y_end <= sums.height());
   const size_t w = size_t(sums.width());
   std::vector<uint32_t> strip(size_t(kExrStripRows) * w * kWordsPerPixel);
   const auto pixels = sums.pixels();
-  for (int y0 = 0; y0 < sums.height(); y0 += kExrStripRows) {
-    const int y1 = std::min(sums.height(), y0 + kExrStripRows);
+  for (int y0 = y_begin; y0 < y_end; y0 += kExrStripRows) {
+    const int y1 = std::min(y_end, y0 + kExrStripRows);
     const std::span<uint32_t> rows(strip.data(), size_t(y1 - y0) * w * kWordsPerPixel);
     reader.read_rows(y0, y1, rows);
     size_t o = 0;

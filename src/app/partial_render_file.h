@@ -41,7 +41,8 @@ SampleRange shard_range(int shard, int shards, int spp);
 void write_partial_render(const std::string& path, const PartialRender& part, const Accumulator& sums);
 // The header only. Throws InputError naming `path` for a file that is not a partial render.
 PartialRender read_partial_render(const std::string& path);
-// Adds the file's sums to `sums` (of the file's size), reading it in strips.
-void add_partial_render_sums(const std::string& path, Accumulator& sums);
+// Adds rows [y_begin, y_end) of the file's sums to `sums` (of the file's size), reading them
+// in strips. Calls for disjoint row ranges may run at once (each opens the file itself).
+void add_partial_render_sums(const std::string& path, Accumulator& sums, int y_begin, int y_end);
 
 }  // namespace lr

@@ -55,7 +55,7 @@ RenderState start_render_state(const RenderPlan& plan, const PlannedImage& image
     throw InputError::for_option("--resume", "'" + image.part_path + "' is from another run: " + *difference + " differs");
   if (part.range != image.range || part.image != image.index)
     throw InputError::for_option("--resume", "'" + image.part_path + "' holds other samples or another image of the series");
-  add_partial_render_sums(image.part_path, state.film.sums());
+  add_partial_render_sums(image.part_path, state.film.sums(), 0, state.film.sums().height());
   state.tile_samples = part.tile_samples;
   state.stats = part.stats;
   return state;

@@ -1,5 +1,6 @@
 // Distributed renders end to end, through the built executable on the default scene at a
-// small size: shards merged bit for bit equal to one render (N = 1, 2, 3, 7; a series),
+// small size: shards merged bit for bit equal to one render (N = 1, 2, 3, 7; a series; a tall
+// image merged in several row bands at once),
 // merge refusing shards of other runs (naming the option) and reporting missing, duplicate
 // and incomplete ranges without writing anything, SIGINT/SIGTERM exit codes and what they
 // leave behind, checkpoint + resume bit for bit equal to an uninterrupted render.
@@ -141,6 +142,18 @@ TEST_F(Distributed, ShardsMergeToTheSingleRenderBitForBit) {
     EXPECT_TRUE(same_pixels(path("single.png"), path("merged" + std::to_string(n) + ".png"))) << n << " shards";
     EXPECT_EQ(read_pixels(path("merged" + std::to_string(n) + ".exr")).attr("lensrender:spp"), 7);
   }
+}
+
+TEST_F(Distributed, ATallImageMergesInParallelBandsBitForBit) {
+  // 600 rows: the merge's bands of 256 rows (two whole, one of 88) run at once.
+  const std::vector<std::string> base = {kScene, "--resolution", "12x600", "--lens-sampling", "rear", "--seed", "5",
+                                         "-q", "--spp", "3"};
+  ASSERT_EQ(run(with(base, {"-o", "single"})), 0) << m_err;
+  for (int k = 1; k <= 3; ++k) ASSERT_EQ(run(with(base, {"--shard", std::to_string(k) + "/3", "-o", "part"})), 0) << m_err;
+  ASSERT_EQ(run({"merge", "part.shard-1-of-3.exr", "part.shard-2-of-3.exr", "part.shard-3-of-3.exr", "-o", "merged", "-q"}), 0)
+      << m_err;
+  EXPECT_TRUE(same_pixels(path("single.exr"), path("merged.exr")));
+  EXPECT_TRUE(same_pixels(path("single.png"), path("merged.png")));
 }
 
 TEST_F(Distributed, EveryImageOfASeriesIsItsOwnShardSetWithTheContactSheet) {

@@ -18,7 +18,7 @@ int main(int argc, char** argv) {
   try {
     lr::PartialRender part = lr::read_partial_render(argv[1]);
     lr::Accumulator sums(part.width, part.height);
-    lr::add_partial_render_sums(argv[1], sums);
+    lr::add_partial_render_sums(argv[1], sums, 0, part.height);
     for (int k = 2; k <= part.shards; ++k) {
       part.shard = k;
       part.range = lr::shard_range(k, part.shards, part.spp);
