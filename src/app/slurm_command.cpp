@@ -107,8 +107,10 @@ std::string render_script(const SlurmRun& run, const SlurmOptions& s) {
 
 std::string merge_script(const SlurmRun& run, const SlurmOptions& s) {
   const std::string name = "lensrender-" + fs::path(run.output).filename().string() + "-merge";
-  std::string script = sbatch_header(s, name, run.output + ".slurm-merge-%j.log") + "set -euo pipefail\n";
-  script += "exec " + quoted(run.executable) + " merge";
+  std::string script = sbatch_header(s, name, run.output + ".slurm-merge-%j.log");
+  // The merge decodes the shards in parallel row bands: as many cores as a render task.
+  if (run.plan.options.threads > 0) script += "#SBATCH --cpus-per-task=" + std::to_string(run.plan.options.threads) + "\n";
+  script += "set -euo pipefail\nexec " + quoted(run.executable) + " merge";
   for (const std::string& f : run.shard_files) script += " " + quoted(f);
   if (!run.plan.options.contact_sheet) script += " --no-contact-sheet";
   return script + " -q -o " + quoted(run.output) + "\n";

@@ -156,6 +156,21 @@ TEST_F(Distributed, ATallImageMergesInParallelBandsBitForBit) {
   EXPECT_TRUE(same_pixels(path("single.png"), path("merged.png")));
 }
 
+TEST_F(Distributed, SlurmDryRunGivesTheMergeJobTheRenderTasksCores) {
+  // The merge decodes its shards in parallel bands, so its job asks for --threads cores too.
+  const std::string command = kBinary + " slurm " + kScene + " --shards 2 --threads 3 --dry-run -o " + path("dry").string();
+  FILE* pipe = popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string out;
+  char buffer[4096];
+  for (size_t n; (n = fread(buffer, 1, sizeof buffer, pipe)) > 0;) out.append(buffer, n);
+  ASSERT_EQ(pclose(pipe), 0) << out;
+  const size_t merge = out.find("slurm-merge.sh");
+  ASSERT_NE(merge, std::string::npos) << out;
+  EXPECT_NE(out.substr(0, merge).find("#SBATCH --cpus-per-task=3\n"), std::string::npos) << out;
+  EXPECT_NE(out.substr(merge).find("#SBATCH --cpus-per-task=3\n"), std::string::npos) << out;
+}
+
 TEST_F(Distributed, EveryImageOfASeriesIsItsOwnShardSetWithTheContactSheet) {
   const auto base = with(kSmall, {"--spp", "4", "--film", "36.2,36.5"});
   ASSERT_EQ(run(with(base, {"-o", "single"})), 0) << m_err;
