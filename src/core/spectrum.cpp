@@ -47,11 +47,18 @@ SpectralSampler::SpectralSampler() {
     double& p = m_pdf[size_t(i)];
     p /= abs_total;
     LR_CHECK(p > 0);
+    m_inv_pdf[size_t(i)] = 1.0 / p;
     m_cdf[size_t(i) + 1] = m_cdf[size_t(i)] + p;
     const Vec3d w = m_sensitivity[size_t(i)] / p;
     m_film_weight[size_t(i)] = vec_cast<float>(w);
   }
   m_cdf[kSpectrumBins] = 1.0;
+  int bin = 0;
+  for (int j = 0; j < kGuideSize; ++j) {
+    const double u = double(j) / kGuideSize;
+    while (bin + 1 < kSpectrumBins && m_cdf[size_t(bin) + 1] <= u) ++bin;
+    m_guide[size_t(j)] = uint16_t(bin);
+  }
 }
 
 const SpectralSampler& SpectralSampler::srgb() {
@@ -65,11 +72,15 @@ int SpectralSampler::bin_of(double wavelength_nm) {
 }
 
 WavelengthSample SpectralSampler::sample(double u) const {
-  // The bin i with cdf[i] <= u < cdf[i + 1].
-  const auto it = std::upper_bound(m_cdf.begin() + 1, m_cdf.end() - 1, u);
-  const int i = int(it - m_cdf.begin()) - 1;
+  // The largest bin i with cdf[i] <= u (cdf[i] <= u < cdf[i + 1] for u < 1), from the guide
+  // entry at or below u: the same bin as bisection would give.
+  int i = m_guide[size_t(std::min(int(u * kGuideSize), kGuideSize - 1))];
+  while (i + 1 < kSpectrumBins && m_cdf[size_t(i) + 1] <= u) ++i;
   const double p = m_pdf[size_t(i)];
-  const double within = std::clamp((u - m_cdf[size_t(i)]) / p, 0.0, std::nextafter(1.0, 0.0));
+  // Inside the bin: 1 - 2^-40 nm is at least 8 ulps of a wavelength below the bin's end, so the sum
+  // cannot round up to the next bin's start (whose pdf is not p).
+  constexpr double below_one = 1.0 - 0x1p-40;
+  const double within = std::clamp((u - m_cdf[size_t(i)]) * m_inv_pdf[size_t(i)], 0.0, below_one);
   return {kSpectrumMin_nm + i + within, p, m_film_weight[size_t(i)]};
 }
 
