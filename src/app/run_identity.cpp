@@ -6,9 +6,11 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <string_view>
 
 #include "app/render_plan.h"
 #include "core/error.h"
+#include "lens/iris.h"
 
 namespace lr {
 namespace fs = std::filesystem;
@@ -72,7 +74,7 @@ const std::vector<IdentityOption>& identity_options() {
       option("--blades", &RenderOptions::blades),
       option("--blade-rotation", &RenderOptions::blade_rotation_deg),
       option("--blade-curvature", &RenderOptions::blade_curvature),
-      option("--aperture-mask", &RenderOptions::aperture_mask),  // by name or path, not content
+      option("--aperture-mask", &RenderOptions::aperture_mask),  // a file by content (make_run_identity)
       option("--focus-on", &RenderOptions::focus_on),
       option("--film-diag", &RenderOptions::film_diagonal_mm),
       option("--camera", &RenderOptions::camera),
@@ -145,8 +147,14 @@ RunIdentity make_run_identity(const RenderPlan& plan) {
   fields.emplace_back("--lens file", content_hash(plan.lens_path));
   if (!plan.environment.path.empty()) fields.emplace_back("--env file", content_hash(plan.environment.path));
   else fields.emplace_back("--env", o.env.empty() ? "(not given)" : o.env);
-  for (const IdentityOption& option : identity_options())
-    fields.emplace_back(option.name, option.value(o).value_or("(not given)"));
+  for (const IdentityOption& option : identity_options()) {
+    std::optional<std::string> value = option.value(o);
+    // A mask file, like the scene, by its content: the same mask under another path (each
+    // node's copy) is the same run, a changed file under the same path is not.
+    if (std::string_view(option.name) == "--aperture-mask" && value && !TransmissionMask::is_builtin(*value))
+      value = "file " + content_hash(*value);
+    fields.emplace_back(option.name, value.value_or("(not given)"));
+  }
   return make_run_identity(std::move(fields));
 }
 

@@ -195,6 +195,32 @@ TEST_F(Distributed, MergeRefusesShardsOfAnotherRunNamingTheOption) {
   EXPECT_EQ(files(), (std::vector<std::string>{"a.shard-1-of-2.exr", "b.shard-2-of-2.exr"}));
 }
 
+// A grey 8-bit PNG mask, `value` everywhere but a dark corner.
+void write_mask(const fs::path& path, unsigned char value) {
+  std::vector<unsigned char> pixels(8 * 8, value);
+  pixels[0] = 10;
+  auto out = OIIO::ImageOutput::create(path.string());
+  ASSERT_TRUE(out && out->open(path.string(), OIIO::ImageSpec(8, 8, 1, OIIO::TypeDesc::UINT8)));
+  ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, pixels.data()));
+  ASSERT_TRUE(out->close());
+}
+
+TEST_F(Distributed, AnApertureMaskFileCountsByItsContentNotItsPath) {
+  write_mask(path("mask.png"), 200);
+  fs::copy_file(path("mask.png"), path("copy.png"));
+  const auto base = with(kSmall, {"--spp", "4"});
+  ASSERT_EQ(run(with(base, {"--aperture-mask", "mask.png", "-o", "single"})), 0) << m_err;
+  ASSERT_EQ(run(with(base, {"--aperture-mask", "mask.png", "--shard", "1/2", "-o", "a"})), 0) << m_err;
+  ASSERT_EQ(run(with(base, {"--aperture-mask", "copy.png", "--shard", "2/2", "-o", "a"})), 0) << m_err;
+  ASSERT_EQ(run({"merge", "a.shard-1-of-2.exr", "a.shard-2-of-2.exr", "-o", "m", "-q"}), 0) << m_err;
+  EXPECT_TRUE(same_pixels(path("single.exr"), path("m.exr")));
+  // The same path with other content is another run.
+  write_mask(path("mask.png"), 120);
+  ASSERT_EQ(run(with(base, {"--aperture-mask", "mask.png", "--shard", "2/2", "-o", "b"})), 0) << m_err;
+  EXPECT_EQ(run({"merge", "a.shard-1-of-2.exr", "b.shard-2-of-2.exr", "-o", "n"}), 2);
+  EXPECT_NE(m_err.find("--aperture-mask"), std::string::npos) << m_err;
+}
+
 TEST_F(Distributed, MergeReportsMissingDuplicateAndIncompleteRangesAndWritesNothing) {
   for (const char* k : {"1/3", "3/3"}) ASSERT_EQ(run(with(kSmall, {"--spp", "6", "--shard", k, "-o", "p"})), 0) << m_err;
   EXPECT_EQ(run({"merge", "p.shard-1-of-3.exr", "p.shard-3-of-3.exr", "-o", "m"}), 2);
