@@ -311,7 +311,9 @@ TEST_F(Cli, DispersionOffIsTheLensWithoutAbbeNumbersBitForBit) {
 TEST_F(Cli, ZemaxLensPutsTheFilmAtItsImageSurfaceUnlessToldOtherwise) {
   // lenses/zemax/lens1.zmx: the last lens surface's DISZ (to the image surface) is 18.66008 mm
   // (a few tenths from the 10 m focus the renderer defaults to otherwise).
-  const std::string lens = " --lens " + kSourceDir + "/lenses/zemax/lens1.zmx";
+  // Rear-element sampling: the film distance is the point, and lens1's catalogue glasses would
+  // otherwise build three wavelength bands of pupil tables per render (slow under ASan).
+  const std::string lens = " --lens-sampling rear --lens " + kSourceDir + "/lenses/zemax/lens1.zmx";
   const std::string text = read_file(kSourceDir + "/lenses/zemax/lens1.zmx");
   ASSERT_NE(text.find("DISZ 18.660079956054688"), std::string::npos);
   RunResult r = run("-o z.exr" + lens + " scene.gltf" + kTiny);
