@@ -359,6 +359,14 @@ LensPrescription parse_lens_json(std::string_view text, const std::string& path)
     std::string what = e.what();
     const size_t colon = what.find(": ", what.find("parse error"));
     throw InputError(at, "invalid JSON: " + (colon == std::string::npos ? what : what.substr(colon + 2)));
+  } catch (const json::out_of_range& e) {
+    // A number beyond a double's range (1e999): nlohmann names the token, not its place.
+    const std::string what = e.what();
+    const size_t open = what.find('\''), close = what.rfind('\'');
+    const std::string token = open != std::string::npos && close > open ? what.substr(open + 1, close - open - 1) : "";
+    const size_t at = token.empty() ? std::string_view::npos : text.find(token);
+    throw InputError(at == std::string_view::npos ? FileLoc{path} : location_of(path, text, at),
+                     "invalid JSON: a number out of range" + (token.empty() ? std::string() : " (" + token + ")"));
   }
   if (!root.is_object()) throw InputError({path, 1, 1}, "expected a JSON object with \"surfaces\"");
   LensPrescription lens;

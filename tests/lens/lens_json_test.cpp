@@ -183,6 +183,8 @@ TEST(LensJson, BadFilesNameTheValueAndItsLine) {
   const std::string head = "{\"format\": \"lensrender-lens\", \"version\": 1,\n \"surfaces\": [\n  ";
   const std::string stop = R"({"radius_mm": 0, "thickness_mm": 1, "ior": 1, "semi_aperture_mm": 5, "stop": true})";
   expect_error("{\"surfaces\": [\n  {\"radius\": 1,,}]}", "bad.json:2:16: invalid JSON: syntax error while parsing object key - unexpected ','; expected string literal");
+  // A number beyond a double's range (fuzz_lens_file: nlohmann throws out_of_range, not parse_error).
+  expect_error("{\"surfaces\": [\n  {\"radius\": 18e308}]}", "bad.json:2:14: invalid JSON: a number out of range (18e308)");
   std::string text = head + stop + ",\n  " + R"({"radius_mm": 10, "thickness": 1, "ior": 1, "semi_aperture_mm": 5}]})";
   expect_error(text, where_in(text, "1, \"ior\": 1, \"semi", "\"thickness\"") + ": /surfaces/1/thickness: unknown key");
   text = head + R"({"radius_mm": 10, "curvature_per_mm": 0.1, "thickness_mm": 1, "ior": 1, "semi_aperture_mm": 5}]})";
