@@ -12,9 +12,8 @@ if(LR_PYTHON3)
 endif()
 
 # Lens drawings and charts (issue 5, "Pictures of the lens").
-add_executable(lens_drawing_cli lens_drawing_cli.cpp ${PROJECT_SOURCE_DIR}/src/app/lens_drawing_commands.cpp
-  ${PROJECT_SOURCE_DIR}/src/app/lens_tool_options.cpp ${PROJECT_SOURCE_DIR}/src/app/aperture_mask.cpp)
-target_link_libraries(lens_drawing_cli PRIVATE lr_lens lr_io CLI11::CLI11 lr_warnings)
+add_executable(lens_drawing_cli lens_drawing_cli.cpp)
+target_link_libraries(lens_drawing_cli PRIVATE lr_lens_tools lr_warnings)
 lr_add_test_executable(test_lens_drawings lens_diagram_test.cpp)
 target_link_libraries(test_lens_drawings PRIVATE lr_lens)
 if(LR_PYTHON3)

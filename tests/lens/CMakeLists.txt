@@ -3,11 +3,7 @@ lr_add_test_executable(test_lens glass_test.cpp index_table_test.cpp chromatic_t
   lens_json_test.cpp lens_hardening_test.cpp)
 target_link_libraries(test_lens PRIVATE lr_lens)
 
-# The lens commands and the ray dump, compiled here from src/app so that these tests need
-# only the lens library (not the renderer).
-lr_add_test_executable(test_lens_commands lens_commands_test.cpp lens_tool_options_test.cpp
-  ${PROJECT_SOURCE_DIR}/src/app/lens_commands.cpp ${PROJECT_SOURCE_DIR}/src/app/ray_dump.cpp
-  ${PROJECT_SOURCE_DIR}/src/app/json_text.cpp ${PROJECT_SOURCE_DIR}/src/app/lens_tool_options.cpp
-  ${PROJECT_SOURCE_DIR}/src/app/aperture_mask.cpp)
-# lr_io: --aperture-mask files are read with OpenImageIO (in src/app, not in the lens library).
-target_link_libraries(test_lens_commands PRIVATE lr_lens lr_io CLI11::CLI11)
+# The lens commands and the ray dump: lr_lens_tools needs only the lens library and image
+# I/O (--aperture-mask files are read with OpenImageIO), not the renderer.
+lr_add_test_executable(test_lens_commands lens_commands_test.cpp lens_tool_options_test.cpp)
+target_link_libraries(test_lens_commands PRIVATE lr_lens_tools)
