@@ -31,7 +31,10 @@ target_compile_options(lr_warnings INTERFACE -Wall -Wextra $<$<CXX_COMPILER_ID:G
 option(LR_SANITIZE "Build with -fsanitize=address,undefined (reports abort)" OFF)
 option(LR_FUZZ "Build the libFuzzer targets (clang)" OFF)
 if(LR_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  # Line tables are all a report's stack trace needs (file:line per frame); full debug
+  # information would only make the compile and link of three trees in CI slower.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+                      $<IF:$<CXX_COMPILER_ID:Clang>,-gline-tables-only,-g1>)
   add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
 endif()
 if(LR_FUZZ)

@@ -320,14 +320,15 @@ inline double even_asphere_newton_start(const SurfaceShape& s, double x, double 
   return std::abs(base.t) <= std::numeric_limits<double>::max() ? base.t : 0.0;
 }
 // One more Newton step from the point leaves it within kAsphereTolerance_mm of the root.
+// Both tests are bitwise on ints, not && / ||: no branch, so the batch loop vectorises.
 inline bool even_asphere_converged(const AsphereNewtonPoint& e) {
-  return (std::abs(e.step) <= kAsphereSettleStep_mm) & (e.error <= 2.0 * kAsphereTolerance_mm * std::abs(e.dg));
+  return int(std::abs(e.step) <= kAsphereSettleStep_mm) & int(e.error <= 2.0 * kAsphereTolerance_mm * std::abs(e.dg));
 }
 // The search stops at the point: converged, or not finite (it has diverged: the bracketed
 // search takes over).
 inline bool even_asphere_settled(const AsphereNewtonPoint& e) {
   // (error = |G''| delta^2 is not finite where delta is not.)
-  return even_asphere_converged(e) | !(e.error <= std::numeric_limits<double>::max());
+  return int(even_asphere_converged(e)) | int(!(e.error <= std::numeric_limits<double>::max()));
 }
 // A point t is the crossing (at t - delta) when it has converged to a root ahead of the
 // ray, within the clear aperture (rho <= a^2), on the sheet through the vertex (h > 0), and
