@@ -1,15 +1,15 @@
 # The command-line program. Everything but main() is in libraries, so tests can reach the
 # sweep parser and the contact sheet without running the executable.
-# lr_lens_tools: the lens commands (info, focus, drawings, ray dumps) and what they share;
-# they need the lens library and image I/O only, so their tests link nothing of the renderer.
-add_library(lr_lens_tools STATIC
+# lr_lens_commands: the lens commands (info, focus, drawings, ray dumps) and what they share;
+# they need the lens rooms and image I/O only, so their tests link nothing of the renderer.
+add_library(lr_lens_commands STATIC
   aperture_mask.cpp
   json_text.cpp
   lens_commands.cpp
   lens_drawing_commands.cpp
   lens_tool_options.cpp
   ray_dump.cpp)
-target_link_libraries(lr_lens_tools PUBLIC lr_lens lr_io CLI11::CLI11 PRIVATE lr_warnings)
+target_link_libraries(lr_lens_commands PUBLIC lr_lens_tools lr_io CLI11::CLI11 PRIVATE lr_warnings)
 
 add_library(lr_app STATIC
   config_file.cpp
@@ -29,7 +29,7 @@ add_library(lr_app STATIC
   slurm_command.cpp
   sweep.cpp)
 target_link_libraries(lr_app
-  PUBLIC lr_lens_tools lr_render lr_io lr_scene lr_camera lr_lens lr_core CLI11::CLI11 TBB::tbb
+  PUBLIC lr_lens_commands lr_render lr_io lr_scene lr_camera lr_lens_tools lr_core CLI11::CLI11 TBB::tbb
   PRIVATE lr_warnings)
 
 add_executable(lensrender main.cpp)

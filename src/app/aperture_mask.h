@@ -1,10 +1,10 @@
 // --aperture-mask: a built-in transmission mask (star, pentagon, square, gaussian) or a grey
-// image read with OpenImageIO (lens/iris.h maps it onto the stop).
+// image read with OpenImageIO (optics/iris.h maps it onto the stop).
 #pragma once
 #include <memory>
 #include <string>
 
-#include "lens/iris.h"
+#include "optics/iris.h"
 
 namespace lr {
 

@@ -16,12 +16,13 @@
 #include "app/json_text.h"
 #include "app/lens_tool_options.h"
 #include "core/error.h"
-#include "lens/chromatic.h"
-#include "lens/exit_pupil.h"
-#include "lens/lens_analysis.h"
-#include "lens/lens_file.h"
-#include "lens/lens_json.h"
-#include "lens/lens_system.h"
+#include "lens_files/lens_file.h"
+#include "lens_files/lens_json.h"
+#include "lens_tools/chromatic.h"
+#include "optics/lens_analysis.h"
+#include "optics/lens_system.h"
+#include "optics/shipped_data.h"
+#include "pupils/exit_pupil.h"
 
 namespace lr {
 namespace {

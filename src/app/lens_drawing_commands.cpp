@@ -7,16 +7,16 @@
 #include <string>
 #include <vector>
 
+#include "app/lens_tool_options.h"
 #include "core/error.h"
 #include "io/image_io.h"
-#include "lens/chromatic.h"
-#include "lens/lens_analysis.h"
-#include "lens/lens_bokeh.h"
-#include "lens/lens_diagram.h"
-#include "lens/lens_file.h"
-#include "app/lens_tool_options.h"
-#include "lens/lens_plots.h"
-#include "lens/lens_system.h"
+#include "lens_files/lens_file.h"
+#include "lens_tools/chromatic.h"
+#include "lens_tools/lens_bokeh.h"
+#include "lens_tools/lens_diagram.h"
+#include "lens_tools/lens_plots.h"
+#include "optics/lens_analysis.h"
+#include "optics/lens_system.h"
 
 namespace lr {
 namespace {

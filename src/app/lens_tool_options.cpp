@@ -9,8 +9,8 @@
 
 #include "app/aperture_mask.h"
 #include "core/error.h"
-#include "lens/lens_analysis.h"
-#include "lens/lens_file.h"
+#include "lens_files/lens_file.h"
+#include "optics/lens_analysis.h"
 
 namespace lr {
 

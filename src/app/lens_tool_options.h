@@ -7,7 +7,7 @@
 #include <ostream>
 #include <string>
 
-#include "lens/lens_system.h"
+#include "optics/lens_system.h"
 
 namespace lr {
 

@@ -20,7 +20,7 @@
 #include <cstdint>
 #include <string>
 
-#include "lens/lens_system.h"
+#include "optics/lens_system.h"
 
 namespace lr {
 

@@ -20,9 +20,9 @@
 #include "app/sweep.h"
 #include "camera/camera.h"
 #include "core/vec.h"
-#include "lens/lens_analysis.h"
-#include "lens/lens_file.h"
-#include "lens/lens_system.h"
+#include "lens_files/lens_file.h"
+#include "optics/lens_analysis.h"
+#include "optics/lens_system.h"
 #include "render/renderer.h"
 
 namespace lr {

@@ -10,7 +10,7 @@
 
 #include "app/render_plan.h"
 #include "core/error.h"
-#include "lens/iris.h"
+#include "optics/iris.h"
 
 namespace lr {
 namespace fs = std::filesystem;

@@ -6,7 +6,7 @@
 
 #include "core/error.h"
 #include "core/sampling.h"
-#include "lens/exit_pupil.h"
+#include "pupils/exit_pupil.h"
 
 namespace lr {
 

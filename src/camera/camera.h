@@ -15,8 +15,8 @@
 
 #include "core/transform.h"
 #include "core/vec.h"
-#include "lens/glass.h"
-#include "lens/lens_system.h"
+#include "optics/glass.h"
+#include "optics/lens_system.h"
 
 namespace lr {
 
@@ -43,7 +43,7 @@ struct CameraRay {
 
 enum class LensSampling { RearElement, ExitPupil };
 
-class ExitPupilSampler;  // lens/exit_pupil.h
+class ExitPupilSampler;  // pupils/exit_pupil.h
 
 struct PinholeCamera {
   Mat4 world_from_camera;  // at the pinhole

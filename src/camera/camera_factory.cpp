@@ -4,8 +4,8 @@
 #include <numbers>
 
 #include "core/error.h"
-#include "lens/exit_pupil.h"
-#include "lens/lens_analysis.h"
+#include "optics/lens_analysis.h"
+#include "pupils/exit_pupil.h"
 
 namespace lr {
 

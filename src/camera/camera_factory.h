@@ -7,7 +7,7 @@
 
 #include "camera/camera.h"
 #include "core/transform.h"
-#include "lens/lens_system.h"
+#include "optics/lens_system.h"
 
 namespace lr {
 

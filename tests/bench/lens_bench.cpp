@@ -29,9 +29,10 @@
 #include "core/error.h"
 #include "core/rng.h"
 #include "core/sampling.h"
-#include "lens/lens_analysis.h"
-#include "lens/lens_file.h"
-#include "lens/lens_system.h"
+#include "lens_files/lens_file.h"
+#include "optics/lens_analysis.h"
+#include "optics/lens_system.h"
+#include "optics/shipped_data.h"
 
 namespace {
 

@@ -27,9 +27,9 @@
 #include "camera/camera.h"
 #include "camera/camera_factory.h"
 #include "core/rng.h"
-#include "lens/exit_pupil.h"
-#include "lens/lens_analysis.h"
-#include "lens/lens_file.h"
+#include "lens_files/lens_file.h"
+#include "optics/lens_analysis.h"
+#include "pupils/exit_pupil.h"
 
 namespace {
 

@@ -1,2 +1,2 @@
 lr_add_test_executable(test_camera camera_test.cpp)
-target_link_libraries(test_camera PRIVATE lr_camera)
+target_link_libraries(test_camera PRIVATE lr_camera lr_lens_files)

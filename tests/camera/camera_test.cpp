@@ -17,9 +17,9 @@
 #include "camera/camera_factory.h"
 #include "core/rng.h"
 #include "core/sampling.h"
-#include "lens/lens_analysis.h"
-#include "lens/lens_file.h"
-#include "lens/lens_system.h"
+#include "lens_files/lens_file.h"
+#include "optics/lens_analysis.h"
+#include "optics/lens_system.h"
 #include "support/lens_estimates.h"
 
 namespace lr {

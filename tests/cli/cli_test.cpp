@@ -17,9 +17,9 @@
 #include <string>
 #include <vector>
 
-#include "lens/lens_analysis.h"
-#include "lens/lens_file.h"
 #include "cli/cli_support.h"
+#include "lens_files/lens_file.h"
+#include "optics/lens_analysis.h"
 
 namespace fs = std::filesystem;
 using namespace lr_cli_test;

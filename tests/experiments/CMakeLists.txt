@@ -13,9 +13,9 @@ endif()
 
 # Lens drawings and charts (issue 5, "Pictures of the lens").
 add_executable(lens_drawing_cli lens_drawing_cli.cpp)
-target_link_libraries(lens_drawing_cli PRIVATE lr_lens_tools lr_warnings)
+target_link_libraries(lens_drawing_cli PRIVATE lr_lens_commands lr_warnings)
 lr_add_test_executable(test_lens_drawings lens_diagram_test.cpp)
-target_link_libraries(test_lens_drawings PRIVATE lr_lens)
+target_link_libraries(test_lens_drawings PRIVATE lr_lens_tools)
 if(LR_PYTHON3)
   # The SVGs and CSVs through the command line, parsed with a real XML parser.
   add_test(NAME LensDrawings.SvgAndCsvFromTheCommandLine
@@ -33,7 +33,7 @@ endif()
 # stop area, autofocus on the focus chart (renders through the built executable).
 if(TARGET lensrender)
   lr_add_test_executable(test_experiments experiments_test.cpp)
-  target_link_libraries(test_experiments PRIVATE lr_lens lr_io PkgConfig::OIIO)
+  target_link_libraries(test_experiments PRIVATE lr_lens_tools lr_io PkgConfig::OIIO)
   target_compile_definitions(test_experiments PRIVATE LR_LENSRENDER_BINARY="$<TARGET_FILE:lensrender>"
                                                       LR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(test_experiments lensrender)

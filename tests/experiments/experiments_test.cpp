@@ -24,10 +24,10 @@
 #include <vector>
 
 #include "io/image_io.h"
-#include "lens/lens_analysis.h"
-#include "lens/lens_file.h"
-#include "lens/lens_plots.h"
-#include "lens/lens_system.h"
+#include "lens_files/lens_file.h"
+#include "lens_tools/lens_plots.h"
+#include "optics/lens_analysis.h"
+#include "optics/lens_system.h"
 
 namespace fs = std::filesystem;
 

@@ -5,12 +5,12 @@
 #include <cmath>
 #include <numbers>
 
-#include "lens/lens_analysis.h"
-#include "lens/lens_diagram.h"
-#include "lens/lens_file.h"
-#include "lens/lens_plots.h"
-#include "lens/lens_system.h"
-#include "lens/svg.h"
+#include "lens_files/lens_file.h"
+#include "lens_tools/lens_diagram.h"
+#include "lens_tools/lens_plots.h"
+#include "lens_tools/svg.h"
+#include "optics/lens_analysis.h"
+#include "optics/lens_system.h"
 
 namespace lr {
 namespace {

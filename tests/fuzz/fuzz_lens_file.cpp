@@ -9,9 +9,9 @@
 #include <string_view>
 
 #include "core/error.h"
-#include "lens/exit_pupil.h"
-#include "lens/lens_analysis.h"
-#include "lens/lens_file.h"
+#include "lens_files/lens_file.h"
+#include "optics/lens_analysis.h"
+#include "pupils/exit_pupil.h"
 
 namespace {
 

@@ -8,12 +8,13 @@
 #include <cmath>
 
 #include "core/rng.h"
-#include "lens/chromatic.h"
-#include "lens/exit_pupil.h"
-#include "lens/glass.h"
-#include "lens/lens_analysis.h"
-#include "lens/lens_file.h"
-#include "lens/lens_system.h"
+#include "lens_files/lens_file.h"
+#include "lens_files/table_file.h"
+#include "lens_tools/chromatic.h"
+#include "optics/glass.h"
+#include "optics/lens_analysis.h"
+#include "optics/lens_system.h"
+#include "pupils/exit_pupil.h"
 
 namespace lr {
 namespace {

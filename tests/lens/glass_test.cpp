@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "core/error.h"
-#include "lens/glass.h"
+#include "optics/glass.h"
 
 namespace lr {
 namespace {

@@ -5,8 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "lens/glass.h"
-#include "lens/index_table.h"
+#include "optics/glass.h"
+#include "optics/index_table.h"
 
 namespace lr {
 namespace {

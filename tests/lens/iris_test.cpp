@@ -10,7 +10,7 @@
 
 #include "core/error.h"
 #include "core/rng.h"
-#include "lens/iris.h"
+#include "optics/iris.h"
 
 namespace lr {
 namespace {

@@ -5,8 +5,9 @@
 #include <cmath>
 
 #include "core/error.h"
-#include "lens/lens_analysis.h"
-#include "lens/lens_file.h"
+#include "lens_files/lens_file.h"
+#include "lens_files/table_file.h"
+#include "optics/lens_analysis.h"
 
 namespace lr {
 namespace {

@@ -15,9 +15,9 @@
 #include "core/error.h"
 #include "core/rng.h"
 #include "core/sampling.h"
-#include "lens/exit_pupil.h"
-#include "lens/lens_analysis.h"
-#include "lens/lens_file.h"
+#include "lens_files/lens_file.h"
+#include "optics/lens_analysis.h"
+#include "pupils/exit_pupil.h"
 
 namespace lr {
 namespace {

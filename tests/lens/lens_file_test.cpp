@@ -8,8 +8,10 @@
 #include <string>
 
 #include "core/error.h"
-#include "lens/lens_analysis.h"
-#include "lens/lens_file.h"
+#include "lens_files/lens_file.h"
+#include "lens_files/table_file.h"
+#include "optics/lens_analysis.h"
+#include "optics/shipped_data.h"
 
 namespace lr {
 namespace {

@@ -9,9 +9,10 @@
 #include <string>
 
 #include "core/error.h"
-#include "lens/exit_pupil.h"
-#include "lens/lens_analysis.h"
-#include "lens/lens_file.h"
+#include "lens_files/lens_file.h"
+#include "lens_files/table_file.h"
+#include "optics/lens_analysis.h"
+#include "pupils/exit_pupil.h"
 #include "support/input_error.h"
 
 namespace lr {

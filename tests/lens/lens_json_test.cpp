@@ -6,9 +6,10 @@
 #include <filesystem>
 
 #include "core/error.h"
-#include "lens/lens_file.h"
-#include "lens/lens_json.h"
-#include "lens/lens_system.h"
+#include "lens_files/lens_file.h"
+#include "lens_files/lens_json.h"
+#include "lens_files/table_file.h"
+#include "optics/lens_system.h"
 
 namespace lr {
 namespace {

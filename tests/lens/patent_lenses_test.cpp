@@ -7,9 +7,9 @@
 #include <regex>
 #include <string>
 
-#include "lens/lens_analysis.h"
-#include "lens/lens_file.h"
-#include "lens/lens_system.h"
+#include "lens_files/lens_file.h"
+#include "optics/lens_analysis.h"
+#include "optics/lens_system.h"
 
 namespace lr {
 namespace {

@@ -8,8 +8,8 @@
 #include <numbers>
 
 #include "core/rng.h"
-#include "lens/lens_system.h"
-#include "lens/surface.h"
+#include "optics/lens_system.h"
+#include "optics/surface.h"
 
 namespace lr {
 namespace {

@@ -11,11 +11,12 @@
 #include <sstream>
 
 #include "core/error.h"
-#include "lens/lens_analysis.h"
-#include "lens/lens_file.h"
-#include "lens/lens_json.h"
-#include "lens/lens_system.h"
-#include "lens/zemax_file.h"
+#include "lens_files/lens_file.h"
+#include "lens_files/lens_json.h"
+#include "lens_files/table_file.h"
+#include "lens_files/zemax_file.h"
+#include "optics/lens_analysis.h"
+#include "optics/lens_system.h"
 
 namespace lr {
 namespace {

@@ -11,9 +11,9 @@
 
 #include "../render/test_scenes.h"
 #include "camera/camera_factory.h"
-#include "lens/lens_analysis.h"
-#include "lens/lens_file.h"
-#include "lens/lens_system.h"
+#include "lens_files/lens_file.h"
+#include "optics/lens_analysis.h"
+#include "optics/lens_system.h"
 #include "render/renderer.h"
 #include "scene/accel.h"
 

@@ -17,9 +17,9 @@
 #include <string>
 #include <vector>
 
-#include "lens/exit_pupil.h"
-#include "lens/lens_analysis.h"
-#include "lens/lens_file.h"
+#include "lens_files/lens_file.h"
+#include "optics/lens_analysis.h"
+#include "pupils/exit_pupil.h"
 
 int main(int argc, char** argv) {
   using namespace lr;

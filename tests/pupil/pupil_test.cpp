@@ -18,9 +18,9 @@
 #include "camera/camera_factory.h"
 #include "core/rng.h"
 #include "core/sampling.h"
-#include "lens/exit_pupil.h"
-#include "lens/lens_analysis.h"
-#include "lens/lens_file.h"
+#include "lens_files/lens_file.h"
+#include "optics/lens_analysis.h"
+#include "pupils/exit_pupil.h"
 #include "support/lens_estimates.h"
 
 namespace lr {

@@ -9,7 +9,7 @@
 #include "camera/camera.h"
 #include "core/rng.h"
 #include "core/sampling.h"
-#include "lens/lens_system.h"
+#include "optics/lens_system.h"
 
 namespace lr::test {
 
