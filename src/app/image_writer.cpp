@@ -19,6 +19,7 @@ ImageMetadata make_image_metadata(const RenderPlan& plan, const PlannedImage& im
                 {"lensrender:camera_model", o.camera_model},
                 {"lensrender:lens_sampling", plan.realistic ? o.lens_sampling : "none"},
                 {"lensrender:seed", std::to_string(o.seed)},
+                {"lensrender:integrator", o.integrator},
                 {"lensrender:dispersion", plan.realistic && plan.open_lens->is_dispersive() ? "on" : "off"},
                 {"lensrender:film_distance_mm_exact", format_significant(image.film_mm, 17)}};
   md.floats = {{"lensrender:efl_mm", float(plan.open_paraxial.efl_mm)},

@@ -120,6 +120,12 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
   app.add_flag("--two-sided-emitters", o.two_sided_emitters,
                "OBJ: Ke emitters emit from both faces (default: the front face, counter-clockwise winding, only)");
   app.add_option("--max-depth", o.max_depth, "Maximum path vertices after the camera")->check(CLI::Range(1, 1000));
+  app.add_option("--integrator", o.integrator,
+                 "path: paths from the camera with next-event estimation (the default; best for diffuse light). "
+                 "light: paths from the lights, every vertex joined to the camera through the lens (finds caustics "
+                 "and highlights of small lamps seen in mirrors and glass, which path tracing leaves as fireflies; "
+                 "area, point and spot lights only). Same image in the limit; --max-depth counts the same vertices")
+      ->check(CLI::IsMember({"path", "light"}));
   app.add_option("--seed", o.seed, "Random seed (same seed: bit-identical image for any --threads)")
       ->check(seed_number());
   app.add_option("--threads", o.threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 4096));

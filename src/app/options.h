@@ -45,6 +45,7 @@ struct RenderOptions {
   std::string lens_sampling = "pupil";
   std::string dispersion = "auto";  // auto | on | off (issue 9)
   std::string filter = "box";
+  std::string integrator = "path";
   std::string dump_rays;
   int dump_rays_points = 5;     // film points per axis
   int dump_rays_per_point = 16;

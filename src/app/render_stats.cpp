@@ -30,6 +30,8 @@ void add_stats_fields(std::string& json, const RenderStats& s, double render_cpu
   field("lens_survival_center", s.lens_survival_at(0.0));
   field("lens_survival_50", s.lens_survival_at(0.5));
   field("lens_survival_100", s.lens_survival_at(1.0));
+  field("camera_joins", double(s.camera_joins));
+  field("camera_joins_passed", double(s.camera_joins_passed));
   field("nonfinite_samples", double(s.nonfinite_samples));
   field("out_of_range_samples", double(s.out_of_range_samples));
 }
@@ -95,7 +97,14 @@ void print_summary_line(const RenderPlan& plan, const RunStats& run, const std::
   // Survival by film radius (issue 4): bins of 5% of the half-diagonal at the centre, at
   // half-way and at the corner, where rear-element sampling wastes the most rays.
   std::string by_radius;
-  if (plan.realistic) {
+  if (total.camera_joins > 0) {
+    // Light tracing (issue 21): no camera rays; the share of joins to the camera that
+    // passed the lens and landed on the film.
+    char buf[96];
+    std::snprintf(buf, sizeof buf, " (light tracing: %.1f%% of camera joins passed)",
+                  100.0 * double(total.camera_joins_passed) / double(total.camera_joins));
+    by_radius = buf;
+  } else if (plan.realistic) {
     char buf[96];
     std::snprintf(buf, sizeof buf, " (centre %.1f%%, 50%% %.1f%%, corner %.1f%%)", 100.0 * total.lens_survival_at(0.0),
                   100.0 * total.lens_survival_at(0.5), 100.0 * total.lens_survival_at(1.0));

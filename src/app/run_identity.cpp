@@ -92,6 +92,7 @@ const std::vector<IdentityOption>& identity_options() {
       option("--lens-sampling", &RenderOptions::lens_sampling),
       option("--dispersion", &RenderOptions::dispersion),
       option("--filter", &RenderOptions::filter),
+      option("--integrator", &RenderOptions::integrator),
   };
   return options;
 }

@@ -2,6 +2,7 @@ add_library(lr_render STATIC
   accumulator.cpp
   film.cpp
   integrator.cpp
+  light_tracer.cpp
   lights.cpp
   dielectric.cpp
   glass_albedo_table.cpp

@@ -75,6 +75,12 @@ struct PixelSums {
     b.add(value.z);
     weight.add_one();
   }
+  // A light-tracing splat: value only; the pixel's weight comes from its own samples.
+  void add_splat(Rgb value) {
+    r.add(value.x);
+    g.add(value.y);
+    b.add(value.z);
+  }
   PixelSums& operator+=(const PixelSums& o) {
     r += o.r;
     g += o.g;

@@ -62,6 +62,29 @@ FilmTile Film::make_tile(int x0, int y0, int x1, int y1) const {
   return FilmTile(x0, y0, x1, y1, width(), height(), m_filter);
 }
 
+void Film::add_splat(Vec2d raster, Rgb value) {
+  const int w = width(), h = height();
+  if (m_filter.filter == PixelFilter::Box) {
+    const int x = std::clamp(int(std::floor(raster.x)), 0, w - 1), y = std::clamp(int(std::floor(raster.y)), 0, h - 1);
+    m_sums.at(x, y).add_splat(value);
+    return;
+  }
+  const float r = m_filter.radius_px;
+  const float inv_two_sigma2 = 1.0f / (2.0f * m_filter.sigma_px * m_filter.sigma_px);
+  const float offset = std::exp(-r * r * inv_two_sigma2);
+  const int px0 = std::max(0, int(std::ceil(raster.x - 0.5 - r))), px1 = std::min(w - 1, int(std::floor(raster.x - 0.5 + r)));
+  const int py0 = std::max(0, int(std::ceil(raster.y - 0.5 - r))), py1 = std::min(h - 1, int(std::floor(raster.y - 0.5 + r)));
+  for (int y = py0; y <= py1; ++y) {
+    const float dy = float(double(y) + 0.5 - raster.y);
+    for (int x = px0; x <= px1; ++x) {
+      const float dx = float(double(x) + 0.5 - raster.x);
+      const float d2 = dx * dx + dy * dy;
+      if (d2 >= r * r) continue;
+      m_sums.at(x, y).add_splat(value * (std::exp(-d2 * inv_two_sigma2) - offset));
+    }
+  }
+}
+
 void Film::merge_tile(const FilmTile& tile) {
   const int stride = tile.m_bx1 - tile.m_bx0;
   for (int y = tile.m_by0; y < tile.m_by1; ++y)

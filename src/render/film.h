@@ -51,6 +51,11 @@ class Film {
   FilmTile make_tile(int x0, int y0, int x1, int y1) const;
   // Any order; not safe to call concurrently for tiles whose buffers overlap.
   void merge_tile(const FilmTile& tile);
+  // A light-tracing splat (render/light_tracer.h) at any raster position: value times the
+  // filter's weight into the value sums of every pixel the filter reaches, no weight (the
+  // pixels' weights come from their own samples, added with value 0). Any order; not safe
+  // to call concurrently.
+  void add_splat(Vec2d raster, Rgb value);
   ImageRgb develop() const { return m_sums.develop(); }
   int width() const { return m_sums.width(); }
   int height() const { return m_sums.height(); }

@@ -298,4 +298,88 @@ LightSample LightSet::sample_in_frame(Vec3f p, const Framef& frame, float u_sele
   return s;
 }
 
+
+bool LightSet::emits_from_local_lights_only() const {
+  return !m_has_environment && std::none_of(m_punctual.begin(), m_punctual.end(), [](const PunctualLight* l) {
+    return l->type == PunctualLight::Type::Directional;
+  });
+}
+
+std::optional<LightOrigin> LightSet::sample_origin(float u_select, Vec2f u) const {
+  if (m_selection.size() == 0) return std::nullopt;
+  double pmf = 0;
+  const size_t index = m_selection.sample_discrete(double(u_select), &pmf);
+  if (!(pmf > 0)) return std::nullopt;
+  LightOrigin o;
+  if (index < m_triangles.size()) {
+    const EmissiveTriangle& tri = m_triangles[index];
+    if (!(tri.area > 0)) return std::nullopt;
+    const Vec2f b = uniform_sample_triangle(u);
+    o.position = tri.p0 + tri.e1 * b.x + tri.e2 * b.y;
+    o.normal = tri.normal;
+    o.pdf = float(pmf) * tri.inv_area;
+    o.triangle = int(index);
+    if (tri.textured) {
+      Vec2f uv[2];
+      const float b0 = 1.0f - b.x - b.y;
+      for (int set = 0; set < 2; ++set) uv[set] = tri.uv[set][0] * b0 + tri.uv[set][1] * b.x + tri.uv[set][2] * b.y;
+      o.radiance = triangle_radiance(tri, uv);
+    } else {
+      o.radiance = tri.radiance;
+    }
+    return o;
+  }
+  const PunctualLight& l = *m_punctual[index - m_triangles.size()];
+  if (l.type == PunctualLight::Type::Directional) return std::nullopt;
+  o.position = l.position;
+  o.pdf = float(pmf);
+  o.punctual = &l;
+  return o;
+}
+
+Rgb LightSet::emitted_from(const LightOrigin& o, Vec3f direction, float distance) const {
+  if (o.punctual == nullptr) {
+    const float cos_l = dot(o.normal, direction);
+    if (cos_l == 0 || (cos_l < 0 && !m_triangles[size_t(o.triangle)].double_sided)) return {};
+    return o.radiance;
+  }
+  const PunctualLight& l = *o.punctual;
+  float attenuation = range_attenuation(distance, l.range);
+  if (l.type == PunctualLight::Type::Spot) attenuation *= spot_attenuation(l, direction);
+  return l.color * (l.intensity * attenuation);
+}
+
+std::optional<LightDirection> LightSet::sample_direction(const LightOrigin& o, Vec2f u) const {
+  if (o.punctual == nullptr) {
+    Vec3f n = o.normal;
+    float side_probability = 1;
+    if (m_triangles[size_t(o.triangle)].double_sided) {
+      // The first coordinate picks the side and is stretched back over [0, 1).
+      side_probability = 0.5f;
+      if (u.x < 0.5f) {
+        u.x *= 2.0f;
+      } else {
+        u.x = std::min(2.0f * u.x - 1.0f, 0x1.fffffep-1f);
+        n = -n;
+      }
+    }
+    const Vec3f local = cosine_sample_hemisphere(u);
+    if (!(local.z > 0)) return std::nullopt;
+    return LightDirection{normalize(Framef::from_normal(n).to_world(local)),
+                          side_probability * local.z * std::numbers::inv_pi_v<float>};
+  }
+  const PunctualLight& l = *o.punctual;
+  if (l.type == PunctualLight::Type::Point) return LightDirection{uniform_sample_sphere(u), 0.25f * std::numbers::inv_pi_v<float>};
+  // Spot: uniform over the outer cone's solid angle 2 pi (1 - cos_outer); the attenuation
+  // is in emitted_from.
+  const float cos_outer = std::cos(std::min(l.outer_cone_rad, kPi));
+  const float cos_theta = 1.0f - u.x * (1.0f - cos_outer);
+  const float sin_theta = std::sqrt(std::max(0.0f, 1.0f - cos_theta * cos_theta));
+  const float phi = 2.0f * kPi * u.y;
+  const Vec3f local{sin_theta * std::cos(phi), sin_theta * std::sin(phi), cos_theta};
+  const float pdf = 1.0f / (2.0f * kPi * (1.0f - cos_outer));
+  if (!std::isfinite(pdf)) return std::nullopt;
+  return LightDirection{normalize(Framef::from_normal(normalize(l.direction)).to_world(local)), pdf};
+}
+
 }  // namespace lr

@@ -9,6 +9,7 @@
 // not meaningful, so when both exist it gets a fixed half of the light samples.
 #pragma once
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "core/sampling.h"
@@ -42,6 +43,21 @@ struct EmissiveTriangle {
   Vec2f uv[2][3];      // texture coordinates of the three vertices, both sets
 };
 
+// Where a light path starts (LightSet::sample_origin).
+struct LightOrigin {
+  Vec3f position;
+  Vec3f normal;        // area light: the front side's unit normal; point and spot: zero
+  float pdf = 0;       // area light: selection / area (1/m^2); point and spot: the selection probability
+  int triangle = -1;   // index into emissive_triangles(), or -1
+  const PunctualLight* punctual = nullptr;
+  Rgb radiance;        // area light: the emitted radiance at the point (either side it emits from)
+};
+
+struct LightDirection {
+  Vec3f direction;  // unit, leaving the light
+  float pdf = 0;    // solid angle
+};
+
 class LightSet {
  public:
   // bounds: the scene's world bounds (for a directional light's power).
@@ -65,6 +81,22 @@ class LightSet {
   float pdf_environment(Vec3f n, Vec3f direction) const;
 
   const std::vector<EmissiveTriangle>& emissive_triangles() const { return m_triangles; }
+
+  // ---- emission, for paths that start on the lights (light tracing, render/light_tracer.h) ----
+  // Whether every light can start a path: the environment and directional lights cannot
+  // yet (they need a disk over the scene), area, point and spot lights can.
+  bool emits_from_local_lights_only() const;
+  // A point on a light, chosen in proportion to power among the local lights (the
+  // environment's share of sample() left out). nullopt: no light or a zero-power pick.
+  std::optional<LightOrigin> sample_origin(float u_select, Vec2f u_position) const;
+  // Radiance (area lights; 0 behind a one-sided emitter) or intensity (point and spot
+  // lights, with the spot cone and the range window at `distance`) leaving the origin along
+  // the unit `direction`.
+  Rgb emitted_from(const LightOrigin& origin, Vec3f direction, float distance) const;
+  // A direction leaving the origin: cosine-weighted about the emitting side's normal (each
+  // side of a double-sided emitter with probability 1/2), uniform over the sphere (point)
+  // or over the cone of a spot light; pdf in solid angle.
+  std::optional<LightDirection> sample_direction(const LightOrigin& origin, Vec2f u) const;
 
  private:
   Rgb triangle_radiance(const EmissiveTriangle& tri, const Vec2f uv[2]) const;

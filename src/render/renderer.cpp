@@ -18,6 +18,7 @@
 #include "core/rng.h"
 #include "core/spectrum.h"
 #include "render/integrator.h"
+#include "render/light_tracer.h"
 
 namespace lr {
 
@@ -40,6 +41,22 @@ void validate(const RenderSettings& s) {
   if (uint64_t(s.spp) * footprint > FixedSum::kMaxContributions)
     throw InputError::for_option("--spp", "at most " + std::to_string(FixedSum::kMaxContributions / footprint) +
                                               " with this filter, got " + std::to_string(s.spp));
+  // Light tracing: every light path may splat once per vertex into one pixel's sums, each
+  // splat below kMaxSampleValue / (width height) (the renderer drops larger ones), and a
+  // pixel receives at most width height spp max_depth footprint of them.
+  if (s.integrator == Integrator::Light && uint64_t(s.spp) * uint64_t(s.max_depth) * footprint > FixedSum::kMaxContributions)
+    throw InputError::for_option("--spp", "at most " +
+                                              std::to_string(FixedSum::kMaxContributions / (footprint * uint64_t(s.max_depth))) +
+                                              " with --integrator light at this --max-depth and filter, got " +
+                                              std::to_string(s.spp));
+}
+
+// The lights a light tracer can start from; throws naming --integrator otherwise.
+void check_light_tracing_scene(const LightSet& lights) {
+  if (!lights.emits_from_local_lights_only())
+    throw InputError::for_option("--integrator",
+                                 "light: the scene has an environment or a directional light, which light paths cannot "
+                                 "start from yet (area, point and spot lights can); use --integrator path");
 }
 
 struct TileRect {
@@ -52,7 +69,9 @@ class TileRenderer {
   TileRenderer(const Accel& accel, const Camera& camera, const RenderSettings& settings)
       : m_camera(camera), m_spectral(camera_is_spectral(camera)), m_settings(settings), m_materials(accel.scene()),
         m_lights(accel.scene(), accel.bounds_min(), accel.bounds_max()),
-        m_tracer{accel, m_materials, m_lights, settings.max_depth, settings.transport} {
+        m_tracer{accel, m_materials, m_lights, settings.max_depth, settings.transport}, m_importance(camera),
+        m_light_tracer{accel, m_materials, m_lights, m_importance, settings.max_depth} {
+    if (settings.integrator == Integrator::Light) check_light_tracing_scene(m_lights);
     const double cx = 0.5 * settings.width, cy = 0.5 * settings.height;
     m_centre = {cx, cy};
     m_inv_half_diagonal = 1.0 / std::sqrt(cx * cx + cy * cy);
@@ -62,7 +81,9 @@ class TileRenderer {
   // each chunk's camera rays are generated together (the lens traced in one vectorised
   // batch), then its paths are traced and splatted. Every pair has its own Sampler, keyed on
   // (seed, pixel, sample index), so neither the chunking nor the passes change a sample.
-  void render(const TileRect& rect, SampleRange samples, FilmTile& film_tile, RenderStats& c) const {
+  void render(const TileRect& rect, SampleRange samples, FilmTile& film_tile, std::vector<FilmSplat>& splats,
+              RenderStats& c) const {
+    if (m_settings.integrator == Integrator::Light) return render_light_paths(rect, samples, film_tile, splats, c);
     const uint64_t tile_w = uint64_t(rect.x1 - rect.x0), n = samples.count();
     const uint64_t pairs = tile_w * uint64_t(rect.y1 - rect.y0) * n;
     Chunk chunk;
@@ -77,6 +98,52 @@ class TileRenderer {
       }
       trace_chunk(chunk, count, film_tile, c);
     }
+  }
+
+  // Light tracing: one light path per (pixel, sample) pair of the tile, keyed on the pair as
+  // a camera sample is, so that passes, shards and threads see the same paths. The pair adds
+  // its pixel's weight (a sample of value 0 at a jittered position: the filter's weight, as a
+  // camera sample adds it); its path's joins go to *splats, each divided by width x height:
+  // with width x height x spp light paths in all, a pixel's value sum is then spp times its
+  // mean film value, as the camera samples' sums are.
+  void render_light_paths(const TileRect& rect, SampleRange samples, FilmTile& film_tile, std::vector<FilmSplat>& splats,
+                          RenderStats& c) const {
+    const float inv_pixels = float(1.0 / (double(m_settings.width) * double(m_settings.height)));
+    std::vector<FilmSplat> path_splats;
+    for (int y = rect.y0; y < rect.y1; ++y)
+      for (int x = rect.x0; x < rect.x1; ++x)
+        for (uint32_t s = samples.begin; s < samples.end; ++s) {
+          Sampler sampler(m_settings.seed, uint64_t(y) * uint64_t(m_settings.width) + uint64_t(x), s);
+          const Vec2d film_u = sampler.get_2d_double();
+          double wavelength_nm = kWavelengthD_nm;
+          Vec3f film_weight{1, 1, 1};
+          if (m_spectral) {
+            const WavelengthSample ws =
+                SpectralSampler::srgb().sample(sampler.get_1d_double_reserved(Sampler::kWavelengthDimension));
+            wavelength_nm = ws.wavelength_nm;
+            film_weight = ws.film_weight;
+          }
+          ++c.camera_samples;
+          film_tile.add_sample({double(x) + film_u.x, double(y) + film_u.y}, {0, 0, 0});
+          path_splats.clear();
+          LightPathStats ls;
+          trace_light_path(m_light_tracer, sampler, wavelength_nm, &path_splats, &ls);
+          c.scene_rays += ls.scene_rays;
+          c.camera_joins += ls.joins;
+          c.camera_joins_passed += ls.joins_passed;
+          for (FilmSplat& splat : path_splats) {
+            if (m_spectral) splat.value *= film_weight;
+            if (!is_finite(splat.value)) {
+              ++c.nonfinite_samples;
+              continue;
+            }
+            if (!(max_abs_component(splat.value) < FixedSum::kMaxSampleValue)) {
+              ++c.out_of_range_samples;
+              continue;
+            }
+            splats.push_back({splat.raster, splat.value * inv_pixels});
+          }
+        }
   }
 
  private:
@@ -155,6 +222,8 @@ class TileRenderer {
   MaterialTable m_materials;
   LightSet m_lights;
   PathTracer m_tracer;
+  CameraImportance m_importance;
+  LightTracer m_light_tracer;
   Vec2d m_centre;
   double m_inv_half_diagonal = 0;
 };
@@ -181,6 +250,8 @@ RenderStats& RenderStats::operator+=(const RenderStats& other) {
   render_s += other.render_s;
   camera_samples += other.camera_samples;
   camera_rays_passed += other.camera_rays_passed;
+  camera_joins += other.camera_joins;
+  camera_joins_passed += other.camera_joins_passed;
   scene_rays += other.scene_rays;
   nonfinite_samples += other.nonfinite_samples;
   out_of_range_samples += other.out_of_range_samples;
@@ -195,6 +266,10 @@ double RenderStats::lens_survival_at(double relative_radius) const {
   const int bin = std::clamp(int(relative_radius * kSurvivalBins), 0, kSurvivalBins - 1);
   const uint64_t n = samples_by_radius[size_t(bin)];
   return n ? double(passed_by_radius[size_t(bin)]) / double(n) : 0.0;
+}
+
+const char* integrator_name(Integrator integrator) {
+  return integrator == Integrator::Light ? "light" : "path";
 }
 
 int tile_count(int width, int height) {
@@ -222,7 +297,8 @@ void render_passes(const Accel& accel, const Camera& camera, const RenderSetting
   const auto start = Clock::now();
   const double render_s_before = state.stats.render_s;
   const TileRenderer renderer(accel, camera, settings);
-  // Box tiles own disjoint pixels; Gaussian tiles overlap by the filter margin.
+  // Box tiles own disjoint pixels; Gaussian tiles overlap by the filter margin, and light
+  // tracing splats anywhere.
   const bool overlapping = settings.filter != PixelFilter::Box;
   std::mutex merge_mutex;
   ProgressBar progress("render", remaining_tile_passes(state), settings.quiet);
@@ -235,10 +311,13 @@ void render_passes(const Accel& accel, const Camera& camera, const RenderSetting
     const uint32_t n = std::min(kPassSamples, state.range.count() - done);
     const TileRect rect = tile_rect(tile, settings.width, settings.height);
     FilmTile film_tile = state.film.make_tile(rect.x0, rect.y0, rect.x1, rect.y1);
-    renderer.render(rect, {state.range.begin + done, state.range.begin + done + n}, film_tile, counters[tile]);
-    if (overlapping) {
+    std::vector<FilmSplat> splats;
+    renderer.render(rect, {state.range.begin + done, state.range.begin + done + n}, film_tile, splats, counters[tile]);
+    if (overlapping || settings.integrator == Integrator::Light) {
+      // The sums are exact, so the order in which tiles and splats arrive changes no bit.
       const std::lock_guard lock(merge_mutex);
       state.film.merge_tile(film_tile);
+      for (const FilmSplat& splat : splats) state.film.add_splat(splat.raster, splat.value);
     } else {
       state.film.merge_tile(film_tile);
     }

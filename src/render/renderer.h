@@ -24,6 +24,12 @@ namespace lr {
 // except that BSDF sampling alone never reaches punctual lights).
 enum class LightTransport { Mis, LightSamplingOnly, BsdfSamplingOnly };
 
+// How light is found (issue 21): paths from the camera (path tracing with next-event
+// estimation), or paths from the lights joined to the camera through the lens (light
+// tracing, render/light_tracer.h). Both converge to the same image.
+enum class Integrator { Path, Light };
+const char* integrator_name(Integrator integrator);
+
 struct RenderSettings {
   int width = 640, height = 426;
   int spp = 16;
@@ -35,6 +41,7 @@ struct RenderSettings {
   float gaussian_radius_px = 1.5f;
   float gaussian_sigma_px = 0.5f;
   LightTransport transport = LightTransport::Mis;
+  Integrator integrator = Integrator::Path;
 };
 
 // Camera-ray survival by film radius, as a fraction of the film half-diagonal.
@@ -47,6 +54,8 @@ struct RenderStats {
   uint64_t scene_rays = 0;          // Embree intersect + occlusion queries
   uint64_t nonfinite_samples = 0;   // dropped, never written
   uint64_t out_of_range_samples = 0;  // a component >= FixedSum::kMaxSampleValue: dropped too
+  uint64_t camera_joins = 0;         // light tracing: light-path vertices joined to the camera
+  uint64_t camera_joins_passed = 0;  // of those, rays that passed the lens and landed on the film
   std::array<uint64_t, kSurvivalBins> samples_by_radius{};
   std::array<uint64_t, kSurvivalBins> passed_by_radius{};
   double lens_survival() const { return camera_samples ? double(camera_rays_passed) / double(camera_samples) : 0.0; }

@@ -1,0 +1,130 @@
+#include "camera/camera_importance.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "core/sampling.h"
+
+namespace lr {
+
+namespace {
+
+constexpr double kMmPerM = 1e3;
+// The front cap's axial range is found from this many sampled heights (a sphere's or a
+// conic's sag is monotonic, so its ends are exact), widened by a margin for aspheres.
+constexpr int kCapSamples = 256;
+constexpr double kCapMarginMm = 1e-3;
+
+// Raster position of a film point (mm, lens frame): the inverse of film_point_mm.
+Vec2d raster_from_film_point(const FilmGeometry& film, Vec2d p_mm) {
+  const double sx = -p_mm.x / film.width_mm(), sy = -p_mm.y / film.height_mm();
+  return {(sx + 0.5) * film.width_px, (0.5 - sy) * film.height_px};
+}
+
+// Raster position of a camera-space direction d (d.z < 0) under the pinhole projection
+// (d = (2 s_x tan_w, 2 s_y tan_h, -1) up to scale).
+Vec2d raster_from_direction(const FilmGeometry& film, double tan_w, double tan_h, Vec3d d) {
+  const double sx = (d.x / -d.z) / (2.0 * tan_w), sy = (d.y / -d.z) / (2.0 * tan_h);
+  return {(sx + 0.5) * film.width_px, (0.5 - sy) * film.height_px};
+}
+
+// Raster area (px^2) per unit solid angle of a pinhole-like projection at angle θ from the
+// axis: (u, v) = (x / -z, y / -z) has du dv = dω / cos^3 θ, and the raster is linear in it.
+double raster_area_per_sr(const FilmGeometry& film, double tan_w, double tan_h, double cos_theta) {
+  return double(film.width_px) * double(film.height_px) / (4.0 * tan_w * tan_h * cos_theta * cos_theta * cos_theta);
+}
+
+}  // namespace
+
+CameraImportance::CameraImportance(const Camera& camera) : m_camera(camera) {
+  const Mat4& world_from_camera = std::visit([](const auto& c) -> const Mat4& { return c.world_from_camera; }, camera);
+  m_camera_from_world = inverse_affine(world_from_camera);
+  if (const auto* r = std::get_if<RealisticCamera>(&camera)) {
+    const LensSystem::Surface& front = r->lens->surfaces().front();
+    double sag_min = 0, sag_max = 0;
+    for (int i = 0; i <= kCapSamples; ++i) {
+      const double s = front.shape.sag_toward_film_mm(front.aperture_radius_mm * i / kCapSamples);
+      sag_min = std::min(sag_min, s), sag_max = std::max(sag_max, s);
+    }
+    m_front_plane_z_mm = front.vertex_z_mm - sag_min + kCapMarginMm;
+    m_front_z_min_mm = front.vertex_z_mm - sag_max - kCapMarginMm;
+    m_front_radius_mm = front.aperture_radius_mm;
+    m_pixel_area_mm2 = r->film.width_mm() * r->film.height_mm() / (double(r->film.width_px) * double(r->film.height_px));
+  }
+}
+
+std::optional<CameraConnection> CameraImportance::connect(Vec3f point, Vec2d u, double wavelength_nm) const {
+  const Vec3d p_camera = m_camera_from_world.apply_point(vec_cast<double>(point));
+  if (const auto* c = std::get_if<PinholeCamera>(&m_camera)) return connect_pinhole(*c, p_camera);
+  if (const auto* c = std::get_if<ThinLensCamera>(&m_camera)) return connect_thin_lens(*c, p_camera, u);
+  return connect_realistic(std::get<RealisticCamera>(m_camera), p_camera, u, wavelength_nm);
+}
+
+std::optional<CameraConnection> CameraImportance::finish(const Mat4& world_from_camera, Vec3d p_camera, Vec3d q_camera,
+                                                         Vec2d raster, int width, int height, double weight) const {
+  if (!(raster.x >= 0 && raster.x < width && raster.y >= 0 && raster.y < height) || !(weight > 0) ||
+      !std::isfinite(weight))
+    return std::nullopt;
+  const Vec3d p = world_from_camera.apply_point(p_camera), q = world_from_camera.apply_point(q_camera);
+  const Vec3d to_camera = q - p;
+  const double distance = length(to_camera);
+  if (!(distance > 0)) return std::nullopt;
+  return CameraConnection{raster, vec_cast<float>(q), vec_cast<float>(to_camera / distance), float(distance), weight};
+}
+
+std::optional<CameraConnection> CameraImportance::connect_pinhole(const PinholeCamera& c, Vec3d p) const {
+  if (!(p.z < 0)) return std::nullopt;
+  const double r2 = dot(p, p), cos_theta = -p.z / std::sqrt(r2);
+  const Vec2d raster = raster_from_direction(c.film, c.tan_half_width, c.tan_half_height, p);
+  const double weight = raster_area_per_sr(c.film, c.tan_half_width, c.tan_half_height, cos_theta) / r2;
+  return finish(c.world_from_camera, p, {0, 0, 0}, raster, c.film.width_px, c.film.height_px, weight);
+}
+
+std::optional<CameraConnection> CameraImportance::connect_thin_lens(const ThinLensCamera& c, Vec3d p, Vec2d u) const {
+  const Vec2d disk = concentric_sample_disk(u) * c.aperture_radius_m;
+  const Vec3d lens_point{disk.x, disk.y, 0.0};
+  const Vec3d ray = p - lens_point;  // the camera ray from the lens point toward the scene point
+  if (!(ray.z < 0)) return std::nullopt;
+  const double r2 = dot(ray, ray), cos_theta = -ray.z / std::sqrt(r2);
+  // Every camera ray from one raster position meets that position's pinhole ray on the plane
+  // of focus (z = -focus): the raster position is the pinhole projection of the crossing.
+  Vec3d through = ray;
+  if (std::isfinite(c.focus_distance_m)) through = lens_point + ray * (c.focus_distance_m / -ray.z);
+  const Vec2d raster = raster_from_direction(c.film, c.tan_half_width, c.tan_half_height, through);
+  const double weight = raster_area_per_sr(c.film, c.tan_half_width, c.tan_half_height, cos_theta) / r2;
+  return finish(c.world_from_camera, p, lens_point, raster, c.film.width_px, c.film.height_px, weight);
+}
+
+std::optional<CameraConnection> CameraImportance::connect_realistic(const RealisticCamera& c, Vec3d p_camera, Vec2d u,
+                                                                    double wavelength_nm) const {
+  // Lens frame: mm, +z toward the scene (camera space's z flipped).
+  const Vec3d y{p_camera.x * kMmPerM, p_camera.y * kMmPerM, -p_camera.z * kMmPerM};
+  if (!(y.z > m_front_plane_z_mm)) return std::nullopt;
+  // Lines from y that meet the front cap (height <= a, z in [z_min, z_plane]) cross the
+  // plane z_plane at p = y + t (s - y), t = (y_z - z_plane) / (y_z - s_z) in [t_min, 1], so
+  // |p_r| <= t a + (1 - t) |y_r| <= a + (1 - t_min) max(0, |y_r| - a): a disk that holds
+  // every line that can pass.
+  const double t_min = (y.z - m_front_plane_z_mm) / (y.z - m_front_z_min_mm);
+  const double y_r = std::sqrt(y.x * y.x + y.y * y.y);
+  const double radius = m_front_radius_mm + (1.0 - t_min) * std::max(0.0, y_r - m_front_radius_mm);
+  const Vec2d disk = concentric_sample_disk(u) * radius;
+  const double pdf_mm2 = 1.0 / (std::numbers::pi * radius * radius);
+  const Vec3d p{disk.x, disk.y, m_front_plane_z_mm};
+  const Vec3d toward_film = normalize(p - y);
+  LensRay out;
+  const double trace_nm = c.spectral ? wavelength_nm : kWavelengthD_nm;
+  const TraceOutcome traced = c.lens->trace_from_scene({y, toward_film}, &out, nullptr, trace_nm);
+  if (!traced.passed() || !(out.direction.z < 0)) return std::nullopt;
+  const double t_film = -out.origin.z / out.direction.z;
+  const Vec2d film_point{out.origin.x + t_film * out.direction.x, out.origin.y + t_film * out.direction.y};
+  const Vec2d raster = raster_from_film_point(c.film, film_point);
+  const Vec3d d_mm = p - y;
+  const double r2_m2 = dot(d_mm, d_mm) / (kMmPerM * kMmPerM);
+  const double cos_p = -toward_film.z;
+  const double weight = traced.transmission * cos_p / (pdf_mm2 * r2_m2 * m_pixel_area_mm2);
+  const Vec3d p_cam{p.x / kMmPerM, p.y / kMmPerM, -p.z / kMmPerM};
+  return finish(c.world_from_camera, p_camera, p_cam, raster, c.film.width_px, c.film.height_px, weight);
+}
+
+}  // namespace lr

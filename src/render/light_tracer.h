@@ -1,0 +1,59 @@
+// Light tracing (issue 21, docs/light-transport.md): paths start on the lights, and every
+// vertex is joined to the camera through the lens (camera/camera_importance.h). It finds
+// what camera paths find only by chance: light that reaches the camera through mirrors and
+// smooth glass from small lamps (caustics), which next-event estimation cannot join.
+//
+// A light path y0 (on a light) y1 ... carries beta, the path's contribution per unit area at
+// its last vertex (Le |cos| / (pdf_position pdf_direction) at the start). At each vertex the
+// BSDF is sampled with the incoming light direction as wo; the sample's radiance weight is
+// turned into the adjoint one (Veach 1997, ch. 5):
+//  - refraction: times eta^2 (f(wi -> wo) / n_o^2 = f(wo -> wi) / n_i^2, eq. 5.12), undoing
+//    the radiance form's 1/eta^2;
+//  - shading normals: times |n_s . wi| |n_g . wo| / (|n_g . wi| |n_s . wo|) (eq. 5.19), so
+//    that the estimator converges to the path tracer's image, whose integrand uses the
+//    shading cosine at the far end of each edge and the geometric one at the near end.
+// --max-depth counts path vertices after the camera, the light's vertex included, as for the
+// path tracer: y_k joined to the camera is a path of k + 1 vertices.
+//
+// Sampler dimensions (get_2d pairs) per light path: (light selection, -), light position,
+// light direction, camera join of y0; then per vertex y_k, k >= 1: camera join, (BSDF lobe,
+// roulette), BSDF direction.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "camera/camera_importance.h"
+#include "core/rng.h"
+#include "render/lights.h"
+#include "render/materials.h"
+#include "scene/accel.h"
+
+namespace lr {
+
+struct LightTracer {
+  const Accel& accel;
+  const MaterialTable& materials;
+  const LightSet& lights;
+  const CameraImportance& camera;
+  int max_depth = 5;
+};
+
+// One join of a light-path vertex to the camera: `value` is the integral over the pixel at
+// `raster` of the film value it adds (film value times pixel area, px^2) for this one path.
+struct FilmSplat {
+  Vec2d raster;
+  Rgb value;
+};
+
+struct LightPathStats {
+  uint64_t scene_rays = 0;    // Embree queries: path segments and the joins' shadow rays
+  uint64_t joins = 0;         // vertices joined to the camera (a lens point drawn)
+  uint64_t joins_passed = 0;  // joins whose ray passed the lens and landed on the film
+};
+
+// Traces one light path at wavelength_nm (the spectral camera's; else the d line) and
+// appends its camera joins to *splats.
+void trace_light_path(const LightTracer& tracer, Sampler& sampler, double wavelength_nm, std::vector<FilmSplat>* splats,
+                      LightPathStats* stats);
+
+}  // namespace lr

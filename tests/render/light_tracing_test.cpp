@@ -1,0 +1,260 @@
+// Light tracing (issue 21): the light tracer converges to the path tracer's image through
+// the three cameras, reproduces the flux a point source sends through the lens's entrance
+// pupil, and is deterministic across threads; joins to the realistic camera land where
+// film -> scene rays start.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <numbers>
+#include <vector>
+
+#include "camera/camera_factory.h"
+#include "camera/camera_importance.h"
+#include "core/rng.h"
+#include "lens_files/lens_file.h"
+#include "optics/lens_analysis.h"
+#include "optics/lens_system.h"
+#include "render/renderer.h"
+#include "scene/accel.h"
+#include "test_scenes.h"
+
+namespace lr {
+namespace {
+
+using test::add_material;
+using test::add_quad;
+using test::add_sphere;
+using test::lambertian;
+using test::make_pinhole;
+
+constexpr int kSize = 32, kBlock = 8, kBlocks = (kSize / kBlock) * (kSize / kBlock);
+
+// A corner of a room lit by a one-sided area lamp, a point light and a spot light: diffuse,
+// glossy (GGX layer over a Lambertian base) and rough metal surfaces, nothing a camera
+// sees that only a delta lobe could show (light tracing cannot join those vertices).
+Scene lit_room() {
+  Scene s;
+  const int white = add_material(s, lambertian({0.7f, 0.7f, 0.7f}));
+  const int red = add_material(s, lambertian({0.7f, 0.15f, 0.1f}));
+  Material glossy;
+  glossy.base_color = {0.2f, 0.4f, 0.8f};
+  glossy.roughness = 0.4f;
+  const int ball = add_material(s, glossy);
+  Material metal;
+  metal.base_color = {0.9f, 0.8f, 0.5f};
+  metal.metallic = 1;
+  metal.roughness = 0.5f;
+  const int gold = add_material(s, metal);
+  Material lamp;
+  lamp.base_color = {0, 0, 0};
+  lamp.emissive = {8, 8, 6};
+  lamp.double_sided = false;
+  const int light = add_material(s, lamp);
+  add_quad(s, {-2, 0, 2}, {4, 0, 0}, {0, 0, -4}, white);    // floor, faces +y
+  add_quad(s, {-2, 0, -1.5f}, {4, 0, 0}, {0, 3, 0}, white);  // back wall, faces +z
+  add_quad(s, {-1.5f, 0, 2}, {0, 0, -4}, {0, 3, 0}, red);    // left wall, faces +x
+  add_sphere(s, {-0.4f, 0.45f, -0.3f}, 0.45f, ball, 12, 24);
+  add_sphere(s, {0.6f, 0.3f, 0.3f}, 0.3f, gold, 12, 24);
+  add_quad(s, {-0.4f, 2.2f, -0.6f}, {0.8f, 0, 0}, {0, 0, 0.8f}, light);  // faces -y
+  PunctualLight point;
+  point.type = PunctualLight::Type::Point;
+  point.color = {1, 0.9f, 0.7f};
+  point.intensity = 1.5f;
+  point.position = {1.0f, 1.6f, 0.8f};
+  s.lights.push_back(point);
+  PunctualLight spot = point;
+  spot.type = PunctualLight::Type::Spot;
+  spot.color = {0.6f, 0.8f, 1.0f};
+  spot.intensity = 4;
+  spot.position = {-1.0f, 2.0f, 1.0f};
+  spot.direction = normalize(Vec3f{0.6f, -1.0f, -0.6f});
+  spot.inner_cone_rad = 0.2f;
+  spot.outer_cone_rad = 0.45f;
+  s.lights.push_back(spot);
+  return s;
+}
+
+const Vec3d kFrom{0.2, 1.1, 3.5}, kAt{0, 0.7, 0};
+
+ThinLensCamera thin_lens_camera() {
+  const PinholeCamera p = make_pinhole(kFrom, kAt, 0.45, kSize, kSize);
+  ThinLensCamera c;
+  c.world_from_camera = p.world_from_camera;
+  c.tan_half_width = p.tan_half_width;
+  c.tan_half_height = p.tan_half_height;
+  c.film = p.film;
+  c.aperture_radius_m = 0.08;
+  c.focus_distance_m = 3.0;
+  return c;
+}
+
+RealisticCamera realistic_camera() {
+  auto lens = std::make_shared<LensSystem>(load_lens_file("lenses/dgauss.dat"), 36.36);
+  lens->set_film_distance_mm(film_distance_for_focus(*lens, 3.5));
+  FilmGeometry film;
+  film.width_px = kSize;
+  film.height_px = kSize;
+  film.diagonal_mm = 30;
+  return make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::RearElement);
+}
+
+RenderSettings settings(Integrator integrator, uint64_t seed, int spp) {
+  RenderSettings rs;
+  rs.width = rs.height = kSize;
+  rs.spp = spp;
+  rs.max_depth = 4;
+  rs.seed = seed;
+  rs.threads = 2;
+  rs.quiet = true;
+  rs.integrator = integrator;
+  return rs;
+}
+
+struct BlockStats {
+  std::vector<double> mean, stderr_;
+};
+
+// Per block of 8x8 pixels: the mean over `seeds` independent renders, and its standard error
+// from the spread between them.
+BlockStats render_blocks(const Accel& accel, const Camera& camera, Integrator integrator, int seeds, int spp) {
+  std::vector<double> sum(kBlocks), sum2(kBlocks);
+  for (int seed = 0; seed < seeds; ++seed) {
+    const RenderResult r = render_image(accel, camera, settings(integrator, uint64_t(7000 + seed), spp));
+    std::vector<double> block(kBlocks);
+    for (int y = 0; y < kSize; ++y)
+      for (int x = 0; x < kSize; ++x) {
+        const Rgb& p = r.image.at(x, y);
+        block[size_t((y / kBlock) * (kSize / kBlock) + x / kBlock)] += (p.x + p.y + p.z) / 3.0 / (kBlock * kBlock);
+      }
+    for (int b = 0; b < kBlocks; ++b) {
+      sum[size_t(b)] += block[size_t(b)];
+      sum2[size_t(b)] += block[size_t(b)] * block[size_t(b)];
+    }
+  }
+  BlockStats out;
+  for (int b = 0; b < kBlocks; ++b) {
+    const double m = sum[size_t(b)] / seeds;
+    const double var = (sum2[size_t(b)] / seeds - m * m) * seeds / (seeds - 1);
+    out.mean.push_back(m);
+    out.stderr_.push_back(std::sqrt(std::max(0.0, var) / seeds));
+  }
+  return out;
+}
+
+// z-test per block, |z| < 4.5: with 16 render-to-render samples per integrator the statistic
+// is close to t-distributed (about 30 dof), P(|t| > 4.5) ~ 1e-4 per block.
+void expect_same_image(const Camera& camera, int spp_path, int spp_light) {
+  const Scene scene = lit_room();
+  const Accel accel(scene);
+  constexpr int kSeeds = 16;
+  const BlockStats path = render_blocks(accel, camera, Integrator::Path, kSeeds, spp_path);
+  const BlockStats light = render_blocks(accel, camera, Integrator::Light, kSeeds, spp_light);
+  double mean_path = 0, mean_light = 0;
+  for (int b = 0; b < kBlocks; ++b) {
+    const double z = (light.mean[size_t(b)] - path.mean[size_t(b)]) /
+                     std::sqrt(light.stderr_[size_t(b)] * light.stderr_[size_t(b)] +
+                               path.stderr_[size_t(b)] * path.stderr_[size_t(b)] + 1e-30);
+    EXPECT_LT(std::abs(z), 4.5) << "block " << b << ": path " << path.mean[size_t(b)] << " +- "
+                                << path.stderr_[size_t(b)] << ", light " << light.mean[size_t(b)] << " +- "
+                                << light.stderr_[size_t(b)];
+    mean_path += path.mean[size_t(b)] / kBlocks;
+    mean_light += light.mean[size_t(b)] / kBlocks;
+  }
+  EXPECT_GT(mean_path, 0.0);
+  EXPECT_NEAR(mean_light / mean_path, 1.0, 0.03);
+}
+
+TEST(LightTracing, ConvergesToThePathTracersImageThroughAPinhole) { expect_same_image(make_pinhole(kFrom, kAt, 0.45, kSize, kSize), 8, 8); }
+
+TEST(LightTracing, ConvergesToThePathTracersImageThroughAThinLens) { expect_same_image(thin_lens_camera(), 8, 8); }
+
+TEST(LightTracing, ConvergesToThePathTracersImageThroughTheDoubleGauss) { expect_same_image(realistic_camera(), 8, 16); }
+
+// A small Lambertian emitter of area A and radiance L on the axis, facing the lens, D in
+// front of the entrance pupil of radius a, sends L A pi sin^2(alpha) through the lens
+// (sin^2 alpha = a^2 / (D^2 + a^2): the projected solid angle of the pupil seen from it).
+// All of it lands on the film (the image of an axial point is on the axis), and the film
+// value is irradiance, so sum(pixel value x pixel area) is that flux. The lens is stopped
+// down to f/8, where the real pupil is the paraxial one to well under 1%.
+TEST(LightTracing, SmallEmitterOnTheAxisPutsItsFluxThroughThePupilOnTheFilm) {
+  auto lens = std::make_shared<LensSystem>(load_lens_file("lenses/dgauss.dat"), 36.36);
+  lens->set_stop_diameter_mm(stop_diameter_for_f_number(*lens, 8.0));
+  const ParaxialProperties para = compute_paraxial_properties(*lens);
+  constexpr double kSourceDistanceMm = 5000;  // from the front vertex
+  lens->set_film_distance_mm(film_distance_for_focus(*lens, (kSourceDistanceMm + lens->front_z_mm()) * 1e-3));
+  FilmGeometry film;
+  film.width_px = film.height_px = 64;
+  film.diagonal_mm = 4;  // the image is almost a point: a small film keeps the splats' pixels large
+  const Camera camera = make_realistic_camera(Mat4::identity(), lens, film, LensSampling::RearElement);
+  Scene scene;
+  Material lamp;
+  lamp.base_color = {0, 0, 0};
+  lamp.emissive = {3, 3, 3};
+  lamp.double_sided = false;
+  const int light = add_material(scene, lamp);
+  constexpr float kSideM = 0.002f;
+  const float z = -float((lens->front_z_mm() + kSourceDistanceMm) * 1e-3);
+  add_quad(scene, {-0.5f * kSideM, -0.5f * kSideM, z}, {kSideM, 0, 0}, {0, kSideM, 0}, light);  // faces +z, the lens
+  const Accel accel(scene);
+  RenderSettings rs = settings(Integrator::Light, 1, 64);
+  rs.width = rs.height = 64;
+  rs.max_depth = 1;
+  const RenderResult r = render_image(accel, camera, rs);
+  const double pixel_area_m2 = film.width_mm() * film.height_mm() / (64.0 * 64.0) * 1e-6;
+  double flux = 0;
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x) flux += double(r.image.at(x, y).x) * pixel_area_m2;
+  // The entrance pupil lies entrance_pupil_position_mm behind the front vertex.
+  const double d_mm = kSourceDistanceMm + para.entrance_pupil_position_mm;
+  const double a_mm = 0.5 * para.entrance_pupil_diameter_mm;
+  const double expected = 3.0 * double(kSideM) * double(kSideM) * std::numbers::pi * a_mm * a_mm / (d_mm * d_mm + a_mm * a_mm);
+  // 64 x 64 x 64 light paths, ~4% of whose joins pass at f/8: ~1% standard error.
+  EXPECT_NEAR(flux / expected, 1.0, 0.035) << "flux " << flux << " W, expected " << expected;
+  EXPECT_GT(r.stats.camera_joins_passed, 0u);
+}
+
+TEST(LightTracing, OneAndTwoThreadsGiveBitIdenticalImages) {
+  const Scene scene = lit_room();
+  const Accel accel(scene);
+  const Camera camera = realistic_camera();
+  RenderSettings one = settings(Integrator::Light, 3, 4), two = one;
+  one.threads = 1;
+  two.threads = 2;
+  const RenderResult a = render_image(accel, camera, one), b = render_image(accel, camera, two);
+  ASSERT_EQ(a.image.width, b.image.width);
+  size_t differing = 0;
+  for (int y = 0; y < kSize; ++y)
+    for (int x = 0; x < kSize; ++x) {
+      const Rgb& p = a.image.at(x, y);
+      const Rgb& q = b.image.at(x, y);
+      differing += (std::memcmp(&p, &q, sizeof p) != 0);
+    }
+  EXPECT_EQ(differing, 0u);
+}
+
+// A film -> scene ray through the double Gauss, followed back from a scene point on it by
+// the scene -> film tracer, lands on the film point it started from.
+TEST(LightTracing, SceneToFilmTraceReturnsToTheFilmPoint) {
+  const RealisticCamera camera = realistic_camera();
+  Pcg32 rng(11);
+  int passed = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const Vec2d film_point{(rng.next_double() - 0.5) * 20, (rng.next_double() - 0.5) * 14};
+    const auto out = generate_lens_ray(camera, film_point, {rng.next_double(), rng.next_double()});
+    if (!out) continue;
+    ++passed;
+    const Vec3d y = out->ray.origin + out->ray.direction * (500.0 + 3000.0 * rng.next_double());
+    LensRay back;
+    const TraceOutcome t = camera.lens->trace_from_scene({y, -out->ray.direction}, &back);
+    ASSERT_TRUE(t.passed()) << "ray " << i;
+    const double s = -back.origin.z / back.direction.z;
+    EXPECT_NEAR(back.origin.x + s * back.direction.x, film_point.x, 1e-6) << "ray " << i;
+    EXPECT_NEAR(back.origin.y + s * back.direction.y, film_point.y, 1e-6) << "ray " << i;
+  }
+  EXPECT_GT(passed, 500);
+}
+
+}  // namespace
+}  // namespace lr
