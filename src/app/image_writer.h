@@ -1,7 +1,8 @@
 // The render command's write step: each image's files with metadata (or its shard), the
-// --dump-rays CSV, the contact sheet of a series and the --stats document. Every file written
-// is removed again unless the run commits, so a run that fails leaves nothing behind.
-// Checkpoints are not among them: they are kept for --resume until their image is done.
+// --dump-rays CSV, the contact sheet of a series and the --stats document. Each file is
+// renamed into place complete and stays when a later one fails (output_files.h
+// WrittenFiles); the run's failure lists them. Checkpoints are not among them: they are kept
+// for --resume until their image is done.
 #pragma once
 #include <string>
 #include <vector>
@@ -48,8 +49,8 @@ class RunWriter {
   // Writes the contact sheet when the plan has one (after every write_image).
   void write_contact_sheet();
   void write_stats(const std::string& json);
-  // The run succeeded: keep the files.
-  void commit() { m_written.commit(); }
+  // Every file written so far (for a failure's message).
+  const WrittenFiles& written() const { return m_written; }
   // Files for the summary line (images, shards, ray dump, contact sheet).
   const std::vector<std::string>& listed_files() const { return m_listed; }
 

@@ -174,31 +174,34 @@ void run_merge_command(const MergeOptions& o) {
   for (const auto& out : outputs) check_writable(out.option, out.path);
 
   WrittenFiles written;
-  std::vector<ImageRgb> thumbnails;
-  std::vector<std::vector<std::string>> labels;
-  ProgressBar progress("merge", parts.size(), o.quiet);
-  for (const auto& image_parts : images) {
-    const PartialRender& h = image_parts.front()->header;
-    const MergedImage merged = merge_image(image_parts);
-    ImageMetadata md = h.image_metadata;
-    add_render_metadata(md, merged.stats, uint32_t(h.spp), uint32_t(h.spp), false);
-    for (const auto& path : output_paths_for(o.output, h.suffix)) {
-      fs::create_directories(fs::absolute(path).parent_path());
-      write_image(path, merged.pixels, h.exposure_scale, md);
-      written.add(path);
+  try {
+    std::vector<ImageRgb> thumbnails;
+    std::vector<std::vector<std::string>> labels;
+    ProgressBar progress("merge", parts.size(), o.quiet);
+    for (const auto& image_parts : images) {
+      const PartialRender& h = image_parts.front()->header;
+      const MergedImage merged = merge_image(image_parts);
+      ImageMetadata md = h.image_metadata;
+      add_render_metadata(md, merged.stats, uint32_t(h.spp), uint32_t(h.spp), false);
+      for (const auto& path : output_paths_for(o.output, h.suffix)) {
+        fs::create_directories(fs::absolute(path).parent_path());
+        write_image(path, merged.pixels, h.exposure_scale, md);
+        written.add(path);
+      }
+      thumbnails.push_back(make_thumbnail(merged.pixels, kThumbnailWidthPx));
+      labels.push_back(h.label);
+      progress.advance(image_parts.size());
     }
-    thumbnails.push_back(make_thumbnail(merged.pixels, kThumbnailWidthPx));
-    labels.push_back(h.label);
-    progress.advance(image_parts.size());
+    progress.finish();
+    if (images.size() > 1 && o.contact_sheet) {
+      const PartialRender& h = parts.front().header;
+      const std::string sheet = output_base(o.output) + "_sheet.png";
+      write_contact_sheet_file(sheet, thumbnails, labels, h.sheet_columns, h.exposure_scale);
+      written.add(sheet);
+    }
+  } catch (...) {
+    rethrow_listing_written(written);  // the merged images stay (issue 25)
   }
-  progress.finish();
-  if (images.size() > 1 && o.contact_sheet) {
-    const PartialRender& h = parts.front().header;
-    const std::string sheet = output_base(o.output) + "_sheet.png";
-    write_contact_sheet_file(sheet, thumbnails, labels, h.sheet_columns, h.exposure_scale);
-    written.add(sheet);
-  }
-  written.commit();
   if (!o.quiet) {
     const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const auto& files = written.paths();

@@ -68,13 +68,20 @@ void check_writable(const std::string& option, const std::string& path) {
 
 void write_text_atomically(const std::string& path, const std::string& text) { write_output_file(path, text); }
 
-WrittenFiles::~WrittenFiles() {
-  if (m_committed) return;
-  // Only the regular files this run created or replaced: a device, FIFO or symbolic link
-  // written through is not ours to remove.
-  for (const auto& path : m_paths) {
-    std::error_code ec;
-    if (fs::is_regular_file(fs::symlink_status(path, ec))) fs::remove(path, ec);
+void rethrow_listing_written(const WrittenFiles& written) {
+  const std::vector<std::string>& paths = written.paths();
+  if (paths.empty()) throw;
+  // A series writes up to 10,000 images: the first few name the place, the count the rest.
+  constexpr size_t kNamed = 6;
+  std::string note = "; kept what was written before: ";
+  for (size_t i = 0; i < paths.size() && i < kNamed; ++i) note += (i ? ", " : "") + paths[i];
+  if (paths.size() > kNamed) note += " and " + std::to_string(paths.size() - kNamed) + " more files";
+  try {
+    throw;
+  } catch (const InputError& e) {
+    throw InputError(e.location(), e.message() + note);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(e.what() + note);
   }
 }
 

@@ -1,6 +1,6 @@
 // The render command's output files: names for one image or a series point, checks before
-// the render (writable, never an input, never twice), atomic text writes, and removal of
-// what a failed run had already written.
+// the render (writable, never an input, never twice), atomic text writes, and the list of
+// what a run has written, which a failure reports and keeps.
 #pragma once
 #include <string>
 #include <vector>
@@ -33,20 +33,22 @@ void check_writable(const std::string& option, const std::string& path);
 // through a device, FIFO or link; InputError naming `path` on failure, nothing left behind).
 void write_text_atomically(const std::string& path, const std::string& text);
 
-// Removes the regular files this run has finished writing if the run fails before committing.
+// The files a run has finished writing, in order. They stay when a later step fails (a
+// series' contact sheet, --stats): a finished image is never removed because another output
+// failed, and each was renamed into place complete, so what it replaced is only ever
+// replaced by a whole new file (issue 25).
 class WrittenFiles {
  public:
-  WrittenFiles() = default;
-  WrittenFiles(const WrittenFiles&) = delete;
-  WrittenFiles& operator=(const WrittenFiles&) = delete;
-  ~WrittenFiles();
   void add(const std::string& path) { m_paths.push_back(path); }
-  void commit() { m_committed = true; }
   const std::vector<std::string>& paths() const { return m_paths; }
 
  private:
   std::vector<std::string> m_paths;
-  bool m_committed = false;
 };
+
+// Call inside a catch block: rethrows the exception being handled with the files already
+// written (kept) appended to its message, an InputError as an InputError (exit 2) and any
+// other std::exception as std::runtime_error (exit 1); as it is when nothing was written.
+[[noreturn]] void rethrow_listing_written(const WrittenFiles& written);
 
 }  // namespace lr

@@ -134,17 +134,21 @@ void run_render_command(const RenderOptions& options, Clock::time_point start) {
   const RunContext context{plan, *loaded, writer, identity ? &*identity : nullptr, interrupts};
   RunStats run;
   run.triangles = loaded->scene.stats.triangles;
-  for (size_t i = 0; i < plan.images.size() && !interrupts.stop().load(); ++i)
-    run.add(render_and_write(context, plan.images[i], i == 0));
-  if (interrupts.stop().load()) {
-    writer.commit();  // what was written stays: finished images and the interrupted one
-    throw Interrupted(interrupts.signal_number());
+  try {
+    for (size_t i = 0; i < plan.images.size() && !interrupts.stop().load(); ++i)
+      run.add(render_and_write(context, plan.images[i], i == 0));
+    if (!interrupts.stop().load()) {
+      writer.write_contact_sheet();
+      run.wall_s = seconds_since(start);
+      if (!options.stats_path.empty()) writer.write_stats(make_stats_json(plan, run));
+    }
+  } catch (...) {
+    // Finished images stay, and the message says which (issue 25): hours of rendering are
+    // not lost to a thumbnail sheet or a --stats file that could not be written.
+    rethrow_listing_written(writer.written());
   }
-  writer.write_contact_sheet();
-
-  run.wall_s = seconds_since(start);
-  if (!options.stats_path.empty()) writer.write_stats(make_stats_json(plan, run));
-  writer.commit();
+  // What was written stays: finished images and the interrupted one.
+  if (interrupts.stop().load()) throw Interrupted(interrupts.signal_number());
   remove_checkpoints(plan);
   if (!options.quiet) print_summary_line(plan, run, writer.listed_files());
 }

@@ -78,7 +78,10 @@ struct RenderPlan {
   std::string output;      // -o, or out/<scene stem>
   std::string sheet_path;  // the contact sheet; empty when none is written
   std::vector<OutputEntry> outputs;  // every file the run writes
-  std::vector<std::string> inputs;   // every file it reads (textures added when the scene loads)
+  std::vector<std::string> inputs;   // every file it reads (the scene's own added when it loads)
+  // The files the scene loader read besides the scene (Scene::files_read; set with the scene,
+  // or by find_scene_files): part of the run identity.
+  std::vector<std::string> scene_files;
 
   bool realistic = true;  // --camera-model realistic
   LensSampling sampling = LensSampling::ExitPupil;

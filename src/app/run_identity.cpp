@@ -144,6 +144,18 @@ RunIdentity make_run_identity(const RenderPlan& plan) {
   const RenderOptions& o = plan.options;
   std::vector<std::pair<std::string, std::string>> fields = {{"version", LR_VERSION}};
   fields.emplace_back("scene file", content_hash(o.scene));
+  // What the scene reads (buffers, textures, material libraries) by content too, named as
+  // seen from the scene's folder: the same under another root (each node's copy) is the same
+  // run, a texture changed between shards or before a --resume is not (issue 25). Keyed by
+  // the order read (the same scene file reads them in the same order): EXR attribute names
+  // are short, paths need not be.
+  const fs::path scene_folder = fs::absolute(o.scene).lexically_normal().parent_path();
+  for (size_t i = 0; i < plan.scene_files.size(); ++i) {
+    const std::string& file = plan.scene_files[i];
+    fields.emplace_back("scene input " + std::to_string(i + 1),
+                        fs::absolute(file).lexically_normal().lexically_relative(scene_folder).string() + " " +
+                            content_hash(file));
+  }
   fields.emplace_back("--lens file", content_hash(plan.lens_path));
   if (!plan.environment.path.empty()) fields.emplace_back("--env file", content_hash(plan.environment.path));
   else fields.emplace_back("--env", o.env.empty() ? "(not given)" : o.env);

@@ -1,5 +1,6 @@
 // What makes two renders the same run: the render options that change the image's samples,
-// the contents of the scene, lens and environment files, and the program version. Shards and
+// the contents of the scene file and every file it reads, of the lens and environment
+// files, and the program version. Shards and
 // checkpoints carry it (as readable fields and a hash) so that `merge` and `--resume` refuse
 // parts of different runs, naming what differs; `slurm` rebuilds the task command lines from
 // the same table of options.
@@ -21,7 +22,8 @@ struct RunIdentity {
   std::string hash;  // hex digest of all fields
 };
 
-// Hashes the scene, lens and --env image files (their bytes).
+// Hashes the scene file, the files it read (plan.scene_files: set once the scene is loaded),
+// the lens and the --env image file (their bytes).
 RunIdentity make_run_identity(const RenderPlan& plan);
 // The fields (sorted here) and their hash, e.g. when read back from a file.
 RunIdentity make_run_identity(std::vector<std::pair<std::string, std::string>> fields);

@@ -124,21 +124,28 @@ double autofocus_film_distance_mm(const Accel& accel, const Mat4& world_from_fil
   return film_mm;
 }
 
-}  // namespace
-
-std::unique_ptr<const LoadedScene> load_planned_scene(RenderPlan& plan) {
+// The scene file with the run's load options; its files become plan.scene_files and inputs.
+Scene load_planned_scene_file(RenderPlan& plan) {
   const RenderOptions& o = plan.options;
   LoadOptions load_options;
   load_options.scene_scale_m = o.scene_scale;
   load_options.allow_missing_textures = o.allow_missing_textures;
   load_options.two_sided_emitters = o.two_sided_emitters;
+  Scene scene = load_scene(o.scene, load_options);
+  plan.scene_files = scene.files_read;
+  plan.inputs.insert(plan.inputs.end(), scene.files_read.begin(), scene.files_read.end());
+  check_outputs_against(plan.outputs, plan.inputs);
+  return scene;
+}
+
+}  // namespace
+
+std::unique_ptr<const LoadedScene> load_planned_scene(RenderPlan& plan) {
+  const RenderOptions& o = plan.options;
   auto loaded = std::make_unique<LoadedScene>();
   Scene& scene = loaded->scene;
-  scene = load_scene(o.scene, load_options);
+  scene = load_planned_scene_file(plan);
   apply_environment(plan, scene);
-  for (const auto& t : scene.textures)
-    if (t.path != "<embedded>" && !t.path.empty()) plan.inputs.push_back(t.path);
-  check_outputs_against(plan.outputs, plan.inputs);
   for (const auto& w : scene.warnings) std::fprintf(stderr, "warning: %s\n", printable_message(w).c_str());
   if (!scene_has_light(scene))
     std::fprintf(stderr, "warning: %s: the scene has no light and no --env; the image will be black\n", o.scene.c_str());
@@ -146,6 +153,8 @@ std::unique_ptr<const LoadedScene> load_planned_scene(RenderPlan& plan) {
   loaded->accel = std::make_unique<Accel>(scene);
   return loaded;
 }
+
+void find_scene_files(RenderPlan& plan) { (void)load_planned_scene_file(plan); }
 
 void focus_planned_images(RenderPlan& plan, const LoadedScene& loaded) {
   const FilmGeometry film = plan.film();

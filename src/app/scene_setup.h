@@ -16,9 +16,14 @@ struct LoadedScene {
   Mat4 world_from_film;          // the film centre's frame
 };
 
-// Loads the scene, applies --env, checks the textures it reads against the plan's outputs,
-// prints its warnings, places the camera and builds the BVH. Textures join plan.inputs.
+// Loads the scene, applies --env, checks the files it reads against the plan's outputs,
+// prints its warnings, places the camera and builds the BVH. The files the scene read (its
+// buffers, textures, material libraries) become plan.scene_files and join plan.inputs.
 std::unique_ptr<const LoadedScene> load_planned_scene(RenderPlan& plan);
+
+// For a command that needs the run identity without rendering (slurm): loads the scene
+// (without the BVH) only to set plan.scene_files as load_planned_scene does.
+void find_scene_files(RenderPlan& plan);
 
 // Autofocus (--focus-on) of every image, then each image's film distance, stop, f-number
 // and focus distance from its final lens.

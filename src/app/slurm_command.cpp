@@ -13,6 +13,8 @@
 #include "app/partial_render_file.h"
 #include "app/render_plan.h"
 #include "app/run_identity.h"
+#include "app/scene_setup.h"
+#include "app/slurm_script.h"
 #include "core/error.h"
 
 extern char** environ;
@@ -22,26 +24,14 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// One shard of one image that the cluster still has to render.
-struct Task {
-  int image = 1;  // 1-based, as --image takes it
-  int shard = 1;
-};
-
 struct SlurmRun {
   RenderPlan plan;
   RunIdentity identity;
   std::string executable;
   std::string output;                    // absolute -o
   std::vector<std::string> shard_files;  // every shard of every image
-  std::vector<Task> missing;
+  std::vector<SlurmScriptTask> missing;
 };
-
-std::string quoted(const std::string& s) {
-  std::string out = "'";
-  for (const char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
 
 std::string absolute(const std::string& path) { return fs::absolute(path).lexically_normal().string(); }
 
@@ -50,10 +40,6 @@ void check_options(const RenderOptions& r, const SlurmOptions& s) {
   if (!r.shard.empty()) throw InputError::for_option("--shard", "lensrender slurm gives each task its shard; use --shards N");
   if (r.image != 0) throw InputError::for_option("--image", "lensrender slurm renders every image of the series");
   if (r.resume) throw InputError::for_option("--resume", "lensrender slurm tasks always resume what a task left");
-  for (const auto& [option, value] : {std::pair{"--partition", s.partition}, {"--time", s.time}, {"--mem", s.mem}})
-    for (const char c : value)
-      if (!(std::isalnum(static_cast<unsigned char>(c)) || std::string(":-_.,+").find(c) != std::string::npos))
-        throw InputError::for_option(option, "unexpected character '" + std::string(1, c) + "' in '" + value + "'");
 }
 
 // Which shards exist complete (skipped), exist incomplete (resumed) or are missing.
@@ -62,6 +48,8 @@ SlurmRun plan_slurm_run(const RenderOptions& r, const SlurmOptions& s) {
   options.shard = "1/" + std::to_string(s.shards);  // validates N against --spp
   options.output = absolute(r.output.empty() ? "out/" + fs::path(r.scene).stem().string() : r.output);
   SlurmRun run{make_render_plan(options), {}, fs::canonical("/proc/self/exe").string(), options.output, {}, {}};
+  // The identity hashes what the scene reads, as the tasks' will: the scene is loaded once here.
+  find_scene_files(run.plan);
   run.identity = make_run_identity(run.plan);
   for (const PlannedImage& image : run.plan.images)
     for (int k = 1; k <= s.shards; ++k) {
@@ -80,40 +68,20 @@ SlurmRun plan_slurm_run(const RenderOptions& r, const SlurmOptions& s) {
   return run;
 }
 
-std::string sbatch_header(const SlurmOptions& s, const std::string& name, const std::string& log) {
-  std::string h = "#!/bin/bash\n# Written by lensrender slurm (docs/distributed.md).\n";
-  h += "#SBATCH --job-name=" + name + "\n#SBATCH --output=" + log + "\n";
-  if (!s.partition.empty()) h += "#SBATCH --partition=" + s.partition + "\n";
-  if (!s.time.empty()) h += "#SBATCH --time=" + s.time + "\n";
-  if (!s.mem.empty()) h += "#SBATCH --mem=" + s.mem + "\n";
-  return h;
-}
-
-std::string render_script(const SlurmRun& run, const SlurmOptions& s) {
-  const std::string name = "lensrender-" + fs::path(run.output).filename().string();
-  std::string script = sbatch_header(s, name, run.output + ".slurm-%A_%a.log");
-  if (run.plan.options.threads > 0) script += "#SBATCH --cpus-per-task=" + std::to_string(run.plan.options.threads) + "\n";
-  script += "#SBATCH --array=0-" + std::to_string(run.missing.size() - 1) + "\nset -euo pipefail\n";
-  script += "# One task per missing shard: image shard\ntasks=(";
-  for (const Task& t : run.missing) script += " \"" + std::to_string(t.image) + " " + std::to_string(t.shard) + "\"";
-  script += " )\nset -- ${tasks[$SLURM_ARRAY_TASK_ID]}\n";
-  script += "exec " + quoted(run.executable) + " render";
-  for (const std::string& arg : render_arguments(run.plan)) script += " " + quoted(arg);
-  if (run.plan.options.threads > 0) script += " --threads " + std::to_string(run.plan.options.threads);
-  if (run.plan.options.checkpoint_s > 0) script += " --checkpoint " + std::to_string(run.plan.options.checkpoint_s);
-  script += " --image \"$1\" --shard \"$2/" + std::to_string(s.shards) + "\" --resume -q -o " + quoted(run.output) + "\n";
-  return script;
-}
-
-std::string merge_script(const SlurmRun& run, const SlurmOptions& s) {
-  const std::string name = "lensrender-" + fs::path(run.output).filename().string() + "-merge";
-  std::string script = sbatch_header(s, name, run.output + ".slurm-merge-%j.log");
-  // The merge decodes the shards in parallel row bands: as many cores as a render task.
-  if (run.plan.options.threads > 0) script += "#SBATCH --cpus-per-task=" + std::to_string(run.plan.options.threads) + "\n";
-  script += "set -euo pipefail\nexec " + quoted(run.executable) + " merge";
-  for (const std::string& f : run.shard_files) script += " " + quoted(f);
-  if (!run.plan.options.contact_sheet) script += " --no-contact-sheet";
-  return script + " -q -o " + quoted(run.output) + "\n";
+SlurmJob describe_job(const SlurmRun& run, const SlurmOptions& s) {
+  const RenderOptions& o = run.plan.options;
+  return {.executable = run.executable,
+          .output = run.output,
+          .render_arguments = render_arguments(run.plan),
+          .shard_files = run.shard_files,
+          .tasks = run.missing,
+          .shards = s.shards,
+          .threads = o.threads,
+          .checkpoint_s = o.checkpoint_s,
+          .contact_sheet = o.contact_sheet,
+          .partition = s.partition,
+          .time = s.time,
+          .mem = s.mem};
 }
 
 // Runs `sbatch --parsable [extra] SCRIPT`; returns the job id it prints.
@@ -160,7 +128,8 @@ void run_slurm_command(const RenderOptions& r, const SlurmOptions& s) {
   const SlurmRun run = plan_slurm_run(r, s);
   const size_t total = run.shard_files.size();
   const std::string render_path = run.output + ".slurm-render.sh", merge_path = run.output + ".slurm-merge.sh";
-  const std::string render = run.missing.empty() ? "" : render_script(run, s), merge = merge_script(run, s);
+  const SlurmJob job = describe_job(run, s);
+  const std::string render = run.missing.empty() ? "" : make_render_script(job), merge = make_merge_script(job);
   if (s.dry_run) {
     std::printf("# %zu of %zu shards to render; %s would be submitted with sbatch --parsable:\n%s", run.missing.size(),
                 total, render_path.c_str(), render.c_str());

@@ -1,10 +1,10 @@
 #include "io/output_file.h"
 
 #include <fcntl.h>
+#include <limits.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -39,12 +39,40 @@ const char* refused_kind(mode_t mode) {
   return nullptr;
 }
 
-// The folder a new file at `path` lands in, and the nearest part of it that exists.
-fs::path nearest_existing_folder(const std::string& path) {
+// The folder a new file at `path` lands in: its nearest part that exists, and the names of
+// the folders still to be created below it (outermost first). A part that exists as a
+// symbolic link to nothing is refused here: the folders could not be created through it
+// (create_directories fails after the render with a filesystem error).
+struct FolderOnTheWay {
+  fs::path existing;
+  std::vector<std::string> to_create;
+};
+FolderOnTheWay nearest_existing_folder(const std::string& path) {
+  FolderOnTheWay way;
   fs::path dir = fs::absolute(path).parent_path();
   std::error_code ec;
-  while (!dir.empty() && !fs::exists(dir, ec) && dir != dir.parent_path()) dir = dir.parent_path();
-  return dir;
+  while (!dir.empty() && dir != dir.parent_path()) {
+    if (fs::exists(dir, ec)) break;
+    if (fs::is_symlink(fs::symlink_status(dir, ec)))
+      throw InputError(FileLoc{path}, "cannot create the file: '" + dir.string() + "' is a symbolic link to '" +
+                                          fs::read_symlink(dir, ec).string() + "', which does not exist");
+    way.to_create.insert(way.to_create.begin(), dir.filename().string());
+    dir = dir.parent_path();
+  }
+  way.existing = dir;
+  return way;
+}
+
+// NAME_MAX and PATH_MAX of Linux file systems (ext4, XFS, NFS, tmpfs, Lustre): a longer name
+// fails with ENAMETOOLONG, which the probe below would only show for the probe's own name.
+constexpr size_t kMaxNameBytes = NAME_MAX;
+constexpr size_t kMaxPathBytes = PATH_MAX - 1;
+
+void check_name_length(const std::string& path, const std::string& name, const char* what) {
+  if (name.size() > kMaxNameBytes)
+    throw InputError(FileLoc{path}, std::string("cannot create the file: ") + what + " is " +
+                                        std::to_string(name.size()) + " bytes long; a file name may have at most " +
+                                        std::to_string(kMaxNameBytes));
 }
 
 }  // namespace
@@ -69,12 +97,22 @@ void check_output_writable(const std::string& path) {
       throw InputError(FileLoc{path}, "cannot write: " + describe_errno(errno));
     return;
   }
-  const fs::path dir = nearest_existing_folder(path);
+  const FolderOnTheWay way = nearest_existing_folder(path);
+  const fs::path& dir = way.existing;
   std::error_code ec;
   if (dir.empty() || !fs::is_directory(dir, ec))
     throw InputError(FileLoc{path}, "cannot create the file: '" + dir.string() + "' is not a directory");
-  // Try: a read-only mount or a folder without write permission fails here, also for root.
-  const std::string probe = (dir / (".lensrender-probe-" + std::to_string(::getpid()))).string();
+  for (const std::string& folder : way.to_create) check_name_length(path, folder, ("the folder name '" + folder + "'").c_str());
+  check_name_length(path, fs::path(path).filename().string(), "its name");
+  // The name the file is written under first (temporary_name_for), tried where it will be
+  // created: a read-only mount or a folder without write permission fails here, also for
+  // root, and so does a temporary name that would be too long.
+  const std::string temporary = temporary_name_for(path);
+  if (path.size() > kMaxPathBytes || (fs::path(path).parent_path() / temporary).string().size() > kMaxPathBytes)
+    throw InputError(FileLoc{path}, "cannot create the file: the path is longer than " + std::to_string(kMaxPathBytes) +
+                                        " bytes");
+  const std::string probe = way.to_create.empty() ? (fs::path(path).parent_path() / temporary).string()
+                                                  : (dir / temporary).string();
   const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
   if (fd < 0)
     throw InputError(FileLoc{path}, "cannot create a file in '" + dir.string() + "': " + describe_errno(errno));
@@ -145,14 +183,30 @@ void write_output_file(const std::string& path, std::string_view bytes) {
   out.commit();
 }
 
-std::string temporary_path_for(const std::string& final_path) {
-  static std::atomic<unsigned> counter{0};
+std::string temporary_name_for(const std::string& final_path) {
   const fs::path p(final_path);
-  // Same folder (so rename is atomic), hidden, keeps the extension (so anyone looking at
-  // the folder can tell what it is).
-  const std::string name = "." + p.stem().string() + ".lrtmp-" + std::to_string(::getpid()) + "-" +
-                           std::to_string(counter.fetch_add(1)) + p.extension().string();
-  const std::string tmp = (p.parent_path() / name).string();
+  // Hidden, keeps the extension (so anyone looking at the folder can tell what it is), and
+  // made of the process id alone, so that check_output_writable can try the very name before
+  // the render (a process writes its outputs one at a time; OutputFile opens it O_EXCL).
+  const std::string tag = ".lrtmp-" + std::to_string(::getpid());
+  std::string stem = p.stem().string(), extension = p.extension().string();
+  // A final name near the limit (a 250-byte base) keeps its temporary within it: the stem
+  // is cut, at a UTF-8 character boundary.
+  const size_t fixed = 1 + tag.size() + extension.size();
+  if (fixed > kMaxNameBytes) {
+    stem.clear();
+    extension.resize(kMaxNameBytes - 1 - tag.size());
+  } else if (stem.size() > kMaxNameBytes - fixed) {
+    size_t cut = kMaxNameBytes - fixed;
+    while (cut > 0 && (static_cast<unsigned char>(stem[cut]) & 0xc0) == 0x80) --cut;
+    stem.resize(cut);
+  }
+  return "." + stem + tag + extension;
+}
+
+std::string temporary_path_for(const std::string& final_path) {
+  // Same folder, so the rename is atomic.
+  const std::string tmp = (fs::path(final_path).parent_path() / temporary_name_for(final_path)).string();
   std::lock_guard lock(g_temporaries_mutex);
   g_temporaries.push_back(tmp);
   return tmp;

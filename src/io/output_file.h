@@ -20,9 +20,11 @@ OutputKind classify_output(const std::string& path);
 
 // Before any work: throws InputError(FileLoc{path}) unless `path` can be written. For a
 // path to be replaced, the nearest existing folder on its way must be a folder in which a
-// file can be created (tried: permissions alone do not show a read-only file system, and
-// root passes every permission check); folders that do not exist yet are for the caller
-// to create. Devices and FIFOs are checked for write permission only (opening a FIFO
+// file can be created: the very temporary name the write will use is tried there
+// (permissions alone do not show a read-only file system, root passes every permission
+// check, and a name can be too long for the file system). Folders that do not exist yet are
+// for the caller to create; their names are checked, and a symbolic link to nothing on the
+// way is refused. Devices and FIFOs are checked for write permission only (opening a FIFO
 // would block until a reader comes).
 void check_output_writable(const std::string& path);
 
@@ -50,6 +52,9 @@ class OutputFile {
 // The whole file at once.
 void write_output_file(const std::string& path, std::string_view bytes);
 
+// The temporary name (no folder) under which `final_path` is written before the rename:
+// ".STEM.lrtmp-PID.EXT", the stem cut so that the name fits a file system's 255 bytes.
+std::string temporary_name_for(const std::string& final_path);
 // Temporary outputs: registered while they exist, so `main` can remove them on failure.
 std::string temporary_path_for(const std::string& final_path);
 void remove_registered_temporaries();

@@ -50,6 +50,7 @@ struct ImageContext {
   std::map<int, std::vector<unsigned char>> encoded;  // by glTF image index
   std::map<int, std::string> names;                    // for messages
   std::string error;                                   // the InputError text of a bad image
+  std::vector<std::string> files_read;                 // buffers and images, for Scene::files_read
 };
 
 // The largest external buffer or image file read (the glTF's own file too): far more than
@@ -87,9 +88,12 @@ bool file_exists(const std::string& abs_filename, void* user) {
   return fs::exists(abs_filename, ec);
 }
 std::string expand_file_path(const std::string& path, void*) { return path; }
-bool read_whole_file(std::vector<unsigned char>* out, std::string* err, const std::string& path, void*) {
+bool read_whole_file(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* user) {
   std::string why;
-  if (read_regular_file(path, out, &why)) return true;
+  if (read_regular_file(path, out, &why)) {
+    static_cast<ImageContext*>(user)->files_read.push_back(path);
+    return true;
+  }
   if (err) *err += why;
   return false;
 }
@@ -913,6 +917,7 @@ Scene load_gltf_from_memory(std::string_view bytes, const std::string& path, con
   if (!ok) throw InputError(FileLoc{path}, "invalid glTF: " + (err.empty() ? std::string("unknown error") : trim_lines(err)));
 
   Scene scene = GltfLoader(model, images, path, options).load();
+  for (const std::string& file : images.files_read) scene.note_file_read(file);
   // tinygltf's own warnings, except those about image files (reported above, by name).
   std::istringstream lines(warn);
   std::string line;

@@ -54,7 +54,7 @@ std::string read_regular_file(const std::string& path) {
 // whatever the name says, a FIFO included).
 class MtlFileReader : public tinyobj::MaterialReader {
  public:
-  explicit MtlFileReader(fs::path dir) : m_dir(std::move(dir)) {}
+  MtlFileReader(fs::path dir, Scene* read_by) : m_dir(std::move(dir)), m_read_by(read_by) {}
   bool operator()(const std::string& name, std::vector<tinyobj::material_t>* materials,
                   std::map<std::string, int>* material_map, std::string* warn, std::string* err) override {
     std::string rel = name;
@@ -62,6 +62,7 @@ class MtlFileReader : public tinyobj::MaterialReader {
     const std::string file = (m_dir / rel).lexically_normal().string();
     try {
       std::istringstream text(read_regular_file(file));
+      m_read_by->note_file_read(file);
       tinyobj::LoadMtl(material_map, materials, &text, warn, err);
       return true;
     } catch (const InputError& e) {
@@ -72,6 +73,7 @@ class MtlFileReader : public tinyobj::MaterialReader {
 
  private:
   fs::path m_dir;
+  Scene* m_read_by;  // notes the libraries read
 };
 
 // MTL text given in memory answers every `mtllib`.
@@ -289,6 +291,7 @@ class ObjLoader {
       tex = make_grey_texture(file);
     } else {
       tex = make_texture(read_image(file), file, srgb);
+      m_scene.note_file_read(file);
     }
     tex.wrap_s = tex.wrap_t = opt.clamp ? WrapMode::ClampToEdge : WrapMode::Repeat;
     m_scene.textures.push_back(std::move(tex));
@@ -452,8 +455,12 @@ class ObjLoader {
 
 Scene load_obj(const std::string& path, const ObjLoadOptions& options) {
   const std::string text = read_regular_file(path);
-  MtlFileReader mtl(fs::path(path).parent_path());
-  return ObjLoader(path, options).load(text, mtl);
+  Scene libraries;  // the material libraries read, ahead of the textures they name
+  MtlFileReader mtl(fs::path(path).parent_path(), &libraries);
+  Scene scene = ObjLoader(path, options).load(text, mtl);
+  for (const std::string& file : scene.files_read) libraries.note_file_read(file);
+  scene.files_read = std::move(libraries.files_read);
+  return scene;
 }
 
 Scene load_obj_from_memory(std::string_view obj_text, std::string_view mtl_text, const std::string& path,

@@ -1,6 +1,7 @@
 // Plain scene data, filled by load_gltf / load_obj, consumed by the accelerator and the
 // renderer. World units are metres; +Y up (glTF).
 #pragma once
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <optional>
@@ -155,6 +156,13 @@ struct Scene {
   Environment environment;
   SceneStats stats;
   std::vector<std::string> warnings;  // printed by the app before rendering
+  // Every file the loader read besides `path`, once each, in the order read: glTF buffers
+  // and images, OBJ material libraries and textures (the run identity hashes them, so that a
+  // texture changed between shards is noticed).
+  std::vector<std::string> files_read;
+  void note_file_read(const std::string& file) {
+    if (std::find(files_read.begin(), files_read.end(), file) == files_read.end()) files_read.push_back(file);
+  }
 };
 
 }  // namespace lr
