@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -499,11 +500,21 @@ void run_lens_convert(const ConvertOptions& o) {
   namespace fs = std::filesystem;
   if (fs::path(o.output).extension() != ".json")
     throw InputError::for_option("--output", "the output must be a .json file, found '" + o.output + "'");
-  check_output_is_not_the_lens(o.file, o.output, "--output");
+  check_tool_output(o.file, o.output, "--output");
   LensPrescription prescription = load_lens_file(resolve_lens_path(o.file.lens), lens_file_format_from_name(o.file.format));
   if (o.file.verbose) print_skipped_keywords(prescription, std::cerr);
   const LensSystem lens(prescription, 1.0);  // the tracer's checks too
   write_tool_output(o.output, write_lens_json(prescription), "--output");
+}
+
+// Prints what a tool wrote to `out`. Text echoes the lens file (its name, comments, glass
+// names), whose bytes must not act on the terminal (an ESC ]0; in a comment retitled it):
+// printable_text shows control bytes as \xNN (issue 25). JSON already escapes them
+// (json_string) and must stay valid JSON.
+void print_tool_text(bool json, const std::function<void(std::ostream&)>& run) {
+  std::ostringstream text;
+  run(text);
+  std::cout << (json ? text.str() : printable_text(text.str())) << std::flush;
 }
 
 }  // namespace
@@ -522,7 +533,7 @@ CLI::App* add_lens_commands(CLI::App& app) {
   info_cmd->add_option("--field-rays", info->field_rays,
                        "rays per sampling mode and field position (centre, 50%, 100% of the half-diagonal); 0: no survey")
       ->capture_default_str();
-  info_cmd->callback([info] { run_lens_info(*info, std::cout); });
+  info_cmd->callback([info] { print_tool_text(info->lens.json, [&](std::ostream& out) { run_lens_info(*info, out); }); });
 
   auto focus = std::make_shared<FocusOptions>();
   CLI::App* focus_cmd = lens->add_subcommand("focus", "film distance for a focus distance, or the reverse");
@@ -537,13 +548,13 @@ CLI::App* add_lens_commands(CLI::App& app) {
   focus_cmd->callback([focus, distance, film] {
     if (distance->count() == 0 && film->count() == 0)
       throw InputError::for_option("--distance", "give --distance M (focus distance) or --film MM (film distance)");
-    run_lens_focus(*focus, std::cout);
+    print_tool_text(focus->lens.json, [&](std::ostream& out) { run_lens_focus(*focus, out); });
   });
 
   auto list_json = std::make_shared<bool>(false);
   CLI::App* list_cmd = lens->add_subcommand("list", "the shipped lenses with focal length and f-number");
   list_cmd->add_flag("--json", *list_json, "print one JSON object");
-  list_cmd->callback([list_json] { run_lens_list(*list_json, std::cout); });
+  list_cmd->callback([list_json] { print_tool_text(*list_json, [&](std::ostream& out) { run_lens_list(*list_json, out); }); });
 
   auto convert = std::make_shared<ConvertOptions>();
   CLI::App* convert_cmd =

@@ -43,7 +43,7 @@ LensSystem open_lens(const DrawingLensOptions& o) {
   if (!(o.film_diag_mm > 0)) throw InputError::for_option("--film-diag", "the film diagonal must be a positive number of mm");
   if (fs::path(o.output).extension() != ".svg")
     throw InputError::for_option("--output", "the output must be an .svg file, found '" + o.output + "'");
-  check_output_is_not_the_lens(o.file, o.output, "--output");
+  check_tool_output(o.file, o.output, "--output");
   return open_lens_for_tool(o.file, InfinityFocus::Required);
 }
 
@@ -88,6 +88,11 @@ struct PlotOptions {
 // `--what bokeh` (issue 11): the point-spread panels as a PNG beside the SVG that shows it,
 // and their values as CSV. One grey scale for all panels (their brightness compares).
 void run_bokeh_plot(const PlotOptions& o, const LensSystem& lens) {
+  const fs::path svg_path(o.lens.output);
+  const std::string png_path = fs::path(svg_path).replace_extension(".png").string();
+  const std::string csv_path = fs::path(svg_path).replace_extension(".csv").string();
+  check_tool_output(o.lens.file, png_path, "--output");
+  check_tool_output(o.lens.file, csv_path, "--output");
   const std::vector<PointSpread> panels = compute_bokeh_panels(lens, o.lens.film_diag_mm, o.point_m);
   const int size = panels.front().size_px, gap = 8;
   ImageRgb image(int(panels.size()) * size + (int(panels.size()) - 1) * gap, size);
@@ -102,9 +107,6 @@ void run_bokeh_plot(const PlotOptions& o, const LensSystem& lens) {
   for (size_t i = 1; i < panels.size(); ++i)
     for (int row = 0; row < size; ++row)
       for (int col = 0; col < gap; ++col) image.at(int(i) * (size + gap) - gap + col, row) = {1, 1, 1};
-  const fs::path svg_path(o.lens.output);
-  const std::string png_path = fs::path(svg_path).replace_extension(".png").string();
-  const std::string csv_path = fs::path(svg_path).replace_extension(".csv").string();
   write_image_srgb(png_path, image, 1.0f);
   write_tool_output(csv_path, render_bokeh_csv(panels), "--output");
   write_tool_output(o.lens.output, render_bokeh_svg(lens, panels, fs::path(png_path).filename().string()), "--output");
@@ -115,6 +117,8 @@ void run_bokeh_plot(const PlotOptions& o, const LensSystem& lens) {
 void run_plot(const PlotOptions& o) {
   const LensSystem lens = open_lens(o.lens);
   if (o.what == "bokeh") return run_bokeh_plot(o, lens);
+  const std::string csv_path = fs::path(o.lens.output).replace_extension(".csv").string();
+  check_tool_output(o.lens.file, csv_path, "--output");
   Chart chart;
   if (o.what == "vignetting")
     chart = make_vignetting_chart(lens, o.lens.film_diag_mm);
@@ -126,7 +130,6 @@ void run_plot(const PlotOptions& o) {
     chart = make_focus_chart(lens);
   if (chart.csv_rows.empty())
     throw InputError::for_option("--what", "nothing to plot: no " + o.what + " data for this lens at these settings");
-  const std::string csv_path = fs::path(o.lens.output).replace_extension(".csv").string();
   write_tool_output(o.lens.output, render_chart_svg(chart), "--output");
   write_tool_output(csv_path, render_chart_csv(chart), "--output");
   std::printf("lensrender: wrote %s and %s (%zu points)\n", o.lens.output.c_str(), csv_path.c_str(), chart.csv_rows.size());

@@ -1,14 +1,13 @@
 #include "app/lens_tool_options.h"
 
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <optional>
 #include <string>
-#include <unistd.h>
 
 #include "app/aperture_mask.h"
 #include "core/error.h"
+#include "io/output_file.h"
 #include "lens/lens_analysis.h"
 #include "lens/lens_file.h"
 
@@ -47,8 +46,9 @@ void add_wavelength_option(CLI::App* cmd, LensToolOptions* o) {
 
 void print_skipped_keywords(const LensPrescription& lens, std::ostream& out) {
   if (lens.skipped.empty()) return;
-  out << lens.path << ": skipped " << lens.skipped.size() << " keyword lines that do not change the optics:\n";
-  for (const std::string& s : lens.skipped) out << "  " << s << "\n";
+  // The lines are the file's: escaped, so that no byte of it acts on the terminal.
+  out << printable_text(lens.path) << ": skipped " << lens.skipped.size() << " keyword lines that do not change the optics:\n";
+  for (const std::string& s : lens.skipped) out << "  " << printable_text(s) << "\n";
 }
 
 LensSystem open_lens_for_tool(const LensToolOptions& o, InfinityFocus infinity_focus) {
@@ -80,33 +80,24 @@ LensSystem open_lens_for_tool(const LensToolOptions& o, InfinityFocus infinity_f
   return lens;
 }
 
-void check_output_is_not_the_lens(const LensToolOptions& o, const std::string& output, const char* option) {
+void check_tool_output(const LensToolOptions& o, const std::string& output, const char* option) {
   std::error_code ec;
   if (fs::exists(output, ec) && fs::equivalent(resolve_lens_path(o.lens), output, ec))
     throw InputError::for_option(option, "'" + output + "' is the lens file being read");
+  try {
+    check_output_writable(output);
+  } catch (const InputError& e) {
+    throw InputError::for_option(option, e.what());
+  }
 }
 
-// Writes to a hidden temporary name in the same folder, then renames it (atomic on POSIX),
-// so no half-written file is left behind; the temporary is removed on any failure.
+// The render's output code (io/output_file.h), so that a device, FIFO or symbolic link given
+// as -o is written through and never replaced, and a full disk is an error (issue 25).
 void write_tool_output(const std::string& path, const std::string& text, const char* option) {
-  const fs::path p(path);
-  const std::string tmp =
-      (p.parent_path() / ("." + p.stem().string() + ".lrtmp-" + std::to_string(::getpid()) + p.extension().string())).string();
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out << text;
-    out.close();
-    if (!out) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw InputError::for_option(option, "cannot write '" + path + "'");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw InputError::for_option(option, "cannot write '" + path + "': " + ec.message());
+  try {
+    write_output_file(path, text);
+  } catch (const InputError& e) {
+    throw InputError::for_option(option, e.what());
   }
 }
 

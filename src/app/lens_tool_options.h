@@ -51,12 +51,14 @@ LensSystem open_lens_for_tool(const LensToolOptions& options, InfinityFocus infi
 // The keyword lines the lens reader skipped (LensPrescription::skipped), for --verbose.
 void print_skipped_keywords(const LensPrescription& lens, std::ostream& out);
 
-// Throws InputError naming `option` when `output` is the lens file LENS names.
-void check_output_is_not_the_lens(const LensToolOptions& options, const std::string& output, const char* option);
+// Before any work: throws InputError naming `option` when `output` is the lens file LENS
+// names or cannot be written (io/output_file.h check_output_writable).
+void check_tool_output(const LensToolOptions& options, const std::string& output, const char* option);
 
-// Writes a tool's output file: to a hidden temporary name in the same folder, then renamed
-// over `path` (atomic on POSIX), so no half-written file is left behind. Throws InputError
-// naming `option` when it cannot be written.
+// Writes a tool's output file through io/output_file.h, as the render writes its outputs: a
+// new or regular file through a temporary renamed over it (no half-written file is left
+// behind), a device, FIFO or symbolic link written through. Throws InputError naming
+// `option` when it cannot be written (a full disk included).
 void write_tool_output(const std::string& path, const std::string& text, const char* option);
 
 }  // namespace lr

@@ -37,6 +37,22 @@ CLI::Validator seed_number() {
       "UINT64");
 }
 
+}  // namespace
+
+CLI::Validator positive_whole_number() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        int v = 0;
+        const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+        if (text.empty() || ec != std::errc() || ptr != text.data() + text.size() || v < 1)
+          return "must be positive (a whole number from 1 to 2147483647), got " + quote_input(text);
+        return {};
+      },
+      "INT");
+}
+
+namespace {
+
 // A string option whose absence is distinguishable from an empty value.
 CLI::Option* add_optional(CLI::App& app, const std::string& name, std::optional<std::string>& target,
                           const std::string& description) {
@@ -166,13 +182,13 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
       ->group(distributed);
   app.add_option("--image", o.image, "Render only image I (1-based, in file-name order) of a series")
       ->default_str("all")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_whole_number())
       ->group(distributed);
   app.add_option("--checkpoint", o.checkpoint_s,
                  "Write the partial sums atomically every SECONDS [s] (BASE.checkpoint.exr, or the shard file "
                  "with --shard), and on SIGINT/SIGTERM; --resume continues from it")
       ->default_str("off")
-      ->check(CLI::PositiveNumber)
+      ->check(real_number("positive (a number of seconds above 0)", [](double v) { return v > 0; }))
       ->group(distributed);
   app.add_flag("--resume", o.resume,
                "Continue from the checkpoint of the same command (bit-identical to an uninterrupted render); "

@@ -65,4 +65,8 @@ inline constexpr double kDefaultFocusDistanceM = 10.0;
 // Adds every render option to `app`, bound to `options`.
 void add_render_options(CLI::App& app, RenderOptions& options);
 
+// A count such as --image or --shards: a whole number from 1 that fits an int; its message
+// says "must be positive" (CLI::PositiveNumber prints DBL_MAX as a 309-digit bound).
+CLI::Validator positive_whole_number();
+
 }  // namespace lr

@@ -165,7 +165,7 @@ void add_slurm_command(CLI::App& app) {
   const std::string group = "Slurm";
   cmd->add_option("--shards", slurm->shards, "Shards per image (tasks of the job array per image)")
       ->required()
-      ->check(CLI::PositiveNumber)
+      ->check(positive_whole_number())
       ->group(group);
   cmd->add_option("--partition", slurm->partition, "sbatch --partition")->default_str("the cluster's default")->group(group);
   cmd->add_option("--time", slurm->time, "sbatch --time: limit per task, e.g. 2:00:00")->default_str("the partition's")->group(group);

@@ -24,10 +24,6 @@ InputError InputError::for_option(const std::string& option, const std::string& 
   return InputError(FileLoc{option, 0, 0}, message);
 }
 
-namespace {
-
-// Length of the well-formed UTF-8 sequence at text[i] (RFC 3629: no overlong forms, no
-// surrogates, at most U+10FFFF), 0 if it is not one.
 size_t utf8_sequence_length(std::string_view text, size_t i) {
   const auto byte = [&](size_t k) { return static_cast<unsigned char>(text[k]); };
   const unsigned char c = byte(i);
@@ -48,6 +44,8 @@ size_t utf8_sequence_length(std::string_view text, size_t i) {
     if (byte(i + k) < 0x80 || byte(i + k) > 0xbf) return 0;
   return n;
 }
+
+namespace {
 
 // Code points that would act on the terminal or hide text: C1 controls (U+009B is CSI),
 // zero-width and bidirectional formatting characters, the byte order mark.
@@ -100,6 +98,12 @@ std::string printable_message(std::string_view text, size_t max_chars) {
   std::string out;
   const size_t used = append_escaped(out, text, max_chars, true);
   if (used < text.size()) out += "... (message cut at " + std::to_string(max_chars) + " characters)";
+  return out;
+}
+
+std::string printable_text(std::string_view text) {
+  std::string out;
+  append_escaped(out, text, text.size(), true);
   return out;
 }
 

@@ -33,6 +33,10 @@ class InputError : public std::runtime_error {
 
 [[noreturn]] void check_failed(const char* expr, const char* file, int line);
 
+// Length of the well-formed UTF-8 sequence at text[i] (RFC 3629: no overlong forms, no
+// surrogates, at most U+10FFFF), 0 if it is not one (an ASCII byte included).
+size_t utf8_sequence_length(std::string_view text, size_t i);
+
 // A piece of user input for a message, in single quotes: bytes that are not printable
 // UTF-8 (control characters, escape sequences, invalid or binary bytes) as \xNN, and cut
 // to about max_chars characters with "..." and the full length, so that a 1 MB line or
@@ -41,6 +45,9 @@ std::string quote_input(std::string_view text, size_t max_chars = 60);
 // A whole message for the terminal: the same escaping (newlines and tabs kept), cut to
 // max_chars. `main` passes every message it prints through this.
 std::string printable_message(std::string_view text, size_t max_chars = 2000);
+// A command's whole output for the terminal (`lens info`, which echoes a lens file's name,
+// comments and glass names): the same escaping, newlines and tabs kept, nothing cut.
+std::string printable_text(std::string_view text);
 
 }  // namespace lr
 
