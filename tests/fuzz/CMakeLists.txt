@@ -3,7 +3,7 @@
 # fuzz_NAME_replay, which CTest runs over the seed corpus (seeds/NAME) and every input that
 # ever crashed (regressions/NAME), so a crash, once found, is a test in every build. With
 # -DLR_FUZZ=ON (clang) each is also linked with libFuzzer as fuzz_NAME: scripts/fuzz.
-set(LR_FUZZ_TARGETS lens_file gltf obj config sweep)
+set(LR_FUZZ_TARGETS lens_file gltf obj config sweep slurm_script)
 foreach(name IN LISTS LR_FUZZ_TARGETS)
   add_executable(fuzz_${name}_replay fuzz_${name}.cpp replay_main.cpp)
   target_link_libraries(fuzz_${name}_replay PRIVATE lr_app lr_warnings)

@@ -105,9 +105,24 @@ def sweep_seeds():
         out("sweep", "spec%d" % i, spec)
 
 
+def slurm_script_seeds():
+    # Fields separated by 0xff: executable, -o, --partition, --time, --mem, scene, lens, env,
+    # two shard files (fuzz_slurm_script.cpp).
+    def job(*fields):
+        return b"\xff".join(f.encode() if isinstance(f, str) else f for f in fields)
+    out("slurm_script", "plain", job("/opt/lensrender", "/shared/out/dof", "gpu", "4:00:00", "4G",
+                                     "/shared/scenes/dof.gltf", "/shared/lenses/dgauss.dat", "1",
+                                     "/shared/out/dof.shard-1-of-2.exr", "/shared/out/dof.shard-2-of-2.exr"))
+    out("slurm_script", "metacharacters", job("/opt/lens render", "/shared/o u\"t $(id) `id`; x %j/dof", "", "", "",
+                                              "/s/sc'ene\n$(touch p)/a.gltf", "/l/it's.dat", "/e/\x1b[2J.exr",
+                                              "/o/a b.exr", "/o/'q'.exr"))
+    out("slurm_script", "newline_in_output", job("/x", "/shared/out\nrm -rf /", "", "", "", "/s.gltf", "/l", "1", "/a", "/b"))
+    out("slurm_script", "both_quotes", job("/x", "/o/'a\"b", "", "", "", "/s.gltf", "/l", "1", "/a", "/b"))
+
+
 if __name__ == "__main__":
-    for t in ["lens_file", "gltf", "obj", "config", "sweep"]:
+    for t in ["lens_file", "gltf", "obj", "config", "sweep", "slurm_script"]:
         d = os.path.join(SEEDS, t)
         shutil.rmtree(d, ignore_errors=True)
         os.makedirs(d)
-    lens_seeds(); gltf_seeds(); obj_seeds(); config_seeds(); sweep_seeds()
+    lens_seeds(); gltf_seeds(); obj_seeds(); config_seeds(); sweep_seeds(); slurm_script_seeds()
