@@ -131,9 +131,11 @@ void run_slurm_command(const RenderOptions& r, const SlurmOptions& s) {
   const SlurmJob job = describe_job(run, s);
   const std::string render = run.missing.empty() ? "" : make_render_script(job), merge = make_merge_script(job);
   if (s.dry_run) {
-    std::printf("# %zu of %zu shards to render; %s would be submitted with sbatch --parsable:\n%s", run.missing.size(),
-                total, render_path.c_str(), render.c_str());
-    std::printf("# then %s, with --dependency=afterok on the array:\n%s", merge_path.c_str(), merge.c_str());
+    // For the terminal: a path's control bytes (quoted in the scripts) as \xNN.
+    std::printf("%s", printable_text("# " + std::to_string(run.missing.size()) + " of " + std::to_string(total) +
+                                     " shards to render; " + render_path + " would be submitted with sbatch --parsable:\n" +
+                                     render + "# then " + merge_path + ", with --dependency=afterok on the array:\n" + merge)
+                          .c_str());
     return;
   }
   std::string array_id;
@@ -150,8 +152,8 @@ void run_slurm_command(const RenderOptions& r, const SlurmOptions& s) {
     std::printf("lensrender slurm: submitted job array %s (%zu of %zu shards) and merge job %s (after the array succeeds)\n",
                 array_id.c_str(), run.missing.size(), total, merge_id.c_str());
   std::printf("  follow: squeue -j %s%s; logs: %s.slurm-*.log; result: %s (the same command again resubmits what failed)\n",
-              array_id.empty() ? "" : (array_id + ",").c_str(), merge_id.c_str(), run.output.c_str(),
-              run.plan.series() ? (run.output + "_*").c_str() : (output_paths_for(run.output, "").front()).c_str());
+              array_id.empty() ? "" : (array_id + ",").c_str(), merge_id.c_str(), printable_text(run.output).c_str(),
+              printable_text(run.plan.series() ? run.output + "_*" : output_paths_for(run.output, "").front()).c_str());
   std::fflush(stdout);
 }
 
