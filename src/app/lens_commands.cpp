@@ -502,6 +502,7 @@ void run_lens_convert(const ConvertOptions& o) {
     throw InputError::for_option("--output", "the output must be a .json file, found '" + o.output + "'");
   check_output_is_not_the_lens(o.file, o.output, "--output");
   LensPrescription prescription = load_lens_file(resolve_lens_path(o.file.lens), lens_file_format_from_name(o.file.format));
+  for (const std::string& w : prescription.warnings) std::fprintf(stderr, "warning: %s\n", printable_message(w).c_str());
   if (o.file.verbose) print_skipped_keywords(prescription, std::cerr);
   const LensSystem lens(prescription, 1.0);  // the tracer's checks too
   write_tool_output(o.output, write_lens_json(prescription), "--output");

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <cstdio>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -59,6 +60,7 @@ LensSystem open_lens_for_tool(const LensToolOptions& o, InfinityFocus infinity_f
   std::optional<double> stop;
   if (o.aperture_mm != 0) stop = o.aperture_mm;
   LensPrescription prescription = load_lens_file(resolve_lens_path(o.lens), lens_file_format_from_name(o.format));
+  for (const std::string& w : prescription.warnings) std::fprintf(stderr, "warning: %s\n", printable_message(w).c_str());
   if (o.verbose) print_skipped_keywords(prescription, std::cerr);
   const std::optional<double> file_film_mm = file_film_distance_mm(prescription);
   LensSystem lens(std::move(prescription), o.film_mm != 0 ? o.film_mm : file_film_mm.value_or(1.0), stop);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <numbers>
 
@@ -145,6 +146,7 @@ void load_lens(RenderPlan& plan) {
   const RenderOptions& o = plan.options;
   plan.lens_path = resolve_lens_path(o.lens);
   plan.prescription = load_lens_file(plan.lens_path, lens_file_format_from_name(o.lens_format));
+  for (const std::string& w : plan.prescription.warnings) std::fprintf(stderr, "warning: %s\n", printable_message(w).c_str());
   auto open = std::make_shared<LensSystem>(plan.prescription, 1.0);
   if (o.dispersion == "on" && !open->is_dispersive())
     throw InputError::for_option("--dispersion", plan.prescription.name +

@@ -4,6 +4,7 @@ add_library(lr_lens_files STATIC
   lens_checks.cpp
   lens_file.cpp
   lens_json.cpp
+  lens_text.cpp
   table_file.cpp
   zemax_file.cpp)
 target_link_libraries(lr_lens_files PUBLIC lr_optics PRIVATE lr_warnings nlohmann_json::nlohmann_json)

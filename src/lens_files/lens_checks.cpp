@@ -21,12 +21,10 @@ std::string format_number(double v) {
 // infrared, is the densest optical material in use). Issue 14: 1e308 and 1e-301 reached
 // internal checks.
 constexpr double kMaxRadiusMm = 1e9;
-constexpr double kMaxLengthMm = 1e6;
-constexpr double kMinApertureMm = 1e-6;
 constexpr double kMaxIndex = 5;
 
 void check_ranges(const LensSurfaceSpec& s, const SurfaceSource& src) {
-  if (s.thickness_mm > kMaxLengthMm)
+  if (std::abs(s.thickness_mm) > kMaxLengthMm)
     throw InputError(src.thickness, "thickness " + format_number(s.thickness_mm) + " mm is out of range (at most " +
                                         format_number(kMaxLengthMm) + " mm)");
   if (s.aperture_diameter_mm < kMinApertureMm || s.aperture_diameter_mm > kMaxLengthMm)
@@ -54,6 +52,12 @@ double caps_widest_gap_mm(const LensSurfaceSpec& a, const LensSurfaceSpec& b, do
 
 }  // namespace
 
+void check_surface_count(size_t count, const FileLoc& at) {
+  if (count > kMaxLensSurfaces)
+    throw InputError(at, "more than " + std::to_string(kMaxLensSurfaces) +
+                             " surfaces (real lenses have fewer than 100; lenses/FORMAT.md \"Limits\")");
+}
+
 std::optional<double> caps_crossing_height_mm(const LensSurfaceSpec& a, const LensSurfaceSpec& b, double h_max) {
   const SurfaceShape shape_a = surface_shape_of(a), shape_b = surface_shape_of(b);
   auto gap = [&](double h) { return a.thickness_mm + shape_b.sag_toward_film_mm(h) - shape_a.sag_toward_film_mm(h); };
@@ -79,7 +83,10 @@ void check_lens_rows(LensPrescription& lens, const std::vector<SurfaceSource>& s
   for (size_t k = 0; k < lens.surfaces.size(); ++k) {
     LensSurfaceSpec& s = lens.surfaces[k];
     const SurfaceSource& src = sources[k];
-    if (s.thickness_mm < 0) throw InputError(src.thickness, "negative thickness " + format_number(s.thickness_mm));
+    // The last row's thickness is the image distance, not part of the lens (FORMAT.md):
+    // negative for a diverging lens's virtual image (issue 27).
+    if (s.thickness_mm < 0 && k + 1 < lens.surfaces.size())
+      throw InputError(src.thickness, "negative thickness " + format_number(s.thickness_mm));
     if (s.aperture_diameter_mm <= 0)
       throw InputError(src.aperture, "aperture diameter must be positive, found " + format_number(s.aperture_diameter_mm));
     check_ranges(s, src);

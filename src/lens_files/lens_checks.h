@@ -19,11 +19,25 @@ enum class StopRule {
   Flagged,  // the format marks the stop (is_stop); exactly one
 };
 
+// The clear apertures and lengths the tracer's double arithmetic holds (lens_checks.cpp).
+constexpr double kMaxLengthMm = 1e6;
+constexpr double kMinApertureMm = 1e-6;
+
+// The most surfaces a lens file may hold (lenses/FORMAT.md "Limits"). Real lenses have
+// fewer than 100 (the shipped ones at most 30). `lens info` traces its exit-pupil tables'
+// rays through every surface, about 15-25 ms per surface on 2 cores (200 surfaces: 3.5 s,
+// 1000: 22 s), so 200 keeps every lens command under 10 s for any input (issue 25:
+// 10,000 surfaces ran for minutes). Each reader checks it as soon as it counts one surface
+// more, before any work per surface.
+constexpr size_t kMaxLensSurfaces = 200;
+// Throws InputError at `at` when `count` passes kMaxLensSurfaces.
+void check_surface_count(size_t count, const FileLoc& at);
+
 // The height below h_max at which the caps of rows a and b (b behind a, a's thickness
 // apart) first cross (the axial gap t + sag_b(h) - sag_a(h) < -1 nm), or nullopt.
 std::optional<double> caps_crossing_height_mm(const LensSurfaceSpec& a, const LensSurfaceSpec& b, double h_max);
 
-// Row checks (thickness >= 0, aperture > 0 and within the surface, index >= 1, one stop, air
+// Row checks (thickness >= 0 but on the last row, whose thickness is the image distance; aperture > 0 and within the surface, index >= 1, one stop, air
 // behind the last surface, every value within the ranges the tracer holds: FORMAT.md) and
 // the neighbouring-caps test (no coincident caps) with its outer-10% trimming rule.
 // Sets is_stop / stop_index under StopRule::FlatRow. With FlatRow a table without a stop

@@ -6,7 +6,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cctype>
+#include <cstdint>
 #include <filesystem>
+#include <set>
 #include <sstream>
 #include <string_view>
 #include <vector>
@@ -33,6 +35,82 @@ FileLoc location_of(const std::string& path, std::string_view text, size_t offse
   return {path, line, column};
 }
 
+// Line and column of many offsets in one text: the line starts once, then a binary search
+// per offset (the reader locates every surface; a scan per surface was quadratic, issue 25).
+class LineIndex {
+ public:
+  explicit LineIndex(std::string_view text) {
+    m_starts.push_back(0);
+    for (size_t i = 0; i < text.size(); ++i)
+      if (text[i] == '\n') m_starts.push_back(i + 1);
+  }
+  FileLoc at(const std::string& path, size_t offset) const {
+    const size_t line = size_t(std::upper_bound(m_starts.begin(), m_starts.end(), offset) - m_starts.begin());
+    return {path, int(line), int(offset - m_starts[line - 1]) + 1};
+  }
+
+ private:
+  std::vector<size_t> m_starts;
+};
+
+// The deepest nesting of arrays and objects a lens file may have. A lens needs 5 (an ISET
+// transform row inside a surface inside "surfaces"); nlohmann's dump() and the destructor
+// of a json value recurse once per level, and 80,000 levels overflowed the stack (issue 25),
+// so the nesting is bounded before anything is parsed.
+constexpr size_t kMaxJsonDepth = 64;
+
+// One pass over the raw text before it is parsed: throws at the bracket that nests deeper
+// than kMaxJsonDepth, and returns the offset and name of the first key that repeats a key
+// of its own object (npos if none). nlohmann keeps the last of two equal keys without a
+// word, so a file could say two things (FORMAT.md "JSON"); the caller reports the repeat
+// only once the text has parsed, so that a syntax error keeps its own message. Keys are
+// compared decoded (\u0061 is "a").
+struct RepeatedKey {
+  size_t offset = std::string_view::npos;
+  std::string key;
+};
+RepeatedKey scan_json_structure(std::string_view text, const std::string& path) {
+  struct Level {
+    bool object = false;
+    bool expect_key = false;
+    std::set<std::string, std::less<>> keys;
+  };
+  std::vector<Level> levels;
+  RepeatedKey repeated;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '"') {
+      const size_t start = i++;
+      bool escaped = false;
+      while (i < text.size() && text[i] != '"') {
+        escaped |= text[i] == '\\';
+        i += text[i] == '\\' ? 2 : 1;
+      }
+      if (levels.empty() || !levels.back().object || !levels.back().expect_key) continue;
+      levels.back().expect_key = false;
+      std::string key(text.substr(start + 1, std::min(i, text.size()) - start - 1));
+      if (escaped) {
+        // An invalid escape is the parser's to report.
+        const json decoded = json::parse("\"" + key + "\"", nullptr, false);
+        if (!decoded.is_string()) continue;
+        key = decoded.get<std::string>();
+      }
+      if (!levels.back().keys.insert(key).second && repeated.offset == std::string_view::npos)
+        repeated = {start, std::move(key)};
+    } else if (c == '{' || c == '[') {
+      if (levels.size() == kMaxJsonDepth)
+        throw InputError(location_of(path, text, i),
+                         "invalid JSON: nested deeper than " + std::to_string(kMaxJsonDepth) + " arrays and objects");
+      levels.push_back({.object = c == '{', .expect_key = c == '{', .keys = {}});
+    } else if ((c == '}' || c == ']') && !levels.empty()) {
+      levels.pop_back();
+    } else if (c == ',' && !levels.empty() && levels.back().object) {
+      levels.back().expect_key = true;
+    }
+  }
+  return repeated;
+}
+
 // Where the value at a JSON pointer of the reader's own ("/surfaces/3/ior": object keys and
 // array indices, no escapes) starts in text that has parsed, by a walk over the JSON grammar
 // (RFC 8259): nlohmann::json 3.11 keeps no positions, and messages should name the line.
@@ -52,6 +130,21 @@ class PointerLocator {
     }
     skip_space();
     return m_i;
+  }
+  // Where each element of the array at `pointer` starts, in one walk.
+  std::vector<size_t> element_offsets(std::string_view pointer) {
+    std::vector<size_t> offsets;
+    if (find(pointer) == std::string_view::npos || at() != '[') return offsets;
+    ++m_i;
+    for (;;) {
+      skip_space();
+      if (at() == ']' || m_i >= m_text.size()) return offsets;
+      offsets.push_back(m_i);
+      skip_value();
+      skip_space();
+      if (at() != ',') return offsets;
+      ++m_i;
+    }
   }
 
  private:
@@ -128,24 +221,29 @@ class PointerLocator {
 
 class Reader {
  public:
-  Reader(const std::string& path, std::string_view text) : m_path(path), m_text(text) {}
+  Reader(const std::string& path, std::string_view text) : m_path(path), m_text(text), m_lines(text) {}
 
   // path:line:column of the value at a JSON pointer (path alone where it cannot be found).
   FileLoc locate(const std::string& where) const {
     const size_t offset = PointerLocator(m_text).find(where);
-    return offset == std::string_view::npos ? FileLoc{m_path, 0, 0} : location_of(m_path, m_text, offset);
+    return offset == std::string_view::npos ? FileLoc{m_path, 0, 0} : m_lines.at(m_path, offset);
   }
   [[noreturn]] void fail(const std::string& where, const std::string& message) const {
     throw InputError(locate(where), where.empty() ? message : where + ": " + message);
   }
-  // The surfaces' locations, for check_lens_rows.
-  std::vector<SurfaceSource> surface_sources(size_t count) const {
-    std::vector<SurfaceSource> sources;
-    for (size_t i = 0; i < count; ++i) {
-      const FileLoc at = locate("/surfaces/" + std::to_string(i));
-      sources.push_back({at, at, at, at, at});
-    }
-    return sources;
+  // Where each surface object starts (count of them, from the parsed array), in linear time.
+  std::vector<FileLoc> surface_locations(size_t count) const {
+    const std::vector<size_t> offsets = PointerLocator(m_text).element_offsets("/surfaces");
+    // A key written with escapes ("surf\u0061ces") is not found: the path alone then.
+    if (offsets.size() != count) return std::vector<FileLoc>(count, FileLoc{m_path, 0, 0});
+    std::vector<FileLoc> locations;
+    for (const size_t offset : offsets) locations.push_back(m_lines.at(m_path, offset));
+    return locations;
+  }
+  // Bounds the work per surface before any is done (issue 25).
+  void check_surfaces(const json& surfaces) const {
+    if (!surfaces.is_array() || surfaces.empty()) fail("/surfaces", "expected a non-empty array of surfaces");
+    check_surface_count(surfaces.size(), locate("/surfaces"));
   }
 
   const json& member(const json& object, const std::string& where, const char* key) const {
@@ -159,19 +257,40 @@ class Reader {
     if (!std::isfinite(v)) fail(where, "expected a finite number");
     return v;
   }
+  // Keys not in `known`: one warning each ("path:line:col: ...") into `warnings`.
+  void warn_unknown_keys(const json& object, const std::string& where, std::initializer_list<const char*> known,
+                         std::vector<std::string>& warnings) const {
+    for (const auto& [key, value] : object.items()) {
+      bool found = false;
+      for (const char* k : known) found |= key == k;
+      if (!found)
+        warnings.push_back(locate(where + "/" + key).to_string() + ": " + where + "/" + printable_message(key, 60) +
+                           ": unknown key of an ISET lens, ignored");
+    }
+  }
   // Keys not in `known` are errors (a misspelt key would otherwise be silently ignored).
   void check_keys(const json& object, const std::string& where, std::initializer_list<const char*> known) const {
     for (const auto& [key, value] : object.items()) {
       bool found = false;
       for (const char* k : known) found |= key == k;
-      if (!found) fail(where + "/" + key, "unknown key");
+      // A key may hold any byte (\u0000 would cut what() short): escaped for the message.
+      if (!found) throw InputError(locate(where + "/" + key), where + "/" + printable_message(key, 60) + ": unknown key");
     }
   }
 
  private:
   std::string m_path;
   std::string_view m_text;
+  LineIndex m_lines;
 };
+
+// The rows' locations for check_lens_rows: a JSON surface is one object, so every value
+// of it is reported where the object starts.
+std::vector<SurfaceSource> surface_sources(const std::vector<FileLoc>& locations) {
+  std::vector<SurfaceSource> sources;
+  for (const FileLoc& at : locations) sources.push_back({at, at, at, at, at});
+  return sources;
+}
 
 bool same_ignoring_case(std::string_view a, std::string_view b) {
   return std::equal(a.begin(), a.end(), b.begin(), b.end(),
@@ -227,7 +346,8 @@ LensPrescription read_lensrender(const json& root, const std::string& path, std:
   const Reader r(path, text);
   r.check_keys(root, "", {"format", "version", "name", "nominal_focal_length_mm", "comments", "surfaces"});
   const json& version = r.member(root, "", "version");
-  if (!version.is_number_integer() || version.get<int>() != kVersion)
+  // get<int>() would wrap 4294967297 to 1 (issue 27).
+  if (!version.is_number_integer() || version.get<std::int64_t>() != kVersion || version.get<std::uint64_t>() != kVersion)
     r.fail("/version", "expected version " + std::to_string(kVersion) + ", found " + version.dump());
   LensPrescription lens;
   lens.path = path;
@@ -246,7 +366,8 @@ LensPrescription read_lensrender(const json& root, const std::string& path, std:
     }
   }
   const json& surfaces = r.member(root, "", "surfaces");
-  if (!surfaces.is_array() || surfaces.empty()) r.fail("/surfaces", "expected a non-empty array of surfaces");
+  r.check_surfaces(surfaces);
+  const std::vector<FileLoc> locations = r.surface_locations(surfaces.size());
   for (size_t i = 0; i < surfaces.size(); ++i) {
     const std::string where = "/surfaces/" + std::to_string(i);
     const json& s = surfaces[i];
@@ -254,7 +375,7 @@ LensPrescription read_lensrender(const json& root, const std::string& path, std:
     r.check_keys(s, where, {"radius_mm", "curvature_per_mm", "thickness_mm", "ior", "abbe_number", "glass",
                             "glass_catalog", "semi_aperture_mm", "stop", "conic", "asphere_coefficients"});
     LensSurfaceSpec spec;
-    spec.source_line = int(i) + 1;
+    spec.source_line = locations[i].line;  // where the surface's object starts
     const bool has_radius = s.contains("radius_mm"), has_curvature = s.contains("curvature_per_mm");
     if (has_radius == has_curvature) r.fail(where, "give exactly one of \"radius_mm\" and \"curvature_per_mm\"");
     if (has_radius) {
@@ -285,7 +406,7 @@ LensPrescription read_lensrender(const json& root, const std::string& path, std:
     }
     lens.surfaces.push_back(spec);
   }
-  check_lens_rows(lens, r.surface_sources(lens.surfaces.size()), StopRule::Flagged);
+  check_lens_rows(lens, surface_sources(locations), StopRule::Flagged);
   return lens;
 }
 
@@ -299,14 +420,22 @@ LensPrescription read_iset(const json& root, const std::string& path, std::strin
   if (const auto it = root.find("name"); it != root.end() && it->is_string()) lens.name = it->get<std::string>();
   if (const auto it = root.find("description"); it != root.end() && it->is_string())
     lens.comments.push_back(" " + it->get<std::string>());
+  // isetlens' lensC.fileWrite also writes "type" (the kind of lens) and, for a light-field
+  // camera, "microlens" and "offsets" (which this reader does not model); anything else is
+  // a key that the ISET format does not have, perhaps a lensrender key in a file without
+  // "format": it is ignored, with a warning.
+  r.warn_unknown_keys(root, "", {"name", "description", "type", "surfaces"}, lens.warnings);
   const json& surfaces = r.member(root, "", "surfaces");
-  if (!surfaces.is_array() || surfaces.empty()) r.fail("/surfaces", "expected a non-empty array of surfaces");
+  r.check_surfaces(surfaces);
+  const std::vector<FileLoc> locations = r.surface_locations(surfaces.size());
   for (size_t i = 0; i < surfaces.size(); ++i) {
     const std::string where = "/surfaces/" + std::to_string(i);
     const json& s = surfaces[i];
     if (!s.is_object()) r.fail(where, "expected an object");
+    r.warn_unknown_keys(s, where, {"radius", "thickness", "ior", "semi_aperture", "conic_constant", "transform"},
+                        lens.warnings);
     LensSurfaceSpec spec;
-    spec.source_line = int(i) + 1;
+    spec.source_line = locations[i].line;
     spec.radius_mm = r.number(r.member(s, where, "radius"), where + "/radius");
     spec.thickness_mm = r.number(r.member(s, where, "thickness"), where + "/thickness");
     spec.ior = r.number(r.member(s, where, "ior"), where + "/ior");
@@ -342,7 +471,9 @@ LensPrescription read_iset(const json& root, const std::string& path, std::strin
     }
     lens.surfaces.push_back(spec);
   }
-  check_lens_rows(lens, r.surface_sources(lens.surfaces.size()), StopRule::FlatRow);
+  check_lens_rows(lens, surface_sources(locations), StopRule::FlatRow);
+  if (lens.stop_index < 0)
+    r.fail("/surfaces", "no aperture stop (ISET marks it with a surface of radius 0)");
   return lens;
 }
 
@@ -350,6 +481,7 @@ LensPrescription read_iset(const json& root, const std::string& path, std::strin
 
 LensPrescription parse_lens_json(std::string_view text, const std::string& path) {
   if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);
+  const RepeatedKey repeated = scan_json_structure(text, path);
   json root;
   try {
     root = json::parse(text.begin(), text.end());
@@ -368,6 +500,9 @@ LensPrescription parse_lens_json(std::string_view text, const std::string& path)
     throw InputError(at == std::string_view::npos ? FileLoc{path} : location_of(path, text, at),
                      "invalid JSON: a number out of range" + (token.empty() ? std::string() : " (" + token + ")"));
   }
+  if (repeated.offset != std::string_view::npos)
+    throw InputError(location_of(path, text, repeated.offset),
+                     "the key " + quote_input(repeated.key) + " appears twice in one object (JSON keeps only one)");
   if (!root.is_object()) throw InputError({path, 1, 1}, "expected a JSON object with \"surfaces\"");
   LensPrescription lens;
   if (const auto it = root.find("format"); it != root.end()) {

@@ -14,6 +14,7 @@
 
 #include "core/error.h"
 #include "lens_files/lens_checks.h"
+#include "lens_files/lens_text.h"
 
 namespace lr {
 namespace {
@@ -54,7 +55,8 @@ void tokenize(std::string_view text, const std::string& path, std::vector<Row>* 
     if (hash != std::string_view::npos) {
       std::string_view comment = line.substr(hash + 1);
       while (!comment.empty() && is_blank(comment.back())) comment.remove_suffix(1);
-      comments->emplace_back(comment);
+      // A comment is kept for `lens info` and `lens convert` (JSON, which must be UTF-8).
+      comments->push_back(utf8_or_latin1(comment));
       line = line.substr(0, hash);
     }
     Row row{line_number, {}};
@@ -140,6 +142,10 @@ LensPrescription parse_lens_text(std::string_view text, const std::string& path,
     first_row = 1;
   }
   if (first_row >= rows.size()) throw InputError({path, 0, 0}, "no lens surfaces after the focal length");
+  if (rows.size() - first_row > kMaxLensSurfaces) {
+    const Row& extra = rows[first_row + kMaxLensSurfaces];
+    check_surface_count(rows.size() - first_row, {path, extra.line, extra.tokens[0].column});
+  }
 
   for (size_t i = first_row; i < rows.size(); ++i) {
     const Row& r = rows[i];

@@ -13,43 +13,10 @@
 
 #include "core/error.h"
 #include "lens_files/lens_checks.h"
+#include "lens_files/lens_text.h"
 #include "optics/surface.h"
 
 namespace lr {
-namespace {
-
-void append_utf8(std::string& out, uint32_t cp) {
-  if (cp < 0x80) {
-    out += char(cp);
-  } else if (cp < 0x800) {
-    out += char(0xC0 | (cp >> 6));
-    out += char(0x80 | (cp & 0x3F));
-  } else if (cp < 0x10000) {
-    out += char(0xE0 | (cp >> 12));
-    out += char(0x80 | ((cp >> 6) & 0x3F));
-    out += char(0x80 | (cp & 0x3F));
-  } else {
-    out += char(0xF0 | (cp >> 18));
-    out += char(0x80 | ((cp >> 12) & 0x3F));
-    out += char(0x80 | ((cp >> 6) & 0x3F));
-    out += char(0x80 | (cp & 0x3F));
-  }
-}
-
-bool is_valid_utf8(std::string_view s) {
-  size_t i = 0;
-  while (i < s.size()) {
-    const unsigned char c = s[i];
-    const int extra = c < 0x80 ? 0 : (c >> 5) == 0x6 ? 1 : (c >> 4) == 0xE ? 2 : (c >> 3) == 0x1E ? 3 : -1;
-    if (extra < 0 || i + extra >= s.size() + (extra == 0 ? 1 : 0)) return false;
-    for (int k = 1; k <= extra; ++k)
-      if ((static_cast<unsigned char>(s[i + k]) >> 6) != 0x2) return false;
-    i += 1 + extra;
-  }
-  return true;
-}
-
-}  // namespace
 
 std::string decode_lens_file_text(std::string_view bytes) {
   std::string out;
@@ -64,15 +31,12 @@ std::string decode_lens_file_text(std::string_view bytes) {
           i += 2;
         }
       }
-      append_utf8(out, u);
+      append_utf8(out, u);  // a lone surrogate becomes U+FFFD
     }
     return out;
   }
   if (bytes.size() >= 3 && bytes.substr(0, 3) == "\xEF\xBB\xBF") bytes.remove_prefix(3);
-  if (is_valid_utf8(bytes)) return std::string(bytes);
-  out.reserve(bytes.size() + bytes.size() / 8);
-  for (const char c : bytes) append_utf8(out, static_cast<unsigned char>(c));  // ISO-8859-1
-  return out;
+  return utf8_or_latin1(bytes);
 }
 
 namespace {
@@ -163,7 +127,7 @@ class ZemaxParser {
   void read_top_level(const Line& l);
   void read_surface_keyword(const Line& l, ZemaxSurface& s);
   void skip(const Line& l) { m_skipped.push_back("line " + std::to_string(l.number) + ": " + l.keyword()); }
-  GlassIndex resolve_glass(const ZemaxSurface& s, int depth) const;
+  GlassIndex resolve_glass(const ZemaxSurface& s, const std::vector<GlassIndex>& earlier) const;
   LensPrescription build();
   void size_apertures(LensPrescription& lens, const std::vector<ZemaxRowSource>& sources,
                       std::optional<double> object_distance_mm) const;
@@ -172,11 +136,13 @@ class ZemaxParser {
   const GlassLookup& m_lookup_glass;
   std::vector<ZemaxSurface> m_surfaces;
   std::vector<std::string> m_skipped;
+  std::vector<std::string> m_warnings;
   std::vector<std::string> m_makers;  // GCAT
   std::string m_name;
   double m_unit_mm = 1;
   enum class ApertureType { None, EntrancePupil, FNumber, FloatingStop } m_aperture_type = ApertureType::None;
   double m_aperture_value = 0;
+  std::string m_aperture_keyword;  // "ENPD 12.5", for messages
   int m_aperture_line = 0;
   int m_field_type = 0;    // FTYP: 0 angle (degrees), 1 object height, 2/3 image height (lens units)
   int m_field_count = -1;  // FTYP's number of fields in use (-1: all listed)
@@ -227,6 +193,9 @@ const std::map<std::string, std::string, std::less<>>& unsupported_surface() {
       {"TILY", "a tilt"},                   {"TILZ", "a tilt"},
       {"SCBD", "a tilt/decentre"},          {"XDAT", "extra data (a surface type beyond even aspheres)"},
       {"GRID", "grid sag data"},
+      // Not a keyword OpticStudio documents for sequential surfaces; a thickness other than
+      // DISZ's could move every later surface, so it is refused rather than guessed.
+      {"THIC", "a thickness keyword other than DISZ"},
   };
   return m;
 }
@@ -249,10 +218,13 @@ void ZemaxParser::read_top_level(const Line& l) {
     for (size_t i = 1; i < l.words.size(); ++i) m_name += (i > 1 ? " " : "") + l.words[i].text;
   } else if (k == "GCAT") {
     for (size_t i = 1; i < l.words.size(); ++i) m_makers.push_back(l.words[i].text);
-  } else if (k == "ENPD") {
-    m_aperture_type = ApertureType::EntrancePupil, m_aperture_value = number(l, 1), m_aperture_line = l.number;
-  } else if (k == "FNUM") {
-    m_aperture_type = ApertureType::FNumber, m_aperture_value = number(l, 1), m_aperture_line = l.number;
+  } else if (k == "ENPD" || k == "FNUM") {
+    m_aperture_type = k == "ENPD" ? ApertureType::EntrancePupil : ApertureType::FNumber;
+    m_aperture_value = number(l, 1), m_aperture_line = l.number;
+    m_aperture_keyword = k + " " + l.words[1].text;
+    if (!(m_aperture_value > 0))
+      fail(l.number, m_aperture_keyword + ": the " + (k == "ENPD" ? "entrance pupil diameter" : "f-number") +
+                         " must be positive");
   } else if (k == "FLOA") {
     m_aperture_type = ApertureType::FloatingStop, m_aperture_line = l.number;
   } else if (k == "MNUM") {
@@ -326,13 +298,29 @@ void ZemaxParser::read_surface_keyword(const Line& l, ZemaxSurface& s) {
   }
 }
 
-// Keywords read inside a SURF block (Zemax indents them, but not every writer does).
+// Keywords of a SURF block (Zemax indents them, but not every writer does): those
+// read_surface_keyword reads or refuses, and those that do not change the optics (comments,
+// display, coatings, mechanical data, solves and variables of the optimiser).
 bool is_surface_keyword(std::string_view k) {
   static const std::set<std::string, std::less<>> keys = {
       "TYPE", "CURV", "DISZ", "DIAM", "CLAP", "CONI", "PARM", "STOP", "GLAS", "COMM", "HIDE", "MIRR", "SLAB", "POPS",
-      "COAT", "FLAP", "FIMP", "MEMA", "OEMA", "MAZH", "SSID", "PZUP", "LOCK", "CLAP", "OBSC", "OBDC", "SQAP", "SQOB",
+      "COAT", "FLAP", "FIMP", "MEMA", "OEMA", "MAZH", "SSID", "PZUP", "LOCK", "OBSC", "OBDC", "SQAP", "SQOB",
       "ELAP", "ELOB", "SPID", "UDAP", "UDOB", "DECX", "DECY", "TILX", "TILY", "TILZ", "SCBD", "XDAT", "GRID", "TCE",
-      "VPAR", "VCON", "VDSZ", "VCRV", "PPAR", "IGNR", "BLNK", "NSCD"};
+      "VPAR", "VCON", "VDSZ", "VCRV", "PPAR", "IGNR", "THIC"};
+  return keys.contains(k);
+}
+
+// Keywords of the file as a whole, which OpticStudio writes before the first SURF (system
+// data) or after the last (tolerances, configurations, non-sequential data); read_top_level
+// reads, refuses or skips them wherever they are. GLRS (glass substitution rules) and GSTD
+// (glass stock defaults) steer the optimiser's glass choice, not the lens.
+bool is_top_level_keyword(std::string_view k) {
+  static const std::set<std::string, std::less<>> keys = {
+      "VERS", "MODE", "NAME", "NOTE", "PFIL", "LANG", "UNIT", "ENPD", "ENVD", "GFAC", "GCAT", "XFLN", "YFLN",
+      "FWGN", "VDXN", "VDYN", "VCXN", "VCYN", "VANN", "ZVDX", "ZVDY", "ZVCX", "ZVCY",
+      "ZVAN", "WAVL", "WAVM", "WAVN", "WWGT", "WWGN", "PWAV", "RAIM", "PUSH", "SDMA", "FTYP", "ROPD", "PICB",
+      "POLS", "GLRS", "GSTD", "NSCD", "COFN", "FNUM", "FLOA", "OBNA", "NSCS", "NSOB", "MNUM", "MOFF", "TOL",
+      "CONF", "BLNK"};
   return keys.contains(k);
 }
 
@@ -349,6 +337,8 @@ LensPrescription ZemaxParser::parse(std::string_view text) {
     if (!l.words.empty()) {
       const std::string& k = l.keyword();
       if (k == "SURF") {
+        // The limit counts SURF blocks, the object and image surfaces included.
+        check_surface_count(m_surfaces.size() + 1, {m_path, l.number, l.words[0].column});
         const double n = number(l, 1);
         if (n != double(m_surfaces.size()))
           fail(l.number, "SURF " + l.words[1].text + ": expected SURF " + std::to_string(m_surfaces.size()) +
@@ -357,11 +347,18 @@ LensPrescription ZemaxParser::parse(std::string_view text) {
         current = &m_surfaces.back();
         current->number = int(n);
         current->line = l.number;
-      } else if (current != nullptr && is_surface_keyword(k) && k != "BLNK" && k != "NSCD") {
+      } else if (current != nullptr && is_surface_keyword(k)) {
         read_surface_keyword(l, *current);
-      } else {
-        if (k != "BLNK" && k != "NSCD" && k != "TOL" && k != "MOFF" && k != "MNUM") current = nullptr;
+      } else if (current == nullptr || is_top_level_keyword(k)) {
         read_top_level(l);
+      } else {
+        // An unknown keyword inside a SURF block: it stays in that surface, so the keywords
+        // after it are still the surface's (issue 27: it ended the block, and a GLAS after it
+        // was skipped as a top-level line). What it says is not known: a warning, so that a
+        // lens that may differ from OpticStudio's does not load without a word.
+        m_warnings.push_back(FileLoc{m_path, l.number, l.words[0].column}.to_string() + ": SURF " +
+                             std::to_string(current->number) + ": unknown keyword " + quote_input(k) +
+                             " ignored (lenses/FORMAT.md lists the keywords read)");
       }
     }
     if (end == text.size()) break;
@@ -370,7 +367,10 @@ LensPrescription ZemaxParser::parse(std::string_view text) {
   return build();
 }
 
-GlassIndex ZemaxParser::resolve_glass(const ZemaxSurface& s, int depth) const {
+// `earlier` holds the media of the surfaces before s, resolved in file order, so that a
+// chain of pickups costs one step per surface (a recursion per pickup was O(N^2) with N
+// frames on the stack, issue 25).
+GlassIndex ZemaxParser::resolve_glass(const ZemaxSurface& s, const std::vector<GlassIndex>& earlier) const {
   if (!s.has_glass) return {};
   const FileLoc where{m_path, s.glass_line, 0};
   switch (s.glass_mode) {
@@ -379,10 +379,11 @@ GlassIndex ZemaxParser::resolve_glass(const ZemaxSurface& s, int depth) const {
       if (s.model_vd > 0) return {s.model_nd, s.model_vd, std::nullopt};
       return {s.model_nd, std::nullopt, std::nullopt};
     case 2:
-      if (s.glass_pickup < 0 || s.glass_pickup >= s.number || depth > int(m_surfaces.size()))
+      if (s.glass_pickup < 0 || s.glass_pickup >= s.number)
         fail_surface(s.glass_line, s, "GLAS pickup from surface " + std::to_string(s.glass_pickup) +
                                           ", which is not an earlier surface");
-      return resolve_glass(m_surfaces[size_t(s.glass_pickup)], depth + 1);
+      LR_CHECK(size_t(s.glass_pickup) < earlier.size());
+      return earlier[size_t(s.glass_pickup)];
     default:
       return m_lookup_glass(s.glass_name, m_makers, where);
   }
@@ -419,25 +420,28 @@ LensPrescription ZemaxParser::build() {
   const ZemaxSurface& image = m_surfaces.back();
   if (object.stop) fail_surface(object.line, object, "the object surface cannot be the stop");
   if (image.stop) fail_surface(image.line, image, "the image surface cannot be the stop");
-  if (object.has_glass && resolve_glass(object, 0).nd != 1)
-    fail_surface(object.glass_line, object, "object space must be air");
+  std::vector<GlassIndex> media;  // behind each surface, in file order
+  for (const ZemaxSurface& s : m_surfaces) media.push_back(resolve_glass(s, media));
+  if (object.has_glass && media.front().nd != 1) fail_surface(object.glass_line, object, "object space must be air");
 
   LensPrescription lens;
   lens.path = m_path;
   lens.format = LensFileFormat::Zemax;
   lens.skipped = m_skipped;
+  lens.warnings = m_warnings;
   if (!m_name.empty()) lens.comments.push_back(" NAME " + m_name);
   const double u = m_unit_mm;
   std::vector<ZemaxRowSource> sources;
   double n_before = 1;
   for (size_t i = 1; i + 1 < m_surfaces.size(); ++i) {
     const ZemaxSurface& s = m_surfaces[i];
+    if (!s.thickness && s.thickness_line == 0) fail_surface(s.line, s, "no DISZ (the distance to the next surface)");
     if (!s.thickness) fail_surface(s.thickness_line, s, "DISZ INFINITY is only allowed on the object surface");
     LensSurfaceSpec row;
     row.source_line = s.line;
     row.radius_mm = s.curvature == 0 ? 0.0 : u / s.curvature;
     row.thickness_mm = *s.thickness * u;
-    const GlassIndex g = resolve_glass(s, 0);
+    const GlassIndex& g = media[i];
     row.ior = g.nd;
     row.abbe_number = g.vd;
     row.glass = g.glass;
@@ -535,6 +539,13 @@ void ZemaxParser::size_apertures(LensPrescription& lens, const std::vector<Zemax
       stop_semi = pupil * stop_per_pupil;
       break;
     }
+  }
+  // ENPD 1e300 overflowed to a stop of infinite size, then read as "aperture 0" (issue 27).
+  if (m_aperture_type == ApertureType::EntrancePupil || m_aperture_type == ApertureType::FNumber) {
+    if (!(2 * stop_semi >= kMinApertureMm && 2 * stop_semi <= kMaxLengthMm))
+      fail(m_aperture_line, m_aperture_keyword + ": gives the stop (SURF " + std::to_string(sources[stop].surface) +
+                                ") a diameter of " + format_number(2 * stop_semi) + " mm, out of range (" +
+                                format_number(kMinApertureMm) + " to " + format_number(kMaxLengthMm) + " mm)");
   }
   rows[stop].aperture_diameter_mm = 2 * stop_semi;
   // Clear apertures from the marginal and chief rays at the widest field.

@@ -35,14 +35,15 @@ using GlassLookup = std::function<GlassIndex(std::string_view name, std::span<co
 
 // Decodes the bytes of a lens file to UTF-8 text: UTF-16 LE with a byte-order mark (how
 // Zemax saves), UTF-8 with or without one, and anything else as ISO-8859-1 (Zemax's older
-// "ANSI" files). Line endings are kept.
+// "ANSI" files). A lone UTF-16 surrogate becomes U+FFFD. Line endings are kept.
 std::string decode_lens_file_text(std::string_view bytes);
 
 // Parses .zmx text (already decoded). Throws InputError("path:line: ...") for everything the
 // renderer cannot represent (mirrors, coordinate breaks and other surface types, annular or
 // non-circular apertures, non-sequential or multi-configuration data) and for malformed
 // values. Keywords that do not change the optics are skipped and listed in
-// LensPrescription::skipped.
+// LensPrescription::skipped; an unknown keyword inside a SURF block stays in that surface
+// and is listed in LensPrescription::warnings.
 LensPrescription parse_zemax_text(std::string_view text, const std::string& path, const GlassLookup& lookup_glass);
 
 }  // namespace lr

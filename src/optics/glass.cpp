@@ -224,7 +224,8 @@ const CatalogueGlass& GlassCatalogue::lookup(std::string_view name, std::span<co
   for (const std::string& maker : order)
     if (const CatalogueGlass* g = find(maker, name)) return *g;
   const std::vector<std::string> closest = closest_names(name, maker_order);
-  std::string message = "unknown glass '" + std::string(name) + "' (not among the " + join(order) + " glasses of " +
+  // quote_input: a name may hold any byte (a JSON "\u0000" would cut the message short).
+  std::string message = "unknown glass " + quote_input(name) + " (not among the " + join(order) + " glasses of " +
                         m_path + ")";
   if (!closest.empty()) message += "; closest: " + join(closest);
   throw InputError(where, message);

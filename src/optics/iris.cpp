@@ -14,6 +14,7 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 constexpr int kMaxBlades = 64;  // beyond, the opening is a circle to 0.1% of its radius
+constexpr double kMinBladeCurvature = 1e-6;  // validate_iris_shape
 
 std::string format_value(double v) {
   std::ostringstream s;
@@ -117,6 +118,14 @@ void validate_iris_shape(const IrisShape& shape) {
   if (!(shape.curvature >= 0 && shape.curvature <= 1))
     throw InputError::for_option("--blade-curvature", "the curvature must lie in [0, 1] (0 straight blades, 1 a circle), found " +
                                                           format_value(shape.curvature));
+  // An edge of curvature c bows out by at most s^2 c / (2 R) < R c / 2 (s: half the chord):
+  // below kMinBladeCurvature less than a millionth of the opening, which no traced ray
+  // resolves, while the arc radius R / c overflowed its square below about 1e-154 (issue 25:
+  // a NaN stop and a wrong iris). Such a curvature is refused, not rounded to 0.
+  if (shape.curvature > 0 && shape.curvature < kMinBladeCurvature)
+    throw InputError::for_option("--blade-curvature", "a curvature below " + format_value(kMinBladeCurvature) +
+                                                          " bows the blades by less than a millionth of the opening: give 0 "
+                                                          "for straight blades, found " + format_value(shape.curvature));
 }
 
 // ---- TransmissionMask ----

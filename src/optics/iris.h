@@ -51,7 +51,8 @@ struct IrisShape {
 };
 
 // Throws InputError (--blades, --blade-rotation, --blade-curvature) for blades 1, 2 or < 0,
-// a non-finite rotation, or a curvature outside [0, 1].
+// a non-finite rotation, or a curvature outside [0, 1] or in (0, 1e-6) (below, the blades bow
+// by less than a millionth of the opening).
 void validate_iris_shape(const IrisShape& shape);
 
 // Transmission over the stop, a grey image (--aperture-mask FILE) or a built-in.

@@ -41,6 +41,9 @@ struct LensPrescription {
   std::vector<LensSurfaceSpec> surfaces;  // front (scene side) to back (film side)
   int stop_index = -1;
   std::vector<std::string> skipped;   // keywords the reader skipped as harmless ("line 12: COAT"), for --verbose
+  // What the reader ignored that might matter ("path:line:col: message"): the commands
+  // print each as a warning (an unknown .zmx keyword, an unknown ISET JSON key).
+  std::vector<std::string> warnings;
 };
 
 // The exact shape of a prescription row (radius, conic, asphere coefficients; the clear

@@ -25,11 +25,30 @@ double rear_rim_z_mm(const LensSystem& lens) {
   return lens.rear_z_mm() - rear.shape.sag_toward_film_mm(rear.aperture_radius_mm);
 }
 
+// An even asphere's sag need not be largest at its rim: rear_sampling_radius_mm bounds the
+// crossing heights by the sag's range over the clear aperture (sag_max_mm, with the
+// tracer's margin), so all of it must lie in front of the film (issue 25: a rear surface
+// that bulged past the film plane hit an internal check).
+void check_rear_asphere_clears_film(const LensSystem& lens) {
+  const LensSystem::Surface& rear = lens.surfaces().back();
+  if (rear.shape.kind != SurfaceKind::EvenAsphere || lens.rear_z_mm() - rear.shape.sag_max_mm > 0.0) return;
+  char msg[320];
+  std::snprintf(msg, sizeof msg,
+                "at film %.6g mm the rear surface (line %d), an even asphere, bulges %.6g mm toward the film inside "
+                "its clear aperture, up to or past the film plane: the film must be more than %.6g mm from the rear vertex",
+                lens.film_distance_mm(), lens.prescription().surfaces.back().source_line, rear.shape.sag_max_mm,
+                rear.shape.sag_max_mm);
+  throw InputError::for_option("--film", msg);
+}
+
 }  // namespace
 
 void check_rear_rim_clears_film(const LensSystem& lens) {
   const double z_rim = rear_rim_z_mm(lens);
-  if (z_rim > 0.0) return;
+  if (z_rim > 0.0) {
+    check_rear_asphere_clears_film(lens);
+    return;
+  }
   const LensPrescription& rx = lens.prescription();
   char msg[320];
   std::snprintf(msg, sizeof msg,

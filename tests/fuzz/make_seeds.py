@@ -50,6 +50,34 @@ def lens_seeds():
     for f in sorted(os.listdir(ex)):
         if f.endswith(".dat"):
             out("lens_file", "hardening_" + f, b"\x00" + open(os.path.join(ex, f), "rb").read())
+    # Shapes the shipped files do not have (issue 25), for the fuzzer to grow from: JSON of
+    # both kinds, nesting near the 64-level limit, a long comment line, a chain of .zmx glass
+    # pickups and unknown keywords inside SURF blocks.
+    lensrender = {"format": "lensrender-lens", "version": 1, "name": "singlet", "comments": [" seed"],
+                  "surfaces": [{"radius_mm": 0, "thickness_mm": 2, "ior": 1, "semi_aperture_mm": 5, "stop": True},
+                               {"radius_mm": 50, "thickness_mm": 5, "glass": "N-BK7", "glass_catalog": "SCHOTT",
+                                "semi_aperture_mm": 10},
+                               {"curvature_per_mm": -0.02, "thickness_mm": 45, "ior": 1, "semi_aperture_mm": 10,
+                                "conic": -1, "asphere_coefficients": [0, 1e-6]}]}
+    out("lens_file", "json_singlet.json", b"\x02" + json.dumps(lensrender, indent=1).encode())
+    iset = {"name": "singlet", "description": "seed", "type": "multi element lens",
+            "surfaces": [{"radius": 0, "thickness": 2, "ior": 1, "semi_aperture": 5, "conic_constant": 0,
+                          "transform": [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]},
+                         {"radius": 50, "thickness": 5, "ior": 1.5, "semi_aperture": [10, 10]},
+                         {"radius": -50, "thickness": 45, "ior": 1, "semi_aperture": 10}]}
+    out("lens_file", "json_iset_singlet.json", b"\x02" + json.dumps(iset).encode())
+    out("lens_file", "json_deep_nesting.json", b"\x02" + b'{"surfaces": ' + b"[" * 60 + b"]" * 60 + b"}")
+    out("lens_file", "table_long_comment.dat",
+        b"\x00# " + b"x" * 20000 + b"\n0 2 0 10\n50 5 1.5 20\n-50 0 1 20\n")
+    chain = ["MODE SEQ", "ENPD 4", "SURF 0", "  DISZ INFINITY"]
+    for i in range(1, 41):
+        chain += ["SURF %d" % i, "  ZZZZ 1" if i == 3 else "  COMM seed", "  DISZ 1", "  DIAM 5"]
+        if i == 1:
+            chain += ["  STOP", "  GLAS ___BLANK 1 0 1.6 50"]
+        elif i % 2:
+            chain += ["  GLAS ___BLANK 2 %d" % (i - 2)]
+    chain += ["SURF 41", "  DISZ 0"]
+    out("lens_file", "zemax_pickup_chain.zmx", b"\x01" + "\n".join(chain).encode() + b"\n")
 
 
 def gltf_seeds():
