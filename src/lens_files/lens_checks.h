@@ -24,12 +24,13 @@ constexpr double kMaxLengthMm = 1e6;
 constexpr double kMinApertureMm = 1e-6;
 
 // The most surfaces a lens file may hold (lenses/FORMAT.md "Limits"). Real lenses have
-// fewer than 100 (the shipped ones at most 30). `lens info` traces its exit-pupil tables'
-// rays through every surface, about 15-25 ms per surface on 2 cores (200 surfaces: 3.5 s,
-// 1000: 22 s), so 200 keeps every lens command under 10 s for any input (issue 25:
-// 10,000 surfaces ran for minutes). Each reader checks it as soon as it counts one surface
-// more, before any work per surface.
-constexpr size_t kMaxLensSurfaces = 200;
+// fewer than 100 (the shipped ones at most 30). The lens commands trace their rays through
+// every surface: on 2 cores `lens info` costs about 17 ms per surface (its exit-pupil
+// tables) and `lens plot --what bokeh`, the slowest, about 40 ms (200 surfaces: 8 s), so 128
+// keeps every lens command near 5 s, under 10 s for any input (issue 25: 10,000 surfaces ran
+// for minutes). Each reader checks it as soon as it counts one surface more, before any
+// work per surface.
+constexpr size_t kMaxLensSurfaces = 128;
 // Throws InputError at `at` when `count` passes kMaxLensSurfaces.
 void check_surface_count(size_t count, const FileLoc& at);
 

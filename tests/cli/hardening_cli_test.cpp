@@ -215,4 +215,32 @@ TEST_F(CliHardening, FocusInfinityRendersAtTheInfinityFilmDistance) {
   EXPECT_TRUE(fs::exists(m_dir / "s_focusinf.exr")) << series.out;
 }
 
+// Lens input (issues 25 and 27): reader warnings reach the user, a comment that is not
+// UTF-8 still converts, and a file past the surface limit is refused at once.
+TEST_F(CliHardening, UnknownZemaxSurfaceKeywordIsAWarningAndTheGlassIsRead) {
+  std::string text = read_file(m_dir / "lenses" / "zemax" / "lens1.zmx");
+  text.insert(text.find("  GLAS N-SK16"), "  ZZZZ 0\n");
+  write_file(m_dir / "unknown.zmx", text);
+  const RunResult r = run("lens info unknown.zmx --json");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(contains(r.err, "warning: unknown.zmx:24:3: SURF 1: unknown keyword 'ZZZZ' ignored")) << r.err;
+  EXPECT_TRUE(contains(r.out, "1.6207")) << "N-SK16 behind SURF 1, not air";
+}
+
+TEST_F(CliHardening, Latin1CommentConvertsToUtf8Json) {
+  write_file(m_dir / "latin1.dat", "# caf\xE9\n0 2 0 10\n50 5 1.5 20\n-50 0 1 20\n");
+  const RunResult r = run("lens convert latin1.dat -o latin1.json");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(contains(read_file(m_dir / "latin1.json"), " caf\xC3\xA9")) << "U+00E9 as UTF-8";
+}
+
+TEST_F(CliHardening, TenThousandSurfacesAreRefusedAtOnce) {
+  std::string table = "0 1 0 10\n";
+  for (int i = 1; i < 10000; ++i) table += i % 2 ? "1e6 1 1.5 10\n" : "1e6 1 1 10\n";
+  write_file(m_dir / "long.dat", table);
+  const RunResult r = run("lens info long.dat", "timeout 60");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(contains(r.err, "long.dat:129:1: more than 128 surfaces")) << r.err;
+}
+
 }  // namespace

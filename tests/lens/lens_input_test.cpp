@@ -121,17 +121,17 @@ TEST(LensInput, EveryFormatRefusesMoreSurfacesThanTheLimit) {
   std::string table;
   for (size_t i = 0; i < n; ++i) table += i == 0 ? "0 1 0 10\n" : (i % 2 ? "1e6 1 1.5 10\n" : "1e6 1 1 10\n");
   EXPECT_EQ(error_of([&] { parse_lens_text(table, "t.dat"); }),
-            "t.dat:201:1: more than 200 surfaces (real lenses have fewer than 100; lenses/FORMAT.md \"Limits\")");
+            "t.dat:129:1: more than 128 surfaces (real lenses have fewer than 100; lenses/FORMAT.md \"Limits\")");
   std::vector<std::string> surfaces(n, R"({"radius_mm": 0, "thickness_mm": 1, "ior": 1, "semi_aperture_mm": 5})");
-  EXPECT_EQ(error_of([&] { parse_lens_json(json_lens(surfaces), "t.json"); }), "t.json:2:14: more than 200 surfaces (real lenses have fewer than 100; lenses/FORMAT.md \"Limits\")");
+  EXPECT_EQ(error_of([&] { parse_lens_json(json_lens(surfaces), "t.json"); }), "t.json:2:14: more than 128 surfaces (real lenses have fewer than 100; lenses/FORMAT.md \"Limits\")");
   std::string zmx = "MODE SEQ\n";
   for (size_t i = 0; i <= n; ++i) zmx += "SURF " + std::to_string(i) + "\n  DISZ 1\n";
-  EXPECT_EQ(error_of([&] { parse_lens_file_bytes(zmx, "t.zmx"); }), "t.zmx:402:1: more than 200 surfaces (real lenses have fewer than 100; lenses/FORMAT.md \"Limits\")");
+  EXPECT_EQ(error_of([&] { parse_lens_file_bytes(zmx, "t.zmx"); }), "t.zmx:258:1: more than 128 surfaces (real lenses have fewer than 100; lenses/FORMAT.md \"Limits\")");
 }
 
 TEST(LensInput, LongPickupChainAndManyJsonSurfacesLoadInLinearTime) {
-  // 198 flat lens surfaces in a .zmx (200 SURF blocks), each glass a pickup from two
-  // surfaces before: one chain 99 deep (it was resolved by recursion, O(N^2) with N frames).
+  // 126 flat lens surfaces in a .zmx (128 SURF blocks), each glass a pickup from two
+  // surfaces before: one chain 63 deep (it was resolved by recursion, O(N^2) with N frames).
   // The glass is nd 1.6 throughout.
   std::string zmx = "MODE SEQ\nENPD 4\nSURF 0\n  DISZ INFINITY\n";
   const int lens_surfaces = int(kMaxLensSurfaces) - 2;
@@ -145,7 +145,7 @@ TEST(LensInput, LongPickupChainAndManyJsonSurfacesLoadInLinearTime) {
   ASSERT_EQ(z.surfaces.size(), size_t(lens_surfaces));
   EXPECT_EQ(z.surfaces[size_t(lens_surfaces) - 2].ior, 1.6);
   EXPECT_EQ(z.surfaces[size_t(lens_surfaces) - 1].ior, 1.0);
-  // 200 JSON surfaces, each located in one walk over the text.
+  // 128 JSON surfaces, each located in one walk over the text.
   std::vector<std::string> surfaces;
   for (size_t i = 0; i < kMaxLensSurfaces; ++i)
     surfaces.push_back(i == 0 ? kFlatStop
