@@ -146,8 +146,13 @@ std::string glass_description(const Medium& m) {
 }
 std::string optional_json(const std::optional<double>& v) { return v ? json_number(*v) : "null"; }
 
-void print_colour_errors(const LensSystem& lens, const AxialColor& axial, const std::vector<LateralColor>& lateral,
-                         double focus_m, std::ostream& out) {
+void print_colour_errors(const LensSystem& lens, const std::optional<AxialColor>& axial_color,
+                         const std::vector<LateralColor>& lateral, double focus_m, std::ostream& out) {
+  if (!axial_color) {
+    out << "\ncolour: none: a diverging lens forms no real image (no object is in focus)\n";
+    return;
+  }
+  const AxialColor& axial = *axial_color;
   out << "\ncolour (F 486.1 nm minus C 656.3 nm, object in focus at the d line: "
       << (std::isfinite(focus_m) ? fixed(focus_m) + " m" : std::string("infinity")) << "):\n";
   if (!lens.is_dispersive()) {
@@ -190,13 +195,19 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
   if (film_given && p.efl_mm > 0) focus_m = focus_distance_for_film(lens, o.file.film_mm);
   const auto surfaces = lens.surfaces();
   const auto media = dispersive.media();
-  // Colour errors for the object in focus at the d line (film as shown).
-  const double d_focus_m = focus_distance_for_film(dispersive.at_wavelength(kWavelengthD_nm), lens.film_distance_mm());
-  const AxialColor axial = compute_axial_color(dispersive, d_focus_m);
+  // Colour errors for the object in focus at the d line (film as shown). A diverging lens
+  // (EFL <= 0) forms no real image, so there is no object in focus and no colour error.
+  const bool real_image = p.efl_mm > 0;
+  const double d_focus_m =
+      real_image ? focus_distance_for_film(dispersive.at_wavelength(kWavelengthD_nm), lens.film_distance_mm()) : NAN;
+  const std::optional<AxialColor> axial =
+      real_image ? std::optional(compute_axial_color(dispersive, d_focus_m)) : std::nullopt;
   const std::vector<LateralColor> lateral =
-      dispersive.is_dispersive() ? compute_lateral_color(dispersive, half_diagonal_mm, kLateralColorFields, d_focus_m)
-                                 : std::vector<LateralColor>{};
+      real_image && dispersive.is_dispersive()
+          ? compute_lateral_color(dispersive, half_diagonal_mm, kLateralColorFields, d_focus_m)
+          : std::vector<LateralColor>{};
   auto lateral_at = [&](size_t i) -> std::optional<double> {
+    if (!real_image) return std::nullopt;
     if (!dispersive.is_dispersive()) return 0.0;
     return lateral[i].f_minus_c_mm;
   };
@@ -256,8 +267,8 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
         .add("focus_distance_m", focus_m)
         .add("wavelength_nm", o.file.wavelength_nm)
         .add("dispersive", dispersive.is_dispersive())
-        .add("axial_color_mm", axial.paraxial_mm)
-        .add("axial_color_real_mm", axial.real_mm)
+        .raw("axial_color_mm", optional_json(axial ? std::optional(axial->paraxial_mm) : std::nullopt))
+        .raw("axial_color_real_mm", optional_json(axial ? std::optional(axial->real_mm) : std::nullopt))
         .raw("lateral_color_mm", JsonObject()
                                      .raw("field_70", optional_json(lateral_at(0)))
                                      .raw("field_100", optional_json(lateral_at(1)))
@@ -503,6 +514,7 @@ void run_lens_convert(const ConvertOptions& o) {
     throw InputError::for_option("--output", "the output must be a .json file, found '" + o.output + "'");
   check_tool_output(o.file, o.output, "--output");
   LensPrescription prescription = load_lens_file(resolve_lens_path(o.file.lens), lens_file_format_from_name(o.file.format));
+  for (const std::string& w : prescription.warnings) std::fprintf(stderr, "warning: %s\n", printable_message(w).c_str());
   if (o.file.verbose) print_skipped_keywords(prescription, std::cerr);
   const LensSystem lens(prescription, 1.0);  // the tracer's checks too
   write_tool_output(o.output, write_lens_json(prescription), "--output");
