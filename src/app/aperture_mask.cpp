@@ -1,20 +1,28 @@
 #include "app/aperture_mask.h"
 
-#include <filesystem>
-
 #include "core/error.h"
 #include "io/image_io.h"
 
 namespace lr {
 
+CLI::Validator aperture_mask_value() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        // Empty is how RenderOptions and LensToolOptions say "no mask": given, it would be
+        // ignored without a word.
+        if (text.empty()) return std::string("empty value (a grey image file or ") + TransmissionMask::builtin_names() + ")";
+        return {};
+      },
+      "FILE|NAME");
+}
+
 std::shared_ptr<const TransmissionMask> load_aperture_mask(const std::string& spec) {
-  if (spec.empty()) throw InputError::for_option("--aperture-mask", std::string("empty value (a grey image file or ") +
-                                                                        TransmissionMask::builtin_names() + ")");
   if (TransmissionMask::is_builtin(spec)) return std::make_shared<const TransmissionMask>(TransmissionMask::make_builtin(spec));
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(spec, ec))
-    throw InputError::for_option("--aperture-mask", "no such file " + quote_input(spec, 200) + " (built-in masks: " +
-                                                        TransmissionMask::builtin_names() + ")");
+  if (const std::string problem = input_file_problem(spec); !problem.empty()) {
+    const bool missing = problem == "no such file";
+    throw InputError::for_option("--aperture-mask", problem + " " + quote_input(spec, 200) +
+                                                        (missing ? " (built-in masks: " + std::string(TransmissionMask::builtin_names()) + ")" : ""));
+  }
   LoadedImage image;
   try {
     image = read_image(spec);

@@ -41,17 +41,21 @@ std::string config_path(const CLI::App& app) {
 std::vector<CLI::ConfigItem> StrictTomlConfig::from_config(std::istream& input) const {
   std::ostringstream buffer;
   buffer << input.rdbuf();
-  const std::string text = buffer.str();
+  std::string text = buffer.str();
+  // Editors on Windows start UTF-8 files with a byte order mark; lens files skip it too.
+  if (text.starts_with("\xEF\xBB\xBF")) text.erase(0, 3);
   std::istringstream lines(text);
   std::string line_text;
-  std::string section;
   for (int line = 1; std::getline(lines, line_text); ++line) {
     const std::string_view l = trim(line_text);
     if (l.empty() || l.front() == '#' || l.front() == ';') continue;
     auto fail = [&](const std::string& what) { throw InputError(FileLoc{config_path(m_app), line, 0}, what); };
     if (l.front() == '[') {
       if (l.back() != ']') fail("expected a section name in brackets, found " + quote_input(l));
-      section = std::string(trim(l.substr(1, l.size() - 2)));
+      const std::string_view section = trim(l.substr(1, l.size() - 2));
+      // [render] holds the render options, as the subcommand does (main.cpp); [default] is
+      // CLI11's name for the top level.
+      if (section != "render" && section != "default") fail("unknown section " + quote_input(l));
       continue;
     }
     const size_t eq = l.find('=');
@@ -62,7 +66,8 @@ std::vector<CLI::ConfigItem> StrictTomlConfig::from_config(std::istream& input) 
     // Options of the `render` subcommand are the top-level ones (main.cpp).
     const std::string bare_key = key.starts_with("render.") ? key.substr(7) : key;
     const CLI::Option* opt = find_option(m_app, bare_key);
-    if (opt == nullptr) continue;  // CLI11 reports unknown keys (allow_config_extras error)
+    // CLI11 would report it as "INI was not able to parse KEY", without the line.
+    if (opt == nullptr) fail("unknown key " + quote_input(key));
     if (!value.empty() && value.front() == '[')
       fail(key + ": expected one value, found an array " + quote_input(value) +
            " (a series is written as a string: film = \"36,36.5\")");

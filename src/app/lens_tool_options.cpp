@@ -36,7 +36,8 @@ void add_lens_tool_options(CLI::App* cmd, LensToolOptions* o) {
   cmd->add_option_function<double>("--blade-curvature", [o](double c) { o->blade_curvature = c; },
                                    "blade edges: 0 straight ... 1 circle");
   cmd->add_option("--aperture-mask", o->aperture_mask,
-                  "transmission mask over the stop: grey image file, or star, pentagon, square, gaussian");
+                  "transmission mask over the stop: grey image file, or star, pentagon, square, gaussian")
+      ->check(aperture_mask_value());
 }
 
 void add_wavelength_option(CLI::App* cmd, LensToolOptions* o) {

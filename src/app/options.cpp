@@ -4,6 +4,7 @@
 #include <cmath>
 #include <functional>
 
+#include "app/aperture_mask.h"
 #include "core/error.h"
 
 namespace lr {
@@ -92,7 +93,8 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
   app.add_option("--aperture-mask", o.aperture_mask,
                  "Transmission mask over the stop: a grey image (PNG/EXR, values as stored in [0,1], row 0 at the "
                  "top seen from the film) or a built-in: star, pentagon, square, gaussian")
-      ->default_str("none");
+      ->default_str("none")
+      ->check(aperture_mask_value());
 
   app.add_option("--spp", o.spp, "Camera samples per pixel")->check(CLI::Range(1, 1 << 20));
   app.add_option("--resolution", o.resolution, "Image size WxH [px]");
@@ -172,7 +174,7 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
                  "Write the partial sums atomically every SECONDS [s] (BASE.checkpoint.exr, or the shard file "
                  "with --shard), and on SIGINT/SIGTERM; --resume continues from it")
       ->default_str("off")
-      ->check(CLI::PositiveNumber)
+      ->check(real_number("positive (a number of seconds above 0)", [](double v) { return v > 0; }))
       ->group(distributed);
   app.add_flag("--resume", o.resume,
                "Continue from the checkpoint of the same command (bit-identical to an uninterrupted render); "

@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "io/exr_channels.h"
+#include "io/image_io.h"
 
 namespace lr {
 
@@ -142,6 +143,8 @@ void write_partial_render(const std::string& path, const PartialRender& part, co
 }
 
 PartialRender read_partial_render(const std::string& path) {
+  // OpenImageIO would say "could not find a format reader" for a folder.
+  if (const std::string problem = input_file_problem(path); !problem.empty()) throw InputError(FileLoc{path}, problem);
   const UintExrReader reader(path, channel_names());
   const ImageMetadata md = read_image_metadata(path, "lensrender:");
   PartialRender p;

@@ -8,6 +8,7 @@
 
 #include "app/image_writer.h"
 #include "app/interrupts.h"
+#include "app/memory_budget.h"
 #include "app/option_values.h"
 #include "app/partial_render_file.h"
 #include "app/render_plan.h"
@@ -127,6 +128,7 @@ void run_render_command(const RenderOptions& options, Clock::time_point start) {
   if (options.threads > 0) thread_limit.emplace(tbb::global_control::max_allowed_parallelism, size_t(options.threads));
   const auto loaded = load_planned_scene(plan);
   focus_planned_images(plan, *loaded);
+  check_render_memory(plan);  // with the scene and its BVH in use now
   const bool partial_files = plan.shard || options.checkpoint_s > 0 || options.resume;
   const std::optional<RunIdentity> identity = partial_files ? std::optional(make_run_identity(plan)) : std::nullopt;
 

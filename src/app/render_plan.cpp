@@ -4,12 +4,15 @@
 #include <charconv>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <numbers>
 
 #include "app/aperture_mask.h"
+#include "app/memory_budget.h"
 #include "app/option_values.h"
 #include "app/partial_render_file.h"
 #include "core/error.h"
+#include "io/image_io.h"
 
 namespace lr {
 namespace fs = std::filesystem;
@@ -27,7 +30,14 @@ struct SeriesOption {
 };
 void check_blade_count(const std::string& option, double value) {
   if (value != std::floor(value)) throw InputError::for_option(option, "the number of blades must be a whole number, got " + format_significant(value));
-  validate_iris_shape({.blades = int(std::clamp(value, -1.0, 1e6))});
+  // Beyond an int the count cannot reach validate_iris_shape as given (a clamped count
+  // would be what its message reports).
+  if (value < std::numeric_limits<int>::min())
+    throw InputError::for_option(option, "an iris needs at least 3 blades (0 for the circular stop), found " + format_significant(value));
+  if (value > std::numeric_limits<int>::max())
+    throw InputError::for_option(option, "far too many blades (found " + format_significant(value) +
+                                             "); beyond a few dozen the opening is a circle: use 0");
+  validate_iris_shape({.blades = int(value)});
 }
 void check_any_finite(const std::string&, double) {}  // parse_sweep_spec rejects non-finite values
 void check_blade_curvature(const std::string&, double value) { validate_iris_shape({.blades = 3, .curvature = value}); }
@@ -91,8 +101,8 @@ EnvironmentChoice parse_environment(const std::string& env) {
     throw InputError::for_option("--env", "expected r,g,b, a single number or an image path, got " + quote_input(env));
   } else {
     choice.path = env;
-    std::error_code ec;
-    if (!fs::is_regular_file(choice.path, ec)) throw InputError::for_option("--env", "no such file " + quote_input(choice.path, 200));
+    if (const std::string problem = input_file_problem(choice.path); !problem.empty())
+      throw InputError::for_option("--env", problem + " " + quote_input(choice.path, 200));
   }
   return choice;
 }
@@ -197,6 +207,12 @@ void plan_outputs(RenderPlan& plan, const std::vector<SweepPoint>& points, const
   for (const auto& out : plan.outputs) check_writable(out.option, out.path);
 }
 
+// The smallest aperture a lens file row may give (lens_files/lens_checks.cpp). Below it no
+// traced ray passes the stop (f/1e300 rendered a black image), and the thick-lens focus
+// finds no ray near the axis (an error that blamed the lens file).
+constexpr double kMinStopDiameterMm = 1e-6;
+constexpr const char* kMinStopText = "1 nm a stop may have";
+
 // Applies the image's series values to its own copy of the open lens.
 void configure_image(const RenderPlan& plan, PlannedImage& image) {
   const SweepPoint& p = image.point;
@@ -211,9 +227,21 @@ void configure_image(const RenderPlan& plan, PlannedImage& image) {
       throw InputError::for_option("--aperture", "stop diameter " + format_significant(*aperture_mm) +
                                                      " mm exceeds the fully open stop of " + plan.prescription.name +
                                                      " (" + format_significant(lens->max_stop_diameter_mm()) + " mm)");
+    if (*aperture_mm < kMinStopDiameterMm)
+      throw InputError::for_option("--aperture", "a stop of " + format_significant(*aperture_mm) + " mm is below the " +
+                                                     kMinStopText);
     lens->set_stop_diameter_mm(*aperture_mm);
   } else if (const auto f_number = p.value("--fstop")) {
-    lens->set_stop_diameter_mm(stop_diameter_for_f_number(*lens, *f_number));
+    const double diameter_mm = stop_diameter_for_f_number(*lens, *f_number);
+    // The stop's diameter is inversely proportional to N (the entrance pupil scales with it):
+    // N_open D_open / d_min is the largest f-number.
+    if (diameter_mm < kMinStopDiameterMm)
+      throw InputError::for_option(
+          "--fstop", "f/" + format_significant(*f_number) + " needs a stop of " + format_significant(diameter_mm, 3) +
+                         " mm, below the " + kMinStopText + " (" + plan.prescription.name + ": at most f/" +
+                         format_significant(plan.open_paraxial.f_number_open * lens->max_stop_diameter_mm() / kMinStopDiameterMm, 3) +
+                         ")");
+    lens->set_stop_diameter_mm(diameter_mm);
   }
   const std::optional<double> file_film_mm = file_film_distance_mm(plan.prescription);
   if (const auto film_mm = p.value("--film")) {
@@ -302,6 +330,7 @@ RenderPlan make_render_plan(const RenderOptions& o) {
   plan_outputs(plan, points, indices);
   for (PlannedImage& image : plan.images) configure_image(plan, image);
   plan_rendering(plan);
+  check_render_memory(plan);  // again once the scene is loaded (render_command.cpp)
   return plan;
 }
 

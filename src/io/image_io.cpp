@@ -204,6 +204,14 @@ LoadedImage read_image(const std::string& path) {
   return read_from_input(path, OIIO::ImageInput::open(path));
 }
 
+std::string input_file_problem(const std::string& path) {
+  std::error_code ec;
+  const fs::file_status status = fs::status(path, ec);
+  if (status.type() == fs::file_type::not_found) return "no such file";
+  if (!fs::is_regular_file(status)) return "not a regular file";
+  return "";
+}
+
 void check_image_header(const std::string& name, const unsigned char* data, size_t size) {
   if (size == 0) throw InputError(FileLoc{name}, "image data is empty");
   OIIO::Filesystem::IOMemReader reader(data, size);

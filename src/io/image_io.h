@@ -43,6 +43,10 @@ float unorm8_value(uint8_t v);
 float unorm16_value(uint16_t v);
 // Throws InputError naming the path if it cannot be read.
 LoadedImage read_image(const std::string& path);
+// Why `path` cannot be read as an input file: "no such file", or "not a regular file" for a
+// folder, FIFO, device or symbolic-link loop (a FIFO blocks a read forever, a device never
+// ends, OpenImageIO names neither); "" for a regular file or a link to one.
+std::string input_file_problem(const std::string& path);
 // Decodes an image from memory (data URIs, .glb buffers); `name` is for messages.
 LoadedImage read_image_from_memory(const std::string& name, const unsigned char* data, size_t size);
 // Reads only the header of an image in memory: throws the InputError read_image_from_memory

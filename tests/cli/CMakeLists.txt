@@ -15,3 +15,10 @@ target_link_libraries(test_distributed PRIVATE PkgConfig::OIIO)
 target_compile_definitions(test_distributed PRIVATE LR_LENSRENDER_BINARY="$<TARGET_FILE:lensrender>"
                                                     LR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_distributed lensrender)
+
+# Options and configs that must be refused with a message (issue 27), through the executable.
+lr_add_test_executable(test_cli_options options_cli_test.cpp)
+target_link_libraries(test_cli_options PRIVATE PkgConfig::OIIO)
+target_compile_definitions(test_cli_options PRIVATE LR_LENSRENDER_BINARY="$<TARGET_FILE:lensrender>"
+                                                    LR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_cli_options lensrender)

@@ -1,11 +1,15 @@
 // Sweep specifications, the sweep grid, output naming and the contact sheet, without
 // running the executable.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 
 #include "app/contact_sheet.h"
+#include "app/memory_budget.h"
 #include "app/options.h"
 #include "app/output_files.h"
 #include "app/partial_render_file.h"
@@ -204,6 +208,52 @@ TEST(TotalWork, SamplesThatOverflow64BitsAreAnError) {
   EXPECT_EQ(message.rfind("--spp: spp x pixels x images (1099511627776 x 1048576 x 1024 x 1) does not fit in 64 bits", 0),
             0u)
       << message;
+}
+
+TEST(MemoryBudget, FilmSumsAndImageGrowWithThePixels) {
+  const RenderMemoryEstimate e = estimate_render_memory(12000, 12000);
+  EXPECT_EQ(e.film_sums_bytes, uint64_t(144'000'000) * 64);  // four 128-bit sums per pixel
+  EXPECT_EQ(e.image_bytes, uint64_t(144'000'000) * 24);      // float RGB twice
+  EXPECT_EQ(estimate_render_memory(1, 1).pupil_tables_bytes, e.pupil_tables_bytes);
+}
+
+TEST(MemoryBudget, CgroupLimitFiles) {
+  EXPECT_EQ(parse_cgroup_memory_limit("6442450944\n"), uint64_t(6442450944));
+  EXPECT_EQ(parse_cgroup_memory_limit("max\n"), std::nullopt);                   // v2: none
+  EXPECT_EQ(parse_cgroup_memory_limit("9223372036854771712\n"), std::nullopt);  // v1: none
+  EXPECT_EQ(parse_cgroup_memory_limit(""), std::nullopt);
+  EXPECT_EQ(parse_cgroup_memory_limit("12 GB"), std::nullopt);
+}
+
+TEST(MemoryBudget, CgroupLimitIsTheTightestOnTheWayUp) {
+  namespace fs = std::filesystem;
+  const fs::path root = fs::temp_directory_path() / ("lensrender_cgroup_" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  const auto put = [&](const fs::path& file, const std::string& text) {
+    fs::create_directories((root / file).parent_path());
+    std::ofstream(root / file) << text;
+  };
+  // v2, as under Slurm: the job's limit, a step without its own.
+  put("system.slice/job_7/memory.max", "6442450944\n");
+  put("system.slice/job_7/step_0/memory.max", "max\n");
+  const auto v2 = find_cgroup_memory_limit("0::/system.slice/job_7/step_0\n", root.string());
+  ASSERT_TRUE(v2);
+  EXPECT_EQ(v2->bytes, uint64_t(6442450944));
+  EXPECT_FALSE(v2->counts_address_space);
+  EXPECT_NE(v2->name.find("job_7/memory.max"), std::string::npos) << v2->name;
+  // v1: the memory controller's hierarchy, beside others; the root without a limit.
+  put("memory/memory.limit_in_bytes", "9223372036854771712\n");
+  put("memory/slurm/job_8/memory.limit_in_bytes", "4294967296\n");
+  const auto v1 = find_cgroup_memory_limit("12:cpu,cpuacct:/slurm/job_8\n4:memory:/slurm/job_8\n", root.string());
+  ASSERT_TRUE(v1);
+  EXPECT_EQ(v1->bytes, uint64_t(4294967296));
+  // A container sees its own cgroup as "/": the root's file.
+  put("memory.max", "1073741824\n");
+  const auto container = find_cgroup_memory_limit("0::/\n", root.string());
+  ASSERT_TRUE(container);
+  EXPECT_EQ(container->bytes, uint64_t(1073741824));
+  EXPECT_FALSE(find_cgroup_memory_limit("0::/\n", (root / "absent").string()));
+  fs::remove_all(root);
 }
 
 }  // namespace

@@ -117,7 +117,8 @@ class Cli : public ::testing::Test {
     std::vector<std::string> files;
     for (const auto& e : fs::recursive_directory_iterator(m_dir)) {
       if (e.path().filename() == "lenses") continue;
-      const std::string rel = fs::relative(e.path(), m_dir).string();
+      // Lexically: fs::relative follows links, and throws for a symbolic-link loop.
+      const std::string rel = e.path().lexically_relative(m_dir).string();
       if (rel.rfind("lenses", 0) == 0 || rel == "scene.gltf" || rel.rfind("input", 0) == 0) continue;
       if (e.is_regular_file()) files.push_back(rel);
     }
