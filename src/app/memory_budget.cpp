@@ -53,13 +53,16 @@ MemoryInUse memory_in_use() {
 
 RenderMemoryEstimate estimate_render_memory(int width_px, int height_px) {
   const uint64_t pixels = uint64_t(width_px) * uint64_t(height_px);
-  // The developed image (float RGB) is made while the sums live, and the writer makes a copy
-  // of about its size (8-bit sRGB bytes for a PNG, OpenImageIO's buffers for an EXR): 87 bytes
-  // per pixel measured at 1000x1000 and 2000x2000 (peak resident size, Release) against 88
-  // here. The exit-pupil tables do not grow with the image: at most 95 MB measured (a
-  // dispersive lens, three wavelength bands, with a 6-blade iris), 128 MiB allowed.
+  // The developed image (float RGB) is made while the sums live, and the writer needs about
+  // twice its size again (8-bit sRGB bytes for a PNG, OpenEXR's line buffers and
+  // compression): the peak virtual size grew by 91 to 103 bytes per pixel from 2000x2000 to
+  // 5000x5000 (Release, EXR and PNG), 100 here. The exit-pupil tables do not grow with the
+  // image: at most 95 MB measured (a dispersive lens, three wavelength bands, with a 6-blade
+  // iris), 128 MiB allowed. Worker threads' malloc arenas reserve address space beyond this
+  // (about 370 MB on 2 cores), so a render within some 10% of an address-space limit can
+  // still run out.
   return {.film_sums_bytes = pixels * sizeof(PixelSums),
-          .image_bytes = 2 * pixels * sizeof(Rgb),
+          .image_bytes = 3 * pixels * sizeof(Rgb),
           .pupil_tables_bytes = uint64_t(128) << 20};
 }
 

@@ -21,7 +21,7 @@ struct RenderPlan;
 // images of a series are rendered one after the other).
 struct RenderMemoryEstimate {
   uint64_t film_sums_bytes = 0;  // the film's exact fixed-point sums (accumulator.h)
-  uint64_t image_bytes = 0;      // the developed image and the writer's copy of it
+  uint64_t image_bytes = 0;      // the developed image and the writer's copies of it
   uint64_t pupil_tables_bytes = 0;  // exit-pupil tables, built with the image's camera
   uint64_t total() const { return film_sums_bytes + image_bytes + pupil_tables_bytes; }
 };
@@ -44,7 +44,8 @@ std::optional<MemoryLimit> find_cgroup_memory_limit(const std::string& proc_self
 std::vector<MemoryLimit> current_memory_limits();
 
 // Throws InputError naming --resolution when the estimate and what is in use exceed a limit
-// in current_memory_limits(). Called before the scene loads and again once it is loaded.
+// in current_memory_limits(). The render command calls it before the scene loads and again
+// once it is loaded.
 void check_render_memory(const RenderPlan& plan);
 
 }  // namespace lr

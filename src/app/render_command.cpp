@@ -122,6 +122,8 @@ void remove_checkpoints(const RenderPlan& plan) {
 
 void run_render_command(const RenderOptions& options, Clock::time_point start) {
   RenderPlan plan = make_render_plan(options);
+  // Here, not in the plan: `slurm` plans on a login node, whose limits are not the job's.
+  check_render_memory(plan);  // before the scene loads
   const InterruptListener interrupts;
 
   std::optional<tbb::global_control> thread_limit;

@@ -8,7 +8,6 @@
 #include <numbers>
 
 #include "app/aperture_mask.h"
-#include "app/memory_budget.h"
 #include "app/option_values.h"
 #include "app/partial_render_file.h"
 #include "core/error.h"
@@ -330,7 +329,6 @@ RenderPlan make_render_plan(const RenderOptions& o) {
   plan_outputs(plan, points, indices);
   for (PlannedImage& image : plan.images) configure_image(plan, image);
   plan_rendering(plan);
-  check_render_memory(plan);  // again once the scene is loaded (render_command.cpp)
   return plan;
 }
 

@@ -213,7 +213,7 @@ TEST(TotalWork, SamplesThatOverflow64BitsAreAnError) {
 TEST(MemoryBudget, FilmSumsAndImageGrowWithThePixels) {
   const RenderMemoryEstimate e = estimate_render_memory(12000, 12000);
   EXPECT_EQ(e.film_sums_bytes, uint64_t(144'000'000) * 64);  // four 128-bit sums per pixel
-  EXPECT_EQ(e.image_bytes, uint64_t(144'000'000) * 24);      // float RGB twice
+  EXPECT_EQ(e.image_bytes, uint64_t(144'000'000) * 36);      // float RGB, three times
   EXPECT_EQ(estimate_render_memory(1, 1).pupil_tables_bytes, e.pupil_tables_bytes);
 }
 

@@ -51,8 +51,8 @@ TEST_F(CliOptions, HugeResolutionUnderAnAddressSpaceLimitExitsTwoBeforeAllocatin
   const auto start = std::chrono::steady_clock::now();
   const RunResult r = run("scene.gltf --resolution 12000x12000 --spp 1 --env 1 -o big.exr", "bash -c 'ulimit -v 6000000; exec \"$0\" \"$@\"'");
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_TRUE(contains(r.err, "--resolution: a 12000x12000 render needs about 12.")) << r.err;
-  EXPECT_TRUE(contains(r.err, "film sums 8.6 GiB")) << r.err;
+  EXPECT_TRUE(contains(r.err, "--resolution: a 12000x12000 render needs about ")) << r.err;
+  EXPECT_TRUE(contains(r.err, "(film sums 8.6 GiB, image 4.8 GiB, pupil tables 128 MiB, in use ")) << r.err;
   EXPECT_TRUE(contains(r.err, "more than the address-space limit (ulimit -v, RLIMIT_AS) of 5.7 GiB")) << r.err;
   EXPECT_FALSE(contains(r.err, "bad_alloc")) << r.err;
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 30.0);
