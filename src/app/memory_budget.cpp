@@ -76,14 +76,16 @@ std::optional<uint64_t> parse_cgroup_memory_limit(const std::string& text) {
   return bytes;
 }
 
-std::optional<MemoryLimit> find_cgroup_memory_limit(const std::string& proc_self_cgroup, const std::string& cgroup_root) {
+std::optional<MemoryLimit> find_cgroup_memory_limit(const std::string& proc_self_cgroup,
+                                                    const std::string& cgroup_root) {
   std::optional<MemoryLimit> tightest;
   auto consider = [&](const fs::path& file) {
     std::error_code ec;
     if (!fs::is_regular_file(file, ec)) return;
     const std::optional<uint64_t> bytes = parse_cgroup_memory_limit(read_text(file));
     if (bytes && (!tightest || *bytes < tightest->bytes))
-      tightest = MemoryLimit{.bytes = *bytes, .counts_address_space = false, .name = "the cgroup memory limit (" + file.string() + ")"};
+      tightest = MemoryLimit{
+          .bytes = *bytes, .counts_address_space = false, .name = "the cgroup memory limit (" + file.string() + ")"};
   };
   // Lines "ID:CONTROLLERS:PATH": "0::PATH" for v2, "N:...memory...:PATH" for v1's memory
   // controller. A limit of an ancestor applies to its descendants.
@@ -112,9 +114,11 @@ std::vector<MemoryLimit> current_memory_limits() {
   std::vector<MemoryLimit> limits;
   rlimit address_space{};
   if (::getrlimit(RLIMIT_AS, &address_space) == 0 && address_space.rlim_cur != RLIM_INFINITY)
-    limits.push_back({.bytes = uint64_t(address_space.rlim_cur), .counts_address_space = true,
+    limits.push_back({.bytes = uint64_t(address_space.rlim_cur),
+                      .counts_address_space = true,
                       .name = "the address-space limit (ulimit -v, RLIMIT_AS)"});
-  if (auto cgroup = find_cgroup_memory_limit(read_text("/proc/self/cgroup"), "/sys/fs/cgroup")) limits.push_back(*cgroup);
+  if (auto cgroup = find_cgroup_memory_limit(read_text("/proc/self/cgroup"), "/sys/fs/cgroup"))
+    limits.push_back(*cgroup);
   return limits;
 }
 
@@ -129,8 +133,8 @@ void check_render_memory(const RenderPlan& plan) {
                             format_bytes(used + estimate.total()) + " of memory (film sums " +
                             format_bytes(estimate.film_sums_bytes) + ", image " + format_bytes(estimate.image_bytes) +
                             ", pupil tables " + format_bytes(estimate.pupil_tables_bytes) + ", in use " +
-                            format_bytes(used) + "), more than " + limit.name + " of " +
-                            format_bytes(limit.bytes) + "; use a smaller --resolution or raise the limit");
+                            format_bytes(used) + "), more than " + limit.name + " of " + format_bytes(limit.bytes) +
+                            "; use a smaller --resolution or raise the limit");
   }
 }
 

@@ -20,8 +20,8 @@ struct RenderPlan;
 // What an image's render allocates beyond what is in use when it starts, at its peak (the
 // images of a series are rendered one after the other).
 struct RenderMemoryEstimate {
-  uint64_t film_sums_bytes = 0;  // the film's exact fixed-point sums (accumulator.h)
-  uint64_t image_bytes = 0;      // the developed image and the writer's copies of it
+  uint64_t film_sums_bytes = 0;     // the film's exact fixed-point sums (accumulator.h)
+  uint64_t image_bytes = 0;         // the developed image and the writer's copies of it
   uint64_t pupil_tables_bytes = 0;  // exit-pupil tables, built with the image's camera
   uint64_t total() const { return film_sums_bytes + image_bytes + pupil_tables_bytes; }
 };
@@ -39,7 +39,8 @@ std::optional<uint64_t> parse_cgroup_memory_limit(const std::string& text);
 // The tightest cgroup memory limit of the process described by `proc_self_cgroup` (the text
 // of /proc/self/cgroup), looked up under `cgroup_root` (/sys/fs/cgroup): its own cgroup and
 // each ancestor, then the root's files (a container sees its own cgroup as the root).
-std::optional<MemoryLimit> find_cgroup_memory_limit(const std::string& proc_self_cgroup, const std::string& cgroup_root);
+std::optional<MemoryLimit> find_cgroup_memory_limit(const std::string& proc_self_cgroup,
+                                                    const std::string& cgroup_root);
 // RLIMIT_AS and this process's cgroup limit, those that are set.
 std::vector<MemoryLimit> current_memory_limits();
 

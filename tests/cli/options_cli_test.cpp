@@ -49,7 +49,8 @@ TEST_F(CliOptions, HugeResolutionUnderAnAddressSpaceLimitExitsTwoBeforeAllocatin
   // 12000 x 12000 px: 8.6 GiB of film sums alone, against 6 GB (Slurm --mem=6G sets such a
   // limit). It died of std::bad_alloc (exit 1) once the film was allocated.
   const auto start = std::chrono::steady_clock::now();
-  const RunResult r = run("scene.gltf --resolution 12000x12000 --spp 1 --env 1 -o big.exr", "bash -c 'ulimit -v 6000000; exec \"$0\" \"$@\"'");
+  const RunResult r = run("scene.gltf --resolution 12000x12000 --spp 1 --env 1 -o big.exr",
+                          "bash -c 'ulimit -v 6000000; exec \"$0\" \"$@\"'");
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_TRUE(contains(r.err, "--resolution: a 12000x12000 render needs about ")) << r.err;
   EXPECT_TRUE(contains(r.err, "(film sums 8.6 GiB, image 4.8 GiB, pupil tables 128 MiB, in use ")) << r.err;
@@ -58,18 +59,21 @@ TEST_F(CliOptions, HugeResolutionUnderAnAddressSpaceLimitExitsTwoBeforeAllocatin
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 30.0);
   EXPECT_TRUE(outputs().empty());
   // The same limit lets a small render through.
-  const RunResult small = run("scene.gltf" + kTiny + "-q -o small.exr", "bash -c 'ulimit -v 6000000; exec \"$0\" \"$@\"'");
+  const RunResult small =
+      run("scene.gltf" + kTiny + "-q -o small.exr", "bash -c 'ulimit -v 6000000; exec \"$0\" \"$@\"'");
   EXPECT_EQ(small.exit_code, 0) << small.err;
 }
 
 TEST_F(CliOptions, NumbersTheLensCannotUseAreRefusedAsGiven) {
   expect_refused({
-      {"scene.gltf --checkpoint nan" + kTiny, "--checkpoint: must be positive (a number of seconds above 0), got 'nan'"},
+      {"scene.gltf --checkpoint nan" + kTiny,
+       "--checkpoint: must be positive (a number of seconds above 0), got 'nan'"},
       // The count as given, not clamped to 1000000.
       {"scene.gltf --blades 1e9" + kTiny, "--blades: at most 64 blades (found 1000000000)"},
       {"scene.gltf --blades 1e10" + kTiny, "--blades: far too many blades (found 1e+10)"},
       {"scene.gltf --blades inf" + kTiny, "--blades: far too many blades (found inf)"},
-      {"scene.gltf --blades -1e10" + kTiny, "--blades: an iris needs at least 3 blades (0 for the circular stop), found -1e+10"},
+      {"scene.gltf --blades -1e10" + kTiny,
+       "--blades: an iris needs at least 3 blades (0 for the circular stop), found -1e+10"},
       // Rendered black with exit 0; with an iris the error blamed the lens file.
       {"scene.gltf --fstop 1e300" + kTiny,
        "--fstop: f/1e+300 needs a stop of 3.47e-299 mm, below the 1 nm a stop may have (dgauss: at most f/3.47e+07)"},
