@@ -131,6 +131,7 @@ class TileRenderer {
           c.scene_rays += ls.scene_rays;
           c.camera_joins += ls.joins;
           c.camera_joins_passed += ls.joins_passed;
+          c.camera_hits += ls.camera_hits;
           for (FilmSplat& splat : path_splats) {
             if (m_spectral) splat.value *= film_weight;
             if (!is_finite(splat.value)) {
@@ -252,6 +253,7 @@ RenderStats& RenderStats::operator+=(const RenderStats& other) {
   camera_rays_passed += other.camera_rays_passed;
   camera_joins += other.camera_joins;
   camera_joins_passed += other.camera_joins_passed;
+  camera_hits += other.camera_hits;
   scene_rays += other.scene_rays;
   nonfinite_samples += other.nonfinite_samples;
   out_of_range_samples += other.out_of_range_samples;

@@ -334,4 +334,34 @@ TEST_F(Distributed, AnInterruptedShardIsIncompleteUntilResumed) {
   EXPECT_EQ(run({"merge", "p.shard-1-of-2.exr", "p.shard-2-of-2.exr", "-o", "m", "-q"}), 0) << m_err;
 }
 
+// Light tracing (issue 21) splats anywhere on the film, into the same exact sums: shards
+// merge and an interrupted render resumes to the single render's bits as with path tracing,
+// and the integrator is part of the run identity.
+TEST_F(Distributed, LightTracingShardsAndResumesBitForBit) {
+  const auto base = with(kSmall, {"--spp", "6", "--integrator", "light", "--threads", "2"});
+  ASSERT_EQ(run(with(base, {"-o", "single"})), 0) << m_err;
+  std::vector<std::string> merge = {"merge"};
+  for (int k = 1; k <= 3; ++k) {
+    ASSERT_EQ(run(with(base, {"--shard", std::to_string(k) + "/3", "-o", "part"})), 0) << m_err;
+    merge.push_back("part.shard-" + std::to_string(k) + "-of-3.exr");
+  }
+  ASSERT_EQ(run(with(merge, {"-o", "merged", "-q"})), 0) << m_err;
+  EXPECT_TRUE(same_pixels(path("single.exr"), path("merged.exr")));
+  EXPECT_EQ(read_pixels(path("merged.exr")).attr("lensrender:spp"), 6);
+  // A path-traced shard is another run.
+  ASSERT_EQ(run(with(kSmall, {"--spp", "6", "--shard", "1/3", "-o", "path"})), 0) << m_err;
+  EXPECT_EQ(run({"merge", "path.shard-1-of-3.exr", "part.shard-2-of-3.exr", "part.shard-3-of-3.exr", "-o", "mixed", "-q"}), 2);
+  EXPECT_NE(m_err.find("--integrator"), std::string::npos) << m_err;
+
+  auto args = with(kSmall, {"--spp", "1500", "--integrator", "light", "--threads", "2"});
+  ASSERT_EQ(run(with(args, {"-o", "whole"})), 0) << m_err;
+  const pid_t pid = start(with(args, {"-o", "cp", "--checkpoint", "0.05"}));
+  wait_until_exists(path("cp.checkpoint.exr"), 20);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  kill(pid, SIGTERM);
+  ASSERT_EQ(wait_for(pid), 143) << m_err;
+  ASSERT_EQ(run(with(args, {"-o", "cp", "--checkpoint", "0.05", "--resume"})), 0) << m_err;
+  EXPECT_TRUE(same_pixels(path("whole.exr"), path("cp.exr")));
+}
+
 }  // namespace

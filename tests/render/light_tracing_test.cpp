@@ -234,6 +234,51 @@ TEST(LightTracing, OneAndTwoThreadsGiveBitIdenticalImages) {
   EXPECT_EQ(differing, 0u);
 }
 
+// Light reaches the camera in two ways that must measure the same thing: for a scene point
+// y, the joins' mean weight (lens points drawn by connect) and the integral over directions
+// of the weight of rays from y that enter the camera (hit, used after delta bounces) are
+// both the integral of the camera's importance over the directions from y, so the totals
+// agree, and so does where the light lands (the mean raster position). The image-level
+// comparison of scenes with mirrors and glass in view is left out: there the light tracer
+// must find the aperture after a diffuse bounce, and a handful of hits per million paths
+// makes the spread between seeds no measure of the error.
+void expect_hits_match_joins(const Camera& camera, Vec3f y, double cone_half_angle) {
+  const CameraImportance importance(camera);
+  const Mat4& world_from_camera = std::visit([](const auto& c) -> const Mat4& { return c.world_from_camera; }, camera);
+  const Vec3d axis = normalize(world_from_camera.apply_point({0, 0, 0}) - vec_cast<double>(y));
+  const Frame<double> frame = Frame<double>::from_normal(axis);
+  const double cos_max = std::cos(cone_half_angle), cone_sr = 2 * std::numbers::pi * (1 - cos_max);
+  constexpr int kN = 400000;
+  Pcg32 rng(5);
+  double join_sum = 0, hit_sum = 0, join_x = 0, hit_x = 0;
+  for (int i = 0; i < kN; ++i) {
+    if (const auto c = importance.connect(y, {rng.next_double(), rng.next_double()}, kWavelengthD_nm)) {
+      join_sum += c->weight;
+      join_x += c->weight * c->raster.x;
+    }
+    // Directions uniform in a cone about the line to the camera that holds the aperture.
+    const double cos_t = 1 - rng.next_double() * (1 - cos_max), phi = 2 * std::numbers::pi * rng.next_double();
+    const double sin_t = std::sqrt(1 - cos_t * cos_t);
+    const Vec3d d = frame.to_world({sin_t * std::cos(phi), sin_t * std::sin(phi), cos_t});
+    if (const auto h = importance.hit(y, vec_cast<float>(d), kWavelengthD_nm)) {
+      hit_sum += h->weight * cone_sr;
+      hit_x += h->weight * cone_sr * h->raster.x;
+    }
+  }
+  ASSERT_GT(join_sum, 0.0);
+  // 4e5 samples of each, a few per cent of which reach the film: ~1% standard error.
+  EXPECT_NEAR(hit_sum / join_sum, 1.0, 0.04) << "hits " << hit_sum / kN << " joins " << join_sum / kN;
+  EXPECT_NEAR(hit_x / hit_sum, join_x / join_sum, 0.5);
+}
+
+TEST(LightTracing, RaysEnteringTheThinLensMatchItsJoins) {
+  expect_hits_match_joins(thin_lens_camera(), {0.3f, 0.5f, 0.2f}, 0.04);
+}
+
+TEST(LightTracing, RaysEnteringTheDoubleGaussMatchItsJoins) {
+  expect_hits_match_joins(realistic_camera(), {0.3f, 0.5f, 0.2f}, 0.01);
+}
+
 // A film -> scene ray through the double Gauss, followed back from a scene point on it by
 // the scene -> film tracer, lands on the film point it started from.
 TEST(LightTracing, SceneToFilmTraceReturnsToTheFilmPoint) {
