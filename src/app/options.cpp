@@ -139,10 +139,12 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
                "OBJ: Ke emitters emit from both faces (default: the front face, counter-clockwise winding, only)");
   app.add_option("--max-depth", o.max_depth, "Maximum path vertices after the camera")->check(CLI::Range(1, 1000));
   app.add_option("--integrator", o.integrator,
-                 "path: paths from the camera with next-event estimation (the default; best for diffuse light). "
-                 "light: paths from the lights, every vertex joined to the camera through the lens (finds caustics "
-                 "and highlights of small lamps seen in mirrors and glass, which path tracing leaves as fireflies; "
-                 "area, point and spot lights only). Same image in the limit; --max-depth counts the same vertices")
+                 "path: paths from the camera with next-event estimation (the default; best for diffuse light and "
+                 "what is seen in mirrors and glass). light: paths also start on the area, point and spot lights "
+                 "and every vertex is joined to the camera through the lens, which finds caustics (light focused "
+                 "by glass and mirrors onto diffuse surfaces) that path tracing leaves as fireflies; camera paths "
+                 "still take the environment and what mirrors and glass show the camera. Same image in the limit; "
+                 "--max-depth counts the same vertices (docs/light-transport.md)")
       ->check(CLI::IsMember({"path", "light"}));
   app.add_option("--seed", o.seed, "Random seed (same seed: bit-identical image for any --threads)")
       ->check(seed_number());

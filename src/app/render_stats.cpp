@@ -32,7 +32,6 @@ void add_stats_fields(std::string& json, const RenderStats& s, double render_cpu
   field("lens_survival_100", s.lens_survival_at(1.0));
   field("camera_joins", double(s.camera_joins));
   field("camera_joins_passed", double(s.camera_joins_passed));
-  field("camera_hits", double(s.camera_hits));
   field("nonfinite_samples", double(s.nonfinite_samples));
   field("out_of_range_samples", double(s.out_of_range_samples));
 }

@@ -61,46 +61,6 @@ std::optional<CameraConnection> CameraImportance::connect(Vec3f point, Vec2d u, 
   return connect_realistic(std::get<RealisticCamera>(m_camera), p_camera, u, wavelength_nm);
 }
 
-std::optional<CameraHit> CameraImportance::hit(Vec3f origin, Vec3f direction, double wavelength_nm) const {
-  const Vec3d o = m_camera_from_world.apply_point(vec_cast<double>(origin));
-  const Vec3d d = normalize(m_camera_from_world.apply_vector(vec_cast<double>(direction)));
-  auto on_film = [](Vec2d raster, const FilmGeometry& film) {
-    return raster.x >= 0 && raster.x < film.width_px && raster.y >= 0 && raster.y < film.height_px;
-  };
-  if (const auto* c = std::get_if<ThinLensCamera>(&m_camera)) {
-    if (!(c->aperture_radius_m > 0) || !(o.z < 0) || !(d.z > 0)) return std::nullopt;
-    const double t = -o.z / d.z;
-    const Vec3d l = o + d * t;
-    if (l.x * l.x + l.y * l.y > c->aperture_radius_m * c->aperture_radius_m) return std::nullopt;
-    const Vec3d ray = -d;  // the camera ray from the lens point
-    const Vec3d through = std::isfinite(c->focus_distance_m) ? l + ray * (c->focus_distance_m / -ray.z) : ray;
-    const Vec2d raster = raster_from_direction(c->film, c->tan_half_width, c->tan_half_height, through);
-    if (!on_film(raster, c->film)) return std::nullopt;
-    const double cos_theta = d.z;
-    const double weight = raster_area_per_sr(c->film, c->tan_half_width, c->tan_half_height, cos_theta) /
-                          (std::numbers::pi * c->aperture_radius_m * c->aperture_radius_m * cos_theta);
-    return CameraHit{raster, float(length(c->world_from_camera.apply_point(l) - vec_cast<double>(origin))), weight};
-  }
-  const auto* c = std::get_if<RealisticCamera>(&m_camera);
-  if (c == nullptr) return std::nullopt;
-  const Vec3d y{o.x * kMmPerM, o.y * kMmPerM, -o.z * kMmPerM}, toward_film{d.x, d.y, -d.z};
-  if (!(y.z > m_front_plane_z_mm) || !(toward_film.z < 0)) return std::nullopt;
-  LensRay out;
-  const TraceOutcome traced = c->lens->trace_from_scene({y, toward_film}, &out, nullptr, c->spectral ? wavelength_nm : kWavelengthD_nm);
-  if (!traced.passed() || !(out.direction.z < 0)) return std::nullopt;
-  const double t_film = -out.origin.z / out.direction.z;
-  const Vec2d raster =
-      raster_from_film_point(c->film, {out.origin.x + t_film * out.direction.x, out.origin.y + t_film * out.direction.y});
-  if (!on_film(raster, c->film)) return std::nullopt;
-  const double t_plane_mm = (y.z - m_front_plane_z_mm) / -toward_film.z;
-  const Vec3d p{y.x + toward_film.x * t_plane_mm, y.y + toward_film.y * t_plane_mm, m_front_plane_z_mm};
-  const Vec3d p_world = c->world_from_camera.apply_point({p.x / kMmPerM, p.y / kMmPerM, -p.z / kMmPerM});
-  // The ray carries flux (W per unit of beta); the film value is irradiance (W/m^2), so the
-  // flux lands as T / A_pix with the pixel's area in m^2.
-  return CameraHit{raster, float(length(p_world - vec_cast<double>(origin))),
-                   traced.transmission * (kMmPerM * kMmPerM) / m_pixel_area_mm2};
-}
-
 std::optional<CameraConnection> CameraImportance::finish(const Mat4& world_from_camera, Vec3d p_camera, Vec3d q_camera,
                                                          Vec2d raster, int width, int height, double weight) const {
   if (!(raster.x >= 0 && raster.x < width && raster.y >= 0 && raster.y < height) || !(weight > 0) ||

@@ -34,17 +34,6 @@ struct CameraConnection {
   double weight = 0;   // as above; 0 never returned
 };
 
-// A light ray that reaches the camera by itself (after a delta bounce, where no join is
-// possible): it adds beta weight to the integral of V over the pixel at `raster`, beta the
-// ray's throughput after the bounce. weight = T / A_pix for the realistic camera (A_pix in
-// m^2 here: the join's mm^2 of the front plane over m^2 of distance is the same factor),
-// raster area per solid angle / (A_lens cos θ) for the thin lens; a pinhole cannot be hit.
-struct CameraHit {
-  Vec2d raster;
-  float distance = 0;  // metres from the ray's origin to where it enters the camera
-  double weight = 0;
-};
-
 class CameraImportance {
  public:
   explicit CameraImportance(const Camera& camera);
@@ -52,9 +41,6 @@ class CameraImportance {
   // point is behind the camera, the sampled ray dies in the lens or lands off the film.
   // wavelength_nm: the path's wavelength (a spectral realistic camera traces at it).
   std::optional<CameraConnection> connect(Vec3f point, Vec2d u, double wavelength_nm) const;
-  // Where a ray (world, unit direction) enters the camera through its aperture, traced
-  // through the lens to the film; nullopt when it misses, dies in the lens or lands off the film.
-  std::optional<CameraHit> hit(Vec3f origin, Vec3f direction, double wavelength_nm) const;
 
  private:
   std::optional<CameraConnection> connect_pinhole(const PinholeCamera& c, Vec3d p_camera) const;

@@ -33,7 +33,9 @@ Rgb transmittance(Rgb sigma_a, float d) {
 // The path tracer for scenes with glass (kGlass) or without: without, no path refracts, and
 // the constant folds away the media, the far-side origins and the eta^2 bookkeeping, which
 // cost a scene without glass about 1% of its render time per vertex.
-template <bool kGlass>
+// kBesideLightTracing: the camera's share of --integrator light (see integrator.h); the
+// constant folds the share's tests away from the plain path tracer.
+template <bool kGlass, bool kBesideLightTracing>
 Rgb trace_path_in(const PathTracer& tr, const Ray3f& camera_ray, const std::optional<Hit>& first_hit, Sampler& sampler,
                   uint64_t* scene_rays) {
   const bool use_nee = tr.transport != LightTransport::BsdfSamplingOnly;
@@ -54,6 +56,9 @@ Rgb trace_path_in(const PathTracer& tr, const Ray3f& camera_ray, const std::opti
   Rgb sigma_a{0, 0, 0};
   bool in_medium = false;
   uint64_t rays = 0;
+  // Beside light tracing: whether light from local emitters (area, point, spot) counts on
+  // this path; it does once the first vertex has scattered by a delta lobe.
+  bool local_light_counts = !kBesideLightTracing;
 
   for (int vertex = 1;; ++vertex) {
     ++rays;
@@ -71,7 +76,7 @@ Rgb trace_path_in(const PathTracer& tr, const Ray3f& camera_ray, const std::opti
     const SurfaceInteraction si = tr.accel.interaction(ray, *hit);
     const Vec3f wo = -ray.direction;
 
-    if (tr.materials.is_emissive(si.material) && (prev_delta || use_bsdf_hits)) {
+    if (tr.materials.is_emissive(si.material) && (prev_delta || use_bsdf_hits) && (!kBesideLightTracing || local_light_counts)) {
       const Rgb le = tr.lights.emitted_at_hit(si.instance, si.triangle, si.uv, wo);
       if (!is_black(le)) {
         float w = 1;
@@ -107,7 +112,10 @@ Rgb trace_path_in(const PathTracer& tr, const Ray3f& camera_ray, const std::opti
       const LightSample ls = tr.lights.sample_in_frame(si.position, frame, u_choice.x, u_light);
       const float cos_g = dot(ls.wi, si.geometric_normal);
       const bool through = kGlass && cos_g < 0 && bsdf.p_glass > 0;  // through rough glass
-      if (ls.pdf > 0 && !is_black(ls.li) && (cos_g > 0 || through)) {
+      // Beside light tracing, light from a local emitter (at a finite distance) is the light
+      // tracer's unless the first vertex was a delta bounce.
+      const bool counts = !kBesideLightTracing || local_light_counts || !std::isfinite(ls.distance);
+      if (counts && ls.pdf > 0 && !is_black(ls.li) && (cos_g > 0 || through)) {
         const Vec3f wi_local = frame.to_local(ls.wi);
         const BsdfEval e = eval_bsdf(bsdf, wi_local);
         if (!is_black(e.f)) {
@@ -137,6 +145,7 @@ Rgb trace_path_in(const PathTracer& tr, const Ray3f& camera_ray, const std::opti
     const float cos_g = dot(wi, si.geometric_normal);
     if ((kGlass && bs->transmitted) ? cos_g >= 0 : cos_g <= 0) break;
     beta *= bs->weight;
+    if (kBesideLightTracing && vertex == 1) local_light_counts = bs->delta;
     if (kGlass) eta_scale *= bs->eta_scale;
     prev_delta = bs->delta;
     prev_bsdf_pdf = bs->pdf;
@@ -161,8 +170,14 @@ Rgb trace_path_in(const PathTracer& tr, const Ray3f& camera_ray, const std::opti
 
 Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, const std::optional<Hit>& first_hit, Sampler& sampler,
                uint64_t* scene_rays) {
-  return tr.materials.has_glass() ? trace_path_in<true>(tr, camera_ray, first_hit, sampler, scene_rays)
-                                  : trace_path_in<false>(tr, camera_ray, first_hit, sampler, scene_rays);
+  return tr.materials.has_glass() ? trace_path_in<true, false>(tr, camera_ray, first_hit, sampler, scene_rays)
+                                  : trace_path_in<false, false>(tr, camera_ray, first_hit, sampler, scene_rays);
+}
+
+Rgb trace_path_beside_light_tracing(const PathTracer& tr, const Ray3f& camera_ray, const std::optional<Hit>& first_hit,
+                                    Sampler& sampler, uint64_t* scene_rays) {
+  return tr.materials.has_glass() ? trace_path_in<true, true>(tr, camera_ray, first_hit, sampler, scene_rays)
+                                  : trace_path_in<false, true>(tr, camera_ray, first_hit, sampler, scene_rays);
 }
 
 }  // namespace lr

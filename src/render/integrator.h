@@ -36,4 +36,15 @@ struct PathTracer {
 Rgb trace_path(const PathTracer& tracer, const Ray3f& ray, const std::optional<Hit>& first_hit, Sampler& sampler,
                uint64_t* scene_rays);
 
+// The camera's share of --integrator light (render/light_tracer.h). Light tracing joins
+// light-path vertices to the camera, which covers every path whose first vertex after the
+// camera scatters by a non-delta lobe (or is an area emitter) and ends on a local emitter
+// (area, point, spot). The camera path covers the rest, and nothing twice:
+//  - light from the environment and directional lights, on any path;
+//  - light from local emitters on paths whose first vertex scattered by a delta lobe
+//    (mirrors, smooth glass and coatings seen by the camera), where no join is possible.
+// The two shares partition the paths the path tracer sums, so their sum converges to its image.
+Rgb trace_path_beside_light_tracing(const PathTracer& tracer, const Ray3f& ray, const std::optional<Hit>& first_hit,
+                                    Sampler& sampler, uint64_t* scene_rays);
+
 }  // namespace lr

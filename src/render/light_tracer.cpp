@@ -110,9 +110,7 @@ void trace_light_path(const LightTracer& tr, Sampler& sampler, double wavelength
           splats->push_back({c->raster, beta * e.f * float(double(arrival * cos_g_out) * c->weight)});
       }
     }
-    // A ray from here ends the path at the camera (vertex + 1 vertices after it: after a
-    // delta bounce, by entering the lens) or at a further vertex (vertex + 2 at least).
-    if (vertex + 1 > tr.max_depth) return;
+    if (vertex + 2 > tr.max_depth) return;
 
     const Vec2f u_choice = sampler.get_2d();  // (BSDF lobe, roulette)
     const Vec2f u_bsdf = sampler.get_2d();
@@ -139,19 +137,7 @@ void trace_light_path(const LightTracer& tr, Sampler& sampler, double wavelength
     ray = Ray3f{offset_ray_origin(si.position, si.geometric_normal, out), out};
     ++stats->scene_rays;
     hit = tr.accel.intersect(ray);
-    // After a delta bounce no join could reach the camera; the ray itself may (the
-    // reflection of a lamp in chrome, seen through the lens). After any other bounce the
-    // join has counted this light, and the ray must not count it twice.
-    if (bs->delta) {
-      const std::optional<CameraHit> ch = tr.camera.hit(ray.origin, ray.direction, wavelength_nm);
-      if (ch && (!hit || hit->t > ch->distance)) {
-        ++stats->camera_hits;
-        Rgb value = beta * float(ch->weight);
-        if (in_medium) value *= transmittance(sigma_a, ch->distance);
-        splats->push_back({ch->raster, value});
-      }
-    }
-    if (!hit || vertex + 2 > tr.max_depth) return;
+    if (!hit) return;
   }
 }
 

@@ -15,9 +15,10 @@
 // --max-depth counts path vertices after the camera, the light's vertex included, as for the
 // path tracer: y_k joined to the camera is a path of k + 1 vertices.
 //
-// Every path ends at the camera in one way only: through a join where its last vertex has a
-// non-delta lobe, or, after a delta bounce (mirror, smooth glass), by its own ray entering
-// the lens (CameraImportance::hit), so mirrors and glass seen by the camera show too.
+// Light tracing covers the paths that end on a local emitter (area, point and spot lights)
+// and whose first vertex from the camera scatters by a non-delta lobe; the camera's share
+// (trace_path_beside_light_tracing, render/integrator.h) covers the rest: the environment,
+// directional lights, and mirrors and glass seen by the camera.
 //
 // Sampler dimensions (get_2d pairs) per light path: (light selection, -), light position,
 // light direction, camera join of y0; then per vertex y_k, k >= 1: camera join, (BSDF lobe,
@@ -53,7 +54,6 @@ struct LightPathStats {
   uint64_t scene_rays = 0;    // Embree queries: path segments and the joins' shadow rays
   uint64_t joins = 0;         // vertices joined to the camera (a lens point drawn)
   uint64_t joins_passed = 0;  // joins whose ray passed the lens and landed on the film
-  uint64_t camera_hits = 0;   // rays from delta bounces that entered the camera and reached the film
 };
 
 // Traces one light path at wavelength_nm (the spectral camera's; else the d line) and

@@ -299,12 +299,6 @@ LightSample LightSet::sample_in_frame(Vec3f p, const Framef& frame, float u_sele
 }
 
 
-bool LightSet::emits_from_local_lights_only() const {
-  return !m_has_environment && std::none_of(m_punctual.begin(), m_punctual.end(), [](const PunctualLight* l) {
-    return l->type == PunctualLight::Type::Directional;
-  });
-}
-
 std::optional<LightOrigin> LightSet::sample_origin(float u_select, Vec2f u) const {
   if (m_selection.size() == 0) return std::nullopt;
   double pmf = 0;

@@ -83,11 +83,10 @@ class LightSet {
   const std::vector<EmissiveTriangle>& emissive_triangles() const { return m_triangles; }
 
   // ---- emission, for paths that start on the lights (light tracing, render/light_tracer.h) ----
-  // Whether every light can start a path: the environment and directional lights cannot
-  // yet (they need a disk over the scene), area, point and spot lights can.
-  bool emits_from_local_lights_only() const;
-  // A point on a light, chosen in proportion to power among the local lights (the
-  // environment's share of sample() left out). nullopt: no light or a zero-power pick.
+  // A point on a light, chosen in proportion to power among the area, point, spot and
+  // directional lights (the environment's share of sample() left out). nullopt: no light,
+  // or a directional light picked, which light paths do not start from (the camera's
+  // share of light tracing covers it: render/integrator.h).
   std::optional<LightOrigin> sample_origin(float u_select, Vec2f u_position) const;
   // Radiance (area lights; 0 behind a one-sided emitter) or intensity (point and spot
   // lights, with the spot cone and the range window at `distance`) leaving the origin along

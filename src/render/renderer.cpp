@@ -51,14 +51,6 @@ void validate(const RenderSettings& s) {
                                               std::to_string(s.spp));
 }
 
-// The lights a light tracer can start from; throws naming --integrator otherwise.
-void check_light_tracing_scene(const LightSet& lights) {
-  if (!lights.emits_from_local_lights_only())
-    throw InputError::for_option("--integrator",
-                                 "light: the scene has an environment or a directional light, which light paths cannot "
-                                 "start from yet (area, point and spot lights can); use --integrator path");
-}
-
 struct TileRect {
   int x0, y0, x1, y1;
 };
@@ -71,7 +63,6 @@ class TileRenderer {
         m_lights(accel.scene(), accel.bounds_min(), accel.bounds_max()),
         m_tracer{accel, m_materials, m_lights, settings.max_depth, settings.transport}, m_importance(camera),
         m_light_tracer{accel, m_materials, m_lights, m_importance, settings.max_depth} {
-    if (settings.integrator == Integrator::Light) check_light_tracing_scene(m_lights);
     const double cx = 0.5 * settings.width, cy = 0.5 * settings.height;
     m_centre = {cx, cy};
     m_inv_half_diagonal = 1.0 / std::sqrt(cx * cx + cy * cy);
@@ -83,7 +74,6 @@ class TileRenderer {
   // (seed, pixel, sample index), so neither the chunking nor the passes change a sample.
   void render(const TileRect& rect, SampleRange samples, FilmTile& film_tile, std::vector<FilmSplat>& splats,
               RenderStats& c) const {
-    if (m_settings.integrator == Integrator::Light) return render_light_paths(rect, samples, film_tile, splats, c);
     const uint64_t tile_w = uint64_t(rect.x1 - rect.x0), n = samples.count();
     const uint64_t pairs = tile_w * uint64_t(rect.y1 - rect.y0) * n;
     Chunk chunk;
@@ -98,23 +88,22 @@ class TileRenderer {
       }
       trace_chunk(chunk, count, film_tile, c);
     }
+    if (m_settings.integrator == Integrator::Light) render_light_paths(rect, samples, splats, c);
   }
 
-  // Light tracing: one light path per (pixel, sample) pair of the tile, keyed on the pair as
-  // a camera sample is, so that passes, shards and threads see the same paths. The pair adds
-  // its pixel's weight (a sample of value 0 at a jittered position: the filter's weight, as a
-  // camera sample adds it); its path's joins go to *splats, each divided by width x height:
-  // with width x height x spp light paths in all, a pixel's value sum is then spp times its
-  // mean film value, as the camera samples' sums are.
-  void render_light_paths(const TileRect& rect, SampleRange samples, FilmTile& film_tile, std::vector<FilmSplat>& splats,
-                          RenderStats& c) const {
+  // Light tracing: beside each camera sample (which adds its pixel's weight and the camera's
+  // share, integrator.h), one light path per (pixel, sample) pair of the tile, keyed on the
+  // pair with its own seed, so that passes, shards and threads see the same paths. Its joins
+  // go to *splats, each divided by width x height: with width x height x spp light paths in
+  // all, a pixel's value sum then gains spp times the light tracer's share of its mean film
+  // value, as the camera samples' sums hold spp times theirs.
+  void render_light_paths(const TileRect& rect, SampleRange samples, std::vector<FilmSplat>& splats, RenderStats& c) const {
     const float inv_pixels = float(1.0 / (double(m_settings.width) * double(m_settings.height)));
     std::vector<FilmSplat> path_splats;
     for (int y = rect.y0; y < rect.y1; ++y)
       for (int x = rect.x0; x < rect.x1; ++x)
         for (uint32_t s = samples.begin; s < samples.end; ++s) {
-          Sampler sampler(m_settings.seed, uint64_t(y) * uint64_t(m_settings.width) + uint64_t(x), s);
-          const Vec2d film_u = sampler.get_2d_double();
+          Sampler sampler(m_settings.seed ^ kLightPathSeed, uint64_t(y) * uint64_t(m_settings.width) + uint64_t(x), s);
           double wavelength_nm = kWavelengthD_nm;
           Vec3f film_weight{1, 1, 1};
           if (m_spectral) {
@@ -123,15 +112,12 @@ class TileRenderer {
             wavelength_nm = ws.wavelength_nm;
             film_weight = ws.film_weight;
           }
-          ++c.camera_samples;
-          film_tile.add_sample({double(x) + film_u.x, double(y) + film_u.y}, {0, 0, 0});
           path_splats.clear();
           LightPathStats ls;
           trace_light_path(m_light_tracer, sampler, wavelength_nm, &path_splats, &ls);
           c.scene_rays += ls.scene_rays;
           c.camera_joins += ls.joins;
           c.camera_joins_passed += ls.joins_passed;
-          c.camera_hits += ls.camera_hits;
           for (FilmSplat& splat : path_splats) {
             if (m_spectral) splat.value *= film_weight;
             if (!is_finite(splat.value)) {
@@ -197,8 +183,9 @@ class TileRenderer {
       if (const std::optional<CameraRay>& cr = chunk.camera_rays[size_t(k)]) {
         ++c.camera_rays_passed;
         ++c.passed_by_radius[size_t(bin)];
-        value = trace_path(m_tracer, chunk.primary[size_t(traced)], chunk.primary_hits[size_t(traced)],
-                           chunk.samplers[size_t(k)], &c.scene_rays) *
+        value = (m_beside_light_tracing ? trace_path_beside_light_tracing : trace_path)(
+                    m_tracer, chunk.primary[size_t(traced)], chunk.primary_hits[size_t(traced)], chunk.samplers[size_t(k)],
+                    &c.scene_rays) *
                 cr->weight;
         if (m_spectral) value *= chunk.film_weights[size_t(k)];
         ++traced;
@@ -217,9 +204,13 @@ class TileRenderer {
 
   static float max_abs_component(Rgb v) { return std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)}); }
 
+  // Light paths draw from their own sequence: the camera sample of the same pair uses (seed, pixel, sample).
+  static constexpr uint64_t kLightPathSeed = 0x9e3779b97f4a7c15ull;
+
   const Camera& m_camera;
   const bool m_spectral;
   const RenderSettings& m_settings;
+  const bool m_beside_light_tracing = m_settings.integrator == Integrator::Light;
   MaterialTable m_materials;
   LightSet m_lights;
   PathTracer m_tracer;
@@ -253,7 +244,6 @@ RenderStats& RenderStats::operator+=(const RenderStats& other) {
   camera_rays_passed += other.camera_rays_passed;
   camera_joins += other.camera_joins;
   camera_joins_passed += other.camera_joins_passed;
-  camera_hits += other.camera_hits;
   scene_rays += other.scene_rays;
   nonfinite_samples += other.nonfinite_samples;
   out_of_range_samples += other.out_of_range_samples;

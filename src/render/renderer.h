@@ -56,7 +56,6 @@ struct RenderStats {
   uint64_t out_of_range_samples = 0;  // a component >= FixedSum::kMaxSampleValue: dropped too
   uint64_t camera_joins = 0;         // light tracing: light-path vertices joined to the camera
   uint64_t camera_joins_passed = 0;  // of those, rays that passed the lens and landed on the film
-  uint64_t camera_hits = 0;          // light tracing: rays from delta bounces that entered the camera
   std::array<uint64_t, kSurvivalBins> samples_by_radius{};
   std::array<uint64_t, kSurvivalBins> passed_by_radius{};
   double lens_survival() const { return camera_samples ? double(camera_rays_passed) / double(camera_samples) : 0.0; }

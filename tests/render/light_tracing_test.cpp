@@ -76,6 +76,21 @@ Scene lit_room() {
   return s;
 }
 
+// The room with a mirror sphere and a smooth glass sphere in view and an environment: the
+// camera's share of light tracing takes the paths the joins cannot (delta first vertices,
+// the environment), the light tracer the caustics on the walls and floor.
+Scene specular_room() {
+  Scene s = lit_room();
+  s.environment.constant = {0.1f, 0.12f, 0.15f};
+  Material chrome;
+  chrome.base_color = {0.95f, 0.93f, 0.9f};
+  chrome.metallic = 1;
+  chrome.roughness = 0;
+  add_sphere(s, {0.2f, 0.35f, 0.9f}, 0.35f, add_material(s, chrome), 12, 24);
+  add_sphere(s, {-0.7f, 0.3f, 0.9f}, 0.3f, add_material(s, test::glass(0)), 12, 24);
+  return s;
+}
+
 const Vec3d kFrom{0.2, 1.1, 3.5}, kAt{0, 0.7, 0};
 
 ThinLensCamera thin_lens_camera() {
@@ -145,8 +160,7 @@ BlockStats render_blocks(const Accel& accel, const Camera& camera, Integrator in
 
 // z-test per block, |z| < 4.5: with 16 render-to-render samples per integrator the statistic
 // is close to t-distributed (about 30 dof), P(|t| > 4.5) ~ 1e-4 per block.
-void expect_same_image(const Camera& camera, int spp_path, int spp_light) {
-  const Scene scene = lit_room();
+void expect_same_image(const Camera& camera, int spp_path, int spp_light, const Scene& scene = lit_room()) {
   const Accel accel(scene);
   constexpr int kSeeds = 16;
   const BlockStats path = render_blocks(accel, camera, Integrator::Path, kSeeds, spp_path);
@@ -171,6 +185,31 @@ TEST(LightTracing, ConvergesToThePathTracersImageThroughAPinhole) { expect_same_
 TEST(LightTracing, ConvergesToThePathTracersImageThroughAThinLens) { expect_same_image(thin_lens_camera(), 8, 8); }
 
 TEST(LightTracing, ConvergesToThePathTracersImageThroughTheDoubleGauss) { expect_same_image(realistic_camera(), 8, 16); }
+
+TEST(LightTracing, MirrorGlassAndEnvironmentConvergeThroughAThinLens) {
+  expect_same_image(thin_lens_camera(), 16, 16, specular_room());
+}
+
+TEST(LightTracing, MirrorGlassAndEnvironmentConvergeThroughTheDoubleGauss) {
+  expect_same_image(realistic_camera(), 16, 16, specular_room());
+}
+
+// A patent lens with its glasses' dispersion (the spectral camera: each path at its own
+// wavelength, the lens traced at it both ways) behind a 6-blade iris at f/2.8.
+TEST(LightTracing, ConvergesThroughADispersivePatentLensBehindASixBladeIris) {
+  auto lens = std::make_shared<LensSystem>(load_lens_file("lenses/patents/1953-angenieux-double-gauss-us2701982.dat"), 60.0);
+  ASSERT_TRUE(lens->is_dispersive());
+  lens->set_film_distance_mm(film_distance_for_focus(*lens, 3.5));
+  lens->set_stop_diameter_mm(stop_diameter_for_f_number(*lens, 2.8));
+  lens->set_iris({.blades = 6, .rotation_deg = 10, .curvature = 0}, nullptr);
+  FilmGeometry film;
+  film.width_px = film.height_px = kSize;
+  film.diagonal_mm = 50;
+  const RealisticCamera camera =
+      make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::RearElement);
+  ASSERT_TRUE(camera.spectral);
+  expect_same_image(camera, 8, 16);
+}
 
 // A small Lambertian emitter of area A and radiance L on the axis, facing the lens, D in
 // front of the entrance pupil of radius a, sends L A pi sin^2(alpha) through the lens
@@ -232,51 +271,6 @@ TEST(LightTracing, OneAndTwoThreadsGiveBitIdenticalImages) {
       differing += (std::memcmp(&p, &q, sizeof p) != 0);
     }
   EXPECT_EQ(differing, 0u);
-}
-
-// Light reaches the camera in two ways that must measure the same thing: for a scene point
-// y, the joins' mean weight (lens points drawn by connect) and the integral over directions
-// of the weight of rays from y that enter the camera (hit, used after delta bounces) are
-// both the integral of the camera's importance over the directions from y, so the totals
-// agree, and so does where the light lands (the mean raster position). The image-level
-// comparison of scenes with mirrors and glass in view is left out: there the light tracer
-// must find the aperture after a diffuse bounce, and a handful of hits per million paths
-// makes the spread between seeds no measure of the error.
-void expect_hits_match_joins(const Camera& camera, Vec3f y, double cone_half_angle) {
-  const CameraImportance importance(camera);
-  const Mat4& world_from_camera = std::visit([](const auto& c) -> const Mat4& { return c.world_from_camera; }, camera);
-  const Vec3d axis = normalize(world_from_camera.apply_point({0, 0, 0}) - vec_cast<double>(y));
-  const Frame<double> frame = Frame<double>::from_normal(axis);
-  const double cos_max = std::cos(cone_half_angle), cone_sr = 2 * std::numbers::pi * (1 - cos_max);
-  constexpr int kN = 400000;
-  Pcg32 rng(5);
-  double join_sum = 0, hit_sum = 0, join_x = 0, hit_x = 0;
-  for (int i = 0; i < kN; ++i) {
-    if (const auto c = importance.connect(y, {rng.next_double(), rng.next_double()}, kWavelengthD_nm)) {
-      join_sum += c->weight;
-      join_x += c->weight * c->raster.x;
-    }
-    // Directions uniform in a cone about the line to the camera that holds the aperture.
-    const double cos_t = 1 - rng.next_double() * (1 - cos_max), phi = 2 * std::numbers::pi * rng.next_double();
-    const double sin_t = std::sqrt(1 - cos_t * cos_t);
-    const Vec3d d = frame.to_world({sin_t * std::cos(phi), sin_t * std::sin(phi), cos_t});
-    if (const auto h = importance.hit(y, vec_cast<float>(d), kWavelengthD_nm)) {
-      hit_sum += h->weight * cone_sr;
-      hit_x += h->weight * cone_sr * h->raster.x;
-    }
-  }
-  ASSERT_GT(join_sum, 0.0);
-  // 4e5 samples of each, a few per cent of which reach the film: ~1% standard error.
-  EXPECT_NEAR(hit_sum / join_sum, 1.0, 0.04) << "hits " << hit_sum / kN << " joins " << join_sum / kN;
-  EXPECT_NEAR(hit_x / hit_sum, join_x / join_sum, 0.5);
-}
-
-TEST(LightTracing, RaysEnteringTheThinLensMatchItsJoins) {
-  expect_hits_match_joins(thin_lens_camera(), {0.3f, 0.5f, 0.2f}, 0.04);
-}
-
-TEST(LightTracing, RaysEnteringTheDoubleGaussMatchItsJoins) {
-  expect_hits_match_joins(realistic_camera(), {0.3f, 0.5f, 0.2f}, 0.01);
 }
 
 // A film -> scene ray through the double Gauss, followed back from a scene point on it by
