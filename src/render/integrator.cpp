@@ -56,9 +56,9 @@ Rgb trace_path_in(const PathTracer& tr, const Ray3f& camera_ray, const std::opti
   Rgb sigma_a{0, 0, 0};
   bool in_medium = false;
   uint64_t rays = 0;
-  // Beside light tracing: whether light from local emitters (area, point, spot) counts on
-  // this path; it does once the first vertex has scattered by a delta lobe.
-  bool local_light_counts = !kBesideLightTracing;
+  // Beside light tracing: whether the first vertex scattered by a delta lobe (then every
+  // path through it is this tracer's).
+  bool first_bounce_delta = false;
 
   for (int vertex = 1;; ++vertex) {
     ++rays;
@@ -76,7 +76,10 @@ Rgb trace_path_in(const PathTracer& tr, const Ray3f& camera_ray, const std::opti
     const SurfaceInteraction si = tr.accel.interaction(ray, *hit);
     const Vec3f wo = -ray.direction;
 
-    if (tr.materials.is_emissive(si.material) && (prev_delta || use_bsdf_hits) && (!kBesideLightTracing || local_light_counts)) {
+    // Beside light tracing, an emitter found after a delta bounce, behind a first vertex
+    // that was not one, ends a caustic path: the light tracer's.
+    const bool caustic = kBesideLightTracing && vertex >= 2 && prev_delta && !first_bounce_delta;
+    if (tr.materials.is_emissive(si.material) && (prev_delta || use_bsdf_hits) && !caustic) {
       const Rgb le = tr.lights.emitted_at_hit(si.instance, si.triangle, si.uv, wo);
       if (!is_black(le)) {
         float w = 1;
@@ -112,10 +115,7 @@ Rgb trace_path_in(const PathTracer& tr, const Ray3f& camera_ray, const std::opti
       const LightSample ls = tr.lights.sample_in_frame(si.position, frame, u_choice.x, u_light);
       const float cos_g = dot(ls.wi, si.geometric_normal);
       const bool through = kGlass && cos_g < 0 && bsdf.p_glass > 0;  // through rough glass
-      // Beside light tracing, light from a local emitter (at a finite distance) is the light
-      // tracer's unless the first vertex was a delta bounce.
-      const bool counts = !kBesideLightTracing || local_light_counts || !std::isfinite(ls.distance);
-      if (counts && ls.pdf > 0 && !is_black(ls.li) && (cos_g > 0 || through)) {
+      if (ls.pdf > 0 && !is_black(ls.li) && (cos_g > 0 || through)) {
         const Vec3f wi_local = frame.to_local(ls.wi);
         const BsdfEval e = eval_bsdf(bsdf, wi_local);
         if (!is_black(e.f)) {
@@ -145,7 +145,7 @@ Rgb trace_path_in(const PathTracer& tr, const Ray3f& camera_ray, const std::opti
     const float cos_g = dot(wi, si.geometric_normal);
     if ((kGlass && bs->transmitted) ? cos_g >= 0 : cos_g <= 0) break;
     beta *= bs->weight;
-    if (kBesideLightTracing && vertex == 1) local_light_counts = bs->delta;
+    if (kBesideLightTracing && vertex == 1) first_bounce_delta = bs->delta;
     if (kGlass) eta_scale *= bs->eta_scale;
     prev_delta = bs->delta;
     prev_bsdf_pdf = bs->pdf;

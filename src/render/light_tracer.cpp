@@ -51,21 +51,9 @@ void trace_light_path(const LightTracer& tr, Sampler& sampler, double wavelength
     return area ? offset_ray_origin(origin->position, origin->normal, direction) : origin->position;
   };
 
-  // y0 seen by the camera: the path of one vertex after the camera (an emitter in view).
-  // Point and spot lights are not: a camera ray cannot hit a point, so the path tracer never
-  // shows them, and neither does this (the same image).
-  const Vec2d u_join0 = sampler.get_2d_double();
-  if (tr.max_depth >= 1 && area) {
-    ++stats->joins;
-    if (const std::optional<CameraConnection> c = tr.camera.connect(origin->position, u_join0, wavelength_nm)) {
-      ++stats->joins_passed;
-      const Rgb le = tr.lights.emitted_from(*origin, c->direction, c->distance);
-      const float cos_l = area ? std::abs(dot(origin->normal, c->direction)) : 1.0f;
-      if (!is_black(le) && visible(tr.accel, leave_light(c->direction), *c, &stats->scene_rays))
-        splats->push_back({c->raster, le * float(double(cos_l) * c->weight / double(origin->pdf))});
-    }
-  }
-  if (tr.max_depth < 2) return;
+  // Caustic paths only (integrator.h): y0 -> y1 (a delta bounce) -> ... -> a joined vertex
+  // y_k, k >= 2: at least three vertices after the camera.
+  if (tr.max_depth < 3) return;
 
   const std::optional<LightDirection> dir = tr.lights.sample_direction(*origin, u_direction);
   if (!dir) return;
@@ -93,7 +81,7 @@ void trace_light_path(const LightTracer& tr, Sampler& sampler, double wavelength
     const Framef frame = Framef::from_normal(si.shading_normal);
     const BsdfAtWo at_light = prepare_bsdf(bsdf, frame.to_local(wi));
 
-    if (vertex + 1 <= tr.max_depth && !at_light.all_delta()) {
+    if (vertex >= 2 && vertex + 1 <= tr.max_depth && !at_light.all_delta()) {
       const Vec2d u_join = sampler.get_2d_double();
       ++stats->joins;
       if (const std::optional<CameraConnection> c = tr.camera.connect(si.position, u_join, wavelength_nm)) {
@@ -111,6 +99,8 @@ void trace_light_path(const LightTracer& tr, Sampler& sampler, double wavelength
       }
     }
     if (vertex + 2 > tr.max_depth) return;
+    // A first bounce without a delta lobe starts no caustic: nothing to sample.
+    if (vertex == 1 && !at_light.smooth && !(at_light.p_glass > 0 && at_light.glass.smooth)) return;
 
     const Vec2f u_choice = sampler.get_2d();  // (BSDF lobe, roulette)
     const Vec2f u_bsdf = sampler.get_2d();
@@ -121,6 +111,8 @@ void trace_light_path(const LightTracer& tr, Sampler& sampler, double wavelength
     if (bs->transmitted ? cos_g_out >= 0 : cos_g_out <= 0) return;
     const float cos_s_out = std::abs(bs->wi.z);
     if (!(cos_s_out > 0)) return;
+    // The light tracer's paths are caustics: their first bounce is a delta lobe.
+    if (vertex == 1 && !bs->delta) return;
     // The adjoint of the sampled radiance weight: eta^2 back for a refraction (eq. 5.12),
     // the shading-normal correction (eq. 5.19).
     Rgb factor = bs->weight * (bs->eta_scale * arrival * std::abs(cos_g_out) / cos_s_out);

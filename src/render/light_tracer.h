@@ -1,7 +1,11 @@
-// Light tracing (issue 21, docs/light-transport.md): paths start on the lights, and every
-// vertex is joined to the camera through the lens (camera/camera_importance.h). It finds
-// what camera paths find only by chance: light that reaches the camera through mirrors and
-// smooth glass from small lamps (caustics), which next-event estimation cannot join.
+// Light tracing (issue 21, docs/light-transport.md): paths start on the lights, and their
+// vertices are joined to the camera through the lens (camera/camera_importance.h). It finds
+// what camera paths find only by chance: caustics, light from small lamps focused by
+// mirrors and smooth glass onto diffuse surfaces, which next-event estimation cannot reach
+// through a delta lobe. It takes those paths only, and the camera's share
+// (trace_path_beside_light_tracing, render/integrator.h) everything else: a light path whose
+// first bounce is not a delta lobe ends there, and the first vertex it joins to the camera
+// is its second.
 //
 // A light path y0 (on a light) y1 ... carries beta, the path's contribution per unit area at
 // its last vertex (Le |cos| / (pdf_position pdf_direction) at the start). At each vertex the
@@ -15,14 +19,9 @@
 // --max-depth counts path vertices after the camera, the light's vertex included, as for the
 // path tracer: y_k joined to the camera is a path of k + 1 vertices.
 //
-// Light tracing covers the paths that end on a local emitter (area, point and spot lights)
-// and whose first vertex from the camera scatters by a non-delta lobe; the camera's share
-// (trace_path_beside_light_tracing, render/integrator.h) covers the rest: the environment,
-// directional lights, and mirrors and glass seen by the camera.
-//
 // Sampler dimensions (get_2d pairs) per light path: (light selection, -), light position,
-// light direction, camera join of y0; then per vertex y_k, k >= 1: camera join, (BSDF lobe,
-// roulette), BSDF direction.
+// light direction; then per vertex y_k, k >= 1: camera join (k >= 2), (BSDF lobe, roulette),
+// BSDF direction.
 #pragma once
 #include <cstdint>
 #include <vector>

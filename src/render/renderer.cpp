@@ -183,10 +183,12 @@ class TileRenderer {
       if (const std::optional<CameraRay>& cr = chunk.camera_rays[size_t(k)]) {
         ++c.camera_rays_passed;
         ++c.passed_by_radius[size_t(bin)];
-        value = (m_beside_light_tracing ? trace_path_beside_light_tracing : trace_path)(
-                    m_tracer, chunk.primary[size_t(traced)], chunk.primary_hits[size_t(traced)], chunk.samplers[size_t(k)],
-                    &c.scene_rays) *
-                cr->weight;
+        const Ray3f& ray = chunk.primary[size_t(traced)];
+        const std::optional<Hit>& first_hit = chunk.primary_hits[size_t(traced)];
+        Sampler& sampler = chunk.samplers[size_t(k)];
+        value = m_beside_light_tracing ? trace_path_beside_light_tracing(m_tracer, ray, first_hit, sampler, &c.scene_rays)
+                                       : trace_path(m_tracer, ray, first_hit, sampler, &c.scene_rays);
+        value *= cr->weight;
         if (m_spectral) value *= chunk.film_weights[size_t(k)];
         ++traced;
       }

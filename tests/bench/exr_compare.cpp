@@ -10,7 +10,10 @@
 //    mean is above 1e-3 of its image mean (a visible region: the ring artifact of pbrt-v3
 //    #162); black_in_image_blocks: of those, the ones black in IMAGE (the rest are black in
 //    REFERENCE); faint_mismatch_blocks: the same below that level (slivers of light, e.g. at
-//    a fisheye's image-circle edge, that the noisier mode can miss by chance).
+//    a fisheye's image-circle edge, that the noisier mode can miss by chance);
+//  - fireflies_image, fireflies_reference: pixels brighter (mean of RGB) than 3 times the
+//    median of their 5x5 neighbourhood (clipped at the border) and than 1e-3 of the image
+//    mean (so that specks of a black region do not count as fireflies of nothing).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -101,12 +104,30 @@ int main(int argc, char** argv) {
           }
         }
       }
+    auto fireflies = [&](const lr::LoadedImage& im, double mean) {
+      int count = 0;
+      double window[25];
+      for (int y = 0; y < im.height; ++y)
+        for (int x = 0; x < im.width; ++x) {
+          int n = 0;
+          for (int dy = -2; dy <= 2; ++dy)
+            for (int dx = -2; dx <= 2; ++dx) {
+              const int xx = x + dx, yy = y + dy;
+              if (xx >= 0 && xx < im.width && yy >= 0 && yy < im.height) window[n++] = pixel(im, xx, yy);
+            }
+          std::nth_element(window, window + n / 2, window + n);
+          const double v = pixel(im, x, y);
+          count += v > 3 * window[n / 2] && v > kVisible * mean;
+        }
+      return count;
+    };
     std::printf(
         "{\"rmse\": %.9g, \"rmse_r\": %.9g, \"rmse_g\": %.9g, \"rmse_b\": %.9g, \"mean_image\": %.9g, \"mean_reference\": %.9g, \"z_mean\": %.4f, \"blocks\": %d, "
-        "\"max_abs_z_block\": %.4f, \"blocks_over_4\": %d, \"black_mismatch_blocks\": %d, \"black_in_image_blocks\": %d, \"faint_mismatch_blocks\": %d}\n",
+        "\"max_abs_z_block\": %.4f, \"blocks_over_4\": %d, \"black_mismatch_blocks\": %d, \"black_in_image_blocks\": %d, \"faint_mismatch_blocks\": %d, "
+        "\"fireflies_image\": %d, \"fireflies_reference\": %d}\n",
         std::sqrt(sum_sq / (3 * pixels)), std::sqrt(sum_sq_channel[0] / pixels), std::sqrt(sum_sq_channel[1] / pixels),
         std::sqrt(sum_sq_channel[2] / pixels), mean_a, mean_b, all.z(), bx_count * by_count, max_abs_z,
-        over_4, black_mismatch, black_in_image, faint_mismatch);
+        over_4, black_mismatch, black_in_image, faint_mismatch, fireflies(a, mean_a), fireflies(b, mean_b));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "exr_compare: %s\n", e.what());
     return 2;

@@ -81,6 +81,9 @@ Scene lit_room() {
 // the environment), the light tracer the caustics on the walls and floor.
 Scene specular_room() {
   Scene s = lit_room();
+  // No point or spot light: their caustics are the light tracer's alone (the path tracer
+  // cannot hit a point), so the two images would differ (see the mirror-ceiling test).
+  s.lights.clear();
   s.environment.constant = {0.1f, 0.12f, 0.15f};
   Material chrome;
   chrome.base_color = {0.95f, 0.93f, 0.9f};
@@ -208,54 +211,102 @@ TEST(LightTracing, ConvergesThroughADispersivePatentLensBehindASixBladeIris) {
   const RealisticCamera camera =
       make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::RearElement);
   ASSERT_TRUE(camera.spectral);
-  expect_same_image(camera, 8, 16);
+  expect_same_image(camera, 16, 16, specular_room());
 }
 
-// A small Lambertian emitter of area A and radiance L on the axis, facing the lens, D in
-// front of the entrance pupil of radius a, sends L A pi sin^2(alpha) through the lens
-// (sin^2 alpha = a^2 / (D^2 + a^2): the projected solid angle of the pupil seen from it).
-// All of it lands on the film (the image of an axial point is on the axis), and the film
-// value is irradiance, so sum(pixel value x pixel area) is that flux. The lens is stopped
-// down to f/8, where the real pupil is the paraxial one to well under 1%.
-TEST(LightTracing, SmallEmitterOnTheAxisPutsItsFluxThroughThePupilOnTheFilm) {
+// A point light under a mirror ceiling lights a diffuse floor twice: directly (the camera's
+// share: next-event estimation) and by its mirror image 2H - h above the floor (the light
+// tracer's: light -> mirror -> floor -> camera, which no camera path can find). A pinhole
+// looking down at the floor sees radiance albedo / pi (I h / d1^3 + I (2H - h) / d2^3), d1
+// and d2 the distances from the floor point to the light and to its image (a white mirror:
+// Schlick's Fresnel is 1 for base colour 1). --max-depth 3 keeps the paths to those two.
+TEST(LightTracing, PointLightUnderAMirrorCeilingLightsTheFloorTwiceAsTheImageSourceSays) {
+  Scene s;
+  constexpr float kAlbedo = 0.5f, kCeiling = 1.2f, kLightHeight = 0.9f, kIntensity = 2.0f;
+  const int floor = add_material(s, lambertian({kAlbedo, kAlbedo, kAlbedo}));
+  Material mirror;
+  mirror.base_color = {1, 1, 1};
+  mirror.metallic = 1;
+  mirror.roughness = 0;
+  const int ceiling = add_material(s, mirror);
+  add_quad(s, {-30, 0, 30}, {60, 0, 0}, {0, 0, -60}, floor);                // faces +y
+  add_quad(s, {-30, kCeiling, -30}, {60, 0, 0}, {0, 0, 60}, ceiling);       // faces -y
+  PunctualLight point;
+  point.type = PunctualLight::Type::Point;
+  point.intensity = kIntensity;
+  point.position = {0, kLightHeight, 0};
+  s.lights.push_back(point);
+  const Accel accel(s);
+  const Vec3d from{0, 1.0, 1.5}, at{0, 0, 0};
+  const PinholeCamera camera = make_pinhole(from, at, 0.3, kSize, kSize);
+  RenderSettings rs = settings(Integrator::Light, 5, 256);
+  rs.max_depth = 3;
+  const RenderResult r = render_image(accel, camera, rs);
+  rs.integrator = Integrator::Path;
+  const RenderResult direct_only = render_image(accel, camera, rs);
+  // The floor point under each pixel centre.
+  double rendered = 0, expected = 0, path_rendered = 0, expected_direct = 0;
+  for (int y = 8; y < 24; ++y)
+    for (int x = 8; x < 24; ++x) {
+      const std::optional<CameraRay> ray = generate_ray(Camera(camera), {{x + 0.5, y + 0.5}, {0.5, 0.5}});
+      ASSERT_TRUE(ray && ray->direction.y < 0);
+      const double t = -double(ray->origin.y) / ray->direction.y;
+      const double px = ray->origin.x + t * ray->direction.x, pz = ray->origin.z + t * ray->direction.z;
+      const double r2 = px * px + pz * pz;
+      const double d1 = std::sqrt(r2 + kLightHeight * kLightHeight);
+      const double h2 = 2 * kCeiling - kLightHeight, d2 = std::sqrt(r2 + h2 * h2);
+      const double direct = kAlbedo / std::numbers::pi * kIntensity * kLightHeight / (d1 * d1 * d1);
+      expected_direct += direct;
+      expected += direct + kAlbedo / std::numbers::pi * kIntensity * h2 / (d2 * d2 * d2);
+      rendered += r.image.at(x, y).x;
+      path_rendered += direct_only.image.at(x, y).x;
+    }
+  EXPECT_NEAR(rendered / expected, 1.0, 0.03) << "light " << rendered << ", expected " << expected;
+  // The path tracer alone finds the direct light only.
+  EXPECT_NEAR(path_rendered / expected_direct, 1.0, 0.03);
+  EXPECT_LT(path_rendered, 0.85 * rendered);  // the image source gives about a quarter
+}
+
+// The join to the realistic camera measures the solid angle of the entrance pupil: from a
+// point y on the axis, D in front of the entrance pupil of radius a, the rays that pass the
+// lens fill the cone of the pupil, Omega = 2 pi (1 - D / sqrt(D^2 + a^2)). The join's weight
+// is T cos(theta_p) / (pdf_p r^2 A_pix): its mean over lens samples, times A_pix, is that
+// solid angle (mm^2 of the front plane over m^2 of r^2: 1e6 sr per unit). The lens is
+// stopped down to f/8, where the real pupil is the paraxial one to well under 1%.
+TEST(LightTracing, JoinsFromAnAxialPointMeasureTheEntrancePupilsSolidAngle) {
   auto lens = std::make_shared<LensSystem>(load_lens_file("lenses/dgauss.dat"), 36.36);
   lens->set_stop_diameter_mm(stop_diameter_for_f_number(*lens, 8.0));
   const ParaxialProperties para = compute_paraxial_properties(*lens);
-  constexpr double kSourceDistanceMm = 5000;  // from the front vertex
-  lens->set_film_distance_mm(film_distance_for_focus(*lens, (kSourceDistanceMm + lens->front_z_mm()) * 1e-3));
+  constexpr double kDistanceMm = 5000;  // from the front vertex
+  lens->set_film_distance_mm(film_distance_for_focus(*lens, (kDistanceMm + lens->front_z_mm()) * 1e-3));
   FilmGeometry film;
   film.width_px = film.height_px = 64;
-  film.diagonal_mm = 4;  // the image is almost a point: a small film keeps the splats' pixels large
+  film.diagonal_mm = 4;
   const Camera camera = make_realistic_camera(Mat4::identity(), lens, film, LensSampling::RearElement);
-  Scene scene;
-  Material lamp;
-  lamp.base_color = {0, 0, 0};
-  lamp.emissive = {3, 3, 3};
-  lamp.double_sided = false;
-  const int light = add_material(scene, lamp);
-  constexpr float kSideM = 0.002f;
-  const float z = -float((lens->front_z_mm() + kSourceDistanceMm) * 1e-3);
-  add_quad(scene, {-0.5f * kSideM, -0.5f * kSideM, z}, {kSideM, 0, 0}, {0, kSideM, 0}, light);  // faces +z, the lens
-  const Accel accel(scene);
-  RenderSettings rs = settings(Integrator::Light, 1, 64);
-  rs.width = rs.height = 64;
-  rs.max_depth = 1;
-  const RenderResult r = render_image(accel, camera, rs);
-  const double pixel_area_m2 = film.width_mm() * film.height_mm() / (64.0 * 64.0) * 1e-6;
-  double flux = 0;
-  for (int y = 0; y < 64; ++y)
-    for (int x = 0; x < 64; ++x) flux += double(r.image.at(x, y).x) * pixel_area_m2;
+  const CameraImportance importance(camera);
+  const Vec3f y{0, 0, -float((lens->front_z_mm() + kDistanceMm) * 1e-3)};
+  const double pixel_area_mm2 = film.width_mm() * film.height_mm() / (64.0 * 64.0);
+  constexpr int kN = 400000;
+  Pcg32 rng(17);
+  double sum = 0;
+  int passed = 0;
+  for (int i = 0; i < kN; ++i)
+    if (const auto c = importance.connect(y, {rng.next_double(), rng.next_double()}, kWavelengthD_nm)) {
+      sum += c->weight;
+      ++passed;
+    }
+  const double omega = sum / kN * pixel_area_mm2 * 1e-6;
   // The entrance pupil lies entrance_pupil_position_mm behind the front vertex.
-  const double d_mm = kSourceDistanceMm + para.entrance_pupil_position_mm;
+  const double d_mm = kDistanceMm + para.entrance_pupil_position_mm;
   const double a_mm = 0.5 * para.entrance_pupil_diameter_mm;
-  const double expected = 3.0 * double(kSideM) * double(kSideM) * std::numbers::pi * a_mm * a_mm / (d_mm * d_mm + a_mm * a_mm);
-  // 64 x 64 x 64 light paths, ~4% of whose joins pass at f/8: ~1% standard error.
-  EXPECT_NEAR(flux / expected, 1.0, 0.035) << "flux " << flux << " W, expected " << expected;
-  EXPECT_GT(r.stats.camera_joins_passed, 0u);
+  const double expected = 2.0 * std::numbers::pi * (1.0 - d_mm / std::sqrt(d_mm * d_mm + a_mm * a_mm));
+  // ~4% of the front-plane samples pass at f/8: ~16,000, a 0.8% standard error.
+  EXPECT_NEAR(omega / expected, 1.0, 0.035) << "solid angle " << omega << " sr, expected " << expected;
+  EXPECT_GT(passed, 1000);
 }
 
 TEST(LightTracing, OneAndTwoThreadsGiveBitIdenticalImages) {
-  const Scene scene = lit_room();
+  const Scene scene = specular_room();
   const Accel accel(scene);
   const Camera camera = realistic_camera();
   RenderSettings one = settings(Integrator::Light, 3, 4), two = one;
