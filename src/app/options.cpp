@@ -140,10 +140,10 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
   app.add_option("--max-depth", o.max_depth, "Maximum path vertices after the camera")->check(CLI::Range(1, 1000));
   app.add_option("--integrator", o.integrator,
                  "path: paths from the camera with next-event estimation (the default; best for diffuse light and "
-                 "what is seen in mirrors and glass). light: paths also start on the area, point and spot lights "
-                 "and every vertex is joined to the camera through the lens, which finds caustics (light focused "
-                 "by glass and mirrors onto diffuse surfaces) that path tracing leaves as fireflies; camera paths "
-                 "still take the environment and what mirrors and glass show the camera. Same image in the limit; "
+                 "what is seen in mirrors and glass). light: paths also start on the lights (area, point, spot, "
+                 "directional, environment), bounce off a mirror or smooth glass and are joined to the camera "
+                 "through the lens: caustics (light focused by glass and mirrors onto diffuse surfaces), which "
+                 "path tracing leaves as fireflies; camera paths take everything else. Same image in the limit; "
                  "--max-depth counts the same vertices (docs/light-transport.md)")
       ->check(CLI::IsMember({"path", "light"}));
   app.add_option("--seed", o.seed, "Random seed (same seed: bit-identical image for any --threads)")

@@ -64,7 +64,10 @@ Rgb trace_path_in(const PathTracer& tr, const Ray3f& camera_ray, const std::opti
     ++rays;
     const std::optional<Hit> hit = vertex == 1 ? first_hit : tr.accel.intersect(ray);
     if (!hit) {
-      if (tr.lights.has_environment() && (prev_delta || use_bsdf_hits)) {
+      // Beside light tracing, the environment found after a delta bounce, behind a first
+      // vertex that was not one, ends a caustic path: the light tracer's.
+      const bool env_caustic = kBesideLightTracing && vertex >= 2 && prev_delta && !first_bounce_delta;
+      if (tr.lights.has_environment() && (prev_delta || use_bsdf_hits) && !env_caustic) {
         const Rgb le = tr.lights.eval_environment(ray.direction);
         float w = 1;
         if (!prev_delta && use_nee) w = power_heuristic(prev_bsdf_pdf, tr.lights.pdf_environment(prev_normal, ray.direction));

@@ -37,15 +37,15 @@ Rgb trace_path(const PathTracer& tracer, const Ray3f& ray, const std::optional<H
                uint64_t* scene_rays);
 
 // The camera's share of --integrator light (render/light_tracer.h). The light tracer takes
-// the caustic paths seen directly: light that leaves an area, point or spot light, is
-// reflected or refracted by a delta lobe (a mirror, smooth glass), and reaches a vertex
-// with a non-delta lobe that is joined to the camera. Next-event estimation cannot find
-// them (it cannot pass a delta lobe) and BSDF sampling finds them only by hitting the lamp.
-// This path tracer takes every other path, and nothing twice: an area emitter hit right
-// after a delta bounce counts only when the first vertex from the camera was a delta
-// bounce too (what mirrors and glass show the camera) or is the emitter itself.
-// The two shares partition the paths the path tracer sums, so their sum converges to its
-// image (tests/render/light_tracing_test.cpp).
+// the caustic paths seen directly: light that leaves any light (area, point, spot,
+// directional, the environment), is reflected or refracted by a delta lobe (a mirror, smooth
+// glass), and reaches a vertex with a non-delta lobe that is joined to the camera.
+// Next-event estimation cannot find them (it cannot pass a delta lobe) and BSDF sampling
+// finds them only by hitting the lamp. This path tracer takes every other path, and nothing
+// twice: an area emitter or the environment found right after a delta bounce counts only
+// when the first vertex from the camera was a delta bounce too (what mirrors and glass show
+// the camera) or is the emitter itself. The two shares partition the paths the path tracer
+// sums, so their sum converges to its image (tests/render/light_tracing_test.cpp).
 Rgb trace_path_beside_light_tracing(const PathTracer& tracer, const Ray3f& ray, const std::optional<Hit>& first_hit,
                                     Sampler& sampler, uint64_t* scene_rays);
 

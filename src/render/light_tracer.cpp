@@ -44,25 +44,35 @@ void trace_light_path(const LightTracer& tr, Sampler& sampler, double wavelength
   const Vec2f u_select = sampler.get_2d();
   const Vec2f u_position = sampler.get_2d();
   const Vec2f u_direction = sampler.get_2d();
-  const std::optional<LightOrigin> origin = tr.lights.sample_origin(u_select.x, u_position);
-  if (!origin) return;
-  const bool area = origin->punctual == nullptr;
-  auto leave_light = [&](Vec3f direction) {
-    return area ? offset_ray_origin(origin->position, origin->normal, direction) : origin->position;
-  };
-
   // Caustic paths only (integrator.h): y0 -> y1 (a delta bounce) -> ... -> a joined vertex
   // y_k, k >= 2: at least three vertices after the camera.
   if (tr.max_depth < 3) return;
-
-  const std::optional<LightDirection> dir = tr.lights.sample_direction(*origin, u_direction);
-  if (!dir) return;
-  Ray3f ray{leave_light(dir->direction), dir->direction};
-  ++stats->scene_rays;
-  std::optional<Hit> hit = tr.accel.intersect(ray);
-  if (!hit) return;
-  const float cos_out = area ? std::abs(dot(origin->normal, dir->direction)) : 1.0f;
-  Rgb beta = tr.lights.emitted_from(*origin, dir->direction, hit->t) * (cos_out / (origin->pdf * dir->pdf));
+  Ray3f ray;
+  std::optional<Hit> hit;
+  Rgb beta;
+  if (tr.lights.picks_distant(u_select.x)) {
+    // The environment or a directional light: a ray from the disk beyond the scene.
+    const std::optional<DistantLightRay> d = tr.lights.sample_distant(u_select.x, u_position, u_direction);
+    if (!d) return;
+    ray = Ray3f{d->origin, d->direction};
+    ++stats->scene_rays;
+    hit = tr.accel.intersect(ray);
+    if (!hit) return;
+    beta = d->beta;
+  } else {
+    const std::optional<LightOrigin> origin = tr.lights.sample_origin(u_select.x, u_position);
+    if (!origin) return;
+    const std::optional<LightDirection> dir = tr.lights.sample_direction(*origin, u_direction);
+    if (!dir) return;
+    const bool area = origin->punctual == nullptr;
+    ray = Ray3f{area ? offset_ray_origin(origin->position, origin->normal, dir->direction) : origin->position,
+                dir->direction};
+    ++stats->scene_rays;
+    hit = tr.accel.intersect(ray);
+    if (!hit) return;
+    const float cos_out = area ? std::abs(dot(origin->normal, dir->direction)) : 1.0f;
+    beta = tr.lights.emitted_from(*origin, dir->direction, hit->t) * (cos_out / (origin->pdf * dir->pdf));
+  }
   Rgb sigma_a{0, 0, 0};
   bool in_medium = false;
 

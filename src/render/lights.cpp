@@ -123,6 +123,8 @@ LightSet::LightSet(const Scene& scene, Vec3f bounds_min, Vec3f bounds_max) : m_s
 
   const Vec3f extent = bounds_max - bounds_min;
   const float scene_radius = is_finite(extent) ? 0.5f * length(extent) : 0.0f;
+  m_scene_centre = is_finite(extent) ? (bounds_min + bounds_max) * 0.5f : Vec3f{0, 0, 0};
+  m_scene_radius = scene_radius;
   for (const PunctualLight& l : scene.lights) {
     const double i = double(luminance(l.color)) * double(l.intensity);
     double p = 0;
@@ -299,11 +301,57 @@ LightSample LightSet::sample_in_frame(Vec3f p, const Framef& frame, float u_sele
 }
 
 
+// u_select over [0, 1): the environment's share first, then the others' selection.
+bool LightSet::picks_distant(float u_select) const {
+  if (u_select < m_environment_probability) return true;
+  if (m_selection.size() == 0) return false;
+  const float u_local = (u_select - m_environment_probability) / (1.0f - m_environment_probability);
+  const size_t index = m_selection.sample_discrete(double(u_local));
+  return index >= m_triangles.size() && m_punctual[index - m_triangles.size()]->type == PunctualLight::Type::Directional;
+}
+
+std::optional<DistantLightRay> LightSet::sample_distant(float u_select, Vec2f u_direction, Vec2f u_disk) const {
+  if (!(m_scene_radius > 0)) return std::nullopt;
+  Vec3f toward_light;  // unit, from the scene toward the light
+  Rgb radiance_over_pdf;
+  if (u_select < m_environment_probability) {
+    if (!m_env_texture) {
+      toward_light = uniform_sample_sphere(u_direction);
+      radiance_over_pdf = eval_environment(toward_light) * (4.0f * kPi / m_environment_probability);
+    } else {
+      double pdf_uv = 0;
+      const Vec2d uv = m_env_distribution.sample({u_direction.x, u_direction.y}, &pdf_uv);
+      const float sin_theta = std::sin(kPi * float(uv.y));
+      if (!(pdf_uv > 0) || sin_theta <= 0) return std::nullopt;
+      toward_light = direction_from_latlong({float(uv.x), float(uv.y)});
+      const float pdf = m_environment_probability *
+                        float(pdf_uv / (2.0 * std::numbers::pi * std::numbers::pi * double(sin_theta)));
+      radiance_over_pdf = eval_environment(toward_light) / pdf;
+    }
+  } else {
+    const float u_local = (u_select - m_environment_probability) / (1.0f - m_environment_probability);
+    double pmf = 0;
+    const size_t index = m_selection.sample_discrete(double(u_local), &pmf);
+    const PunctualLight& l = *m_punctual[index - m_triangles.size()];
+    if (!(pmf > 0)) return std::nullopt;
+    toward_light = normalize(-l.direction);
+    // A delta in direction: its irradiance over the selection probability.
+    radiance_over_pdf = l.color * (l.intensity / ((1.0f - m_environment_probability) * float(pmf)));
+  }
+  const Framef frame = Framef::from_normal(toward_light);
+  const Vec2d d = concentric_sample_disk({u_disk.x, u_disk.y});
+  const Vec3f on_disk = m_scene_centre + toward_light * m_scene_radius +
+                        frame.to_world({float(d.x) * m_scene_radius, float(d.y) * m_scene_radius, 0.0f});
+  return DistantLightRay{on_disk, -toward_light, radiance_over_pdf * (kPi * m_scene_radius * m_scene_radius)};
+}
+
 std::optional<LightOrigin> LightSet::sample_origin(float u_select, Vec2f u) const {
-  if (m_selection.size() == 0) return std::nullopt;
+  if (m_selection.size() == 0 || u_select < m_environment_probability) return std::nullopt;
+  const float u_local = (u_select - m_environment_probability) / (1.0f - m_environment_probability);
   double pmf = 0;
-  const size_t index = m_selection.sample_discrete(double(u_select), &pmf);
+  const size_t index = m_selection.sample_discrete(double(u_local), &pmf);
   if (!(pmf > 0)) return std::nullopt;
+  pmf *= double(1.0f - m_environment_probability);
   LightOrigin o;
   if (index < m_triangles.size()) {
     const EmissiveTriangle& tri = m_triangles[index];

@@ -53,6 +53,16 @@ struct LightOrigin {
   Rgb radiance;        // area light: the emitted radiance at the point (either side it emits from)
 };
 
+// A ray of light from the environment or a directional light (LightSet::sample_distant):
+// it starts on a disk of the scene's bounding radius R, perpendicular to the light's
+// direction, outside the scene, so every ray of that direction that meets the scene is a
+// ray from the disk. beta = L (or the directional irradiance) / (pdf_direction pdf_disk),
+// pdf_disk = 1 / (pi R^2), the selection included.
+struct DistantLightRay {
+  Vec3f origin, direction;  // direction: unit, the way the light travels
+  Rgb beta;
+};
+
 struct LightDirection {
   Vec3f direction;  // unit, leaving the light
   float pdf = 0;    // solid angle
@@ -83,15 +93,21 @@ class LightSet {
   const std::vector<EmissiveTriangle>& emissive_triangles() const { return m_triangles; }
 
   // ---- emission, for paths that start on the lights (light tracing, render/light_tracer.h) ----
-  // A point on a light, chosen in proportion to power among the area, point, spot and
-  // directional lights (the environment's share of sample() left out). nullopt: no light,
-  // or a directional light picked, which light paths do not start from (the camera's
-  // share of light tracing covers it: render/integrator.h).
+  // A point on a light for u_select (which picks_distant refused): an area, point or spot
+  // light in proportion to power among the lights other than the environment. nullopt: no
+  // such light.
   std::optional<LightOrigin> sample_origin(float u_select, Vec2f u_position) const;
   // Radiance (area lights; 0 behind a one-sided emitter) or intensity (point and spot
   // lights, with the spot cone and the range window at `distance`) leaving the origin along
   // the unit `direction`.
   Rgb emitted_from(const LightOrigin& origin, Vec3f direction, float distance) const;
+  // Whether a light path starts on the environment or a directional light (probability
+  // that of sample()'s environment share, and of the directional lights' power among the
+  // others), decided by u_select as sample_origin and sample_distant read it.
+  bool picks_distant(float u_select) const;
+  // The ray of a distant light for u_select (which picks_distant accepted), u_direction
+  // (the environment's direction, importance-sampled as sample() draws it) and u_disk.
+  std::optional<DistantLightRay> sample_distant(float u_select, Vec2f u_direction, Vec2f u_disk) const;
   // A direction leaving the origin: cosine-weighted about the emitting side's normal (each
   // side of a double-sided emitter with probability 1/2), uniform over the sphere (point)
   // or over the cone of a spot light; pdf in solid angle.
@@ -106,6 +122,8 @@ class LightSet {
   std::vector<const PunctualLight*> m_punctual;
   Distribution1D m_selection;  // over emissive triangles, then punctual lights
   float m_environment_probability = 0;
+  Vec3f m_scene_centre;      // of the bounding box
+  float m_scene_radius = 0;  // half its diagonal
   bool m_has_environment = false;
   const Texture* m_env_texture = nullptr;
   Distribution2D m_env_distribution;

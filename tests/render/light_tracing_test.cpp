@@ -267,6 +267,45 @@ TEST(LightTracing, PointLightUnderAMirrorCeilingLightsTheFloorTwiceAsTheImageSou
   EXPECT_LT(path_rendered, 0.85 * rendered);  // the image source gives about a quarter
 }
 
+// Sunlight (a directional light of irradiance E, travelling down at 45 degrees) reflected
+// by a white mirror floor lights the underside of a diffuse ceiling, which the sun itself
+// cannot reach: radiance albedo / pi E cos 45. Only light paths find it (the camera's
+// share cannot hit a direction); they start on a disk beyond the scene.
+TEST(LightTracing, SunReflectedByAMirrorFloorLightsACeilingFromBelow) {
+  Scene s;
+  constexpr float kAlbedo = 0.6f, kIrradiance = 3.0f;
+  const int white = add_material(s, lambertian({kAlbedo, kAlbedo, kAlbedo}));
+  Material mirror;
+  mirror.base_color = {1, 1, 1};
+  mirror.metallic = 1;
+  mirror.roughness = 0;
+  add_quad(s, {-4, 0, 2}, {8, 0, 0}, {0, 0, -4}, add_material(s, mirror));  // faces +y
+  // The ceiling spans x in [0, 1.5] at y = 1, facing -y. Light reaching its underside at x
+  // left the mirror at x - 1 and crossed y = 1 at x - 2 < 0: past the ceiling's edge.
+  add_quad(s, {0, 1, -2}, {1.5f, 0, 0}, {0, 0, 4}, white);
+  PunctualLight sun;
+  sun.type = PunctualLight::Type::Directional;
+  sun.intensity = kIrradiance;
+  sun.direction = normalize(Vec3f{1, -1, 0});
+  s.lights.push_back(sun);
+  const Accel accel(s);
+  const PinholeCamera camera = make_pinhole({1.1, 0.4, 0.8}, {1.1, 1.0, 0}, 0.2, kSize, kSize);
+  RenderSettings rs = settings(Integrator::Light, 9, 64);
+  rs.max_depth = 3;
+  const RenderResult r = render_image(accel, camera, rs);
+  rs.integrator = Integrator::Path;
+  const RenderResult path = render_image(accel, camera, rs);
+  double rendered = 0, path_rendered = 0;
+  for (int y = 0; y < kSize; ++y)
+    for (int x = 0; x < kSize; ++x) {
+      rendered += r.image.at(x, y).y / double(kSize * kSize);
+      path_rendered += path.image.at(x, y).y / double(kSize * kSize);
+    }
+  const double expected = kAlbedo / std::numbers::pi * kIrradiance * std::sqrt(0.5);
+  EXPECT_NEAR(rendered / expected, 1.0, 0.03) << "light " << rendered << ", expected " << expected;
+  EXPECT_EQ(path_rendered, 0.0);
+}
+
 // The join to the realistic camera measures the solid angle of the entrance pupil: from a
 // point y on the axis, D in front of the entrance pupil of radius a, the rays that pass the
 // lens fill the cone of the pupil, Omega = 2 pi (1 - D / sqrt(D^2 + a^2)). The join's weight
