@@ -7,6 +7,31 @@
 
 namespace lr {
 
+namespace {
+
+// Calls add(x, y, w) for every pixel (x, y) of [x_lo, x_hi] x [y_lo, y_hi] whose centre lies
+// within the radius of `raster`, w the truncated Gaussian's weight there (film.h).
+template <class Add>
+void for_each_gaussian_weight(Vec2d raster, const FilterSettings& f, float inv_two_sigma2, float offset, int x_lo,
+                              int x_hi, int y_lo, int y_hi, Add add) {
+  const float r = f.radius_px;
+  const int px0 = std::max(x_lo, int(std::ceil(raster.x - 0.5 - r)));
+  const int px1 = std::min(x_hi, int(std::floor(raster.x - 0.5 + r)));
+  const int py0 = std::max(y_lo, int(std::ceil(raster.y - 0.5 - r)));
+  const int py1 = std::min(y_hi, int(std::floor(raster.y - 0.5 + r)));
+  for (int y = py0; y <= py1; ++y) {
+    const float dy = float(double(y) + 0.5 - raster.y);
+    for (int x = px0; x <= px1; ++x) {
+      const float dx = float(double(x) + 0.5 - raster.x);
+      const float d2 = dx * dx + dy * dy;
+      if (d2 >= r * r) continue;
+      add(x, y, std::exp(-d2 * inv_two_sigma2) - offset);
+    }
+  }
+}
+
+}  // namespace
+
 FilmTile::FilmTile(int x0, int y0, int x1, int y1, int image_width, int image_height, const FilterSettings& filter)
     : m_filter(filter) {
   int margin = 0;
@@ -31,21 +56,10 @@ void FilmTile::add_sample(Vec2d raster, Rgb value) {
     m_sums[size_t(y - m_by0) * size_t(stride) + size_t(x - m_bx0)].add_unit_weight(value);
     return;
   }
-  const float r = m_filter.radius_px;
-  const int px0 = std::max(m_bx0, int(std::ceil(raster.x - 0.5 - r)));
-  const int px1 = std::min(m_bx1 - 1, int(std::floor(raster.x - 0.5 + r)));
-  const int py0 = std::max(m_by0, int(std::ceil(raster.y - 0.5 - r)));
-  const int py1 = std::min(m_by1 - 1, int(std::floor(raster.y - 0.5 + r)));
-  for (int y = py0; y <= py1; ++y) {
-    const float dy = float(double(y) + 0.5 - raster.y);
-    for (int x = px0; x <= px1; ++x) {
-      const float dx = float(double(x) + 0.5 - raster.x);
-      const float d2 = dx * dx + dy * dy;
-      if (d2 >= r * r) continue;
-      const float w = std::exp(-d2 * m_inv_two_sigma2) - m_gauss_offset;
-      m_sums[size_t(y - m_by0) * size_t(stride) + size_t(x - m_bx0)].add(value, w);
-    }
-  }
+  for_each_gaussian_weight(raster, m_filter, m_inv_two_sigma2, m_gauss_offset, m_bx0, m_bx1 - 1, m_by0, m_by1 - 1,
+                           [&](int x, int y, float w) {
+                             m_sums[size_t(y - m_by0) * size_t(stride) + size_t(x - m_bx0)].add(value, w);
+                           });
 }
 
 Film::Film(int width, int height, const FilterSettings& filter) : m_filter(filter), m_sums(width, height) {
@@ -69,20 +83,10 @@ void Film::add_splat(Vec2d raster, Rgb value) {
     m_sums.at(x, y).add_splat(value);
     return;
   }
-  const float r = m_filter.radius_px;
   const float inv_two_sigma2 = 1.0f / (2.0f * m_filter.sigma_px * m_filter.sigma_px);
-  const float offset = std::exp(-r * r * inv_two_sigma2);
-  const int px0 = std::max(0, int(std::ceil(raster.x - 0.5 - r))), px1 = std::min(w - 1, int(std::floor(raster.x - 0.5 + r)));
-  const int py0 = std::max(0, int(std::ceil(raster.y - 0.5 - r))), py1 = std::min(h - 1, int(std::floor(raster.y - 0.5 + r)));
-  for (int y = py0; y <= py1; ++y) {
-    const float dy = float(double(y) + 0.5 - raster.y);
-    for (int x = px0; x <= px1; ++x) {
-      const float dx = float(double(x) + 0.5 - raster.x);
-      const float d2 = dx * dx + dy * dy;
-      if (d2 >= r * r) continue;
-      m_sums.at(x, y).add_splat(value * (std::exp(-d2 * inv_two_sigma2) - offset));
-    }
-  }
+  const float offset = std::exp(-m_filter.radius_px * m_filter.radius_px * inv_two_sigma2);
+  for_each_gaussian_weight(raster, m_filter, inv_two_sigma2, offset, 0, w - 1, 0, h - 1,
+                           [&](int x, int y, float weight) { m_sums.at(x, y).add_splat(value * weight); });
 }
 
 void Film::merge_tile(const FilmTile& tile) {

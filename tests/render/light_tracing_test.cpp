@@ -18,6 +18,7 @@
 #include "optics/lens_system.h"
 #include "render/renderer.h"
 #include "scene/accel.h"
+#include "block_stats.h"
 #include "test_scenes.h"
 
 namespace lr {
@@ -130,54 +131,24 @@ RenderSettings settings(Integrator integrator, uint64_t seed, int spp) {
   return rs;
 }
 
-struct BlockStats {
-  std::vector<double> mean, stderr_;
-};
-
-// Per block of 8x8 pixels: the mean over `seeds` independent renders, and its standard error
-// from the spread between them.
-BlockStats render_blocks(const Accel& accel, const Camera& camera, Integrator integrator, int seeds, int spp) {
-  std::vector<double> sum(kBlocks), sum2(kBlocks);
-  for (int seed = 0; seed < seeds; ++seed) {
-    const RenderResult r = render_image(accel, camera, settings(integrator, uint64_t(7000 + seed), spp));
-    std::vector<double> block(kBlocks);
-    for (int y = 0; y < kSize; ++y)
-      for (int x = 0; x < kSize; ++x) {
-        const Rgb& p = r.image.at(x, y);
-        block[size_t((y / kBlock) * (kSize / kBlock) + x / kBlock)] += (p.x + p.y + p.z) / 3.0 / (kBlock * kBlock);
-      }
-    for (int b = 0; b < kBlocks; ++b) {
-      sum[size_t(b)] += block[size_t(b)];
-      sum2[size_t(b)] += block[size_t(b)] * block[size_t(b)];
-    }
-  }
-  BlockStats out;
-  for (int b = 0; b < kBlocks; ++b) {
-    const double m = sum[size_t(b)] / seeds;
-    const double var = (sum2[size_t(b)] / seeds - m * m) * seeds / (seeds - 1);
-    out.mean.push_back(m);
-    out.stderr_.push_back(std::sqrt(std::max(0.0, var) / seeds));
-  }
-  return out;
-}
-
 // z-test per block, |z| < 4.5: with 16 render-to-render samples per integrator the statistic
 // is close to t-distributed (about 30 dof), P(|t| > 4.5) ~ 1e-4 per block.
 void expect_same_image(const Camera& camera, int spp_path, int spp_light, const Scene& scene = lit_room()) {
   const Accel accel(scene);
   constexpr int kSeeds = 16;
-  const BlockStats path = render_blocks(accel, camera, Integrator::Path, kSeeds, spp_path);
-  const BlockStats light = render_blocks(accel, camera, Integrator::Light, kSeeds, spp_light);
+  auto blocks = [&](Integrator integrator, int spp) {
+    return test::render_blocks(kSeeds, 7000, kBlock, [&](uint64_t seed) {
+      return render_image(accel, camera, settings(integrator, seed, spp)).image;
+    });
+  };
+  const test::BlockStats path = blocks(Integrator::Path, spp_path), light = blocks(Integrator::Light, spp_light);
   double mean_path = 0, mean_light = 0;
-  for (int b = 0; b < kBlocks; ++b) {
-    const double z = (light.mean[size_t(b)] - path.mean[size_t(b)]) /
-                     std::sqrt(light.stderr_[size_t(b)] * light.stderr_[size_t(b)] +
-                               path.stderr_[size_t(b)] * path.stderr_[size_t(b)] + 1e-30);
-    EXPECT_LT(std::abs(z), 4.5) << "block " << b << ": path " << path.mean[size_t(b)] << " +- "
-                                << path.stderr_[size_t(b)] << ", light " << light.mean[size_t(b)] << " +- "
-                                << light.stderr_[size_t(b)];
-    mean_path += path.mean[size_t(b)] / kBlocks;
-    mean_light += light.mean[size_t(b)] / kBlocks;
+  for (size_t b = 0; b < path.mean.size(); ++b) {
+    EXPECT_LT(std::abs(test::block_z(light, path, b)), 4.5)
+        << "block " << b << ": path " << path.mean[b] << " +- " << path.stderr_[b] << ", light " << light.mean[b]
+        << " +- " << light.stderr_[b];
+    mean_path += path.mean[b] / kBlocks;
+    mean_light += light.mean[b] / kBlocks;
   }
   EXPECT_GT(mean_path, 0.0);
   EXPECT_NEAR(mean_light / mean_path, 1.0, 0.03);

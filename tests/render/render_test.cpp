@@ -18,6 +18,7 @@
 #include "optics/lens_system.h"
 #include "render/renderer.h"
 #include "scene/accel.h"
+#include "block_stats.h"
 #include "test_scenes.h"
 
 namespace lr {
@@ -302,39 +303,14 @@ Scene transport_scene() {
   return s;
 }
 
-struct BlockStats {
-  std::vector<double> mean, stderr_;
-};
-
-// Per block of 16x16 pixels: the mean over `seeds` independent renders and its standard
-// error from the spread between renders.
-BlockStats render_blocks(const Accel& accel, const Camera& camera, LightTransport transport, int seeds) {
-  constexpr int kBlock = 16, kBlocks = (64 / kBlock) * (64 / kBlock);
-  std::vector<double> sum(kBlocks), sum2(kBlocks);
-  for (int seed = 0; seed < seeds; ++seed) {
+// 64x64 renders at 4 spp, depth 4, blocks of 16x16 pixels, seeds 1000, 1001, ...
+test::BlockStats render_blocks(const Accel& accel, const Camera& camera, LightTransport transport, int seeds) {
+  return test::render_blocks(seeds, 1000, 16, [&](uint64_t seed) {
     RenderSettings rs = small_settings(4, 4);
-    rs.seed = uint64_t(1000 + seed);
+    rs.seed = seed;
     rs.transport = transport;
-    const RenderResult r = render_image(accel, camera, rs);
-    std::vector<double> block(kBlocks);
-    for (int y = 0; y < 64; ++y)
-      for (int x = 0; x < 64; ++x) {
-        const Rgb& p = r.image.at(x, y);
-        block[size_t((y / kBlock) * (64 / kBlock) + x / kBlock)] += (p.x + p.y + p.z) / 3.0 / (kBlock * kBlock);
-      }
-    for (int b = 0; b < kBlocks; ++b) {
-      sum[size_t(b)] += block[size_t(b)];
-      sum2[size_t(b)] += block[size_t(b)] * block[size_t(b)];
-    }
-  }
-  BlockStats out;
-  for (int b = 0; b < kBlocks; ++b) {
-    const double m = sum[size_t(b)] / seeds;
-    const double var = (sum2[size_t(b)] / seeds - m * m) * seeds / (seeds - 1);
-    out.mean.push_back(m);
-    out.stderr_.push_back(std::sqrt(std::max(0.0, var) / seeds));
-  }
-  return out;
+    return render_image(accel, camera, rs).image;
+  });
 }
 
 // z-test per block, |z| < 4.5: with 24 render-to-render samples the statistic is
@@ -344,13 +320,11 @@ TEST(LightTransport, LightSamplingBsdfSamplingAndMisAgree) {
   const Accel accel(scene);
   const Camera camera = make_pinhole({0, 1.2, 3.5}, {0, 0.4, 0}, 0.55, 64, 64);
   constexpr int kSeeds = 24;
-  const BlockStats mis = render_blocks(accel, camera, LightTransport::Mis, kSeeds);
-  const BlockStats light = render_blocks(accel, camera, LightTransport::LightSamplingOnly, kSeeds);
-  const BlockStats bsdf = render_blocks(accel, camera, LightTransport::BsdfSamplingOnly, kSeeds);
+  const test::BlockStats mis = render_blocks(accel, camera, LightTransport::Mis, kSeeds);
+  const test::BlockStats light = render_blocks(accel, camera, LightTransport::LightSamplingOnly, kSeeds);
+  const test::BlockStats bsdf = render_blocks(accel, camera, LightTransport::BsdfSamplingOnly, kSeeds);
   for (size_t b = 0; b < mis.mean.size(); ++b) {
-    auto z = [&](const BlockStats& a, const BlockStats& c) {
-      return (a.mean[b] - c.mean[b]) / std::sqrt(a.stderr_[b] * a.stderr_[b] + c.stderr_[b] * c.stderr_[b] + 1e-30);
-    };
+    auto z = [&](const test::BlockStats& a, const test::BlockStats& c) { return test::block_z(a, c, b); };
     EXPECT_LT(std::abs(z(mis, light)), 4.5) << "block " << b << ": MIS " << mis.mean[b] << " light " << light.mean[b];
     EXPECT_LT(std::abs(z(mis, bsdf)), 4.5) << "block " << b << ": MIS " << mis.mean[b] << " BSDF " << bsdf.mean[b];
     EXPECT_LT(std::abs(z(light, bsdf)), 4.5) << "block " << b << ": light " << light.mean[b] << " BSDF " << bsdf.mean[b];
