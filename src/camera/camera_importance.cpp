@@ -37,7 +37,7 @@ double raster_area_per_sr(const FilmGeometry& film, double tan_w, double tan_h, 
 
 }  // namespace
 
-CameraImportance::CameraImportance(const Camera& camera) : m_camera(camera) {
+CameraImportance::CameraImportance(const Camera& camera, bool entrance_tables) : m_camera(camera) {
   const Mat4& world_from_camera = std::visit([](const auto& c) -> const Mat4& { return c.world_from_camera; }, camera);
   m_camera_from_world = inverse_affine(world_from_camera);
   if (const auto* r = std::get_if<RealisticCamera>(&camera)) {
@@ -51,6 +51,7 @@ CameraImportance::CameraImportance(const Camera& camera) : m_camera(camera) {
     m_front_z_min_mm = front.vertex_z_mm - sag_max - kCapMarginMm;
     m_front_radius_mm = front.aperture_radius_mm;
     m_pixel_area_mm2 = r->film.width_mm() * r->film.height_mm() / (double(r->film.width_px) * double(r->film.height_px));
+    if (entrance_tables) m_entrance.emplace(*r->lens, m_front_plane_z_mm, m_front_radius_mm);
   }
 }
 
@@ -107,10 +108,16 @@ std::optional<CameraConnection> CameraImportance::connect_realistic(const Realis
   // every line that can pass.
   const double t_min = (y.z - m_front_plane_z_mm) / (y.z - m_front_z_min_mm);
   const double y_r = std::sqrt(y.x * y.x + y.y * y.y);
-  const double radius = m_front_radius_mm + (1.0 - t_min) * std::max(0.0, y_r - m_front_radius_mm);
-  const Vec2d disk = concentric_sample_disk(u) * radius;
-  const double pdf_mm2 = 1.0 / (std::numbers::pi * radius * radius);
-  const Vec3d p{disk.x, disk.y, m_front_plane_z_mm};
+  const double enclosing = m_front_radius_mm + (1.0 - t_min) * std::max(0.0, y_r - m_front_radius_mm);
+  FrontPlaneDisk disk{{0, 0}, enclosing};
+  if (m_entrance) {
+    const std::optional<FrontPlaneDisk> bounds = m_entrance->disk_for(y, enclosing);
+    if (!bounds) return std::nullopt;
+    disk = *bounds;
+  }
+  const Vec2d q = disk.centre_mm + concentric_sample_disk(u) * disk.radius_mm;
+  const double pdf_mm2 = 1.0 / (std::numbers::pi * disk.radius_mm * disk.radius_mm);
+  const Vec3d p{q.x, q.y, m_front_plane_z_mm};
   const Vec3d toward_film = normalize(p - y);
   LensRay out;
   const double trace_nm = c.spectral ? wavelength_nm : kWavelengthD_nm;

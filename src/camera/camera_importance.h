@@ -13,8 +13,9 @@
 // area; w is `direction`, and `weight` holds the rest (the 1 / r^2 of the edge included):
 //  - realistic: the lens conserves etendue (cos θ cos θ' dA dA' / r^2 on the film side
 //    equals cos θ_p dA_p dω_p at the front plane), so with the front-plane point p drawn
-//    with density pdf_p (1/mm^2), weight = T cos θ_p / (pdf_p r^2 A_pix), T the iris mask's
-//    transmission and A_pix the pixel's area in mm^2;
+//    with density pdf_p (1/mm^2; uniform on the entrance-pupil bounds' disk for y),
+//    weight = T cos θ_p / (pdf_p r^2 A_pix), T the iris mask's transmission and A_pix the
+//    pixel's area in mm^2;
 //  - pinhole: raster area per solid angle, weight = W H / (4 tan_w tan_h cos^3 θ r^2);
 //  - thin lens: the same, with θ the angle of the ray through the sampled lens point (the
 //    uniform lens density cancels against the measurement's 1 / A_lens).
@@ -23,6 +24,7 @@
 
 #include "camera/camera.h"
 #include "core/vec.h"
+#include "pupils/entrance_pupil.h"
 
 namespace lr {
 
@@ -36,7 +38,10 @@ struct CameraConnection {
 
 class CameraImportance {
  public:
-  explicit CameraImportance(const Camera& camera);
+  // entrance_tables: for the realistic camera, build the entrance-pupil bounds
+  // (pupils/entrance_pupil.h, a fraction of a second) so that most joins pass the lens;
+  // without them joins draw the whole enclosing disk of the front plane (still unbiased).
+  explicit CameraImportance(const Camera& camera, bool entrance_tables = true);
   // A connection from scene point `point` (world) for lens sample u; nullopt when the
   // point is behind the camera, the sampled ray dies in the lens or lands off the film.
   // wavelength_nm: the path's wavelength (a spectral realistic camera traces at it).
@@ -56,6 +61,7 @@ class CameraImportance {
   // m_front_plane_z_mm] (lens frame); joins draw points on the plane z = m_front_plane_z_mm.
   double m_front_plane_z_mm = 0, m_front_z_min_mm = 0, m_front_radius_mm = 0;
   double m_pixel_area_mm2 = 0;
+  std::optional<EntrancePupilBounds> m_entrance;
 };
 
 }  // namespace lr

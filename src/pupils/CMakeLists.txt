@@ -1,6 +1,8 @@
 # The pupils room: exit-pupil tables (where rays from a film point can leave through the
-# rear element), their builder and the iris carving. Depends on optics.
+# rear element), their builder and the iris carving, and the entrance-pupil bounds (where
+# the light tracer's joins enter the front element). Depends on optics.
 add_library(lr_pupils STATIC
+  entrance_pupil.cpp
   exit_pupil.cpp
   exit_pupil_build.cpp
   exit_pupil_iris.cpp)

@@ -61,7 +61,7 @@ class TileRenderer {
   TileRenderer(const Accel& accel, const Camera& camera, const RenderSettings& settings)
       : m_camera(camera), m_spectral(camera_is_spectral(camera)), m_settings(settings), m_materials(accel.scene()),
         m_lights(accel.scene(), accel.bounds_min(), accel.bounds_max()),
-        m_tracer{accel, m_materials, m_lights, settings.max_depth, settings.transport}, m_importance(camera),
+        m_tracer{accel, m_materials, m_lights, settings.max_depth, settings.transport}, m_importance(camera, settings.integrator == Integrator::Light),
         m_light_tracer{accel, m_materials, m_lights, m_importance, settings.max_depth} {
     const double cx = 0.5 * settings.width, cy = 0.5 * settings.height;
     m_centre = {cx, cy};

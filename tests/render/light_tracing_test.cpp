@@ -334,6 +334,53 @@ TEST(LightTracing, OneAndTwoThreadsGiveBitIdenticalImages) {
   EXPECT_EQ(differing, 0u);
 }
 
+// The entrance-pupil bounds make many more joins pass from points in the field of the
+// double Gauss (full frame, focused at 3 m), fully open and at f/8, on the axis and toward
+// the corners, and keep every join that passes: the same mean weight as joins drawn over
+// the whole enclosing disk, within 4 standard errors.
+TEST(LightTracing, JoinsThroughTheEntrancePupilBoundsMostlyPassAndLoseNothing) {
+  for (const double f_number : {0.0, 8.0}) {
+    auto lens = std::make_shared<LensSystem>(load_lens_file("lenses/dgauss.dat"), 36.36);
+    if (f_number > 0) lens->set_stop_diameter_mm(stop_diameter_for_f_number(*lens, f_number));
+    lens->set_film_distance_mm(film_distance_for_focus(*lens, 3.0));
+    FilmGeometry film;
+    film.width_px = 36;
+    film.height_px = 24;
+    const Camera camera = make_realistic_camera(Mat4::identity(), lens, film, LensSampling::RearElement);
+    const CameraImportance bounded(camera), plain(camera, false);
+    // Directions toward 0%, 40% and 80% of the half-diagonal (half-angle ~23 degrees).
+    for (const double tan_field : {0.0, 0.17, 0.34}) {
+      SCOPED_TRACE("f/" + std::to_string(f_number) + ", tan " + std::to_string(tan_field));
+      const Vec3f y{float(3.0 * tan_field * 0.8), float(3.0 * tan_field * 0.6), -3.0f};
+      constexpr int kN = 100000;
+      Pcg32 rng(23);
+      int passed = 0, passed_plain = 0;
+      double sum_bounded = 0, sum2_bounded = 0, sum_plain = 0, sum2_plain = 0;
+      for (int i = 0; i < kN; ++i) {
+        if (const auto c = bounded.connect(y, {rng.next_double(), rng.next_double()}, kWavelengthD_nm)) {
+          ++passed;
+          sum_bounded += c->weight, sum2_bounded += c->weight * c->weight;
+        }
+        if (const auto c = plain.connect(y, {rng.next_double(), rng.next_double()}, kWavelengthD_nm)) {
+          ++passed_plain;
+          sum_plain += c->weight, sum2_plain += c->weight * c->weight;
+        }
+      }
+      const double m_b = sum_bounded / kN, m_p = sum_plain / kN;
+      const double se = std::sqrt((sum2_bounded / kN - m_b * m_b) / kN + (sum2_plain / kN - m_p * m_p) / kN);
+      ASSERT_GT(m_p, 0.0);
+      EXPECT_LT(std::abs(m_b - m_p), 4 * se) << "bounded " << m_b << ", plain " << m_p;
+      // Measured: fully open 97.7%, 67.1%, 41.4% (the front element is the stop there, so
+      // the enclosing disk does as well; toward the corners the vignetted pupil is a cat's
+      // eye, which a disk bounds loosely); f/8 71.6%, 70.4%, 66.8%, where the enclosing disk
+      // passes 6%.
+      EXPECT_GT(double(passed) / kN, 0.35) << "plain " << double(passed_plain) / kN;
+      EXPECT_GE(passed, passed_plain * 99 / 100);
+      if (f_number == 8.0) EXPECT_GT(passed, 5 * passed_plain);
+    }
+  }
+}
+
 // A film -> scene ray through the double Gauss, followed back from a scene point on it by
 // the scene -> film tracer, lands on the film point it started from.
 TEST(LightTracing, SceneToFilmTraceReturnsToTheFilmPoint) {
