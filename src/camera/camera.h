@@ -44,6 +44,7 @@ struct CameraRay {
 enum class LensSampling { RearElement, ExitPupil };
 
 class ExitPupilSampler;  // pupils/exit_pupil.h
+class EntrancePupilBounds;  // pupils/entrance_pupil.h
 
 struct PinholeCamera {
   Mat4 world_from_camera;  // at the pinhole
@@ -72,6 +73,10 @@ struct RealisticCamera {
   // the renderer weights the sample's RGB radiance by the channel sensitivities there
   // (core/spectrum.h). make_realistic_camera turns it on for a lens that disperses.
   bool spectral = false;
+  // Light tracing's joins draw lens points inside these (camera_importance.h). Optional: a
+  // CameraImportance builds its own without them; add_entrance_pupil_bounds builds them once
+  // for a camera that renders many times.
+  std::shared_ptr<const EntrancePupilBounds> entrance;
 };
 
 using Camera = std::variant<PinholeCamera, ThinLensCamera, RealisticCamera>;

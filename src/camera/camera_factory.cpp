@@ -31,7 +31,7 @@ RealisticCamera make_realistic_camera(const Mat4& world_from_film, std::shared_p
                                       const FilmGeometry& film, LensSampling sampling) {
   LR_CHECK(lens != nullptr && film.width_px > 0 && film.height_px > 0);
   check_rear_rim_clears_film(*lens);
-  RealisticCamera camera{world_from_film, std::move(lens), film, sampling, nullptr, {}, false};
+  RealisticCamera camera{world_from_film, std::move(lens), film, sampling, nullptr, {}, false, nullptr};
   camera.spectral = camera.lens->is_dispersive();
   if (sampling == LensSampling::ExitPupil && camera.lens->is_dispersive()) {
     for (int band = 0; band < kPupilWavelengthBands; ++band)

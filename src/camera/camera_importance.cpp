@@ -37,6 +37,12 @@ double raster_area_per_sr(const FilmGeometry& film, double tan_w, double tan_h, 
 
 }  // namespace
 
+void add_entrance_pupil_bounds(RealisticCamera& camera) {
+  camera.entrance.reset();
+  const CameraImportance importance(camera);  // builds them for the front plane it finds
+  camera.entrance = importance.entrance_bounds();
+}
+
 CameraImportance::CameraImportance(const Camera& camera, bool entrance_tables) : m_camera(camera) {
   const Mat4& world_from_camera = std::visit([](const auto& c) -> const Mat4& { return c.world_from_camera; }, camera);
   m_camera_from_world = inverse_affine(world_from_camera);
@@ -51,7 +57,9 @@ CameraImportance::CameraImportance(const Camera& camera, bool entrance_tables) :
     m_front_z_min_mm = front.vertex_z_mm - sag_max - kCapMarginMm;
     m_front_radius_mm = front.aperture_radius_mm;
     m_pixel_area_mm2 = r->film.width_mm() * r->film.height_mm() / (double(r->film.width_px) * double(r->film.height_px));
-    if (entrance_tables) m_entrance.emplace(*r->lens, m_front_plane_z_mm, m_front_radius_mm);
+    if (entrance_tables)
+      m_entrance = r->entrance ? r->entrance
+                               : std::make_shared<const EntrancePupilBounds>(*r->lens, m_front_plane_z_mm, m_front_radius_mm);
   }
 }
 

@@ -20,6 +20,7 @@
 //  - thin lens: the same, with θ the angle of the ray through the sampled lens point (the
 //    uniform lens density cancels against the measurement's 1 / A_lens).
 #pragma once
+#include <memory>
 #include <optional>
 
 #include "camera/camera.h"
@@ -38,14 +39,17 @@ struct CameraConnection {
 
 class CameraImportance {
  public:
-  // entrance_tables: for the realistic camera, build the entrance-pupil bounds
-  // (pupils/entrance_pupil.h, a fraction of a second) so that most joins pass the lens;
-  // without them joins draw the whole enclosing disk of the front plane (still unbiased).
+  // entrance_tables: for the realistic camera, use the entrance-pupil bounds
+  // (pupils/entrance_pupil.h: the camera's, or built here in a fraction of a second) so that
+  // many more joins pass a stopped-down lens; without them joins draw the whole enclosing
+  // disk of the front plane (still unbiased).
   explicit CameraImportance(const Camera& camera, bool entrance_tables = true);
   // A connection from scene point `point` (world) for lens sample u; nullopt when the
   // point is behind the camera, the sampled ray dies in the lens or lands off the film.
   // wavelength_nm: the path's wavelength (a spectral realistic camera traces at it).
   std::optional<CameraConnection> connect(Vec3f point, Vec2d u, double wavelength_nm) const;
+  // The entrance-pupil bounds in use (realistic camera with entrance_tables), else null.
+  const std::shared_ptr<const EntrancePupilBounds>& entrance_bounds() const { return m_entrance; }
 
  private:
   std::optional<CameraConnection> connect_pinhole(const PinholeCamera& c, Vec3d p_camera) const;
@@ -61,7 +65,10 @@ class CameraImportance {
   // m_front_plane_z_mm] (lens frame); joins draw points on the plane z = m_front_plane_z_mm.
   double m_front_plane_z_mm = 0, m_front_z_min_mm = 0, m_front_radius_mm = 0;
   double m_pixel_area_mm2 = 0;
-  std::optional<EntrancePupilBounds> m_entrance;
+  std::shared_ptr<const EntrancePupilBounds> m_entrance;
 };
+
+// Builds camera.entrance for the lens's current state (stop, iris, film distance).
+void add_entrance_pupil_bounds(RealisticCamera& camera);
 
 }  // namespace lr

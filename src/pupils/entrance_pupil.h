@@ -33,8 +33,8 @@ struct FrontPlaneDisk {
 
 class EntrancePupilBounds {
  public:
-  static constexpr int kAngleBins = 256;  // over [0, pi/2)
-  static constexpr int kStages = 3, kTrialsPerStage = 1024, kFinalTrials = 4096;
+  static constexpr int kAngleBins = 128;  // over [0, pi/2)
+  static constexpr int kStages = 3, kTrialsPerStage = 512, kFinalTrials = 4096;
 
   // plane_z_mm: the front plane (in front of the front cap); clear_radius_mm: the front
   // cap's clear semi-aperture. The lens's current stop, iris and film distance hold.

@@ -116,7 +116,9 @@ RealisticCamera realistic_camera() {
   film.width_px = kSize;
   film.height_px = kSize;
   film.diagonal_mm = 30;
-  return make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::RearElement);
+  RealisticCamera camera = make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::RearElement);
+  add_entrance_pupil_bounds(camera);  // once for the many renders of a test
+  return camera;
 }
 
 RenderSettings settings(Integrator integrator, uint64_t seed, int spp) {
@@ -179,8 +181,8 @@ TEST(LightTracing, ConvergesThroughADispersivePatentLensBehindASixBladeIris) {
   FilmGeometry film;
   film.width_px = film.height_px = kSize;
   film.diagonal_mm = 50;
-  const RealisticCamera camera =
-      make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::RearElement);
+  RealisticCamera camera = make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::RearElement);
+  add_entrance_pupil_bounds(camera);
   ASSERT_TRUE(camera.spectral);
   expect_same_image(camera, 16, 16, specular_room());
 }
@@ -376,7 +378,9 @@ TEST(LightTracing, JoinsThroughTheEntrancePupilBoundsMostlyPassAndLoseNothing) {
       // passes 6%.
       EXPECT_GT(double(passed) / kN, 0.35) << "plain " << double(passed_plain) / kN;
       EXPECT_GE(passed, passed_plain * 99 / 100);
-      if (f_number == 8.0) EXPECT_GT(passed, 5 * passed_plain);
+      if (f_number == 8.0) {
+        EXPECT_GT(passed, 5 * passed_plain);
+      }
     }
   }
 }
