@@ -51,6 +51,8 @@ void start_watching_interrupts() {
   sigaction(SIGTERM, &action, nullptr);
 }
 
+int interrupt_signal() { return g_stop.load() ? g_signal.load() : 0; }
+
 Interrupted::Interrupted(int s) : std::runtime_error("interrupted by signal " + std::to_string(s)), signal_number(s) {}
 
 InterruptListener::InterruptListener() { g_listening.store(true); }

@@ -20,7 +20,13 @@ struct Interrupted : std::runtime_error {
   int signal_number;
 };
 
-// While one exists, the first signal sets stop() instead of ending the process.
+// The signal that asked a listening render to stop, or 0 (it stays set after the listener).
+int interrupt_signal();
+
+// While one exists, the first signal sets stop() instead of ending the process. Only what
+// has work to save listens (a render, and the writes of what it rendered): a signal while
+// the scene loads, the pupil tables are built or a later output blocks ends the process at
+// once (issue 25).
 class InterruptListener {
  public:
   InterruptListener();

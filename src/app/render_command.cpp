@@ -68,7 +68,6 @@ struct RunContext {
   const LoadedScene& loaded;
   RunWriter& writer;
   const RunIdentity* identity;  // when the run writes or reads partial render files
-  const InterruptListener& interrupts;
 };
 
 void write_checkpoint(const RunContext& run, const PlannedImage& image, const RenderState& state) {
@@ -85,8 +84,11 @@ ImageStats render_and_write(const RunContext& run, const PlannedImage& image, bo
   const Camera camera = make_planned_camera(plan, image, run.loaded);
   if (first) run.writer.write_ray_dump(image);
   RenderState state = start_render_state(plan, image, run.identity);
+  // From here until this image's files are written, a first signal stops the render and
+  // saves what it has; before (loading, pupil tables) it ends the process at once.
+  const InterruptListener interrupts;
   RenderControl control;
-  control.stop = &run.interrupts.stop();
+  control.stop = &interrupts.stop();
   if (plan.options.checkpoint_s > 0) {
     control.checkpoint_interval_s = plan.options.checkpoint_s;
     control.checkpoint = [&](const RenderState& s) { write_checkpoint(run, image, s); };
@@ -124,7 +126,6 @@ void run_render_command(const RenderOptions& options, Clock::time_point start) {
   RenderPlan plan = make_render_plan(options);
   // Here, not in the plan: `slurm` plans on a login node, whose limits are not the job's.
   check_render_memory(plan);  // before the scene loads
-  const InterruptListener interrupts;
 
   std::optional<tbb::global_control> thread_limit;
   if (options.threads > 0) thread_limit.emplace(tbb::global_control::max_allowed_parallelism, size_t(options.threads));
@@ -135,13 +136,13 @@ void run_render_command(const RenderOptions& options, Clock::time_point start) {
   const std::optional<RunIdentity> identity = partial_files ? std::optional(make_run_identity(plan)) : std::nullopt;
 
   RunWriter writer(plan);
-  const RunContext context{plan, *loaded, writer, identity ? &*identity : nullptr, interrupts};
+  const RunContext context{plan, *loaded, writer, identity ? &*identity : nullptr};
   RunStats run;
   run.triangles = loaded->scene.stats.triangles;
   try {
-    for (size_t i = 0; i < plan.images.size() && !interrupts.stop().load(); ++i)
+    for (size_t i = 0; i < plan.images.size() && interrupt_signal() == 0; ++i)
       run.add(render_and_write(context, plan.images[i], i == 0));
-    if (!interrupts.stop().load()) {
+    if (interrupt_signal() == 0) {
       writer.write_contact_sheet();
       run.wall_s = seconds_since(start);
       if (!options.stats_path.empty()) writer.write_stats(make_stats_json(plan, run));
@@ -152,7 +153,7 @@ void run_render_command(const RenderOptions& options, Clock::time_point start) {
     rethrow_listing_written(writer.written());
   }
   // What was written stays: finished images and the interrupted one.
-  if (interrupts.stop().load()) throw Interrupted(interrupts.signal_number());
+  if (const int signal_number = interrupt_signal()) throw Interrupted(signal_number);
   remove_checkpoints(plan);
   if (!options.quiet) print_summary_line(plan, run, writer.listed_files());
 }

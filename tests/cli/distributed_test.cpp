@@ -8,6 +8,7 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 
 #include <OpenImageIO/imageio.h>
@@ -296,6 +297,32 @@ TEST_F(Distributed, SecondSignalWhileWritingExitsAtOnceLeavingNothing) {
   kill(pid, SIGTERM);
   EXPECT_EQ(wait_for(pid), 143) << m_err;
   EXPECT_EQ(files(), std::vector<std::string>{"rays.csv"});  // written before the render
+}
+
+// Issue 25: a signal while nothing has been rendered yet (the exit-pupil tables of a
+// dispersive Zemax lens, three wavelength bands, take seconds to build) ends the process
+// within a second, leaving nothing; so does one while a finished render's --stats output
+// blocks (a FIFO no one reads), and the images it wrote stay.
+TEST_F(Distributed, SignalsWhileBuildingPupilTablesOrBlockedOnAnOutputEndTheRunAtOnce) {
+  const std::string lens = std::string(LR_SOURCE_DIR) + "/lenses/zemax/lens1.zmx";
+  const pid_t building = start({kScene, "--lens", lens, "--resolution", "32x32", "--spp", "1", "-q", "-o", "img"});
+  std::this_thread::sleep_for(std::chrono::milliseconds(700));
+  auto signalled = std::chrono::steady_clock::now();
+  kill(building, SIGINT);
+  EXPECT_EQ(wait_for(building), 130) << m_err;
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - signalled).count(), 1.0);
+  EXPECT_TRUE(files().empty()) << files().size() << " files";
+
+  ASSERT_EQ(::mkfifo(path("stats.json").c_str(), 0600), 0);
+  const pid_t blocked = start(with(kSmall, {"--spp", "2", "--stats", "stats.json", "-o", "done"}));
+  wait_until_exists(path("done.png"), 30);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // now opening the FIFO
+  signalled = std::chrono::steady_clock::now();
+  kill(blocked, SIGTERM);
+  EXPECT_EQ(wait_for(blocked), 143) << m_err;
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - signalled).count(), 1.0);
+  EXPECT_TRUE(fs::exists(path("done.exr")));
+  EXPECT_TRUE(no_temporaries());
 }
 
 TEST_F(Distributed, TerminatedCheckpointedRenderResumesBitIdentical) {
