@@ -197,10 +197,10 @@ void write_image(const std::string& path, const ImageRgb& image, float exposure_
 }
 
 LoadedImage read_image(const std::string& path) {
-  std::error_code ec;
-  // Only regular files: a FIFO would block the read forever, a device never end.
-  if (!fs::exists(path, ec)) throw InputError(FileLoc{path}, "image file not found");
-  if (!fs::is_regular_file(path, ec)) throw InputError(FileLoc{path}, "not a regular file");
+  // Only regular files: a FIFO would block the read forever, a device never end; a folder or
+  // a symlink loop is not a missing file either (issue 25).
+  if (const std::string problem = input_file_problem(path); !problem.empty())
+    throw InputError(FileLoc{path}, problem == "no such file" ? "image file not found" : problem);
   return read_from_input(path, OIIO::ImageInput::open(path));
 }
 

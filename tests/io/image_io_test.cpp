@@ -155,6 +155,25 @@ TEST(ImageIo, FailedWriteLeavesNothing) {
   }
 }
 
+// A texture path that is missing, a folder or a symlink loop: each says which.
+TEST(ImageIo, ReadingWhatIsNotARegularFileSaysSo) {
+  TempDir dir("kinds");
+  fs::create_directory(dir.path() / "folder");
+  fs::create_symlink(dir.path() / "loop_b", dir.path() / "loop_a");
+  fs::create_symlink(dir.path() / "loop_a", dir.path() / "loop_b");
+  auto message = [](const std::string& path) {
+    try {
+      read_image(path);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(message(dir.file("missing.png")), dir.file("missing.png") + ": image file not found");
+  EXPECT_EQ(message(dir.file("folder")), dir.file("folder") + ": not a regular file");
+  EXPECT_EQ(message(dir.file("loop_a")), dir.file("loop_a") + ": not a regular file");
+}
+
 TEST(ImageIo, RegisteredTemporariesAreRemoved) {
   TempDir dir("temps");
   const std::string tmp = temporary_path_for(dir.file("final.exr"));
