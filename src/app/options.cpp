@@ -143,9 +143,11 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
                  "what is seen in mirrors and glass). light: paths also start on the lights (area, point, spot, "
                  "directional, environment), bounce off a mirror or smooth glass and are joined to the camera "
                  "through the lens: caustics (light focused by glass and mirrors onto diffuse surfaces), which "
-                 "path tracing leaves as fireflies; camera paths take everything else. Same image in the limit; "
-                 "--max-depth counts the same vertices (docs/light-transport.md)")
-      ->check(CLI::IsMember({"path", "light"}));
+                 "path tracing leaves as fireflies; camera paths take everything else. bdpt: bidirectional path "
+                 "tracing, a camera path and a light path per sample joined in every way and weighted by multiple "
+                 "importance sampling (caustics, light through glass, small lamps seen in mirrors). Same image in "
+                 "the limit; --max-depth counts the same vertices (docs/light-transport.md)")
+      ->check(CLI::IsMember({"path", "light", "bdpt"}));
   app.add_option("--seed", o.seed, "Random seed (same seed: bit-identical image for any --threads)")
       ->check(seed_number());
   app.add_option("--threads", o.threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 4096));

@@ -278,7 +278,7 @@ void plan_rendering(RenderPlan& plan) {
   s.threads = o.threads;
   s.quiet = o.quiet;
   s.filter = o.filter == "gaussian" ? PixelFilter::Gaussian : PixelFilter::Box;
-  s.integrator = o.integrator == "light" ? Integrator::Light : Integrator::Path;
+  s.integrator = o.integrator == "light" ? Integrator::Light : o.integrator == "bdpt" ? Integrator::Bdpt : Integrator::Path;
 }
 
 // Rows follow the outer sweep axis when there are two.

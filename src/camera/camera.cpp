@@ -99,6 +99,13 @@ std::optional<RearPoint> sample_rear_point(const RealisticCamera& camera, Vec2d 
   return RearPoint{concentric_sample_disk(lens_sample) * r, 1.0 / (std::numbers::pi * r * r)};
 }
 
+double rear_point_pdf_of(const RealisticCamera& camera, Vec2d film_point, Vec2d rear_point, double wavelength_nm) {
+  if (camera.sampling == LensSampling::ExitPupil && pupil_for(camera, wavelength_nm).covers(film_point))
+    return pupil_for(camera, wavelength_nm).pdf(film_point, rear_point);
+  const double r = rear_sampling_radius_mm(*camera.lens, std::sqrt(film_point.x * film_point.x + film_point.y * film_point.y));
+  return rear_point.x * rear_point.x + rear_point.y * rear_point.y <= r * r ? 1.0 / (std::numbers::pi * r * r) : 0.0;
+}
+
 Vec3d film_to_rear_direction(Vec2d film_point, Vec2d rear_point, double rear_z_mm) {
   return normalize(Vec3d{rear_point.x - film_point.x, rear_point.y - film_point.y, rear_z_mm});
 }
@@ -218,6 +225,10 @@ std::optional<LensCameraRay> generate_lens_ray(const RealisticCamera& camera, Ve
   // cos(theta') / |x' - x|^2 integrand equals cos^4(theta) / d^2 there (irradiance_weight),
   // times the iris mask's transmission where the ray crossed the stop.
   return LensCameraRay{out, irradiance_weight(direction.z, d, rear->pdf_per_mm2) * traced.transmission};
+}
+
+double rear_point_pdf(const RealisticCamera& camera, Vec2d film_point, Vec2d rear_point, double wavelength_nm) {
+  return rear_point_pdf_of(camera, film_point, rear_point, wavelength_nm);
 }
 
 std::optional<CameraRay> generate_ray(const Camera& camera, const CameraSample& sample) {

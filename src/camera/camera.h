@@ -108,5 +108,10 @@ struct LensCameraRay {
 // dies in the lens or no rear point can be drawn.
 std::optional<LensCameraRay> generate_lens_ray(const RealisticCamera& camera, Vec2d film_point_mm, Vec2d lens_sample,
                                                double wavelength_nm = kWavelengthD_nm);
+// Density (1/mm^2) with which generate_lens_ray draws rear-vertex-plane point rear_point_mm
+// for film_point_mm (0 where it never draws it): what bidirectional path tracing's weights
+// need of the camera's own sampling (render/bdpt.h).
+double rear_point_pdf(const RealisticCamera& camera, Vec2d film_point_mm, Vec2d rear_point_mm,
+                      double wavelength_nm = kWavelengthD_nm);
 
 }  // namespace lr

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "core/sampling.h"
@@ -29,10 +30,12 @@ Vec2d raster_from_direction(const FilmGeometry& film, double tan_w, double tan_h
   return {(sx + 0.5) * film.width_px, (0.5 - sy) * film.height_px};
 }
 
+double raster_area(const FilmGeometry& film) { return double(film.width_px) * double(film.height_px); }
+
 // Raster area (px^2) per unit solid angle of a pinhole-like projection at angle θ from the
 // axis: (u, v) = (x / -z, y / -z) has du dv = dω / cos^3 θ, and the raster is linear in it.
 double raster_area_per_sr(const FilmGeometry& film, double tan_w, double tan_h, double cos_theta) {
-  return double(film.width_px) * double(film.height_px) / (4.0 * tan_w * tan_h * cos_theta * cos_theta * cos_theta);
+  return raster_area(film) / (4.0 * tan_w * tan_h * cos_theta * cos_theta * cos_theta);
 }
 
 }  // namespace
@@ -56,7 +59,8 @@ CameraImportance::CameraImportance(const Camera& camera, bool entrance_tables) :
     m_front_plane_z_mm = front.vertex_z_mm - sag_min + kCapMarginMm;
     m_front_z_min_mm = front.vertex_z_mm - sag_max - kCapMarginMm;
     m_front_radius_mm = front.aperture_radius_mm;
-    m_pixel_area_mm2 = r->film.width_mm() * r->film.height_mm() / (double(r->film.width_px) * double(r->film.height_px));
+    m_film_area_mm2 = r->film.width_mm() * r->film.height_mm();
+    m_pixel_area_mm2 = m_film_area_mm2 / (double(r->film.width_px) * double(r->film.height_px));
     if (entrance_tables)
       m_entrance = r->entrance ? r->entrance
                                : std::make_shared<const EntrancePupilBounds>(*r->lens, m_front_plane_z_mm, m_front_radius_mm);
@@ -71,7 +75,8 @@ std::optional<CameraConnection> CameraImportance::connect(Vec3f point, Vec2d u, 
 }
 
 std::optional<CameraConnection> CameraImportance::finish(const Mat4& world_from_camera, Vec3d p_camera, Vec3d q_camera,
-                                                         Vec2d raster, int width, int height, double weight) const {
+                                                         Vec2d raster, int width, int height, double weight,
+                                                         double pdf_direction) const {
   if (!(raster.x >= 0 && raster.x < width && raster.y >= 0 && raster.y < height) || !(weight > 0) ||
       !std::isfinite(weight))
     return std::nullopt;
@@ -79,15 +84,17 @@ std::optional<CameraConnection> CameraImportance::finish(const Mat4& world_from_
   const Vec3d to_camera = q - p;
   const double distance = length(to_camera);
   if (!(distance > 0)) return std::nullopt;
-  return CameraConnection{raster, vec_cast<float>(q), vec_cast<float>(to_camera / distance), float(distance), weight};
+  return CameraConnection{raster, vec_cast<float>(q), vec_cast<float>(to_camera / distance), float(distance), weight,
+                          pdf_direction};
 }
 
 std::optional<CameraConnection> CameraImportance::connect_pinhole(const PinholeCamera& c, Vec3d p) const {
   if (!(p.z < 0)) return std::nullopt;
   const double r2 = dot(p, p), cos_theta = -p.z / std::sqrt(r2);
   const Vec2d raster = raster_from_direction(c.film, c.tan_half_width, c.tan_half_height, p);
-  const double weight = raster_area_per_sr(c.film, c.tan_half_width, c.tan_half_height, cos_theta) / r2;
-  return finish(c.world_from_camera, p, {0, 0, 0}, raster, c.film.width_px, c.film.height_px, weight);
+  const double per_sr = raster_area_per_sr(c.film, c.tan_half_width, c.tan_half_height, cos_theta);
+  return finish(c.world_from_camera, p, {0, 0, 0}, raster, c.film.width_px, c.film.height_px, per_sr / r2,
+                per_sr / raster_area(c.film));
 }
 
 std::optional<CameraConnection> CameraImportance::connect_thin_lens(const ThinLensCamera& c, Vec3d p, Vec2d u) const {
@@ -101,14 +108,12 @@ std::optional<CameraConnection> CameraImportance::connect_thin_lens(const ThinLe
   Vec3d through = ray;
   if (std::isfinite(c.focus_distance_m)) through = lens_point + ray * (c.focus_distance_m / -ray.z);
   const Vec2d raster = raster_from_direction(c.film, c.tan_half_width, c.tan_half_height, through);
-  const double weight = raster_area_per_sr(c.film, c.tan_half_width, c.tan_half_height, cos_theta) / r2;
-  return finish(c.world_from_camera, p, lens_point, raster, c.film.width_px, c.film.height_px, weight);
+  const double per_sr = raster_area_per_sr(c.film, c.tan_half_width, c.tan_half_height, cos_theta);
+  return finish(c.world_from_camera, p, lens_point, raster, c.film.width_px, c.film.height_px, per_sr / r2,
+                per_sr / raster_area(c.film));
 }
 
-std::optional<CameraConnection> CameraImportance::connect_realistic(const RealisticCamera& c, Vec3d p_camera, Vec2d u,
-                                                                    double wavelength_nm) const {
-  // Lens frame: mm, +z toward the scene (camera space's z flipped).
-  const Vec3d y{p_camera.x * kMmPerM, p_camera.y * kMmPerM, -p_camera.z * kMmPerM};
+std::optional<FrontPlaneDisk> CameraImportance::join_disk(Vec3d y) const {
   if (!(y.z > m_front_plane_z_mm)) return std::nullopt;
   // Lines from y that meet the front cap (height <= a, z in [z_min, z_plane]) cross the
   // plane z_plane at p = y + t (s - y), t = (y_z - z_plane) / (y_z - s_z) in [t_min, 1], so
@@ -117,14 +122,32 @@ std::optional<CameraConnection> CameraImportance::connect_realistic(const Realis
   const double t_min = (y.z - m_front_plane_z_mm) / (y.z - m_front_z_min_mm);
   const double y_r = std::sqrt(y.x * y.x + y.y * y.y);
   const double enclosing = m_front_radius_mm + (1.0 - t_min) * std::max(0.0, y_r - m_front_radius_mm);
-  FrontPlaneDisk disk{{0, 0}, enclosing};
-  if (m_entrance) {
-    const std::optional<FrontPlaneDisk> bounds = m_entrance->disk_for(y, enclosing);
-    if (!bounds) return std::nullopt;
-    disk = *bounds;
-  }
-  const Vec2d q = disk.centre_mm + concentric_sample_disk(u) * disk.radius_mm;
-  const double pdf_mm2 = 1.0 / (std::numbers::pi * disk.radius_mm * disk.radius_mm);
+  if (m_entrance) return m_entrance->disk_for(y, enclosing);
+  return FrontPlaneDisk{{0, 0}, enclosing};
+}
+
+double CameraImportance::pdf_direction_realistic(const RealisticCamera& c, const LensRay& out, double cos_p,
+                                                 double pdf_p_mm2, double wavelength_nm) const {
+  // Where the ray crossed the rear-vertex plane (z = d) on its way to the film (z = 0).
+  const double d = c.lens->rear_z_mm();
+  const double t_rear = (d - out.origin.z) / out.direction.z, t_film = -out.origin.z / out.direction.z;
+  const Vec2d rear{out.origin.x + t_rear * out.direction.x, out.origin.y + t_rear * out.direction.y};
+  const Vec2d film{out.origin.x + t_film * out.direction.x, out.origin.y + t_film * out.direction.y};
+  const double p_rear = rear_point_pdf(c, film, rear, wavelength_nm);
+  const double cos_film = -out.direction.z / length(out.direction);
+  const double c2 = cos_film * cos_film;
+  const double p_camera = p_rear * d * d / (m_film_area_mm2 * c2 * c2);
+  return p_camera * cos_p / pdf_p_mm2;
+}
+
+std::optional<CameraConnection> CameraImportance::connect_realistic(const RealisticCamera& c, Vec3d p_camera, Vec2d u,
+                                                                    double wavelength_nm) const {
+  // Lens frame: mm, +z toward the scene (camera space's z flipped).
+  const Vec3d y{p_camera.x * kMmPerM, p_camera.y * kMmPerM, -p_camera.z * kMmPerM};
+  const std::optional<FrontPlaneDisk> disk = join_disk(y);
+  if (!disk) return std::nullopt;
+  const Vec2d q = disk->centre_mm + concentric_sample_disk(u) * disk->radius_mm;
+  const double pdf_mm2 = 1.0 / (std::numbers::pi * disk->radius_mm * disk->radius_mm);
   const Vec3d p{q.x, q.y, m_front_plane_z_mm};
   const Vec3d toward_film = normalize(p - y);
   LensRay out;
@@ -139,7 +162,46 @@ std::optional<CameraConnection> CameraImportance::connect_realistic(const Realis
   const double cos_p = -toward_film.z;
   const double weight = traced.transmission * cos_p / (pdf_mm2 * r2_m2 * m_pixel_area_mm2);
   const Vec3d p_cam{p.x / kMmPerM, p.y / kMmPerM, -p.z / kMmPerM};
-  return finish(c.world_from_camera, p_camera, p_cam, raster, c.film.width_px, c.film.height_px, weight);
+  return finish(c.world_from_camera, p_camera, p_cam, raster, c.film.width_px, c.film.height_px, weight,
+                pdf_direction_realistic(c, out, cos_p, pdf_mm2, trace_nm));
+}
+
+Vec3f CameraImportance::camera_point(const CameraRay& ray) const {
+  const auto* r = std::get_if<RealisticCamera>(&m_camera);
+  if (!r) return ray.origin;
+  const Vec3d o = m_camera_from_world.apply_point(vec_cast<double>(ray.origin));
+  const Vec3d v = m_camera_from_world.apply_vector(vec_cast<double>(ray.direction));
+  // Camera space: the front plane is z = -z_plane (m); the ray leaves the cap toward -z.
+  const double t = (-m_front_plane_z_mm / kMmPerM - o.z) / v.z;
+  return vec_cast<float>(r->world_from_camera.apply_point(o + v * t));
+}
+
+double CameraImportance::pdf_direction(Vec3f camera_point, Vec3f scene_point, double wavelength_nm) const {
+  const Vec3d y_camera = m_camera_from_world.apply_point(vec_cast<double>(scene_point));
+  const Vec3d q_camera = m_camera_from_world.apply_point(vec_cast<double>(camera_point));
+  const Vec3d ray = y_camera - q_camera;
+  if (!(ray.z < 0)) return 0.0;
+  const double cos_theta = -ray.z / length(ray);
+  if (const auto* c = std::get_if<PinholeCamera>(&m_camera))
+    return raster_area_per_sr(c->film, c->tan_half_width, c->tan_half_height, cos_theta) / raster_area(c->film);
+  if (const auto* c = std::get_if<ThinLensCamera>(&m_camera))
+    return raster_area_per_sr(c->film, c->tan_half_width, c->tan_half_height, cos_theta) / raster_area(c->film);
+  const auto* r = &std::get<RealisticCamera>(m_camera);
+  const Vec3d y{y_camera.x * kMmPerM, y_camera.y * kMmPerM, -y_camera.z * kMmPerM};
+  const Vec3d p{q_camera.x * kMmPerM, q_camera.y * kMmPerM, m_front_plane_z_mm};
+  const std::optional<FrontPlaneDisk> disk = join_disk(y);
+  const double inf = std::numeric_limits<double>::infinity();
+  if (!disk) return inf;
+  const Vec2d from_centre{p.x - disk->centre_mm.x, p.y - disk->centre_mm.y};
+  if (!(from_centre.x * from_centre.x + from_centre.y * from_centre.y <= disk->radius_mm * disk->radius_mm)) return inf;
+  const double pdf_mm2 = 1.0 / (std::numbers::pi * disk->radius_mm * disk->radius_mm);
+  const Vec3d toward_film = normalize(p - y);
+  LensRay out;
+  const double trace_nm = r->spectral ? wavelength_nm : kWavelengthD_nm;
+  // The camera's own ray retraced from the scene side: it passes but for rounding.
+  const TraceOutcome traced = r->lens->trace_from_scene({y, toward_film}, &out, nullptr, trace_nm);
+  if (!traced.passed() || !(out.direction.z < 0)) return inf;
+  return pdf_direction_realistic(*r, out, -toward_film.z, pdf_mm2, trace_nm);
 }
 
 }  // namespace lr

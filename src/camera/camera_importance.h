@@ -35,6 +35,10 @@ struct CameraConnection {
   Vec3f direction;     // unit, world, from the scene point toward camera_point
   float distance = 0;  // metres, from the scene point to camera_point
   double weight = 0;   // as above; 0 never returned
+  // The camera's own density of drawing this ray from camera_point (solid angle at
+  // camera_point), per unit of the density connect drew camera_point with: see
+  // pdf_direction. 0 when the camera's sampling never draws it.
+  double pdf_direction = 0;
 };
 
 class CameraImportance {
@@ -48,6 +52,23 @@ class CameraImportance {
   // point is behind the camera, the sampled ray dies in the lens or lands off the film.
   // wavelength_nm: the path's wavelength (a spectral realistic camera traces at it).
   std::optional<CameraConnection> connect(Vec3f point, Vec2d u, double wavelength_nm) const;
+  // Bidirectional path tracing's weights (render/bdpt.h) compare the camera's two ways of
+  // making one path: generate_ray (a film point uniform over the whole film, density 1/A_film,
+  // and a rear-plane point by the camera's LensSampling) and connect (a front-plane point
+  // drawn for the scene point). Only their ratio matters, so the camera vertex's density is
+  // taken as connect's and the direction carries the rest:
+  //   pdf_direction = p_camera(ray) cos θ_p / pdf_connect(camera_point),
+  // p_camera the camera's density per unit etendue. The lens conserves etendue, so at the
+  // film side it is p_film p_rear d^2 / cos^4 θ (Kolb et al. 1995: dA_film dA_rear cos^4 θ /
+  // d^2, the rear-vertex plane parallel to the film at distance d). Pinhole and thin lens:
+  // the raster density over the solid angle, 1 / (4 tan_w tan_h cos^3 θ) (their lens point
+  // is drawn alike both ways). Returns infinity where connect never draws camera_point for
+  // scene_point (the camera-only strategies then count alone), 0 where generate_ray never
+  // draws the ray.
+  double pdf_direction(Vec3f camera_point, Vec3f scene_point, double wavelength_nm) const;
+  // The camera vertex of a camera ray in connect's terms (world): the pinhole, the thin
+  // lens's point, or where the realistic camera's ray crosses the front plane.
+  Vec3f camera_point(const CameraRay& ray) const;
   // The entrance-pupil bounds in use (realistic camera with entrance_tables), else null.
   const std::shared_ptr<const EntrancePupilBounds>& entrance_bounds() const { return m_entrance; }
 
@@ -56,15 +77,21 @@ class CameraImportance {
   std::optional<CameraConnection> connect_thin_lens(const ThinLensCamera& c, Vec3d p_camera, Vec2d u) const;
   std::optional<CameraConnection> connect_realistic(const RealisticCamera& c, Vec3d p_camera, Vec2d u,
                                                     double wavelength_nm) const;
+  // The disk on the front plane that connect draws from for lens-frame point y (mm).
+  std::optional<FrontPlaneDisk> join_disk(Vec3d y_mm) const;
+  // pdf_direction's value for the realistic camera, from the ray traced scene -> film
+  // (`out`, leaving the rear surface) and connect's density pdf_p_mm2 of the front point.
+  double pdf_direction_realistic(const RealisticCamera& c, const LensRay& out, double cos_p, double pdf_p_mm2,
+                                 double wavelength_nm) const;
   std::optional<CameraConnection> finish(const Mat4& world_from_camera, Vec3d p_camera, Vec3d q_camera, Vec2d raster,
-                                         int width, int height, double weight) const;
+                                         int width, int height, double weight, double pdf_direction) const;
 
   const Camera& m_camera;
   Mat4 m_camera_from_world;
   // Realistic camera: the front surface's cap lies within z in [m_front_z_min_mm,
   // m_front_plane_z_mm] (lens frame); joins draw points on the plane z = m_front_plane_z_mm.
   double m_front_plane_z_mm = 0, m_front_z_min_mm = 0, m_front_radius_mm = 0;
-  double m_pixel_area_mm2 = 0;
+  double m_pixel_area_mm2 = 0, m_film_area_mm2 = 0;
   std::shared_ptr<const EntrancePupilBounds> m_entrance;
 };
 

@@ -3,6 +3,7 @@ add_library(lr_render STATIC
   film.cpp
   integrator.cpp
   light_tracer.cpp
+  bdpt.cpp
   lights.cpp
   dielectric.cpp
   glass_albedo_table.cpp

@@ -314,9 +314,12 @@ std::optional<DistantLightRay> LightSet::sample_distant(float u_select, Vec2f u_
   if (!(m_scene_radius > 0)) return std::nullopt;
   Vec3f toward_light;  // unit, from the scene toward the light
   Rgb radiance_over_pdf;
+  float pdf_direction = 0;
+  bool delta_direction = false;
   if (u_select < m_environment_probability) {
     if (!m_env_texture) {
       toward_light = uniform_sample_sphere(u_direction);
+      pdf_direction = m_environment_probability / (4.0f * kPi);
       radiance_over_pdf = eval_environment(toward_light) * (4.0f * kPi / m_environment_probability);
     } else {
       double pdf_uv = 0;
@@ -324,9 +327,9 @@ std::optional<DistantLightRay> LightSet::sample_distant(float u_select, Vec2f u_
       const float sin_theta = std::sin(kPi * float(uv.y));
       if (!(pdf_uv > 0) || sin_theta <= 0) return std::nullopt;
       toward_light = direction_from_latlong({float(uv.x), float(uv.y)});
-      const float pdf = m_environment_probability *
-                        float(pdf_uv / (2.0 * std::numbers::pi * std::numbers::pi * double(sin_theta)));
-      radiance_over_pdf = eval_environment(toward_light) / pdf;
+      pdf_direction = m_environment_probability *
+                      float(pdf_uv / (2.0 * std::numbers::pi * std::numbers::pi * double(sin_theta)));
+      radiance_over_pdf = eval_environment(toward_light) / pdf_direction;
     }
   } else {
     const float u_local = (u_select - m_environment_probability) / (1.0f - m_environment_probability);
@@ -336,13 +339,16 @@ std::optional<DistantLightRay> LightSet::sample_distant(float u_select, Vec2f u_
     if (!(pmf > 0)) return std::nullopt;
     toward_light = normalize(-l.direction);
     // A delta in direction: its irradiance over the selection probability.
-    radiance_over_pdf = l.color * (l.intensity / ((1.0f - m_environment_probability) * float(pmf)));
+    pdf_direction = (1.0f - m_environment_probability) * float(pmf);
+    delta_direction = true;
+    radiance_over_pdf = l.color * (l.intensity / pdf_direction);
   }
   const Framef frame = Framef::from_normal(toward_light);
   const Vec2d d = concentric_sample_disk({u_disk.x, u_disk.y});
   const Vec3f on_disk = m_scene_centre + toward_light * m_scene_radius +
                         frame.to_world({float(d.x) * m_scene_radius, float(d.y) * m_scene_radius, 0.0f});
-  return DistantLightRay{on_disk, -toward_light, radiance_over_pdf * (kPi * m_scene_radius * m_scene_radius)};
+  return DistantLightRay{on_disk, -toward_light, radiance_over_pdf * (kPi * m_scene_radius * m_scene_radius),
+                         pdf_direction, delta_direction};
 }
 
 std::optional<LightOrigin> LightSet::sample_origin(float u_select, Vec2f u) const {
@@ -423,5 +429,42 @@ std::optional<LightDirection> LightSet::sample_direction(const LightOrigin& o, V
   if (!std::isfinite(pdf)) return std::nullopt;
   return LightDirection{normalize(Framef::from_normal(normalize(l.direction)).to_world(local)), pdf};
 }
+
+float LightSet::pdf_emission_direction(const LightOrigin& o, Vec3f direction) const {
+  if (o.punctual == nullptr) {
+    const float cos_l = dot(o.normal, direction);
+    if (m_triangles[size_t(o.triangle)].double_sided) return 0.5f * std::abs(cos_l) * std::numbers::inv_pi_v<float>;
+    return std::max(0.0f, cos_l) * std::numbers::inv_pi_v<float>;
+  }
+  const PunctualLight& l = *o.punctual;
+  if (l.type == PunctualLight::Type::Point) return 0.25f * std::numbers::inv_pi_v<float>;
+  const float cos_outer = std::cos(std::min(l.outer_cone_rad, kPi));
+  if (dot(normalize(l.direction), direction) < cos_outer) return 0.0f;
+  return 1.0f / (2.0f * kPi * (1.0f - cos_outer));
+}
+
+std::optional<LightOrigin> LightSet::origin_at_hit(uint32_t instance, uint32_t triangle, Vec3f p) const {
+  if (instance >= m_first_triangle_of_instance.size() || m_first_triangle_of_instance[instance] < 0) return std::nullopt;
+  const size_t index = size_t(m_first_triangle_of_instance[instance]) + triangle;
+  const EmissiveTriangle& tri = m_triangles[index];
+  LightOrigin o;
+  o.position = p;
+  o.normal = tri.normal;
+  o.pdf = tri.selection * tri.inv_area;
+  o.triangle = int(index);
+  return o;
+}
+
+float LightSet::pdf_environment_direction(Vec3f toward_light) const {
+  if (!m_has_environment) return 0.0f;
+  if (!m_env_texture) return m_environment_probability / (4.0f * kPi);
+  const Vec2f uv = latlong_from_direction(toward_light);
+  const float sin_theta = std::sin(kPi * uv.y);
+  if (sin_theta <= 0) return 0.0f;
+  return m_environment_probability *
+         float(m_env_distribution.pdf({uv.x, uv.y}) / (2.0 * std::numbers::pi * std::numbers::pi * double(sin_theta)));
+}
+
+float LightSet::pdf_distant_position() const { return 1.0f / (kPi * m_scene_radius * m_scene_radius); }
 
 }  // namespace lr

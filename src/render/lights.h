@@ -61,6 +61,10 @@ struct LightOrigin {
 struct DistantLightRay {
   Vec3f origin, direction;  // direction: unit, the way the light travels
   Rgb beta;
+  // Density of the direction (solid angle, the selection included; a directional light:
+  // its selection probability, a delta in direction).
+  float pdf_direction = 0;
+  bool delta_direction = false;
 };
 
 struct LightDirection {
@@ -112,6 +116,19 @@ class LightSet {
   // side of a double-sided emitter with probability 1/2), uniform over the sphere (point)
   // or over the cone of a spot light; pdf in solid angle.
   std::optional<LightDirection> sample_direction(const LightOrigin& origin, Vec2f u) const;
+
+  // ---- densities of those samples, for bidirectional path tracing's weights (render/bdpt.h) ----
+  // Solid-angle density with which sample_direction draws `direction` from the origin.
+  float pdf_emission_direction(const LightOrigin& origin, Vec3f direction) const;
+  // The origin sample_origin would have drawn at point p of an emitter the path hit
+  // (position, normal, density, triangle; the radiance left out); nullopt for a triangle
+  // that does not emit.
+  std::optional<LightOrigin> origin_at_hit(uint32_t instance, uint32_t triangle, Vec3f p) const;
+  // Density with which sample_distant draws the environment direction toward_light
+  // (solid angle, the selection included).
+  float pdf_environment_direction(Vec3f toward_light) const;
+  // Density of sample_distant's disk origins, 1 / (pi R^2) (1/m^2).
+  float pdf_distant_position() const;
 
  private:
   Rgb triangle_radiance(const EmissiveTriangle& tri, const Vec2f uv[2]) const;

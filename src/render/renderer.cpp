@@ -18,6 +18,7 @@
 #include "core/rng.h"
 #include "core/spectrum.h"
 #include "render/integrator.h"
+#include "render/bdpt.h"
 #include "render/light_tracer.h"
 
 namespace lr {
@@ -44,10 +45,11 @@ void validate(const RenderSettings& s) {
   // Light tracing: every light path may splat once per vertex into one pixel's sums, each
   // splat below kMaxSampleValue / (width height) (the renderer drops larger ones), and a
   // pixel receives at most width height spp max_depth footprint of them.
-  if (s.integrator == Integrator::Light && uint64_t(s.spp) * uint64_t(s.max_depth) * footprint > FixedSum::kMaxContributions)
+  if (s.integrator != Integrator::Path && uint64_t(s.spp) * uint64_t(s.max_depth) * footprint > FixedSum::kMaxContributions)
     throw InputError::for_option("--spp", "at most " +
                                               std::to_string(FixedSum::kMaxContributions / (footprint * uint64_t(s.max_depth))) +
-                                              " with --integrator light at this --max-depth and filter, got " +
+                                              " with --integrator " + integrator_name(s.integrator) +
+                                              " at this --max-depth and filter, got " +
                                               std::to_string(s.spp));
 }
 
@@ -61,8 +63,9 @@ class TileRenderer {
   TileRenderer(const Accel& accel, const Camera& camera, const RenderSettings& settings)
       : m_camera(camera), m_spectral(camera_is_spectral(camera)), m_settings(settings), m_materials(accel.scene()),
         m_lights(accel.scene(), accel.bounds_min(), accel.bounds_max()),
-        m_tracer{accel, m_materials, m_lights, settings.max_depth, settings.transport}, m_importance(camera, settings.integrator == Integrator::Light),
-        m_light_tracer{accel, m_materials, m_lights, m_importance, settings.max_depth} {
+        m_tracer{accel, m_materials, m_lights, settings.max_depth, settings.transport}, m_importance(camera, settings.integrator != Integrator::Path),
+        m_light_tracer{accel, m_materials, m_lights, m_importance, settings.max_depth},
+        m_bidirectional{accel, m_materials, m_lights, m_importance, settings.max_depth} {
     const double cx = 0.5 * settings.width, cy = 0.5 * settings.height;
     m_centre = {cx, cy};
     m_inv_half_diagonal = 1.0 / std::sqrt(cx * cx + cy * cy);
@@ -86,7 +89,7 @@ class TileRenderer {
         const int x = rect.x0 + int(local_pixel % tile_w), y = rect.y0 + int(local_pixel / tile_w);
         start_sample(chunk, k, x, y, samples.begin + uint32_t(pair % n));
       }
-      trace_chunk(chunk, count, film_tile, c);
+      trace_chunk(chunk, count, film_tile, splats, c);
     }
     if (m_settings.integrator == Integrator::Light) render_light_paths(rect, samples, splats, c);
   }
@@ -98,7 +101,6 @@ class TileRenderer {
   // all, a pixel's value sum then gains spp times the light tracer's share of its mean film
   // value, as the camera samples' sums hold spp times theirs.
   void render_light_paths(const TileRect& rect, SampleRange samples, std::vector<FilmSplat>& splats, RenderStats& c) const {
-    const float inv_pixels = float(1.0 / (double(m_settings.width) * double(m_settings.height)));
     std::vector<FilmSplat> path_splats;
     for (int y = rect.y0; y < rect.y1; ++y)
       for (int x = rect.x0; x < rect.x1; ++x)
@@ -118,18 +120,7 @@ class TileRenderer {
           c.scene_rays += ls.scene_rays;
           c.camera_joins += ls.joins;
           c.camera_joins_passed += ls.joins_passed;
-          for (FilmSplat& splat : path_splats) {
-            if (m_spectral) splat.value *= film_weight;
-            if (!is_finite(splat.value)) {
-              ++c.nonfinite_samples;
-              continue;
-            }
-            if (!(max_abs_component(splat.value) < FixedSum::kMaxSampleValue)) {
-              ++c.out_of_range_samples;
-              continue;
-            }
-            splats.push_back({splat.raster, splat.value * inv_pixels});
-          }
+          add_splats(path_splats, film_weight, splats, c);
         }
   }
 
@@ -142,6 +133,11 @@ class TileRenderer {
     std::array<Vec3f, kCameraRayBatch> film_weights;  // spectral camera: w(λ) / p(λ) per sample
     std::array<Ray3f, kCameraRayBatch> primary;
     std::array<std::optional<Hit>, kCameraRayBatch> primary_hits;
+    // Bidirectional path tracing: each sample's keys (for its light path) and scratch space.
+    std::array<uint64_t, kCameraRayBatch> pixel_indices;
+    std::array<uint32_t, kCameraRayBatch> sample_indices;
+    BidirectionalScratch bidirectional;
+    std::vector<FilmSplat> path_splats;
     Chunk() { samplers.reserve(kCameraRayBatch); }
   };
   static_assert(kCameraRayBatch <= Accel::kCoherentBatchMax);
@@ -149,6 +145,8 @@ class TileRenderer {
   void start_sample(Chunk& chunk, int k, int x, int y, uint32_t sample_index) const {
     const uint64_t pixel_index = uint64_t(y) * uint64_t(m_settings.width) + uint64_t(x);
     Sampler& sampler = chunk.samplers.emplace_back(m_settings.seed, pixel_index, sample_index);
+    chunk.pixel_indices[size_t(k)] = pixel_index;
+    chunk.sample_indices[size_t(k)] = sample_index;
     const Vec2d film_u = sampler.get_2d_double();
     const Vec2d lens_u = sampler.get_2d_double();
     const Vec2d raster{double(x) + film_u.x, double(y) + film_u.y};
@@ -165,7 +163,7 @@ class TileRenderer {
     }
   }
 
-  void trace_chunk(Chunk& chunk, int count, FilmTile& film_tile, RenderStats& c) const {
+  void trace_chunk(Chunk& chunk, int count, FilmTile& film_tile, std::vector<FilmSplat>& splats, RenderStats& c) const {
     generate_rays_batch(m_camera, std::span(chunk.camera_samples.data(), size_t(count)),
                         std::span(chunk.camera_rays.data(), size_t(count)));
     // The chunk's surviving camera rays, neighbours on the film, intersected together.
@@ -186,11 +184,17 @@ class TileRenderer {
         const Ray3f& ray = chunk.primary[size_t(traced)];
         const std::optional<Hit>& first_hit = chunk.primary_hits[size_t(traced)];
         Sampler& sampler = chunk.samplers[size_t(k)];
-        value = m_beside_light_tracing ? trace_path_beside_light_tracing(m_tracer, ray, first_hit, sampler, &c.scene_rays)
-                                       : trace_path(m_tracer, ray, first_hit, sampler, &c.scene_rays);
+        if (m_bdpt) {
+          value = trace_bidirectional_sample(chunk, k, &*cr, first_hit, splats, c);
+        } else {
+          value = m_beside_light_tracing ? trace_path_beside_light_tracing(m_tracer, ray, first_hit, sampler, &c.scene_rays)
+                                         : trace_path(m_tracer, ray, first_hit, sampler, &c.scene_rays);
+        }
         value *= cr->weight;
         if (m_spectral) value *= chunk.film_weights[size_t(k)];
         ++traced;
+      } else if (m_bdpt) {
+        trace_bidirectional_sample(chunk, k, nullptr, std::nullopt, splats, c);  // its light path still joins the camera
       }
       if (!is_finite(value)) {
         ++c.nonfinite_samples;
@@ -204,6 +208,45 @@ class TileRenderer {
     }
   }
 
+  // Bidirectional path tracing of sample k of the chunk: its camera path (camera_ray null when
+  // the camera's ray died in the lens) and a light path keyed on the same (pixel, sample)
+  // pair with its own seed (as light tracing's), at the camera sample's wavelength. Returns
+  // the camera sample's value (before the ray weight and the spectral weight); the t = 1
+  // joins go to splats as light tracing's do.
+  Rgb trace_bidirectional_sample(Chunk& chunk, int k, const CameraRay* camera_ray, const std::optional<Hit>& first_hit,
+                                 std::vector<FilmSplat>& splats, RenderStats& c) const {
+    Sampler& sampler = chunk.samplers[size_t(k)];
+    Sampler light_sampler(m_settings.seed ^ kLightPathSeed, chunk.pixel_indices[size_t(k)], chunk.sample_indices[size_t(k)]);
+    const double wavelength_nm = m_spectral ? chunk.camera_samples[size_t(k)].wavelength_nm : kWavelengthD_nm;
+    chunk.path_splats.clear();
+    LightPathStats ls;
+    const Rgb value = trace_bidirectional(m_bidirectional, camera_ray, first_hit, sampler, light_sampler, wavelength_nm,
+                                          chunk.bidirectional, &chunk.path_splats, &ls);
+    c.scene_rays += ls.scene_rays;
+    c.camera_joins += ls.joins;
+    c.camera_joins_passed += ls.joins_passed;
+    add_splats(chunk.path_splats, m_spectral ? chunk.film_weights[size_t(k)] : Vec3f{1, 1, 1}, splats, c);
+    return value;
+  }
+
+  // A light path's joins into *splats, each divided by width x height (render_light_paths).
+  void add_splats(std::vector<FilmSplat>& path_splats, Vec3f film_weight, std::vector<FilmSplat>& splats,
+                  RenderStats& c) const {
+    const float inv_pixels = float(1.0 / (double(m_settings.width) * double(m_settings.height)));
+    for (FilmSplat& splat : path_splats) {
+      if (m_spectral) splat.value *= film_weight;
+      if (!is_finite(splat.value)) {
+        ++c.nonfinite_samples;
+        continue;
+      }
+      if (!(max_abs_component(splat.value) < FixedSum::kMaxSampleValue)) {
+        ++c.out_of_range_samples;
+        continue;
+      }
+      splats.push_back({splat.raster, splat.value * inv_pixels});
+    }
+  }
+
   static float max_abs_component(Rgb v) { return std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)}); }
 
   // Light paths draw from their own sequence: the camera sample of the same pair uses (seed, pixel, sample).
@@ -213,11 +256,13 @@ class TileRenderer {
   const bool m_spectral;
   const RenderSettings& m_settings;
   const bool m_beside_light_tracing = m_settings.integrator == Integrator::Light;
+  const bool m_bdpt = m_settings.integrator == Integrator::Bdpt;
   MaterialTable m_materials;
   LightSet m_lights;
   PathTracer m_tracer;
   CameraImportance m_importance;
   LightTracer m_light_tracer;
+  BidirectionalTracer m_bidirectional;
   Vec2d m_centre;
   double m_inv_half_diagonal = 0;
 };
@@ -263,7 +308,12 @@ double RenderStats::lens_survival_at(double relative_radius) const {
 }
 
 const char* integrator_name(Integrator integrator) {
-  return integrator == Integrator::Light ? "light" : "path";
+  switch (integrator) {
+    case Integrator::Light: return "light";
+    case Integrator::Bdpt: return "bdpt";
+    case Integrator::Path: break;
+  }
+  return "path";
 }
 
 int tile_count(int width, int height) {
@@ -307,7 +357,7 @@ void render_passes(const Accel& accel, const Camera& camera, const RenderSetting
     FilmTile film_tile = state.film.make_tile(rect.x0, rect.y0, rect.x1, rect.y1);
     std::vector<FilmSplat> splats;
     renderer.render(rect, {state.range.begin + done, state.range.begin + done + n}, film_tile, splats, counters[tile]);
-    if (overlapping || settings.integrator == Integrator::Light) {
+    if (overlapping || settings.integrator != Integrator::Path) {
       // The sums are exact, so the order in which tiles and splats arrive changes no bit.
       const std::lock_guard lock(merge_mutex);
       state.film.merge_tile(film_tile);

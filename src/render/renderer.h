@@ -25,9 +25,10 @@ namespace lr {
 enum class LightTransport { Mis, LightSamplingOnly, BsdfSamplingOnly };
 
 // How light is found (issue 21): paths from the camera (path tracing with next-event
-// estimation), or paths from the lights joined to the camera through the lens (light
-// tracing, render/light_tracer.h). Both converge to the same image.
-enum class Integrator { Path, Light };
+// estimation), paths from the lights joined to the camera through the lens (light tracing,
+// render/light_tracer.h), or both joined in every way (bidirectional path tracing,
+// render/bdpt.h). All three converge to the same image.
+enum class Integrator { Path, Light, Bdpt };
 const char* integrator_name(Integrator integrator);
 
 struct RenderSettings {
@@ -54,7 +55,7 @@ struct RenderStats {
   uint64_t scene_rays = 0;          // Embree intersect + occlusion queries
   uint64_t nonfinite_samples = 0;   // dropped, never written
   uint64_t out_of_range_samples = 0;  // a component >= FixedSum::kMaxSampleValue: dropped too
-  uint64_t camera_joins = 0;         // light tracing: light-path vertices joined to the camera
+  uint64_t camera_joins = 0;         // light tracing, bdpt: light-path vertices joined to the camera
   uint64_t camera_joins_passed = 0;  // of those, rays that passed the lens and landed on the film
   std::array<uint64_t, kSurvivalBins> samples_by_radius{};
   std::array<uint64_t, kSurvivalBins> passed_by_radius{};

@@ -19,6 +19,7 @@
 #include "render/renderer.h"
 #include "scene/accel.h"
 #include "block_stats.h"
+#include "light_scenes.h"
 #include "test_scenes.h"
 
 namespace lr {
@@ -29,145 +30,20 @@ using test::add_quad;
 using test::add_sphere;
 using test::lambertian;
 using test::make_pinhole;
+using namespace light_test;
 
-constexpr int kSize = 32, kBlock = 8, kBlocks = (kSize / kBlock) * (kSize / kBlock);
+TEST(LightTracing, ConvergesToThePathTracersImageThroughAPinhole) { expect_same_image(Integrator::Light, make_pinhole(kFrom, kAt, 0.45, kSize, kSize), 8, 8); }
 
-// A corner of a room lit by a one-sided area lamp, a point light and a spot light: diffuse,
-// glossy (GGX layer over a Lambertian base) and rough metal surfaces, nothing a camera
-// sees that only a delta lobe could show (light tracing cannot join those vertices).
-Scene lit_room() {
-  Scene s;
-  const int white = add_material(s, lambertian({0.7f, 0.7f, 0.7f}));
-  const int red = add_material(s, lambertian({0.7f, 0.15f, 0.1f}));
-  Material glossy;
-  glossy.base_color = {0.2f, 0.4f, 0.8f};
-  glossy.roughness = 0.4f;
-  const int ball = add_material(s, glossy);
-  Material metal;
-  metal.base_color = {0.9f, 0.8f, 0.5f};
-  metal.metallic = 1;
-  metal.roughness = 0.5f;
-  const int gold = add_material(s, metal);
-  Material lamp;
-  lamp.base_color = {0, 0, 0};
-  lamp.emissive = {8, 8, 6};
-  lamp.double_sided = false;
-  const int light = add_material(s, lamp);
-  add_quad(s, {-2, 0, 2}, {4, 0, 0}, {0, 0, -4}, white);    // floor, faces +y
-  add_quad(s, {-2, 0, -1.5f}, {4, 0, 0}, {0, 3, 0}, white);  // back wall, faces +z
-  add_quad(s, {-1.5f, 0, 2}, {0, 0, -4}, {0, 3, 0}, red);    // left wall, faces +x
-  add_sphere(s, {-0.4f, 0.45f, -0.3f}, 0.45f, ball, 12, 24);
-  add_sphere(s, {0.6f, 0.3f, 0.3f}, 0.3f, gold, 12, 24);
-  add_quad(s, {-0.4f, 2.2f, -0.6f}, {0.8f, 0, 0}, {0, 0, 0.8f}, light);  // faces -y
-  PunctualLight point;
-  point.type = PunctualLight::Type::Point;
-  point.color = {1, 0.9f, 0.7f};
-  point.intensity = 1.5f;
-  point.position = {1.0f, 1.6f, 0.8f};
-  s.lights.push_back(point);
-  PunctualLight spot = point;
-  spot.type = PunctualLight::Type::Spot;
-  spot.color = {0.6f, 0.8f, 1.0f};
-  spot.intensity = 4;
-  spot.position = {-1.0f, 2.0f, 1.0f};
-  spot.direction = normalize(Vec3f{0.6f, -1.0f, -0.6f});
-  spot.inner_cone_rad = 0.2f;
-  spot.outer_cone_rad = 0.45f;
-  s.lights.push_back(spot);
-  return s;
-}
+TEST(LightTracing, ConvergesToThePathTracersImageThroughAThinLens) { expect_same_image(Integrator::Light, thin_lens_camera(), 8, 8); }
 
-// The room with a mirror sphere and a smooth glass sphere in view and an environment: the
-// camera's share of light tracing takes the paths the joins cannot (delta first vertices,
-// the environment), the light tracer the caustics on the walls and floor.
-Scene specular_room() {
-  Scene s = lit_room();
-  // No point or spot light: their caustics are the light tracer's alone (the path tracer
-  // cannot hit a point), so the two images would differ (see the mirror-ceiling test).
-  s.lights.clear();
-  s.environment.constant = {0.1f, 0.12f, 0.15f};
-  Material chrome;
-  chrome.base_color = {0.95f, 0.93f, 0.9f};
-  chrome.metallic = 1;
-  chrome.roughness = 0;
-  add_sphere(s, {0.2f, 0.35f, 0.9f}, 0.35f, add_material(s, chrome), 12, 24);
-  add_sphere(s, {-0.7f, 0.3f, 0.9f}, 0.3f, add_material(s, test::glass(0)), 12, 24);
-  return s;
-}
-
-const Vec3d kFrom{0.2, 1.1, 3.5}, kAt{0, 0.7, 0};
-
-ThinLensCamera thin_lens_camera() {
-  const PinholeCamera p = make_pinhole(kFrom, kAt, 0.45, kSize, kSize);
-  ThinLensCamera c;
-  c.world_from_camera = p.world_from_camera;
-  c.tan_half_width = p.tan_half_width;
-  c.tan_half_height = p.tan_half_height;
-  c.film = p.film;
-  c.aperture_radius_m = 0.08;
-  c.focus_distance_m = 3.0;
-  return c;
-}
-
-RealisticCamera realistic_camera() {
-  auto lens = std::make_shared<LensSystem>(load_lens_file("lenses/dgauss.dat"), 36.36);
-  lens->set_film_distance_mm(film_distance_for_focus(*lens, 3.5));
-  FilmGeometry film;
-  film.width_px = kSize;
-  film.height_px = kSize;
-  film.diagonal_mm = 30;
-  RealisticCamera camera = make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::RearElement);
-  add_entrance_pupil_bounds(camera);  // once for the many renders of a test
-  return camera;
-}
-
-RenderSettings settings(Integrator integrator, uint64_t seed, int spp) {
-  RenderSettings rs;
-  rs.width = rs.height = kSize;
-  rs.spp = spp;
-  rs.max_depth = 4;
-  rs.seed = seed;
-  rs.threads = 2;
-  rs.quiet = true;
-  rs.integrator = integrator;
-  return rs;
-}
-
-// z-test per block, |z| < 4.5: with 16 render-to-render samples per integrator the statistic
-// is close to t-distributed (about 30 dof), P(|t| > 4.5) ~ 1e-4 per block.
-void expect_same_image(const Camera& camera, int spp_path, int spp_light, const Scene& scene = lit_room()) {
-  const Accel accel(scene);
-  constexpr int kSeeds = 16;
-  auto blocks = [&](Integrator integrator, int spp) {
-    return test::render_blocks(kSeeds, 7000, kBlock, [&](uint64_t seed) {
-      return render_image(accel, camera, settings(integrator, seed, spp)).image;
-    });
-  };
-  const test::BlockStats path = blocks(Integrator::Path, spp_path), light = blocks(Integrator::Light, spp_light);
-  double mean_path = 0, mean_light = 0;
-  for (size_t b = 0; b < path.mean.size(); ++b) {
-    EXPECT_LT(std::abs(test::block_z(light, path, b)), 4.5)
-        << "block " << b << ": path " << path.mean[b] << " +- " << path.stderr_[b] << ", light " << light.mean[b]
-        << " +- " << light.stderr_[b];
-    mean_path += path.mean[b] / kBlocks;
-    mean_light += light.mean[b] / kBlocks;
-  }
-  EXPECT_GT(mean_path, 0.0);
-  EXPECT_NEAR(mean_light / mean_path, 1.0, 0.03);
-}
-
-TEST(LightTracing, ConvergesToThePathTracersImageThroughAPinhole) { expect_same_image(make_pinhole(kFrom, kAt, 0.45, kSize, kSize), 8, 8); }
-
-TEST(LightTracing, ConvergesToThePathTracersImageThroughAThinLens) { expect_same_image(thin_lens_camera(), 8, 8); }
-
-TEST(LightTracing, ConvergesToThePathTracersImageThroughTheDoubleGauss) { expect_same_image(realistic_camera(), 8, 16); }
+TEST(LightTracing, ConvergesToThePathTracersImageThroughTheDoubleGauss) { expect_same_image(Integrator::Light, realistic_camera(), 8, 16); }
 
 TEST(LightTracing, MirrorGlassAndEnvironmentConvergeThroughAThinLens) {
-  expect_same_image(thin_lens_camera(), 16, 16, specular_room());
+  expect_same_image(Integrator::Light, thin_lens_camera(), 16, 16, specular_room());
 }
 
 TEST(LightTracing, MirrorGlassAndEnvironmentConvergeThroughTheDoubleGauss) {
-  expect_same_image(realistic_camera(), 16, 16, specular_room());
+  expect_same_image(Integrator::Light, realistic_camera(), 16, 16, specular_room());
 }
 
 // A patent lens with its glasses' dispersion (the spectral camera: each path at its own
@@ -184,7 +60,7 @@ TEST(LightTracing, ConvergesThroughADispersivePatentLensBehindASixBladeIris) {
   RealisticCamera camera = make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::RearElement);
   add_entrance_pupil_bounds(camera);
   ASSERT_TRUE(camera.spectral);
-  expect_same_image(camera, 16, 16, specular_room());
+  expect_same_image(Integrator::Light, camera, 16, 16, specular_room());
 }
 
 // A point light under a mirror ceiling lights a diffuse floor twice: directly (the camera's
@@ -193,7 +69,9 @@ TEST(LightTracing, ConvergesThroughADispersivePatentLensBehindASixBladeIris) {
 // looking down at the floor sees radiance albedo / pi (I h / d1^3 + I (2H - h) / d2^3), d1
 // and d2 the distances from the floor point to the light and to its image (a white mirror:
 // Schlick's Fresnel is 1 for base colour 1). --max-depth 3 keeps the paths to those two.
-TEST(LightTracing, PointLightUnderAMirrorCeilingLightsTheFloorTwiceAsTheImageSourceSays) {
+// Light tracing and bidirectional path tracing (which joins the same light paths) both.
+void expect_point_light_and_its_mirror_image(Integrator integrator) {
+  SCOPED_TRACE(integrator_name(integrator));
   Scene s;
   constexpr float kAlbedo = 0.5f, kCeiling = 1.2f, kLightHeight = 0.9f, kIntensity = 2.0f;
   const int floor = add_material(s, lambertian({kAlbedo, kAlbedo, kAlbedo}));
@@ -212,7 +90,7 @@ TEST(LightTracing, PointLightUnderAMirrorCeilingLightsTheFloorTwiceAsTheImageSou
   const Accel accel(s);
   const Vec3d from{0, 1.0, 1.5}, at{0, 0, 0};
   const PinholeCamera camera = make_pinhole(from, at, 0.3, kSize, kSize);
-  RenderSettings rs = settings(Integrator::Light, 5, 256);
+  RenderSettings rs = settings(integrator, 5, 256);
   rs.max_depth = 3;
   const RenderResult r = render_image(accel, camera, rs);
   rs.integrator = Integrator::Path;
@@ -240,11 +118,19 @@ TEST(LightTracing, PointLightUnderAMirrorCeilingLightsTheFloorTwiceAsTheImageSou
   EXPECT_LT(path_rendered, 0.85 * rendered);  // the image source gives about a quarter
 }
 
+TEST(LightTracing, PointLightUnderAMirrorCeilingLightsTheFloorTwiceAsTheImageSourceSays) {
+  expect_point_light_and_its_mirror_image(Integrator::Light);
+}
+TEST(Bdpt, PointLightUnderAMirrorCeilingLightsTheFloorTwiceAsTheImageSourceSays) {
+  expect_point_light_and_its_mirror_image(Integrator::Bdpt);
+}
+
 // Sunlight (a directional light of irradiance E, travelling down at 45 degrees) reflected
 // by a white mirror floor lights the underside of a diffuse ceiling, which the sun itself
 // cannot reach: radiance albedo / pi E cos 45. Only light paths find it (the camera's
 // share cannot hit a direction); they start on a disk beyond the scene.
-TEST(LightTracing, SunReflectedByAMirrorFloorLightsACeilingFromBelow) {
+void expect_sun_off_a_mirror_floor(Integrator integrator) {
+  SCOPED_TRACE(integrator_name(integrator));
   Scene s;
   constexpr float kAlbedo = 0.6f, kIrradiance = 3.0f;
   const int white = add_material(s, lambertian({kAlbedo, kAlbedo, kAlbedo}));
@@ -263,7 +149,7 @@ TEST(LightTracing, SunReflectedByAMirrorFloorLightsACeilingFromBelow) {
   s.lights.push_back(sun);
   const Accel accel(s);
   const PinholeCamera camera = make_pinhole({1.1, 0.4, 0.8}, {1.1, 1.0, 0}, 0.2, kSize, kSize);
-  RenderSettings rs = settings(Integrator::Light, 9, 64);
+  RenderSettings rs = settings(integrator, 9, 64);
   rs.max_depth = 3;
   const RenderResult r = render_image(accel, camera, rs);
   rs.integrator = Integrator::Path;
@@ -278,6 +164,9 @@ TEST(LightTracing, SunReflectedByAMirrorFloorLightsACeilingFromBelow) {
   EXPECT_NEAR(rendered / expected, 1.0, 0.03) << "light " << rendered << ", expected " << expected;
   EXPECT_EQ(path_rendered, 0.0);
 }
+
+TEST(LightTracing, SunReflectedByAMirrorFloorLightsACeilingFromBelow) { expect_sun_off_a_mirror_floor(Integrator::Light); }
+TEST(Bdpt, SunReflectedByAMirrorFloorLightsACeilingFromBelow) { expect_sun_off_a_mirror_floor(Integrator::Bdpt); }
 
 // The join to the realistic camera measures the solid angle of the entrance pupil: from a
 // point y on the axis, D in front of the entrance pupil of radius a, the rays that pass the
@@ -317,11 +206,12 @@ TEST(LightTracing, JoinsFromAnAxialPointMeasureTheEntrancePupilsSolidAngle) {
   EXPECT_GT(passed, 1000);
 }
 
-TEST(LightTracing, OneAndTwoThreadsGiveBitIdenticalImages) {
+void expect_one_and_two_threads_bit_identical(Integrator integrator) {
+  SCOPED_TRACE(integrator_name(integrator));
   const Scene scene = specular_room();
   const Accel accel(scene);
   const Camera camera = realistic_camera();
-  RenderSettings one = settings(Integrator::Light, 3, 4), two = one;
+  RenderSettings one = settings(integrator, 3, 4), two = one;
   one.threads = 1;
   two.threads = 2;
   const RenderResult a = render_image(accel, camera, one), b = render_image(accel, camera, two);
@@ -335,6 +225,9 @@ TEST(LightTracing, OneAndTwoThreadsGiveBitIdenticalImages) {
     }
   EXPECT_EQ(differing, 0u);
 }
+
+TEST(LightTracing, OneAndTwoThreadsGiveBitIdenticalImages) { expect_one_and_two_threads_bit_identical(Integrator::Light); }
+TEST(Bdpt, OneAndTwoThreadsGiveBitIdenticalImages) { expect_one_and_two_threads_bit_identical(Integrator::Bdpt); }
 
 // The entrance-pupil bounds make many more joins pass from points in the field of the
 // double Gauss (full frame, focused at 3 m), fully open and at f/8, on the axis and toward

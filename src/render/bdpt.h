@@ -1,0 +1,95 @@
+// Bidirectional path tracing through the real lens (issue 21, docs/light-transport.md;
+// Veach 1997, ch. 10). Each (pixel, sample) pair traces a camera subpath z0 z1 ... (z0 the
+// camera vertex: the pinhole, the thin lens's point, or where the realistic camera's ray
+// crosses the lens's front plane) and a light subpath y0 y1 ... (y0 on an area, point or spot
+// light, or the environment or a directional light beyond the scene), and joins every prefix
+// pair (s light vertices, t camera vertices) into a full path:
+//  - s = 0: the camera subpath hits an emitter or escapes to the environment;
+//  - s = 1: a light vertex drawn for z_{t-1} (as the light subpath draws y0) and joined;
+//  - t = 1: y_{s-1}, s >= 2, joined to the camera through the lens
+//    (camera/camera_importance.h), splatted where it lands on the film (an emitter seen
+//    directly is s = 0's alone, as in pbrt-v4);
+//  - otherwise y_{s-1} and z_{t-1} joined by a shadow ray.
+// Each contribution is weighted by the power heuristic over every strategy that could have
+// made the same path (eq. 10.9), from the vertices' densities in area measure (solid angle
+// toward a distant light); a delta lobe or a delta light takes its strategies out.
+//
+// The subpaths carry what the other two integrators carry: the camera subpath the path
+// tracer's radiance weight (render/integrator.h), the light subpath the light tracer's
+// adjoint weight (render/light_tracer.h: eta^2 back after a refraction, Veach eq. 5.19's
+// shading-normal correction), so that every strategy estimates the path tracer's integrand
+// and their weighted sum converges to its image (tests/render/bdpt_test.cpp).
+//
+// --max-depth counts vertices after the camera, the light's included (s + t - 1 at most).
+// Sampler dimensions: the camera subpath draws from the camera sample's sampler (after the
+// renderer's film and lens pairs) per vertex z_i, i >= 1: (BSDF lobe, roulette), BSDF
+// direction; then per vertex the s = 1 light sample: (light selection, -), position,
+// direction. The light subpath draws from its own: (light selection, -), position, direction,
+// then per vertex (BSDF lobe, roulette), BSDF direction; then per vertex the lens point of
+// its t = 1 join.
+#pragma once
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "camera/camera.h"
+#include "camera/camera_importance.h"
+#include "core/rng.h"
+#include "render/light_tracer.h"
+#include "render/lights.h"
+#include "render/materials.h"
+#include "scene/accel.h"
+
+namespace lr {
+
+struct BidirectionalTracer {
+  const Accel& accel;
+  const MaterialTable& materials;
+  const LightSet& lights;
+  const CameraImportance& camera;
+  int max_depth = 5;
+};
+
+// One vertex of a subpath.
+struct PathVertex {
+  enum class Kind : uint8_t { Camera, Surface, AreaLight, PointLight, DistantLight };
+  Kind kind = Kind::Surface;
+  bool delta = false;        // Surface: its subpath went on through a delta lobe
+  bool connectible = false;  // Surface: it has a non-delta lobe to join through
+  bool delta_light = false;  // a light vertex with a delta position or direction
+  // Surface: the hit, normals toward the side its subpath arrived from. Lights and camera:
+  // the position (and an area light's normal).
+  SurfaceInteraction si;
+  Vec3f w_arrival;           // unit, toward the previous vertex; DistantLight: toward the light
+  Bsdf bsdf;                 // Surface: the BSDF, its frame and its terms for wo = w_arrival
+  Framef frame;
+  BsdfAtWo at_arrival;
+  LightOrigin origin;        // AreaLight, PointLight
+  // Camera subpath: the path tracer's throughput up to this vertex (the camera ray's weight
+  // left out). Light subpath: the light tracer's, times the vertex's arrival factor
+  // |n_s . w_arrival| / |n_g . w_arrival|.
+  Rgb beta{1, 1, 1};
+  Rgb sigma_a{0, 0, 0};      // absorption of the medium on the arrival side (1/m)
+  bool in_medium = false;
+  // Densities of this vertex, area measure (a distant light's and the vertex toward one:
+  // solid angle): by its own subpath (fwd) and by the other one's direction (rev).
+  double pdf_fwd = 0, pdf_rev = 0;
+};
+
+// The subpaths of one sample, kept between samples so that they are not reallocated.
+struct BidirectionalScratch {
+  std::vector<PathVertex> camera, light;
+  std::vector<Vec2f> light_samples;  // per camera vertex: the s = 1 light sample's three pairs
+  std::vector<Vec2d> lens_samples;   // per light vertex: its t = 1 join's lens point
+};
+
+// The film value of one camera sample at wavelength_nm: every strategy with t >= 2, before
+// the camera ray's weight (as trace_path). camera_ray is null when the camera's ray died
+// in the lens; the light subpath is traced all the same, and its t = 1 joins are appended to
+// *splats (film value times pixel area, as FilmSplat).
+Rgb trace_bidirectional(const BidirectionalTracer& tracer, const CameraRay* camera_ray,
+                        const std::optional<Hit>& first_hit, Sampler& camera_sampler, Sampler& light_sampler,
+                        double wavelength_nm, BidirectionalScratch& scratch, std::vector<FilmSplat>* splats,
+                        LightPathStats* stats);
+
+}  // namespace lr
