@@ -364,8 +364,13 @@ TEST_F(Distributed, AnInterruptedShardIsIncompleteUntilResumed) {
 // Light tracing (issue 21) splats anywhere on the film, into the same exact sums: shards
 // merge and an interrupted render resumes to the single render's bits as with path tracing,
 // and the integrator is part of the run identity.
-TEST_F(Distributed, LightTracingShardsAndResumesBitForBit) {
-  const auto base = with(kSmall, {"--spp", "6", "--integrator", "light", "--threads", "2"});
+// Light paths splat anywhere on the film (light tracing, bdpt's t = 1 joins): shards, merges
+// and resumes stay exact all the same.
+class DistributedLightPaths : public Distributed, public ::testing::WithParamInterface<const char*> {};
+
+TEST_P(DistributedLightPaths, ShardAndResumeBitForBit) {
+  const std::string integrator = GetParam();
+  const auto base = with(kSmall, {"--spp", "6", "--integrator", integrator, "--threads", "2"});
   ASSERT_EQ(run(with(base, {"-o", "single"})), 0) << m_err;
   std::vector<std::string> merge = {"merge"};
   for (int k = 1; k <= 3; ++k) {
@@ -380,7 +385,9 @@ TEST_F(Distributed, LightTracingShardsAndResumesBitForBit) {
   EXPECT_EQ(run({"merge", "path.shard-1-of-3.exr", "part.shard-2-of-3.exr", "part.shard-3-of-3.exr", "-o", "mixed", "-q"}), 2);
   EXPECT_NE(m_err.find("--integrator"), std::string::npos) << m_err;
 
-  auto args = with(kSmall, {"--spp", "1500", "--integrator", "light", "--threads", "2"});
+  // Long enough that the checkpoint comes before the end (bdpt costs about 4 light paths).
+  const std::string spp = integrator == "bdpt" ? "500" : "1500";
+  auto args = with(kSmall, {"--spp", spp, "--integrator", integrator, "--threads", "2"});
   ASSERT_EQ(run(with(args, {"-o", "whole"})), 0) << m_err;
   const pid_t pid = start(with(args, {"-o", "cp", "--checkpoint", "0.05"}));
   wait_until_exists(path("cp.checkpoint.exr"), 20);
@@ -390,5 +397,7 @@ TEST_F(Distributed, LightTracingShardsAndResumesBitForBit) {
   ASSERT_EQ(run(with(args, {"-o", "cp", "--checkpoint", "0.05", "--resume"})), 0) << m_err;
   EXPECT_TRUE(same_pixels(path("whole.exr"), path("cp.exr")));
 }
+
+INSTANTIATE_TEST_SUITE_P(Integrators, DistributedLightPaths, ::testing::Values("light", "bdpt"));
 
 }  // namespace

@@ -5,6 +5,7 @@
 // are in light_tracing_test.cpp (they run both integrators that join light paths).
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <numbers>
 
@@ -100,6 +101,67 @@ TEST(Bdpt, PinholeDirectionDensityIntegratesToOneOverTheField) {
     sum += importance.pdf_direction({0, 0, 0}, vec_cast<float>(d * 3.0), kWavelengthD_nm) * cone_sr;
   }
   EXPECT_NEAR(sum / kN, 1.0, 0.012);
+}
+
+// The weights' camera density rests on the lens conserving etendue: in the coordinates of a
+// ray crossing a plane, (x, y) and the direction's transverse components (u, v), the measure
+// dx dy du dv = dA cos θ dω is the same at the film and in front of the lens (n = 1 on both
+// sides; the Lagrange invariant of Hamiltonian optics). Checked without the code under
+// test: the 4 x 4 Jacobian of film ray -> front-plane ray, by central differences of the
+// double Gauss's film -> scene trace, has determinant 1 for rays across the field and the
+// stop.
+TEST(Bdpt, TheLensConservesEtendueBetweenFilmAndFrontPlane) {
+  LensSystem lens(load_lens_file("lenses/dgauss.dat"), 36.36);
+  lens.set_film_distance_mm(film_distance_for_focus(lens, 3.0));
+  const double front_plane_mm = lens.surfaces().front().vertex_z_mm + 2.0;
+  // (x, y, u, v) at the film -> the same at the front plane; false when the ray dies.
+  auto front_ray = [&](const std::array<double, 4>& f, std::array<double, 4>* out) {
+    const double w = std::sqrt(1.0 - f[2] * f[2] - f[3] * f[3]);
+    LensRay leaving;
+    if (!lens.trace_from_film({{f[0], f[1], 0.0}, {f[2], f[3], w}}, &leaving).passed()) return false;
+    const double t = (front_plane_mm - leaving.origin.z) / leaving.direction.z;
+    *out = {leaving.origin.x + t * leaving.direction.x, leaving.origin.y + t * leaving.direction.y, leaving.direction.x,
+            leaving.direction.y};
+    return true;
+  };
+  Pcg32 rng(5);
+  int checked = 0;
+  for (int trial = 0; trial < 400 && checked < 60; ++trial) {
+    const std::array<double, 4> f{(rng.next_double() - 0.5) * 24, (rng.next_double() - 0.5) * 16,
+                                  (rng.next_double() - 0.5) * 0.7, (rng.next_double() - 0.5) * 0.7};
+    std::array<double, 4> centre;
+    if (!front_ray(f, &centre)) continue;
+    double j[4][4];
+    bool all_pass = true;
+    for (int k = 0; k < 4 && all_pass; ++k) {
+      const double h = k < 2 ? 1e-4 : 1e-6;  // mm, and direction components
+      std::array<double, 4> plus = f, minus = f, a, b;
+      plus[size_t(k)] += h;
+      minus[size_t(k)] -= h;
+      all_pass = front_ray(plus, &a) && front_ray(minus, &b);
+      for (int i = 0; i < 4; ++i) j[i][k] = (a[size_t(i)] - b[size_t(i)]) / (2 * h);
+    }
+    if (!all_pass) continue;
+    // Determinant by Gaussian elimination with partial pivoting.
+    double det = 1;
+    for (int c = 0; c < 4; ++c) {
+      int pivot = c;
+      for (int r = c + 1; r < 4; ++r)
+        if (std::abs(j[r][c]) > std::abs(j[pivot][c])) pivot = r;
+      if (pivot != c) {
+        for (int k = 0; k < 4; ++k) std::swap(j[c][k], j[pivot][k]);
+        det = -det;
+      }
+      det *= j[c][c];
+      for (int r = c + 1; r < 4; ++r) {
+        const double m = j[r][c] / j[c][c];
+        for (int k = c; k < 4; ++k) j[r][k] -= m * j[c][k];
+      }
+    }
+    EXPECT_NEAR(det, 1.0, 1e-3) << "film ray (" << f[0] << ", " << f[1] << ", " << f[2] << ", " << f[3] << ")";
+    ++checked;
+  }
+  EXPECT_GE(checked, 30);
 }
 
 }  // namespace
