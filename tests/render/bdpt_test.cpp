@@ -79,6 +79,42 @@ TEST(Bdpt, ConvergesThroughADispersivePatentLensBehindASixBladeIris) {
   expect_same_image(Integrator::Bdpt, camera, 16, 8, specular_room());
 }
 
+// A fisheye: the room, its corners and the environment beyond them in one frame, rays
+// far off the axis through the strongly curved front element.
+TEST(Bdpt, MirrorGlassAndEnvironmentConvergeThroughAFisheye) {
+  auto lens = std::make_shared<LensSystem>(load_lens_file("lenses/fisheye.16mm.dat"), 20.0);
+  lens->set_film_distance_mm(film_distance_for_focus(*lens, 3.5));
+  FilmGeometry film;
+  film.width_px = film.height_px = kSize;
+  film.diagonal_mm = 30;
+  RealisticCamera camera = make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::RearElement);
+  add_entrance_pupil_bounds(camera);
+  expect_same_image(Integrator::Bdpt, camera, 16, 8, specular_room());
+}
+
+// A white furnace: a Lambertian sphere of albedo a under a constant environment L reflects
+// a L everywhere (nothing else to see, no occlusion: every path of any length ends in the
+// environment after one bounce or more, and the sphere is convex, so one bounce). The
+// environment is the only light: escapes (s = 0), environment samples (s = 1) and light
+// paths from the disk beyond the scene joined to the camera (t = 1) share it.
+TEST(Bdpt, ASphereInAWhiteFurnaceReflectsItsAlbedo) {
+  Scene s;
+  constexpr float kAlbedo = 0.6f, kL = 1.5f;
+  add_sphere(s, {0, 0, 0}, 1.0f, add_material(s, lambertian({kAlbedo, kAlbedo, kAlbedo})), 48, 96);
+  s.environment.constant = {kL, kL, kL};
+  const Accel accel(s);
+  const PinholeCamera camera = make_pinhole({0, 0, 4}, {0, 0, 0}, 0.2, kSize, kSize);
+  RenderSettings rs = settings(Integrator::Bdpt, 2, 64);
+  rs.max_depth = 5;
+  const RenderResult r = render_image(accel, camera, rs);
+  double sum = 0;
+  int n = 0;
+  for (int y = 12; y < 20; ++y)
+    for (int x = 12; x < 20; ++x, ++n) sum += r.image.at(x, y).y;  // well inside the sphere's disk
+  EXPECT_NEAR(sum / n / (kAlbedo * kL), 1.0, 0.02);
+  EXPECT_NEAR(r.image.at(0, 0).y / kL, 1.0, 1e-4);  // the environment seen directly
+}
+
 // The camera's density of its own rays, as the weights read it: for the pinhole, integrated
 // over the solid angle the film sees it is 1 (the film is drawn uniformly). Monte Carlo over
 // directions uniform in the cone around the axis that holds the field (its corners at
