@@ -62,15 +62,30 @@ EntrancePupilBounds::EntrancePupilBounds(const LensSystem& lens, double plane_z_
 }
 
 std::optional<FrontPlaneDisk> EntrancePupilBounds::disk_for(Vec3d y, double enclosing_radius_mm) const {
-  const FrontPlaneDisk enclosing{{0, 0}, enclosing_radius_mm};
-  if (enclosing_radius_mm > m_build_radius_mm) return enclosing;  // beyond what the trials saw
-  const Vec3d to_y{y.x, y.y, y.z - m_plane_z_mm};
+  FrontPlaneDisk disk{{0, 0}, enclosing_radius_mm};
+  if (enclosing_radius_mm > m_build_radius_mm) return disk;  // beyond what the trials saw
+  // Every passing point lies in `disk`, so the directions that matter are those from y to
+  // its points; the bins and azimuths they span give a new disk that holds every passing
+  // point too. The first disk is the enclosing one; each round starts from the last, and
+  // the smaller its angle seen from y, the tighter the next (from 3 m, the enclosing disk of
+  // the double Gauss spans 0.5 degrees, a pupil of f/8 0.06).
+  for (int round = 0; round < kRefinements; ++round) {
+    const std::optional<FrontPlaneDisk> next = disk_from(y, disk);
+    if (!next) return std::nullopt;
+    if (!(next->radius_mm < disk.radius_mm)) break;
+    disk = *next;
+  }
+  return disk;
+}
+
+std::optional<FrontPlaneDisk> EntrancePupilBounds::disk_from(Vec3d y, const FrontPlaneDisk& holding) const {
+  const Vec3d to_y{y.x - holding.centre_mm.x, y.y - holding.centre_mm.y, y.z - m_plane_z_mm};
   const double distance = length(to_y);
-  if (!(distance > enclosing_radius_mm)) return enclosing;
+  if (!(distance > holding.radius_mm)) return holding;
   const Vec3d w0 = to_y / distance;
   const double alpha0 = std::acos(std::clamp(w0.z, -1.0, 1.0));
   const double phi0 = std::atan2(w0.y, w0.x);
-  const double delta = std::asin(enclosing_radius_mm / distance);
+  const double delta = std::asin(holding.radius_mm / distance);
   const int bin_lo = std::max(0, int(std::floor((alpha0 - delta) / kMaxAngle * kAngleBins)));
   const int bin_hi = std::min(kAngleBins - 1, int(std::floor((alpha0 + delta) / kMaxAngle * kAngleBins)));
   double rho = -1, c_lo = 0, c_hi = 0;
@@ -86,7 +101,6 @@ std::optional<FrontPlaneDisk> EntrancePupilBounds::disk_for(Vec3d y, double encl
   const double dphi = alpha0 > delta ? std::asin(std::min(1.0, std::sin(delta) / std::sin(alpha0))) : std::numbers::pi;
   const double c_mid = 0.5 * (c_lo + c_hi);
   const double radius = rho + 0.5 * (c_hi - c_lo) + 2.0 * std::max(std::abs(c_lo), std::abs(c_hi)) * std::sin(0.5 * dphi);
-  if (radius >= enclosing_radius_mm) return enclosing;
   return FrontPlaneDisk{{c_mid * std::cos(phi0), c_mid * std::sin(phi0)}, radius};
 }
 

@@ -9,14 +9,15 @@
 // (centre c on the meridional axis, radius rho) that contains every passing point of any
 // direction in the bin. They are found by trial rays, at wavelengths spread over 380-780 nm
 // for a dispersive lens: first over a disk of twice the front cap's clear radius, then over
-// the disk found, dilated by three trial spacings, twice more (the last time with four times
+// the disk found, dilated by three trial spacings, twice more (the last time with 24 times
 // the trials), so that the dilation shrinks with the disk.
 //
-// For y, the directions to the points of any disk of radius R around the plane's centre lie
-// within delta = asin(R / |y - centre|) of w0, the direction to the centre. So the disk
+// For y, the directions to the points of any disk of radius R that holds the passing points
+// lie within delta = asin(R / |y - centre|) of w0, the direction to its centre. So the disk
 // for y covers the bins alpha0 +- delta and the azimuths phi0 +- asin(sin delta / sin
 // alpha0). It is then centred on the bins' centres turned to phi0 and widened by how far
-// they spread and turn.
+// they spread and turn. Starting from the enclosing disk and narrowing from each disk found
+// (a few rounds), the directions' spread shrinks to that of the pupil itself.
 #pragma once
 #include <optional>
 #include <vector>
@@ -33,8 +34,10 @@ struct FrontPlaneDisk {
 
 class EntrancePupilBounds {
  public:
-  static constexpr int kAngleBins = 128;  // over [0, pi/2)
-  static constexpr int kStages = 3, kTrialsPerStage = 512, kFinalTrials = 4096;
+  static constexpr int kAngleBins = 384;  // over [0, pi/2)
+  static constexpr int kStages = 3, kTrialsPerStage = 512, kFinalTrials = 12288;
+  // Rounds of disk_for's narrowing (each from the disk of the round before).
+  static constexpr int kRefinements = 3;
 
   // plane_z_mm: the front plane (in front of the front cap); clear_radius_mm: the front
   // cap's clear semi-aperture. The lens's current stop, iris and film distance hold.
@@ -50,6 +53,10 @@ class EntrancePupilBounds {
   double passing_centre_mm(int bin) const { return m_centre[size_t(bin)]; }
 
  private:
+  // The disk that the bins of the directions from y to the points of `holding` give, for
+  // `holding` a disk known to hold every passing point; nullopt when none of them passes.
+  std::optional<FrontPlaneDisk> disk_from(Vec3d y_mm, const FrontPlaneDisk& holding) const;
+
   double m_plane_z_mm, m_build_radius_mm;
   std::vector<double> m_centre, m_radius;  // per angle bin; radius < 0 where nothing passed
 };

@@ -265,13 +265,14 @@ TEST(LightTracing, JoinsThroughTheEntrancePupilBoundsMostlyPassAndLoseNothing) {
       const double se = std::sqrt((sum2_bounded / kN - m_b * m_b) / kN + (sum2_plain / kN - m_p * m_p) / kN);
       ASSERT_GT(m_p, 0.0);
       EXPECT_LT(std::abs(m_b - m_p), 4 * se) << "bounded " << m_b << ", plain " << m_p;
-      // Measured: fully open 97.7%, 67.1%, 41.4% (the front element is the stop there, so
-      // the enclosing disk does as well; toward the corners the vignetted pupil is a cat's
-      // eye, which a disk bounds loosely); f/8 71.6%, 70.4%, 66.8%, where the enclosing disk
-      // passes 6%.
+      // Measured: fully open 97.7%, 67.1%, 43.7% (the front element is the stop there, so
+      // the enclosing disk does nearly as well; toward the corners the vignetted pupil is a
+      // cat's eye, which a disk bounds loosely); f/8 79.5%, 79.9%, 82.3%, where the enclosing
+      // disk passes 6%.
       EXPECT_GT(double(passed) / kN, 0.35) << "plain " << double(passed_plain) / kN;
       EXPECT_GE(passed, passed_plain * 99 / 100);
       if (f_number == 8.0) {
+        EXPECT_GT(double(passed) / kN, 0.75);
         EXPECT_GT(passed, 5 * passed_plain);
       }
     }
