@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "app/json_text.h"
 #include "app/option_values.h"
 #include "app/ray_dump.h"
 
@@ -20,6 +21,7 @@ ImageMetadata make_image_metadata(const RenderPlan& plan, const PlannedImage& im
                 {"lensrender:lens_sampling", plan.realistic ? o.lens_sampling : "none"},
                 {"lensrender:seed", std::to_string(o.seed)},
                 {"lensrender:integrator", o.integrator},
+
                 {"lensrender:dispersion", plan.realistic && plan.open_lens->is_dispersive() ? "on" : "off"},
                 {"lensrender:film_distance_mm_exact", format_significant(image.film_mm, 17)}};
   md.floats = {{"lensrender:efl_mm", float(plan.open_paraxial.efl_mm)},
@@ -30,6 +32,9 @@ ImageMetadata make_image_metadata(const RenderPlan& plan, const PlannedImage& im
                {"lensrender:film_diagonal_mm", float(o.film_diagonal_mm)},
                {"lensrender:exposure_scale", float(plan.exposure_scale)}};
   md.ints = {{"lensrender:spp", o.spp}, {"lensrender:max_depth", o.max_depth}};
+  if (plan.settings.aovs.any())
+    md.strings.insert(md.strings.end(), {{"lensrender:aov", plan.settings.aovs.list()}, {"lensrender:aov_camera", o.aov_camera}});
+  if (!plan.id_names.empty()) md.strings.emplace_back("lensrender:id_names", plan.id_names);
   if (plan.iris) {
     const IrisShape& iris = image.lens->iris_shape();
     md.ints.push_back({"lensrender:iris_blades", iris.blades});
@@ -38,6 +43,25 @@ ImageMetadata make_image_metadata(const RenderPlan& plan, const PlannedImage& im
     if (plan.aperture_mask) md.strings.push_back({"lensrender:aperture_mask", o.aperture_mask});
   }
   return md;
+}
+
+void write_rendered_image(const std::string& path, const ImageRgb& pixels, const AovImage& aovs, float exposure_scale,
+                          const ImageMetadata& md) {
+  if (!aovs.channels.empty() && fs::path(path).extension() == ".exr")
+    write_exr_with_channels(path, pixels, aovs.channels, aovs.pixels, md);
+  else
+    write_image(path, pixels, exposure_scale, md);
+}
+
+std::string id_names_json(const Scene& scene) {
+  auto list = [](const std::vector<std::string>& names) {
+    std::string out;
+    for (const std::string& n : names) out += (out.empty() ? "" : ", ") + json_string(n);
+    return "[" + out + "]";
+  };
+  std::vector<std::string> materials;
+  for (const Material& m : scene.materials) materials.push_back(m.name);
+  return "{\n  \"objects\": " + list(scene.object_names) + ",\n  \"materials\": " + list(materials) + "\n}\n";
 }
 
 void add_render_metadata(ImageMetadata& md, const RenderStats& stats, uint32_t spp_done_min, uint32_t spp_done_max,
@@ -88,6 +112,7 @@ PartialRender describe_partial_render(const RenderPlan& plan, const PlannedImage
   p.width = plan.width;
   p.height = plan.height;
   p.spp = plan.options.spp;
+  p.aovs = plan.settings.aovs;
   p.range = state.range;
   p.tile_samples = state.tile_samples;
   p.stats = state.stats;
@@ -114,11 +139,12 @@ void RunWriter::write_ray_dump(const PlannedImage& image) {
 
 void RunWriter::write_image(const PlannedImage& image, const RenderState& state) {
   const ImageRgb pixels = state.film.develop();
+  const AovImage aovs = state.film.develop_aovs();
   ImageMetadata md = make_image_metadata(m_plan, image);
   add_render_metadata(md, state.stats, state.min_tile_samples(), state.max_tile_samples(), !state.complete());
   for (const auto& path : image.outputs) {
     fs::create_directories(fs::absolute(path).parent_path());
-    lr::write_image(path, pixels, m_plan.exposure_scale, md);
+    write_rendered_image(path, pixels, aovs, m_plan.exposure_scale, md);
     created(path, true);
   }
   if (!m_plan.sheet_path.empty()) {
@@ -137,6 +163,13 @@ void RunWriter::write_contact_sheet() {
   if (m_plan.sheet_path.empty()) return;
   write_contact_sheet_file(m_plan.sheet_path, m_thumbnails, m_labels, m_plan.sheet_columns, m_plan.exposure_scale);
   created(m_plan.sheet_path, true);
+}
+
+void RunWriter::write_id_names() {
+  if (m_plan.ids_path.empty()) return;
+  fs::create_directories(fs::absolute(m_plan.ids_path).parent_path());
+  write_text_atomically(m_plan.ids_path, m_plan.id_names);
+  created(m_plan.ids_path, true);
 }
 
 void RunWriter::write_stats(const std::string& json) {

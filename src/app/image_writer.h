@@ -15,12 +15,18 @@
 #include "core/image.h"
 #include "io/image_io.h"
 #include "render/renderer.h"
+#include "scene/scene.h"
 
 namespace lr {
 
 // The run's settings and this image's lens, as EXR/PNG attributes (what a shard carries for
 // the final image).
 ImageMetadata make_image_metadata(const RenderPlan& plan, const PlannedImage& image);
+// Writes `pixels` (and the AOVs, into an EXR) to `path` by its extension.
+void write_rendered_image(const std::string& path, const ImageRgb& pixels, const AovImage& aovs, float exposure_scale,
+                          const ImageMetadata& md);
+// The JSON document of plan.ids_path: {"objects": [names by objectId], "materials": [names by materialId]}.
+std::string id_names_json(const Scene& scene);
 // Adds the figures of the samples rendered (render time, lens survival) and, for a render
 // that stopped early, lensrender:interrupted = 1 and the samples per pixel done (the least
 // and the most over the tiles: they differ by at most one pass).
@@ -49,6 +55,9 @@ class RunWriter {
   // Writes the contact sheet when the plan has one (after every write_image).
   void write_contact_sheet();
   void write_stats(const std::string& json);
+  // --aov id: the names of the objectId and materialId values (plan.id_names into
+  // plan.ids_path), once per run.
+  void write_id_names();
   // Every file written so far (for a failure's message).
   const WrittenFiles& written() const { return m_written; }
   // Files for the summary line (images, shards, ray dump, contact sheet).

@@ -51,7 +51,7 @@ MemoryInUse memory_in_use() {
 
 }  // namespace
 
-RenderMemoryEstimate estimate_render_memory(int width_px, int height_px) {
+RenderMemoryEstimate estimate_render_memory(int width_px, int height_px, int aov_slots, int aov_channels) {
   const uint64_t pixels = uint64_t(width_px) * uint64_t(height_px);
   // The developed image (float RGB) is made while the sums live, and the writer needs about
   // twice its size again (8-bit sRGB bytes for a PNG, OpenEXR's line buffers and
@@ -61,8 +61,11 @@ RenderMemoryEstimate estimate_render_memory(int width_px, int height_px) {
   // iris), 128 MiB allowed. Worker threads' malloc arenas reserve address space beyond this
   // (about 370 MB on 2 cores), so a render within some 10% of an address-space limit can
   // still run out.
-  return {.film_sums_bytes = pixels * sizeof(PixelSums),
-          .image_bytes = 3 * pixels * sizeof(Rgb),
+  // AOVs: their sums beside the colour's, and their developed channels twice (the AOV image,
+  // the EXR writer's interleaved copy of colour and AOVs).
+  const uint64_t aov_image_bytes = aov_channels > 0 ? 2 * pixels * uint64_t(aov_channels + 3) * sizeof(float) : 0;
+  return {.film_sums_bytes = pixels * (sizeof(PixelSums) + uint64_t(aov_slots) * sizeof(FixedSum)),
+          .image_bytes = 3 * pixels * sizeof(Rgb) + aov_image_bytes,
           .pupil_tables_bytes = uint64_t(128) << 20};
 }
 
@@ -123,7 +126,9 @@ std::vector<MemoryLimit> current_memory_limits() {
 }
 
 void check_render_memory(const RenderPlan& plan) {
-  const RenderMemoryEstimate estimate = estimate_render_memory(plan.width, plan.height);
+  const AovLayout aovs(plan.settings.aovs);
+  const RenderMemoryEstimate estimate =
+      estimate_render_memory(plan.width, plan.height, aovs.slots(), int(aovs.channel_names().size()));
   const MemoryInUse in_use = memory_in_use();
   for (const MemoryLimit& limit : current_memory_limits()) {
     const uint64_t used = limit.counts_address_space ? in_use.virtual_bytes : in_use.resident_bytes;

@@ -25,7 +25,8 @@ struct RenderMemoryEstimate {
   uint64_t pupil_tables_bytes = 0;  // exit-pupil tables, built with the image's camera
   uint64_t total() const { return film_sums_bytes + image_bytes + pupil_tables_bytes; }
 };
-RenderMemoryEstimate estimate_render_memory(int width_px, int height_px);
+// aov_slots, aov_channels: of the AovLayout (render/aov.h), 0 without AOVs.
+RenderMemoryEstimate estimate_render_memory(int width_px, int height_px, int aov_slots = 0, int aov_channels = 0);
 
 struct MemoryLimit {
   uint64_t bytes = 0;

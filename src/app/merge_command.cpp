@@ -131,12 +131,14 @@ std::vector<std::vector<const Part*>> group_and_check(const std::vector<Part>& p
 
 struct MergedImage {
   ImageRgb pixels;
+  AovImage aovs;
   RenderStats stats;
 };
 
 MergedImage merge_image(const std::vector<const Part*>& parts) {
   const PartialRender& first = parts.front()->header;
-  Accumulator sums(first.width, first.height);
+  const AovLayout aovs(first.aovs);
+  Accumulator sums(first.width, first.height, aovs.slots());
   MergedImage merged;
   for (const Part* p : parts) merged.stats += p->header.stats;
   // Bands of rows in parallel, each reading its rows of every shard: decoding the shards'
@@ -149,11 +151,21 @@ MergedImage merge_image(const std::vector<const Part*>& parts) {
     for (const Part* p : parts) add_partial_render_sums(p->path, sums, y0, y1);
   });
   merged.pixels = sums.develop();
+  merged.aovs = develop_aovs(sums, aovs);
   return merged;
 }
 
+// The names of the ids (render --aov id) the shards carry; "" without.
+std::string id_names_of(const PartialRender& p) {
+  for (const auto& [k, v] : p.image_metadata.strings)
+    if (k == "lensrender:id_names") return v;
+  return "";
+}
+std::string ids_path_for(const MergeOptions& o) { return output_base(o.output) + ".ids.json"; }
+
 std::vector<OutputEntry> planned_outputs(const MergeOptions& o, const std::vector<std::vector<const Part*>>& images) {
   std::vector<OutputEntry> outputs;
+  if (!id_names_of(images.front().front()->header).empty()) outputs.push_back({"--output", ids_path_for(o)});
   for (const auto& parts : images)
     for (const auto& path : output_paths_for(o.output, parts.front()->header.suffix)) outputs.push_back({"--output", path});
   if (images.size() > 1 && o.contact_sheet) outputs.push_back({"--output", output_base(o.output) + "_sheet.png"});
@@ -185,7 +197,7 @@ void run_merge_command(const MergeOptions& o) {
       add_render_metadata(md, merged.stats, uint32_t(h.spp), uint32_t(h.spp), false);
       for (const auto& path : output_paths_for(o.output, h.suffix)) {
         fs::create_directories(fs::absolute(path).parent_path());
-        write_image(path, merged.pixels, h.exposure_scale, md);
+        write_rendered_image(path, merged.pixels, merged.aovs, h.exposure_scale, md);
         written.add(path);
       }
       thumbnails.push_back(make_thumbnail(merged.pixels, kThumbnailWidthPx));
@@ -193,6 +205,10 @@ void run_merge_command(const MergeOptions& o) {
       progress.advance(image_parts.size());
     }
     progress.finish();
+    if (const std::string names = id_names_of(parts.front().header); !names.empty()) {
+      write_text_atomically(ids_path_for(o), names);
+      written.add(ids_path_for(o));
+    }
     if (images.size() > 1 && o.contact_sheet) {
       const PartialRender& h = parts.front().header;
       const std::string sheet = output_base(o.output) + "_sheet.png";

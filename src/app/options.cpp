@@ -168,6 +168,18 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
       ->check(CLI::IsMember({"auto", "on", "off"}))
       ->capture_default_str();
   app.add_option("--filter", o.filter, "Pixel reconstruction filter")->check(CLI::IsMember({"box", "gaussian"}));
+  app.add_option("--aov", o.aov,
+                 "Extra EXR channels, comma-separated: Z (depth along the axis from the film plane, m), N (world "
+                 "normal N.X/Y/Z), albedo (albedo.R/G/B), P (world position P.X/Y/Z, m), id (objectId = glTF node "
+                 "or OBJ shape, materialId; names in BASE.ids.json), coc (diameter of the lens's blur spot of the "
+                 "point seen, mm on the film, traced through the lens), variance (of the pixel mean, "
+                 "variance.R/G/B), spp (samples in the pixel), or all. Each is the mean over the pixel's samples "
+                 "(docs/aov.md)")
+      ->default_str("");
+  app.add_option("--aov-camera", o.aov_camera,
+                 "Rays the geometric AOVs follow: render (the render's camera rays, through the lens) or pinhole "
+                 "(the matched pinhole through the same raster positions: sharp ground truth)")
+      ->check(CLI::IsMember({"render", "pinhole"}));
   app.add_option("--dump-rays", o.dump_rays,
                  "Write every surface hit of a sample of camera rays through the lens to FILE.csv (first image)")
       ->default_str("");

@@ -46,6 +46,8 @@ struct RenderOptions {
   std::string dispersion = "auto";  // auto | on | off (issue 9)
   std::string filter = "box";
   std::string integrator = "path";
+  std::string aov;                  // AOV list (render/aov.h); "" = none
+  std::string aov_camera = "render";  // render | pinhole
   std::string dump_rays;
   int dump_rays_points = 5;     // film points per axis
   int dump_rays_per_point = 16;

@@ -15,16 +15,24 @@ namespace {
 const std::string kRun = "lensrender:run:";
 const std::string kPart = "lensrender:part:";
 
-const std::vector<std::string>& channel_names() {
-  static const std::vector<std::string> names = [] {
-    std::vector<std::string> n;
-    for (const char* c : {"R", "G", "B", "W"})
-      for (int w = 0; w < 4; ++w) n.push_back(std::string(c) + ".w" + std::to_string(w));
-    return n;
-  }();
-  return names;
+// The colour's 16 words, then 4 per AOV sum.
+std::vector<std::string> channel_names(int aov_slots) {
+  std::vector<std::string> n;
+  for (const char* c : {"R", "G", "B", "W"})
+    for (int w = 0; w < 4; ++w) n.push_back(std::string(c) + ".w" + std::to_string(w));
+  for (int a = 0; a < aov_slots; ++a)
+    for (int w = 0; w < 4; ++w) n.push_back("aov" + std::to_string(a) + ".w" + std::to_string(w));
+  return n;
 }
-constexpr size_t kWordsPerPixel = 16;
+constexpr size_t kColourWords = 16;
+
+// The FixedSums of pixel i in file order: R, G, B, W, then the AOV sums.
+template <class Sums, class Visit>
+void for_each_sum(Sums& sums, size_t i, Visit visit) {
+  auto& p = sums.pixels()[i];
+  for (auto* s : {&p.r, &p.g, &p.b, &p.weight}) visit(*s);
+  for (auto& s : sums.aov_slots_of(i)) visit(s);
+}
 
 // Run-length list "count x value, ...": tiles of a pass finish in runs.
 std::string encode_runs(const std::vector<uint32_t>& values) {
@@ -97,6 +105,7 @@ ImageMetadata part_metadata(const PartialRender& p) {
   std::string label;
   for (const auto& line : p.label) label += (label.empty() ? "" : "\n") + line;
   md.strings.insert(md.strings.end(), {{kPart + "suffix", p.suffix},
+                                       {kPart + "aov", p.aovs.list()},
                                        {kPart + "tile_samples", encode_runs(p.tile_samples)},
                                        {kPart + "counters", encode_counters(p.stats)},
                                        {kPart + "label", label}});
@@ -126,28 +135,38 @@ SampleRange shard_range(int shard, int shards, int spp) {
 }
 
 void write_partial_render(const std::string& path, const PartialRender& part, const Accumulator& sums) {
-  LR_CHECK(sums.width() == part.width && sums.height() == part.height);
-  const auto pixels = sums.pixels();
-  write_uint_exr(path, part.width, part.height, channel_names(), part_metadata(part),
+  LR_CHECK(sums.width() == part.width && sums.height() == part.height && sums.aov_slots() == AovLayout(part.aovs).slots());
+  write_uint_exr(path, part.width, part.height, channel_names(sums.aov_slots()), part_metadata(part),
                  [&](int y0, int y1, std::span<uint32_t> out) {
                    size_t o = 0;
                    for (size_t i = size_t(y0) * size_t(part.width); i < size_t(y1) * size_t(part.width); ++i)
-                     for (const FixedSum* s : {&pixels[i].r, &pixels[i].g, &pixels[i].b, &pixels[i].weight}) {
-                       const uint64_t low = s->low_word(), high = uint64_t(s->high_word());
+                     for_each_sum(sums, i, [&](const FixedSum& s) {
+                       const uint64_t low = s.low_word(), high = uint64_t(s.high_word());
                        for (const uint64_t word : {low, high}) {
                          out[o++] = uint32_t(word);
                          out[o++] = uint32_t(word >> 32);
                        }
-                     }
+                     });
                  });
 }
 
 PartialRender read_partial_render(const std::string& path) {
   // OpenImageIO would say "could not find a format reader" for a folder.
   if (const std::string problem = input_file_problem(path); !problem.empty()) throw InputError(FileLoc{path}, problem);
-  const UintExrReader reader(path, channel_names());
   const ImageMetadata md = read_image_metadata(path, "lensrender:");
+  // The AOV list first: it says which channels the file must have.
+  std::string aov_list;
+  for (const auto& [k, v] : md.strings)
+    if (k == kPart + "aov") aov_list = v;
+  AovSelection aovs;
+  try {
+    aovs = parse_aov_selection(aov_list, "render");
+  } catch (const InputError&) {
+    damaged(path, "bad AOV list '" + aov_list + "'");
+  }
+  const UintExrReader reader(path, channel_names(AovLayout(aovs).slots()));
   PartialRender p;
+  p.aovs = aovs;
   p.width = reader.width();
   p.height = reader.height();
   // OpenEXR drops empty strings: `optional` ones read back as "".
@@ -200,24 +219,23 @@ PartialRender read_partial_render(const std::string& path) {
 }
 
 void add_partial_render_sums(const std::string& path, Accumulator& sums, int y_begin, int y_end) {
-  UintExrReader reader(path, channel_names());
+  UintExrReader reader(path, channel_names(sums.aov_slots()));
   LR_CHECK(reader.width() == sums.width() && reader.height() == sums.height());
   LR_CHECK(0 <= y_begin && y_begin <= y_end && y_end <= sums.height());
-  const size_t w = size_t(sums.width());
-  std::vector<uint32_t> strip(size_t(kExrStripRows) * w * kWordsPerPixel);
-  const auto pixels = sums.pixels();
+  const size_t w = size_t(sums.width()), words = kColourWords + 4 * size_t(sums.aov_slots());
+  std::vector<uint32_t> strip(size_t(kExrStripRows) * w * words);
   for (int y0 = y_begin; y0 < y_end; y0 += kExrStripRows) {
     const int y1 = std::min(y_end, y0 + kExrStripRows);
-    const std::span<uint32_t> rows(strip.data(), size_t(y1 - y0) * w * kWordsPerPixel);
+    const std::span<uint32_t> rows(strip.data(), size_t(y1 - y0) * w * words);
     reader.read_rows(y0, y1, rows);
     size_t o = 0;
     for (size_t i = size_t(y0) * w; i < size_t(y1) * w; ++i)
-      for (FixedSum* s : {&pixels[i].r, &pixels[i].g, &pixels[i].b, &pixels[i].weight}) {
+      for_each_sum(sums, i, [&](FixedSum& s) {
         const uint64_t low = uint64_t(rows[o]) | (uint64_t(rows[o + 1]) << 32);
         const uint64_t high = uint64_t(rows[o + 2]) | (uint64_t(rows[o + 3]) << 32);
-        *s += FixedSum::from_words(low, int64_t(high));
+        s += FixedSum::from_words(low, int64_t(high));
         o += 4;
-      }
+      });
   }
 }
 

@@ -1,7 +1,8 @@
 // A partial render on disk (docs/distributed.md): a shard BASE.shard-K-of-N.exr, or a
 // checkpoint BASE.checkpoint.exr. An OpenEXR file whose 16 UINT channels hold the exact
 // fixed-point sums (accumulator.h) as 32-bit words, least significant first: R.w0..R.w3,
-// G.*, B.*, W.* (the weights). Its attributes:
+// G.*, B.*, W.* (the weights), then 4 words per AOV sum (render/aov.h), aov0.w0..aov0.w3,
+// aov1.*, ..., in the AovLayout order of lensrender:part:aov (the --aov list). Its attributes:
 //  - lensrender:run:* — the run's identity (run_identity.h), readable, and its hash;
 //  - lensrender:part:* — this part: shard K of N, image I of a series, the sample range, which
 //    samples each tile holds, the statistics counters, the contact-sheet label;
@@ -24,6 +25,7 @@ struct PartialRender {
   std::string suffix;         // the image's file-name suffix in the series
   int width = 0, height = 0;
   int spp = 0;                // of the whole render
+  AovSelection aovs;          // the AOVs whose sums follow the colour's
   SampleRange range;          // this part's samples
   std::vector<uint32_t> tile_samples;  // per tile: [range.begin, range.begin + n) are in the sums
   RenderStats stats;
@@ -41,7 +43,7 @@ SampleRange shard_range(int shard, int shards, int spp);
 void write_partial_render(const std::string& path, const PartialRender& part, const Accumulator& sums);
 // The header only. Throws InputError naming `path` for a file that is not a partial render.
 PartialRender read_partial_render(const std::string& path);
-// Adds rows [y_begin, y_end) of the file's sums to `sums` (of the file's size), reading them
+// Adds rows [y_begin, y_end) of the file's sums to `sums` (of the file's size and AOV slots), reading them
 // in strips. Calls for disjoint row ranges may run at once (each opens the file itself).
 void add_partial_render_sums(const std::string& path, Accumulator& sums, int y_begin, int y_end);
 

@@ -45,6 +45,13 @@ Camera make_planned_camera(const RenderPlan& plan, const PlannedImage& image, co
   return real;
 }
 
+// The real lens the AOVs measure with (Z's film plane, coc, --aov-camera pinhole's match)
+// when the render's camera is a matched pinhole or thin lens; null when it is the lens.
+std::optional<RealisticCamera> make_aov_lens(const RenderPlan& plan, const PlannedImage& image, const LoadedScene& loaded) {
+  if (!plan.settings.aovs.any() || plan.realistic) return std::nullopt;
+  return make_realistic_camera(loaded.world_from_film, image.lens, plan.film(), LensSampling::RearElement);
+}
+
 // The image's render state: nothing rendered, or with --resume what its partial render file
 // holds (when it exists and belongs to this run).
 RenderState start_render_state(const RenderPlan& plan, const PlannedImage& image, const RunIdentity* identity) {
@@ -82,6 +89,7 @@ ImageStats render_and_write(const RunContext& run, const PlannedImage& image, bo
   const RenderPlan& plan = run.plan;
   announce_image(plan, image);
   const Camera camera = make_planned_camera(plan, image, run.loaded);
+  const std::optional<RealisticCamera> aov_lens = make_aov_lens(plan, image, run.loaded);
   if (first) run.writer.write_ray_dump(image);
   RenderState state = start_render_state(plan, image, run.identity);
   // From here until this image's files are written, a first signal stops the render and
@@ -94,7 +102,7 @@ ImageStats render_and_write(const RunContext& run, const PlannedImage& image, bo
     control.checkpoint = [&](const RenderState& s) { write_checkpoint(run, image, s); };
   }
   const double cpu_before_s = process_cpu_seconds();
-  render_passes(*run.loaded.accel, camera, plan.settings, state, control);
+  render_passes(*run.loaded.accel, camera, plan.settings, state, control, aov_lens ? &*aov_lens : nullptr);
   const ImageStats stats{state.stats, process_cpu_seconds() - cpu_before_s};
   const bool checkpointing = plan.options.checkpoint_s > 0 && !image.part_path.empty();
   if (!state.complete() && checkpointing) {
@@ -131,6 +139,7 @@ void run_render_command(const RenderOptions& options, Clock::time_point start) {
   if (options.threads > 0) thread_limit.emplace(tbb::global_control::max_allowed_parallelism, size_t(options.threads));
   const auto loaded = load_planned_scene(plan);
   focus_planned_images(plan, *loaded);
+  if (plan.settings.aovs.ids) plan.id_names = id_names_json(loaded->scene);
   check_render_memory(plan);  // with the scene and its BVH in use now
   const bool partial_files = plan.shard || options.checkpoint_s > 0 || options.resume;
   const std::optional<RunIdentity> identity = partial_files ? std::optional(make_run_identity(plan)) : std::nullopt;
@@ -144,6 +153,7 @@ void run_render_command(const RenderOptions& options, Clock::time_point start) {
       run.add(render_and_write(context, plan.images[i], i == 0));
     if (interrupt_signal() == 0) {
       writer.write_contact_sheet();
+      writer.write_id_names();
       run.wall_s = seconds_since(start);
       if (!options.stats_path.empty()) writer.write_stats(make_stats_json(plan, run));
     }

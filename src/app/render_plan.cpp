@@ -198,6 +198,17 @@ void plan_outputs(RenderPlan& plan, const std::vector<SweepPoint>& points, const
     plan.sheet_path = output_base(plan.output) + "_sheet.png";
     plan.outputs.push_back({"--output", plan.sheet_path});
   }
+  if (plan.settings.aovs.ids && !plan.shard) {
+    plan.ids_path = output_base(plan.output) + ".ids.json";
+    plan.outputs.push_back({"--aov", plan.ids_path});
+  }
+  if (plan.settings.aovs.any())
+    for (const PlannedImage& image : plan.images)
+      if (!plan.shard && std::none_of(image.outputs.begin(), image.outputs.end(), [](const std::string& p) {
+            return fs::path(p).extension() == ".exr";
+          }))
+        throw InputError::for_option("--aov", "the AOVs are EXR channels: give an output base or a .exr path, not " +
+                                                  quote_input(image.outputs.front()));
   if (!o.stats_path.empty()) plan.outputs.push_back({"--stats", o.stats_path});
   if (!o.dump_rays.empty()) plan.outputs.push_back({"--dump-rays", o.dump_rays});
 
@@ -326,6 +337,7 @@ RenderPlan make_render_plan(const RenderOptions& o) {
   const std::vector<SweepPoint> points = select_images(o, all_points, indices);
   plan.focus_pixel = parse_focus_pixel(o, plan.width, plan.height);
   plan.environment = parse_environment(o.env);
+  plan.settings.aovs = parse_aov_selection(o.aov, o.aov_camera);
   plan_iris(plan);
   check_scene_file(o.scene);
   load_lens(plan);

@@ -77,6 +77,8 @@ struct RenderPlan {
 
   std::string output;      // -o, or out/<scene stem>
   std::string sheet_path;  // the contact sheet; empty when none is written
+  std::string ids_path;    // --aov id: BASE.ids.json, the names of the ids; empty when none is written
+  std::string id_names;    // --aov id: its JSON (id_names_json), set when the scene loads; also in the EXR metadata
   std::vector<OutputEntry> outputs;  // every file the run writes
   std::vector<std::string> inputs;   // every file it reads (the scene's own added when it loads)
   // The files the scene loader read besides the scene (Scene::files_read; set with the scene,

@@ -93,6 +93,8 @@ const std::vector<IdentityOption>& identity_options() {
       option("--dispersion", &RenderOptions::dispersion),
       option("--filter", &RenderOptions::filter),
       option("--integrator", &RenderOptions::integrator),
+      option("--aov", &RenderOptions::aov),
+      option("--aov-camera", &RenderOptions::aov_camera),
   };
   return options;
 }

@@ -110,6 +110,7 @@ LoadedImage read_from_input(const std::string& name, std::unique_ptr<OIIO::Image
   img.width = spec.width;
   img.height = spec.height;
   img.channels = spec.nchannels;
+  img.channel_names = spec.channelnames;
   const auto base = spec.format.basetype;
   const bool eight = base == OIIO::TypeDesc::UINT8 || base == OIIO::TypeDesc::INT8;
   const bool sixteen = base == OIIO::TypeDesc::UINT16 || base == OIIO::TypeDesc::INT16;
@@ -169,6 +170,25 @@ void write_image_linear(const std::string& path, const ImageRgb& image, const Im
   spec.attribute("oiio:ColorSpace", "Linear");
   apply_metadata(spec, metadata);
   write_atomically(path, spec, image.pixels.data());
+}
+
+void write_exr_with_channels(const std::string& path, const ImageRgb& image, const std::vector<std::string>& extra_channels,
+                             const std::vector<float>& extra_pixels, const ImageMetadata& metadata) {
+  const size_t n = image.pixels.size(), extra = extra_channels.size(), channels = 3 + extra;
+  LR_CHECK(image.width > 0 && image.height > 0 && n == size_t(image.width) * size_t(image.height) &&
+           extra_pixels.size() == n * extra);
+  OIIO::ImageSpec spec(image.width, image.height, int(channels), OIIO::TypeDesc::FLOAT);
+  spec.channelnames = {"R", "G", "B"};
+  spec.channelnames.insert(spec.channelnames.end(), extra_channels.begin(), extra_channels.end());
+  spec.attribute("compression", "zip");
+  spec.attribute("oiio:ColorSpace", "Linear");
+  apply_metadata(spec, metadata);
+  std::vector<float> pixels(n * channels);
+  for (size_t i = 0; i < n; ++i) {
+    for (int c = 0; c < 3; ++c) pixels[i * channels + size_t(c)] = image.pixels[i][c];
+    std::copy_n(extra_pixels.data() + i * extra, extra, pixels.data() + i * channels + 3);
+  }
+  write_atomically(path, spec, pixels.data());
 }
 
 void write_image_srgb(const std::string& path, const ImageRgb& image, float exposure_scale,

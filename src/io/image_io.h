@@ -21,6 +21,10 @@ struct ImageMetadata {
 
 // Linear float EXR (or any float format OIIO writes: .hdr, .tif).
 void write_image_linear(const std::string& path, const ImageRgb& image, const ImageMetadata& metadata = {});
+// Linear float EXR of R, G, B and `extra_channels` (the AOVs: extra_pixels holds their
+// values interleaved, extra_channels.size() per pixel, top row first).
+void write_exr_with_channels(const std::string& path, const ImageRgb& image, const std::vector<std::string>& extra_channels,
+                             const std::vector<float>& extra_pixels, const ImageMetadata& metadata = {});
 // 8-bit sRGB (PNG, JPEG, ...) after multiplying by `exposure_scale`; clamps to [0,1].
 void write_image_srgb(const std::string& path, const ImageRgb& image, float exposure_scale,
                       const ImageMetadata& metadata = {});
@@ -32,6 +36,7 @@ void write_image(const std::string& path, const ImageRgb& image, float exposure_
 // float in pixels. Interleaved, top row first.
 struct LoadedImage {
   int width = 0, height = 0, channels = 0;
+  std::vector<std::string> channel_names;  // as the file names them (EXR: in its order, R G B and the AOVs)
   std::vector<float> pixels;
   std::vector<uint8_t> pixels8;
   std::vector<uint16_t> pixels16;

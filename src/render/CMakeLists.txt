@@ -1,5 +1,6 @@
 add_library(lr_render STATIC
   accumulator.cpp
+  aov.cpp
   film.cpp
   integrator.cpp
   light_tracer.cpp

@@ -93,24 +93,32 @@ struct PixelSums {
   Rgb mean() const;
 };
 
-// The sums of a whole image, row-major, top row first.
+// The sums of a whole image, row-major, top row first, and beside them `aov_slots` more
+// sums per pixel for the AOVs (render/aov.h), kept and merged the same way.
 class Accumulator {
  public:
   Accumulator() = default;
-  Accumulator(int width, int height);
+  Accumulator(int width, int height, int aov_slots = 0);
   int width() const { return m_width; }
   int height() const { return m_height; }
+  int aov_slots() const { return m_aov_slots; }
   std::span<PixelSums> pixels() { return m_pixels; }
   std::span<const PixelSums> pixels() const { return m_pixels; }
   PixelSums& at(int x, int y) { return m_pixels[size_t(y) * size_t(m_width) + size_t(x)]; }
+  // The AOV sums of pixel i (row-major index).
+  std::span<FixedSum> aov_slots_of(size_t i) { return {m_aovs.data() + i * size_t(m_aov_slots), size_t(m_aov_slots)}; }
+  std::span<const FixedSum> aov_slots_of(size_t i) const {
+    return {m_aovs.data() + i * size_t(m_aov_slots), size_t(m_aov_slots)};
+  }
   // Adds the sums of another sample set of the same image (another shard): exact.
   void add(const Accumulator& other);
   ImageRgb develop() const;
   friend bool operator==(const Accumulator&, const Accumulator&) = default;
 
  private:
-  int m_width = 0, m_height = 0;
+  int m_width = 0, m_height = 0, m_aov_slots = 0;
   std::vector<PixelSums> m_pixels;
+  std::vector<FixedSum> m_aovs;  // m_aov_slots per pixel
 };
 
 }  // namespace lr

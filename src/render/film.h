@@ -16,6 +16,7 @@
 #include "core/image.h"
 #include "core/vec.h"
 #include "render/accumulator.h"
+#include "render/aov.h"
 
 namespace lr {
 
@@ -31,14 +32,20 @@ class FilmTile {
  public:
   // Pixels [x0, x1) x [y0, y1) receive this tile's samples; the buffer is widened by the
   // filter radius and clipped to the image.
-  FilmTile(int x0, int y0, int x1, int y1, int image_width, int image_height, const FilterSettings& filter);
+  FilmTile(int x0, int y0, int x1, int y1, int image_width, int image_height, const FilterSettings& filter,
+           const AovLayout* aovs = nullptr);
   // raster: continuous pixel coordinates of the sample; it must lie in the tile's own pixels.
   // Every component of value must be finite and below FixedSum::kMaxSampleValue in magnitude.
   void add_sample(Vec2d raster, Rgb value);
+  // The AOV slot values of a sample (render/aov.h; aovs->slots() values, each finite and
+  // below kMaxSampleValue in magnitude) into the AOV sums, with the filter's weights.
+  void add_aov_sample(Vec2d raster, const float* slot_values);
 
  private:
   friend class Film;
   FilterSettings m_filter;
+  const AovLayout* m_aovs = nullptr;  // null: no AOVs
+  std::vector<FixedSum> m_aov_sums;   // m_aovs->slots() per buffer pixel
   float m_gauss_offset = 0;  // exp(-r^2 / 2 sigma^2)
   float m_inv_two_sigma2 = 0;
   int m_bx0, m_by0, m_bx1, m_by1;  // buffer bounds (pixels)
@@ -47,7 +54,7 @@ class FilmTile {
 
 class Film {
  public:
-  Film(int width, int height, const FilterSettings& filter);
+  Film(int width, int height, const FilterSettings& filter, const AovLayout& aovs = {});
   FilmTile make_tile(int x0, int y0, int x1, int y1) const;
   // Any order; not safe to call concurrently for tiles whose buffers overlap.
   void merge_tile(const FilmTile& tile);
@@ -60,6 +67,8 @@ class Film {
   int width() const { return m_sums.width(); }
   int height() const { return m_sums.height(); }
   const FilterSettings& filter() const { return m_filter; }
+  const AovLayout& aovs() const { return m_aovs; }
+  AovImage develop_aovs() const { return lr::develop_aovs(m_sums, m_aovs); }
   // Samples from any pixel reach at most this many pixels (the filter's footprint).
   int footprint_px() const;
   Accumulator& sums() { return m_sums; }
@@ -67,6 +76,7 @@ class Film {
 
  private:
   FilterSettings m_filter;
+  AovLayout m_aovs;
   Accumulator m_sums;
 };
 

@@ -36,6 +36,9 @@ void validate(const RenderSettings& s) {
   if (s.threads < 0) throw InputError::for_option("--threads", "must be 0 (all cores) or positive");
   if (s.filter == PixelFilter::Gaussian && !(s.gaussian_radius_px > 0 && s.gaussian_sigma_px > 0))
     throw InputError::for_option("--filter", "Gaussian radius and sigma must be positive");
+  // Light-tracing splats carry no sample of their own: their spread is not in sum(w L^2).
+  if (s.aovs.variance && s.integrator == Integrator::Light)
+    throw InputError::for_option("--aov", "variance needs --integrator path (light-tracing splats are not samples of a pixel)");
   // The fixed-point sums' range (accumulator.h) holds for this many samples reaching a pixel.
   const uint64_t footprint = uint64_t(Film(1, 1, filter_of(s)).footprint_px());
   if (uint64_t(s.spp) * footprint > FixedSum::kMaxContributions)
@@ -58,7 +61,8 @@ struct TileRect {
 // Path traces the samples of a range for the pixels of one tile.
 class TileRenderer {
  public:
-  TileRenderer(const Accel& accel, const Camera& camera, const RenderSettings& settings)
+  TileRenderer(const Accel& accel, const Camera& camera, const RenderSettings& settings, const AovLayout& aovs,
+               const RealisticCamera* aov_lens)
       : m_camera(camera), m_spectral(camera_is_spectral(camera)), m_settings(settings), m_materials(accel.scene()),
         m_lights(accel.scene(), accel.bounds_min(), accel.bounds_max()),
         m_tracer{accel, m_materials, m_lights, settings.max_depth, settings.transport}, m_importance(camera, settings.integrator == Integrator::Light),
@@ -66,6 +70,10 @@ class TileRenderer {
     const double cx = 0.5 * settings.width, cy = 0.5 * settings.height;
     m_centre = {cx, cy};
     m_inv_half_diagonal = 1.0 / std::sqrt(cx * cx + cy * cy);
+    if (aovs.slots() > 0) {
+      if (!aov_lens) aov_lens = std::get_if<RealisticCamera>(&camera);
+      m_aovs.emplace(accel, m_materials, aovs, camera, aov_lens);
+    }
   }
 
   // The tile's (pixel, sample) pairs in pixel-major order, in chunks of kCameraRayBatch:
@@ -142,6 +150,10 @@ class TileRenderer {
     std::array<Vec3f, kCameraRayBatch> film_weights;  // spectral camera: w(λ) / p(λ) per sample
     std::array<Ray3f, kCameraRayBatch> primary;
     std::array<std::optional<Hit>, kCameraRayBatch> primary_hits;
+    // With AOVs: each sample's film value, whether it went into the film, its AOV slot values.
+    std::array<Rgb, kCameraRayBatch> values;
+    std::array<bool, kCameraRayBatch> kept;
+    std::vector<float> aov_values;
     Chunk() { samplers.reserve(kCameraRayBatch); }
   };
   static_assert(kCameraRayBatch <= Accel::kCoherentBatchMax);
@@ -192,6 +204,10 @@ class TileRenderer {
         if (m_spectral) value *= chunk.film_weights[size_t(k)];
         ++traced;
       }
+      if (m_aovs) {
+        chunk.values[size_t(k)] = value;
+        chunk.kept[size_t(k)] = false;
+      }
       if (!is_finite(value)) {
         ++c.nonfinite_samples;
         continue;
@@ -201,7 +217,19 @@ class TileRenderer {
         continue;
       }
       film_tile.add_sample(chunk.camera_samples[size_t(k)].raster, value);
+      if (m_aovs) chunk.kept[size_t(k)] = true;
     }
+    if (m_aovs) record_aovs(chunk, count, traced, film_tile);
+  }
+
+  void record_aovs(Chunk& chunk, int count, int traced, FilmTile& film_tile) const {
+    const size_t slots = size_t(m_aovs->slots());
+    chunk.aov_values.resize(size_t(count) * slots);
+    m_aovs->record(std::span(chunk.camera_samples.data(), size_t(count)), std::span(chunk.camera_rays.data(), size_t(count)),
+                   std::span(chunk.primary_hits.data(), size_t(traced)), std::span(chunk.values.data(), size_t(count)),
+                   std::span(chunk.kept.data(), size_t(count)), chunk.aov_values);
+    for (int k = 0; k < count; ++k)
+      film_tile.add_aov_sample(chunk.camera_samples[size_t(k)].raster, chunk.aov_values.data() + size_t(k) * slots);
   }
 
   static float max_abs_component(Rgb v) { return std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)}); }
@@ -218,6 +246,7 @@ class TileRenderer {
   PathTracer m_tracer;
   CameraImportance m_importance;
   LightTracer m_light_tracer;
+  std::optional<AovRecorder> m_aovs;
   Vec2d m_centre;
   double m_inv_half_diagonal = 0;
 };
@@ -279,18 +308,21 @@ RenderState make_render_state(const RenderSettings& settings, SampleRange range)
   if (!(range.begin < range.end && range.end <= uint32_t(settings.spp)))
     throw InputError::for_option("--spp", "sample range [" + std::to_string(range.begin) + ", " + std::to_string(range.end) +
                                               ") is empty or beyond " + std::to_string(settings.spp) + " samples per pixel");
-  return {range, Film(settings.width, settings.height, filter_of(settings)),
+  return {range, Film(settings.width, settings.height, filter_of(settings), AovLayout(settings.aovs)),
           std::vector<uint32_t>(size_t(tile_count(settings.width, settings.height)), 0u), RenderStats{}};
 }
 
 void render_passes(const Accel& accel, const Camera& camera, const RenderSettings& settings, RenderState& state,
-                   const RenderControl& control) {
+                   const RenderControl& control, const RealisticCamera* aov_lens) {
   validate(settings);
   LR_CHECK(state.film.width() == settings.width && state.film.height() == settings.height);
   LR_CHECK(state.tile_samples.size() == size_t(tile_count(settings.width, settings.height)));
   const auto start = Clock::now();
   const double render_s_before = state.stats.render_s;
-  const TileRenderer renderer(accel, camera, settings);
+  LR_CHECK(state.film.aovs().selection() == settings.aovs);
+  if (settings.aovs.pinhole_camera && !aov_lens && !std::holds_alternative<RealisticCamera>(camera))
+    throw InputError::for_option("--aov-camera", "pinhole needs a real lens to match");
+  const TileRenderer renderer(accel, camera, settings, state.film.aovs(), aov_lens);
   // Box tiles own disjoint pixels; Gaussian tiles overlap by the filter margin, and light
   // tracing splats anywhere.
   const bool overlapping = settings.filter != PixelFilter::Box;
@@ -343,7 +375,7 @@ void render_passes(const Accel& accel, const Camera& camera, const RenderSetting
 RenderResult render_image(const Accel& accel, const Camera& camera, const RenderSettings& settings) {
   RenderState state = make_render_state(settings, {0, uint32_t(settings.spp)});
   render_passes(accel, camera, settings, state, {});
-  return {state.film.develop(), state.stats};
+  return {state.film.develop(), state.film.develop_aovs(), state.stats};
 }
 
 }  // namespace lr

@@ -14,6 +14,7 @@
 
 #include "camera/camera.h"
 #include "core/image.h"
+#include "render/aov.h"
 #include "render/film.h"
 #include "scene/accel.h"
 
@@ -42,6 +43,7 @@ struct RenderSettings {
   float gaussian_sigma_px = 0.5f;
   LightTransport transport = LightTransport::Mis;
   Integrator integrator = Integrator::Path;
+  AovSelection aovs;  // --aov, --aov-camera (render/aov.h)
 };
 
 // Camera-ray survival by film radius, as a fraction of the film half-diagonal.
@@ -67,6 +69,7 @@ struct RenderStats {
 
 struct RenderResult {
   ImageRgb image;  // film value per pixel: irradiance (realistic) or radiance (pinhole, thin lens)
+  AovImage aovs;   // settings.aovs' channels (none without)
   RenderStats stats;
 };
 
@@ -106,8 +109,10 @@ struct RenderControl {
 
 // Renders the samples of state.range that the state lacks, pass by pass, until it is
 // complete or control.stop is set. `settings` must be those the state was made with.
+// aov_lens: the image's real lens for the AOVs (AovRecorder) when `camera` is not it (the
+// matched pinhole or thin lens of --camera-model); a realistic `camera` is its own.
 void render_passes(const Accel& accel, const Camera& camera, const RenderSettings& settings, RenderState& state,
-                   const RenderControl& control = {});
+                   const RenderControl& control = {}, const RealisticCamera* aov_lens = nullptr);
 
 // The whole image in one call: samples [0, spp) of every pixel, developed.
 RenderResult render_image(const Accel& accel, const Camera& camera, const RenderSettings& settings);

@@ -767,6 +767,7 @@ class GltfLoader {
 
   void load_nodes() {
     check_node_graph();
+    for (const tinygltf::Node& node : m_model.nodes) m_scene.object_names.push_back(node.name);
     std::vector<int> roots;
     const int scene_index = m_model.defaultScene >= 0 ? m_model.defaultScene : (m_model.scenes.empty() ? -1 : 0);
     if (scene_index >= 0) {
@@ -809,7 +810,7 @@ class GltfLoader {
         warn(what + ": transform is singular (zero scale); its mesh is skipped");
       } else {
         for (int mesh : meshes_for(n.mesh)) {
-          m_scene.instances.push_back({mesh, world});
+          m_scene.instances.push_back({mesh, world, i});
           m_scene.stats.triangles += m_scene.meshes[size_t(mesh)].indices.size() / 3;
         }
       }

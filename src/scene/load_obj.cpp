@@ -239,7 +239,7 @@ class ObjLoader {
     const Mat4 world = Mat4::scale({m_options.scene_scale_m, m_options.scene_scale_m, m_options.scene_scale_m});
     for (size_t i = 0; i < m_scene.meshes.size(); ++i) {
       const Mesh& mesh = m_scene.meshes[i];
-      m_scene.instances.push_back({int(i), world});
+      m_scene.instances.push_back({int(i), world, m_mesh_object[i]});
       m_scene.stats.triangles += mesh.indices.size() / 3;
     }
     if (m_scene.stats.triangles == 0) warn("the scene has no triangles");
@@ -439,14 +439,19 @@ class ObjLoader {
       mesh.material = mat;
       mesh.name = shape.name + "/" + (mat >= 0 ? m_scene.materials[size_t(mat)].name : std::string("default"));
       m_scene.stats.degenerate_triangles_skipped += remove_degenerate_triangles(mesh);
-      if (!mesh.indices.empty()) m_scene.meshes.push_back(std::move(mesh));
+      if (!mesh.indices.empty()) {
+        m_scene.meshes.push_back(std::move(mesh));
+        m_mesh_object.push_back(int(m_scene.object_names.size()));
+      }
     }
+    m_scene.object_names.push_back(shape.name);
   }
 
   std::string m_path;
   fs::path m_dir;
   ObjLoadOptions m_options;
   Scene m_scene;
+  std::vector<int> m_mesh_object;  // per mesh: its shape's index in Scene::object_names
   std::map<std::pair<std::string, bool>, int> m_textures;
   std::vector<std::string> m_opaque_dissolved;  // non-glass materials with d < 1
 };

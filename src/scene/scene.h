@@ -110,6 +110,7 @@ struct Mesh {
 struct MeshInstance {
   int mesh = -1;
   Mat4 world_from_object;
+  int object = -1;  // the objectId AOV: the glTF node placing it, the OBJ shape (Scene::object_names)
 };
 
 struct PunctualLight {
@@ -153,6 +154,8 @@ struct Scene {
   std::vector<Texture> textures;
   std::vector<PunctualLight> lights;
   std::vector<CameraPlacement> cameras;
+  // Names of the objects MeshInstance::object counts: glTF nodes (by node index), OBJ shapes.
+  std::vector<std::string> object_names;
   Environment environment;
   SceneStats stats;
   std::vector<std::string> warnings;  // printed by the app before rendering

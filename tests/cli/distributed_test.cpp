@@ -145,6 +145,35 @@ TEST_F(Distributed, ShardsMergeToTheSingleRenderBitForBit) {
   }
 }
 
+TEST_F(Distributed, ShardsOfAnAovRenderMergeToTheSingleRenderWithTheIdNames) {
+  // Every AOV channel of the merged EXR equals the single render's, bit for bit, and the
+  // merge writes the id names the shards carry.
+  const auto base = with(kSmall, {"--spp", "5", "--aov", "all", "--aov-camera", "pinhole"});
+  ASSERT_EQ(run(with(base, {"-o", "single"})), 0) << m_err;
+  for (int k = 1; k <= 2; ++k) ASSERT_EQ(run(with(base, {"--shard", std::to_string(k) + "/2", "-o", "part"})), 0) << m_err;
+  EXPECT_FALSE(fs::exists(path("part.ids.json")));
+  ASSERT_EQ(run({"merge", "part.shard-1-of-2.exr", "part.shard-2-of-2.exr", "-o", "merged", "-q"}), 0) << m_err;
+  EXPECT_EQ(read_pixels(path("single.exr")).channels, 3 + 17);  // Z, N 3, albedo 3, P 3, ids 2, coc, variance 3, spp
+  EXPECT_TRUE(same_pixels(path("single.exr"), path("merged.exr")));
+  EXPECT_TRUE(same_pixels(path("single.png"), path("merged.png")));
+  const std::string names = read_file(path("single.ids.json"));
+  EXPECT_EQ(read_file(path("merged.ids.json")), names);
+  EXPECT_NE(names.find("\"box_0.5m\""), std::string::npos) << names;
+}
+
+TEST_F(Distributed, AResumedAovRenderEqualsTheSingleRender) {
+  const auto base = with(kSmall, {"--spp", "40", "--aov", "Z,coc,variance,spp", "--threads", "1"});
+  ASSERT_EQ(run(with(base, {"-o", "single"})), 0) << m_err;
+  // Interrupted after its first checkpoint, then resumed from it.
+  const pid_t pid = start(with(base, {"-o", "resumed", "--checkpoint", "0.001"}));
+  for (int i = 0; i < 2000 && !fs::exists(path("resumed.checkpoint.exr")); ++i) usleep(1000);
+  kill(pid, SIGINT);
+  wait_for(pid);
+  ASSERT_TRUE(fs::exists(path("resumed.checkpoint.exr")));  // stopped before the end
+  ASSERT_EQ(run(with(base, {"-o", "resumed", "--checkpoint", "0.001", "--resume"})), 0) << m_err;
+  EXPECT_TRUE(same_pixels(path("single.exr"), path("resumed.exr")));
+}
+
 TEST_F(Distributed, ATallImageMergesInParallelBandsBitForBit) {
   // 600 rows: the merge's bands of 256 rows (two whole, one of 88) run at once.
   const std::vector<std::string> base = {kScene, "--resolution", "12x600", "--lens-sampling", "rear", "--seed", "5",

@@ -17,7 +17,7 @@ int main(int argc, char** argv) {
   }
   try {
     lr::PartialRender part = lr::read_partial_render(argv[1]);
-    lr::Accumulator sums(part.width, part.height);
+    lr::Accumulator sums(part.width, part.height, lr::AovLayout(part.aovs).slots());
     lr::add_partial_render_sums(argv[1], sums, 0, part.height);
     for (int k = 2; k <= part.shards; ++k) {
       part.shard = k;
