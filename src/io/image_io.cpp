@@ -130,9 +130,13 @@ LoadedImage read_from_input(const std::string& name, std::unique_ptr<OIIO::Image
     img.pixels.resize(n);
     data = img.pixels.data();
   }
-  if (!in->read_image(0, 0, 0, img.channels, type, data)) {
-    const std::string why = in->geterror();
-    throw InputError(FileLoc{name}, "cannot decode image: " + why);
+  // A file that ends early or holds corrupt data: libjpeg fills what is missing with grey and
+  // only warns, which OpenImageIO records as the reader's error while read_image succeeds.
+  const bool read = in->read_image(0, 0, 0, img.channels, type, data);
+  if (!read || in->has_error()) {
+    std::string why = in->geterror();
+    while (!why.empty() && (why.back() == '\n' || why.back() == ' ')) why.pop_back();
+    throw InputError(FileLoc{name}, "cannot decode image (truncated or corrupt)" + (why.empty() ? "" : ": " + why));
   }
   in->close();
   return img;

@@ -193,11 +193,19 @@ void set_glass(Bsdf& b, float transmission, float ior, bool thin_walled, bool en
   b.thin_walled = thin_walled;
   b.eta = thin_walled || entering ? ior : 1.0f / ior;
   b.transmission_tint = b.base_color;
-  if (ior != 1.5f) {
-    const float r = (ior - 1.0f) / (ior + 1.0f);
-    b.f0 = r * r;
-    b.one_minus_f0 = 1.0f - b.f0;
-  }
+  if (ior != 1.5f) set_dielectric_f0(b, f0_from_ior(ior), {1, 1, 1});
+}
+
+float f0_from_ior(float ior) {
+  if (ior == 0) return 1.0f;
+  const float r = (ior - 1.0f) / (ior + 1.0f);
+  return r * r;
+}
+
+void set_dielectric_f0(Bsdf& b, float f0, Rgb specular_color) {
+  for (int c = 0; c < 3; ++c) b.f0_rgb[c] = std::clamp(f0 * specular_color[c], 0.0f, 1.0f);
+  b.f0 = max_component(b.f0_rgb);
+  b.one_minus_f0 = 1.0f - b.f0;
 }
 
 namespace {
@@ -231,11 +239,11 @@ inline BsdfEval eval_opaque(const BsdfAtWo& p, Vec3f wi) {
     // the lobe leaves, (1 - E_s(wo)) (1 - E_s(wi)) / (1 - E_s,avg) (Kelemen & Szirmay-Kalos
     // 2001; Kulla & Conty 2017): reciprocal, and its albedo is E_s(wo) + c (1 - E_s(wo)) <= 1.
     // glTF's fresnel_mix(F(wo.h)) is not energy conserving at grazing angles (albedo > 1).
-    const float f_dielectric = b.specular * (b.f0 + b.one_minus_f0 * fw);
+    const Rgb f_dielectric = (b.f0_rgb + (Rgb{1, 1, 1} - b.f0_rgb) * fw) * b.specular;
     const TableCoordinate r{p.roughness_node, p.roughness_node + 1, p.roughness_t};
     const float diffuse_scale =
         b.specular > 0 ? p.diffuse_norm * (1.0f - dielectric_specular_albedo(b, r, wi.z)) : 1.0f;
-    f = (b.base_color * (diffuse_scale * kInvPi) + Rgb{1, 1, 1} * (f_dielectric * spec)) * p.w_dielectric;
+    f = (b.base_color * (diffuse_scale * kInvPi) + f_dielectric * spec) * p.w_dielectric;
   }
   if (b.metallic > 0) f += (b.base_color + (Rgb{1, 1, 1} - b.base_color) * fw) * (spec * b.metallic);
 
@@ -302,7 +310,7 @@ std::optional<BsdfSample> sample_bsdf(const BsdfAtWo& p, float u_lobe, Vec2f u) 
       const Bsdf& b = p.bsdf;
       const float fw = schlick_weight(p.wo.z);
       Rgb f{0, 0, 0};
-      if (p.w_dielectric > 0) f = Rgb{1, 1, 1} * (b.specular * (b.f0 + b.one_minus_f0 * fw) * p.w_dielectric);
+      if (p.w_dielectric > 0) f = (b.f0_rgb + (Rgb{1, 1, 1} - b.f0_rgb) * fw) * (b.specular * p.w_dielectric);
       if (b.metallic > 0) f += (b.base_color + (Rgb{1, 1, 1} - b.base_color) * fw) * b.metallic;
       const float pdf = p.p_spec * p_opaque;
       if (!(pdf > 0) || max_component(f) <= 0) return std::nullopt;
@@ -365,19 +373,28 @@ Rgb MaterialTable::emitted_at(const SurfaceInteraction& si) const {
 Bsdf MaterialTable::bsdf_at(const SurfaceInteraction& si) const {
   const Material& m = material(si.material);
   Rgb base = m.base_color * si.vertex_color;
-  float metallic = m.metallic, roughness = m.roughness;
+  float metallic = m.metallic, roughness = m.roughness, specular = m.specular;
+  Rgb specular_color = m.specular_color;
+  auto lookup = [&](const TextureRef& ref) {
+    return lookup_texture(m_scene.textures[size_t(ref.texture)], texcoord_for(ref, si.uv));
+  };
   if (m.base_color_texture.present()) {
-    const auto t = lookup_texture(m_scene.textures[size_t(m.base_color_texture.texture)],
-                                  texcoord_for(m.base_color_texture, si.uv));
+    const auto t = lookup(m.base_color_texture);
     base *= Rgb{t[0], t[1], t[2]};
   }
   if (m.metallic_roughness_texture.present()) {
-    const auto t = lookup_texture(m_scene.textures[size_t(m.metallic_roughness_texture.texture)],
-                                  texcoord_for(m.metallic_roughness_texture, si.uv));
+    const auto t = lookup(m.metallic_roughness_texture);
     roughness *= t[1];
     metallic *= t[2];
   }
-  Bsdf b = make_bsdf(base, metallic, roughness, m.specular);
+  if (m.roughness_texture.present()) roughness *= lookup(m.roughness_texture)[0];
+  if (m.metallic_texture.present()) metallic *= lookup(m.metallic_texture)[0];
+  if (m.specular_texture.present()) specular *= lookup(m.specular_texture)[3];
+  if (m.specular_color_texture.present()) {
+    const auto t = lookup(m.specular_color_texture);
+    specular_color *= Rgb{t[0], t[1], t[2]};
+  }
+  Bsdf b = make_bsdf(base, metallic, roughness, specular);
   if (m.transmission > 0 || m.ior != 1.5f) {
     float transmission = m.transmission;
     if (m.transmission_texture.present())
@@ -386,6 +403,8 @@ Bsdf MaterialTable::bsdf_at(const SurfaceInteraction& si) const {
     set_glass(b, transmission, m.ior, m.thin_walled, si.front_face);
     if (m.transmission_tint) b.transmission_tint = *m.transmission_tint;
   }
+  // KHR_materials_specular: F0 = min(f0(ior) specularColor, 1), F90 = specularFactor.
+  if (specular_color != Rgb{1, 1, 1}) set_dielectric_f0(b, f0_from_ior(m.ior), specular_color);
   return b;
 }
 

@@ -8,9 +8,12 @@
 //                                                               Smith height-correlated G2
 //   metal         = specular_brdf * (c + (1 - c)(1 - |wo.h|)^5)  Schlick, F0 = base colour c
 //   dielectric    = F specular_brdf + c / pi (1 - E(wo)) (1 - E(wi)) / (1 - E_avg),
-//                   F = s (0.04 + 0.96 (1 - |wo.h|)^5), E = albedo of F specular_brdf
+//                   F = s (F0 + (1 - F0)(1 - |wo.h|)^5), E = albedo of F specular_brdf,
+//                   F0 = min(f0(ior) specularColor, 1) per channel (0.04 by default)
 //   f             = mix(dielectric, metal, metallic)
-// s is KHR_materials_specular's factor (1 = glTF core; 0 = pure Lambertian). The dielectric
+// s and specularColor are KHR_materials_specular's factor and colour (1 = glTF core; s = 0:
+// pure Lambertian), F90 = s as that extension says (so specularColor 0 still reflects at grazing
+// angles). The dielectric
 // deviates from the spec's fresnel_mix(F(wo.h)), whose albedo exceeds 1 at grazing angles,
 // by scaling the base with the energy the lobe leaves (the albedo scaling KHR_materials_sheen
 // uses for its layer), which keeps the albedo <= 1 and exactly 1 for a white base.
@@ -54,6 +57,10 @@ struct Bsdf {
   // Normal-incidence reflectance of the dielectric layer, ((ior - 1) / (ior + 1))^2
   // (KHR_materials_ior; 0.04 for glTF's default 1.5), and 1 - f0.
   float f0 = 0.04f, one_minus_f0 = 0.96f;
+  // The same per channel, min(f0(ior) * specular colour, 1) (KHR_materials_specular); f0 is
+  // its largest channel, so the diffuse base is scaled by the largest reflectance, as the
+  // spec's fresnel_mix scales it by max_value(F).
+  Rgb f0_rgb{0.04f, 0.04f, 0.04f};
   float transmission = 0;  // glass share of the dielectric part, [0, 1]
   float eta = 1.5f;        // the glass lobe's eta (render/dielectric.h)
   bool thin_walled = false;
@@ -67,6 +74,12 @@ Bsdf make_bsdf(Rgb base_color, float metallic, float roughness, float specular);
 // thin-walled: the interface is the same from both sides), transmission tinted by the base
 // colour. Also sets the dielectric layer's f0 from the IOR.
 void set_glass(Bsdf& bsdf, float transmission, float ior, bool thin_walled, bool entering);
+
+// Normal-incidence reflectance of a dielectric of index `ior` in air, ((ior - 1) / (ior + 1))^2
+// (Fresnel); 1 for ior 0, KHR_materials_ior's infinite index.
+float f0_from_ior(float ior);
+// The dielectric layer's F0 per channel: min(f0 * specular_color, 1) (KHR_materials_specular).
+void set_dielectric_f0(Bsdf& bsdf, float f0, Rgb specular_color);
 
 // GGX normal distribution D(m) for cos(theta_m) = m.z (Walter et al. 2007, eq. 33).
 float ggx_d(float alpha, float cos_theta_m);

@@ -222,6 +222,10 @@ class GltfLoader {
     check_extensions();
     check_buffer_views();
     for (size_t i = 0; i < m_model.materials.size(); ++i) m_scene.materials.push_back(convert_material(int(i)));
+    warn_unmodelled();
+    if (m_basisu_only > 0)
+      warn("KHR_texture_basisu (KTX2) images cannot be decoded: " + std::to_string(m_basisu_only) +
+           " texture use" + (m_basisu_only == 1 ? "" : "s") + " without a PNG or JPEG fallback left out");
     m_mesh_map.assign(m_model.meshes.size(), {});
     m_mesh_done.assign(m_model.meshes.size(), false);
     load_nodes();
@@ -249,19 +253,26 @@ class GltfLoader {
     static const std::set<std::string> supported = {
         "KHR_texture_transform",        "KHR_materials_emissive_strength", "KHR_lights_punctual",
         "KHR_mesh_quantization",        "KHR_materials_transmission",      "KHR_materials_ior",
-        "KHR_materials_volume",         "KHR_materials_specular"};
-    // "extension A" or "extensions A, B".
-    auto unsupported = [&](const std::vector<std::string>& list) {
+        "KHR_materials_volume",         "KHR_materials_specular",          "KHR_materials_unlit",
+        // Used: a texture falls back to its PNG/JPEG source, or one warning counts those
+        // without (texture_for); required (no fallback): unsupported.
+        "KHR_texture_basisu"};
+    static const std::set<std::string> unavailable_when_required = {"KHR_texture_basisu"};
+    // "extension A" or "extensions A, B" of `list` that lensrender lacks.
+    auto unsupported = [&](const std::vector<std::string>& list, bool required) {
       std::vector<std::string> names;
       for (const std::string& ext : list)
-        if (!supported.count(ext) && std::find(names.begin(), names.end(), ext) == names.end()) names.push_back(ext);
+        if ((!supported.count(ext) || (required && unavailable_when_required.count(ext))) &&
+            std::find(names.begin(), names.end(), ext) == names.end())
+          names.push_back(ext);
       std::string text = names.size() == 1 ? "extension " : "extensions ";
       for (size_t i = 0; i < names.size(); ++i) text += (i ? ", " : "") + names[i];
       return names.empty() ? std::string() : text;
     };
-    if (const std::string r = unsupported(m_model.extensionsRequired); !r.empty())
+    if (const std::string r = unsupported(m_model.extensionsRequired, true); !r.empty())
       fail("requires " + r + ", which lensrender does not support");
-    if (const std::string u = unsupported(m_model.extensionsUsed); !u.empty()) warn("uses " + u + ", which lensrender ignores");
+    if (const std::string u = unsupported(m_model.extensionsUsed, false); !u.empty())
+      warn("uses " + u + ", which lensrender ignores");
   }
 
   // "Buffers shorter than their views": checked for every view, used or not.
@@ -377,6 +388,18 @@ class GltfLoader {
     return std::nullopt;
   }
 
+  // image_for, with an image that does not decode completely (truncated, corrupt) a warning
+  // and nullopt under allow_missing_textures, else the InputError naming it.
+  std::optional<LoadedImage> decoded_image_for(int image_index, std::string* missing_file, const std::string& use) {
+    try {
+      return image_for(image_index, missing_file);
+    } catch (const InputError& e) {
+      if (!m_options.allow_missing_textures) throw;
+      warn(use + ": " + e.what() + " (using grey)");
+      return std::nullopt;
+    }
+  }
+
   int texture_for(int gltf_texture, bool srgb, const std::string& use) {
     if (gltf_texture < 0 || size_t(gltf_texture) >= m_model.textures.size())
       fail(use + ": texture " + std::to_string(gltf_texture) + " does not exist");
@@ -384,7 +407,9 @@ class GltfLoader {
     if (auto it = m_texture_map.find(key); it != m_texture_map.end()) return it->second;
     const tinygltf::Texture& t = m_model.textures[size_t(gltf_texture)];
     int result = -1;
-    if (t.source < 0) {
+    if (t.source < 0 && t.extensions.count("KHR_texture_basisu")) {
+      ++m_basisu_only;  // one warning for all of them (load)
+    } else if (t.source < 0) {
       warn(use + ": texture " + std::to_string(gltf_texture) + " has no source image lensrender can read; ignored");
     } else {
       if (size_t(t.source) >= m_model.images.size())
@@ -398,10 +423,12 @@ class GltfLoader {
         const Texture& first = m_scene.textures[size_t(done->second)];
         tex = first;
         tex.srgb = srgb && (!first.texels8.empty() || !first.texels16.empty());
-      } else if (std::optional<LoadedImage> image = image_for(t.source, &missing)) {
+      } else if (std::optional<LoadedImage> image = decoded_image_for(t.source, &missing, use)) {
         const tinygltf::Image& gi = m_model.images[size_t(t.source)];
         tex = make_texture(std::move(*image), gi.uri.empty() ? "<embedded>" : image_file(m_images, gi.uri), srgb);
         m_image_texture[t.source] = int(m_scene.textures.size());
+      } else if (missing.empty()) {
+        tex = make_grey_texture("<undecodable>");  // warned by decoded_image_for
       } else if (m_options.allow_missing_textures) {
         warn(use + ": texture file not found: " + missing + " (using grey)");
         tex = make_grey_texture(missing);
@@ -486,8 +513,12 @@ class GltfLoader {
     }
     if (auto it = g.extensions.find("KHR_materials_ior"); it != g.extensions.end()) {
       const double ior = extension_number(it->second, "ior", 1.5, what + " KHR_materials_ior");
-      if (ior < 1) fail(what + " KHR_materials_ior: ior " + std::to_string(ior) + " is below 1");
-      m.ior = float(ior);
+      // 0 stands for an infinite index (the spec's conversion of specular-glossiness
+      // materials): an F0 of 1, which KHR_materials_specular's colour then scales.
+      if (ior < 1 && ior != 0) fail(what + " KHR_materials_ior: ior " + std::to_string(ior) + " is below 1 (and not 0)");
+      if (ior == 0 && m.transmission > 0)
+        fail(what + " KHR_materials_ior: ior 0 (infinite) on a transmitting material refracts nothing");
+      m.ior = float(std::min(ior, 1e6));
     }
     if (auto it = g.extensions.find("KHR_materials_volume"); it != g.extensions.end()) {
       const std::string w = what + " KHR_materials_volume";
@@ -511,14 +542,54 @@ class GltfLoader {
       }
     }
     if (auto it = g.extensions.find("KHR_materials_specular"); it != g.extensions.end()) {
+      // F0 = min(f0(ior) specularColor, 1) and F90 = specularFactor (the extension's
+      // "Interaction with other extensions"): ior 1000 (or 0) with colour 0 has no F0 at all.
       const std::string w = what + " KHR_materials_specular";
-      m.specular = float(std::clamp(extension_number(it->second, "specularFactor", 1, w), 0.0, 1.0));
       const tinygltf::Value& v = it->second;
-      bool coloured = v.Has("specularTexture") || v.Has("specularColorTexture");
-      if (v.Has("specularColorFactor") && v.Get("specularColorFactor").IsArray())
-        for (size_t k = 0; k < v.Get("specularColorFactor").ArrayLen(); ++k)
-          coloured = coloured || v.Get("specularColorFactor").Get(int(k)).GetNumberAsDouble() != 1.0;
-      if (coloured) warn(w + ": specularColorFactor and the specular textures are ignored (only specularFactor is used)");
+      m.specular = float(std::clamp(extension_number(v, "specularFactor", 1, w), 0.0, 1.0));
+      m.specular_texture = extension_texture(v, "specularTexture", false, w);
+      m.specular_color_texture = extension_texture(v, "specularColorTexture", true, w);
+      if (v.Has("specularColorFactor")) {
+        const tinygltf::Value& c = v.Get("specularColorFactor");
+        if (!c.IsArray() || c.ArrayLen() != 3) fail(w + ": specularColorFactor needs 3 numbers");
+        for (int k = 0; k < 3; ++k) {
+          const double x = c.Get(k).GetNumberAsDouble();
+          if (!(x >= 0 && x <= kMaxColourFactor)) fail(w + ": specularColorFactor components must be >= 0");
+          m.specular_color[k] = float(x);
+        }
+      }
+    }
+    // Layers lensrender does not model: one warning per extension, naming its materials.
+    for (const char* ext : {"KHR_materials_clearcoat", "KHR_materials_sheen", "KHR_materials_iridescence",
+                            "KHR_materials_anisotropy", "KHR_materials_diffuse_transmission"})
+      // (Those in extensionsUsed are named in check_extensions' warning already.)
+      if (g.extensions.count(ext) && std::find(m_model.extensionsUsed.begin(), m_model.extensionsUsed.end(), ext) ==
+                                         m_model.extensionsUsed.end())
+        m_unmodelled[ext].push_back(what);
+  }
+
+  // KHR_materials_unlit: the base colour is what the eye sees, whatever the light. A path
+  // tracer sees it only as radiance, so the surface emits its base colour (factor times
+  // texture, as glTF's unlit shading gives) and scatters nothing: a sky dome or box is
+  // seen as painted and lights the scene as an emitter of that radiance would.
+  void make_unlit(Material& m) {
+    m.emissive = m.base_color;
+    m.emissive_texture = m.base_color_texture;
+    m.base_color = {0, 0, 0};
+    m.base_color_texture = {};
+    if (m.alpha_mode != AlphaMode::Opaque) m.base_color_texture = m.emissive_texture;  // its alpha still masks
+    m.metallic = 0;
+    m.specular = 0;
+    m.transmission = 0;
+    m.emits_both_sides = m.double_sided;
+  }
+
+  void warn_unmodelled() {
+    for (const auto& [ext, materials] : m_unmodelled) {
+      std::string names;
+      for (size_t i = 0; i < std::min<size_t>(3, materials.size()); ++i) names += (i ? ", " : "") + materials[i];
+      if (materials.size() > 3) names += " and " + std::to_string(materials.size() - 3) + " more";
+      warn(std::string(ext) + " is not modelled (the layer is left out) on " + names);
     }
   }
 
@@ -560,6 +631,7 @@ class GltfLoader {
     m.alpha_cutoff = float(g.alphaCutoff);
     m.double_sided = g.doubleSided;
     convert_material_extensions(g, m, what);
+    if (g.extensions.count("KHR_materials_unlit")) make_unlit(m);
     return m;
   }
 
@@ -882,6 +954,8 @@ class GltfLoader {
   std::vector<bool> m_mesh_done;
   std::map<std::pair<int, bool>, int> m_texture_map;  // (glTF texture, sRGB) -> Scene::textures
   std::map<int, int> m_image_texture;  // glTF image -> the first Scene::textures entry made of it
+  std::map<std::string, std::vector<std::string>> m_unmodelled;  // material extension -> materials
+  int m_basisu_only = 0;  // texture uses whose only image is KTX2
 };
 
 }  // namespace

@@ -233,7 +233,7 @@ class ObjLoader {
       fail("invalid OBJ: " + trim(errors));
     forward_warnings(warnings);
     for (size_t i = 0; i < materials.size(); ++i) m_scene.materials.push_back(convert_material(materials[i]));
-    warn_opaque_dissolved();
+    warn_ignored();
     for (const tinyobj::shape_t& shape : shapes) add_shape(shape, attrib);
 
     const Mat4 world = Mat4::scale({m_options.scene_scale_m, m_options.scene_scale_m, m_options.scene_scale_m});
@@ -243,6 +243,7 @@ class ObjLoader {
       m_scene.stats.triangles += mesh.indices.size() / 3;
     }
     if (m_scene.stats.triangles == 0) warn("the scene has no triangles");
+    collapse_repeated_warnings(m_scene.warnings);
     return std::move(m_scene);
   }
 
@@ -262,7 +263,10 @@ class ObjLoader {
     return out;
   }
 
-  void forward_warnings(const std::string& w) {
+  // tinyobjloader's warnings, as whole lines: it ends some with "\n." (the full stop opening
+  // the next line).
+  void forward_warnings(std::string w) {
+    for (size_t at = 0; (at = w.find("\n.", at)) != std::string::npos;) w.replace(at, 2, ".\n");
     std::istringstream in(w);
     std::string line;
     while (std::getline(in, line))
@@ -290,85 +294,140 @@ class ObjLoader {
       warn(use + ": texture file not found: " + file + " (using grey)");
       tex = make_grey_texture(file);
     } else {
-      tex = make_texture(read_image(file), file, srgb);
       m_scene.note_file_read(file);
+      try {
+        tex = make_texture(read_image(file), file, srgb);
+      } catch (const InputError& e) {
+        // Truncated or corrupt: never rendered as the grey a decoder fills in silently.
+        if (!m_options.allow_missing_textures) throw;
+        warn(use + ": " + e.what() + " (using grey)");
+        tex = make_grey_texture(file);
+      }
     }
     tex.wrap_s = tex.wrap_t = opt.clamp ? WrapMode::ClampToEdge : WrapMode::Repeat;
     m_scene.textures.push_back(std::move(tex));
     return m_textures[key] = int(m_scene.textures.size() - 1);
   }
 
+  // MTL as exporters write it, read as Blender's and 3ds Max's OBJ importers read it
+  // (docs/scenes.md has the table): opacity comes from d (or Tr), never from the illum
+  // number; a colour texture replaces its colour; every texture key is loaded or reported.
   Material convert_material(const tinyobj::material_t& t) {
     Material m;
     m.name = t.name;
     const std::string what = "material '" + t.name + "'";
-    m.base_color = {float(t.diffuse[0]), float(t.diffuse[1]), float(t.diffuse[2])};
-    m.emissive = {float(t.emission[0]), float(t.emission[1]), float(t.emission[2])};
-    if (!is_finite(m.base_color) || !is_finite(m.emissive) || !std::isfinite(t.shininess))
-      fail(what + ": a colour or exponent is not finite");
+    auto rgb = [](const tinyobj::real_t* c) { return Rgb{float(c[0]), float(c[1]), float(c[2])}; };
+    m.base_color = rgb(t.diffuse);
+    m.emissive = rgb(t.emission);
+    const Rgb ks = rgb(t.specular), tf = rgb(t.transmittance);
+    if (!is_finite(m.base_color) || !is_finite(m.emissive) || !is_finite(ks) || !is_finite(tf) ||
+        !std::isfinite(t.shininess) || !std::isfinite(t.ior))
+      fail(what + ": a colour, index or exponent is not finite");
+    // Dissolve d is the opacity (tinyobjloader reads Tr as 1 - d; d wins when both are given).
+    if (!std::isfinite(t.dissolve)) fail(what + ": d (or Tr) is not finite");
+    const float d = std::clamp(float(t.dissolve), 0.0f, 1.0f);
     m.metallic = 0;
     // Emission leaves the front face only (the one the winding order makes counter-clockwise),
     // as MTL's Ke on a light quad means, unless --two-sided-emitters.
     m.emits_both_sides = m_options.two_sided_emitters;
     const bool mirror = t.illum == 3 || t.illum == 5;
-    const bool glass = t.illum == 4 || t.illum == 6 || t.illum == 7;
-    if (mirror || glass) {
-      // The ray-traced terms of illum 3-7 are perfect: a mirror (reflectance Ks, as a metal
-      // whose F0 is Ks) or clear glass of index Ni tinted by Tf, covering 1 - d. Ns is left
-      // to the Phong highlight it describes; only Pr (the PBR extension) roughens them.
+    const bool transparency_model = t.illum == 4 || t.illum == 6 || t.illum == 7;
+    // Ni <= 1 is no refractive index (tinyobjloader's default when absent is 1, and Maya writes
+    // Ni 1.00 on every material): the glTF default 1.5 then sets the reflective layer's F0.
+    const bool has_index = t.ior > 1.0f;
+    // Glass needs d < 1, or a transmission filter Tf that a real index beside it makes
+    // clear; illum 4/6/7 with d = 1 and no index (Maya: Tf 1 1 1, Ni 1.00, no d) is opaque.
+    const bool glass = transparency_model && (d < 1 || (has_index && max_component(tf) > 0));
+    if (mirror) {
+      // A perfect mirror of reflectance Ks (a metal whose F0 is Ks); only Pr roughens it (Ns
+      // describes the Phong highlight, not the ray-traced reflection).
+      m.metallic = 1;
       m.roughness = std::clamp(float(t.roughness), 0.0f, 1.0f);
-      m.specular = 1;
-      if (mirror) {
-        m.metallic = 1;
-        m.base_color = {float(t.specular[0]), float(t.specular[1]), float(t.specular[2])};
-        if (!is_finite(m.base_color)) fail(what + ": Ks is not finite");
-      } else {
-        // Dissolve d (tinyobjloader reads Tr as 1 - d; d wins when both are given) is the
-        // surface's opacity, so the glass covers 1 - d of it, as KHR_materials_transmission's
-        // factor: d 0.2 is 80% glass over 20% opaque Kd dielectric. d 1 -- the default, and
-        // what exporters write when they mean nothing -- leaves it all glass: illum 4-7 say
-        // so, and the file cannot say "opaque" any other way.
-        const float d = float(t.dissolve);
-        if (!std::isfinite(d)) fail(what + ": d (or Tr) is not finite");
-        m.transmission = d < 1 ? 1 - std::clamp(d, 0.0f, 1.0f) : 1.0f;
+      m.base_color = ks;
+    } else if (transparency_model) {
+      // The ray-traced terms of illum 4-7: a smooth reflective layer of colour Ks over Kd (Ks
+      // 0: none, a Lambertian surface), and, for glass, clear solid glass of index Ni tinted
+      // by Tf covering 1 - d of the surface, as KHR_materials_transmission's factor.
+      m.roughness = std::clamp(float(t.roughness), 0.0f, 1.0f);
+      m.specular = max_component(ks) > 0 || glass ? 1.0f : 0.0f;
+      if (max_component(ks) > 0) m.specular_color = ks;
+      m.ior = has_index ? float(t.ior) : 1.5f;
+      if (glass) {
+        m.specular_color = {1, 1, 1};
+        m.transmission = d < 1 ? 1 - d : 1.0f;
         m.thin_walled = false;
-        // tinyobjloader's defaults when absent: Ni 1, Tf 0 0 0; neither makes sense for glass.
-        m.ior = t.ior > 1.0f && std::isfinite(t.ior) ? float(t.ior) : 1.5f;
-        const Rgb tf{float(t.transmittance[0]), float(t.transmittance[1]), float(t.transmittance[2])};
-        if (!is_finite(tf)) fail(what + ": Tf is not finite");
         // Tf tints what the glass transmits; Kd (the base colour) is the opaque share's.
         m.transmission_tint = max_component(tf) > 0 ? tf : Rgb{1, 1, 1};
       }
-    } else if (t.roughness > 0 || t.metallic > 0) {
+    } else if (t.roughness > 0 || t.metallic > 0 || !t.roughness_texname.empty() || !t.metallic_texname.empty()) {
       // PBR extension (Pr / Pm) given: it says what we want directly.
       m.roughness = std::clamp(float(t.roughness), 0.0f, 1.0f);
       m.metallic = std::clamp(float(t.metallic), 0.0f, 1.0f);
-    } else if (std::max({t.specular[0], t.specular[1], t.specular[2]}) > 0) {
+    } else if (max_component(ks) > 0 || !t.specular_texname.empty()) {
       m.roughness = roughness_from_phong(float(t.shininess));
     } else {
       // Kd only: the pure Lambertian that OBJ means, no dielectric specular layer.
       m.roughness = 1;
       m.specular = 0;
     }
-    if (!glass && t.dissolve < 1) m_opaque_dissolved.push_back(t.name);
-    if (!t.diffuse_texname.empty() && !mirror && !(glass && m.transmission >= 1))
-      m.base_color_texture.texture =
-          texture_for(t.diffuse_texname, t.diffuse_texopt, true, what + " map_Kd", m.base_color_texture);
-    if (!t.emissive_texname.empty())
-      m.emissive_texture.texture =
-          texture_for(t.emissive_texname, t.emissive_texopt, true, what + " map_Ke", m.emissive_texture);
+    // d below 1 on a surface that is not glass is coverage (Blender's importer: Alpha = d,
+    // blend mode BLEND; 3ds Max: Opacity), drawn stochastically per hit like glTF's BLEND.
+    if (!glass && d < 1) {
+      m.alpha_mode = AlphaMode::Blend;
+      m.base_alpha = d;
+    }
+    load_textures(t, m, mirror, what);
     return m;
   }
 
-  // Dissolve on a surface that is not glass (a see-through lampshade) would be coverage,
-  // which MTL cannot tie to anything physical: one warning for all such materials.
-  void warn_opaque_dissolved() {
-    if (m_opaque_dissolved.empty()) return;
-    std::string names;
-    for (size_t i = 0; i < std::min<size_t>(3, m_opaque_dissolved.size()); ++i)
-      names += (i ? ", " : "") + quote_input(m_opaque_dissolved[i]);
-    if (m_opaque_dissolved.size() > 3) names += " and " + std::to_string(m_opaque_dissolved.size() - 3) + " more";
-    warn("d/Tr (dissolve) below 1 is modelled only on glass (illum 4, 6, 7); rendered opaque: material " + names);
+  // Each texture key of `t`: loaded into `m` (a colour texture replaces its colour), or, for
+  // what lensrender does not model, noted for one warning per key.
+  void load_textures(const tinyobj::material_t& t, Material& m, bool mirror, const std::string& what) {
+    auto load = [&](const std::string& name, const tinyobj::texture_option_t& opt, bool srgb, const char* key,
+                    TextureRef& ref) {
+      if (name.empty()) return false;
+      ref.texture = texture_for(name, opt, srgb, what + " " + key, ref);
+      return true;
+    };
+    if (mirror) {
+      // The mirror's colour is Ks, so map_Ks is its colour texture; Kd has no part in it.
+      if (load(t.specular_texname, t.specular_texopt, true, "map_Ks", m.base_color_texture)) m.base_color = {1, 1, 1};
+      if (!t.diffuse_texname.empty()) note_ignored("map_Kd on a mirror (illum 3, 5)", t.name);
+    } else {
+      if (load(t.diffuse_texname, t.diffuse_texopt, true, "map_Kd", m.base_color_texture)) m.base_color = {1, 1, 1};
+      if (load(t.specular_texname, t.specular_texopt, true, "map_Ks", m.specular_color_texture)) {
+        m.specular_color = {1, 1, 1};
+        m.specular = 1;
+      }
+    }
+    if (load(t.emissive_texname, t.emissive_texopt, true, "map_Ke", m.emissive_texture)) m.emissive = {1, 1, 1};
+    if (load(t.alpha_texname, t.alpha_texopt, false, "map_d", m.alpha_texture)) m.alpha_mode = AlphaMode::Blend;
+    if (load(t.roughness_texname, t.roughness_texopt, false, "map_Pr", m.roughness_texture)) m.roughness = 1;
+    if (load(t.metallic_texname, t.metallic_texopt, false, "map_Pm", m.metallic_texture)) m.metallic = 1;
+    const std::pair<const std::string*, const char*> ignored[] = {
+        {&t.bump_texname, "map_Bump/bump (bump map)"},     {&t.normal_texname, "norm (normal map)"},
+        {&t.displacement_texname, "disp (displacement)"},   {&t.specular_highlight_texname, "map_Ns"},
+        {&t.ambient_texname, "map_Ka (ambient)"},           {&t.reflection_texname, "refl (reflection map)"},
+        {&t.sheen_texname, "map_Ps (sheen)"}};
+    for (const auto& [name, key] : ignored)
+      if (!name->empty()) note_ignored(key, t.name);
+  }
+
+  void note_ignored(const std::string& key, const std::string& material) {
+    auto& names = m_ignored[key];
+    if (std::find(names.begin(), names.end(), material) == names.end()) names.push_back(material);
+  }
+
+  // One warning per texture key that lensrender does not model, naming its materials.
+  void warn_ignored() {
+    for (const auto& [key, materials] : m_ignored) {
+      std::string names;
+      for (size_t i = 0; i < std::min<size_t>(3, materials.size()); ++i)
+        names += (i ? ", " : "") + quote_input(materials[i]);
+      if (materials.size() > 3) names += " and " + std::to_string(materials.size() - 3) + " more";
+      warn(key + " is not modelled; ignored on " + std::to_string(materials.size()) + " material" +
+           (materials.size() == 1 ? "" : "s") + " (" + names + ")");
+    }
   }
 
   void add_shape(const tinyobj::shape_t& shape, const tinyobj::attrib_t& attrib) {
@@ -448,7 +507,7 @@ class ObjLoader {
   ObjLoadOptions m_options;
   Scene m_scene;
   std::map<std::pair<std::string, bool>, int> m_textures;
-  std::vector<std::string> m_opaque_dissolved;  // non-glass materials with d < 1
+  std::map<std::string, std::vector<std::string>> m_ignored;  // texture key -> materials using it
 };
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <map>
 
 #include "core/error.h"
 #include "scene/load_gltf.h"
@@ -82,6 +83,19 @@ int add_environment_texture(Scene& scene, const std::string& path) {
   scene.textures.push_back(std::move(t));
   scene.environment.texture = int(scene.textures.size() - 1);
   return scene.environment.texture;
+}
+
+void collapse_repeated_warnings(std::vector<std::string>& warnings) {
+  std::map<std::string, size_t> count;
+  for (const std::string& w : warnings) ++count[w];
+  std::vector<std::string> out;
+  for (const std::string& w : warnings) {
+    auto it = count.find(w);
+    if (it == count.end()) continue;  // already kept
+    out.push_back(it->second > 1 ? w + " (" + std::to_string(it->second) + " times)" : w);
+    count.erase(it);
+  }
+  warnings = std::move(out);
 }
 
 uint64_t remove_degenerate_triangles(Mesh& mesh) {

@@ -1,6 +1,7 @@
 // Scene loading entry points shared by the glTF and OBJ loaders and the app.
 #pragma once
 #include <string>
+#include <vector>
 
 #include "io/image_io.h"
 #include "scene/scene.h"
@@ -36,6 +37,10 @@ Texture make_texture(LoadedImage image, const std::string& name, bool srgb);
 
 // 1x1 grey (0.5) texture: the fallback for missing files under allow_missing_textures.
 Texture make_grey_texture(const std::string& name);
+
+// Each warning given more than once (per face, per usemtl, per primitive) kept once, where it
+// first appeared, with " (N times)".
+void collapse_repeated_warnings(std::vector<std::string>& warnings);
 
 // Removes degenerate triangles (a repeated index, or zero area relative to the edge lengths)
 // from mesh.indices; returns how many were removed.

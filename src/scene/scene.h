@@ -57,12 +57,22 @@ struct Material {
   float metallic = 0;
   float roughness = 1;
   TextureRef metallic_roughness_texture;  // G = roughness, B = metallic (linear)
+  TextureRef roughness_texture;  // R = roughness (MTL map_Pr), multiplies the roughness
+  TextureRef metallic_texture;   // R = metallic (MTL map_Pm), multiplies the metallic
   // KHR_materials_specular specularFactor: strength of the dielectric specular layer.
   // 0 = pure Lambertian (OBJ materials without Ks; the furnace tests' white diffuse).
   float specular = 1;
+  TextureRef specular_texture;  // A multiplies `specular` (glTF specularTexture)
+  // KHR_materials_specular specularColorFactor (MTL: Ks of a reflective layer): the layer's
+  // normal-incidence reflectance is min(f0(ior) * specular_color, 1) per channel.
+  Rgb specular_color{1, 1, 1};
+  TextureRef specular_color_texture;  // sRGB; RGB multiplies specular_color
   Rgb emissive{0, 0, 0};                  // already multiplied by KHR_materials_emissive_strength
   TextureRef emissive_texture;            // sRGB
   AlphaMode alpha_mode = AlphaMode::Opaque;
+  // Coverage texture besides the base colour's alpha (MTL map_d): its alpha channel when it
+  // has one, else its grey value, multiplies base_alpha.
+  TextureRef alpha_texture;
   float alpha_cutoff = 0.5f;
   // glTF doubleSided: false culls back faces (invisible from behind, to every ray), except
   // on glass, whose inside the path must reach.
@@ -78,7 +88,9 @@ struct Material {
   // The colour the glass share transmits when it is not the base colour (glTF tints by the
   // base colour: unset; MTL: Tf, while Kd colours the opaque share that d leaves).
   std::optional<Rgb> transmission_tint;
-  float ior = 1.5f;  // KHR_materials_ior, MTL Ni; also sets the dielectric layer's F0
+  // KHR_materials_ior, MTL Ni; also sets the dielectric layer's F0. 0 (KHR_materials_ior's
+  // spelling of infinity, for specular-glossiness conversions) makes that F0 1.
+  float ior = 1.5f;
   // false (KHR_materials_volume with thicknessFactor > 0, MTL glass): a solid bounded by the
   // mesh, refracting at its surface and absorbing inside by Beer-Lambert with
   // sigma_a = -ln(attenuation_color) / attenuation_distance_m. true: a glass surface without

@@ -232,6 +232,13 @@ float lookup_base_alpha(const Scene& scene, const Material& m, const Vec2f uv_se
     const Vec2f uv = transform_uv(ref, uv_sets[ref.texcoord == 1 ? 1 : 0]);
     alpha *= lookup_texture(scene.textures[size_t(ref.texture)], uv)[3];
   }
+  if (const TextureRef& a = m.alpha_texture; a.present()) {
+    const Texture& t = scene.textures[size_t(a.texture)];
+    const auto v = lookup_texture(t, transform_uv(a, uv_sets[a.texcoord == 1 ? 1 : 0]));
+    // An opacity map with an alpha channel (Blender's importer links the image's alpha);
+    // a grey one by its value (3ds Max's mono channel output).
+    alpha *= t.channels == 2 || t.channels == 4 ? v[3] : v[0];
+  }
   return alpha;
 }
 

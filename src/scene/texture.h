@@ -26,8 +26,8 @@ std::array<float, 4> fetch_texel(const Texture& texture, int x, int y);
 // Mean linear RGB over all texels (the power of a textured emitter).
 Rgb mean_texel(const Texture& texture);
 
-// The alpha used by alpha masking: base_alpha times the base colour texture's alpha at uv
-// (uv before the texture transform; the transform is applied here).
+// The alpha used by alpha masking: base_alpha times the base colour texture's alpha and the
+// alpha texture's value at uv (uv before the texture transform; the transform is applied here).
 float lookup_base_alpha(const Scene& scene, const Material& material, const Vec2f uv_sets[2]);
 
 }  // namespace lr

@@ -226,7 +226,7 @@ TEST(Obj, IllumModelsGiveMirrorsAndGlassAndEmittersAreOneSided) {
                                           "usemtl lamp\nf 1 2 3\n";
   std::ofstream(dir.file("scene.mtl")) << "newmtl mirror\nKd 0 0 0\nKs 0.9 0.8 0.7\nNs 10\nillum 3\n"
                                           "newmtl water\nKd 0.2 0.2 0.2\nNi 1.33\nTf 0.9 1 1\nillum 7\n"
-                                          "newmtl glass\nillum 4\n"
+                                          "newmtl glass\nNi 1.5\nTf 1 1 1\nillum 4\n"
                                           "newmtl lamp\nKd 0 0 0\nKe 5 5 5\n";
   for (const bool two_sided : {false, true}) {
     ObjLoadOptions options;
@@ -266,7 +266,7 @@ TEST(Obj, DissolveIsTheOpaqueShareOfGlassAndTfItsTint) {
   std::ofstream(dir.file("scene.mtl")) << "newmtl tinted\nKd 0.5 0.4 0.3\nTf 0.9 0.8 0.7\nNi 1.5\nd 0.25\nillum 7\n"
                                           "newmtl tr\nKd 0 0 0\nTr 0.6\nillum 6\n"
                                           "newmtl both\nd 0.9\nTr 0.9\nillum 4\n"
-                                          "newmtl whole\nd 1\nillum 7\n"
+                                          "newmtl whole\nd 1\nNi 1.52\nTf 1 1 1\nillum 7\n"
                                           "newmtl shade\nKd 0.8 0.8 0.8\nd 0.5\n";
   const Scene s = load_obj(dir.file("scene.obj"));
   ASSERT_EQ(s.materials.size(), 5u);
@@ -277,16 +277,11 @@ TEST(Obj, DissolveIsTheOpaqueShareOfGlassAndTfItsTint) {
   EXPECT_FLOAT_EQ(s.materials[1].transmission, 0.6f);  // Tr 0.6 = d 0.4
   EXPECT_EQ(s.materials[1].transmission_tint, (Rgb{1, 1, 1}));  // no Tf: clear
   EXPECT_NEAR(s.materials[2].transmission, 0.1f, 1e-6f);  // d wins over Tr
-  EXPECT_EQ(s.materials[3].transmission, 1.0f);
-  // Not glass: dissolve is not modelled; the surface stays opaque, with one warning.
+  EXPECT_EQ(s.materials[3].transmission, 1.0f);  // d 1, but Tf with a real index: glass
+  // Not glass: d is coverage, blended.
   EXPECT_EQ(s.materials[4].transmission, 0.0f);
-  size_t dissolve_warnings = 0;
-  for (const std::string& w : s.warnings)
-    if (w.find("modelled only on glass") != std::string::npos) {  // (tinyobjloader's d-and-Tr note aside)
-      ++dissolve_warnings;
-      EXPECT_NE(w.find("'shade'"), std::string::npos) << w;
-    }
-  EXPECT_EQ(dissolve_warnings, 1u);
+  EXPECT_EQ(s.materials[4].alpha_mode, AlphaMode::Blend);
+  EXPECT_FLOAT_EQ(s.materials[4].base_alpha, 0.5f);
 
   // The energy the BSDF sends through at normal incidence, by stratified lobe choices (the
   // smooth lobes are deltas: u picks nothing).
