@@ -16,6 +16,7 @@ add_library(lr_app STATIC
   contact_sheet.cpp
   image_writer.cpp
   interrupts.cpp
+  lens_scaling.cpp
   memory_budget.cpp
   merge_command.cpp
   option_values.cpp

@@ -118,6 +118,17 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
                  "Lens prescription: a file path or a shipped lens name (dgauss, telephoto, fisheye, wide, ...)");
   app.add_option("--lens-format", o.lens_format, "Lens file format")
       ->check(CLI::IsMember({"auto", "pbrt", "axpos", "iset", "zemax", "json"}));
+  auto* lens_scale = app.add_option("--lens-scale", o.lens_scale,
+                                    "Scale every length of the prescription by F (radii, thicknesses, apertures): "
+                                    "EFL and pupils scale by F, the f-number stays")
+                         ->default_str("1")
+                         ->check(real_number("a positive factor", [](double v) { return v > 0; }));
+  app.add_option("--efl", o.efl_mm,
+                 "Scale the prescription to this paraxial focal length [mm] (a patent lens normalised to 1 or "
+                 "100 mm at the focal length wanted)")
+      ->default_str("the file's")
+      ->check(real_number("a positive number of mm", [](double v) { return v > 0; }))
+      ->excludes(lens_scale);
   app.add_option("--film-diag", o.film_diagonal_mm, "Film diagonal [mm] (43.27 = 36x24 full frame)")
       ->check(real_number("a positive number of mm", [](double v) { return v > 0; }));
   app.add_option("--camera", o.camera,
@@ -127,7 +138,8 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
                         ->default_str("");
   app.add_option("--look-at", o.look_at, "Point the optical axis passes through x,y,z [m]")->default_str("")->needs(look_from);
   app.add_option("--up", o.up, "Up direction x,y,z (with --look-from)");
-  app.add_option("--scene-scale", o.scene_scale, "Metres per OBJ unit")
+  app.add_option("--scene-scale", o.scene_scale,
+                 "Metres per scene unit: an OBJ's unit, or a glTF resized (0.001 for a model in millimetres)")
       ->check(real_number("a positive number of metres", [](double v) { return v > 0; }));
   app.add_option("--env", o.env,
                  "Environment light: constant radiance r,g,b or v [W/(m^2 sr)], or a lat-long .hdr/.exr image")

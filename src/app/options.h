@@ -17,6 +17,8 @@ struct RenderOptions {
   std::string resolution = "640x426";
   std::string lens = "dgauss";
   std::string lens_format = "auto";
+  double lens_scale = 0;        // every length of the prescription times this; 0 = as in the file
+  double efl_mm = 0;            // the prescription scaled to this paraxial EFL; 0 = as in the file
   // Sweepable (issue 5): a number, a list a,b,c, or start:stop:count; nullopt = not given
   // (an empty string given is an error, not "not given").
   std::optional<std::string> film_mm;
@@ -32,7 +34,7 @@ struct RenderOptions {
   double film_diagonal_mm = 43.27;
   std::string camera;           // glTF camera name or index
   std::string look_from, look_at, up = "0,1,0";  // "x,y,z" metres
-  double scene_scale = 1.0;     // metres per OBJ unit
+  double scene_scale = 1.0;     // metres per scene unit (OBJ; glTF is resized)
   std::string env;              // "r,g,b", "v", or a lat-long image path
   float env_scale = 1.0f;
   bool allow_missing_textures = false;

@@ -1,5 +1,6 @@
 #include "app/render_command.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <optional>
@@ -68,7 +69,24 @@ struct RunContext {
   const LoadedScene& loaded;
   RunWriter& writer;
   const RunIdentity* identity;  // when the run writes or reads partial render files
+  int* black_images;            // complete images in which every pixel is 0
 };
+
+bool every_pixel_black(const RenderState& state) {
+  const ImageRgb image = state.film.develop();
+  return std::all_of(image.pixels.begin(), image.pixels.end(), [](const Rgb& p) { return p == Rgb{0, 0, 0}; });
+}
+
+// A scene that has light, yet none of it reaches the camera: its emitters and environment
+// are outside closed geometry (a sky box hiding --env), or face away from everything seen.
+void warn_camera_sees_no_light(const LoadedScene& loaded) {
+  std::fprintf(stderr,
+               "warning: %s: the camera sees no light (every pixel is 0): the scene's lights and environment do "
+               "not reach what it sees; put an emitter inside the closed geometry (an emissive material, a "
+               "KHR_lights_punctual light, MTL Ke), make the enclosure KHR_materials_unlit, or remove it so that "
+               "--env lights the scene\n",
+               printable_message(loaded.scene.path).c_str());
+}
 
 void write_checkpoint(const RunContext& run, const PlannedImage& image, const RenderState& state) {
   fs::create_directories(fs::absolute(image.part_path).parent_path());
@@ -96,6 +114,7 @@ ImageStats render_and_write(const RunContext& run, const PlannedImage& image, bo
   const double cpu_before_s = process_cpu_seconds();
   render_passes(*run.loaded.accel, camera, plan.settings, state, control);
   const ImageStats stats{state.stats, process_cpu_seconds() - cpu_before_s};
+  if (state.complete() && every_pixel_black(state)) ++*run.black_images;
   const bool checkpointing = plan.options.checkpoint_s > 0 && !image.part_path.empty();
   if (!state.complete() && checkpointing) {
     write_checkpoint(run, image, state);
@@ -136,7 +155,8 @@ void run_render_command(const RenderOptions& options, Clock::time_point start) {
   const std::optional<RunIdentity> identity = partial_files ? std::optional(make_run_identity(plan)) : std::nullopt;
 
   RunWriter writer(plan);
-  const RunContext context{plan, *loaded, writer, identity ? &*identity : nullptr};
+  int black_images = 0;
+  const RunContext context{plan, *loaded, writer, identity ? &*identity : nullptr, &black_images};
   RunStats run;
   run.triangles = loaded->scene.stats.triangles;
   try {
@@ -154,6 +174,8 @@ void run_render_command(const RenderOptions& options, Clock::time_point start) {
   }
   // What was written stays: finished images and the interrupted one.
   if (const int signal_number = interrupt_signal()) throw Interrupted(signal_number);
+  // Once per run, after it (the warning before the render covers scenes without any light).
+  if (black_images == int(plan.images.size()) && scene_has_light(loaded->scene)) warn_camera_sees_no_light(*loaded);
   remove_checkpoints(plan);
   if (!options.quiet) print_summary_line(plan, run, writer.listed_files());
 }

@@ -67,6 +67,8 @@ const std::vector<IdentityOption>& identity_options() {
       option("--spp", &RenderOptions::spp),
       option("--resolution", &RenderOptions::resolution),
       option("--lens-format", &RenderOptions::lens_format),
+      option("--lens-scale", &RenderOptions::lens_scale),
+      option("--efl", &RenderOptions::efl_mm),
       option("--film", &RenderOptions::film_mm),
       option("--focus", &RenderOptions::focus_m),
       option("--aperture", &RenderOptions::aperture_mm),

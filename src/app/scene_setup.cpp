@@ -11,8 +11,6 @@
 
 namespace lr {
 
-namespace {
-
 bool scene_has_light(const Scene& scene) {
   if (!scene.lights.empty() || scene.environment.present()) return true;
   std::vector<bool> emissive_material(scene.materials.size());
@@ -23,6 +21,8 @@ bool scene_has_light(const Scene& scene) {
   }
   return false;
 }
+
+namespace {
 
 Mat4 look_from_camera(const RenderOptions& o) {
   if (!o.camera.empty()) throw InputError::for_option("--look-from", "give either --camera or --look-from, not both");
@@ -46,13 +46,19 @@ Mat4 place_camera(const RenderOptions& o, const Scene& scene) {
   if (o.camera.empty()) return scene.cameras.front().world_from_camera;
   for (const auto& c : scene.cameras)
     if (c.name == o.camera) return c.world_from_camera;
+  // The glTF camera's own name, when its node has another.
+  for (const auto& c : scene.cameras)
+    if (c.camera_name == o.camera) return c.world_from_camera;
   int index = -1;
   const auto [ptr, ec] = std::from_chars(o.camera.data(), o.camera.data() + o.camera.size(), index);
   if (ec == std::errc() && ptr == o.camera.data() + o.camera.size() && index >= 0 && index < int(scene.cameras.size()))
     return scene.cameras[size_t(index)].world_from_camera;
   std::string names;
   for (size_t i = 0; i < scene.cameras.size(); ++i)
-    names += (i ? ", " : "") + std::to_string(i) + " '" + scene.cameras[i].name + "'";
+    names += (i ? ", " : "") + std::to_string(i) + " '" + scene.cameras[i].name + "'" +
+             (scene.cameras[i].camera_name.empty() || scene.cameras[i].camera_name == scene.cameras[i].name
+                  ? ""
+                  : " (camera '" + scene.cameras[i].camera_name + "')");
   throw InputError::for_option("--camera", "no camera " + quote_input(o.camera) + " in the scene (cameras: " + names + ")");
 }
 

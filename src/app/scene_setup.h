@@ -16,6 +16,9 @@ struct LoadedScene {
   Mat4 world_from_film;          // the film centre's frame
 };
 
+// Whether anything in the scene emits: a punctual light, the environment, an emissive mesh.
+bool scene_has_light(const Scene& scene);
+
 // Loads the scene, applies --env, checks the files it reads against the plan's outputs,
 // prints its warnings, places the camera and builds the BVH. The files the scene read (its
 // buffers, textures, material libraries) become plan.scene_files and join plan.inputs.

@@ -219,6 +219,8 @@ class GltfLoader {
   }
 
   Scene load() {
+    if (!(m_options.scene_scale_m > 0) || !std::isfinite(m_options.scene_scale_m))
+      throw InputError::for_option("--scene-scale", "must be a positive number of metres per unit");
     check_extensions();
     check_buffer_views();
     for (size_t i = 0; i < m_model.materials.size(); ++i) m_scene.materials.push_back(convert_material(int(i)));
@@ -530,7 +532,7 @@ class GltfLoader {
       // real path lengths the path tracer measures (thicknessFactor itself only serves
       // rasterisers that cannot).
       m.thin_walled = !(thickness > 0);
-      m.attenuation_distance_m = float(std::min(distance, 3.0e38));
+      m.attenuation_distance_m = float(std::min(distance * m_options.scene_scale_m, 3.0e38));
       if (v.Has("attenuationColor")) {
         const tinygltf::Value& c = v.Get("attenuationColor");
         if (!c.IsArray() || c.ArrayLen() != 3) fail(w + ": attenuationColor needs 3 numbers");
@@ -855,8 +857,12 @@ class GltfLoader {
       for (size_t i = 0; i < is_child.size(); ++i)
         if (!is_child[i]) roots.push_back(int(i));
     }
+    // --scene-scale: glTF is in metres, but a model written in millimetres (or one that fits
+    // in a hand) is brought to a size and distance the lens can focus on.
+    const double scale = m_options.scene_scale_m;
+    const Mat4 root = Mat4::scale({scale, scale, scale});
     std::vector<std::pair<int, Mat4>> stack;
-    for (auto it = roots.rbegin(); it != roots.rend(); ++it) stack.push_back({*it, Mat4::identity()});
+    for (auto it = roots.rbegin(); it != roots.rend(); ++it) stack.push_back({*it, root});
     std::vector<bool> visited(m_model.nodes.size(), false);
     while (!stack.empty()) {
       auto [i, parent_world] = stack.back();
@@ -911,6 +917,7 @@ class GltfLoader {
     const Vec3d x = cross(y, z);
     CameraPlacement cam;
     cam.name = !n.name.empty() ? n.name : (!c.name.empty() ? c.name : "camera " + std::to_string(n.camera));
+    cam.camera_name = c.name;
     for (int r = 0; r < 3; ++r) {
       cam.world_from_camera.m[size_t(r)] = {x[r], y[r], z[r], world.m[size_t(r)][3]};
     }

@@ -14,7 +14,8 @@ namespace lr {
 // with a warning naming the mesh. A primitive without a material gets material -1 (the
 // renderer's grey diffuse), not glTF's white-metal default.
 // Cameras: every node with a camera gives a CameraPlacement named after the node (or the
-// camera when the node has no name), the node's scale removed.
+// camera when the node has no name), with the camera's own name beside it, the node's scale
+// removed. options.scene_scale_m scales the whole scene about the origin.
 // Throws InputError "path: what" for anything malformed that tinygltf lets through:
 // out-of-range indices, non-finite positions or transforms, node cycles, views past the end
 // of their buffer, missing texture files (unless options.allow_missing_textures).

@@ -12,8 +12,8 @@ struct LoadOptions {
   // A texture file that cannot be found becomes a warning and a grey (0.5) texture instead
   // of an InputError (--allow-missing-textures).
   bool allow_missing_textures = false;
-  // Metres per scene unit for OBJ (--scene-scale); glTF is in metres by definition and
-  // ignores it.
+  // Metres per scene unit (--scene-scale): OBJ has no unit; glTF is in metres, and the
+  // scale resizes it (a model in millimetres: 0.001).
   double scene_scale_m = 1.0;
   // OBJ: emitters (Ke) emit from both faces instead of only the front one
   // (--two-sided-emitters), for files that rely on that; glTF says it with doubleSided.

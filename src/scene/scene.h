@@ -146,7 +146,8 @@ struct Environment {
 
 // A camera from the scene file (film centre at the origin, looking down -Z, +Y up).
 struct CameraPlacement {
-  std::string name;
+  std::string name;         // the node's name, else the camera's, else "camera N"
+  std::string camera_name;  // glTF: the camera object's own name ("" when it has none)
   Mat4 world_from_camera;
   float yfov_rad = 0;      // glTF perspective yfov, informational: the lens replaces the projection
   float aspect_ratio = 0;  // 0 = unspecified

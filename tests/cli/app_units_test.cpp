@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "app/contact_sheet.h"
+#include "app/lens_scaling.h"
 #include "app/memory_budget.h"
 #include "app/options.h"
 #include "app/output_files.h"
@@ -16,6 +17,9 @@
 #include "app/run_identity.h"
 #include "app/sweep.h"
 #include "core/error.h"
+#include "lens_files/lens_file.h"
+#include "optics/lens_analysis.h"
+#include "optics/lens_system.h"
 #include "support/input_error.h"
 
 namespace lr {
@@ -254,6 +258,34 @@ TEST(MemoryBudget, CgroupLimitIsTheTightestOnTheWayUp) {
   EXPECT_EQ(container->bytes, uint64_t(1073741824));
   EXPECT_FALSE(find_cgroup_memory_limit("0::/\n", (root / "absent").string()));
   fs::remove_all(root);
+}
+
+}  // namespace
+}  // namespace lr
+
+namespace lr {
+namespace {
+
+// --efl / --lens-scale (issue 23): the scaled prescription's paraxial EFL is the one asked
+// for, its f-number the file's, and an asphere's sag scales with it (z'(F r) = F z(r)).
+TEST(LensScaling, EflScalesThePrescriptionToTheFocalLengthAsked) {
+  for (const char* file : {"lenses/dgauss.50mm.dat", "lenses/zemax/even_asphere_50mm.zmx"}) {
+    const LensPrescription p = load_lens_file(std::string(LR_SOURCE_DIR) + "/" + file);
+    const ParaxialProperties before = compute_paraxial_properties(LensSystem(p, 1.0));
+    for (const double efl : {1.0, 35.0, 100.0, 850.0}) {
+      const LensPrescription scaled = scale_prescription(p, scale_for_efl(p, efl));
+      const ParaxialProperties after = compute_paraxial_properties(LensSystem(scaled, 1.0));
+      EXPECT_NEAR(after.efl_mm, efl, 1e-6 * std::max(1.0, efl)) << file;
+      EXPECT_NEAR(after.f_number_open, before.f_number_open, 1e-9 * before.f_number_open) << file;
+    }
+    const LensPrescription twice = scale_prescription(p, 2.0);
+    for (size_t i = 0; i < p.surfaces.size(); ++i) {
+      const double h = 0.3 * p.surfaces[i].aperture_diameter_mm / 2;
+      EXPECT_NEAR(surface_shape_of(twice.surfaces[i]).sag_toward_film_mm(2 * h),
+                  2 * surface_shape_of(p.surfaces[i]).sag_toward_film_mm(h), 1e-9 * (1 + h))
+          << file << " surface " << i;
+    }
+  }
 }
 
 }  // namespace
