@@ -118,17 +118,15 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
                  "Lens prescription: a file path or a shipped lens name (dgauss, telephoto, fisheye, wide, ...)");
   app.add_option("--lens-format", o.lens_format, "Lens file format")
       ->check(CLI::IsMember({"auto", "pbrt", "axpos", "iset", "zemax", "json"}));
-  auto* lens_scale = app.add_option("--lens-scale", o.lens_scale,
-                                    "Scale every length of the prescription by F (radii, thicknesses, apertures): "
-                                    "EFL and pupils scale by F, the f-number stays")
-                         ->default_str("1")
-                         ->check(real_number("a positive factor", [](double v) { return v > 0; }));
+  app.add_option("--lens-scale", o.lens_scale,
+                 "Scale every length of the prescription by F (radii, thicknesses, apertures): EFL and pupils "
+                 "scale by F, the f-number stays")
+      ->check(real_number("a positive factor", [](double v) { return v > 0; }));
+  // 0 stands for "not given" (a Slurm script repeats every option with its value).
   app.add_option("--efl", o.efl_mm,
                  "Scale the prescription to this paraxial focal length [mm] (a patent lens normalised to 1 or "
-                 "100 mm at the focal length wanted)")
-      ->default_str("the file's")
-      ->check(real_number("a positive number of mm", [](double v) { return v > 0; }))
-      ->excludes(lens_scale);
+                 "100 mm at the focal length wanted); 0: the file's")
+      ->check(real_number("a positive number of mm (0: the file's)", [](double v) { return v >= 0; }));
   app.add_option("--film-diag", o.film_diagonal_mm, "Film diagonal [mm] (43.27 = 36x24 full frame)")
       ->check(real_number("a positive number of mm", [](double v) { return v > 0; }));
   app.add_option("--camera", o.camera,

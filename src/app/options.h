@@ -17,7 +17,7 @@ struct RenderOptions {
   std::string resolution = "640x426";
   std::string lens = "dgauss";
   std::string lens_format = "auto";
-  double lens_scale = 0;        // every length of the prescription times this; 0 = as in the file
+  double lens_scale = 1;        // every length of the prescription times this
   double efl_mm = 0;            // the prescription scaled to this paraxial EFL; 0 = as in the file
   // Sweepable (issue 5): a number, a list a,b,c, or start:stop:count; nullopt = not given
   // (an empty string given is an error, not "not given").

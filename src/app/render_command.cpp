@@ -72,9 +72,12 @@ struct RunContext {
   int* black_images;            // complete images in which every pixel is 0
 };
 
+// Read from the exact sums, without developing another copy of the image.
 bool every_pixel_black(const RenderState& state) {
-  const ImageRgb image = state.film.develop();
-  return std::all_of(image.pixels.begin(), image.pixels.end(), [](const Rgb& p) { return p == Rgb{0, 0, 0}; });
+  const auto pixels = state.film.sums().pixels();
+  const FixedSum zero{};
+  return std::all_of(pixels.begin(), pixels.end(),
+                     [&](const PixelSums& p) { return p.r == zero && p.g == zero && p.b == zero; });
 }
 
 // A scene that has light, yet none of it reaches the camera: its emitters and environment

@@ -157,8 +157,10 @@ void load_lens(RenderPlan& plan) {
   plan.lens_path = resolve_lens_path(o.lens);
   plan.prescription = load_lens_file(plan.lens_path, lens_file_format_from_name(o.lens_format));
   for (const std::string& w : plan.prescription.warnings) std::fprintf(stderr, "warning: %s\n", printable_message(w).c_str());
+  if (o.efl_mm > 0 && o.lens_scale != 1)
+    throw InputError::for_option("--efl", "give either --efl or --lens-scale, not both");
   if (o.efl_mm > 0) plan.prescription = scale_prescription(plan.prescription, scale_for_efl(plan.prescription, o.efl_mm));
-  else if (o.lens_scale > 0) plan.prescription = scale_prescription(plan.prescription, o.lens_scale);
+  else if (o.lens_scale != 1) plan.prescription = scale_prescription(plan.prescription, o.lens_scale);
   auto open = std::make_shared<LensSystem>(plan.prescription, 1.0);
   if (o.dispersion == "on" && !open->is_dispersive())
     throw InputError::for_option("--dispersion", plan.prescription.name +
