@@ -17,9 +17,11 @@
 #include "app/json_text.h"
 #include "app/lens_tool_options.h"
 #include "core/error.h"
+#include "lens_files/coating_file.h"
 #include "lens_files/lens_file.h"
 #include "lens_files/lens_json.h"
 #include "lens_tools/chromatic.h"
+#include "lens_tools/ghosts.h"
 #include "optics/lens_analysis.h"
 #include "optics/lens_system.h"
 #include "optics/shipped_data.h"
@@ -72,7 +74,19 @@ struct InfoOptions {
   LensOptions lens;
   double film_diag_mm = 43.27;  // the renderer's default: 36 x 24 mm full frame
   int field_rays = 100000;      // per sampling mode and field position; 0: no survey
+  std::string coating = "none"; // air-glass surfaces the file does not coat, for the ghost table
 };
+
+// The ghost table's rows, brightest first (at most kGhostRows).
+constexpr size_t kGhostRows = 40;
+std::vector<GhostPrediction> ghost_rows(const LensSystem& lens, const std::string& coating) {
+  LensSystem coated = lens;
+  coated.set_reflections({.max_reflections = 2, .sensor_reflectance = 0, .default_coating = coating_for_option(coating)});
+  std::vector<GhostPrediction> ghosts = predict_ghosts(coated, 550);
+  std::stable_sort(ghosts.begin(), ghosts.end(),
+                   [](const GhostPrediction& a, const GhostPrediction& b) { return a.relative_energy > b.relative_energy; });
+  return ghosts;
+}
 
 void add_lens_options(CLI::App* cmd, LensOptions* o) {
   add_lens_tool_options(cmd, &o->file);
@@ -274,6 +288,19 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
                                      .raw("field_100", optional_json(lateral_at(1)))
                                      .str())
         .raw("surfaces", json_array(rows));
+    std::vector<std::string> ghost_json;
+    for (const GhostPrediction& g : ghost_rows(lens, info.coating))
+      ghost_json.push_back(JsonObject()
+                               .raw("surfaces", json_array({std::to_string(g.first), std::to_string(g.second)}))
+                               .add("film_radius_mm", g.film_radius_mm)
+                               .add("magnification", g.magnification)
+                               .raw("focus_z_mm", optional_json(g.focus_z_mm))
+                               .add("entrance_radius_mm", g.entrance_radius_mm)
+                               .add("reflectance_first", g.reflectance_i)
+                               .add("reflectance_second", g.reflectance_j)
+                               .add("relative_energy", g.relative_energy)
+                               .str());
+    j.add("ghost_coating", info.coating).raw("ghosts", json_array(ghost_json));
     if (survey) {
       std::vector<std::string> points;
       for (const FieldSurveyPoint& s : survey->points) {
@@ -355,6 +382,22 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
   if (o.file.film_mm > 0)
     out << "  at film " << fixed(o.file.film_mm) << " mm the lens focuses at " << fixed(focus_m) << " m from the film\n";
   print_colour_errors(dispersive, axial, lateral, d_focus_m, out);
+  const std::vector<GhostPrediction> ghosts = ghost_rows(lens, info.coating);
+  out << "\nghosts (paraxial, on-axis point at infinity, 550 nm, coating " << info.coating << " on uncoated air-glass "
+      << "surfaces; reflected at j, then i):\n";
+  std::snprintf(buf, sizeof buf, "  %4s %4s %12s %12s %12s %9s %9s %12s\n", "i", "j", "radius_mm", "focus_z_mm",
+                "beam_mm", "R_i", "R_j", "rel_energy");
+  out << buf;
+  for (size_t k = 0; k < std::min(ghosts.size(), kGhostRows); ++k) {
+    const GhostPrediction& g = ghosts[k];
+    std::snprintf(buf, sizeof buf, "  %4d %4d %12.4f %12s %12.4f %8.3f%% %8.3f%% %12.3e\n", g.first, g.second,
+                  g.film_radius_mm, g.focus_z_mm ? fixed(*g.focus_z_mm, 3).c_str() : "-", g.entrance_radius_mm,
+                  100 * g.reflectance_i, 100 * g.reflectance_j, g.relative_energy);
+    out << buf;
+  }
+  if (ghosts.size() > kGhostRows) out << "  (" << ghosts.size() - kGhostRows << " fainter ghosts not shown; --json lists all)\n";
+  out << "  radius: the ghost disk on the film; focus_z: where it focuses (film at 0, + toward the lens); beam:\n"
+      << "  entrance radius that passes its path; rel_energy: ghost / direct image (R_i R_j, transmittances, beam areas)\n";
   if (!no_survey_reason.empty()) out << "\nno field survey: " << no_survey_reason << "\n";
   if (!survey) return;
   out << "\nfield survey by tracing, film " << fixed(lens.film_distance_mm()) << " mm, stop " << fixed(lens.stop_diameter_mm())
@@ -545,6 +588,10 @@ CLI::App* add_lens_commands(CLI::App& app) {
   info_cmd->add_option("--film-diag", info->film_diag_mm, "film diagonal for the field survey, mm")->capture_default_str();
   info_cmd->add_option("--field-rays", info->field_rays,
                        "rays per sampling mode and field position (centre, 50%, 100% of the half-diagonal); 0: no survey")
+      ->capture_default_str();
+  info_cmd->add_option("--coating", info->coating,
+                       "coating of the air-glass surfaces the file does not coat, for the ghost table: none, single, "
+                       "multi or a coating file")
       ->capture_default_str();
   info_cmd->callback([info] { print_tool_text(info->lens.json, [&](std::ostream& out) { run_lens_info(*info, out); }); });
 

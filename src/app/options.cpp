@@ -167,6 +167,19 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
                  "(587.6 nm) index, the image without colour errors")
       ->check(CLI::IsMember({"auto", "on", "off"}))
       ->capture_default_str();
+  app.add_option("--lens-reflections", o.lens_reflections,
+                 "Reflections a ray may make inside the lens (0: off, the sequential lens; 2: the ghosts; more: "
+                 "veiling glare). Each surface reflects or refracts with its Fresnel or coating reflectance")
+      ->check(CLI::Range(0, 16));
+  app.add_option("--coating", o.coating,
+                 "Coating of the air-glass surfaces the lens file does not coat, with --lens-reflections: none "
+                 "(bare glass), single (MgF2 a quarter wave at 550 nm), multi (quarter-half-quarter) or a JSON "
+                 "coating file (lenses/FORMAT.md)")
+      ->capture_default_str();
+  app.add_option("--sensor-reflectance", o.sensor_reflectance,
+                 "Specular reflectance of the film plane (sensor and cover glass) back into the lens, with "
+                 "--lens-reflections; the film records the rest")
+      ->check(CLI::Range(0.0, 1.0));
   app.add_option("--filter", o.filter, "Pixel reconstruction filter")->check(CLI::IsMember({"box", "gaussian"}));
   app.add_option("--dump-rays", o.dump_rays,
                  "Write every surface hit of a sample of camera rays through the lens to FILE.csv (first image)")

@@ -44,6 +44,10 @@ struct RenderOptions {
   std::string camera_model = "realistic";
   std::string lens_sampling = "pupil";
   std::string dispersion = "auto";  // auto | on | off (issue 9)
+  // Reflections inside the lens (issue 26): at most this many per ray (0 = off).
+  int lens_reflections = 0;
+  std::string coating = "none";     // none | single | multi | FILE: air-glass surfaces without their own
+  double sensor_reflectance = 0;    // of the film plane, with lens reflections on
   std::string filter = "box";
   std::string integrator = "path";
   std::string dump_rays;

@@ -11,6 +11,7 @@
 #include "app/aperture_mask.h"
 #include "app/option_values.h"
 #include "app/partial_render_file.h"
+#include "lens_files/coating_file.h"
 #include "core/error.h"
 #include "io/image_io.h"
 
@@ -162,6 +163,14 @@ void load_lens(RenderPlan& plan) {
                                                      " has no dispersion data (no Abbe numbers or glass names): "
                                                      "every glass has one index at all wavelengths");
   if (o.dispersion == "off") *open = open->at_wavelength(kWavelengthD_nm);
+  if (o.lens_reflections > 0 || o.sensor_reflectance > 0 || o.coating != "none") {
+    if (o.lens_reflections == 0)
+      throw InputError::for_option(o.sensor_reflectance > 0 ? "--sensor-reflectance" : "--coating",
+                                   "matters only with --lens-reflections N > 0");
+    open->set_reflections({.max_reflections = o.lens_reflections,
+                           .sensor_reflectance = o.sensor_reflectance,
+                           .default_coating = coating_for_option(o.coating)});
+  }
   const double bfd = compute_paraxial_properties(*open).bfd_mm;
   if (bfd > 0) open->set_film_distance_mm(bfd);
   plan.open_paraxial = compute_paraxial_properties(*open);
@@ -204,6 +213,7 @@ void plan_outputs(RenderPlan& plan, const std::vector<SweepPoint>& points, const
   plan.inputs = {o.scene, plan.lens_path};
   if (!plan.environment.path.empty()) plan.inputs.push_back(plan.environment.path);
   if (plan.aperture_mask && !TransmissionMask::is_builtin(o.aperture_mask)) plan.inputs.push_back(o.aperture_mask);
+  if (o.coating != "none" && o.coating != "single" && o.coating != "multi") plan.inputs.push_back(o.coating);
   check_outputs_against(plan.outputs, plan.inputs);
   for (const auto& out : plan.outputs) check_writable(out.option, out.path);
 }

@@ -91,6 +91,9 @@ const std::vector<IdentityOption>& identity_options() {
       option("--camera-model", &RenderOptions::camera_model),
       option("--lens-sampling", &RenderOptions::lens_sampling),
       option("--dispersion", &RenderOptions::dispersion),
+      option("--lens-reflections", &RenderOptions::lens_reflections),
+      option("--coating", &RenderOptions::coating),
+      option("--sensor-reflectance", &RenderOptions::sensor_reflectance),
       option("--filter", &RenderOptions::filter),
       option("--integrator", &RenderOptions::integrator),
   };

@@ -1,10 +1,12 @@
 #include "camera/camera.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <numbers>
 
 #include "core/error.h"
+#include "core/rng.h"
 #include "core/sampling.h"
 #include "pupils/exit_pupil.h"
 
@@ -87,16 +89,52 @@ struct RearPoint {
 // light reaches the film point. Exit-pupil tables cover film radii up to the half-diagonal
 // they were built for; a film point beyond (a film larger than the pupil's) falls back to
 // the rear disk.
+//
+// With lens reflections on, the exit pupil cannot aim ghost rays (a ray that reflects inside
+// the lens passes where the sequential tables found no light), so the point is drawn from a
+// one-sample mixture (Veach 1997 §9.2.4): the rear disk, which every ray into the lens
+// crosses, with probability kGhostRearShare, else the pupil, with the mixture's density;
+// ghosts come from the rear-disk share, and the sequential image loses at most that share of
+// its samples.
+constexpr double kGhostRearShare = 0.5;
 std::optional<RearPoint> sample_rear_point(const RealisticCamera& camera, Vec2d film_point, Vec2d lens_sample,
                                           double wavelength_nm) {
+  // Not the clear aperture itself: see rear_sampling_radius_mm (exit_pupil.h).
+  const auto rear_radius = [&] {
+    return rear_sampling_radius_mm(*camera.lens, std::sqrt(film_point.x * film_point.x + film_point.y * film_point.y));
+  };
   if (camera.sampling == LensSampling::ExitPupil && pupil_for(camera, wavelength_nm).covers(film_point)) {
-    const auto s = pupil_for(camera, wavelength_nm).sample(film_point, lens_sample);
+    const ExitPupilSampler& pupil = pupil_for(camera, wavelength_nm);
+    if (camera.lens->reflects()) {
+      const double r = rear_radius(), rear_pdf = 1.0 / (std::numbers::pi * r * r);
+      Vec2d point;
+      if (lens_sample.x < kGhostRearShare) {
+        point = concentric_sample_disk({lens_sample.x / kGhostRearShare, lens_sample.y}) * r;
+      } else {
+        const auto s = pupil.sample(film_point, {(lens_sample.x - kGhostRearShare) / (1.0 - kGhostRearShare), lens_sample.y});
+        if (!s) return std::nullopt;
+        point = s->point_mm;
+      }
+      const bool in_rear_disk = point.x * point.x + point.y * point.y <= r * r;
+      const double pdf = (1.0 - kGhostRearShare) * pupil.pdf(film_point, point) + (in_rear_disk ? kGhostRearShare * rear_pdf : 0.0);
+      return RearPoint{point, pdf};
+    }
+    const auto s = pupil.sample(film_point, lens_sample);
     if (!s) return std::nullopt;
     return RearPoint{s->point_mm, s->pdf_per_mm2};
   }
-  // Not the clear aperture itself: see rear_sampling_radius_mm (exit_pupil.h).
-  const double r = rear_sampling_radius_mm(*camera.lens, std::sqrt(film_point.x * film_point.x + film_point.y * film_point.y));
+  const double r = rear_radius();
   return RearPoint{concentric_sample_disk(lens_sample) * r, 1.0 / (std::numbers::pi * r * r)};
+}
+
+// The key of a camera sample's reflect-or-refract choices (LensSystem, ReflectionStream): a
+// hash of the sample's own coordinates, so that the sampler's dimensions stay those of the
+// lens without reflections, and the scalar and batch paths draw the same choices.
+uint64_t reflection_key(Vec2d film_point, Vec2d lens_sample, double wavelength_nm) {
+  uint64_t key = 0x5eed'f1a2eULL;
+  for (double v : {film_point.x, film_point.y, lens_sample.x, lens_sample.y, wavelength_nm})
+    key = hash_combine(key, std::bit_cast<uint64_t>(v));
+  return key;
 }
 
 Vec3d film_to_rear_direction(Vec2d film_point, Vec2d rear_point, double rear_z_mm) {
@@ -168,6 +206,7 @@ void generate_batch(const RealisticCamera& camera, std::span<const CameraSample>
       points.rear_x[n] = rear->point_mm.x, points.rear_y[n] = rear->point_mm.y;
       points.pdf_per_mm2[n] = rear->pdf_per_mm2;
       batch.wavelength_nm[n] = sample.wavelength_nm;
+      if (lens.reflects()) batch.reflection_key[n] = reflection_key(film_point, sample.lens, sample.wavelength_nm);
       slot[n] = i;
       ++n;
     }
@@ -212,7 +251,14 @@ std::optional<LensCameraRay> generate_lens_ray(const RealisticCamera& camera, Ve
   const Vec3d direction = film_to_rear_direction(film_point, rear->point_mm, d);
   LensRay out;
   const double trace_nm = camera.spectral ? wavelength_nm : kWavelengthD_nm;
-  const TraceOutcome traced = lens.trace_from_film({{film_point.x, film_point.y, 0.0}, direction}, &out, nullptr, trace_nm);
+  const LensRay in{{film_point.x, film_point.y, 0.0}, direction};
+  TraceOutcome traced;
+  if (lens.reflects()) {
+    ReflectionStream stream{reflection_key(film_point, lens_sample, wavelength_nm)};
+    traced = lens.trace_from_film_reflecting(in, stream, &out, nullptr, trace_nm).trace;
+  } else {
+    traced = lens.trace_from_film(in, &out, nullptr, trace_nm);
+  }
   if (!traced.passed()) return std::nullopt;
   // Kolb et al. 1995 eq. 4 with x' on the rear-vertex plane: the exact cos(theta)
   // cos(theta') / |x' - x|^2 integrand equals cos^4(theta) / d^2 there (irradiance_weight),

@@ -33,12 +33,14 @@ RealisticCamera make_realistic_camera(const Mat4& world_from_film, std::shared_p
   check_rear_rim_clears_film(*lens);
   RealisticCamera camera{world_from_film, std::move(lens), film, sampling, nullptr, {}, false, nullptr};
   camera.spectral = camera.lens->is_dispersive();
+  // The tables bound the sequential rays (ghosts are sampled beside them: camera.cpp).
+  const LensSystem sequential = camera.lens->sequential();
   if (sampling == LensSampling::ExitPupil && camera.lens->is_dispersive()) {
     for (int band = 0; band < kPupilWavelengthBands; ++band)
       camera.pupil_bands.push_back(
-          std::make_shared<const ExitPupilSampler>(*camera.lens, 0.5 * film.diagonal_mm, pupil_band_options(band)));
+          std::make_shared<const ExitPupilSampler>(sequential, 0.5 * film.diagonal_mm, pupil_band_options(band)));
   } else if (sampling == LensSampling::ExitPupil) {
-    camera.pupil = std::make_shared<const ExitPupilSampler>(*camera.lens, 0.5 * film.diagonal_mm);
+    camera.pupil = std::make_shared<const ExitPupilSampler>(sequential, 0.5 * film.diagonal_mm);
   }
   return camera;
 }

@@ -1,9 +1,11 @@
 #include "camera/camera_importance.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <numbers>
 
+#include "core/rng.h"
 #include "core/sampling.h"
 
 namespace lr {
@@ -35,7 +37,40 @@ double raster_area_per_sr(const FilmGeometry& film, double tan_w, double tan_h, 
   return double(film.width_px) * double(film.height_px) / (4.0 * tan_w * tan_h * cos_theta * cos_theta * cos_theta);
 }
 
+// The key of a join's reflect-or-refract choices: a hash of its own coordinates (as the
+// camera's, camera.cpp), so the light path's sampler dimensions stay as they are.
+uint64_t reflection_key_at(Vec3d y_mm, Vec2d u, double wavelength_nm) {
+  uint64_t key = 0x11947'f1a2eULL;
+  for (double v : {y_mm.x, y_mm.y, y_mm.z, u.x, u.y, wavelength_nm}) key = hash_combine(key, std::bit_cast<uint64_t>(v));
+  return key;
+}
+
+// The share of joins drawn from the enclosing disk when the lens reflects.
+constexpr double kGhostEnclosingShare = 0.5;
+
 }  // namespace
+
+// With lens reflections on, light that reflects inside the lens enters where the sequential
+// entrance-pupil bounds found none, so the point is drawn from a one-sample mixture: the
+// enclosing disk (which every line that meets the front cap crosses) with probability
+// kGhostEnclosingShare, else the bounds' disk, with the mixture's density.
+std::optional<CameraImportance::FrontPlanePoint> CameraImportance::sample_with_ghosts(Vec3d y, double enclosing,
+                                                                                     Vec2d u) const {
+  std::optional<FrontPlaneDisk> bounds;
+  if (m_entrance) bounds = m_entrance->disk_for(y, enclosing);
+  const double share = bounds ? kGhostEnclosingShare : 1.0;
+  Vec2d q;
+  if (u.x < share) q = concentric_sample_disk({u.x / share, u.y}) * enclosing;
+  else q = bounds->centre_mm + concentric_sample_disk({(u.x - share) / (1.0 - share), u.y}) * bounds->radius_mm;
+  const auto disk_pdf = [&](Vec2d centre, double radius) {
+    const Vec2d v = q - centre;
+    return v.x * v.x + v.y * v.y <= radius * radius ? 1.0 / (std::numbers::pi * radius * radius) : 0.0;
+  };
+  double pdf = share * disk_pdf({0, 0}, enclosing);
+  if (bounds) pdf += (1.0 - share) * disk_pdf(bounds->centre_mm, bounds->radius_mm);
+  if (!(pdf > 0)) return std::nullopt;
+  return FrontPlanePoint{q, pdf};
+}
 
 void add_entrance_pupil_bounds(RealisticCamera& camera) {
   camera.entrance.reset();
@@ -59,7 +94,8 @@ CameraImportance::CameraImportance(const Camera& camera, bool entrance_tables) :
     m_pixel_area_mm2 = r->film.width_mm() * r->film.height_mm() / (double(r->film.width_px) * double(r->film.height_px));
     if (entrance_tables)
       m_entrance = r->entrance ? r->entrance
-                               : std::make_shared<const EntrancePupilBounds>(*r->lens, m_front_plane_z_mm, m_front_radius_mm);
+                               : std::make_shared<const EntrancePupilBounds>(r->lens->sequential(), m_front_plane_z_mm,
+                                                                             m_front_radius_mm);
   }
 }
 
@@ -118,18 +154,33 @@ std::optional<CameraConnection> CameraImportance::connect_realistic(const Realis
   const double y_r = std::sqrt(y.x * y.x + y.y * y.y);
   const double enclosing = m_front_radius_mm + (1.0 - t_min) * std::max(0.0, y_r - m_front_radius_mm);
   FrontPlaneDisk disk{{0, 0}, enclosing};
-  if (m_entrance) {
-    const std::optional<FrontPlaneDisk> bounds = m_entrance->disk_for(y, enclosing);
-    if (!bounds) return std::nullopt;
-    disk = *bounds;
+  Vec2d q;
+  double pdf_mm2;
+  const double trace_nm = c.spectral ? wavelength_nm : kWavelengthD_nm;
+  if (c.lens->reflects()) {
+    // Ghost light passes outside the sequential bounds: sample_with_ghosts.
+    const std::optional<FrontPlanePoint> g = sample_with_ghosts(y, enclosing, u);
+    if (!g) return std::nullopt;
+    q = g->point_mm, pdf_mm2 = g->pdf_per_mm2;
+  } else {
+    if (m_entrance) {
+      const std::optional<FrontPlaneDisk> bounds = m_entrance->disk_for(y, enclosing);
+      if (!bounds) return std::nullopt;
+      disk = *bounds;
+    }
+    q = disk.centre_mm + concentric_sample_disk(u) * disk.radius_mm;
+    pdf_mm2 = 1.0 / (std::numbers::pi * disk.radius_mm * disk.radius_mm);
   }
-  const Vec2d q = disk.centre_mm + concentric_sample_disk(u) * disk.radius_mm;
-  const double pdf_mm2 = 1.0 / (std::numbers::pi * disk.radius_mm * disk.radius_mm);
   const Vec3d p{q.x, q.y, m_front_plane_z_mm};
   const Vec3d toward_film = normalize(p - y);
   LensRay out;
-  const double trace_nm = c.spectral ? wavelength_nm : kWavelengthD_nm;
-  const TraceOutcome traced = c.lens->trace_from_scene({y, toward_film}, &out, nullptr, trace_nm);
+  TraceOutcome traced;
+  if (c.lens->reflects()) {
+    ReflectionStream stream{reflection_key_at(y, u, trace_nm)};
+    traced = c.lens->trace_from_scene_reflecting({y, toward_film}, stream, &out, nullptr, trace_nm).trace;
+  } else {
+    traced = c.lens->trace_from_scene({y, toward_film}, &out, nullptr, trace_nm);
+  }
   if (!traced.passed() || !(out.direction.z < 0)) return std::nullopt;
   const double t_film = -out.origin.z / out.direction.z;
   const Vec2d film_point{out.origin.x + t_film * out.direction.x, out.origin.y + t_film * out.direction.y};

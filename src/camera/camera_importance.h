@@ -56,6 +56,11 @@ class CameraImportance {
   std::optional<CameraConnection> connect_thin_lens(const ThinLensCamera& c, Vec3d p_camera, Vec2d u) const;
   std::optional<CameraConnection> connect_realistic(const RealisticCamera& c, Vec3d p_camera, Vec2d u,
                                                     double wavelength_nm) const;
+  struct FrontPlanePoint {
+    Vec2d point_mm;
+    double pdf_per_mm2;
+  };
+  std::optional<FrontPlanePoint> sample_with_ghosts(Vec3d y_mm, double enclosing_radius_mm, Vec2d u) const;
   std::optional<CameraConnection> finish(const Mat4& world_from_camera, Vec3d p_camera, Vec3d q_camera, Vec2d raster,
                                          int width, int height, double weight) const;
 

@@ -1,6 +1,7 @@
 # The lens files room: the pbrt/axpos/ISET table, Zemax and JSON readers, the JSON writer,
 # the row checks they share, and the dispatch by format. Depends on optics.
 add_library(lr_lens_files STATIC
+  coating_file.cpp
   lens_checks.cpp
   lens_file.cpp
   lens_json.cpp

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "lens_files/coating_json.h"
 #include "lens_files/lens_checks.h"
 #include "optics/glass.h"
 
@@ -373,7 +374,8 @@ LensPrescription read_lensrender(const json& root, const std::string& path, std:
     const json& s = surfaces[i];
     if (!s.is_object()) r.fail(where, "expected an object");
     r.check_keys(s, where, {"radius_mm", "curvature_per_mm", "thickness_mm", "ior", "abbe_number", "glass",
-                            "glass_catalog", "semi_aperture_mm", "stop", "conic", "asphere_coefficients"});
+                            "glass_catalog", "semi_aperture_mm", "stop", "conic", "asphere_coefficients",
+                            "coating"});
     LensSurfaceSpec spec;
     spec.source_line = locations[i].line;  // where the surface's object starts
     const bool has_radius = s.contains("radius_mm"), has_curvature = s.contains("curvature_per_mm");
@@ -397,6 +399,9 @@ LensPrescription read_lensrender(const json& root, const std::string& path, std:
       spec.is_stop = s["stop"].get<bool>();
     }
     if (s.contains("conic")) spec.conic = r.number(s["conic"], where + "/conic");
+    if (s.contains("coating"))
+      spec.coating = coating_from_json(s["coating"], where + "/coating",
+                                       [&](const std::string& at, const std::string& m) { r.fail(at, m); });
     if (s.contains("asphere_coefficients")) {
       const json& a = s["asphere_coefficients"];
       if (!a.is_array() || a.size() > spec.asphere_coefficients.size())
@@ -537,6 +542,7 @@ std::string write_lens_json(const LensPrescription& lens) {
     j["semi_aperture_mm"] = 0.5 * s.aperture_diameter_mm;
     if (s.is_stop) j["stop"] = true;
     if (s.conic != 0) j["conic"] = s.conic;
+    if (s.coating) j["coating"] = coating_to_json(*s.coating);
     size_t last = s.asphere_coefficients.size();
     while (last > 0 && s.asphere_coefficients[last - 1] == 0) --last;
     if (last > 0)

@@ -2,6 +2,7 @@
 # writer. Depends on the other three rooms; only the app and the tests link it.
 add_library(lr_lens_tools STATIC
   chromatic.cpp
+  ghosts.cpp
   lens_bokeh.cpp
   lens_diagram.cpp
   lens_plots.cpp

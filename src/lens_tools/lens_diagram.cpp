@@ -38,6 +38,7 @@ const char* fate_color(RayFate fate) {
     case RayFate::BlockedByStop: return "#ff7f0e";
     case RayFate::TotalInternalReflection: return "#9467bd";
     case RayFate::MissedSurface: return "#555555";
+    case RayFate::LeftBackward: return "#17becf";
     case RayFate::Passed: break;
   }
   return "#000000";
@@ -49,6 +50,7 @@ const char* fate_description(RayFate fate) {
     case RayFate::BlockedByStop: return "dead end: outside the stop";
     case RayFate::TotalInternalReflection: return "dead end: total internal reflection";
     case RayFate::MissedSurface: return "dead end: missed a surface";
+    case RayFate::LeftBackward: return "dead end: reflected back out of the lens";
     case RayFate::Passed: break;
   }
   return "passed";

@@ -1,6 +1,7 @@
 # The optics room: surfaces, glass and dispersion, the iris, the lens system and its scalar
 # and 64-ray tracers, first-order data and focusing. Depends on core only.
 add_library(lr_optics STATIC
+  coating.cpp
   glass.cpp
   index_table.cpp
   iris.cpp

@@ -17,6 +17,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/rng.h"
 
 namespace lr {
 
@@ -27,6 +28,7 @@ const char* to_string(RayFate fate) {
     case RayFate::BlockedByRim: return "blocked_by_rim";
     case RayFate::BlockedByStop: return "blocked_by_stop";
     case RayFate::TotalInternalReflection: return "total_internal_reflection";
+    case RayFate::LeftBackward: return "left_backward";
   }
   return "unknown";
 }
@@ -80,13 +82,15 @@ LensSystem::LensSystem(LensPrescription prescription, double film_distance_mm, s
                           .ior_in_front = n_in_front,
                           .aperture_radius_mm = 0.5 * s.aperture_diameter_mm,
                           .is_stop = s.is_stop,
-                          .medium_behind = medium});
+                          .medium_behind = medium,
+                          .coating = {}});
     n_in_front = n_behind;
   }
   m_dispersive = std::any_of(m_media.begin(), m_media.end(), [](const Medium& m) { return m.dispersive(); });
   build_index_tables();
   if (stop_diameter_mm) set_stop_diameter_mm(*stop_diameter_mm);
   update_geometry();
+  update_coatings();
 }
 
 int LensSystem::add_medium(const Medium& medium) {
@@ -187,6 +191,92 @@ void LensSystem::set_stop_diameter_mm(double diameter_mm) {
   if (m_iris) update_iris();
 }
 
+template <bool TowardScene>
+LensSystem::SurfaceArrival LensSystem::arrive(int i, const Vec3d& o, const Vec3d& d, std::vector<LensHit>* path) const {
+  const TraceSurface& s = m_trace[i];
+  SurfaceArrival a;
+  const double oz = o.z - s.vertex_z_mm;  // vertex-relative origin height
+  // 1. Intersection.
+  const SurfaceShape& shape = s.shape;
+  SurfaceCrossing crossing;
+  switch (shape.kind) {
+    case SurfaceKind::Flat: crossing = intersect_flat(oz, d.z); break;
+    case SurfaceKind::Sphere:
+      crossing = sphere_near_root(shape.radius_mm, TowardScene)
+                     ? intersect_sphere<true>(shape.radius_mm, o.x, o.y, oz, d.x, d.y, d.z)
+                     : intersect_sphere<false>(shape.radius_mm, o.x, o.y, oz, d.x, d.y, d.z);
+      break;
+    case SurfaceKind::Conic:
+      crossing = intersect_conic<TowardScene>(shape.curvature_per_mm, shape.conic_factor(), o.x, o.y, oz, d.x, d.y, d.z);
+      break;
+    case SurfaceKind::EvenAsphere: {
+      const AsphereCrossing search = intersect_even_asphere<TowardScene>(shape, o.x, o.y, oz, d.x, d.y, d.z);
+      if (search.result == AsphereResult::OutsideExtent) {
+        // The ray passes the surface outside its clear aperture: the mount blocks it (the
+        // recorded point is where it crosses the rim's plane).
+        const double t_rim = (-shape.sag_at_extent_mm - oz) / d.z;
+        if (path) path->push_back({i, {o.x + t_rim * d.x, o.y + t_rim * d.y, o.z + t_rim * d.z}, s.block_fate});
+        a.fate = s.block_fate;
+        return a;
+      }
+      crossing = {search.t, search.result == AsphereResult::Hit};  // no convergence: a reported miss
+      a.radial = search.radial, a.axial = search.axial;
+      break;
+    }
+  }
+  if (!crossing.real) {
+    if (path) path->push_back({i, o, RayFate::MissedSurface});
+    a.fate = RayFate::MissedSurface;
+    return a;
+  }
+  const double t = crossing.t;
+  a.p = Vec3d{o.x + t * d.x, o.y + t * d.y, o.z + t * d.z};
+  a.pz = a.p.z - s.vertex_z_mm;
+  // Behind the ray, NaN (tangent), or on the far side of the surface: the cap is missed.
+  if (!(t > 0) || !shape.on_vertex_side(a.pz)) {
+    if (path) path->push_back({i, o, RayFate::MissedSurface});
+    a.fate = RayFate::MissedSurface;
+    return a;
+  }
+  // 2. Aperture test.
+  if (a.p.x * a.p.x + a.p.y * a.p.y > s.aperture_radius2_mm2) {
+    if (path) path->push_back({i, a.p, s.block_fate});
+    a.fate = s.block_fate;
+    return a;
+  }
+  // The iris (issue 11): the rim test above used its bounding circle.
+  if (s.iris) {
+    if (!m_iris->inside(a.p.x, a.p.y)) {
+      if (path) path->push_back({i, a.p, RayFate::BlockedByStop});
+      a.fate = RayFate::BlockedByStop;
+      return a;
+    }
+    a.mask = m_iris->mask_transmission(a.p.x, a.p.y);
+  }
+  return a;
+}
+
+Vec3d LensSystem::normal_at(int i, const SurfaceArrival& a) const {
+  // The normal points to +z.
+  const SurfaceShape& shape = m_trace[i].shape;
+  SurfaceNormal nn{0, 0, 1};
+  switch (shape.kind) {
+    case SurfaceKind::Flat: break;
+    case SurfaceKind::Sphere: nn = sphere_normal(shape.curvature_per_mm, shape.radius_mm, a.p.x, a.p.y, a.pz); break;
+    case SurfaceKind::Conic: nn = conic_normal(shape.curvature_per_mm, shape.conic_factor(), a.p.x, a.p.y, a.pz); break;
+    case SurfaceKind::EvenAsphere: nn = even_asphere_normal(a.radial, a.axial, a.p.x, a.p.y); break;
+  }
+  return {nn.x, nn.y, nn.z};
+}
+
+double LensSystem::eta_at(int i, bool toward_scene, bool per_ray_index, double wavelength_nm) const {
+  const TraceSurface& s = m_trace[i];
+  if (!per_ray_index) return toward_scene ? s.eta_from_film : s.eta_from_scene;
+  const double n_behind = m_media[size_t(s.medium_behind)].index_at(wavelength_nm);
+  const double n_in_front = m_media[size_t(s.medium_in_front)].index_at(wavelength_nm);
+  return toward_scene ? n_behind / n_in_front : n_in_front / n_behind;
+}
+
 template <bool FromFilm>
 TraceOutcome LensSystem::trace(const LensRay& in, LensRay* out, std::vector<LensHit>* path, double wavelength_nm) const {
   // At the d line every medium's index is its nd: the precomputed ratios are exact there.
@@ -198,77 +288,16 @@ TraceOutcome LensSystem::trace(const LensRay& in, LensRay* out, std::vector<Lens
   for (int step = 0; step < n; ++step) {
     const int i = FromFilm ? n - 1 - step : step;
     const TraceSurface& s = m_trace[i];
-    const double oz = o.z - s.vertex_z_mm;  // vertex-relative origin height
-    // 1. Intersection.
-    const SurfaceShape& shape = s.shape;
-    SurfaceCrossing crossing;
-    double asphere_radial = 0, asphere_axial = 1;  // the even asphere's gradient at the crossing, for its normal
-    switch (shape.kind) {
-      case SurfaceKind::Flat: crossing = intersect_flat(oz, d.z); break;
-      case SurfaceKind::Sphere:
-        crossing = sphere_near_root(shape.radius_mm, FromFilm)
-                       ? intersect_sphere<true>(shape.radius_mm, o.x, o.y, oz, d.x, d.y, d.z)
-                       : intersect_sphere<false>(shape.radius_mm, o.x, o.y, oz, d.x, d.y, d.z);
-        break;
-      case SurfaceKind::Conic:
-        crossing = intersect_conic<FromFilm>(shape.curvature_per_mm, shape.conic_factor(), o.x, o.y, oz, d.x, d.y, d.z);
-        break;
-      case SurfaceKind::EvenAsphere: {
-        const AsphereCrossing search = intersect_even_asphere<FromFilm>(shape, o.x, o.y, oz, d.x, d.y, d.z);
-        if (search.result == AsphereResult::OutsideExtent) {
-          // The ray passes the surface outside its clear aperture: the mount blocks it (the
-          // recorded point is where it crosses the rim's plane).
-          const double t_rim = (-shape.sag_at_extent_mm - oz) / d.z;
-          if (path) path->push_back({i, {o.x + t_rim * d.x, o.y + t_rim * d.y, o.z + t_rim * d.z}, s.block_fate});
-          return {s.block_fate, i};
-        }
-        crossing = {search.t, search.result == AsphereResult::Hit};  // no convergence: a reported miss
-        asphere_radial = search.radial, asphere_axial = search.axial;
-        break;
-      }
-    }
-    if (!crossing.real) {
-      if (path) path->push_back({i, o, RayFate::MissedSurface});
-      return {RayFate::MissedSurface, i};
-    }
-    const double t = crossing.t;
-    const Vec3d p{o.x + t * d.x, o.y + t * d.y, o.z + t * d.z};
-    const double pz = p.z - s.vertex_z_mm;
-    // Behind the ray, NaN (tangent), or on the far side of the surface: the cap is missed.
-    if (!(t > 0) || !shape.on_vertex_side(pz)) {
-      if (path) path->push_back({i, o, RayFate::MissedSurface});
-      return {RayFate::MissedSurface, i};
-    }
-    // 2. Aperture test.
-    if (p.x * p.x + p.y * p.y > s.aperture_radius2_mm2) {
-      if (path) path->push_back({i, p, s.block_fate});
-      return {s.block_fate, i};
-    }
-    // The iris (issue 11): the rim test above used its bounding circle.
-    if (s.iris) {
-      if (!m_iris->inside(p.x, p.y)) {
-        if (path) path->push_back({i, p, RayFate::BlockedByStop});
-        return {RayFate::BlockedByStop, i};
-      }
-      transmission = m_iris->mask_transmission(p.x, p.y);
-    }
+    // 1, 2. Intersection and aperture test.
+    const SurfaceArrival a = arrive<FromFilm>(i, o, d, path);
+    if (a.fate != RayFate::Passed) return {a.fate, i};
+    if (s.iris) transmission = a.mask;
+    const Vec3d& p = a.p;
     // 3. Refraction.
     if (s.refracts) {
-      // The normal points to +z; toward the scene the incident ray runs along it.
-      SurfaceNormal nn{0, 0, 1};
-      switch (shape.kind) {
-        case SurfaceKind::Flat: break;
-        case SurfaceKind::Sphere: nn = sphere_normal(shape.curvature_per_mm, shape.radius_mm, p.x, p.y, pz); break;
-        case SurfaceKind::Conic: nn = conic_normal(shape.curvature_per_mm, shape.conic_factor(), p.x, p.y, pz); break;
-        case SurfaceKind::EvenAsphere: nn = even_asphere_normal(asphere_radial, asphere_axial, p.x, p.y); break;
-      }
-      const Vec3d normal{nn.x, nn.y, nn.z};
-      double eta = FromFilm ? s.eta_from_film : s.eta_from_scene;
-      if (per_ray_index) {
-        const double n_behind = m_media[size_t(s.medium_behind)].index_at(wavelength_nm);
-        const double n_in_front = m_media[size_t(s.medium_in_front)].index_at(wavelength_nm);
-        eta = FromFilm ? n_behind / n_in_front : n_in_front / n_behind;
-      }
+      // Toward the scene the incident ray runs along the normal.
+      const Vec3d normal = normal_at(i, a);
+      const double eta = eta_at(i, FromFilm, per_ray_index, wavelength_nm);
       const double cos_i = FromFilm ? dot(normal, d) : -dot(normal, d);
       const double sin2_t = eta * eta * (1.0 - cos_i * cos_i);
       if (sin2_t > 1.0) {
@@ -460,6 +489,20 @@ void LensSystem::trace_from_film_batch(LensRayBatch& batch) const {
     IndexTable::locate(batch.wavelength_nm, n, positions);
     medium_indices(m_trace.back().medium_behind, positions, n_film_side);
   }
+  // With reflections: every lane's ray before and after each surface, for the choices
+  // (finish_batch_reflections).
+  std::vector<double> record;
+  const auto record_rays = [&](int step) {
+    double* r = record.data() + size_t(step) * 6 * LensRayBatch::kCapacity;
+    for (const double* a : {batch.ox, batch.oy, batch.oz, batch.dx, batch.dy, batch.dz}) {
+      std::copy(a, a + n, r);
+      r += LensRayBatch::kCapacity;
+    }
+  };
+  if (reflects()) {
+    record.resize((m_trace.size() + 1) * 6 * LensRayBatch::kCapacity);
+    record_rays(0);
+  }
   for (int i = int(m_trace.size()) - 1; i >= 0; --i) {
     const TraceSurface& t = m_trace[i];
     if (per_ray) {
@@ -480,8 +523,93 @@ void LensSystem::trace_from_film_batch(LensRayBatch& batch) const {
     else
       trace_batch_aspheric_surface(s, n, batch.ox, batch.oy, batch.oz, batch.dx, batch.dy, batch.dz, code, batch.surface);
     if (t.iris) apply_iris_batch(batch, code);
+    if (reflects()) record_rays(int(m_trace.size()) - i);
   }
   for (int i = 0; i < n; ++i) batch.fate[i] = code[i] == 0 ? RayFate::Passed : RayFate(code[i] - 1);
+  if (reflects()) finish_batch_reflections(batch, record.data());
+}
+
+namespace {
+
+// The unit normal (facing +z) at a point of the surface, vertex-relative height z: the
+// shapes' own normals; for the even asphere from its sag's slope (the gradient of
+// z + s(x^2 + y^2) is (2 s' x, 2 s' y, 1)).
+SurfaceNormal normal_at_point(const SurfaceShape& shape, double x, double y, double z) {
+  switch (shape.kind) {
+    case SurfaceKind::Flat: break;
+    case SurfaceKind::Sphere: return sphere_normal(shape.curvature_per_mm, shape.radius_mm, x, y, z);
+    case SurfaceKind::Conic: return conic_normal(shape.curvature_per_mm, shape.conic_factor(), x, y, z);
+    case SurfaceKind::EvenAsphere: {
+      const double slope = even_asphere_sag(shape, x * x + y * y).slope;
+      return even_asphere_normal(2.0 * slope, 1.0, x, y);
+    }
+  }
+  return {0, 0, 1};
+}
+
+}  // namespace
+
+// The reflect-or-refract choices of the batch's rays, drawn in the order
+// trace_from_film_reflecting draws them, from the rays the vector code recorded before and
+// after each surface: a lane that draws no reflection keeps its sequential result (weight
+// times the sensor's 1 - R); one that reflects at surface i (or meets total internal
+// reflection there) is traced on alone from its ray before i, its stream rewound to that
+// choice, so that it is traced as trace_from_film_reflecting traces it.
+void LensSystem::finish_batch_reflections(LensRayBatch& batch, const double* record) const {
+  const int n_surfaces = int(m_trace.size());
+  constexpr int kLanes = LensRayBatch::kCapacity;
+  const auto at = [&](int step, int component, int lane) { return record[(size_t(step) * 6 + size_t(component)) * kLanes + size_t(lane)]; };
+  const double film_factor = 1.0 - m_reflections.sensor_reflectance;
+  for (int j = 0; j < batch.count; ++j) {
+    const double wavelength_nm = batch.spectral && m_dispersive ? batch.wavelength_nm[j] : kWavelengthD_nm;
+    ReflectionStream stream{batch.reflection_key[j]};
+    batch.reflections[j] = 0;
+    const bool alive = batch.fate[j] == RayFate::Passed;
+    const int last = alive ? 0 : batch.surface[j];  // the last surface the lane reached
+    int restart = -1;                                // surface at which the lane reflects
+    uint32_t rewind = 0;
+    for (int i = n_surfaces - 1, step = 0; i >= last; --i, ++step) {
+      const TraceSurface& t = m_trace[i];
+      if (!t.refracts) continue;
+      if (!alive && i == last) {
+        if (batch.fate[j] == RayFate::TotalInternalReflection) restart = i, rewind = stream.drawn;
+        break;
+      }
+      const Vec3d d{at(step, 3, j), at(step, 4, j), at(step, 5, j)};
+      const double px = at(step + 1, 0, j), py = at(step + 1, 1, j), pz = at(step + 1, 2, j) - t.vertex_z_mm;
+      const SurfaceNormal nn = normal_at_point(t.shape, px, py, pz);
+      const double cos_i = nn.x * d.x + nn.y * d.y + nn.z * d.z;
+      const double R = surface_reflectance_at(i, false, cos_i, wavelength_nm);
+      const uint32_t before = stream.drawn;
+      if (R > 0 && stream.next_uniform() < R) {
+        restart = i, rewind = before;
+        break;
+      }
+    }
+    if (restart < 0) {
+      batch.transmission[j] *= film_factor;
+      continue;
+    }
+    const int step = n_surfaces - 1 - restart;
+    double weight = film_factor;
+    if (m_iris && stop_index() > restart) {
+      const int stop_step = n_surfaces - stop_index();  // the record just after the stop
+      weight *= m_iris->mask_transmission(at(stop_step, 0, j), at(stop_step, 1, j));
+    }
+    const ReflectingRay r{.o = {at(step, 0, j), at(step, 1, j), at(step, 2, j)},
+                          .d = {at(step, 3, j), at(step, 4, j), at(step, 5, j)},
+                          .next = restart,
+                          .toward_scene = true,
+                          .weight = weight};
+    stream.drawn = rewind;
+    LensRay out;
+    const ReflectingTraceOutcome o = trace_reflecting(r, true, stream, &out, nullptr, wavelength_nm);
+    batch.fate[j] = o.trace.fate;
+    batch.surface[j] = o.trace.surface;
+    batch.transmission[j] = o.trace.transmission;
+    batch.reflections[j] = o.reflections;
+    if (o.passed()) batch.set(j, out);
+  }
 }
 
 // The iris step at the stop for the rays still alive there (their origins are the stop hits):
@@ -503,6 +631,157 @@ void LensSystem::apply_iris_batch(LensRayBatch& batch, int* code) const {
 TraceOutcome LensSystem::trace_from_scene(const LensRay& in, LensRay* out, std::vector<LensHit>* path,
                                           double wavelength_nm) const {
   return trace<false>(in, out, path, wavelength_nm);
+}
+
+}  // namespace lr
+
+namespace lr {
+
+double ReflectionStream::next_uniform() {
+  return bits_to_unit_double(mix_bits(key + 0x9e3779b97f4a7c15ULL * uint64_t(++drawn)));
+}
+
+void LensSystem::set_reflections(const LensReflections& reflections) {
+  if (reflections.max_reflections < 0)
+    throw InputError::for_option("--lens-reflections", "must be 0 (off) or a positive count, found " +
+                                                           std::to_string(reflections.max_reflections));
+  if (!(reflections.sensor_reflectance >= 0 && reflections.sensor_reflectance <= 1))
+    throw InputError::for_option("--sensor-reflectance", "must be a reflectance in [0, 1], found " +
+                                                             format_mm(reflections.sensor_reflectance));
+  m_reflections = reflections;
+  update_coatings();
+}
+
+LensSystem LensSystem::sequential() const {
+  LensSystem copy = *this;
+  copy.m_reflections.max_reflections = 0;
+  return copy;
+}
+
+void LensSystem::update_coatings() {
+  const auto& specs = m_prescription.surfaces;
+  for (size_t i = 0; i < m_surfaces.size(); ++i) {
+    Surface& s = m_surfaces[i];
+    const int medium_in_front = i == 0 ? 0 : m_surfaces[i - 1].medium_behind;
+    const bool air_in_front = medium_in_front == 0, air_behind = s.medium_behind == 0;
+    // The layers face the air; on a glass-glass (or air-air) surface the scene.
+    s.coating_from_scene_side = air_in_front || !air_behind;
+    if (specs[i].coating) s.coating = *specs[i].coating;
+    else if (air_in_front != air_behind && m_reflections.default_coating) s.coating = *m_reflections.default_coating;
+    else s.coating = Coating{.layers = {}, .name = "none"};
+  }
+}
+
+double LensSystem::surface_reflectance_at(int surface, bool toward_film, double cos_incident, double wavelength_nm) const {
+  const TraceSurface& t = m_trace[size_t(surface)];
+  if (!t.refracts) return 0;
+  const Surface& s = m_surfaces[size_t(surface)];
+  const bool per_ray_index = m_dispersive && wavelength_nm != kWavelengthD_nm;
+  const double eta = eta_at(surface, !toward_film, per_ray_index, wavelength_nm);
+  const double sin2_t = eta * eta * (1.0 - cos_incident * cos_incident);
+  if (sin2_t > 1.0) return 1.0;
+  const double cos_t = std::sqrt(1.0 - sin2_t);
+  const double n_front = per_ray_index ? m_media[size_t(t.medium_in_front)].index_at(wavelength_nm) : s.ior_in_front;
+  const double n_back = per_ray_index ? m_media[size_t(t.medium_behind)].index_at(wavelength_nm) : s.ior_behind;
+  const double n_from = toward_film ? n_front : n_back, n_to = toward_film ? n_back : n_front;
+  // The light meets the layers in their listed order when it comes from the side they are
+  // listed from.
+  const bool from_listed_side = toward_film == s.coating_from_scene_side;
+  return surface_reflectance(s.coating, n_from, n_to, cos_incident, cos_t, wavelength_nm, from_listed_side);
+}
+
+ReflectingTraceOutcome LensSystem::trace_reflecting(ReflectingRay r, bool from_film, ReflectionStream& stream,
+                                                    LensRay* out, std::vector<LensHit>* path,
+                                                    double wavelength_nm) const {
+  const bool per_ray_index = m_dispersive && wavelength_nm != kWavelengthD_nm;
+  const int n = int(m_trace.size());
+  const int limit = m_reflections.max_reflections;
+  const double sensor_r = m_reflections.sensor_reflectance;
+  const auto end = [&](RayFate fate, int surface) {
+    const bool left = fate == RayFate::Passed || fate == RayFate::LeftBackward;
+    return ReflectingTraceOutcome{{fate, surface, left ? r.weight : 0.0}, r.reflections, r.reflected_at};
+  };
+  // Each crossing of a surface, of the film plane, or the exit, until the ray leaves or dies.
+  // A ray crosses at most 2 (limit + 1) n surfaces (limit reflections, each a reversal).
+  for (;;) {
+    if (r.next < 0) {
+      // Out of the front: the camera's ray, or light reflected back to the scene.
+      if (!from_film) return end(RayFate::LeftBackward, 0);
+      if (out) *out = {r.o, r.d};
+      return end(RayFate::Passed, -1);
+    }
+    if (r.next == n) {
+      // At the film plane: the light tracer's ray lands (the sensor records 1 - R_s of it, or
+      // it reflects); the camera's ray came back to the film it started from.
+      const bool reflect = r.reflections < limit && sensor_r > 0 && stream.next_uniform() < sensor_r;
+      if (!reflect) {
+        if (from_film) return end(RayFate::LeftBackward, n - 1);
+        if (r.reflections >= limit) r.weight *= 1.0 - sensor_r;
+        if (out) *out = {r.o, r.d};
+        return end(RayFate::Passed, -1);
+      }
+      const double t = -r.o.z / r.d.z;
+      r.o = Vec3d{r.o.x + t * r.d.x, r.o.y + t * r.d.y, 0.0};
+      r.d.z = -r.d.z;
+      if (path) path->push_back({n, r.o, RayFate::Passed});  // index n: the film plane
+      if (r.reflections < 2) r.reflected_at[size_t(r.reflections)] = n;
+      r.toward_scene = true, r.next = n - 1, ++r.reflections;
+      continue;
+    }
+    const int i = r.next;
+    const TraceSurface& s = m_trace[i];
+    const SurfaceArrival a = r.toward_scene ? arrive<true>(i, r.o, r.d, path) : arrive<false>(i, r.o, r.d, path);
+    if (a.fate != RayFate::Passed) return end(a.fate, i);
+    if (s.iris) r.weight *= a.mask;
+    bool reflect = false;
+    if (s.refracts) {
+      const Vec3d normal = normal_at(i, a);
+      const double eta = eta_at(i, r.toward_scene, per_ray_index, wavelength_nm);
+      const double cos_i = r.toward_scene ? dot(normal, r.d) : -dot(normal, r.d);
+      const double sin2_t = eta * eta * (1.0 - cos_i * cos_i);
+      if (sin2_t > 1.0) {
+        // Total internal reflection: R = 1, no choice to draw.
+        if (r.reflections >= limit) {
+          if (path) path->push_back({i, a.p, RayFate::TotalInternalReflection});
+          return end(RayFate::TotalInternalReflection, i);
+        }
+        reflect = true;
+      } else {
+        const double R = surface_reflectance_at(i, !r.toward_scene, cos_i, wavelength_nm);
+        if (r.reflections < limit) reflect = R > 0 && stream.next_uniform() < R;
+        else r.weight *= 1.0 - R;
+        if (!reflect) {
+          const double cos_t = std::sqrt(1.0 - sin2_t);
+          const double k = (eta * cos_i - cos_t) * (r.toward_scene ? -1.0 : 1.0);
+          r.d = Vec3d{eta * r.d.x + k * normal.x, eta * r.d.y + k * normal.y, eta * r.d.z + k * normal.z};
+        }
+      }
+      if (reflect) {
+        const double dn = 2.0 * dot(r.d, normal);
+        r.d = normalize(Vec3d{r.d.x - dn * normal.x, r.d.y - dn * normal.y, r.d.z - dn * normal.z});
+        r.toward_scene = !r.toward_scene;
+        if (r.reflections < 2) r.reflected_at[size_t(r.reflections)] = i;
+        ++r.reflections;
+      }
+    }
+    r.o = a.p;
+    if (path) path->push_back({i, a.p, RayFate::Passed});
+    r.next += r.toward_scene ? -1 : 1;
+  }
+}
+
+ReflectingTraceOutcome LensSystem::trace_from_film_reflecting(const LensRay& in, ReflectionStream& stream, LensRay* out,
+                                                              std::vector<LensHit>* path, double wavelength_nm) const {
+  const ReflectingRay r{.o = in.origin, .d = in.direction, .next = int(m_trace.size()) - 1, .toward_scene = true,
+                        .weight = 1.0 - m_reflections.sensor_reflectance};
+  return trace_reflecting(r, true, stream, out, path, wavelength_nm);
+}
+
+ReflectingTraceOutcome LensSystem::trace_from_scene_reflecting(const LensRay& in, ReflectionStream& stream,
+                                                               LensRay* out, std::vector<LensHit>* path,
+                                                               double wavelength_nm) const {
+  const ReflectingRay r{.o = in.origin, .d = in.direction, .next = 0, .toward_scene = false};
+  return trace_reflecting(r, false, stream, out, path, wavelength_nm);
 }
 
 }  // namespace lr

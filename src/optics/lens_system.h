@@ -6,12 +6,15 @@
 // negative toward the scene, hence its z_v + R). Its sag toward the film at height h is
 // R - sign(R) sqrt(R^2 - h^2). The stop is a disc at its vertex with the current diameter.
 #pragma once
+#include <array>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <span>
 #include <vector>
 
 #include "core/vec.h"
+#include "optics/coating.h"
 #include "optics/glass.h"
 #include "optics/index_table.h"
 #include "optics/iris.h"
@@ -30,7 +33,8 @@ enum class RayFate : unsigned char {
   MissedSurface,            // no intersection with a surface
   BlockedByRim,             // hit a surface outside its clear aperture (vignetting)
   BlockedByStop,            // outside the stop's opening (its current diameter, or the iris)
-  TotalInternalReflection,  // Snell has no solution
+  TotalInternalReflection,  // Snell has no solution (with reflections on: only past the reflection limit)
+  LeftBackward,             // reflected back out of the side it entered (absorbed: film or scene side)
 };
 const char* to_string(RayFate fate);
 
@@ -46,6 +50,46 @@ struct LensHit {
   int surface;   // file order index
   Vec3d point;   // mm, lens frame (for a miss: the ray origin at that step)
   RayFate fate;  // Passed if the ray went on from here
+};
+
+// Reflections inside the lens (issue 26, docs/lens-flare.md). Off (max_reflections = 0) the
+// tracers are the sequential ones, unchanged. On, every crossing of a surface between two
+// media reflects or refracts, chosen with the surface's reflectance R (optics/coating.h:
+// Fresnel or the coating's thin-film R at the ray's wavelength and angle; total internal
+// reflection is R = 1), so the ray's weight is unchanged: an unbiased estimate of the light
+// of every path with at most max_reflections reflections. Once a ray has made
+// max_reflections, it refracts at each further surface with weight T = 1 - R (the paths
+// with more reflections are left out, and TIR then kills it). A ray that leaves the lens on
+// the side it entered is absorbed (RayFate::LeftBackward), as is one that hits a rim or the
+// barrel (a missed surface).
+// The film plane: the sensor (with its cover glass) records 1 - sensor_reflectance of the
+// irradiance reaching it and reflects the rest specularly back into the lens (a plane
+// mirror at z = 0 of unlimited extent), counted as one reflection.
+struct LensReflections {
+  int max_reflections = 0;
+  double sensor_reflectance = 0;
+  // For every air-glass surface without a coating of its own; nullopt: bare glass.
+  std::optional<Coating> default_coating = std::nullopt;
+};
+
+// The reflect-or-refract choices of one ray: uniforms from a counter-based stream keyed on
+// the ray's sample (so a ray is traced the same way by every tracer and thread).
+struct ReflectionStream {
+  uint64_t key = 0;
+  uint32_t drawn = 0;
+  double next_uniform();
+};
+
+// What a trace with reflections adds to TraceOutcome: transmission then holds the weight the
+// ray leaves the lens with (Passed or LeftBackward; 0 otherwise): the iris mask at every stop
+// crossing, 1 - R past the limit, the sensor's 1 - R; and reflections, how many it made.
+struct ReflectingTraceOutcome {
+  TraceOutcome trace;
+  int reflections = 0;
+  // Where the first two reflections happened in the order made (surface index; the number
+  // of surfaces for the film plane), -1 for none: which ghost a ray belongs to.
+  std::array<int, 2> reflected_at{-1, -1};
+  bool passed() const { return trace.passed(); }
 };
 
 // Up to kCapacity rays in structure-of-arrays form for trace_from_film_batch: the same
@@ -66,6 +110,10 @@ struct LensRayBatch {
   alignas(64) RayFate fate[kCapacity];
   alignas(64) int surface[kCapacity];  // where the ray died; -1 if it passed
   alignas(64) double transmission[kCapacity];  // as TraceOutcome::transmission
+  // With lens reflections on: each ray's ReflectionStream key (in), and how many
+  // reflections it made (out).
+  alignas(64) uint64_t reflection_key[kCapacity];
+  alignas(64) int reflections[kCapacity];
   void set(int i, const LensRay& r) {
     ox[i] = r.origin.x, oy[i] = r.origin.y, oz[i] = r.origin.z;
     dx[i] = r.direction.x, dy[i] = r.direction.y, dz[i] = r.direction.z;
@@ -84,6 +132,8 @@ class LensSystem {
     double aperture_radius_mm;  // clear semi-aperture (for the stop: the current stop radius)
     bool is_stop;
     int medium_behind = 0;      // index into media(); ior_behind is its d-line index
+    Coating coating = {};       // what it reflects with reflections on (bare: Fresnel)
+    bool coating_from_scene_side = true;  // the layers are listed from the scene side (else from the film side: its air)
   };
 
   // Throws InputError if stop_diameter_mm exceeds the file's maximum (naming it) or is <= 0.
@@ -134,9 +184,35 @@ class LensSystem {
   // Scene -> film: front to back; *out leaves the rear element toward the film.
   TraceOutcome trace_from_scene(const LensRay& in, LensRay* out, std::vector<LensHit>* path = nullptr,
                                 double wavelength_nm = kWavelengthD_nm) const;
+  // Reflections (see LensReflections); the default coating replaces the previous default on
+  // the surfaces without their own. Throws InputError for a negative count or a sensor
+  // reflectance outside [0, 1].
+  void set_reflections(const LensReflections& reflections);
+  const LensReflections& reflections() const { return m_reflections; }
+  bool reflects() const { return m_reflections.max_reflections > 0; }
+  // A copy without reflections: what pupil tables and bounds are built from (they bound the
+  // sequential rays).
+  LensSystem sequential() const;
+  // Surface i's reflectance for a ray arriving from the scene side (toward_film) or the
+  // film side at cosine cos_incident > 0 with its normal, at wavelength_nm; 1 past the
+  // critical angle; 0 where the index does not change.
+  double surface_reflectance_at(int surface, bool toward_film, double cos_incident, double wavelength_nm) const;
+
+  // With reflections on: the traces with the reflect-or-refract choices drawn from `stream`
+  // (the film -> scene trace includes the sensor's 1 - R in the weight). `path` gets every
+  // hit, the reflections included (a reflection is a hit whose next hit is on the same side).
+  ReflectingTraceOutcome trace_from_film_reflecting(const LensRay& in, ReflectionStream& stream, LensRay* out,
+                                                    std::vector<LensHit>* path = nullptr,
+                                                    double wavelength_nm = kWavelengthD_nm) const;
+  ReflectingTraceOutcome trace_from_scene_reflecting(const LensRay& in, ReflectionStream& stream, LensRay* out,
+                                                     std::vector<LensHit>* path = nullptr,
+                                                     double wavelength_nm = kWavelengthD_nm) const;
+
   // trace_from_film for batch.count rays at once (same fates; results equal to rounding,
   // since the vector code may contract multiply-adds; a spectral batch takes each ray's
-  // indices from IndexTable, within 1e-8 of the exact n(λ)).
+  // indices from IndexTable, within 1e-8 of the exact n(λ)). With reflections on, the
+  // rays are traced as trace_from_film_reflecting with the streams of batch.reflection_key:
+  // in the vector code up to the first reflection each one draws, and from there alone.
   void trace_from_film_batch(LensRayBatch& batch) const;
 
  private:
@@ -152,8 +228,37 @@ class LensSystem {
     int medium_behind, medium_in_front;  // indices into m_media
     bool iris;                   // the stop with an iris: its test follows the rim test
   };
+  // A ray's crossing of surface i (steps 1 and 2 of lens_system.cpp): the point, its
+  // vertex-relative height, the even asphere's gradient for the normal, the iris mask's
+  // transmission there; fate Passed when the ray goes on.
+  struct SurfaceArrival {
+    Vec3d p;
+    double pz = 0;
+    double radial = 0, axial = 1;
+    double mask = 1;
+    RayFate fate = RayFate::Passed;
+  };
+  template <bool TowardScene>
+  SurfaceArrival arrive(int i, const Vec3d& o, const Vec3d& d, std::vector<LensHit>* path) const;
+  Vec3d normal_at(int i, const SurfaceArrival& a) const;  // unit, facing +z
+  // n_from / n_to for a ray crossing surface i (at the d line unless per_ray_index).
+  double eta_at(int i, bool toward_scene, bool per_ray_index, double wavelength_nm) const;
   template <bool FromFilm>
   TraceOutcome trace(const LensRay& in, LensRay* out, std::vector<LensHit>* path, double wavelength_nm) const;
+  // A ray inside the lens with reflections on, about to meet surface `next` (or the film
+  // plane, next == size, or to leave the front, next == -1).
+  struct ReflectingRay {
+    Vec3d o, d;
+    int next;
+    bool toward_scene;
+    int reflections = 0;
+    double weight = 1;
+    std::array<int, 2> reflected_at{-1, -1};
+  };
+  ReflectingTraceOutcome trace_reflecting(ReflectingRay ray, bool from_film, ReflectionStream& stream, LensRay* out,
+                                          std::vector<LensHit>* path, double wavelength_nm) const;
+  void finish_batch_reflections(LensRayBatch& batch, const double* record) const;
+  void update_coatings();
   void update_geometry();
   void update_iris();
   void apply_iris_batch(LensRayBatch& batch, int* code) const;
@@ -174,6 +279,7 @@ class LensSystem {
   IrisShape m_iris_shape;
   std::shared_ptr<const TransmissionMask> m_mask;
   std::optional<Iris> m_iris;  // with blades or a mask
+  LensReflections m_reflections;
 };
 
 }  // namespace lr

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "optics/coating.h"
 #include "optics/glass.h"
 #include "optics/surface.h"
 
@@ -30,6 +31,9 @@ struct LensSurfaceSpec {
   double conic = 0;                                // k; 0 = sphere
   std::array<double, 8> asphere_coefficients{};   // A2, A4, ..., A16 (mm^(1-2i)); all 0 = no polynomial
   std::string glass_name;                          // catalogue glass of the medium behind ("" if given by index)
+  // The surface's own coating (JSON "coating"); absent: the run's default (--coating) on an
+  // air-glass surface, else bare. Matters only with lens reflections on.
+  std::optional<Coating> coating;
 };
 
 struct LensPrescription {
