@@ -77,12 +77,21 @@ class CameraImportance {
   std::optional<CameraConnection> connect_thin_lens(const ThinLensCamera& c, Vec3d p_camera, Vec2d u) const;
   std::optional<CameraConnection> connect_realistic(const RealisticCamera& c, Vec3d p_camera, Vec2d u,
                                                     double wavelength_nm) const;
-  // The disk on the front plane that connect draws from for lens-frame point y (mm).
+  // The radius of the disk around the axis on the front plane that every line from
+  // lens-frame point y (mm, in front of the plane) that meets the front cap crosses.
+  double enclosing_radius_mm(Vec3d y_mm) const;
+  // The disk on the front plane that connect draws from for lens-frame point y (mm), without
+  // lens reflections.
   std::optional<FrontPlaneDisk> join_disk(Vec3d y_mm) const;
   // pdf_direction's value for the realistic camera, from the ray traced scene -> film
   // (`out`, leaving the rear surface) and connect's density pdf_p_mm2 of the front point.
   double pdf_direction_realistic(const RealisticCamera& c, const LensRay& out, double cos_p, double pdf_p_mm2,
                                  double wavelength_nm) const;
+  struct FrontPlanePoint {
+    Vec2d point_mm;
+    double pdf_per_mm2;
+  };
+  std::optional<FrontPlanePoint> sample_with_ghosts(Vec3d y_mm, double enclosing_radius_mm, Vec2d u) const;
   std::optional<CameraConnection> finish(const Mat4& world_from_camera, Vec3d p_camera, Vec3d q_camera, Vec2d raster,
                                          int width, int height, double weight, double pdf_direction) const;
 

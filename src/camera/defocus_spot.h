@@ -26,7 +26,7 @@ namespace lr {
 
 class DefocusSpot {
  public:
-  static constexpr int kGridSide = 8;  // kGridSide^2 rays per point
+  static constexpr int kGridSide = 16;  // kGridSide^2 rays per point
   static constexpr int kRays = kGridSide * kGridSide;
   // Builds the entrance-pupil bounds unless the camera has them (a fraction of a second).
   explicit DefocusSpot(const RealisticCamera& camera);

@@ -35,11 +35,15 @@ EntrancePupilBounds::EntrancePupilBounds(const LensSystem& lens, double plane_z_
     std::vector<Vec2d> passed;
     for (int stage = 0; stage < kStages; ++stage) {
       passed.clear();
-      const int trials = stage + 1 < kStages ? kTrialsPerStage : kFinalTrials;
+      // The first stage is stratified over the build disk (kFirstGridSide^2 cells, one trial
+      // each), so that a passing region larger than a cell is not missed by chance.
+      const int trials = stage == 0 ? kFirstGridSide * kFirstGridSide : stage + 1 < kStages ? kTrialsPerStage : kFinalTrials;
       for (int i = 0; i < trials; ++i) {
         const double alpha = (bin + rng.next_double()) * (kMaxAngle / kAngleBins);
         const Vec3d w{std::sin(alpha), 0.0, std::cos(alpha)};  // azimuth 0, toward the scene
-        const Vec2d p = centre + concentric_sample_disk({rng.next_double(), rng.next_double()}) * search_radius;
+        Vec2d u{rng.next_double(), rng.next_double()};
+        if (stage == 0) u = {((i % kFirstGridSide) + u.x) / kFirstGridSide, ((i / kFirstGridSide) + u.y) / kFirstGridSide};
+        const Vec2d p = centre + concentric_sample_disk(u) * search_radius;
         const double wavelength_nm = dispersive ? 380.0 + 400.0 * rng.next_double() : kWavelengthD_nm;
         LensRay out;
         const TraceOutcome t = lens.trace_from_scene({{p.x, p.y, m_plane_z_mm}, -w}, &out, nullptr, wavelength_nm);
@@ -59,6 +63,14 @@ EntrancePupilBounds::EntrancePupilBounds(const LensSystem& lens, double plane_z_
     m_centre[size_t(bin)] = centre.x;
     m_radius[size_t(bin)] = search_radius;
   });
+  // Light passes a rotationally symmetric lens for the directions up to the edge of its field
+  // and not beyond: a bin inside that range whose trials found nothing (a passing region
+  // smaller than a first-stage cell) is not known to be empty, and keeps the build disk.
+  int last_passing = -1;
+  for (int bin = 0; bin < kAngleBins; ++bin)
+    if (m_radius[size_t(bin)] >= 0) last_passing = bin;
+  for (int bin = 0; bin < last_passing; ++bin)
+    if (m_radius[size_t(bin)] < 0) m_centre[size_t(bin)] = 0, m_radius[size_t(bin)] = m_build_radius_mm;
 }
 
 std::optional<FrontPlaneDisk> EntrancePupilBounds::disk_for(Vec3d y, double enclosing_radius_mm) const {

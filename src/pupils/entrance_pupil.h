@@ -8,9 +8,10 @@
 // points are those for azimuth 0 turned by phi. The tables hold, for bins of alpha, a disk
 // (centre c on the meridional axis, radius rho) that contains every passing point of any
 // direction in the bin. They are found by trial rays, at wavelengths spread over 380-780 nm
-// for a dispersive lens: first over a disk of twice the front cap's clear radius, then over
-// the disk found, dilated by three trial spacings, twice more (the last time with 24 times
-// the trials), so that the dilation shrinks with the disk.
+// for a dispersive lens: first stratified over a disk of twice the front cap's clear radius
+// (a 64 x 64 grid; a bin inside the field whose grid finds nothing keeps that whole disk),
+// then over the disk found, dilated by three trial spacings, twice more (512 trials, then
+// 12,288), so that the dilation shrinks with the disk.
 //
 // For y, the directions to the points of any disk of radius R that holds the passing points
 // lie within delta = asin(R / |y - centre|) of w0, the direction to its centre. So the disk
@@ -35,7 +36,7 @@ struct FrontPlaneDisk {
 class EntrancePupilBounds {
  public:
   static constexpr int kAngleBins = 384;  // over [0, pi/2)
-  static constexpr int kStages = 3, kTrialsPerStage = 512, kFinalTrials = 12288;
+  static constexpr int kStages = 3, kFirstGridSide = 64, kTrialsPerStage = 512, kFinalTrials = 12288;
   // Rounds of disk_for's narrowing (each from the disk of the round before).
   static constexpr int kRefinements = 3;
 

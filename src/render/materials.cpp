@@ -206,6 +206,7 @@ void set_dielectric_f0(Bsdf& b, float f0, Rgb specular_color) {
   for (int c = 0; c < 3; ++c) b.f0_rgb[c] = std::clamp(f0 * specular_color[c], 0.0f, 1.0f);
   b.f0 = max_component(b.f0_rgb);
   b.one_minus_f0 = 1.0f - b.f0;
+  b.f0_tinted = !(b.f0_rgb.x == b.f0_rgb.y && b.f0_rgb.y == b.f0_rgb.z);
 }
 
 namespace {
@@ -239,7 +240,9 @@ inline BsdfEval eval_opaque(const BsdfAtWo& p, Vec3f wi) {
     // the lobe leaves, (1 - E_s(wo)) (1 - E_s(wi)) / (1 - E_s,avg) (Kelemen & Szirmay-Kalos
     // 2001; Kulla & Conty 2017): reciprocal, and its albedo is E_s(wo) + c (1 - E_s(wo)) <= 1.
     // glTF's fresnel_mix(F(wo.h)) is not energy conserving at grazing angles (albedo > 1).
-    const Rgb f_dielectric = (b.f0_rgb + (Rgb{1, 1, 1} - b.f0_rgb) * fw) * b.specular;
+    // A grey F0 (every material but a KHR_materials_specular colour) in scalar arithmetic.
+    const Rgb f_dielectric = b.f0_tinted ? (b.f0_rgb + (Rgb{1, 1, 1} - b.f0_rgb) * fw) * b.specular
+                                         : Rgb{1, 1, 1} * (b.specular * (b.f0 + b.one_minus_f0 * fw));
     const TableCoordinate r{p.roughness_node, p.roughness_node + 1, p.roughness_t};
     const float diffuse_scale =
         b.specular > 0 ? p.diffuse_norm * (1.0f - dielectric_specular_albedo(b, r, wi.z)) : 1.0f;
@@ -310,7 +313,9 @@ std::optional<BsdfSample> sample_bsdf(const BsdfAtWo& p, float u_lobe, Vec2f u) 
       const Bsdf& b = p.bsdf;
       const float fw = schlick_weight(p.wo.z);
       Rgb f{0, 0, 0};
-      if (p.w_dielectric > 0) f = (b.f0_rgb + (Rgb{1, 1, 1} - b.f0_rgb) * fw) * (b.specular * p.w_dielectric);
+      if (p.w_dielectric > 0)
+        f = b.f0_tinted ? (b.f0_rgb + (Rgb{1, 1, 1} - b.f0_rgb) * fw) * (b.specular * p.w_dielectric)
+                        : Rgb{1, 1, 1} * (b.specular * (b.f0 + b.one_minus_f0 * fw) * p.w_dielectric);
       if (b.metallic > 0) f += (b.base_color + (Rgb{1, 1, 1} - b.base_color) * fw) * b.metallic;
       const float pdf = p.p_spec * p_opaque;
       if (!(pdf > 0) || max_component(f) <= 0) return std::nullopt;

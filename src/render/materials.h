@@ -61,6 +61,7 @@ struct Bsdf {
   // its largest channel, so the diffuse base is scaled by the largest reflectance, as the
   // spec's fresnel_mix scales it by max_value(F).
   Rgb f0_rgb{0.04f, 0.04f, 0.04f};
+  bool f0_tinted = false;  // f0_rgb's channels differ (else f0 holds all three)
   float transmission = 0;  // glass share of the dielectric part, [0, 1]
   float eta = 1.5f;        // the glass lobe's eta (render/dielectric.h)
   bool thin_walled = false;

@@ -165,13 +165,13 @@ TEST(Bdpt, TheLensConservesEtendueBetweenFilmAndFrontPlane) {
   for (int trial = 0; trial < 400 && checked < 60; ++trial) {
     const std::array<double, 4> f{(rng.next_double() - 0.5) * 24, (rng.next_double() - 0.5) * 16,
                                   (rng.next_double() - 0.5) * 0.7, (rng.next_double() - 0.5) * 0.7};
-    std::array<double, 4> centre;
+    std::array<double, 4> centre{};
     if (!front_ray(f, &centre)) continue;
     double j[4][4];
     bool all_pass = true;
     for (int k = 0; k < 4 && all_pass; ++k) {
       const double h = k < 2 ? 1e-4 : 1e-6;  // mm, and direction components
-      std::array<double, 4> plus = f, minus = f, a, b;
+      std::array<double, 4> plus = f, minus = f, a{}, b{};
       plus[size_t(k)] += h;
       minus[size_t(k)] -= h;
       all_pass = front_ray(plus, &a) && front_ray(minus, &b);

@@ -14,6 +14,7 @@
 #include "camera/camera_importance.h"
 #include "core/rng.h"
 #include "lens_files/lens_file.h"
+#include "lens_files/table_file.h"
 #include "optics/lens_analysis.h"
 #include "optics/lens_system.h"
 #include "render/renderer.h"
@@ -299,6 +300,58 @@ TEST(LightTracing, SceneToFilmTraceReturnsToTheFilmPoint) {
     EXPECT_NEAR(back.origin.y + s * back.direction.y, film_point.y, 1e-6) << "ray " << i;
   }
   EXPECT_GT(passed, 500);
+}
+
+}  // namespace
+}  // namespace lr
+
+namespace lr {
+namespace {
+
+// The entrance-pupil bounds hold every front-plane point whose line from y passes the lens:
+// brute force, 40,000 points uniform over the enclosing disk (the exact bound) per scene
+// point, for a thin singlet with its stop behind it, the double Gauss at f/2.8 and fully
+// open, and the fisheye; scene points on the axis and off it, near and far.
+TEST(LightTracing, EntrancePupilBoundsHoldEveryPassingPoint) {
+  struct Case {
+    const char* name;
+    std::shared_ptr<LensSystem> lens;
+  };
+  std::vector<Case> cases;
+  cases.push_back({"singlet f/17", std::make_shared<LensSystem>(
+                                       parse_lens_text("50 1 1.5 10\n-50 0.1 1 10\n0 0 0 3\n", "singlet.dat"), 50.0)});
+  auto dgauss = std::make_shared<LensSystem>(load_lens_file("lenses/dgauss.dat"), 36.36);
+  cases.push_back({"double Gauss open", dgauss});
+  auto dgauss28 = std::make_shared<LensSystem>(*dgauss);
+  dgauss28->set_stop_diameter_mm(stop_diameter_for_f_number(*dgauss28, 2.8));
+  cases.push_back({"double Gauss f/2.8", dgauss28});
+  cases.push_back({"fisheye", std::make_shared<LensSystem>(load_lens_file("lenses/fisheye.16mm.dat"), 20.0)});
+  for (Case& c : cases) {
+    c.lens->set_film_distance_mm(film_distance_for_focus(*c.lens, 1.0));
+    FilmGeometry film;
+    film.width_px = film.height_px = 32;
+    const Camera camera = make_realistic_camera(Mat4::identity(), c.lens, film, LensSampling::RearElement);
+    const CameraImportance bounded(camera), plain(camera, false);
+    for (const Vec3f y : {Vec3f{0, 0, -0.3f}, Vec3f{0, 0, -20}, Vec3f{0.1f, 0.05f, -0.4f}, Vec3f{1.0f, -0.6f, -3}}) {
+      SCOPED_TRACE(std::string(c.name) + " from (" + std::to_string(y.x) + ", " + std::to_string(y.y) + ", " +
+                   std::to_string(y.z) + ")");
+      Pcg32 rng(41);
+      constexpr int kN = 40000;
+      int passed = 0;
+      double sum_bounded = 0, sum_plain = 0;
+      for (int i = 0; i < kN; ++i) {
+        if (const auto j = plain.connect(y, {rng.next_double(), rng.next_double()}, kWavelengthD_nm)) {
+          ++passed;
+          sum_plain += j->weight;
+        }
+        if (const auto j = bounded.connect(y, {rng.next_double(), rng.next_double()}, kWavelengthD_nm)) sum_bounded += j->weight;
+      }
+      if (passed < 50) continue;  // (nothing of this point reaches the film)
+      // Each sum estimates the same integral (the film area the point's light reaches); a
+      // bound that cut off passing points would come out smaller.
+      EXPECT_NEAR(sum_bounded / sum_plain, 1.0, 4.0 / std::sqrt(double(passed))) << passed << " passed";
+    }
+  }
 }
 
 }  // namespace
