@@ -240,13 +240,17 @@ inline BsdfEval eval_opaque(const BsdfAtWo& p, Vec3f wi) {
     // the lobe leaves, (1 - E_s(wo)) (1 - E_s(wi)) / (1 - E_s,avg) (Kelemen & Szirmay-Kalos
     // 2001; Kulla & Conty 2017): reciprocal, and its albedo is E_s(wo) + c (1 - E_s(wo)) <= 1.
     // glTF's fresnel_mix(F(wo.h)) is not energy conserving at grazing angles (albedo > 1).
-    // A grey F0 (every material but a KHR_materials_specular colour) in scalar arithmetic.
-    const Rgb f_dielectric = b.f0_tinted ? (b.f0_rgb + (Rgb{1, 1, 1} - b.f0_rgb) * fw) * b.specular
-                                         : Rgb{1, 1, 1} * (b.specular * (b.f0 + b.one_minus_f0 * fw));
     const TableCoordinate r{p.roughness_node, p.roughness_node + 1, p.roughness_t};
     const float diffuse_scale =
         b.specular > 0 ? p.diffuse_norm * (1.0f - dielectric_specular_albedo(b, r, wi.z)) : 1.0f;
-    f = (b.base_color * (diffuse_scale * kInvPi) + f_dielectric * spec) * p.w_dielectric;
+    if (b.f0_tinted) {
+      const Rgb f_dielectric = (b.f0_rgb + (Rgb{1, 1, 1} - b.f0_rgb) * fw) * b.specular;
+      f = (b.base_color * (diffuse_scale * kInvPi) + f_dielectric * spec) * p.w_dielectric;
+    } else {
+      // A grey F0 (every material but a KHR_materials_specular colour): scalar, as it was.
+      const float f_dielectric = b.specular * (b.f0 + b.one_minus_f0 * fw);
+      f = (b.base_color * (diffuse_scale * kInvPi) + Rgb{1, 1, 1} * (f_dielectric * spec)) * p.w_dielectric;
+    }
   }
   if (b.metallic > 0) f += (b.base_color + (Rgb{1, 1, 1} - b.base_color) * fw) * (spec * b.metallic);
 
