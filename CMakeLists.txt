@@ -44,6 +44,20 @@ if(LR_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
+# The Python module (src/python, docs/python.md): a shared extension that links the static
+# libraries, so they are built position independent. An extension built with ASan/UBSan or
+# libFuzzer's instrumentation cannot be loaded by the uninstrumented python3, so those trees
+# leave it out.
+if(LR_SANITIZE OR LR_FUZZ)
+  set(lr_python_default OFF)
+else()
+  set(lr_python_default ON)
+endif()
+option(LR_BUILD_PYTHON "Build the Python module lensrender into build/python (pybind11)" ${lr_python_default})
+if(LR_BUILD_PYTHON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
+
 # ---- dependencies: Debian packages (scripts/setup installs them) ----
 find_package(embree 3 REQUIRED CONFIG)
 find_package(TBB REQUIRED CONFIG)
@@ -56,6 +70,17 @@ find_package(Threads REQUIRED)
 # with OpenCV installed; pkg-config has no such problem.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+
+if(LR_BUILD_PYTHON)
+  # Debian's python3, whose numpy, pytest and matplotlib scripts/setup installs, before
+  # another python3 that comes first on PATH (pyenv, a virtualenv): -DPython3_EXECUTABLE=...
+  # picks another.
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 2.10 REQUIRED CONFIG)
+endif()
 
 add_compile_definitions(LR_VERSION="${PROJECT_VERSION}")
 

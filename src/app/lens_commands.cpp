@@ -167,13 +167,16 @@ void print_colour_errors(const LensSystem& lens, const std::optional<AxialColor>
         << fixed(c.film_radius_mm) << " mm)\n";
 }
 
-void run_lens_info(const InfoOptions& info, std::ostream& out) {
-  const LensOptions& o = info.lens;
+void check_info_options(const InfoOptions& info) {
   if (!(info.film_diag_mm > 0))
     throw InputError::for_option("--film-diag", "the film diagonal must be a positive number of mm, found " + fixed(info.film_diag_mm));
   if (info.field_rays < 0)
     throw InputError::for_option("--field-rays", "the number of rays must not be negative, found " + std::to_string(info.field_rays));
-  const LensSystem dispersive = open_lens(o);
+}
+
+// `lens info` of `dispersive`, opened with info.lens.
+void write_lens_info(const LensSystem& dispersive, const InfoOptions& info, std::ostream& out) {
+  const LensOptions& o = info.lens;
   // Everything but the colour errors at --wavelength (the d line by default).
   const LensSystem lens = dispersive.at_wavelength(o.file.wavelength_nm);
   // Relative illumination and survival by tracing, at the film distance shown (given, or
@@ -373,6 +376,11 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
       << "  exit-pupil tables built in " << fixed(survey->pupil_build_seconds) << " s\n";
 }
 
+void run_lens_info(const InfoOptions& info, std::ostream& out) {
+  check_info_options(info);
+  write_lens_info(open_lens(info.lens), info, out);
+}
+
 // --- lens focus ---
 
 struct FocusOptions {
@@ -531,6 +539,14 @@ void print_tool_text(bool json, const std::function<void(std::ostream&)>& run) {
 }
 
 }  // namespace
+
+std::string lens_info_json(const LensSystem& lens, const LensToolOptions& options, double film_diag_mm, int field_rays) {
+  const InfoOptions info{.lens = {.file = options, .json = true}, .film_diag_mm = film_diag_mm, .field_rays = field_rays};
+  check_info_options(info);
+  std::ostringstream out;
+  write_lens_info(lens, info, out);
+  return out.str();
+}
 
 CLI::App* add_lens_commands(CLI::App& app) {
   CLI::App* lens = app.add_subcommand("lens", "lens tools: info, focus, list, convert");

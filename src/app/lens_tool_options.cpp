@@ -54,15 +54,23 @@ void print_skipped_keywords(const LensPrescription& lens, std::ostream& out) {
 }
 
 LensSystem open_lens_for_tool(const LensToolOptions& o, InfinityFocus infinity_focus) {
+  return make_tool_lens(load_tool_prescription(o), o, infinity_focus);
+}
+
+LensPrescription load_tool_prescription(const LensToolOptions& o) {
+  LensPrescription prescription = load_lens_file(resolve_lens_path(o.lens), lens_file_format_from_name(o.format));
+  for (const std::string& w : prescription.warnings) std::fprintf(stderr, "warning: %s\n", printable_message(w).c_str());
+  if (o.verbose) print_skipped_keywords(prescription, std::cerr);
+  return prescription;
+}
+
+LensSystem make_tool_lens(LensPrescription prescription, const LensToolOptions& o, InfinityFocus infinity_focus) {
   if (!(o.wavelength_nm >= 300 && o.wavelength_nm <= 2500))
     throw InputError::for_option("--wavelength", "give a wavelength from 300 to 2500 nm, found " + std::to_string(o.wavelength_nm));
   // LensSystem rejects a negative or too large stop and a negative film distance itself,
   // naming --aperture and --film.
   std::optional<double> stop;
   if (o.aperture_mm != 0) stop = o.aperture_mm;
-  LensPrescription prescription = load_lens_file(resolve_lens_path(o.lens), lens_file_format_from_name(o.format));
-  for (const std::string& w : prescription.warnings) std::fprintf(stderr, "warning: %s\n", printable_message(w).c_str());
-  if (o.verbose) print_skipped_keywords(prescription, std::cerr);
   const std::optional<double> file_film_mm = file_film_distance_mm(prescription);
   LensSystem lens(std::move(prescription), o.film_mm != 0 ? o.film_mm : file_film_mm.value_or(1.0), stop);
   if (o.film_mm == 0 && !file_film_mm) {

@@ -47,6 +47,10 @@ enum class InfinityFocus {
 // than the lens allows), a bad iris option or mask, or, with Required, for a lens without a
 // real infinity focus and no --film.
 LensSystem open_lens_for_tool(const LensToolOptions& options, InfinityFocus infinity_focus);
+// Its two steps: the prescription of options.lens (its warnings printed), and the lens made
+// of a prescription with the options (the Python module's Lens.from_json has no file).
+LensPrescription load_tool_prescription(const LensToolOptions& options);
+LensSystem make_tool_lens(LensPrescription prescription, const LensToolOptions& options, InfinityFocus infinity_focus);
 
 // The keyword lines the lens reader skipped (LensPrescription::skipped), for --verbose.
 void print_skipped_keywords(const LensPrescription& lens, std::ostream& out);

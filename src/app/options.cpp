@@ -230,4 +230,14 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
       ->group(distributed);
 }
 
+RenderOptions parse_render_arguments(const std::vector<std::string>& arguments) {
+  RenderOptions options;
+  CLI::App app{"lensrender render"};
+  app.set_help_flag();  // no --help: it would end the parse without an error
+  add_render_options(app, options);
+  std::vector<std::string> last_first(arguments.rbegin(), arguments.rend());  // CLI11's order
+  app.parse(last_first);
+  return options;
+}
+
 }  // namespace lr

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -69,6 +70,11 @@ inline constexpr double kDefaultFocusDistanceM = 10.0;
 
 // Adds every render option to `app`, bound to `options`.
 void add_render_options(CLI::App& app, RenderOptions& options);
+
+// The render options from arguments as a command line spells them (the Python module's
+// keyword arguments): the same parser, checks and messages as `lensrender render`. Throws
+// CLI::ParseError.
+RenderOptions parse_render_arguments(const std::vector<std::string>& arguments);
 
 // A count such as --image or --shards: a whole number from 1 that fits an int; its message
 // says "must be positive" (CLI::PositiveNumber prints DBL_MAX as a 309-digit bound).

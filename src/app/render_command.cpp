@@ -77,6 +77,8 @@ struct RunContext {
   RunWriter& writer;
   const RunIdentity* identity;  // when the run writes or reads partial render files
   int* black_images;            // complete images in which every pixel is 0
+  const RenderRunHooks& hooks;
+  bool stopped() const { return hooks.stop ? hooks.stop->load() : interrupt_signal() != 0; }
 };
 
 // Read from the exact sums, without developing another copy of the image.
@@ -106,18 +108,23 @@ void write_checkpoint(const RunContext& run, const PlannedImage& image, const Re
 // Renders one image (or its shard) and writes it; returns its figures. After an interrupt
 // it writes what it has: the checkpoint when checkpointing, else the image (or shard) with
 // the samples done so far, unless there are none.
-ImageStats render_and_write(const RunContext& run, const PlannedImage& image, bool first) {
+ImageStats render_and_write(const RunContext& run, const PlannedImage& image, size_t position) {
   const RenderPlan& plan = run.plan;
   announce_image(plan, image);
   const Camera camera = make_planned_camera(plan, image, run.loaded);
   const std::optional<RealisticCamera> aov_lens = make_aov_lens(plan, image, run.loaded);
-  if (first) run.writer.write_ray_dump(image);
+  if (position == 0) run.writer.write_ray_dump(image);
   RenderState state = start_render_state(plan, image, run.identity);
   // From here until this image's files are written, a first signal stops the render and
   // saves what it has; before (loading, pupil tables) it ends the process at once.
-  const InterruptListener interrupts;
+  std::optional<InterruptListener> interrupts;
+  if (!run.hooks.stop) interrupts.emplace();
   RenderControl control;
-  control.stop = &interrupts.stop();
+  control.stop = run.hooks.stop ? run.hooks.stop : &interrupts->stop();
+  if (run.hooks.progress)
+    control.progress = [&, images = double(plan.images.size())](double fraction) {
+      run.hooks.progress((double(position) + fraction) / images);
+    };
   if (plan.options.checkpoint_s > 0) {
     control.checkpoint_interval_s = plan.options.checkpoint_s;
     control.checkpoint = [&](const RenderState& s) { write_checkpoint(run, image, s); };
@@ -125,6 +132,7 @@ ImageStats render_and_write(const RunContext& run, const PlannedImage& image, bo
   const double cpu_before_s = process_cpu_seconds();
   render_passes(*run.loaded.accel, camera, plan.settings, state, control, aov_lens ? &*aov_lens : nullptr);
   const ImageStats stats{state.stats, process_cpu_seconds() - cpu_before_s};
+  if (run.hooks.rendered) run.hooks.rendered(plan, image, state, stats);
   if (state.complete() && every_pixel_black(state)) ++*run.black_images;
   const bool checkpointing = plan.options.checkpoint_s > 0 && !image.part_path.empty();
   if (!state.complete() && checkpointing) {
@@ -133,7 +141,7 @@ ImageStats render_and_write(const RunContext& run, const PlannedImage& image, bo
     // Interrupted before any sample: nothing to write.
   } else if (plan.shard) {
     run.writer.write_shard(image, state, *run.identity);
-  } else {
+  } else if (!image.outputs.empty()) {
     run.writer.write_image(image, state);
     // A finished image keeps a complete checkpoint until the whole run is done, so that a
     // resumed series does not render it again.
@@ -152,8 +160,10 @@ void remove_checkpoints(const RenderPlan& plan) {
 
 }  // namespace
 
-void run_render_command(const RenderOptions& options, Clock::time_point start) {
-  RenderPlan plan = make_render_plan(options);
+RenderRun run_render(const RenderOptions& options, Clock::time_point start, const RenderRunHooks& hooks) {
+  RenderRun result;
+  result.plan = make_render_plan(options, hooks.image_files);
+  RenderPlan& plan = result.plan;
   // Here, not in the plan: `slurm` plans on a login node, whose limits are not the job's.
   check_render_memory(plan);  // before the scene loads
 
@@ -168,29 +178,38 @@ void run_render_command(const RenderOptions& options, Clock::time_point start) {
 
   RunWriter writer(plan);
   int black_images = 0;
-  const RunContext context{plan, *loaded, writer, identity ? &*identity : nullptr, &black_images};
-  RunStats run;
+  const RunContext context{plan, *loaded, writer, identity ? &*identity : nullptr, &black_images, hooks};
+  RunStats& run = result.stats;
   run.triangles = loaded->scene.stats.triangles;
   try {
-    for (size_t i = 0; i < plan.images.size() && interrupt_signal() == 0; ++i)
-      run.add(render_and_write(context, plan.images[i], i == 0));
-    if (interrupt_signal() == 0) {
+    for (size_t i = 0; i < plan.images.size() && !context.stopped(); ++i)
+      run.add(render_and_write(context, plan.images[i], i));
+    if (!context.stopped()) {
       writer.write_contact_sheet();
       writer.write_id_names();
       run.wall_s = seconds_since(start);
-      if (!options.stats_path.empty()) writer.write_stats(make_stats_json(plan, run));
+      result.stats_json = make_stats_json(plan, run);
+      if (!options.stats_path.empty()) writer.write_stats(result.stats_json);
     }
   } catch (...) {
     // Finished images stay, and the message says which (issue 25): hours of rendering are
     // not lost to a thumbnail sheet or a --stats file that could not be written.
     rethrow_listing_written(writer.written());
   }
+  result.listed_files = writer.listed_files();
   // What was written stays: finished images and the interrupted one.
-  if (const int signal_number = interrupt_signal()) throw Interrupted(signal_number);
+  result.stopped = context.stopped();
+  if (result.stopped) return result;
   // Once per run, after it (the warning before the render covers scenes without any light).
   if (black_images == int(plan.images.size()) && scene_has_light(loaded->scene)) warn_camera_sees_no_light(*loaded);
   remove_checkpoints(plan);
-  if (!options.quiet) print_summary_line(plan, run, writer.listed_files());
+  return result;
+}
+
+void run_render_command(const RenderOptions& options, Clock::time_point start) {
+  const RenderRun run = run_render(options, start);
+  if (const int signal_number = interrupt_signal()) throw Interrupted(signal_number);
+  if (!options.quiet) print_summary_line(run.plan, run.stats, run.listed_files);
 }
 
 }  // namespace lr

@@ -176,7 +176,9 @@ void load_lens(RenderPlan& plan) {
 // One image per grid point with its output names (final images, or the shard) and its
 // partial render file; then every output checked against the inputs, against each other
 // and for writability.
-void plan_outputs(RenderPlan& plan, const std::vector<SweepPoint>& points, const std::vector<int>& indices) {
+void plan_outputs(RenderPlan& plan, const std::vector<SweepPoint>& points, const std::vector<int>& indices,
+                  ImageFiles image_files) {
+  const bool images_written = image_files == ImageFiles::Written;
   const RenderOptions& o = plan.options;
   plan.output = o.output.empty() ? "out/" + fs::path(o.scene).stem().string() : o.output;
   plan.images.resize(points.size());
@@ -191,7 +193,7 @@ void plan_outputs(RenderPlan& plan, const std::vector<SweepPoint>& points, const
       plan.outputs.push_back({"--shard", image.part_path});
     } else {
       image.range = {0, uint32_t(o.spp)};
-      image.outputs = output_paths_for(plan.output, suffix);
+      if (images_written) image.outputs = output_paths_for(plan.output, suffix);
       for (const auto& p : image.outputs) plan.outputs.push_back({"--output", p});
       if (o.checkpoint_s > 0 || o.resume) {
         image.part_path = checkpoint_path(plan.output, suffix);
@@ -199,15 +201,15 @@ void plan_outputs(RenderPlan& plan, const std::vector<SweepPoint>& points, const
       }
     }
   }
-  if (plan.series() && o.contact_sheet && !plan.shard && o.image == 0) {
+  if (plan.series() && o.contact_sheet && !plan.shard && o.image == 0 && images_written) {
     plan.sheet_path = output_base(plan.output) + "_sheet.png";
     plan.outputs.push_back({"--output", plan.sheet_path});
   }
-  if (plan.settings.aovs.ids && !plan.shard) {
+  if (plan.settings.aovs.ids && !plan.shard && images_written) {
     plan.ids_path = output_base(plan.output) + ".ids.json";
     plan.outputs.push_back({"--aov", plan.ids_path});
   }
-  if (plan.settings.aovs.any())
+  if (plan.settings.aovs.any() && images_written)
     for (const PlannedImage& image : plan.images)
       if (!plan.shard && std::none_of(image.outputs.begin(), image.outputs.end(), [](const std::string& p) {
             return fs::path(p).extension() == ".exr";
@@ -326,7 +328,7 @@ FilmGeometry RenderPlan::film() const {
   return film;
 }
 
-RenderPlan make_render_plan(const RenderOptions& o) {
+RenderPlan make_render_plan(const RenderOptions& o, ImageFiles image_files) {
   RenderPlan plan;
   plan.options = o;
   if (o.scene.empty()) throw InputError::for_option("scene", "a scene file is required (see --help)");
@@ -346,7 +348,7 @@ RenderPlan make_render_plan(const RenderOptions& o) {
   plan_iris(plan);
   check_scene_file(o.scene);
   load_lens(plan);
-  plan_outputs(plan, points, indices);
+  plan_outputs(plan, points, indices, image_files);
   for (PlannedImage& image : plan.images) configure_image(plan, image);
   plan_rendering(plan);
   return plan;

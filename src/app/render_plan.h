@@ -99,8 +99,14 @@ struct RenderPlan {
 std::string shard_path(const std::string& output, const std::string& suffix, int shard, int shards);
 std::string checkpoint_path(const std::string& output, const std::string& suffix);
 
+// Whether the run writes its images (EXR/PNG, a series' contact sheet, the --aov id names):
+// the CLI does; the Python module returns them as arrays and writes them only with output=.
+// Either way the other outputs the options name (--stats, --dump-rays, shards, checkpoints)
+// are written.
+enum class ImageFiles { Written, NotWritten };
+
 // Validates everything that needs no scene (options, lens file, output paths against the
 // inputs, every image's lens settings). Throws InputError naming the option or file.
-RenderPlan make_render_plan(const RenderOptions& options);
+RenderPlan make_render_plan(const RenderOptions& options, ImageFiles image_files = ImageFiles::Written);
 
 }  // namespace lr

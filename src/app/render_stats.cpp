@@ -37,7 +37,9 @@ void add_stats_fields(std::string& json, const RenderStats& s, double render_cpu
 }
 
 std::string per_image_entry(const PlannedImage& image, const ImageStats& stats) {
-  std::string json = "    {\n      \"file\": " + json_string(image.outputs.front()) + ",\n";
+  // The image, else its shard; neither when the Python module renders to arrays only.
+  const std::string& file = image.outputs.empty() ? image.part_path : image.outputs.front();
+  std::string json = "    {\n      \"file\": " + (file.empty() ? std::string("null") : json_string(file)) + ",\n";
   json += "      \"film_distance_mm\": " + format_significant(image.film_mm, 9) + ",\n";
   json += "      \"stop_diameter_mm\": " + format_significant(image.stop_mm, 9) + ",\n";
   json += "      \"f_number\": " + format_significant(image.f_number, 9) + ",\n";

@@ -232,6 +232,25 @@ ExitPupilSampler::TableInfo ExitPupilSampler::table_info(int table, int set) con
   return {t.h0, t.h1, t.cell_w, t.cell_h, t.cols, t.rows, int(t.active_count)};
 }
 
+std::optional<ExitPupilSampler::Bounds> ExitPupilSampler::sampled_bounds(double film_radius_mm) const {
+  const auto [set, mirrored] = angle_set(1.0, 0.0);
+  const Table& t = m_sets[size_t(set)].tables[size_t(table_index(m_sets[size_t(set)], film_radius_mm))];
+  if (t.empty) return std::nullopt;
+  int col0 = t.cols, col1 = -1, row0 = t.rows, row1 = -1;
+  for (int row = 0; row < t.rows; ++row)
+    for (int col = 0; col < t.cols; ++col)
+      if (t.active(row, col)) {
+        col0 = std::min(col0, col), col1 = std::max(col1, col);
+        row0 = std::min(row0, row), row1 = std::max(row1, row);
+      }
+  // to_rear is increasing in both coordinates (its scales stay positive), so the cells'
+  // outer corners map to the box's.
+  const Vec2d lo = t.to_rear({t.x0 + col0 * t.cell_w, t.y0 + row0 * t.cell_h}, film_radius_mm);
+  const Vec2d hi = t.to_rear({t.x0 + (col1 + 1) * t.cell_w, t.y0 + (row1 + 1) * t.cell_h}, film_radius_mm);
+  if (mirrored) return Bounds{{lo.x, -hi.y}, {hi.x, -lo.y}};
+  return Bounds{lo, hi};
+}
+
 Vec2d ExitPupilSampler::sample_in_table(const Table& t, double h, Vec2d u) {
   // Inverse CDF of the uniform density over the active cells: u.y picks the row by its share
   // of active cells and the position within it, u.x the cell within the row's run and the

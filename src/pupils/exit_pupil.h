@@ -127,6 +127,12 @@ class ExitPupilSampler {
     int active_cells = 0;  // after dilation
   };
   TableInfo table_info(int table, int set = 0) const;
+  // The smallest box on the rear-vertex plane (lens frame, mm) that holds every point
+  // sample() draws for film point (film_radius_mm, 0); nullopt when no light reaches it.
+  struct Bounds {
+    Vec2d min_mm, max_mm;
+  };
+  std::optional<Bounds> sampled_bounds(double film_radius_mm) const;
   long long trial_rays() const { return m_trial_rays; }
 
  private:

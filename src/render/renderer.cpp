@@ -379,7 +379,9 @@ void render_passes(const Accel& accel, const Camera& camera, const RenderSetting
   // tracing splats anywhere.
   const bool overlapping = settings.filter != PixelFilter::Box;
   std::mutex merge_mutex;
-  ProgressBar progress("render", remaining_tile_passes(state), settings.quiet);
+  const uint64_t tile_passes = remaining_tile_passes(state);
+  ProgressBar progress("render", tile_passes, settings.quiet);
+  std::atomic<uint64_t> tile_passes_done{0};
   std::vector<RenderStats> counters(state.tile_samples.size());  // per tile: no shared cache lines
 
   auto tile_pass = [&](size_t tile) {
@@ -401,6 +403,7 @@ void render_passes(const Accel& accel, const Camera& camera, const RenderSetting
     }
     done += n;
     progress.advance();
+    if (control.progress) control.progress(double(tile_passes_done.fetch_add(1) + 1) / double(tile_passes));
   };
 
   tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);

@@ -106,6 +106,9 @@ struct RenderControl {
   // call (or the start), and not after the last pass.
   double checkpoint_interval_s = 0;
   std::function<void(const RenderState&)> checkpoint;
+  // Called after each tile pass, from the worker threads, with the fraction of this call's
+  // tile passes done (the Python module's progress callback): must be cheap and thread-safe.
+  std::function<void(double fraction)> progress;
 };
 
 // Renders the samples of state.range that the state lacks, pass by pass, until it is
