@@ -51,6 +51,12 @@ find_package(TinyGLTF REQUIRED CONFIG)
 find_package(tinyobjloader REQUIRED CONFIG)
 find_package(CLI11 REQUIRED CONFIG)
 find_package(nlohmann_json 3 REQUIRED CONFIG)
+# Compressed glTF meshes (KHR_draco_mesh_compression, EXT_meshopt_compression). Both Debian
+# packages ship CMake configs: draco::draco is libdraco.so (draco::draco_static the .a),
+# meshoptimizer::meshoptimizer libmeshoptimizer.so. libdraco.so exports a tinygltf of its
+# own, which is why lr_scene compiles tinygltf's implementation in (src/scene/load_gltf.cpp).
+find_package(draco REQUIRED CONFIG)
+find_package(meshoptimizer REQUIRED CONFIG)
 find_package(Threads REQUIRED)
 # OpenImageIO's CMake config on Debian 12 names /usr/include/opencv4, which only exists
 # with OpenCV installed; pkg-config has no such problem.

@@ -3,9 +3,9 @@
 // byte is interpreted, so a malformed file is an InputError and never a crash.
 #include "scene/load_gltf.h"
 
-// The Debian libtinygltf.so carries the implementation (with stb_image); images are decoded
-// through OpenImageIO instead (our callback below), for the same formats as every other
-// texture and one set of error messages.
+// tinygltf's implementation is compiled into lr_scene (tinygltf_impl.cpp), without stb_image:
+// images are decoded through OpenImageIO (our callback below), for the same formats as every
+// other texture and one set of error messages.
 #include <tiny_gltf.h>
 
 #include <algorithm>
@@ -20,6 +20,8 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "scene/gltf_compression.h"
+#include "scene/tinygltf_impl.h"
 
 namespace lr {
 namespace {
@@ -256,6 +258,7 @@ class GltfLoader {
         "KHR_texture_transform",        "KHR_materials_emissive_strength", "KHR_lights_punctual",
         "KHR_mesh_quantization",        "KHR_materials_transmission",      "KHR_materials_ior",
         "KHR_materials_volume",         "KHR_materials_specular",          "KHR_materials_unlit",
+        "KHR_draco_mesh_compression",   "EXT_meshopt_compression",
         // Used: a texture falls back to its PNG/JPEG source, or one warning counts those
         // without (texture_for); required (no fallback): unsupported.
         "KHR_texture_basisu"};
@@ -283,7 +286,11 @@ class GltfLoader {
       const tinygltf::BufferView& v = m_model.bufferViews[i];
       if (v.buffer < 0 || size_t(v.buffer) >= m_model.buffers.size())
         fail("bufferView " + std::to_string(i) + ": buffer " + std::to_string(v.buffer) + " does not exist");
-      const size_t size = m_model.buffers[size_t(v.buffer)].data.size();
+      const tinygltf::Buffer& b = m_model.buffers[size_t(v.buffer)];
+      const size_t size = b.data.size();
+      if (size == 0 && v.byteLength > 0 && b.extensions.count("EXT_meshopt_compression"))
+        fail("bufferView " + std::to_string(i) + " is not compressed, but its buffer " + std::to_string(v.buffer) +
+             " is an EXT_meshopt_compression fallback, which lensrender does not read");
       if (v.byteOffset > size || v.byteLength > size - v.byteOffset)
         fail("bufferView " + std::to_string(i) + ": bytes " + std::to_string(v.byteOffset) + " to " +
              std::to_string(v.byteOffset + v.byteLength) + " run past the end of buffer " + std::to_string(v.buffer) +
@@ -310,8 +317,10 @@ class GltfLoader {
     return m_model.buffers[size_t(v.buffer)].data.data() + v.byteOffset + offset;
   }
 
-  // An accessor as count * n_components doubles, sparse substitution applied.
-  std::vector<double> read_accessor(int index, int n_components, const std::string& what) const {
+  // An accessor as count * n_components doubles, sparse substitution applied. An accessor in
+  // `decoded` (a KHR_draco_mesh_compression primitive's) is read from there, not its bufferView.
+  std::vector<double> read_accessor(int index, int n_components, const std::string& what,
+                                    const DecodedAccessors* decoded = nullptr) const {
     if (index < 0 || size_t(index) >= m_model.accessors.size())
       fail(what + ": accessor " + std::to_string(index) + " does not exist");
     const tinygltf::Accessor& a = m_model.accessors[size_t(index)];
@@ -326,7 +335,11 @@ class GltfLoader {
     // 300-byte file may declare a count of 2^31.
     const unsigned char* p = nullptr;
     size_t stride = elem;
-    if (a.bufferView >= 0) {
+    const auto unpacked = decoded ? decoded->find(index) : DecodedAccessors::const_iterator();
+    if (decoded && unpacked != decoded->end()) {
+      LR_CHECK(unpacked->second.size() == a.count * elem);  // decode_draco_primitive wrote count elements
+      p = unpacked->second.data();
+    } else if (a.bufferView >= 0) {
       if (size_t(a.bufferView) >= m_model.bufferViews.size())
         fail(where + ": bufferView " + std::to_string(a.bufferView) + " does not exist");
       const tinygltf::BufferView& v = m_model.bufferViews[size_t(a.bufferView)];
@@ -653,7 +666,16 @@ class GltfLoader {
       warn(what + ": no POSITION attribute; skipped");
       return std::nullopt;
     }
-    const std::vector<double> pos = read_accessor(pos_it->second, 3, what + " POSITION");
+    // KHR_draco_mesh_compression: the attributes it names and the indices come from the
+    // decoded stream (Draco's faces are a triangle list), the others from their bufferViews.
+    DecodedAccessors draco;
+    if (p.extensions.count("KHR_draco_mesh_compression")) {
+      if (mode != TINYGLTF_MODE_TRIANGLES)
+        fail(what + ": KHR_draco_mesh_compression decodes triangles, but the primitive's mode is " +
+             std::to_string(mode));
+      draco = decode_draco_primitive(m_model, p, m_scene.path, what);
+    }
+    const std::vector<double> pos = read_accessor(pos_it->second, 3, what + " POSITION", &draco);
     const size_t n_vertices = pos.size() / 3;
     for (size_t i = 0; i < pos.size(); ++i)
       if (!std::isfinite(pos[i]) || std::fabs(pos[i]) > 1e30)
@@ -662,10 +684,10 @@ class GltfLoader {
 
     std::vector<double> normals, uvs[2];
     if (auto it = p.attributes.find("NORMAL"); it != p.attributes.end())
-      normals = read_accessor(it->second, 3, what + " NORMAL");
+      normals = read_accessor(it->second, 3, what + " NORMAL", &draco);
     for (int s = 0; s < 2; ++s)
       if (auto it = p.attributes.find("TEXCOORD_" + std::to_string(s)); it != p.attributes.end())
-        uvs[s] = read_accessor(it->second, 2, what + " TEXCOORD_" + std::to_string(s));
+        uvs[s] = read_accessor(it->second, 2, what + " TEXCOORD_" + std::to_string(s), &draco);
     // COLOR_0: RGB or RGBA, float or normalised unsigned byte/short (glTF 2.0, 3.7.2.1).
     std::vector<double> colors;
     int color_components = 0;
@@ -680,7 +702,7 @@ class GltfLoader {
                            ca.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
       if (!(ca.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT || (integer && ca.normalized)))
         fail(cw + ": must be float or normalized unsigned byte/short");
-      colors = read_accessor(it->second, color_components, cw);
+      colors = read_accessor(it->second, color_components, cw, &draco);
       if (colors.size() / size_t(color_components) != n_vertices)
         fail(what + ": COLOR_0 has " + std::to_string(colors.size() / size_t(color_components)) + " elements, POSITION " +
              std::to_string(n_vertices));
@@ -697,7 +719,7 @@ class GltfLoader {
     // Vertex indices of the primitive's list (strip or fan as given), validated.
     std::vector<uint32_t> list;
     if (p.indices >= 0) {
-      const std::vector<double> raw = read_accessor(p.indices, 1, what + " indices");
+      const std::vector<double> raw = read_accessor(p.indices, 1, what + " indices", &draco);
       const tinygltf::Accessor& ia = m_model.accessors[size_t(p.indices)];
       if (ia.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
           ia.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
@@ -980,6 +1002,7 @@ Scene load_gltf(const std::string& path, const LoadOptions& options) {
 }
 
 Scene load_gltf_from_memory(std::string_view bytes, const std::string& path, const LoadOptions& options) {
+  link_tinygltf_implementation();
   const bool binary = bytes.size() >= 4 && bytes.substr(0, 4) == "glTF";
 
   ImageContext images;
@@ -988,6 +1011,10 @@ Scene load_gltf_from_memory(std::string_view bytes, const std::string& path, con
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(&decode_image, &images);
   loader.SetFsCallbacks({&file_exists, &expand_file_path, &read_whole_file, &write_whole_file, &images});
+  // Compressed files have parts tinygltf refuses (empty fallback buffers, Draco indices).
+  TinygltfWorkarounds workarounds;
+  const std::optional<std::string> loadable = prepare_for_tinygltf(bytes, &workarounds);
+  if (loadable) bytes = *loadable;
   tinygltf::Model model;
   std::string err, warn;
   const bool ok =
@@ -998,6 +1025,8 @@ Scene load_gltf_from_memory(std::string_view bytes, const std::string& path, con
   if (!images.error.empty()) throw InputError(FileLoc{path}, "cannot decode texture: " + images.error);
   if (!ok) throw InputError(FileLoc{path}, "invalid glTF: " + (err.empty() ? std::string("unknown error") : trim_lines(err)));
 
+  restore_after_tinygltf(model, workarounds);
+  decode_meshopt_views(model, path);
   Scene scene = GltfLoader(model, images, path, options).load();
   for (const std::string& file : images.files_read) scene.note_file_read(file);
   // tinygltf's own warnings, except those about image files (reported above, by name).

@@ -16,6 +16,8 @@ namespace lr {
 // Cameras: every node with a camera gives a CameraPlacement named after the node (or the
 // camera when the node has no name), with the camera's own name beside it, the node's scale
 // removed. options.scene_scale_m scales the whole scene about the origin.
+// Compressed meshes (KHR_draco_mesh_compression, EXT_meshopt_compression) are decoded
+// (gltf_compression.h); a stream that does not decode is an InputError like any other.
 // Throws InputError "path: what" for anything malformed that tinygltf lets through:
 // out-of-range indices, non-finite positions or transforms, node cycles, views past the end
 // of their buffer, missing texture files (unless options.allow_missing_textures).

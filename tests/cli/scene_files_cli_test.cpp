@@ -1,6 +1,6 @@
 // Scene files as exporters write them, through the executable (issue 23): truncated
 // textures, a camera that sees no light, --camera by the glTF camera's own name,
-// --scene-scale on glTF, --efl.
+// --scene-scale on glTF, --efl, corrupt compressed meshes.
 #include "cli/cli_support.h"
 
 #include <OpenImageIO/imageio.h>
@@ -141,6 +141,50 @@ TEST_F(Cli, EflScalesTheLensToTheFocalLengthAsked) {
   r = run("--efl -1 scene.gltf" + kTiny);
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("--efl"), std::string::npos) << r.err;
+}
+
+// The 16 bytes of `stream` as a Draco mesh (KHR_draco_mesh_compression) or as meshopt
+// vertices (EXT_meshopt_compression, with gltfpack's fallback buffer without data).
+std::string compressed_quad_gltf(bool draco, const std::string& stream) {
+  std::ostringstream s;
+  s << R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],)";
+  const std::string data = R"({"byteLength":16,"uri":"data:application/octet-stream;base64,)" + base64(stream) + "\"}";
+  if (draco) {
+    s << R"("meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1,)"
+      << R"("extensions":{"KHR_draco_mesh_compression":{"bufferView":0,"attributes":{"POSITION":0}}}}]}],)"
+      << R"("accessors":[{"componentType":5126,"count":4,"type":"VEC3"},{"componentType":5123,"count":6,"type":"SCALAR"}],)"
+      << R"("bufferViews":[{"buffer":0,"byteLength":16}],"buffers":[)" << data << "],"
+      << R"("extensionsUsed":["KHR_draco_mesh_compression"],"extensionsRequired":["KHR_draco_mesh_compression"]})";
+  } else {
+    s << R"("meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],)"
+      << R"("accessors":[{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3"}],)"
+      << R"("bufferViews":[{"buffer":1,"byteLength":48,"byteStride":12,"extensions":{"EXT_meshopt_compression":)"
+      << R"({"buffer":0,"byteLength":16,"byteStride":12,"count":4,"mode":"ATTRIBUTES"}}}],)"
+      << R"("buffers":[)" << data << R"(,{"byteLength":48,"extensions":{"EXT_meshopt_compression":{"fallback":true}}}],)"
+      << R"("extensionsUsed":["EXT_meshopt_compression"],"extensionsRequired":["EXT_meshopt_compression"]})";
+  }
+  return s.str();
+}
+
+TEST_F(Cli, CorruptCompressedMeshesExitTwoNamingTheFile) {
+  // Neither a Draco header nor meshopt's, then a meshopt header whose stream is cut short.
+  const std::string junk = "not a mesh 12345", cut = std::string("\xa0") + std::string(15, '\x01');
+  const struct {
+    const char* file;
+    bool draco;
+    std::string stream;
+    const char* says;
+  } cases[] = {{"draco.gltf", true, junk, "the Draco stream in bufferView 0 does not decode"},
+               {"meshopt.gltf", false, junk, "does not decode (unknown stream version"},
+               {"cut.gltf", false, cut, "does not decode (malformed or truncated)"}};
+  for (const auto& c : cases) {
+    write_file(m_dir / c.file, compressed_quad_gltf(c.draco, c.stream));
+    const RunResult r = run(std::string("--look-from 0,0,3 --look-at 0,0,0 -o q.exr ") + c.file + kTiny);
+    EXPECT_EQ(r.exit_code, 2) << c.file << ": " << r.err;
+    EXPECT_NE(r.err.find(std::string(c.file) + ": "), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(c.says), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(m_dir / "q.exr"));
+  }
 }
 
 }  // namespace

@@ -105,6 +105,62 @@ def gltf_seeds():
         if g.get("images"):
             g["bufferViews"].append({"buffer": 0, "byteOffset": offset, "byteLength": len(png)})
         out("gltf", scene + ".glb", glb(g, blob))
+    compressed_gltf_seeds()
+
+
+# A unit quad (normals +Z) compressed both ways, for the decoders of issue 23. The streams were
+# written once by the libraries' encoders (libdraco 1.5.5: draco::Encoder, sequential encoding,
+# no quantization, POSITION id 0, NORMAL id 1; meshoptimizer 0.18: meshopt_encodeVertexBuffer
+# of the positions and of the normals through meshopt_encodeFilterOct at 8 bits,
+# meshopt_encodeIndexBuffer of 0 1 2 0 2 3).
+DRACO_QUAD = ("RFJBQ08CAgEAAAACBAEAAQIAAgMBAgAJAwAAAQkDAAEAAAAAgL8AAIC/AAAAAAAAgD8AAIC/AAAAAAAAgD8AAIA/AAAAAAAAgL8AAIA/"
+              "AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAACAPwAAAAAAAAAAAACAPwAAAAAAAAAAAACAPw==")
+MESHOPT_POSITIONS = "oAAAAAEzAAAA//8AAAABDAAAAP8AAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAIC/AACAvwAAAAA="
+MESHOPT_OCT_NORMALS = "oAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAB/AA=="
+MESHOPT_TRIANGLES = "4PAAAHaHVmd4qYZliWiYAWkAAA=="
+
+
+def compressed_gltf_seeds():
+    base = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}]}
+    draco = base64.b64decode(DRACO_QUAD)
+    d = dict(base)
+    d["meshes"] = [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1}, "indices": 2, "extensions": {
+        "KHR_draco_mesh_compression": {"bufferView": 0, "attributes": {"POSITION": 0, "NORMAL": 1}}}}]}]
+    d["accessors"] = [{"componentType": 5126, "count": 4, "type": "VEC3", "min": [-1, -1, 0], "max": [1, 1, 0]},
+                      {"componentType": 5126, "count": 4, "type": "VEC3"},
+                      {"componentType": 5123, "count": 6, "type": "SCALAR"}]
+    d["bufferViews"] = [{"buffer": 0, "byteLength": len(draco)}]
+    d["buffers"] = [{"byteLength": len(draco)}]
+    d["extensionsUsed"] = d["extensionsRequired"] = ["KHR_draco_mesh_compression"]
+    out("gltf", "draco_quad.glb", glb(d, draco))
+    # gltfpack's layout: the compressed bytes in buffer 0, the views in a fallback without data.
+    m = dict(base)
+    blob, views, fallback = b"", [], 0
+    for stream, count, stride, mode, filt in [(MESHOPT_POSITIONS, 4, 12, "ATTRIBUTES", None),
+                                              (MESHOPT_OCT_NORMALS, 4, 4, "ATTRIBUTES", "OCTAHEDRAL"),
+                                              (MESHOPT_TRIANGLES, 6, 2, "TRIANGLES", None)]:
+        data = base64.b64decode(stream)
+        ext = {"buffer": 0, "byteOffset": len(blob), "byteLength": len(data), "byteStride": stride, "count": count,
+               "mode": mode}
+        if filt:
+            ext["filter"] = filt
+        view = {"buffer": 1, "byteOffset": fallback, "byteLength": count * stride,
+                "extensions": {"EXT_meshopt_compression": ext}}
+        if mode == "ATTRIBUTES":
+            view["byteStride"] = stride
+        views.append(view)
+        blob += data + b"\0" * (-len(data) % 4)
+        fallback += count * stride + (-(count * stride) % 4)
+    m["meshes"] = [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1}, "indices": 2}]}]
+    m["accessors"] = [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [-1, -1, 0],
+                       "max": [1, 1, 0]},
+                      {"bufferView": 1, "componentType": 5120, "normalized": True, "count": 4, "type": "VEC3"},
+                      {"bufferView": 2, "componentType": 5123, "count": 6, "type": "SCALAR"}]
+    m["bufferViews"] = views
+    m["buffers"] = [{"byteLength": len(blob)},
+                    {"byteLength": fallback, "extensions": {"EXT_meshopt_compression": {"fallback": True}}}]
+    m["extensionsUsed"] = m["extensionsRequired"] = ["EXT_meshopt_compression", "KHR_mesh_quantization"]
+    out("gltf", "meshopt_quad.glb", glb(m, blob))
 
 
 def obj_seeds():

@@ -10,3 +10,7 @@ lr_add_test_executable(test_mtl mtl_test.cpp)
 target_link_libraries(test_mtl PRIVATE lr_scene lr_io lr_render)
 lr_add_test_executable(test_gltf_extensions gltf_extensions_test.cpp)
 target_link_libraries(test_gltf_extensions PRIVATE lr_scene lr_io lr_render)
+# Compressed meshes (KHR_draco_mesh_compression, EXT_meshopt_compression), written with the
+# libraries' own encoders.
+lr_add_test_executable(test_gltf_compression gltf_compression_test.cpp)
+target_link_libraries(test_gltf_compression PRIVATE lr_scene lr_io lr_render draco::draco meshoptimizer::meshoptimizer)

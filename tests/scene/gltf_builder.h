@@ -39,6 +39,8 @@ struct GltfBuilder {
   std::vector<std::string> extensions_used, extensions_required;
   // Extra bytes declared in the buffer's byteLength beyond what views use (0 = exact).
   size_t declared_extra = 0;
+  // Buffers after buffer 0 (the bin), as JSON objects verbatim.
+  std::vector<std::string> extra_buffers;
 
   // Appends bytes (4-byte aligned) and a bufferView over them; returns the view index.
   int add_view(const void* data, size_t bytes, size_t stride = 0, size_t declared_length = 0) {
@@ -97,7 +99,7 @@ struct GltfBuilder {
     if (!bin.empty()) {
       s += ",\"buffers\":[{\"byteLength\":" + std::to_string(bin.size() + declared_extra);
       if (!glb) s += ",\"uri\":\"" + buffer_uri + "\"";
-      s += "}]";
+      s += "}" + (extra_buffers.empty() ? "" : "," + join(extra_buffers)) + "]";
     }
     auto quoted = [](const std::vector<std::string>& v) {
       std::vector<std::string> q;

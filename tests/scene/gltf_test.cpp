@@ -561,9 +561,9 @@ TEST(Gltf, MaterialExtensionsAndUnsupportedOnes) {
 TEST(GltfRejects, UnsupportedRequiredExtensionAndMissingFile) {
   TempDir dir("ext");
   GltfBuilder b = quad_builder();
-  b.extensions_used = b.extensions_required = {"KHR_draco_mesh_compression"};
+  b.extensions_used = b.extensions_required = {"EXT_mesh_gpu_instancing"};
   b.write_glb(dir.file("d.glb"));
-  EXPECT_NE(error_of(dir.file("d.glb")).find("requires extension KHR_draco_mesh_compression, which"), std::string::npos);
+  EXPECT_NE(error_of(dir.file("d.glb")).find("requires extension EXT_mesh_gpu_instancing, which"), std::string::npos);
   EXPECT_NE(error_of(dir.file("absent.gltf")).find("absent.gltf: file not found"), std::string::npos);
   std::ofstream(dir.file("junk.gltf")) << "{ not json";
   EXPECT_NE(error_of(dir.file("junk.gltf")).find("junk.gltf: invalid glTF"), std::string::npos);
