@@ -9,6 +9,7 @@
 #include <tiny_gltf.h>
 
 #include <algorithm>
+#include <exception>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -1017,11 +1018,16 @@ Scene load_gltf_from_memory(std::string_view bytes, const std::string& path, con
   if (loadable) bytes = *loadable;
   tinygltf::Model model;
   std::string err, warn;
-  const bool ok =
-      binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()),
-                                           unsigned(std::min<size_t>(bytes.size(), UINT32_MAX)), images.base_dir)
-             : loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(),
-                                          unsigned(std::min<size_t>(bytes.size(), UINT32_MAX)), images.base_dir);
+  bool ok = false;
+  try {
+    ok = binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()),
+                                              unsigned(std::min<size_t>(bytes.size(), UINT32_MAX)), images.base_dir)
+                : loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(),
+                                             unsigned(std::min<size_t>(bytes.size(), UINT32_MAX)), images.base_dir);
+  } catch (const std::exception& e) {
+    // tinygltf 2.7 indexes some vectors with at(): a .glb buffer of byteLength 0 throws.
+    err = std::string("the parser failed (") + e.what() + ")";
+  }
   if (!images.error.empty()) throw InputError(FileLoc{path}, "cannot decode texture: " + images.error);
   if (!ok) throw InputError(FileLoc{path}, "invalid glTF: " + (err.empty() ? std::string("unknown error") : trim_lines(err)));
 

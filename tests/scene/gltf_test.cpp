@@ -569,5 +569,24 @@ TEST(GltfRejects, UnsupportedRequiredExtensionAndMissingFile) {
   EXPECT_NE(error_of(dir.file("junk.gltf")).find("junk.gltf: invalid glTF"), std::string::npos);
 }
 
+// tinygltf 2.7 throws std::out_of_range for a .glb whose buffer declares 0 bytes (it copies
+// the BIN chunk with data.at(0)): an invalid glTF, not a crash.
+TEST(GltfRejects, GlbBufferOfZeroBytes) {
+  TempDir dir("zero");
+  quad_builder().write_glb(dir.file("q.glb"));
+  std::string bytes;
+  {
+    std::ifstream in(dir.file("q.glb"), std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const std::string key = "\"buffers\":[{\"byteLength\":";
+  const size_t at = bytes.find(key) + key.size(), end = bytes.find_first_not_of("0123456789", at);
+  ASSERT_GT(end, at);
+  bytes.replace(at, end - at, "0" + std::string(end - at - 1, ' '));  // same length: the chunk sizes hold
+  std::ofstream(dir.file("zero.glb"), std::ios::binary) << bytes;
+  const std::string e = error_of(dir.file("zero.glb"));
+  EXPECT_EQ(e.rfind(dir.file("zero.glb") + ": invalid glTF: the parser failed (", 0), 0u) << e;
+}
+
 }  // namespace
 }  // namespace lr
