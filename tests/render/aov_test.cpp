@@ -3,8 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <memory>
 #include <numbers>
+
+#include <unistd.h>
 
 #include "camera/camera_factory.h"
 #include "camera/defocus_spot.h"
@@ -13,6 +17,7 @@
 #include "optics/lens_analysis.h"
 #include "render/renderer.h"
 #include "scene/accel.h"
+#include "scene/load_scene.h"
 #include "test_scenes.h"
 
 namespace lr {
@@ -300,6 +305,54 @@ TEST(Aov, PixelsWithoutAHitHaveInfiniteDepthAndNoIds) {
   EXPECT_NEAR(r.aovs.plane("Z")[8 * 16 + 8], 1.0f, 1e-6f);
   EXPECT_EQ(r.aovs.plane("objectId")[8 * 16 + 8], 3.0f);
   EXPECT_EQ(r.aovs.plane("materialId")[8 * 16 + 8], 0.0f);
+}
+
+// objectId and materialId are the indices the glTF file gives its nodes and materials: a
+// file written here with a mesh-less parent node 0 and two children placing one quad mesh
+// (node 1 "left" with material 1, node 2 "right" with material 0), loaded as users load it.
+TEST(Aov, IdsAreTheGltfFilesNodeAndMaterialIndices) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("lr_aov_ids_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  // One quad in the z = 0 plane, 0.4 m across: 4 float3 positions, 6 uint16 indices.
+  const float positions[12] = {-0.2f, -0.2f, 0, 0.2f, -0.2f, 0, 0.2f, 0.2f, 0, -0.2f, 0.2f, 0};
+  const uint16_t indices[6] = {0, 1, 2, 0, 2, 3};
+  {
+    std::ofstream bin(dir / "quad.bin", std::ios::binary);
+    bin.write(reinterpret_cast<const char*>(positions), sizeof positions);
+    bin.write(reinterpret_cast<const char*>(indices), sizeof indices);
+  }
+  {
+    std::ofstream gltf(dir / "ids.gltf");
+    gltf << R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+      "nodes": [{"name": "group", "children": [1, 2]},
+                {"name": "left", "mesh": 0, "translation": [-0.3, 0, -1]},
+                {"name": "right", "mesh": 1, "translation": [0.3, 0, -1]}],
+      "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 1}]},
+                 {"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]}],
+      "materials": [{"name": "red"}, {"name": "blue"}],
+      "buffers": [{"uri": "quad.bin", "byteLength": 60}],
+      "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 12}],
+      "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+                     "min": [-0.2, -0.2, 0], "max": [0.2, 0.2, 0]},
+                    {"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"}]})";
+  }
+  const Scene scene = load_scene((dir / "ids.gltf").string());
+  std::filesystem::remove_all(dir);
+  ASSERT_GE(scene.object_names.size(), 3u);
+  EXPECT_EQ(scene.object_names[1], "left");
+  EXPECT_EQ(scene.object_names[2], "right");
+  const Accel accel(scene);
+  const PinholeCamera camera = test::make_pinhole({0, 0, 0}, {0, 0, -1}, 0.6, 24, 16);
+  const RenderResult r = render_image(accel, camera, small_settings(24, 16, 2, {.ids = true}));
+  // The quads' centres project to x = 12 -+ 0.3 / 0.6 * 12 = 6 and 18, y = 8.
+  const std::vector<float> object = r.aovs.plane("objectId");
+  const std::vector<float> material = r.aovs.plane("materialId");
+  EXPECT_EQ(object[8 * 24 + 6], 1.0f);
+  EXPECT_EQ(material[8 * 24 + 6], 1.0f);
+  EXPECT_EQ(object[8 * 24 + 18], 2.0f);
+  EXPECT_EQ(material[8 * 24 + 18], 0.0f);
+  EXPECT_EQ(object[8 * 24 + 12], -1.0f);  // between them: nothing
+  EXPECT_EQ(object[0], -1.0f);
 }
 
 TEST(Aov, ListsAreParsedAndBadOnesRefused) {
