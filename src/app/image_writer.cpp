@@ -5,17 +5,20 @@
 
 #include "app/option_values.h"
 #include "app/ray_dump.h"
+#include "core/error.h"
 
 namespace lr {
 namespace fs = std::filesystem;
 
+// File and lens names are the user's bytes; in the metadata (shown by exrheader, oiiotool
+// --info, image viewers) their control bytes are \xNN, as on the terminal (issue 25).
 ImageMetadata make_image_metadata(const RenderPlan& plan, const PlannedImage& image) {
   const RenderOptions& o = plan.options;
   ImageMetadata md;
   md.strings = {{"lensrender:version", LR_VERSION},
-                {"lensrender:scene", o.scene},
-                {"lensrender:lens_file", plan.lens_path},
-                {"lensrender:lens_name", plan.prescription.name},
+                {"lensrender:scene", printable_inline(o.scene)},
+                {"lensrender:lens_file", printable_inline(plan.lens_path)},
+                {"lensrender:lens_name", printable_inline(plan.prescription.name)},
                 {"lensrender:camera_model", o.camera_model},
                 {"lensrender:lens_sampling", plan.realistic ? o.lens_sampling : "none"},
                 {"lensrender:seed", std::to_string(o.seed)},
@@ -35,7 +38,7 @@ ImageMetadata make_image_metadata(const RenderPlan& plan, const PlannedImage& im
     md.ints.push_back({"lensrender:iris_blades", iris.blades});
     md.floats.push_back({"lensrender:iris_rotation_deg", float(iris.rotation_deg)});
     md.floats.push_back({"lensrender:iris_curvature", float(iris.curvature)});
-    if (plan.aperture_mask) md.strings.push_back({"lensrender:aperture_mask", o.aperture_mask});
+    if (plan.aperture_mask) md.strings.push_back({"lensrender:aperture_mask", printable_inline(o.aperture_mask)});
   }
   return md;
 }

@@ -108,8 +108,9 @@ std::string describe_iris(const LensSystem& lens) {
         << " mm circle\n";
   }
   if (const TransmissionMask* mask = iris->mask())
-    out << "  aperture mask              " << mask->name() << " (" << mask->width() << " x " << mask->height()
-        << "), mean transmission " << fixed(mask->mean_over_disk(), 4) << " over the disk it is mapped onto\n";
+    out << "  aperture mask              " << printable_inline(mask->name()) << " (" << mask->width() << " x "
+        << mask->height() << "), mean transmission " << fixed(mask->mean_over_disk(), 4)
+        << " over the disk it is mapped onto\n";
   return out.str();
 }
 
@@ -140,7 +141,8 @@ std::string glass_description(const Medium& m) {
   switch (m.kind()) {
     case Medium::Kind::Constant: return "-";
     case Medium::Kind::AbbeModel: return "nd/Vd model";
-    case Medium::Kind::Catalogue: return m.glass_label();
+    case Medium::Kind::Catalogue:
+      return printable_inline(m.glass_label());
   }
   return "-";
 }
@@ -186,8 +188,10 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
   if (info.field_rays > 0 && !film_given && !(infinity_mm > 0))
     no_survey_reason = "the lens forms no real image of a distant object (film for infinity focus " + fixed(infinity_mm) +
                        " mm); give --film for a survey";
-  else if (info.field_rays > 0)
+  else if (info.field_rays > 0) {
+    check_tool_film_clears_rear(o.file, lens);
     survey = compute_field_survey(lens, half_diagonal_mm, kSurveyFields, info.field_rays);
+  }
   const LensPrescription& rx = lens.prescription();
   const ParaxialProperties p = compute_paraxial_properties(lens);
   // A diverging lens has no focus distance for any film distance.
@@ -296,12 +300,13 @@ void run_lens_info(const InfoOptions& info, std::ostream& out) {
     return;
   }
 
-  out << "lens " << rx.name << " (" << rx.path << ", " << lens_file_format_name(rx.format) << " format";
+  out << "lens " << printable_inline(rx.name) << " (" << printable_inline(rx.path) << ", "
+      << lens_file_format_name(rx.format) << " format";
   if (rx.nominal_focal_length_mm) out << ", nominal focal length " << fixed(*rx.nominal_focal_length_mm) << " mm";
   out << ")\n";
   for (const std::string& c : rx.comments) {
     const auto first = c.find_first_not_of(" \t");
-    if (first != std::string::npos) out << "  #" << c << "\n";
+    if (first != std::string::npos) out << "  #" << printable_inline(c) << "\n";
   }
   out << "\nsurfaces, front (scene side) to back (film side); z from the film at film " << fixed(lens.film_distance_mm())
       << " mm";
@@ -397,11 +402,12 @@ void run_lens_focus(const FocusOptions& f, std::ostream& out) {
           .add("infinity_film_mm", infinity_focus_film_distance(lens));
       out << j.str() << "\n";
     } else if (std::isfinite(focus_m)) {
-      out << "film " << fixed(f.film_mm) << " mm focuses " << lens.prescription().name << " at " << fixed(focus_m, 4)
-          << " m from the film (thick lens from near-axis real rays)\n";
+      out << "film " << fixed(f.film_mm) << " mm focuses " << printable_inline(lens.prescription().name) << " at "
+          << fixed(focus_m, 4) << " m from the film (thick lens from near-axis real rays)\n";
     } else {
-      out << "film " << fixed(f.film_mm) << " mm is at or inside the infinity focus of " << lens.prescription().name << " ("
-          << fixed(infinity_focus_film_distance(lens)) << " mm): focused at infinity\n";
+      out << "film " << fixed(f.film_mm) << " mm is at or inside the infinity focus of "
+          << printable_inline(lens.prescription().name) << " (" << fixed(infinity_focus_film_distance(lens))
+          << " mm): focused at infinity\n";
     }
     return;
   }
@@ -472,7 +478,7 @@ std::vector<ShippedLens> find_shipped_lenses() {
 void run_lens_list(bool json, std::ostream& out) {
   const std::vector<ShippedLens> lenses = find_shipped_lenses();
   std::vector<std::string> rows;
-  if (!json) out << "shipped lenses in " << shipped_lens_directory() << ":\n";
+  if (!json) out << "shipped lenses in " << printable_inline(shipped_lens_directory()) << ":\n";
   for (const ShippedLens& l : lenses) {
     try {
       LensSystem lens(load_lens_file(l.path), 1.0);
@@ -483,7 +489,8 @@ void run_lens_list(bool json, std::ostream& out) {
         rows.push_back(j.str());
       } else {
         char buf[256];
-        std::snprintf(buf, sizeof buf, "  %-40s EFL %8.3f mm  f/%.2f\n", l.name.c_str(), p.efl_mm, p.f_number_open);
+        std::snprintf(buf, sizeof buf, "  %-40s EFL %8.3f mm  f/%.2f\n", printable_inline(l.name).c_str(), p.efl_mm,
+                      p.f_number_open);
         out << buf;
       }
     } catch (const InputError& e) {
@@ -492,7 +499,7 @@ void run_lens_list(bool json, std::ostream& out) {
         j.add("name", l.name).add("path", l.path).add("error", e.what());
         rows.push_back(j.str());
       } else {
-        out << "  " << l.name << ": " << e.what() << "\n";
+        out << "  " << printable_inline(l.name) << ": " << printable_inline(e.what()) << "\n";
       }
     }
   }

@@ -75,8 +75,9 @@ void run_draw(const DrawOptions& o) {
   }
   const std::string svg = o.view == "3d" ? draw_lens_hits_3d_svg(lens, options) : draw_lens_cross_section_svg(lens, options);
   write_tool_output(o.lens.output, svg, "--output");
-  std::printf("lensrender: wrote %s (%s view of %s, film %.3f mm, stop %.3f mm)\n", printable_text(o.lens.output).c_str(),
-              o.view.c_str(), printable_text(lens.prescription().name).c_str(), lens.film_distance_mm(), lens.stop_diameter_mm());
+  std::printf("lensrender: wrote %s (%s view of %s, film %.3f mm, stop %.3f mm)\n",
+              printable_inline(o.lens.output).c_str(), o.view.c_str(),
+              printable_inline(lens.prescription().name).c_str(), lens.film_distance_mm(), lens.stop_diameter_mm());
 }
 
 struct PlotOptions {
@@ -93,6 +94,7 @@ void run_bokeh_plot(const PlotOptions& o, const LensSystem& lens) {
   const std::string csv_path = fs::path(svg_path).replace_extension(".csv").string();
   check_tool_output(o.lens.file, png_path, "--output");
   check_tool_output(o.lens.file, csv_path, "--output");
+  check_tool_film_clears_rear(o.lens.file, lens);
   const std::vector<PointSpread> panels = compute_bokeh_panels(lens, o.lens.film_diag_mm, o.point_m);
   const int size = panels.front().size_px, gap = 8;
   ImageRgb image(int(panels.size()) * size + (int(panels.size()) - 1) * gap, size);
@@ -110,8 +112,9 @@ void run_bokeh_plot(const PlotOptions& o, const LensSystem& lens) {
   write_image_srgb(png_path, image, 1.0f);
   write_tool_output(csv_path, render_bokeh_csv(panels), "--output");
   write_tool_output(o.lens.output, render_bokeh_svg(lens, panels, fs::path(png_path).filename().string()), "--output");
-  std::printf("lensrender: wrote %s, %s and %s (%zu panels, %.4f mm pixels)\n", printable_text(o.lens.output).c_str(),
-              printable_text(png_path).c_str(), printable_text(csv_path).c_str(), panels.size(), panels.front().pixel_mm);
+  std::printf("lensrender: wrote %s, %s and %s (%zu panels, %.4f mm pixels)\n", printable_inline(o.lens.output).c_str(),
+              printable_inline(png_path).c_str(), printable_inline(csv_path).c_str(), panels.size(),
+              panels.front().pixel_mm);
 }
 
 void run_plot(const PlotOptions& o) {
@@ -132,8 +135,8 @@ void run_plot(const PlotOptions& o) {
     throw InputError::for_option("--what", "nothing to plot: no " + o.what + " data for this lens at these settings");
   write_tool_output(o.lens.output, render_chart_svg(chart), "--output");
   write_tool_output(csv_path, render_chart_csv(chart), "--output");
-  std::printf("lensrender: wrote %s and %s (%zu points)\n", printable_text(o.lens.output).c_str(),
-              printable_text(csv_path).c_str(), chart.csv_rows.size());
+  std::printf("lensrender: wrote %s and %s (%zu points)\n", printable_inline(o.lens.output).c_str(),
+              printable_inline(csv_path).c_str(), chart.csv_rows.size());
 }
 
 }  // namespace

@@ -1,7 +1,7 @@
 #include "app/lens_tool_options.h"
 
-#include <filesystem>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -11,6 +11,7 @@
 #include "io/output_file.h"
 #include "lens_files/lens_file.h"
 #include "optics/lens_analysis.h"
+#include "pupils/exit_pupil.h"
 
 namespace lr {
 
@@ -46,11 +47,16 @@ void add_wavelength_option(CLI::App* cmd, LensToolOptions* o) {
       ->default_str("587.5618");
 }
 
+void check_tool_film_clears_rear(const LensToolOptions& o, const LensSystem& lens) {
+  check_rear_rim_clears_film(lens, o.film_mm != 0 ? "--film" : "");
+}
+
 void print_skipped_keywords(const LensPrescription& lens, std::ostream& out) {
   if (lens.skipped.empty()) return;
   // The lines are the file's: escaped, so that no byte of it acts on the terminal.
-  out << printable_text(lens.path) << ": skipped " << lens.skipped.size() << " keyword lines that do not change the optics:\n";
-  for (const std::string& s : lens.skipped) out << "  " << printable_text(s) << "\n";
+  out << printable_inline(lens.path) << ": skipped " << lens.skipped.size()
+      << " keyword lines that do not change the optics:\n";
+  for (const std::string& s : lens.skipped) out << "  " << printable_inline(s) << "\n";
 }
 
 LensSystem open_lens_for_tool(const LensToolOptions& o, InfinityFocus infinity_focus) {

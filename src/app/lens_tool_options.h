@@ -48,6 +48,11 @@ enum class InfinityFocus {
 // real infinity focus and no --film.
 LensSystem open_lens_for_tool(const LensToolOptions& options, InfinityFocus infinity_focus);
 
+// check_rear_rim_clears_film (pupils) before a tool samples the rear plane: a rear surface
+// reaching past the film names --film when it was given, else the lens file's rear surface
+// (the film is where the file or the infinity focus put it).
+void check_tool_film_clears_rear(const LensToolOptions& options, const LensSystem& lens);
+
 // The keyword lines the lens reader skipped (LensPrescription::skipped), for --verbose.
 void print_skipped_keywords(const LensPrescription& lens, std::ostream& out);
 

@@ -72,7 +72,10 @@ int main(int argc, char** argv) {
     return 128 + e.signal_number;
   } catch (const lr::InputError& e) {
     lr::remove_registered_temporaries();
-    std::fprintf(stderr, "lensrender: %s\n", lr::printable_message(e.what()).c_str());
+    // From its parts, not what(): a NUL byte of the input would end what() early.
+    const std::string where = e.location().to_string();
+    std::fprintf(stderr, "lensrender: %s\n",
+                 lr::printable_message(where + (where.empty() ? "" : ": ") + e.message()).c_str());
     return 2;
   } catch (const std::exception& e) {
     lr::remove_registered_temporaries();

@@ -212,7 +212,7 @@ void run_merge_command(const MergeOptions& o) {
                                                     return s;
                                                   }();
     std::printf("lensrender merge: %zu shards of %zu image%s in %s; wrote %s\n", parts.size(), images.size(),
-                images.size() == 1 ? "" : "s", format_duration(wall_s).c_str(), printable_text(listed).c_str());
+                images.size() == 1 ? "" : "s", format_duration(wall_s).c_str(), printable_inline(listed).c_str());
     std::fflush(stdout);
   }
 }

@@ -13,6 +13,7 @@
 #include "app/partial_render_file.h"
 #include "core/error.h"
 #include "io/image_io.h"
+#include "pupils/exit_pupil.h"
 
 namespace lr {
 namespace fs = std::filesystem;
@@ -254,6 +255,10 @@ void configure_image(const RenderPlan& plan, PlannedImage& image) {
     // Its errors name --focus, or the lens file for a lens that forms no real image.
     lens->set_film_distance_mm(film_distance_for_focus(*lens, focus_m));
   }
+  // Before the scene loads: a rear surface reaching past the film names what put the film
+  // there, the lens file's rear surface when no option did (issue 25).
+  if (!plan.focus_pixel)
+    check_rear_rim_clears_film(*lens, p.value("--film") ? "--film" : p.value("--focus") ? "--focus" : "");
   image.lens = std::move(lens);
 }
 

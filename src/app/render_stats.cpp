@@ -113,7 +113,7 @@ void print_summary_line(const RenderPlan& plan, const RunStats& run, const std::
   std::printf("lensrender: %s wall (%s rendering), %s M samples/s, %s Mrays/s, lens survival %.1f%%%s; wrote %s\n",
               format_duration(run.wall_s).c_str(), format_duration(total.render_s).c_str(),
               format_significant(samples_per_s * 1e-6, 3).c_str(), format_significant(rays_per_s * 1e-6, 3).c_str(),
-              100.0 * total.lens_survival(), by_radius.c_str(), printable_text(listed).c_str());
+              100.0 * total.lens_survival(), by_radius.c_str(), printable_inline(listed).c_str());
   std::fflush(stdout);
 }
 

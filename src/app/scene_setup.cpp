@@ -148,7 +148,8 @@ std::unique_ptr<const LoadedScene> load_planned_scene(RenderPlan& plan) {
   apply_environment(plan, scene);
   for (const auto& w : scene.warnings) std::fprintf(stderr, "warning: %s\n", printable_message(w).c_str());
   if (!scene_has_light(scene))
-    std::fprintf(stderr, "warning: %s: the scene has no light and no --env; the image will be black\n", o.scene.c_str());
+    std::fprintf(stderr, "warning: %s: the scene has no light and no --env; the image will be black\n",
+                 printable_inline(o.scene).c_str());
   loaded->world_from_film = place_camera(o, scene);
   loaded->accel = std::make_unique<Accel>(scene);
   return loaded;
@@ -170,8 +171,9 @@ void focus_planned_images(RenderPlan& plan, const LoadedScene& loaded) {
     const std::optional<double> asked_m = image.point.value("--focus");
     image.focus_m = asked_m ? *asked_m : focus_distance_for_film(*image.lens, image.film_mm);
     if (plan.focus_pixel && !plan.options.quiet)
-      std::printf("autofocus on pixel %s: film %s mm (in focus at %s m from the film)\n", plan.options.focus_on->c_str(),
-                  format_significant(image.film_mm).c_str(), format_significant(image.focus_m, 4).c_str());
+      std::printf("autofocus on pixel %s: film %s mm (in focus at %s m from the film)\n",
+                  printable_inline(*plan.options.focus_on).c_str(), format_significant(image.film_mm).c_str(),
+                  format_significant(image.focus_m, 4).c_str());
   }
 }
 

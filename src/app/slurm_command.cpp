@@ -147,13 +147,18 @@ void run_slurm_command(const RenderOptions& r, const SlurmOptions& s) {
   const std::string merge_id = sbatch(merge_path, array_id.empty() ? std::vector<std::string>{}
                                                                    : std::vector<std::string>{"--dependency=afterok:" + array_id});
   if (array_id.empty())
-    std::printf("lensrender slurm: all %zu shards are done; submitted merge job %s\n", total, merge_id.c_str());
+    std::printf("lensrender slurm: all %zu shards are done; submitted merge job %s\n", total,
+                printable_inline(merge_id).c_str());
   else
-    std::printf("lensrender slurm: submitted job array %s (%zu of %zu shards) and merge job %s (after the array succeeds)\n",
-                array_id.c_str(), run.missing.size(), total, merge_id.c_str());
-  std::printf("  follow: squeue -j %s%s; logs: %s.slurm-*.log; result: %s (the same command again resubmits what failed)\n",
-              array_id.empty() ? "" : (array_id + ",").c_str(), merge_id.c_str(), printable_text(run.output).c_str(),
-              printable_text(run.plan.series() ? run.output + "_*" : output_paths_for(run.output, "").front()).c_str());
+    std::printf(
+        "lensrender slurm: submitted job array %s (%zu of %zu shards) and merge job %s (after the array succeeds)\n",
+        printable_inline(array_id).c_str(), run.missing.size(), total, printable_inline(merge_id).c_str());
+  // The job ids are what sbatch printed: escaped like the paths.
+  std::printf(
+      "  follow: squeue -j %s%s; logs: %s.slurm-*.log; result: %s (the same command again resubmits what failed)\n",
+      printable_inline(array_id.empty() ? "" : array_id + ",").c_str(), printable_inline(merge_id).c_str(),
+      printable_inline(run.output).c_str(),
+      printable_inline(run.plan.series() ? run.output + "_*" : output_paths_for(run.output, "").front()).c_str());
   std::fflush(stdout);
 }
 

@@ -56,14 +56,18 @@ bool is_invisible_or_control(std::string_view text, size_t i, size_t n) {
          (cp >= 0x2066 && cp <= 0x2069) || cp == 0xfeff;
 }
 
+// Which layout characters pass unescaped.
+enum class Layout { None, Tabs, TabsAndNewlines };
+
 // Appends text with unprintable bytes as \xNN until about max_chars characters are out;
 // returns how many bytes of text it used.
-size_t append_escaped(std::string& out, std::string_view text, size_t max_chars, bool keep_layout) {
+size_t append_escaped(std::string& out, std::string_view text, size_t max_chars, Layout layout) {
   static const char* hex = "0123456789abcdef";
   size_t chars = 0, i = 0;
   while (i < text.size() && chars < max_chars) {
     const unsigned char c = static_cast<unsigned char>(text[i]);
-    if ((c >= 0x20 && c < 0x7f) || (keep_layout && (c == '\n' || c == '\t'))) {
+    if ((c >= 0x20 && c < 0x7f) || (layout != Layout::None && c == '\t') ||
+        (layout == Layout::TabsAndNewlines && c == '\n')) {
       out += char(c);
       ++i;
     } else if (const size_t n = c >= 0x80 ? utf8_sequence_length(text, i) : 0;
@@ -85,7 +89,7 @@ size_t append_escaped(std::string& out, std::string_view text, size_t max_chars,
 
 std::string quote_input(std::string_view text, size_t max_chars) {
   std::string out = "'";
-  const size_t used = append_escaped(out, text, max_chars, false);
+  const size_t used = append_escaped(out, text, max_chars, Layout::None);
   out += "'";
   if (used < text.size()) {
     out.insert(out.size() - 1, "...");
@@ -95,15 +99,22 @@ std::string quote_input(std::string_view text, size_t max_chars) {
 }
 
 std::string printable_message(std::string_view text, size_t max_chars) {
+  while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.remove_suffix(1);
   std::string out;
-  const size_t used = append_escaped(out, text, max_chars, true);
+  const size_t used = append_escaped(out, text, max_chars, Layout::Tabs);
   if (used < text.size()) out += "... (message cut at " + std::to_string(max_chars) + " characters)";
   return out;
 }
 
 std::string printable_text(std::string_view text) {
   std::string out;
-  append_escaped(out, text, text.size(), true);
+  append_escaped(out, text, text.size(), Layout::TabsAndNewlines);
+  return out;
+}
+
+std::string printable_inline(std::string_view text) {
+  std::string out;
+  append_escaped(out, text, text.size(), Layout::Tabs);
   return out;
 }
 

@@ -42,12 +42,17 @@ size_t utf8_sequence_length(std::string_view text, size_t i);
 // to about max_chars characters with "..." and the full length, so that a 1 MB line or
 // raw binary never reaches the terminal.
 std::string quote_input(std::string_view text, size_t max_chars = 60);
-// A whole message for the terminal: the same escaping (newlines and tabs kept), cut to
-// max_chars. `main` passes every message it prints through this.
+// A whole message for the terminal, one line: the same escaping (tabs kept, a newline
+// inside as \x0a, so that no input can start a line of its own; trailing newlines
+// dropped), cut to max_chars. `main` and every warning pass what they print through this.
 std::string printable_message(std::string_view text, size_t max_chars = 2000);
 // A command's whole output for the terminal (`lens info`, which echoes a lens file's name,
 // comments and glass names): the same escaping, newlines and tabs kept, nothing cut.
 std::string printable_text(std::string_view text);
+// A piece of user input inside a line of output or a metadata value (a file name, a lens
+// name, a comment, a job id): the same escaping, a newline as \x0a (tabs kept), nothing
+// cut, no quotes.
+std::string printable_inline(std::string_view text);
 
 }  // namespace lr
 

@@ -8,21 +8,41 @@
 namespace lr {
 
 std::string escape_xml(std::string_view text) {
+  // Bytes that are not printable UTF-8 (control characters, which XML 1.0 forbids even as
+  // character references, C1 controls, invalid UTF-8 in a file declared UTF-8) are shown as
+  // \xNN, as on the terminal (issue 25); a newline too, since every text here is one line.
+  const std::string printable = printable_inline(text);
   std::string out;
-  out.reserve(text.size());
-  for (char c : text) {
+  out.reserve(printable.size());
+  for (char c : printable) {
     switch (c) {
       case '&': out += "&amp;"; break;
       case '<': out += "&lt;"; break;
       case '>': out += "&gt;"; break;
       case '"': out += "&quot;"; break;
       case '\'': out += "&apos;"; break;
+      case '\t': out += "&#9;"; break;  // an attribute value would turn a raw tab into a space
       default:
-        // Control characters other than tab/newline are not allowed in XML 1.0.
-        if (static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\n' && c != '\r')
-          out += ' ';
-        else
-          out += c;
+        out += c;
+    }
+  }
+  return out;
+}
+
+std::string escape_uri_path(std::string_view path) {
+  // RFC 3986: unreserved characters and '/' stay; every other byte (a space, '#', '?', '%',
+  // non-ASCII, control bytes) is %XX, so the name is one path and nothing else.
+  static const char* hex = "0123456789ABCDEF";
+  std::string out;
+  for (const char ch : path) {
+    const auto c = static_cast<unsigned char>(ch);
+    if ((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '-' || c == '.' ||
+        c == '_' || c == '~' || c == '/') {
+      out += char(c);
+    } else {
+      out += '%';
+      out += hex[c >> 4];
+      out += hex[c & 15];
     }
   }
   return out;
@@ -97,8 +117,8 @@ void SvgWriter::rect(Vec2d corner, Vec2d size, std::string_view attributes) {
         << format_number(size.x, 2) << "\" height=\"" << format_number(size.y, 2) << "\" " << attributes << "/>\n";
 }
 
-void SvgWriter::image(Vec2d corner, Vec2d size, std::string_view href, std::string_view attributes) {
-  const std::string h = escape_xml(href);
+void SvgWriter::image(Vec2d corner, Vec2d size, std::string_view file_name, std::string_view attributes) {
+  const std::string h = escape_xml(escape_uri_path(file_name));
   m_out << "<image xmlns:xlink=\"http://www.w3.org/1999/xlink\" x=\"" << format_number(corner.x, 2) << "\" y=\""
         << format_number(corner.y, 2) << "\" width=\"" << format_number(size.x, 2) << "\" height=\""
         << format_number(size.y, 2) << "\" href=\"" << h << "\" xlink:href=\"" << h << "\" " << attributes << "/>\n";

@@ -10,8 +10,12 @@
 
 namespace lr {
 
-// Escapes &, <, >, " and ' for XML text and attribute values.
+// XML text and attribute values: &, <, >, " and ' escaped, and every byte that is not
+// printable UTF-8 shown as \xNN (printable_inline), so the file is valid XML for any input.
 std::string escape_xml(std::string_view text);
+// A relative file name as a URI reference (an href): bytes other than unreserved ones and
+// '/' percent-encoded.
+std::string escape_uri_path(std::string_view path);
 // Shortest of fixed notation with `decimals` digits after the point, trailing zeros cut.
 std::string format_number(double value, int decimals = 3);
 
@@ -28,8 +32,9 @@ class SvgWriter {
   void path(std::string_view d, std::string_view attributes);
   void circle(Vec2d centre, double radius, std::string_view attributes);
   void rect(Vec2d corner, Vec2d size, std::string_view attributes);
-  // An image file drawn into the rectangle (href and SVG 1.1's xlink:href).
-  void image(Vec2d corner, Vec2d size, std::string_view href, std::string_view attributes);
+  // An image file drawn into the rectangle (href and SVG 1.1's xlink:href): file_name
+  // relative to the SVG, percent-encoded here.
+  void image(Vec2d corner, Vec2d size, std::string_view file_name, std::string_view attributes);
   // A small "x" marker (two lines in one path).
   void cross(Vec2d centre, double half_size, std::string_view attributes);
   void text(Vec2d at, std::string_view text, std::string_view attributes);

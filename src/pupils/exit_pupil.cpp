@@ -25,11 +25,18 @@ double rear_rim_z_mm(const LensSystem& lens) {
   return lens.rear_z_mm() - rear.shape.sag_toward_film_mm(rear.aperture_radius_mm);
 }
 
+// The error of check_rear_rim_clears_film: the option, or the rear surface's line.
+InputError film_error(const LensSystem& lens, const std::string& film_option, const std::string& message) {
+  if (!film_option.empty()) return InputError::for_option(film_option, message);
+  const LensPrescription& rx = lens.prescription();
+  return InputError(FileLoc{rx.path, rx.surfaces.back().source_line}, message);
+}
+
 // An even asphere's sag need not be largest at its rim: rear_sampling_radius_mm bounds the
 // crossing heights by the sag's range over the clear aperture (sag_max_mm, with the
 // tracer's margin), so all of it must lie in front of the film (issue 25: a rear surface
 // that bulged past the film plane hit an internal check).
-void check_rear_asphere_clears_film(const LensSystem& lens) {
+void check_rear_asphere_clears_film(const LensSystem& lens, const std::string& film_option) {
   const LensSystem::Surface& rear = lens.surfaces().back();
   if (rear.shape.kind != SurfaceKind::EvenAsphere || lens.rear_z_mm() - rear.shape.sag_max_mm > 0.0) return;
   char msg[320];
@@ -38,15 +45,15 @@ void check_rear_asphere_clears_film(const LensSystem& lens) {
                 "its clear aperture, up to or past the film plane: the film must be more than %.6g mm from the rear vertex",
                 lens.film_distance_mm(), lens.prescription().surfaces.back().source_line, rear.shape.sag_max_mm,
                 rear.shape.sag_max_mm);
-  throw InputError::for_option("--film", msg);
+  throw film_error(lens, film_option, msg);
 }
 
 }  // namespace
 
-void check_rear_rim_clears_film(const LensSystem& lens) {
+void check_rear_rim_clears_film(const LensSystem& lens, const std::string& film_option) {
   const double z_rim = rear_rim_z_mm(lens);
   if (z_rim > 0.0) {
-    check_rear_asphere_clears_film(lens);
+    check_rear_asphere_clears_film(lens, film_option);
     return;
   }
   const LensPrescription& rx = lens.prescription();
@@ -55,7 +62,7 @@ void check_rear_rim_clears_film(const LensSystem& lens) {
                 "at film %.6g mm the rim of the rear surface (line %d) lies %.6g mm behind the film plane: the film "
                 "must be more than %.6g mm from the rear vertex",
                 lens.film_distance_mm(), rx.surfaces.back().source_line, -z_rim, lens.film_distance_mm() - z_rim);
-  throw InputError::for_option("--film", msg);
+  throw film_error(lens, film_option, msg);
 }
 
 double rear_sampling_radius_mm(const LensSystem& lens, double film_radius_mm) {

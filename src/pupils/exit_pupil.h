@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <optional>
 #include <span>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -30,10 +31,13 @@ namespace lr {
 // meets the plane at height a d / z_rim + h |1 - d / z_rim| at most.
 // Requires the rear surface's rim in front of the film (check_rear_rim_clears_film).
 double rear_sampling_radius_mm(const LensSystem& lens, double film_radius_mm);
-// Throws InputError naming --film when the film plane cuts the rear surface (its rim lies
-// behind the film: a lens too close to the film, or a rear surface bulging toward it).
+// Throws InputError naming film_option when the film plane cuts the rear surface (its rim
+// lies behind the film: a lens too close to the film, or a rear surface bulging toward it).
 // Called by everything that samples the rear plane (pupil tables, surveys, the camera).
-void check_rear_rim_clears_film(const LensSystem& lens);
+// Where the film distance is not the user's (a .zmx's image distance, the infinity focus),
+// callers check first with film_option "": the error then names the lens file and its rear
+// surface's line, since no option put the film there.
+void check_rear_rim_clears_film(const LensSystem& lens, const std::string& film_option = "--film");
 
 // Film irradiance per unit radiance carried by one camera ray (Kolb et al. 1995 eq. 4):
 // E = integral of L cos(theta) cos(theta') / |x' - x|^2 dA'. With x' on the rear-vertex

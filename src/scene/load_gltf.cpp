@@ -884,6 +884,34 @@ class GltfLoader {
   std::map<int, int> m_image_texture;  // glTF image -> the first Scene::textures entry made of it
 };
 
+// tinygltf turns extras and extensions into nested Values recursively, one stack frame per
+// level: 20,000 nested arrays overflowed the stack (issue 25, as for JSON lenses). No glTF
+// needs more than a few dozen levels, so the nesting is bounded before anything is parsed.
+constexpr size_t kMaxJsonDepth = 256;
+
+// Throws at the bracket of `json` (a .gltf, or a .glb's JSON chunk) that nests deeper than
+// kMaxJsonDepth arrays and objects; brackets inside strings do not count. The place is a
+// line and column in a .gltf, the file alone for a .glb.
+void check_json_nesting(std::string_view json, const std::string& path, bool text_file) {
+  size_t depth = 0;
+  int line = 1;
+  size_t line_start = 0;
+  for (size_t i = 0; i < json.size(); ++i) {
+    const char c = json[i];
+    if (c == '\n') {
+      ++line;
+      line_start = i + 1;
+    } else if (c == '"') {
+      for (++i; i < json.size() && json[i] != '"'; ++i) i += json[i] == '\\';
+    } else if ((c == '{' || c == '[') && ++depth > kMaxJsonDepth) {
+      throw InputError(text_file ? FileLoc{path, line, int(i - line_start) + 1} : FileLoc{path},
+                       "invalid glTF: nested deeper than " + std::to_string(kMaxJsonDepth) + " arrays and objects");
+    } else if ((c == '}' || c == ']') && depth > 0) {
+      --depth;
+    }
+  }
+}
+
 }  // namespace
 
 Scene load_gltf(const std::string& path, const LoadOptions& options) {
@@ -899,6 +927,14 @@ Scene load_gltf(const std::string& path, const LoadOptions& options) {
 
 Scene load_gltf_from_memory(std::string_view bytes, const std::string& path, const LoadOptions& options) {
   const bool binary = bytes.size() >= 4 && bytes.substr(0, 4) == "glTF";
+  if (!binary) {
+    check_json_nesting(bytes, path, true);
+  } else if (bytes.size() >= 20) {
+    // .glb: a 12-byte header, then the JSON chunk's length (little-endian) and type.
+    uint32_t length = 0;
+    for (int k = 3; k >= 0; --k) length = length << 8 | static_cast<unsigned char>(bytes[12 + size_t(k)]);
+    check_json_nesting(bytes.substr(20, length), path, false);
+  }
 
   ImageContext images;
   images.gltf_path = path;

@@ -3,7 +3,7 @@ lr_add_test_executable(test_app_units app_units_test.cpp)
 target_link_libraries(test_app_units PRIVATE lr_app)
 
 # End-to-end runs of the built executable on tiny scenes written by the tests.
-lr_add_test_executable(test_cli cli_test.cpp hardening_cli_test.cpp output_safety_test.cpp)
+lr_add_test_executable(test_cli cli_test.cpp hardening_cli_test.cpp output_safety_test.cpp echo_escape_test.cpp)
 target_link_libraries(test_cli PRIVATE lr_lens_tools PkgConfig::OIIO)
 target_compile_definitions(test_cli PRIVATE LR_LENSRENDER_BINARY="$<TARGET_FILE:lensrender>"
                                             LR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

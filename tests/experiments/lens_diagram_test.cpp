@@ -195,6 +195,14 @@ TEST(Svg, EscapesMarkupInText) {
   const std::string doc = svg.finish();
   EXPECT_NE(doc.find("<title>t&lt;&amp;&gt;</title>"), std::string::npos);
   EXPECT_NE(doc.find(">x &lt; y &amp; z</text>"), std::string::npos);
+  // Bytes XML 1.0 forbids (C0 controls, even as references), C1 controls and invalid UTF-8
+  // in a file declared UTF-8 are shown as \xNN (issue 25); UTF-8 text stays.
+  EXPECT_EQ(escape_xml("t\x1b]0;x\x07 \x1b[2J\n\xc2\x9b\xe9 \xc3\xa9"),
+            "t\\x1b]0;x\\x07 \\x1b[2J\\x0a\\xc2\\x9b\\xe9 \xc3\xa9");
+  EXPECT_EQ(escape_xml(std::string("a\0b", 3)), "a\\x00b");
+  // A file name as an href: one relative path, whatever its bytes.
+  EXPECT_EQ(escape_uri_path("my plot#1?%.png"), "my%20plot%231%3F%25.png");
+  EXPECT_EQ(escape_uri_path("a\x1b\"<.png"), "a%1B%22%3C.png");
   EXPECT_EQ(format_number(-0.0001, 3), "0");
   EXPECT_EQ(format_number(2.50, 3), "2.5");
 }

@@ -42,10 +42,23 @@ TEST(ErrorMessages, ValidUtf8StaysReadable) {
   EXPECT_NE(q.find("...' (300 bytes)"), std::string::npos) << q;
 }
 
-TEST(ErrorMessages, PrintableMessageKeepsLinesAndCuts) {
-  EXPECT_EQ(printable_message("a: b\n\tc\x07"), "a: b\n\tc\\x07");
+TEST(ErrorMessages, PrintableMessageIsOneLineAndCut) {
+  // A newline inside (a file name's, a glTF node name's) would start a line the input wrote
+  // (issue 25): \x0a. Tabs stay; trailing newlines (a library's message) go.
+  EXPECT_EQ(printable_message("a: b\n\tc\x07"), "a: b\\x0a\tc\\x07");
+  EXPECT_EQ(printable_message("cannot read image: bad\n\n"), "cannot read image: bad");
+  EXPECT_EQ(printable_message("x.gltf: node 'n\nlensrender: fake'"), "x.gltf: node 'n\\x0alensrender: fake'");
   const std::string cut = printable_message(std::string(5000, 'y'), 100);
   EXPECT_EQ(cut, std::string(100, 'y') + "... (message cut at 100 characters)");
+}
+
+TEST(ErrorMessages, PrintableTextKeepsLinesAndInlineDoesNot) {
+  // A whole output (lens info) keeps its layout; a piece of input inside a line does not.
+  EXPECT_EQ(printable_text("a\n\tb\x1b]0;t\x07\n"), "a\n\tb\\x1b]0;t\\x07\n");
+  EXPECT_EQ(printable_inline("a\nb\tc\x1b[2J\r"), "a\\x0ab\tc\\x1b[2J\\x0d");
+  EXPECT_EQ(printable_inline(std::string("nul\0byte", 8)), "nul\\x00byte");
+  EXPECT_EQ(printable_inline("caf\xc3\xa9 \xe9"), "caf\xc3\xa9 \\xe9") << "UTF-8 stays, Latin-1 does not";
+  EXPECT_EQ(printable_inline(std::string(5000, 'z')).size(), 5000u) << "nothing cut";
 }
 
 }  // namespace
