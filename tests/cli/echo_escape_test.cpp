@@ -243,7 +243,7 @@ TEST_F(CliEchoes, SceneNamesInWarningsAndErrors) {
   EXPECT_EQ(read_image(m_dir / "dark.exr").str("lensrender:scene"), "input_\\x1b]0;t\\x07\\x0alensrender: fake.gltf");
   // OBJ: a material name in a warning (quoted where it is made) and a texture path in an error.
   write_file(m_dir / "input_m.mtl",
-             "newmtl m\x1b]0;t\x07\nKd 1 1 1\nd 0.5\nnewmtl t\nKd 1 1 1\nmap_Kd tex\x1b[2J.png\n");
+             "newmtl m\x1b]0;t\x07\nKd 1 1 1\nbump b.png\nnewmtl t\nKd 1 1 1\nmap_Kd tex\x1b[2J.png\n");
   write_file(m_dir / "input_m.obj",
              "mtllib input_m.mtl\nv -1 -1 -3\nv 1 -1 -3\nv 1 1 -3\nv -1 1 -3\nusemtl m\x1b]0;t\x07\nf 1 2 3\nusemtl "
              "t\nf 1 3 4\n");
@@ -256,7 +256,7 @@ TEST_F(CliEchoes, SceneNamesInWarningsAndErrors) {
   const RunResult warned = run("input_m.obj --allow-missing-textures -o m.exr" + camera + kTiny);
   EXPECT_EQ(warned.exit_code, 0) << warned.err;
   EXPECT_FALSE(has_raw_control_bytes(warned.err)) << warned.err;
-  EXPECT_TRUE(contains(warned.err, "material 'm\\x1b]0;t\\x07'")) << warned.err;
+  EXPECT_TRUE(contains(warned.err, "is not modelled; ignored on 1 material ('m\\x1b]0;t\\x07')")) << warned.err;
 }
 
 TEST_F(CliEchoes, DeeplyNestedGltfIsAnInputError) {
