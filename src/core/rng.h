@@ -2,7 +2,11 @@
 // dimension), never on the thread, so an image is bit-identical for any thread count
 // (../shared/DESIGN.md §2).
 #pragma once
+#include <algorithm>
 #include <cstdint>
+#if defined(__GFNI__) && defined(__SSE2__)
+#include <immintrin.h>
+#endif
 
 #include "core/vec.h"
 
@@ -36,22 +40,128 @@ class Pcg32 {
   uint64_t m_inc = 0;
 };
 
+uint32_t reverse_bits_u32_portable(uint32_t v);
+
+// Reverses the 32 bits of v. The sampler reverses three times per 2D sample, so with GFNI
+// (AVX-512-era x86) the bytes' bits reverse in one affine transform over GF(2) (the matrix
+// 0x8040201008040201 maps bit i of each byte to bit 7 - i) and bswap reverses the bytes.
+inline uint32_t reverse_bits_u32(uint32_t v) {
+#if defined(__GFNI__) && defined(__SSE2__)
+  const __m128i bytes_reversed =
+      _mm_gf2p8affine_epi64_epi8(_mm_cvtsi32_si128(int(v)), _mm_set1_epi64x(0x8040201008040201LL), 0);
+  return __builtin_bswap32(uint32_t(_mm_cvtsi128_si32(bytes_reversed)));
+#else
+  return reverse_bits_u32_portable(v);
+#endif
+}
+
+namespace sobol_detail {
+
+// Sobol dimension 1 is linear over GF(2): x(index) = XOR of direction numbers v_k for the set
+// bits k of index, with v_0 = 2^31 and v_k = v_{k-1} ^ (v_{k-1} >> 1). Tabulating the XOR of
+// each byte's direction numbers turns the 32-step loop into four lookups. `reversed` holds
+// the same XORs bit-reversed, for the sampler, which works on bit-reversed values.
+struct Dimension1Table {
+  uint32_t byte_xor[4][256];
+  uint32_t reversed[4][256];
+};
+extern const Dimension1Table kDimension1;
+
+inline uint32_t dimension1(const uint32_t (&t)[4][256], uint32_t index) {
+  return t[0][index & 0xffu] ^ t[1][(index >> 8) & 0xffu] ^ t[2][(index >> 16) & 0xffu] ^ t[3][index >> 24];
+}
+
+// The hashed permutation inside nested_uniform_scramble, on a bit-reversed value; the
+// multiplier is the seed's, (seed >> 16) | 1, which a caller may have computed once.
+inline uint32_t scramble_reversed(uint32_t v, uint32_t seed, uint32_t multiplier) {
+  v ^= v * 0x3d20adeau;
+  v += seed;
+  v *= multiplier;
+  v ^= v * 0x05526c56u;
+  v ^= v * 0x53a22864u;
+  return v;
+}
+inline uint32_t seed_multiplier(uint32_t seed) { return (seed >> 16) | 1u; }
+inline uint32_t scramble_reversed(uint32_t v, uint32_t seed) { return scramble_reversed(v, seed, seed_multiplier(seed)); }
+
+}  // namespace sobol_detail
+
+// What a dimension's scrambles of one pixel's sequence need, the same for all its samples:
+// the dimension's hash and the three permutations' seeds with their odd multipliers
+// (sobol_detail::scramble_reversed).
+struct DimensionKeys {
+  uint64_t key;
+  uint32_t shuffle_seed, shuffle_multiplier;
+  uint32_t x_seed, x_multiplier;
+  uint32_t y_seed, y_multiplier;
+
+  static DimensionKeys of(uint64_t pixel_key, uint32_t dimension) {
+    const uint64_t key = hash_combine(pixel_key, dimension);
+    const auto shuffle = uint32_t(key), x = uint32_t(key >> 32), y = uint32_t(mix_bits(key) >> 32);
+    using sobol_detail::seed_multiplier;
+    return {key, shuffle, seed_multiplier(shuffle), x, seed_multiplier(x), y, seed_multiplier(y)};
+  }
+};
+
+// The dimension keys of one pixel's sequence, computed when first drawn and then shared by
+// the pixel's samples: the renderer traces a pixel's samples of a pass one after another, and
+// the hashes are a third of a draw's arithmetic. Not thread-safe (one per tile renderer).
+class PixelSequence {
+ public:
+  static constexpr uint32_t kCachedDimensions = 48;
+  PixelSequence() = default;
+  PixelSequence(uint64_t seed, uint64_t pixel_index) : m_pixel_key(pixel_key_of(seed, pixel_index)) {}
+  static uint64_t pixel_key_of(uint64_t seed, uint64_t pixel_index) { return hash_combine(mix_bits(seed), pixel_index); }
+  uint64_t pixel_key() const { return m_pixel_key; }
+  // dimension < kCachedDimensions.
+  const DimensionKeys& keys(uint32_t dimension) const {
+    while (m_filled <= dimension) {
+      m_keys[m_filled] = DimensionKeys::of(m_pixel_key, m_filled);
+      ++m_filled;
+    }
+    return m_keys[dimension];
+  }
+
+ private:
+  uint64_t m_pixel_key = 0;
+  mutable uint32_t m_filled = 0;
+  mutable DimensionKeys m_keys[kCachedDimensions];
+};
+
 // Owen-scrambled, shuffled Sobol points (Burley 2020, "Practical Hash-based Owen
 // Scrambling"). Each call to get_2d() draws the next 2D dimension pair: for a fixed pixel
 // and dimension the spp samples form a scrambled (0,2)-sequence, and dimension pairs are
-// decorrelated by independent index shuffles.
+// decorrelated by independent index shuffles. The draws are inline: a path vertex takes
+// three or four of them, and the calls alone cost more than the arithmetic.
 class Sampler {
  public:
-  Sampler(uint64_t seed, uint64_t pixel_index, uint32_t sample_index);
-  float get_1d();
-  Vec2f get_2d();
-  Vec2d get_2d_double();
+  Sampler(uint64_t seed, uint64_t pixel_index, uint32_t sample_index)
+      : m_pixel_key(PixelSequence::pixel_key_of(seed, pixel_index)),
+        m_sample_index(sample_index),
+        m_reversed_index(reverse_bits_u32(sample_index)) {}
+  // The same values as Sampler(seed, pixel_index, sample_index) for the sequence's seed and
+  // pixel, with the dimension keys from `sequence`, which must outlive the sampler.
+  Sampler(const PixelSequence& sequence, uint32_t sample_index)
+      : m_pixel_key(sequence.pixel_key()),
+        m_sample_index(sample_index),
+        m_reversed_index(reverse_bits_u32(sample_index)),
+        m_sequence(&sequence) {}
+  float get_1d() { return get_2d().x; }
+  // Floats keep the top 24 of the 32 scrambled bits (round down, so never 1).
+  Vec2f get_2d() {
+    const Bits b = next_bits();
+    return {bits_to_unit_float(b.x), bits_to_unit_float(b.y)};
+  }
+  Vec2d get_2d_double() { return to_unit_doubles(next_bits()); }
   // A pair from a reserved dimension, outside the sequence get_2d walks through, so that
   // drawing it (or not) leaves every other dimension unchanged. Stratified over the sample
   // indices like any other dimension.
-  Vec2d get_2d_double_reserved(uint32_t dimension) const;
+  Vec2d get_2d_double_reserved(uint32_t dimension) const { return to_unit_doubles(bits_at(dimension)); }
   // Its first coordinate alone (the spectral camera's wavelength), for half the hashing.
-  double get_1d_double_reserved(uint32_t dimension) const;
+  double get_1d_double_reserved(uint32_t dimension) const {
+    const DimensionKeys k = DimensionKeys::of(m_pixel_key, dimension);
+    return to_unit_double(first_coordinate_bits(shuffled_index(k), k), uint32_t(mix_bits(k.key ^ m_sample_index)));
+  }
   // The spectral camera's wavelength (issue 9).
   static constexpr uint32_t kWavelengthDimension = 0x80000000u;
 
@@ -61,19 +171,48 @@ class Sampler {
     uint64_t key;   // the dimension's hash
   };
   Bits next_bits() { return bits_at(m_dimension++); }
-  Bits bits_at(uint32_t dimension) const;
-  Vec2d to_unit_doubles(const Bits& b) const;
-  uint32_t shuffled_index(uint64_t key) const;  // the sample index, shuffled per dimension
-  static uint32_t first_coordinate_bits(uint32_t shuffled, uint64_t key);  // Bits::x
-  static double to_unit_double(uint32_t bits, uint32_t low);
+
+  // With S(v, k) = reverse(P_k(reverse(v))) the nested uniform scramble (P_k: the hashed
+  // permutation) and the first Sobol dimension itself a bit reversal, the scrambled point
+  //   shuffled = S(index, k_s),  x = S(sobol_0(shuffled), k_x),  y = S(sobol_1(shuffled), k_y)
+  // simplifies to x = reverse(P_kx(shuffled)) and y = reverse(P_ky(reverse(sobol_1(shuffled)))),
+  // with reverse(sobol_1) tabulated: three bit reversals per pair instead of eight.
+  Bits bits_at(uint32_t dimension) const {
+    if (m_sequence && dimension < PixelSequence::kCachedDimensions) return bits_with(m_sequence->keys(dimension));
+    return bits_with(DimensionKeys::of(m_pixel_key, dimension));
+  }
+  Bits bits_with(const DimensionKeys& k) const {
+    const uint32_t shuffled = shuffled_index(k);
+    return {first_coordinate_bits(shuffled, k),
+            reverse_bits_u32(sobol_detail::scramble_reversed(
+                sobol_detail::dimension1(sobol_detail::kDimension1.reversed, shuffled), k.y_seed, k.y_multiplier)),
+            k.key};
+  }
+  // The sample index, shuffled per dimension.
+  uint32_t shuffled_index(const DimensionKeys& k) const {
+    return reverse_bits_u32(sobol_detail::scramble_reversed(m_reversed_index, k.shuffle_seed, k.shuffle_multiplier));
+  }
+  static uint32_t first_coordinate_bits(uint32_t shuffled, const DimensionKeys& k) {  // Bits::x
+    return reverse_bits_u32(sobol_detail::scramble_reversed(shuffled, k.x_seed, k.x_multiplier));
+  }
+  // Scrambling randomises the digits below 2^-32; a hashed sub-ulp jitter (`low`) keeps the
+  // doubles off a 2^-32 grid (matters for fine pupil tables).
+  static double to_unit_double(uint32_t bits, uint32_t low) {
+    constexpr double one_minus_epsilon = 0x1.fffffffffffffp-1;
+    return std::min((double(bits) + double(low) * 0x1p-32) * 0x1p-32, one_minus_epsilon);
+  }
+  Vec2d to_unit_doubles(const Bits& b) const {
+    const uint64_t low = mix_bits(b.key ^ m_sample_index);
+    return {to_unit_double(b.x, uint32_t(low)), to_unit_double(b.y, uint32_t(low >> 32))};
+  }
 
   uint64_t m_pixel_key;
   uint32_t m_sample_index;
   uint32_t m_reversed_index;  // reverse_bits_u32(m_sample_index)
   uint32_t m_dimension = 0;
+  const PixelSequence* m_sequence = nullptr;  // the pixel's cached dimension keys, if any
 };
 
-uint32_t reverse_bits_u32(uint32_t v);
 // Hash-based nested uniform scramble: reverse, permute with a hash whose bits only depend
 // on lower bits (Laine-Karras, constants by Vegdahl), reverse back.
 uint32_t nested_uniform_scramble(uint32_t v, uint32_t seed);

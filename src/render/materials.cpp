@@ -166,6 +166,10 @@ BsdfAtWo prepare_bsdf(const Bsdf& b, Vec3f wo) {
   if (wo.z <= 0) [[unlikely]] return {.bsdf = b, .wo = wo};
   // One aggregate initialisation: declaring the struct first and assigning its fields made
   // GCC initialise all 148 bytes from a constant (a memcpy call per path vertex) first.
+  // The Lambertian case: the general arithmetic below reduces to base / pi exactly (the
+  // specular terms are multiplied by 0, p_spec is 0); the lobe's setup is skipped.
+  if (b.specular <= 0 && b.metallic <= 0 && b.transmission <= 0 && luminance(b.base_color) > 0)
+    return {.bsdf = b, .wo = wo, .smooth = b.roughness <= kDeltaRoughness, .lambertian = true};
   const TableCoordinate r = table_coordinate(b.roughness);
   const float lambda_o = ggx_lambda(b.alpha, wo);
   const float es_o = dielectric_specular_albedo(b, r, wo.z);
@@ -297,6 +301,10 @@ std::optional<BsdfSample> sample_glass_lobe(const BsdfAtWo& p, float u_select, V
 }  // namespace
 
 BsdfEval eval_bsdf(const BsdfAtWo& p, Vec3f wi) {
+  if (p.lambertian) {
+    if (p.wo.z <= 0 || wi.z <= 0) return {};
+    return {p.bsdf.base_color * kInvPi, wi.z * kInvPi};
+  }
   if (p.p_glass > 0) [[unlikely]] return eval_with_glass(p, wi);
   return eval_opaque(p, wi);
 }

@@ -123,6 +123,10 @@ struct BsdfAtWo {
   bool smooth = false;     // the specular reflection lobes are deltas
   float p_glass = 0;       // probability of sampling the glass lobe ((1 - metallic) transmission)
   GlassLobe glass{};
+  // Only the diffuse lobe (no specular layer, metal or glass, a base that is not black): f is
+  // base / pi and the pdf cos / pi, and the fields above that only the specular lobe reads
+  // are left unset. Most surfaces of an OBJ scene (Kd alone) are this.
+  bool lambertian = false;
   // Whether every lobe is a delta: light sampling can contribute nothing.
   bool all_delta() const { return smooth && !(w_dielectric > 0) && (p_glass <= 0 || glass.smooth); }
 };

@@ -92,12 +92,13 @@ class TileRenderer {
     Chunk chunk;
     for (uint64_t first = 0; first < pairs; first += kCameraRayBatch) {
       chunk.samplers.clear();
+      chunk.pixels_started = 0;
       const int count = int(std::min<uint64_t>(kCameraRayBatch, pairs - first));
       for (int k = 0; k < count; ++k) {
         const uint64_t pair = first + uint64_t(k);
         const uint64_t local_pixel = pair / n;
         const int x = rect.x0 + int(local_pixel % tile_w), y = rect.y0 + int(local_pixel / tile_w);
-        start_sample(chunk, k, x, y, samples.begin + uint32_t(pair % n));
+        start_sample(chunk, k, x, y, samples.begin + uint32_t(pair % n), pair % n == 0 || k == 0);
       }
       trace_chunk(chunk, count, film_tile, splats, c);
     }
@@ -137,6 +138,9 @@ class TileRenderer {
  private:
   struct Chunk {
     std::vector<Sampler> samplers;
+    // The chunk's pixels' dimension keys, which their samplers draw from.
+    std::array<PixelSequence, kCameraRayBatch> sequences;
+    int pixels_started = 0;
     std::array<CameraSample, kCameraRayBatch> camera_samples;
     std::array<std::optional<CameraRay>, kCameraRayBatch> camera_rays;
     std::array<int, kCameraRayBatch> bins;
@@ -156,9 +160,11 @@ class TileRenderer {
   };
   static_assert(kCameraRayBatch <= Accel::kCoherentBatchMax);
 
-  void start_sample(Chunk& chunk, int k, int x, int y, uint32_t sample_index) const {
+  // new_pixel: the first sample of its pixel in the chunk (the chunk's samples are pixel-major).
+  void start_sample(Chunk& chunk, int k, int x, int y, uint32_t sample_index, bool new_pixel) const {
     const uint64_t pixel_index = uint64_t(y) * uint64_t(m_settings.width) + uint64_t(x);
-    Sampler& sampler = chunk.samplers.emplace_back(m_settings.seed, pixel_index, sample_index);
+    if (new_pixel) chunk.sequences[size_t(chunk.pixels_started++)] = PixelSequence(m_settings.seed, pixel_index);
+    Sampler& sampler = chunk.samplers.emplace_back(chunk.sequences[size_t(chunk.pixels_started - 1)], sample_index);
     chunk.pixel_indices[size_t(k)] = pixel_index;
     chunk.sample_indices[size_t(k)] = sample_index;
     const Vec2d film_u = sampler.get_2d_double();

@@ -157,6 +157,48 @@ TEST(Sampler, NestedUniformScrambleIsAPermutationThatKeepsPrefixes) {
   }
 }
 
+TEST(Sampler, BitReversalReversesEveryBit) {
+  // Against the definition, bit by bit: bit j of v becomes bit 31 - j (whichever instruction
+  // set reverse_bits_u32 uses on this build).
+  auto by_definition = [](uint32_t v) {
+    uint32_t r = 0;
+    for (int j = 0; j < 32; ++j)
+      if (v & (1u << j)) r |= 1u << (31 - j);
+    return r;
+  };
+  for (int j = 0; j < 32; ++j) ASSERT_EQ(reverse_bits_u32(1u << j), 1u << (31 - j)) << j;
+  Pcg32 rng(23);
+  for (int trial = 0; trial < 100000; ++trial) {
+    const uint32_t v = rng.next_u32();
+    ASSERT_EQ(reverse_bits_u32(v), by_definition(v)) << v;
+    ASSERT_EQ(reverse_bits_u32_portable(v), by_definition(v)) << v;
+  }
+}
+
+TEST(Sampler, PixelSequenceKeysGiveTheSameValues) {
+  // A sampler drawing its dimension keys from a pixel's shared table (filled lazily by
+  // whichever of the pixel's samplers gets there first) against one hashing them itself,
+  // past the table's end too, floats and doubles, and the reserved dimensions.
+  const PixelSequence sequence(77, 4321);
+  for (uint32_t i = 0; i < 64; ++i) {
+    Sampler shared(sequence, i), own(77, 4321, i);
+    const uint32_t draws = PixelSequence::kCachedDimensions - 5 + 7 * (i % 3);  // 43, 50, 57
+    for (uint32_t d = 0; d < draws; ++d) {
+      if (d % 2) {
+        const Vec2f a = shared.get_2d(), b = own.get_2d();
+        ASSERT_EQ(a.x, b.x);
+        ASSERT_EQ(a.y, b.y);
+      } else {
+        const Vec2d a = shared.get_2d_double(), b = own.get_2d_double();
+        ASSERT_EQ(a.x, b.x);
+        ASSERT_EQ(a.y, b.y);
+      }
+    }
+    ASSERT_EQ(shared.get_1d_double_reserved(Sampler::kWavelengthDimension),
+              own.get_1d_double_reserved(Sampler::kWavelengthDimension));
+  }
+}
+
 TEST(Sampler, ValuesStayInsideTheUnitSquare) {
   for (uint32_t i = 0; i < 4096; ++i) {
     Sampler s(1, 2, i);
