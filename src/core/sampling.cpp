@@ -68,14 +68,12 @@ Vec3f cosine_sample_hemisphere(Vec2f u) {
   const float ox = 2.0f * u.x - 1.0f, oy = 2.0f * u.y - 1.0f;
   if (ox == 0.0f && oy == 0.0f) return {0.0f, 0.0f, 1.0f};
   constexpr float pi_over_4 = std::numbers::pi_v<float> / 4.0f;
-  Vec2f d;
-  if (std::abs(ox) > std::abs(oy)) {
-    const Vec2f cs = cos_sin_small(pi_over_4 * (oy / ox));
-    d = {ox * cs.x, ox * cs.y};
-  } else {
-    const Vec2f cs = cos_sin_small(pi_over_4 * (ox / oy));
-    d = {oy * cs.y, oy * cs.x};
-  }
+  // The wedge is a coin flip per sample, so selects rather than branches (a mispredicted
+  // branch costs more than the map); the same arithmetic either way.
+  const bool left_right = std::abs(ox) > std::abs(oy);
+  const float r = left_right ? ox : oy;
+  const Vec2f cs = cos_sin_small(pi_over_4 * ((left_right ? oy : ox) / r));
+  const Vec2f d{r * (left_right ? cs.x : cs.y), r * (left_right ? cs.y : cs.x)};
   return {d.x, d.y, std::sqrt(std::max(0.0f, 1.0f - d.x * d.x - d.y * d.y))};
 }
 
