@@ -146,7 +146,12 @@ class Sampler {
         m_sample_index(sample_index),
         m_reversed_index(reverse_bits_u32(sample_index)),
         m_sequence(&sequence) {}
-  float get_1d() { return get_2d().x; }
+  // The first coordinate of the next pair (the pair's dimension is used up), without the
+  // second's arithmetic.
+  float get_1d() {
+    const DimensionKeys k = keys_at(m_dimension++);
+    return bits_to_unit_float(first_coordinate_bits(shuffled_index(k), k));
+  }
   // Floats keep the top 24 of the 32 scrambled bits (round down, so never 1).
   Vec2f get_2d() {
     const Bits b = next_bits();
@@ -177,9 +182,10 @@ class Sampler {
   //   shuffled = S(index, k_s),  x = S(sobol_0(shuffled), k_x),  y = S(sobol_1(shuffled), k_y)
   // simplifies to x = reverse(P_kx(shuffled)) and y = reverse(P_ky(reverse(sobol_1(shuffled)))),
   // with reverse(sobol_1) tabulated: three bit reversals per pair instead of eight.
-  Bits bits_at(uint32_t dimension) const {
-    if (m_sequence && dimension < PixelSequence::kCachedDimensions) return bits_with(m_sequence->keys(dimension));
-    return bits_with(DimensionKeys::of(m_pixel_key, dimension));
+  Bits bits_at(uint32_t dimension) const { return bits_with(keys_at(dimension)); }
+  DimensionKeys keys_at(uint32_t dimension) const {
+    if (m_sequence && dimension < PixelSequence::kCachedDimensions) return m_sequence->keys(dimension);
+    return DimensionKeys::of(m_pixel_key, dimension);
   }
   Bits bits_with(const DimensionKeys& k) const {
     const uint32_t shuffled = shuffled_index(k);

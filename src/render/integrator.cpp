@@ -158,7 +158,7 @@ Rgb trace_path_in(const PathTracer& tr, const Ray3f& camera_ray, const std::opti
 
     // Russian roulette (unbiased: survivors are divided by the survival probability).
     if (vertex >= kRouletteFromVertex) {
-      const float u_roulette = sampler.get_2d().x;
+      const float u_roulette = sampler.get_1d();
       const float survive = std::min(1.0f, max_component(beta) * eta_scale);
       if (!(u_roulette < survive)) break;
       beta /= survive;
