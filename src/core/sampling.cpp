@@ -84,18 +84,6 @@ Vec3f uniform_sample_sphere(Vec2f u) {
   return {r * std::cos(phi), r * std::sin(phi), z};
 }
 
-Vec2f uniform_sample_triangle(Vec2f u) {
-  // Heitz 2019, "A Low-Distortion Map Between Triangle and Square".
-  float b0, b1;
-  if (u.x < u.y) {
-    b0 = u.x / 2;
-    b1 = u.y - b0;
-  } else {
-    b1 = u.y / 2;
-    b0 = u.x - b1;
-  }
-  return {b1, 1.0f - b0 - b1};
-}
 
 Distribution1D::Distribution1D(std::span<const double> weights, bool guided)
     : m_weights(weights.begin(), weights.end()), m_cdf(weights.size() + 1, 0.0) {

@@ -18,8 +18,15 @@ Vec2d inverse_concentric_sample_disk(Vec2d p);
 Vec3f cosine_sample_hemisphere(Vec2f u);
 inline float cosine_hemisphere_pdf(float cos_theta) { return cos_theta * 0.318309886f; }
 Vec3f uniform_sample_sphere(Vec2f u);
-// Uniform point on a triangle as barycentrics (b1, b2); b0 = 1 - b1 - b2.
-Vec2f uniform_sample_triangle(Vec2f u);
+// Uniform point on a triangle as barycentrics (b1, b2); b0 = 1 - b1 - b2. Heitz 2019, "A
+// Low-Distortion Map Between Triangle and Square". Inline: every light sample of an area
+// light takes one.
+inline Vec2f uniform_sample_triangle(Vec2f u) {
+  const bool lower = u.x < u.y;
+  const float b0 = lower ? u.x / 2 : u.x - u.y / 2;
+  const float b1 = lower ? u.y - u.x / 2 : u.y / 2;
+  return {b1, 1.0f - b0 - b1};
+}
 
 // Power heuristic with beta = 2 (Veach 1997, eq. 9.13).
 inline float power_heuristic(float pdf_a, float pdf_b) {

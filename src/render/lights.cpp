@@ -246,7 +246,11 @@ LightSample LightSet::sample_in_frame(Vec3f p, const Framef& frame, float u_sele
     return s;
   }
   if (m_selection.size() == 0) return s;
-  const float u_local = (u_select - m_environment_probability) / (1.0f - m_environment_probability);
+  // Without an environment u_select is already the emitters' own (the same value, without
+  // the division's latency on every light sample).
+  const float u_local = m_environment_probability > 0
+                            ? (u_select - m_environment_probability) / (1.0f - m_environment_probability)
+                            : u_select;
   double pmf = 0;
   const size_t index = m_selection.sample_discrete(double(u_local), &pmf);
   const float selection = (1.0f - m_environment_probability) * float(pmf);
