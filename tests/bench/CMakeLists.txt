@@ -7,3 +7,6 @@ target_link_libraries(lens_bench PRIVATE lr_lens_tools lr_warnings)
 # Image comparison for scripts/bench-pupil: `exr_compare IMAGE REFERENCE [block_px]`, RMSE and z-tests as JSON.
 add_executable(exr_compare exr_compare.cpp)
 target_link_libraries(exr_compare PRIVATE lr_io lr_warnings)
+# Embree-only ray rate (issue 22, scripts/bench-rays): `ray_bench SCENE [rays] [threads...]`, JSON on stdout.
+add_executable(ray_bench ray_bench.cpp)
+target_link_libraries(ray_bench PRIVATE lr_scene embree TBB::tbb lr_warnings)

@@ -2,7 +2,8 @@
 // `exr_compare IMAGE REFERENCE [block_px]` prints one JSON object with
 //  - rmse: sqrt of the mean over pixels and RGB channels of (image - reference)^2, and
 //    rmse_r, rmse_g, rmse_b per channel (colour noise: the spectral camera, issue 9);
-//  - mean_image, mean_reference: the mean over pixels and channels;
+//  - mean_image, mean_reference: the mean over pixels and channels, and mean_image_rgb,
+//    mean_reference_rgb per channel (another renderer's colour: scripts/bench-pbrt);
 //  - z_mean: the mean difference over its standard error, the error from the spread of the
 //    per-pixel differences (pixels are independent estimates), a test for bias between them;
 //  - blocks, max_abs_z_block, blocks_over_4: the same z per block of block_px^2 pixels;
@@ -58,11 +59,15 @@ int main(int argc, char** argv) {
       const size_t i = (size_t(y) * size_t(im.width) + size_t(x)) * size_t(im.channels);
       return (double(im.pixels[i]) + im.pixels[i + 1] + im.pixels[i + 2]) / 3.0;
     };
-    double sum_a = 0, sum_b = 0;
+    double sum_a = 0, sum_b = 0, channel_a[3] = {0, 0, 0}, channel_b[3] = {0, 0, 0};
     for (int y = 0; y < a.height; ++y)
       for (int x = 0; x < a.width; ++x) {
         sum_a += pixel(a, x, y);
         sum_b += pixel(b, x, y);
+        for (int c = 0; c < 3; ++c) {
+          channel_a[c] += a.pixels[(size_t(y) * size_t(a.width) + size_t(x)) * size_t(a.channels) + size_t(c)];
+          channel_b[c] += b.pixels[(size_t(y) * size_t(b.width) + size_t(x)) * size_t(b.channels) + size_t(c)];
+        }
       }
     const double pixels = double(a.width) * a.height, mean_a = sum_a / pixels, mean_b = sum_b / pixels;
     constexpr double kVisible = 1e-3;  // of the image mean
@@ -124,10 +129,13 @@ int main(int argc, char** argv) {
     std::printf(
         "{\"rmse\": %.9g, \"rmse_r\": %.9g, \"rmse_g\": %.9g, \"rmse_b\": %.9g, \"mean_image\": %.9g, \"mean_reference\": %.9g, \"z_mean\": %.4f, \"blocks\": %d, "
         "\"max_abs_z_block\": %.4f, \"blocks_over_4\": %d, \"black_mismatch_blocks\": %d, \"black_in_image_blocks\": %d, \"faint_mismatch_blocks\": %d, "
-        "\"fireflies_image\": %d, \"fireflies_reference\": %d}\n",
+        "\"fireflies_image\": %d, \"fireflies_reference\": %d, \"mean_image_rgb\": [%.9g, %.9g, %.9g], "
+        "\"mean_reference_rgb\": [%.9g, %.9g, %.9g]}\n",
         std::sqrt(sum_sq / (3 * pixels)), std::sqrt(sum_sq_channel[0] / pixels), std::sqrt(sum_sq_channel[1] / pixels),
         std::sqrt(sum_sq_channel[2] / pixels), mean_a, mean_b, all.z(), bx_count * by_count, max_abs_z,
-        over_4, black_mismatch, black_in_image, faint_mismatch, fireflies(a, mean_a), fireflies(b, mean_b));
+        over_4, black_mismatch, black_in_image, faint_mismatch, fireflies(a, mean_a), fireflies(b, mean_b),
+        channel_a[0] / pixels, channel_a[1] / pixels, channel_a[2] / pixels, channel_b[0] / pixels, channel_b[1] / pixels,
+        channel_b[2] / pixels);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "exr_compare: %s\n", e.what());
     return 2;
