@@ -30,6 +30,7 @@ add_library(lr_app STATIC
   scene_setup.cpp
   slurm_command.cpp
   slurm_script.cpp
+  startup.cpp
   sweep.cpp)
 target_link_libraries(lr_app
   PUBLIC lr_lens_commands lr_render lr_io lr_scene lr_camera lr_lens_tools lr_core CLI11::CLI11 TBB::tbb

@@ -18,11 +18,13 @@
 #include "app/options.h"
 #include "app/render_command.h"
 #include "app/slurm_command.h"
+#include "app/startup.h"
 #include "core/error.h"
 #include "io/image_io.h"
 
 int main(int argc, char** argv) {
   const auto start = std::chrono::steady_clock::now();
+  lr::note_main_entry();
   lr::start_watching_interrupts();
   CLI::App app{"lensrender " LR_VERSION
                ": a path tracer whose camera is a real lens (Kolb, Mitchell, Hanrahan 1995).\n"

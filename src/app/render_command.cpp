@@ -16,6 +16,7 @@
 #include "app/render_stats.h"
 #include "app/run_identity.h"
 #include "app/scene_setup.h"
+#include "app/startup.h"
 #include "camera/camera_factory.h"
 #include "core/error.h"
 #include "render/renderer.h"
@@ -78,6 +79,7 @@ struct RunContext {
   const RunIdentity* identity;  // when the run writes or reads partial render files
   int* black_images;            // complete images in which every pixel is 0
   const RenderRunHooks& hooks;
+  Clock::time_point start;      // main's entry
   bool stopped() const { return hooks.stop ? hooks.stop->load() : interrupt_signal() != 0; }
 };
 
@@ -129,9 +131,10 @@ ImageStats render_and_write(const RunContext& run, const PlannedImage& image, si
     control.checkpoint_interval_s = plan.options.checkpoint_s;
     control.checkpoint = [&](const RenderState& s) { write_checkpoint(run, image, s); };
   }
+  const double render_start_s = seconds_since(run.start);
   const double cpu_before_s = process_cpu_seconds();
   render_passes(*run.loaded.accel, camera, plan.settings, state, control, aov_lens ? &*aov_lens : nullptr);
-  const ImageStats stats{state.stats, process_cpu_seconds() - cpu_before_s};
+  const ImageStats stats{state.stats, process_cpu_seconds() - cpu_before_s, render_start_s};
   if (run.hooks.rendered) run.hooks.rendered(plan, image, state, stats);
   if (state.complete() && every_pixel_black(state)) ++*run.black_images;
   const bool checkpointing = plan.options.checkpoint_s > 0 && !image.part_path.empty();
@@ -169,6 +172,7 @@ RenderRun run_render(const RenderOptions& options, Clock::time_point start, cons
 
   std::optional<tbb::global_control> thread_limit;
   if (options.threads > 0) thread_limit.emplace(tbb::global_control::max_allowed_parallelism, size_t(options.threads));
+  const double resident_mb_before_scene = resident_mb_now();
   const auto loaded = load_planned_scene(plan);
   focus_planned_images(plan, *loaded);
   if (plan.settings.aovs.ids) plan.id_names = id_names_json(loaded->scene);
@@ -178,9 +182,10 @@ RenderRun run_render(const RenderOptions& options, Clock::time_point start, cons
 
   RunWriter writer(plan);
   int black_images = 0;
-  const RunContext context{plan, *loaded, writer, identity ? &*identity : nullptr, &black_images, hooks};
+  const RunContext context{plan, *loaded, writer, identity ? &*identity : nullptr, &black_images, hooks, start};
   RunStats& run = result.stats;
   run.triangles = loaded->scene.stats.triangles;
+  run.resident_mb_before_scene = resident_mb_before_scene;
   try {
     for (size_t i = 0; i < plan.images.size() && !context.stopped(); ++i)
       run.add(render_and_write(context, plan.images[i], i));

@@ -7,6 +7,7 @@
 
 #include "app/json_text.h"
 #include "app/option_values.h"
+#include "app/startup.h"
 #include "core/progress.h"
 
 namespace lr {
@@ -71,6 +72,14 @@ std::string make_stats_json(const RenderPlan& plan, const RunStats& run) {
   std::string json = "{\n";
   json += "  \"wall_s\": " + format_significant(run.wall_s, 9) + ",\n";
   json += "  \"cpu_s\": " + format_significant(process_cpu_seconds(), 9) + ",\n";
+  // Start-up (issue 22): CPU time before main (the dynamic loader and static constructors),
+  // resident memory at main and before the scene, wall time from main to the first image's
+  // render (options, scene, BVH, camera and exit-pupil tables).
+  auto number_or_null = [](double v) { return std::isfinite(v) ? format_significant(v, 9) : std::string("null"); };
+  json += "  \"cpu_s_before_main\": " + number_or_null(cpu_s_before_main()) + ",\n";
+  json += "  \"rss_mb_at_main\": " + number_or_null(resident_mb_at_main()) + ",\n";
+  json += "  \"rss_mb_before_scene\": " + number_or_null(run.resident_mb_before_scene) + ",\n";
+  json += "  \"first_render_start_s\": " + number_or_null(run.images.empty() ? NAN : run.images.front().render_start_s) + ",\n";
   add_stats_fields(json, run.total, total_cpu_s, "  ");
   json += "  \"images\": " + std::to_string(plan.images.size()) + ",\n";
   json += "  \"width\": " + std::to_string(plan.width) + ",\n  \"height\": " + std::to_string(plan.height) + ",\n";

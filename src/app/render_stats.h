@@ -17,6 +17,7 @@ double process_cpu_seconds();
 struct ImageStats {
   RenderStats stats;
   double render_cpu_s = 0;
+  double render_start_s = 0;  // wall time from main's entry to the call of the renderer
 };
 
 struct RunStats {
@@ -24,6 +25,7 @@ struct RunStats {
   RenderStats total;
   double wall_s = 0;       // program start to the end of the render
   uint64_t triangles = 0;  // of the scene
+  double resident_mb_before_scene = 0;  // before the scene is loaded (startup.h)
   void add(const ImageStats& image);
 };
 

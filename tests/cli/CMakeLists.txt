@@ -5,7 +5,7 @@ target_compile_definitions(test_app_units PRIVATE LR_SOURCE_DIR="${PROJECT_SOURC
 
 # End-to-end runs of the built executable on tiny scenes written by the tests.
 lr_add_test_executable(test_cli cli_test.cpp hardening_cli_test.cpp output_safety_test.cpp echo_escape_test.cpp)
-target_link_libraries(test_cli PRIVATE lr_lens_tools PkgConfig::OIIO)
+target_link_libraries(test_cli PRIVATE lr_lens_tools PkgConfig::OIIO nlohmann_json::nlohmann_json)
 target_compile_definitions(test_cli PRIVATE LR_LENSRENDER_BINARY="$<TARGET_FILE:lensrender>"
                                             LR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_cli lensrender)

@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 
 #include <OpenImageIO/imageio.h>
+#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <cstdlib>
@@ -139,6 +140,23 @@ TEST_F(Cli, StatsFileHasTheDocumentedKeys) {
     EXPECT_NE(json.find("\"" + std::string(key) + "\":"), std::string::npos) << key;
   // 32 x 24 pixels x 2 samples.
   EXPECT_NE(json.find("\"camera_samples\": 1536,"), std::string::npos) << json;
+}
+
+// Issue 22: the start-up figures. CPU time before main is part of the process's CPU time;
+// the first render starts after main and before the run ends; both resident sets are those
+// of a live process.
+TEST_F(Cli, StatsFileReportsTheStartUp) {
+  const RunResult r = run("--film 36.36 --stats run.json -q scene.gltf" + kTiny);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json stats = nlohmann::json::parse(read_file(m_dir / "run.json"));
+  const double before_main = stats.at("cpu_s_before_main"), cpu = stats.at("cpu_s");
+  EXPECT_GT(before_main, 0);
+  EXPECT_LT(before_main, cpu);
+  const double first_render = stats.at("first_render_start_s"), wall = stats.at("wall_s");
+  EXPECT_GT(first_render, 0);
+  EXPECT_LT(first_render, wall);
+  EXPECT_GT(double(stats.at("rss_mb_at_main")), 0);
+  EXPECT_GE(double(stats.at("rss_mb_before_scene")), 0.5 * double(stats.at("rss_mb_at_main")));
 }
 
 TEST_F(Cli, SweepWritesTheGridWithMetadataAndOneExposure) {
