@@ -5,9 +5,9 @@ pbrt-v4's spectral products and lensrender's RGB products agree to well under 1%
 spheres, two boxes and one 1.2 m x 1.2 m ceiling lamp facing down; 3,442 triangles with flat
 normals (no vertex normals: both renderers shade with the geometric normal).
 
-  lensbench_scene.py DIR LENS_FILE   writes DIR/lensbench.obj + .mtl (lensrender) and
-                                     DIR/lensbench.pbrt (pbrt-v4's realistic camera) and
-                                     prints the lensrender options of the same view as JSON.
+  lensbench_scene.py DIR   writes DIR/lensbench.obj + .mtl and prints the lensrender
+                           options of the view as JSON. write_pbrt() writes the same scene
+                           for pbrt-v4's realistic camera (scripts/bench-pbrt calls it).
 
 The view: the film centre 1 m above the floor, looking 0.1 m down over 1 m; the sphere in
 focus at 1 m. Metres, +Y up, counter-clockwise front faces (the lamp emits from its front).
@@ -154,9 +154,9 @@ def triangle_count():
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 3:
-        sys.exit("usage: lensbench_scene.py DIR LENS_FILE")
-    out_dir, lens = sys.argv[1], os.path.abspath(sys.argv[2])
+    if len(sys.argv) != 2:
+        sys.exit("usage: lensbench_scene.py DIR")
+    out_dir = sys.argv[1]
     write_obj(os.path.join(out_dir, "lensbench.obj"))
     print(json.dumps({"obj": os.path.join(out_dir, "lensbench.obj"), "view": lensrender_view(),
                       "triangles": triangle_count()}))
