@@ -79,7 +79,7 @@ struct RunContext {
   const RunIdentity* identity;  // when the run writes or reads partial render files
   int* black_images;            // complete images in which every pixel is 0
   const RenderRunHooks& hooks;
-  Clock::time_point start;      // main's entry
+  Clock::time_point start;      // the run's start: main's entry in the CLI
   bool stopped() const { return hooks.stop ? hooks.stop->load() : interrupt_signal() != 0; }
 };
 

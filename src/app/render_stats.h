@@ -17,7 +17,7 @@ double process_cpu_seconds();
 struct ImageStats {
   RenderStats stats;
   double render_cpu_s = 0;
-  double render_start_s = 0;  // wall time from main's entry to the call of the renderer
+  double render_start_s = 0;  // wall time from the run's start (main's entry in the CLI) to the renderer's call
 };
 
 struct RunStats {
