@@ -592,6 +592,37 @@ def build_cornell():
     return g
 
 
+def build_highlights():
+    """Out-of-focus specular highlights (issue 21): chrome and glass spheres 3-6 m away on a dark
+    floor, lit by six lamps 1 cm across (emissive spheres, radius 5 mm) and a faint sky; the
+    camera 1 m above the floor looks down -Z at a grey card 1 m away, where it focuses. What a
+    photograph shows as bright discs (the iris's shape) are the lamps' reflections and
+    refractions: camera -> chrome or glass -> lamp paths, which only a camera path that happens
+    to hit a lamp finds."""
+    g = Gltf("highlights", "../assets/highlights/highlights.bin")
+    floor = g.material("floor", base=(0.05, 0.05, 0.05), obj=["Kd 0.05 0.05 0.05"])
+    card = g.material("card", base=(0.5, 0.5, 0.5), obj=["Kd 0.5 0.5 0.5"])
+    chrome = g.material("chrome", base=(0.95, 0.95, 0.95), metallic=1.0, roughness=0.0,
+                        obj=["Kd 0 0 0", "Ks 0.95 0.95 0.95", "illum 3"])
+    glass = g.material("glass", base=(1, 1, 1), roughness=0.0, obj=["Kd 0 0 0", "Ni 1.5", "Tf 1 1 1", "illum 7"],
+                       extensions={"KHR_materials_transmission": {"transmissionFactor": 1.0},
+                                   "KHR_materials_ior": {"ior": 1.5},
+                                   "KHR_materials_volume": {"thicknessFactor": 0.5}})
+    lamp = g.material("lamp", base=(0, 0, 0), emissive=(1.0, 0.9, 0.75), emissive_strength=20000.0,
+                      obj=["Kd 0 0 0", "Ke 20000 18000 15000"])
+    sphere = mesh_sphere(64, 32)
+    g.node("floor", "grid", mesh_grid(1), floor, translation=(0, 0, -5), scale=(12, 1, 12))
+    g.node("card", "quad", mesh_quad(), card, translation=(0.12, 0.82, -1.0), scale=(0.08, 0.08, 1))
+    for i, (x, z, r, m) in enumerate([(-0.9, -3.0, 0.25, chrome), (0.5, -3.6, 0.3, glass), (-0.2, -4.4, 0.3, chrome),
+                                      (1.2, -5.2, 0.35, chrome), (-1.4, -5.8, 0.35, glass)]):
+        g.node("sphere_%d" % i, "sphere", sphere, m, translation=(x, r, z), scale=(r, r, r))
+    lamps = [(-2.0, 2.2, -1.5), (-0.6, 2.6, -2.0), (0.8, 2.4, -1.8), (2.0, 2.0, -2.5), (-1.5, 1.6, -7.0), (1.5, 1.8, -7.5)]
+    for i, position in enumerate(lamps):
+        g.node("lamp_%d" % i, "lamp", mesh_sphere(16, 8), lamp, translation=position, scale=(0.005, 0.005, 0.005))
+    g.camera("camera", (0, 1, 0), quat_from_axis_angle((1, 0, 0), -math.radians(8.0)), DEFAULT_YFOV)
+    return g
+
+
 def write_obj(g, out_dir, obj_rel, mtl_rel, header):
     lines = ["# " + h for h in header] + ["mtllib " + os.path.basename(mtl_rel)]
     base = 1
@@ -640,15 +671,18 @@ def generate(out_dir):
         "  lensrender --lens dgauss.50mm --focus 1.6 --look-from 0,0.5,1.6 --look-at 0,0.5,0 --up 0,1,0 scenes/cornell.obj",
     ])
     cornell.write(out_dir, "scenes/cornell.gltf", "assets/cornell/cornell.bin")
+    highlights = build_highlights()
+    highlights.write(out_dir, "scenes/highlights.gltf", "assets/highlights/highlights.bin")
     return {"dof": dof.triangle_count(), "furnace": furnace.triangle_count(), "focus_chart": chart.triangle_count(),
-            "cornell": cornell.triangle_count()}
+            "cornell": cornell.triangle_count(), "highlights": highlights.triangle_count()}
 
 
 GENERATED = ["assets/dof/checker.png", "assets/dof/star.png", "assets/focus_chart/target.png",
              "scenes/dof.obj", "scenes/dof.mtl", "scenes/dof.gltf", "assets/dof/dof.bin",
              "scenes/furnace.gltf", "assets/furnace/furnace.bin",
              "scenes/focus_chart.gltf", "assets/focus_chart/focus_chart.bin",
-             "scenes/cornell.gltf", "assets/cornell/cornell.bin", "scenes/cornell.obj", "scenes/cornell.mtl"]
+             "scenes/cornell.gltf", "assets/cornell/cornell.bin", "scenes/cornell.obj", "scenes/cornell.mtl",
+             "scenes/highlights.gltf", "assets/highlights/highlights.bin"]
 
 
 def check(repo):
