@@ -361,8 +361,10 @@ MaterialTable::MaterialTable(const Scene& scene) : m_scene(scene) {
   m_default.name = "default";
   m_default.base_color = {0.8f, 0.8f, 0.8f};
   m_default.specular = 0;  // the default is grey Lambertian
-  specular_albedo_table();  // build it now, not inside the first render tile
   for (const Material& m : scene.materials) {
+    // The dielectric layer's albedo table (only a specular layer reads it): built now, not
+    // inside the first render tile, and not at all for a scene without one.
+    if (m.specular > 0) specular_albedo_table();
     const bool volume = m.is_glass() && !m.thin_walled;
     Rgb sigma{0, 0, 0};
     if (volume && m.attenuation_distance_m > 0 && std::isfinite(m.attenuation_distance_m))
