@@ -114,8 +114,13 @@ Rgb trace_path_in(const PathTracer& tr, const Ray3f& camera_ray, const std::opti
 
     // Next-event estimation: one light sample, weighted against BSDF sampling. Not at a
     // vertex whose lobes are all deltas: no light sample can lie on them.
-    if (use_nee && !bsdf.all_delta()) {
-      const LightSample ls = tr.lights.sample_in_frame(si.position, frame, u_choice.x, u_light);
+    const bool do_nee = use_nee && !bsdf.all_delta();
+    const LightSample ls = do_nee ? tr.lights.sample_in_frame(si.position, frame, u_choice.x, u_light) : LightSample{};
+    // The continuation's BSDF sample, drawn before the shadow ray is traced: it does not
+    // depend on it, and next to the light sample the two chains of divisions and square roots
+    // overlap in the CPU instead of each waiting on its own (the same values either way).
+    const std::optional<BsdfSample> bs = sample_bsdf(bsdf, u_choice.y, u_bsdf);
+    if (do_nee) {
       const float cos_g = dot(ls.wi, si.geometric_normal);
       const bool through = kGlass && cos_g < 0 && bsdf.p_glass > 0;  // through rough glass
       if (ls.pdf > 0 && !is_black(ls.li) && (cos_g > 0 || through)) {
@@ -139,8 +144,7 @@ Rgb trace_path_in(const PathTracer& tr, const Ray3f& camera_ray, const std::opti
       }
     }
 
-    // Continue the path by sampling the BSDF.
-    const std::optional<BsdfSample> bs = sample_bsdf(bsdf, u_choice.y, u_bsdf);
+    // Continue the path with the BSDF sample.
     if (!bs) break;
     const Vec3f wi = normalize(frame.to_world(bs->wi));
     // The true surface must agree with the shading frame on the side wi leaves to: no light
