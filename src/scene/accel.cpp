@@ -97,19 +97,27 @@ Vec3f load_vertex(const float* v, uint32_t i) { return {v[3 * i], v[3 * i + 1], 
 
 struct Accel::Impl {
   // What interaction() needs per Scene::instances entry.
+  // The fields a hit reads come first, one cache line, and point straight at the mesh's
+  // arrays: the chain of dependent loads from a hit to its vertices is what interaction()
+  // waits on.
   struct InstanceData {
-    const Mesh* mesh = nullptr;
+    const uint32_t* indices = nullptr;  // the mesh's triangles
+    const float* vertices = nullptr;    // Embree's buffer: world space if baked, else object space
+    // Vertex normals: in world space for baked instances (the normal matrix applied once at
+    // build, exact because it is linear), else the mesh's, and normal_matrix applies per hit;
+    // null without normals.
+    const Vec3f* normals = nullptr;
+    const Vec2f* texcoords[2] = {nullptr, nullptr};  // null where the mesh has no such set
+    const Rgb* colors = nullptr;                     // null without vertex colours
+    int material = -1;
     int mesh_index = -1;
-    const float* vertices = nullptr;  // Embree's buffer: world space if baked, else object space
     bool baked = true;
-    // Vertex normals in world space (baked instances; the normal matrix applied once at
-    // build, exact because it is linear), else null and normal_matrix applies per hit.
-    const Vec3f* world_normals = nullptr;
-    float world_from_object[12];  // row-major 3x4; used when !baked
-    float normal_matrix[9];       // inverse transpose of the 3x3 part, row-major
+    bool world_normals = false;  // normals are in world space
     // The transform mirrors (negative determinant): the winding order that means front is
     // reversed in world space (glTF 2.0, 3.7.4 "Transformations").
     bool mirrored = false;
+    float world_from_object[12];  // row-major 3x4; used when !baked
+    float normal_matrix[9];       // inverse transpose of the 3x3 part, row-major
   };
 
   const Scene* scene = nullptr;
@@ -210,7 +218,11 @@ Accel::Accel(const Scene& scene, const AccelOptions& options) : m_impl(std::make
     const MeshInstance& inst = scene.instances[i];
     const Mesh& mesh = scene.meshes[size_t(inst.mesh)];
     Impl::InstanceData& d = im.instances[i];
-    d.mesh = &mesh;
+    d.indices = mesh.indices.data();
+    d.normals = mesh.normals.empty() ? nullptr : mesh.normals.data();
+    for (int set = 0; set < 2; ++set) d.texcoords[set] = mesh.texcoords[set].empty() ? nullptr : mesh.texcoords[set].data();
+    d.colors = mesh.colors.empty() ? nullptr : mesh.colors.data();
+    d.material = mesh.material;
     d.mesh_index = inst.mesh;
     LR_CHECK(inst.world_from_object.is_finite());
     const Mat4& m = inst.world_from_object;
@@ -239,7 +251,8 @@ Accel::Accel(const Scene& scene, const AccelOptions& options) : m_impl(std::make
           normals[k] = {nm[0] * n.x + nm[1] * n.y + nm[2] * n.z, nm[3] * n.x + nm[4] * n.y + nm[5] * n.z,
                         nm[6] * n.x + nm[7] * n.y + nm[8] * n.z};
         }
-        d.world_normals = normals.data();
+        d.normals = normals.data();
+        d.world_normals = true;
       }
     } else {
       RTCScene& proto = im.prototypes[size_t(inst.mesh)];
@@ -352,8 +365,7 @@ bool Accel::occluded(const Ray3f& ray) const {
 
 SurfaceInteraction Accel::interaction(const Ray3f& ray, const Hit& hit) const {
   const Impl::InstanceData& d = m_impl->instances[hit.instance];
-  const Mesh& mesh = *d.mesh;
-  const uint32_t* tri = &mesh.indices[size_t(hit.triangle) * 3];
+  const uint32_t* tri = &d.indices[size_t(hit.triangle) * 3];
   Vec3f p[3];
   for (int k = 0; k < 3; ++k) {
     p[k] = load_vertex(d.vertices, tri[k]);
@@ -378,8 +390,7 @@ SurfaceInteraction Accel::interaction(const Ray3f& ray, const Hit& hit) const {
   si.geometric_normal = toward_ray ? ng : -ng;
 
   si.shading_normal = si.geometric_normal;
-  if (!mesh.normals.empty()) {
-    const Vec3f* normals = d.world_normals ? d.world_normals : mesh.normals.data();
+  if (const Vec3f* normals = d.normals) {
     Vec3f n = normals[tri[0]] * w + normals[tri[1]] * u + normals[tri[2]] * v;
     if (!d.world_normals) {
       const float* nm = d.normal_matrix;
@@ -392,13 +403,10 @@ SurfaceInteraction Accel::interaction(const Ray3f& ray, const Hit& hit) const {
       si.shading_normal = dot(n, si.geometric_normal) < 0 ? -n : n;
     }
   }
-  for (int s = 0; s < 2; ++s) {
-    const auto& tc = mesh.texcoords[s];
-    if (!tc.empty()) si.uv[s] = tc[tri[0]] * w + tc[tri[1]] * u + tc[tri[2]] * v;
-  }
-  if (!mesh.colors.empty())
-    si.vertex_color = mesh.colors[tri[0]] * w + mesh.colors[tri[1]] * u + mesh.colors[tri[2]] * v;
-  si.material = mesh.material;
+  for (int s = 0; s < 2; ++s)
+    if (const Vec2f* tc = d.texcoords[s]) si.uv[s] = tc[tri[0]] * w + tc[tri[1]] * u + tc[tri[2]] * v;
+  if (const Rgb* colors = d.colors) si.vertex_color = colors[tri[0]] * w + colors[tri[1]] * u + colors[tri[2]] * v;
+  si.material = d.material;
   si.mesh = d.mesh_index;
   si.triangle = hit.triangle;
   si.instance = hit.instance;
