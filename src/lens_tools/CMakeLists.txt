@@ -7,5 +7,5 @@ add_library(lr_lens_tools STATIC
   lens_diagram.cpp
   lens_plots.cpp
   svg.cpp)
-target_link_libraries(lr_lens_tools PUBLIC lr_pupils lr_lens_files lr_optics PRIVATE lr_warnings)
+target_link_libraries(lr_lens_tools PUBLIC lr_pupils lr_lens_files lr_optics PRIVATE lr_warnings TBB::tbb)
 target_compile_options(lr_lens_tools PRIVATE -fno-math-errno -fno-trapping-math)

@@ -5,6 +5,9 @@
 #include <map>
 #include <numbers>
 
+#include <tbb/parallel_for.h>
+
+#include "core/error.h"
 #include "core/rng.h"
 
 namespace lr {
@@ -18,6 +21,48 @@ struct ParaxialRay {
   double y_max = INFINITY;
   double transmittance = 1;  // product of 1 - R over the refractions
 };
+
+// A collimated beam toward the lens at field_deg (in the x-z plane, or the y-z plane for
+// `meridional`): its rays start on a plane just in front of the front cap, over a disk of
+// radius `half` about the axis wide enough to fill the cap at that angle (or the given
+// radius).
+struct CollimatedBeam {
+  double plane_z = 0;
+  double half = 0;
+  Vec3d direction;
+};
+CollimatedBeam collimated_beam(const LensSystem& lens, double field_deg, bool meridional, double beam_radius_mm) {
+  const LensSystem::Surface& front = lens.surfaces().front();
+  double sag_min = 0, sag_max = 0;
+  for (int k = 0; k <= 64; ++k) {
+    const double s = front.shape.sag_toward_film_mm(front.aperture_radius_mm * k / 64);
+    sag_min = std::min(sag_min, s), sag_max = std::max(sag_max, s);
+  }
+  const double theta = field_deg * std::numbers::pi / 180;
+  const double depth = sag_max - sag_min + 1e-3;
+  CollimatedBeam beam;
+  beam.plane_z = front.vertex_z_mm - sag_min + 1e-3;
+  beam.direction = meridional ? Vec3d{0, -std::sin(theta), -std::cos(theta)} : Vec3d{-std::sin(theta), 0, -std::cos(theta)};
+  beam.half = beam_radius_mm > 0 ? beam_radius_mm : front.aperture_radius_mm + depth * std::abs(std::tan(theta));
+  return beam;
+}
+
+// Where a ray leaving the rear toward the film meets it.
+Vec2d film_point(const LensRay& out) {
+  const double t = -out.origin.z / out.direction.z;
+  return {out.origin.x + t * out.direction.x, out.origin.y + t * out.direction.y};
+}
+
+// The surfaces a ghost can reflect at: those with reflectance (an index change), and the
+// film plane (index = surface count) with a sensor reflectance.
+std::vector<int> reflecting_surfaces(const LensSystem& lens) {
+  std::vector<int> out;
+  const int n = int(lens.surfaces().size());
+  for (int k = 0; k < n; ++k)
+    if (lens.surface_reflectance_at(k, true, 1.0, 550) > 0) out.push_back(k);
+  if (lens.reflections().sensor_reflectance > 0) out.push_back(n);
+  return out;
+}
 
 }  // namespace
 
@@ -97,19 +142,9 @@ GhostTrace trace_ghosts(const LensSystem& lens_in, double field_deg, int rays_pe
   LensReflections settings = lens.reflections();
   settings.max_reflections = 2;
   lens.set_reflections(settings);
-  const LensSystem::Surface& front = lens.surfaces().front();
-  // A plane in front of the front cap, and a beam wide enough to fill it at the field angle.
-  double sag_min = 0, sag_max = 0;
-  for (int k = 0; k <= 64; ++k) {
-    const double s = front.shape.sag_toward_film_mm(front.aperture_radius_mm * k / 64);
-    sag_min = std::min(sag_min, s), sag_max = std::max(sag_max, s);
-  }
-  const double plane_z = front.vertex_z_mm - sag_min + 1e-3;
-  const double theta = field_deg * std::numbers::pi / 180;
-  const Vec3d d{-std::sin(theta), 0, -std::cos(theta)};
-  const double depth = sag_max - sag_min + 1e-3;
-  const double half =
-      beam_radius_mm > 0 ? beam_radius_mm : front.aperture_radius_mm + depth * std::abs(std::tan(theta));
+  const CollimatedBeam beam = collimated_beam(lens, field_deg, false, beam_radius_mm);
+  const double plane_z = beam.plane_z, half = beam.half;
+  const Vec3d d = beam.direction;
   const double cell = 2 * half / rays_per_side;
   std::map<std::pair<int, int>, TracedGhost> by_pair;
   std::map<std::pair<int, int>, std::array<double, 4>> moments;  // sum w x, w y, w r^2 (about the origin)
@@ -129,8 +164,7 @@ GhostTrace trace_ghosts(const LensSystem& lens_in, double field_deg, int rays_pe
         continue;
       }
       if (o.reflections != 2) continue;
-      const double t = -out.origin.z / out.direction.z;
-      const Vec2d p{out.origin.x + t * out.direction.x, out.origin.y + t * out.direction.y};
+      const Vec2d p = film_point(out);
       const std::pair<int, int> key{o.reflected_at[1], o.reflected_at[0]};
       TracedGhost& g = by_pair[key];
       g.first = key.first, g.second = key.second;
@@ -149,6 +183,136 @@ GhostTrace trace_ghosts(const LensSystem& lens_in, double field_deg, int rays_pe
     result.ghosts.push_back(g);
   }
   return result;
+}
+
+Vec2d ghost_image_pixel_centre_mm(const GhostImage& image, int col, int row) {
+  return {-(col + 0.5 - 0.5 * image.width_px) * image.pixel_mm, (row + 0.5 - 0.5 * image.height_px) * image.pixel_mm};
+}
+
+GhostImage render_ghost_image(const LensSystem& lens, const GhostImageOptions& o) {
+  LR_CHECK(o.width_px >= 2 && o.rays_per_side >= 1 && o.film_diagonal_mm > 0 && !o.wavelengths_nm.empty());
+  GhostImage image;
+  image.width_px = o.width_px;
+  image.height_px = std::max(1, int(std::lround(o.width_px * 2.0 / 3.0)));
+  image.pixel_mm = o.film_diagonal_mm * 3 / std::sqrt(13.0) / o.width_px;  // 3:2: width = diagonal 3 / sqrt(13)
+  const double pixel_area = image.pixel_mm * image.pixel_mm;
+  std::vector<std::array<int, 2>> pairs;  // {i, j}: reflects at j, then i
+  if (o.only_pair) {
+    pairs.push_back(*o.only_pair);
+  } else {
+    const std::vector<int> reflecting = reflecting_surfaces(lens);
+    for (size_t b = 0; b < reflecting.size(); ++b)
+      for (size_t a = 0; a < b; ++a) pairs.push_back({reflecting[a], reflecting[b]});
+  }
+  size_t stats_channel = 0;
+  for (size_t c = 0; c < o.wavelengths_nm.size(); ++c)
+    if (std::abs(o.wavelengths_nm[c] - 550) < std::abs(o.wavelengths_nm[stats_channel] - 550)) stats_channel = c;
+  image.stats_wavelength_nm = o.wavelengths_nm[stats_channel];
+
+  const CollimatedBeam beam = collimated_beam(lens, o.field_deg, false, 0);
+  const int n_side = o.rays_per_side;
+  const double cell = 2 * beam.half / n_side;
+  // The beam's rays: a jittered grid over the disk (the jitter breaks the grid's moire on
+  // the film), the same for every ghost.
+  std::vector<LensRay> rays;
+  for (int a = 0; a < n_side; ++a)
+    for (int b = 0; b < n_side; ++b) {
+      const uint64_t key = hash_combine(o.seed, uint64_t(a) * uint64_t(n_side) + uint64_t(b));
+      const double x = -beam.half + (a + bits_to_unit_double(mix_bits(key))) * cell;
+      const double y = -beam.half + (b + bits_to_unit_double(mix_bits(key + 1))) * cell;
+      if (x * x + y * y <= beam.half * beam.half) rays.push_back({{x, y, beam.plane_z}, beam.direction});
+    }
+
+  for (size_t c = 0; c < o.wavelengths_nm.size(); ++c) {
+    const double nm = o.wavelengths_nm[c];
+    double direct = 0;
+    for (const LensRay& ray : rays) {
+      LensRay out;
+      const ReflectingTraceOutcome t = lens.trace_from_scene_along(ray, {-1, -1}, &out, nullptr, nm);
+      if (t.passed() && out.direction.z < 0) direct += t.trace.transmission;
+    }
+    // Each ghost into its own buffer (in parallel), summed in pair order: the image does not
+    // depend on the threads.
+    const size_t pixels = size_t(image.width_px) * size_t(image.height_px);
+    std::vector<std::vector<double>> per_pair(pairs.size());
+    std::vector<TracedGhost> stats(pairs.size());
+    tbb::parallel_for(size_t(0), pairs.size(), [&](size_t k) {
+      const std::array<int, 2>& pair = pairs[k];
+      std::vector<double>& sums = per_pair[k];
+      sums.assign(pixels, 0.0);
+      TracedGhost& g = stats[k];
+      g.first = pair[0], g.second = pair[1];
+      double mx = 0, my = 0, mr2 = 0;
+      for (const LensRay& ray : rays) {
+        LensRay out;
+        const ReflectingTraceOutcome t = lens.trace_from_scene_along(ray, {pair[1], pair[0]}, &out, nullptr, nm);
+        if (!t.passed() || t.reflections != 2 || !(out.direction.z < 0) || !(t.trace.transmission > 0)) continue;
+        const double w = t.trace.transmission;
+        const Vec2d p = film_point(out);
+        g.energy += w, ++g.rays;
+        mx += w * p.x, my += w * p.y, mr2 += w * (p.x * p.x + p.y * p.y);
+        // Bilinear splat about the point's continuous pixel position (centres at +0.5).
+        const double u = -p.x / image.pixel_mm + 0.5 * image.width_px - 0.5;
+        const double v = p.y / image.pixel_mm + 0.5 * image.height_px - 0.5;
+        if (!(u > -1 && v > -1 && u < image.width_px && v < image.height_px)) continue;
+        const int u0 = int(std::floor(u)), v0 = int(std::floor(v));
+        const double fu = u - u0, fv = v - v0;
+        for (int dv = 0; dv < 2; ++dv)
+          for (int du = 0; du < 2; ++du) {
+            const int col = u0 + du, row = v0 + dv;
+            if (col < 0 || row < 0 || col >= image.width_px || row >= image.height_px) continue;
+            sums[size_t(row) * size_t(image.width_px) + size_t(col)] += w * (du ? fu : 1 - fu) * (dv ? fv : 1 - fv);
+          }
+      }
+      if (g.rays == 0) return;
+      g.centroid_mm = {mx / g.energy, my / g.energy};
+      g.rms_radius_mm = std::sqrt(std::max(0.0, mr2 / g.energy - (g.centroid_mm.x * g.centroid_mm.x +
+                                                                   g.centroid_mm.y * g.centroid_mm.y)));
+      g.energy = direct > 0 ? g.energy / direct : 0;
+    });
+    std::vector<double> sums(pixels, 0.0);
+    for (size_t k = 0; k < pairs.size(); ++k) {
+      for (size_t i = 0; i < pixels; ++i) sums[i] += per_pair[k][i];
+      if (c == stats_channel && stats[k].rays > 0) image.ghosts.push_back(stats[k]);
+    }
+    const double scale = direct > 0 ? 1.0 / (direct * pixel_area) : 0.0;
+    for (double& v : sums) v *= scale;
+    image.channels.push_back(std::move(sums));
+  }
+  std::stable_sort(image.ghosts.begin(), image.ghosts.end(),
+                   [](const TracedGhost& a, const TracedGhost& b) { return a.energy > b.energy; });
+  return image;
+}
+
+std::vector<std::vector<Vec3d>> trace_ghost_fan(const LensSystem& lens, int first, int second, double field_deg,
+                                                int rays, double film_radius_mm, double wavelength_nm,
+                                                double lead_mm) {
+  LR_CHECK(rays >= 1 && first < second);
+  const CollimatedBeam beam = collimated_beam(lens, field_deg, true, 0);
+  // Many heights, then an even pick of those that reach the film.
+  constexpr int kHeights = 801;
+  std::vector<std::vector<Vec3d>> reaching;
+  for (int k = 0; k < kHeights; ++k) {
+    const double y = beam.half * (2.0 * k / (kHeights - 1) - 1.0);
+    const LensRay ray{{0, y, beam.plane_z}, beam.direction};
+    std::vector<LensHit> path;
+    LensRay out;
+    const ReflectingTraceOutcome t = lens.trace_from_scene_along(ray, {second, first}, &out, &path, wavelength_nm);
+    if (!t.passed() || t.reflections != 2 || !(out.direction.z < 0)) continue;
+    const Vec2d p = film_point(out);
+    if (!(std::hypot(p.x, p.y) <= film_radius_mm)) continue;
+    std::vector<Vec3d> points{ray.origin - ray.direction * lead_mm};
+    for (const LensHit& h : path) points.push_back(h.point);
+    points.push_back({p.x, p.y, 0});
+    reaching.push_back(std::move(points));
+  }
+  if (int(reaching.size()) <= rays) return reaching;
+  std::vector<std::vector<Vec3d>> picked;
+  for (int k = 0; k < rays; ++k) {
+    const size_t index = rays == 1 ? reaching.size() / 2 : size_t(std::lround(double(k) * double(reaching.size() - 1) / (rays - 1)));
+    picked.push_back(reaching[index]);
+  }
+  return picked;
 }
 
 }  // namespace lr

@@ -62,4 +62,49 @@ struct GhostTrace {
 GhostTrace trace_ghosts(const LensSystem& lens, double field_deg, int rays_per_side, double wavelength_nm = 550,
                         uint64_t seed = 1, double beam_radius_mm = 0);
 
+// The film image of a point light at infinity at field angle field_deg (the light in the
+// x-z plane toward +x), ghosts only (`lens plot --what ghosts`): for every pair of surfaces
+// with reflectance at both (and the film plane with a sensor reflectance), a collimated
+// beam over the front cap (a jittered grid) traced scene -> film along that ghost's path
+// (LensSystem::trace_from_scene_along, the lens's coatings), each ray's weight splatted
+// bilinearly into the pixel grid. One channel per wavelength; a dispersive lens is traced
+// at each one.
+struct GhostImageOptions {
+  double field_deg = 0;
+  double film_diagonal_mm = 43.27;  // the image is the 3:2 film of this diagonal
+  int width_px = 240;               // height: 2/3 of it
+  int rays_per_side = 300;          // grid across the beam's diameter, per ghost and wavelength
+  std::vector<double> wavelengths_nm{610, 550, 465};  // the picture's red, green and blue
+  std::optional<std::array<int, 2>> only_pair;        // {i, j}: that ghost alone
+  uint64_t seed = 1;
+};
+struct GhostImage {
+  int width_px = 0, height_px = 0;
+  double pixel_mm = 0;
+  // Row-major, row 0 at the top, in the picture's orientation (film -x to the right, film
+  // -y up, as the camera shows it; camera.h). Each value: the ghost power landing in the
+  // pixel per mm^2, over the power of the direct image (the unreflected beam that reaches
+  // the film, at that wavelength).
+  std::vector<std::vector<double>> channels;  // one per GhostImageOptions::wavelengths_nm
+  // Per ghost at the wavelength nearest 550 nm, brightest first: energy relative to the
+  // direct image, centroid and RMS radius on the film (the whole film plane, not only the
+  // picture), rays that reached it.
+  std::vector<TracedGhost> ghosts;
+  double stats_wavelength_nm = 550;
+};
+GhostImage render_ghost_image(const LensSystem& lens, const GhostImageOptions& options);
+// Film point (mm) of the centre of pixel (col, row).
+Vec2d ghost_image_pixel_centre_mm(const GhostImage& image, int col, int row);
+
+// A meridional fan of one ghost path for drawings: collimated rays from a point at infinity
+// at field_deg in the y-z plane (the light toward +y), at heights across the front cap,
+// traced along the path that reflects at surface `second` then `first` (scene -> film
+// order, first < second; second = surface count: the film plane). Of the rays that reach
+// the film within film_radius_mm of the axis, `rays` evenly spaced ones; each as its
+// polyline in the lens frame (mm): a start `lead_mm` in front of the front cap along the
+// ray, every surface hit, the film point.
+std::vector<std::vector<Vec3d>> trace_ghost_fan(const LensSystem& lens, int first, int second, double field_deg,
+                                                int rays, double film_radius_mm, double wavelength_nm = 550,
+                                                double lead_mm = 1000);
+
 }  // namespace lr

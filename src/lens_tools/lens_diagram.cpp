@@ -18,6 +18,9 @@ constexpr const char* kFieldColors[] = {"#1f77b4", "#2ca02c", "#17becf", "#8c564
 
 const char* field_color(size_t i) { return kFieldColors[i % std::size(kFieldColors)]; }
 
+constexpr const char* kGhostColors[] = {"#d62728", "#9467bd", "#ff7f0e", "#e377c2", "#7f7f7f"};
+const char* ghost_color(size_t i) { return kGhostColors[i % std::size(kGhostColors)]; }
+
 // The colour of monochromatic light: CIE 1931 matching functions at the nearest tabulated
 // nanometre to linear sRGB, out-of-gamut negatives clipped, scaled to the largest channel,
 // sRGB-encoded (gamma 1/2.4 approximation).
@@ -206,12 +209,18 @@ std::string draw_lens_cross_section_svg(const LensSystem& lens, const LensDrawin
       }
     }
   }
+  int ghost_rays = 0;
+  for (const LensDrawingOptions::GhostFan& fan : options.ghost_fans)
+    for (const auto& ray : fan.rays) {
+      ++ghost_rays;
+      for (size_t k = 1; k < ray.size(); ++k) y_hits = std::max(y_hits, std::abs(ray[k].y));
+    }
   const double y_ext = 1.1 * std::max(1.05 * y_lens, std::min(y_hits, 2.5 * y_lens));
   const double scale = std::min(1000.0 / (z_max - z_min), 560.0 / (2 * y_ext));
   const double margin = 40, top = 70;
   const double draw_w = (z_max - z_min) * scale, draw_h = 2 * y_ext * scale;
   const auto to_px = [&](double z, double y) { return Vec2d{margin + (z_max - z) * scale, top + (y_ext - y) * scale}; };
-  int legend_lines = int(options.field_fractions.size() + options.wavelengths_nm.size()) + 1;
+  int legend_lines = int(options.field_fractions.size() + options.wavelengths_nm.size() + options.ghost_fans.size()) + 1;
   for (RayFate f : kDeathFates) legend_lines += fate_seen[int(f)];
   const double legend_top = top + draw_h + 50;
   const Iris* iris = lens.iris();  // drawn in an inset beside the legend
@@ -220,10 +229,11 @@ std::string draw_lens_cross_section_svg(const LensSystem& lens, const LensDrawin
 
   SvgWriter svg(width, height, "Cross-section of " + lens_title(lens));
   svg.text({margin, 24}, "Cross-section of " + lens_title(lens), "class=\"title\" font-size=\"16\" font-weight=\"bold\"");
-  svg.text({margin, 44},
-           "to scale; scene on the left, film on the right; " + std::to_string(passed) + " of " +
-               std::to_string(total) + " rays pass",
-           "font-size=\"12\" fill=\"#444444\"");
+  std::string subtitle = "to scale; scene on the left, film on the right";
+  if (total > 0) subtitle += "; " + std::to_string(passed) + " of " + std::to_string(total) + " rays pass";
+  if (!options.ghost_fans.empty())
+    subtitle += "; " + std::to_string(ghost_rays) + " ghost rays from a point at infinity, reflected twice inside the lens";
+  svg.text({margin, 44}, subtitle, "font-size=\"12\" fill=\"#444444\"");
 
   // Optical axis from behind the film to the extension in front of the lens.
   svg.line(to_px(z_min, 0), to_px(z_max, 0), "class=\"axis\" stroke=\"#888888\" stroke-width=\"1\" stroke-dasharray=\"8 4 2 4\"");
@@ -278,6 +288,20 @@ std::string draw_lens_cross_section_svg(const LensSystem& lens, const LensDrawin
     }
     svg.end_group();
   }
+  // Ghost rays: the first segment, from far in front, cut at the drawing's edge.
+  for (size_t f = 0; f < options.ghost_fans.size(); ++f) {
+    svg.begin_group("class=\"ghost-fan\" stroke=\"" + std::string(ghost_color(f)) + "\" stroke-width=\"0.9\"");
+    for (const auto& ray : options.ghost_fans[f].rays) {
+      if (ray.size() < 2) continue;
+      std::vector<Vec2d> px;
+      Vec3d start = ray[0];
+      if (start.z > z_max && ray[1].z < z_max) start = ray[1] + (ray[0] - ray[1]) * ((z_max - ray[1].z) / (ray[0].z - ray[1].z));
+      px.push_back(to_px(start.z, start.y));
+      for (size_t k = 1; k < ray.size(); ++k) px.push_back(to_px(ray[k].z, ray[k].y));
+      svg.polyline(px, "class=\"ghost-ray\"");
+    }
+    svg.end_group();
+  }
   for (const auto& fan : fans)
     for (const DrawnRay& r : fan)
       if (!r.outcome.passed()) {
@@ -306,6 +330,10 @@ std::string draw_lens_cross_section_svg(const LensSystem& lens, const LensDrawin
              "rays from film height " + format_number(options.field_fractions[f] * half_diagonal, 2) + " mm (" +
                  format_number(100 * options.field_fractions[f], 0) + "% of the half-diagonal)",
              "");
+  }
+  for (size_t f = 0; f < options.ghost_fans.size(); ++f, y += 18) {
+    svg.line({margin, y}, {margin + 24, y}, std::string("stroke=\"") + ghost_color(f) + "\" stroke-width=\"2\"");
+    svg.text({margin + 32, y + 4}, options.ghost_fans[f].label, "");
   }
   for (RayFate fate : kDeathFates) {
     if (!fate_seen[int(fate)]) continue;

@@ -58,6 +58,14 @@ struct LensDrawingOptions {
   // Cross-section: when not empty, every fan is traced at each of these wavelengths (nm,
   // LensSystem::at_wavelength) and drawn in that wavelength's colour (issue 9: F, d, C).
   std::vector<double> wavelengths_nm;
+  // Ghost paths (issue 26, lens_tools/ghosts.h trace_ghost_fan), drawn in the cross-section
+  // beside the film fans (leave field_fractions empty for ghosts alone): polylines in the
+  // lens frame from the scene to the film, one colour per fan, its label in the legend.
+  struct GhostFan {
+    std::string label;
+    std::vector<std::vector<Vec3d>> rays;
+  };
+  std::vector<GhostFan> ghost_fans;
 };
 
 // Cross-section to scale: each element as one <path class="element">, the stop as a line

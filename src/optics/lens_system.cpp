@@ -549,6 +549,40 @@ SurfaceNormal normal_at_point(const SurfaceShape& shape, double x, double y, dou
 
 }  // namespace
 
+namespace {
+
+// The reflect-or-refract choice at a crossing of reflectance R (tir: past the critical angle,
+// R = 1) by a ray that has made `reflections`: whether it reflects, and the factor on its
+// weight where it does not.
+// Drawn: with probability R while under the limit (weight unchanged), else refracts with
+// weight 1 - R; TIR under the limit reflects without a draw.
+struct DrawnChoices {
+  ReflectionStream& stream;
+  int limit;
+  bool reflect(int /*surface*/, double R, bool tir, int reflections, double* refract_factor) {
+    if (reflections >= limit) {
+      *refract_factor = 1.0 - R;
+      return false;
+    }
+    *refract_factor = 1.0;
+    return tir || (R > 0 && stream.next_uniform() < R);
+  }
+  static constexpr double reflect_factor(double /*R*/) { return 1.0; }
+};
+
+// One path: reflects at at[0], then at at[1], refracts everywhere else; the weight takes R
+// at each reflection and 1 - R at each refraction (the path's exact share of the power).
+struct PrescribedChoices {
+  std::array<int, 2> at;
+  bool reflect(int surface, double R, bool /*tir*/, int reflections, double* refract_factor) const {
+    *refract_factor = 1.0 - R;
+    return reflections < 2 && surface == at[size_t(reflections)];
+  }
+  static double reflect_factor(double R) { return R; }
+};
+
+}  // namespace
+
 // The reflect-or-refract choices of the batch's rays, drawn in the order
 // trace_from_film_reflecting draws them, from the rays the vector code recorded before and
 // after each surface: a lane that draws no reflection keeps its sequential result (weight
@@ -603,7 +637,8 @@ void LensSystem::finish_batch_reflections(LensRayBatch& batch, const double* rec
                           .weight = weight};
     stream.drawn = rewind;
     LensRay out;
-    const ReflectingTraceOutcome o = trace_reflecting(r, true, stream, &out, nullptr, wavelength_nm);
+    DrawnChoices choices{stream, m_reflections.max_reflections};
+    const ReflectingTraceOutcome o = trace_reflecting(r, true, choices, &out, nullptr, wavelength_nm);
     batch.fate[j] = o.trace.fate;
     batch.surface[j] = o.trace.surface;
     batch.transmission[j] = o.trace.transmission;
@@ -690,12 +725,11 @@ double LensSystem::surface_reflectance_at(int surface, bool toward_film, double 
   return surface_reflectance(s.coating, n_from, n_to, cos_incident, cos_t, wavelength_nm, from_listed_side);
 }
 
-ReflectingTraceOutcome LensSystem::trace_reflecting(ReflectingRay r, bool from_film, ReflectionStream& stream,
-                                                    LensRay* out, std::vector<LensHit>* path,
-                                                    double wavelength_nm) const {
+template <class Choices>
+ReflectingTraceOutcome LensSystem::trace_reflecting(ReflectingRay r, bool from_film, Choices& choices, LensRay* out,
+                                                    std::vector<LensHit>* path, double wavelength_nm) const {
   const bool per_ray_index = m_dispersive && wavelength_nm != kWavelengthD_nm;
   const int n = int(m_trace.size());
-  const int limit = m_reflections.max_reflections;
   const double sensor_r = m_reflections.sensor_reflectance;
   const auto end = [&](RayFate fate, int surface) {
     const bool left = fate == RayFate::Passed || fate == RayFate::LeftBackward;
@@ -713,13 +747,15 @@ ReflectingTraceOutcome LensSystem::trace_reflecting(ReflectingRay r, bool from_f
     if (r.next == n) {
       // At the film plane: the light tracer's ray lands (the sensor records 1 - R_s of it, or
       // it reflects); the camera's ray came back to the film it started from.
-      const bool reflect = r.reflections < limit && sensor_r > 0 && stream.next_uniform() < sensor_r;
+      double refract_factor = 1.0;
+      const bool reflect = sensor_r > 0 && choices.reflect(n, sensor_r, false, r.reflections, &refract_factor);
       if (!reflect) {
         if (from_film) return end(RayFate::LeftBackward, n - 1);
-        if (r.reflections >= limit) r.weight *= 1.0 - sensor_r;
+        if (sensor_r > 0) r.weight *= refract_factor;
         if (out) *out = {r.o, r.d};
         return end(RayFate::Passed, -1);
       }
+      r.weight *= choices.reflect_factor(sensor_r);
       const double t = -r.o.z / r.d.z;
       r.o = Vec3d{r.o.x + t * r.d.x, r.o.y + t * r.d.y, 0.0};
       r.d.z = -r.d.z;
@@ -739,17 +775,18 @@ ReflectingTraceOutcome LensSystem::trace_reflecting(ReflectingRay r, bool from_f
       const double eta = eta_at(i, r.toward_scene, per_ray_index, wavelength_nm);
       const double cos_i = r.toward_scene ? dot(normal, r.d) : -dot(normal, r.d);
       const double sin2_t = eta * eta * (1.0 - cos_i * cos_i);
+      double refract_factor = 1.0;
       if (sin2_t > 1.0) {
         // Total internal reflection: R = 1, no choice to draw.
-        if (r.reflections >= limit) {
+        if (!choices.reflect(i, 1.0, true, r.reflections, &refract_factor)) {
           if (path) path->push_back({i, a.p, RayFate::TotalInternalReflection});
           return end(RayFate::TotalInternalReflection, i);
         }
         reflect = true;
       } else {
         const double R = surface_reflectance_at(i, !r.toward_scene, cos_i, wavelength_nm);
-        if (r.reflections < limit) reflect = R > 0 && stream.next_uniform() < R;
-        else r.weight *= 1.0 - R;
+        reflect = choices.reflect(i, R, false, r.reflections, &refract_factor);
+        r.weight *= reflect ? choices.reflect_factor(R) : refract_factor;
         if (!reflect) {
           const double cos_t = std::sqrt(1.0 - sin2_t);
           const double k = (eta * cos_i - cos_t) * (r.toward_scene ? -1.0 : 1.0);
@@ -774,14 +811,31 @@ ReflectingTraceOutcome LensSystem::trace_from_film_reflecting(const LensRay& in,
                                                               std::vector<LensHit>* path, double wavelength_nm) const {
   const ReflectingRay r{.o = in.origin, .d = in.direction, .next = int(m_trace.size()) - 1, .toward_scene = true,
                         .weight = 1.0 - m_reflections.sensor_reflectance};
-  return trace_reflecting(r, true, stream, out, path, wavelength_nm);
+  DrawnChoices choices{stream, m_reflections.max_reflections};
+  return trace_reflecting(r, true, choices, out, path, wavelength_nm);
 }
 
 ReflectingTraceOutcome LensSystem::trace_from_scene_reflecting(const LensRay& in, ReflectionStream& stream,
                                                                LensRay* out, std::vector<LensHit>* path,
                                                                double wavelength_nm) const {
   const ReflectingRay r{.o = in.origin, .d = in.direction, .next = 0, .toward_scene = false};
-  return trace_reflecting(r, false, stream, out, path, wavelength_nm);
+  DrawnChoices choices{stream, m_reflections.max_reflections};
+  return trace_reflecting(r, false, choices, out, path, wavelength_nm);
+}
+
+ReflectingTraceOutcome LensSystem::trace_from_film_along(const LensRay& in, std::array<int, 2> reflect_at, LensRay* out,
+                                                         std::vector<LensHit>* path, double wavelength_nm) const {
+  const ReflectingRay r{.o = in.origin, .d = in.direction, .next = int(m_trace.size()) - 1, .toward_scene = true,
+                        .weight = 1.0 - m_reflections.sensor_reflectance};
+  PrescribedChoices choices{reflect_at};
+  return trace_reflecting(r, true, choices, out, path, wavelength_nm);
+}
+
+ReflectingTraceOutcome LensSystem::trace_from_scene_along(const LensRay& in, std::array<int, 2> reflect_at, LensRay* out,
+                                                          std::vector<LensHit>* path, double wavelength_nm) const {
+  const ReflectingRay r{.o = in.origin, .d = in.direction, .next = 0, .toward_scene = false};
+  PrescribedChoices choices{reflect_at};
+  return trace_reflecting(r, false, choices, out, path, wavelength_nm);
 }
 
 }  // namespace lr

@@ -208,6 +208,19 @@ class LensSystem {
                                                      std::vector<LensHit>* path = nullptr,
                                                      double wavelength_nm = kWavelengthD_nm) const;
 
+  // One ghost path, for ghost pictures and drawings (lens_tools/ghosts.h): the ray reflects
+  // at surface reflect_at[0], then at reflect_at[1] (in trace order; index size() is the
+  // film plane), and refracts at every other crossing, whatever max_reflections is. The
+  // weight is the path's exact share of the ray's power: R at the two reflections, 1 - R at
+  // every other crossing of a surface between two media (the iris mask included). Total
+  // internal reflection where the path refracts ends it.
+  ReflectingTraceOutcome trace_from_film_along(const LensRay& in, std::array<int, 2> reflect_at, LensRay* out,
+                                               std::vector<LensHit>* path = nullptr,
+                                               double wavelength_nm = kWavelengthD_nm) const;
+  ReflectingTraceOutcome trace_from_scene_along(const LensRay& in, std::array<int, 2> reflect_at, LensRay* out,
+                                                std::vector<LensHit>* path = nullptr,
+                                                double wavelength_nm = kWavelengthD_nm) const;
+
   // trace_from_film for batch.count rays at once (same fates; results equal to rounding,
   // since the vector code may contract multiply-adds; a spectral batch takes each ray's
   // indices from IndexTable, within 1e-8 of the exact n(λ)). With reflections on, the
@@ -255,7 +268,10 @@ class LensSystem {
     double weight = 1;
     std::array<int, 2> reflected_at{-1, -1};
   };
-  ReflectingTraceOutcome trace_reflecting(ReflectingRay ray, bool from_film, ReflectionStream& stream, LensRay* out,
+  // Choices: how each crossing picks reflect or refract (lens_system.cpp: drawn from a
+  // stream, or prescribed for one ghost path).
+  template <class Choices>
+  ReflectingTraceOutcome trace_reflecting(ReflectingRay ray, bool from_film, Choices& choices, LensRay* out,
                                           std::vector<LensHit>* path, double wavelength_nm) const;
   void finish_batch_reflections(LensRayBatch& batch, const double* record) const;
   void update_coatings();

@@ -175,6 +175,55 @@ def main(program, out):
     r = run(program, ["lens", "plot", "dgauss.50mm", "--what", "chromatic", "-o", bad], expect_rc=2)
     check("--what" in r.stderr, "chromatic chart without glass data: message does not name the option: %r" % r.stderr)
 
+    # Ghosts (issue 26): the film image of a point light at infinity, ghosts only (PNG, EXR,
+    # CSV) and the SVG cross-section with the three brightest ghost paths.
+    path = os.path.join(out, "ghosts.svg")
+    run(program, ["lens", "plot", "dgauss.50mm", "--what", "ghosts", "--field-deg", "8", "--rays", "60", "-o", path])
+    root = parse_svg(path)
+    if root is not None:
+        fans = with_class(root, "g", "ghost-fan")
+        check(len(fans) == 3, "ghosts: %d ghost fans, expected the 3 brightest" % len(fans))
+        for f in fans:
+            rays = [e for e in f.iter(SVG + "polyline") if e.get("class") == "ray" or e.get("class") == "ghost-ray"]
+            check(len(rays) >= 1, "ghosts: a ghost fan without rays")
+        check(not with_class(root, "g", "fan"), "ghosts: film fans drawn beside the ghost paths")
+        check(any(t.startswith("ghost ") for t in texts(root)), "ghosts: no ghost label in the legend")
+    with open(path[:-4] + ".png", "rb") as f:
+        check(f.read(8) == b"\x89PNG\r\n\x1a\n", "ghosts: the .png is not a PNG")
+    check(os.path.exists(path[:-4] + ".exr"), "ghosts: no EXR written")
+    with open(path[:-4] + ".csv") as f:
+        rows = list(csv.DictReader(f))
+    # The double Gauss has 10 surfaces with an index change: 45 pairs, brightest first.
+    check(len(rows) == 45, "ghosts: %d CSV rows, expected 45 pairs" % len(rows))
+    energies = [float(r["relative_energy"]) for r in rows]
+    check(energies == sorted(energies, reverse=True) and energies[0] > 0, "ghosts: rows not brightest first")
+    check(all(int(r["first"]) < int(r["second"]) for r in rows), "ghosts: a pair with first >= second")
+    # On axis at f/11 each bright ghost matches its paraxial prediction (the disk of radius
+    # rho has the RMS radius rho / sqrt 2; 10% + 0.2 mm, energy 15%), as in tests/lens.
+    path = os.path.join(out, "ghosts_axis.svg")
+    run(program, ["lens", "plot", "dgauss.50mm", "--what", "ghosts", "--aperture", "4", "--rays", "120", "-o", path])
+    with open(path[:-4] + ".csv") as f:
+        rows = [r for r in csv.DictReader(f) if float(r["paraxial_radius_mm"]) < 21.6]
+    check(len(rows) >= 5, "ghosts on axis: %d ghosts on the film, expected at least 5" % len(rows))
+    for r in rows[:5]:
+        rho, rms = float(r["paraxial_radius_mm"]), float(r["rms_radius_mm"])
+        e, pe = float(r["relative_energy"]), float(r["paraxial_relative_energy"])
+        pair = r["first"] + "," + r["second"]
+        check(abs(rms - rho / math.sqrt(2)) < 0.1 * rho / math.sqrt(2) + 0.2,
+              "ghost %s: RMS radius %g, paraxial %g / sqrt 2" % (pair, rms, rho))
+        check(abs(e - pe) < 0.15 * pe, "ghost %s: energy %g, paraxial %g" % (pair, e, pe))
+        check(abs(float(r["centroid_x_mm"])) < 0.05 and abs(float(r["centroid_y_mm"])) < 0.05,
+              "ghost %s: centroid off the axis" % pair)
+    # `lens draw --ghost I,J`: that path alone, --rays of it.
+    path = os.path.join(out, "ghost_path.svg")
+    run(program, ["lens", "draw", "dgauss.50mm", "--ghost", "6,8", "--field-deg", "5", "--rays", "9", "-o", path])
+    root = parse_svg(path)
+    if root is not None:
+        fans = with_class(root, "g", "ghost-fan")
+        check(len(fans) == 1, "draw --ghost: %d ghost fans, expected 1" % len(fans))
+        check(len(with_class(root, "polyline", "ghost-ray")) == 9, "draw --ghost: expected 9 ghost rays")
+        check(not with_class(root, "g", "fan"), "draw --ghost: film fans drawn too")
+
     # Bad input: a message naming the option, exit 2, nothing written.
     bad = os.path.join(out, "bad.svg")
     r = run(program, ["lens", "draw", "dgauss.50mm", "--rays", "-3", "-o", bad], expect_rc=2)
@@ -186,6 +235,15 @@ def main(program, out):
     r = subprocess.run([program, "lens", "plot", "dgauss.50mm", "--what", "sharpness", "-o", bad],
                        capture_output=True, text=True, timeout=60)
     check(r.returncode != 0 and "--what" in (r.stderr + r.stdout), "--what sharpness: accepted or unnamed")
+    for args, option in ((["plot", "dgauss.50mm", "--what", "ghosts", "--field-deg", "95"], "--field-deg"),
+                         (["plot", "dgauss.50mm", "--what", "ghosts", "--rays", "0"], "--rays"),
+                         (["plot", "dgauss.50mm", "--what", "ghosts", "--coating", "no-such-coating"], "--coating"),
+                         (["plot", "dgauss.50mm", "--what", "ghosts", "--sensor-reflectance", "2"], "--sensor-reflectance"),
+                         (["draw", "dgauss.50mm", "--ghost", "3,3"], "--ghost"),
+                         (["draw", "dgauss.50mm", "--ghost", "5,8"], "--ghost"),  # 5: the stop, in air
+                         (["draw", "dgauss.50mm", "--ghost", "6,8", "--view", "3d"], "--ghost")):
+        r = run(program, ["lens"] + args + ["-o", bad], expect_rc=2)
+        check(option in r.stderr, "%s: message does not name %s: %r" % (" ".join(args), option, r.stderr))
     leftovers = [f for f in os.listdir(out) if f.startswith("bad") or f.startswith(".bad")]
     check(not leftovers, "bad input left files behind: %r" % leftovers)
 
