@@ -64,6 +64,70 @@ TEST(LightTracing, ConvergesThroughADispersivePatentLensBehindASixBladeIris) {
   expect_same_image(Integrator::Light, camera, 16, 16, specular_room());
 }
 
+// Flare (issue 26): a lamp in the corner of the double Gauss's view, nothing else in the
+// scene, two reflections inside the lens. Away from the lamp's image the film sees only its
+// ghosts (without reflections those blocks are exactly 0); the path tracer finds them with
+// camera rays that reflect twice in the lens and reach the lamp, the light tracer with
+// joins from the lamp that reflect twice on the way to the film. The two images agree block
+// for block (ghost blocks included), and in the ghost blocks the signal stands well above
+// the noise (so the test does test the ghosts).
+Scene flare_scene() {
+  Scene s;
+  Material lamp;
+  lamp.base_color = {0, 0, 0};
+  lamp.emissive = {400, 380, 300};
+  lamp.double_sided = false;
+  // 0.9 m square facing the camera (+z), up and to the left of the view's centre.
+  add_quad(s, {-1.3f, 1.0f, 0}, {0.9f, 0, 0}, {0, 0.9f, 0}, add_material(s, lamp));
+  return s;
+}
+
+RealisticCamera flare_camera(int reflections) {
+  auto lens = std::make_shared<LensSystem>(load_lens_file("lenses/dgauss.dat"), 36.36);
+  lens->set_film_distance_mm(film_distance_for_focus(*lens, 3.5));
+  lens->set_reflections({.max_reflections = reflections, .sensor_reflectance = 0, .default_coating = {}});
+  FilmGeometry film;
+  film.width_px = kSize;
+  film.height_px = kSize;
+  film.diagonal_mm = 30;
+  RealisticCamera camera = make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::RearElement);
+  add_entrance_pupil_bounds(camera);
+  return camera;
+}
+
+TEST(LightTracing, FlareGhostsThroughTheDoubleGaussMatchThePathTracer) {
+  const Scene scene = flare_scene();
+  const Accel accel(scene);
+  constexpr int kSeeds = 16;
+  const auto blocks = [&](const Camera& camera, Integrator integrator, int spp) {
+    return test::render_blocks(kSeeds, 9100, kBlock, [&](uint64_t seed) {
+      return render_image(accel, camera, settings(integrator, seed, spp)).image;
+    });
+  };
+  const test::BlockStats direct = blocks(flare_camera(0), Integrator::Path, 4);
+  const RealisticCamera camera = flare_camera(2);
+  const test::BlockStats path = blocks(camera, Integrator::Path, 64), light = blocks(camera, Integrator::Light, 64);
+  int ghost_blocks = 0, measured = 0;
+  double ghost_path = 0, ghost_light = 0, var_path = 0, var_light = 0;  // summed over the ghost blocks
+  for (size_t b = 0; b < path.mean.size(); ++b) {
+    EXPECT_LT(std::abs(test::block_z(light, path, b)), 4.5)
+        << "block " << b << ": path " << path.mean[b] << " +- " << path.stderr_[b] << ", light " << light.mean[b] << " +- "
+        << light.stderr_[b];
+    if (direct.mean[b] > 0) continue;  // the lamp's direct image reaches the block
+    ++ghost_blocks;
+    measured += path.mean[b] > 5 * path.stderr_[b] && light.mean[b] > 5 * light.stderr_[b];
+    ghost_path += path.mean[b], ghost_light += light.mean[b];
+    var_path += path.stderr_[b] * path.stderr_[b], var_light += light.stderr_[b] * light.stderr_[b];
+  }
+  EXPECT_GE(ghost_blocks, 12);
+  EXPECT_GE(measured, 8);
+  // All ghost blocks together: the same light within noise, and measured to a few percent.
+  EXPECT_LT(std::abs(ghost_light - ghost_path) / std::sqrt(var_path + var_light), 4.5)
+      << "ghosts: path " << ghost_path << " +- " << std::sqrt(var_path) << ", light " << ghost_light << " +- "
+      << std::sqrt(var_light);
+  EXPECT_GT(ghost_path, 20 * std::sqrt(var_path));
+}
+
 // A point light under a mirror ceiling lights a diffuse floor twice: directly (the camera's
 // share: next-event estimation) and by its mirror image 2H - h above the floor (the light
 // tracer's: light -> mirror -> floor -> camera, which no camera path can find). A pinhole
