@@ -10,6 +10,7 @@
 
 #include "app/render_plan.h"
 #include "core/error.h"
+#include "lens_files/coating_file.h"
 #include "optics/iris.h"
 
 namespace lr {
@@ -94,7 +95,7 @@ const std::vector<IdentityOption>& identity_options() {
       option("--lens-sampling", &RenderOptions::lens_sampling),
       option("--dispersion", &RenderOptions::dispersion),
       option("--lens-reflections", &RenderOptions::lens_reflections),
-      option("--coating", &RenderOptions::coating),
+      option("--coating", &RenderOptions::coating),  // a file by content (make_run_identity)
       option("--sensor-reflectance", &RenderOptions::sensor_reflectance),
       option("--filter", &RenderOptions::filter),
       option("--integrator", &RenderOptions::integrator),
@@ -172,6 +173,10 @@ RunIdentity make_run_identity(const RenderPlan& plan) {
     // A mask file, like the scene, by its content: the same mask under another path (each
     // node's copy) is the same run, a changed file under the same path is not.
     if (std::string_view(option.name) == "--aperture-mask" && value && !TransmissionMask::is_builtin(*value))
+      value = "file " + content_hash(*value);
+    // A coating file too: two files of one name (each node's, or an edited one) are the same
+    // run only when their bytes are.
+    if (std::string_view(option.name) == "--coating" && value && !is_builtin_coating(*value))
       value = "file " + content_hash(*value);
     fields.emplace_back(option.name, value.value_or("(not given)"));
   }

@@ -83,8 +83,10 @@ json coating_to_json(const Coating& coating) {
   return {{"name", coating.name}, {"layers", layers}};
 }
 
+bool is_builtin_coating(const std::string& value) { return value == "none" || value == "single" || value == "multi"; }
+
 Coating coating_for_option(const std::string& value) {
-  if (value == "none" || value == "single" || value == "multi") {
+  if (is_builtin_coating(value)) {
     const JsonFail fail = [](const std::string&, const std::string& m) { throw InputError::for_option("--coating", m); };
     return coating_from_json(json(value), "", fail);
   }

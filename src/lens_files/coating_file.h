@@ -8,5 +8,7 @@
 namespace lr {
 
 Coating coating_for_option(const std::string& value);
+// none, single or multi: a value of --coating that names no file.
+bool is_builtin_coating(const std::string& value);
 
 }  // namespace lr

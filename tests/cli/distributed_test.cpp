@@ -251,6 +251,25 @@ TEST_F(Distributed, AnApertureMaskFileCountsByItsContentNotItsPath) {
   EXPECT_NE(m_err.find("--aperture-mask"), std::string::npos) << m_err;
 }
 
+// A --coating file (issue 26) likewise: a copy under another name is the same run; the
+// same name with other layers (the file edited between shards) is not.
+TEST_F(Distributed, ACoatingFileCountsByItsContentNotItsName) {
+  const auto write_coating = [&](const fs::path& p, double index) {
+    std::ofstream(p) << "{\"name\": \"ar\", \"layers\": [{\"index\": " << index
+                     << ", \"quarter_waves\": 1, \"design_wavelength_nm\": 550}]}\n";
+  };
+  write_coating(path("coat.json"), 1.38);
+  fs::copy_file(path("coat.json"), path("copy.json"));
+  const auto base = with(kSmall, {"--spp", "4", "--lens-reflections", "2"});
+  ASSERT_EQ(run(with(base, {"--coating", "coat.json", "--shard", "1/2", "-o", "s"})), 0) << m_err;
+  ASSERT_EQ(run(with(base, {"--coating", "copy.json", "--shard", "2/2", "-o", "s"})), 0) << m_err;
+  ASSERT_EQ(run({"merge", "s.shard-1-of-2.exr", "s.shard-2-of-2.exr", "-o", "m", "-q"}), 0) << m_err;
+  write_coating(path("coat.json"), 1.45);
+  ASSERT_EQ(run(with(base, {"--coating", "coat.json", "--shard", "2/2", "-o", "t"})), 0) << m_err;
+  EXPECT_EQ(run({"merge", "s.shard-1-of-2.exr", "t.shard-2-of-2.exr", "-o", "n"}), 2);
+  EXPECT_NE(m_err.find("--coating (file fnv1a64:"), std::string::npos) << m_err;
+}
+
 TEST_F(Distributed, MergeReportsMissingDuplicateAndIncompleteRangesAndWritesNothing) {
   for (const char* k : {"1/3", "3/3"}) ASSERT_EQ(run(with(kSmall, {"--spp", "6", "--shard", k, "-o", "p"})), 0) << m_err;
   EXPECT_EQ(run({"merge", "p.shard-1-of-3.exr", "p.shard-3-of-3.exr", "-o", "m"}), 2);
