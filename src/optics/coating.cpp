@@ -37,6 +37,34 @@ StackResponse polarised_response(const std::vector<CoatingLayer>& layers, bool r
   return {std::norm(r), t};
 }
 
+// The same product where every layer is crossed at a real angle (n_incident sin_incident
+// below each layer's index) and the media on both sides pass the light (real admittances):
+// each layer's matrix is [[c, i s / eta], [i eta s, c]] with c, s, eta real, so the product
+// keeps the form [[a, i b], [i g, d]] with a, b, g, d real and is done in real arithmetic
+// (the complex one costs several times more per crossing).
+StackResponse polarised_response_real(const std::vector<CoatingLayer>& layers, bool reversed, double wavelength_nm,
+                                      double sin_incident, double n_incident, double eta_incident, double eta_beyond,
+                                      bool p_polarised) {
+  double a = 1, b = 0, g = 0, d = 1;
+  const size_t n = layers.size();
+  for (size_t k = 0; k < n; ++k) {
+    const CoatingLayer& layer = layers[reversed ? n - 1 - k : k];
+    const double sin_j = n_incident * sin_incident / layer.index;
+    const double cos_j = std::sqrt(1.0 - sin_j * sin_j);
+    const double eta = p_polarised ? layer.index / cos_j : layer.index * cos_j;
+    const double delta = 2.0 * std::numbers::pi * layer.index * layer.thickness_nm * cos_j / wavelength_nm;
+    const double c = std::cos(delta), s = std::sin(delta);
+    const double a1 = a * c - b * eta * s, b1 = a * s / eta + b * c;
+    const double g1 = g * c + d * eta * s, d1 = d * c - g * s / eta;
+    a = a1, b = b1, g = g1, d = d1;
+  }
+  // B = a + i b eta_beyond, C = i g + d eta_beyond; r = (eta_i B - C) / (eta_i B + C).
+  const double re_num = eta_incident * a - d * eta_beyond, im_num = eta_incident * b * eta_beyond - g;
+  const double re_den = eta_incident * a + d * eta_beyond, im_den = eta_incident * b * eta_beyond + g;
+  const double den2 = re_den * re_den + im_den * im_den;
+  return {(re_num * re_num + im_num * im_num) / den2, 4.0 * eta_incident * eta_beyond / den2};
+}
+
 }  // namespace
 
 Coating single_layer_coating(double design_wavelength_nm, double index) {
@@ -54,6 +82,16 @@ StackResponse stack_response(const std::vector<CoatingLayer>& layers, double n_i
   const double sin2_beyond = n_incident * n_incident * sin2 / (n_beyond * n_beyond);
   if (sin2_beyond >= 1.0) return {1.0, 0.0};  // total internal reflection: the layers cannot pass light either
   const double cos_beyond = std::sqrt(1.0 - sin2_beyond);
+  bool real_angles = true;
+  for (const CoatingLayer& layer : layers) real_angles = real_angles && n_incident * n_incident * sin2 < layer.index * layer.index;
+  if (real_angles) {
+    const double sin_real = std::sqrt(sin2);
+    const StackResponse s = polarised_response_real(layers, reversed, wavelength_nm, sin_real, n_incident,
+                                                    n_incident * cos_incident, n_beyond * cos_beyond, false);
+    const StackResponse p = polarised_response_real(layers, reversed, wavelength_nm, sin_real, n_incident,
+                                                    n_incident / cos_incident, n_beyond / cos_beyond, true);
+    return {0.5 * (s.reflectance + p.reflectance), 0.5 * (s.transmittance + p.transmittance)};
+  }
   const Complex sin_incident = std::sqrt(sin2);
   const StackResponse s = polarised_response(layers, reversed, wavelength_nm, sin_incident, n_incident, n_incident * cos_incident,
                                              n_beyond * cos_beyond, false);

@@ -14,6 +14,9 @@
 //  - fireflies_image, fireflies_reference: pixels brighter (mean of RGB) than 3 times the
 //    median of their 5x5 neighbourhood (clipped at the border) and than 1e-3 of the image
 //    mean (so that specks of a black region do not count as fireflies of nothing).
+// With a fourth argument MASK (an image of the same size): rmse_off_mask and
+// mean_reference_off_mask over the pixels where MASK is black in every channel, and their
+// count (the ghosts of a lamp: MASK the render without lens reflections, issue 26).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -42,13 +45,13 @@ struct Moments {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 3 || argc > 4) {
-    std::fprintf(stderr, "usage: exr_compare IMAGE REFERENCE [block_px]\n");
+  if (argc < 3 || argc > 5) {
+    std::fprintf(stderr, "usage: exr_compare IMAGE REFERENCE [block_px [MASK]]\n");
     return 2;
   }
   try {
     const lr::LoadedImage a = lr::read_image(argv[1]), b = lr::read_image(argv[2]);
-    const int block = argc == 4 ? std::stoi(argv[3]) : 8;
+    const int block = argc >= 4 ? std::stoi(argv[3]) : 8;
     if (a.width != b.width || a.height != b.height || a.channels < 3 || b.channels < 3 || block < 1) {
       std::fprintf(stderr, "exr_compare: %s and %s differ in size or have fewer than 3 channels\n", argv[1], argv[2]);
       return 2;
@@ -104,6 +107,27 @@ int main(int argc, char** argv) {
           }
         }
       }
+    // Off the mask: the pixels where it is black.
+    double off_sq = 0, off_ref = 0, off_count = 0;
+    if (argc == 5) {
+      const lr::LoadedImage mask = lr::read_image(argv[4]);
+      if (mask.width != a.width || mask.height != a.height || mask.channels < 3) {
+        std::fprintf(stderr, "exr_compare: the mask %s differs in size from %s\n", argv[4], argv[1]);
+        return 2;
+      }
+      for (int y = 0; y < a.height; ++y)
+        for (int x = 0; x < a.width; ++x) {
+          const size_t m = (size_t(y) * size_t(mask.width) + size_t(x)) * size_t(mask.channels);
+          if (mask.pixels[m] != 0 || mask.pixels[m + 1] != 0 || mask.pixels[m + 2] != 0) continue;
+          off_count += 1;
+          off_ref += pixel(b, x, y);
+          for (int c = 0; c < 3; ++c) {
+            const double d = double(a.pixels[(size_t(y) * size_t(a.width) + size_t(x)) * size_t(a.channels) + size_t(c)]) -
+                             b.pixels[(size_t(y) * size_t(b.width) + size_t(x)) * size_t(b.channels) + size_t(c)];
+            off_sq += d * d;
+          }
+        }
+    }
     auto fireflies = [&](const lr::LoadedImage& im, double mean) {
       int count = 0;
       double window[25];
@@ -124,10 +148,12 @@ int main(int argc, char** argv) {
     std::printf(
         "{\"rmse\": %.9g, \"rmse_r\": %.9g, \"rmse_g\": %.9g, \"rmse_b\": %.9g, \"mean_image\": %.9g, \"mean_reference\": %.9g, \"z_mean\": %.4f, \"blocks\": %d, "
         "\"max_abs_z_block\": %.4f, \"blocks_over_4\": %d, \"black_mismatch_blocks\": %d, \"black_in_image_blocks\": %d, \"faint_mismatch_blocks\": %d, "
-        "\"fireflies_image\": %d, \"fireflies_reference\": %d}\n",
+        "\"fireflies_image\": %d, \"fireflies_reference\": %d, \"pixels_off_mask\": %.0f, \"rmse_off_mask\": %.9g, "
+        "\"mean_reference_off_mask\": %.9g}\n",
         std::sqrt(sum_sq / (3 * pixels)), std::sqrt(sum_sq_channel[0] / pixels), std::sqrt(sum_sq_channel[1] / pixels),
         std::sqrt(sum_sq_channel[2] / pixels), mean_a, mean_b, all.z(), bx_count * by_count, max_abs_z,
-        over_4, black_mismatch, black_in_image, faint_mismatch, fireflies(a, mean_a), fireflies(b, mean_b));
+        over_4, black_mismatch, black_in_image, faint_mismatch, fireflies(a, mean_a), fireflies(b, mean_b), off_count,
+        off_count > 0 ? std::sqrt(off_sq / (3 * off_count)) : 0.0, off_count > 0 ? off_ref / off_count : 0.0);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "exr_compare: %s\n", e.what());
     return 2;
