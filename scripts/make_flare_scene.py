@@ -2,13 +2,13 @@
 """A night scene for lens flare (issue 26, docs/lens-flare.md): one bright street lamp in the
 upper left of the frame, 5 m in front of a camera at the origin looking down -Z (glTF camera),
 over a dark ground and in front of a dark wall 20 m away. The lamp is a small emissive sphere
-(radius 0.1 m, emissive strength STRENGTH), so bright that its ghosts, a fraction of a
+(radius R, default 0.1 m; emissive strength S, default 20000), so bright that its ghosts, a fraction of a
 percent of its light each, show against the night.
 
 With --lamp-only the ground and the wall are left out: everything on the film off the lamp's
 direct image is then ghost light (what scripts/bench-flare measures).
 
-Usage: make_flare_scene.py OUT.gltf [--lamp-only] [--strength S]   (Python standard library only)
+Usage: make_flare_scene.py OUT.gltf [--lamp-only] [--strength S] [--radius R]   (Python standard library only)
 """
 import argparse
 import base64
@@ -51,6 +51,7 @@ def main():
     parser.add_argument("out")
     parser.add_argument("--lamp-only", action="store_true")
     parser.add_argument("--strength", type=float, default=20000.0)
+    parser.add_argument("--radius", type=float, default=0.1, help="the lamp's radius, m")
     args = parser.parse_args()
 
     meshes = [("lamp", sphere(), 0)]
@@ -82,7 +83,7 @@ def main():
                                                   "roughnessFactor": 1}},
     ]
     nodes = [{"camera": 0, "name": "camera"},
-             {"mesh": 0, "name": "lamp", "translation": [-1.2, 1.0, -5.0], "scale": [0.1, 0.1, 0.1]}]
+             {"mesh": 0, "name": "lamp", "translation": [-1.2, 1.0, -5.0], "scale": [args.radius] * 3}]
     nodes += [{"mesh": k, "name": meshes[k][0]} for k in range(1, len(meshes))]
     gltf = {
         "asset": {"version": "2.0", "generator": "scripts/make_flare_scene.py"},

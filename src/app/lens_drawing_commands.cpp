@@ -169,6 +169,7 @@ struct PlotOptions {
   double point_m = 2.0;  // bokeh: the point source's distance from the film
   GhostLensOptions ghost_lens;  // ghosts
   int ghost_rays = 300;         // ghosts: rays across the beam, per ghost and wavelength
+  int ghost_width_px = 240;     // ghosts: the picture's width
 };
 
 // The picture's grey levels: log10 of the value over 4 decades below the brightest pixel
@@ -216,6 +217,8 @@ void run_ghost_plot(const PlotOptions& o, const LensSystem& plain) {
   check_field_deg(o.ghost_lens.field_deg);
   if (o.ghost_rays < 1 || o.ghost_rays > 4000)
     throw InputError::for_option("--rays", "give between 1 and 4000 rays across the beam");
+  if (o.ghost_width_px < 2 || o.ghost_width_px > 4000)
+    throw InputError::for_option("--width", "give a picture width between 2 and 4000 pixels");
   const fs::path svg_path(o.lens.output);
   const std::string png_path = fs::path(svg_path).replace_extension(".png").string();
   const std::string exr_path = fs::path(svg_path).replace_extension(".exr").string();
@@ -226,6 +229,7 @@ void run_ghost_plot(const PlotOptions& o, const LensSystem& plain) {
   options.field_deg = o.ghost_lens.field_deg;
   options.film_diagonal_mm = o.lens.film_diag_mm;
   options.rays_per_side = o.ghost_rays;
+  options.width_px = o.ghost_width_px;
   const GhostImage image = render_ghost_image(lens, options);
   if (image.ghosts.empty())
     throw InputError::for_option("--what", "no ghost of a point at infinity at " + format_number(options.field_deg, 2) +
@@ -361,6 +365,10 @@ void add_lens_drawing_commands(CLI::App& lens_subcommand) {
       ->capture_default_str();
   plot_cmd->add_option("--rays", plot->ghost_rays,
                        "ghosts: rays across the beam's diameter, per ghost and wavelength (about 0.8 N^2 rays each)")
+      ->capture_default_str();
+  plot_cmd->add_option("--width", plot->ghost_width_px,
+                       "ghosts: width of the picture in pixels (its height 2/3 of it; it shows the 3:2 film of "
+                       "--film-diag)")
       ->capture_default_str();
   add_ghost_lens_options(plot_cmd, &plot->ghost_lens, "ghosts: ");
   plot_cmd->callback([plot] { run_plot(*plot); });

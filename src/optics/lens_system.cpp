@@ -547,10 +547,6 @@ SurfaceNormal normal_at_point(const SurfaceShape& shape, double x, double y, dou
   return {0, 0, 1};
 }
 
-}  // namespace
-
-namespace {
-
 // The reflect-or-refract choice at a crossing of reflectance R (tir: past the critical angle,
 // R = 1) by a ray that has made `reflections`: whether it reflects, and the factor on its
 // weight where it does not.

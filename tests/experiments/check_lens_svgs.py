@@ -237,6 +237,7 @@ def main(program, out):
     check(r.returncode != 0 and "--what" in (r.stderr + r.stdout), "--what sharpness: accepted or unnamed")
     for args, option in ((["plot", "dgauss.50mm", "--what", "ghosts", "--field-deg", "95"], "--field-deg"),
                          (["plot", "dgauss.50mm", "--what", "ghosts", "--rays", "0"], "--rays"),
+                         (["plot", "dgauss.50mm", "--what", "ghosts", "--width", "1"], "--width"),
                          (["plot", "dgauss.50mm", "--what", "ghosts", "--coating", "no-such-coating"], "--coating"),
                          (["plot", "dgauss.50mm", "--what", "ghosts", "--sensor-reflectance", "2"], "--sensor-reflectance"),
                          (["draw", "dgauss.50mm", "--ghost", "3,3"], "--ghost"),
