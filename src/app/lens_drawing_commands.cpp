@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <optional>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -52,8 +51,8 @@ LensSystem open_lens(const DrawingLensOptions& o) {
   return open_lens_for_tool(o.file, InfinityFocus::Required);
 }
 
-// The reflections the ghost tools see (issue 26): coatings as the lens file gives them, the
-// rest from --coating; the sensor's reflectance.
+// What the ghost tools trace (issue 26): coatings as the lens file gives them, the rest from
+// --coating; the sensor's reflectance; the field angle of the point at infinity.
 struct GhostLensOptions {
   std::string coating = "none";
   double sensor_reflectance = 0;
