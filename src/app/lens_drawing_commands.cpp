@@ -345,12 +345,12 @@ void add_lens_drawing_commands(CLI::App& lens_subcommand) {
 
   auto plot = std::make_shared<PlotOptions>();
   CLI::App* plot_cmd = lens_subcommand.add_subcommand(
-      "plot", "SVG chart + CSV: relative illumination, chief-ray distortion, focus distance against film distance, or "
-      "chromatic focal shift");
+      "plot", "SVG chart + CSV: relative illumination, chief-ray distortion, focus distance against film distance, "
+      "chromatic focal shift; the point-spread function (bokeh) or the ghosts of a point light (SVG + PNG + CSV)");
   add_common_options(plot_cmd, &plot->lens, "chart.svg");
   plot_cmd->add_option("--what", plot->what,
                        "vignetting, distortion, focus, chromatic (focus shift against wavelength, 400-700 nm; "
-                       "lenses with dispersion data), or bokeh (the point-spread function of a defocused point at "
+                       "lenses with dispersion data), bokeh (the point-spread function of a defocused point at "
                        "the centre and the corner: SVG + PNG + CSV), or ghosts (the film image of a point light at "
                        "infinity at --field-deg, ghosts only: PNG + EXR + CSV, and the SVG cross-section with the "
                        "paths of the three brightest)")
