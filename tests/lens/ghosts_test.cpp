@@ -180,6 +180,33 @@ TEST(GhostImage, DoubleGaussPictureMatchesTheParaxialTable) {
   expect_picture_matches_table(lens, 21.6);  // larger disks are cut by rims (see above)
 }
 
+// `lens draw --ghost I,J`: each drawn ray runs from the scene to the back face (surface 2),
+// back to the front face (1), and forward again to the film: its hits' axial positions fall,
+// rise once and fall again, the turns at the two surfaces' vertices' planes (within their
+// sag), and it ends on the film within the radius asked for.
+TEST(Ghosts, GhostFanFollowsItsPathToTheFilm) {
+  const LensSystem lens =
+      make({surface(0, 2, 0, 8, true), surface(100, 5, 1.5168, 30), surface(-100, 0, 1, 30)}, 0);
+  const auto fan = trace_ghost_fan(lens, 1, 2, 3.0, 9, 30.0);
+  ASSERT_EQ(fan.size(), 9u);
+  const auto surfaces = lens.surfaces();
+  for (const auto& ray : fan) {
+    ASSERT_GE(ray.size(), 6u);  // start, stop, 1, 2 (reflect), 1 (reflect), 2, film
+    int turns = 0;
+    for (size_t k = 1; k + 1 < ray.size(); ++k) {
+      const bool turn = (ray[k].z - ray[k - 1].z) * (ray[k + 1].z - ray[k].z) < 0;
+      if (!turn) continue;
+      ++turns;
+      const int at = turns == 1 ? 2 : 1;
+      EXPECT_NEAR(ray[k].z, surfaces[size_t(at)].vertex_z_mm, 1.0) << "turn " << turns;
+    }
+    EXPECT_EQ(turns, 2);
+    EXPECT_EQ(ray.back().z, 0);
+    EXPECT_LE(std::hypot(ray.back().x, ray.back().y), 30.0);
+    EXPECT_EQ(ray.back().x, 0);  // meridional
+  }
+}
+
 // Off axis the ghosts move with the field, mirrored for the opposite angle (the lens is
 // rotationally symmetric), and the picture has every pair.
 TEST(GhostImage, OppositeFieldAnglesGiveMirroredGhosts) {
