@@ -216,8 +216,8 @@ void run_ghost_plot(const PlotOptions& o, const LensSystem& plain) {
   check_field_deg(o.ghost_lens.field_deg);
   if (o.ghost_rays < 1 || o.ghost_rays > 4000)
     throw InputError::for_option("--rays", "give between 1 and 4000 rays across the beam");
-  if (o.ghost_width_px < 2 || o.ghost_width_px > 4000)
-    throw InputError::for_option("--width", "give a picture width between 2 and 4000 pixels");
+  if (o.ghost_width_px < 2 || o.ghost_width_px > 2000)
+    throw InputError::for_option("--width", "give a picture width between 2 and 2000 pixels");
   const fs::path svg_path(o.lens.output);
   const std::string png_path = fs::path(svg_path).replace_extension(".png").string();
   const std::string exr_path = fs::path(svg_path).replace_extension(".exr").string();

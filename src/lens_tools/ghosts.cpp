@@ -231,49 +231,55 @@ GhostImage render_ghost_image(const LensSystem& lens, const GhostImageOptions& o
       const ReflectingTraceOutcome t = lens.trace_from_scene_along(ray, {-1, -1}, &out, nullptr, nm);
       if (t.passed() && out.direction.z < 0) direct += t.trace.transmission;
     }
-    // Each ghost into its own buffer (in parallel), summed in pair order: the image does not
-    // depend on the threads.
+    // Each ghost into its own buffer, a batch of ghosts at a time in parallel, the buffers
+    // summed in pair order: the image does not depend on the threads, and the memory is a
+    // batch's buffers, not one per ghost.
+    constexpr size_t kBatch = 8;
     const size_t pixels = size_t(image.width_px) * size_t(image.height_px);
-    std::vector<std::vector<double>> per_pair(pairs.size());
-    std::vector<TracedGhost> stats(pairs.size());
-    tbb::parallel_for(size_t(0), pairs.size(), [&](size_t k) {
-      const std::array<int, 2>& pair = pairs[k];
-      std::vector<double>& sums = per_pair[k];
-      sums.assign(pixels, 0.0);
-      TracedGhost& g = stats[k];
-      g.first = pair[0], g.second = pair[1];
-      double mx = 0, my = 0, mr2 = 0;
-      for (const LensRay& ray : rays) {
-        LensRay out;
-        const ReflectingTraceOutcome t = lens.trace_from_scene_along(ray, {pair[1], pair[0]}, &out, nullptr, nm);
-        if (!t.passed() || t.reflections != 2 || !(out.direction.z < 0) || !(t.trace.transmission > 0)) continue;
-        const double w = t.trace.transmission;
-        const Vec2d p = film_point(out);
-        g.energy += w, ++g.rays;
-        mx += w * p.x, my += w * p.y, mr2 += w * (p.x * p.x + p.y * p.y);
-        // Bilinear splat about the point's continuous pixel position (centres at +0.5).
-        const double u = -p.x / image.pixel_mm + 0.5 * image.width_px - 0.5;
-        const double v = p.y / image.pixel_mm + 0.5 * image.height_px - 0.5;
-        if (!(u > -1 && v > -1 && u < image.width_px && v < image.height_px)) continue;
-        const int u0 = int(std::floor(u)), v0 = int(std::floor(v));
-        const double fu = u - u0, fv = v - v0;
-        for (int dv = 0; dv < 2; ++dv)
-          for (int du = 0; du < 2; ++du) {
-            const int col = u0 + du, row = v0 + dv;
-            if (col < 0 || row < 0 || col >= image.width_px || row >= image.height_px) continue;
-            sums[size_t(row) * size_t(image.width_px) + size_t(col)] += w * (du ? fu : 1 - fu) * (dv ? fv : 1 - fv);
-          }
-      }
-      if (g.rays == 0) return;
-      g.centroid_mm = {mx / g.energy, my / g.energy};
-      g.rms_radius_mm = std::sqrt(std::max(0.0, mr2 / g.energy - (g.centroid_mm.x * g.centroid_mm.x +
-                                                                   g.centroid_mm.y * g.centroid_mm.y)));
-      g.energy = direct > 0 ? g.energy / direct : 0;
-    });
     std::vector<double> sums(pixels, 0.0);
-    for (size_t k = 0; k < pairs.size(); ++k) {
-      for (size_t i = 0; i < pixels; ++i) sums[i] += per_pair[k][i];
-      if (c == stats_channel && stats[k].rays > 0) image.ghosts.push_back(stats[k]);
+    std::vector<std::vector<double>> per_pair(kBatch);
+    std::vector<TracedGhost> stats(pairs.size());
+    for (size_t first = 0; first < pairs.size(); first += kBatch) {
+      const size_t count = std::min(kBatch, pairs.size() - first);
+      tbb::parallel_for(size_t(0), count, [&](size_t b) {
+        const size_t k = first + b;
+        const std::array<int, 2>& pair = pairs[k];
+        std::vector<double>& buffer = per_pair[b];
+        buffer.assign(pixels, 0.0);
+        TracedGhost& g = stats[k];
+        g.first = pair[0], g.second = pair[1];
+        double mx = 0, my = 0, mr2 = 0;
+        for (const LensRay& ray : rays) {
+          LensRay out;
+          const ReflectingTraceOutcome t = lens.trace_from_scene_along(ray, {pair[1], pair[0]}, &out, nullptr, nm);
+          if (!t.passed() || t.reflections != 2 || !(out.direction.z < 0) || !(t.trace.transmission > 0)) continue;
+          const double w = t.trace.transmission;
+          const Vec2d p = film_point(out);
+          g.energy += w, ++g.rays;
+          mx += w * p.x, my += w * p.y, mr2 += w * (p.x * p.x + p.y * p.y);
+          // Bilinear splat about the point's continuous pixel position (centres at +0.5).
+          const double u = -p.x / image.pixel_mm + 0.5 * image.width_px - 0.5;
+          const double v = p.y / image.pixel_mm + 0.5 * image.height_px - 0.5;
+          if (!(u > -1 && v > -1 && u < image.width_px && v < image.height_px)) continue;
+          const int u0 = int(std::floor(u)), v0 = int(std::floor(v));
+          const double fu = u - u0, fv = v - v0;
+          for (int dv = 0; dv < 2; ++dv)
+            for (int du = 0; du < 2; ++du) {
+              const int col = u0 + du, row = v0 + dv;
+              if (col < 0 || row < 0 || col >= image.width_px || row >= image.height_px) continue;
+              buffer[size_t(row) * size_t(image.width_px) + size_t(col)] += w * (du ? fu : 1 - fu) * (dv ? fv : 1 - fv);
+            }
+        }
+        if (g.rays == 0) return;
+        g.centroid_mm = {mx / g.energy, my / g.energy};
+        g.rms_radius_mm = std::sqrt(std::max(0.0, mr2 / g.energy - (g.centroid_mm.x * g.centroid_mm.x +
+                                                                     g.centroid_mm.y * g.centroid_mm.y)));
+        g.energy = direct > 0 ? g.energy / direct : 0;
+      });
+      for (size_t b = 0; b < count; ++b) {
+        for (size_t i = 0; i < pixels; ++i) sums[i] += per_pair[b][i];
+        if (c == stats_channel && stats[first + b].rays > 0) image.ghosts.push_back(stats[first + b]);
+      }
     }
     const double scale = direct > 0 ? 1.0 / (direct * pixel_area) : 0.0;
     for (double& v : sums) v *= scale;
