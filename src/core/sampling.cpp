@@ -110,28 +110,9 @@ Distribution1D::Distribution1D(std::span<const double> weights, bool guided)
   }
 }
 
-size_t Distribution1D::find_cell(double u) const {
-  const size_t n = m_weights.size();
-  if (!m_guide.empty() && u >= 0.0 && u < 1.0) {
-    // The guide entry of u's n-th is within a few cells of the answer (one on average); the
-    // backward step covers u * n rounding up to the next entry.
-    size_t i = m_guide[std::min(size_t(u * double(n)), n - 1)];
-    while (i > 0 && m_cdf[i] > u) --i;
-    while (i + 1 < n && m_cdf[i + 1] <= u) ++i;
-    return i;
-  }
+size_t Distribution1D::find_cell_by_bisection(double u) const {
   const auto it = std::upper_bound(m_cdf.begin(), m_cdf.end(), u);
-  return size_t(std::clamp<ptrdiff_t>(it - m_cdf.begin() - 1, 0, ptrdiff_t(n) - 1));
-}
-
-size_t Distribution1D::sample_discrete(double u, double* pmf_out, double* u_remapped) const {
-  size_t i = find_cell(u);
-  // Skip zero-width cells that upper_bound can land on at their shared edge.
-  while (m_cdf[i + 1] - m_cdf[i] <= 0.0 && i + 1 < m_weights.size()) ++i;
-  const double width = m_cdf[i + 1] - m_cdf[i];
-  if (pmf_out) *pmf_out = width;
-  if (u_remapped) *u_remapped = width > 0 ? std::min((u - m_cdf[i]) / width, 0x1.fffffffffffffp-1) : 0.0;
-  return i;
+  return size_t(std::clamp<ptrdiff_t>(it - m_cdf.begin() - 1, 0, ptrdiff_t(m_weights.size()) - 1));
 }
 
 double Distribution1D::sample_continuous(double u, double* pdf_out, size_t* cell) const {

@@ -1,5 +1,6 @@
 // Warps from the unit square and piecewise-constant distributions.
 #pragma once
+#include <algorithm>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -47,7 +48,16 @@ class Distribution1D {
   size_t size() const { return m_weights.size(); }
   double total() const { return m_total; }
   // Discrete: index with probability w_i / total; *pmf receives that probability.
-  size_t sample_discrete(double u, double* pmf = nullptr, double* u_remapped = nullptr) const;
+  // Inline (with find_cell): the light sampler draws one per path vertex.
+  size_t sample_discrete(double u, double* pmf = nullptr, double* u_remapped = nullptr) const {
+    size_t i = find_cell(u);
+    // Skip zero-width cells that upper_bound can land on at their shared edge.
+    while (m_cdf[i + 1] - m_cdf[i] <= 0.0 && i + 1 < m_weights.size()) ++i;
+    const double width = m_cdf[i + 1] - m_cdf[i];
+    if (pmf) *pmf = width;
+    if (u_remapped) *u_remapped = width > 0 ? std::min((u - m_cdf[i]) / width, 0x1.fffffffffffffp-1) : 0.0;
+    return i;
+  }
   // Continuous: x in [0,1) with density n * w_i / total in cell i.
   double sample_continuous(double u, double* pdf = nullptr, size_t* cell = nullptr) const;
   double pmf(size_t i) const { return m_total > 0 ? m_weights[i] / m_total : 0.0; }
@@ -55,7 +65,19 @@ class Distribution1D {
 
  private:
   // The largest cell i with cdf[i] <= u (clamped to the cells): upper_bound's answer.
-  size_t find_cell(double u) const;
+  size_t find_cell(double u) const {
+    const size_t n = m_weights.size();
+    if (!m_guide.empty() && u >= 0.0 && u < 1.0) {
+      // The guide entry of u's n-th is within a few cells of the answer (one on average); the
+      // backward step covers u * n rounding up to the next entry.
+      size_t i = m_guide[std::min(size_t(u * double(n)), n - 1)];
+      while (i > 0 && m_cdf[i] > u) --i;
+      while (i + 1 < n && m_cdf[i + 1] <= u) ++i;
+      return i;
+    }
+    return find_cell_by_bisection(u);
+  }
+  size_t find_cell_by_bisection(double u) const;
   std::vector<double> m_weights;
   std::vector<double> m_cdf;  // size n + 1, normalised
   // Guided: m_guide[j] is the cell holding u = j / n, the largest i < n with cdf[i] <= j / n.
