@@ -24,42 +24,13 @@ uint32_t reverse_bits_u32_portable(uint32_t v) {
   return (v >> 16) | (v << 16);
 }
 
-namespace sobol_detail {
-
-namespace {
-
-constexpr Dimension1Table make_dimension1_table() {
-  Dimension1Table t{};
-  uint32_t direction[32] = {};
-  direction[0] = 0x80000000u;
-  for (int k = 1; k < 32; ++k) direction[k] = direction[k - 1] ^ (direction[k - 1] >> 1);
-  for (int byte = 0; byte < 4; ++byte)
-    for (uint32_t bits = 0; bits < 256; ++bits) {
-      uint32_t x = 0;
-      for (int j = 0; j < 8; ++j)
-        if (bits & (1u << j)) x ^= direction[byte * 8 + j];
-      t.byte_xor[byte][bits] = x;
-      uint32_t r = 0;
-      for (int j = 0; j < 32; ++j)
-        if (x & (1u << j)) r |= 1u << (31 - j);
-      t.reversed[byte][bits] = r;
-    }
-  return t;
-}
-
-}  // namespace
-
-constexpr Dimension1Table kDimension1 = make_dimension1_table();
-
-}  // namespace sobol_detail
-
 uint32_t nested_uniform_scramble(uint32_t v, uint32_t seed) {
   return reverse_bits_u32(sobol_detail::scramble_reversed(reverse_bits_u32(v), seed));
 }
 
 uint32_t sobol_u32(uint32_t index, int dimension) {
   if (dimension == 0) return reverse_bits_u32(index);
-  return sobol_detail::dimension1(sobol_detail::kDimension1.byte_xor, index);
+  return reverse_bits_u32(sobol_detail::sobol_dimension1_reversed(index));
 }
 
 }  // namespace lr

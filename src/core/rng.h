@@ -57,18 +57,20 @@ inline uint32_t reverse_bits_u32(uint32_t v) {
 
 namespace sobol_detail {
 
-// Sobol dimension 1 is linear over GF(2): x(index) = XOR of direction numbers v_k for the set
-// bits k of index, with v_0 = 2^31 and v_k = v_{k-1} ^ (v_{k-1} >> 1). Tabulating the XOR of
-// each byte's direction numbers turns the 32-step loop into four lookups. `reversed` holds
-// the same XORs bit-reversed, for the sampler, which works on bit-reversed values.
-struct Dimension1Table {
-  uint32_t byte_xor[4][256];
-  uint32_t reversed[4][256];
-};
-extern const Dimension1Table kDimension1;
-
-inline uint32_t dimension1(const uint32_t (&t)[4][256], uint32_t index) {
-  return t[0][index & 0xffu] ^ t[1][(index >> 8) & 0xffu] ^ t[2][(index >> 16) & 0xffu] ^ t[3][index >> 24];
+// Sobol dimension 1, bit-reversed: reverse(x(index)). Dimension 1 is linear over GF(2),
+// x(index) = XOR of direction numbers v_k for the set bits k of index, with v_0 = 2^31 and
+// v_k = v_{k-1} ^ (v_{k-1} >> 1); reversed, v_k is the polynomial (1 + z)^k (row k of
+// Pascal's triangle mod 2), so reverse(x) is the index's polynomial with z replaced by 1 + z.
+// That substitution factors into five steps, each of which folds every block of 2s bits
+// onto the block below it: ten ALU operations, no table lookups on the sampler's path.
+inline uint32_t sobol_dimension1_reversed(uint32_t index) {
+  uint32_t v = index;
+  v ^= (v & 0xaaaaaaaau) >> 1;
+  v ^= (v & 0xccccccccu) >> 2;
+  v ^= (v & 0xf0f0f0f0u) >> 4;
+  v ^= (v & 0xff00ff00u) >> 8;
+  v ^= (v & 0xffff0000u) >> 16;
+  return v;
 }
 
 // The hashed permutation inside nested_uniform_scramble, on a bit-reversed value; the
@@ -181,7 +183,7 @@ class Sampler {
   // permutation) and the first Sobol dimension itself a bit reversal, the scrambled point
   //   shuffled = S(index, k_s),  x = S(sobol_0(shuffled), k_x),  y = S(sobol_1(shuffled), k_y)
   // simplifies to x = reverse(P_kx(shuffled)) and y = reverse(P_ky(reverse(sobol_1(shuffled)))),
-  // with reverse(sobol_1) tabulated: three bit reversals per pair instead of eight.
+  // with reverse(sobol_1) computed directly: three bit reversals per pair instead of eight.
   Bits bits_at(uint32_t dimension) const { return bits_with(keys_at(dimension)); }
   DimensionKeys keys_at(uint32_t dimension) const {
     if (m_sequence && dimension < PixelSequence::kCachedDimensions) return m_sequence->keys(dimension);
@@ -191,7 +193,7 @@ class Sampler {
     const uint32_t shuffled = shuffled_index(k);
     return {first_coordinate_bits(shuffled, k),
             reverse_bits_u32(sobol_detail::scramble_reversed(
-                sobol_detail::dimension1(sobol_detail::kDimension1.reversed, shuffled), k.y_seed, k.y_multiplier)),
+                sobol_detail::sobol_dimension1_reversed(shuffled), k.y_seed, k.y_multiplier)),
             k.key};
   }
   // The sample index, shuffled per dimension.
