@@ -300,11 +300,7 @@ std::optional<BsdfSample> sample_glass_lobe(const BsdfAtWo& p, float u_select, V
 
 }  // namespace
 
-BsdfEval eval_bsdf(const BsdfAtWo& p, Vec3f wi) {
-  if (p.lambertian) {
-    if (p.wo.z <= 0 || wi.z <= 0) return {};
-    return {p.bsdf.base_color * kInvPi, wi.z * kInvPi};
-  }
+BsdfEval eval_bsdf_layered(const BsdfAtWo& p, Vec3f wi) {
   if (p.p_glass > 0) [[unlikely]] return eval_with_glass(p, wi);
   return eval_opaque(p, wi);
 }
@@ -376,7 +372,9 @@ MaterialTable::MaterialTable(const Scene& scene) : m_scene(scene) {
     m_absorption.push_back(sigma);
     m_volume.push_back(volume);
     m_has_glass = m_has_glass || m.is_glass();
+    m_constant_bsdf.push_back(constant_bsdf(m));
   }
+  m_default_bsdf = constant_bsdf(m_default);
 }
 
 const Material& MaterialTable::material(int index) const {
@@ -390,7 +388,24 @@ Rgb MaterialTable::emitted_at(const SurfaceInteraction& si) const {
 }
 
 Bsdf MaterialTable::bsdf_at(const SurfaceInteraction& si) const {
-  const Material& m = material(si.material);
+  const int i = si.material;
+  const std::optional<Bsdf>& constant =
+      i >= 0 && size_t(i) < m_constant_bsdf.size() ? m_constant_bsdf[size_t(i)] : m_default_bsdf;
+  if (constant && si.vertex_color == Rgb{1, 1, 1}) return *constant;
+  return bsdf_of(material(i), si);
+}
+
+// A material without textures or glass has the same BSDF at every point of a surface without
+// vertex colours: bsdf_of's arithmetic once, not at every path vertex.
+std::optional<Bsdf> MaterialTable::constant_bsdf(const Material& m) const {
+  const bool textured = m.base_color_texture.present() || m.metallic_roughness_texture.present() ||
+                        m.roughness_texture.present() || m.metallic_texture.present() ||
+                        m.specular_texture.present() || m.specular_color_texture.present();
+  if (textured || m.transmission > 0 || m.ior != 1.5f) return std::nullopt;
+  return bsdf_of(m, SurfaceInteraction{});
+}
+
+Bsdf MaterialTable::bsdf_of(const Material& m, const SurfaceInteraction& si) const {
   Rgb base = m.base_color * si.vertex_color;
   float metallic = m.metallic, roughness = m.roughness, specular = m.specular;
   Rgb specular_color = m.specular_color;

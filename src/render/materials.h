@@ -31,6 +31,7 @@
 // non-delta lobes (f and pdf of a delta lobe in a given direction are zero), which is
 // what light sampling can reach.
 #pragma once
+#include <numbers>
 #include <optional>
 #include <vector>
 
@@ -131,7 +132,16 @@ struct BsdfAtWo {
   bool all_delta() const { return smooth && !(w_dielectric > 0) && (p_glass <= 0 || glass.smooth); }
 };
 BsdfAtWo prepare_bsdf(const Bsdf& bsdf, Vec3f wo);
-BsdfEval eval_bsdf(const BsdfAtWo& prepared, Vec3f wi);
+BsdfEval eval_bsdf_layered(const BsdfAtWo& prepared, Vec3f wi);  // all but the Lambertian case
+// Inline for the Lambertian case, which next-event estimation evaluates at most vertices.
+inline BsdfEval eval_bsdf(const BsdfAtWo& prepared, Vec3f wi) {
+  if (prepared.lambertian) {
+    if (prepared.wo.z <= 0 || wi.z <= 0) return {};
+    constexpr float inv_pi = std::numbers::inv_pi_v<float>;
+    return {prepared.bsdf.base_color * inv_pi, wi.z * inv_pi};
+  }
+  return eval_bsdf_layered(prepared, wi);
+}
 std::optional<BsdfSample> sample_bsdf(const BsdfAtWo& prepared, float u_lobe, Vec2f u);
 
 // ---- materials against a scene ----
@@ -159,8 +169,14 @@ class MaterialTable {
   bool has_glass() const { return m_has_glass; }
 
  private:
+  Bsdf bsdf_of(const Material& m, const SurfaceInteraction& si) const;
+  std::optional<Bsdf> constant_bsdf(const Material& m) const;
+
   const Scene& m_scene;
   Material m_default;
+  // Per scene material (and the default), the BSDF where it is the same everywhere.
+  std::vector<std::optional<Bsdf>> m_constant_bsdf;
+  std::optional<Bsdf> m_default_bsdf;
   std::vector<Rgb> m_absorption;  // per scene material
   std::vector<bool> m_volume;
   bool m_has_glass = false;
