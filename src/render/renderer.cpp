@@ -74,7 +74,8 @@ class TileRenderer {
         m_bidirectional{accel, m_materials, m_lights, m_importance, settings.max_depth} {
     const double cx = 0.5 * settings.width, cy = 0.5 * settings.height;
     m_centre = {cx, cy};
-    m_inv_half_diagonal = 1.0 / std::sqrt(cx * cx + cy * cy);
+    const double bins_per_px = kSurvivalBins / std::sqrt(cx * cx + cy * cy);
+    m_bin_scale2 = bins_per_px * bins_per_px;
     if (aovs.slots() > 0) {
       if (!aov_lens) aov_lens = std::get_if<RealisticCamera>(&camera);
       m_aovs.emplace(accel, m_materials, aovs, camera, aov_lens);
@@ -171,7 +172,7 @@ class TileRenderer {
     const Vec2d lens_u = sampler.get_2d_double();
     const Vec2d raster{double(x) + film_u.x, double(y) + film_u.y};
     const double rx = raster.x - m_centre.x, ry = raster.y - m_centre.y;
-    chunk.bins[size_t(k)] = std::min(int(std::sqrt(rx * rx + ry * ry) * m_inv_half_diagonal * kSurvivalBins), kSurvivalBins - 1);
+    chunk.bins[size_t(k)] = survival_bin((rx * rx + ry * ry) * m_bin_scale2);
     chunk.camera_samples[size_t(k)] = {raster, lens_u};
     if (m_spectral) {
       // Its own sampler dimension, outside the sequence: the other dimensions are those of the
@@ -283,6 +284,19 @@ class TileRenderer {
     }
   }
 
+  // The survival bin of a sample at radius r from the film's centre, floor(r * bins / half
+  // diagonal), from s = that quantity squared: floor(sqrt(s)) = floor(sqrt(floor(s))), so an
+  // integer square-root table replaces a square root per camera sample.
+  static int survival_bin(double s) {
+    static constexpr auto kIntegerRoots = [] {
+      std::array<uint8_t, kSurvivalBins * kSurvivalBins> roots{};
+      for (int b = 0; b < kSurvivalBins; ++b)
+        for (int v = b * b; v < (b + 1) * (b + 1); ++v) roots[size_t(v)] = uint8_t(b);
+      return roots;
+    }();
+    return s < double(kSurvivalBins * kSurvivalBins) ? kIntegerRoots[size_t(s)] : kSurvivalBins - 1;
+  }
+
   static float max_abs_component(Rgb v) { return std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)}); }
 
   // Light paths draw from their own sequence: the camera sample of the same pair uses (seed, pixel, sample).
@@ -301,7 +315,7 @@ class TileRenderer {
   BidirectionalTracer m_bidirectional;
   std::optional<AovRecorder> m_aovs;
   Vec2d m_centre;
-  double m_inv_half_diagonal = 0;
+  double m_bin_scale2 = 0;  // (survival bins per pixel of radius)^2
 };
 
 TileRect tile_rect(size_t tile, int width, int height) {
