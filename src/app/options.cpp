@@ -6,6 +6,7 @@
 
 #include "app/aperture_mask.h"
 #include "core/error.h"
+#include "optics/lens_system.h"
 
 namespace lr {
 namespace {
@@ -182,7 +183,7 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
   app.add_option("--lens-reflections", o.lens_reflections,
                  "Reflections a ray may make inside the lens (0: off, the sequential lens; 2: the ghosts; more: "
                  "veiling glare). Each surface reflects or refracts with its Fresnel or coating reflectance")
-      ->check(CLI::Range(0, 16));
+      ->check(CLI::Range(0, LensPath::kCapacity));
   app.add_option("--coating", o.coating,
                  "Coating of the air-glass surfaces the lens file does not coat, with --lens-reflections: none "
                  "(bare glass), single (MgF2 a quarter wave at 550 nm), multi (quarter-half-quarter) or a JSON "

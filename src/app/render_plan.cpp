@@ -169,10 +169,6 @@ void load_lens(RenderPlan& plan) {
                                                      " has no dispersion data (no Abbe numbers or glass names): "
                                                      "every glass has one index at all wavelengths");
   if (o.dispersion == "off") *open = open->at_wavelength(kWavelengthD_nm);
-  // Bidirectional weights need the camera's density of each ray it makes; with reflections a
-  // ray's density sums over the lens's internal paths, which the weights do not model yet.
-  if (o.lens_reflections > 0 && o.integrator == "bdpt")
-    throw InputError::for_option("--lens-reflections", "not with --integrator bdpt yet (use path or light for flare)");
   if (o.lens_reflections > 0 || o.sensor_reflectance > 0 || o.coating != "none") {
     if (o.lens_reflections == 0)
       throw InputError::for_option(o.sensor_reflectance > 0 ? "--sensor-reflectance" : "--coating",

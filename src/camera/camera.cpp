@@ -255,7 +255,7 @@ Vec2d film_point_mm(const RealisticCamera& camera, Vec2d raster) {
 }
 
 std::optional<LensCameraRay> generate_lens_ray(const RealisticCamera& camera, Vec2d film_point, Vec2d lens_sample,
-                                               double wavelength_nm) {
+                                               double wavelength_nm, LensPath* lens_path) {
   const LensSystem& lens = *camera.lens;
   check_pupil_tables(camera);
   const auto rear = sample_rear_point(camera, film_point, lens_sample, wavelength_nm);
@@ -268,7 +268,7 @@ std::optional<LensCameraRay> generate_lens_ray(const RealisticCamera& camera, Ve
   TraceOutcome traced;
   if (lens.reflects()) {
     ReflectionStream stream{reflection_key(film_point, lens_sample, wavelength_nm)};
-    traced = lens.trace_from_film_reflecting(in, stream, &out, nullptr, trace_nm).trace;
+    traced = lens.trace_from_film_reflecting(in, stream, &out, nullptr, trace_nm, lens_path).trace;
   } else {
     traced = lens.trace_from_film(in, &out, nullptr, trace_nm);
   }
@@ -276,7 +276,8 @@ std::optional<LensCameraRay> generate_lens_ray(const RealisticCamera& camera, Ve
   // Kolb et al. 1995 eq. 4 with x' on the rear-vertex plane: the exact cos(theta)
   // cos(theta') / |x' - x|^2 integrand equals cos^4(theta) / d^2 there (irradiance_weight),
   // times the iris mask's transmission where the ray crossed the stop.
-  return LensCameraRay{out, irradiance_weight(direction.z, d, rear->pdf_per_mm2) * traced.transmission};
+  return LensCameraRay{out, irradiance_weight(direction.z, d, rear->pdf_per_mm2) * traced.transmission, rear->point_mm,
+                       rear->pdf_per_mm2, direction.z};
 }
 
 double rear_point_pdf(const RealisticCamera& camera, Vec2d film_point, Vec2d rear_point, double wavelength_nm) {

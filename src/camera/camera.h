@@ -102,12 +102,16 @@ Vec2d film_point_mm(const RealisticCamera& camera, Vec2d raster);
 struct LensCameraRay {
   LensRay ray;    // leaving the front element, lens frame (mm, +z toward the scene)
   double weight;  // film irradiance per unit radiance (sr), Kolb et al. 1995 eq. 4
+  Vec2d rear_point_mm;      // where it was aimed on the rear-vertex plane
+  double rear_pdf_per_mm2;  // the density that point was drawn with
+  double cos_theta;         // of the film -> rear ray with the axis
 };
 // Samples a rear-plane point for film_point_mm with the camera's LensSampling and traces it
 // (at wavelength_nm when the camera is spectral, else at the d line); nullopt when the ray
-// dies in the lens or no rear point can be drawn.
+// dies in the lens or no rear point can be drawn. With lens reflections, lens_path (when
+// given) receives the internal path the ray took and its probability (optics/lens_system.h).
 std::optional<LensCameraRay> generate_lens_ray(const RealisticCamera& camera, Vec2d film_point_mm, Vec2d lens_sample,
-                                               double wavelength_nm = kWavelengthD_nm);
+                                               double wavelength_nm = kWavelengthD_nm, LensPath* lens_path = nullptr);
 // Density (1/mm^2) with which generate_lens_ray draws rear-vertex-plane point rear_point_mm
 // for film_point_mm (0 where it never draws it): what bidirectional path tracing's weights
 // need of the camera's own sampling (render/bdpt.h).

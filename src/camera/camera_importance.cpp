@@ -65,14 +65,22 @@ std::optional<CameraImportance::FrontPlanePoint> CameraImportance::sample_with_g
   Vec2d q;
   if (u.x < share) q = concentric_sample_disk({u.x / share, u.y}) * enclosing;
   else q = bounds->centre_mm + concentric_sample_disk({(u.x - share) / (1.0 - share), u.y}) * bounds->radius_mm;
+  const double pdf = ghost_join_pdf(y, enclosing, q);
+  if (!(pdf > 0)) return std::nullopt;
+  return FrontPlanePoint{q, pdf};
+}
+
+double CameraImportance::ghost_join_pdf(Vec3d y, double enclosing, Vec2d q) const {
+  std::optional<FrontPlaneDisk> bounds;
+  if (m_entrance) bounds = m_entrance->disk_for(y, enclosing);
+  const double share = bounds ? kGhostEnclosingShare : 1.0;
   const auto disk_pdf = [&](Vec2d centre, double radius) {
     const Vec2d v = q - centre;
     return v.x * v.x + v.y * v.y <= radius * radius ? 1.0 / (std::numbers::pi * radius * radius) : 0.0;
   };
   double pdf = share * disk_pdf({0, 0}, enclosing);
   if (bounds) pdf += (1.0 - share) * disk_pdf(bounds->centre_mm, bounds->radius_mm);
-  if (!(pdf > 0)) return std::nullopt;
-  return FrontPlanePoint{q, pdf};
+  return pdf;
 }
 
 void add_entrance_pupil_bounds(RealisticCamera& camera) {
@@ -175,9 +183,32 @@ double CameraImportance::pdf_direction_realistic(const RealisticCamera& c, const
   const Vec2d film{out.origin.x + t_film * out.direction.x, out.origin.y + t_film * out.direction.y};
   const double p_rear = rear_point_pdf(c, film, rear, wavelength_nm);
   const double cos_film = -out.direction.z / length(out.direction);
+  return camera_density_per_etendue(c, p_rear, 1.0, cos_film) * cos_p / pdf_p_mm2;
+}
+
+double CameraImportance::camera_density_per_etendue(const RealisticCamera& c, double rear_pdf_mm2,
+                                                    double film_path_probability, double cos_film) const {
+  const double d = c.lens->rear_z_mm();
   const double c2 = cos_film * cos_film;
-  const double p_camera = p_rear * d * d / (m_film_area_mm2 * c2 * c2);
-  return p_camera * cos_p / pdf_p_mm2;
+  return rear_pdf_mm2 * film_path_probability * d * d / (m_film_area_mm2 * c2 * c2);
+}
+
+double CameraImportance::pdf_direction_reflecting(const RealisticCamera& c, const LensRay& out,
+                                                  const LensPath& lens_path, double cos_p, double pdf_p_mm2,
+                                                  double wavelength_nm) const {
+  const double d = c.lens->rear_z_mm();
+  const Vec3d toward_film = normalize(out.direction);
+  const double t_rear = (d - out.origin.z) / toward_film.z, t_film = -out.origin.z / toward_film.z;
+  const Vec2d rear{out.origin.x + t_rear * toward_film.x, out.origin.y + t_rear * toward_film.y};
+  const Vec2d film{out.origin.x + t_film * toward_film.x, out.origin.y + t_film * toward_film.y};
+  // The camera's ray for this path starts at the film point toward the rear point and must
+  // make the same choices in the other order.
+  double film_path_probability = 0;
+  c.lens->trace_from_film_replaying({{film.x, film.y, 0.0}, -toward_film}, lens_path.reversed(), nullptr,
+                                    wavelength_nm, &film_path_probability);
+  if (!(film_path_probability > 0)) return 0.0;
+  const double p_rear = rear_point_pdf(c, film, rear, wavelength_nm);
+  return camera_density_per_etendue(c, p_rear, film_path_probability, -toward_film.z) * cos_p / pdf_p_mm2;
 }
 
 std::optional<CameraConnection> CameraImportance::connect_realistic(const RealisticCamera& c, Vec3d p_camera, Vec2d u,
@@ -203,9 +234,10 @@ std::optional<CameraConnection> CameraImportance::connect_realistic(const Realis
   const Vec3d toward_film = normalize(p - y);
   LensRay out;
   TraceOutcome traced;
+  LensPath lens_path;
   if (c.lens->reflects()) {
     ReflectionStream stream{reflection_key_at(y, u, trace_nm)};
-    traced = c.lens->trace_from_scene_reflecting({y, toward_film}, stream, &out, nullptr, trace_nm).trace;
+    traced = c.lens->trace_from_scene_reflecting({y, toward_film}, stream, &out, nullptr, trace_nm, &lens_path).trace;
   } else {
     traced = c.lens->trace_from_scene({y, toward_film}, &out, nullptr, trace_nm);
   }
@@ -218,8 +250,12 @@ std::optional<CameraConnection> CameraImportance::connect_realistic(const Realis
   const double cos_p = -toward_film.z;
   const double weight = traced.transmission * cos_p / (pdf_mm2 * r2_m2 * m_pixel_area_mm2);
   const Vec3d p_cam{p.x / kMmPerM, p.y / kMmPerM, -p.z / kMmPerM};
+  const double pdf_direction =
+      c.lens->reflects()
+          ? pdf_direction_reflecting(c, out, lens_path, cos_p, pdf_mm2 * lens_path.choice_probability, trace_nm)
+          : pdf_direction_realistic(c, out, cos_p, pdf_mm2, trace_nm);
   return finish(c.world_from_camera, p_camera, p_cam, raster, c.film.width_px, c.film.height_px, weight,
-                pdf_direction_realistic(c, out, cos_p, pdf_mm2, trace_nm));
+                pdf_direction);
 }
 
 Vec3f CameraImportance::camera_point(const CameraRay& ray) const {
@@ -258,6 +294,37 @@ double CameraImportance::pdf_direction(Vec3f camera_point, Vec3f scene_point, do
   const TraceOutcome traced = r->lens->trace_from_scene({y, toward_film}, &out, nullptr, trace_nm);
   if (!traced.passed() || !(out.direction.z < 0)) return inf;
   return pdf_direction_realistic(*r, out, -toward_film.z, pdf_mm2, trace_nm);
+}
+
+double CameraImportance::pdf_direction_of_sample(const CameraSample& sample, Vec3f camera_point, Vec3f scene_point,
+                                                 double wavelength_nm) const {
+  const auto* r = std::get_if<RealisticCamera>(&m_camera);
+  if (!r || !r->lens->reflects()) return pdf_direction(camera_point, scene_point, wavelength_nm);
+  const double inf = std::numeric_limits<double>::infinity();
+  const double trace_nm = r->spectral ? wavelength_nm : kWavelengthD_nm;
+  // The camera's ray again, with its path inside the lens (the renderer's batch tracer draws
+  // the same choices).
+  LensPath film_path;
+  const std::optional<LensCameraRay> ray =
+      generate_lens_ray(*r, film_point_mm(*r, sample.raster), sample.lens, sample.wavelength_nm, &film_path);
+  if (!ray) return inf;
+  const double p_camera = camera_density_per_etendue(*r, ray->rear_pdf_per_mm2, film_path.choice_probability,
+                                                     ray->cos_theta);
+  // connect's density of the same path: its front-plane point, then the scene -> film
+  // choices along the path reversed.
+  const Vec3d y_camera = m_camera_from_world.apply_point(vec_cast<double>(scene_point));
+  const Vec3d q_camera = m_camera_from_world.apply_point(vec_cast<double>(camera_point));
+  const Vec3d y{y_camera.x * kMmPerM, y_camera.y * kMmPerM, -y_camera.z * kMmPerM};
+  const Vec3d p{q_camera.x * kMmPerM, q_camera.y * kMmPerM, m_front_plane_z_mm};
+  if (!(y.z > m_front_plane_z_mm)) return inf;
+  const double pdf_p = ghost_join_pdf(y, enclosing_radius_mm(y), {p.x, p.y});
+  if (!(pdf_p > 0)) return inf;
+  const Vec3d toward_film = normalize(p - y);
+  double scene_path_probability = 0;
+  r->lens->trace_from_scene_replaying({y, toward_film}, film_path.reversed(), nullptr, trace_nm,
+                                      &scene_path_probability);
+  if (!(scene_path_probability > 0)) return inf;
+  return p_camera * -toward_film.z / (pdf_p * scene_path_probability);
 }
 
 }  // namespace lr

@@ -66,6 +66,15 @@ class CameraImportance {
   // scene_point (the camera-only strategies then count alone), 0 where generate_ray never
   // draws the ray.
   double pdf_direction(Vec3f camera_point, Vec3f scene_point, double wavelength_nm) const;
+  // pdf_direction for the ray the camera made from `sample` (camera_point on it). With lens
+  // reflections a ray's densities depend on its path inside the lens (LensPath): the camera's
+  // is p_film p_rear P_film d^2 / cos^4 θ, P_film the probability of the reflect-or-refract
+  // choices that made the path (étendue is conserved through reflections as through
+  // refractions), and connect's is its front-plane density times P_scene, the probability
+  // of the same path traced from the scene end; the weights compare strategies on the path
+  // with its lens path (docs/lens-flare.md). Without reflections: pdf_direction.
+  double pdf_direction_of_sample(const CameraSample& sample, Vec3f camera_point, Vec3f scene_point,
+                                 double wavelength_nm) const;
   // The camera vertex of a camera ray in connect's terms (world): the pinhole, the thin
   // lens's point, or where the realistic camera's ray crosses the front plane.
   Vec3f camera_point(const CameraRay& ray) const;
@@ -87,11 +96,19 @@ class CameraImportance {
   // (`out`, leaving the rear surface) and connect's density pdf_p_mm2 of the front point.
   double pdf_direction_realistic(const RealisticCamera& c, const LensRay& out, double cos_p, double pdf_p_mm2,
                                  double wavelength_nm) const;
+  // The same for a reflecting lens, for the scene -> film trace `out` along lens_path
+  // (scene -> film order) whose choices connect drew with probability pdf_p_mm2 includes.
+  double pdf_direction_reflecting(const RealisticCamera& c, const LensRay& out, const LensPath& lens_path,
+                                  double cos_p, double pdf_p_mm2, double wavelength_nm) const;
+  // p_film p_rear P_film d^2 / cos^4 θ: the camera's density per unit étendue (1/mm^4).
+  double camera_density_per_etendue(const RealisticCamera& c, double rear_pdf_mm2, double film_path_probability,
+                                    double cos_film) const;
   struct FrontPlanePoint {
     Vec2d point_mm;
     double pdf_per_mm2;
   };
   std::optional<FrontPlanePoint> sample_with_ghosts(Vec3d y_mm, double enclosing_radius_mm, Vec2d u) const;
+  double ghost_join_pdf(Vec3d y_mm, double enclosing_radius_mm, Vec2d q_mm) const;  // sample_with_ghosts' density at q
   std::optional<CameraConnection> finish(const Mat4& world_from_camera, Vec3d p_camera, Vec3d q_camera, Vec2d raster,
                                          int width, int height, double weight, double pdf_direction) const;
 

@@ -552,16 +552,51 @@ SurfaceNormal normal_at_point(const SurfaceShape& shape, double x, double y, dou
 // weight where it does not.
 // Drawn: with probability R while under the limit (weight unchanged), else refracts with
 // weight 1 - R; TIR under the limit reflects without a draw.
+// record, when set, receives the path made and its probability (LensPath).
 struct DrawnChoices {
   ReflectionStream& stream;
   int limit;
-  bool reflect(int /*surface*/, double R, bool tir, int reflections, double* refract_factor) {
+  LensPath* record = nullptr;
+  bool reflect(int surface, double R, bool tir, int reflections, double* refract_factor) {
     if (reflections >= limit) {
       *refract_factor = 1.0 - R;
       return false;
     }
     *refract_factor = 1.0;
-    return tir || (R > 0 && stream.next_uniform() < R);
+    const bool reflects = tir || (R > 0 && stream.next_uniform() < R);
+    if (record) {
+      if (!tir) record->choice_probability *= reflects ? R : 1.0 - R;
+      if (reflects) {
+        LR_CHECK(record->count < LensPath::kCapacity);
+        record->reflected_at[size_t(record->count++)] = surface;
+      }
+    }
+    return reflects;
+  }
+  static constexpr double reflect_factor(double /*R*/) { return 1.0; }
+};
+
+// A given internal path with DrawnChoices' weights, and the probability that DrawnChoices
+// makes it (0 for a choice it never makes: refracting at a total internal reflection, or
+// reflecting past the limit).
+struct ReplayedChoices {
+  const LensPath& path;
+  int limit;
+  double probability = 1;
+  bool reflect(int surface, double R, bool tir, int reflections, double* refract_factor) {
+    const bool wanted = reflections < path.count && surface == path.reflected_at[size_t(reflections)];
+    if (reflections >= limit) {
+      *refract_factor = 1.0 - R;
+      if (wanted) probability = 0;
+      return false;
+    }
+    *refract_factor = 1.0;
+    if (tir) {
+      if (!wanted) probability = 0;
+      return wanted;
+    }
+    probability *= wanted ? R : 1.0 - R;
+    return wanted;
   }
   static constexpr double reflect_factor(double /*R*/) { return 1.0; }
 };
@@ -673,8 +708,9 @@ double ReflectionStream::next_uniform() {
 }
 
 void LensSystem::set_reflections(const LensReflections& reflections) {
-  if (reflections.max_reflections < 0)
-    throw InputError::for_option("--lens-reflections", "must be 0 (off) or a positive count, found " +
+  if (reflections.max_reflections < 0 || reflections.max_reflections > LensPath::kCapacity)
+    throw InputError::for_option("--lens-reflections", "must be 0 (off) or a count up to " +
+                                                           std::to_string(LensPath::kCapacity) + ", found " +
                                                            std::to_string(reflections.max_reflections));
   if (!(reflections.sensor_reflectance >= 0 && reflections.sensor_reflectance <= 1))
     throw InputError::for_option("--sensor-reflectance", "must be a reflectance in [0, 1], found " +
@@ -804,19 +840,49 @@ ReflectingTraceOutcome LensSystem::trace_reflecting(ReflectingRay r, bool from_f
 }
 
 ReflectingTraceOutcome LensSystem::trace_from_film_reflecting(const LensRay& in, ReflectionStream& stream, LensRay* out,
-                                                              std::vector<LensHit>* path, double wavelength_nm) const {
+                                                              std::vector<LensHit>* path, double wavelength_nm,
+                                                              LensPath* lens_path) const {
   const ReflectingRay r{.o = in.origin, .d = in.direction, .next = int(m_trace.size()) - 1, .toward_scene = true,
                         .weight = 1.0 - m_reflections.sensor_reflectance};
-  DrawnChoices choices{stream, m_reflections.max_reflections};
+  if (lens_path) *lens_path = {};
+  DrawnChoices choices{stream, m_reflections.max_reflections, lens_path};
   return trace_reflecting(r, true, choices, out, path, wavelength_nm);
 }
 
 ReflectingTraceOutcome LensSystem::trace_from_scene_reflecting(const LensRay& in, ReflectionStream& stream,
                                                                LensRay* out, std::vector<LensHit>* path,
-                                                               double wavelength_nm) const {
+                                                               double wavelength_nm, LensPath* lens_path) const {
   const ReflectingRay r{.o = in.origin, .d = in.direction, .next = 0, .toward_scene = false};
-  DrawnChoices choices{stream, m_reflections.max_reflections};
+  if (lens_path) *lens_path = {};
+  DrawnChoices choices{stream, m_reflections.max_reflections, lens_path};
   return trace_reflecting(r, false, choices, out, path, wavelength_nm);
+}
+
+ReflectingTraceOutcome LensSystem::trace_from_film_replaying(const LensRay& in, const LensPath& lens_path, LensRay* out,
+                                                             double wavelength_nm, double* choice_probability) const {
+  const ReflectingRay r{.o = in.origin, .d = in.direction, .next = int(m_trace.size()) - 1, .toward_scene = true,
+                        .weight = 1.0 - m_reflections.sensor_reflectance};
+  ReplayedChoices choices{lens_path, m_reflections.max_reflections};
+  const ReflectingTraceOutcome o = trace_reflecting(r, true, choices, out, nullptr, wavelength_nm);
+  *choice_probability = o.passed() && o.reflections == lens_path.count ? choices.probability : 0.0;
+  return o;
+}
+
+ReflectingTraceOutcome LensSystem::trace_from_scene_replaying(const LensRay& in, const LensPath& lens_path,
+                                                              LensRay* out, double wavelength_nm,
+                                                              double* choice_probability) const {
+  const ReflectingRay r{.o = in.origin, .d = in.direction, .next = 0, .toward_scene = false};
+  ReplayedChoices choices{lens_path, m_reflections.max_reflections};
+  const ReflectingTraceOutcome o = trace_reflecting(r, false, choices, out, nullptr, wavelength_nm);
+  *choice_probability = o.passed() && o.reflections == lens_path.count ? choices.probability : 0.0;
+  return o;
+}
+
+LensPath LensPath::reversed() const {
+  LensPath r;
+  r.count = count;
+  for (int i = 0; i < count; ++i) r.reflected_at[size_t(i)] = reflected_at[size_t(count - 1 - i)];
+  return r;
 }
 
 ReflectingTraceOutcome LensSystem::trace_from_film_along(const LensRay& in, std::array<int, 2> reflect_at, LensRay* out,

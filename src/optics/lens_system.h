@@ -80,6 +80,23 @@ struct ReflectionStream {
   double next_uniform();
 };
 
+// The internal path of one ray through a reflecting lens, for bidirectional path tracing's
+// densities (render/bdpt.h): the surfaces it reflected at in trace order (the film plane as
+// index surfaces().size(); total internal reflections included), and the probability with
+// which the drawn choices made that path: the product over its crossings of R where it
+// reflected and 1 - R where it refracted, while under the reflection limit (past it the
+// choices are not drawn, probability 1; a total internal reflection has probability 1).
+struct LensPath {
+  // The most reflections a ray may make (LensSystem::set_reflections refuses more).
+  static constexpr int kCapacity = 16;
+  std::array<int, kCapacity> reflected_at{};
+  int count = 0;
+  double choice_probability = 1;
+  // The same surfaces in the order a ray traced from the other end meets them (its
+  // probability reset to 1: the other direction draws its own).
+  LensPath reversed() const;
+};
+
 // What a trace with reflections adds to TraceOutcome: transmission then holds the weight the
 // ray leaves the lens with (Passed or LeftBackward; 0 otherwise): the iris mask at every stop
 // crossing, 1 - R past the limit, the sensor's 1 - R; and reflections, how many it made.
@@ -201,12 +218,26 @@ class LensSystem {
   // With reflections on: the traces with the reflect-or-refract choices drawn from `stream`
   // (the film -> scene trace includes the sensor's 1 - R in the weight). `path` gets every
   // hit, the reflections included (a reflection is a hit whose next hit is on the same side).
+  // lens_path, when given, receives the internal path the ray took (at most
+  // LensPath::kCapacity reflections: max_reflections must not exceed it).
   ReflectingTraceOutcome trace_from_film_reflecting(const LensRay& in, ReflectionStream& stream, LensRay* out,
                                                     std::vector<LensHit>* path = nullptr,
-                                                    double wavelength_nm = kWavelengthD_nm) const;
+                                                    double wavelength_nm = kWavelengthD_nm,
+                                                    LensPath* lens_path = nullptr) const;
   ReflectingTraceOutcome trace_from_scene_reflecting(const LensRay& in, ReflectionStream& stream, LensRay* out,
                                                      std::vector<LensHit>* path = nullptr,
-                                                     double wavelength_nm = kWavelengthD_nm) const;
+                                                     double wavelength_nm = kWavelengthD_nm,
+                                                     LensPath* lens_path = nullptr) const;
+  // Ray `in` traced along a given internal path (reflecting where lens_path says, refracting
+  // elsewhere, with trace_from_*_reflecting's weights), and in *choice_probability the
+  // probability that trace_from_*_reflecting's drawn choices take that path from `in` (0
+  // where the ray cannot follow it: it dies, meets total internal reflection where the path
+  // refracts, or leaves with fewer reflections). The densities of one path seen from both
+  // ends of the lens (camera/camera_importance.h).
+  ReflectingTraceOutcome trace_from_film_replaying(const LensRay& in, const LensPath& lens_path, LensRay* out,
+                                                   double wavelength_nm, double* choice_probability) const;
+  ReflectingTraceOutcome trace_from_scene_replaying(const LensRay& in, const LensPath& lens_path, LensRay* out,
+                                                    double wavelength_nm, double* choice_probability) const;
 
   // One ghost path, for ghost pictures and drawings (lens_tools/ghosts.h): the ray reflects
   // at surface reflect_at[0], then at reflect_at[1] (in trace order; index size() is the

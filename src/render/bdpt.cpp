@@ -278,7 +278,8 @@ double mis_weight(const std::vector<PathVertex>& light, const std::vector<PathVe
 
 }  // namespace
 
-Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraRay* camera_ray, const std::optional<Hit>& first_hit,
+Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camera_sample, const CameraRay* camera_ray,
+                        const std::optional<Hit>& first_hit,
                         Sampler& camera_sampler, Sampler& light_sampler, double wavelength_nm,
                         BidirectionalScratch& scratch, std::vector<FilmSplat>* splats, LightPathStats* stats) {
   std::vector<PathVertex>& camera = scratch.camera;
@@ -296,7 +297,9 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraRay* camera_r
     // The camera's density of its ray's direction, toward the point it hits (a ray that
     // escapes ends at the environment, which no join reaches, so its density never counts).
     double pdf_sa = 1;
-    if (first_hit) pdf_sa = tr.camera.pdf_direction(z0.si.position, ray.origin + ray.direction * first_hit->t, wavelength_nm);
+    if (first_hit)
+      pdf_sa = tr.camera.pdf_direction_of_sample(camera_sample, z0.si.position, ray.origin + ray.direction * first_hit->t,
+                                                 wavelength_nm);
     random_walk(tr, camera_sampler, ray, first_hit, Rgb{1, 1, 1}, pdf_sa, false, max_camera, camera,
                 &stats->scene_rays);
   }

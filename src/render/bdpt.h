@@ -86,8 +86,9 @@ struct BidirectionalScratch {
 // The film value of one camera sample at wavelength_nm: every strategy with t >= 2, before
 // the camera ray's weight (as trace_path). camera_ray is null when the camera's ray died
 // in the lens; the light subpath is traced all the same, and its t = 1 joins are appended to
-// *splats (film value times pixel area, as FilmSplat).
-Rgb trace_bidirectional(const BidirectionalTracer& tracer, const CameraRay* camera_ray,
+// *splats (film value times pixel area, as FilmSplat). camera_sample made camera_ray (a
+// reflecting lens's densities need it: CameraImportance::pdf_direction_of_sample).
+Rgb trace_bidirectional(const BidirectionalTracer& tracer, const CameraSample& camera_sample, const CameraRay* camera_ray,
                         const std::optional<Hit>& first_hit, Sampler& camera_sampler, Sampler& light_sampler,
                         double wavelength_nm, BidirectionalScratch& scratch, std::vector<FilmSplat>* splats,
                         LightPathStats* stats);

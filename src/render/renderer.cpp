@@ -257,7 +257,8 @@ class TileRenderer {
     const double wavelength_nm = m_spectral ? chunk.camera_samples[size_t(k)].wavelength_nm : kWavelengthD_nm;
     chunk.path_splats.clear();
     LightPathStats ls;
-    const Rgb value = trace_bidirectional(m_bidirectional, camera_ray, first_hit, sampler, light_sampler, wavelength_nm,
+    const Rgb value = trace_bidirectional(m_bidirectional, chunk.camera_samples[size_t(k)], camera_ray, first_hit, sampler,
+                                          light_sampler, wavelength_nm,
                                           chunk.bidirectional, &chunk.path_splats, &ls);
     c.scene_rays += ls.scene_rays;
     c.camera_joins += ls.joins;

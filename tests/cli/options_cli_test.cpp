@@ -131,14 +131,15 @@ TEST_F(CliOptions, ConfigFileMistakesNameTheLine) {
 namespace lr {
 namespace {
 
-// bdpt's weights do not model the lens's internal reflections yet: refused before anything
-// is rendered, naming the option; light tracing takes them.
-TEST_F(CliOptions, BdptWithLensReflectionsIsRefusedNamingTheOption) {
-  const RunResult r = run("scene.gltf --resolution 8x8 --spp 1 --env 1 --integrator bdpt --lens-reflections 2 -o b.exr");
+// Each ray's path inside the lens is recorded (bdpt's densities) up to LensPath::kCapacity
+// reflections: more is refused before anything is rendered, naming the option and the
+// range; within it every integrator renders flare.
+TEST_F(CliOptions, MoreLensReflectionsThanARayRecordsAreRefusedNamingTheOption) {
+  const RunResult r = run("scene.gltf --resolution 8x8 --spp 1 --env 1 --integrator bdpt --lens-reflections 17 -o b.exr");
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_TRUE(contains(r.err, "--lens-reflections: not with --integrator bdpt")) << r.err;
+  EXPECT_TRUE(contains(r.err, "--lens-reflections: Value 17 not in range 0 to 16")) << r.err;
   EXPECT_TRUE(outputs().empty());
-  EXPECT_EQ(run("scene.gltf --resolution 8x8 --spp 1 --env 1 --integrator light --lens-reflections 2 -o l.exr").exit_code, 0);
+  EXPECT_EQ(run("scene.gltf --resolution 8x8 --spp 1 --env 1 --integrator bdpt --lens-reflections 2 -o b.exr").exit_code, 0);
 }
 
 }  // namespace

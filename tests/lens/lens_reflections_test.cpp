@@ -4,7 +4,10 @@
 // thin-film closed forms.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <map>
+#include <vector>
 #include <numbers>
 
 #include "core/rng.h"
@@ -180,6 +183,78 @@ TEST(LensReflections, BatchTracerDrawsTheScalarTracersChoices) {
   }
   EXPECT_GT(compared, 500);
   EXPECT_GT(reflected, 50);  // rays that reflect, traced alone after the vector code
+}
+
+// Bidirectional weights need the probability of a ray's internal path (LensPath): the
+// product of R and 1 - R over the choices that made it. Checked against the drawn tracer
+// itself, by frequency: many rays with their own streams through the double Gauss (with a
+// reflecting sensor, so that paths turn at the film too), each distinct path's count against
+// N times the replayed probability (binomial, 4.5 sigma), in both trace directions; the
+// paths' recorded probabilities are the replayed ones; and a path replayed from the other
+// end, reversed, returns to the ray's start.
+TEST(LensReflections, ReplayedPathProbabilitiesAreTheDrawnFrequencies) {
+  LensSystem lens(load_lens_file("lenses/dgauss.dat"), 36.36);
+  lens.set_reflections({.max_reflections = 2, .sensor_reflectance = 0.2, .default_coating = {}});
+  const LensRay from_scene{{3.0, -2.0, lens.front_z_mm() + 40.0}, normalize(Vec3d{-0.08, 0.05, -1.0})};
+  const LensRay from_film{{2.0, 1.5, 0.0}, normalize(Vec3d{0.03, -0.05, 1.0})};
+  constexpr int kRays = 300000;
+  for (const bool scene_side : {true, false}) {
+    SCOPED_TRACE(scene_side ? "scene -> film" : "film -> scene");
+    const LensRay in = scene_side ? from_scene : from_film;
+    std::map<std::vector<int>, int> counts;
+    std::map<std::vector<int>, double> recorded;
+    for (int i = 0; i < kRays; ++i) {
+      ReflectionStream stream{mix_bits(uint64_t(i) + 77)};
+      LensRay out;
+      LensPath path;
+      const ReflectingTraceOutcome o = scene_side ? lens.trace_from_scene_reflecting(in, stream, &out, nullptr, kWavelengthD_nm, &path)
+                                                  : lens.trace_from_film_reflecting(in, stream, &out, nullptr, kWavelengthD_nm, &path);
+      if (!o.passed()) continue;
+      const std::vector<int> key(path.reflected_at.begin(), path.reflected_at.begin() + path.count);
+      ++counts[key];
+      recorded[key] = path.choice_probability;
+    }
+    int checked = 0;
+    for (const auto& [key, count] : counts) {
+      LensPath path;
+      path.count = int(key.size());
+      std::copy(key.begin(), key.end(), path.reflected_at.begin());
+      double p = 0;
+      LensRay out;
+      const ReflectingTraceOutcome o = scene_side ? lens.trace_from_scene_replaying(in, path, &out, kWavelengthD_nm, &p)
+                                                  : lens.trace_from_film_replaying(in, path, &out, kWavelengthD_nm, &p);
+      ASSERT_TRUE(o.passed());
+      EXPECT_NEAR(recorded[key], p, 1e-12 * p);
+      const double expected = kRays * p;
+      EXPECT_LT(std::abs(count - expected), 4.5 * std::sqrt(expected * (1 - p)) + 1.0)
+          << "path of " << key.size() << " reflections: " << count << " rays, expected " << expected;
+      // Reversed from the far end, it comes back to the start.
+      double p_back = 0;
+      LensRay back;
+      // From the film point where it lands, or from a point 50 mm out along the ray leaving the front.
+      const double t_film = -out.origin.z / out.direction.z;
+      const LensRay reversed{scene_side ? out.origin + out.direction * t_film : out.origin + out.direction * 50.0,
+                             -out.direction};
+      const ReflectingTraceOutcome b = scene_side ? lens.trace_from_film_replaying(reversed, path.reversed(), &back, kWavelengthD_nm, &p_back)
+                                                  : lens.trace_from_scene_replaying(reversed, path.reversed(), &back, kWavelengthD_nm, &p_back);
+      if (scene_side) {
+        // Traced from the film it leaves the front: back along the incoming ray's line.
+        ASSERT_TRUE(b.passed());
+        const Vec3d to_start = in.origin - back.origin;
+        EXPECT_NEAR(length(cross(to_start, in.direction)), 0.0, 1e-6);
+        EXPECT_NEAR(dot(back.direction, in.direction), -1.0, 1e-9);
+      } else {
+        ASSERT_TRUE(b.passed());
+        const double t = -back.origin.z / back.direction.z;  // to the film plane
+        EXPECT_NEAR(back.origin.x + t * back.direction.x, in.origin.x, 1e-6);
+        EXPECT_NEAR(back.origin.y + t * back.direction.y, in.origin.y, 1e-6);
+      }
+      EXPECT_GT(p_back, 0.0);
+      if (count >= 20) ++checked;
+    }
+    // The sequential path and several ghosts (one and two reflections, at glass and film).
+    EXPECT_GE(checked, 8);
+  }
 }
 
 TEST(LensReflections, OffIsTheSequentialTrace) {

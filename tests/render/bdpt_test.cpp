@@ -146,15 +146,20 @@ TEST(Bdpt, PinholeDirectionDensityIntegratesToOneOverTheField) {
 // test: the 4 x 4 Jacobian of film ray -> front-plane ray, by central differences of the
 // double Gauss's film -> scene trace, has determinant 1 for rays across the field and the
 // stop.
-TEST(Bdpt, TheLensConservesEtendueBetweenFilmAndFrontPlane) {
+// With lens reflections the same holds along each ghost path (reflect at i, then at j), which
+// the weights' densities of ghost rays rest on.
+void expect_etendue_conserved(std::optional<std::array<int, 2>> ghost) {
   LensSystem lens(load_lens_file("lenses/dgauss.dat"), 36.36);
   lens.set_film_distance_mm(film_distance_for_focus(lens, 3.0));
+  if (ghost) lens.set_reflections({.max_reflections = 2, .sensor_reflectance = 0, .default_coating = {}});
   const double front_plane_mm = lens.surfaces().front().vertex_z_mm + 2.0;
   // (x, y, u, v) at the film -> the same at the front plane; false when the ray dies.
   auto front_ray = [&](const std::array<double, 4>& f, std::array<double, 4>* out) {
     const double w = std::sqrt(1.0 - f[2] * f[2] - f[3] * f[3]);
     LensRay leaving;
-    if (!lens.trace_from_film({{f[0], f[1], 0.0}, {f[2], f[3], w}}, &leaving).passed()) return false;
+    const LensRay in{{f[0], f[1], 0.0}, {f[2], f[3], w}};
+    if (!(ghost ? lens.trace_from_film_along(in, *ghost, &leaving).passed() : lens.trace_from_film(in, &leaving).passed()))
+      return false;
     const double t = (front_plane_mm - leaving.origin.z) / leaving.direction.z;
     *out = {leaving.origin.x + t * leaving.direction.x, leaving.origin.y + t * leaving.direction.y, leaving.direction.x,
             leaving.direction.y};
@@ -162,7 +167,7 @@ TEST(Bdpt, TheLensConservesEtendueBetweenFilmAndFrontPlane) {
   };
   Pcg32 rng(5);
   int checked = 0;
-  for (int trial = 0; trial < 400 && checked < 60; ++trial) {
+  for (int trial = 0; trial < 4000 && checked < 60; ++trial) {
     const std::array<double, 4> f{(rng.next_double() - 0.5) * 24, (rng.next_double() - 0.5) * 16,
                                   (rng.next_double() - 0.5) * 0.7, (rng.next_double() - 0.5) * 0.7};
     std::array<double, 4> centre{};
@@ -198,6 +203,16 @@ TEST(Bdpt, TheLensConservesEtendueBetweenFilmAndFrontPlane) {
     ++checked;
   }
   EXPECT_GE(checked, 30);
+}
+
+TEST(Bdpt, TheLensConservesEtendueBetweenFilmAndFrontPlane) { expect_etendue_conserved(std::nullopt); }
+
+TEST(Bdpt, TheLensConservesEtendueAlongItsGhostPaths) {
+  // Film -> scene order: the first reflection turns the ray back toward the film, so j > i.
+  for (const std::array<int, 2> ghost : {std::array{3, 8}, std::array{0, 4}, std::array{6, 10}}) {
+    SCOPED_TRACE(::testing::Message() << "ghost " << ghost[0] << ", " << ghost[1]);
+    expect_etendue_conserved(ghost);
+  }
 }
 
 }  // namespace

@@ -104,7 +104,7 @@ RealisticCamera flare_camera(int reflections) {
   return camera;
 }
 
-TEST(LightTracing, FlareGhostsThroughTheDoubleGaussMatchThePathTracer) {
+TEST(LightTracing, FlareGhostsThroughTheDoubleGaussMatchThePathTracerInLightAndBdpt) {
   const Scene scene = flare_scene();
   const Accel accel(scene);
   constexpr int kSeeds = 16;
@@ -115,25 +115,31 @@ TEST(LightTracing, FlareGhostsThroughTheDoubleGaussMatchThePathTracer) {
   };
   const test::BlockStats direct = blocks(flare_camera(0), Integrator::Path, 4);
   const RealisticCamera camera = flare_camera(2);
-  const test::BlockStats path = blocks(camera, Integrator::Path, 128), light = blocks(camera, Integrator::Light, 128);
-  int ghost_blocks = 0;
-  double ghost_path = 0, ghost_light = 0, var_path = 0, var_light = 0;  // summed over the ghost blocks
-  for (size_t b = 0; b < path.mean.size(); ++b) {
-    EXPECT_LT(std::abs(test::block_z(light, path, b)), 4.5)
-        << "block " << b << ": path " << path.mean[b] << " +- " << path.stderr_[b] << ", light " << light.mean[b] << " +- "
-        << light.stderr_[b];
-    if (direct.mean[b] > 0) continue;  // the card's direct image reaches the block
-    ++ghost_blocks;
-    ghost_path += path.mean[b], ghost_light += light.mean[b];
-    var_path += path.stderr_[b] * path.stderr_[b], var_light += light.stderr_[b] * light.stderr_[b];
+  const test::BlockStats path = blocks(camera, Integrator::Path, 128);
+  // bdpt: its camera paths reflect inside the lens as the path tracer's do, its t = 1 joins
+  // as the light tracer's; the weights compare the strategies along each path's own lens path.
+  for (const auto& [integrator, spp] : {std::pair{Integrator::Light, 128}, std::pair{Integrator::Bdpt, 64}}) {
+    SCOPED_TRACE(integrator_name(integrator));
+    const test::BlockStats other = blocks(camera, integrator, spp);
+    int ghost_blocks = 0;
+    double ghost_path = 0, ghost_other = 0, var_path = 0, var_other = 0;  // summed over the ghost blocks
+    for (size_t b = 0; b < path.mean.size(); ++b) {
+      EXPECT_LT(std::abs(test::block_z(other, path, b)), 4.5)
+          << "block " << b << ": path " << path.mean[b] << " +- " << path.stderr_[b] << ", other " << other.mean[b]
+          << " +- " << other.stderr_[b];
+      if (direct.mean[b] > 0) continue;  // the card's direct image reaches the block
+      ++ghost_blocks;
+      ghost_path += path.mean[b], ghost_other += other.mean[b];
+      var_path += path.stderr_[b] * path.stderr_[b], var_other += other.stderr_[b] * other.stderr_[b];
+    }
+    EXPECT_GE(ghost_blocks, 10);
+    // All ghost blocks together: the same light within noise, each estimate far above its noise.
+    EXPECT_LT(std::abs(ghost_other - ghost_path) / std::sqrt(var_path + var_other), 4.5)
+        << "ghosts: path " << ghost_path << " +- " << std::sqrt(var_path) << ", other " << ghost_other << " +- "
+        << std::sqrt(var_other);
+    EXPECT_GT(ghost_path, 8 * std::sqrt(var_path));
+    EXPECT_GT(ghost_other, 8 * std::sqrt(var_other));
   }
-  EXPECT_GE(ghost_blocks, 10);
-  // All ghost blocks together: the same light within noise, each estimate far above its noise.
-  EXPECT_LT(std::abs(ghost_light - ghost_path) / std::sqrt(var_path + var_light), 4.5)
-      << "ghosts: path " << ghost_path << " +- " << std::sqrt(var_path) << ", light " << ghost_light << " +- "
-      << std::sqrt(var_light);
-  EXPECT_GT(ghost_path, 8 * std::sqrt(var_path));
-  EXPECT_GT(ghost_light, 8 * std::sqrt(var_light));
 }
 
 // A point light under a mirror ceiling lights a diffuse floor twice: directly (the camera's
@@ -279,12 +285,11 @@ TEST(LightTracing, JoinsFromAnAxialPointMeasureTheEntrancePupilsSolidAngle) {
   EXPECT_GT(passed, 1000);
 }
 
-void expect_one_and_two_threads_bit_identical(Integrator integrator) {
+void expect_one_and_two_threads_bit_identical(Integrator integrator, const Scene& scene, const Camera& camera,
+                                              int spp = 4) {
   SCOPED_TRACE(integrator_name(integrator));
-  const Scene scene = specular_room();
   const Accel accel(scene);
-  const Camera camera = realistic_camera();
-  RenderSettings one = settings(integrator, 3, 4), two = one;
+  RenderSettings one = settings(integrator, 3, spp), two = one;
   one.threads = 1;
   two.threads = 2;
   const RenderResult a = render_image(accel, camera, one), b = render_image(accel, camera, two);
@@ -299,8 +304,16 @@ void expect_one_and_two_threads_bit_identical(Integrator integrator) {
   EXPECT_EQ(differing, 0u);
 }
 
-TEST(LightTracing, OneAndTwoThreadsGiveBitIdenticalImages) { expect_one_and_two_threads_bit_identical(Integrator::Light); }
-TEST(Bdpt, OneAndTwoThreadsGiveBitIdenticalImages) { expect_one_and_two_threads_bit_identical(Integrator::Bdpt); }
+TEST(LightTracing, OneAndTwoThreadsGiveBitIdenticalImages) {
+  expect_one_and_two_threads_bit_identical(Integrator::Light, specular_room(), realistic_camera());
+}
+TEST(Bdpt, OneAndTwoThreadsGiveBitIdenticalImages) {
+  expect_one_and_two_threads_bit_identical(Integrator::Bdpt, specular_room(), realistic_camera());
+}
+// With lens reflections (flare), where each camera ray's lens path is retraced for its density.
+TEST(Bdpt, WithLensReflectionsOneAndTwoThreadsGiveBitIdenticalImages) {
+  expect_one_and_two_threads_bit_identical(Integrator::Bdpt, flare_scene(), flare_camera(2), 16);
+}
 
 // The entrance-pupil bounds make many more joins pass from points in the field of the
 // double Gauss (full frame, focused at 3 m), fully open and at f/8, on the axis and toward
