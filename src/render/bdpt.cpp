@@ -260,9 +260,9 @@ double mis_weight(const std::vector<PathVertex>& light, const std::vector<PathVe
     double fwd, rev;
     fwd_rev(true, i, &fwd, &rev);
     r *= remap0(rev) / remap0(fwd);
-    // t' = 1 joins z_1 to the camera: a surface vertex of the light subpath, never the light
-    // itself (s' = 1, not a strategy here).
-    const bool joinable = i > 1 || (camera[1].kind != Kind::DistantLight && s + t > 2);
+    // t' = 1 joins z_1 to the camera: a surface vertex of the light subpath, or the light's
+    // own vertex (s' = 1: an area light; the environment is never joined).
+    const bool joinable = i > 1 || camera[1].kind != Kind::DistantLight;
     if (!camera_delta(i) && !camera_delta(i - 1) && joinable) sum += r * r;
   }
   r = 1;
@@ -315,9 +315,36 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
   Rgb radiance{0, 0, 0};
   const int s_max = int(light.size()), t_max = int(camera.size());
 
-  // t = 1: light-subpath surface vertices joined to the camera through the lens. Not the light
-  // itself (s = 1): an emitter seen directly is the camera subpath's (s = 0), as in pbrt-v4,
-  // and a point light is seen by neither, as by the path tracer.
+  // s = 1, t = 1: an area light's own vertex joined to the camera through the lens, weighted
+  // against the camera subpath that hits it (s = 0). Through a reflecting lens this finds a
+  // lamp's ghosts with every light path, where a camera ray finds them only when it leaves the
+  // lens toward the lamp after its reflections (docs/lens-flare.md). A point light is seen by
+  // neither strategy, as by the path tracer.
+  if (s_max >= 1 && light[0].kind == Kind::AreaLight && tr.max_depth >= 1) {
+    const PathVertex& y0 = light[0];
+    ++stats->joins;
+    if (const std::optional<CameraConnection> c = tr.camera.connect(y0.si.position, scratch.lens_samples[0], wavelength_nm)) {
+      ++stats->joins_passed;
+      const Rgb le = tr.lights.emitted_from(y0.origin, c->direction, c->distance);
+      const Rgb value = le * float(std::abs(double(dot(c->direction, y0.si.geometric_normal))) * c->weight / y0.pdf_fwd);
+      if (!is_black(value) &&
+          unoccluded(tr.accel, offset_ray_origin(y0.si.position, y0.si.geometric_normal, c->direction), c->direction,
+                     c->distance, &stats->scene_rays)) {
+        double w = 1;
+        if (c->pdf_direction > 0) {
+          PathVertex camera_vertex;
+          camera_vertex.kind = Kind::Camera;
+          camera_vertex.si.position = c->camera_point;
+          JoinDensities j;
+          j.qs_rev = to_area(c->pdf_direction, camera_vertex, y0);
+          w = mis_weight(light, camera, 1, 1, nullptr, j);
+        }
+        splats->push_back({c->raster, value * float(w)});
+      }
+    }
+  }
+
+  // t = 1: light-subpath surface vertices joined to the camera through the lens.
   for (int s = 2; s <= s_max && s <= tr.max_depth; ++s) {
     const PathVertex& qs = light[size_t(s - 1)];
     if (!qs.connectible) continue;

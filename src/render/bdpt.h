@@ -6,9 +6,10 @@
 // pair (s light vertices, t camera vertices) into a full path:
 //  - s = 0: the camera subpath hits an emitter or escapes to the environment;
 //  - s = 1: a light vertex drawn for z_{t-1} (as the light subpath draws y0) and joined;
-//  - t = 1: y_{s-1}, s >= 2, joined to the camera through the lens
-//    (camera/camera_importance.h), splatted where it lands on the film (an emitter seen
-//    directly is s = 0's alone, as in pbrt-v4);
+//  - t = 1: y_{s-1} joined to the camera through the lens (camera/camera_importance.h),
+//    splatted where it lands on the film; s = 1 only for an area light (an emitter seen
+//    directly, and through a reflecting lens its ghosts; pbrt-v4 leaves that path to s = 0
+//    alone; a point light is seen by neither, as by the path tracer);
 //  - otherwise y_{s-1} and z_{t-1} joined by a shadow ray.
 // Each contribution is weighted by the power heuristic over every strategy that could have
 // made the same path (eq. 10.9), from the vertices' densities in area measure (solid angle

@@ -142,6 +142,49 @@ TEST(LightTracing, FlareGhostsThroughTheDoubleGaussMatchThePathTracerInLightAndB
   }
 }
 
+// A lamp in view through the reflecting double Gauss (issue 26), nothing else in the scene:
+// away from its direct image the film sees its ghosts only. The path tracer finds them when a
+// camera ray, after two reflections inside the lens, happens to leave toward the lamp; bdpt
+// also joins every light path's first vertex (on the lamp) to the camera through the lens
+// (s = 1, t = 1), whose reflect-or-refract choices land it on the ghosts. The two agree block
+// for block and over the ghost blocks, and bdpt's ghosts at 1/8 of the samples have under
+// 1/4 of the path tracer's variance (x32 less per sample; measured x68).
+TEST(Bdpt, GhostsOfALampInViewMatchThePathTracerWithFarLessNoise) {
+  Scene scene;
+  Material lamp;
+  lamp.base_color = {0, 0, 0};
+  lamp.emissive = {40, 36, 30};
+  lamp.double_sided = false;
+  add_quad(scene, {-0.45f, 1.75f, -2}, {0.25f, 0, 0}, {0, 0.25f, 0}, add_material(scene, lamp));  // faces +z
+  const Accel accel(scene);
+  constexpr int kSeeds = 16;
+  const auto blocks = [&](const Camera& camera, Integrator integrator, int spp) {
+    return test::render_blocks(kSeeds, 9300, kBlock, [&](uint64_t seed) {
+      return render_image(accel, camera, settings(integrator, seed, spp)).image;
+    });
+  };
+  const test::BlockStats direct = blocks(flare_camera(0), Integrator::Path, 4);
+  const RealisticCamera camera = flare_camera(2);
+  const test::BlockStats path = blocks(camera, Integrator::Path, 256), bdpt = blocks(camera, Integrator::Bdpt, 32);
+  int ghost_blocks = 0;
+  double ghost_path = 0, ghost_bdpt = 0, var_path = 0, var_bdpt = 0;
+  for (size_t b = 0; b < path.mean.size(); ++b) {
+    EXPECT_LT(std::abs(test::block_z(bdpt, path, b)), 4.5)
+        << "block " << b << ": path " << path.mean[b] << " +- " << path.stderr_[b] << ", bdpt " << bdpt.mean[b] << " +- "
+        << bdpt.stderr_[b];
+    if (direct.mean[b] > 0) continue;
+    ++ghost_blocks;
+    ghost_path += path.mean[b], ghost_bdpt += bdpt.mean[b];
+    var_path += path.stderr_[b] * path.stderr_[b], var_bdpt += bdpt.stderr_[b] * bdpt.stderr_[b];
+  }
+  EXPECT_GE(ghost_blocks, 10);
+  EXPECT_LT(std::abs(ghost_bdpt - ghost_path) / std::sqrt(var_path + var_bdpt), 4.5)
+      << "ghosts: path " << ghost_path << " +- " << std::sqrt(var_path) << ", bdpt " << ghost_bdpt << " +- "
+      << std::sqrt(var_bdpt);
+  EXPECT_GT(ghost_bdpt, 8 * std::sqrt(var_bdpt));
+  EXPECT_LT(4 * var_bdpt, var_path) << "bdpt at 32 spp against path at 256 spp";
+}
+
 // A point light under a mirror ceiling lights a diffuse floor twice: directly (the camera's
 // share: next-event estimation) and by its mirror image 2H - h above the floor (the light
 // tracer's: light -> mirror -> floor -> camera, which no camera path can find). A pinhole
