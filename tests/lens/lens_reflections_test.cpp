@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <complex>
 #include <map>
 #include <vector>
 #include <numbers>
@@ -333,6 +334,47 @@ TEST(Coating, QuarterHalfQuarterStackAtItsDesignWavelength) {
   // Broadband: below 1% over 450-650 nm, where a bare surface reflects 4.3% and the single
   // layer rises above 1.5% at the ends (Macleod fig. 4.9 shows the same shape).
   for (double l = 450; l <= 650; l += 10) EXPECT_LT(surface_reflectance(qhq, 1, ns, 1, 1, l, true), 0.01) << l;
+}
+
+// The published quarter-half-quarter design's whole reflectance curve (Lockhart and King
+// 1947; Macleod §4.2.3), 400-700 nm at normal and 45 degree incidence, against an algorithm
+// independent of the code's characteristic matrices: Rouard's recursion of Airy sums, which
+// adds the layers one at a time from the substrate up, each interface by its Fresnel
+// amplitude, r <- (r_j + r e^{-2 i delta_j}) / (1 + r_j r e^{-2 i delta_j}) (Heavens, Optical
+// Properties of Thin Solid Films, §4.7), for s and p.
+TEST(Coating, QuarterHalfQuarterCurveMatchesRouardsRecursion) {
+  const double ns = 1.52;
+  const Coating qhq = quarter_half_quarter_coating(550);
+  ASSERT_EQ(qhq.layers.size(), 3u);
+  for (const double angle_deg : {0.0, 45.0}) {
+    const double sin0 = std::sin(angle_deg * kPi / 180);
+    const double cos0 = std::cos(angle_deg * kPi / 180);
+    // Media from the air (0) through the layers to the substrate; cosines by Snell.
+    std::vector<double> n{1.0};
+    for (const CoatingLayer& l : qhq.layers) n.push_back(l.index);
+    n.push_back(ns);
+    std::vector<double> cosines;
+    for (double ni : n) cosines.push_back(std::sqrt(1 - sin0 * sin0 / (ni * ni)));
+    for (double lambda = 400; lambda <= 700; lambda += 5) {
+      double R = 0;
+      for (const bool s_pol : {true, false}) {
+        const auto fresnel_r = [&](size_t a, size_t b) {
+          return s_pol ? (n[a] * cosines[a] - n[b] * cosines[b]) / (n[a] * cosines[a] + n[b] * cosines[b])
+                       : (n[b] * cosines[a] - n[a] * cosines[b]) / (n[b] * cosines[a] + n[a] * cosines[b]);
+        };
+        std::complex<double> r = fresnel_r(n.size() - 2, n.size() - 1);  // last layer | substrate
+        for (size_t j = n.size() - 2; j >= 1; --j) {
+          const double delta = 2 * kPi * n[j] * qhq.layers[j - 1].thickness_nm * cosines[j] / lambda;
+          const std::complex<double> phase = std::polar(1.0, -2 * delta);
+          const double rj = fresnel_r(j - 1, j);
+          r = (rj + r * phase) / (1.0 + rj * r * phase);
+        }
+        R += 0.5 * std::norm(r);
+      }
+      const StackResponse code = stack_response(qhq.layers, 1.0, ns, cos0, lambda);
+      EXPECT_NEAR(code.reflectance, R, 1e-12) << angle_deg << " deg, " << lambda << " nm";
+    }
+  }
 }
 
 TEST(Coating, LosslessStacksConserveEnergyFromEitherSide) {
