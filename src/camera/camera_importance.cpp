@@ -104,6 +104,7 @@ CameraImportance::CameraImportance(const Camera& camera, bool entrance_tables) :
     m_front_radius_mm = front.aperture_radius_mm;
     m_film_area_mm2 = r->film.width_mm() * r->film.height_mm();
     m_pixel_area_mm2 = m_film_area_mm2 / (double(r->film.width_px) * double(r->film.height_px));
+    if (r->lens->reflections().max_reflections == 2) m_ghost_paths = r->lens->two_reflection_paths_from_scene();
     if (entrance_tables)
       m_entrance = r->entrance ? r->entrance
                                : std::make_shared<const EntrancePupilBounds>(r->lens->sequential(), m_front_plane_z_mm,
@@ -206,9 +207,64 @@ double CameraImportance::pdf_direction_reflecting(const RealisticCamera& c, cons
   double film_path_probability = 0;
   c.lens->trace_from_film_replaying({{film.x, film.y, 0.0}, -toward_film}, lens_path.reversed(), nullptr,
                                     wavelength_nm, &film_path_probability);
+  return pdf_direction_with_film_choices(c, out, film_path_probability, cos_p, pdf_p_mm2, wavelength_nm);
+}
+
+double CameraImportance::pdf_direction_with_film_choices(const RealisticCamera& c, const LensRay& out,
+                                                         double film_path_probability, double cos_p, double pdf_p_mm2,
+                                                         double wavelength_nm) const {
   if (!(film_path_probability > 0)) return 0.0;
+  const double d = c.lens->rear_z_mm();
+  const Vec3d toward_film = normalize(out.direction);
+  const double t_rear = (d - out.origin.z) / toward_film.z, t_film = -out.origin.z / toward_film.z;
+  const Vec2d rear{out.origin.x + t_rear * toward_film.x, out.origin.y + t_rear * toward_film.y};
+  const Vec2d film{out.origin.x + t_film * toward_film.x, out.origin.y + t_film * toward_film.y};
   const double p_rear = rear_point_pdf(c, film, rear, wavelength_nm);
   return camera_density_per_etendue(c, p_rear, film_path_probability, -toward_film.z) * cos_p / pdf_p_mm2;
+}
+
+void CameraImportance::connect_along_every_ghost(Vec3f point, Vec2d u, double wavelength_nm,
+                                                 const std::function<bool(Vec3f, float)>& segment_passes,
+                                                 std::vector<CameraConnection>* out) const {
+  out->clear();
+  const RealisticCamera& c = std::get<RealisticCamera>(m_camera);
+  const Vec3d p_camera = m_camera_from_world.apply_point(vec_cast<double>(point));
+  const Vec3d y{p_camera.x * kMmPerM, p_camera.y * kMmPerM, -p_camera.z * kMmPerM};
+  if (!(y.z > m_front_plane_z_mm)) return;
+  const std::optional<FrontPlanePoint> g = sample_with_ghosts(y, enclosing_radius_mm(y), u);
+  if (!g) return;
+  const Vec3d p{g->point_mm.x, g->point_mm.y, m_front_plane_z_mm};
+  const Vec3d toward_film = normalize(p - y);
+  const double trace_nm = c.spectral ? wavelength_nm : kWavelengthD_nm;
+  const Vec3d d_mm = p - y;
+  const double r2_m2 = dot(d_mm, d_mm) / (kMmPerM * kMmPerM);
+  const double cos_p = -toward_film.z;
+  const Vec3d p_cam{p.x / kMmPerM, p.y / kMmPerM, -p.z / kMmPerM};
+  {
+    const Vec3d to_camera = c.world_from_camera.apply_point(p_cam) - c.world_from_camera.apply_point(p_camera);
+    const double distance = length(to_camera);
+    if (!(distance > 0) || !segment_passes(vec_cast<float>(to_camera / distance), float(distance))) return;
+  }
+  const auto along = [&](std::array<int, 2> reflect_at) {
+    LensRay leaving;
+    double film_path_probability = 0;
+    const ReflectingTraceOutcome traced =
+        c.lens->trace_ghost_from_scene({y, toward_film}, reflect_at, &leaving, trace_nm, &film_path_probability);
+    if (!traced.passed() || !(leaving.direction.z < 0)) return;
+    const double t_film = -leaving.origin.z / leaving.direction.z;
+    const Vec2d film_point{leaving.origin.x + t_film * leaving.direction.x, leaving.origin.y + t_film * leaving.direction.y};
+    // Each path's exact share of the light (traced.trace.transmission) over the front-plane
+    // density: no path is drawn.
+    const double weight = traced.trace.transmission * cos_p / (g->pdf_per_mm2 * r2_m2 * m_pixel_area_mm2);
+    const double pdf_direction =
+        pdf_direction_with_film_choices(c, leaving, film_path_probability, cos_p, g->pdf_per_mm2, trace_nm);
+    if (const std::optional<CameraConnection> join =
+            finish(c.world_from_camera, p_camera, p_cam, raster_from_film_point(c.film, film_point), c.film.width_px,
+                   c.film.height_px, weight, pdf_direction))
+      out->push_back(*join);
+  };
+  along({-1, -1});
+  for (const std::array<int, 2>& ghost : m_ghost_paths) along(ghost);
 }
 
 std::optional<CameraConnection> CameraImportance::connect_realistic(const RealisticCamera& c, Vec3d p_camera, Vec2d u,
@@ -297,10 +353,15 @@ double CameraImportance::pdf_direction(Vec3f camera_point, Vec3f scene_point, do
 }
 
 double CameraImportance::pdf_direction_of_sample(const CameraSample& sample, Vec3f camera_point, Vec3f scene_point,
-                                                 double wavelength_nm) const {
+                                                 double wavelength_nm, double* pdf_against_every_ghost_join) const {
   const auto* r = std::get_if<RealisticCamera>(&m_camera);
-  if (!r || !r->lens->reflects()) return pdf_direction(camera_point, scene_point, wavelength_nm);
+  if (!r || !r->lens->reflects()) {
+    const double pdf = pdf_direction(camera_point, scene_point, wavelength_nm);
+    if (pdf_against_every_ghost_join) *pdf_against_every_ghost_join = pdf;
+    return pdf;
+  }
   const double inf = std::numeric_limits<double>::infinity();
+  if (pdf_against_every_ghost_join) *pdf_against_every_ghost_join = inf;
   const double trace_nm = r->spectral ? wavelength_nm : kWavelengthD_nm;
   // The camera's ray again, with its path inside the lens (the renderer's batch tracer draws
   // the same choices).
@@ -320,11 +381,13 @@ double CameraImportance::pdf_direction_of_sample(const CameraSample& sample, Vec
   const double pdf_p = ghost_join_pdf(y, enclosing_radius_mm(y), {p.x, p.y});
   if (!(pdf_p > 0)) return inf;
   const Vec3d toward_film = normalize(p - y);
+  if (pdf_against_every_ghost_join && traces_every_ghost()) *pdf_against_every_ghost_join = p_camera * -toward_film.z / pdf_p;
   double scene_path_probability = 0;
   r->lens->trace_from_scene_replaying({y, toward_film}, film_path.reversed(), nullptr, trace_nm,
                                       &scene_path_probability);
-  if (!(scene_path_probability > 0)) return inf;
-  return p_camera * -toward_film.z / (pdf_p * scene_path_probability);
+  const double pdf = scene_path_probability > 0 ? p_camera * -toward_film.z / (pdf_p * scene_path_probability) : inf;
+  if (pdf_against_every_ghost_join && !traces_every_ghost()) *pdf_against_every_ghost_join = pdf;
+  return pdf;
 }
 
 }  // namespace lr

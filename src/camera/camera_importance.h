@@ -20,8 +20,11 @@
 //  - thin lens: the same, with θ the angle of the ray through the sampled lens point (the
 //    uniform lens density cancels against the measurement's 1 / A_lens).
 #pragma once
+#include <array>
+#include <functional>
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include "camera/camera.h"
 #include "core/vec.h"
@@ -52,6 +55,21 @@ class CameraImportance {
   // point is behind the camera, the sampled ray dies in the lens or lands off the film.
   // wavelength_nm: the path's wavelength (a spectral realistic camera traces at it).
   std::optional<CameraConnection> connect(Vec3f point, Vec2d u, double wavelength_nm) const;
+  // Whether connect_along_every_ghost applies: a realistic camera whose lens reflects at most
+  // twice (--lens-reflections 2: the sequential path and the ghosts).
+  bool traces_every_ghost() const { return !m_ghost_paths.empty(); }
+  // With traces_every_ghost: connect's front-plane point for `point` (lens sample u), and the
+  // light through it along every path inside the lens, the sequential one and each ghost,
+  // each with its exact weight (the reflectances and transmittances on the way) in place of
+  // one path drawn by them: splitting at the lens, so that each join lands on every ghost.
+  // Their pdf_direction: the camera's density over the front-plane density alone (no path
+  // is drawn). *out gets those that land on the film. `segment_passes(direction, distance)`
+  // (unit, from the point toward the front-plane point, and metres) is asked first, once:
+  // whether light leaves along that segment at all (emission, visibility), so that a
+  // segment that carries nothing costs no lens traces.
+  void connect_along_every_ghost(Vec3f point, Vec2d u, double wavelength_nm,
+                                 const std::function<bool(Vec3f direction, float distance)>& segment_passes,
+                                 std::vector<CameraConnection>* out) const;
   // Bidirectional path tracing's weights (render/bdpt.h) compare the camera's two ways of
   // making one path: generate_ray (a film point uniform over the whole film, density 1/A_film,
   // and a rear-plane point by the camera's LensSampling) and connect (a front-plane point
@@ -73,8 +91,10 @@ class CameraImportance {
   // refractions), and connect's is its front-plane density times P_scene, the probability
   // of the same path traced from the scene end; the weights compare strategies on the path
   // with its lens path (docs/lens-flare.md). Without reflections: pdf_direction.
+  // pdf_against_every_ghost_join, when given, gets the same against connect_along_every_ghost
+  // (which draws no path: P_scene = 1); without it, or without reflections, it equals the result.
   double pdf_direction_of_sample(const CameraSample& sample, Vec3f camera_point, Vec3f scene_point,
-                                 double wavelength_nm) const;
+                                 double wavelength_nm, double* pdf_against_every_ghost_join = nullptr) const;
   // The camera vertex of a camera ray in connect's terms (world): the pinhole, the thin
   // lens's point, or where the realistic camera's ray crosses the front plane.
   Vec3f camera_point(const CameraRay& ray) const;
@@ -100,6 +120,9 @@ class CameraImportance {
   // (scene -> film order) whose choices connect drew with probability pdf_p_mm2 includes.
   double pdf_direction_reflecting(const RealisticCamera& c, const LensRay& out, const LensPath& lens_path,
                                   double cos_p, double pdf_p_mm2, double wavelength_nm) const;
+  // The same given P_film, the probability of the camera's choices along the path.
+  double pdf_direction_with_film_choices(const RealisticCamera& c, const LensRay& out, double film_path_probability,
+                                         double cos_p, double pdf_p_mm2, double wavelength_nm) const;
   // p_film p_rear P_film d^2 / cos^4 θ: the camera's density per unit étendue (1/mm^4).
   double camera_density_per_etendue(const RealisticCamera& c, double rear_pdf_mm2, double film_path_probability,
                                     double cos_film) const;
@@ -119,6 +142,7 @@ class CameraImportance {
   double m_front_plane_z_mm = 0, m_front_z_min_mm = 0, m_front_radius_mm = 0;
   double m_pixel_area_mm2 = 0, m_film_area_mm2 = 0;
   std::shared_ptr<const EntrancePupilBounds> m_entrance;
+  std::vector<std::array<int, 2>> m_ghost_paths;  // with traces_every_ghost: the lens's two-reflection paths
 };
 
 // Builds camera.entrance for the lens's current state (stop, iris, film distance).

@@ -603,11 +603,25 @@ struct ReplayedChoices {
 
 // One path: reflects at at[0], then at at[1], refracts everywhere else; the weight takes R
 // at each reflection and 1 - R at each refraction (the path's exact share of the power).
+// reverse_probability, when set: times the probability that DrawnChoices (under `limit`)
+// makes each choice for a ray traced along the path the other way, which at a crossing
+// has made the path's reflections after it. The crossing of the film plane without a
+// reflection ends a scene -> film trace: the reversed ray starts there, drawing nothing.
 struct PrescribedChoices {
   std::array<int, 2> at;
-  bool reflect(int surface, double R, bool /*tir*/, int reflections, double* refract_factor) const {
+  double* reverse_probability = nullptr;
+  int limit = 0, film_plane = -1;
+  bool reflect(int surface, double R, bool tir, int reflections, double* refract_factor) const {
     *refract_factor = 1.0 - R;
-    return reflections < 2 && surface == at[size_t(reflections)];
+    const bool reflects = reflections < 2 && surface == at[size_t(reflections)];
+    if (reverse_probability && !(surface == film_plane && !reflects)) {
+      const int total = at[0] < 0 ? 0 : at[1] < 0 ? 1 : 2;
+      const int made_by_reverse = total - reflections - (reflects ? 1 : 0);
+      if (made_by_reverse >= limit) *reverse_probability *= reflects ? 0.0 : 1.0;
+      else if (tir) *reverse_probability *= reflects ? 1.0 : 0.0;
+      else *reverse_probability *= reflects ? R : 1.0 - R;
+    }
+    return reflects;
   }
   static double reflect_factor(double R) { return R; }
 };
@@ -875,6 +889,27 @@ ReflectingTraceOutcome LensSystem::trace_from_scene_replaying(const LensRay& in,
   ReplayedChoices choices{lens_path, m_reflections.max_reflections};
   const ReflectingTraceOutcome o = trace_reflecting(r, false, choices, out, nullptr, wavelength_nm);
   *choice_probability = o.passed() && o.reflections == lens_path.count ? choices.probability : 0.0;
+  return o;
+}
+
+std::vector<std::array<int, 2>> LensSystem::two_reflection_paths_from_scene() const {
+  std::vector<int> reflecting;
+  for (int i = 0; i < int(m_trace.size()); ++i)
+    if (m_trace[size_t(i)].refracts) reflecting.push_back(i);
+  if (m_reflections.sensor_reflectance > 0) reflecting.push_back(int(m_trace.size()));
+  std::vector<std::array<int, 2>> paths;
+  for (size_t b = 0; b < reflecting.size(); ++b)
+    for (size_t a = 0; a < b; ++a) paths.push_back({reflecting[b], reflecting[a]});
+  return paths;
+}
+
+ReflectingTraceOutcome LensSystem::trace_ghost_from_scene(const LensRay& in, std::array<int, 2> reflect_at, LensRay* out,
+                                                          double wavelength_nm, double* film_probability) const {
+  const ReflectingRay r{.o = in.origin, .d = in.direction, .next = 0, .toward_scene = false};
+  *film_probability = 1;
+  PrescribedChoices choices{reflect_at, film_probability, m_reflections.max_reflections, int(m_trace.size())};
+  const ReflectingTraceOutcome o = trace_reflecting(r, false, choices, out, nullptr, wavelength_nm);
+  if (!o.passed()) *film_probability = 0;
   return o;
 }
 

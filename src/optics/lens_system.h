@@ -251,6 +251,16 @@ class LensSystem {
   ReflectingTraceOutcome trace_from_scene_along(const LensRay& in, std::array<int, 2> reflect_at, LensRay* out,
                                                 std::vector<LensHit>* path = nullptr,
                                                 double wavelength_nm = kWavelengthD_nm) const;
+  // Every path inside the lens with two reflections, as trace_from_scene_along takes them
+  // (reflecting at [0], then at [1] < [0]; the film plane, index surfaces().size(), with a
+  // sensor reflectance): the ghosts a join traces all of (camera/camera_importance.h).
+  std::vector<std::array<int, 2>> two_reflection_paths_from_scene() const;
+  // trace_from_scene_along ({-1, -1}: the sequential path), and in *film_probability the
+  // probability that a ray traced back from the film along the same path makes its choices
+  // (trace_from_film_reflecting's draws under the reflection limit): what bdpt weighs a
+  // join that traces every ghost against the camera's rays.
+  ReflectingTraceOutcome trace_ghost_from_scene(const LensRay& in, std::array<int, 2> reflect_at, LensRay* out,
+                                                double wavelength_nm, double* film_probability) const;
 
   // trace_from_film for batch.count rays at once (same fates; results equal to rounding,
   // since the vector code may contract multiply-adds; a spectral batch takes each ray's

@@ -243,7 +243,8 @@ double mis_weight(const std::vector<PathVertex>& light, const std::vector<PathVe
   auto light_at = [&](int i) -> const PathVertex& { return (i == s - 1 && qs_override) ? *qs_override : light[size_t(i)]; };
   auto fwd_rev = [&](bool camera_side, int i, double* fwd, double* rev) {
     const PathVertex& v = camera_side ? camera[size_t(i)] : light_at(i);
-    *fwd = v.pdf_fwd;
+    // z_1 joined as the light's own vertex (s' = 1, t' = 1) is compared with that join's density.
+    *fwd = camera_side && i == 1 && s + t == 2 ? v.pdf_fwd_against_light_join : v.pdf_fwd;
     *rev = v.pdf_rev;
     if (camera_side && i == t - 1 && j.pt_rev >= 0) *rev = j.pt_rev;
     if (camera_side && i == t - 2 && j.pt_minus_rev >= 0) *rev = j.pt_minus_rev;
@@ -296,12 +297,16 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
     const Ray3f ray{camera_ray->origin, camera_ray->direction};
     // The camera's density of its ray's direction, toward the point it hits (a ray that
     // escapes ends at the environment, which no join reaches, so its density never counts).
-    double pdf_sa = 1;
+    double pdf_sa = 1, pdf_sa_against_light_join = 1;
     if (first_hit)
       pdf_sa = tr.camera.pdf_direction_of_sample(camera_sample, z0.si.position, ray.origin + ray.direction * first_hit->t,
-                                                 wavelength_nm);
+                                                 wavelength_nm, &pdf_sa_against_light_join);
     random_walk(tr, camera_sampler, ray, first_hit, Rgb{1, 1, 1}, pdf_sa, false, max_camera, camera,
                 &stats->scene_rays);
+    if (camera.size() >= 2)
+      camera[1].pdf_fwd_against_light_join = camera[1].kind == Kind::DistantLight
+                                                 ? camera[1].pdf_fwd
+                                                 : to_area(pdf_sa_against_light_join, camera[0], camera[1]);
   }
   scratch.light_samples.clear();
   for (size_t i = 1; i < camera.size(); ++i)
@@ -323,23 +328,38 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
   if (s_max >= 1 && light[0].kind == Kind::AreaLight && tr.max_depth >= 1) {
     const PathVertex& y0 = light[0];
     ++stats->joins;
-    if (const std::optional<CameraConnection> c = tr.camera.connect(y0.si.position, scratch.lens_samples[0], wavelength_nm)) {
+    std::vector<CameraConnection>& joins = scratch.light_vertex_joins;
+    joins.clear();
+    // Every lens path starts on the same segment from the lamp to the front-plane point.
+    Rgb le{0, 0, 0};
+    const auto segment_passes = [&](Vec3f direction, float distance) {
+      le = tr.lights.emitted_from(y0.origin, direction, distance);
+      return !is_black(le) && unoccluded(tr.accel, offset_ray_origin(y0.si.position, y0.si.geometric_normal, direction),
+                                         direction, distance, &stats->scene_rays);
+    };
+    if (tr.camera.traces_every_ghost()) {
+      tr.camera.connect_along_every_ghost(y0.si.position, scratch.lens_samples[0], wavelength_nm, segment_passes, &joins);
+    } else if (const std::optional<CameraConnection> c =
+                   tr.camera.connect(y0.si.position, scratch.lens_samples[0], wavelength_nm)) {
+      if (segment_passes(c->direction, c->distance)) joins.push_back(*c);
+    }
+    if (!joins.empty()) {
       ++stats->joins_passed;
-      const Rgb le = tr.lights.emitted_from(y0.origin, c->direction, c->distance);
-      const Rgb value = le * float(std::abs(double(dot(c->direction, y0.si.geometric_normal))) * c->weight / y0.pdf_fwd);
-      if (!is_black(value) &&
-          unoccluded(tr.accel, offset_ray_origin(y0.si.position, y0.si.geometric_normal, c->direction), c->direction,
-                     c->distance, &stats->scene_rays)) {
-        double w = 1;
-        if (c->pdf_direction > 0) {
-          PathVertex camera_vertex;
-          camera_vertex.kind = Kind::Camera;
-          camera_vertex.si.position = c->camera_point;
-          JoinDensities j;
-          j.qs_rev = to_area(c->pdf_direction, camera_vertex, y0);
-          w = mis_weight(light, camera, 1, 1, nullptr, j);
+      const CameraConnection& segment = joins.front();
+      const double cos_light = std::abs(double(dot(segment.direction, y0.si.geometric_normal)));
+      {
+        PathVertex camera_vertex;
+        camera_vertex.kind = Kind::Camera;
+        camera_vertex.si.position = segment.camera_point;
+        for (const CameraConnection& c : joins) {
+          double w = 1;
+          if (c.pdf_direction > 0) {
+            JoinDensities j;
+            j.qs_rev = to_area(c.pdf_direction, camera_vertex, y0);
+            w = mis_weight(light, camera, 1, 1, nullptr, j);
+          }
+          splats->push_back({c.raster, le * float(cos_light * c.weight / y0.pdf_fwd * w)});
         }
-        splats->push_back({c->raster, value * float(w)});
       }
     }
   }

@@ -75,6 +75,10 @@ struct PathVertex {
   // Densities of this vertex, area measure (a distant light's and the vertex toward one:
   // solid angle): by its own subpath (fwd) and by the other one's direction (rev).
   double pdf_fwd = 0, pdf_rev = 0;
+  // Camera subpath's z1: pdf_fwd as the weights compare it with the join of the light's own
+  // vertex to the camera (s = 1, t = 1), which through a lens reflecting twice traces every
+  // ghost path instead of drawing one (CameraImportance::connect_along_every_ghost).
+  double pdf_fwd_against_light_join = 0;
 };
 
 // The subpaths of one sample, kept between samples so that they are not reallocated.
@@ -82,6 +86,7 @@ struct BidirectionalScratch {
   std::vector<PathVertex> camera, light;
   std::vector<Vec2f> light_samples;  // per camera vertex: the s = 1 light sample's three pairs
   std::vector<Vec2d> lens_samples;   // per light vertex: its t = 1 join's lens point
+  std::vector<CameraConnection> light_vertex_joins;  // the s = 1, t = 1 join's, one per lens path
 };
 
 // The film value of one camera sample at wavelength_nm: every strategy with t >= 2, before

@@ -146,16 +146,21 @@ TEST(LightTracing, FlareGhostsThroughTheDoubleGaussMatchThePathTracerInLightAndB
 // away from its direct image the film sees its ghosts only. The path tracer finds them when a
 // camera ray, after two reflections inside the lens, happens to leave toward the lamp; bdpt
 // also joins every light path's first vertex (on the lamp) to the camera through the lens
-// (s = 1, t = 1), whose reflect-or-refract choices land it on the ghosts. The two agree block
-// for block and over the ghost blocks, and bdpt's ghosts at 1/8 of the samples have under
-// 1/4 of the path tracer's variance (x32 less per sample; measured x68).
-TEST(Bdpt, GhostsOfALampInViewMatchThePathTracerWithFarLessNoise) {
+// (s = 1, t = 1) along every ghost path at once. The two agree block for block and over the
+// ghost blocks, and bdpt's ghosts at 1/32 of the samples have under 1/4 of the path tracer's
+// variance (x128 less per sample; measured x3400).
+Scene lamp_in_view_scene() {
   Scene scene;
   Material lamp;
   lamp.base_color = {0, 0, 0};
   lamp.emissive = {40, 36, 30};
   lamp.double_sided = false;
   add_quad(scene, {-0.45f, 1.75f, -2}, {0.25f, 0, 0}, {0, 0.25f, 0}, add_material(scene, lamp));  // faces +z
+  return scene;
+}
+
+TEST(Bdpt, GhostsOfALampInViewMatchThePathTracerWithFarLessNoise) {
+  const Scene scene = lamp_in_view_scene();
   const Accel accel(scene);
   constexpr int kSeeds = 16;
   const auto blocks = [&](const Camera& camera, Integrator integrator, int spp) {
@@ -165,7 +170,7 @@ TEST(Bdpt, GhostsOfALampInViewMatchThePathTracerWithFarLessNoise) {
   };
   const test::BlockStats direct = blocks(flare_camera(0), Integrator::Path, 4);
   const RealisticCamera camera = flare_camera(2);
-  const test::BlockStats path = blocks(camera, Integrator::Path, 256), bdpt = blocks(camera, Integrator::Bdpt, 32);
+  const test::BlockStats path = blocks(camera, Integrator::Path, 256), bdpt = blocks(camera, Integrator::Bdpt, 8);
   int ghost_blocks = 0;
   double ghost_path = 0, ghost_bdpt = 0, var_path = 0, var_bdpt = 0;
   for (size_t b = 0; b < path.mean.size(); ++b) {
@@ -182,7 +187,7 @@ TEST(Bdpt, GhostsOfALampInViewMatchThePathTracerWithFarLessNoise) {
       << "ghosts: path " << ghost_path << " +- " << std::sqrt(var_path) << ", bdpt " << ghost_bdpt << " +- "
       << std::sqrt(var_bdpt);
   EXPECT_GT(ghost_bdpt, 8 * std::sqrt(var_bdpt));
-  EXPECT_LT(4 * var_bdpt, var_path) << "bdpt at 32 spp against path at 256 spp";
+  EXPECT_LT(4 * var_bdpt, var_path) << "bdpt at 8 spp against path at 256 spp";
 }
 
 // A point light under a mirror ceiling lights a diffuse floor twice: directly (the camera's
@@ -353,9 +358,10 @@ TEST(LightTracing, OneAndTwoThreadsGiveBitIdenticalImages) {
 TEST(Bdpt, OneAndTwoThreadsGiveBitIdenticalImages) {
   expect_one_and_two_threads_bit_identical(Integrator::Bdpt, specular_room(), realistic_camera());
 }
-// With lens reflections (flare), where each camera ray's lens path is retraced for its density.
+// With lens reflections (flare): each camera ray's lens path is retraced for its density, and
+// the lamp's joins trace every ghost.
 TEST(Bdpt, WithLensReflectionsOneAndTwoThreadsGiveBitIdenticalImages) {
-  expect_one_and_two_threads_bit_identical(Integrator::Bdpt, flare_scene(), flare_camera(2), 16);
+  expect_one_and_two_threads_bit_identical(Integrator::Bdpt, lamp_in_view_scene(), flare_camera(2), 4);
 }
 
 // The entrance-pupil bounds make many more joins pass from points in the field of the
