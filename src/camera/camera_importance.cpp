@@ -56,30 +56,31 @@ constexpr double kGhostEnclosingShare = 0.5;
 // With lens reflections on, light that reflects inside the lens enters where the sequential
 // entrance-pupil bounds found none, so the point is drawn from a one-sample mixture: the
 // enclosing disk (which every line that meets the front cap crosses) with probability
-// kGhostEnclosingShare, else the bounds' disk, with the mixture's density.
+// kGhostEnclosingShare, else the bounds' region, with the mixture's density.
 std::optional<CameraImportance::FrontPlanePoint> CameraImportance::sample_with_ghosts(Vec3d y, double enclosing,
                                                                                      Vec2d u) const {
-  std::optional<FrontPlaneDisk> bounds;
-  if (m_entrance) bounds = m_entrance->disk_for(y, enclosing);
+  std::optional<FrontPlaneRegion> bounds;
+  if (m_entrance) bounds = m_entrance->region_for(y, enclosing);
   const double share = bounds ? kGhostEnclosingShare : 1.0;
   Vec2d q;
-  if (u.x < share) q = concentric_sample_disk({u.x / share, u.y}) * enclosing;
-  else q = bounds->centre_mm + concentric_sample_disk({(u.x - share) / (1.0 - share), u.y}) * bounds->radius_mm;
+  if (u.x < share) {
+    q = concentric_sample_disk({u.x / share, u.y}) * enclosing;
+  } else {
+    const std::optional<Vec2d> in_bounds = bounds->sample({(u.x - share) / (1.0 - share), u.y});
+    if (!in_bounds) return std::nullopt;
+    q = *in_bounds;
+  }
   const double pdf = ghost_join_pdf(y, enclosing, q);
   if (!(pdf > 0)) return std::nullopt;
   return FrontPlanePoint{q, pdf};
 }
 
 double CameraImportance::ghost_join_pdf(Vec3d y, double enclosing, Vec2d q) const {
-  std::optional<FrontPlaneDisk> bounds;
-  if (m_entrance) bounds = m_entrance->disk_for(y, enclosing);
+  std::optional<FrontPlaneRegion> bounds;
+  if (m_entrance) bounds = m_entrance->region_for(y, enclosing);
   const double share = bounds ? kGhostEnclosingShare : 1.0;
-  const auto disk_pdf = [&](Vec2d centre, double radius) {
-    const Vec2d v = q - centre;
-    return v.x * v.x + v.y * v.y <= radius * radius ? 1.0 / (std::numbers::pi * radius * radius) : 0.0;
-  };
-  double pdf = share * disk_pdf({0, 0}, enclosing);
-  if (bounds) pdf += (1.0 - share) * disk_pdf(bounds->centre_mm, bounds->radius_mm);
+  double pdf = share * FrontPlaneRegion::of(FrontPlaneDisk{{0, 0}, enclosing}).pdf_per_mm2(q);
+  if (bounds) pdf += (1.0 - share) * bounds->pdf_per_mm2(q);
   return pdf;
 }
 
@@ -168,11 +169,11 @@ double CameraImportance::enclosing_radius_mm(Vec3d y) const {
   return m_front_radius_mm + (1.0 - t_min) * std::max(0.0, y_r - m_front_radius_mm);
 }
 
-std::optional<FrontPlaneDisk> CameraImportance::join_disk(Vec3d y) const {
+std::optional<FrontPlaneRegion> CameraImportance::join_region(Vec3d y) const {
   if (!(y.z > m_front_plane_z_mm)) return std::nullopt;
   const double enclosing = enclosing_radius_mm(y);
-  if (m_entrance) return m_entrance->disk_for(y, enclosing);
-  return FrontPlaneDisk{{0, 0}, enclosing};
+  if (m_entrance) return m_entrance->region_for(y, enclosing);
+  return FrontPlaneRegion::of(FrontPlaneDisk{{0, 0}, enclosing});
 }
 
 double CameraImportance::pdf_direction_realistic(const RealisticCamera& c, const LensRay& out, double cos_p,
@@ -281,10 +282,12 @@ std::optional<CameraConnection> CameraImportance::connect_realistic(const Realis
     if (!g) return std::nullopt;
     q = g->point_mm, pdf_mm2 = g->pdf_per_mm2;
   } else {
-    const std::optional<FrontPlaneDisk> disk = join_disk(y);
-    if (!disk) return std::nullopt;
-    q = disk->centre_mm + concentric_sample_disk(u) * disk->radius_mm;
-    pdf_mm2 = 1.0 / (std::numbers::pi * disk->radius_mm * disk->radius_mm);
+    const std::optional<FrontPlaneRegion> region = join_region(y);
+    if (!region) return std::nullopt;
+    const std::optional<Vec2d> in_region = region->sample(u);
+    if (!in_region) return std::nullopt;
+    q = *in_region;
+    pdf_mm2 = 1.0 / region->area_mm2;
   }
   const Vec3d p{q.x, q.y, m_front_plane_z_mm};
   const Vec3d toward_film = normalize(p - y);
@@ -337,12 +340,10 @@ double CameraImportance::pdf_direction(Vec3f camera_point, Vec3f scene_point, do
   const auto* r = &std::get<RealisticCamera>(m_camera);
   const Vec3d y{y_camera.x * kMmPerM, y_camera.y * kMmPerM, -y_camera.z * kMmPerM};
   const Vec3d p{q_camera.x * kMmPerM, q_camera.y * kMmPerM, m_front_plane_z_mm};
-  const std::optional<FrontPlaneDisk> disk = join_disk(y);
+  const std::optional<FrontPlaneRegion> region = join_region(y);
   const double inf = std::numeric_limits<double>::infinity();
-  if (!disk) return inf;
-  const Vec2d from_centre{p.x - disk->centre_mm.x, p.y - disk->centre_mm.y};
-  if (!(from_centre.x * from_centre.x + from_centre.y * from_centre.y <= disk->radius_mm * disk->radius_mm)) return inf;
-  const double pdf_mm2 = 1.0 / (std::numbers::pi * disk->radius_mm * disk->radius_mm);
+  if (!region || !region->contains({p.x, p.y})) return inf;
+  const double pdf_mm2 = 1.0 / region->area_mm2;
   const Vec3d toward_film = normalize(p - y);
   LensRay out;
   const double trace_nm = r->spectral ? wavelength_nm : kWavelengthD_nm;

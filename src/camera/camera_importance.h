@@ -109,9 +109,9 @@ class CameraImportance {
   // The radius of the disk around the axis on the front plane that every line from
   // lens-frame point y (mm, in front of the plane) that meets the front cap crosses.
   double enclosing_radius_mm(Vec3d y_mm) const;
-  // The disk on the front plane that connect draws from for lens-frame point y (mm), without
-  // lens reflections.
-  std::optional<FrontPlaneDisk> join_disk(Vec3d y_mm) const;
+  // The region of the front plane that connect draws from for lens-frame point y (mm),
+  // without lens reflections.
+  std::optional<FrontPlaneRegion> join_region(Vec3d y_mm) const;
   // pdf_direction's value for the realistic camera, from the ray traced scene -> film
   // (`out`, leaving the rear surface) and connect's density pdf_p_mm2 of the front point.
   double pdf_direction_realistic(const RealisticCamera& c, const LensRay& out, double cos_p, double pdf_p_mm2,

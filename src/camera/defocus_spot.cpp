@@ -3,12 +3,23 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <numbers>
 
 #include "core/sampling.h"
 
 namespace lr {
 
 namespace {
+
+// Point k of kRays on Vogel's sunflower spiral over the unit disk: radius sqrt((k + 1/2) / N),
+// angle k times the golden angle. Uniform in area like a grid, but without a grid's rings
+// and rows, so that the share of points inside a region is not quantised by how the
+// region's edge falls between them (the spot's second moment comes out within a percent).
+Vec2d vogel_spiral_point(int k) {
+  const double golden_angle = std::numbers::pi * (3.0 - std::sqrt(5.0));
+  const double r = std::sqrt((k + 0.5) / DefocusSpot::kRays), phi = k * golden_angle;
+  return {r * std::cos(phi), r * std::sin(phi)};
+}
 
 constexpr double kMmPerM = 1e3;
 // The front cap's axial range, as camera_importance.cpp finds it: sampled heights (a
@@ -46,35 +57,33 @@ std::optional<double> DefocusSpot::diameter_mm(Vec3f point) const {
   const double enclosing = m_front_radius_mm + (1.0 - t_min) * std::max(0.0, y_r - m_front_radius_mm);
   const std::optional<FrontPlaneDisk> disk = m_entrance->disk_for(y, enclosing);
   if (!disk) return std::nullopt;
-  // Two grids: the first over the bounds' disk finds where the bundle passes the front plane,
-  // the second, over the disk around those points widened by one grid cell (the first grid
-  // may miss a rim of that width), measures the spot. A loose bounds disk would otherwise
-  // leave few of the first grid's rays to measure with.
-  FrontPlaneDisk grid = *disk;
+  // Two spirals: the first over the bounds' disk finds where the bundle passes the front
+  // plane, the second, over the disk around those points widened by two point spacings (the
+  // first may miss a rim of that width), measures the spot. A loose bounds disk would
+  // otherwise leave few of the first spiral's rays to measure with.
+  FrontPlaneDisk bundle = *disk;
   double n = 0, sx = 0, sy = 0, sxx = 0, syy = 0;
   for (int stage = 0; stage < 2; ++stage) {
     n = sx = sy = sxx = syy = 0;
     double qx = 0, qy = 0;
     std::array<Vec2d, kRays> passed;
-    for (int i = 0; i < kGridSide; ++i)
-      for (int j = 0; j < kGridSide; ++j) {
-        const Vec2d u{(i + 0.5) / kGridSide, (j + 0.5) / kGridSide};
-        const Vec2d q = grid.centre_mm + concentric_sample_disk(u) * grid.radius_mm;
-        const Vec3d toward_film = normalize(Vec3d{q.x, q.y, m_front_plane_z_mm} - y);
-        LensRay out;
-        if (!m_camera.lens->trace_from_scene({y, toward_film}, &out, nullptr, kWavelengthD_nm).passed() ||
-            !(out.direction.z < 0))
-          continue;
-        const double t_film = -out.origin.z / out.direction.z;
-        const double x = out.origin.x + t_film * out.direction.x, yy = out.origin.y + t_film * out.direction.y;
-        passed[size_t(n)] = q;
-        n += 1, sx += x, sy += yy, sxx += x * x, syy += yy * yy, qx += q.x, qy += q.y;
-      }
+    for (int k = 0; k < kRays; ++k) {
+      const Vec2d q = bundle.centre_mm + vogel_spiral_point(k) * bundle.radius_mm;
+      const Vec3d toward_film = normalize(Vec3d{q.x, q.y, m_front_plane_z_mm} - y);
+      LensRay out;
+      if (!m_camera.lens->trace_from_scene({y, toward_film}, &out, nullptr, kWavelengthD_nm).passed() ||
+          !(out.direction.z < 0))
+        continue;
+      const double t_film = -out.origin.z / out.direction.z;
+      const double x = out.origin.x + t_film * out.direction.x, yy = out.origin.y + t_film * out.direction.y;
+      passed[size_t(n)] = q;
+      n += 1, sx += x, sy += yy, sxx += x * x, syy += yy * yy, qx += q.x, qy += q.y;
+    }
     if (n < 1 || stage == 1) break;
     const Vec2d centre{qx / n, qy / n};
     double radius = 0;
     for (int k = 0; k < int(n); ++k) radius = std::max(radius, std::hypot(passed[size_t(k)].x - centre.x, passed[size_t(k)].y - centre.y));
-    grid = {centre, radius + 2.0 * grid.radius_mm / kGridSide};
+    bundle = {centre, radius + 2.0 * bundle.radius_mm * std::sqrt(std::numbers::pi / kRays)};  // two point spacings
   }
   if (n < kMinLandings) return std::nullopt;
   const double variance = std::max(0.0, sxx / n - (sx / n) * (sx / n) + syy / n - (sy / n) * (sy / n));

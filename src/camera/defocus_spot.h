@@ -2,12 +2,13 @@
 // spot of a scene point, found with real rays through the lens at its film distance, stop
 // and iris, not with the thin-lens formula.
 //
-// A bundle of rays leaves the point toward a fixed stratified grid of points on the front
-// plane (kRays points over the entrance-pupil bounds' disk for that point, the same disk
-// light tracing's joins draw from: pupils/entrance_pupil.h, then kRays more over the disk
-// the passing ones span, widened by a grid cell); each is traced scene -> film
-// (LensSystem::trace_from_scene at the d line) and lands on the film plane or dies. The grid
-// is uniform in area over the disk, so the survivors are uniform over the entrance pupil,
+// A bundle of rays leaves the point toward a fixed set of points on the front plane (kRays
+// points of Vogel's sunflower spiral over the entrance-pupil bounds' disk for that point:
+// pupils/entrance_pupil.h, then kRays more over the disk the passing ones span, widened by
+// two point spacings); each is traced scene -> film (LensSystem::trace_from_scene at the d
+// line) and lands on the film plane or dies. The spiral is uniform in area over the disk
+// without a grid's rows and rings (whose alignment with the pupil's edge moved the estimate
+// by several percent), so the survivors are uniform over the entrance pupil,
 // and where a defocused point's spot is the pupil's image (paraxially, an affine map) they
 // land uniformly over the spot. The diameter reported is that of the uniform disc with the
 // landings' second moment about their centroid: D = 2 sqrt(2 (var x + var y)) (a uniform
@@ -26,8 +27,7 @@ namespace lr {
 
 class DefocusSpot {
  public:
-  static constexpr int kGridSide = 16;  // kGridSide^2 rays per point
-  static constexpr int kRays = kGridSide * kGridSide;
+  static constexpr int kRays = 256;  // rays per point and stage
   // Builds the entrance-pupil bounds unless the camera has them (a fraction of a second).
   explicit DefocusSpot(const RealisticCamera& camera);
   // The spot diameter (mm on the film) of world point `point`; nullopt when fewer than 3

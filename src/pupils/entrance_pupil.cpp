@@ -3,6 +3,8 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
+#include <bit>
 #include <cmath>
 #include <numbers>
 
@@ -17,14 +19,116 @@ constexpr double kMaxAngle = 0.5 * std::numbers::pi;
 // Trial points cover a disk this many times the front cap's clear radius: a line that passes
 // from a scene point whose enclosing disk is larger falls back to that disk (disk_for).
 constexpr double kBuildRadiusFactor = 2.0;
-// Dilation of each bin's disk, in mean trial spacings (R sqrt(pi / N)).
-constexpr double kDilationSpacings = 3.0;
+// Dilation of each bin's disks, in mean trial spacings (R sqrt(pi / N)): the hull of N
+// uniform points in a smooth convex region lies within about (log N / N)^(2/3) R of its
+// boundary (Renyi and Sulanke 1963), 0.012 R for the final stage's few thousand passing
+// points, where 1.5 spacings is 0.029 R.
+constexpr double kDilationSpacings = 1.5;
+// The disk pair's centres are searched on the meridian over the bin's disk centre +- this
+// many of its radii, in kPairSteps steps (far centres make nearly straight edges).
+constexpr double kPairSearchRadii = 6.0;
+constexpr int kPairSteps = 97;
+
+double cross(Vec2d o, Vec2d a, Vec2d b) { return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x); }
+
+// The convex hull of the points (Andrew's monotone chain), counterclockwise.
+std::vector<Vec2d> convex_hull(std::vector<Vec2d> points) {
+  std::sort(points.begin(), points.end(), [](Vec2d a, Vec2d b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
+  if (points.size() < 3) return points;
+  std::vector<Vec2d> hull(2 * points.size());
+  size_t k = 0;
+  for (size_t i = 0; i < points.size(); ++i) {
+    while (k >= 2 && cross(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
+    hull[k++] = points[i];
+  }
+  for (size_t i = points.size() - 1, lower = k + 1; i-- > 0;) {
+    while (k >= lower && cross(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
+    hull[k++] = points[i];
+  }
+  hull.resize(k - 1);
+  return hull;
+}
+
+// The pair of disks centred on the meridian (y = 0) whose intersection is the smallest that
+// holds `hull` (each disk's radius its centre's farthest hull point, plus `dilation`): a
+// coarse search over both centres, then a fine one around the best pair.
+std::array<FrontPlaneDisk, 2> fit_disk_pair(const std::vector<Vec2d>& hull, double centre, double radius,
+                                            double dilation) {
+  const auto disk_at = [&](double c) {
+    double r = 0;
+    for (const Vec2d& h : hull) r = std::max(r, std::hypot(h.x - c, h.y));
+    return FrontPlaneDisk{{c, 0}, r + dilation};
+  };
+  const double span = radius * kPairSearchRadii, step = 2 * span / (kPairSteps - 1);
+  std::array<FrontPlaneDisk, kPairSteps> coarse;
+  for (int k = 0; k < kPairSteps; ++k) coarse[size_t(k)] = disk_at(centre - span + k * step);
+  std::array<FrontPlaneDisk, 2> best{coarse[kPairSteps / 2], coarse[kPairSteps / 2]};
+  double best_area = disk_intersection_area_mm2(best[0], best[1]);
+  for (int a = 0; a < kPairSteps; ++a)
+    for (int b = a; b < kPairSteps; ++b) {
+      const double area = disk_intersection_area_mm2(coarse[size_t(a)], coarse[size_t(b)]);
+      if (area < best_area) best_area = area, best = {coarse[size_t(a)], coarse[size_t(b)]};
+    }
+  // Within a coarse step of each centre.
+  constexpr int kFineSteps = 17;
+  std::array<std::array<FrontPlaneDisk, kFineSteps>, 2> fine;
+  for (int k = 0; k < 2; ++k)
+    for (int i = 0; i < kFineSteps; ++i)
+      fine[size_t(k)][size_t(i)] = disk_at(best[size_t(k)].centre_mm.x + step * (2.0 * i / (kFineSteps - 1) - 1.0));
+  for (const FrontPlaneDisk& a : fine[0])
+    for (const FrontPlaneDisk& b : fine[1]) {
+      const double area = disk_intersection_area_mm2(a, b);
+      if (area < best_area) best_area = area, best = {a, b};
+    }
+  return best;
+}
 
 }  // namespace
 
+double disk_intersection_area_mm2(const FrontPlaneDisk& a, const FrontPlaneDisk& b) {
+  const double d = std::hypot(a.centre_mm.x - b.centre_mm.x, a.centre_mm.y - b.centre_mm.y);
+  const double r1 = a.radius_mm, r2 = b.radius_mm;
+  if (d >= r1 + r2) return 0.0;
+  if (d <= std::abs(r1 - r2)) return std::numbers::pi * std::min(r1, r2) * std::min(r1, r2);
+  // Two circular segments, each r^2 acos(x / r) - x sqrt(r^2 - x^2), x the distance from
+  // its centre to the common chord.
+  const double x1 = (d * d + r1 * r1 - r2 * r2) / (2 * d), x2 = d - x1;
+  const auto segment = [](double r, double x) {
+    return r * r * std::acos(std::clamp(x / r, -1.0, 1.0)) - x * std::sqrt(std::max(0.0, r * r - x * x));
+  };
+  return segment(r1, x1) + segment(r2, x2);
+}
+
+FrontPlaneRegion FrontPlaneRegion::of(const FrontPlaneDisk& disk) {
+  return {disk, disk, std::numbers::pi * disk.radius_mm * disk.radius_mm};
+}
+
+FrontPlaneRegion FrontPlaneRegion::of(const FrontPlaneDisk& a, const FrontPlaneDisk& b) {
+  const FrontPlaneDisk& small = a.radius_mm <= b.radius_mm ? a : b;
+  const FrontPlaneDisk& large = a.radius_mm <= b.radius_mm ? b : a;
+  const double small_area = std::numbers::pi * small.radius_mm * small.radius_mm;
+  const double area = disk_intersection_area_mm2(small, large);
+  if (!(area >= kMinCoverage * small_area) || area >= small_area) return of(small);
+  return {small, large, area};
+}
+
+std::optional<Vec2d> FrontPlaneRegion::sample(Vec2d u) const {
+  uint64_t key = 0x3e91'0b5dULL;
+  Vec2d v = u;
+  for (int i = 0; i < kMaxTries; ++i) {
+    const Vec2d q = first.centre_mm + concentric_sample_disk(v) * first.radius_mm;
+    if (second.contains(q)) return q;
+    if (i == 0) key = hash_combine(hash_combine(key, std::bit_cast<uint64_t>(u.x)), std::bit_cast<uint64_t>(u.y));
+    v = {bits_to_unit_double(mix_bits(key + uint64_t(2 * i + 1))), bits_to_unit_double(mix_bits(key + uint64_t(2 * i + 2)))};
+  }
+  return std::nullopt;
+}
+
 EntrancePupilBounds::EntrancePupilBounds(const LensSystem& lens, double plane_z_mm, double clear_radius_mm)
     : m_plane_z_mm(plane_z_mm), m_build_radius_mm(kBuildRadiusFactor * clear_radius_mm),
-      m_centre(kAngleBins, 0.0), m_radius(kAngleBins, -1.0) {
+      m_centre(kAngleBins, 0.0), m_radius(kAngleBins, -1.0),
+      m_pair_centre{std::vector<double>(kAngleBins, 0.0), std::vector<double>(kAngleBins, 0.0)},
+      m_pair_radius{std::vector<double>(kAngleBins, -1.0), std::vector<double>(kAngleBins, -1.0)} {
   const bool dispersive = lens.is_dispersive();
   tbb::parallel_for(0, kAngleBins, [&](int bin) {
     Pcg32 rng(0x5eedull + uint64_t(bin));  // keyed on the bin: the same tables on any thread
@@ -33,6 +137,7 @@ EntrancePupilBounds::EntrancePupilBounds(const LensSystem& lens, double plane_z_
     Vec2d centre{0, 0};
     double search_radius = m_build_radius_mm;
     std::vector<Vec2d> passed;
+    double dilation = 0;  // of the last stage's points, for the disk pair
     for (int stage = 0; stage < kStages; ++stage) {
       passed.clear();
       // The first stage is stratified over the build disk (kFirstGridSide^2 cells, one trial
@@ -55,13 +160,20 @@ EntrancePupilBounds::EntrancePupilBounds(const LensSystem& lens, double plane_z_
       const double c = 0.5 * (x_lo + x_hi);
       double rho = 0;
       for (const Vec2d& p : passed) rho = std::max(rho, std::hypot(p.x - c, p.y));
-      const double dilated = rho + kDilationSpacings * search_radius * std::sqrt(std::numbers::pi / trials);
+      dilation = kDilationSpacings * search_radius * std::sqrt(std::numbers::pi / trials);
+      const double dilated = rho + dilation;
       if (dilated >= search_radius && stage > 0) break;  // no tighter than the last stage
       centre = {c, 0};
       search_radius = dilated;
     }
     m_centre[size_t(bin)] = centre.x;
     m_radius[size_t(bin)] = search_radius;
+    // The pair from the last stage's passing points (each inside the disk kept).
+    const std::array<FrontPlaneDisk, 2> pair = fit_disk_pair(convex_hull(passed), centre.x, search_radius, dilation);
+    for (int k = 0; k < 2; ++k) {
+      m_pair_centre[k][size_t(bin)] = pair[size_t(k)].centre_mm.x;
+      m_pair_radius[k][size_t(bin)] = pair[size_t(k)].radius_mm;
+    }
   });
   // Light passes a rotationally symmetric lens for the directions up to the edge of its field
   // and not beyond: a bin inside that range whose trials found nothing (a passing region
@@ -70,7 +182,26 @@ EntrancePupilBounds::EntrancePupilBounds(const LensSystem& lens, double plane_z_
   for (int bin = 0; bin < kAngleBins; ++bin)
     if (m_radius[size_t(bin)] >= 0) last_passing = bin;
   for (int bin = 0; bin < last_passing; ++bin)
-    if (m_radius[size_t(bin)] < 0) m_centre[size_t(bin)] = 0, m_radius[size_t(bin)] = m_build_radius_mm;
+    if (m_radius[size_t(bin)] < 0) {
+      m_centre[size_t(bin)] = 0, m_radius[size_t(bin)] = m_build_radius_mm;
+      for (int k = 0; k < 2; ++k) m_pair_centre[k][size_t(bin)] = 0, m_pair_radius[k][size_t(bin)] = m_build_radius_mm;
+    }
+}
+
+std::optional<FrontPlaneRegion> EntrancePupilBounds::region_for(Vec3d y, double enclosing_radius_mm) const {
+  const std::optional<FrontPlaneDisk> disk = disk_for(y, enclosing_radius_mm);
+  if (!disk) return std::nullopt;
+  FrontPlaneRegion region = FrontPlaneRegion::of(*disk);
+  if (enclosing_radius_mm > m_build_radius_mm) return region;
+  // The directions that matter are those to the points of disk_for's disk (it holds every
+  // passing point); each disk of the pairs spread over them holds every passing point too.
+  const std::optional<DirectionSpread> spread = spread_from(y, *disk);
+  if (!spread) return region;
+  const std::optional<FrontPlaneDisk> a = spread_disk(*spread, m_pair_centre[0], m_pair_radius[0]);
+  const std::optional<FrontPlaneDisk> b = spread_disk(*spread, m_pair_centre[1], m_pair_radius[1]);
+  if (!a || !b) return region;
+  const FrontPlaneRegion pair = FrontPlaneRegion::of(*a, *b);
+  return pair.area_mm2 < region.area_mm2 ? pair : region;
 }
 
 std::optional<FrontPlaneDisk> EntrancePupilBounds::disk_for(Vec3d y, double enclosing_radius_mm) const {
@@ -91,29 +222,42 @@ std::optional<FrontPlaneDisk> EntrancePupilBounds::disk_for(Vec3d y, double encl
 }
 
 std::optional<FrontPlaneDisk> EntrancePupilBounds::disk_from(Vec3d y, const FrontPlaneDisk& holding) const {
+  const std::optional<DirectionSpread> spread = spread_from(y, holding);
+  if (!spread) return holding;
+  // nullopt: no direction from y reaches a bin that passes light.
+  return spread_disk(*spread, m_centre, m_radius);
+}
+
+std::optional<EntrancePupilBounds::DirectionSpread> EntrancePupilBounds::spread_from(Vec3d y,
+                                                                                  const FrontPlaneDisk& holding) const {
   const Vec3d to_y{y.x - holding.centre_mm.x, y.y - holding.centre_mm.y, y.z - m_plane_z_mm};
   const double distance = length(to_y);
-  if (!(distance > holding.radius_mm)) return holding;
+  if (!(distance > holding.radius_mm)) return std::nullopt;
   const Vec3d w0 = to_y / distance;
   const double alpha0 = std::acos(std::clamp(w0.z, -1.0, 1.0));
-  const double phi0 = std::atan2(w0.y, w0.x);
   const double delta = std::asin(holding.radius_mm / distance);
-  const int bin_lo = std::max(0, int(std::floor((alpha0 - delta) / kMaxAngle * kAngleBins)));
-  const int bin_hi = std::min(kAngleBins - 1, int(std::floor((alpha0 + delta) / kMaxAngle * kAngleBins)));
-  double rho = -1, c_lo = 0, c_hi = 0;
-  for (int b = bin_lo; b <= bin_hi; ++b) {
-    if (m_radius[size_t(b)] < 0) continue;
-    if (rho < 0) c_lo = c_hi = m_centre[size_t(b)];
-    rho = std::max(rho, m_radius[size_t(b)]);
-    c_lo = std::min(c_lo, m_centre[size_t(b)]), c_hi = std::max(c_hi, m_centre[size_t(b)]);
-  }
-  if (rho < 0) return std::nullopt;  // no direction from y reaches a bin that passes light
-  // The directions' azimuths lie within phi0 +- dphi; a point at distance |c| from the axis
-  // turned by up to dphi moves by at most 2 |c| sin(dphi / 2).
+  // The directions' azimuths lie within phi0 +- dphi.
   const double dphi = alpha0 > delta ? std::asin(std::min(1.0, std::sin(delta) / std::sin(alpha0))) : std::numbers::pi;
+  return DirectionSpread{std::max(0, int(std::floor((alpha0 - delta) / kMaxAngle * kAngleBins))),
+                         std::min(kAngleBins - 1, int(std::floor((alpha0 + delta) / kMaxAngle * kAngleBins))),
+                         std::atan2(w0.y, w0.x), dphi};
+}
+
+std::optional<FrontPlaneDisk> EntrancePupilBounds::spread_disk(const DirectionSpread& spread,
+                                                               const std::vector<double>& centre,
+                                                               const std::vector<double>& radius) const {
+  double rho = -1, c_lo = 0, c_hi = 0;
+  for (int b = spread.bin_lo; b <= spread.bin_hi; ++b) {
+    if (radius[size_t(b)] < 0) continue;
+    if (rho < 0) c_lo = c_hi = centre[size_t(b)];
+    rho = std::max(rho, radius[size_t(b)]);
+    c_lo = std::min(c_lo, centre[size_t(b)]), c_hi = std::max(c_hi, centre[size_t(b)]);
+  }
+  if (rho < 0) return std::nullopt;
+  // A point at distance |c| from the axis turned by up to dphi moves by at most 2 |c| sin(dphi / 2).
   const double c_mid = 0.5 * (c_lo + c_hi);
-  const double radius = rho + 0.5 * (c_hi - c_lo) + 2.0 * std::max(std::abs(c_lo), std::abs(c_hi)) * std::sin(0.5 * dphi);
-  return FrontPlaneDisk{{c_mid * std::cos(phi0), c_mid * std::sin(phi0)}, radius};
+  const double r = rho + 0.5 * (c_hi - c_lo) + 2.0 * std::max(std::abs(c_lo), std::abs(c_hi)) * std::sin(0.5 * spread.dphi);
+  return FrontPlaneDisk{{c_mid * std::cos(spread.phi0), c_mid * std::sin(spread.phi0)}, r};
 }
 
 }  // namespace lr

@@ -400,16 +400,12 @@ TEST(LightTracing, JoinsThroughTheEntrancePupilBoundsMostlyPassAndLoseNothing) {
       const double se = std::sqrt((sum2_bounded / kN - m_b * m_b) / kN + (sum2_plain / kN - m_p * m_p) / kN);
       ASSERT_GT(m_p, 0.0);
       EXPECT_LT(std::abs(m_b - m_p), 4 * se) << "bounded " << m_b << ", plain " << m_p;
-      // Measured: fully open 97.7%, 67.1%, 43.7% (the front element is the stop there, so
-      // the enclosing disk does nearly as well; toward the corners the vignetted pupil is a
-      // cat's eye, which a disk bounds loosely); f/8 79.5%, 79.9%, 82.3%, where the enclosing
-      // disk passes 6%.
-      EXPECT_GT(double(passed) / kN, 0.35) << "plain " << double(passed_plain) / kN;
+      // Measured: fully open 97.7%, 85.8%, 84.2% (toward the corners the vignetted pupil is
+      // a cat's eye, the intersection of the bins' disk pairs; one disk passed 67% and 44%
+      // there); f/8 84.3%, 84.4%, 86.9%, where the enclosing disk passes 6%.
+      EXPECT_GT(double(passed) / kN, 0.80) << "plain " << double(passed_plain) / kN;
       EXPECT_GE(passed, passed_plain * 99 / 100);
-      if (f_number == 8.0) {
-        EXPECT_GT(double(passed) / kN, 0.75);
-        EXPECT_GT(passed, 5 * passed_plain);
-      }
+      if (f_number == 8.0) EXPECT_GT(passed, 5 * passed_plain);
     }
   }
 }
@@ -466,17 +462,21 @@ TEST(LightTracing, EntrancePupilBoundsHoldEveryPassingPoint) {
     film.width_px = film.height_px = 32;
     const Camera camera = make_realistic_camera(Mat4::identity(), c.lens, film, LensSampling::RearElement);
     const CameraImportance bounded(camera), plain(camera, false);
-    for (const Vec3f y : {Vec3f{0, 0, -0.3f}, Vec3f{0, 0, -20}, Vec3f{0.1f, 0.05f, -0.4f}, Vec3f{1.0f, -0.6f, -3}}) {
+    for (const Vec3f y : {Vec3f{0, 0, -0.3f}, Vec3f{0, 0, -20}, Vec3f{0.1f, 0.05f, -0.4f}, Vec3f{1.0f, -0.6f, -3},
+                          Vec3f{0.82f, 0.61f, -3}, Vec3f{-0.45f, 0.3f, -1.2f}}) {
       SCOPED_TRACE(std::string(c.name) + " from (" + std::to_string(y.x) + ", " + std::to_string(y.y) + ", " +
                    std::to_string(y.z) + ")");
       Pcg32 rng(41);
       constexpr int kN = 40000;
-      int passed = 0;
+      int passed = 0, outside = 0;
       double sum_bounded = 0, sum_plain = 0;
       for (int i = 0; i < kN; ++i) {
         if (const auto j = plain.connect(y, {rng.next_double(), rng.next_double()}, kWavelengthD_nm)) {
           ++passed;
           sum_plain += j->weight;
+          // The bounded joins' region holds the front-plane point of every passing line (else
+          // its density there is infinite: it never draws it).
+          outside += !std::isfinite(bounded.pdf_direction(j->camera_point, y, kWavelengthD_nm));
         }
         if (const auto j = bounded.connect(y, {rng.next_double(), rng.next_double()}, kWavelengthD_nm)) sum_bounded += j->weight;
       }
@@ -484,6 +484,7 @@ TEST(LightTracing, EntrancePupilBoundsHoldEveryPassingPoint) {
       // Each sum estimates the same integral (the film area the point's light reaches); a
       // bound that cut off passing points would come out smaller.
       EXPECT_NEAR(sum_bounded / sum_plain, 1.0, 4.0 / std::sqrt(double(passed))) << passed << " passed";
+      EXPECT_EQ(outside, 0) << "of " << passed << " passing lines";
     }
   }
 }
