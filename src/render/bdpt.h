@@ -90,7 +90,7 @@ struct BidirectionalScratch {
 };
 
 // The film value of one camera sample at wavelength_nm: every strategy with t >= 2, before
-// the camera ray's weight (as trace_path). camera_ray is null when the camera's ray died
+// the camera ray's weight (as trace_paths). camera_ray is null when the camera's ray died
 // in the lens; the light subpath is traced all the same, and its t = 1 joins are appended to
 // *splats (film value times pixel area, as FilmSplat). camera_sample made camera_ray (a
 // reflecting lens's densities need it: CameraImportance::pdf_direction_of_sample).

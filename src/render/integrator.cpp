@@ -1,8 +1,10 @@
 #include "render/integrator.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
+#include "core/error.h"
 #include "core/sampling.h"
 
 namespace lr {
@@ -30,19 +32,12 @@ Rgb transmittance(Rgb sigma_a, float d) {
   return t;
 }
 
-// The path tracer for scenes with glass (kGlass) or without: without, no path refracts, and
-// the constant folds away the media, the far-side origins and the eta^2 bookkeeping, which
-// cost a scene without glass about 1% of its render time per vertex.
-// kBesideLightTracing: the camera's share of --integrator light (see integrator.h); the
-// constant folds the share's tests away from the plain path tracer.
-template <bool kGlass, bool kBesideLightTracing>
-Rgb trace_path_in(const PathTracer& tr, const Ray3f& camera_ray, const std::optional<Hit>& first_hit, Sampler& sampler,
-                  uint64_t* scene_rays) {
-  const bool use_nee = tr.transport != LightTransport::BsdfSamplingOnly;
-  const bool use_bsdf_hits = tr.transport != LightTransport::LightSamplingOnly;
+// One path between two of its vertices: the locals of the bounce loop, so that the paths of a
+// wavefront can take turns.
+struct PathState {
   Rgb radiance{0, 0, 0};
   Rgb beta{1, 1, 1};
-  Ray3f ray = camera_ray;
+  Ray3f ray;  // the ray whose hit comes next
   // The previous scattering vertex, for the MIS weight of emitters found by BSDF sampling.
   // After a delta lobe (and for the camera ray) light sampling could not have found what
   // the ray hits: it counts in full.
@@ -55,136 +50,209 @@ Rgb trace_path_in(const PathTracer& tr, const Ray3f& camera_ray, const std::opti
   // Absorption coefficient of the medium the ray travels in (inside volumetric glass), 1/m.
   Rgb sigma_a{0, 0, 0};
   bool in_medium = false;
-  uint64_t rays = 0;
   // Beside light tracing: whether the first vertex scattered by a delta lobe (then every
   // path through it is this tracer's).
   bool first_bounce_delta = false;
+  // This vertex's light sample while its shadow ray is out: it adds nee_product * nee_scale
+  // (split there so that the sum is the one-path loop's expression, contracted alike).
+  Rgb nee_product;
+  float nee_scale = 0;
+  bool continues = false;  // `ray` leaves this vertex
+};
 
-  for (int vertex = 1;; ++vertex) {
-    ++rays;
-    const std::optional<Hit> hit = vertex == 1 ? first_hit : tr.accel.intersect(ray);
-    if (!hit) {
-      // Beside light tracing, the environment found after a delta bounce, behind a first
-      // vertex that was not one, ends a caustic path: the light tracer's.
-      const bool env_caustic = kBesideLightTracing && vertex >= 2 && prev_delta && !first_bounce_delta;
-      if (tr.lights.has_environment() && (prev_delta || use_bsdf_hits) && !env_caustic) {
-        const Rgb le = tr.lights.eval_environment(ray.direction);
-        float w = 1;
-        if (!prev_delta && use_nee) w = power_heuristic(prev_bsdf_pdf, tr.lights.pdf_environment(prev_normal, ray.direction));
-        radiance += beta * le * w;
-      }
-      break;
+// The path tracer for scenes with glass (kGlass) or without: without, no path refracts, and
+// the constant folds away the media, the far-side origins and the eta^2 bookkeeping, which
+// cost a scene without glass about 1% of its render time per vertex.
+// kBesideLightTracing: the camera's share of --integrator light (see integrator.h); the
+// constant folds the share's tests away from the plain path tracer.
+//
+// One vertex of path p: the hit of p.ray (nullopt: it left the scene) at path vertex `vertex`.
+// Adds what the hit emits, draws the vertex's light sample and BSDF sample, and leaves the
+// continuation in p.ray (p.continues). Returns whether the light sample waits on *shadow:
+// if that ray is not blocked, p.radiance += p.nee_product * p.nee_scale.
+template <bool kGlass, bool kBesideLightTracing>
+bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<Hit>& hit, int vertex, Sampler& sampler,
+                       Ray3f* shadow) {
+  const bool use_nee = tr.transport != LightTransport::BsdfSamplingOnly;
+  const bool use_bsdf_hits = tr.transport != LightTransport::LightSamplingOnly;
+  p.continues = false;
+  if (!hit) {
+    // Beside light tracing, the environment found after a delta bounce, behind a first
+    // vertex that was not one, ends a caustic path: the light tracer's.
+    const bool env_caustic = kBesideLightTracing && vertex >= 2 && p.prev_delta && !p.first_bounce_delta;
+    if (tr.lights.has_environment() && (p.prev_delta || use_bsdf_hits) && !env_caustic) {
+      const Rgb le = tr.lights.eval_environment(p.ray.direction);
+      float w = 1;
+      if (!p.prev_delta && use_nee)
+        w = power_heuristic(p.prev_bsdf_pdf, tr.lights.pdf_environment(p.prev_normal, p.ray.direction));
+      p.radiance += p.beta * le * w;
     }
-    if (kGlass && in_medium) beta *= transmittance(sigma_a, hit->t);  // ray.direction is unit: t in metres
-    const SurfaceInteraction si = tr.accel.interaction(ray, *hit);
-    const Vec3f wo = -ray.direction;
-
-    // Beside light tracing, an emitter found after a delta bounce, behind a first vertex
-    // that was not one, ends a caustic path: the light tracer's.
-    const bool caustic = kBesideLightTracing && vertex >= 2 && prev_delta && !first_bounce_delta;
-    if (tr.materials.is_emissive(si.material) && (prev_delta || use_bsdf_hits) && !caustic) {
-      const Rgb le = tr.lights.emitted_at_hit(si.instance, si.triangle, si.uv, wo);
-      if (!is_black(le)) {
-        float w = 1;
-        if (!prev_delta && use_nee)
-          w = power_heuristic(prev_bsdf_pdf, tr.lights.pdf_emitter_hit(si.instance, si.triangle, prev_position, si.position));
-        radiance += beta * le * w;
-      }
-    }
-    if (vertex >= tr.max_depth) break;
-
-    const Framef frame = Framef::from_normal(si.shading_normal);
-    const BsdfAtWo bsdf = prepare_bsdf(tr.materials.bsdf_at(si), frame.to_local(wo));
-    const Vec2f u_choice = sampler.get_2d();  // (light selection, BSDF lobe)
-    const Vec2f u_light = sampler.get_2d();
-    const Vec2f u_bsdf = sampler.get_2d();
-    // Rays that leave this vertex to the side the geometric normal faces (reflections)
-    // share one offset origin; transmissions start on the other side.
-    const Vec3f origin = offset_ray_origin(si.position, si.geometric_normal, si.geometric_normal);
-    // The medium beyond the surface, for rays that cross it: a volumetric glass is entered
-    // through its front face and left through its back face; anything else changes nothing.
-    auto medium_beyond = [&](Rgb* sigma) {
-      if (!tr.materials.is_volume_boundary(si.material)) {
-        *sigma = sigma_a;
-        return in_medium;
-      }
-      *sigma = si.front_face ? tr.materials.absorption(si.material) : Rgb{0, 0, 0};
-      return si.front_face;
-    };
-
-    // Next-event estimation: one light sample, weighted against BSDF sampling. Not at a
-    // vertex whose lobes are all deltas: no light sample can lie on them.
-    const bool do_nee = use_nee && !bsdf.all_delta();
-    const LightSample ls = do_nee ? tr.lights.sample_in_frame(si.position, frame, u_choice.x, u_light) : LightSample{};
-    // The continuation's BSDF sample, drawn before the shadow ray is traced: it does not
-    // depend on it, and next to the light sample the two chains of divisions and square roots
-    // overlap in the CPU instead of each waiting on its own (the same values either way).
-    const std::optional<BsdfSample> bs = sample_bsdf(bsdf, u_choice.y, u_bsdf);
-    if (do_nee) {
-      const float cos_g = dot(ls.wi, si.geometric_normal);
-      const bool through = kGlass && cos_g < 0 && bsdf.p_glass > 0;  // through rough glass
-      if (ls.pdf > 0 && !is_black(ls.li) && (cos_g > 0 || through)) {
-        const Vec3f wi_local = frame.to_local(ls.wi);
-        const BsdfEval e = eval_bsdf(bsdf, wi_local);
-        if (!is_black(e.f)) {
-          Ray3f shadow{through ? far_side_origin(si, ls.wi) : origin, ls.wi, 0.0f,
-                       std::isfinite(ls.distance) ? ls.distance * (1.0f - kShadowRayShortening) : 3.0e38f};
-          ++rays;
-          if (!tr.accel.occluded(shadow)) {
-            const float w = (ls.delta || !use_bsdf_hits) ? 1.0f : power_heuristic(ls.pdf, e.pdf);
-            // (One expression for both cases: the same arithmetic as without media.)
-            Rgb li = ls.li;
-            if (kGlass && (in_medium || through)) [[unlikely]] {
-              Rgb sigma = sigma_a;
-              if (!through || medium_beyond(&sigma)) li *= transmittance(sigma, ls.distance);
-            }
-            radiance += beta * e.f * li * (std::abs(wi_local.z) * w / ls.pdf);
-          }
-        }
-      }
-    }
-
-    // Continue the path with the BSDF sample.
-    if (!bs) break;
-    const Vec3f wi = normalize(frame.to_world(bs->wi));
-    // The true surface must agree with the shading frame on the side wi leaves to: no light
-    // leaks through an opaque surface, none is reflected from inside glass.
-    const float cos_g = dot(wi, si.geometric_normal);
-    if ((kGlass && bs->transmitted) ? cos_g >= 0 : cos_g <= 0) break;
-    beta *= bs->weight;
-    if (kBesideLightTracing && vertex == 1) first_bounce_delta = bs->delta;
-    if (kGlass) eta_scale *= bs->eta_scale;
-    prev_delta = bs->delta;
-    prev_bsdf_pdf = bs->pdf;
-    prev_position = si.position;
-    prev_normal = si.shading_normal;
-    if (kGlass && bs->transmitted) [[unlikely]] in_medium = medium_beyond(&sigma_a);
-
-    // Russian roulette (unbiased: survivors are divided by the survival probability).
-    if (vertex >= kRouletteFromVertex) {
-      const float u_roulette = sampler.get_1d();
-      const float survive = std::min(1.0f, max_component(beta) * eta_scale);
-      if (!(u_roulette < survive)) break;
-      beta /= survive;
-    }
-    ray = Ray3f{(kGlass && bs->transmitted) ? far_side_origin(si, wi) : origin, wi};
+    return false;
   }
-  *scene_rays += rays;
-  return radiance;
+  if (kGlass && p.in_medium) p.beta *= transmittance(p.sigma_a, hit->t);  // ray.direction is unit: t in metres
+  const SurfaceInteraction si = tr.accel.interaction(p.ray, *hit);
+  const Vec3f wo = -p.ray.direction;
+
+  // Beside light tracing, an emitter found after a delta bounce, behind a first vertex
+  // that was not one, ends a caustic path: the light tracer's.
+  const bool caustic = kBesideLightTracing && vertex >= 2 && p.prev_delta && !p.first_bounce_delta;
+  if (tr.materials.is_emissive(si.material) && (p.prev_delta || use_bsdf_hits) && !caustic) {
+    const Rgb le = tr.lights.emitted_at_hit(si.instance, si.triangle, si.uv, wo);
+    if (!is_black(le)) {
+      float w = 1;
+      if (!p.prev_delta && use_nee)
+        w = power_heuristic(p.prev_bsdf_pdf, tr.lights.pdf_emitter_hit(si.instance, si.triangle, p.prev_position, si.position));
+      p.radiance += p.beta * le * w;
+    }
+  }
+  if (vertex >= tr.max_depth) return false;
+
+  const Framef frame = Framef::from_normal(si.shading_normal);
+  const BsdfAtWo bsdf = prepare_bsdf(tr.materials.bsdf_at(si), frame.to_local(wo));
+  const Vec2f u_choice = sampler.get_2d();  // (light selection, BSDF lobe)
+  const Vec2f u_light = sampler.get_2d();
+  const Vec2f u_bsdf = sampler.get_2d();
+  // Rays that leave this vertex to the side the geometric normal faces (reflections)
+  // share one offset origin; transmissions start on the other side.
+  const Vec3f origin = offset_ray_origin(si.position, si.geometric_normal, si.geometric_normal);
+  // The medium beyond the surface, for rays that cross it: a volumetric glass is entered
+  // through its front face and left through its back face; anything else changes nothing.
+  auto medium_beyond = [&](Rgb* sigma) {
+    if (!tr.materials.is_volume_boundary(si.material)) {
+      *sigma = p.sigma_a;
+      return p.in_medium;
+    }
+    *sigma = si.front_face ? tr.materials.absorption(si.material) : Rgb{0, 0, 0};
+    return si.front_face;
+  };
+
+  // Next-event estimation: one light sample, weighted against BSDF sampling. Not at a
+  // vertex whose lobes are all deltas: no light sample can lie on them.
+  const bool do_nee = use_nee && !bsdf.all_delta();
+  const LightSample ls = do_nee ? tr.lights.sample_in_frame(si.position, frame, u_choice.x, u_light) : LightSample{};
+  // The continuation's BSDF sample, drawn next to the light sample: it does not depend on
+  // it, and the two chains of divisions and square roots overlap in the CPU instead of each
+  // waiting on its own (the same values either way).
+  const std::optional<BsdfSample> bs = sample_bsdf(bsdf, u_choice.y, u_bsdf);
+  bool waits_on_shadow = false;
+  if (do_nee) {
+    const float cos_g = dot(ls.wi, si.geometric_normal);
+    const bool through = kGlass && cos_g < 0 && bsdf.p_glass > 0;  // through rough glass
+    if (ls.pdf > 0 && !is_black(ls.li) && (cos_g > 0 || through)) {
+      const Vec3f wi_local = frame.to_local(ls.wi);
+      const BsdfEval e = eval_bsdf(bsdf, wi_local);
+      if (!is_black(e.f)) {
+        *shadow = Ray3f{through ? far_side_origin(si, ls.wi) : origin, ls.wi, 0.0f,
+                        std::isfinite(ls.distance) ? ls.distance * (1.0f - kShadowRayShortening) : 3.0e38f};
+        waits_on_shadow = true;
+        const float w = (ls.delta || !use_bsdf_hits) ? 1.0f : power_heuristic(ls.pdf, e.pdf);
+        // (One expression for both cases: the same arithmetic as without media.)
+        Rgb li = ls.li;
+        if (kGlass && (p.in_medium || through)) [[unlikely]] {
+          Rgb sigma = p.sigma_a;
+          if (!through || medium_beyond(&sigma)) li *= transmittance(sigma, ls.distance);
+        }
+        p.nee_product = p.beta * e.f * li;
+        p.nee_scale = std::abs(wi_local.z) * w / ls.pdf;
+      }
+    }
+  }
+
+  // Continue the path with the BSDF sample.
+  if (!bs) return waits_on_shadow;
+  const Vec3f wi = normalize(frame.to_world(bs->wi));
+  // The true surface must agree with the shading frame on the side wi leaves to: no light
+  // leaks through an opaque surface, none is reflected from inside glass.
+  const float cos_g = dot(wi, si.geometric_normal);
+  if ((kGlass && bs->transmitted) ? cos_g >= 0 : cos_g <= 0) return waits_on_shadow;
+  p.beta *= bs->weight;
+  if (kBesideLightTracing && vertex == 1) p.first_bounce_delta = bs->delta;
+  if (kGlass) p.eta_scale *= bs->eta_scale;
+  p.prev_delta = bs->delta;
+  p.prev_bsdf_pdf = bs->pdf;
+  p.prev_position = si.position;
+  p.prev_normal = si.shading_normal;
+  if (kGlass && bs->transmitted) [[unlikely]] p.in_medium = medium_beyond(&p.sigma_a);
+
+  // Russian roulette (unbiased: survivors are divided by the survival probability).
+  if (vertex >= kRouletteFromVertex) {
+    const float u_roulette = sampler.get_1d();
+    const float survive = std::min(1.0f, max_component(p.beta) * p.eta_scale);
+    if (!(u_roulette < survive)) return waits_on_shadow;
+    p.beta /= survive;
+  }
+  p.ray = Ray3f{(kGlass && bs->transmitted) ? far_side_origin(si, wi) : origin, wi};
+  p.continues = true;
+  return waits_on_shadow;
+}
+
+// The paths of a wavefront advance one vertex at a time, all together: every live path
+// scatters at its hit, then their shadow rays are traced, then their continuations. Each
+// path is a chain (hit -> interaction -> samples -> ray -> hit) with little to run beside
+// it; side by side, one path's work fills the other paths' waits. Each path's arithmetic
+// and sampler draws are those of a path traced alone.
+template <bool kGlass, bool kBesideLightTracing>
+void trace_paths_in(const PathTracer& tr, std::span<const Ray3f> camera_rays, std::span<const std::optional<Hit>> first_hits,
+                    std::span<Sampler* const> samplers, std::span<Rgb> radiance, uint64_t* scene_rays) {
+  const size_t n = camera_rays.size();
+  LR_CHECK(n <= kPathWavefrontMax && first_hits.size() == n && samplers.size() == n && radiance.size() == n);
+  std::array<PathState, kPathWavefrontMax> paths;
+  // The live paths (indices into paths), their hits in the same order, and the rays out.
+  std::array<uint8_t, kPathWavefrontMax> live;
+  std::array<std::optional<Hit>, kPathWavefrontMax> hits;
+  std::array<Ray3f, kPathWavefrontMax> rays;
+  std::array<uint8_t, kPathWavefrontMax> waiting;  // the paths whose shadow rays are in `rays`
+  std::array<bool, kPathWavefrontMax> blocked;
+  for (size_t i = 0; i < n; ++i) {
+    paths[i].ray = camera_rays[i];
+    hits[i] = first_hits[i];
+    live[i] = uint8_t(i);
+  }
+  size_t live_count = n;
+  uint64_t rays_traced = 0;
+  for (int vertex = 1; live_count > 0; ++vertex) {
+    rays_traced += live_count;  // the rays that found these hits (or missed)
+    size_t shadow_count = 0;
+    for (size_t j = 0; j < live_count; ++j)
+      if (scatter_at_vertex<kGlass, kBesideLightTracing>(tr, paths[live[j]], hits[j], vertex, *samplers[live[j]],
+                                                         &rays[shadow_count]))
+        waiting[shadow_count++] = live[j];
+    tr.accel.occluded_each(std::span(rays.data(), shadow_count), std::span(blocked.data(), shadow_count));
+    rays_traced += shadow_count;
+    for (size_t k = 0; k < shadow_count; ++k) {
+      PathState& p = paths[waiting[k]];
+      if (!blocked[k]) p.radiance += p.nee_product * p.nee_scale;
+    }
+    size_t next = 0;
+    for (size_t j = 0; j < live_count; ++j)
+      if (paths[live[j]].continues) {
+        rays[next] = paths[live[j]].ray;
+        live[next++] = live[j];
+      }
+    live_count = next;
+    tr.accel.intersect_each(std::span(rays.data(), live_count), std::span(hits.data(), live_count));
+  }
+  for (size_t i = 0; i < n; ++i) radiance[i] = paths[i].radiance;
+  *scene_rays += rays_traced;
 }
 
 }  // namespace
 
-Rgb trace_path(const PathTracer& tr, const Ray3f& camera_ray, const std::optional<Hit>& first_hit, Sampler& sampler,
-               uint64_t* scene_rays) {
-  return tr.materials.has_glass() ? trace_path_in<true, false>(tr, camera_ray, first_hit, sampler, scene_rays)
-                                  : trace_path_in<false, false>(tr, camera_ray, first_hit, sampler, scene_rays);
+void trace_paths(const PathTracer& tr, std::span<const Ray3f> camera_rays, std::span<const std::optional<Hit>> first_hits,
+                 std::span<Sampler* const> samplers, std::span<Rgb> radiance, uint64_t* scene_rays) {
+  if (tr.materials.has_glass())
+    trace_paths_in<true, false>(tr, camera_rays, first_hits, samplers, radiance, scene_rays);
+  else
+    trace_paths_in<false, false>(tr, camera_rays, first_hits, samplers, radiance, scene_rays);
 }
 
-Rgb trace_path_beside_light_tracing(const PathTracer& tr, const Ray3f& camera_ray, const std::optional<Hit>& first_hit,
-                                    Sampler& sampler, uint64_t* scene_rays) {
-  return tr.materials.has_glass() ? trace_path_in<true, true>(tr, camera_ray, first_hit, sampler, scene_rays)
-                                  : trace_path_in<false, true>(tr, camera_ray, first_hit, sampler, scene_rays);
+void trace_paths_beside_light_tracing(const PathTracer& tr, std::span<const Ray3f> camera_rays,
+                                      std::span<const std::optional<Hit>> first_hits, std::span<Sampler* const> samplers,
+                                      std::span<Rgb> radiance, uint64_t* scene_rays) {
+  if (tr.materials.has_glass())
+    trace_paths_in<true, true>(tr, camera_rays, first_hits, samplers, radiance, scene_rays);
+  else
+    trace_paths_in<false, true>(tr, camera_rays, first_hits, samplers, radiance, scene_rays);
 }
 
 }  // namespace lr

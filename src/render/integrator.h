@@ -10,8 +10,10 @@
 // from a reserved dimension outside this sequence (Sampler::kWavelengthDimension), so the
 // sequence is the same with and without it.
 #pragma once
+#include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <span>
 
 #include "core/rng.h"
 #include "render/lights.h"
@@ -29,12 +31,17 @@ struct PathTracer {
   LightTransport transport = LightTransport::Mis;
 };
 
-// Radiance arriving at the camera along `ray` (direction unit), whose closest hit
-// `first_hit` the caller has found (camera rays are intersected in coherent batches).
+// The most paths trace_paths takes at once (a chunk of camera samples).
+inline constexpr size_t kPathWavefrontMax = 64;
+
+// Radiance arriving at the camera along each of camera_rays (directions unit), whose closest
+// hits first_hits the caller has found (camera rays are intersected in coherent batches); path
+// i draws from *samplers[i]. The paths are traced side by side, a bounce at a time, each with
+// the arithmetic of a path traced alone: the result of path i does not depend on the others.
 // *scene_rays counts the Embree queries (intersections and occlusion tests), the camera
-// ray's included.
-Rgb trace_path(const PathTracer& tracer, const Ray3f& ray, const std::optional<Hit>& first_hit, Sampler& sampler,
-               uint64_t* scene_rays);
+// rays' included. At most kPathWavefrontMax paths.
+void trace_paths(const PathTracer& tracer, std::span<const Ray3f> camera_rays, std::span<const std::optional<Hit>> first_hits,
+                 std::span<Sampler* const> samplers, std::span<Rgb> radiance, uint64_t* scene_rays);
 
 // The camera's share of --integrator light (render/light_tracer.h). The light tracer takes
 // the caustic paths seen directly: light that leaves any light (area, point, spot,
@@ -46,7 +53,8 @@ Rgb trace_path(const PathTracer& tracer, const Ray3f& ray, const std::optional<H
 // when the first vertex from the camera was a delta bounce too (what mirrors and glass show
 // the camera) or is the emitter itself. The two shares partition the paths the path tracer
 // sums, so their sum converges to its image (tests/render/light_tracing_test.cpp).
-Rgb trace_path_beside_light_tracing(const PathTracer& tracer, const Ray3f& ray, const std::optional<Hit>& first_hit,
-                                    Sampler& sampler, uint64_t* scene_rays);
+void trace_paths_beside_light_tracing(const PathTracer& tracer, std::span<const Ray3f> camera_rays,
+                                      std::span<const std::optional<Hit>> first_hits, std::span<Sampler* const> samplers,
+                                      std::span<Rgb> radiance, uint64_t* scene_rays);
 
 }  // namespace lr

@@ -148,6 +148,9 @@ class TileRenderer {
     std::array<Vec3f, kCameraRayBatch> film_weights;  // spectral camera: w(λ) / p(λ) per sample
     std::array<Ray3f, kCameraRayBatch> primary;
     std::array<std::optional<Hit>, kCameraRayBatch> primary_hits;
+    // The path tracer's: each primary ray's sampler and the radiance its path brings back.
+    std::array<Sampler*, kCameraRayBatch> primary_samplers;
+    std::array<Rgb, kCameraRayBatch> path_radiance;
     // Bidirectional path tracing: each sample's keys (for its light path) and scratch space.
     std::array<uint64_t, kCameraRayBatch> pixel_indices;
     std::array<uint32_t, kCameraRayBatch> sample_indices;
@@ -159,7 +162,7 @@ class TileRenderer {
     std::vector<float> aov_values;
     Chunk() { samplers.reserve(kCameraRayBatch); }
   };
-  static_assert(kCameraRayBatch <= Accel::kCoherentBatchMax);
+  static_assert(kCameraRayBatch <= Accel::kCoherentBatchMax && kCameraRayBatch <= kPathWavefrontMax);
 
   // new_pixel: the first sample of its pixel in the chunk (the chunk's samples are pixel-major).
   void start_sample(Chunk& chunk, int k, int x, int y, uint32_t sample_index, bool new_pixel) const {
@@ -190,9 +193,18 @@ class TileRenderer {
     // The chunk's surviving camera rays, neighbours on the film, intersected together.
     int traced = 0;
     for (int k = 0; k < count; ++k)
-      if (const std::optional<CameraRay>& cr = chunk.camera_rays[size_t(k)]) chunk.primary[size_t(traced++)] = {cr->origin, cr->direction};
+      if (const std::optional<CameraRay>& cr = chunk.camera_rays[size_t(k)]) {
+        chunk.primary_samplers[size_t(traced)] = &chunk.samplers[size_t(k)];
+        chunk.primary[size_t(traced++)] = {cr->origin, cr->direction};
+      }
     m_tracer.accel.intersect_coherent(std::span(chunk.primary.data(), size_t(traced)),
                                       std::span(chunk.primary_hits.data(), size_t(traced)));
+    if (!m_bdpt) {
+      const auto paths = size_t(traced);
+      (m_beside_light_tracing ? trace_paths_beside_light_tracing : trace_paths)(
+          m_tracer, std::span(chunk.primary.data(), paths), std::span(chunk.primary_hits.data(), paths),
+          std::span(chunk.primary_samplers.data(), paths), std::span(chunk.path_radiance.data(), paths), &c.scene_rays);
+    }
     traced = 0;
     for (int k = 0; k < count; ++k) {
       const int bin = chunk.bins[size_t(k)];
@@ -202,15 +214,8 @@ class TileRenderer {
       if (const std::optional<CameraRay>& cr = chunk.camera_rays[size_t(k)]) {
         ++c.camera_rays_passed;
         ++c.passed_by_radius[size_t(bin)];
-        const Ray3f& ray = chunk.primary[size_t(traced)];
-        const std::optional<Hit>& first_hit = chunk.primary_hits[size_t(traced)];
-        Sampler& sampler = chunk.samplers[size_t(k)];
-        if (m_bdpt) {
-          value = trace_bidirectional_sample(chunk, k, &*cr, first_hit, splats, c);
-        } else {
-          value = m_beside_light_tracing ? trace_path_beside_light_tracing(m_tracer, ray, first_hit, sampler, &c.scene_rays)
-                                         : trace_path(m_tracer, ray, first_hit, sampler, &c.scene_rays);
-        }
+        value = m_bdpt ? trace_bidirectional_sample(chunk, k, &*cr, chunk.primary_hits[size_t(traced)], splats, c)
+                       : chunk.path_radiance[size_t(traced)];
         value *= cr->weight;
         if (m_spectral) value *= chunk.film_weights[size_t(k)];
         ++traced;

@@ -308,6 +308,24 @@ void set_ray_hit(const Ray3f& ray, RTCRayHit& rh) {
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
 }
 
+void set_ray(const Ray3f& ray, RTCRay& r) {
+  r.org_x = ray.origin.x;
+  r.org_y = ray.origin.y;
+  r.org_z = ray.origin.z;
+  r.tnear = ray.t_min;
+  r.dir_x = ray.direction.x;
+  r.dir_y = ray.direction.y;
+  r.dir_z = ray.direction.z;
+  r.time = 0;
+  r.tfar = ray.t_max;
+  r.mask = ~0u;
+  r.id = 0;
+  r.flags = 0;
+}
+
+// Embree sets tfar to -inf when something blocks the ray.
+bool is_blocked(const RTCRay& r) { return r.tfar < 0; }
+
 std::optional<Hit> hit_of(const RTCRayHit& rh) {
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
   Hit hit;
@@ -346,21 +364,33 @@ bool Accel::occluded(const Ray3f& ray) const {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRay r;
-  r.org_x = ray.origin.x;
-  r.org_y = ray.origin.y;
-  r.org_z = ray.origin.z;
-  r.tnear = ray.t_min;
-  r.dir_x = ray.direction.x;
-  r.dir_y = ray.direction.y;
-  r.dir_z = ray.direction.z;
-  r.time = 0;
-  r.tfar = ray.t_max;
-  r.mask = ~0u;
-  r.id = 0;
-  r.flags = 0;
+  set_ray(ray, r);
   rtcOccluded1(m_impl->top, &context, &r);
-  // Embree sets tfar to -inf when something blocks the ray.
-  return r.tfar < 0;
+  return is_blocked(r);
+}
+
+void Accel::intersect_each(std::span<const Ray3f> rays, std::span<std::optional<Hit>> hits) const {
+  LR_CHECK(rays.size() == hits.size());
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  for (size_t i = 0; i < rays.size(); ++i) {
+    RTCRayHit rh;
+    set_ray_hit(rays[i], rh);
+    rtcIntersect1(m_impl->top, &context, &rh);
+    hits[i] = hit_of(rh);
+  }
+}
+
+void Accel::occluded_each(std::span<const Ray3f> rays, std::span<bool> blocked) const {
+  LR_CHECK(rays.size() == blocked.size());
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  for (size_t i = 0; i < rays.size(); ++i) {
+    RTCRay r;
+    set_ray(rays[i], r);
+    rtcOccluded1(m_impl->top, &context, &r);
+    blocked[i] = is_blocked(r);
+  }
 }
 
 SurfaceInteraction Accel::interaction(const Ray3f& ray, const Hit& hit) const {

@@ -63,6 +63,12 @@ class Accel {
   static constexpr size_t kCoherentBatchMax = 64;
   void intersect_coherent(std::span<const Ray3f> rays, std::span<std::optional<Hit>> hits) const;
   bool occluded(const Ray3f& ray) const;
+  // Independent incoherent rays (the continuation or shadow rays of several paths), traced
+  // one after another: the same results as intersect() / occluded() ray by ray, with the
+  // caller's work on each path out of the way of the traversals. hits (blocked) has
+  // rays.size() entries.
+  void intersect_each(std::span<const Ray3f> rays, std::span<std::optional<Hit>> hits) const;
+  void occluded_each(std::span<const Ray3f> rays, std::span<bool> blocked) const;
   SurfaceInteraction interaction(const Ray3f& ray, const Hit& hit) const;
   const Scene& scene() const;
   // World-space bounds of everything.
