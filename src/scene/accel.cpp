@@ -370,27 +370,23 @@ bool Accel::occluded(const Ray3f& ray) const {
 }
 
 void Accel::intersect_each(std::span<const Ray3f> rays, std::span<std::optional<Hit>> hits) const {
-  LR_CHECK(rays.size() == hits.size());
+  LR_CHECK(rays.size() == hits.size() && rays.size() <= kCoherentBatchMax);
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
-  for (size_t i = 0; i < rays.size(); ++i) {
-    RTCRayHit rh;
-    set_ray_hit(rays[i], rh);
-    rtcIntersect1(m_impl->top, &context, &rh);
-    hits[i] = hit_of(rh);
-  }
+  RTCRayHit rh[kCoherentBatchMax];
+  for (size_t i = 0; i < rays.size(); ++i) set_ray_hit(rays[i], rh[i]);
+  rtcIntersect1M(m_impl->top, &context, rh, unsigned(rays.size()), sizeof(RTCRayHit));
+  for (size_t i = 0; i < rays.size(); ++i) hits[i] = hit_of(rh[i]);
 }
 
 void Accel::occluded_each(std::span<const Ray3f> rays, std::span<bool> blocked) const {
-  LR_CHECK(rays.size() == blocked.size());
+  LR_CHECK(rays.size() == blocked.size() && rays.size() <= kCoherentBatchMax);
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
-  for (size_t i = 0; i < rays.size(); ++i) {
-    RTCRay r;
-    set_ray(rays[i], r);
-    rtcOccluded1(m_impl->top, &context, &r);
-    blocked[i] = is_blocked(r);
-  }
+  RTCRay r[kCoherentBatchMax];
+  for (size_t i = 0; i < rays.size(); ++i) set_ray(rays[i], r[i]);
+  rtcOccluded1M(m_impl->top, &context, r, unsigned(rays.size()), sizeof(RTCRay));
+  for (size_t i = 0; i < rays.size(); ++i) blocked[i] = is_blocked(r[i]);
 }
 
 SurfaceInteraction Accel::interaction(const Ray3f& ray, const Hit& hit) const {

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <numbers>
@@ -150,6 +151,51 @@ TEST(Accel, CoherentBatchFindsTheSameHitsAsSingleRays) {
   }
   EXPECT_GT(hits, 500);
   EXPECT_GT(misses, 100);
+}
+
+TEST(Accel, IncoherentBatchesFindTheSameHitsAndOcclusionsAsSingleRays) {
+  // The path tracer's continuation and shadow rays go through intersect_each / occluded_each;
+  // its images stay bit-identical only if every hit is intersect()'s to the bit. Rays from
+  // scattered points in scattered directions (some missing, some with a short t_max), in
+  // batches of every size the wavefront leaves.
+  Scene s;
+  s.meshes = {make_sphere({0, 0, -3}, 1, 24, 48), make_quad("floor", 5, -4.5f)};
+  s.instances = {{0, Mat4::identity()}, {1, Mat4::identity()}};
+  Accel accel(s);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> U(-1, 1);
+  int hits = 0, misses = 0, blocked = 0;
+  for (size_t n = 0; n <= Accel::kCoherentBatchMax; ++n) {
+    std::vector<Ray3f> rays(n);
+    for (Ray3f& r : rays) {
+      r.origin = {U(rng) * 3, U(rng) * 3, U(rng) * 2};
+      r.direction = normalize(Vec3f{U(rng), U(rng), U(rng) - 0.5f});
+      if (rng() % 3 == 0) r.t_max = 2 + U(rng);
+    }
+    std::vector<std::optional<Hit>> batch_hits(n);
+    bool batch_blocked[Accel::kCoherentBatchMax];
+    accel.intersect_each(rays, batch_hits);
+    accel.occluded_each(rays, std::span(batch_blocked, n));
+    for (size_t i = 0; i < n; ++i) {
+      const std::optional<Hit> single = accel.intersect(rays[i]);
+      ASSERT_EQ(bool(single), bool(batch_hits[i])) << "batch of " << n << ", ray " << i;
+      EXPECT_EQ(accel.occluded(rays[i]), batch_blocked[i]) << "batch of " << n << ", ray " << i;
+      blocked += batch_blocked[i];
+      if (!single) {
+        ++misses;
+        continue;
+      }
+      ++hits;
+      EXPECT_EQ(single->instance, batch_hits[i]->instance);
+      EXPECT_EQ(single->triangle, batch_hits[i]->triangle);
+      EXPECT_EQ(single->t, batch_hits[i]->t);
+      EXPECT_EQ(single->barycentric.x, batch_hits[i]->barycentric.x);
+      EXPECT_EQ(single->barycentric.y, batch_hits[i]->barycentric.y);
+    }
+  }
+  EXPECT_GT(hits, 300);
+  EXPECT_GT(misses, 300);
+  EXPECT_GT(blocked, 300);
 }
 
 TEST(Accel, EmptySceneHitsNothing) {
@@ -310,6 +356,17 @@ TEST(Accel, AlphaMaskSkipsTransparentTexels) {
     skipped += hits[i]->instance == 1u;
   }
   EXPECT_EQ(skipped, 32);
+  // And through incoherent batches (the path tracer's continuation and shadow rays).
+  std::fill(hits.begin(), hits.end(), std::nullopt);
+  accel.intersect_each(rays, hits);
+  bool blocked[Accel::kCoherentBatchMax];
+  for (Ray3f& r : rays) r.t_max = 1.5f;
+  accel.occluded_each(rays, std::span(blocked, rays.size()));
+  for (size_t i = 0; i < rays.size(); ++i) {
+    ASSERT_TRUE(hits[i]);
+    EXPECT_EQ(hits[i]->instance, rays[i].origin.x < 0 ? 1u : 0u) << "ray " << i;
+    EXPECT_EQ(blocked[i], rays[i].origin.x >= 0) << "ray " << i;
+  }
 }
 
 TEST(Accel, AlphaBlendIsStochasticAndConsistent) {
