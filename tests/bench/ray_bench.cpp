@@ -13,7 +13,8 @@
 // Prints one JSON object: per thread count, M rays/s by wall clock and per CPU-second
 // (process user + system time: on a shared machine the per-CPU-second figure is what one
 // thread traces while it holds a core), best of 5 runs; the same rays through lr::Accel
-// (intersect / occluded, the renderer's entry points) on one thread; and "mixed", one
+// (intersect / occluded) and through its wavefront's streams (intersect_each / occluded_each,
+// 64 rays a call), the renderer's entry points, on one thread; and "mixed", one
 // intersection and one occlusion per vertex as the path tracer spends them:
 // 2 / (1/rate_intersect + 1/rate_occluded).
 #include <embree3/rtcore.h>
@@ -27,6 +28,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -244,11 +247,32 @@ int main(int argc, char** argv) try {
   const Rate ao = measure(n, 1, kRepeat, [&](size_t begin, size_t end) {
     for (size_t i = begin; i < end; ++i) blocked[i] = accel.occluded(rays.shadow[i]);
   });
+  // The path tracer's wavefront entry points (one incoherent ray stream per batch of a chunk's
+  // kCoherentBatchMax paths), on the same rays.
+  const Rate si = measure(n, 1, kRepeat, [&](size_t begin, size_t end) {
+    std::optional<Hit> batch_hits[Accel::kCoherentBatchMax];
+    for (size_t i = begin; i < end; i += Accel::kCoherentBatchMax) {
+      const size_t m = std::min(Accel::kCoherentBatchMax, end - i);
+      accel.intersect_each(std::span(rays.bounce.data() + i, m), std::span(batch_hits, m));
+      for (size_t k = 0; k < m; ++k) hit[i + k] = batch_hits[k].has_value();
+    }
+  });
+  const Rate so = measure(n, 1, kRepeat, [&](size_t begin, size_t end) {
+    bool batch_blocked[Accel::kCoherentBatchMax];
+    for (size_t i = begin; i < end; i += Accel::kCoherentBatchMax) {
+      const size_t m = std::min(Accel::kCoherentBatchMax, end - i);
+      accel.occluded_each(std::span(rays.shadow.data() + i, m), std::span(batch_blocked, m));
+      for (size_t k = 0; k < m; ++k) blocked[i + k] = batch_blocked[k];
+    }
+  });
   size_t hits = 0, blocks = 0;
   for (size_t i = 0; i < n; ++i) hits += hit[i], blocks += blocked[i];
   char tail[256];
   std::snprintf(tail, sizeof tail, "  },\n  \"accel_1_thread\": {\"intersect\": %s, \"occluded\": %s},\n", json_rate(ai).c_str(),
                 json_rate(ao).c_str());
+  json += tail;
+  std::snprintf(tail, sizeof tail, "  \"accel_streams_1_thread\": {\"intersect\": %s, \"occluded\": %s},\n",
+                json_rate(si).c_str(), json_rate(so).c_str());
   json += tail;
   std::snprintf(tail, sizeof tail, "  \"hit_fraction\": %.4f,\n  \"occluded_fraction\": %.4f\n}\n", double(hits) / double(n),
                 double(blocks) / double(n));
