@@ -187,10 +187,11 @@ bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<H
 }
 
 // The paths of a wavefront advance one vertex at a time, all together: every live path
-// scatters at its hit, then their shadow rays are traced, then their continuations. Each
-// path is a chain (hit -> interaction -> samples -> ray -> hit) with little to run beside
-// it; side by side, one path's work fills the other paths' waits. Each path's arithmetic
-// and sampler draws are those of a path traced alone.
+// scatters at its hit, then their shadow rays are traced, then their continuations, each set
+// as one Embree stream (x0.87 the render time of one Embree call per ray; interleaving the
+// paths alone gained nothing: docs/performance.md). Each path's arithmetic and sampler draws
+// are those of a path traced alone.
+static_assert(kPathWavefrontMax <= 256 && kPathWavefrontMax <= Accel::kCoherentBatchMax);  // uint8_t indices; one stream
 template <bool kGlass, bool kBesideLightTracing>
 void trace_paths_in(const PathTracer& tr, std::span<const Ray3f> camera_rays, std::span<const std::optional<Hit>> first_hits,
                     std::span<Sampler* const> samplers, std::span<Rgb> radiance, uint64_t* scene_rays) {

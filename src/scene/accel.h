@@ -64,10 +64,10 @@ class Accel {
   void intersect_coherent(std::span<const Ray3f> rays, std::span<std::optional<Hit>> hits) const;
   bool occluded(const Ray3f& ray) const;
   // Independent incoherent rays (the continuation or shadow rays of several paths), traced
-  // as one Embree ray stream (incoherent: Embree's own loop over the rays, measured x0.87 the
-  // render CPU of one call per ray on lensbench). The same results as intersect() /
-  // occluded() ray by ray, to the bit. hits (blocked) has rays.size() <= kCoherentBatchMax
-  // entries.
+  // as one Embree ray stream, flagged incoherent: per ray x1.37 (intersect) and x1.57
+  // (occluded) Embree's rate for one call per ray on lensbench's surface rays (ray_bench).
+  // The same results as intersect() / occluded() ray by ray, to the bit (flagged coherent,
+  // they differ). hits (blocked) has rays.size() <= kCoherentBatchMax entries.
   void intersect_each(std::span<const Ray3f> rays, std::span<std::optional<Hit>> hits) const;
   void occluded_each(std::span<const Ray3f> rays, std::span<bool> blocked) const;
   SurfaceInteraction interaction(const Ray3f& ray, const Hit& hit) const;
