@@ -158,6 +158,12 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
                  "importance sampling (caustics, light through glass, small lamps seen in mirrors). Same image in "
                  "the limit; --max-depth counts the same vertices (docs/light-transport.md)")
       ->check(CLI::IsMember({"path", "light", "bdpt"}));
+  app.add_option("--manifold-joins", o.manifold_joins,
+                 "bdpt through the real lens: join light points to the lens through one reflection on a mirror or "
+                 "smooth glass, found by Newton's method (manifold next-event estimation), so small lamps seen in "
+                 "chrome and glass become out-of-focus discs instead of fireflies (docs/light-transport.md)")
+      ->default_str("on")
+      ->check(CLI::IsMember({"on", "off"}));
   app.add_option("--seed", o.seed, "Random seed (same seed: bit-identical image for any --threads)")
       ->check(seed_number());
   app.add_option("--threads", o.threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 4096));

@@ -53,6 +53,7 @@ struct RenderOptions {
   double sensor_reflectance = 0;    // of the film plane, with lens reflections on
   std::string filter = "box";
   std::string integrator = "path";
+  std::string manifold_joins = "on";
   std::string aov;                  // AOV list (render/aov.h); "" = none
   std::string aov_camera = "render";  // render | pinhole
   std::string dump_rays;

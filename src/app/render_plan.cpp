@@ -316,6 +316,7 @@ void plan_rendering(RenderPlan& plan) {
   s.quiet = o.quiet;
   s.filter = o.filter == "gaussian" ? PixelFilter::Gaussian : PixelFilter::Box;
   s.integrator = o.integrator == "light" ? Integrator::Light : o.integrator == "bdpt" ? Integrator::Bdpt : Integrator::Path;
+  s.manifold_joins = o.manifold_joins == "on";
 }
 
 // Rows follow the outer sweep axis when there are two.

@@ -99,6 +99,12 @@ const std::vector<IdentityOption>& identity_options() {
       option("--sensor-reflectance", &RenderOptions::sensor_reflectance),
       option("--filter", &RenderOptions::filter),
       option("--integrator", &RenderOptions::integrator),
+      // Only "off" changes the samples of a default run (and only bdpt's).
+      {"--manifold-joins",
+       [](const RenderOptions& o) -> std::optional<std::string> {
+         if (o.manifold_joins == "on") return std::nullopt;
+         return o.manifold_joins;
+       }},
       option("--aov", &RenderOptions::aov),
       option("--aov-camera", &RenderOptions::aov_camera),
   };

@@ -260,4 +260,57 @@ double CameraImportance::pdf_direction(Vec3f camera_point, Vec3f scene_point, do
   return pdf_direction_realistic(*r, out, -toward_film.z, pdf_mm2, trace_nm);
 }
 
+// ---- Joins through a specular chain ----
+
+std::optional<CameraImportance::FrontPlaneDraw> CameraImportance::draw_front_point(Vec3f bounds_point, Vec2d u) const {
+  const auto* r = std::get_if<RealisticCamera>(&m_camera);
+  if (!r || r->lens->reflects()) return std::nullopt;
+  const Vec3d b = m_camera_from_world.apply_point(vec_cast<double>(bounds_point));
+  const std::optional<FrontPlaneDisk> disk = join_disk({b.x * kMmPerM, b.y * kMmPerM, -b.z * kMmPerM});
+  if (!disk) return std::nullopt;
+  const Vec2d q = disk->centre_mm + concentric_sample_disk(u) * disk->radius_mm;
+  const Vec3d p_cam{q.x / kMmPerM, q.y / kMmPerM, -m_front_plane_z_mm / kMmPerM};
+  return FrontPlaneDraw{vec_cast<float>(r->world_from_camera.apply_point(p_cam)),
+                        1.0 / (std::numbers::pi * disk->radius_mm * disk->radius_mm)};
+}
+
+double CameraImportance::front_point_pdf(Vec3f bounds_point, Vec3f front_point) const {
+  const auto* r = std::get_if<RealisticCamera>(&m_camera);
+  if (!r || r->lens->reflects()) return 0.0;
+  const Vec3d b = m_camera_from_world.apply_point(vec_cast<double>(bounds_point));
+  const std::optional<FrontPlaneDisk> disk = join_disk({b.x * kMmPerM, b.y * kMmPerM, -b.z * kMmPerM});
+  if (!disk) return 0.0;
+  const Vec3d q = m_camera_from_world.apply_point(vec_cast<double>(front_point));
+  const Vec2d from_centre{q.x * kMmPerM - disk->centre_mm.x, q.y * kMmPerM - disk->centre_mm.y};
+  if (!(from_centre.x * from_centre.x + from_centre.y * from_centre.y <= disk->radius_mm * disk->radius_mm)) return 0.0;
+  return 1.0 / (std::numbers::pi * disk->radius_mm * disk->radius_mm);
+}
+
+std::optional<CameraConnection> CameraImportance::connect_through(Vec3f point, Vec3f front_point, double pdf_per_mm2,
+                                                                  double wavelength_nm) const {
+  const auto* c = std::get_if<RealisticCamera>(&m_camera);
+  if (!c || c->lens->reflects() || !(pdf_per_mm2 > 0)) return std::nullopt;
+  const Vec3d p_camera = m_camera_from_world.apply_point(vec_cast<double>(point));
+  const Vec3d q_camera = m_camera_from_world.apply_point(vec_cast<double>(front_point));
+  // Lens frame: mm, +z toward the scene; the front point snapped onto the plane.
+  const Vec3d y{p_camera.x * kMmPerM, p_camera.y * kMmPerM, -p_camera.z * kMmPerM};
+  if (!(y.z > m_front_plane_z_mm)) return std::nullopt;
+  const Vec3d p{q_camera.x * kMmPerM, q_camera.y * kMmPerM, m_front_plane_z_mm};
+  const double trace_nm = c->spectral ? wavelength_nm : kWavelengthD_nm;
+  const Vec3d toward_film = normalize(p - y);
+  LensRay out;
+  const TraceOutcome traced = c->lens->trace_from_scene({y, toward_film}, &out, nullptr, trace_nm);
+  if (!traced.passed() || !(out.direction.z < 0)) return std::nullopt;
+  const double t_film = -out.origin.z / out.direction.z;
+  const Vec2d film_point{out.origin.x + t_film * out.direction.x, out.origin.y + t_film * out.direction.y};
+  const Vec2d raster = raster_from_film_point(c->film, film_point);
+  const Vec3d d_mm = p - y;
+  const double r2_m2 = dot(d_mm, d_mm) / (kMmPerM * kMmPerM);
+  const double cos_p = -toward_film.z;
+  const double weight = traced.transmission * cos_p / (pdf_per_mm2 * r2_m2 * m_pixel_area_mm2);
+  const Vec3d p_cam{p.x / kMmPerM, p.y / kMmPerM, -p.z / kMmPerM};
+  return finish(c->world_from_camera, p_camera, p_cam, raster, c->film.width_px, c->film.height_px, weight,
+                pdf_direction_realistic(*c, out, cos_p, pdf_per_mm2, trace_nm));
+}
+
 }  // namespace lr

@@ -72,6 +72,24 @@ class CameraImportance {
   // The entrance-pupil bounds in use (realistic camera with entrance_tables), else null.
   const std::shared_ptr<const EntrancePupilBounds>& entrance_bounds() const { return m_entrance; }
 
+  // ---- Joins through a specular chain (render/manifold.h, docs/light-transport.md) ----
+  // Realistic camera only (nullopt and 0 otherwise), without lens reflections. A manifold
+  // join draws its front-plane point before it knows the chain's last vertex, so it draws it
+  // for a stand-in `bounds_point` (the chain's seed): uniformly on that point's
+  // entrance-pupil bounds' disk, as connect draws for it. point: world, on the front plane;
+  // pdf_per_mm2: the draw's density, which front_point_pdf gives for any point.
+  struct FrontPlaneDraw {
+    Vec3f point;
+    double pdf_per_mm2 = 0;
+  };
+  std::optional<FrontPlaneDraw> draw_front_point(Vec3f bounds_point, Vec2d u) const;
+  double front_point_pdf(Vec3f bounds_point, Vec3f front_point) const;
+  // The join of scene point `point` through the given front-plane point (world), drawn with
+  // density pdf_per_mm2: connect's result for that draw (its weight and pdf_direction use
+  // pdf_per_mm2 as connect uses its own density).
+  std::optional<CameraConnection> connect_through(Vec3f point, Vec3f front_point, double pdf_per_mm2,
+                                                  double wavelength_nm) const;
+
  private:
   std::optional<CameraConnection> connect_pinhole(const PinholeCamera& c, Vec3d p_camera) const;
   std::optional<CameraConnection> connect_thin_lens(const ThinLensCamera& c, Vec3d p_camera, Vec2d u) const;

@@ -5,6 +5,8 @@ add_library(lr_render STATIC
   integrator.cpp
   light_tracer.cpp
   bdpt.cpp
+  manifold.cpp
+  manifold_joins.cpp
   lights.cpp
   dielectric.cpp
   glass_albedo_table.cpp

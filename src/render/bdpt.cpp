@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "render/manifold_joins.h"
+
 namespace lr {
 
 namespace {
@@ -308,6 +310,9 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraRay* camera_r
   trace_light_subpath(tr, light_sampler, max_light, light, &stats->scene_rays);
   scratch.lens_samples.clear();
   for (size_t i = 0; i < light.size(); ++i) scratch.lens_samples.push_back(light_sampler.get_2d_double());
+  // Manifold joins: the light point through a reflection to the lens (2 vertices after the camera).
+  if (tr.manifold && tr.max_depth >= 2 && !light.empty() && light[0].kind == Kind::AreaLight)
+    tr.manifold->join_reflections(light[0].origin, light_sampler.get_2d_double(), wavelength_nm, splats, stats);
 
   Rgb radiance{0, 0, 0};
   const int s_max = int(light.size()), t_max = int(camera.size());
@@ -368,7 +373,13 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraRay* camera_r
         JoinDensities j;
         j.pt_rev = light_origin_pdf(tr.lights, as_light);
         if (t >= 3) j.pt_minus_rev = light_pdf_toward(tr.lights, as_light, pt_minus);
-        radiance += pt.beta * le * float(mis_weight(light, camera, 0, t, nullptr, j));
+        double w = mis_weight(light, camera, 0, t, nullptr, j);
+        // camera -> delta reflection -> area light: the manifold joins make it too.
+        if (tr.manifold && t == 3 && pt_minus.delta && as_light.kind == Kind::AreaLight &&
+            dot(pt.w_arrival, pt_minus.si.geometric_normal) < 0)
+          w *= tr.manifold->camera_weight(camera[0].si.position, pt_minus.si, pt_minus.at_arrival, as_light.origin,
+                                          wavelength_nm);
+        radiance += pt.beta * le * float(w);
       }
     }
     if (pt.kind != Kind::Surface || !pt.connectible) continue;

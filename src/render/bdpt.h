@@ -26,7 +26,7 @@
 // direction; then per vertex the s = 1 light sample: (light selection, -), position,
 // direction. The light subpath draws from its own: (light selection, -), position, direction,
 // then per vertex (BSDF lobe, roulette), BSDF direction; then per vertex the lens point of
-// its t = 1 join.
+// its t = 1 join; then, with manifold joins, their front-plane point.
 #pragma once
 #include <cstdint>
 #include <optional>
@@ -42,12 +42,16 @@
 
 namespace lr {
 
+class ManifoldJoins;
+
 struct BidirectionalTracer {
   const Accel& accel;
   const MaterialTable& materials;
   const LightSet& lights;
   const CameraImportance& camera;
   int max_depth = 5;
+  // Joins through one reflection on a mirror or smooth glass (render/manifold_joins.h); null: none.
+  const ManifoldJoins* manifold = nullptr;
 };
 
 // One vertex of a subpath.

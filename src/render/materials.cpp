@@ -340,6 +340,30 @@ std::optional<BsdfSample> sample_bsdf(const BsdfAtWo& p, float u_lobe, Vec2f u) 
   return BsdfSample{wi, e.f * (wi.z / e.pdf), e.pdf};
 }
 
+DeltaLobes delta_lobes(const BsdfAtWo& p, bool transmitted) {
+  DeltaLobes d;
+  if (p.wo.z <= 0) return d;
+  // The glass lobe's value in f equals its selection probability p_glass (sample_glass_lobe).
+  if (p.p_glass > 0 && p.glass.smooth) {
+    const float fr = fresnel_dielectric(p.wo.z, p.glass.eta);
+    const float share = transmitted ? 1.0f - fr : fr;
+    const float radiance = transmitted && !p.glass.thin_walled ? 1.0f / (p.glass.eta * p.glass.eta) : 1.0f;
+    d.value = glass_tint(p, transmitted) * (p.p_glass * share * radiance);
+    d.probability = p.p_glass * share;
+  }
+  if (!transmitted && p.smooth) {
+    // The opaque delta reflection (sample_bsdf's): F(wo), picked with p_spec of the opaque share.
+    const Bsdf& b = p.bsdf;
+    const float fw = schlick_weight(p.wo.z);
+    if (p.w_dielectric > 0)
+      d.value += b.f0_tinted ? (b.f0_rgb + (Rgb{1, 1, 1} - b.f0_rgb) * fw) * (b.specular * p.w_dielectric)
+                             : Rgb{1, 1, 1} * (b.specular * (b.f0 + b.one_minus_f0 * fw) * p.w_dielectric);
+    if (b.metallic > 0) d.value += (b.base_color + (Rgb{1, 1, 1} - b.base_color) * fw) * b.metallic;
+    d.probability += p.p_spec * (1.0f - p.p_glass);
+  }
+  return d;
+}
+
 std::optional<BsdfSample> sample_bsdf(const Bsdf& b, Vec3f wo, float u_lobe, Vec2f u) {
   return sample_bsdf(prepare_bsdf(b, wo), u_lobe, u);
 }

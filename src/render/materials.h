@@ -144,6 +144,16 @@ inline BsdfEval eval_bsdf(const BsdfAtWo& prepared, Vec3f wi) {
 }
 std::optional<BsdfSample> sample_bsdf(const BsdfAtWo& prepared, float u_lobe, Vec2f u);
 
+// The delta lobes toward wo's mirror direction (transmitted = false) or its refracted one
+// (true; straight through for thin-walled glass): their f |cos θ_i| over the delta (radiance
+// form, so 1/eta^2 after a volumetric refraction), and the probability with which sample_bsdf
+// picks them. Zero where there are none (manifold joins, render/manifold.h).
+struct DeltaLobes {
+  Rgb value{0, 0, 0};
+  float probability = 0;
+};
+DeltaLobes delta_lobes(const BsdfAtWo& prepared, bool transmitted);
+
 // ---- materials against a scene ----
 // Emitted radiance of a material at texture coordinates uv (both sets).
 Rgb emitted_radiance(const Scene& scene, const Material& material, const Vec2f uv[2]);

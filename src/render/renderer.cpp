@@ -20,6 +20,7 @@
 #include "render/integrator.h"
 #include "render/bdpt.h"
 #include "render/light_tracer.h"
+#include "render/manifold_joins.h"
 
 namespace lr {
 
@@ -71,7 +72,9 @@ class TileRenderer {
         m_lights(accel.scene(), accel.bounds_min(), accel.bounds_max()),
         m_tracer{accel, m_materials, m_lights, settings.max_depth, settings.transport}, m_importance(camera, settings.integrator != Integrator::Path),
         m_light_tracer{accel, m_materials, m_lights, m_importance, settings.max_depth},
-        m_bidirectional{accel, m_materials, m_lights, m_importance, settings.max_depth} {
+        m_manifold(manifold_joins(accel, camera, settings)),
+        m_bidirectional{accel, m_materials, m_lights, m_importance, settings.max_depth,
+                        m_manifold && !m_manifold->empty() ? &*m_manifold : nullptr} {
     const double cx = 0.5 * settings.width, cy = 0.5 * settings.height;
     m_centre = {cx, cy};
     const double bins_per_px = kSurvivalBins / std::sqrt(cx * cx + cy * cy);
@@ -299,6 +302,14 @@ class TileRenderer {
 
   static float max_abs_component(Rgb v) { return std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)}); }
 
+  std::optional<ManifoldJoins> manifold_joins(const Accel& accel, const Camera& camera, const RenderSettings& s) const {
+    if (s.integrator != Integrator::Bdpt || !s.manifold_joins || !std::holds_alternative<RealisticCamera>(camera))
+      return std::nullopt;
+    const Mat4& world_from_camera = std::get<RealisticCamera>(camera).world_from_camera;
+    return std::make_optional<ManifoldJoins>(accel, m_materials, m_lights, m_importance,
+                                             vec_cast<float>(world_from_camera.apply_point({0, 0, 0})));
+  }
+
   // Light paths draw from their own sequence: the camera sample of the same pair uses (seed, pixel, sample).
   static constexpr uint64_t kLightPathSeed = 0x9e3779b97f4a7c15ull;
 
@@ -312,6 +323,7 @@ class TileRenderer {
   PathTracer m_tracer;
   CameraImportance m_importance;
   LightTracer m_light_tracer;
+  std::optional<ManifoldJoins> m_manifold;
   BidirectionalTracer m_bidirectional;
   std::optional<AovRecorder> m_aovs;
   Vec2d m_centre;

@@ -44,6 +44,9 @@ struct RenderSettings {
   float gaussian_sigma_px = 0.5f;
   LightTransport transport = LightTransport::Mis;
   Integrator integrator = Integrator::Path;
+  // bdpt through the realistic camera: joins through one reflection on mirrors and smooth glass
+  // (render/manifold_joins.h).
+  bool manifold_joins = true;
   AovSelection aovs;  // --aov, --aov-camera (render/aov.h)
 };
 

@@ -76,7 +76,9 @@ TEST(Bdpt, ConvergesThroughADispersivePatentLensBehindASixBladeIris) {
   RealisticCamera camera = make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::RearElement);
   add_entrance_pupil_bounds(camera);
   ASSERT_TRUE(camera.spectral);
-  expect_same_image(Integrator::Bdpt, camera, 16, 8, specular_room());
+  // The path tracer finds the lamp in the chrome sphere only by hitting it: 32 spp keep its
+  // own noise there within the image-mean tolerance.
+  expect_same_image(Integrator::Bdpt, camera, 32, 8, specular_room());
 }
 
 // A fisheye: the room, its corners and the environment beyond them in one frame, rays

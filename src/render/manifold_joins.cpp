@@ -1,0 +1,133 @@
+#include "render/manifold_joins.h"
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+
+#include "render/manifold.h"
+
+namespace lr {
+
+namespace {
+
+// Shadow rays stop this fraction short of their far end (as bdpt.cpp's).
+constexpr float kShadowRayShortening = 1e-4f;
+// The camera's reflection point and the solver's count as one where they lie this close,
+// relative to the object's radius (two reflections on one object lie far apart).
+constexpr double kSamePointTolerance = 1e-3;
+
+// The seed of the reflection point on a specular object for light point y: where the object
+// meets the ray toward its centre along the bisector of the directions from the centre to y
+// and to the eye (a sphere's reflection point lies near it). nullopt where that ray meets
+// another object first. Depends on y and the object only.
+std::optional<ChainVertex> reflection_seed(const Accel& accel, Vec3d centre, double radius, uint32_t instance, Vec3d eye,
+                                           Vec3d y) {
+  const Vec3d to_y = y - centre, to_eye = eye - centre;
+  const Vec3d bisector = to_y / length(to_y) + to_eye / length(to_eye);
+  const double len = length(bisector);
+  if (!(len > 1e-6)) return std::nullopt;
+  const Vec3d b = bisector / len;
+  const Ray3f ray{vec_cast<float>(centre + b * (2 * radius)), vec_cast<float>(-b), 0.0f, float(2 * radius)};
+  const std::optional<Hit> hit = accel.intersect(ray);
+  if (!hit || hit->instance != instance) return std::nullopt;
+  return chain_vertex_at(accel.scene(), *hit, 1, 1, true);
+}
+
+}  // namespace
+
+ManifoldJoins::ManifoldJoins(const Accel& accel, const MaterialTable& materials, const LightSet& lights,
+                             const CameraImportance& camera, Vec3f eye)
+    : m_accel(accel), m_materials(materials), m_lights(lights), m_camera(camera), m_eye(vec_cast<double>(eye)) {
+  const Scene& scene = accel.scene();
+  for (size_t i = 0; i < scene.instances.size(); ++i) {
+    const MeshInstance& inst = scene.instances[i];
+    const Mesh& mesh = scene.meshes[size_t(inst.mesh)];
+    if (mesh.indices.empty() || materials.material(mesh.material).roughness > kDeltaRoughness) continue;
+    Vec3d lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+    for (const Vec3f& p : mesh.positions) {
+      const Vec3d w = inst.world_from_object.apply_point(vec_cast<double>(p));
+      lo = min(lo, w), hi = max(hi, w);
+    }
+    const Vec3d centre = (lo + hi) * 0.5;
+    double radius = 0;
+    for (const Vec3f& p : mesh.positions)
+      radius = std::max(radius, length(inst.world_from_object.apply_point(vec_cast<double>(p)) - centre));
+    m_objects.push_back({uint32_t(i), centre, radius});
+  }
+}
+
+const ManifoldJoins::SpecularObject* ManifoldJoins::object_of(uint32_t instance) const {
+  for (const SpecularObject& o : m_objects)
+    if (o.instance == instance) return &o;
+  return nullptr;
+}
+
+void ManifoldJoins::join_reflections(const LightOrigin& y, Vec2d u, double wavelength_nm,
+                                     std::vector<FilmSplat>* splats, LightPathStats* stats) const {
+  if (y.punctual || !(y.pdf > 0)) return;
+  const Vec3d yd = vec_cast<double>(y.position);
+  for (const SpecularObject& object : m_objects) {
+    const std::optional<ChainVertex> seed = reflection_seed(m_accel, object.centre, object.radius, object.instance, m_eye, yd);
+    if (!seed) continue;
+    const std::optional<CameraImportance::FrontPlaneDraw> draw = m_camera.draw_front_point(vec_cast<float>(seed->position()), u);
+    if (!draw) continue;
+    const Vec3d p = vec_cast<double>(draw->point);
+    ChainVertex chain[1] = {*seed};
+    if (!solve_specular_chain(m_accel, p, yd, chain)) continue;
+    const Vec3d x = chain[0].position();
+    // p sees x: the ray from p meets the object there first.
+    const Vec3d px = x - p;
+    const double r_px = length(px);
+    const Ray3f to_x{draw->point, vec_cast<float>(px / r_px)};
+    ++stats->scene_rays;
+    const std::optional<Hit> hit = m_accel.intersect(to_x);
+    if (!hit || hit->instance != object.instance || !(std::abs(double(hit->t) - r_px) < kSamePointTolerance * object.radius))
+      continue;
+    const SurfaceInteraction si = m_accel.interaction(to_x, *hit);
+    const Framef frame = Framef::from_normal(si.shading_normal);
+    const DeltaLobes lobe = delta_lobes(prepare_bsdf(m_materials.bsdf_at(si), frame.to_local(-to_x.direction)), false);
+    if (!(lobe.probability > 0)) continue;
+    // y sees x, and the light leaves y toward x.
+    const Vec3d xy = yd - x;
+    const double r_xy = length(xy);
+    const Vec3f w_xy = vec_cast<float>(xy / r_xy);
+    const Rgb le = m_lights.emitted_from(y, -w_xy, float(r_xy));
+    if (max_component(le) <= 0) continue;
+    ++stats->scene_rays;
+    if (m_accel.occluded(Ray3f{offset_ray_origin(si.position, si.geometric_normal, w_xy), w_xy, 0.0f,
+                               float(r_xy) * (1.0f - kShadowRayShortening)}))
+      continue;
+    const double d = chain_solid_angle_per_area(p, yd, vec_cast<double>(y.normal), chain);
+    const std::optional<CameraConnection> c = m_camera.connect_through(vec_cast<float>(x), draw->point, draw->pdf_per_mm2, wavelength_nm);
+    if (!c || !(d > 0) || !std::isfinite(d)) continue;
+    // The camera's s = 0 density over this one's (header): p_camera cos θ_p / pdf_p is
+    // the connection's pdf_direction.
+    const double ratio = c->pdf_direction * double(lobe.probability) * d / double(y.pdf);
+    const double w = 1.0 / (1.0 + ratio * ratio);
+    const Rgb value = le * lobe.value * float(d * r_px * r_px * c->weight / double(y.pdf) * w);
+    if (is_finite(value)) splats->push_back({c->raster, value});
+  }
+}
+
+double ManifoldJoins::camera_weight(Vec3f z0, const SurfaceInteraction& x, const BsdfAtWo& at_x, const LightOrigin& y,
+                                    double wavelength_nm) const {
+  const SpecularObject* object = object_of(x.instance);
+  if (!object || y.punctual || !(y.pdf > 0)) return 1.0;
+  const Vec3d yd = vec_cast<double>(y.position), p = vec_cast<double>(z0);
+  const std::optional<ChainVertex> seed = reflection_seed(m_accel, object->centre, object->radius, object->instance, m_eye, yd);
+  if (!seed) return 1.0;
+  const double pdf_p = m_camera.front_point_pdf(vec_cast<float>(seed->position()), z0);
+  if (!(pdf_p > 0)) return 1.0;
+  ChainVertex chain[1] = {*seed};
+  if (!solve_specular_chain(m_accel, p, yd, chain)) return 1.0;
+  const Vec3d solved = chain[0].position();
+  if (!(length(solved - vec_cast<double>(x.position)) < kSamePointTolerance * object->radius)) return 1.0;
+  const DeltaLobes lobe = delta_lobes(at_x, false);
+  const double d = chain_solid_angle_per_area(p, yd, vec_cast<double>(y.normal), chain);
+  const std::optional<CameraConnection> c = m_camera.connect_through(vec_cast<float>(solved), z0, pdf_p, wavelength_nm);
+  if (!c || !(d > 0) || !std::isfinite(d) || !(lobe.probability > 0)) return 1.0;
+  const double ratio = c->pdf_direction * double(lobe.probability) * d / double(y.pdf);
+  return ratio * ratio / (1.0 + ratio * ratio);
+}
+
+}  // namespace lr
