@@ -15,26 +15,8 @@
 namespace lr {
 namespace {
 
-// A UV sphere with the exact sphere normals at its vertices (smooth shading).
 void add_smooth_sphere(Scene& scene, Vec3d centre, double radius, int rings, int segments) {
-  Mesh m;
-  m.name = "smooth sphere";
-  for (int i = 0; i <= rings; ++i) {
-    const double theta = std::numbers::pi * i / rings;
-    for (int j = 0; j < segments; ++j) {
-      const double phi = 2 * std::numbers::pi * j / segments;
-      const Vec3d n{std::sin(theta) * std::cos(phi), std::cos(theta), -std::sin(theta) * std::sin(phi)};
-      m.positions.push_back(vec_cast<float>(centre + n * radius));
-      m.normals.push_back(vec_cast<float>(n));
-    }
-  }
-  auto at = [&](int i, int j) { return uint32_t(i * segments + (j % segments)); };
-  for (int i = 0; i < rings; ++i)
-    for (int j = 0; j < segments; ++j) {
-      if (i > 0) m.indices.insert(m.indices.end(), {at(i, j), at(i + 1, j), at(i, j + 1)});
-      if (i + 1 < rings) m.indices.insert(m.indices.end(), {at(i, j + 1), at(i + 1, j), at(i + 1, j + 1)});
-    }
-  test::add_mesh(scene, std::move(m));
+  test::add_smooth_sphere(scene, centre, radius, -1, rings, segments);
 }
 
 // The chain's single vertex seeded where the ray from `from` toward `to` meets the scene.

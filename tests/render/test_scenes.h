@@ -60,6 +60,29 @@ inline void add_sphere(Scene& scene, Vec3f centre, float radius, int material, i
   add_mesh(scene, std::move(m));
 }
 
+// Smooth-shaded UV sphere: the exact sphere normals at its vertices, interpolated between them.
+inline void add_smooth_sphere(Scene& scene, Vec3d centre, double radius, int material, int rings, int segments) {
+  Mesh m;
+  m.name = "smooth sphere";
+  for (int i = 0; i <= rings; ++i) {
+    const double theta = std::numbers::pi * i / rings;
+    for (int j = 0; j < segments; ++j) {
+      const double phi = 2 * std::numbers::pi * j / segments;
+      const Vec3d n{std::sin(theta) * std::cos(phi), std::cos(theta), -std::sin(theta) * std::sin(phi)};
+      m.positions.push_back(vec_cast<float>(centre + n * radius));
+      m.normals.push_back(vec_cast<float>(n));
+    }
+  }
+  auto at = [&](int i, int j) { return uint32_t(i * segments + (j % segments)); };
+  for (int i = 0; i < rings; ++i)
+    for (int j = 0; j < segments; ++j) {
+      if (i > 0) m.indices.insert(m.indices.end(), {at(i, j), at(i + 1, j), at(i, j + 1)});
+      if (i + 1 < rings) m.indices.insert(m.indices.end(), {at(i, j + 1), at(i + 1, j), at(i + 1, j + 1)});
+    }
+  m.material = material;
+  add_mesh(scene, std::move(m));
+}
+
 // Axis-aligned box, outward counter-clockwise faces (a closed surface: glass bounds a volume).
 inline void add_box(Scene& scene, Vec3f lo, Vec3f hi, int material) {
   const Vec3f d = hi - lo;

@@ -1,0 +1,103 @@
+// Manifold joins of bdpt (render/manifold_joins.h): a lamp seen in a chrome and a glass
+// sphere through the double Gauss. bdpt with the joins converges to the path tracer's image
+// (per-block z-tests), the joins take the noise out of the reflections, and the image is the
+// same on 1 and 2 threads.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "light_scenes.h"
+
+namespace lr {
+namespace {
+
+using namespace light_test;
+
+// A dark room with a smooth chrome and a smooth glass sphere, lit by a lamp 0.3 m across
+// above and in front of them (large enough for the path tracer to converge on its reflections).
+Scene highlight_room() {
+  Scene s;
+  const int dark = add_material(s, lambertian({0.1f, 0.1f, 0.1f}));
+  add_quad(s, {-2, 0, 2}, {4, 0, 0}, {0, 0, -4}, dark);    // floor, faces +y
+  add_quad(s, {-2, 0, -1.5f}, {4, 0, 0}, {0, 3, 0}, dark);  // back wall, faces +z
+  Material chrome;
+  chrome.base_color = {0.95f, 0.93f, 0.9f};
+  chrome.metallic = 1;
+  chrome.roughness = 0;
+  test::add_smooth_sphere(s, {0.25, 0.45, 0.6}, 0.45, add_material(s, chrome), 48, 96);
+  test::add_smooth_sphere(s, {-0.6, 0.35, 1.0}, 0.35, add_material(s, test::glass(0)), 48, 96);
+  Material lamp;
+  lamp.base_color = {0, 0, 0};
+  lamp.emissive = {40, 36, 30};
+  lamp.double_sided = false;
+  add_quad(s, {-0.15f, 2.0f, 1.85f}, {0.3f, 0, 0}, {0, 0, 0.3f}, add_material(s, lamp));  // faces -y
+  return s;
+}
+
+RenderSettings bdpt_settings(uint64_t seed, int spp, bool manifold) {
+  RenderSettings s = settings(Integrator::Bdpt, seed, spp);
+  s.max_depth = 3;
+  s.manifold_joins = manifold;
+  return s;
+}
+
+TEST(ManifoldJoins, ConvergeToThePathTracersImageAndQuietTheReflections) {
+  const Scene scene = highlight_room();
+  const Accel accel(scene);
+  const Camera camera = realistic_camera();
+  constexpr int kSeeds = 16;
+  auto blocks = [&](const std::function<RenderSettings(uint64_t)>& s) {
+    return test::render_blocks(kSeeds, 5100, kBlock, [&](uint64_t seed) { return render_image(accel, camera, s(seed)).image; });
+  };
+  RenderSettings path_settings = settings(Integrator::Path, 0, 32);
+  path_settings.max_depth = 3;
+  const test::BlockStats path = blocks([&](uint64_t seed) {
+    RenderSettings s = path_settings;
+    s.seed = seed;
+    return s;
+  });
+  const test::BlockStats with = blocks([](uint64_t seed) { return bdpt_settings(seed, 8, true); });
+  const test::BlockStats without = blocks([](uint64_t seed) { return bdpt_settings(seed, 8, false); });
+  size_t brightest = 0;
+  for (size_t b = 0; b < path.mean.size(); ++b) {
+    EXPECT_LT(std::abs(test::block_z(with, path, b)), 4.5)
+        << "block " << b << ": path " << path.mean[b] << " +- " << path.stderr_[b] << ", bdpt " << with.mean[b] << " +- "
+        << with.stderr_[b];
+    if (path.mean[b] > path.mean[brightest]) brightest = b;
+  }
+  // The block with the lamp's reflection in the chrome: the joins find it at every sample.
+  EXPECT_LT(with.stderr_[brightest], 0.5 * without.stderr_[brightest])
+      << "block " << brightest << ": " << with.mean[brightest] << " +- " << with.stderr_[brightest] << " against "
+      << without.mean[brightest] << " +- " << without.stderr_[brightest] << " without the joins";
+}
+
+TEST(ManifoldJoins, OneAndTwoThreadsGiveBitIdenticalImages) {
+  const Scene scene = highlight_room();
+  const Accel accel(scene);
+  const Camera camera = realistic_camera();
+  RenderSettings one = bdpt_settings(3, 4, true), two = one;
+  one.threads = 1;
+  two.threads = 2;
+  const RenderResult a = render_image(accel, camera, one), b = render_image(accel, camera, two);
+  ASSERT_EQ(a.image.width, b.image.width);
+  size_t differing = 0;
+  for (int y = 0; y < kSize; ++y)
+    for (int x = 0; x < kSize; ++x) {
+      const Rgb& p = a.image.at(x, y);
+      const Rgb& q = b.image.at(x, y);
+      differing += (std::memcmp(&p, &q, sizeof p) != 0);
+    }
+  EXPECT_EQ(differing, 0u);
+  // The joins changed the image: it differs from bdpt without them.
+  RenderSettings off = one;
+  off.manifold_joins = false;
+  const RenderResult c = render_image(accel, camera, off);
+  size_t changed = 0;
+  for (int y = 0; y < kSize; ++y)
+    for (int x = 0; x < kSize; ++x) changed += std::memcmp(&a.image.at(x, y), &c.image.at(x, y), sizeof(Rgb)) != 0;
+  EXPECT_GT(changed, 0u);
+}
+
+}  // namespace
+}  // namespace lr
