@@ -52,7 +52,9 @@ ManifoldJoins::ManifoldJoins(const Accel& accel, const MaterialTable& materials,
     double radius = 0;
     for (const Vec3f& p : mesh.positions)
       radius = std::max(radius, length(inst.world_from_object.apply_point(vec_cast<double>(p)) - centre));
-    m_objects.push_back({uint32_t(i), centre, radius});
+    const Material& material = materials.material(mesh.material);
+    const bool refracts = materials.is_volume_boundary(mesh.material) && material.transmission > 0;
+    m_objects.push_back({uint32_t(i), centre, radius, refracts, material.ior});
   }
 }
 
@@ -128,6 +130,109 @@ double ManifoldJoins::camera_weight(Vec3f z0, const SurfaceInteraction& x, const
   if (!c || !(d > 0) || !std::isfinite(d) || !(lobe.probability > 0)) return 1.0;
   const double ratio = c->pdf_direction * double(lobe.probability) * d / double(y.pdf);
   return ratio * ratio / (1.0 + ratio * ratio);
+}
+
+std::optional<ManifoldJoins::Caustic> ManifoldJoins::trace_caustic(const SurfaceInteraction& z, const LightOrigin& y,
+                                                                    const SpecularObject& object, Chain kind) const {
+  const Vec3d zd = vec_cast<double>(z.position), yd = vec_cast<double>(y.position);
+  Caustic c;
+  if (kind == Chain::Reflection) {
+    const std::optional<ChainVertex> seed = reflection_seed(m_accel, object.centre, object.radius, object.instance, zd, yd);
+    if (!seed) return std::nullopt;
+    c.chain[0] = *seed;
+    c.vertices = 1;
+  } else {
+    if (!object.refracts) return std::nullopt;
+    // Where the straight line from z toward y enters the object and leaves it.
+    const Vec3f toward = normalize(y.position - z.position);
+    const Ray3f in_ray{offset_ray_origin(z.position, z.geometric_normal, toward), toward};
+    const std::optional<Hit> in = m_accel.intersect(in_ray);
+    if (!in || in->instance != object.instance) return std::nullopt;
+    const SurfaceInteraction si_in = m_accel.interaction(in_ray, *in);
+    if (!si_in.front_face) return std::nullopt;
+    const Ray3f out_ray{offset_ray_origin(si_in.position, si_in.geometric_normal, toward), toward};
+    const std::optional<Hit> out = m_accel.intersect(out_ray);
+    if (!out || out->instance != object.instance) return std::nullopt;
+    c.chain[0] = chain_vertex_at(m_accel.scene(), *in, 1, object.ior, false);
+    c.chain[1] = chain_vertex_at(m_accel.scene(), *out, object.ior, 1, false);
+    c.vertices = 2;
+  }
+  const std::span<ChainVertex> chain(c.chain, size_t(c.vertices));
+  if (!solve_specular_chain(m_accel, zd, yd, chain)) return std::nullopt;
+  // Each segment meets the next vertex first; the last one reaches y.
+  c.throughput = {1, 1, 1};
+  c.p_lobes = 1;
+  Vec3f from = z.position, from_normal = z.geometric_normal;
+  for (int i = 0; i < c.vertices; ++i) {
+    const Vec3d x = chain[size_t(i)].position();
+    const Vec3d seg = x - vec_cast<double>(from);
+    const double len = length(seg);
+    const Vec3f w = vec_cast<float>(seg / len);
+    if (i == 0) c.w_first = w;
+    const Ray3f ray{offset_ray_origin(from, from_normal, w), w};
+    const std::optional<Hit> hit = m_accel.intersect(ray);
+    if (!hit || hit->instance != object.instance ||
+        !(std::abs(double(length(vec_cast<float>(x) - ray.origin)) - double(hit->t)) < kSamePointTolerance * object.radius))
+      return std::nullopt;
+    const SurfaceInteraction si = m_accel.interaction(ray, *hit);
+    const Framef frame = Framef::from_normal(si.shading_normal);
+    const DeltaLobes lobe = delta_lobes(prepare_bsdf(m_materials.bsdf_at(si), frame.to_local(-w)), kind == Chain::Refraction);
+    if (!(lobe.probability > 0)) return std::nullopt;
+    c.throughput *= lobe.value;
+    c.p_lobes *= double(lobe.probability);
+    if (i == 1) {  // inside the glass from the first vertex to the second
+      const Rgb sigma = m_materials.absorption(si.material);
+      for (int ch = 0; ch < 3; ++ch)
+        if (sigma[ch] > 0) c.throughput[ch] *= std::exp(-sigma[ch] * float(len));
+    }
+    from = si.position, from_normal = si.geometric_normal;
+  }
+  const Vec3d last = chain[size_t(c.vertices - 1)].position();
+  const double r = length(yd - last);
+  const Vec3f w_y = vec_cast<float>((yd - last) / r);
+  // The last vertex leaves toward y on the side of the normal facing its arrival (reflection),
+  // or through it (refraction): offset_ray_origin picks the side w_y is on.
+  c.le = m_lights.emitted_from(y, -w_y, float(r));
+  if (max_component(c.le) <= 0) return std::nullopt;
+  if (m_accel.occluded(Ray3f{offset_ray_origin(from, from_normal, w_y), w_y, 0.0f, float(r) * (1.0f - kShadowRayShortening)}))
+    return std::nullopt;
+  c.d = chain_solid_angle_per_area(zd, yd, vec_cast<double>(y.normal), chain);
+  if (!(c.d > 0) || !std::isfinite(c.d)) return std::nullopt;
+  return c;
+}
+
+Rgb ManifoldJoins::join_caustics(const SurfaceInteraction& z, const Framef& frame, const BsdfAtWo& at, Rgb beta,
+                                 const LightOrigin& y, int max_chain) const {
+  Rgb sum{0, 0, 0};
+  if (y.punctual || !(y.pdf > 0) || max_chain < 1) return sum;
+  for (const SpecularObject& object : m_objects)
+    for (const Chain kind : {Chain::Reflection, Chain::Refraction}) {
+      if ((kind == Chain::Refraction && (!object.refracts || max_chain < 2))) continue;
+      const std::optional<Caustic> c = trace_caustic(z, y, object, kind);
+      // z reflects toward the chain (the side its path arrived from).
+      if (!c || !(dot(c->w_first, z.geometric_normal) > 0)) continue;
+      const Vec3f wi = frame.to_local(c->w_first);
+      const BsdfEval e = eval_bsdf(at, wi);
+      if (max_component(e.f) <= 0) continue;
+      const double ratio = double(e.pdf) * c->d * c->p_lobes / double(y.pdf);
+      const double share = 1.0 / (1.0 + ratio * ratio);
+      const Rgb value = beta * e.f * c->throughput * c->le * float(std::abs(double(wi.z)) * c->d / double(y.pdf) * share);
+      if (is_finite(value)) sum += value;
+    }
+  return sum;
+}
+
+double ManifoldJoins::caustic_share(const SurfaceInteraction& z, bool z_in_medium, Vec3f w_camera, double pdf_z,
+                                    const LightOrigin& y, uint32_t instance, Chain kind, std::span<const Vec3f> x) const {
+  const SpecularObject* object = object_of(instance);
+  if (!object || z_in_medium || y.punctual || !(y.pdf > 0) || x.empty()) return 0.0;
+  if (!(dot(w_camera, z.geometric_normal) * dot(x[0] - z.position, z.geometric_normal) > 0)) return 0.0;
+  const std::optional<Caustic> c = trace_caustic(z, y, *object, kind);
+  if (!c || size_t(c->vertices) != x.size()) return 0.0;
+  for (size_t i = 0; i < x.size(); ++i)
+    if (!(length(c->chain[i].position() - vec_cast<double>(x[i])) < kSamePointTolerance * object->radius)) return 0.0;
+  const double ratio = pdf_z * c->d * c->p_lobes / double(y.pdf);
+  return 1.0 / (1.0 + ratio * ratio);
 }
 
 }  // namespace lr

@@ -18,11 +18,14 @@
 // estimate is unbiased whatever the solver misses (there it is the camera's alone).
 #pragma once
 #include <cstdint>
+#include <optional>
+#include <span>
 #include <vector>
 
 #include "camera/camera_importance.h"
 #include "render/light_tracer.h"
 #include "render/lights.h"
+#include "render/manifold.h"
 #include "render/materials.h"
 #include "scene/accel.h"
 
@@ -48,12 +51,51 @@ class ManifoldJoins {
   double camera_weight(Vec3f z0, const SurfaceInteraction& x, const BsdfAtWo& at_x, const LightOrigin& y,
                        double wavelength_nm) const;
 
+  // ---- Caustics at a diffuse vertex: z -> specular chain -> y ----
+  // The chain is one reflection on a specular object, or two refractions through a
+  // volume of smooth glass (in and out). Seeds: the reflection's as above with z for the eye;
+  // the refractions' where the straight line from z to y enters and leaves the object.
+  enum class Chain : uint8_t { Reflection, Refraction };
+
+  // The caustic joins at camera-subpath vertex z (its BSDF prepared for its arrival
+  // direction, its throughput beta) for light point y (the s = 1 strategy's, an area light's):
+  // for each object and chain of at most max_chain vertices, the path's contribution
+  //   beta f_z |cos θ_z| Π V_i T_abs L_e D_z / pdf_y,   D_z = dω_z / dA_y,
+  // times its share α. α = p_M^2 / (p_M^2 + p_0^2), the power heuristic between this
+  // strategy (p_M = pdf_y per unit area of y) and the camera subpath's s = 0 (p_0 = pdf_z(ω_1)
+  // D_z Π P_i, P_i the camera's probabilities of picking the chain's delta lobes); every other
+  // strategy of BDPT that makes the path keeps its weight times 1 - α (caustic_share).
+  // Only where z reflects toward the chain, in air.
+  Rgb join_caustics(const SurfaceInteraction& z, const Framef& frame, const BsdfAtWo& at, Rgb beta, const LightOrigin& y,
+                    int max_chain) const;
+  // α of the path z -> x (kind, on mesh placement `instance`, x[0] next to z) -> y, where z
+  // scatters toward w_camera (unit, its neighbour on the camera's side) with density pdf_z of
+  // the direction toward x[0]; 0 where the caustic joins do not make that path (their solver
+  // finds another chain, or none). z_in_medium: the segment from z to x[0] is inside a medium.
+  double caustic_share(const SurfaceInteraction& z, bool z_in_medium, Vec3f w_camera, double pdf_z, const LightOrigin& y,
+                       uint32_t instance, Chain kind, std::span<const Vec3f> x) const;
+
  private:
   struct SpecularObject {
     uint32_t instance;
     Vec3d centre;
     double radius;
+    bool refracts = false;  // smooth glass bounding a volume
+    float ior = 1;
   };
+  struct Caustic {
+    ChainVertex chain[2];
+    int vertices = 0;
+    Vec3f w_first;     // unit, from z toward the chain's first vertex
+    double d = 0;      // dω_z / dA_y
+    double p_lobes = 0;  // Π P_i
+    Rgb throughput;    // Π V_i, times the absorption inside the glass
+    Rgb le;            // L_e from y toward the chain's last vertex
+  };
+  // The chain from z to y of this kind on the object, solved, every segment unoccluded, and
+  // its terms; nullopt where there is none.
+  std::optional<Caustic> trace_caustic(const SurfaceInteraction& z, const LightOrigin& y, const SpecularObject& object,
+                                       Chain kind) const;
   const SpecularObject* object_of(uint32_t instance) const;
 
   const Accel& m_accel;

@@ -14,8 +14,9 @@ namespace {
 
 using namespace light_test;
 
-// A dark room with a smooth chrome and a smooth glass sphere, lit by a lamp 0.3 m across
-// above and in front of them (large enough for the path tracer to converge on its reflections).
+// A dark room with a smooth chrome and a smooth glass sphere, lit by a lamp 1.2 m across
+// above them: large enough for the path tracer to converge on its reflections and on the
+// caustics they throw on the walls and floor.
 Scene highlight_room() {
   Scene s;
   const int dark = add_material(s, lambertian({0.1f, 0.1f, 0.1f}));
@@ -29,9 +30,9 @@ Scene highlight_room() {
   test::add_smooth_sphere(s, {-0.6, 0.35, 1.0}, 0.35, add_material(s, test::glass(0)), 48, 96);
   Material lamp;
   lamp.base_color = {0, 0, 0};
-  lamp.emissive = {40, 36, 30};
+  lamp.emissive = {4, 3.6f, 3};
   lamp.double_sided = false;
-  add_quad(s, {-0.15f, 2.0f, 1.85f}, {0.3f, 0, 0}, {0, 0, 0.3f}, add_material(s, lamp));  // faces -y
+  add_quad(s, {-0.6f, 2.0f, 1.4f}, {1.2f, 0, 0}, {0, 0, 1.2f}, add_material(s, lamp));  // faces -y
   return s;
 }
 
