@@ -380,6 +380,8 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraRay* camera_r
   // Manifold joins: the light point through a reflection to the lens (2 vertices after the camera).
   if (tr.manifold && tr.max_depth >= 2 && !light.empty() && light[0].kind == Kind::AreaLight)
     tr.manifold->join_reflections(light[0].origin, light_sampler.get_2d_double(), wavelength_nm, splats, stats);
+  if (tr.manifold && !light.empty() && light[0].kind == Kind::AreaLight)
+    tr.manifold->join_light_point(light[0].origin, light_sampler.get_2d_double(), wavelength_nm, splats, stats);
 
   Rgb radiance{0, 0, 0};
   const int s_max = int(light.size()), t_max = int(camera.size());
@@ -449,6 +451,8 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraRay* camera_r
           w *= tr.manifold->camera_weight(camera[0].si.position, pt_minus.si, pt_minus.at_arrival, as_light.origin,
                                           wavelength_nm);
         if (tr.manifold && as_light.kind == Kind::AreaLight) w *= camera_caustic_keep(tr, camera, t, as_light.origin);
+        if (tr.manifold && t == 2 && as_light.kind == Kind::AreaLight)
+          w *= tr.manifold->camera_light_weight(camera[0].si.position, as_light.origin, wavelength_nm);
         radiance += pt.beta * le * float(w);
       }
     }
@@ -514,7 +518,7 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraRay* camera_r
       const Vec2f* u = &scratch.light_samples[size_t(3 * (t - 2))];
       if (!tr.lights.picks_distant(u[0].x))
         if (const std::optional<LightOrigin> o = tr.lights.sample_origin(u[0].x, u[1]))
-          radiance += tr.manifold->join_caustics(pt.si, pt.frame, pt.at_arrival, pt.beta, *o, tr.max_depth - t);
+          radiance += tr.manifold->join_caustics(pt.si, pt.w_arrival, pt.frame, pt.at_arrival, pt.beta, *o, tr.max_depth - t);
     }
 
     // s >= 2: a light-subpath surface vertex joined to pt by a shadow ray.

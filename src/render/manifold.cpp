@@ -11,8 +11,8 @@ namespace {
 // Chains of up to this many vertices (a reflection; two refractions through one object).
 constexpr int kMaxChain = 4;
 constexpr int kMaxUnknowns = 2 * kMaxChain;
-constexpr int kMaxIterations = 40;
-constexpr int kMaxHalvings = 12;
+constexpr int kMaxIterations = 20;
+constexpr int kMaxHalvings = 8;
 constexpr double kResidualTolerance = 1e-9;
 // A barycentric coordinate this far outside its triangle still counts as on it.
 constexpr double kEdgeSlack = 1e-9;

@@ -111,6 +111,36 @@ void ManifoldJoins::join_reflections(const LightOrigin& y, Vec2d u, double wavel
   }
 }
 
+void ManifoldJoins::join_light_point(const LightOrigin& y, Vec2d u, double wavelength_nm,
+                                     std::vector<FilmSplat>* splats, LightPathStats* stats) const {
+  if (y.punctual || !(y.pdf > 0)) return;
+  const std::optional<CameraConnection> c = m_camera.connect(y.position, u, wavelength_nm);
+  if (!c) return;
+  const Rgb le = m_lights.emitted_from(y, c->direction, c->distance);
+  if (max_component(le) <= 0) return;
+  ++stats->scene_rays;
+  if (m_accel.occluded(Ray3f{offset_ray_origin(y.position, y.normal, c->direction), c->direction, 0.0f,
+                             c->distance * (1.0f - kShadowRayShortening)}))
+    return;
+  const double cos_y = std::abs(double(dot(y.normal, c->direction)));
+  const double d = cos_y / (double(c->distance) * double(c->distance));
+  const double ratio = c->pdf_direction * d / double(y.pdf);
+  const double w = 1.0 / (1.0 + ratio * ratio);
+  const Rgb value = le * float(cos_y * c->weight / double(y.pdf) * w);
+  if (is_finite(value)) splats->push_back({c->raster, value});
+}
+
+double ManifoldJoins::camera_light_weight(Vec3f z0, const LightOrigin& y, double wavelength_nm) const {
+  if (y.punctual || !(y.pdf > 0)) return 1.0;
+  const double pdf_direction = m_camera.pdf_direction(z0, y.position, wavelength_nm);
+  if (!std::isfinite(pdf_direction)) return 1.0;  // connect never draws z0 for y
+  const Vec3f to_camera = z0 - y.position;
+  const double r2 = double(length_squared(to_camera));
+  const double d = std::abs(double(dot(y.normal, to_camera))) / (std::sqrt(r2) * r2);
+  const double ratio = pdf_direction * d / double(y.pdf);
+  return ratio * ratio / (1.0 + ratio * ratio);
+}
+
 double ManifoldJoins::camera_weight(Vec3f z0, const SurfaceInteraction& x, const BsdfAtWo& at_x, const LightOrigin& y,
                                     double wavelength_nm) const {
   const SpecularObject* object = object_of(x.instance);
@@ -132,9 +162,17 @@ double ManifoldJoins::camera_weight(Vec3f z0, const SurfaceInteraction& x, const
   return ratio * ratio / (1.0 + ratio * ratio);
 }
 
-std::optional<ManifoldJoins::Caustic> ManifoldJoins::trace_caustic(const SurfaceInteraction& z, const LightOrigin& y,
-                                                                    const SpecularObject& object, Chain kind) const {
+std::optional<ManifoldJoins::Caustic> ManifoldJoins::trace_caustic(const SurfaceInteraction& z, Vec3f w_camera,
+                                                                    const LightOrigin& y, const SpecularObject& object,
+                                                                    Chain kind) const {
   const Vec3d zd = vec_cast<double>(z.position), yd = vec_cast<double>(y.position);
+  // A refraction's straight seed line must cross the bounding sphere (a quick refusal, a
+  // function of z, y and the object as the rest is).
+  if (kind == Chain::Refraction) {
+    const Vec3d line = yd - zd;
+    const double along = std::clamp(dot(object.centre - zd, line) / dot(line, line), 0.0, 1.0);
+    if (!(length(zd + line * along - object.centre) < object.radius)) return std::nullopt;
+  }
   Caustic c;
   if (kind == Chain::Reflection) {
     const std::optional<ChainVertex> seed = reflection_seed(m_accel, object.centre, object.radius, object.instance, zd, yd);
@@ -159,6 +197,9 @@ std::optional<ManifoldJoins::Caustic> ManifoldJoins::trace_caustic(const Surface
   }
   const std::span<ChainVertex> chain(c.chain, size_t(c.vertices));
   if (!solve_specular_chain(m_accel, zd, yd, chain)) return std::nullopt;
+  // z reflects toward the chain: its first vertex on the camera's side of z.
+  const Vec3d ng = vec_cast<double>(z.geometric_normal);
+  if (!(dot(vec_cast<double>(w_camera), ng) * dot(chain[0].position() - zd, ng) > 0)) return std::nullopt;
   // Each segment meets the next vertex first; the last one reaches y.
   c.throughput = {1, 1, 1};
   c.p_lobes = 1;
@@ -201,16 +242,15 @@ std::optional<ManifoldJoins::Caustic> ManifoldJoins::trace_caustic(const Surface
   return c;
 }
 
-Rgb ManifoldJoins::join_caustics(const SurfaceInteraction& z, const Framef& frame, const BsdfAtWo& at, Rgb beta,
-                                 const LightOrigin& y, int max_chain) const {
+Rgb ManifoldJoins::join_caustics(const SurfaceInteraction& z, Vec3f w_camera, const Framef& frame, const BsdfAtWo& at,
+                                 Rgb beta, const LightOrigin& y, int max_chain) const {
   Rgb sum{0, 0, 0};
   if (y.punctual || !(y.pdf > 0) || max_chain < 1) return sum;
   for (const SpecularObject& object : m_objects)
     for (const Chain kind : {Chain::Reflection, Chain::Refraction}) {
       if ((kind == Chain::Refraction && (!object.refracts || max_chain < 2))) continue;
-      const std::optional<Caustic> c = trace_caustic(z, y, object, kind);
-      // z reflects toward the chain (the side its path arrived from).
-      if (!c || !(dot(c->w_first, z.geometric_normal) > 0)) continue;
+      const std::optional<Caustic> c = trace_caustic(z, w_camera, y, object, kind);
+      if (!c) continue;
       const Vec3f wi = frame.to_local(c->w_first);
       const BsdfEval e = eval_bsdf(at, wi);
       if (max_component(e.f) <= 0) continue;
@@ -226,8 +266,7 @@ double ManifoldJoins::caustic_share(const SurfaceInteraction& z, bool z_in_mediu
                                     const LightOrigin& y, uint32_t instance, Chain kind, std::span<const Vec3f> x) const {
   const SpecularObject* object = object_of(instance);
   if (!object || z_in_medium || y.punctual || !(y.pdf > 0) || x.empty()) return 0.0;
-  if (!(dot(w_camera, z.geometric_normal) * dot(x[0] - z.position, z.geometric_normal) > 0)) return 0.0;
-  const std::optional<Caustic> c = trace_caustic(z, y, *object, kind);
+  const std::optional<Caustic> c = trace_caustic(z, w_camera, y, *object, kind);
   if (!c || size_t(c->vertices) != x.size()) return 0.0;
   for (size_t i = 0; i < x.size(); ++i)
     if (!(length(c->chain[i].position() - vec_cast<double>(x[i])) < kSamePointTolerance * object->radius)) return 0.0;

@@ -45,6 +45,15 @@ class ManifoldJoins {
   void join_reflections(const LightOrigin& y, Vec2d u, double wavelength_nm, std::vector<FilmSplat>* splats,
                         LightPathStats* stats) const;
 
+  // The chain of no vertex: light point y joined through the lens to the film (the lamp seen
+  // directly, which BDPT leaves to the camera subpath alone, s = 0), with the front-plane
+  // point drawn for y by connect; weighted against s = 0 as the reflections are (with
+  // D = |cos θ_y| / r^2 and no lobe).
+  void join_light_point(const LightOrigin& y, Vec2d u, double wavelength_nm, std::vector<FilmSplat>* splats,
+                        LightPathStats* stats) const;
+  // The s = 0 strategy's weight for the camera point z0 seeing light point y directly.
+  double camera_light_weight(Vec3f z0, const LightOrigin& y, double wavelength_nm) const;
+
   // The power-heuristic weight of the camera subpath's s = 0 strategy for the path camera
   // point z0 -> x (a delta reflection, the camera's vertex with its BSDF prepared for the
   // direction toward z0) -> y (an area light's point, origin_at_hit's).
@@ -57,8 +66,8 @@ class ManifoldJoins {
   // the refractions' where the straight line from z to y enters and leaves the object.
   enum class Chain : uint8_t { Reflection, Refraction };
 
-  // The caustic joins at camera-subpath vertex z (its BSDF prepared for its arrival
-  // direction, its throughput beta) for light point y (the s = 1 strategy's, an area light's):
+  // The caustic joins at camera-subpath vertex z (arriving from w_camera, its BSDF prepared
+  // for it, its throughput beta) for light point y (the s = 1 strategy's, an area light's):
   // for each object and chain of at most max_chain vertices, the path's contribution
   //   beta f_z |cos θ_z| Π V_i T_abs L_e D_z / pdf_y,   D_z = dω_z / dA_y,
   // times its share α. α = p_M^2 / (p_M^2 + p_0^2), the power heuristic between this
@@ -66,8 +75,8 @@ class ManifoldJoins {
   // D_z Π P_i, P_i the camera's probabilities of picking the chain's delta lobes); every other
   // strategy of BDPT that makes the path keeps its weight times 1 - α (caustic_share).
   // Only where z reflects toward the chain, in air.
-  Rgb join_caustics(const SurfaceInteraction& z, const Framef& frame, const BsdfAtWo& at, Rgb beta, const LightOrigin& y,
-                    int max_chain) const;
+  Rgb join_caustics(const SurfaceInteraction& z, Vec3f w_camera, const Framef& frame, const BsdfAtWo& at, Rgb beta,
+                    const LightOrigin& y, int max_chain) const;
   // α of the path z -> x (kind, on mesh placement `instance`, x[0] next to z) -> y, where z
   // scatters toward w_camera (unit, its neighbour on the camera's side) with density pdf_z of
   // the direction toward x[0]; 0 where the caustic joins do not make that path (their solver
@@ -92,10 +101,11 @@ class ManifoldJoins {
     Rgb throughput;    // Π V_i, times the absorption inside the glass
     Rgb le;            // L_e from y toward the chain's last vertex
   };
-  // The chain from z to y of this kind on the object, solved, every segment unoccluded, and
-  // its terms; nullopt where there is none.
-  std::optional<Caustic> trace_caustic(const SurfaceInteraction& z, const LightOrigin& y, const SpecularObject& object,
-                                       Chain kind) const;
+  // The chain from z to y of this kind on the object, solved, on the side of z that w_camera
+  // (unit, toward z's neighbour on the camera's side) is on, every segment unoccluded, and its
+  // terms; nullopt where there is none.
+  std::optional<Caustic> trace_caustic(const SurfaceInteraction& z, Vec3f w_camera, const LightOrigin& y,
+                                       const SpecularObject& object, Chain kind) const;
   const SpecularObject* object_of(uint32_t instance) const;
 
   const Accel& m_accel;

@@ -9,6 +9,7 @@
 #include <numbers>
 
 #include "render/manifold.h"
+#include "render/materials.h"
 #include "scene/accel.h"
 #include "test_scenes.h"
 
@@ -165,6 +166,36 @@ TEST(Manifold, ABallLensGeometryTermMatchesFiniteDifferences) {
   const double analytic = chain_solid_angle_per_area(a, b, n_end, chain);
   const double numeric = finite_difference_solid_angle(accel, a, b, n_end, chain);
   EXPECT_NEAR(analytic, numeric, 1e-3 * numeric);
+}
+
+// delta_lobes against sample_bsdf: the share of lobe draws that pick each delta direction, and
+// the weight times probability of those draws, for chrome, smooth glass from both sides and a
+// smooth plastic (a delta coat over a diffuse base).
+TEST(Manifold, DeltaLobesAreWhatTheSamplerDraws) {
+  Bsdf chrome = make_bsdf({0.9f, 0.7f, 0.5f}, 1, 0, 1);
+  Bsdf glass_in = make_bsdf({1, 1, 1}, 0, 0, 1), glass_out = glass_in;
+  set_glass(glass_in, 1, 1.5f, false, true);
+  set_glass(glass_out, 1, 1.5f, false, false);
+  const Bsdf plastic = make_bsdf({0.2f, 0.5f, 0.3f}, 0, 0, 1);
+  const Vec3f wo = normalize(Vec3f{0.5f, -0.2f, 0.6f});
+  for (const Bsdf& b : {chrome, glass_in, glass_out, plastic}) {
+    const BsdfAtWo at = prepare_bsdf(b, wo);
+    for (const bool transmitted : {false, true}) {
+      constexpr int kDraws = 100000;
+      int picked = 0;
+      double value_sum[3] = {0, 0, 0};
+      for (int i = 0; i < kDraws; ++i) {
+        const std::optional<BsdfSample> s = sample_bsdf(at, (i + 0.5f) / kDraws, {0.3f, 0.6f});
+        if (!s || !s->delta || s->transmitted != transmitted) continue;
+        ++picked;
+        for (int c = 0; c < 3; ++c) value_sum[c] += double(s->weight[c]) * double(s->pdf);
+      }
+      const DeltaLobes d = delta_lobes(at, transmitted);
+      EXPECT_NEAR(d.probability, double(picked) / kDraws, 2e-5);
+      if (picked > 0)
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(d.value[c], value_sum[c] / picked, 1e-5 * d.value[c]);
+    }
+  }
 }
 
 }  // namespace
