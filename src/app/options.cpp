@@ -159,9 +159,12 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
                  "the limit; --max-depth counts the same vertices (docs/light-transport.md)")
       ->check(CLI::IsMember({"path", "light", "bdpt"}));
   app.add_option("--manifold-joins", o.manifold_joins,
-                 "bdpt through the real lens: join light points to the lens through one reflection on a mirror or "
-                 "smooth glass, found by Newton's method (manifold next-event estimation), so small lamps seen in "
-                 "chrome and glass become out-of-focus discs instead of fireflies (docs/light-transport.md)")
+                 "bdpt through the real lens (scenes with a mirror or smooth glass): join lamp points to the lens "
+                 "through one reflection, diffuse points to lamp points through one reflection or into and out of a "
+                 "glass object, and lamps seen directly to the lens; the reflection and refraction points are found "
+                 "by Newton's method (manifold next-event estimation), so small lamps seen in chrome and glass become "
+                 "out-of-focus discs instead of fireflies, at several times the time per sample "
+                 "(docs/light-transport.md)")
       ->default_str("on")
       ->check(CLI::IsMember({"on", "off"}));
   app.add_option("--seed", o.seed, "Random seed (same seed: bit-identical image for any --threads)")
