@@ -377,9 +377,10 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraRay* camera_r
   trace_light_subpath(tr, light_sampler, max_light, light, &stats->scene_rays);
   scratch.lens_samples.clear();
   for (size_t i = 0; i < light.size(); ++i) scratch.lens_samples.push_back(light_sampler.get_2d_double());
-  // Manifold joins: the light point through a reflection to the lens (2 vertices after the camera).
+  // Manifold joins: the light point through a specular chain to the lens (at least 2 vertices
+  // after the camera; the joins check each chain's length).
   if (tr.manifold && tr.max_depth >= 2 && !light.empty() && light[0].kind == Kind::AreaLight)
-    tr.manifold->join_reflections(light[0].origin, light_sampler.get_2d_double(), wavelength_nm, splats, stats);
+    tr.manifold->join_highlights(light[0].origin, light_sampler.get_2d_double(), wavelength_nm, tr.max_depth, splats);
   if (tr.manifold && !light.empty() && light[0].kind == Kind::AreaLight)
     tr.manifold->join_light_point(light[0].origin, light_sampler.get_2d_double(), wavelength_nm, splats, stats);
 
@@ -445,14 +446,22 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraRay* camera_r
         j.pt_rev = light_origin_pdf(tr.lights, as_light);
         if (t >= 3) j.pt_minus_rev = light_pdf_toward(tr.lights, as_light, pt_minus);
         double w = mis_weight(light, camera, 0, t, nullptr, j);
-        // camera -> delta reflection -> area light: the manifold joins make it too.
-        if (tr.manifold && t == 3 && pt_minus.delta && as_light.kind == Kind::AreaLight &&
-            dot(pt.w_arrival, pt_minus.si.geometric_normal) < 0)
-          w *= tr.manifold->camera_weight(camera[0].si.position, pt_minus.si, pt_minus.at_arrival, as_light.origin,
-                                          wavelength_nm);
-        if (tr.manifold && as_light.kind == Kind::AreaLight) w *= camera_caustic_keep(tr, camera, t, as_light.origin);
-        if (tr.manifold && t == 2 && as_light.kind == Kind::AreaLight)
-          w *= tr.manifold->camera_light_weight(camera[0].si.position, as_light.origin, wavelength_nm);
+        if (tr.manifold && as_light.kind == Kind::AreaLight) {
+          // The manifold joins make some of these paths too (render/manifold_joins.h). They
+          // check the emission toward the chain, so the light point carries its radiance.
+          LightOrigin y = as_light.origin;
+          y.radiance = le;
+          ManifoldJoins::Chain kind;
+          if (t == 2) w *= tr.manifold->camera_light_weight(camera[0].si.position, y, wavelength_nm);
+          // camera -> a specular chain -> the light: the highlights.
+          if ((t == 3 || t == 4) && is_chain(camera, 1, t - 2, pt.si.position, &kind)) {
+            const Vec3f x[2] = {camera[1].si.position, camera[2].si.position};
+            w *= tr.manifold->camera_weight(camera[0].si.position, camera[1].si.instance, kind,
+                                            std::span<const Vec3f>(x, size_t(t - 2)), y, wavelength_nm);
+          }
+          // ... -> z -> a specular chain -> the light: the caustics.
+          w *= camera_caustic_keep(tr, camera, t, y);
+        }
         radiance += pt.beta * le * float(w);
       }
     }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <optional>
 
 #include "render/manifold.h"
@@ -16,21 +17,21 @@ constexpr float kShadowRayShortening = 1e-4f;
 // relative to the object's radius (two reflections on one object lie far apart).
 constexpr double kSamePointTolerance = 1e-3;
 
-// The seed of the reflection point on a specular object for light point y: where the object
-// meets the ray toward its centre along the bisector of the directions from the centre to y
-// and to the eye (a sphere's reflection point lies near it). nullopt where that ray meets
-// another object first. Depends on y and the object only.
-std::optional<ChainVertex> reflection_seed(const Accel& accel, Vec3d centre, double radius, uint32_t instance, Vec3d eye,
-                                           Vec3d y) {
-  const Vec3d to_y = y - centre, to_eye = eye - centre;
-  const Vec3d bisector = to_y / length(to_y) + to_eye / length(to_eye);
-  const double len = length(bisector);
-  if (!(len > 1e-6)) return std::nullopt;
-  const Vec3d b = bisector / len;
-  const Ray3f ray{vec_cast<float>(centre + b * (2 * radius)), vec_cast<float>(-b), 0.0f, float(2 * radius)};
-  const std::optional<Hit> hit = accel.intersect(ray);
-  if (!hit || hit->instance != instance) return std::nullopt;
-  return chain_vertex_at(accel.scene(), *hit, 1, 1, true);
+// Seeds of reflections: per direction bin from an object's centre (a latitude-longitude
+// grid), the mesh vertex nearest to where that direction leaves the bounding sphere.
+constexpr int kSeedRows = 16, kSeedColumns = 32;
+
+int seed_bin(Vec3d d) {
+  const double theta = std::acos(std::clamp(d.y, -1.0, 1.0)), phi = std::atan2(d.z, d.x) + std::numbers::pi;
+  const int i = std::min(kSeedRows - 1, int(theta / std::numbers::pi * kSeedRows));
+  const int j = std::min(kSeedColumns - 1, int(phi / (2 * std::numbers::pi) * kSeedColumns));
+  return i * kSeedColumns + j;
+}
+
+Vec3d seed_bin_direction(int bin) {
+  const double theta = (bin / kSeedColumns + 0.5) * std::numbers::pi / kSeedRows;
+  const double phi = (bin % kSeedColumns + 0.5) * 2 * std::numbers::pi / kSeedColumns - std::numbers::pi;
+  return {std::sin(theta) * std::cos(phi), std::cos(theta), std::sin(theta) * std::sin(phi)};
 }
 
 }  // namespace
@@ -54,8 +55,61 @@ ManifoldJoins::ManifoldJoins(const Accel& accel, const MaterialTable& materials,
       radius = std::max(radius, length(inst.world_from_object.apply_point(vec_cast<double>(p)) - centre));
     const Material& material = materials.material(mesh.material);
     const bool refracts = materials.is_volume_boundary(mesh.material) && material.transmission > 0;
-    m_objects.push_back({uint32_t(i), centre, radius, refracts, material.ior});
+    SpecularObject object{uint32_t(i), centre, radius, refracts, material.ior, {}};
+    // A triangle at each vertex, and per seed bin the vertex nearest to the bin's point on
+    // the bounding sphere (among all vertices of a small mesh; of a large one, among those
+    // whose direction falls in the bin, or else the other bins' choices).
+    std::vector<std::pair<uint32_t, uint8_t>> corner_of(mesh.positions.size(), {UINT32_MAX, 0});
+    for (size_t t = 0; t < mesh.indices.size() / 3; ++t)
+      for (uint8_t k = 0; k < 3; ++k)
+        if (corner_of[mesh.indices[3 * t + k]].first == UINT32_MAX) corner_of[mesh.indices[3 * t + k]] = {uint32_t(t), k};
+    std::vector<Vec3d> world(mesh.positions.size());
+    for (size_t v = 0; v < world.size(); ++v) world[v] = inst.world_from_object.apply_point(vec_cast<double>(mesh.positions[v]));
+    constexpr size_t kBins = size_t(kSeedRows * kSeedColumns);
+    std::vector<uint32_t> candidates;
+    if (world.size() > 4096) {
+      std::vector<uint32_t> best(kBins, UINT32_MAX);
+      std::vector<double> best_distance(kBins, 1e300);
+      for (uint32_t v = 0; v < world.size(); ++v) {
+        if (corner_of[v].first == UINT32_MAX || !(length(world[v] - centre) > 0)) continue;
+        const int bin = seed_bin(normalize(world[v] - centre));
+        const double d = length(world[v] - (centre + seed_bin_direction(bin) * radius));
+        if (d < best_distance[size_t(bin)]) best_distance[size_t(bin)] = d, best[size_t(bin)] = v;
+      }
+      for (uint32_t v : best)
+        if (v != UINT32_MAX) candidates.push_back(v);
+    } else {
+      for (uint32_t v = 0; v < world.size(); ++v)
+        if (corner_of[v].first != UINT32_MAX) candidates.push_back(v);
+    }
+    if (candidates.empty()) continue;
+    for (size_t bin = 0; bin < kBins; ++bin) {
+      const Vec3d target = centre + seed_bin_direction(int(bin)) * radius;
+      uint32_t nearest = candidates[0];
+      for (uint32_t v : candidates)
+        if (length_squared(world[v] - target) < length_squared(world[nearest] - target)) nearest = v;
+      const auto [triangle, corner] = corner_of[nearest];
+      object.seeds[bin] = {triangle, corner == 1 ? 1.0 : 0.0, corner == 2 ? 1.0 : 0.0};
+    }
+    m_objects.push_back(std::move(object));
   }
+}
+
+// The seed of a reflection point on the object for light point y: the seed bin's vertex for
+// the bisector of the directions from the centre to y and to the eye (a sphere's reflection
+// point lies near it; a plane's solution is found from any of its points).
+std::optional<ChainVertex> ManifoldJoins::reflection_seed(const SpecularObject& object, Vec3d eye, Vec3d y) const {
+  const Vec3d to_y = y - object.centre, to_eye = eye - object.centre;
+  const Vec3d bisector = to_y / length(to_y) + to_eye / length(to_eye);
+  const double len = length(bisector);
+  if (!(len > 1e-6)) return std::nullopt;
+  const SpecularObject::Seed& seed = object.seeds[size_t(seed_bin(bisector / len))];
+  ChainVertex v;
+  v.instance = object.instance;
+  v.triangle = seed.triangle;
+  v.u = seed.u, v.v = seed.v;
+  v.patch = shading_patch(m_accel.scene(), object.instance, seed.triangle);
+  return v;
 }
 
 const ManifoldJoins::SpecularObject* ManifoldJoins::object_of(uint32_t instance) const {
@@ -64,51 +118,32 @@ const ManifoldJoins::SpecularObject* ManifoldJoins::object_of(uint32_t instance)
   return nullptr;
 }
 
-void ManifoldJoins::join_reflections(const LightOrigin& y, Vec2d u, double wavelength_nm,
-                                     std::vector<FilmSplat>* splats, LightPathStats* stats) const {
+void ManifoldJoins::join_highlights(const LightOrigin& y, Vec2d u, double wavelength_nm, int max_depth,
+                                    std::vector<FilmSplat>* splats) const {
   if (y.punctual || !(y.pdf > 0)) return;
-  const Vec3d yd = vec_cast<double>(y.position);
-  for (const SpecularObject& object : m_objects) {
-    const std::optional<ChainVertex> seed = reflection_seed(m_accel, object.centre, object.radius, object.instance, m_eye, yd);
-    if (!seed) continue;
-    const std::optional<CameraImportance::FrontPlaneDraw> draw = m_camera.draw_front_point(vec_cast<float>(seed->position()), u);
-    if (!draw) continue;
-    const Vec3d p = vec_cast<double>(draw->point);
-    ChainVertex chain[1] = {*seed};
-    if (!solve_specular_chain(m_accel, p, yd, chain)) continue;
-    const Vec3d x = chain[0].position();
-    // p sees x: the ray from p meets the object there first.
-    const Vec3d px = x - p;
-    const double r_px = length(px);
-    const Ray3f to_x{draw->point, vec_cast<float>(px / r_px)};
-    ++stats->scene_rays;
-    const std::optional<Hit> hit = m_accel.intersect(to_x);
-    if (!hit || hit->instance != object.instance || !(std::abs(double(hit->t) - r_px) < kSamePointTolerance * object.radius))
-      continue;
-    const SurfaceInteraction si = m_accel.interaction(to_x, *hit);
-    const Framef frame = Framef::from_normal(si.shading_normal);
-    const DeltaLobes lobe = delta_lobes(prepare_bsdf(m_materials.bsdf_at(si), frame.to_local(-to_x.direction)), false);
-    if (!(lobe.probability > 0)) continue;
-    // y sees x, and the light leaves y toward x.
-    const Vec3d xy = yd - x;
-    const double r_xy = length(xy);
-    const Vec3f w_xy = vec_cast<float>(xy / r_xy);
-    const Rgb le = m_lights.emitted_from(y, -w_xy, float(r_xy));
-    if (max_component(le) <= 0) continue;
-    ++stats->scene_rays;
-    if (m_accel.occluded(Ray3f{offset_ray_origin(si.position, si.geometric_normal, w_xy), w_xy, 0.0f,
-                               float(r_xy) * (1.0f - kShadowRayShortening)}))
-      continue;
-    const double d = chain_solid_angle_per_area(p, yd, vec_cast<double>(y.normal), chain);
-    const std::optional<CameraConnection> c = m_camera.connect_through(vec_cast<float>(x), draw->point, draw->pdf_per_mm2, wavelength_nm);
-    if (!c || !(d > 0) || !std::isfinite(d)) continue;
-    // The camera's s = 0 density over this one's (header): p_camera cos θ_p / pdf_p is
-    // the connection's pdf_direction.
-    const double ratio = c->pdf_direction * double(lobe.probability) * d / double(y.pdf);
-    const double w = 1.0 / (1.0 + ratio * ratio);
-    const Rgb value = le * lobe.value * float(d * r_px * r_px * c->weight / double(y.pdf) * w);
-    if (is_finite(value)) splats->push_back({c->raster, value});
-  }
+  const Vec3f eye = vec_cast<float>(m_eye);
+  for (const SpecularObject& object : m_objects)
+    for (const Chain kind : {Chain::Reflection, Chain::Refraction}) {
+      if (kind == Chain::Refraction && (!object.refracts || max_depth < 3)) continue;
+      std::optional<Caustic> c = seed_chain(eye, normalize(y.position - eye), y, object, kind);
+      if (!c) continue;
+      const std::optional<CameraImportance::FrontPlaneDraw> draw =
+          m_camera.draw_front_point(vec_cast<float>(c->chain[0].position()), u);
+      if (!draw || !finish_chain(draw->point, normalize(vec_cast<float>(c->chain[0].position()) - draw->point), nullptr, y,
+                                 object, kind, *c))
+        continue;
+      const Vec3d x = c->chain[0].position();
+      const std::optional<CameraConnection> connection =
+          m_camera.connect_through(vec_cast<float>(x), draw->point, draw->pdf_per_mm2, wavelength_nm);
+      if (!connection) continue;
+      // The camera's s = 0 density over this one's (header): p_camera cos θ_p / pdf_p is
+      // the connection's pdf_direction.
+      const double ratio = connection->pdf_direction * c->p_lobes * c->d / double(y.pdf);
+      const double w = 1.0 / (1.0 + ratio * ratio);
+      const double r2 = length_squared(x - vec_cast<double>(draw->point));
+      const Rgb value = c->le * c->throughput * float(c->d * r2 * connection->weight / double(y.pdf) * w);
+      if (is_finite(value)) splats->push_back({connection->raster, value});
+    }
 }
 
 void ManifoldJoins::join_light_point(const LightOrigin& y, Vec2d u, double wavelength_nm,
@@ -141,33 +176,31 @@ double ManifoldJoins::camera_light_weight(Vec3f z0, const LightOrigin& y, double
   return ratio * ratio / (1.0 + ratio * ratio);
 }
 
-double ManifoldJoins::camera_weight(Vec3f z0, const SurfaceInteraction& x, const BsdfAtWo& at_x, const LightOrigin& y,
+double ManifoldJoins::camera_weight(Vec3f z0, uint32_t instance, Chain kind, std::span<const Vec3f> x, const LightOrigin& y,
                                     double wavelength_nm) const {
-  const SpecularObject* object = object_of(x.instance);
-  if (!object || y.punctual || !(y.pdf > 0)) return 1.0;
-  const Vec3d yd = vec_cast<double>(y.position), p = vec_cast<double>(z0);
-  const std::optional<ChainVertex> seed = reflection_seed(m_accel, object->centre, object->radius, object->instance, m_eye, yd);
-  if (!seed) return 1.0;
-  const double pdf_p = m_camera.front_point_pdf(vec_cast<float>(seed->position()), z0);
-  if (!(pdf_p > 0)) return 1.0;
-  ChainVertex chain[1] = {*seed};
-  if (!solve_specular_chain(m_accel, p, yd, chain)) return 1.0;
-  const Vec3d solved = chain[0].position();
-  if (!(length(solved - vec_cast<double>(x.position)) < kSamePointTolerance * object->radius)) return 1.0;
-  const DeltaLobes lobe = delta_lobes(at_x, false);
-  const double d = chain_solid_angle_per_area(p, yd, vec_cast<double>(y.normal), chain);
-  const std::optional<CameraConnection> c = m_camera.connect_through(vec_cast<float>(solved), z0, pdf_p, wavelength_nm);
-  if (!c || !(d > 0) || !std::isfinite(d) || !(lobe.probability > 0)) return 1.0;
-  const double ratio = c->pdf_direction * double(lobe.probability) * d / double(y.pdf);
+  const SpecularObject* object = object_of(instance);
+  if (!object || y.punctual || !(y.pdf > 0) || x.empty()) return 1.0;
+  const Vec3f eye = vec_cast<float>(m_eye);
+  std::optional<Caustic> c = seed_chain(eye, normalize(y.position - eye), y, *object, kind);
+  if (!c) return 1.0;
+  const double pdf_p = m_camera.front_point_pdf(vec_cast<float>(c->chain[0].position()), z0);
+  if (!(pdf_p > 0) || !finish_chain(z0, normalize(vec_cast<float>(c->chain[0].position()) - z0), nullptr, y, *object, kind, *c) ||
+      size_t(c->vertices) != x.size())
+    return 1.0;
+  for (size_t i = 0; i < x.size(); ++i)
+    if (!(length(c->chain[i].position() - vec_cast<double>(x[i])) < kSamePointTolerance * object->radius)) return 1.0;
+  const std::optional<CameraConnection> connection =
+      m_camera.connect_through(vec_cast<float>(c->chain[0].position()), z0, pdf_p, wavelength_nm);
+  if (!connection) return 1.0;
+  const double ratio = connection->pdf_direction * c->p_lobes * c->d / double(y.pdf);
   return ratio * ratio / (1.0 + ratio * ratio);
 }
 
-std::optional<ManifoldJoins::Caustic> ManifoldJoins::trace_caustic(const SurfaceInteraction& z, Vec3f w_camera,
-                                                                    const LightOrigin& y, const SpecularObject& object,
-                                                                    Chain kind) const {
-  const Vec3d zd = vec_cast<double>(z.position), yd = vec_cast<double>(y.position);
+std::optional<ManifoldJoins::Caustic> ManifoldJoins::seed_chain(Vec3f eye, Vec3f eye_normal, const LightOrigin& y,
+                                                                 const SpecularObject& object, Chain kind) const {
+  const Vec3d zd = vec_cast<double>(eye), yd = vec_cast<double>(y.position);
   // A refraction's straight seed line must cross the bounding sphere (a quick refusal, a
-  // function of z, y and the object as the rest is).
+  // function of the eye, y and the object as the rest is).
   if (kind == Chain::Refraction) {
     const Vec3d line = yd - zd;
     const double along = std::clamp(dot(object.centre - zd, line) / dot(line, line), 0.0, 1.0);
@@ -175,15 +208,15 @@ std::optional<ManifoldJoins::Caustic> ManifoldJoins::trace_caustic(const Surface
   }
   Caustic c;
   if (kind == Chain::Reflection) {
-    const std::optional<ChainVertex> seed = reflection_seed(m_accel, object.centre, object.radius, object.instance, zd, yd);
+    const std::optional<ChainVertex> seed = reflection_seed(object, zd, yd);
     if (!seed) return std::nullopt;
     c.chain[0] = *seed;
     c.vertices = 1;
   } else {
     if (!object.refracts) return std::nullopt;
-    // Where the straight line from z toward y enters the object and leaves it.
-    const Vec3f toward = normalize(y.position - z.position);
-    const Ray3f in_ray{offset_ray_origin(z.position, z.geometric_normal, toward), toward};
+    // Where the straight line from the eye toward y enters the object and leaves it.
+    const Vec3f toward = normalize(y.position - eye);
+    const Ray3f in_ray{offset_ray_origin(eye, eye_normal, toward), toward};
     const std::optional<Hit> in = m_accel.intersect(in_ray);
     if (!in || in->instance != object.instance) return std::nullopt;
     const SurfaceInteraction si_in = m_accel.interaction(in_ray, *in);
@@ -195,15 +228,21 @@ std::optional<ManifoldJoins::Caustic> ManifoldJoins::trace_caustic(const Surface
     c.chain[1] = chain_vertex_at(m_accel.scene(), *out, object.ior, 1, false);
     c.vertices = 2;
   }
+  return c;
+}
+
+bool ManifoldJoins::finish_chain(Vec3f start, Vec3f start_normal, const Vec3f* w_camera, const LightOrigin& y,
+                                 const SpecularObject& object, Chain kind, Caustic& c) const {
+  const Vec3d zd = vec_cast<double>(start), yd = vec_cast<double>(y.position);
   const std::span<ChainVertex> chain(c.chain, size_t(c.vertices));
-  if (!solve_specular_chain(m_accel, zd, yd, chain)) return std::nullopt;
-  // z reflects toward the chain: its first vertex on the camera's side of z.
-  const Vec3d ng = vec_cast<double>(z.geometric_normal);
-  if (!(dot(vec_cast<double>(w_camera), ng) * dot(chain[0].position() - zd, ng) > 0)) return std::nullopt;
+  if (!solve_specular_chain(m_accel, zd, yd, chain)) return false;
+  // A surface start reflects toward the chain: its first vertex on the camera's side.
+  const Vec3d ng = vec_cast<double>(start_normal);
+  if (w_camera && !(dot(vec_cast<double>(*w_camera), ng) * dot(chain[0].position() - zd, ng) > 0)) return false;
   // Each segment meets the next vertex first; the last one reaches y.
   c.throughput = {1, 1, 1};
   c.p_lobes = 1;
-  Vec3f from = z.position, from_normal = z.geometric_normal;
+  Vec3f from = start, from_normal = start_normal;
   for (int i = 0; i < c.vertices; ++i) {
     const Vec3d x = chain[size_t(i)].position();
     const Vec3d seg = x - vec_cast<double>(from);
@@ -214,11 +253,11 @@ std::optional<ManifoldJoins::Caustic> ManifoldJoins::trace_caustic(const Surface
     const std::optional<Hit> hit = m_accel.intersect(ray);
     if (!hit || hit->instance != object.instance ||
         !(std::abs(double(length(vec_cast<float>(x) - ray.origin)) - double(hit->t)) < kSamePointTolerance * object.radius))
-      return std::nullopt;
+      return false;
     const SurfaceInteraction si = m_accel.interaction(ray, *hit);
     const Framef frame = Framef::from_normal(si.shading_normal);
     const DeltaLobes lobe = delta_lobes(prepare_bsdf(m_materials.bsdf_at(si), frame.to_local(-w)), kind == Chain::Refraction);
-    if (!(lobe.probability > 0)) return std::nullopt;
+    if (!(lobe.probability > 0)) return false;
     c.throughput *= lobe.value;
     c.p_lobes *= double(lobe.probability);
     if (i == 1) {  // inside the glass from the first vertex to the second
@@ -234,11 +273,18 @@ std::optional<ManifoldJoins::Caustic> ManifoldJoins::trace_caustic(const Surface
   // The last vertex leaves toward y on the side of the normal facing its arrival (reflection),
   // or through it (refraction): offset_ray_origin picks the side w_y is on.
   c.le = m_lights.emitted_from(y, -w_y, float(r));
-  if (max_component(c.le) <= 0) return std::nullopt;
+  if (max_component(c.le) <= 0) return false;
   if (m_accel.occluded(Ray3f{offset_ray_origin(from, from_normal, w_y), w_y, 0.0f, float(r) * (1.0f - kShadowRayShortening)}))
-    return std::nullopt;
+    return false;
   c.d = chain_solid_angle_per_area(zd, yd, vec_cast<double>(y.normal), chain);
-  if (!(c.d > 0) || !std::isfinite(c.d)) return std::nullopt;
+  return c.d > 0 && std::isfinite(c.d);
+}
+
+std::optional<ManifoldJoins::Caustic> ManifoldJoins::trace_caustic(const SurfaceInteraction& z, Vec3f w_camera,
+                                                                    const LightOrigin& y, const SpecularObject& object,
+                                                                    Chain kind) const {
+  std::optional<Caustic> c = seed_chain(z.position, z.geometric_normal, y, object, kind);
+  if (!c || !finish_chain(z.position, z.geometric_normal, &w_camera, y, object, kind, *c)) return std::nullopt;
   return c;
 }
 

@@ -4,19 +4,21 @@
 // the path's joins would be at x's delta lobe).
 //
 // The strategy: take the light subpath's y, draw a front-plane point p of the lens, find the
-// reflection point x on each specular object by Newton's method (render/manifold.h), and join
-// p through the lens to the film. The path's contribution per unit area of y and of p is
+// reflection point x on each specular object (or the two points where the light enters and
+// leaves a glass one) by Newton's method (render/manifold.h), and join p through the lens to
+// the film. The path's contribution per unit area of y and of p is
 //   L_e(y -> x) R(x) T cos θ_p D,   D = dω_p / dA_y  (the generalised geometry term),
 // so the estimate is that over pdf_y pdf_p, splatted where the lens puts the ray.
 //
 // The camera subpath makes the same path (s = 0) with density p_camera(ray) P_R (P_R: the
-// probability of picking x's delta reflection) per unit cos θ_p dA_p dω_p, i.e.
+// probability of picking x's delta lobes) per unit cos θ_p dA_p dω_p, i.e.
 // p_camera cos θ_p D P_R per unit dA_p dA_y. The two are weighted by the power heuristic.
 // The seed of x depends on y and the object only (not on p), and p is drawn for the seed,
 // so the manifold strategy's density of a camera path is known: the camera's side re-runs
 // the solver from the same seed and counts the strategy only if it finds the same x. So the
 // estimate is unbiased whatever the solver misses (there it is the camera's alone).
 #pragma once
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -39,11 +41,19 @@ class ManifoldJoins {
                 const CameraImportance& camera, Vec3f eye);
   bool empty() const { return m_objects.empty(); }
 
-  // The joins of light point y (an area light's origin, as the light subpath drew it) through
-  // one reflection on each specular object to the front-plane point drawn for u. Splats as
-  // the t = 1 joins do (film value times pixel area), weighted against the camera's s = 0.
-  void join_reflections(const LightOrigin& y, Vec2d u, double wavelength_nm, std::vector<FilmSplat>* splats,
-                        LightPathStats* stats) const;
+  // A chain is one reflection on a specular object, or two refractions through a volume of
+  // smooth glass (in and out). Seeds (from an eye point: the camera's position, or the
+  // diffuse vertex z): the reflection's as the header says, the refractions' where the
+  // straight line from the eye to y enters and leaves the object.
+  enum class Chain : uint8_t { Reflection, Refraction };
+
+  // Highlights: light point y (an area light's origin, as the light subpath drew it) joined to
+  // the front-plane point drawn for u, through each specular object's chain (one reflection,
+  // or into and out of a glass volume; seeded from the camera's position). Splats as the
+  // t = 1 joins do (film value times pixel area), weighted against the camera's s = 0. Only
+  // chains whose path (their vertices and y) has at most max_depth vertices.
+  void join_highlights(const LightOrigin& y, Vec2d u, double wavelength_nm, int max_depth,
+                       std::vector<FilmSplat>* splats) const;
 
   // The chain of no vertex: light point y joined through the lens to the film (the lamp seen
   // directly, which BDPT leaves to the camera subpath alone, s = 0), with the front-plane
@@ -55,16 +65,12 @@ class ManifoldJoins {
   double camera_light_weight(Vec3f z0, const LightOrigin& y, double wavelength_nm) const;
 
   // The power-heuristic weight of the camera subpath's s = 0 strategy for the path camera
-  // point z0 -> x (a delta reflection, the camera's vertex with its BSDF prepared for the
-  // direction toward z0) -> y (an area light's point, origin_at_hit's).
-  double camera_weight(Vec3f z0, const SurfaceInteraction& x, const BsdfAtWo& at_x, const LightOrigin& y,
+  // point z0 -> x (a chain of this kind on mesh placement `instance`, x[0] next to z0) -> y
+  // (an area light's point, origin_at_hit's); 1 where the highlights do not make that path.
+  double camera_weight(Vec3f z0, uint32_t instance, Chain kind, std::span<const Vec3f> x, const LightOrigin& y,
                        double wavelength_nm) const;
 
-  // ---- Caustics at a diffuse vertex: z -> specular chain -> y ----
-  // The chain is one reflection on a specular object, or two refractions through a
-  // volume of smooth glass (in and out). Seeds: the reflection's as above with z for the eye;
-  // the refractions' where the straight line from z to y enters and leaves the object.
-  enum class Chain : uint8_t { Reflection, Refraction };
+  // ---- Caustics at a diffuse vertex: z -> specular chain -> y (seeded with z for the eye) ----
 
   // The caustic joins at camera-subpath vertex z (arriving from w_camera, its BSDF prepared
   // for it, its throughput beta) for light point y (the s = 1 strategy's, an area light's):
@@ -91,6 +97,11 @@ class ManifoldJoins {
     double radius;
     bool refracts = false;  // smooth glass bounding a volume
     float ior = 1;
+    struct Seed {
+      uint32_t triangle = 0;
+      double u = 0, v = 0;
+    };
+    std::array<Seed, 16 * 32> seeds;  // reflection seeds per direction bin (manifold_joins.cpp)
   };
   struct Caustic {
     ChainVertex chain[2];
@@ -101,12 +112,20 @@ class ManifoldJoins {
     Rgb throughput;    // Π V_i, times the absorption inside the glass
     Rgb le;            // L_e from y toward the chain's last vertex
   };
-  // The chain from z to y of this kind on the object, solved, on the side of z that w_camera
-  // (unit, toward z's neighbour on the camera's side) is on, every segment unoccluded, and its
-  // terms; nullopt where there is none.
+  // The seed of the chain of this kind from the eye (a point; eye_normal: its surface's
+  // normal, or any direction away from it) to y on the object; nullopt where there is none.
+  std::optional<Caustic> seed_chain(Vec3f eye, Vec3f eye_normal, const LightOrigin& y, const SpecularObject& object,
+                                    Chain kind) const;
+  // The seeded chain c solved from start to y, on the side of start that *w_camera (unit,
+  // toward a surface start's neighbour on the camera's side; null for the lens) is on, every
+  // segment unoccluded, and its terms. False where there is none.
+  bool finish_chain(Vec3f start, Vec3f start_normal, const Vec3f* w_camera, const LightOrigin& y,
+                    const SpecularObject& object, Chain kind, Caustic& c) const;
+  // Both, from surface vertex z.
   std::optional<Caustic> trace_caustic(const SurfaceInteraction& z, Vec3f w_camera, const LightOrigin& y,
                                        const SpecularObject& object, Chain kind) const;
   const SpecularObject* object_of(uint32_t instance) const;
+  std::optional<ChainVertex> reflection_seed(const SpecularObject& object, Vec3d eye, Vec3d y) const;
 
   const Accel& m_accel;
   const MaterialTable& m_materials;

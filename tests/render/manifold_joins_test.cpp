@@ -73,6 +73,47 @@ TEST(ManifoldJoins, ConvergeToThePathTracersImageAndQuietTheReflections) {
       << without.mean[brightest] << " +- " << without.stderr_[brightest] << " without the joins";
 }
 
+// A lamp facing up under a mirror ceiling: the floor is lit only through the mirror, a caustic
+// that every strategy of BDPT makes (the camera path hitting the lamp after the mirror, the
+// light path reflected onto the floor, the caustic join), and the camera sees the lamp
+// directly and in the mirror. A path counted twice would add up to the whole floor again.
+TEST(ManifoldJoins, ACausticFromAMirrorCeilingConvergesToThePathTracersImage) {
+  Scene s;
+  add_quad(s, {-2, 0, 2}, {4, 0, 0}, {0, 0, -4}, add_material(s, lambertian({0.5f, 0.5f, 0.5f})));  // floor, faces +y
+  Material mirror;
+  mirror.base_color = {1, 1, 1};
+  mirror.metallic = 1;
+  mirror.roughness = 0;
+  add_quad(s, {-2, 2.2f, -2}, {4, 0, 0}, {0, 0, 4}, add_material(s, mirror));  // ceiling, faces -y
+  Material lamp;
+  lamp.base_color = {0, 0, 0};
+  lamp.emissive = {3, 3, 3};
+  lamp.double_sided = false;
+  add_quad(s, {-0.3f, 0.6f, 0.3f}, {0.6f, 0, 0}, {0, 0, -0.6f}, add_material(s, lamp));  // faces +y
+  const Accel accel(s);
+  const Camera camera = realistic_camera();
+  constexpr int kSeeds = 16;
+  RenderSettings path_settings = settings(Integrator::Path, 0, 32);
+  path_settings.max_depth = 3;
+  const test::BlockStats path = test::render_blocks(kSeeds, 5300, kBlock, [&](uint64_t seed) {
+    RenderSettings r = path_settings;
+    r.seed = seed;
+    return render_image(accel, camera, r).image;
+  });
+  const test::BlockStats with = test::render_blocks(
+      kSeeds, 5300, kBlock, [&](uint64_t seed) { return render_image(accel, camera, bdpt_settings(seed, 8, true)).image; });
+  double mean_path = 0, mean_with = 0;
+  for (size_t b = 0; b < path.mean.size(); ++b) {
+    EXPECT_LT(std::abs(test::block_z(with, path, b)), 4.5)
+        << "block " << b << ": path " << path.mean[b] << " +- " << path.stderr_[b] << ", bdpt " << with.mean[b] << " +- "
+        << with.stderr_[b];
+    mean_path += path.mean[b];
+    mean_with += with.mean[b];
+  }
+  EXPECT_GT(mean_path, 0.0);
+  EXPECT_NEAR(mean_with / mean_path, 1.0, 0.03);
+}
+
 TEST(ManifoldJoins, OneAndTwoThreadsGiveBitIdenticalImages) {
   const Scene scene = highlight_room();
   const Accel accel(scene);
