@@ -1,7 +1,8 @@
 // Manifold joins of bidirectional path tracing (docs/light-transport.md, "Manifold joins"):
 // the highlights a mirror or smooth glass shows of a small lamp, camera -> x (a delta
-// reflection) -> y (an area light), which no join of light tracing or BDPT can make (both of
-// the path's joins would be at x's delta lobe).
+// reflection, or two refractions into and out of glass) -> y (an area light), which no join
+// of light tracing or BDPT can make (both of the path's joins would be at a delta lobe); the
+// caustics those objects throw onto diffuse surfaces (below); and the lamp seen directly.
 //
 // The strategy: take the light subpath's y, draw a front-plane point p of the lens, find the
 // reflection point x on each specular object (or the two points where the light enters and
