@@ -159,6 +159,15 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
                  "importance sampling (caustics, light through glass, small lamps seen in mirrors). Same image in "
                  "the limit; --max-depth counts the same vertices (docs/light-transport.md)")
       ->check(CLI::IsMember({"path", "light", "bdpt"}));
+  app.add_option("--manifold-joins", o.manifold_joins,
+                 "bdpt through the real lens (scenes with a mirror or smooth glass): join lamp points to the lens "
+                 "through one reflection, and diffuse points to lamp points through one reflection or into and out of a "
+                 "glass object; the reflection and refraction points are found "
+                 "by Newton's method (manifold next-event estimation), so small lamps seen in chrome and glass become "
+                 "out-of-focus discs instead of fireflies, at several times the time per sample "
+                 "(docs/light-transport.md)")
+      ->default_str("on")
+      ->check(CLI::IsMember({"on", "off"}));
   app.add_option("--seed", o.seed, "Random seed (same seed: bit-identical image for any --threads)")
       ->check(seed_number());
   app.add_option("--threads", o.threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 4096));

@@ -1,0 +1,293 @@
+#include "render/manifold_joins.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <optional>
+
+#include "render/manifold.h"
+
+namespace lr {
+
+namespace {
+
+// Shadow rays stop this fraction short of their far end (as bdpt.cpp's).
+constexpr float kShadowRayShortening = 1e-4f;
+// The camera's reflection point and the solver's count as one where they lie this close,
+// relative to the object's radius (two reflections on one object lie far apart).
+constexpr double kSamePointTolerance = 1e-3;
+
+// Seeds of reflections: per direction bin from an object's centre (a latitude-longitude
+// grid), the mesh vertex nearest to where that direction leaves the bounding sphere.
+constexpr int kSeedRows = 16, kSeedColumns = 32;
+
+int seed_bin(Vec3d d) {
+  const double theta = std::acos(std::clamp(d.y, -1.0, 1.0)), phi = std::atan2(d.z, d.x) + std::numbers::pi;
+  const int i = std::min(kSeedRows - 1, int(theta / std::numbers::pi * kSeedRows));
+  const int j = std::min(kSeedColumns - 1, int(phi / (2 * std::numbers::pi) * kSeedColumns));
+  return i * kSeedColumns + j;
+}
+
+Vec3d seed_bin_direction(int bin) {
+  const double theta = (bin / kSeedColumns + 0.5) * std::numbers::pi / kSeedRows;
+  const double phi = (bin % kSeedColumns + 0.5) * 2 * std::numbers::pi / kSeedColumns - std::numbers::pi;
+  return {std::sin(theta) * std::cos(phi), std::cos(theta), std::sin(theta) * std::sin(phi)};
+}
+
+}  // namespace
+
+ManifoldJoins::ManifoldJoins(const Accel& accel, const MaterialTable& materials, const LightSet& lights,
+                             const CameraImportance& camera, Vec3f eye)
+    : m_accel(accel), m_materials(materials), m_lights(lights), m_camera(camera), m_eye(vec_cast<double>(eye)) {
+  const Scene& scene = accel.scene();
+  for (size_t i = 0; i < scene.instances.size(); ++i) {
+    const MeshInstance& inst = scene.instances[i];
+    const Mesh& mesh = scene.meshes[size_t(inst.mesh)];
+    if (mesh.indices.empty() || materials.material(mesh.material).roughness > kDeltaRoughness) continue;
+    Vec3d lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+    for (const Vec3f& p : mesh.positions) {
+      const Vec3d w = inst.world_from_object.apply_point(vec_cast<double>(p));
+      lo = min(lo, w), hi = max(hi, w);
+    }
+    const Vec3d centre = (lo + hi) * 0.5;
+    double radius = 0;
+    for (const Vec3f& p : mesh.positions)
+      radius = std::max(radius, length(inst.world_from_object.apply_point(vec_cast<double>(p)) - centre));
+    const Material& material = materials.material(mesh.material);
+    const bool refracts = materials.is_volume_boundary(mesh.material) && material.transmission > 0;
+    SpecularObject object{uint32_t(i), centre, radius, refracts, material.ior, {}};
+    // A triangle at each vertex, and per seed bin the vertex nearest to the bin's point on
+    // the bounding sphere (among all vertices of a small mesh; of a large one, among those
+    // whose direction falls in the bin, or else the other bins' choices).
+    std::vector<std::pair<uint32_t, uint8_t>> corner_of(mesh.positions.size(), {UINT32_MAX, 0});
+    for (size_t t = 0; t < mesh.indices.size() / 3; ++t)
+      for (uint8_t k = 0; k < 3; ++k)
+        if (corner_of[mesh.indices[3 * t + k]].first == UINT32_MAX) corner_of[mesh.indices[3 * t + k]] = {uint32_t(t), k};
+    std::vector<Vec3d> world(mesh.positions.size());
+    for (size_t v = 0; v < world.size(); ++v) world[v] = inst.world_from_object.apply_point(vec_cast<double>(mesh.positions[v]));
+    constexpr size_t kBins = size_t(kSeedRows * kSeedColumns);
+    std::vector<uint32_t> candidates;
+    if (world.size() > 4096) {
+      std::vector<uint32_t> best(kBins, UINT32_MAX);
+      std::vector<double> best_distance(kBins, 1e300);
+      for (uint32_t v = 0; v < world.size(); ++v) {
+        if (corner_of[v].first == UINT32_MAX || !(length(world[v] - centre) > 0)) continue;
+        const int bin = seed_bin(normalize(world[v] - centre));
+        const double d = length(world[v] - (centre + seed_bin_direction(bin) * radius));
+        if (d < best_distance[size_t(bin)]) best_distance[size_t(bin)] = d, best[size_t(bin)] = v;
+      }
+      for (uint32_t v : best)
+        if (v != UINT32_MAX) candidates.push_back(v);
+    } else {
+      for (uint32_t v = 0; v < world.size(); ++v)
+        if (corner_of[v].first != UINT32_MAX) candidates.push_back(v);
+    }
+    if (candidates.empty()) continue;
+    for (size_t bin = 0; bin < kBins; ++bin) {
+      const Vec3d target = centre + seed_bin_direction(int(bin)) * radius;
+      uint32_t nearest = candidates[0];
+      for (uint32_t v : candidates)
+        if (length_squared(world[v] - target) < length_squared(world[nearest] - target)) nearest = v;
+      const auto [triangle, corner] = corner_of[nearest];
+      object.seeds[bin] = {triangle, corner == 1 ? 1.0 : 0.0, corner == 2 ? 1.0 : 0.0};
+    }
+    m_objects.push_back(std::move(object));
+  }
+}
+
+// The seed of a reflection point on the object for light point y: the seed bin's vertex for
+// the bisector of the directions from the centre to y and to the eye (a sphere's reflection
+// point lies near it; a plane's solution is found from any of its points).
+std::optional<ChainVertex> ManifoldJoins::reflection_seed(const SpecularObject& object, Vec3d eye, Vec3d y) const {
+  const Vec3d to_y = y - object.centre, to_eye = eye - object.centre;
+  const Vec3d bisector = to_y / length(to_y) + to_eye / length(to_eye);
+  const double len = length(bisector);
+  if (!(len > 1e-6)) return std::nullopt;
+  const SpecularObject::Seed& seed = object.seeds[size_t(seed_bin(bisector / len))];
+  ChainVertex v;
+  v.instance = object.instance;
+  v.triangle = seed.triangle;
+  v.u = seed.u, v.v = seed.v;
+  v.patch = shading_patch(m_accel.scene(), object.instance, seed.triangle);
+  return v;
+}
+
+const ManifoldJoins::SpecularObject* ManifoldJoins::object_of(uint32_t instance) const {
+  for (const SpecularObject& o : m_objects)
+    if (o.instance == instance) return &o;
+  return nullptr;
+}
+
+void ManifoldJoins::join_highlights(const LightOrigin& y, Vec2d u, double wavelength_nm, int max_depth,
+                                    std::vector<FilmSplat>* splats) const {
+  if (y.punctual || !(y.pdf > 0)) return;
+  const Vec3f eye = vec_cast<float>(m_eye);
+  for (const SpecularObject& object : m_objects)
+    for (const Chain kind : {Chain::Reflection, Chain::Refraction}) {
+      if (kind == Chain::Refraction && (!object.refracts || max_depth < 3)) continue;
+      std::optional<Caustic> c = seed_chain(eye, normalize(y.position - eye), y, object, kind);
+      if (!c) continue;
+      const std::optional<CameraImportance::FrontPlaneDraw> draw =
+          m_camera.draw_front_point(vec_cast<float>(c->chain[0].position()), u);
+      if (!draw || !finish_chain(draw->point, normalize(vec_cast<float>(c->chain[0].position()) - draw->point), nullptr, y,
+                                 object, kind, *c))
+        continue;
+      const Vec3d x = c->chain[0].position();
+      const std::optional<CameraConnection> connection =
+          m_camera.connect_through(vec_cast<float>(x), draw->point, draw->pdf_per_mm2, wavelength_nm);
+      if (!connection) continue;
+      // The camera's s = 0 density over this one's (header): p_camera cos θ_p / pdf_p is
+      // the connection's pdf_direction.
+      const double ratio = connection->pdf_direction * c->p_lobes * c->d / double(y.pdf);
+      const double w = 1.0 / (1.0 + ratio * ratio);
+      const double r2 = length_squared(x - vec_cast<double>(draw->point));
+      const Rgb value = c->le * c->throughput * float(c->d * r2 * connection->weight / double(y.pdf) * w);
+      if (is_finite(value)) splats->push_back({connection->raster, value});
+    }
+}
+
+double ManifoldJoins::camera_weight(Vec3f z0, uint32_t instance, Chain kind, std::span<const Vec3f> x, const LightOrigin& y,
+                                    double wavelength_nm) const {
+  const SpecularObject* object = object_of(instance);
+  if (!object || y.punctual || !(y.pdf > 0) || x.empty()) return 1.0;
+  const Vec3f eye = vec_cast<float>(m_eye);
+  std::optional<Caustic> c = seed_chain(eye, normalize(y.position - eye), y, *object, kind);
+  if (!c) return 1.0;
+  const double pdf_p = m_camera.front_point_pdf(vec_cast<float>(c->chain[0].position()), z0);
+  if (!(pdf_p > 0) || !finish_chain(z0, normalize(vec_cast<float>(c->chain[0].position()) - z0), nullptr, y, *object, kind, *c) ||
+      size_t(c->vertices) != x.size())
+    return 1.0;
+  for (size_t i = 0; i < x.size(); ++i)
+    if (!(length(c->chain[i].position() - vec_cast<double>(x[i])) < kSamePointTolerance * object->radius)) return 1.0;
+  const std::optional<CameraConnection> connection =
+      m_camera.connect_through(vec_cast<float>(c->chain[0].position()), z0, pdf_p, wavelength_nm);
+  if (!connection) return 1.0;
+  const double ratio = connection->pdf_direction * c->p_lobes * c->d / double(y.pdf);
+  return ratio * ratio / (1.0 + ratio * ratio);
+}
+
+std::optional<ManifoldJoins::Caustic> ManifoldJoins::seed_chain(Vec3f eye, Vec3f eye_normal, const LightOrigin& y,
+                                                                 const SpecularObject& object, Chain kind) const {
+  const Vec3d zd = vec_cast<double>(eye), yd = vec_cast<double>(y.position);
+  // A refraction's straight seed line must cross the bounding sphere (a quick refusal, a
+  // function of the eye, y and the object as the rest is).
+  if (kind == Chain::Refraction) {
+    const Vec3d line = yd - zd;
+    const double along = std::clamp(dot(object.centre - zd, line) / dot(line, line), 0.0, 1.0);
+    if (!(length(zd + line * along - object.centre) < object.radius)) return std::nullopt;
+  }
+  Caustic c;
+  if (kind == Chain::Reflection) {
+    const std::optional<ChainVertex> seed = reflection_seed(object, zd, yd);
+    if (!seed) return std::nullopt;
+    c.chain[0] = *seed;
+    c.vertices = 1;
+  } else {
+    if (!object.refracts) return std::nullopt;
+    // Where the straight line from the eye toward y enters the object and leaves it.
+    const Vec3f toward = normalize(y.position - eye);
+    const Ray3f in_ray{offset_ray_origin(eye, eye_normal, toward), toward};
+    const std::optional<Hit> in = m_accel.intersect(in_ray);
+    if (!in || in->instance != object.instance) return std::nullopt;
+    const SurfaceInteraction si_in = m_accel.interaction(in_ray, *in);
+    if (!si_in.front_face) return std::nullopt;
+    const Ray3f out_ray{offset_ray_origin(si_in.position, si_in.geometric_normal, toward), toward};
+    const std::optional<Hit> out = m_accel.intersect(out_ray);
+    if (!out || out->instance != object.instance) return std::nullopt;
+    c.chain[0] = chain_vertex_at(m_accel.scene(), *in, 1, object.ior, false);
+    c.chain[1] = chain_vertex_at(m_accel.scene(), *out, object.ior, 1, false);
+    c.vertices = 2;
+  }
+  return c;
+}
+
+bool ManifoldJoins::finish_chain(Vec3f start, Vec3f start_normal, const Vec3f* w_camera, const LightOrigin& y,
+                                 const SpecularObject& object, Chain kind, Caustic& c) const {
+  const Vec3d zd = vec_cast<double>(start), yd = vec_cast<double>(y.position);
+  const std::span<ChainVertex> chain(c.chain, size_t(c.vertices));
+  if (!solve_specular_chain(m_accel, zd, yd, chain)) return false;
+  // A surface start reflects toward the chain: its first vertex on the camera's side.
+  const Vec3d ng = vec_cast<double>(start_normal);
+  if (w_camera && !(dot(vec_cast<double>(*w_camera), ng) * dot(chain[0].position() - zd, ng) > 0)) return false;
+  // Each segment meets the next vertex first; the last one reaches y.
+  c.throughput = {1, 1, 1};
+  c.p_lobes = 1;
+  Vec3f from = start, from_normal = start_normal;
+  for (int i = 0; i < c.vertices; ++i) {
+    const Vec3d x = chain[size_t(i)].position();
+    const Vec3d seg = x - vec_cast<double>(from);
+    const double len = length(seg);
+    const Vec3f w = vec_cast<float>(seg / len);
+    if (i == 0) c.w_first = w;
+    const Ray3f ray{offset_ray_origin(from, from_normal, w), w};
+    const std::optional<Hit> hit = m_accel.intersect(ray);
+    if (!hit || hit->instance != object.instance ||
+        !(std::abs(double(length(vec_cast<float>(x) - ray.origin)) - double(hit->t)) < kSamePointTolerance * object.radius))
+      return false;
+    const SurfaceInteraction si = m_accel.interaction(ray, *hit);
+    const Framef frame = Framef::from_normal(si.shading_normal);
+    const DeltaLobes lobe = delta_lobes(prepare_bsdf(m_materials.bsdf_at(si), frame.to_local(-w)), kind == Chain::Refraction);
+    if (!(lobe.probability > 0)) return false;
+    c.throughput *= lobe.value;
+    c.p_lobes *= double(lobe.probability);
+    if (i == 1) {  // inside the glass from the first vertex to the second
+      const Rgb sigma = m_materials.absorption(si.material);
+      for (int ch = 0; ch < 3; ++ch)
+        if (sigma[ch] > 0) c.throughput[ch] *= std::exp(-sigma[ch] * float(len));
+    }
+    from = si.position, from_normal = si.geometric_normal;
+  }
+  const Vec3d last = chain[size_t(c.vertices - 1)].position();
+  const double r = length(yd - last);
+  const Vec3f w_y = vec_cast<float>((yd - last) / r);
+  // The last vertex leaves toward y on the side of the normal facing its arrival (reflection),
+  // or through it (refraction): offset_ray_origin picks the side w_y is on.
+  c.le = m_lights.emitted_from(y, -w_y, float(r));
+  if (max_component(c.le) <= 0) return false;
+  if (m_accel.occluded(Ray3f{offset_ray_origin(from, from_normal, w_y), w_y, 0.0f, float(r) * (1.0f - kShadowRayShortening)}))
+    return false;
+  c.d = chain_solid_angle_per_area(zd, yd, vec_cast<double>(y.normal), chain);
+  return c.d > 0 && std::isfinite(c.d);
+}
+
+std::optional<ManifoldJoins::Caustic> ManifoldJoins::trace_caustic(const SurfaceInteraction& z, Vec3f w_camera,
+                                                                    const LightOrigin& y, const SpecularObject& object,
+                                                                    Chain kind) const {
+  std::optional<Caustic> c = seed_chain(z.position, z.geometric_normal, y, object, kind);
+  if (!c || !finish_chain(z.position, z.geometric_normal, &w_camera, y, object, kind, *c)) return std::nullopt;
+  return c;
+}
+
+Rgb ManifoldJoins::join_caustics(const SurfaceInteraction& z, Vec3f w_camera, const Framef& frame, const BsdfAtWo& at,
+                                 Rgb beta, const LightOrigin& y, int max_chain) const {
+  Rgb sum{0, 0, 0};
+  if (y.punctual || !(y.pdf > 0) || max_chain < 1) return sum;
+  for (const SpecularObject& object : m_objects)
+    for (const Chain kind : {Chain::Reflection, Chain::Refraction}) {
+      if ((kind == Chain::Refraction && (!object.refracts || max_chain < 2))) continue;
+      const std::optional<Caustic> c = trace_caustic(z, w_camera, y, object, kind);
+      if (!c) continue;
+      const Vec3f wi = frame.to_local(c->w_first);
+      const BsdfEval e = eval_bsdf(at, wi);
+      if (max_component(e.f) <= 0) continue;
+      const double ratio = double(e.pdf) * c->d * c->p_lobes / double(y.pdf);
+      const double share = 1.0 / (1.0 + ratio * ratio);
+      const Rgb value = beta * e.f * c->throughput * c->le * float(std::abs(double(wi.z)) * c->d / double(y.pdf) * share);
+      if (is_finite(value)) sum += value;
+    }
+  return sum;
+}
+
+double ManifoldJoins::caustic_share(const SurfaceInteraction& z, bool z_in_medium, Vec3f w_camera, double pdf_z,
+                                    const LightOrigin& y, uint32_t instance, Chain kind, std::span<const Vec3f> x) const {
+  const SpecularObject* object = object_of(instance);
+  if (!object || z_in_medium || y.punctual || !(y.pdf > 0) || x.empty()) return 0.0;
+  const std::optional<Caustic> c = trace_caustic(z, w_camera, y, *object, kind);
+  if (!c || size_t(c->vertices) != x.size()) return 0.0;
+  for (size_t i = 0; i < x.size(); ++i)
+    if (!(length(c->chain[i].position() - vec_cast<double>(x[i])) < kSamePointTolerance * object->radius)) return 0.0;
+  const double ratio = pdf_z * c->d * c->p_lobes / double(y.pdf);
+  return 1.0 / (1.0 + ratio * ratio);
+}
+
+}  // namespace lr

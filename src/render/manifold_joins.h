@@ -1,0 +1,132 @@
+// Manifold joins of bidirectional path tracing (docs/light-transport.md, "Manifold joins"):
+// the highlights a mirror or smooth glass shows of a small lamp, camera -> x (a delta
+// reflection, or two refractions into and out of glass) -> y (an area light), which no join
+// of light tracing or BDPT can make (both of the path's joins would be at a delta lobe); the
+// and the caustics those objects throw onto diffuse surfaces (below). (The lamp seen directly
+// is bdpt's own s = 1, t = 1 join, render/bdpt.h.)
+//
+// The strategy: take the light subpath's y, draw a front-plane point p of the lens, find the
+// reflection point x on each specular object (or the two points where the light enters and
+// leaves a glass one) by Newton's method (render/manifold.h), and join p through the lens to
+// the film. The path's contribution per unit area of y and of p is
+//   L_e(y -> x) R(x) T cos θ_p D,   D = dω_p / dA_y  (the generalised geometry term),
+// so the estimate is that over pdf_y pdf_p, splatted where the lens puts the ray.
+//
+// The camera subpath makes the same path (s = 0) with density p_camera(ray) P_R (P_R: the
+// probability of picking x's delta lobes) per unit cos θ_p dA_p dω_p, i.e.
+// p_camera cos θ_p D P_R per unit dA_p dA_y. The two are weighted by the power heuristic.
+// The seed of x depends on y and the object only (not on p), and p is drawn for the seed,
+// so the manifold strategy's density of a camera path is known: the camera's side re-runs
+// the solver from the same seed and counts the strategy only if it finds the same x. So the
+// estimate is unbiased whatever the solver misses (there it is the camera's alone).
+#pragma once
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "camera/camera_importance.h"
+#include "render/light_tracer.h"
+#include "render/lights.h"
+#include "render/manifold.h"
+#include "render/materials.h"
+#include "scene/accel.h"
+
+namespace lr {
+
+class ManifoldJoins {
+ public:
+  // The mesh placements whose material has a smooth (delta) reflection, with a bounding sphere
+  // each. eye: the camera's position (world), which aims the seeds.
+  ManifoldJoins(const Accel& accel, const MaterialTable& materials, const LightSet& lights,
+                const CameraImportance& camera, Vec3f eye);
+  bool empty() const { return m_objects.empty(); }
+
+  // A chain is one reflection on a specular object, or two refractions through a volume of
+  // smooth glass (in and out). Seeds (from an eye point: the camera's position, or the
+  // diffuse vertex z): the reflection's as the header says, the refractions' where the
+  // straight line from the eye to y enters and leaves the object.
+  enum class Chain : uint8_t { Reflection, Refraction };
+
+  // Highlights: light point y (an area light's origin, as the light subpath drew it) joined to
+  // the front-plane point drawn for u, through each specular object's chain (one reflection,
+  // or into and out of a glass volume; seeded from the camera's position). Splats as the
+  // t = 1 joins do (film value times pixel area), weighted against the camera's s = 0. Only
+  // chains whose path (their vertices and y) has at most max_depth vertices.
+  void join_highlights(const LightOrigin& y, Vec2d u, double wavelength_nm, int max_depth,
+                       std::vector<FilmSplat>* splats) const;
+
+
+  // The power-heuristic weight of the camera subpath's s = 0 strategy for the path camera
+  // point z0 -> x (a chain of this kind on mesh placement `instance`, x[0] next to z0) -> y
+  // (an area light's point, origin_at_hit's); 1 where the highlights do not make that path.
+  double camera_weight(Vec3f z0, uint32_t instance, Chain kind, std::span<const Vec3f> x, const LightOrigin& y,
+                       double wavelength_nm) const;
+
+  // ---- Caustics at a diffuse vertex: z -> specular chain -> y (seeded with z for the eye) ----
+
+  // The caustic joins at camera-subpath vertex z (arriving from w_camera, its BSDF prepared
+  // for it, its throughput beta) for light point y (the s = 1 strategy's, an area light's):
+  // for each object and chain of at most max_chain vertices, the path's contribution
+  //   beta f_z |cos θ_z| Π V_i T_abs L_e D_z / pdf_y,   D_z = dω_z / dA_y,
+  // times its share α. α = p_M^2 / (p_M^2 + p_0^2), the power heuristic between this
+  // strategy (p_M = pdf_y per unit area of y) and the camera subpath's s = 0 (p_0 = pdf_z(ω_1)
+  // D_z Π P_i, P_i the camera's probabilities of picking the chain's delta lobes); every other
+  // strategy of BDPT that makes the path keeps its weight times 1 - α (caustic_share).
+  // Only where z reflects toward the chain, in air.
+  Rgb join_caustics(const SurfaceInteraction& z, Vec3f w_camera, const Framef& frame, const BsdfAtWo& at, Rgb beta,
+                    const LightOrigin& y, int max_chain) const;
+  // α of the path z -> x (kind, on mesh placement `instance`, x[0] next to z) -> y, where z
+  // scatters toward w_camera (unit, its neighbour on the camera's side) with density pdf_z of
+  // the direction toward x[0]; 0 where the caustic joins do not make that path (their solver
+  // finds another chain, or none). z_in_medium: the segment from z to x[0] is inside a medium.
+  double caustic_share(const SurfaceInteraction& z, bool z_in_medium, Vec3f w_camera, double pdf_z, const LightOrigin& y,
+                       uint32_t instance, Chain kind, std::span<const Vec3f> x) const;
+
+ private:
+  struct SpecularObject {
+    uint32_t instance;
+    Vec3d centre;
+    double radius;
+    bool refracts = false;  // smooth glass bounding a volume
+    float ior = 1;
+    struct Seed {
+      uint32_t triangle = 0;
+      double u = 0, v = 0;
+    };
+    std::array<Seed, 16 * 32> seeds;  // reflection seeds per direction bin (manifold_joins.cpp)
+  };
+  struct Caustic {
+    ChainVertex chain[2];
+    int vertices = 0;
+    Vec3f w_first;     // unit, from z toward the chain's first vertex
+    double d = 0;      // dω_z / dA_y
+    double p_lobes = 0;  // Π P_i
+    Rgb throughput;    // Π V_i, times the absorption inside the glass
+    Rgb le;            // L_e from y toward the chain's last vertex
+  };
+  // The seed of the chain of this kind from the eye (a point; eye_normal: its surface's
+  // normal, or any direction away from it) to y on the object; nullopt where there is none.
+  std::optional<Caustic> seed_chain(Vec3f eye, Vec3f eye_normal, const LightOrigin& y, const SpecularObject& object,
+                                    Chain kind) const;
+  // The seeded chain c solved from start to y, on the side of start that *w_camera (unit,
+  // toward a surface start's neighbour on the camera's side; null for the lens) is on, every
+  // segment unoccluded, and its terms. False where there is none.
+  bool finish_chain(Vec3f start, Vec3f start_normal, const Vec3f* w_camera, const LightOrigin& y,
+                    const SpecularObject& object, Chain kind, Caustic& c) const;
+  // Both, from surface vertex z.
+  std::optional<Caustic> trace_caustic(const SurfaceInteraction& z, Vec3f w_camera, const LightOrigin& y,
+                                       const SpecularObject& object, Chain kind) const;
+  const SpecularObject* object_of(uint32_t instance) const;
+  std::optional<ChainVertex> reflection_seed(const SpecularObject& object, Vec3d eye, Vec3d y) const;
+
+  const Accel& m_accel;
+  const MaterialTable& m_materials;
+  const LightSet& m_lights;
+  const CameraImportance& m_camera;
+  Vec3d m_eye;
+  std::vector<SpecularObject> m_objects;
+};
+
+}  // namespace lr
