@@ -73,7 +73,7 @@ struct FrontPlaneRegion {
 
 class EntrancePupilBounds {
  public:
-  static constexpr int kAngleBins = 256;  // over [0, pi/2)
+  static constexpr int kAngleBins = 192;  // over [0, pi/2)
   static constexpr int kStages = 3, kFirstGridSide = 32, kTrialsPerStage = 2048, kFinalTrials = 8192;
   // Rounds of disk_for's narrowing (each from the disk of the round before).
   static constexpr int kRefinements = 3;

@@ -400,9 +400,9 @@ TEST(LightTracing, JoinsThroughTheEntrancePupilBoundsMostlyPassAndLoseNothing) {
       const double se = std::sqrt((sum2_bounded / kN - m_b * m_b) / kN + (sum2_plain / kN - m_p * m_p) / kN);
       ASSERT_GT(m_p, 0.0);
       EXPECT_LT(std::abs(m_b - m_p), 4 * se) << "bounded " << m_b << ", plain " << m_p;
-      // Measured: fully open 97.7%, 85.8%, 84.2% (toward the corners the vignetted pupil is
+      // Measured: fully open 97.7%, 88.8%, 82.4% (toward the corners the vignetted pupil is
       // a cat's eye, the intersection of the bins' disk pairs; one disk passed 67% and 44%
-      // there); f/8 84.3%, 84.4%, 86.9%, where the enclosing disk passes 6%.
+      // there); f/8 81.8%, 83.0%, 86.1%, where the enclosing disk passes 6%.
       EXPECT_GT(double(passed) / kN, 0.80) << "plain " << double(passed_plain) / kN;
       EXPECT_GE(passed, passed_plain * 99 / 100);
       if (f_number == 8.0) EXPECT_GT(passed, 5 * passed_plain);
