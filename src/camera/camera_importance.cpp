@@ -198,13 +198,11 @@ double CameraImportance::camera_density_per_etendue(const RealisticCamera& c, do
 double CameraImportance::pdf_direction_reflecting(const RealisticCamera& c, const LensRay& out,
                                                   const LensPath& lens_path, double cos_p, double pdf_p_mm2,
                                                   double wavelength_nm) const {
-  const double d = c.lens->rear_z_mm();
   const Vec3d toward_film = normalize(out.direction);
-  const double t_rear = (d - out.origin.z) / toward_film.z, t_film = -out.origin.z / toward_film.z;
-  const Vec2d rear{out.origin.x + t_rear * toward_film.x, out.origin.y + t_rear * toward_film.y};
+  const double t_film = -out.origin.z / toward_film.z;
   const Vec2d film{out.origin.x + t_film * toward_film.x, out.origin.y + t_film * toward_film.y};
-  // The camera's ray for this path starts at the film point toward the rear point and must
-  // make the same choices in the other order.
+  // The camera's ray for this path starts at the film point and must make the same choices
+  // in the other order.
   double film_path_probability = 0;
   c.lens->trace_from_film_replaying({{film.x, film.y, 0.0}, -toward_film}, lens_path.reversed(), nullptr,
                                     wavelength_nm, &film_path_probability);

@@ -405,7 +405,9 @@ TEST(LightTracing, JoinsThroughTheEntrancePupilBoundsMostlyPassAndLoseNothing) {
       // there); f/8 81.8%, 83.0%, 86.1%, where the enclosing disk passes 6%.
       EXPECT_GT(double(passed) / kN, 0.80) << "plain " << double(passed_plain) / kN;
       EXPECT_GE(passed, passed_plain * 99 / 100);
-      if (f_number == 8.0) EXPECT_GT(passed, 5 * passed_plain);
+      if (f_number == 8.0) {
+        EXPECT_GT(passed, 5 * passed_plain);
+      }
     }
   }
 }
