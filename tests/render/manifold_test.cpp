@@ -192,8 +192,9 @@ TEST(Manifold, DeltaLobesAreWhatTheSamplerDraws) {
       }
       const DeltaLobes d = delta_lobes(at, transmitted);
       EXPECT_NEAR(d.probability, double(picked) / kDraws, 2e-5);
-      if (picked > 0)
+      if (picked > 0) {
         for (int c = 0; c < 3; ++c) EXPECT_NEAR(d.value[c], value_sum[c] / picked, 1e-5 * d.value[c]);
+      }
     }
   }
 }
