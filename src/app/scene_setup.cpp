@@ -111,7 +111,7 @@ double autofocus_film_distance_mm(const Accel& accel, const Mat4& world_from_fil
   for (int iteration = 0; iteration < 8; ++iteration) {
     const Camera camera = make_realistic_camera(world_from_film, lens, film, LensSampling::RearElement);
     const CentralRay ray = central_ray(camera, pixel, where);
-    const auto hit = accel.intersect(Ray3f{vec_cast<float>(ray.origin), vec_cast<float>(ray.direction)});
+    const auto hit = accel.intersect(Ray3f{vec_cast<float>(ray.origin), vec_cast<float>(ray.direction)}, Visibility::CameraRay);
     if (!hit) throw InputError::for_option("--focus-on", "pixel " + where + " sees no geometry along its central ray");
     const Vec3d point = ray.origin + ray.direction * double(hit->t);
     const double depth_m = dot(point - film_centre, forward);

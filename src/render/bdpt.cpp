@@ -74,10 +74,12 @@ bool medium_toward(const MaterialTable& materials, const PathVertex& v, Vec3f w,
   return v.si.front_face;
 }
 
-bool unoccluded(const Accel& accel, Vec3f origin, Vec3f direction, float distance, uint64_t* rays) {
+// visibility: Visibility::TowardCamera for the joins to the camera (accel.h).
+bool unoccluded(const Accel& accel, Vec3f origin, Vec3f direction, float distance, uint64_t* rays,
+                Visibility visibility = Visibility::Scene) {
   ++*rays;
   const float t_max = std::isfinite(distance) ? distance * (1.0f - kShadowRayShortening) : 3.0e38f;
-  return !accel.occluded(Ray3f{origin, direction, 0.0f, t_max});
+  return !accel.occluded(Ray3f{origin, direction, 0.0f, t_max}, visibility);
 }
 
 // Density with which a light subpath starts at light vertex v (area; solid angle for a
@@ -407,8 +409,9 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
     Rgb le{0, 0, 0};
     const auto segment_passes = [&](Vec3f direction, float distance) {
       le = tr.lights.emitted_from(y0.origin, direction, distance);
+      // (The lamp's emitting side is the one the camera sees of it.)
       return !is_black(le) && unoccluded(tr.accel, offset_ray_origin(y0.si.position, y0.si.geometric_normal, direction),
-                                         direction, distance, &stats->scene_rays);
+                                         direction, distance, &stats->scene_rays, Visibility::TowardCamera);
     };
     if (tr.camera.traces_every_ghost()) {
       tr.camera.connect_along_every_ghost(y0.si.position, scratch.lens_samples[0], wavelength_nm, segment_passes, &joins);
@@ -445,12 +448,12 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
     const std::optional<CameraConnection> c = tr.camera.connect(qs.si.position, scratch.lens_samples[size_t(s - 1)], wavelength_nm);
     if (!c) continue;
     ++stats->joins_passed;
-    if (!faces(qs, c->direction)) continue;
+    if (!faces(qs, c->direction) || !tr.accel.camera_sees(qs.si, c->direction)) continue;
     const BsdfView view = view_from(tr.materials, qs, c->direction);
     const BsdfEval e = view.eval(qs.w_arrival);
     const Rgb value = qs.beta * e.f * float(std::abs(double(dot(c->direction, qs.si.geometric_normal))) * c->weight);
     if (is_black(value) || !unoccluded(tr.accel, offset_ray_origin(qs.si.position, qs.si.geometric_normal, c->direction),
-                                       c->direction, c->distance, &stats->scene_rays))
+                                       c->direction, c->distance, &stats->scene_rays, Visibility::TowardCamera))
       continue;
     double w = 1;
     // A ray the camera never draws: no camera subpath makes this path, the join counts alone.

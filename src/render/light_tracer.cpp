@@ -21,9 +21,13 @@ Rgb transmittance(Rgb sigma_a, float d) {
   return t;
 }
 
-bool visible(const Accel& accel, Vec3f origin, const CameraConnection& c, uint64_t* rays) {
+// The segment from a joined surface point (si; its ray starts at origin) to the camera: the
+// camera sees the point (accel.h's Visibility) and nothing blocks the way.
+bool visible(const Accel& accel, const SurfaceInteraction& si, Vec3f origin, const CameraConnection& c, uint64_t* rays) {
+  if (!accel.camera_sees(si, c.direction)) return false;
   ++*rays;
-  return !accel.occluded(Ray3f{origin, c.direction, 0.0f, c.distance * (1.0f - kShadowRayShortening)});
+  return !accel.occluded(Ray3f{origin, c.direction, 0.0f, c.distance * (1.0f - kShadowRayShortening)},
+                         Visibility::TowardCamera);
 }
 
 // The surface as the camera sees it: the path tracer's interaction for a camera ray that
@@ -104,7 +108,7 @@ void trace_light_path(const LightTracer& tr, Sampler& sampler, double wavelength
         const BsdfEval e = eval_bsdf(at_camera, view_frame.to_local(wi));
         const float cos_g_out = std::abs(dot(c->direction, si.geometric_normal));
         if (!is_black(e.f) &&
-            visible(tr.accel, offset_ray_origin(si.position, si.geometric_normal, c->direction), *c, &stats->scene_rays))
+            visible(tr.accel, si, offset_ray_origin(si.position, si.geometric_normal, c->direction), *c, &stats->scene_rays))
           splats->push_back({c->raster, beta * e.f * float(double(arrival * cos_g_out) * c->weight)});
       }
     }

@@ -220,7 +220,8 @@ bool ManifoldJoins::finish_chain(Vec3f start, Vec3f start_normal, const Vec3f* w
     const Vec3f w = vec_cast<float>(seg / len);
     if (i == 0) c.w_first = w;
     const Ray3f ray{offset_ray_origin(from, from_normal, w), w};
-    const std::optional<Hit> hit = m_accel.intersect(ray);
+    // From the lens, the first segment is a camera ray (accel.h's Visibility).
+    const std::optional<Hit> hit = m_accel.intersect(ray, i == 0 && !w_camera ? Visibility::CameraRay : Visibility::Scene);
     if (!hit || hit->instance != object.instance ||
         !(std::abs(double(length(vec_cast<float>(x) - ray.origin)) - double(hit->t)) < kSamePointTolerance * object.radius))
       return false;

@@ -32,7 +32,7 @@ struct FilterGeometry {
   const Material* material = nullptr;
   const Mesh* mesh = nullptr;
   bool alpha = false;      // alphaMode MASK or BLEND
-  bool cull_back = false;  // doubleSided false (and not glass): back faces are not hit
+  bool single_sided = false;  // doubleSided false (and not glass): camera rays skip back faces
   // The front face is the side Embree's geometric normal points to, unless the vertices
   // were baked through a mirroring transform (glTF: the winding that means front flips).
   bool front_is_reversed = false;
@@ -51,23 +51,39 @@ float blend_threshold(unsigned prim, float u, float v) {
   return float(h >> 8) * (1.0f / 16777216.0f);
 }
 
-// Intersection and occlusion filter: rejects hits on back faces of single-sided materials
-// (glTF doubleSided false: every ray, so that light sampling and BSDF sampling agree on
-// what is visible) and on texels whose alpha is below the cutoff. Embree passes the ray
-// and the hit in the space of the geometry (an instance's object space), so the
-// orientation test is the same for baked and instanced meshes.
+// The intersect context every query passes to Embree, which hands it to the filter.
+struct VisibilityContext {
+  RTCIntersectContext embree;  // first, so that Embree's pointer to it is one to this
+  Visibility visibility = Visibility::Scene;
+};
+
+VisibilityContext make_context(Visibility visibility, RTCIntersectContextFlags flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT) {
+  VisibilityContext c;
+  rtcInitIntersectContext(&c.embree);
+  c.embree.flags = flags;
+  c.visibility = visibility;
+  return c;
+}
+
+// Intersection and occlusion filter: rejects the hits on single-sided materials that the
+// query's Visibility skips (accel.h: the camera's view of a back face) and on texels whose
+// alpha is below the cutoff. Embree passes the ray and the hit in the space of the geometry
+// (an instance's object space), so the orientation test is the same for baked and
+// instanced meshes.
 void hit_filter(const RTCFilterFunctionNArguments* args) {
   const auto* g = static_cast<const FilterGeometry*>(args->geometryUserPtr);
+  const Visibility visibility = reinterpret_cast<const VisibilityContext*>(args->context)->visibility;
   const Mesh& mesh = *g->mesh;
   for (unsigned i = 0; i < args->N; ++i) {
     if (args->valid[i] != -1) continue;
-    if (g->cull_back) {
+    if (g->single_sided && visibility != Visibility::Scene) {
       const float d = RTCRayN_dir_x(args->ray, args->N, i) * RTCHitN_Ng_x(args->hit, args->N, i) +
                       RTCRayN_dir_y(args->ray, args->N, i) * RTCHitN_Ng_y(args->hit, args->N, i) +
                       RTCRayN_dir_z(args->ray, args->N, i) * RTCHitN_Ng_z(args->hit, args->N, i);
-      // Front face: the ray travels against the front normal.
+      // Front face: the ray travels against the front normal. A ray toward the camera meets
+      // from the front what the camera's ray along the same line meets from behind.
       const bool front = g->front_is_reversed ? d > 0 : d < 0;
-      if (!front) {
+      if (front != (visibility == Visibility::CameraRay)) {
         args->valid[i] = 0;
         continue;
       }
@@ -168,10 +184,10 @@ struct Accel::Impl {
     if (mesh.material >= 0) {
       const Material& m = scene->materials[size_t(mesh.material)];
       const bool alpha = m.alpha_mode != AlphaMode::Opaque;
-      // Glass keeps its back faces: a path inside must be able to leave.
-      const bool cull_back = !m.double_sided && !m.is_glass();
-      if (alpha || cull_back) {
-        filter_geometries.push_back({scene, &m, &mesh, alpha, cull_back, mirrored});
+      // Glass is seen from both sides: a path inside must be able to leave.
+      const bool single_sided = !m.double_sided && !m.is_glass();
+      if (alpha || single_sided) {
+        filter_geometries.push_back({scene, &m, &mesh, alpha, single_sided, mirrored});
         rtcSetGeometryUserData(g, &filter_geometries.back());
         rtcSetGeometryIntersectFilterFunction(g, hit_filter);
         rtcSetGeometryOccludedFilterFunction(g, hit_filter);
@@ -338,55 +354,58 @@ std::optional<Hit> hit_of(const RTCRayHit& rh) {
 
 }  // namespace
 
-std::optional<Hit> Accel::intersect(const Ray3f& ray) const {
-  // rtcInitIntersectContext sets RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT (the flag only
-  // steers Embree's ray-stream APIs; single rays traverse the same way either way).
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
+std::optional<Hit> Accel::intersect(const Ray3f& ray, Visibility visibility) const {
+  // Single rays traverse the same way whatever the coherence flag (it steers Embree's
+  // ray-stream APIs only).
+  VisibilityContext context = make_context(visibility);
   RTCRayHit rh;
   set_ray_hit(ray, rh);
-  rtcIntersect1(m_impl->top, &context, &rh);
+  rtcIntersect1(m_impl->top, &context.embree, &rh);
   return hit_of(rh);
 }
 
 void Accel::intersect_coherent(std::span<const Ray3f> rays, std::span<std::optional<Hit>> hits) const {
   LR_CHECK(rays.size() == hits.size() && rays.size() <= kCoherentBatchMax);
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  VisibilityContext context = make_context(Visibility::CameraRay, RTC_INTERSECT_CONTEXT_FLAG_COHERENT);
   RTCRayHit rh[kCoherentBatchMax];
   for (size_t i = 0; i < rays.size(); ++i) set_ray_hit(rays[i], rh[i]);
-  rtcIntersect1M(m_impl->top, &context, rh, unsigned(rays.size()), sizeof(RTCRayHit));
+  rtcIntersect1M(m_impl->top, &context.embree, rh, unsigned(rays.size()), sizeof(RTCRayHit));
   for (size_t i = 0; i < rays.size(); ++i) hits[i] = hit_of(rh[i]);
 }
 
-bool Accel::occluded(const Ray3f& ray) const {
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
+bool Accel::occluded(const Ray3f& ray, Visibility visibility) const {
+  VisibilityContext context = make_context(visibility);
   RTCRay r;
   set_ray(ray, r);
-  rtcOccluded1(m_impl->top, &context, &r);
+  rtcOccluded1(m_impl->top, &context.embree, &r);
   return is_blocked(r);
 }
 
 void Accel::intersect_each(std::span<const Ray3f> rays, std::span<std::optional<Hit>> hits) const {
   LR_CHECK(rays.size() == hits.size() && rays.size() <= kCoherentBatchMax);
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
+  VisibilityContext context = make_context(Visibility::Scene);
   RTCRayHit rh[kCoherentBatchMax];
   for (size_t i = 0; i < rays.size(); ++i) set_ray_hit(rays[i], rh[i]);
-  rtcIntersect1M(m_impl->top, &context, rh, unsigned(rays.size()), sizeof(RTCRayHit));
+  rtcIntersect1M(m_impl->top, &context.embree, rh, unsigned(rays.size()), sizeof(RTCRayHit));
   for (size_t i = 0; i < rays.size(); ++i) hits[i] = hit_of(rh[i]);
 }
 
 void Accel::occluded_each(std::span<const Ray3f> rays, std::span<bool> blocked) const {
   LR_CHECK(rays.size() == blocked.size() && rays.size() <= kCoherentBatchMax);
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
+  VisibilityContext context = make_context(Visibility::Scene);
   RTCRay r[kCoherentBatchMax];
   for (size_t i = 0; i < rays.size(); ++i) set_ray(rays[i], r[i]);
-  rtcOccluded1M(m_impl->top, &context, r, unsigned(rays.size()), sizeof(RTCRay));
+  rtcOccluded1M(m_impl->top, &context.embree, r, unsigned(rays.size()), sizeof(RTCRay));
   for (size_t i = 0; i < rays.size(); ++i) blocked[i] = is_blocked(r[i]);
+}
+
+bool Accel::camera_sees(const SurfaceInteraction& si, Vec3f toward_camera) const {
+  if (si.material < 0) return true;  // the default material is double-sided
+  const Material& m = m_impl->scene->materials[size_t(si.material)];
+  if (m.double_sided || m.is_glass()) return true;
+  // geometric_normal faces the ray that found si; front_face says whether that is the front.
+  const float side = dot(toward_camera, si.geometric_normal);
+  return si.front_face ? side > 0 : side < 0;
 }
 
 SurfaceInteraction Accel::interaction(const Ray3f& ray, const Hit& hit) const {

@@ -47,6 +47,15 @@ struct AccelOptions {
   uint64_t bake_max_extra_triangles = 262144;
 };
 
+// Which faces of single-sided materials (glTF doubleSided false, not glass) a ray meets.
+// The camera does not see them from behind (a room's one-sided walls let it look in, as
+// glTF's back-face culling means); to every other ray they are opaque from both sides, so
+// that visibility is reciprocal and paths traced from the lights (--integrator light,
+// bdpt) are the paths traced from the camera. A segment the camera sees is traced either
+// from the camera (CameraRay: back faces skipped) or from its scene end toward the camera
+// (TowardCamera: the same faces skipped, which that ray meets from the front).
+enum class Visibility : uint8_t { Scene, CameraRay, TowardCamera };
+
 class Accel {
  public:
   // The scene must outlive the Accel.
@@ -56,14 +65,15 @@ class Accel {
   Accel& operator=(const Accel&) = delete;
 
   // Closest hit; alpha-masked texels are skipped.
-  std::optional<Hit> intersect(const Ray3f& ray) const;
-  // Closest hits of a batch of coherent rays (camera rays of neighbouring pixels), traced
-  // as one Embree ray stream flagged coherent, which Embree traces in SIMD packets. The same
-  // hits as intersect() ray by ray. hits.size() == rays.size() <= kCoherentBatchMax.
+  std::optional<Hit> intersect(const Ray3f& ray, Visibility visibility = Visibility::Scene) const;
+  // Closest hits of a batch of coherent camera rays (neighbouring pixels), traced as one
+  // Embree ray stream flagged coherent, which Embree traces in SIMD packets. The same hits
+  // as intersect(ray, Visibility::CameraRay) ray by ray. hits.size() == rays.size() <=
+  // kCoherentBatchMax.
   static constexpr size_t kCoherentBatchMax = 64;
   void intersect_coherent(std::span<const Ray3f> rays, std::span<std::optional<Hit>> hits) const;
-  bool occluded(const Ray3f& ray) const;
-  // Independent incoherent rays (the continuation or shadow rays of several paths), traced
+  bool occluded(const Ray3f& ray, Visibility visibility = Visibility::Scene) const;
+  // Independent incoherent scene rays (the continuation or shadow rays of several paths), traced
   // as one Embree ray stream, flagged incoherent: per ray x1.37 (intersect) and x1.57
   // (occluded) Embree's rate for one call per ray on lensbench's surface rays (ray_bench).
   // The same results as intersect() / occluded() ray by ray, to the bit (flagged coherent,
@@ -71,6 +81,10 @@ class Accel {
   void intersect_each(std::span<const Ray3f> rays, std::span<std::optional<Hit>> hits) const;
   void occluded_each(std::span<const Ray3f> rays, std::span<bool> blocked) const;
   SurfaceInteraction interaction(const Ray3f& ray, const Hit& hit) const;
+  // Whether a camera ray arriving at si (an interaction() of this Accel) from the side
+  // toward_camera points to meets its surface: false only for a single-sided material seen
+  // from behind (Visibility).
+  bool camera_sees(const SurfaceInteraction& si, Vec3f toward_camera) const;
   const Scene& scene() const;
   // World-space bounds of everything.
   Vec3f bounds_min() const;

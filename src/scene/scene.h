@@ -74,8 +74,8 @@ struct Material {
   // has one, else its grey value, multiplies base_alpha.
   TextureRef alpha_texture;
   float alpha_cutoff = 0.5f;
-  // glTF doubleSided: false culls back faces (invisible from behind, to every ray), except
-  // on glass, whose inside the path must reach.
+  // glTF doubleSided: false: the camera does not see the back faces (they are opaque to
+  // every other ray: Accel's Visibility), except on glass, whose inside the path must reach.
   bool double_sided = true;
   // Emission leaves the back face too only when double_sided && emits_both_sides (glTF:
   // doubleSided; OBJ: --two-sided-emitters); otherwise only the front, the side the winding

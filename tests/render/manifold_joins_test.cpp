@@ -77,6 +77,9 @@ TEST(ManifoldJoins, ConvergeToThePathTracersImageAndQuietTheReflections) {
 // that every strategy of BDPT makes (the camera path hitting the lamp after the mirror, the
 // light path reflected onto the floor, the caustic join), and the camera sees the lamp
 // directly and in the mirror. A path counted twice would add up to the whole floor again.
+// The lamp is single-sided: it shades the floor under it from the mirror's light for every
+// integrator alike (Accel's Visibility), also for bdpt without the joins and for light
+// tracing, which were 30% darker than path there while its back let camera paths through.
 TEST(ManifoldJoins, ACausticFromAMirrorCeilingConvergesToThePathTracersImage) {
   Scene s;
   add_quad(s, {-2, 0, 2}, {4, 0, 0}, {0, 0, -4}, add_material(s, lambertian({0.5f, 0.5f, 0.5f})));  // floor, faces +y
@@ -102,11 +105,19 @@ TEST(ManifoldJoins, ACausticFromAMirrorCeilingConvergesToThePathTracersImage) {
   });
   const test::BlockStats with = test::render_blocks(
       kSeeds, 5300, kBlock, [&](uint64_t seed) { return render_image(accel, camera, bdpt_settings(seed, 8, true)).image; });
+  const test::BlockStats without = test::render_blocks(
+      kSeeds, 5300, kBlock, [&](uint64_t seed) { return render_image(accel, camera, bdpt_settings(seed, 8, false)).image; });
+  const test::BlockStats light = test::render_blocks(kSeeds, 5300, kBlock, [&](uint64_t seed) {
+    RenderSettings r = settings(Integrator::Light, seed, 16);
+    r.max_depth = 3;
+    return render_image(accel, camera, r).image;
+  });
   double mean_path = 0, mean_with = 0;
   for (size_t b = 0; b < path.mean.size(); ++b) {
-    EXPECT_LT(std::abs(test::block_z(with, path, b)), 4.5)
-        << "block " << b << ": path " << path.mean[b] << " +- " << path.stderr_[b] << ", bdpt " << with.mean[b] << " +- "
-        << with.stderr_[b];
+    for (const auto& [name, other] : {std::pair{"bdpt", &with}, {"bdpt without the joins", &without}, {"light", &light}})
+      EXPECT_LT(std::abs(test::block_z(*other, path, b)), 4.5)
+          << "block " << b << ": path " << path.mean[b] << " +- " << path.stderr_[b] << ", " << name << " "
+          << other->mean[b] << " +- " << other->stderr_[b];
     mean_path += path.mean[b];
     mean_with += with.mean[b];
   }

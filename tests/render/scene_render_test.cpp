@@ -216,8 +216,9 @@ TEST(VertexColors, Color0MultipliesTheBaseColour) {
   EXPECT_NEAR(centre.z, 0.5, 0.05);
 }
 
-// doubleSided false: from behind, the quad is not there for any ray (the environment shows
-// through, and it casts no shadow on a floor behind it); from the front it is.
+// doubleSided false: from behind, the camera does not see the quad (the environment shows
+// through), though it is opaque to the light (it casts a shadow from either side); from the
+// front it is seen.
 TEST(DoubleSided, SingleSidedQuadIsInvisibleFromBehind) {
   const test::TempDir dir("cull");
   for (const bool double_sided : {false, true}) {
@@ -230,11 +231,11 @@ TEST(DoubleSided, SingleSidedQuadIsInvisibleFromBehind) {
     if (!double_sided) {
       EXPECT_FLOAT_EQ(p.x, 0.25f);
       EXPECT_FLOAT_EQ(p.z, 0.75f);
-      EXPECT_FALSE(accel.occluded(Ray3f{{0, 0, -1}, {0, 0, 1}, 0, 5}));
     } else {
       EXPECT_NE(p.z, 0.75f);
-      EXPECT_TRUE(accel.occluded(Ray3f{{0, 0, -1}, {0, 0, 1}, 0, 5}));
     }
+    EXPECT_EQ(accel.occluded(Ray3f{{0, 0, -1}, {0, 0, 1}, 0, 5}, Visibility::CameraRay), double_sided);
+    EXPECT_TRUE(accel.occluded(Ray3f{{0, 0, -1}, {0, 0, 1}, 0, 5}));  // a shadow from behind
     EXPECT_TRUE(accel.occluded(Ray3f{{0, 0, 1}, {0, 0, -1}, 0, 5}));  // the front is always there
     const auto hit = accel.intersect(Ray3f{{0.3f, 0.2f, 1}, {0, 0, -1}});
     ASSERT_TRUE(hit.has_value());

@@ -270,11 +270,12 @@ TEST_P(AccelPlacement, TwoInstancesOfOneMeshAreBothHit) {
 }
 INSTANTIATE_TEST_SUITE_P(InstancedAndBaked, AccelPlacement, ::testing::Values(uint64_t(0), uint64_t(1000)));
 
-// doubleSided false culls back faces for every ray; the front is the counter-clockwise side
-// in object space, which a mirroring placement keeps (glTF: the determinant flips the
-// winding order that means front), for baked and instanced meshes alike. Glass keeps its
-// back faces (a path inside must leave).
-TEST(Accel, SingleSidedMaterialsCullBackFacesUnderAnyPlacement) {
+// doubleSided false: camera rays skip back faces, rays toward the camera the same faces
+// (which they meet from the front), every other ray meets both; the front is the
+// counter-clockwise side in object space, which a mirroring placement keeps (glTF: the
+// determinant flips the winding order that means front), for baked and instanced meshes
+// alike. Glass is seen from both sides by every ray (a path inside must leave).
+TEST(Accel, SingleSidedMaterialsHideTheirBackFacesFromTheCameraUnderAnyPlacement) {
   for (const bool instanced : {false, true})
     for (const bool mirrored : {false, true})
       for (const bool glass : {false, true}) {
@@ -294,14 +295,27 @@ TEST(Accel, SingleSidedMaterialsCullBackFacesUnderAnyPlacement) {
                                  (glass ? " glass" : "");
         for (const float x : {0.1f, 10.1f}) {
           const Ray3f from_front{{x, 0.2f, 1}, {0, 0, -1}}, from_back{{x, 0.2f, -1}, {0, 0, 1}};
-          const auto hit = accel.intersect(from_front);
-          ASSERT_TRUE(hit.has_value()) << what;
-          EXPECT_TRUE(accel.interaction(from_front, *hit).front_face) << what;
+          // Scene rays: both sides, with the side they met.
+          const auto front_hit = accel.intersect(from_front), back_hit = accel.intersect(from_back);
+          ASSERT_TRUE(front_hit.has_value() && back_hit.has_value()) << what;
+          const SurfaceInteraction front = accel.interaction(from_front, *front_hit);
+          const SurfaceInteraction back = accel.interaction(from_back, *back_hit);
+          EXPECT_TRUE(front.front_face) << what;
+          EXPECT_FALSE(back.front_face) << what;
           EXPECT_TRUE(accel.occluded(from_front)) << what;
-          EXPECT_EQ(accel.intersect(from_back).has_value(), glass) << what;
-          EXPECT_EQ(accel.occluded(from_back), glass) << what;
-          if (glass) {
-            EXPECT_FALSE(accel.interaction(from_back, *accel.intersect(from_back)).front_face) << what;
+          EXPECT_TRUE(accel.occluded(from_back)) << what;
+          // Camera rays: the front only, unless glass; rays toward the camera the reverse.
+          EXPECT_TRUE(accel.intersect(from_front, Visibility::CameraRay).has_value()) << what;
+          EXPECT_TRUE(accel.occluded(from_front, Visibility::CameraRay)) << what;
+          EXPECT_EQ(accel.intersect(from_back, Visibility::CameraRay).has_value(), glass) << what;
+          EXPECT_EQ(accel.occluded(from_back, Visibility::CameraRay), glass) << what;
+          EXPECT_TRUE(accel.occluded(from_back, Visibility::TowardCamera)) << what;
+          EXPECT_EQ(accel.occluded(from_front, Visibility::TowardCamera), glass) << what;
+          // The point as a join sees it: the camera on the front side sees it, from behind
+          // only on glass, whichever side the interaction was found from.
+          for (const SurfaceInteraction& si : {front, back}) {
+            EXPECT_TRUE(accel.camera_sees(si, {0, 0, 1})) << what;
+            EXPECT_EQ(accel.camera_sees(si, {0, 0, -1}), glass) << what;
           }
         }
       }
