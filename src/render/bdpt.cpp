@@ -577,7 +577,9 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
       const Vec2f* u = &scratch.light_samples[size_t(3 * (t - 2))];
       if (!tr.lights.picks_distant(u[0].x))
         if (const std::optional<LightOrigin> o = tr.lights.sample_origin(u[0].x, u[1]))
-          radiance += tr.manifold->join_caustics(pt.si, pt.w_arrival, pt.frame, pt.at_arrival, pt.beta, *o, tr.max_depth - t);
+          // u[0].y: the light pick reads only u[0].x, and area lights leave it free.
+          radiance += tr.manifold->join_caustics(pt.si, pt.w_arrival, pt.frame, pt.at_arrival, pt.beta, *o, tr.max_depth - t,
+                                                 u[0].y);
     }
 
     // s >= 2: a light-subpath surface vertex joined to pt by a shadow ray.

@@ -259,35 +259,88 @@ std::optional<ManifoldJoins::Caustic> ManifoldJoins::trace_caustic(const Surface
   return c;
 }
 
+double ManifoldJoins::chain_weight(const SurfaceInteraction& z, Vec3f w_camera, const LightOrigin& y,
+                                   const SpecularObject& object, Chain kind) const {
+  if (kind == Chain::Refraction && !object.refracts) return 0;
+  const Vec3d zd = vec_cast<double>(z.position), to_centre = object.centre - zd;
+  const Vec3d ng = vec_cast<double>(dot(w_camera, z.geometric_normal) > 0 ? z.geometric_normal : -z.geometric_normal);
+  // The chain's first vertex lies on the object and on the camera's side of z (finish_chain).
+  if (dot(to_centre, ng) < -object.radius) return 0;
+  if (kind == Chain::Refraction) {
+    const Vec3d line = vec_cast<double>(y.position) - zd;
+    const double along = std::clamp(dot(to_centre, line) / dot(line, line), 0.0, 1.0);
+    if (!(length(zd + line * along - object.centre) < object.radius)) return 0;
+  }
+  // The bounding sphere's solid angle, 2π (1 - cos α) with sin α = r / d (2π from inside).
+  const double d2 = length_squared(to_centre), r2 = object.radius * object.radius;
+  const double solid_angle = d2 > r2 ? 2 * std::numbers::pi * (1 - std::sqrt(1 - r2 / d2)) : 2 * std::numbers::pi;
+  if (!object.refracts) return solid_angle;
+  // Glass: most of the light it throws is refracted (Fresnel: some 4% reflects at normal
+  // incidence, more toward grazing).
+  return solid_angle * (kind == Chain::Refraction ? 0.75 : 0.25);
+}
+
+double ManifoldJoins::chain_probability(const SurfaceInteraction& z, Vec3f w_camera, const LightOrigin& y,
+                                        const SpecularObject& object, Chain kind) const {
+  double total = 0;
+  for (const SpecularObject& o : m_objects)
+    for (const Chain k : {Chain::Reflection, Chain::Refraction}) total += chain_weight(z, w_camera, y, o, k);
+  return total > 0 ? chain_weight(z, w_camera, y, object, kind) / total : 0.0;
+}
+
 Rgb ManifoldJoins::join_caustics(const SurfaceInteraction& z, Vec3f w_camera, const Framef& frame, const BsdfAtWo& at,
-                                 Rgb beta, const LightOrigin& y, int max_chain) const {
-  Rgb sum{0, 0, 0};
-  if (y.punctual || !(y.pdf > 0) || max_chain < 1) return sum;
-  for (const SpecularObject& object : m_objects)
-    for (const Chain kind : {Chain::Reflection, Chain::Refraction}) {
-      if ((kind == Chain::Refraction && (!object.refracts || max_chain < 2))) continue;
-      const std::optional<Caustic> c = trace_caustic(z, w_camera, y, object, kind);
-      if (!c) continue;
-      const Vec3f wi = frame.to_local(c->w_first);
-      const BsdfEval e = eval_bsdf(at, wi);
-      if (max_component(e.f) <= 0) continue;
-      const double ratio = double(e.pdf) * c->d * c->p_lobes / double(y.pdf);
-      const double share = 1.0 / (1.0 + ratio * ratio);
-      const Rgb value = beta * e.f * c->throughput * c->le * float(std::abs(double(wi.z)) * c->d / double(y.pdf) * share);
-      if (is_finite(value)) sum += value;
-    }
-  return sum;
+                                 Rgb beta, const LightOrigin& y, int max_chain, float u_chain) const {
+  const Rgb none{0, 0, 0};
+  if (y.punctual || !(y.pdf > 0) || max_chain < 1 || m_objects.empty()) return none;
+  // Draw one (object, kind) by its weight: the first whose running sum passes the target
+  // (the last with a weight where rounding leaves the target at the total).
+  double total = 0;
+  for (const SpecularObject& o : m_objects)
+    for (const Chain k : {Chain::Reflection, Chain::Refraction}) total += chain_weight(z, w_camera, y, o, k);
+  if (!(total > 0)) return none;
+  struct Pick {
+    const SpecularObject* object = nullptr;
+    Chain kind = Chain::Reflection;
+    double probability = 0;
+  };
+  const Pick pick = [&] {
+    const double target = double(u_chain) * total;
+    Pick last;
+    double sum = 0;
+    for (const SpecularObject& o : m_objects)
+      for (const Chain k : {Chain::Reflection, Chain::Refraction}) {
+        const double w = chain_weight(z, w_camera, y, o, k);
+        if (!(w > 0)) continue;
+        sum += w;
+        last = {&o, k, w / total};
+        if (sum > target) return last;
+      }
+    return last;
+  }();
+  if (!pick.object || (pick.kind == Chain::Refraction && max_chain < 2)) return none;
+  const std::optional<Caustic> c = trace_caustic(z, w_camera, y, *pick.object, pick.kind);
+  if (!c) return none;
+  const Vec3f wi = frame.to_local(c->w_first);
+  const BsdfEval e = eval_bsdf(at, wi);
+  if (max_component(e.f) <= 0) return none;
+  const double p_manifold = double(y.pdf) * pick.probability;
+  const double ratio = double(e.pdf) * c->d * c->p_lobes / p_manifold;
+  const double share = 1.0 / (1.0 + ratio * ratio);
+  const Rgb value = beta * e.f * c->throughput * c->le * float(std::abs(double(wi.z)) * c->d / p_manifold * share);
+  return is_finite(value) ? value : none;
 }
 
 double ManifoldJoins::caustic_share(const SurfaceInteraction& z, bool z_in_medium, Vec3f w_camera, double pdf_z,
                                     const LightOrigin& y, uint32_t instance, Chain kind, std::span<const Vec3f> x) const {
   const SpecularObject* object = object_of(instance);
   if (!object || z_in_medium || y.punctual || !(y.pdf > 0) || x.empty()) return 0.0;
+  const double p_chain = chain_probability(z, w_camera, y, *object, kind);
+  if (!(p_chain > 0)) return 0.0;
   const std::optional<Caustic> c = trace_caustic(z, w_camera, y, *object, kind);
   if (!c || size_t(c->vertices) != x.size()) return 0.0;
   for (size_t i = 0; i < x.size(); ++i)
     if (!(length(c->chain[i].position() - vec_cast<double>(x[i])) < kSamePointTolerance * object->radius)) return 0.0;
-  const double ratio = pdf_z * c->d * c->p_lobes / double(y.pdf);
+  const double ratio = pdf_z * c->d * c->p_lobes / (double(y.pdf) * p_chain);
   return 1.0 / (1.0 + ratio * ratio);
 }
 

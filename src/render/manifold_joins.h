@@ -66,17 +66,20 @@ class ManifoldJoins {
 
   // ---- Caustics at a diffuse vertex: z -> specular chain -> y (seeded with z for the eye) ----
 
-  // The caustic joins at camera-subpath vertex z (arriving from w_camera, its BSDF prepared
+  // The caustic join at camera-subpath vertex z (arriving from w_camera, its BSDF prepared
   // for it, its throughput beta) for light point y (the s = 1 strategy's, an area light's):
-  // for each object and chain of at most max_chain vertices, the path's contribution
-  //   beta f_z |cos θ_z| Π V_i T_abs L_e D_z / pdf_y,   D_z = dω_z / dA_y,
+  // one object and chain kind c, drawn by u_chain with probability P_c (chain_choice: in
+  // proportion to the object's solid angle from z, zero where no chain of that kind can
+  // exist), solved with at most max_chain vertices; the path's contribution
+  //   beta f_z |cos θ_z| Π V_i T_abs L_e D_z / (pdf_y P_c),   D_z = dω_z / dA_y,
   // times its share α. α = p_M^2 / (p_M^2 + p_0^2), the power heuristic between this
-  // strategy (p_M = pdf_y per unit area of y) and the camera subpath's s = 0 (p_0 = pdf_z(ω_1)
-  // D_z Π P_i, P_i the camera's probabilities of picking the chain's delta lobes); every other
-  // strategy of BDPT that makes the path keeps its weight times 1 - α (caustic_share).
-  // Only where z reflects toward the chain, in air.
+  // strategy (p_M = pdf_y P_c per unit area of y) and the camera subpath's s = 0 (p_0 =
+  // pdf_z(ω_1) D_z Π P_i, P_i the camera's probabilities of picking the chain's delta lobes);
+  // every other strategy of BDPT that makes the path keeps its weight times 1 - α
+  // (caustic_share). Only where z reflects toward the chain, in air. One solve per vertex
+  // where solving every object's chains cost bdpt x2.8 per sample on the Cornell box.
   Rgb join_caustics(const SurfaceInteraction& z, Vec3f w_camera, const Framef& frame, const BsdfAtWo& at, Rgb beta,
-                    const LightOrigin& y, int max_chain) const;
+                    const LightOrigin& y, int max_chain, float u_chain) const;
   // α of the path z -> x (kind, on mesh placement `instance`, x[0] next to z) -> y, where z
   // scatters toward w_camera (unit, its neighbour on the camera's side) with density pdf_z of
   // the direction toward x[0]; 0 where the caustic joins do not make that path (their solver
@@ -119,6 +122,16 @@ class ManifoldJoins {
   std::optional<Caustic> trace_caustic(const SurfaceInteraction& z, Vec3f w_camera, const LightOrigin& y,
                                        const SpecularObject& object, Chain kind) const;
   const SpecularObject* object_of(uint32_t instance) const;
+  // The weight with which the caustic join at z (camera side: the side of w_camera) toward
+  // light point y picks this object's chain of this kind (join_caustics): the object's solid
+  // angle from z, a quarter of it for a glass object's reflection and three quarters for
+  // its refraction; 0 where the object lies wholly behind z's surface, or, for a refraction,
+  // where the seed line from z to y misses it (seed_chain refuses it).
+  double chain_weight(const SurfaceInteraction& z, Vec3f w_camera, const LightOrigin& y, const SpecularObject& object,
+                      Chain kind) const;
+  // P_c of (object, kind) at z for y: its weight over all weights (0 without any).
+  double chain_probability(const SurfaceInteraction& z, Vec3f w_camera, const LightOrigin& y,
+                           const SpecularObject& object, Chain kind) const;
   std::optional<ChainVertex> reflection_seed(const SpecularObject& object, Vec3d eye, Vec3d y) const;
 
   const Accel& m_accel;

@@ -14,7 +14,9 @@
 //    a fisheye's image-circle edge, that the noisier mode can miss by chance);
 //  - fireflies_image, fireflies_reference: pixels brighter (mean of RGB) than 3 times the
 //    median of their 5x5 neighbourhood (clipped at the border) and than 1e-3 of the image
-//    mean (so that specks of a black region do not count as fireflies of nothing).
+//    mean (so that specks of a black region do not count as fireflies of nothing);
+//    fireflies_excess: those of IMAGE at pixels that are not fireflies of REFERENCE (a
+//    converged reference's own are features, e.g. a lamp's small reflection, not noise).
 // With a fourth argument MASK (an image of the same size): rmse_off_mask and
 // mean_reference_off_mask over the pixels where MASK is black in every channel, and their
 // count (the ghosts of a lamp: MASK the render without lens reflections, issue 26).
@@ -23,6 +25,7 @@
 #include <cstdio>
 #include <exception>
 #include <string>
+#include <vector>
 
 #include "io/image_io.h"
 
@@ -133,8 +136,9 @@ int main(int argc, char** argv) {
           }
         }
     }
-    auto fireflies = [&](const lr::LoadedImage& im, double mean) {
-      int count = 0;
+    // Per pixel, whether it is a firefly of im (header).
+    auto firefly_map = [&](const lr::LoadedImage& im, double mean) {
+      std::vector<bool> map(size_t(im.width) * size_t(im.height));
       double window[25];
       for (int y = 0; y < im.height; ++y)
         for (int x = 0; x < im.width; ++x) {
@@ -146,19 +150,26 @@ int main(int argc, char** argv) {
             }
           std::nth_element(window, window + n / 2, window + n);
           const double v = pixel(im, x, y);
-          count += v > 3 * window[n / 2] && v > kVisible * mean;
+          map[size_t(y) * size_t(im.width) + size_t(x)] = v > 3 * window[n / 2] && v > kVisible * mean;
         }
-      return count;
+      return map;
     };
+    const std::vector<bool> fireflies_a = firefly_map(a, mean_a), fireflies_b = firefly_map(b, mean_b);
+    int fireflies_image = 0, fireflies_reference = 0, fireflies_excess = 0;
+    for (size_t i = 0; i < fireflies_a.size(); ++i) {
+      fireflies_image += fireflies_a[i];
+      fireflies_reference += fireflies_b[i];
+      fireflies_excess += fireflies_a[i] && !fireflies_b[i];
+    }
     std::printf(
         "{\"rmse\": %.9g, \"rmse_r\": %.9g, \"rmse_g\": %.9g, \"rmse_b\": %.9g, \"mean_image\": %.9g, \"mean_reference\": %.9g, \"z_mean\": %.4f, \"blocks\": %d, "
         "\"max_abs_z_block\": %.4f, \"blocks_over_4\": %d, \"black_mismatch_blocks\": %d, \"black_in_image_blocks\": %d, \"faint_mismatch_blocks\": %d, "
-        "\"fireflies_image\": %d, \"fireflies_reference\": %d, \"mean_image_rgb\": [%.9g, %.9g, %.9g], "
+        "\"fireflies_image\": %d, \"fireflies_reference\": %d, \"fireflies_excess\": %d, \"mean_image_rgb\": [%.9g, %.9g, %.9g], "
         "\"mean_reference_rgb\": [%.9g, %.9g, %.9g], \"pixels_off_mask\": %.0f, \"rmse_off_mask\": %.9g, "
         "\"mean_reference_off_mask\": %.9g}\n",
         std::sqrt(sum_sq / (3 * pixels)), std::sqrt(sum_sq_channel[0] / pixels), std::sqrt(sum_sq_channel[1] / pixels),
         std::sqrt(sum_sq_channel[2] / pixels), mean_a, mean_b, all.z(), bx_count * by_count, max_abs_z,
-        over_4, black_mismatch, black_in_image, faint_mismatch, fireflies(a, mean_a), fireflies(b, mean_b),
+        over_4, black_mismatch, black_in_image, faint_mismatch, fireflies_image, fireflies_reference, fireflies_excess,
         channel_a[0] / pixels, channel_a[1] / pixels, channel_a[2] / pixels, channel_b[0] / pixels, channel_b[1] / pixels,
         channel_b[2] / pixels, off_count, off_count > 0 ? std::sqrt(off_sq / (3 * off_count)) : 0.0,
         off_count > 0 ? off_ref / off_count : 0.0);

@@ -125,6 +125,50 @@ TEST(ManifoldJoins, ACausticFromAMirrorCeilingConvergesToThePathTracersImage) {
   EXPECT_NEAR(mean_with / mean_path, 1.0, 0.03);
 }
 
+// The caustic join solves one chain per vertex, of an object it draws in proportion to its
+// solid angle (join_caustics). With a second mirror (a back wall reflecting the lamp onto the
+// floor as the ceiling does) neither is drawn with probability 1, and the floor, lit only
+// through the mirrors, matches the path tracer only if each drawn chain's estimate and its
+// weights carry the probability it was drawn with.
+TEST(ManifoldJoins, OneOfTwoMirrorsDrawnPerVertexConvergesToThePathTracersImage) {
+  Scene s;
+  add_quad(s, {-2, 0, 2}, {4, 0, 0}, {0, 0, -4}, add_material(s, lambertian({0.5f, 0.5f, 0.5f})));  // floor, faces +y
+  Material mirror;
+  mirror.base_color = {1, 1, 1};
+  mirror.metallic = 1;
+  mirror.roughness = 0;
+  const int chrome = add_material(s, mirror);
+  add_quad(s, {-2, 2.2f, -2}, {4, 0, 0}, {0, 0, 4}, chrome);  // ceiling, faces -y
+  add_quad(s, {-2, 0, -1.2f}, {4, 0, 0}, {0, 2.2f, 0}, chrome);  // back wall, faces +z
+  Material lamp;
+  lamp.base_color = {0, 0, 0};
+  lamp.emissive = {3, 3, 3};
+  lamp.double_sided = false;
+  add_quad(s, {-0.3f, 0.6f, 0.3f}, {0.6f, 0, 0}, {0, 0, -0.6f}, add_material(s, lamp));  // faces +y
+  const Accel accel(s);
+  const Camera camera = realistic_camera();
+  constexpr int kSeeds = 16;
+  RenderSettings path_settings = settings(Integrator::Path, 0, 32);
+  path_settings.max_depth = 3;
+  const test::BlockStats path = test::render_blocks(kSeeds, 5500, kBlock, [&](uint64_t seed) {
+    RenderSettings r = path_settings;
+    r.seed = seed;
+    return render_image(accel, camera, r).image;
+  });
+  const test::BlockStats with = test::render_blocks(
+      kSeeds, 5500, kBlock, [&](uint64_t seed) { return render_image(accel, camera, bdpt_settings(seed, 8, true)).image; });
+  double mean_path = 0, mean_with = 0;
+  for (size_t b = 0; b < path.mean.size(); ++b) {
+    EXPECT_LT(std::abs(test::block_z(with, path, b)), 4.5)
+        << "block " << b << ": path " << path.mean[b] << " +- " << path.stderr_[b] << ", bdpt " << with.mean[b] << " +- "
+        << with.stderr_[b];
+    mean_path += path.mean[b];
+    mean_with += with.mean[b];
+  }
+  EXPECT_GT(mean_path, 0.0);
+  EXPECT_NEAR(mean_with / mean_path, 1.0, 0.03);
+}
+
 TEST(ManifoldJoins, OneAndTwoThreadsGiveBitIdenticalImages) {
   const Scene scene = highlight_room();
   const Accel accel(scene);
