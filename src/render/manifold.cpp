@@ -299,8 +299,11 @@ bool solve_specular_chain(const Accel& accel, Vec3d start, Vec3d end, std::span<
     const ChainVertex& v = chain[size_t(i)];
     const Sides s = sides_of(v, before, after);
     const Sides& seed = seed_sides[size_t(i)];
-    if (!on_triangle(v.u, v.v) || !s.shading_agrees || s.start != seed.start || s.end != seed.end) return false;
-    if (v.reflect ? s.start != s.end : s.start == s.end) return false;
+    if (!on_triangle(v.u, v.v) || !s.shading_agrees) return false;
+    // A reflection may end on either side of its seed's plane (a seed beyond the horizon of
+    // a point near a convex mirror: the answer faces both ends, the seed did not); a
+    // refraction keeps its seed's sides, which the straight seed line set.
+    if (v.reflect ? s.start != s.end : s.start == s.end || s.start != seed.start || s.end != seed.end) return false;
   }
   return true;
 }

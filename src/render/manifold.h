@@ -55,9 +55,9 @@ ChainVertex chain_vertex_at(const Scene& scene, const Hit& hit, double eta_start
 double chain_residual(Vec3d start, Vec3d end, std::span<const ChainVertex> chain);
 
 // Newton's method from the chain as given (the seed) to a specular chain between start and
-// end. True when it converged (residual below 1e-9) with every vertex still on its seed's
-// sides: a reflection's two directions on one side of both its geometric and its shading
-// normal, a refraction's on opposite sides, each on the side it started on.
+// end. True when it converged (residual below 1e-9) with a reflection's two directions on
+// one side of both its geometric and its shading normal, and a refraction's on opposite
+// sides, each on the side it started on.
 bool solve_specular_chain(const Accel& accel, Vec3d start, Vec3d end, std::span<ChainVertex> chain);
 
 // The generalised geometry term in solid-angle form: dω / dA_end, the solid angle swept by the

@@ -103,7 +103,16 @@ std::optional<ChainVertex> ManifoldJoins::reflection_seed(const SpecularObject& 
   const Vec3d bisector = to_y / length(to_y) + to_eye / length(to_eye);
   const double len = length(bisector);
   if (!(len > 1e-6)) return std::nullopt;
-  const SpecularObject::Seed& seed = object.seeds[size_t(seed_bin(bisector / len))];
+  // The object's surface along the bisector, found from just outside its bounding sphere
+  // inward (on a convex object the point nearest the answer); the binned vertex where that
+  // ray meets something else first.
+  const Vec3d direction = bisector / len;
+  const double outside = object.radius * 1.001 + 1e-6;
+  const Ray3f inward{vec_cast<float>(object.centre + direction * outside), vec_cast<float>(-direction), 0.0f,
+                     float(outside)};
+  if (const std::optional<Hit> hit = m_accel.intersect(inward); hit && hit->instance == object.instance)
+    return chain_vertex_at(m_accel.scene(), *hit, 1, 1, true);
+  const SpecularObject::Seed& seed = object.seeds[size_t(seed_bin(direction))];
   ChainVertex v;
   v.instance = object.instance;
   v.triangle = seed.triangle;
