@@ -28,6 +28,24 @@ int seed_bin(Vec3d d) {
   return i * kSeedColumns + j;
 }
 
+// The solid angle of a sphere (centre, radius) from point p: 2π (1 - cos α) with
+// sin α = r / d, and 2π from inside it.
+double sphere_solid_angle(Vec3d p, Vec3d centre, double radius) {
+  const double d2 = length_squared(centre - p), r2 = radius * radius;
+  return d2 > r2 ? 2 * std::numbers::pi * (1 - std::sqrt(1 - r2 / d2)) : 2 * std::numbers::pi;
+}
+
+// The share of a chain kind in an object's weight: glass throws most of its light by
+// refraction (Fresnel: some 4% reflects at normal incidence, more toward grazing).
+double kind_share(bool refracts, bool refraction) { return !refracts ? 1.0 : refraction ? 0.75 : 0.25; }
+
+// Whether the segment from a to b passes through the sphere (centre, radius).
+bool segment_crosses(Vec3d a, Vec3d b, Vec3d centre, double radius) {
+  const Vec3d line = b - a;
+  const double along = std::clamp(dot(centre - a, line) / dot(line, line), 0.0, 1.0);
+  return length(a + line * along - centre) < radius;
+}
+
 Vec3d seed_bin_direction(int bin) {
   const double theta = (bin / kSeedColumns + 0.5) * std::numbers::pi / kSeedRows;
   const double phi = (bin % kSeedColumns + 0.5) * 2 * std::numbers::pi / kSeedColumns - std::numbers::pi;
@@ -127,38 +145,72 @@ const ManifoldJoins::SpecularObject* ManifoldJoins::object_of(uint32_t instance)
   return nullptr;
 }
 
+template <class Weight>
+double ManifoldJoins::probability_of(const SpecularObject& object, Chain kind, const Weight& weight) const {
+  double total = 0;
+  for (const SpecularObject& o : m_objects)
+    for (const Chain k : {Chain::Reflection, Chain::Refraction}) total += weight(o, k);
+  return total > 0 ? weight(object, kind) / total : 0.0;
+}
+
+template <class Weight>
+ManifoldJoins::ChainPick ManifoldJoins::pick_chain(double u, const Weight& weight) const {
+  double total = 0;
+  for (const SpecularObject& o : m_objects)
+    for (const Chain k : {Chain::Reflection, Chain::Refraction}) total += weight(o, k);
+  ChainPick last;
+  if (!(total > 0)) return last;
+  const double target = u * total;
+  double sum = 0;
+  for (const SpecularObject& o : m_objects)
+    for (const Chain k : {Chain::Reflection, Chain::Refraction}) {
+      const double w = weight(o, k);
+      if (!(w > 0)) continue;
+      last = {&o, k, w / total, std::clamp((target - sum) / w, 0.0, std::nextafter(1.0, 0.0))};
+      sum += w;
+      if (sum > target) return last;
+    }
+  return last;  // rounding left the target at the total: the last entry with a weight
+}
+
 void ManifoldJoins::join_highlights(const LightOrigin& y, Vec2d u, double wavelength_nm, int max_depth,
                                     std::vector<FilmSplat>* splats) const {
   if (y.punctual || !(y.pdf > 0)) return;
+  const ChainPick pick =
+      pick_chain(u.x, [&](const SpecularObject& o, Chain k) { return highlight_chain_weight(y, o, k); });
+  if (!pick.object || (pick.kind == Chain::Refraction && max_depth < 3)) return;
   const Vec3f eye = vec_cast<float>(m_eye);
-  for (const SpecularObject& object : m_objects)
-    for (const Chain kind : {Chain::Reflection, Chain::Refraction}) {
-      if (kind == Chain::Refraction && (!object.refracts || max_depth < 3)) continue;
-      std::optional<Caustic> c = seed_chain(eye, normalize(y.position - eye), y, object, kind);
-      if (!c) continue;
-      const std::optional<CameraImportance::FrontPlaneDraw> draw =
-          m_camera.draw_front_point(vec_cast<float>(c->chain[0].position()), u);
-      if (!draw || !finish_chain(draw->point, normalize(vec_cast<float>(c->chain[0].position()) - draw->point), nullptr, y,
-                                 object, kind, *c))
-        continue;
-      const Vec3d x = c->chain[0].position();
-      const std::optional<CameraConnection> connection =
-          m_camera.connect_through(vec_cast<float>(x), draw->point, draw->pdf_per_mm2, wavelength_nm);
-      if (!connection) continue;
-      // The camera's s = 0 density over this one's (header): p_camera cos θ_p / pdf_p is
-      // the connection's pdf_direction.
-      const double ratio = connection->pdf_direction * c->p_lobes * c->d / double(y.pdf);
-      const double w = 1.0 / (1.0 + ratio * ratio);
-      const double r2 = length_squared(x - vec_cast<double>(draw->point));
-      const Rgb value = c->le * c->throughput * float(c->d * r2 * connection->weight / double(y.pdf) * w);
-      if (is_finite(value)) splats->push_back({connection->raster, value});
-    }
+  std::optional<Caustic> c = seed_chain(eye, normalize(y.position - eye), y, *pick.object, pick.kind);
+  if (!c) return;
+  const std::optional<CameraImportance::FrontPlaneDraw> draw =
+      m_camera.draw_front_point(vec_cast<float>(c->chain[0].position()), {pick.u_rescaled, u.y});
+  if (!draw || !finish_chain(draw->point, normalize(vec_cast<float>(c->chain[0].position()) - draw->point), nullptr, y,
+                             *pick.object, pick.kind, *c))
+    return;
+  const Vec3d x = c->chain[0].position();
+  const std::optional<CameraConnection> connection =
+      m_camera.connect_through(vec_cast<float>(x), draw->point, draw->pdf_per_mm2, wavelength_nm);
+  if (!connection) return;
+  // The camera's s = 0 density over this one's (header): p_camera cos θ_p / pdf_p is the
+  // connection's pdf_direction, and this one's density per unit area of y is pdf_y P_c.
+  const double p_manifold = double(y.pdf) * pick.probability;
+  const double ratio = connection->pdf_direction * c->p_lobes * c->d / p_manifold;
+  const double w = 1.0 / (1.0 + ratio * ratio);
+  const double r2 = length_squared(x - vec_cast<double>(draw->point));
+  const Rgb value = c->le * c->throughput * float(c->d * r2 * connection->weight / p_manifold * w);
+  if (is_finite(value)) splats->push_back({connection->raster, value});
+}
+
+double ManifoldJoins::highlight_chain_probability(const LightOrigin& y, const SpecularObject& object, Chain kind) const {
+  return probability_of(object, kind, [&](const SpecularObject& o, Chain k) { return highlight_chain_weight(y, o, k); });
 }
 
 double ManifoldJoins::camera_weight(Vec3f z0, uint32_t instance, Chain kind, std::span<const Vec3f> x, const LightOrigin& y,
                                     double wavelength_nm) const {
   const SpecularObject* object = object_of(instance);
   if (!object || y.punctual || !(y.pdf > 0) || x.empty()) return 1.0;
+  const double p_chain = highlight_chain_probability(y, *object, kind);
+  if (!(p_chain > 0)) return 1.0;
   const Vec3f eye = vec_cast<float>(m_eye);
   std::optional<Caustic> c = seed_chain(eye, normalize(y.position - eye), y, *object, kind);
   if (!c) return 1.0;
@@ -171,7 +223,7 @@ double ManifoldJoins::camera_weight(Vec3f z0, uint32_t instance, Chain kind, std
   const std::optional<CameraConnection> connection =
       m_camera.connect_through(vec_cast<float>(c->chain[0].position()), z0, pdf_p, wavelength_nm);
   if (!connection) return 1.0;
-  const double ratio = connection->pdf_direction * c->p_lobes * c->d / double(y.pdf);
+  const double ratio = connection->pdf_direction * c->p_lobes * c->d / (double(y.pdf) * p_chain);
   return ratio * ratio / (1.0 + ratio * ratio);
 }
 
@@ -275,57 +327,31 @@ double ManifoldJoins::chain_weight(const SurfaceInteraction& z, Vec3f w_camera, 
   const Vec3d ng = vec_cast<double>(dot(w_camera, z.geometric_normal) > 0 ? z.geometric_normal : -z.geometric_normal);
   // The chain's first vertex lies on the object and on the camera's side of z (finish_chain).
   if (dot(to_centre, ng) < -object.radius) return 0;
-  if (kind == Chain::Refraction) {
-    const Vec3d line = vec_cast<double>(y.position) - zd;
-    const double along = std::clamp(dot(to_centre, line) / dot(line, line), 0.0, 1.0);
-    if (!(length(zd + line * along - object.centre) < object.radius)) return 0;
-  }
-  // The bounding sphere's solid angle, 2π (1 - cos α) with sin α = r / d (2π from inside).
-  const double d2 = length_squared(to_centre), r2 = object.radius * object.radius;
-  const double solid_angle = d2 > r2 ? 2 * std::numbers::pi * (1 - std::sqrt(1 - r2 / d2)) : 2 * std::numbers::pi;
-  if (!object.refracts) return solid_angle;
-  // Glass: most of the light it throws is refracted (Fresnel: some 4% reflects at normal
-  // incidence, more toward grazing).
-  return solid_angle * (kind == Chain::Refraction ? 0.75 : 0.25);
+  if (kind == Chain::Refraction && !segment_crosses(zd, vec_cast<double>(y.position), object.centre, object.radius))
+    return 0;
+  return sphere_solid_angle(zd, object.centre, object.radius) * kind_share(object.refracts, kind == Chain::Refraction);
+}
+
+double ManifoldJoins::highlight_chain_weight(const LightOrigin& y, const SpecularObject& object, Chain kind) const {
+  if (kind == Chain::Refraction && !object.refracts) return 0;
+  const Vec3d yd = vec_cast<double>(y.position);
+  if (kind == Chain::Refraction && !segment_crosses(m_eye, yd, object.centre, object.radius)) return 0;
+  return sphere_solid_angle(yd, object.centre, object.radius) * sphere_solid_angle(m_eye, object.centre, object.radius) *
+         kind_share(object.refracts, kind == Chain::Refraction);
 }
 
 double ManifoldJoins::chain_probability(const SurfaceInteraction& z, Vec3f w_camera, const LightOrigin& y,
                                         const SpecularObject& object, Chain kind) const {
-  double total = 0;
-  for (const SpecularObject& o : m_objects)
-    for (const Chain k : {Chain::Reflection, Chain::Refraction}) total += chain_weight(z, w_camera, y, o, k);
-  return total > 0 ? chain_weight(z, w_camera, y, object, kind) / total : 0.0;
+  return probability_of(object, kind, [&](const SpecularObject& o, Chain k) { return chain_weight(z, w_camera, y, o, k); });
 }
 
 Rgb ManifoldJoins::join_caustics(const SurfaceInteraction& z, Vec3f w_camera, const Framef& frame, const BsdfAtWo& at,
                                  Rgb beta, const LightOrigin& y, int max_chain, float u_chain) const {
   const Rgb none{0, 0, 0};
   if (y.punctual || !(y.pdf > 0) || max_chain < 1 || m_objects.empty()) return none;
-  // Draw one (object, kind) by its weight: the first whose running sum passes the target
-  // (the last with a weight where rounding leaves the target at the total).
-  double total = 0;
-  for (const SpecularObject& o : m_objects)
-    for (const Chain k : {Chain::Reflection, Chain::Refraction}) total += chain_weight(z, w_camera, y, o, k);
-  if (!(total > 0)) return none;
-  struct Pick {
-    const SpecularObject* object = nullptr;
-    Chain kind = Chain::Reflection;
-    double probability = 0;
-  };
-  const Pick pick = [&] {
-    const double target = double(u_chain) * total;
-    Pick last;
-    double sum = 0;
-    for (const SpecularObject& o : m_objects)
-      for (const Chain k : {Chain::Reflection, Chain::Refraction}) {
-        const double w = chain_weight(z, w_camera, y, o, k);
-        if (!(w > 0)) continue;
-        sum += w;
-        last = {&o, k, w / total};
-        if (sum > target) return last;
-      }
-    return last;
-  }();
+  const ChainPick pick = pick_chain(double(u_chain), [&](const SpecularObject& o, Chain k) {
+    return chain_weight(z, w_camera, y, o, k);
+  });
   if (!pick.object || (pick.kind == Chain::Refraction && max_chain < 2)) return none;
   const std::optional<Caustic> c = trace_caustic(z, w_camera, y, *pick.object, pick.kind);
   if (!c) return none;

@@ -50,10 +50,12 @@ class ManifoldJoins {
   enum class Chain : uint8_t { Reflection, Refraction };
 
   // Highlights: light point y (an area light's origin, as the light subpath drew it) joined to
-  // the front-plane point drawn for u, through each specular object's chain (one reflection,
-  // or into and out of a glass volume; seeded from the camera's position). Splats as the
-  // t = 1 joins do (film value times pixel area), weighted against the camera's s = 0. Only
-  // chains whose path (their vertices and y) has at most max_depth vertices.
+  // the front-plane point drawn for u, through one specular object's chain (one reflection,
+  // or into and out of a glass volume; seeded from the camera's position), drawn by u.x with
+  // probability P_c (highlight_chain_weight; u.x then rescaled for the front-plane point).
+  // Splats as the t = 1 joins do (film value times pixel area), divided by P_c and weighted
+  // against the camera's s = 0. Only chains whose path (their vertices and y) has at most
+  // max_depth vertices.
   void join_highlights(const LightOrigin& y, Vec2d u, double wavelength_nm, int max_depth,
                        std::vector<FilmSplat>* splats) const;
 
@@ -132,6 +134,27 @@ class ManifoldJoins {
   // P_c of (object, kind) at z for y: its weight over all weights (0 without any).
   double chain_probability(const SurfaceInteraction& z, Vec3f w_camera, const LightOrigin& y,
                            const SpecularObject& object, Chain kind) const;
+  // One (object, kind) drawn by u in [0, 1) in proportion to weight(object, kind): the first
+  // whose running sum of weights passes u times their total (one of weight 0 never does), its
+  // probability, and where u fell in its share, rescaled to [0, 1) (uniform again). No object
+  // where every weight is 0. Defined and used in manifold_joins.cpp.
+  struct ChainPick {
+    const SpecularObject* object = nullptr;
+    Chain kind = Chain::Reflection;
+    double probability = 0;
+    double u_rescaled = 0;
+  };
+  template <class Weight>
+  ChainPick pick_chain(double u, const Weight& weight) const;
+  // The probability with which pick_chain draws (object, kind) for these weights.
+  template <class Weight>
+  double probability_of(const SpecularObject& object, Chain kind, const Weight& weight) const;
+  // The weight with which the highlights join from light point y picks this object's chain:
+  // the object's solid angle from y times its solid angle from the camera (kind_share's split
+  // for glass); 0 for a refraction whose seed line from the camera to y misses it.
+  double highlight_chain_weight(const LightOrigin& y, const SpecularObject& object, Chain kind) const;
+  // P_c of (object, kind) for y: its weight over all weights (0 without any).
+  double highlight_chain_probability(const LightOrigin& y, const SpecularObject& object, Chain kind) const;
   std::optional<ChainVertex> reflection_seed(const SpecularObject& object, Vec3d eye, Vec3d y) const;
 
   const Accel& m_accel;
