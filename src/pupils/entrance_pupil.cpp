@@ -234,13 +234,20 @@ std::optional<EntrancePupilBounds::DirectionSpread> EntrancePupilBounds::spread_
   const double distance = length(to_y);
   if (!(distance > holding.radius_mm)) return std::nullopt;
   const Vec3d w0 = to_y / distance;
-  const double alpha0 = std::acos(std::clamp(w0.z, -1.0, 1.0));
-  const double delta = std::asin(holding.radius_mm / distance);
-  // The directions' azimuths lie within phi0 +- dphi.
-  const double dphi = alpha0 > delta ? std::asin(std::min(1.0, std::sin(delta) / std::sin(alpha0))) : std::numbers::pi;
+  const double alpha0 = std::acos(std::clamp(w0.z, -1.0, 1.0)), sin_alpha0 = std::hypot(w0.x, w0.y);
+  const double sin_delta = holding.radius_mm / distance, delta = std::asin(sin_delta);
+  // The directions' azimuths lie within phi0 +- dphi, sin dphi = sin delta / sin alpha0 (dphi
+  // = pi where the directions hold the axis). Without the angles themselves: sin(dphi / 2) =
+  // sqrt((1 - cos dphi) / 2), 1 - cos dphi = s^2 / (1 + sqrt(1 - s^2)) for s = sin dphi.
+  double sin_half_turn = 1;
+  if (alpha0 > delta) {
+    const double s = std::min(1.0, sin_delta / sin_alpha0);
+    sin_half_turn = std::sqrt(0.5 * s * s / (1 + std::sqrt(1 - s * s)));
+  }
+  const Vec2d azimuth = sin_alpha0 > 0 ? Vec2d{w0.x / sin_alpha0, w0.y / sin_alpha0} : Vec2d{1, 0};
   return DirectionSpread{std::max(0, int(std::floor((alpha0 - delta) / kMaxAngle * kAngleBins))),
                          std::min(kAngleBins - 1, int(std::floor((alpha0 + delta) / kMaxAngle * kAngleBins))),
-                         std::atan2(w0.y, w0.x), dphi};
+                         azimuth, sin_half_turn};
 }
 
 std::optional<FrontPlaneDisk> EntrancePupilBounds::spread_disk(const DirectionSpread& spread,
@@ -256,8 +263,8 @@ std::optional<FrontPlaneDisk> EntrancePupilBounds::spread_disk(const DirectionSp
   if (rho < 0) return std::nullopt;
   // A point at distance |c| from the axis turned by up to dphi moves by at most 2 |c| sin(dphi / 2).
   const double c_mid = 0.5 * (c_lo + c_hi);
-  const double r = rho + 0.5 * (c_hi - c_lo) + 2.0 * std::max(std::abs(c_lo), std::abs(c_hi)) * std::sin(0.5 * spread.dphi);
-  return FrontPlaneDisk{{c_mid * std::cos(spread.phi0), c_mid * std::sin(spread.phi0)}, r};
+  const double r = rho + 0.5 * (c_hi - c_lo) + 2.0 * std::max(std::abs(c_lo), std::abs(c_hi)) * spread.sin_half_turn;
+  return FrontPlaneDisk{spread.azimuth * c_mid, r};
 }
 
 }  // namespace lr

@@ -101,7 +101,8 @@ class EntrancePupilBounds {
   // The directions from y to the points of `holding`: the bins they span and their azimuths.
   struct DirectionSpread {
     int bin_lo, bin_hi;
-    double phi0, dphi;
+    Vec2d azimuth;         // (cos phi0, sin phi0), phi0 the direction to the centre's azimuth
+    double sin_half_turn;  // sin(dphi / 2): the azimuths lie within phi0 +- dphi
   };
   std::optional<DirectionSpread> spread_from(Vec3d y_mm, const FrontPlaneDisk& holding) const;
   // A disk that holds the bins' disks (centres on their meridian, `centre`, `radius` per bin)

@@ -299,6 +299,20 @@ bool is_chain(const std::vector<PathVertex>& path, int first, int k, Vec3f after
   return true;
 }
 
+// Whether the camera sees its vertex i through delta vertices only, at least one (camera[1]
+// .. camera[i-1] all delta): the only vertices where the caustic joins run. There no other
+// strategy than s = 0 makes a path camera -> delta ... -> z -> chain -> light (every join of
+// BDPT needs two non-delta ends, and z is the only non-delta vertex), so the caustic joins
+// take paths that nothing else finds, their weight against s = 0 is the full power heuristic,
+// and the light subpath's strategies keep theirs. (Caustics seen directly or after a diffuse
+// bounce are light tracing's t = 1 and the s >= 2 joins.)
+bool seen_through_delta_only(const std::vector<PathVertex>& camera, int i) {
+  if (i < 2) return false;
+  for (int j = 1; j < i; ++j)
+    if (!camera[size_t(j)].delta) return false;
+  return true;
+}
+
 // 1 - α for a camera subpath that ends on an area light after a chain: camera[t-2-k] = z,
 // k delta vertices, camera[t-1] = the light's point (origin y).
 double camera_caustic_keep(const BidirectionalTracer& tr, const std::vector<PathVertex>& camera, int t,
@@ -308,42 +322,12 @@ double camera_caustic_keep(const BidirectionalTracer& tr, const std::vector<Path
     const int zi = t - 2 - k;
     if (zi < 1 || !is_chain(camera, zi + 1, k, y.position, &kind)) continue;
     const PathVertex& z = camera[size_t(zi)];
-    if (z.kind != Kind::Surface || z.delta) continue;
+    if (z.kind != Kind::Surface || z.delta || !seen_through_delta_only(camera, zi)) continue;
     Vec3f x[2];
     for (int i = 0; i < k; ++i) x[i] = camera[size_t(zi + 1 + i)].si.position;
     const double pdf_z = arrival_view(z).eval(normalize(x[0] - z.si.position)).pdf;
     return 1.0 - tr.manifold->caustic_share(z.si, z.in_medium, z.w_arrival, pdf_z, y, camera[size_t(zi + 1)].si.instance,
                                            kind, std::span<const Vec3f>(x, size_t(k)));
-  }
-  return 1.0;
-}
-
-// 1 - α for a strategy that uses light-subpath vertices y_0 .. y_{s-1} (s >= 3): y_0 an area
-// light, y_1 .. y_k the chain, z = y_{k+1}. toward_join: from y_{s-1} toward its partner
-// on the camera's side (used when z is y_{s-1}).
-double light_caustic_keep(const BidirectionalTracer& tr, const MaterialTable& materials,
-                          const std::vector<PathVertex>& light, int s, Vec3f toward_join) {
-  if (light.empty() || light[0].kind != Kind::AreaLight) return 1.0;
-  for (int k = 1; k <= 2 && k + 2 <= s; ++k) {
-    const PathVertex& z = light[size_t(k + 1)];
-    const bool z_joined = s - 1 == k + 1;
-    if (z.kind != Kind::Surface || (!z_joined && z.delta)) continue;
-    // The light subpath runs y -> chain -> z, so the chain's vertices are light[1] .. light[k]
-    // and each sends the light on to the next.
-    bool chain = true;
-    for (int i = 1; i <= k && chain; ++i) {
-      const PathVertex& v = light[size_t(i)];
-      const bool reflected = dot(light[size_t(i + 1)].si.position - v.si.position, v.si.geometric_normal) > 0;
-      chain = v.kind == Kind::Surface && v.delta && v.si.instance == light[1].si.instance && reflected == (k == 1);
-    }
-    if (!chain) continue;
-    const ManifoldJoins::Chain kind = k == 1 ? ManifoldJoins::Chain::Reflection : ManifoldJoins::Chain::Refraction;
-    const Vec3f w_camera = z_joined ? toward_join : normalize(light[size_t(k + 2)].si.position - z.si.position);
-    Vec3f x[2];  // from z's side
-    for (int i = 0; i < k; ++i) x[i] = light[size_t(k - i)].si.position;
-    const double pdf_z = view_from(materials, z, w_camera).eval(normalize(x[0] - z.si.position)).pdf;
-    return 1.0 - tr.manifold->caustic_share(z.si, z.in_medium, w_camera, pdf_z, light[0].origin, light[1].si.instance, kind,
-                                           std::span<const Vec3f>(x, size_t(k)));
   }
   return 1.0;
 }
@@ -466,8 +450,6 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
       j.qs_minus_rev = to_area(e.pdf, qs, light[size_t(s - 2)]);
       w = mis_weight(light, camera, s, 1, nullptr, j);
     }
-    // (Where the camera never draws the ray, no camera subpath reaches z: the join keeps all.)
-    if (tr.manifold && c->pdf_direction > 0) w *= light_caustic_keep(tr, tr.materials, light, s, c->direction);
     splats->push_back({c->raster, value * float(w)});
   }
 
@@ -573,7 +555,7 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
     }
 
     // Caustic joins from pt through a specular chain to the s = 1 strategy's light point.
-    if (tr.manifold && t < tr.max_depth && !pt.in_medium) {
+    if (tr.manifold && t < tr.max_depth && !pt.in_medium && seen_through_delta_only(camera, t - 1)) {
       const Vec2f* u = &scratch.light_samples[size_t(3 * (t - 2))];
       if (!tr.lights.picks_distant(u[0].x))
         if (const std::optional<LightOrigin> o = tr.lights.sample_origin(u[0].x, u[1]))
@@ -610,9 +592,7 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
       j.pt_rev = to_area(arrival_view(qs).eval(-w).pdf, qs, pt);
       if (t >= 3) j.pt_minus_rev = to_area(view_from(tr.materials, pt, w).eval(pt.w_arrival).pdf, pt, pt_minus);
       j.qs_minus_rev = to_area(e_qs.pdf, qs, light[size_t(s - 2)]);
-      double w_join = mis_weight(light, camera, s, t, nullptr, j);
-      if (tr.manifold) w_join *= light_caustic_keep(tr, tr.materials, light, s, -w);
-      radiance += contribution * float(w_join);
+      radiance += contribution * float(mis_weight(light, camera, s, t, nullptr, j));
     }
   }
   return radiance;

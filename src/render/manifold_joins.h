@@ -70,16 +70,18 @@ class ManifoldJoins {
 
   // The caustic join at camera-subpath vertex z (arriving from w_camera, its BSDF prepared
   // for it, its throughput beta) for light point y (the s = 1 strategy's, an area light's):
-  // one object and chain kind c, drawn by u_chain with probability P_c (chain_choice: in
+  // one object and chain kind c, drawn by u_chain with probability P_c (chain_weight: in
   // proportion to the object's solid angle from z, zero where no chain of that kind can
   // exist), solved with at most max_chain vertices; the path's contribution
   //   beta f_z |cos θ_z| Π V_i T_abs L_e D_z / (pdf_y P_c),   D_z = dω_z / dA_y,
   // times its share α. α = p_M^2 / (p_M^2 + p_0^2), the power heuristic between this
   // strategy (p_M = pdf_y P_c per unit area of y) and the camera subpath's s = 0 (p_0 =
-  // pdf_z(ω_1) D_z Π P_i, P_i the camera's probabilities of picking the chain's delta lobes);
-  // every other strategy of BDPT that makes the path keeps its weight times 1 - α
-  // (caustic_share). Only where z reflects toward the chain, in air. One solve per vertex
-  // where solving every object's chains cost bdpt x2.8 per sample on the Cornell box.
+  // pdf_z(ω_1) D_z Π P_i, P_i the camera's probabilities of picking the chain's delta lobes),
+  // which keeps 1 - α (caustic_share). bdpt calls it only where the camera sees z through
+  // delta vertices alone, where s = 0 is the only other strategy that makes such a path
+  // (bdpt.cpp, seen_through_delta_only). Only where z reflects toward the chain, in air.
+  // One solve per vertex where solving every object's chains cost bdpt x2.8 per sample on
+  // the Cornell box.
   Rgb join_caustics(const SurfaceInteraction& z, Vec3f w_camera, const Framef& frame, const BsdfAtWo& at, Rgb beta,
                     const LightOrigin& y, int max_chain, float u_chain) const;
   // α of the path z -> x (kind, on mesh placement `instance`, x[0] next to z) -> y, where z

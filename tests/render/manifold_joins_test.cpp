@@ -74,9 +74,10 @@ TEST(ManifoldJoins, ConvergeToThePathTracersImageAndQuietTheReflections) {
 }
 
 // A lamp facing up under a mirror ceiling: the floor is lit only through the mirror, a caustic
-// that every strategy of BDPT makes (the camera path hitting the lamp after the mirror, the
-// light path reflected onto the floor, the caustic join), and the camera sees the lamp
-// directly and in the mirror. A path counted twice would add up to the whole floor again.
+// that the camera path hitting the lamp after the mirror and the light path reflected onto
+// the floor both make (the caustic join runs only on what the camera sees through a mirror:
+// the next test), and the camera sees the lamp directly and in the mirror (the highlights
+// join). A path counted twice would add up to the whole floor again.
 // The lamp is single-sided: it shades the floor under it from the mirror's light for every
 // integrator alike (Accel's Visibility), also for bdpt without the joins and for light
 // tracing, which were 30% darker than path there while its back let camera paths through.
@@ -148,15 +149,21 @@ TEST(ManifoldJoins, OneOfTwoMirrorsDrawnPerVertexConvergesToThePathTracersImage)
   const Accel accel(s);
   const Camera camera = realistic_camera();
   constexpr int kSeeds = 16;
-  RenderSettings path_settings = settings(Integrator::Path, 0, 32);
-  path_settings.max_depth = 3;
+  // Depth 4: camera -> back mirror -> floor -> a mirror -> lamp, the caustic seen in the mirror
+  // (the joins run only at vertices seen through delta vertices).
+  RenderSettings path_settings = settings(Integrator::Path, 0, 256);
+  path_settings.max_depth = 4;
   const test::BlockStats path = test::render_blocks(kSeeds, 5500, kBlock, [&](uint64_t seed) {
     RenderSettings r = path_settings;
     r.seed = seed;
     return render_image(accel, camera, r).image;
   });
   const test::BlockStats with = test::render_blocks(
-      kSeeds, 5500, kBlock, [&](uint64_t seed) { return render_image(accel, camera, bdpt_settings(seed, 8, true)).image; });
+      kSeeds, 5500, kBlock, [&](uint64_t seed) {
+    RenderSettings r = bdpt_settings(seed, 16, true);
+    r.max_depth = 4;
+    return render_image(accel, camera, r).image;
+  });
   double mean_path = 0, mean_with = 0;
   for (size_t b = 0; b < path.mean.size(); ++b) {
     EXPECT_LT(std::abs(test::block_z(with, path, b)), 4.5)
