@@ -4,6 +4,8 @@
 #pragma once
 #include <algorithm>
 #include <cstdint>
+#include <array>
+#include <cstring>
 #if defined(__GFNI__) && defined(__SSE2__)
 #include <immintrin.h>
 #endif
@@ -57,14 +59,36 @@ inline uint32_t reverse_bits_u32(uint32_t v) {
 
 namespace sobol_detail {
 
+// Four 32-bit lanes (GCC/Clang vector extensions: SSE or NEON where the target has them, the
+// same integer arithmetic lane by lane in any case). The sampler's functions below are
+// templates over uint32_t and U32x4, so that the lanes compute exactly the scalar values.
+using U32x4 = uint32_t __attribute__((vector_size(16)));
+
+// reverse_bits_u32 lane by lane: with GFNI one affine transform reverses each byte's bits
+// and one byte shuffle reverses each lane's bytes; elsewhere the portable steps.
+inline U32x4 reverse_bits_lanes(U32x4 v) {
+#if defined(__GFNI__) && defined(__SSSE3__)
+  const __m128i bytes_reversed =
+      _mm_gf2p8affine_epi64_epi8(__m128i(v), _mm_set1_epi64x(0x8040201008040201LL), 0);
+  return U32x4(_mm_shuffle_epi8(bytes_reversed, _mm_set_epi8(12, 13, 14, 15, 8, 9, 10, 11, 4, 5, 6, 7, 0, 1, 2, 3)));
+#else
+  v = ((v >> 1) & 0x55555555u) | ((v & 0x55555555u) << 1);
+  v = ((v >> 2) & 0x33333333u) | ((v & 0x33333333u) << 2);
+  v = ((v >> 4) & 0x0f0f0f0fu) | ((v & 0x0f0f0f0fu) << 4);
+  v = ((v >> 8) & 0x00ff00ffu) | ((v & 0x00ff00ffu) << 8);
+  return (v >> 16) | (v << 16);
+#endif
+}
+
 // Sobol dimension 1, bit-reversed: reverse(x(index)). Dimension 1 is linear over GF(2),
 // x(index) = XOR of direction numbers v_k for the set bits k of index, with v_0 = 2^31 and
 // v_k = v_{k-1} ^ (v_{k-1} >> 1); reversed, v_k is the polynomial (1 + z)^k (row k of
 // Pascal's triangle mod 2), so reverse(x) is the index's polynomial with z replaced by 1 + z.
 // That substitution factors into five steps, each of which folds every block of 2s bits
 // onto the block below it: ten ALU operations, no table lookups on the sampler's path.
-inline uint32_t sobol_dimension1_reversed(uint32_t index) {
-  uint32_t v = index;
+template <class U>
+inline U sobol_dimension1_reversed(U index) {
+  U v = index;
   v ^= (v & 0xaaaaaaaau) >> 1;
   v ^= (v & 0xccccccccu) >> 2;
   v ^= (v & 0xf0f0f0f0u) >> 4;
@@ -75,7 +99,8 @@ inline uint32_t sobol_dimension1_reversed(uint32_t index) {
 
 // The hashed permutation inside nested_uniform_scramble, on a bit-reversed value; the
 // multiplier is the seed's, (seed >> 16) | 1, which a caller may have computed once.
-inline uint32_t scramble_reversed(uint32_t v, uint32_t seed, uint32_t multiplier) {
+template <class U>
+inline U scramble_reversed(U v, U seed, U multiplier) {
   v ^= v * 0x3d20adeau;
   v += seed;
   v *= multiplier;
@@ -107,7 +132,9 @@ struct DimensionKeys {
 
 // The dimension keys of one pixel's sequence, computed when first drawn and then shared by
 // the pixel's samples: the renderer traces a pixel's samples of a pass one after another, and
-// the hashes are a third of a draw's arithmetic. Not thread-safe (one per tile renderer).
+// the hashes are a third of a draw's arithmetic. Stored by field (one array per key), so that
+// the keys of consecutive dimensions load as vector lanes (Sampler::get_2d_pairs). Not
+// thread-safe (one per tile renderer).
 class PixelSequence {
  public:
   static constexpr uint32_t kCachedDimensions = 48;
@@ -116,18 +143,48 @@ class PixelSequence {
   static uint64_t pixel_key_of(uint64_t seed, uint64_t pixel_index) { return hash_combine(mix_bits(seed), pixel_index); }
   uint64_t pixel_key() const { return m_pixel_key; }
   // dimension < kCachedDimensions.
-  const DimensionKeys& keys(uint32_t dimension) const {
-    while (m_filled <= dimension) {
-      m_keys[m_filled] = DimensionKeys::of(m_pixel_key, m_filled);
-      ++m_filled;
-    }
-    return m_keys[dimension];
+  DimensionKeys keys(uint32_t dimension) const {
+    fill_to(dimension + 1);
+    const uint32_t d = dimension;
+    return {m_key[d], m_shuffle_seed[d], m_shuffle_multiplier[d], m_x_seed[d], m_x_multiplier[d], m_y_seed[d],
+            m_y_multiplier[d]};
   }
+  // The keys of dimensions first .. first + 3 (first + 4 <= kCachedDimensions), one lane each.
+  struct Lanes {
+    sobol_detail::U32x4 shuffle_seed, shuffle_multiplier, x_seed, x_multiplier, y_seed, y_multiplier;
+  };
+  Lanes lanes(uint32_t first) const {
+    fill_to(first + 4);
+    auto load = [first](const uint32_t* field) {
+      sobol_detail::U32x4 v;
+      std::memcpy(&v, field + first, sizeof v);
+      return v;
+    };
+    return {load(m_shuffle_seed), load(m_shuffle_multiplier), load(m_x_seed),
+            load(m_x_multiplier), load(m_y_seed),             load(m_y_multiplier)};
+  }
+  uint64_t key(uint32_t dimension) const { return m_key[dimension]; }  // once lanes() or keys() filled it
 
  private:
+  void fill_to(uint32_t end) const {
+    for (; m_filled < end; ++m_filled) {
+      const DimensionKeys k = DimensionKeys::of(m_pixel_key, m_filled);
+      m_key[m_filled] = k.key;
+      m_shuffle_seed[m_filled] = k.shuffle_seed;
+      m_shuffle_multiplier[m_filled] = k.shuffle_multiplier;
+      m_x_seed[m_filled] = k.x_seed;
+      m_x_multiplier[m_filled] = k.x_multiplier;
+      m_y_seed[m_filled] = k.y_seed;
+      m_y_multiplier[m_filled] = k.y_multiplier;
+    }
+  }
+
   uint64_t m_pixel_key = 0;
   mutable uint32_t m_filled = 0;
-  mutable DimensionKeys m_keys[kCachedDimensions];
+  mutable uint64_t m_key[kCachedDimensions];
+  mutable uint32_t m_shuffle_seed[kCachedDimensions], m_shuffle_multiplier[kCachedDimensions];
+  mutable uint32_t m_x_seed[kCachedDimensions], m_x_multiplier[kCachedDimensions];
+  mutable uint32_t m_y_seed[kCachedDimensions], m_y_multiplier[kCachedDimensions];
 };
 
 // Owen-scrambled, shuffled Sobol points (Burley 2020, "Practical Hash-based Owen
@@ -160,6 +217,37 @@ class Sampler {
     return {bits_to_unit_float(b.x), bits_to_unit_float(b.y)};
   }
   Vec2d get_2d_double() { return to_unit_doubles(next_bits()); }
+  // The next N <= 4 pairs: the values of N calls of get_2d() (or get_2d_double()), computed
+  // together, one dimension per vector lane (a path vertex draws three or four pairs, the
+  // camera two; lane by lane the scalar arithmetic, so the same bits).
+  template <size_t N>
+  std::array<Vec2f, N> get_2d_pairs() {
+    std::array<Vec2f, N> out;
+    const LaneBits b = next_lane_bits<N>();
+    if (!b.in_lanes) [[unlikely]] {
+      get_2d_one_by_one(out.data(), N);
+      return out;
+    }
+    using F32x4 = float __attribute__((vector_size(16)));
+    using I32x4 = int32_t __attribute__((vector_size(16)));
+    // bits_to_unit_float: the top 24 bits convert exactly (as signed, which they fit).
+    const F32x4 x = __builtin_convertvector(I32x4(b.x >> 8), F32x4) * 0x1p-24f;
+    const F32x4 y = __builtin_convertvector(I32x4(b.y >> 8), F32x4) * 0x1p-24f;
+    for (size_t i = 0; i < N; ++i) out[i] = {x[i], y[i]};
+    return out;
+  }
+  template <size_t N>
+  std::array<Vec2d, N> get_2d_double_pairs() {
+    std::array<Vec2d, N> out;
+    const uint32_t first = m_dimension;
+    const LaneBits b = next_lane_bits<N>();
+    if (!b.in_lanes) [[unlikely]] {
+      for (size_t i = 0; i < N; ++i) out[i] = get_2d_double();
+      return out;
+    }
+    for (size_t i = 0; i < N; ++i) out[i] = to_unit_doubles({b.x[i], b.y[i], m_sequence->key(first + uint32_t(i))});
+    return out;
+  }
   // A pair from a reserved dimension, outside the sequence get_2d walks through, so that
   // drawing it (or not) leaves every other dimension unchanged. Stratified over the sample
   // indices like any other dimension.
@@ -178,6 +266,29 @@ class Sampler {
     uint64_t key;   // the dimension's hash
   };
   Bits next_bits() { return bits_at(m_dimension++); }
+  // get_2d_pairs past the pixel's sequence: out of line, so that the lanes' path inlines.
+  [[gnu::noinline]] void get_2d_one_by_one(Vec2f* out, size_t n) {
+    for (size_t i = 0; i < n; ++i) out[i] = get_2d();
+  }
+  // The next N dimensions' Bits::x and Bits::y in lanes 0 .. N - 1, when their keys are in
+  // the pixel's sequence (in_lanes; otherwise nothing is drawn and the caller draws one by one).
+  struct LaneBits {
+    sobol_detail::U32x4 x, y;
+    bool in_lanes;
+  };
+  template <size_t N>
+  LaneBits next_lane_bits() {
+    static_assert(N >= 1 && N <= 4);
+    using namespace sobol_detail;
+    if (!m_sequence || m_dimension + 4 > PixelSequence::kCachedDimensions) return {U32x4{}, U32x4{}, false};
+    const PixelSequence::Lanes k = m_sequence->lanes(m_dimension);
+    m_dimension += N;
+    // bits_with, lane by lane.
+    const U32x4 shuffled =
+        reverse_bits_lanes(scramble_reversed(U32x4{} + m_reversed_index, k.shuffle_seed, k.shuffle_multiplier));
+    return {reverse_bits_lanes(scramble_reversed(shuffled, k.x_seed, k.x_multiplier)),
+            reverse_bits_lanes(scramble_reversed(sobol_dimension1_reversed(shuffled), k.y_seed, k.y_multiplier)), true};
+  }
 
   // With S(v, k) = reverse(P_k(reverse(v))) the nested uniform scramble (P_k: the hashed
   // permutation) and the first Sobol dimension itself a bit reversal, the scrambled point

@@ -109,9 +109,17 @@ bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<H
 
   const Framef frame = Framef::from_normal(si.shading_normal);
   const BsdfAtWo bsdf = prepare_bsdf(tr.materials.bsdf_at(si), frame.to_local(wo));
-  const Vec2f u_choice = sampler.get_2d();  // (light selection, BSDF lobe)
-  const Vec2f u_light = sampler.get_2d();
-  const Vec2f u_bsdf = sampler.get_2d();
+  // The vertex's sampler dimensions, drawn together: (light selection, BSDF lobe), the
+  // light's point, the BSDF's direction and, from kRouletteFromVertex on, the roulette's
+  // number (the first coordinate of a fourth pair, get_1d()'s value; a path that does not
+  // reach the roulette ends here, so the dimensions it skips are nobody's).
+  const bool roulette = vertex >= kRouletteFromVertex;
+  std::array<Vec2f, 4> u;
+  if (roulette)
+    u = sampler.get_2d_pairs<4>();
+  else
+    std::copy_n(sampler.get_2d_pairs<3>().begin(), 3, u.begin());
+  const Vec2f u_choice = u[0], u_light = u[1], u_bsdf = u[2];
   // Rays that leave this vertex to the side the geometric normal faces (reflections)
   // share one offset origin; transmissions start on the other side.
   const Vec3f origin = offset_ray_origin(si.position, si.geometric_normal, si.geometric_normal);
@@ -175,8 +183,8 @@ bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<H
   if (kGlass && bs->transmitted) [[unlikely]] p.in_medium = medium_beyond(&p.sigma_a);
 
   // Russian roulette (unbiased: survivors are divided by the survival probability).
-  if (vertex >= kRouletteFromVertex) {
-    const float u_roulette = sampler.get_1d();
+  if (roulette) {
+    const float u_roulette = u[3].x;
     const float survive = std::min(1.0f, max_component(p.beta) * p.eta_scale);
     if (!(u_roulette < survive)) return waits_on_shadow;
     p.beta /= survive;

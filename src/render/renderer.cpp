@@ -174,8 +174,7 @@ class TileRenderer {
     Sampler& sampler = chunk.samplers.emplace_back(chunk.sequences[size_t(chunk.pixels_started - 1)], sample_index);
     chunk.pixel_indices[size_t(k)] = pixel_index;
     chunk.sample_indices[size_t(k)] = sample_index;
-    const Vec2d film_u = sampler.get_2d_double();
-    const Vec2d lens_u = sampler.get_2d_double();
+    const auto [film_u, lens_u] = sampler.get_2d_double_pairs<2>();
     const Vec2d raster{double(x) + film_u.x, double(y) + film_u.y};
     const double rx = raster.x - m_centre.x, ry = raster.y - m_centre.y;
     chunk.bins[size_t(k)] = survival_bin((rx * rx + ry * ry) * m_bin_scale2);

@@ -199,6 +199,39 @@ TEST(Sampler, PixelSequenceKeysGiveTheSameValues) {
   }
 }
 
+TEST(Sampler, PairsInLanesAreTheOneByOneDraws) {
+  // get_2d_pairs / get_2d_double_pairs (four dimensions in vector lanes) against get_2d /
+  // get_2d_double on a sampler hashing its own keys, bit for bit, in blocks of 1 to 4 that
+  // walk through the pixel's sequence and past its end (the one-by-one fallback).
+  const PixelSequence sequence(19, 8765);
+  for (uint32_t i = 0; i < 256; ++i) {
+    Sampler lanes(sequence, i), own(19, 8765, i);
+    for (uint32_t block = 0, d = 0; d < PixelSequence::kCachedDimensions + 12; ++block) {
+      auto expect_same = [&](const auto& pairs, bool doubles) {
+        for (const auto& a : pairs) {
+          Vec2d b;
+          if (doubles) {
+            b = own.get_2d_double();
+          } else {
+            const Vec2f f = own.get_2d();
+            b = {double(f.x), double(f.y)};
+          }
+          ASSERT_EQ(double(a.x), b.x) << "sample " << i << ", dimension " << d;
+          ASSERT_EQ(double(a.y), b.y) << "sample " << i << ", dimension " << d;
+          ++d;
+        }
+      };
+      switch (block % 5) {
+        case 0: expect_same(lanes.get_2d_pairs<1>(), false); break;
+        case 1: expect_same(lanes.get_2d_pairs<3>(), false); break;
+        case 2: expect_same(lanes.get_2d_pairs<4>(), false); break;
+        case 3: expect_same(lanes.get_2d_double_pairs<2>(), true); break;
+        default: expect_same(lanes.get_2d_double_pairs<4>(), true); break;
+      }
+    }
+  }
+}
+
 TEST(Sampler, ValuesStayInsideTheUnitSquare) {
   for (uint32_t i = 0; i < 4096; ++i) {
     Sampler s(1, 2, i);
