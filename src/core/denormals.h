@@ -17,10 +17,14 @@ namespace lr {
 // (TBB worker threads run other work too, e.g. exit-pupil tables, which keep IEEE modes).
 class FlushDenormalsScope {
  public:
-  FlushDenormalsScope() {
+  // flush = false: IEEE denormals in the scope (for code that must see both modes).
+  explicit FlushDenormalsScope(bool flush = true) {
 #if defined(__SSE__) || defined(_M_X64)
     m_saved = _mm_getcsr();
-    _mm_setcsr(m_saved | _MM_FLUSH_ZERO_ON | _MM_DENORMALS_ZERO_ON);
+    const unsigned modes = _MM_FLUSH_ZERO_ON | _MM_DENORMALS_ZERO_ON;
+    _mm_setcsr(flush ? m_saved | modes : m_saved & ~modes);
+#else
+    (void)flush;
 #endif
   }
   ~FlushDenormalsScope() {

@@ -67,6 +67,14 @@ class Distribution1D {
   // The largest cell i with cdf[i] <= u (clamped to the cells): upper_bound's answer.
   size_t find_cell(double u) const {
     const size_t n = m_weights.size();
+    if (n <= kCountedCells && u >= 0.0 && u < 1.0) {
+      // A few cells (a scene's handful of emissive triangles): the cdf is non-decreasing, so
+      // the largest i with cdf[i] <= u is the number of cdf[1 .. n - 1] <= u: independent
+      // compares instead of a guide lookup and two searching loops.
+      size_t i = 0;
+      for (size_t k = 1; k < n; ++k) i += m_cdf[k] <= u;
+      return i;
+    }
     if (!m_guide.empty() && u >= 0.0 && u < 1.0) {
       // The guide entry of u's n-th is within a few cells of the answer (one on average); the
       // backward step covers u * n rounding up to the next entry.
@@ -78,6 +86,7 @@ class Distribution1D {
     return find_cell_by_bisection(u);
   }
   size_t find_cell_by_bisection(double u) const;
+  static constexpr size_t kCountedCells = 8;
   std::vector<double> m_weights;
   std::vector<double> m_cdf;  // size n + 1, normalised
   // Guided: m_guide[j] is the cell holding u = j / n, the largest i < n with cdf[i] <= j / n.

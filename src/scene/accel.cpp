@@ -6,12 +6,15 @@
 #include <embree3/rtcore.h>
 
 #include <bit>
+#include <cmath>
 #include <cstring>
+#include <limits>
 #include <mutex>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "core/denormals.h"
 #include "core/error.h"
 #include "scene/texture.h"
 
@@ -109,6 +112,11 @@ struct Accel::Impl {
     const Vec3f* normals = nullptr;
     const Vec2f* texcoords[2] = {nullptr, nullptr};  // null where the mesh has no such set
     const Rgb* colors = nullptr;                     // null without vertex colours
+    // Baked: each triangle's unit geometric normal by its winding order, precomputed by
+    // interaction() itself (a hit then waits on one load instead of a square root and a
+    // division), NaN where it is computed per hit (Accel::precompute_face_normals); null
+    // when not baked.
+    const Vec3f* face_normals = nullptr;
     int material = -1;
     int mesh_index = -1;
     bool baked = true;
@@ -128,6 +136,7 @@ struct Accel::Impl {
   std::vector<InstanceData> instances;
   std::vector<FilterGeometry> filter_geometries;  // stable: reserved before use
   std::vector<std::vector<Vec3f>> baked_normals;  // per instance (empty unless baked with normals)
+  std::vector<std::vector<Vec3f>> face_normals;   // per instance (empty unless baked)
   Vec3f lower, upper;
 
   std::mutex error_mutex;
@@ -213,6 +222,7 @@ Accel::Accel(const Scene& scene, const AccelOptions& options) : m_impl(std::make
   im.top = im.new_scene();
   im.instances.resize(scene.instances.size());
   im.baked_normals.resize(scene.instances.size());
+  im.face_normals.resize(scene.instances.size());
   std::vector<Vec3f> scratch;
   for (size_t i = 0; i < scene.instances.size(); ++i) {
     const MeshInstance& inst = scene.instances[i];
@@ -278,6 +288,8 @@ Accel::Accel(const Scene& scene, const AccelOptions& options) : m_impl(std::make
   }
   rtcCommitScene(im.top);
   im.throw_if_error();
+  for (size_t i = 0; i < scene.instances.size(); ++i)
+    if (im.instances[i].baked && im.instances[i].indices) precompute_face_normals(i);
 
   RTCBounds b;
   rtcGetSceneBounds(im.top, &b);
@@ -408,9 +420,14 @@ SurfaceInteraction Accel::interaction(const Ray3f& ray, const Hit& hit) const {
   // From the barycentrics of world-space vertices: o + t d carries the error of t times |d|,
   // which grows with distance; this stays within a few ulps of the triangle's plane.
   si.position = p[0] * w + p[1] * u + p[2] * v;
-  Vec3f ng = cross(p[1] - p[0], p[2] - p[0]);
-  const float ng_len = length(ng);
-  ng = ng_len > 0 ? ng / ng_len : normalize(-ray.direction);
+  Vec3f ng;
+  if (d.face_normals && !std::isnan(d.face_normals[hit.triangle].x)) {
+    ng = d.face_normals[hit.triangle];
+  } else {
+    ng = cross(p[1] - p[0], p[2] - p[0]);
+    const float ng_len = length(ng);
+    ng = ng_len > 0 ? ng / ng_len : normalize(-ray.direction);
+  }
   const bool toward_ray = dot(ng, ray.direction) < 0;
   si.front_face = toward_ray != d.mirrored;
   si.geometric_normal = toward_ray ? ng : -ng;
@@ -437,6 +454,43 @@ SurfaceInteraction Accel::interaction(const Ray3f& ray, const Hit& hit) const {
   si.triangle = hit.triangle;
   si.instance = hit.instance;
   return si;
+}
+
+// The face normals of baked instance i, from interaction() (face_normals still null): the
+// same instructions as a hit's, so the same bits. A triangle's normal is kept where two hits
+// agree on it, one with IEEE denormals and one with them flushed (the render threads flush
+// them, other callers of interaction() do not) and from two different ray directions (a
+// degenerate triangle's normal is the ray's); elsewhere NaN, computed per hit.
+void Accel::precompute_face_normals(size_t i) {
+  Impl::InstanceData& d = m_impl->instances[i];
+  const Mesh& mesh = m_impl->scene->meshes[size_t(d.mesh_index)];
+  const size_t n = mesh.indices.size() / 3;
+  std::vector<Vec3f>& normals = m_impl->face_normals[i];
+  normals.assign(n, Vec3f{});
+  std::vector<Vec3f> flushed(n);
+  // The unflipped normal: interaction() turns it toward the ray, and front_face says whether
+  // it did (toward_ray = front_face != mirrored).
+  auto normal_of = [&](uint32_t triangle, Vec3f direction) {
+    const SurfaceInteraction si = interaction(Ray3f{{0, 0, 0}, direction}, Hit{1, uint32_t(i), triangle, {0, 0}});
+    return si.front_face != d.mirrored ? si.geometric_normal : -si.geometric_normal;
+  };
+  {
+    const FlushDenormalsScope ieee(false);
+    for (size_t t = 0; t < n; ++t) normals[t] = normal_of(uint32_t(t), {0, 0, 1});
+  }
+  {
+    const FlushDenormalsScope flush(true);
+    for (size_t t = 0; t < n; ++t) flushed[t] = normal_of(uint32_t(t), {0, 1, 0});
+  }
+  constexpr float nan = std::numeric_limits<float>::quiet_NaN();
+  for (size_t t = 0; t < n; ++t) {
+    const Vec3f a = normals[t], b = flushed[t];
+    const bool same = std::bit_cast<uint32_t>(a.x) == std::bit_cast<uint32_t>(b.x) &&
+                      std::bit_cast<uint32_t>(a.y) == std::bit_cast<uint32_t>(b.y) &&
+                      std::bit_cast<uint32_t>(a.z) == std::bit_cast<uint32_t>(b.z);
+    if (!same || !std::isfinite(a.x) || !std::isfinite(a.y) || !std::isfinite(a.z)) normals[t] = {nan, nan, nan};
+  }
+  d.face_normals = normals.data();
 }
 
 const Scene& Accel::scene() const { return *m_impl->scene; }

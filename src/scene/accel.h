@@ -70,13 +70,16 @@ class Accel {
   // they differ). hits (blocked) has rays.size() <= kCoherentBatchMax entries.
   void intersect_each(std::span<const Ray3f> rays, std::span<std::optional<Hit>> hits) const;
   void occluded_each(std::span<const Ray3f> rays, std::span<bool> blocked) const;
-  SurfaceInteraction interaction(const Ray3f& ray, const Hit& hit) const;
+  // (Out of line and kept out of the constructor's inlining: the constructor precomputes
+  // face normals through it, which must be the bits a hit gets.)
+  [[gnu::noipa]] SurfaceInteraction interaction(const Ray3f& ray, const Hit& hit) const;
   const Scene& scene() const;
   // World-space bounds of everything.
   Vec3f bounds_min() const;
   Vec3f bounds_max() const;
 
  private:
+  void precompute_face_normals(size_t instance);
   struct Impl;
   std::unique_ptr<Impl> m_impl;
 };

@@ -10,6 +10,9 @@
 #include <numbers>
 #include <random>
 
+#include "core/denormals.h"
+#include "core/rng.h"
+
 namespace lr {
 namespace {
 
@@ -226,6 +229,51 @@ TEST(Accel, NormalsFaceTheRayAndFrontFaceFollowsWinding) {
   EXPECT_FALSE(si.front_face);
   EXPECT_NEAR(si.geometric_normal.z, -1, 1e-6);
   EXPECT_NEAR(si.shading_normal.z, -1, 1e-6);
+}
+
+// Baked meshes' face normals are precomputed (issue 22); a hit's geometric normal must stay
+// the unit normal of its winding (against double precision), mirrored placements included,
+// and a degenerate triangle keeps the per-hit answer (the normal toward the ray), with
+// denormals flushed or not.
+TEST(Accel, PrecomputedFaceNormalsAreTheWindingsUnitNormals) {
+  Mesh m;
+  m.name = "tris";
+  Pcg32 rng(5);
+  for (int t = 0; t < 200; ++t)
+    for (int k = 0; k < 3; ++k)
+      m.positions.push_back({float(rng.next_double() * 4 - 2), float(rng.next_double() * 4 - 2), float(rng.next_double() * 4 - 2)});
+  m.positions.insert(m.positions.end(), {{0, 0, 0}, {1, 1, 1}, {2, 2, 2}});  // degenerate: collinear
+  for (uint32_t i = 0; i < uint32_t(m.positions.size()); ++i) m.indices.push_back(i);
+  for (const double sx : {1.0, -1.0}) {
+    Scene s = single_mesh_scene(m);
+    s.instances[0].world_from_object.m[0][0] = sx;  // -1: a mirroring placement
+    Accel accel(s);
+    for (const bool flush : {false, true}) {
+      const FlushDenormalsScope mode(flush);
+      for (uint32_t t = 0; t < 201; ++t) {
+        const Vec3f dir = normalize(Vec3f{0.3f, -0.5f, 0.8f});
+        const SurfaceInteraction si = accel.interaction(Ray3f{{0, 0, 0}, dir}, Hit{1, 0, t, {0.25f, 0.25f}});
+        if (t == 200) {
+          EXPECT_NEAR(dot(si.geometric_normal, -dir), 1.0f, 1e-6f);
+          continue;
+        }
+        Vec3d p[3];
+        for (int k = 0; k < 3; ++k) {
+          p[k] = vec_cast<double>(m.positions[3 * t + uint32_t(k)]);
+          p[k].x *= sx;
+        }
+        // The world-space winding's normal, turned toward the ray; a mirroring placement
+        // reverses which side the winding calls front.
+        const Vec3d n = normalize(cross(p[1] - p[0], p[2] - p[0]));
+        const bool toward_ray = dot(n, vec_cast<double>(dir)) < 0;
+        EXPECT_EQ(si.front_face, toward_ray != (sx < 0)) << t;
+        const Vec3d expected = toward_ray ? n : -n;
+        EXPECT_NEAR(si.geometric_normal.x, expected.x, 1e-5) << t;
+        EXPECT_NEAR(si.geometric_normal.y, expected.y, 1e-5) << t;
+        EXPECT_NEAR(si.geometric_normal.z, expected.z, 1e-5) << t;
+      }
+    }
+  }
 }
 
 // Both ways of placing a mesh twice: Embree instances (forced) and baked copies.

@@ -332,6 +332,46 @@ TEST(Distribution1D, GuidedDrawsTheSameCellsAsBisection) {
   }
 }
 
+// A few cells (at most 8) are found by counting the CDF edges at or below u. The same weights
+// with nine zero cells appended have the same CDF over the first cells and are searched by
+// the guide table and by bisection: every u in [0, 1) at the edges, beside them and random
+// must draw the same cell, pmf and remapped u.
+TEST(Distribution1D, FewCellsDrawTheSameCellsAsTheSearches) {
+  Pcg32 rng(29);
+  std::vector<std::vector<double>> sets{{1}, {2, 2}, {0, 0, 2, 0}, {5, 0, 0, 0, 0, 1e-9, 0}, {1, 1, 1, 1, 1, 1, 1, 1}};
+  for (int k = 0; k < 20; ++k) {
+    std::vector<double> w(1 + rng.next_u32() % 8);
+    for (double& x : w) x = rng.next_double() < 0.3 ? 0.0 : rng.next_double();
+    w[rng.next_u32() % w.size()] += 0.5;
+    sets.push_back(w);
+  }
+  for (const std::vector<double>& w : sets) {
+    std::vector<double> padded = w;
+    padded.resize(w.size() + 9, 0.0);
+    const Distribution1D few(w, true), searched(padded), guided(padded, true);
+    std::vector<double> us{0.0, 0x1.fffffffffffffp-1};
+    double edge = 0;
+    for (double x : w) {
+      edge += x / few.total();
+      if (edge < 1) us.insert(us.end(), {edge, std::nextafter(edge, 0.0), std::nextafter(edge, 1.0)});
+    }
+    for (int i = 0; i < 5000; ++i) us.push_back(rng.next_double());
+    for (double u : us) {
+      if (!(u < 1)) continue;  // (an edge's neighbour)
+      double pmf[3], rest[3];
+      const size_t a = few.sample_discrete(u, &pmf[0], &rest[0]);
+      const size_t b = searched.sample_discrete(u, &pmf[1], &rest[1]);
+      const size_t c = guided.sample_discrete(u, &pmf[2], &rest[2]);
+      ASSERT_EQ(a, b) << "u = " << u << ", " << w.size() << " cells";
+      ASSERT_EQ(a, c) << "u = " << u << ", " << w.size() << " cells";
+      ASSERT_EQ(pmf[0], pmf[1]);
+      ASSERT_EQ(pmf[0], pmf[2]);
+      ASSERT_EQ(rest[0], rest[1]);
+      ASSERT_EQ(rest[0], rest[2]);
+    }
+  }
+}
+
 TEST(Distribution2D, PdfMatchesSampleDensityAndIntegratesToOne) {
   const size_t nx = 4, ny = 3;
   std::vector<double> w(nx * ny);
