@@ -89,6 +89,18 @@ bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<H
     }
     return false;
   }
+  // The vertex's sampler dimensions, drawn together: (light selection, BSDF lobe), the
+  // light's point, the BSDF's direction and, from kRouletteFromVertex on, the roulette's
+  // number (the first coordinate of a fourth pair, get_1d()'s value; a path that does not
+  // reach the roulette ends there, so the dimensions it skips are nobody's). Drawn first:
+  // they depend on nothing of the hit, so their multiplications overlap the interaction's
+  // loads instead of following them.
+  const bool scatters = vertex < tr.max_depth, roulette = vertex >= kRouletteFromVertex;
+  std::array<Vec2f, 4> u;
+  if (scatters && roulette)
+    u = sampler.get_2d_pairs<4>();
+  else if (scatters)
+    std::copy_n(sampler.get_2d_pairs<3>().begin(), 3, u.begin());
   if (kGlass && p.in_medium) p.beta *= transmittance(p.sigma_a, hit->t);  // ray.direction is unit: t in metres
   const SurfaceInteraction si = tr.accel.interaction(p.ray, *hit);
   const Vec3f wo = -p.ray.direction;
@@ -105,20 +117,10 @@ bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<H
       p.radiance += p.beta * le * w;
     }
   }
-  if (vertex >= tr.max_depth) return false;
+  if (!scatters) return false;
 
   const Framef frame = Framef::from_normal(si.shading_normal);
   const BsdfAtWo bsdf = prepare_bsdf(tr.materials.bsdf_at(si), frame.to_local(wo));
-  // The vertex's sampler dimensions, drawn together: (light selection, BSDF lobe), the
-  // light's point, the BSDF's direction and, from kRouletteFromVertex on, the roulette's
-  // number (the first coordinate of a fourth pair, get_1d()'s value; a path that does not
-  // reach the roulette ends here, so the dimensions it skips are nobody's).
-  const bool roulette = vertex >= kRouletteFromVertex;
-  std::array<Vec2f, 4> u;
-  if (roulette)
-    u = sampler.get_2d_pairs<4>();
-  else
-    std::copy_n(sampler.get_2d_pairs<3>().begin(), 3, u.begin());
   const Vec2f u_choice = u[0], u_light = u[1], u_bsdf = u[2];
   // Rays that leave this vertex to the side the geometric normal faces (reflections)
   // share one offset origin; transmissions start on the other side.
