@@ -233,7 +233,10 @@ class Sampler {
     // bits_to_unit_float: the top 24 bits convert exactly (as signed, which they fit).
     const F32x4 x = __builtin_convertvector(I32x4(b.x >> 8), F32x4) * 0x1p-24f;
     const F32x4 y = __builtin_convertvector(I32x4(b.y >> 8), F32x4) * 0x1p-24f;
-    for (size_t i = 0; i < N; ++i) out[i] = {x[i], y[i]};
+    // Interleaved into (x, y) pairs and stored whole (element by element, the caller's wider
+    // loads of the array would wait for store forwarding to fail).
+    const F32x4 pairs[2] = {__builtin_shuffle(x, y, I32x4{0, 4, 1, 5}), __builtin_shuffle(x, y, I32x4{2, 6, 3, 7})};
+    std::memcpy(out.data(), pairs, sizeof out);
     return out;
   }
   template <size_t N>

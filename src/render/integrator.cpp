@@ -66,13 +66,26 @@ struct PathState {
 // kBesideLightTracing: the camera's share of --integrator light (see integrator.h); the
 // constant folds the share's tests away from the plain path tracer.
 //
-// One vertex of path p: the hit of p.ray (nullopt: it left the scene) at path vertex `vertex`.
+// A path vertex's sampler dimensions (Sampler::get_2d_pairs): (light selection, BSDF lobe),
+// the light's point, the BSDF's direction and, from kRouletteFromVertex on, the roulette's
+// number (the first coordinate of a fourth pair: get_1d()'s value; a path that does not reach
+// the roulette ends there, so the dimensions it skips are nobody's).
+using VertexDraws = std::array<Vec2f, 4>;
+void draw_vertex_dimensions(Sampler& sampler, int vertex, VertexDraws* u) {
+  if (vertex >= kRouletteFromVertex)
+    *u = sampler.get_2d_pairs<4>();
+  else
+    std::copy_n(sampler.get_2d_pairs<3>().begin(), 3, u->begin());
+}
+
+// One vertex of path p: the hit of p.ray (nullopt: it left the scene) at path vertex `vertex`,
+// with the vertex's draws u (unset beyond tr.max_depth).
 // Adds what the hit emits, draws the vertex's light sample and BSDF sample, and leaves the
 // continuation in p.ray (p.continues). Returns whether the light sample waits on *shadow:
 // if that ray is not blocked, p.radiance += p.nee_product * p.nee_scale.
 template <bool kGlass, bool kBesideLightTracing>
-bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<Hit>& hit, int vertex, Sampler& sampler,
-                       Ray3f* shadow) {
+bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<Hit>& hit, int vertex,
+                       const VertexDraws& u, Ray3f* shadow) {
   const bool use_nee = tr.transport != LightTransport::BsdfSamplingOnly;
   const bool use_bsdf_hits = tr.transport != LightTransport::LightSamplingOnly;
   p.continues = false;
@@ -89,18 +102,7 @@ bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<H
     }
     return false;
   }
-  // The vertex's sampler dimensions, drawn together: (light selection, BSDF lobe), the
-  // light's point, the BSDF's direction and, from kRouletteFromVertex on, the roulette's
-  // number (the first coordinate of a fourth pair, get_1d()'s value; a path that does not
-  // reach the roulette ends there, so the dimensions it skips are nobody's). Drawn first:
-  // they depend on nothing of the hit, so their multiplications overlap the interaction's
-  // loads instead of following them.
   const bool scatters = vertex < tr.max_depth, roulette = vertex >= kRouletteFromVertex;
-  std::array<Vec2f, 4> u;
-  if (scatters && roulette)
-    u = sampler.get_2d_pairs<4>();
-  else if (scatters)
-    std::copy_n(sampler.get_2d_pairs<3>().begin(), 3, u.begin());
   if (kGlass && p.in_medium) p.beta *= transmittance(p.sigma_a, hit->t);  // ray.direction is unit: t in metres
   const SurfaceInteraction si = tr.accel.interaction(p.ray, *hit);
   const Vec3f wo = -p.ray.direction;
@@ -214,6 +216,7 @@ void trace_paths_in(const PathTracer& tr, std::span<const Ray3f> camera_rays, st
   std::array<Ray3f, kPathWavefrontMax> rays;
   std::array<uint8_t, kPathWavefrontMax> waiting;  // the paths whose shadow rays are in `rays`
   std::array<bool, kPathWavefrontMax> blocked;
+  std::array<VertexDraws, kPathWavefrontMax> draws;  // the live paths' draws, in `live` order
   for (size_t i = 0; i < n; ++i) {
     paths[i].ray = camera_rays[i];
     hits[i] = first_hits[i];
@@ -223,9 +226,14 @@ void trace_paths_in(const PathTracer& tr, std::span<const Ray3f> camera_rays, st
   uint64_t rays_traced = 0;
   for (int vertex = 1; live_count > 0; ++vertex) {
     rays_traced += live_count;  // the rays that found these hits (or missed)
+    // The live paths' sampler draws first, in a loop of their own: they depend on nothing of
+    // the hits, and the paths' chains of multiplications run side by side (inside each
+    // path's vertex they were a chain that the rest waited on).
+    if (vertex < tr.max_depth)
+      for (size_t j = 0; j < live_count; ++j) draw_vertex_dimensions(*samplers[live[j]], vertex, &draws[j]);
     size_t shadow_count = 0;
     for (size_t j = 0; j < live_count; ++j)
-      if (scatter_at_vertex<kGlass, kBesideLightTracing>(tr, paths[live[j]], hits[j], vertex, *samplers[live[j]],
+      if (scatter_at_vertex<kGlass, kBesideLightTracing>(tr, paths[live[j]], hits[j], vertex, draws[j],
                                                          &rays[shadow_count]))
         waiting[shadow_count++] = live[j];
     tr.accel.occluded_each(std::span(rays.data(), shadow_count), std::span(blocked.data(), shadow_count));
