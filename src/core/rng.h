@@ -235,7 +235,7 @@ class Sampler {
     const F32x4 y = __builtin_convertvector(I32x4(b.y >> 8), F32x4) * 0x1p-24f;
     // Interleaved into (x, y) pairs and stored whole (element by element, the caller's wider
     // loads of the array would wait for store forwarding to fail).
-    const F32x4 pairs[2] = {__builtin_shuffle(x, y, I32x4{0, 4, 1, 5}), __builtin_shuffle(x, y, I32x4{2, 6, 3, 7})};
+    const F32x4 pairs[2] = {__builtin_shufflevector(x, y, 0, 4, 1, 5), __builtin_shufflevector(x, y, 2, 6, 3, 7)};
     std::memcpy(out.data(), pairs, sizeof out);
     return out;
   }
