@@ -80,7 +80,9 @@ class Accel {
   // they differ). hits (blocked) has rays.size() <= kCoherentBatchMax entries.
   void intersect_each(std::span<const Ray3f> rays, std::span<std::optional<Hit>> hits) const;
   void occluded_each(std::span<const Ray3f> rays, std::span<bool> blocked) const;
-  SurfaceInteraction interaction(const Ray3f& ray, const Hit& hit) const;
+  // (Out of line and kept out of the constructor's inlining: the constructor precomputes
+  // face normals through it, which must be the bits a hit gets.)
+  [[gnu::noipa]] SurfaceInteraction interaction(const Ray3f& ray, const Hit& hit) const;
   // Whether a camera ray arriving at si (an interaction() of this Accel) from the side
   // toward_camera points to meets its surface: false only for a single-sided material seen
   // from behind (Visibility).
@@ -91,6 +93,7 @@ class Accel {
   Vec3f bounds_max() const;
 
  private:
+  void precompute_face_normals(size_t instance);
   struct Impl;
   std::unique_ptr<Impl> m_impl;
 };

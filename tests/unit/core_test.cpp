@@ -199,6 +199,39 @@ TEST(Sampler, PixelSequenceKeysGiveTheSameValues) {
   }
 }
 
+TEST(Sampler, PairsInLanesAreTheOneByOneDraws) {
+  // get_2d_pairs / get_2d_double_pairs (four dimensions in vector lanes) against get_2d /
+  // get_2d_double on a sampler hashing its own keys, bit for bit, in blocks of 1 to 4 that
+  // walk through the pixel's sequence and past its end (the one-by-one fallback).
+  const PixelSequence sequence(19, 8765);
+  for (uint32_t i = 0; i < 256; ++i) {
+    Sampler lanes(sequence, i), own(19, 8765, i);
+    for (uint32_t block = 0, d = 0; d < PixelSequence::kCachedDimensions + 12; ++block) {
+      auto expect_same = [&](const auto& pairs, bool doubles) {
+        for (const auto& a : pairs) {
+          Vec2d b;
+          if (doubles) {
+            b = own.get_2d_double();
+          } else {
+            const Vec2f f = own.get_2d();
+            b = {double(f.x), double(f.y)};
+          }
+          ASSERT_EQ(double(a.x), b.x) << "sample " << i << ", dimension " << d;
+          ASSERT_EQ(double(a.y), b.y) << "sample " << i << ", dimension " << d;
+          ++d;
+        }
+      };
+      switch (block % 5) {
+        case 0: expect_same(lanes.get_2d_pairs<1>(), false); break;
+        case 1: expect_same(lanes.get_2d_pairs<3>(), false); break;
+        case 2: expect_same(lanes.get_2d_pairs<4>(), false); break;
+        case 3: expect_same(lanes.get_2d_double_pairs<2>(), true); break;
+        default: expect_same(lanes.get_2d_double_pairs<4>(), true); break;
+      }
+    }
+  }
+}
+
 TEST(Sampler, ValuesStayInsideTheUnitSquare) {
   for (uint32_t i = 0; i < 4096; ++i) {
     Sampler s(1, 2, i);
@@ -295,6 +328,46 @@ TEST(Distribution1D, GuidedDrawsTheSameCellsAsBisection) {
       ASSERT_EQ(a, b) << "u = " << u << ", " << w.size() << " cells";
       ASSERT_EQ(pmf_a, pmf_b);
       ASSERT_EQ(rest_a, rest_b);
+    }
+  }
+}
+
+// A few cells (at most 8) are found by counting the CDF edges at or below u. The same weights
+// with nine zero cells appended have the same CDF over the first cells and are searched by
+// the guide table and by bisection: every u in [0, 1) at the edges, beside them and random
+// must draw the same cell, pmf and remapped u.
+TEST(Distribution1D, FewCellsDrawTheSameCellsAsTheSearches) {
+  Pcg32 rng(29);
+  std::vector<std::vector<double>> sets{{1}, {2, 2}, {0, 0, 2, 0}, {5, 0, 0, 0, 0, 1e-9, 0}, {1, 1, 1, 1, 1, 1, 1, 1}};
+  for (int k = 0; k < 20; ++k) {
+    std::vector<double> w(1 + rng.next_u32() % 8);
+    for (double& x : w) x = rng.next_double() < 0.3 ? 0.0 : rng.next_double();
+    w[rng.next_u32() % w.size()] += 0.5;
+    sets.push_back(w);
+  }
+  for (const std::vector<double>& w : sets) {
+    std::vector<double> padded = w;
+    padded.resize(w.size() + 9, 0.0);
+    const Distribution1D few(w, true), searched(padded), guided(padded, true);
+    std::vector<double> us{0.0, 0x1.fffffffffffffp-1};
+    double edge = 0;
+    for (double x : w) {
+      edge += x / few.total();
+      if (edge < 1) us.insert(us.end(), {edge, std::nextafter(edge, 0.0), std::nextafter(edge, 1.0)});
+    }
+    for (int i = 0; i < 5000; ++i) us.push_back(rng.next_double());
+    for (double u : us) {
+      if (!(u < 1)) continue;  // (an edge's neighbour)
+      double pmf[3], rest[3];
+      const size_t a = few.sample_discrete(u, &pmf[0], &rest[0]);
+      const size_t b = searched.sample_discrete(u, &pmf[1], &rest[1]);
+      const size_t c = guided.sample_discrete(u, &pmf[2], &rest[2]);
+      ASSERT_EQ(a, b) << "u = " << u << ", " << w.size() << " cells";
+      ASSERT_EQ(a, c) << "u = " << u << ", " << w.size() << " cells";
+      ASSERT_EQ(pmf[0], pmf[1]);
+      ASSERT_EQ(pmf[0], pmf[2]);
+      ASSERT_EQ(rest[0], rest[1]);
+      ASSERT_EQ(rest[0], rest[2]);
     }
   }
 }
