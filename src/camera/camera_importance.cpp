@@ -106,10 +106,13 @@ CameraImportance::CameraImportance(const Camera& camera, bool entrance_tables) :
     m_film_area_mm2 = r->film.width_mm() * r->film.height_mm();
     m_pixel_area_mm2 = m_film_area_mm2 / (double(r->film.width_px) * double(r->film.height_px));
     if (r->lens->reflections().max_reflections == 2) m_ghost_paths = r->lens->two_reflection_paths_from_scene();
+    // Joins need only the lines that land on the film (its circumscribed circle).
+    const double film_radius_mm = 0.5 * std::hypot(r->film.width_mm(), r->film.height_mm());
     if (entrance_tables)
-      m_entrance = r->entrance ? r->entrance
-                               : std::make_shared<const EntrancePupilBounds>(r->lens->sequential(), m_front_plane_z_mm,
-                                                                             m_front_radius_mm);
+      m_entrance = r->entrance && r->entrance->film_radius_mm() == film_radius_mm
+                       ? r->entrance
+                       : std::make_shared<const EntrancePupilBounds>(r->lens->sequential(), m_front_plane_z_mm,
+                                                                     m_front_radius_mm, film_radius_mm);
   }
 }
 

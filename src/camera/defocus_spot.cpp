@@ -41,8 +41,10 @@ DefocusSpot::DefocusSpot(const RealisticCamera& camera)
   m_front_plane_z_mm = front.vertex_z_mm - sag_min + kCapMarginMm;
   m_front_z_min_mm = front.vertex_z_mm - sag_max - kCapMarginMm;
   m_front_radius_mm = front.aperture_radius_mm;
-  m_entrance = camera.entrance ? camera.entrance
-                               : std::make_shared<const EntrancePupilBounds>(*camera.lens, m_front_plane_z_mm, m_front_radius_mm);
+  // The whole spot, wherever on the film plane it lands: bounds not limited to the film.
+  m_entrance = camera.entrance && std::isinf(camera.entrance->film_radius_mm())
+                   ? camera.entrance
+                   : std::make_shared<const EntrancePupilBounds>(*camera.lens, m_front_plane_z_mm, m_front_radius_mm);
 }
 
 std::optional<double> DefocusSpot::diameter_mm(Vec3f point) const {

@@ -124,8 +124,9 @@ std::optional<Vec2d> FrontPlaneRegion::sample(Vec2d u) const {
   return std::nullopt;
 }
 
-EntrancePupilBounds::EntrancePupilBounds(const LensSystem& lens, double plane_z_mm, double clear_radius_mm)
-    : m_plane_z_mm(plane_z_mm), m_build_radius_mm(kBuildRadiusFactor * clear_radius_mm),
+EntrancePupilBounds::EntrancePupilBounds(const LensSystem& lens, double plane_z_mm, double clear_radius_mm,
+                                         double film_radius_mm)
+    : m_plane_z_mm(plane_z_mm), m_build_radius_mm(kBuildRadiusFactor * clear_radius_mm), m_film_radius_mm(film_radius_mm),
       m_centre(kAngleBins, 0.0), m_radius(kAngleBins, -1.0),
       m_pair_centre{std::vector<double>(kAngleBins, 0.0), std::vector<double>(kAngleBins, 0.0)},
       m_pair_radius{std::vector<double>(kAngleBins, -1.0), std::vector<double>(kAngleBins, -1.0)} {
@@ -152,7 +153,11 @@ EntrancePupilBounds::EntrancePupilBounds(const LensSystem& lens, double plane_z_
         const double wavelength_nm = dispersive ? 380.0 + 400.0 * rng.next_double() : kWavelengthD_nm;
         LensRay out;
         const TraceOutcome t = lens.trace_from_scene({{p.x, p.y, m_plane_z_mm}, -w}, &out, nullptr, wavelength_nm);
-        if (t.passed() && out.direction.z < 0) passed.push_back(p);
+        if (!t.passed() || !(out.direction.z < 0)) continue;
+        // Where it meets the film plane (z = 0).
+        const double t_film = -out.origin.z / out.direction.z;
+        if (std::hypot(out.origin.x + t_film * out.direction.x, out.origin.y + t_film * out.direction.y) <= m_film_radius_mm)
+          passed.push_back(p);
       }
       if (passed.empty()) return;
       double x_lo = passed[0].x, x_hi = passed[0].x;

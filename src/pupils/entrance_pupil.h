@@ -30,6 +30,7 @@
 // disk_for spreads the one, and joins draw uniformly in their intersection
 // (FrontPlaneRegion: rejection from the smaller disk, the intersection's area analytic).
 #pragma once
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -79,8 +80,12 @@ class EntrancePupilBounds {
   static constexpr int kRefinements = 3;
 
   // plane_z_mm: the front plane (in front of the front cap); clear_radius_mm: the front
-  // cap's clear semi-aperture. The lens's current stop, iris and film distance hold.
-  EntrancePupilBounds(const LensSystem& lens, double plane_z_mm, double clear_radius_mm);
+  // cap's clear semi-aperture. The lens's current stop, iris and film distance hold. A trial
+  // line counts as passing only where it lands on the film plane within film_radius_mm of
+  // the axis (the film's circumscribed circle: a join's line elsewhere lands off the film;
+  // infinite: wherever it lands, as the defocus spot of a point wants it).
+  EntrancePupilBounds(const LensSystem& lens, double plane_z_mm, double clear_radius_mm,
+                      double film_radius_mm = std::numeric_limits<double>::infinity());
 
   // A disk on the front plane that holds every point whose line from y passes the lens;
   // `enclosing` is a disk centred on the axis known to hold them all (the caller's bound).
@@ -92,6 +97,7 @@ class EntrancePupilBounds {
   std::optional<FrontPlaneRegion> region_for(Vec3d y_mm, double enclosing_radius_mm) const;
 
   double passing_radius_mm(int bin) const { return m_radius[size_t(bin)]; }  // < 0: nothing passes
+  double film_radius_mm() const { return m_film_radius_mm; }
   double passing_centre_mm(int bin) const { return m_centre[size_t(bin)]; }
 
  private:
@@ -110,7 +116,7 @@ class EntrancePupilBounds {
   std::optional<FrontPlaneDisk> spread_disk(const DirectionSpread& spread, const std::vector<double>& centre,
                                             const std::vector<double>& radius) const;
 
-  double m_plane_z_mm, m_build_radius_mm;
+  double m_plane_z_mm, m_build_radius_mm, m_film_radius_mm;
   std::vector<double> m_centre, m_radius;  // per angle bin; radius < 0 where nothing passed
   // Per angle bin, the pair of disks (centres on the meridian) whose intersection holds the
   // passing points; radius < 0 where nothing passed (then m_radius is too).

@@ -412,6 +412,55 @@ TEST(LightTracing, JoinsThroughTheEntrancePupilBoundsMostlyPassAndLoseNothing) {
   }
 }
 
+// The joins' bounds hold only the lines that land on the film's circumscribed circle
+// (EntrancePupilBounds' film radius). Toward the film's corner, where part of a point's
+// light lands beside the film, nothing that lands on it is lost: the same mean weight as
+// joins over the whole enclosing disk, within 4 standard errors; and from a point well
+// beyond the film's field neither finds any.
+TEST(LightTracing, JoinBoundsKeepEveryJoinThatLandsOnTheFilmAtItsCorner) {
+  auto lens = std::make_shared<LensSystem>(load_lens_file("lenses/dgauss.dat"), 36.36);
+  lens->set_film_distance_mm(film_distance_for_focus(*lens, 3.0));
+  FilmGeometry film;
+  film.width_px = 36;
+  film.height_px = 24;
+  film.diagonal_mm = 30;  // inside the lens's field, which light passes far beyond the corner
+  const Camera camera = make_realistic_camera(Mat4::identity(), lens, film, LensSampling::RearElement);
+  const CameraImportance bounded(camera), plain(camera, false);
+  // The corner's chief ray: tan 0.29 (15 mm over the film distance, ~51 mm).
+  // A point at 0.6 m (its blur spot some 2 mm across): at 80%, 90% and 95% of the corner's
+  // direction the spot reaches past the corner (measured: 48%, 29% and 3% of the plain
+  // joins land on the film where 66%, 42% and 5% of the bounded ones do).
+  for (const double share : {0.8, 0.9, 0.95, 1.5}) {
+    SCOPED_TRACE("share of the half-diagonal " + std::to_string(share));
+    const double tan_field = 0.29 * share;
+    const Vec3f y{float(0.6 * tan_field * 0.8321), float(0.6 * tan_field * 0.5547), -0.6f};  // the corner's azimuth
+    constexpr int kN = 100000;
+    Pcg32 rng(29);
+    int passed = 0, passed_plain = 0;
+    double sum_bounded = 0, sum2_bounded = 0, sum_plain = 0, sum2_plain = 0;
+    for (int i = 0; i < kN; ++i) {
+      if (const auto c = bounded.connect(y, {rng.next_double(), rng.next_double()}, kWavelengthD_nm)) {
+        ++passed;
+        sum_bounded += c->weight, sum2_bounded += c->weight * c->weight;
+      }
+      if (const auto c = plain.connect(y, {rng.next_double(), rng.next_double()}, kWavelengthD_nm)) {
+        ++passed_plain;
+        sum_plain += c->weight, sum2_plain += c->weight * c->weight;
+      }
+    }
+    const double m_b = sum_bounded / kN, m_p = sum_plain / kN;
+    const double se = std::sqrt((sum2_bounded / kN - m_b * m_b) / kN + (sum2_plain / kN - m_p * m_p) / kN);
+    if (share > 1.2) {
+      EXPECT_EQ(passed, 0);
+      EXPECT_EQ(passed_plain, 0);
+      continue;
+    }
+    ASSERT_GT(m_p, 0.0);
+    EXPECT_LT(std::abs(m_b - m_p), 4 * se) << "bounded " << m_b << ", plain " << m_p;
+    EXPECT_GE(passed, passed_plain);
+  }
+}
+
 // A film -> scene ray through the double Gauss, followed back from a scene point on it by
 // the scene -> film tracer, lands on the film point it started from.
 TEST(LightTracing, SceneToFilmTraceReturnsToTheFilmPoint) {
