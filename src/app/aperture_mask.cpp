@@ -1,5 +1,7 @@
 #include "app/aperture_mask.h"
 
+#include <CLI/CLI.hpp>
+
 #include "core/error.h"
 #include "io/image_io.h"
 

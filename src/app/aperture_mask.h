@@ -4,7 +4,7 @@
 #include <memory>
 #include <string>
 
-#include <CLI/CLI.hpp>
+#include "app/cli_fwd.h"
 
 #include "optics/iris.h"
 

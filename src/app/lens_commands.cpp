@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include <CLI/CLI.hpp>
+
 #include "app/json_text.h"
 #include "app/lens_tool_options.h"
 #include "core/error.h"

@@ -2,7 +2,7 @@
 #pragma once
 #include <string>
 
-#include <CLI/CLI.hpp>
+#include "app/cli_fwd.h"
 
 #include "app/lens_tool_options.h"
 #include "optics/lens_system.h"

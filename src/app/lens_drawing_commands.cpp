@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include <CLI/CLI.hpp>
+
 #include "app/lens_tool_options.h"
 #include "core/error.h"
 #include "io/image_io.h"

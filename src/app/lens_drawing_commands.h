@@ -1,6 +1,6 @@
 // `lensrender lens draw|plot`: pictures of a lens and charts of its imaging (issue 5).
 #pragma once
-#include <CLI/CLI.hpp>
+#include "app/cli_fwd.h"
 
 namespace lr {
 

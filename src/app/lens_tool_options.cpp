@@ -6,6 +6,8 @@
 #include <optional>
 #include <string>
 
+#include <CLI/CLI.hpp>
+
 #include "app/aperture_mask.h"
 #include "core/error.h"
 #include "io/output_file.h"

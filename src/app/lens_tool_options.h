@@ -1,7 +1,7 @@
 // The options every `lensrender lens ...` tool shares (LENS, --lens-format, --aperture,
 // --film and the iris) and opening the lens they name, validated one way for all tools.
 #pragma once
-#include <CLI/CLI.hpp>
+#include "app/cli_fwd.h"
 
 #include <optional>
 #include <ostream>

@@ -9,6 +9,8 @@
 
 #include <tbb/parallel_for.h>
 
+#include <CLI/CLI.hpp>
+
 #include "app/image_writer.h"
 #include "app/option_values.h"
 #include "app/output_files.h"

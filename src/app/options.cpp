@@ -4,6 +4,8 @@
 #include <cmath>
 #include <functional>
 
+#include <CLI/CLI.hpp>
+
 #include "app/aperture_mask.h"
 #include "core/error.h"
 #include "optics/lens_system.h"

@@ -9,6 +9,8 @@
 #include <memory>
 #include <vector>
 
+#include <CLI/CLI.hpp>
+
 #include "app/output_files.h"
 #include "app/partial_render_file.h"
 #include "app/render_plan.h"

@@ -10,7 +10,7 @@
 #pragma once
 #include <string>
 
-#include <CLI/CLI.hpp>
+#include "app/cli_fwd.h"
 
 #include "app/options.h"
 

@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <CLI/CLI.hpp>
+
 #include "app/contact_sheet.h"
 #include "app/lens_scaling.h"
 #include "app/memory_budget.h"

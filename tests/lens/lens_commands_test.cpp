@@ -10,6 +10,8 @@
 #include <regex>
 #include <sstream>
 
+#include <CLI/CLI.hpp>
+
 #include "app/lens_commands.h"
 #include "app/ray_dump.h"
 #include "core/error.h"
