@@ -339,7 +339,9 @@ struct BatchSurface {
 
 // `asphere` holds the even asphere's crossings (intersect_even_asphere_batch), else null;
 // with EtaPerRay each ray refracts with its own eta (surface.eta_per_ray: spectral batches).
-template <SurfaceKind Kind, bool Refracts, bool NearRoot, bool EtaPerRay = false>
+// TowardScene false: the rays travel toward the film (trace_from_scene_batch), and Snell's
+// law takes the incident cosine against the normal's opposite, as trace<false> does.
+template <SurfaceKind Kind, bool Refracts, bool NearRoot, bool EtaPerRay = false, bool TowardScene = true>
 __attribute__((always_inline)) inline void trace_batch_loop(const BatchSurface& surface, int n, double* __restrict ox,
                                                             double* __restrict oy, double* __restrict oz,
                                                             double* __restrict dx, double* __restrict dy,
@@ -363,7 +365,7 @@ __attribute__((always_inline)) inline void trace_batch_loop(const BatchSurface& 
     // 1. Intersection.
     SurfaceCrossing crossing;
     if constexpr (kFlat) crossing = intersect_flat(zr, uz);
-    else if constexpr (kConic) crossing = intersect_conic<true>(conic_c, conic_factor, x, y, zr, ux, uy, uz);
+    else if constexpr (kConic) crossing = intersect_conic<TowardScene>(conic_c, conic_factor, x, y, zr, ux, uy, uz);
     else if constexpr (kAsphere) crossing = {asphere->t[i], true};  // a NaN t (none found) is a miss below
     else crossing = intersect_sphere<NearRoot>(radius, x, y, zr, ux, uy, uz);
     const double t = crossing.t;
@@ -390,7 +392,9 @@ __attribute__((always_inline)) inline void trace_batch_loop(const BatchSurface& 
       const double cos_i = nx * ux + ny * uy + nz * uz;
       const double sin2_t = eta * eta * (1.0 - cos_i * cos_i);
       const double cos_t = std::sqrt(std::max(1.0 - sin2_t, 0.0));
-      const double k = cos_t - eta * cos_i;
+      // Toward the scene the incident ray runs along the normal (cos_i > 0): k = cos_t -
+      // eta cos_i; toward the film against it, and with cos_i' = -cos_i, k = eta cos_i' - cos_t.
+      const double k = TowardScene ? cos_t - eta * cos_i : -(cos_t + eta * cos_i);
       new_code = new_code != 0 ? new_code : (sin2_t > 1.0 ? tir_code : 0);
       vx = eta * ux + k * nx;
       vy = eta * uy + k * ny;
@@ -457,6 +461,36 @@ void trace_batch_aspheric_surface(const BatchSurface& s, int n, double* __restri
     return trace_batch_loop<kAsphere, true, false, true>(s, n, ox, oy, oz, dx, dy, dz, code, died_at, &crossings);
   if (s.refracts) return trace_batch_loop<kAsphere, true, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at, &crossings);
   return trace_batch_loop<kAsphere, false, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at, &crossings);
+}
+
+// trace_batch_surface and its conic case for rays travelling toward the film
+// (trace_from_scene_batch), in a function of its own so that the film -> scene code stays
+// as it was.
+__attribute__((target_clones("avx512f", "avx2", "default")))
+void trace_batch_surface_toward_film(const BatchSurface& s, int n, double* __restrict ox, double* __restrict oy,
+                                     double* __restrict oz, double* __restrict dx, double* __restrict dy,
+                                     double* __restrict dz, int* __restrict code, int* __restrict died_at) {
+  constexpr SurfaceKind kSphere = SurfaceKind::Sphere, kFlat = SurfaceKind::Flat, kConic = SurfaceKind::Conic;
+  const bool per_ray = s.refracts && s.eta_per_ray != nullptr;
+  if (s.shape.kind == kConic) {
+    if (per_ray) return trace_batch_loop<kConic, true, false, true, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+    if (s.refracts) return trace_batch_loop<kConic, true, false, false, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+    return trace_batch_loop<kConic, false, false, false, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+  }
+  if (s.shape.kind == kFlat) {
+    if (per_ray) return trace_batch_loop<kFlat, true, false, true, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+    if (s.refracts) return trace_batch_loop<kFlat, true, false, false, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+    return trace_batch_loop<kFlat, false, false, false, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+  }
+  const bool near = sphere_near_root(s.shape.radius_mm, false);
+  if (per_ray)
+    return near ? trace_batch_loop<kSphere, true, true, true, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at)
+                : trace_batch_loop<kSphere, true, false, true, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+  if (s.refracts)
+    return near ? trace_batch_loop<kSphere, true, true, false, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at)
+                : trace_batch_loop<kSphere, true, false, false, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
+  return near ? trace_batch_loop<kSphere, false, true, false, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at)
+              : trace_batch_loop<kSphere, false, false, false, false>(s, n, ox, oy, oz, dx, dy, dz, code, died_at);
 }
 
 }  // namespace
@@ -711,6 +745,58 @@ void LensSystem::apply_iris_batch(LensRayBatch& batch, int* code) const {
 TraceOutcome LensSystem::trace_from_scene(const LensRay& in, LensRay* out, std::vector<LensHit>* path,
                                           double wavelength_nm) const {
   return trace<false>(in, out, path, wavelength_nm);
+}
+
+void LensSystem::trace_from_scene_batch(LensRayBatch& batch) const {
+  LR_CHECK(batch.count >= 0 && batch.count <= LensRayBatch::kCapacity);
+  const int n = batch.count;
+  const bool per_ray = batch.spectral && m_dispersive;
+  // The even asphere's batched root search runs toward the scene only: such a lens takes the
+  // scalar trace, ray by ray.
+  const bool vector_shapes = std::none_of(m_trace.begin(), m_trace.end(), [](const TraceSurface& t) {
+    return t.shape.kind == SurfaceKind::EvenAsphere;
+  });
+  if (!vector_shapes) {
+    for (int i = 0; i < n; ++i) {
+      LensRay out;
+      const TraceOutcome t = trace<false>(batch.ray(i), &out, nullptr, per_ray ? batch.wavelength_nm[i] : kWavelengthD_nm);
+      batch.fate[i] = t.fate, batch.surface[i] = t.surface, batch.transmission[i] = t.transmission;
+      if (t.passed()) batch.set(i, out);
+    }
+    return;
+  }
+  alignas(64) int code[LensRayBatch::kCapacity] = {};
+  for (int i = 0; i < n; ++i) batch.surface[i] = -1, batch.transmission[i] = 1.0;
+  // As trace_from_film_batch, front to back: the scene side of one surface is the film side
+  // of the one before (index 0's scene side is air).
+  IndexTable::Positions positions;
+  alignas(64) double index_buffers[2][LensRayBatch::kCapacity];
+  double* n_scene_side = index_buffers[0];
+  double* n_film_side = index_buffers[1];
+  alignas(64) double eta_per_ray[LensRayBatch::kCapacity];
+  if (per_ray) {
+    IndexTable::locate(batch.wavelength_nm, n, positions);
+    medium_indices(m_trace.front().medium_in_front, positions, n_scene_side);
+  }
+  for (int i = 0; i < int(m_trace.size()); ++i) {
+    const TraceSurface& t = m_trace[i];
+    if (per_ray) {
+      medium_indices(t.medium_behind, positions, n_film_side);
+      for (int j = 0; j < n; ++j) eta_per_ray[j] = n_scene_side[j] / n_film_side[j];
+      std::swap(n_scene_side, n_film_side);
+    }
+    const BatchSurface s{.vertex_z = t.vertex_z_mm,
+                         .shape = t.shape,
+                         .aperture_radius2 = t.aperture_radius2_mm2,
+                         .eta = t.eta_from_scene,
+                         .eta_per_ray = per_ray ? eta_per_ray : nullptr,
+                         .refracts = t.refracts,
+                         .block_code = 1 + int(t.block_fate),
+                         .index = i};
+    trace_batch_surface_toward_film(s, n, batch.ox, batch.oy, batch.oz, batch.dx, batch.dy, batch.dz, code, batch.surface);
+    if (t.iris) apply_iris_batch(batch, code);
+  }
+  for (int i = 0; i < n; ++i) batch.fate[i] = code[i] == 0 ? RayFate::Passed : RayFate(code[i] - 1);
 }
 
 }  // namespace lr

@@ -268,6 +268,11 @@ class LensSystem {
   // rays are traced as trace_from_film_reflecting with the streams of batch.reflection_key:
   // in the vector code up to the first reflection each one draws, and from there alone.
   void trace_from_film_batch(LensRayBatch& batch) const;
+  // trace_from_scene for batch.count rays at once, the mirror image of trace_from_film_batch
+  // (the sequential trace, whatever the reflections; same fates and results to rounding):
+  // for rays drawn by the thousand, such as the entrance-pupil bounds' trials. A lens with
+  // an even asphere is traced ray by ray.
+  void trace_from_scene_batch(LensRayBatch& batch) const;
 
  private:
   // Per-surface constants of the tracer, kept in file order (see lens_system.cpp).

@@ -144,20 +144,31 @@ EntrancePupilBounds::EntrancePupilBounds(const LensSystem& lens, double plane_z_
       // The first stage is stratified over the build disk (kFirstGridSide^2 cells, one trial
       // each), so that a passing region larger than a cell is not missed by chance.
       const int trials = stage == 0 ? kFirstGridSide * kFirstGridSide : stage + 1 < kStages ? kTrialsPerStage : kFinalTrials;
-      for (int i = 0; i < trials; ++i) {
-        const double alpha = (bin + rng.next_double()) * (kMaxAngle / kAngleBins);
-        const Vec3d w{std::sin(alpha), 0.0, std::cos(alpha)};  // azimuth 0, toward the scene
-        Vec2d u{rng.next_double(), rng.next_double()};
-        if (stage == 0) u = {((i % kFirstGridSide) + u.x) / kFirstGridSide, ((i / kFirstGridSide) + u.y) / kFirstGridSide};
-        const Vec2d p = centre + concentric_sample_disk(u) * search_radius;
-        const double wavelength_nm = dispersive ? 380.0 + 400.0 * rng.next_double() : kWavelengthD_nm;
-        LensRay out;
-        const TraceOutcome t = lens.trace_from_scene({{p.x, p.y, m_plane_z_mm}, -w}, &out, nullptr, wavelength_nm);
-        if (!t.passed() || !(out.direction.z < 0)) continue;
-        // Where it meets the film plane (z = 0).
-        const double t_film = -out.origin.z / out.direction.z;
-        if (std::hypot(out.origin.x + t_film * out.direction.x, out.origin.y + t_film * out.direction.y) <= m_film_radius_mm)
-          passed.push_back(p);
+      // The trials go through the lens LensRayBatch::kCapacity at a time (the vector trace).
+      LensRayBatch batch;
+      batch.spectral = dispersive;
+      std::array<Vec2d, LensRayBatch::kCapacity> points;
+      for (int first = 0; first < trials; first += LensRayBatch::kCapacity) {
+        batch.count = std::min(LensRayBatch::kCapacity, trials - first);
+        for (int j = 0; j < batch.count; ++j) {
+          const int i = first + j;
+          const double alpha = (bin + rng.next_double()) * (kMaxAngle / kAngleBins);
+          const Vec3d w{std::sin(alpha), 0.0, std::cos(alpha)};  // azimuth 0, toward the scene
+          Vec2d u{rng.next_double(), rng.next_double()};
+          if (stage == 0) u = {((i % kFirstGridSide) + u.x) / kFirstGridSide, ((i / kFirstGridSide) + u.y) / kFirstGridSide};
+          const Vec2d p = centre + concentric_sample_disk(u) * search_radius;
+          batch.wavelength_nm[j] = dispersive ? 380.0 + 400.0 * rng.next_double() : kWavelengthD_nm;
+          batch.set(j, {{p.x, p.y, m_plane_z_mm}, -w});
+          points[size_t(j)] = p;
+        }
+        lens.trace_from_scene_batch(batch);
+        for (int j = 0; j < batch.count; ++j) {
+          if (batch.fate[j] != RayFate::Passed || !(batch.dz[j] < 0)) continue;
+          // Where it meets the film plane (z = 0).
+          const double t_film = -batch.oz[j] / batch.dz[j];
+          if (std::hypot(batch.ox[j] + t_film * batch.dx[j], batch.oy[j] + t_film * batch.dy[j]) <= m_film_radius_mm)
+            passed.push_back(points[size_t(j)]);
+        }
       }
       if (passed.empty()) return;
       double x_lo = passed[0].x, x_hi = passed[0].x;

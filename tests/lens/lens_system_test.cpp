@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <numbers>
+#include <string>
+#include <vector>
 
 #include "core/error.h"
 #include "core/rng.h"
@@ -11,6 +13,7 @@
 #include "lens_files/lens_file.h"
 #include "lens_files/table_file.h"
 #include "optics/lens_analysis.h"
+#include "optics/iris.h"
 #include "optics/lens_system.h"
 
 namespace lr {
@@ -223,6 +226,98 @@ TEST(LensSystem, BatchTraceMatchesScalarTrace) {
     }
     EXPECT_GT(fates[int(RayFate::Passed)], 0);
     EXPECT_GT(fates[int(RayFate::BlockedByRim)] + fates[int(RayFate::BlockedByStop)], 0);
+  }
+}
+
+TEST(LensSystem, SceneBatchTraceMatchesScalarTrace) {
+  // trace_from_scene_batch against trace_from_scene, ray by ray: spheres (both roots), a
+  // conic, an even asphere (the scalar fallback), a 6-blade iris, and a dispersive patent
+  // lens traced per ray at its own wavelength (index tables within 1e-8: looser tolerances).
+  // Rays from points in front of the lens toward its front cap (widened by 20%), so that
+  // rims, the stop and the blades stop some of them.
+  struct Case {
+    const char* file;
+    int blades;
+    bool spectral;
+    double aim = 1.2;  // of the front cap's radius
+  };
+  // The fisheye's pupil is small beside its front cap: its rays aim near the axis.
+  for (const Case& c : {Case{"lenses/dgauss.dat", 0, false}, Case{"lenses/fisheye.10mm.dat", 0, false, 0.1},
+                        Case{"lenses/dgauss.dat", 6, false}, Case{"lenses/zemax/plano_hyperbolic_50mm.zmx", 0, false},
+                        Case{"lenses/zemax/even_asphere_50mm.zmx", 0, false},
+                        Case{"lenses/patents/1953-angenieux-double-gauss-us2701982.dat", 0, true}}) {
+    SCOPED_TRACE(std::string(c.file) + " blades " + std::to_string(c.blades));
+    LensSystem lens(load_lens_file(c.file), infinity_focus_film_distance(LensSystem(load_lens_file(c.file), 10)));
+    if (c.blades) lens.set_iris(IrisShape{.blades = c.blades, .rotation_deg = 15});
+    const double tol_point = c.spectral ? 1e-6 : 1e-9, tol_direction = c.spectral ? 1e-7 : 1e-12;
+    Pcg32 rng(9);
+    int fates[6] = {};
+    for (int round = 0; round < 40; ++round) {
+      LensRayBatch batch;
+      batch.spectral = c.spectral;
+      std::vector<LensRay> rays;
+      batch.count = 1 + (17 * round) % LensRayBatch::kCapacity;  // partial batches too
+      for (int i = 0; i < batch.count; ++i) {
+        const double front_r = c.aim * lens.surfaces()[0].aperture_radius_mm;
+        // 300 mm away, up to 80 degrees off the axis (the fisheye's field).
+        const double theta = 1.4 * rng.next_double(), phi = 2 * std::numbers::pi * rng.next_double();
+        const Vec3d from = Vec3d{0, 0, lens.front_z_mm()} +
+                           Vec3d{std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)} * 300.0;
+        const Vec2d d = concentric_sample_disk({rng.next_double(), rng.next_double()});
+        rays.push_back({from, normalize(Vec3d{d.x * front_r, d.y * front_r, lens.front_z_mm()} - from)});
+        batch.set(i, rays.back());
+        batch.wavelength_nm[i] = 380 + 400 * rng.next_double();
+      }
+      lens.trace_from_scene_batch(batch);
+      for (int i = 0; i < batch.count; ++i) {
+        LensRay out;
+        const TraceOutcome o =
+            lens.trace_from_scene(rays[i], &out, nullptr, c.spectral ? batch.wavelength_nm[i] : kWavelengthD_nm);
+        ++fates[std::min(5, int(o.fate))];
+        ASSERT_EQ(batch.fate[i], o.fate) << i;
+        ASSERT_EQ(batch.surface[i], o.surface) << i;
+        if (!o.passed()) continue;
+        EXPECT_EQ(batch.transmission[i], o.transmission);
+        const LensRay b = batch.ray(i);
+        EXPECT_NEAR(b.origin.x, out.origin.x, tol_point);
+        EXPECT_NEAR(b.origin.y, out.origin.y, tol_point);
+        EXPECT_NEAR(b.origin.z, out.origin.z, tol_point);
+        EXPECT_NEAR(b.direction.x, out.direction.x, tol_direction);
+        EXPECT_NEAR(b.direction.y, out.direction.y, tol_direction);
+        EXPECT_NEAR(b.direction.z, out.direction.z, tol_direction);
+      }
+    }
+    EXPECT_GT(fates[int(RayFate::Passed)], 20);
+    EXPECT_GT(fates[int(RayFate::BlockedByRim)] + fates[int(RayFate::BlockedByStop)], 20);
+  }
+}
+
+TEST(LensSystem, SceneBatchTraceReturnsToTheFilmPointItCameFrom) {
+  // Independent of the scalar code: a film point traced to the scene (trace_from_film) and
+  // the leaving ray reversed through trace_from_scene_batch meet the film plane where the
+  // ray started (Snell's law is reversible), and leave the lens along the reversed direction.
+  const LensSystem lens(load_lens_file("lenses/dgauss.dat"), 36.36);
+  Pcg32 rng(21);
+  LensRayBatch batch;
+  std::vector<Vec3d> film_points, directions;
+  while (batch.count < LensRayBatch::kCapacity) {
+    const Vec3d film{(rng.next_double() - 0.5) * 36, (rng.next_double() - 0.5) * 24, 0};
+    const Vec2d disk = concentric_sample_disk({rng.next_double(), rng.next_double()});
+    const Vec3d rear{disk.x * lens.rear_aperture_radius_mm(), disk.y * lens.rear_aperture_radius_mm(), lens.rear_z_mm()};
+    const Vec3d d = normalize(rear - film);
+    LensRay out;
+    if (!lens.trace_from_film({film, d}, &out).passed()) continue;
+    batch.set(batch.count++, {out.origin + out.direction * 10.0, -out.direction});
+    film_points.push_back(film), directions.push_back(d);
+  }
+  lens.trace_from_scene_batch(batch);
+  for (int i = 0; i < batch.count; ++i) {
+    ASSERT_EQ(batch.fate[i], RayFate::Passed) << i;
+    const LensRay back = batch.ray(i);
+    const double t = -back.origin.z / back.direction.z;
+    EXPECT_NEAR(back.origin.x + t * back.direction.x, film_points[size_t(i)].x, 1e-9);
+    EXPECT_NEAR(back.origin.y + t * back.direction.y, film_points[size_t(i)].y, 1e-9);
+    EXPECT_NEAR(dot(back.direction, -directions[size_t(i)]), 1.0, 1e-12);
   }
 }
 
