@@ -283,20 +283,32 @@ double mis_weight(const std::vector<PathVertex>& light, const std::vector<PathVe
 
 // ---- The caustic joins' share of paths the other strategies make (render/manifold_joins.h) ----
 
-// Whether vertices [first, first + k) of a subpath are delta vertices on one mesh placement,
-// each going on to its next vertex at `next` positions as a chain of this kind does: one
-// reflection, or two refractions.
+// Whether vertices [first, first + k) of a subpath are delta vertices that go on to their next
+// vertex (after_last after the last) as a chain of the manifold joins does: one reflection,
+// two refractions on one mesh placement, or two reflections on two.
 bool is_chain(const std::vector<PathVertex>& path, int first, int k, Vec3f after_last, ManifoldJoins::Chain* kind) {
-  if (k < 1 || first < 1 || first + k > int(path.size())) return false;
-  for (int i = first; i < first + k; ++i) {
-    const PathVertex& v = path[size_t(i)];
-    if (v.kind != Kind::Surface || !v.delta || v.si.instance != path[size_t(first)].si.instance) return false;
-    const Vec3f next = i + 1 < first + k ? path[size_t(i + 1)].si.position : after_last;
-    const bool reflected = dot(next - v.si.position, v.si.geometric_normal) > 0;
-    if (reflected != (k == 1)) return false;
+  if (k < 1 || k > 2 || first < 1 || first + k > int(path.size())) return false;
+  bool reflected[2] = {false, false};
+  for (int i = 0; i < k; ++i) {
+    const PathVertex& v = path[size_t(first + i)];
+    if (v.kind != Kind::Surface || !v.delta) return false;
+    const Vec3f next = i + 1 < k ? path[size_t(first + i + 1)].si.position : after_last;
+    reflected[i] = dot(next - v.si.position, v.si.geometric_normal) > 0;
   }
-  *kind = k == 1 ? ManifoldJoins::Chain::Reflection : ManifoldJoins::Chain::Refraction;
-  return true;
+  if (k == 1) {
+    *kind = ManifoldJoins::Chain::Reflection;
+    return reflected[0];
+  }
+  const bool one_object = path[size_t(first)].si.instance == path[size_t(first + 1)].si.instance;
+  if (one_object && !reflected[0] && !reflected[1]) {
+    *kind = ManifoldJoins::Chain::Refraction;
+    return true;
+  }
+  if (!one_object && reflected[0] && reflected[1]) {
+    *kind = ManifoldJoins::Chain::TwoReflections;
+    return true;
+  }
+  return false;
 }
 
 // Whether the camera sees its vertex i through delta vertices only, at least one (camera[1]
@@ -320,7 +332,8 @@ double camera_caustic_keep(const BidirectionalTracer& tr, const std::vector<Path
   for (int k = 1; k <= 2; ++k) {
     ManifoldJoins::Chain kind;
     const int zi = t - 2 - k;
-    if (zi < 1 || !is_chain(camera, zi + 1, k, y.position, &kind)) continue;
+    // (Two reflections on two objects are a highlights chain only.)
+    if (zi < 1 || !is_chain(camera, zi + 1, k, y.position, &kind) || kind == ManifoldJoins::Chain::TwoReflections) continue;
     const PathVertex& z = camera[size_t(zi)];
     if (z.kind != Kind::Surface || z.delta || !seen_through_delta_only(camera, zi)) continue;
     Vec3f x[2];
@@ -488,7 +501,8 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
           // camera -> a specular chain -> the light: the highlights.
           if ((t == 3 || t == 4) && is_chain(camera, 1, t - 2, pt.si.position, &kind)) {
             const Vec3f x[2] = {camera[1].si.position, camera[2].si.position};
-            w *= tr.manifold->camera_weight(camera[0].si.position, camera[1].si.instance, kind,
+            const uint32_t instances[2] = {camera[1].si.instance, camera[2].si.instance};
+            w *= tr.manifold->camera_weight(camera[0].si.position, kind, std::span<const uint32_t>(instances, size_t(t - 2)),
                                             std::span<const Vec3f>(x, size_t(t - 2)), y, wavelength_nm);
           }
           // ... -> z -> a specular chain -> the light: the caustics.

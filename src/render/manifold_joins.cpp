@@ -145,47 +145,58 @@ const ManifoldJoins::SpecularObject* ManifoldJoins::object_of(uint32_t instance)
   return nullptr;
 }
 
-template <class Weight>
-double ManifoldJoins::probability_of(const SpecularObject& object, Chain kind, const Weight& weight) const {
-  double total = 0;
+template <class Fn>
+void ManifoldJoins::for_each_chain(bool pairs, const Fn& fn) const {
   for (const SpecularObject& o : m_objects)
-    for (const Chain k : {Chain::Reflection, Chain::Refraction}) total += weight(o, k);
-  return total > 0 ? weight(object, kind) / total : 0.0;
+    for (const Chain k : {Chain::Reflection, Chain::Refraction}) fn(o, static_cast<const SpecularObject*>(nullptr), k);
+  if (pairs)
+    for (const SpecularObject& a : m_objects)
+      for (const SpecularObject& b : m_objects)
+        if (&a != &b) fn(a, &b, Chain::TwoReflections);
 }
 
 template <class Weight>
-ManifoldJoins::ChainPick ManifoldJoins::pick_chain(double u, const Weight& weight) const {
+double ManifoldJoins::probability_of(const SpecularObject& object, const SpecularObject* second, Chain kind, bool pairs,
+                                     const Weight& weight) const {
   double total = 0;
-  for (const SpecularObject& o : m_objects)
-    for (const Chain k : {Chain::Reflection, Chain::Refraction}) total += weight(o, k);
-  ChainPick last;
-  if (!(total > 0)) return last;
+  for_each_chain(pairs, [&](const SpecularObject& o, const SpecularObject* b, Chain k) { total += weight(o, b, k); });
+  return total > 0 ? weight(object, second, kind) / total : 0.0;
+}
+
+template <class Weight>
+ManifoldJoins::ChainPick ManifoldJoins::pick_chain(double u, bool pairs, const Weight& weight) const {
+  double total = 0;
+  for_each_chain(pairs, [&](const SpecularObject& o, const SpecularObject* b, Chain k) { total += weight(o, b, k); });
+  ChainPick pick;
+  if (!(total > 0)) return pick;
   const double target = u * total;
   double sum = 0;
-  for (const SpecularObject& o : m_objects)
-    for (const Chain k : {Chain::Reflection, Chain::Refraction}) {
-      const double w = weight(o, k);
-      if (!(w > 0)) continue;
-      last = {&o, k, w / total, std::clamp((target - sum) / w, 0.0, std::nextafter(1.0, 0.0))};
-      sum += w;
-      if (sum > target) return last;
-    }
-  return last;  // rounding left the target at the total: the last entry with a weight
+  bool found = false;
+  // The first entry whose running sum passes the target (rounding can leave the target at
+  // the total: then the last entry with a weight).
+  for_each_chain(pairs, [&](const SpecularObject& o, const SpecularObject* b, Chain k) {
+    const double w = weight(o, b, k);
+    if (found || !(w > 0)) return;
+    pick = {&o, b, k, w / total, std::clamp((target - sum) / w, 0.0, std::nextafter(1.0, 0.0))};
+    sum += w;
+    found = sum > target;
+  });
+  return pick;
 }
 
 void ManifoldJoins::join_highlights(const LightOrigin& y, Vec2d u, double wavelength_nm, int max_depth,
                                     std::vector<FilmSplat>* splats) const {
   if (y.punctual || !(y.pdf > 0)) return;
-  const ChainPick pick =
-      pick_chain(u.x, [&](const SpecularObject& o, Chain k) { return highlight_chain_weight(y, o, k); });
-  if (!pick.object || (pick.kind == Chain::Refraction && max_depth < 3)) return;
+  const ChainPick pick = pick_chain(u.x, true, [&](const SpecularObject& o, const SpecularObject* b, Chain k) {
+    return highlight_chain_weight(y, o, b, k);
+  });
+  if (!pick.object || (pick.kind != Chain::Reflection && max_depth < 3)) return;
   const Vec3f eye = vec_cast<float>(m_eye);
-  std::optional<Caustic> c = seed_chain(eye, normalize(y.position - eye), y, *pick.object, pick.kind);
+  std::optional<Caustic> c = seed_chain(eye, normalize(y.position - eye), y, *pick.object, pick.kind, pick.second);
   if (!c) return;
   const std::optional<CameraImportance::FrontPlaneDraw> draw =
       m_camera.draw_front_point(vec_cast<float>(c->chain[0].position()), {pick.u_rescaled, u.y});
-  if (!draw || !finish_chain(draw->point, normalize(vec_cast<float>(c->chain[0].position()) - draw->point), nullptr, y,
-                             *pick.object, pick.kind, *c))
+  if (!draw || !finish_chain(draw->point, normalize(vec_cast<float>(c->chain[0].position()) - draw->point), nullptr, y, *c))
     return;
   const Vec3d x = c->chain[0].position();
   const std::optional<CameraConnection> connection =
@@ -201,25 +212,32 @@ void ManifoldJoins::join_highlights(const LightOrigin& y, Vec2d u, double wavele
   if (is_finite(value)) splats->push_back({connection->raster, value});
 }
 
-double ManifoldJoins::highlight_chain_probability(const LightOrigin& y, const SpecularObject& object, Chain kind) const {
-  return probability_of(object, kind, [&](const SpecularObject& o, Chain k) { return highlight_chain_weight(y, o, k); });
+double ManifoldJoins::highlight_chain_probability(const LightOrigin& y, const SpecularObject& object,
+                                                  const SpecularObject* second, Chain kind) const {
+  return probability_of(object, second, kind, true, [&](const SpecularObject& o, const SpecularObject* b, Chain k) {
+    return highlight_chain_weight(y, o, b, k);
+  });
 }
 
-double ManifoldJoins::camera_weight(Vec3f z0, uint32_t instance, Chain kind, std::span<const Vec3f> x, const LightOrigin& y,
-                                    double wavelength_nm) const {
-  const SpecularObject* object = object_of(instance);
-  if (!object || y.punctual || !(y.pdf > 0) || x.empty()) return 1.0;
-  const double p_chain = highlight_chain_probability(y, *object, kind);
+double ManifoldJoins::camera_weight(Vec3f z0, Chain kind, std::span<const uint32_t> instances, std::span<const Vec3f> x,
+                                    const LightOrigin& y, double wavelength_nm) const {
+  if (y.punctual || !(y.pdf > 0) || x.empty() || instances.size() != x.size()) return 1.0;
+  const SpecularObject* object = object_of(instances[0]);
+  const SpecularObject* second = kind == Chain::TwoReflections ? object_of(instances[1]) : nullptr;
+  if (!object || (kind == Chain::TwoReflections && !second)) return 1.0;
+  const double p_chain = highlight_chain_probability(y, *object, second, kind);
   if (!(p_chain > 0)) return 1.0;
   const Vec3f eye = vec_cast<float>(m_eye);
-  std::optional<Caustic> c = seed_chain(eye, normalize(y.position - eye), y, *object, kind);
+  std::optional<Caustic> c = seed_chain(eye, normalize(y.position - eye), y, *object, kind, second);
   if (!c) return 1.0;
   const double pdf_p = m_camera.front_point_pdf(vec_cast<float>(c->chain[0].position()), z0);
-  if (!(pdf_p > 0) || !finish_chain(z0, normalize(vec_cast<float>(c->chain[0].position()) - z0), nullptr, y, *object, kind, *c) ||
+  if (!(pdf_p > 0) || !finish_chain(z0, normalize(vec_cast<float>(c->chain[0].position()) - z0), nullptr, y, *c) ||
       size_t(c->vertices) != x.size())
     return 1.0;
-  for (size_t i = 0; i < x.size(); ++i)
-    if (!(length(c->chain[i].position() - vec_cast<double>(x[i])) < kSamePointTolerance * object->radius)) return 1.0;
+  for (size_t i = 0; i < x.size(); ++i) {
+    const SpecularObject& on = i == 1 && second ? *second : *object;
+    if (!(length(c->chain[i].position() - vec_cast<double>(x[i])) < kSamePointTolerance * on.radius)) return 1.0;
+  }
   const std::optional<CameraConnection> connection =
       m_camera.connect_through(vec_cast<float>(c->chain[0].position()), z0, pdf_p, wavelength_nm);
   if (!connection) return 1.0;
@@ -228,8 +246,21 @@ double ManifoldJoins::camera_weight(Vec3f z0, uint32_t instance, Chain kind, std
 }
 
 std::optional<ManifoldJoins::Caustic> ManifoldJoins::seed_chain(Vec3f eye, Vec3f eye_normal, const LightOrigin& y,
-                                                                 const SpecularObject& object, Chain kind) const {
+                                                                 const SpecularObject& object, Chain kind,
+                                                                 const SpecularObject* second) const {
   const Vec3d zd = vec_cast<double>(eye), yd = vec_cast<double>(y.position);
+  Caustic c;
+  if (kind == Chain::TwoReflections) {
+    if (!second) return std::nullopt;
+    const std::optional<ChainVertex> on_second = reflection_seed(*second, object.centre, yd);
+    if (!on_second) return std::nullopt;
+    const std::optional<ChainVertex> on_first = reflection_seed(object, zd, on_second->position());
+    if (!on_first) return std::nullopt;
+    c.chain[0] = *on_first;
+    c.chain[1] = *on_second;
+    c.vertices = 2;
+    return c;
+  }
   // A refraction's straight seed line must cross the bounding sphere (a quick refusal, a
   // function of the eye, y and the object as the rest is).
   if (kind == Chain::Refraction) {
@@ -237,7 +268,6 @@ std::optional<ManifoldJoins::Caustic> ManifoldJoins::seed_chain(Vec3f eye, Vec3f
     const double along = std::clamp(dot(object.centre - zd, line) / dot(line, line), 0.0, 1.0);
     if (!(length(zd + line * along - object.centre) < object.radius)) return std::nullopt;
   }
-  Caustic c;
   if (kind == Chain::Reflection) {
     const std::optional<ChainVertex> seed = reflection_seed(object, zd, yd);
     if (!seed) return std::nullopt;
@@ -263,7 +293,7 @@ std::optional<ManifoldJoins::Caustic> ManifoldJoins::seed_chain(Vec3f eye, Vec3f
 }
 
 bool ManifoldJoins::finish_chain(Vec3f start, Vec3f start_normal, const Vec3f* w_camera, const LightOrigin& y,
-                                 const SpecularObject& object, Chain kind, Caustic& c) const {
+                                 Caustic& c) const {
   const Vec3d zd = vec_cast<double>(start), yd = vec_cast<double>(y.position);
   const std::span<ChainVertex> chain(c.chain, size_t(c.vertices));
   if (!solve_specular_chain(m_accel, zd, yd, chain)) return false;
@@ -275,7 +305,10 @@ bool ManifoldJoins::finish_chain(Vec3f start, Vec3f start_normal, const Vec3f* w
   c.p_lobes = 1;
   Vec3f from = start, from_normal = start_normal;
   for (int i = 0; i < c.vertices; ++i) {
-    const Vec3d x = chain[size_t(i)].position();
+    const ChainVertex& vertex = chain[size_t(i)];
+    const SpecularObject* object = object_of(vertex.instance);
+    if (!object) return false;
+    const Vec3d x = vertex.position();
     const Vec3d seg = x - vec_cast<double>(from);
     const double len = length(seg);
     const Vec3f w = vec_cast<float>(seg / len);
@@ -283,16 +316,16 @@ bool ManifoldJoins::finish_chain(Vec3f start, Vec3f start_normal, const Vec3f* w
     const Ray3f ray{offset_ray_origin(from, from_normal, w), w};
     // From the lens, the first segment is a camera ray (accel.h's Visibility).
     const std::optional<Hit> hit = m_accel.intersect(ray, i == 0 && !w_camera ? Visibility::CameraRay : Visibility::Scene);
-    if (!hit || hit->instance != object.instance ||
-        !(std::abs(double(length(vec_cast<float>(x) - ray.origin)) - double(hit->t)) < kSamePointTolerance * object.radius))
+    if (!hit || hit->instance != vertex.instance ||
+        !(std::abs(double(length(vec_cast<float>(x) - ray.origin)) - double(hit->t)) < kSamePointTolerance * object->radius))
       return false;
     const SurfaceInteraction si = m_accel.interaction(ray, *hit);
     const Framef frame = Framef::from_normal(si.shading_normal);
-    const DeltaLobes lobe = delta_lobes(prepare_bsdf(m_materials.bsdf_at(si), frame.to_local(-w)), kind == Chain::Refraction);
+    const DeltaLobes lobe = delta_lobes(prepare_bsdf(m_materials.bsdf_at(si), frame.to_local(-w)), !vertex.reflect);
     if (!(lobe.probability > 0)) return false;
     c.throughput *= lobe.value;
     c.p_lobes *= double(lobe.probability);
-    if (i == 1) {  // inside the glass from the first vertex to the second
+    if (i == 1 && !vertex.reflect) {  // inside the glass from the first vertex (refracting in) to the second
       const Rgb sigma = m_materials.absorption(si.material);
       for (int ch = 0; ch < 3; ++ch)
         if (sigma[ch] > 0) c.throughput[ch] *= std::exp(-sigma[ch] * float(len));
@@ -316,13 +349,13 @@ std::optional<ManifoldJoins::Caustic> ManifoldJoins::trace_caustic(const Surface
                                                                     const LightOrigin& y, const SpecularObject& object,
                                                                     Chain kind) const {
   std::optional<Caustic> c = seed_chain(z.position, z.geometric_normal, y, object, kind);
-  if (!c || !finish_chain(z.position, z.geometric_normal, &w_camera, y, object, kind, *c)) return std::nullopt;
+  if (!c || !finish_chain(z.position, z.geometric_normal, &w_camera, y, *c)) return std::nullopt;
   return c;
 }
 
 double ManifoldJoins::chain_weight(const SurfaceInteraction& z, Vec3f w_camera, const LightOrigin& y,
                                    const SpecularObject& object, Chain kind) const {
-  if (kind == Chain::Refraction && !object.refracts) return 0;
+  if (kind == Chain::TwoReflections || (kind == Chain::Refraction && !object.refracts)) return 0;
   const Vec3d zd = vec_cast<double>(z.position), to_centre = object.centre - zd;
   const Vec3d ng = vec_cast<double>(dot(w_camera, z.geometric_normal) > 0 ? z.geometric_normal : -z.geometric_normal);
   // The chain's first vertex lies on the object and on the camera's side of z (finish_chain).
@@ -332,9 +365,16 @@ double ManifoldJoins::chain_weight(const SurfaceInteraction& z, Vec3f w_camera, 
   return sphere_solid_angle(zd, object.centre, object.radius) * kind_share(object.refracts, kind == Chain::Refraction);
 }
 
-double ManifoldJoins::highlight_chain_weight(const LightOrigin& y, const SpecularObject& object, Chain kind) const {
-  if (kind == Chain::Refraction && !object.refracts) return 0;
+double ManifoldJoins::highlight_chain_weight(const LightOrigin& y, const SpecularObject& object,
+                                             const SpecularObject* second, Chain kind) const {
   const Vec3d yd = vec_cast<double>(y.position);
+  if (kind == Chain::TwoReflections) {
+    if (!second) return 0;
+    return sphere_solid_angle(m_eye, object.centre, object.radius) * sphere_solid_angle(yd, second->centre, second->radius) *
+           sphere_solid_angle(object.centre, second->centre, second->radius) / (4 * std::numbers::pi) *
+           kind_share(object.refracts, false) * kind_share(second->refracts, false);
+  }
+  if (kind == Chain::Refraction && !object.refracts) return 0;
   if (kind == Chain::Refraction && !segment_crosses(m_eye, yd, object.centre, object.radius)) return 0;
   return sphere_solid_angle(yd, object.centre, object.radius) * sphere_solid_angle(m_eye, object.centre, object.radius) *
          kind_share(object.refracts, kind == Chain::Refraction);
@@ -342,14 +382,16 @@ double ManifoldJoins::highlight_chain_weight(const LightOrigin& y, const Specula
 
 double ManifoldJoins::chain_probability(const SurfaceInteraction& z, Vec3f w_camera, const LightOrigin& y,
                                         const SpecularObject& object, Chain kind) const {
-  return probability_of(object, kind, [&](const SpecularObject& o, Chain k) { return chain_weight(z, w_camera, y, o, k); });
+  return probability_of(object, nullptr, kind, false, [&](const SpecularObject& o, const SpecularObject*, Chain k) {
+    return chain_weight(z, w_camera, y, o, k);
+  });
 }
 
 Rgb ManifoldJoins::join_caustics(const SurfaceInteraction& z, Vec3f w_camera, const Framef& frame, const BsdfAtWo& at,
                                  Rgb beta, const LightOrigin& y, int max_chain, float u_chain) const {
   const Rgb none{0, 0, 0};
   if (y.punctual || !(y.pdf > 0) || max_chain < 1 || m_objects.empty()) return none;
-  const ChainPick pick = pick_chain(double(u_chain), [&](const SpecularObject& o, Chain k) {
+  const ChainPick pick = pick_chain(double(u_chain), false, [&](const SpecularObject& o, const SpecularObject*, Chain k) {
     return chain_weight(z, w_camera, y, o, k);
   });
   if (!pick.object || (pick.kind == Chain::Refraction && max_chain < 2)) return none;

@@ -44,15 +44,20 @@ class ManifoldJoins {
   bool empty() const { return m_objects.empty(); }
 
   // A chain is one reflection on a specular object, or two refractions through a volume of
-  // smooth glass (in and out). Seeds (from an eye point: the camera's position, or the
-  // diffuse vertex z): the reflection's as the header says, the refractions' where the
-  // straight line from the eye to y enters and leaves the object.
-  enum class Chain : uint8_t { Reflection, Refraction };
+  // smooth glass (in and out), or (the highlights only) a reflection on one object and then
+  // on another: the lamp seen in one sphere by way of another, a path that the camera finds
+  // only by hitting the lamp (camera -> A -> B -> y). Seeds (from an eye point: the camera's
+  // position, or the diffuse vertex z): the reflection's as the header says, the
+  // refractions' where the straight line from the eye to y enters and leaves the object,
+  // the two reflections' on B as for a reflection from A's centre, then on A as for a
+  // reflection toward B's seed.
+  enum class Chain : uint8_t { Reflection, Refraction, TwoReflections };
 
   // Highlights: light point y (an area light's origin, as the light subpath drew it) joined to
   // the front-plane point drawn for u, through one specular object's chain (one reflection,
-  // or into and out of a glass volume; seeded from the camera's position), drawn by u.x with
-  // probability P_c (highlight_chain_weight; u.x then rescaled for the front-plane point).
+  // or into and out of a glass volume) or two objects' reflections (seeded from the camera's
+  // position), drawn by u.x with probability P_c (highlight_chain_weight; u.x then rescaled
+  // for the front-plane point).
   // Splats as the t = 1 joins do (film value times pixel area), divided by P_c and weighted
   // against the camera's s = 0. Only chains whose path (their vertices and y) has at most
   // max_depth vertices.
@@ -61,10 +66,11 @@ class ManifoldJoins {
 
 
   // The power-heuristic weight of the camera subpath's s = 0 strategy for the path camera
-  // point z0 -> x (a chain of this kind on mesh placement `instance`, x[0] next to z0) -> y
-  // (an area light's point, origin_at_hit's); 1 where the highlights do not make that path.
-  double camera_weight(Vec3f z0, uint32_t instance, Chain kind, std::span<const Vec3f> x, const LightOrigin& y,
-                       double wavelength_nm) const;
+  // point z0 -> x (a chain of this kind, x[i] on mesh placement instances[i], x[0] next to
+  // z0) -> y (an area light's point, origin_at_hit's); 1 where the highlights do not make
+  // that path.
+  double camera_weight(Vec3f z0, Chain kind, std::span<const uint32_t> instances, std::span<const Vec3f> x,
+                       const LightOrigin& y, double wavelength_nm) const;
 
   // ---- Caustics at a diffuse vertex: z -> specular chain -> y (seeded with z for the eye) ----
 
@@ -114,14 +120,14 @@ class ManifoldJoins {
     Rgb le;            // L_e from y toward the chain's last vertex
   };
   // The seed of the chain of this kind from the eye (a point; eye_normal: its surface's
-  // normal, or any direction away from it) to y on the object; nullopt where there is none.
+  // normal, or any direction away from it) to y on the object (TwoReflections: on `object`,
+  // then on `second`); nullopt where there is none.
   std::optional<Caustic> seed_chain(Vec3f eye, Vec3f eye_normal, const LightOrigin& y, const SpecularObject& object,
-                                    Chain kind) const;
+                                    Chain kind, const SpecularObject* second = nullptr) const;
   // The seeded chain c solved from start to y, on the side of start that *w_camera (unit,
   // toward a surface start's neighbour on the camera's side; null for the lens) is on, every
   // segment unoccluded, and its terms. False where there is none.
-  bool finish_chain(Vec3f start, Vec3f start_normal, const Vec3f* w_camera, const LightOrigin& y,
-                    const SpecularObject& object, Chain kind, Caustic& c) const;
+  bool finish_chain(Vec3f start, Vec3f start_normal, const Vec3f* w_camera, const LightOrigin& y, Caustic& c) const;
   // Both, from surface vertex z.
   std::optional<Caustic> trace_caustic(const SurfaceInteraction& z, Vec3f w_camera, const LightOrigin& y,
                                        const SpecularObject& object, Chain kind) const;
@@ -142,21 +148,32 @@ class ManifoldJoins {
   // where every weight is 0. Defined and used in manifold_joins.cpp.
   struct ChainPick {
     const SpecularObject* object = nullptr;
+    const SpecularObject* second = nullptr;  // TwoReflections: the object reflecting toward the light
     Chain kind = Chain::Reflection;
     double probability = 0;
     double u_rescaled = 0;
   };
+  // The chains drawn among: each object's Reflection and Refraction, and with `pairs` each
+  // ordered pair of two objects' TwoReflections; weight(object, second, kind).
+  template <class Fn>
+  void for_each_chain(bool pairs, const Fn& fn) const;
   template <class Weight>
-  ChainPick pick_chain(double u, const Weight& weight) const;
-  // The probability with which pick_chain draws (object, kind) for these weights.
+  ChainPick pick_chain(double u, bool pairs, const Weight& weight) const;
+  // The probability with which pick_chain draws (object, second, kind) for these weights.
   template <class Weight>
-  double probability_of(const SpecularObject& object, Chain kind, const Weight& weight) const;
-  // The weight with which the highlights join from light point y picks this object's chain:
-  // the object's solid angle from y times its solid angle from the camera (kind_share's split
-  // for glass); 0 for a refraction whose seed line from the camera to y misses it.
-  double highlight_chain_weight(const LightOrigin& y, const SpecularObject& object, Chain kind) const;
-  // P_c of (object, kind) for y: its weight over all weights (0 without any).
-  double highlight_chain_probability(const LightOrigin& y, const SpecularObject& object, Chain kind) const;
+  double probability_of(const SpecularObject& object, const SpecularObject* second, Chain kind, bool pairs,
+                        const Weight& weight) const;
+  // The weight with which the highlights join from light point y picks a chain: for one
+  // object, its solid angle from y times its solid angle from the camera (kind_share's split
+  // for glass), 0 for a refraction whose seed line from the camera to y misses it; for two
+  // reflections, the first object's solid angle from the camera times the second's from y
+  // times the second's share of the sphere of directions from the first's centre (the
+  // chance that a reflection off the first meets it), each with its reflection's share.
+  double highlight_chain_weight(const LightOrigin& y, const SpecularObject& object, const SpecularObject* second,
+                                Chain kind) const;
+  // P_c of (object, second, kind) for y: its weight over all weights (0 without any).
+  double highlight_chain_probability(const LightOrigin& y, const SpecularObject& object, const SpecularObject* second,
+                                     Chain kind) const;
   std::optional<ChainVertex> reflection_seed(const SpecularObject& object, Vec3d eye, Vec3d y) const;
 
   const Accel& m_accel;

@@ -51,7 +51,11 @@ TEST(ManifoldJoins, ConvergeToThePathTracersImageAndQuietTheReflections) {
   auto blocks = [&](const std::function<RenderSettings(uint64_t)>& s) {
     return test::render_blocks(kSeeds, 5100, kBlock, [&](uint64_t seed) { return render_image(accel, camera, s(seed)).image; });
   };
-  RenderSettings path_settings = settings(Integrator::Path, 0, 32);
+  // 128 spp per seed: one block holds the lamp seen in the glass by way of the chrome, which
+  // the highlights join finds at every light path (TwoReflections) and the path tracer only by
+  // hitting the lamp. At 32 spp the path tracer's 16 seeds rarely do and put that block 13%
+  // low (0.000298 +- 0.000004 against 0.000342 at 32768 spp), where bdpt has it.
+  RenderSettings path_settings = settings(Integrator::Path, 0, 128);
   path_settings.max_depth = 3;
   const test::BlockStats path = blocks([&](uint64_t seed) {
     RenderSettings s = path_settings;

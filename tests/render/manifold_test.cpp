@@ -168,6 +168,31 @@ TEST(Manifold, ABallLensGeometryTermMatchesFiniteDifferences) {
   EXPECT_NEAR(analytic, numeric, 1e-3 * numeric);
 }
 
+// A reflection on one sphere and then on another (the highlights join's TwoReflections): the
+// chain solved from seeds near the answer, and its geometry term against finite differences.
+TEST(Manifold, TwoSphereMirrorsGeometryTermMatchesFiniteDifferences) {
+  Scene scene;
+  const Vec3d c1{0, 0, 0}, c2{1.2, 0.3, -0.4};
+  add_smooth_sphere(scene, c1, 0.4, 64, 128);
+  add_smooth_sphere(scene, c2, 0.3, 64, 128);
+  const Accel accel(scene);
+  const Vec3d a{0.2, 0.4, 3.0}, b{1.0, 2.0, 0.5};
+  const Vec3d n_end = normalize(Vec3d{0.1, -1, 0.2});
+  // Seeds: on the second sphere toward the bisector of the first's centre and b, on the first
+  // toward the bisector of a and that seed.
+  const Vec3d on_second = c2 + normalize(normalize(c1 - c2) + normalize(b - c2)) * 0.3;
+  const Vec3d on_first = c1 + normalize(normalize(a - c1) + normalize(on_second - c1)) * 0.4;
+  ChainVertex chain[2] = {seed_toward(accel, on_first + (on_first - c1), c1, 1, 1, true),
+                          seed_toward(accel, on_second + (on_second - c2), c2, 1, 1, true)};
+  ASSERT_TRUE(solve_specular_chain(accel, a, b, chain));
+  EXPECT_LT(chain_residual(a, b, chain), 1e-9);
+  EXPECT_NEAR(length(chain[0].position() - c1), 0.4, 1e-3);
+  EXPECT_NEAR(length(chain[1].position() - c2), 0.3, 1e-3);
+  const double analytic = chain_solid_angle_per_area(a, b, n_end, chain);
+  const double numeric = finite_difference_solid_angle(accel, a, b, n_end, chain);
+  EXPECT_NEAR(analytic, numeric, 1e-3 * numeric);
+}
+
 // delta_lobes against sample_bsdf: the share of lobe draws that pick each delta direction, and
 // the weight times probability of those draws, for chrome, smooth glass from both sides and a
 // smooth plastic (a delta coat over a diffuse base).
