@@ -73,7 +73,7 @@ ManifoldJoins::ManifoldJoins(const Accel& accel, const MaterialTable& materials,
       radius = std::max(radius, length(inst.world_from_object.apply_point(vec_cast<double>(p)) - centre));
     const Material& material = materials.material(mesh.material);
     const bool refracts = materials.is_volume_boundary(mesh.material) && material.transmission > 0;
-    SpecularObject object{uint32_t(i), centre, radius, refracts, material.ior, {}};
+    SpecularObject object{uint32_t(i), centre, radius, refracts, material.ior, 0, {}};
     // A triangle at each vertex, and per seed bin the vertex nearest to the bin's point on
     // the bounding sphere (among all vertices of a small mesh; of a large one, among those
     // whose direction falls in the bin, or else the other bins' choices).
@@ -111,6 +111,9 @@ ManifoldJoins::ManifoldJoins(const Accel& accel, const MaterialTable& materials,
     }
     m_objects.push_back(std::move(object));
   }
+  for (SpecularObject& b : m_objects)
+    for (const SpecularObject& a : m_objects)
+      if (&a != &b) b.pairs_reaching += pair_weight(a, b);
 }
 
 // The seed of a reflection point on the object for light point y: the seed bin's vertex for
@@ -145,51 +148,86 @@ const ManifoldJoins::SpecularObject* ManifoldJoins::object_of(uint32_t instance)
   return nullptr;
 }
 
-template <class Fn>
-void ManifoldJoins::for_each_chain(bool pairs, const Fn& fn) const {
+template <class Weight>
+double ManifoldJoins::probability_of(const SpecularObject& object, Chain kind, const Weight& weight) const {
+  double total = 0;
   for (const SpecularObject& o : m_objects)
-    for (const Chain k : {Chain::Reflection, Chain::Refraction}) fn(o, static_cast<const SpecularObject*>(nullptr), k);
-  if (pairs)
-    for (const SpecularObject& a : m_objects)
-      for (const SpecularObject& b : m_objects)
-        if (&a != &b) fn(a, &b, Chain::TwoReflections);
+    for (const Chain k : {Chain::Reflection, Chain::Refraction}) total += weight(o, k);
+  return total > 0 ? weight(object, kind) / total : 0.0;
 }
 
 template <class Weight>
-double ManifoldJoins::probability_of(const SpecularObject& object, const SpecularObject* second, Chain kind, bool pairs,
-                                     const Weight& weight) const {
-  double total = 0;
-  for_each_chain(pairs, [&](const SpecularObject& o, const SpecularObject* b, Chain k) { total += weight(o, b, k); });
-  return total > 0 ? weight(object, second, kind) / total : 0.0;
-}
-
-template <class Weight>
-ManifoldJoins::ChainPick ManifoldJoins::pick_chain(double u, bool pairs, const Weight& weight) const {
-  double total = 0;
-  for_each_chain(pairs, [&](const SpecularObject& o, const SpecularObject* b, Chain k) { total += weight(o, b, k); });
-  ChainPick pick;
-  if (!(total > 0)) return pick;
+ManifoldJoins::ChainPick ManifoldJoins::pick_chain(double u, const Weight& weight, double total_of_others) const {
+  double total = total_of_others;
+  for (const SpecularObject& o : m_objects)
+    for (const Chain k : {Chain::Reflection, Chain::Refraction}) total += weight(o, k);
+  ChainPick last;
+  if (!(total > 0)) return last;
   const double target = u * total;
   double sum = 0;
-  bool found = false;
-  // The first entry whose running sum passes the target (rounding can leave the target at
-  // the total: then the last entry with a weight).
-  for_each_chain(pairs, [&](const SpecularObject& o, const SpecularObject* b, Chain k) {
-    const double w = weight(o, b, k);
-    if (found || !(w > 0)) return;
-    pick = {&o, b, k, w / total, std::clamp((target - sum) / w, 0.0, std::nextafter(1.0, 0.0))};
-    sum += w;
-    found = sum > target;
-  });
-  return pick;
+  for (const SpecularObject& o : m_objects)
+    for (const Chain k : {Chain::Reflection, Chain::Refraction}) {
+      const double w = weight(o, k);
+      if (!(w > 0)) continue;
+      last = {&o, nullptr, k, w / total, std::clamp((target - sum) / w, 0.0, std::nextafter(1.0, 0.0))};
+      sum += w;
+      if (sum > target) return last;
+    }
+  if (total_of_others > 0) {
+    // Beyond the single chains: the caller's share, u rescaled within it.
+    last = {nullptr, nullptr, Chain::TwoReflections, total_of_others / total,
+            std::clamp((target - sum) / total_of_others, 0.0, std::nextafter(1.0, 0.0))};
+  }
+  return last;  // rounding left the target at the total: the last entry with a weight
+}
+
+double ManifoldJoins::pair_weight(const SpecularObject& a, const SpecularObject& b) const {
+  return sphere_solid_angle(m_eye, a.centre, a.radius) * sphere_solid_angle(a.centre, b.centre, b.radius) /
+         (4 * std::numbers::pi) * kind_share(a.refracts, false) * kind_share(b.refracts, false);
+}
+
+double ManifoldJoins::pairs_total(const LightOrigin& y) const {
+  double total = 0;
+  for (const SpecularObject& b : m_objects)
+    if (b.pairs_reaching > 0) total += sphere_solid_angle(vec_cast<double>(y.position), b.centre, b.radius) * b.pairs_reaching;
+  return total;
+}
+
+ManifoldJoins::ChainPick ManifoldJoins::pick_highlight_chain(double u, const LightOrigin& y) const {
+  const double pairs = pairs_total(y);
+  ChainPick pick = pick_chain(u, [&](const SpecularObject& o, Chain k) { return highlight_chain_weight(y, o, k); }, pairs);
+  if (pick.object || !(pairs > 0)) return pick;
+  // A pair (A, B): B by its solid angle from y times the pairs that reach it, then A by
+  // pair_weight(A, B); each level's u rescaled within the drawn share, as pick_chain does.
+  const double share = pick.probability;
+  double target = pick.u_rescaled * pairs, sum = 0;
+  const SpecularObject* second = nullptr;
+  double second_weight = 0;
+  for (const SpecularObject& b : m_objects) {
+    const double w = sphere_solid_angle(vec_cast<double>(y.position), b.centre, b.radius) * b.pairs_reaching;
+    if (!(w > 0)) continue;
+    second = &b, second_weight = w;
+    if ((sum += w) > target) break;
+  }
+  if (!second) return {};
+  target = std::clamp((target - (sum - second_weight)) / second_weight, 0.0, std::nextafter(1.0, 0.0)) * second->pairs_reaching;
+  sum = 0;
+  ChainPick pair;
+  for (const SpecularObject& a : m_objects) {
+    if (&a == second) continue;
+    const double w = pair_weight(a, *second);
+    if (!(w > 0)) continue;
+    pair = {&a, second, Chain::TwoReflections, share * (second_weight / pairs) * (w / second->pairs_reaching),
+            std::clamp((target - sum) / w, 0.0, std::nextafter(1.0, 0.0))};
+    if ((sum += w) > target) break;
+  }
+  return pair;
 }
 
 void ManifoldJoins::join_highlights(const LightOrigin& y, Vec2d u, double wavelength_nm, int max_depth,
                                     std::vector<FilmSplat>* splats) const {
   if (y.punctual || !(y.pdf > 0)) return;
-  const ChainPick pick = pick_chain(u.x, true, [&](const SpecularObject& o, const SpecularObject* b, Chain k) {
-    return highlight_chain_weight(y, o, b, k);
-  });
+  const ChainPick pick = pick_highlight_chain(u.x, y);
   if (!pick.object || (pick.kind != Chain::Reflection && max_depth < 3)) return;
   const Vec3f eye = vec_cast<float>(m_eye);
   std::optional<Caustic> c = seed_chain(eye, normalize(y.position - eye), y, *pick.object, pick.kind, pick.second);
@@ -214,9 +252,14 @@ void ManifoldJoins::join_highlights(const LightOrigin& y, Vec2d u, double wavele
 
 double ManifoldJoins::highlight_chain_probability(const LightOrigin& y, const SpecularObject& object,
                                                   const SpecularObject* second, Chain kind) const {
-  return probability_of(object, second, kind, true, [&](const SpecularObject& o, const SpecularObject* b, Chain k) {
-    return highlight_chain_weight(y, o, b, k);
-  });
+  double total = pairs_total(y);
+  for (const SpecularObject& o : m_objects)
+    for (const Chain k : {Chain::Reflection, Chain::Refraction}) total += highlight_chain_weight(y, o, k);
+  if (!(total > 0)) return 0.0;
+  if (kind != Chain::TwoReflections) return highlight_chain_weight(y, object, kind) / total;
+  if (!second || second == &object) return 0.0;
+  return sphere_solid_angle(vec_cast<double>(y.position), second->centre, second->radius) * pair_weight(object, *second) /
+         total;
 }
 
 double ManifoldJoins::camera_weight(Vec3f z0, Chain kind, std::span<const uint32_t> instances, std::span<const Vec3f> x,
@@ -365,15 +408,8 @@ double ManifoldJoins::chain_weight(const SurfaceInteraction& z, Vec3f w_camera, 
   return sphere_solid_angle(zd, object.centre, object.radius) * kind_share(object.refracts, kind == Chain::Refraction);
 }
 
-double ManifoldJoins::highlight_chain_weight(const LightOrigin& y, const SpecularObject& object,
-                                             const SpecularObject* second, Chain kind) const {
+double ManifoldJoins::highlight_chain_weight(const LightOrigin& y, const SpecularObject& object, Chain kind) const {
   const Vec3d yd = vec_cast<double>(y.position);
-  if (kind == Chain::TwoReflections) {
-    if (!second) return 0;
-    return sphere_solid_angle(m_eye, object.centre, object.radius) * sphere_solid_angle(yd, second->centre, second->radius) *
-           sphere_solid_angle(object.centre, second->centre, second->radius) / (4 * std::numbers::pi) *
-           kind_share(object.refracts, false) * kind_share(second->refracts, false);
-  }
   if (kind == Chain::Refraction && !object.refracts) return 0;
   if (kind == Chain::Refraction && !segment_crosses(m_eye, yd, object.centre, object.radius)) return 0;
   return sphere_solid_angle(yd, object.centre, object.radius) * sphere_solid_angle(m_eye, object.centre, object.radius) *
@@ -382,16 +418,14 @@ double ManifoldJoins::highlight_chain_weight(const LightOrigin& y, const Specula
 
 double ManifoldJoins::chain_probability(const SurfaceInteraction& z, Vec3f w_camera, const LightOrigin& y,
                                         const SpecularObject& object, Chain kind) const {
-  return probability_of(object, nullptr, kind, false, [&](const SpecularObject& o, const SpecularObject*, Chain k) {
-    return chain_weight(z, w_camera, y, o, k);
-  });
+  return probability_of(object, kind, [&](const SpecularObject& o, Chain k) { return chain_weight(z, w_camera, y, o, k); });
 }
 
 Rgb ManifoldJoins::join_caustics(const SurfaceInteraction& z, Vec3f w_camera, const Framef& frame, const BsdfAtWo& at,
                                  Rgb beta, const LightOrigin& y, int max_chain, float u_chain) const {
   const Rgb none{0, 0, 0};
   if (y.punctual || !(y.pdf > 0) || max_chain < 1 || m_objects.empty()) return none;
-  const ChainPick pick = pick_chain(double(u_chain), false, [&](const SpecularObject& o, const SpecularObject*, Chain k) {
+  const ChainPick pick = pick_chain(double(u_chain), [&](const SpecularObject& o, Chain k) {
     return chain_weight(z, w_camera, y, o, k);
   });
   if (!pick.object || (pick.kind == Chain::Refraction && max_chain < 2)) return none;

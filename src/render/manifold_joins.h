@@ -104,6 +104,9 @@ class ManifoldJoins {
     double radius;
     bool refracts = false;  // smooth glass bounding a volume
     float ior = 1;
+    // The sum of pair_weight(A, this) over the other objects A: what the highlights' pairs
+    // ending on this object weigh, but for its solid angle from the light point.
+    double pairs_reaching = 0;
     struct Seed {
       uint32_t triangle = 0;
       double u = 0, v = 0;
@@ -153,24 +156,27 @@ class ManifoldJoins {
     double probability = 0;
     double u_rescaled = 0;
   };
-  // The chains drawn among: each object's Reflection and Refraction, and with `pairs` each
-  // ordered pair of two objects' TwoReflections; weight(object, second, kind).
-  template <class Fn>
-  void for_each_chain(bool pairs, const Fn& fn) const;
+  // total_of_others: the weight of chains beyond the single ones (the highlights' pairs),
+  // drawn after them: where u falls there, the pick has no object, the others' probability
+  // and u rescaled within their share.
   template <class Weight>
-  ChainPick pick_chain(double u, bool pairs, const Weight& weight) const;
-  // The probability with which pick_chain draws (object, second, kind) for these weights.
+  ChainPick pick_chain(double u, const Weight& weight, double total_of_others = 0) const;
+  // The probability with which pick_chain draws (object, kind) for these weights (no others).
   template <class Weight>
-  double probability_of(const SpecularObject& object, const SpecularObject* second, Chain kind, bool pairs,
-                        const Weight& weight) const;
-  // The weight with which the highlights join from light point y picks a chain: for one
-  // object, its solid angle from y times its solid angle from the camera (kind_share's split
-  // for glass), 0 for a refraction whose seed line from the camera to y misses it; for two
-  // reflections, the first object's solid angle from the camera times the second's from y
-  // times the second's share of the sphere of directions from the first's centre (the
-  // chance that a reflection off the first meets it), each with its reflection's share.
-  double highlight_chain_weight(const LightOrigin& y, const SpecularObject& object, const SpecularObject* second,
-                                Chain kind) const;
+  double probability_of(const SpecularObject& object, Chain kind, const Weight& weight) const;
+  // The weight with which the highlights join from light point y picks this object's chain:
+  // the object's solid angle from y times its solid angle from the camera (kind_share's split
+  // for glass); 0 for a refraction whose seed line from the camera to y misses it.
+  double highlight_chain_weight(const LightOrigin& y, const SpecularObject& object, Chain kind) const;
+  // A pair's weight (TwoReflections, on a and then b) but for b's solid angle from the light
+  // point: a's solid angle from the camera times b's share of the sphere of directions from
+  // a's centre (the chance that a reflection off a meets b), each times its reflection's
+  // share (kind_share). The pair's highlight weight is that times b's solid angle from y.
+  double pair_weight(const SpecularObject& a, const SpecularObject& b) const;
+  // The pairs' weights summed for y: O(objects), through pairs_reaching.
+  double pairs_total(const LightOrigin& y) const;
+  // The highlights' draw among the single chains and the pairs (a pair: b, then a given b).
+  ChainPick pick_highlight_chain(double u, const LightOrigin& y) const;
   // P_c of (object, second, kind) for y: its weight over all weights (0 without any).
   double highlight_chain_probability(const LightOrigin& y, const SpecularObject& object, const SpecularObject* second,
                                      Chain kind) const;
