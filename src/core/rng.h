@@ -98,15 +98,24 @@ inline U sobol_dimension1_reversed(U index) {
 }
 
 // The hashed permutation inside nested_uniform_scramble, on a bit-reversed value; the
-// multiplier is the seed's, (seed >> 16) | 1, which a caller may have computed once.
+// multiplier is the seed's, (seed >> 16) | 1, which a caller may have computed once. Its
+// first step depends on the value alone (scramble_premix): for the index shuffle, whose value
+// is the sample's, a sampler computes it once for all its dimensions.
 template <class U>
-inline U scramble_reversed(U v, U seed, U multiplier) {
-  v ^= v * 0x3d20adeau;
-  v += seed;
+inline U scramble_premix(U v) {
+  return v ^ (v * 0x3d20adeau);
+}
+template <class U>
+inline U scramble_premixed(U premixed, U seed, U multiplier) {
+  U v = premixed + seed;
   v *= multiplier;
   v ^= v * 0x05526c56u;
   v ^= v * 0x53a22864u;
   return v;
+}
+template <class U>
+inline U scramble_reversed(U v, U seed, U multiplier) {
+  return scramble_premixed(scramble_premix(v), seed, multiplier);
 }
 inline uint32_t seed_multiplier(uint32_t seed) { return (seed >> 16) | 1u; }
 inline uint32_t scramble_reversed(uint32_t v, uint32_t seed) { return scramble_reversed(v, seed, seed_multiplier(seed)); }
@@ -197,13 +206,13 @@ class Sampler {
   Sampler(uint64_t seed, uint64_t pixel_index, uint32_t sample_index)
       : m_pixel_key(PixelSequence::pixel_key_of(seed, pixel_index)),
         m_sample_index(sample_index),
-        m_reversed_index(reverse_bits_u32(sample_index)) {}
+        m_premixed_index(sobol_detail::scramble_premix(reverse_bits_u32(sample_index))) {}
   // The same values as Sampler(seed, pixel_index, sample_index) for the sequence's seed and
   // pixel, with the dimension keys from `sequence`, which must outlive the sampler.
   Sampler(const PixelSequence& sequence, uint32_t sample_index)
       : m_pixel_key(sequence.pixel_key()),
         m_sample_index(sample_index),
-        m_reversed_index(reverse_bits_u32(sample_index)),
+        m_premixed_index(sobol_detail::scramble_premix(reverse_bits_u32(sample_index))),
         m_sequence(&sequence) {}
   // The first coordinate of the next pair (the pair's dimension is used up), without the
   // second's arithmetic.
@@ -288,7 +297,7 @@ class Sampler {
     m_dimension += N;
     // bits_with, lane by lane.
     const U32x4 shuffled =
-        reverse_bits_lanes(scramble_reversed(U32x4{} + m_reversed_index, k.shuffle_seed, k.shuffle_multiplier));
+        reverse_bits_lanes(scramble_premixed(U32x4{} + m_premixed_index, k.shuffle_seed, k.shuffle_multiplier));
     return {reverse_bits_lanes(scramble_reversed(shuffled, k.x_seed, k.x_multiplier)),
             reverse_bits_lanes(scramble_reversed(sobol_dimension1_reversed(shuffled), k.y_seed, k.y_multiplier)), true};
   }
@@ -312,7 +321,7 @@ class Sampler {
   }
   // The sample index, shuffled per dimension.
   uint32_t shuffled_index(const DimensionKeys& k) const {
-    return reverse_bits_u32(sobol_detail::scramble_reversed(m_reversed_index, k.shuffle_seed, k.shuffle_multiplier));
+    return reverse_bits_u32(sobol_detail::scramble_premixed(m_premixed_index, k.shuffle_seed, k.shuffle_multiplier));
   }
   static uint32_t first_coordinate_bits(uint32_t shuffled, const DimensionKeys& k) {  // Bits::x
     return reverse_bits_u32(sobol_detail::scramble_reversed(shuffled, k.x_seed, k.x_multiplier));
@@ -330,7 +339,9 @@ class Sampler {
 
   uint64_t m_pixel_key;
   uint32_t m_sample_index;
-  uint32_t m_reversed_index;  // reverse_bits_u32(m_sample_index)
+  // The index shuffle's first step on reverse_bits_u32(m_sample_index), the same for every
+  // dimension (sobol_detail::scramble_premix).
+  uint32_t m_premixed_index;
   uint32_t m_dimension = 0;
   const PixelSequence* m_sequence = nullptr;  // the pixel's cached dimension keys, if any
 };

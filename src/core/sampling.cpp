@@ -98,6 +98,24 @@ Distribution1D::Distribution1D(std::span<const double> weights, bool guided)
   else
     for (size_t i = 0; i <= weights.size(); ++i) m_cdf[i] = double(i) / double(weights.size());
   m_cdf.back() = 1.0;
+  if (weights.size() <= kCountedCells) {
+    const size_t n = weights.size();
+    CountedCells t;
+    t.edges.fill(2.0f);
+    for (size_t k = 1; k < n; ++k) {
+      float edge = float(m_cdf[k]);
+      if (double(edge) < m_cdf[k]) edge = std::nextafter(edge, 2.0f);
+      t.edges[k - 1] = edge;
+    }
+    for (size_t c = 0; c < kCountedCells; ++c) {
+      // sample_discrete's steps after find_cell (counts of n or more never occur).
+      size_t i = std::min(c, n - 1);
+      while (m_cdf[i + 1] - m_cdf[i] <= 0.0 && i + 1 < n) ++i;
+      t.cell[c] = uint32_t(i);
+      t.pmf[c] = float(m_cdf[i + 1] - m_cdf[i]);
+    }
+    m_counted = t;
+  }
   if (guided && weights.size() <= std::numeric_limits<uint32_t>::max()) {
     const size_t n = weights.size();
     m_guide.resize(n);

@@ -1,7 +1,9 @@
 // Warps from the unit square and piecewise-constant distributions.
 #pragma once
 #include <algorithm>
+#include <array>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -58,6 +60,22 @@ class Distribution1D {
     if (u_remapped) *u_remapped = width > 0 ? std::min((u - m_cdf[i]) / width, 0x1.fffffffffffffp-1) : 0.0;
     return i;
   }
+  // sample_discrete(double(u), &pmf) for a float u, with *pmf = float(pmf): the same cell and
+  // value. With a few cells (the light selection of most scenes) the cell comes from float
+  // compares against the CDF's edges and a table (no conversions, no double compares, no
+  // loop over zero-width cells).
+  size_t sample_discrete_float(float u, float* pmf) const {
+    if (m_counted && u >= 0.0f && u < 1.0f) {
+      size_t count = 0;
+      for (float edge : m_counted->edges) count += edge <= u;
+      *pmf = m_counted->pmf[count];
+      return m_counted->cell[count];
+    }
+    double pmf_d = 0;
+    const size_t i = sample_discrete(double(u), &pmf_d);
+    *pmf = float(pmf_d);
+    return i;
+  }
   // Continuous: x in [0,1) with density n * w_i / total in cell i.
   double sample_continuous(double u, double* pdf = nullptr, size_t* cell = nullptr) const;
   double pmf(size_t i) const { return m_total > 0 ? m_weights[i] / m_total : 0.0; }
@@ -87,6 +105,17 @@ class Distribution1D {
   }
   size_t find_cell_by_bisection(double u) const;
   static constexpr size_t kCountedCells = 8;
+  // sample_discrete_float's tables for at most kCountedCells cells. edges[k] is the smallest
+  // float at or above cdf[k + 1] (for a float u, u >= edges[k] exactly when double(u) >=
+  // cdf[k + 1]), padded with 2 (above every u < 1); for each count c of edges at or below u,
+  // cell[c] is the cell sample_discrete draws (find_cell's answer c, zero-width cells
+  // skipped) and pmf[c] its width as a float.
+  struct CountedCells {
+    std::array<float, kCountedCells - 1> edges;
+    std::array<uint32_t, kCountedCells> cell;
+    std::array<float, kCountedCells> pmf;
+  };
+  std::optional<CountedCells> m_counted;
   std::vector<double> m_weights;
   std::vector<double> m_cdf;  // size n + 1, normalised
   // Guided: m_guide[j] is the cell holding u = j / n, the largest i < n with cdf[i] <= j / n.

@@ -70,22 +70,28 @@ struct PathState {
 // the light's point, the BSDF's direction and, from kRouletteFromVertex on, the roulette's
 // number (the first coordinate of a fourth pair: get_1d()'s value; a path that does not reach
 // the roulette ends there, so the dimensions it skips are nobody's).
-using VertexDraws = std::array<Vec2f, 4>;
-void draw_vertex_dimensions(Sampler& sampler, int vertex, VertexDraws* u) {
+// With the draws come what depends on them alone: the light sample's choice (LightSet::choose:
+// the light and the point on it) and the diffuse lobe's direction for the BSDF sample.
+struct VertexDraws {
+  std::array<Vec2f, 4> u;
+  LightChoice light;
+  Vec3f cosine_direction;  // cosine_sample_hemisphere(u[2])
+};
+void draw_vertex_dimensions(Sampler& sampler, int vertex, VertexDraws* draws) {
   if (vertex >= kRouletteFromVertex)
-    *u = sampler.get_2d_pairs<4>();
+    draws->u = sampler.get_2d_pairs<4>();
   else
-    std::copy_n(sampler.get_2d_pairs<3>().begin(), 3, u->begin());
+    std::copy_n(sampler.get_2d_pairs<3>().begin(), 3, draws->u.begin());
 }
 
 // One vertex of path p: the hit of p.ray (nullopt: it left the scene) at path vertex `vertex`,
-// with the vertex's draws u (unset beyond tr.max_depth).
+// with the vertex's draws (unset beyond tr.max_depth).
 // Adds what the hit emits, draws the vertex's light sample and BSDF sample, and leaves the
 // continuation in p.ray (p.continues). Returns whether the light sample waits on *shadow:
 // if that ray is not blocked, p.radiance += p.nee_product * p.nee_scale.
 template <bool kGlass, bool kBesideLightTracing>
 bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<Hit>& hit, int vertex,
-                       const VertexDraws& u, Ray3f* shadow) {
+                       const VertexDraws& draws, Ray3f* shadow) {
   const bool use_nee = tr.transport != LightTransport::BsdfSamplingOnly;
   const bool use_bsdf_hits = tr.transport != LightTransport::LightSamplingOnly;
   p.continues = false;
@@ -123,7 +129,7 @@ bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<H
 
   const Framef frame = Framef::from_normal(si.shading_normal);
   const BsdfAtWo bsdf = prepare_bsdf(tr.materials.bsdf_at(si), frame.to_local(wo));
-  const Vec2f u_choice = u[0], u_light = u[1], u_bsdf = u[2];
+  const Vec2f u_choice = draws.u[0], u_light = draws.u[1], u_bsdf = draws.u[2];
   // Rays that leave this vertex to the side the geometric normal faces (reflections)
   // share one offset origin; transmissions start on the other side.
   const Vec3f origin = offset_ray_origin(si.position, si.geometric_normal, si.geometric_normal);
@@ -141,11 +147,12 @@ bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<H
   // Next-event estimation: one light sample, weighted against BSDF sampling. Not at a
   // vertex whose lobes are all deltas: no light sample can lie on them.
   const bool do_nee = use_nee && !bsdf.all_delta();
-  const LightSample ls = do_nee ? tr.lights.sample_in_frame(si.position, frame, u_choice.x, u_light) : LightSample{};
+  const LightSample ls =
+      do_nee ? tr.lights.sample_chosen(draws.light, si.position, frame, u_choice.x, u_light) : LightSample{};
   // The continuation's BSDF sample, drawn next to the light sample: it does not depend on
   // it, and the two chains of divisions and square roots overlap in the CPU instead of each
   // waiting on its own (the same values either way).
-  const std::optional<BsdfSample> bs = sample_bsdf(bsdf, u_choice.y, u_bsdf);
+  const std::optional<BsdfSample> bs = sample_bsdf(bsdf, u_choice.y, u_bsdf, draws.cosine_direction);
   bool waits_on_shadow = false;
   if (do_nee) {
     const float cos_g = dot(ls.wi, si.geometric_normal);
@@ -188,7 +195,7 @@ bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<H
 
   // Russian roulette (unbiased: survivors are divided by the survival probability).
   if (roulette) {
-    const float u_roulette = u[3].x;
+    const float u_roulette = draws.u[3].x;
     const float survive = std::min(1.0f, max_component(p.beta) * p.eta_scale);
     if (!(u_roulette < survive)) return waits_on_shadow;
     p.beta /= survive;
@@ -228,9 +235,18 @@ void trace_paths_in(const PathTracer& tr, std::span<const Ray3f> camera_rays, st
     rays_traced += live_count;  // the rays that found these hits (or missed)
     // The live paths' sampler draws first, in a loop of their own: they depend on nothing of
     // the hits, and the paths' chains of multiplications run side by side (inside each
-    // path's vertex they were a chain that the rest waited on).
-    if (vertex < tr.max_depth)
+    // path's vertex they were a chain that the rest waited on). Then, in a loop of their own
+    // for the same reason, what depends on the draws alone: the light sample's choice and
+    // the diffuse direction (inside the vertex their chains of compares, loads, a division
+    // and a square root lengthened the one from the hit).
+    if (vertex < tr.max_depth) {
       for (size_t j = 0; j < live_count; ++j) draw_vertex_dimensions(*samplers[live[j]], vertex, &draws[j]);
+      const bool use_nee = tr.transport != LightTransport::BsdfSamplingOnly;
+      for (size_t j = 0; j < live_count; ++j) {
+        if (use_nee) draws[j].light = tr.lights.choose(draws[j].u[0].x, draws[j].u[1]);
+        draws[j].cosine_direction = cosine_sample_hemisphere(draws[j].u[2]);
+      }
+    }
     size_t shadow_count = 0;
     for (size_t j = 0; j < live_count; ++j)
       if (scatter_at_vertex<kGlass, kBesideLightTracing>(tr, paths[live[j]], hits[j], vertex, draws[j],

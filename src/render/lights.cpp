@@ -225,6 +225,11 @@ LightSample LightSet::sample(Vec3f p, Vec3f n, float u_select, Vec2f u) const {
 }
 
 LightSample LightSet::sample_in_frame(Vec3f p, const Framef& frame, float u_select, Vec2f u) const {
+  return sample_chosen(choose(u_select, u), p, frame, u_select, u);
+}
+
+LightSample LightSet::sample_other(const LightChoice& choice, Vec3f p, const Framef& frame, float u_select,
+                                   Vec2f u) const {
   LightSample s;
   if (u_select < m_environment_probability) {
     if (!m_env_texture) {
@@ -245,47 +250,11 @@ LightSample LightSet::sample_in_frame(Vec3f p, const Framef& frame, float u_sele
     s.distance = kInfinity;
     return s;
   }
-  if (m_selection.size() == 0) return s;
-  // Without an environment u_select is already the emitters' own (the same value, without
-  // the division's latency on every light sample).
-  const float u_local = m_environment_probability > 0
-                            ? (u_select - m_environment_probability) / (1.0f - m_environment_probability)
-                            : u_select;
-  double pmf = 0;
-  const size_t index = m_selection.sample_discrete(double(u_local), &pmf);
-  const float selection = (1.0f - m_environment_probability) * float(pmf);
-  if (!(selection > 0)) return s;
-
-  if (index < m_triangles.size()) {
-    const EmissiveTriangle& tri = m_triangles[index];
-    const Vec2f b = uniform_sample_triangle(u);
-    const Vec3f q = tri.p0 + tri.e1 * b.x + tri.e2 * b.y;
-    const Vec3f d = q - p;
-    const float dist2 = length_squared(d);
-    if (!(dist2 > 0)) return s;
-    const float dist = std::sqrt(dist2);
-    s.wi = d * (1.0f / dist);
-    const float cos_l = -dot(tri.normal, s.wi);
-    if (!tri.double_sided && cos_l <= 0) return s;
-    if (cos_l == 0) return s;
-    if (tri.textured) {
-      Vec2f uv[2];
-      const float b0 = 1.0f - b.x - b.y;
-      for (int set = 0; set < 2; ++set)
-        uv[set] = tri.uv[set][0] * b0 + tri.uv[set][1] * b.x + tri.uv[set][2] * b.y;
-      s.li = triangle_radiance(tri, uv);
-    } else {
-      s.li = tri.radiance;
-    }
-    s.distance = dist;
-    s.pdf = selection * dist2 * tri.inv_area / std::abs(cos_l);
-    return s;
-  }
-
-  const PunctualLight& l = *m_punctual[index - m_triangles.size()];
+  if (!choice.punctual) return s;  // no local light
+  const PunctualLight& l = *choice.punctual;
   const Rgb intensity = l.color * l.intensity;
   s.delta = true;
-  s.pdf = selection;
+  s.pdf = choice.selection;
   if (l.type == PunctualLight::Type::Directional) {
     s.wi = normalize(-l.direction);
     s.li = intensity;

@@ -8,6 +8,7 @@
 // The environment's power compared with local lights depends on the scene's extent and is
 // not meaningful, so when both exist it gets a fixed half of the light samples.
 #pragma once
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -41,6 +42,18 @@ struct EmissiveTriangle {
   bool textured = false;  // emission varies over the triangle (an emissive texture)
   Rgb radiance;           // the emitted radiance when not textured
   Vec2f uv[2][3];      // texture coordinates of the three vertices, both sets
+};
+
+// The part of a light sample that does not depend on the shading point (LightSet::choose):
+// the light that u_select picks and, for an emissive triangle, the point on it that u picks.
+// The path tracer draws it with a vertex's sampler dimensions, before the vertex's hit is
+// known, so that what waits on the hit is only the chain from that point to the pdf.
+struct LightChoice {
+  Vec3f point;          // area light: on the triangle
+  float selection = 0;  // probability of the choice, environment share included; 0: no local light
+  Vec2f barycentric;    // area light: (b1, b2) of the point
+  const EmissiveTriangle* triangle = nullptr;  // the area light, or null
+  const PunctualLight* punctual = nullptr;      // the punctual light, or null
 };
 
 // Where a light path starts (LightSet::sample_origin).
@@ -83,6 +96,15 @@ class LightSet {
   LightSample sample(Vec3f p, Vec3f n, float u_select, Vec2f u) const;
   // The same with the shading frame (z = n) that the caller has built already.
   LightSample sample_in_frame(Vec3f p, const Framef& shading_frame, float u_select, Vec2f u) const;
+  // sample_in_frame in two steps: choose() reads only the sampler's numbers,
+  // sample_chosen() finishes the sample at p with the same arithmetic (the same values).
+  LightChoice choose(float u_select, Vec2f u) const;
+  LightSample sample_chosen(const LightChoice& choice, Vec3f p, const Framef& shading_frame, float u_select,
+                            Vec2f u) const {
+    if (choice.triangle) [[likely]]
+      return sample_area(choice, p);
+    return sample_other(choice, p, shading_frame, u_select, u);
+  }
 
   // Emitted radiance of an emitter hit from direction `toward_viewer` (unit, from the hit
   // toward where the ray came from); zero on the back of a one-sided emitter.
@@ -132,6 +154,11 @@ class LightSet {
 
  private:
   Rgb triangle_radiance(const EmissiveTriangle& tri, const Vec2f uv[2]) const;
+  // sample_chosen's area light: inline, it is the path tracer's light sample at most vertices.
+  LightSample sample_area(const LightChoice& choice, Vec3f p) const;
+  // sample_chosen's environment and punctual lights (and no sample).
+  LightSample sample_other(const LightChoice& choice, Vec3f p, const Framef& shading_frame, float u_select,
+                           Vec2f u) const;
 
   const Scene& m_scene;
   std::vector<EmissiveTriangle> m_triangles;
@@ -145,6 +172,56 @@ class LightSet {
   const Texture* m_env_texture = nullptr;
   Distribution2D m_env_distribution;
 };
+
+inline LightChoice LightSet::choose(float u_select, Vec2f u) const {
+  LightChoice c;
+  if (u_select < m_environment_probability || m_selection.size() == 0) return c;
+  // Without an environment u_select is already the emitters' own (the same value, without
+  // the division's latency on every light sample).
+  const float u_local = m_environment_probability > 0
+                            ? (u_select - m_environment_probability) / (1.0f - m_environment_probability)
+                            : u_select;
+  float pmf = 0;
+  const size_t index = m_selection.sample_discrete_float(u_local, &pmf);
+  const float selection = (1.0f - m_environment_probability) * pmf;
+  if (!(selection > 0)) return c;
+  c.selection = selection;
+  if (index < m_triangles.size()) {
+    const EmissiveTriangle& tri = m_triangles[index];
+    c.triangle = &tri;
+    c.barycentric = uniform_sample_triangle(u);
+    c.point = tri.p0 + tri.e1 * c.barycentric.x + tri.e2 * c.barycentric.y;
+  } else {
+    c.punctual = m_punctual[index - m_triangles.size()];
+  }
+  return c;
+}
+
+// The solid-angle density is pdf_area d^2 / |cos theta_light| (the header's comment).
+inline LightSample LightSet::sample_area(const LightChoice& c, Vec3f p) const {
+  LightSample s;
+  const EmissiveTriangle& tri = *c.triangle;
+  const Vec3f d = c.point - p;
+  const float dist2 = length_squared(d);
+  if (!(dist2 > 0)) return s;
+  const float dist = std::sqrt(dist2);
+  s.wi = d * (1.0f / dist);
+  const float cos_l = -dot(tri.normal, s.wi);
+  if (!tri.double_sided && cos_l <= 0) return s;
+  if (cos_l == 0) return s;
+  if (tri.textured) {
+    Vec2f uv[2];
+    const Vec2f b = c.barycentric;
+    const float b0 = 1.0f - b.x - b.y;
+    for (int set = 0; set < 2; ++set) uv[set] = tri.uv[set][0] * b0 + tri.uv[set][1] * b.x + tri.uv[set][2] * b.y;
+    s.li = triangle_radiance(tri, uv);
+  } else {
+    s.li = tri.radiance;
+  }
+  s.distance = dist;
+  s.pdf = c.selection * dist2 * tri.inv_area / std::abs(cos_l);
+  return s;
+}
 
 // Lat-long mapping of Environment: +Y up, u = 0 at -Z increasing toward +X, v = 0 at +Y.
 Vec3f direction_from_latlong(Vec2f uv);

@@ -307,7 +307,12 @@ BsdfEval eval_bsdf_layered(const BsdfAtWo& p, Vec3f wi) {
 
 BsdfEval eval_bsdf(const Bsdf& b, Vec3f wo, Vec3f wi) { return eval_bsdf(prepare_bsdf(b, wo), wi); }
 
-std::optional<BsdfSample> sample_bsdf(const BsdfAtWo& p, float u_lobe, Vec2f u) {
+namespace {
+
+// sample_bsdf with the diffuse lobe's direction from cosine_direction() (cosine_sample_hemisphere(u)
+// or the caller's copy of it).
+template <class CosineDirection>
+std::optional<BsdfSample> sample_bsdf_with(const BsdfAtWo& p, float u_lobe, Vec2f u, CosineDirection cosine_direction) {
   if (p.wo.z <= 0) return std::nullopt;
   if (p.p_glass > 0) {
     if (u_lobe < p.p_glass) return sample_glass_lobe(p, u_lobe / p.p_glass, u);
@@ -332,12 +337,22 @@ std::optional<BsdfSample> sample_bsdf(const BsdfAtWo& p, float u_lobe, Vec2f u) 
     const Vec3f m = sample_ggx_visible_normal(p.bsdf.alpha, p.wo, u);
     wi = m * (2.0f * dot(p.wo, m)) - p.wo;
   } else {
-    wi = cosine_sample_hemisphere(u);
+    wi = cosine_direction();
   }
   if (wi.z <= 0) return std::nullopt;
   const BsdfEval e = eval_bsdf(p, wi);
   if (!(e.pdf > 0) || max_component(e.f) <= 0) return std::nullopt;
   return BsdfSample{wi, e.f * (wi.z / e.pdf), e.pdf};
+}
+
+}  // namespace
+
+std::optional<BsdfSample> sample_bsdf(const BsdfAtWo& p, float u_lobe, Vec2f u) {
+  return sample_bsdf_with(p, u_lobe, u, [u] { return cosine_sample_hemisphere(u); });
+}
+
+std::optional<BsdfSample> sample_bsdf(const BsdfAtWo& p, float u_lobe, Vec2f u, Vec3f cosine_direction) {
+  return sample_bsdf_with(p, u_lobe, u, [cosine_direction] { return cosine_direction; });
 }
 
 DeltaLobes delta_lobes(const BsdfAtWo& p, bool transmitted) {

@@ -143,6 +143,9 @@ inline BsdfEval eval_bsdf(const BsdfAtWo& prepared, Vec3f wi) {
   return eval_bsdf_layered(prepared, wi);
 }
 std::optional<BsdfSample> sample_bsdf(const BsdfAtWo& prepared, float u_lobe, Vec2f u);
+// The same, with cosine_sample_hemisphere(u) computed by the caller (the path tracer draws
+// it with a vertex's numbers, before the hit is known): the same values.
+std::optional<BsdfSample> sample_bsdf(const BsdfAtWo& prepared, float u_lobe, Vec2f u, Vec3f cosine_direction);
 
 // The delta lobes toward wo's mirror direction (transmitted = false) or its refracted one
 // (true; straight through for thin-walled glass): their f |cos θ_i| over the delta (radiance

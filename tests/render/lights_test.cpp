@@ -85,6 +85,48 @@ TEST(LightSet, TriangleSamplingDensityIntegratesToItsSolidAngle) {
   EXPECT_NEAR(mean, omega, 4 * se + 1e-6);
 }
 
+// The path tracer chooses a vertex's light and the point on it before it knows the vertex
+// (LightSet::choose) and finishes the sample at the hit (sample_chosen): one choice finished at
+// any shading point must be the sample that sample() draws there from the same numbers, and
+// its point the triangle's point at the barycentrics of uniform_sample_triangle.
+TEST(LightSet, ChoiceMadeBeforeThePointIsTheSampleAtEveryPoint) {
+  Scene scene;
+  Material a, b;
+  a.emissive = {1, 1, 1};
+  a.double_sided = false;  // one-sided: no sample from behind
+  b.emissive = {3, 3, 3};
+  const int ma = test::add_material(scene, a), mb = test::add_material(scene, b);
+  test::add_quad(scene, {-2, 1, 0}, {1, 0, 0}, {0, 0, 1}, ma);
+  test::add_quad(scene, {1, 1, 0}, {2, 0, 0}, {0, 0, 1}, mb);
+  const LightSet lights(scene, {-2, 0, 0}, {3, 1, 1});
+  Pcg32 rng(12);
+  for (int i = 0; i < 2000; ++i) {
+    const float u_select = rng.next_float();
+    const Vec2f u{rng.next_float(), rng.next_float()};
+    const LightChoice c = lights.choose(u_select, u);
+    ASSERT_NE(c.triangle, nullptr);
+    ASSERT_GT(c.selection, 0.0f);
+    const Vec2f bary = uniform_sample_triangle(u);
+    const Vec3f q = c.triangle->p0 + c.triangle->e1 * bary.x + c.triangle->e2 * bary.y;
+    ASSERT_EQ(c.point.x, q.x);
+    ASSERT_EQ(c.point.y, q.y);
+    ASSERT_EQ(c.point.z, q.z);
+    for (int k = 0; k < 3; ++k) {
+      const Vec3f p{-3 + 6 * rng.next_float(), -1 + 3 * rng.next_float(), -1 + 2 * rng.next_float()};
+      const Vec3f n = normalize(Vec3f{rng.next_float() - 0.5f, 1.0f, rng.next_float() - 0.5f});
+      const LightSample s = lights.sample(p, n, u_select, u);
+      const LightSample t = lights.sample_chosen(c, p, Framef::from_normal(n), u_select, u);
+      ASSERT_EQ(s.pdf, t.pdf);
+      ASSERT_EQ(s.distance, t.distance);
+      ASSERT_EQ(s.wi.x, t.wi.x);
+      ASSERT_EQ(s.wi.y, t.wi.y);
+      ASSERT_EQ(s.wi.z, t.wi.z);
+      ASSERT_EQ(s.li.x, t.li.x);
+      ASSERT_EQ(s.delta, t.delta);
+    }
+  }
+}
+
 TEST(LightSet, EmittersAreChosenInProportionToPower) {
   Scene scene;
   Material a, b;

@@ -2,6 +2,7 @@
 // uniformity, low-discrepancy properties of the Sampler, distributions, transforms.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <set>
@@ -232,6 +233,53 @@ TEST(Sampler, PairsInLanesAreTheOneByOneDraws) {
   }
 }
 
+TEST(Sampler, DrawsAreBurleysScrambledSobolPointsByDefinition) {
+  // Against Burley 2020's construction written out here on its own, with the hashed
+  // permutation in its original form (Laine-Karras, Vegdahl's constants; no step shared
+  // between dimensions): shuffled = S(index, k_s), x = S(sobol_0(shuffled), k_x),
+  // y = S(sobol_1(shuffled), k_y), S(v, k) = reverse(P_k(reverse(v))). Scalar draws, lanes,
+  // and the doubles' top 32 bits.
+  auto reverse = [](uint32_t v) {
+    uint32_t r = 0;
+    for (int j = 0; j < 32; ++j)
+      if (v & (1u << j)) r |= 1u << (31 - j);
+    return r;
+  };
+  auto scramble = [&](uint32_t v, uint32_t seed) {
+    v = reverse(v);
+    v ^= v * 0x3d20adeau;
+    v += seed;
+    v *= (seed >> 16) | 1u;
+    v ^= v * 0x05526c56u;
+    v ^= v * 0x53a22864u;
+    return reverse(v);
+  };
+  auto sobol_1 = [](uint32_t index) {  // direction numbers v_0 = 2^31, v_k = v_{k-1} ^ (v_{k-1} >> 1)
+    uint32_t x = 0, v = 0x80000000u;
+    for (int k = 0; k < 32; ++k, v ^= v >> 1)
+      if (index & (1u << k)) x ^= v;
+    return x;
+  };
+  const PixelSequence sequence(5, 31337);
+  for (uint32_t i = 0; i < 300; ++i) {
+    Sampler scalar(5, 31337, i), lanes(sequence, i);
+    for (uint32_t d = 0; d < 12; d += 4) {
+      const std::array<Vec2f, 4> pairs = lanes.get_2d_pairs<4>();
+      for (uint32_t k = 0; k < 4; ++k) {
+        const DimensionKeys keys = DimensionKeys::of(PixelSequence::pixel_key_of(5, 31337), d + k);
+        const uint32_t shuffled = scramble(i, keys.shuffle_seed);
+        const float x = bits_to_unit_float(scramble(reverse(shuffled), keys.x_seed));
+        const float y = bits_to_unit_float(scramble(sobol_1(shuffled), keys.y_seed));
+        const Vec2f a = scalar.get_2d();
+        ASSERT_EQ(a.x, x) << "sample " << i << ", dimension " << d + k;
+        ASSERT_EQ(a.y, y) << "sample " << i << ", dimension " << d + k;
+        ASSERT_EQ(pairs[k].x, x);
+        ASSERT_EQ(pairs[k].y, y);
+      }
+    }
+  }
+}
+
 TEST(Sampler, ValuesStayInsideTheUnitSquare) {
   for (uint32_t i = 0; i < 4096; ++i) {
     Sampler s(1, 2, i);
@@ -368,6 +416,41 @@ TEST(Distribution1D, FewCellsDrawTheSameCellsAsTheSearches) {
       ASSERT_EQ(pmf[0], pmf[2]);
       ASSERT_EQ(rest[0], rest[1]);
       ASSERT_EQ(rest[0], rest[2]);
+    }
+  }
+}
+
+// sample_discrete_float (float edges and a table for at most 8 cells) against
+// sample_discrete(double(u)): the same cell and float(pmf) for floats at every CDF edge, one
+// float either side of it and random, for few cells (zero-width ones among them) and many
+// (the fallback).
+TEST(Distribution1D, FloatDrawsAreTheDoubleDraws) {
+  Pcg32 rng(31);
+  std::vector<std::vector<double>> sets{{1}, {2, 2}, {0, 0, 2, 0}, {5, 0, 0, 0, 0, 1e-9, 0}, {1, 1, 1, 1, 1, 1, 1, 1},
+                                        {1, 3, 0, 2, 1, 1, 1, 1, 4}};
+  for (int k = 0; k < 40; ++k) {
+    std::vector<double> w(1 + rng.next_u32() % 12);
+    for (double& x : w) x = rng.next_double() < 0.3 ? 0.0 : rng.next_double();
+    w[rng.next_u32() % w.size()] += 0.5;
+    sets.push_back(w);
+  }
+  for (const std::vector<double>& w : sets) {
+    const Distribution1D d(w, true);
+    std::vector<float> us{0.0f, 0x1.fffffep-1f, 1.0f, -0.0f};
+    double edge = 0;
+    for (double x : w) {
+      edge += x / d.total();
+      const float f = float(edge);
+      us.insert(us.end(), {f, std::nextafter(f, 0.0f), std::nextafter(f, 2.0f)});
+    }
+    for (int i = 0; i < 5000; ++i) us.push_back(rng.next_float());
+    for (float u : us) {
+      float pmf = -1;
+      double pmf_d = -1;
+      const size_t a = d.sample_discrete_float(u, &pmf);
+      const size_t b = d.sample_discrete(double(u), &pmf_d);
+      ASSERT_EQ(a, b) << "u = " << u << ", " << w.size() << " cells";
+      ASSERT_EQ(pmf, float(pmf_d)) << "u = " << u << ", " << w.size() << " cells";
     }
   }
 }
