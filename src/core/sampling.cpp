@@ -4,6 +4,9 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#if defined(__AVX__)
+#include <immintrin.h>
+#endif
 
 #include "core/error.h"
 
@@ -50,31 +53,82 @@ Vec2d inverse_concentric_sample_disk(Vec2d p) {
 
 namespace {
 
+// Eight floats (GCC/Clang vector extensions: AVX where the target has it, the same float
+// arithmetic lane by lane in any case). cosine_sample_hemisphere's arithmetic below is a
+// template over float and F32x8, so that the lanes compute exactly the scalar values.
+using F32x8 = float __attribute__((vector_size(32)));
+using I32x8 = int32_t __attribute__((vector_size(32)));
+
+float abs_of(float x) { return std::abs(x); }
+F32x8 abs_of(F32x8 x) { return F32x8(I32x8(x) & 0x7fffffff); }
+float max_zero(float x) { return std::max(0.0f, x); }  // (0 < x) ? x : 0, so 0 for NaN
+F32x8 max_zero(F32x8 x) { return 0.0f < x ? x : F32x8{}; }
+float sqrt_of(float x) { return std::sqrt(x); }
+F32x8 sqrt_of(F32x8 x) {
+#if defined(__AVX__)
+  return _mm256_sqrt_ps(x);
+#else
+  for (int i = 0; i < 8; ++i) x[i] = std::sqrt(x[i]);
+  return x;
+#endif
+}
+
 // cos and sin of x for |x| <= pi/4 by their Taylor series to x^10 and x^11: truncation
 // below 2e-9, under float rounding, and no libm call or range reduction.
-Vec2f cos_sin_small(float x) {
-  const float x2 = x * x;
-  const float c = 1.0f + x2 * (-1.0f / 2 + x2 * (1.0f / 24 + x2 * (-1.0f / 720 + x2 * (1.0f / 40320 + x2 * (-1.0f / 3628800)))));
-  const float s = x * (1.0f + x2 * (-1.0f / 6 + x2 * (1.0f / 120 + x2 * (-1.0f / 5040 + x2 * (1.0f / 362880 + x2 * (-1.0f / 39916800))))));
-  return {c, s};
+template <class T>
+void cos_sin_small(T x, T* c, T* s) {
+  const T x2 = x * x;
+  *c = 1.0f + x2 * (-1.0f / 2 + x2 * (1.0f / 24 + x2 * (-1.0f / 720 + x2 * (1.0f / 40320 + x2 * (-1.0f / 3628800)))));
+  *s = x * (1.0f + x2 * (-1.0f / 6 + x2 * (1.0f / 120 + x2 * (-1.0f / 5040 + x2 * (1.0f / 362880 + x2 * (-1.0f / 39916800))))));
+}
+
+// The concentric map in float; its angle is pi/4 * t (|t| <= 1) from the x axis in the left
+// and right wedges, and pi/2 - pi/4 * t in the top and bottom ones, where cos and sin swap.
+// The wedge is a coin flip per sample, so selects rather than branches (a mispredicted branch
+// costs more than the map); the same arithmetic either way. The centre (ox = oy = 0) is the
+// caller's: here it divides 0 by 0.
+template <class T>
+void cosine_hemisphere_of(T ox, T oy, T* x, T* y, T* z) {
+  constexpr float pi_over_4 = std::numbers::pi_v<float> / 4.0f;
+  const auto left_right = abs_of(ox) > abs_of(oy);
+  const T r = left_right ? ox : oy;
+  T c, s;
+  cos_sin_small(pi_over_4 * ((left_right ? oy : ox) / r), &c, &s);
+  const T dx = r * (left_right ? c : s), dy = r * (left_right ? s : c);
+  const T q = 1.0f - dx * dx - dy * dy;
+  *x = dx;
+  *y = dy;
+  *z = sqrt_of(max_zero(q));
 }
 
 }  // namespace
 
 Vec3f cosine_sample_hemisphere(Vec2f u) {
-  // The concentric map in float; its angle is pi/4 * t (|t| <= 1) from the x axis in the
-  // left and right wedges, and pi/2 - pi/4 * t in the top and bottom ones, where cos and
-  // sin swap.
   const float ox = 2.0f * u.x - 1.0f, oy = 2.0f * u.y - 1.0f;
   if (ox == 0.0f && oy == 0.0f) return {0.0f, 0.0f, 1.0f};
-  constexpr float pi_over_4 = std::numbers::pi_v<float> / 4.0f;
-  // The wedge is a coin flip per sample, so selects rather than branches (a mispredicted
-  // branch costs more than the map); the same arithmetic either way.
-  const bool left_right = std::abs(ox) > std::abs(oy);
-  const float r = left_right ? ox : oy;
-  const Vec2f cs = cos_sin_small(pi_over_4 * ((left_right ? oy : ox) / r));
-  const Vec2f d{r * (left_right ? cs.x : cs.y), r * (left_right ? cs.y : cs.x)};
-  return {d.x, d.y, std::sqrt(std::max(0.0f, 1.0f - d.x * d.x - d.y * d.y))};
+  Vec3f d;
+  cosine_hemisphere_of(ox, oy, &d.x, &d.y, &d.z);
+  return d;
+}
+
+void cosine_sample_hemispheres(std::span<const Vec2f> u, std::span<Vec3f> out) {
+  LR_CHECK(out.size() == u.size());
+  for (size_t first = 0; first < u.size(); first += 8) {
+    const size_t n = std::min<size_t>(8, u.size() - first);
+    F32x8 ux{}, uy{};
+    for (size_t i = 0; i < n; ++i) {
+      ux[i] = u[first + i].x;
+      uy[i] = u[first + i].y;
+    }
+    const F32x8 ox = 2.0f * ux - 1.0f, oy = 2.0f * uy - 1.0f;
+    F32x8 x, y, z;
+    cosine_hemisphere_of(ox, oy, &x, &y, &z);
+    const I32x8 centre = (ox == 0.0f) & (oy == 0.0f);
+    x = centre ? F32x8{} : x;
+    y = centre ? F32x8{} : y;
+    z = centre ? F32x8{} + 1.0f : z;
+    for (size_t i = 0; i < n; ++i) out[first + i] = {x[i], y[i], z[i]};
+  }
 }
 
 Vec3f uniform_sample_sphere(Vec2f u) {

@@ -20,6 +20,9 @@ Vec2d inverse_concentric_sample_disk(Vec2d p);
 // Cosine-weighted hemisphere around +z (Malley's method); pdf = cos(theta) / pi.
 Vec3f cosine_sample_hemisphere(Vec2f u);
 inline float cosine_hemisphere_pdf(float cos_theta) { return cos_theta * 0.318309886f; }
+// cosine_sample_hemisphere of every u, eight at a time in vector lanes (lane by lane its
+// arithmetic: the same values). The path tracer draws its live paths' diffuse directions so.
+void cosine_sample_hemispheres(std::span<const Vec2f> u, std::span<Vec3f> out);
 Vec3f uniform_sample_sphere(Vec2f u);
 // Uniform point on a triangle as barycentrics (b1, b2); b0 = 1 - b1 - b2. Heitz 2019, "A
 // Low-Distortion Map Between Triangle and Square". Inline: every light sample of an area

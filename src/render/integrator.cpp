@@ -224,6 +224,8 @@ void trace_paths_in(const PathTracer& tr, std::span<const Ray3f> camera_rays, st
   std::array<uint8_t, kPathWavefrontMax> waiting;  // the paths whose shadow rays are in `rays`
   std::array<bool, kPathWavefrontMax> blocked;
   std::array<VertexDraws, kPathWavefrontMax> draws;  // the live paths' draws, in `live` order
+  std::array<Vec2f, kPathWavefrontMax> u_bsdf;       // their draws' u[2], side by side for the lanes
+  std::array<Vec3f, kPathWavefrontMax> cosine_directions;
   for (size_t i = 0; i < n; ++i) {
     paths[i].ray = camera_rays[i];
     hits[i] = first_hits[i];
@@ -237,15 +239,15 @@ void trace_paths_in(const PathTracer& tr, std::span<const Ray3f> camera_rays, st
     // the hits, and the paths' chains of multiplications run side by side (inside each
     // path's vertex they were a chain that the rest waited on). Then, in a loop of their own
     // for the same reason, what depends on the draws alone: the light sample's choice and
-    // the diffuse direction (inside the vertex their chains of compares, loads, a division
-    // and a square root lengthened the one from the hit).
+    // the diffuse direction, eight paths at a time in vector lanes (inside the vertex their
+    // chains of compares, loads, a division and a square root lengthened the one from the hit).
     if (vertex < tr.max_depth) {
       for (size_t j = 0; j < live_count; ++j) draw_vertex_dimensions(*samplers[live[j]], vertex, &draws[j]);
-      const bool use_nee = tr.transport != LightTransport::BsdfSamplingOnly;
-      for (size_t j = 0; j < live_count; ++j) {
-        if (use_nee) draws[j].light = tr.lights.choose(draws[j].u[0].x, draws[j].u[1]);
-        draws[j].cosine_direction = cosine_sample_hemisphere(draws[j].u[2]);
-      }
+      if (tr.transport != LightTransport::BsdfSamplingOnly)
+        for (size_t j = 0; j < live_count; ++j) draws[j].light = tr.lights.choose(draws[j].u[0].x, draws[j].u[1]);
+      for (size_t j = 0; j < live_count; ++j) u_bsdf[j] = draws[j].u[2];
+      cosine_sample_hemispheres(std::span(u_bsdf.data(), live_count), std::span(cosine_directions.data(), live_count));
+      for (size_t j = 0; j < live_count; ++j) draws[j].cosine_direction = cosine_directions[j];
     }
     size_t shadow_count = 0;
     for (size_t j = 0; j < live_count; ++j)

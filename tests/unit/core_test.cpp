@@ -323,6 +323,29 @@ TEST(Sampling, CosineHemisphereFollowsCosineLawByChiSquare) {
   EXPECT_LT(chi2, chi_square_critical(bins - 1, kZ0001));
 }
 
+TEST(Sampling, CosineHemispheresInLanesAreTheOneByOneMaps) {
+  // cosine_sample_hemispheres (eight points per vector) against cosine_sample_hemisphere,
+  // bit for bit: a grid with the wedge boundaries and the centre (0.5, 0.5), random points,
+  // and every count from 1 to 20 (partly filled vectors).
+  std::vector<Vec2f> u;
+  for (int i = 0; i <= 64; ++i)
+    for (int j = 0; j <= 64; ++j) u.push_back({std::min(i / 64.0f, 0x1.fffffep-1f), std::min(j / 64.0f, 0x1.fffffep-1f)});
+  Pcg32 rng(41);
+  for (int i = 0; i < 20000; ++i) u.push_back({rng.next_float(), rng.next_float()});
+  auto expect_same = [](std::span<const Vec2f> points) {
+    std::vector<Vec3f> lanes(points.size());
+    cosine_sample_hemispheres(points, lanes);
+    for (size_t i = 0; i < points.size(); ++i) {
+      const Vec3f w = cosine_sample_hemisphere(points[i]);
+      ASSERT_EQ(lanes[i].x, w.x) << points[i].x << " " << points[i].y;
+      ASSERT_EQ(lanes[i].y, w.y) << points[i].x << " " << points[i].y;
+      ASSERT_EQ(lanes[i].z, w.z) << points[i].x << " " << points[i].y;
+    }
+  };
+  expect_same(u);
+  for (size_t n = 1; n <= 20; ++n) expect_same(std::span(u).subspan(4000, n));
+}
+
 TEST(Distribution1D, SamplesFollowWeightsAndPdfIntegratesToOne) {
   const std::vector<double> w{1, 0, 3, 6};
   Distribution1D d(w);
