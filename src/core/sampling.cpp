@@ -56,6 +56,10 @@ namespace {
 // Eight floats (GCC/Clang vector extensions: AVX where the target has it, the same float
 // arithmetic lane by lane in any case). cosine_sample_hemisphere's arithmetic below is a
 // template over float and F32x8, so that the lanes compute exactly the scalar values.
+// Without AVX, GCC and Clang warn that passing such a vector by value has another ABI; these
+// functions are internal to this file, so no call crosses an ABI boundary. (For the rest of
+// the file: GCC reports the returns at its end.)
+#pragma GCC diagnostic ignored "-Wpsabi"
 using F32x8 = float __attribute__((vector_size(32)));
 using I32x8 = int32_t __attribute__((vector_size(32)));
 
