@@ -516,23 +516,4 @@ const Scene& Accel::scene() const { return *m_impl->scene; }
 Vec3f Accel::bounds_min() const { return m_impl->lower; }
 Vec3f Accel::bounds_max() const { return m_impl->upper; }
 
-// Wächter and Binder, "A Fast and Robust Method for Avoiding Self-Intersection", Ray Tracing
-// Gems ch. 6: move the origin a fixed number of ulps along the normal (an offset relative to
-// the position's magnitude, because float spacing is), with an absolute offset near zero
-// where ulps vanish.
-Vec3f offset_ray_origin(Vec3f p, Vec3f ng, Vec3f direction) {
-  constexpr float k_origin = 1.0f / 32.0f;
-  constexpr float k_float_scale = 1.0f / 65536.0f;
-  constexpr float k_int_scale = 256.0f;
-  const Vec3f n = dot(ng, direction) < 0 ? -ng : ng;
-  Vec3f out;
-  for (int i = 0; i < 3; ++i) {
-    const int of = int(k_int_scale * n[i]);
-    const int32_t bits = std::bit_cast<int32_t>(p[i]);
-    const float pi = std::bit_cast<float>(bits + (p[i] < 0 ? -of : of));
-    out[i] = std::fabs(p[i]) < k_origin ? p[i] + k_float_scale * n[i] : pi;
-  }
-  return out;
-}
-
 }  // namespace lr

@@ -1,6 +1,8 @@
 // Embree 3 acceleration structure over a Scene: one device (errors become exceptions),
 // one triangle geometry per mesh placement, instances for large meshes placed more than once.
 #pragma once
+#include <bit>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -99,7 +101,25 @@ class Accel {
 };
 
 // Offset a ray origin along the geometric normal by an amount scaled to the position's
-// magnitude, so that a new ray does not re-hit the surface it leaves (no acne).
-Vec3f offset_ray_origin(Vec3f position, Vec3f geometric_normal, Vec3f direction);
+// magnitude, so that a new ray does not re-hit the surface it leaves (no acne). Wächter and
+// Binder, "A Fast and Robust Method for Avoiding Self-Intersection", Ray Tracing Gems ch. 6:
+// move the origin a fixed number of ulps along the normal (an offset relative to the
+// position's magnitude, because float spacing is), with an absolute offset near zero where
+// ulps vanish. Inline: every path vertex takes one, and a call clobbers the caller's vector
+// registers.
+inline Vec3f offset_ray_origin(Vec3f p, Vec3f ng, Vec3f direction) {
+  constexpr float k_origin = 1.0f / 32.0f;
+  constexpr float k_float_scale = 1.0f / 65536.0f;
+  constexpr float k_int_scale = 256.0f;
+  const Vec3f n = dot(ng, direction) < 0 ? -ng : ng;
+  Vec3f out;
+  for (int i = 0; i < 3; ++i) {
+    const int of = int(k_int_scale * n[i]);
+    const int32_t bits = std::bit_cast<int32_t>(p[i]);
+    const float pi = std::bit_cast<float>(bits + (p[i] < 0 ? -of : of));
+    out[i] = std::fabs(p[i]) < k_origin ? p[i] + k_float_scale * n[i] : pi;
+  }
+  return out;
+}
 
 }  // namespace lr
