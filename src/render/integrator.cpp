@@ -77,11 +77,27 @@ struct VertexDraws {
   LightChoice light;
   Vec3f cosine_direction;  // cosine_sample_hemisphere(u[2])
 };
-void draw_vertex_dimensions(Sampler& sampler, int vertex, VertexDraws* draws) {
-  if (vertex >= kRouletteFromVertex)
-    draws->u = sampler.get_2d_pairs<4>();
-  else
-    std::copy_n(sampler.get_2d_pairs<3>().begin(), 3, draws->u.begin());
+// Two paths' at a time (Sampler::get_2d_pairs_of_two: their dimensions side by side in one
+// vector), the last one alone.
+void draw_vertex_dimensions(std::span<Sampler* const> samplers, std::span<const uint8_t> paths, int vertex,
+                            VertexDraws* draws) {
+  const bool roulette = vertex >= kRouletteFromVertex;
+  size_t j = 0;
+  for (; j + 1 < paths.size(); j += 2) {
+    Sampler& a = *samplers[paths[j]];
+    Sampler& b = *samplers[paths[j + 1]];
+    if (roulette)
+      Sampler::get_2d_pairs_of_two<4>(a, b, &draws[j].u, &draws[j + 1].u);
+    else
+      Sampler::get_2d_pairs_of_two<3>(a, b, &draws[j].u, &draws[j + 1].u);
+  }
+  if (j < paths.size()) {
+    Sampler& last = *samplers[paths[j]];
+    if (roulette)
+      draws[j].u = last.get_2d_pairs<4>();
+    else
+      std::copy_n(last.get_2d_pairs<3>().begin(), 3, draws[j].u.begin());
+  }
 }
 
 // One vertex of path p: the hit of p.ray (nullopt: it left the scene) at path vertex `vertex`,
@@ -128,7 +144,9 @@ bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<H
   if (!scatters) return false;
 
   const Framef frame = Framef::from_normal(si.shading_normal);
-  const BsdfAtWo bsdf = prepare_bsdf(tr.materials.bsdf_at(si), frame.to_local(wo));
+  const Vec3f wo_local = frame.to_local(wo);
+  const Bsdf* constant_bsdf = tr.materials.constant_bsdf_at(si);
+  const BsdfAtWo bsdf = constant_bsdf ? prepare_bsdf(*constant_bsdf, wo_local) : prepare_bsdf(tr.materials.bsdf_at(si), wo_local);
   const Vec2f u_choice = draws.u[0], u_light = draws.u[1], u_bsdf = draws.u[2];
   // Rays that leave this vertex to the side the geometric normal faces (reflections)
   // share one offset origin; transmissions start on the other side.
@@ -242,7 +260,7 @@ void trace_paths_in(const PathTracer& tr, std::span<const Ray3f> camera_rays, st
     // the diffuse direction, eight paths at a time in vector lanes (inside the vertex their
     // chains of compares, loads, a division and a square root lengthened the one from the hit).
     if (vertex < tr.max_depth) {
-      for (size_t j = 0; j < live_count; ++j) draw_vertex_dimensions(*samplers[live[j]], vertex, &draws[j]);
+      draw_vertex_dimensions(samplers, std::span(live.data(), live_count), vertex, draws.data());
       if (tr.transport != LightTransport::BsdfSamplingOnly)
         for (size_t j = 0; j < live_count; ++j) draws[j].light = tr.lights.choose(draws[j].u[0].x, draws[j].u[1]);
       for (size_t j = 0; j < live_count; ++j) u_bsdf[j] = draws[j].u[2];

@@ -427,11 +427,8 @@ Rgb MaterialTable::emitted_at(const SurfaceInteraction& si) const {
 }
 
 Bsdf MaterialTable::bsdf_at(const SurfaceInteraction& si) const {
-  const int i = si.material;
-  const std::optional<Bsdf>& constant =
-      i >= 0 && size_t(i) < m_constant_bsdf.size() ? m_constant_bsdf[size_t(i)] : m_default_bsdf;
-  if (constant && si.vertex_color == Rgb{1, 1, 1}) return *constant;
-  return bsdf_of(material(i), si);
+  if (const Bsdf* constant = constant_bsdf_at(si)) return *constant;
+  return bsdf_of(material(si.material), si);
 }
 
 // A material without textures or glass has the same BSDF at every point of a surface without

@@ -166,6 +166,16 @@ class MaterialTable {
  public:
   explicit MaterialTable(const Scene& scene);
   Bsdf bsdf_at(const SurfaceInteraction& si) const;
+  // bsdf_at's value where it is the same at every point of the surface (a material without
+  // textures or glass, no vertex colour), read in place; else null. The path tracer reads it
+  // here: bsdf_at's copy into a temporary, read back at once by prepare_bsdf in wider loads
+  // than its stores, waited on store forwarding at every vertex.
+  const Bsdf* constant_bsdf_at(const SurfaceInteraction& si) const {
+    const int i = si.material;
+    const std::optional<Bsdf>& constant =
+        i >= 0 && size_t(i) < m_constant_bsdf.size() ? m_constant_bsdf[size_t(i)] : m_default_bsdf;
+    return constant && si.vertex_color == Rgb{1, 1, 1} ? &*constant : nullptr;
+  }
   bool is_emissive(int material) const;
   Rgb emitted_at(const SurfaceInteraction& si) const;
   const Material& material(int index) const;

@@ -104,6 +104,7 @@ class TileRenderer {
         const int x = rect.x0 + int(local_pixel % tile_w), y = rect.y0 + int(local_pixel / tile_w);
         start_sample(chunk, k, x, y, samples.begin + uint32_t(pair % n), pair % n == 0 || k == 0);
       }
+      draw_camera_samples(chunk, count);
       trace_chunk(chunk, count, film_tile, splats, c);
     }
     if (m_settings.integrator == Integrator::Light) render_light_paths(rect, samples, splats, c);
@@ -157,6 +158,7 @@ class TileRenderer {
     // Bidirectional path tracing: each sample's keys (for its light path) and scratch space.
     std::array<uint64_t, kCameraRayBatch> pixel_indices;
     std::array<uint32_t, kCameraRayBatch> sample_indices;
+    std::array<std::array<int, 2>, kCameraRayBatch> pixels;  // each sample's (x, y)
     BidirectionalScratch bidirectional;
     std::vector<FilmSplat> path_splats;
     // With AOVs: each sample's film value, whether it went into the film, its AOV slot values.
@@ -167,14 +169,35 @@ class TileRenderer {
   };
   static_assert(kCameraRayBatch <= Accel::kCoherentBatchMax && kCameraRayBatch <= kPathWavefrontMax);
 
-  // new_pixel: the first sample of its pixel in the chunk (the chunk's samples are pixel-major).
+  // Sample k's sampler, at pixel (x, y). new_pixel: the first sample of its pixel in the chunk
+  // (the chunk's samples are pixel-major).
   void start_sample(Chunk& chunk, int k, int x, int y, uint32_t sample_index, bool new_pixel) const {
     const uint64_t pixel_index = uint64_t(y) * uint64_t(m_settings.width) + uint64_t(x);
     if (new_pixel) chunk.sequences[size_t(chunk.pixels_started++)] = PixelSequence(m_settings.seed, pixel_index);
-    Sampler& sampler = chunk.samplers.emplace_back(chunk.sequences[size_t(chunk.pixels_started - 1)], sample_index);
+    chunk.samplers.emplace_back(chunk.sequences[size_t(chunk.pixels_started - 1)], sample_index);
     chunk.pixel_indices[size_t(k)] = pixel_index;
     chunk.sample_indices[size_t(k)] = sample_index;
-    const auto [film_u, lens_u] = sampler.get_2d_double_pairs<2>();
+    chunk.pixels[size_t(k)] = {x, y};
+  }
+
+  // The chunk's camera samples from their samplers' first two pairs, two samples' draws at a
+  // time (Sampler::get_2d_double_pairs_of_two).
+  void draw_camera_samples(Chunk& chunk, int count) const {
+    for (int k = 0; k < count; k += 2) {
+      std::array<Vec2d, 2> u[2];
+      if (k + 1 < count)
+        Sampler::get_2d_double_pairs_of_two(chunk.samplers[size_t(k)], chunk.samplers[size_t(k + 1)], u[0].data(),
+                                            u[1].data());
+      else
+        u[0] = chunk.samplers[size_t(k)].get_2d_double_pairs<2>();
+      for (int i = k; i < std::min(k + 2, count); ++i) finish_camera_sample(chunk, i, u[i - k][0], u[i - k][1]);
+    }
+  }
+
+  // Sample k's camera sample from its film and lens draws.
+  void finish_camera_sample(Chunk& chunk, int k, Vec2d film_u, Vec2d lens_u) const {
+    Sampler& sampler = chunk.samplers[size_t(k)];
+    const auto [x, y] = chunk.pixels[size_t(k)];
     const Vec2d raster{double(x) + film_u.x, double(y) + film_u.y};
     const double rx = raster.x - m_centre.x, ry = raster.y - m_centre.y;
     chunk.bins[size_t(k)] = survival_bin((rx * rx + ry * ry) * m_bin_scale2);

@@ -176,6 +176,21 @@ TEST(Sampler, BitReversalReversesEveryBit) {
   }
 }
 
+TEST(Sampler, SobolDimensionOneOfAReversedValueInLanesIsTheFoldOfItsReversal) {
+  // sobol_detail::sobol_dimension1_of_reversed (with GFNI a byte-matrix product, a byte
+  // shuffle and two folds) against its definition, sobol_dimension1_reversed(reverse(w)),
+  // lane by lane, on single bits and random values.
+  using namespace sobol_detail;
+  Pcg32 rng(41);
+  for (int trial = 0; trial < 20000; ++trial) {
+    U32x4 w;
+    for (int k = 0; k < 4; ++k) w[k] = trial < 8 ? (1u << (4 * (trial % 8) + k)) : rng.next_u32();
+    const U32x4 got = sobol_dimension1_of_reversed(w);
+    for (int k = 0; k < 4; ++k)
+      ASSERT_EQ(got[k], sobol_dimension1_reversed(reverse_bits_u32(w[k]))) << std::hex << w[k];
+  }
+}
+
 TEST(Sampler, PixelSequenceKeysGiveTheSameValues) {
   // A sampler drawing its dimension keys from a pixel's shared table (filled lazily by
   // whichever of the pixel's samplers gets there first) against one hashing them itself,
@@ -228,6 +243,50 @@ TEST(Sampler, PairsInLanesAreTheOneByOneDraws) {
         case 2: expect_same(lanes.get_2d_pairs<4>(), false); break;
         case 3: expect_same(lanes.get_2d_double_pairs<2>(), true); break;
         default: expect_same(lanes.get_2d_double_pairs<4>(), true); break;
+      }
+    }
+  }
+}
+
+TEST(Sampler, TwoSamplersDrawnTogetherAreEachOnesOwnDraws) {
+  // get_2d_pairs_of_two and get_2d_double_pairs_of_two (two samplers' dimensions in one
+  // vector where the CPU has the lanes) against each sampler's one-by-one get_2d and
+  // get_2d_double on a copy hashing its own keys, bit for bit: samplers of two pixels and of one pixel, at different dimensions, blocks of 1 to 4,
+  // into the sequence's end and past it (the fallback).
+  const PixelSequence first(3, 1001), second(3, 2002);
+  for (uint32_t i = 0; i < 128; ++i) {
+    Sampler a(first, i), b(i % 2 ? second : first, 255 - i);
+    Sampler own_a(3, 1001, i), own_b(3, i % 2 ? 2002 : 1001, 255 - i);
+    for (uint32_t skip = 0; skip < i % 3; ++skip) {  // b a dimension or two ahead of a
+      b.get_2d();
+      own_b.get_2d();
+    }
+    for (uint32_t block = 0; block < 20; ++block) {
+      if (block % 5 == 4) {  // the camera's doubles, two pairs each
+        std::array<Vec2d, 2> doubles_a{}, doubles_b{};
+        Sampler::get_2d_double_pairs_of_two(a, b, doubles_a.data(), doubles_b.data());
+        for (uint32_t k = 0; k < 2; ++k) {
+          const Vec2d expect_a = own_a.get_2d_double(), expect_b = own_b.get_2d_double();
+          ASSERT_EQ(doubles_a[k].x, expect_a.x) << "sample " << i << ", block " << block;
+          ASSERT_EQ(doubles_a[k].y, expect_a.y) << "sample " << i << ", block " << block;
+          ASSERT_EQ(doubles_b[k].x, expect_b.x) << "sample " << i << ", block " << block;
+          ASSERT_EQ(doubles_b[k].y, expect_b.y) << "sample " << i << ", block " << block;
+        }
+      }
+      std::array<Vec2f, 4> pairs_a{}, pairs_b{};
+      const uint32_t n = 1 + (block + i) % 4;
+      switch (n) {
+        case 1: Sampler::get_2d_pairs_of_two<1>(a, b, &pairs_a, &pairs_b); break;
+        case 2: Sampler::get_2d_pairs_of_two<2>(a, b, &pairs_a, &pairs_b); break;
+        case 3: Sampler::get_2d_pairs_of_two<3>(a, b, &pairs_a, &pairs_b); break;
+        default: Sampler::get_2d_pairs_of_two<4>(a, b, &pairs_a, &pairs_b); break;
+      }
+      for (uint32_t k = 0; k < n; ++k) {
+        const Vec2f expect_a = own_a.get_2d(), expect_b = own_b.get_2d();
+        ASSERT_EQ(pairs_a[k].x, expect_a.x) << "sample " << i << ", block " << block;
+        ASSERT_EQ(pairs_a[k].y, expect_a.y) << "sample " << i << ", block " << block;
+        ASSERT_EQ(pairs_b[k].x, expect_b.x) << "sample " << i << ", block " << block;
+        ASSERT_EQ(pairs_b[k].y, expect_b.y) << "sample " << i << ", block " << block;
       }
     }
   }
