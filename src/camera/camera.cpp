@@ -34,10 +34,17 @@ Vec2d film_point_from_raster(const FilmGeometry& film, double width_mm, double h
 Vec3d camera_point_from_lens(Vec3d p_mm) { return {p_mm.x * m_per_mm, p_mm.y * m_per_mm, -p_mm.z * m_per_mm}; }
 Vec3d camera_vector_from_lens(Vec3d v) { return {v.x, v.y, -v.z}; }
 
-CameraRay to_world(const Mat4& world_from_camera, Vec3d origin_camera, Vec3d direction_camera, double weight) {
+CameraRay to_world(const Mat4& world_from_camera, Vec3d origin_camera, Vec3d direction_camera, double weight,
+                   double pdf_per_etendue = 0) {
   const Vec3d o = world_from_camera.apply_point(origin_camera);
   const Vec3d d = normalize(world_from_camera.apply_vector(direction_camera));
-  return {vec_cast<float>(o), vec_cast<float>(d), float(weight)};
+  return {vec_cast<float>(o), vec_cast<float>(d), float(weight), pdf_per_etendue};
+}
+
+// CameraRay::pdf_per_etendue, p_film p_rear d^2 / cos^4 θ, from the ray's irradiance_weight
+// before the iris mask (cos^4 θ / (d^2 p_rear)) and p_film = 1 / A_film.
+double film_ray_pdf_per_etendue(double unmasked_weight, double film_area_mm2) {
+  return 1.0 / (unmasked_weight * film_area_mm2);
 }
 
 std::optional<CameraRay> generate(const PinholeCamera& camera, const CameraSample& sample) {
@@ -62,7 +69,10 @@ std::optional<CameraRay> generate(const RealisticCamera& camera, const CameraSam
   const auto lens_ray = generate_lens_ray(camera, film_point_mm(camera, sample.raster), sample.lens, sample.wavelength_nm);
   if (!lens_ray) return std::nullopt;
   return to_world(camera.world_from_camera, camera_point_from_lens(lens_ray->ray.origin),
-                  camera_vector_from_lens(lens_ray->ray.direction), lens_ray->weight);
+                  camera_vector_from_lens(lens_ray->ray.direction), lens_ray->weight,
+                  film_ray_pdf_per_etendue(
+                      irradiance_weight(lens_ray->cos_theta, camera.lens->rear_z_mm(), lens_ray->rear_pdf_per_mm2),
+                      camera.film.width_mm() * camera.film.height_mm()));
 }
 
 // The exit-pupil tables for a camera sample's wavelength.
@@ -176,10 +186,10 @@ void set_film_rays(RearPointBatch& p, double rear_z_mm, LensRayBatch& batch) {
 
 // The traced rays, lens frame -> world (camera_point_from_lens, camera_vector_from_lens,
 // to_world), in place; weights from irradiance_weight (times the iris mask's transmission)
-// into weight[].
+// into weight[], the densities film_ray_pdf_per_etendue into pdf_per_etendue[].
 __attribute__((target_clones("avx512f", "avx2", "default")))
-void lens_batch_to_world(const Mat4& world_from_camera, const RearPointBatch& p, double rear_z_mm, LensRayBatch& b,
-                         double* weight) {
+void lens_batch_to_world(const Mat4& world_from_camera, const RearPointBatch& p, double rear_z_mm, double film_area_mm2,
+                         LensRayBatch& b, double* weight, double* pdf_per_etendue) {
   const auto& m = world_from_camera.m;
   for (int j = 0; j < b.count; ++j) {
     const double px = b.ox[j] * m_per_mm, py = b.oy[j] * m_per_mm, pz = -b.oz[j] * m_per_mm;
@@ -192,7 +202,9 @@ void lens_batch_to_world(const Mat4& world_from_camera, const RearPointBatch& p,
     const double wz = m[2][0] * vx + m[2][1] * vy + m[2][2] * vz;
     const double inv_len = 1.0 / std::sqrt(wx * wx + wy * wy + wz * wz);
     b.dx[j] = wx * inv_len, b.dy[j] = wy * inv_len, b.dz[j] = wz * inv_len;
-    weight[j] = irradiance_weight(p.cos_theta[j], rear_z_mm, p.pdf_per_mm2[j]) * b.transmission[j];
+    const double unmasked = irradiance_weight(p.cos_theta[j], rear_z_mm, p.pdf_per_mm2[j]);
+    weight[j] = unmasked * b.transmission[j];
+    pdf_per_etendue[j] = film_ray_pdf_per_etendue(unmasked, film_area_mm2);
   }
 }
 
@@ -205,7 +217,7 @@ void generate_batch(const RealisticCamera& camera, std::span<const CameraSample>
   LensRayBatch batch;
   RearPointBatch points;
   int slot[kCameraRayBatch];
-  alignas(64) double weight[kCameraRayBatch];
+  alignas(64) double weight[kCameraRayBatch], pdf_per_etendue[kCameraRayBatch];
   for (size_t first = 0; first < samples.size(); first += kCameraRayBatch) {
     const int count = int(std::min<size_t>(kCameraRayBatch, samples.size() - first));
     int n = 0;
@@ -227,12 +239,12 @@ void generate_batch(const RealisticCamera& camera, std::span<const CameraSample>
     batch.spectral = camera.spectral;
     set_film_rays(points, d, batch);
     lens.trace_from_film_batch(batch);
-    lens_batch_to_world(camera.world_from_camera, points, d, batch, weight);
+    lens_batch_to_world(camera.world_from_camera, points, d, film_w * film_h, batch, weight, pdf_per_etendue);
     for (int j = 0; j < n; ++j)
       if (batch.fate[j] == RayFate::Passed)
         rays[first + size_t(slot[j])] = CameraRay{{float(batch.ox[j]), float(batch.oy[j]), float(batch.oz[j])},
                                                   {float(batch.dx[j]), float(batch.dy[j]), float(batch.dz[j])},
-                                                  float(weight[j])};
+                                                  float(weight[j]), pdf_per_etendue[j]};
   }
 }
 

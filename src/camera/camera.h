@@ -39,6 +39,12 @@ struct CameraRay {
   Vec3f origin;     // world, metres
   Vec3f direction;  // world, unit
   float weight = 0; // realistic: irradiance per radiance (sr); pinhole / thin lens: 1
+  // Realistic camera: the density with which its film point (uniform over the film) and
+  // rear-plane point were drawn, per unit etendue at the film side: p_film p_rear d^2 /
+  // cos^4 θ (1/mm^4; Kolb et al. 1995: dG = cos^4 θ dA_film dA_rear / d^2). The ray's
+  // weight without the iris mask is p_film / this. Bidirectional path tracing's weights read
+  // it (CameraImportance::pdf_direction_of_sample). Pinhole and thin lens: 0.
+  double pdf_per_etendue = 0;
 };
 
 enum class LensSampling { RearElement, ExitPupil };

@@ -6,6 +6,7 @@
 #include <limits>
 #include <numbers>
 
+#include "core/error.h"
 #include "core/rng.h"
 #include "core/sampling.h"
 
@@ -354,11 +355,30 @@ double CameraImportance::pdf_direction(Vec3f camera_point, Vec3f scene_point, do
   return pdf_direction_realistic(*r, out, -toward_film.z, pdf_mm2, trace_nm);
 }
 
-double CameraImportance::pdf_direction_of_sample(const CameraSample& sample, Vec3f camera_point, Vec3f scene_point,
-                                                 double wavelength_nm, double* pdf_against_every_ghost_join) const {
+double CameraImportance::pdf_direction_of_film_ray(const CameraRay& ray, Vec3f camera_point, Vec3f scene_point) const {
+  // The camera drew this ray: its density per unit étendue came with it (CameraRay), equal to
+  // what pdf_direction finds by retracing it from the scene side, but for rounding
+  // (Bdpt.TheCameraRayCarriesTheDensityThatItsRetraceFinds). Only connect's density of the
+  // front-plane point is left to find.
+  LR_CHECK(ray.pdf_per_etendue > 0);
+  const Vec3d y_camera = m_camera_from_world.apply_point(vec_cast<double>(scene_point));
+  const Vec3d q_camera = m_camera_from_world.apply_point(vec_cast<double>(camera_point));
+  const Vec3d y{y_camera.x * kMmPerM, y_camera.y * kMmPerM, -y_camera.z * kMmPerM};
+  const Vec3d p{q_camera.x * kMmPerM, q_camera.y * kMmPerM, m_front_plane_z_mm};
+  const std::optional<FrontPlaneRegion> region = join_region(y);
+  if (!region || !region->contains({p.x, p.y})) return std::numeric_limits<double>::infinity();
+  const double pdf_mm2 = 1.0 / region->area_mm2;
+  const double cos_p = -normalize(p - y).z;
+  return ray.pdf_per_etendue * cos_p / pdf_mm2;
+}
+
+double CameraImportance::pdf_direction_of_sample(const CameraSample& sample, const CameraRay& ray, Vec3f camera_point,
+                                                 Vec3f scene_point, double wavelength_nm,
+                                                 double* pdf_against_every_ghost_join) const {
   const auto* r = std::get_if<RealisticCamera>(&m_camera);
   if (!r || !r->lens->reflects()) {
-    const double pdf = pdf_direction(camera_point, scene_point, wavelength_nm);
+    const double pdf = r ? pdf_direction_of_film_ray(ray, camera_point, scene_point)
+                         : pdf_direction(camera_point, scene_point, wavelength_nm);
     if (pdf_against_every_ghost_join) *pdf_against_every_ghost_join = pdf;
     return pdf;
   }
@@ -368,11 +388,11 @@ double CameraImportance::pdf_direction_of_sample(const CameraSample& sample, Vec
   // The camera's ray again, with its path inside the lens (the renderer's batch tracer draws
   // the same choices).
   LensPath film_path;
-  const std::optional<LensCameraRay> ray =
+  const std::optional<LensCameraRay> again =
       generate_lens_ray(*r, film_point_mm(*r, sample.raster), sample.lens, sample.wavelength_nm, &film_path);
-  if (!ray) return inf;
-  const double p_camera = camera_density_per_etendue(*r, ray->rear_pdf_per_mm2, film_path.choice_probability,
-                                                     ray->cos_theta);
+  if (!again) return inf;
+  const double p_camera = camera_density_per_etendue(*r, again->rear_pdf_per_mm2, film_path.choice_probability,
+                                                     again->cos_theta);
   // connect's density of the same path: its front-plane point, then the scene -> film
   // choices along the path reversed.
   const Vec3d y_camera = m_camera_from_world.apply_point(vec_cast<double>(scene_point));

@@ -84,7 +84,9 @@ class CameraImportance {
   // scene_point (the camera-only strategies then count alone), 0 where generate_ray never
   // draws the ray.
   double pdf_direction(Vec3f camera_point, Vec3f scene_point, double wavelength_nm) const;
-  // pdf_direction for the ray the camera made from `sample` (camera_point on it). With lens
+  // pdf_direction for the ray the camera made from `sample` (`ray`, camera_point on it).
+  // Without lens reflections the realistic camera's density per unit étendue comes with the
+  // ray (CameraRay::pdf_per_etendue), so only connect's density is found here. With lens
   // reflections a ray's densities depend on its path inside the lens (LensPath): the camera's
   // is p_film p_rear P_film d^2 / cos^4 θ, P_film the probability of the reflect-or-refract
   // choices that made the path (étendue is conserved through reflections as through
@@ -93,8 +95,9 @@ class CameraImportance {
   // with its lens path (docs/lens-flare.md). Without reflections: pdf_direction.
   // pdf_against_every_ghost_join, when given, gets the same against connect_along_every_ghost
   // (which draws no path: P_scene = 1); without it, or without reflections, it equals the result.
-  double pdf_direction_of_sample(const CameraSample& sample, Vec3f camera_point, Vec3f scene_point,
-                                 double wavelength_nm, double* pdf_against_every_ghost_join = nullptr) const;
+  double pdf_direction_of_sample(const CameraSample& sample, const CameraRay& ray, Vec3f camera_point,
+                                 Vec3f scene_point, double wavelength_nm,
+                                 double* pdf_against_every_ghost_join = nullptr) const;
   // The camera vertex of a camera ray in connect's terms (world): the pinhole, the thin
   // lens's point, or where the realistic camera's ray crosses the front plane.
   Vec3f camera_point(const CameraRay& ray) const;
@@ -130,6 +133,8 @@ class CameraImportance {
   // The region of the front plane that connect draws from for lens-frame point y (mm),
   // without lens reflections.
   std::optional<FrontPlaneRegion> join_region(Vec3d y_mm) const;
+  // pdf_direction_of_sample for the realistic camera's own ray, without lens reflections.
+  double pdf_direction_of_film_ray(const CameraRay& ray, Vec3f camera_point, Vec3f scene_point) const;
   // pdf_direction's value for the realistic camera, from the ray traced scene -> film
   // (`out`, leaving the rear surface) and connect's density pdf_p_mm2 of the front point.
   double pdf_direction_realistic(const RealisticCamera& c, const LensRay& out, double cos_p, double pdf_p_mm2,

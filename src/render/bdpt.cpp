@@ -367,8 +367,9 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
     // escapes ends at the environment, which no join reaches, so its density never counts).
     double pdf_sa = 1, pdf_sa_against_light_join = 1;
     if (first_hit)
-      pdf_sa = tr.camera.pdf_direction_of_sample(camera_sample, z0.si.position, ray.origin + ray.direction * first_hit->t,
-                                                 wavelength_nm, &pdf_sa_against_light_join);
+      pdf_sa = tr.camera.pdf_direction_of_sample(camera_sample, *camera_ray, z0.si.position,
+                                                 ray.origin + ray.direction * first_hit->t, wavelength_nm,
+                                                 &pdf_sa_against_light_join);
     random_walk(tr, camera_sampler, ray, first_hit, Rgb{1, 1, 1}, pdf_sa, false, max_camera, camera,
                 &stats->scene_rays);
     if (camera.size() >= 2)

@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 #include "camera/camera.h"
 #include "camera/camera_importance.h"
@@ -139,6 +140,64 @@ TEST(Bdpt, PinholeDirectionDensityIntegratesToOneOverTheField) {
     sum += importance.pdf_direction({0, 0, 0}, vec_cast<float>(d * 3.0), kWavelengthD_nm) * cone_sr;
   }
   EXPECT_NEAR(sum / kN, 1.0, 0.012);
+}
+
+// The camera's density of its own ray, which the weights read from the ray itself
+// (CameraRay::pdf_per_etendue: p_film p_rear d^2 / cos^4 θ from generate_rays_batch's own
+// draw), against the same density found by retracing the ray from the scene side and
+// reading the rear-plane density where it crosses (CameraImportance::pdf_direction): equal
+// but for rounding, over random rays across the film and the pupil, for rear-element and
+// exit-pupil sampling at f/4.
+void expect_ray_density_matches_retrace(LensSampling sampling) {
+  auto lens = std::make_shared<LensSystem>(load_lens_file("lenses/dgauss.dat"), 36.36);
+  lens->set_film_distance_mm(film_distance_for_focus(*lens, 3.5));
+  lens->set_stop_diameter_mm(stop_diameter_for_f_number(*lens, 4.0));
+  FilmGeometry film;
+  film.width_px = 48, film.height_px = 32;
+  RealisticCamera realistic = make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, sampling);
+  const Camera camera = realistic;
+  const CameraImportance importance(camera);
+  Pcg32 rng(17);
+  std::vector<CameraSample> samples(4096);
+  for (CameraSample& s : samples)
+    s = {{rng.next_double() * film.width_px, rng.next_double() * film.height_px}, {rng.next_double(), rng.next_double()}};
+  std::vector<std::optional<CameraRay>> rays(samples.size());
+  generate_rays_batch(camera, samples, rays);
+  int compared = 0, retrace_lost = 0;
+  double worst = 0;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    if (!rays[i]) continue;
+    const CameraRay& ray = *rays[i];
+    // The scalar camera carries the same density as the batch.
+    const std::optional<CameraRay> scalar = generate_ray(camera, samples[i]);
+    ASSERT_TRUE(scalar.has_value());
+    EXPECT_NEAR(scalar->pdf_per_etendue / ray.pdf_per_etendue, 1.0, 1e-9);
+    const Vec3f camera_point = importance.camera_point(ray);
+    const Vec3f scene_point = ray.origin + ray.direction * float(0.5 + 4.5 * rng.next_double());
+    const double retraced = importance.pdf_direction(camera_point, scene_point, kWavelengthD_nm);
+    const double carried = importance.pdf_direction_of_sample(samples[i], ray, camera_point, scene_point, kWavelengthD_nm);
+    if (!std::isfinite(retraced)) {
+      ++retrace_lost;  // the retrace died by rounding, or the point lies outside the join's bounds
+      continue;
+    }
+    ASSERT_TRUE(std::isfinite(carried) && carried > 0);
+    worst = std::max(worst, std::abs(carried / retraced - 1.0));
+    ++compared;
+  }
+  EXPECT_GE(compared, 500);
+  EXPECT_LE(retrace_lost, compared / 1000);
+  // The retrace starts from the points' float coordinates (world, metres: about 1e-7
+  // relative), which move its film and rear-plane points; the carried density has no such
+  // error.
+  EXPECT_LT(worst, 2e-5);
+}
+
+TEST(Bdpt, TheCameraRayCarriesTheDensityThatItsRetraceFinds) {
+  expect_ray_density_matches_retrace(LensSampling::RearElement);
+}
+
+TEST(Bdpt, TheCameraRayCarriesTheDensityThatItsRetraceFindsWithExitPupilSampling) {
+  expect_ray_density_matches_retrace(LensSampling::ExitPupil);
 }
 
 // The weights' camera density rests on the lens conserving etendue: in the coordinates of a
