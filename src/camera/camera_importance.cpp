@@ -303,20 +303,76 @@ std::optional<CameraConnection> CameraImportance::connect_realistic(const Realis
     traced = c.lens->trace_from_scene({y, toward_film}, &out, nullptr, trace_nm);
   }
   if (!traced.passed() || !(out.direction.z < 0)) return std::nullopt;
+  const double cos_p = -toward_film.z;
+  const double pdf_direction =
+      c.lens->reflects()
+          ? pdf_direction_reflecting(c, out, lens_path, cos_p, pdf_mm2 * lens_path.choice_probability, trace_nm)
+          : pdf_direction_realistic(c, out, cos_p, pdf_mm2, trace_nm);
+  return finish_realistic(c, p_camera, y, p, cos_p, out, traced.transmission, pdf_mm2, pdf_direction);
+}
+
+std::optional<CameraConnection> CameraImportance::finish_realistic(const RealisticCamera& c, Vec3d p_camera, Vec3d y,
+                                                                   Vec3d p, double cos_p, const LensRay& out,
+                                                                   double transmission, double pdf_mm2,
+                                                                   double pdf_direction) const {
   const double t_film = -out.origin.z / out.direction.z;
   const Vec2d film_point{out.origin.x + t_film * out.direction.x, out.origin.y + t_film * out.direction.y};
   const Vec2d raster = raster_from_film_point(c.film, film_point);
   const Vec3d d_mm = p - y;
   const double r2_m2 = dot(d_mm, d_mm) / (kMmPerM * kMmPerM);
-  const double cos_p = -toward_film.z;
-  const double weight = traced.transmission * cos_p / (pdf_mm2 * r2_m2 * m_pixel_area_mm2);
+  const double weight = transmission * cos_p / (pdf_mm2 * r2_m2 * m_pixel_area_mm2);
   const Vec3d p_cam{p.x / kMmPerM, p.y / kMmPerM, -p.z / kMmPerM};
-  const double pdf_direction =
-      c.lens->reflects()
-          ? pdf_direction_reflecting(c, out, lens_path, cos_p, pdf_mm2 * lens_path.choice_probability, trace_nm)
-          : pdf_direction_realistic(c, out, cos_p, pdf_mm2, trace_nm);
   return finish(c.world_from_camera, p_camera, p_cam, raster, c.film.width_px, c.film.height_px, weight,
                 pdf_direction);
+}
+
+void CameraImportance::connect_batch(std::span<const JoinRequest> requests,
+                                     std::span<std::optional<CameraConnection>> out) const {
+  const auto* c = std::get_if<RealisticCamera>(&m_camera);
+  if (!c || c->lens->reflects()) {
+    for (size_t i = 0; i < requests.size(); ++i) out[i] = connect(requests[i].point, requests[i].u, requests[i].wavelength_nm);
+    return;
+  }
+  // connect_realistic in three steps: each join's front-plane point (as it draws it), the
+  // rays through the lens together, then each join finished from its traced ray.
+  struct Drawn {
+    size_t request;
+    Vec3d p_camera, y, p;
+    double cos_p, pdf_mm2, wavelength_nm;
+  };
+  std::array<Drawn, LensRayBatch::kCapacity> drawn;
+  LensRayBatch batch;
+  batch.spectral = c->spectral;
+  int n = 0;
+  const auto trace_drawn = [&] {
+    batch.count = n;
+    c->lens->trace_from_scene_batch(batch);
+    for (int j = 0; j < n; ++j) {
+      const LensRay leaving = batch.ray(j);
+      if (batch.fate[j] != RayFate::Passed || !(leaving.direction.z < 0)) continue;
+      const Drawn& d = drawn[size_t(j)];
+      out[d.request] = finish_realistic(*c, d.p_camera, d.y, d.p, d.cos_p, leaving, batch.transmission[j], d.pdf_mm2,
+                                        pdf_direction_realistic(*c, leaving, d.cos_p, d.pdf_mm2, d.wavelength_nm));
+    }
+    n = 0;
+  };
+  for (size_t i = 0; i < requests.size(); ++i) {
+    out[i].reset();
+    const Vec3d p_camera = m_camera_from_world.apply_point(vec_cast<double>(requests[i].point));
+    const Vec3d y{p_camera.x * kMmPerM, p_camera.y * kMmPerM, -p_camera.z * kMmPerM};
+    const std::optional<FrontPlaneRegion> region = join_region(y);
+    if (!region) continue;
+    const std::optional<Vec2d> q = region->sample(requests[i].u);
+    if (!q) continue;
+    const Vec3d p{q->x, q->y, m_front_plane_z_mm};
+    const double trace_nm = c->spectral ? requests[i].wavelength_nm : kWavelengthD_nm;
+    const Vec3d toward_film = normalize(p - y);
+    drawn[size_t(n)] = {i, p_camera, y, p, -toward_film.z, 1.0 / region->area_mm2, trace_nm};
+    batch.set(n, {y, toward_film});
+    batch.wavelength_nm[n] = trace_nm;
+    if (++n == LensRayBatch::kCapacity) trace_drawn();
+  }
+  if (n > 0) trace_drawn();
 }
 
 Vec3f CameraImportance::camera_point(const CameraRay& ray) const {
@@ -451,16 +507,9 @@ std::optional<CameraConnection> CameraImportance::connect_through(Vec3f point, V
   LensRay out;
   const TraceOutcome traced = c->lens->trace_from_scene({y, toward_film}, &out, nullptr, trace_nm);
   if (!traced.passed() || !(out.direction.z < 0)) return std::nullopt;
-  const double t_film = -out.origin.z / out.direction.z;
-  const Vec2d film_point{out.origin.x + t_film * out.direction.x, out.origin.y + t_film * out.direction.y};
-  const Vec2d raster = raster_from_film_point(c->film, film_point);
-  const Vec3d d_mm = p - y;
-  const double r2_m2 = dot(d_mm, d_mm) / (kMmPerM * kMmPerM);
   const double cos_p = -toward_film.z;
-  const double weight = traced.transmission * cos_p / (pdf_per_mm2 * r2_m2 * m_pixel_area_mm2);
-  const Vec3d p_cam{p.x / kMmPerM, p.y / kMmPerM, -p.z / kMmPerM};
-  return finish(c->world_from_camera, p_camera, p_cam, raster, c->film.width_px, c->film.height_px, weight,
-                pdf_direction_realistic(*c, out, cos_p, pdf_per_mm2, trace_nm));
+  return finish_realistic(*c, p_camera, y, p, cos_p, out, traced.transmission, pdf_per_mm2,
+                          pdf_direction_realistic(*c, out, cos_p, pdf_per_mm2, trace_nm));
 }
 
 }  // namespace lr

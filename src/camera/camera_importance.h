@@ -24,6 +24,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "camera/camera.h"
@@ -55,6 +56,17 @@ class CameraImportance {
   // point is behind the camera, the sampled ray dies in the lens or lands off the film.
   // wavelength_nm: the path's wavelength (a spectral realistic camera traces at it).
   std::optional<CameraConnection> connect(Vec3f point, Vec2d u, double wavelength_nm) const;
+  // connect for many scene points at once: out[i] = connect(requests[i]...) but for rounding
+  // (the spans have equal sizes). The realistic camera without lens reflections traces the
+  // joins' rays kCameraRayBatch at a time through the lens (LensSystem::trace_from_scene_batch,
+  // structure of arrays: several times cheaper per ray than connect's scalar trace); the
+  // other cameras, and a reflecting lens, join point by point.
+  struct JoinRequest {
+    Vec3f point;  // world
+    Vec2d u;      // lens sample
+    double wavelength_nm = kWavelengthD_nm;
+  };
+  void connect_batch(std::span<const JoinRequest> requests, std::span<std::optional<CameraConnection>> out) const;
   // Whether connect_along_every_ghost applies: a realistic camera whose lens reflects at most
   // twice (--lens-reflections 2: the sequential path and the ghosts).
   bool traces_every_ghost() const { return !m_ghost_paths.empty(); }
@@ -127,6 +139,13 @@ class CameraImportance {
   std::optional<CameraConnection> connect_thin_lens(const ThinLensCamera& c, Vec3d p_camera, Vec2d u) const;
   std::optional<CameraConnection> connect_realistic(const RealisticCamera& c, Vec3d p_camera, Vec2d u,
                                                     double wavelength_nm) const;
+  // The join of lens-frame point y (mm; p_camera in camera space, m) through front-plane point
+  // p, drawn with density pdf_per_mm2 (cos_p: of the line y -> p with the axis), from its ray
+  // leaving the lens toward the film (`out`) with the iris mask's transmission: the raster
+  // position, weight and finish.
+  std::optional<CameraConnection> finish_realistic(const RealisticCamera& c, Vec3d p_camera, Vec3d y_mm, Vec3d p_mm,
+                                                   double cos_p, const LensRay& out, double transmission,
+                                                   double pdf_per_mm2, double pdf_direction) const;
   // The radius of the disk around the axis on the front plane that every line from
   // lens-frame point y (mm, in front of the plane) that meets the front cap crosses.
   double enclosing_radius_mm(Vec3d y_mm) const;

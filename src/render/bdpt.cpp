@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "core/error.h"
 #include "render/manifold_joins.h"
 
 namespace lr {
@@ -345,53 +346,44 @@ double camera_caustic_keep(const BidirectionalTracer& tr, const std::vector<Path
   return 1.0;
 }
 
+
+// Whether light vertex i is joined to the camera (t = 1) through connect: a surface vertex
+// with a non-delta lobe, or an area light's own vertex (s = 1; through a lens that reflects
+// twice it is joined along every ghost instead, connect_along_every_ghost).
+bool joins_through_connect(const BidirectionalTracer& tr, const std::vector<PathVertex>& light, int i) {
+  if (i + 1 > tr.max_depth) return false;
+  if (i == 0) return light[0].kind == Kind::AreaLight && !tr.camera.traces_every_ghost();
+  return light[size_t(i)].connectible;
+}
+
 }  // namespace
 
-Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camera_sample, const CameraRay* camera_ray,
-                        const std::optional<Hit>& first_hit,
-                        Sampler& camera_sampler, Sampler& light_sampler, double wavelength_nm,
-                        BidirectionalScratch& scratch, std::vector<FilmSplat>* splats, LightPathStats* stats) {
-  std::vector<PathVertex>& camera = scratch.camera;
-  std::vector<PathVertex>& light = scratch.light;
-  const size_t max_camera = size_t(tr.max_depth) + 1, max_light = size_t(tr.max_depth);
-
-  // The camera subpath.
-  camera.clear();
-  if (camera_ray) {
-    PathVertex z0;
-    z0.kind = Kind::Camera;
-    z0.si.position = tr.camera.camera_point(*camera_ray);
-    camera.push_back(z0);
-    const Ray3f ray{camera_ray->origin, camera_ray->direction};
-    // The camera's density of its ray's direction, toward the point it hits (a ray that
-    // escapes ends at the environment, which no join reaches, so its density never counts).
-    double pdf_sa = 1, pdf_sa_against_light_join = 1;
-    if (first_hit)
-      pdf_sa = tr.camera.pdf_direction_of_sample(camera_sample, *camera_ray, z0.si.position,
-                                                 ray.origin + ray.direction * first_hit->t, wavelength_nm,
-                                                 &pdf_sa_against_light_join);
-    random_walk(tr, camera_sampler, ray, first_hit, Rgb{1, 1, 1}, pdf_sa, false, max_camera, camera,
-                &stats->scene_rays);
-    if (camera.size() >= 2)
-      camera[1].pdf_fwd_against_light_join = camera[1].kind == Kind::DistantLight
-                                                 ? camera[1].pdf_fwd
-                                                 : to_area(pdf_sa_against_light_join, camera[0], camera[1]);
-  }
-  scratch.light_samples.clear();
-  for (size_t i = 1; i < camera.size(); ++i)
-    for (int k = 0; k < 3; ++k) scratch.light_samples.push_back(camera_sampler.get_2d());
-
-  // The light subpath.
-  trace_light_subpath(tr, light_sampler, max_light, light, &stats->scene_rays);
-  scratch.lens_samples.clear();
-  for (size_t i = 0; i < light.size(); ++i) scratch.lens_samples.push_back(light_sampler.get_2d_double());
+void trace_light_side(const BidirectionalTracer& tr, Sampler& light_sampler, double wavelength_nm, LightSubpath* side,
+                      std::vector<FilmSplat>* splats, LightPathStats* stats) {
+  std::vector<PathVertex>& light = side->vertices;
+  trace_light_subpath(tr, light_sampler, size_t(tr.max_depth), light, &stats->scene_rays);
+  side->lens_samples.clear();
+  for (size_t i = 0; i < light.size(); ++i) side->lens_samples.push_back(light_sampler.get_2d_double());
   // Manifold joins: the light point through a specular chain to the lens (at least 2 vertices
   // after the camera; the joins check each chain's length).
   if (tr.manifold && tr.max_depth >= 2 && !light.empty() && light[0].kind == Kind::AreaLight)
     tr.manifold->join_highlights(light[0].origin, light_sampler.get_2d_double(), wavelength_nm, tr.max_depth, splats);
+}
 
-  Rgb radiance{0, 0, 0};
-  const int s_max = int(light.size()), t_max = int(camera.size());
+void add_camera_join_requests(const BidirectionalTracer& tr, const LightSubpath& side, double wavelength_nm,
+                              std::vector<CameraImportance::JoinRequest>* requests) {
+  for (int i = 0; i < int(side.vertices.size()); ++i)
+    if (joins_through_connect(tr, side.vertices, i))
+      requests->push_back({side.vertices[size_t(i)].si.position, side.lens_samples[size_t(i)], wavelength_nm});
+}
+
+void splat_camera_joins(const BidirectionalTracer& tr, LightSubpath& side,
+                        std::span<const std::optional<CameraConnection>> joins, double wavelength_nm,
+                        std::vector<FilmSplat>* splats, LightPathStats* stats) {
+  const std::vector<PathVertex>& light = side.vertices;
+  const std::vector<PathVertex> no_camera_subpath;  // the t = 1 weights read the light subpath alone
+  const int s_max = int(light.size());
+  size_t next_join = 0;
 
   // s = 1, t = 1: an area light's own vertex joined to the camera through the lens, weighted
   // against the camera subpath that hits it (s = 0). Through a reflecting lens this finds a
@@ -401,8 +393,8 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
   if (s_max >= 1 && light[0].kind == Kind::AreaLight && tr.max_depth >= 1) {
     const PathVertex& y0 = light[0];
     ++stats->joins;
-    std::vector<CameraConnection>& joins = scratch.light_vertex_joins;
-    joins.clear();
+    std::vector<CameraConnection>& lens_paths = side.light_vertex_joins;
+    lens_paths.clear();
     // Every lens path starts on the same segment from the lamp to the front-plane point.
     Rgb le{0, 0, 0};
     const auto segment_passes = [&](Vec3f direction, float distance) {
@@ -412,28 +404,26 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
                                          direction, distance, &stats->scene_rays, Visibility::TowardCamera);
     };
     if (tr.camera.traces_every_ghost()) {
-      tr.camera.connect_along_every_ghost(y0.si.position, scratch.lens_samples[0], wavelength_nm, segment_passes, &joins);
-    } else if (const std::optional<CameraConnection> c =
-                   tr.camera.connect(y0.si.position, scratch.lens_samples[0], wavelength_nm)) {
-      if (segment_passes(c->direction, c->distance)) joins.push_back(*c);
+      tr.camera.connect_along_every_ghost(y0.si.position, side.lens_samples[0], wavelength_nm, segment_passes,
+                                          &lens_paths);
+    } else if (const std::optional<CameraConnection>& c = joins[next_join++]) {
+      if (segment_passes(c->direction, c->distance)) lens_paths.push_back(*c);
     }
-    if (!joins.empty()) {
+    if (!lens_paths.empty()) {
       ++stats->joins_passed;
-      const CameraConnection& segment = joins.front();
+      const CameraConnection& segment = lens_paths.front();
       const double cos_light = std::abs(double(dot(segment.direction, y0.si.geometric_normal)));
-      {
-        PathVertex camera_vertex;
-        camera_vertex.kind = Kind::Camera;
-        camera_vertex.si.position = segment.camera_point;
-        for (const CameraConnection& c : joins) {
-          double w = 1;
-          if (c.pdf_direction > 0) {
-            JoinDensities j;
-            j.qs_rev = to_area(c.pdf_direction, camera_vertex, y0);
-            w = mis_weight(light, camera, 1, 1, nullptr, j);
-          }
-          splats->push_back({c.raster, le * float(cos_light * c.weight / y0.pdf_fwd * w)});
+      PathVertex camera_vertex;
+      camera_vertex.kind = Kind::Camera;
+      camera_vertex.si.position = segment.camera_point;
+      for (const CameraConnection& c : lens_paths) {
+        double w = 1;
+        if (c.pdf_direction > 0) {
+          JoinDensities j;
+          j.qs_rev = to_area(c.pdf_direction, camera_vertex, y0);
+          w = mis_weight(light, no_camera_subpath, 1, 1, nullptr, j);
         }
+        splats->push_back({c.raster, le * float(cos_light * c.weight / y0.pdf_fwd * w)});
       }
     }
   }
@@ -443,7 +433,7 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
     const PathVertex& qs = light[size_t(s - 1)];
     if (!qs.connectible) continue;
     ++stats->joins;
-    const std::optional<CameraConnection> c = tr.camera.connect(qs.si.position, scratch.lens_samples[size_t(s - 1)], wavelength_nm);
+    const std::optional<CameraConnection>& c = joins[next_join++];
     if (!c) continue;
     ++stats->joins_passed;
     if (!faces(qs, c->direction) || !tr.accel.camera_sees(qs.si, c->direction)) continue;
@@ -462,10 +452,45 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
       JoinDensities j;
       j.qs_rev = to_area(c->pdf_direction, camera_vertex, qs);
       j.qs_minus_rev = to_area(e.pdf, qs, light[size_t(s - 2)]);
-      w = mis_weight(light, camera, s, 1, nullptr, j);
+      w = mis_weight(light, no_camera_subpath, s, 1, nullptr, j);
     }
     splats->push_back({c->raster, value * float(w)});
   }
+  LR_CHECK(next_join == joins.size());
+}
+
+Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camera_sample, const CameraRay& camera_ray,
+                        const std::optional<Hit>& first_hit, Sampler& camera_sampler, const LightSubpath& side,
+                        double wavelength_nm, BidirectionalScratch& scratch, LightPathStats* stats) {
+  std::vector<PathVertex>& camera = scratch.camera;
+  const std::vector<PathVertex>& light = side.vertices;
+  const size_t max_camera = size_t(tr.max_depth) + 1;
+
+  // The camera subpath.
+  camera.clear();
+  PathVertex z0;
+  z0.kind = Kind::Camera;
+  z0.si.position = tr.camera.camera_point(camera_ray);
+  camera.push_back(z0);
+  const Ray3f ray{camera_ray.origin, camera_ray.direction};
+  // The camera's density of its ray's direction, toward the point it hits (a ray that
+  // escapes ends at the environment, which no join reaches, so its density never counts).
+  double pdf_sa = 1, pdf_sa_against_light_join = 1;
+  if (first_hit)
+    pdf_sa = tr.camera.pdf_direction_of_sample(camera_sample, camera_ray, z0.si.position,
+                                               ray.origin + ray.direction * first_hit->t, wavelength_nm,
+                                               &pdf_sa_against_light_join);
+  random_walk(tr, camera_sampler, ray, first_hit, Rgb{1, 1, 1}, pdf_sa, false, max_camera, camera, &stats->scene_rays);
+  if (camera.size() >= 2)
+    camera[1].pdf_fwd_against_light_join = camera[1].kind == Kind::DistantLight
+                                               ? camera[1].pdf_fwd
+                                               : to_area(pdf_sa_against_light_join, camera[0], camera[1]);
+  scratch.light_samples.clear();
+  for (size_t i = 1; i < camera.size(); ++i)
+    for (int k = 0; k < 3; ++k) scratch.light_samples.push_back(camera_sampler.get_2d());
+
+  Rgb radiance{0, 0, 0};
+  const int s_max = int(light.size()), t_max = int(camera.size());
 
   for (int t = 2; t <= t_max; ++t) {
     const PathVertex& pt = camera[size_t(t - 1)];

@@ -31,6 +31,7 @@
 #pragma once
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "camera/camera.h"
@@ -85,22 +86,43 @@ struct PathVertex {
   double pdf_fwd_against_light_join = 0;
 };
 
-// The subpaths of one sample, kept between samples so that they are not reallocated.
+// The camera subpath of one sample, kept between samples so that it is not reallocated.
 struct BidirectionalScratch {
-  std::vector<PathVertex> camera, light;
+  std::vector<PathVertex> camera;
   std::vector<Vec2f> light_samples;  // per camera vertex: the s = 1 light sample's three pairs
-  std::vector<Vec2d> lens_samples;   // per light vertex: its t = 1 join's lens point
+};
+
+// The light side of one sample, kept between samples likewise.
+struct LightSubpath {
+  std::vector<PathVertex> vertices;
+  std::vector<Vec2d> lens_samples;                   // per vertex: its t = 1 join's lens point
   std::vector<CameraConnection> light_vertex_joins;  // the s = 1, t = 1 join's, one per lens path
 };
 
-// The film value of one camera sample at wavelength_nm: every strategy with t >= 2, before
-// the camera ray's weight (as trace_paths). camera_ray is null when the camera's ray died
-// in the lens; the light subpath is traced all the same, and its t = 1 joins are appended to
-// *splats (film value times pixel area, as FilmSplat). camera_sample made camera_ray (a
-// reflecting lens's densities need it: CameraImportance::pdf_direction_of_sample).
-Rgb trace_bidirectional(const BidirectionalTracer& tracer, const CameraSample& camera_sample, const CameraRay* camera_ray,
-                        const std::optional<Hit>& first_hit, Sampler& camera_sampler, Sampler& light_sampler,
-                        double wavelength_nm, BidirectionalScratch& scratch, std::vector<FilmSplat>* splats,
-                        LightPathStats* stats);
+// A sample in four steps, so that the t = 1 joins of many samples go through the lens together
+// (CameraImportance::connect_batch). The t = 1 strategies and their weights depend on the
+// light subpath alone, and the two subpaths draw from their own samplers, so the steps of
+// different samples may interleave in any order.
+//
+// 1. The light subpath from light_sampler, its joins' lens points, and with manifold joins
+//    the highlights (splatted into *splats, film value times pixel area, as FilmSplat).
+void trace_light_side(const BidirectionalTracer& tracer, Sampler& light_sampler, double wavelength_nm,
+                      LightSubpath* light, std::vector<FilmSplat>* splats, LightPathStats* stats);
+// 2. The t = 1 joins it asks of the camera, appended to *requests.
+void add_camera_join_requests(const BidirectionalTracer& tracer, const LightSubpath& light, double wavelength_nm,
+                              std::vector<CameraImportance::JoinRequest>* requests);
+// 3. Given connect's answers to those requests (in their order), the t = 1 strategies,
+//    splatted into *splats.
+void splat_camera_joins(const BidirectionalTracer& tracer, LightSubpath& light,
+                        std::span<const std::optional<CameraConnection>> joins, double wavelength_nm,
+                        std::vector<FilmSplat>* splats, LightPathStats* stats);
+// 4. The film value of the camera sample at wavelength_nm: the camera subpath and every
+//    strategy with t >= 2, before the camera ray's weight (as trace_paths). camera_sample
+//    made camera_ray (a reflecting lens's densities need it:
+//    CameraImportance::pdf_direction_of_sample). A sample whose camera ray died in the lens
+//    has only steps 1-3.
+Rgb trace_bidirectional(const BidirectionalTracer& tracer, const CameraSample& camera_sample, const CameraRay& camera_ray,
+                        const std::optional<Hit>& first_hit, Sampler& camera_sampler, const LightSubpath& light,
+                        double wavelength_nm, BidirectionalScratch& scratch, LightPathStats* stats);
 
 }  // namespace lr

@@ -154,10 +154,15 @@ class TileRenderer {
     // The path tracer's: each primary ray's sampler and the radiance its path brings back.
     std::array<Sampler*, kCameraRayBatch> primary_samplers;
     std::array<Rgb, kCameraRayBatch> path_radiance;
-    // Bidirectional path tracing: each sample's keys (for its light path) and scratch space.
+    // Bidirectional path tracing: each sample's keys (for its light path) and scratch space,
+    // its light subpath, and the chunk's joins to the camera (sample k's from join_first[k]).
     std::array<uint64_t, kCameraRayBatch> pixel_indices;
     std::array<uint32_t, kCameraRayBatch> sample_indices;
     BidirectionalScratch bidirectional;
+    std::array<LightSubpath, kCameraRayBatch> light_subpaths;
+    std::vector<CameraImportance::JoinRequest> join_requests;
+    std::vector<std::optional<CameraConnection>> joins;
+    std::array<size_t, kCameraRayBatch + 1> join_first;
     std::vector<FilmSplat> path_splats;
     // With AOVs: each sample's film value, whether it went into the film, its AOV slot values.
     std::array<Rgb, kCameraRayBatch> values;
@@ -207,6 +212,7 @@ class TileRenderer {
           m_tracer, std::span(chunk.primary.data(), paths), std::span(chunk.primary_hits.data(), paths),
           std::span(chunk.primary_samplers.data(), paths), std::span(chunk.path_radiance.data(), paths), &c.scene_rays);
     }
+    if (m_bdpt) trace_light_subpaths(chunk, count, splats, c);
     traced = 0;
     for (int k = 0; k < count; ++k) {
       const int bin = chunk.bins[size_t(k)];
@@ -216,13 +222,11 @@ class TileRenderer {
       if (const std::optional<CameraRay>& cr = chunk.camera_rays[size_t(k)]) {
         ++c.camera_rays_passed;
         ++c.passed_by_radius[size_t(bin)];
-        value = m_bdpt ? trace_bidirectional_sample(chunk, k, &*cr, chunk.primary_hits[size_t(traced)], splats, c)
+        value = m_bdpt ? trace_camera_subpath(chunk, k, *cr, chunk.primary_hits[size_t(traced)], c)
                        : chunk.path_radiance[size_t(traced)];
         value *= cr->weight;
         if (m_spectral) value *= chunk.film_weights[size_t(k)];
         ++traced;
-      } else if (m_bdpt) {
-        trace_bidirectional_sample(chunk, k, nullptr, std::nullopt, splats, c);  // its light path still joins the camera
       }
       if (m_aovs) {
         chunk.values[size_t(k)] = value;
@@ -252,26 +256,60 @@ class TileRenderer {
       film_tile.add_aov_sample(chunk.camera_samples[size_t(k)].raster, chunk.aov_values.data() + size_t(k) * slots);
   }
 
-  // Bidirectional path tracing of sample k of the chunk: its camera path (camera_ray null when
-  // the camera's ray died in the lens) and a light path keyed on the same (pixel, sample)
-  // pair with its own seed (as light tracing's), at the camera sample's wavelength. Returns
-  // the camera sample's value (before the ray weight and the spectral weight); the t = 1
-  // joins go to splats as light tracing's do.
-  Rgb trace_bidirectional_sample(Chunk& chunk, int k, const CameraRay* camera_ray, const std::optional<Hit>& first_hit,
-                                 std::vector<FilmSplat>& splats, RenderStats& c) const {
-    Sampler& sampler = chunk.samplers[size_t(k)];
-    Sampler light_sampler(m_settings.seed ^ kLightPathSeed, chunk.pixel_indices[size_t(k)], chunk.sample_indices[size_t(k)]);
-    const double wavelength_nm = m_spectral ? chunk.camera_samples[size_t(k)].wavelength_nm : kWavelengthD_nm;
-    chunk.path_splats.clear();
+  // Bidirectional path tracing, the light side of the chunk's samples (render/bdpt.h, steps
+  // 1-3): each sample's light subpath, keyed on its (pixel, sample) pair with its own seed
+  // (as light tracing's) at the camera sample's wavelength, even where the camera's ray died
+  // in the lens; then the t = 1 joins of all of them through the lens together, and their
+  // splats, as light tracing's.
+  void trace_light_subpaths(Chunk& chunk, int count, std::vector<FilmSplat>& splats, RenderStats& c) const {
+    chunk.join_requests.clear();
+    for (int k = 0; k < count; ++k) {
+      Sampler light_sampler(m_settings.seed ^ kLightPathSeed, chunk.pixel_indices[size_t(k)],
+                            chunk.sample_indices[size_t(k)]);
+      chunk.path_splats.clear();
+      LightPathStats ls;
+      LightSubpath& light = chunk.light_subpaths[size_t(k)];
+      trace_light_side(m_bidirectional, light_sampler, wavelength_of(chunk, k), &light, &chunk.path_splats, &ls);
+      c.scene_rays += ls.scene_rays;
+      add_splats(chunk.path_splats, film_weight_of(chunk, k), splats, c);
+      chunk.join_first[size_t(k)] = chunk.join_requests.size();
+      add_camera_join_requests(m_bidirectional, light, wavelength_of(chunk, k), &chunk.join_requests);
+    }
+    chunk.join_first[size_t(count)] = chunk.join_requests.size();
+    chunk.joins.resize(chunk.join_requests.size());
+    m_importance.connect_batch(chunk.join_requests, chunk.joins);
+    for (int k = 0; k < count; ++k) {
+      chunk.path_splats.clear();
+      LightPathStats ls;
+      const size_t first = chunk.join_first[size_t(k)];
+      splat_camera_joins(m_bidirectional, chunk.light_subpaths[size_t(k)],
+                         std::span(chunk.joins).subspan(first, chunk.join_first[size_t(k) + 1] - first),
+                         wavelength_of(chunk, k), &chunk.path_splats, &ls);
+      c.scene_rays += ls.scene_rays;
+      c.camera_joins += ls.joins;
+      c.camera_joins_passed += ls.joins_passed;
+      add_splats(chunk.path_splats, film_weight_of(chunk, k), splats, c);
+    }
+  }
+
+  // Bidirectional path tracing, the camera side of sample k (step 4), after
+  // trace_light_subpaths: the camera sample's value (before the ray weight and the spectral
+  // weight).
+  Rgb trace_camera_subpath(Chunk& chunk, int k, const CameraRay& camera_ray, const std::optional<Hit>& first_hit,
+                           RenderStats& c) const {
     LightPathStats ls;
-    const Rgb value = trace_bidirectional(m_bidirectional, chunk.camera_samples[size_t(k)], camera_ray, first_hit, sampler,
-                                          light_sampler, wavelength_nm,
-                                          chunk.bidirectional, &chunk.path_splats, &ls);
+    const Rgb value = trace_bidirectional(m_bidirectional, chunk.camera_samples[size_t(k)], camera_ray, first_hit,
+                                          chunk.samplers[size_t(k)], chunk.light_subpaths[size_t(k)],
+                                          wavelength_of(chunk, k), chunk.bidirectional, &ls);
     c.scene_rays += ls.scene_rays;
-    c.camera_joins += ls.joins;
-    c.camera_joins_passed += ls.joins_passed;
-    add_splats(chunk.path_splats, m_spectral ? chunk.film_weights[size_t(k)] : Vec3f{1, 1, 1}, splats, c);
     return value;
+  }
+
+  double wavelength_of(const Chunk& chunk, int k) const {
+    return m_spectral ? chunk.camera_samples[size_t(k)].wavelength_nm : kWavelengthD_nm;
+  }
+  Vec3f film_weight_of(const Chunk& chunk, int k) const {
+    return m_spectral ? chunk.film_weights[size_t(k)] : Vec3f{1, 1, 1};
   }
 
   // A light path's joins into *splats, each divided by width x height (render_light_paths).

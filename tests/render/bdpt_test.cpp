@@ -200,6 +200,65 @@ TEST(Bdpt, TheCameraRayCarriesTheDensityThatItsRetraceFindsWithExitPupilSampling
   expect_ray_density_matches_retrace(LensSampling::ExitPupil);
 }
 
+// The t = 1 joins of many points go through the lens together (connect_batch); each must be
+// the join that connect makes of its point alone: the same pass or fail, raster position,
+// weight and density, to the batch tracer's rounding. Points spread over the field, near and
+// far, more than one batch of them: the double Gauss at f/4, and a spectral patent lens
+// behind a 6-blade iris (each ray at its own wavelength).
+void expect_batched_joins_equal_single_joins(const RealisticCamera& realistic, bool spectral) {
+  const Camera camera = realistic;
+  const CameraImportance importance(camera);
+  Pcg32 rng(23);
+  std::vector<CameraImportance::JoinRequest> requests(300);
+  const Mat4& world_from_camera = realistic.world_from_camera;
+  for (CameraImportance::JoinRequest& r : requests) {
+    const double depth = 0.5 + 6.0 * rng.next_double();
+    const Vec3d p_camera{(rng.next_double() - 0.5) * 0.6 * depth, (rng.next_double() - 0.5) * 0.4 * depth, -depth};
+    r.point = vec_cast<float>(world_from_camera.apply_point(p_camera));
+    r.u = {rng.next_double(), rng.next_double()};
+    r.wavelength_nm = spectral ? 380.0 + 400.0 * rng.next_double() : kWavelengthD_nm;
+  }
+  std::vector<std::optional<CameraConnection>> batched(requests.size());
+  importance.connect_batch(requests, batched);
+  int passed = 0;
+  for (size_t i = 0; i < requests.size(); ++i) {
+    const std::optional<CameraConnection> single = importance.connect(requests[i].point, requests[i].u, requests[i].wavelength_nm);
+    ASSERT_EQ(single.has_value(), batched[i].has_value()) << "join " << i;
+    if (!single) continue;
+    ++passed;
+    EXPECT_NEAR(batched[i]->raster.x, single->raster.x, 1e-6);
+    EXPECT_NEAR(batched[i]->raster.y, single->raster.y, 1e-6);
+    EXPECT_NEAR(batched[i]->weight / single->weight, 1.0, 1e-9);
+    EXPECT_NEAR(batched[i]->pdf_direction / single->pdf_direction, 1.0, 1e-9);
+    EXPECT_EQ(batched[i]->camera_point, single->camera_point);
+    EXPECT_EQ(batched[i]->distance, single->distance);
+  }
+  EXPECT_GE(passed, 30);
+}
+
+TEST(Bdpt, BatchedJoinsToTheCameraEqualJoinsOneByOne) {
+  auto lens = std::make_shared<LensSystem>(load_lens_file("lenses/dgauss.dat"), 36.36);
+  lens->set_film_distance_mm(film_distance_for_focus(*lens, 3.5));
+  lens->set_stop_diameter_mm(stop_diameter_for_f_number(*lens, 4.0));
+  FilmGeometry film;
+  film.width_px = 48, film.height_px = 32;
+  expect_batched_joins_equal_single_joins(
+      make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::ExitPupil), false);
+}
+
+TEST(Bdpt, BatchedJoinsToTheCameraEqualJoinsOneByOneThroughADispersiveLensAndIris) {
+  auto lens = std::make_shared<LensSystem>(load_lens_file("lenses/patents/1953-angenieux-double-gauss-us2701982.dat"), 60.0);
+  lens->set_film_distance_mm(film_distance_for_focus(*lens, 3.5));
+  lens->set_stop_diameter_mm(stop_diameter_for_f_number(*lens, 2.8));
+  lens->set_iris({.blades = 6, .rotation_deg = 10, .curvature = 0}, nullptr);
+  FilmGeometry film;
+  film.width_px = 48, film.height_px = 32;
+  film.diagonal_mm = 50;
+  const RealisticCamera camera = make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film);
+  ASSERT_TRUE(camera.spectral);
+  expect_batched_joins_equal_single_joins(camera, true);
+}
+
 // The weights' camera density rests on the lens conserving etendue: in the coordinates of a
 // ray crossing a plane, (x, y) and the direction's transverse components (u, v), the measure
 // dx dy du dv = dA cos θ dω is the same at the film and in front of the lens (n = 1 on both
