@@ -329,12 +329,17 @@ std::optional<CameraConnection> CameraImportance::finish_realistic(const Realist
 void CameraImportance::connect_batch(std::span<const JoinRequest> requests,
                                      std::span<std::optional<CameraConnection>> out) const {
   const auto* c = std::get_if<RealisticCamera>(&m_camera);
+  const auto one_by_one = [&](const JoinRequest& r) {
+    return r.front_pdf_per_mm2 > 0 ? connect_through(r.point, r.front_point, r.front_pdf_per_mm2, r.wavelength_nm)
+                                   : connect(r.point, r.u, r.wavelength_nm);
+  };
   if (!c || c->lens->reflects()) {
-    for (size_t i = 0; i < requests.size(); ++i) out[i] = connect(requests[i].point, requests[i].u, requests[i].wavelength_nm);
+    for (size_t i = 0; i < requests.size(); ++i) out[i] = one_by_one(requests[i]);
     return;
   }
-  // connect_realistic in three steps: each join's front-plane point (as it draws it), the
-  // rays through the lens together, then each join finished from its traced ray.
+  // connect_realistic and connect_through in three steps: each join's front-plane point
+  // (drawn as connect draws it, or given), the rays through the lens together, then each join
+  // finished from its traced ray.
   struct Drawn {
     size_t request;
     Vec3d p_camera, y, p;
@@ -358,16 +363,27 @@ void CameraImportance::connect_batch(std::span<const JoinRequest> requests,
   };
   for (size_t i = 0; i < requests.size(); ++i) {
     out[i].reset();
-    const Vec3d p_camera = m_camera_from_world.apply_point(vec_cast<double>(requests[i].point));
+    const JoinRequest& r = requests[i];
+    const Vec3d p_camera = m_camera_from_world.apply_point(vec_cast<double>(r.point));
     const Vec3d y{p_camera.x * kMmPerM, p_camera.y * kMmPerM, -p_camera.z * kMmPerM};
-    const std::optional<FrontPlaneRegion> region = join_region(y);
-    if (!region) continue;
-    const std::optional<Vec2d> q = region->sample(requests[i].u);
-    if (!q) continue;
-    const Vec3d p{q->x, q->y, m_front_plane_z_mm};
-    const double trace_nm = c->spectral ? requests[i].wavelength_nm : kWavelengthD_nm;
+    Vec3d p;
+    double pdf_mm2;
+    if (r.front_pdf_per_mm2 > 0) {
+      if (!(y.z > m_front_plane_z_mm)) continue;
+      const Vec3d q_camera = m_camera_from_world.apply_point(vec_cast<double>(r.front_point));
+      p = {q_camera.x * kMmPerM, q_camera.y * kMmPerM, m_front_plane_z_mm};
+      pdf_mm2 = r.front_pdf_per_mm2;
+    } else {
+      const std::optional<FrontPlaneRegion> region = join_region(y);
+      if (!region) continue;
+      const std::optional<Vec2d> q = region->sample(r.u);
+      if (!q) continue;
+      p = {q->x, q->y, m_front_plane_z_mm};
+      pdf_mm2 = 1.0 / region->area_mm2;
+    }
+    const double trace_nm = c->spectral ? r.wavelength_nm : kWavelengthD_nm;
     const Vec3d toward_film = normalize(p - y);
-    drawn[size_t(n)] = {i, p_camera, y, p, -toward_film.z, 1.0 / region->area_mm2, trace_nm};
+    drawn[size_t(n)] = {i, p_camera, y, p, -toward_film.z, pdf_mm2, trace_nm};
     batch.set(n, {y, toward_film});
     batch.wavelength_nm[n] = trace_nm;
     if (++n == LensRayBatch::kCapacity) trace_drawn();

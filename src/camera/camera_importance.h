@@ -56,15 +56,20 @@ class CameraImportance {
   // point is behind the camera, the sampled ray dies in the lens or lands off the film.
   // wavelength_nm: the path's wavelength (a spectral realistic camera traces at it).
   std::optional<CameraConnection> connect(Vec3f point, Vec2d u, double wavelength_nm) const;
-  // connect for many scene points at once: out[i] = connect(requests[i]...) but for rounding
-  // (the spans have equal sizes). The realistic camera without lens reflections traces the
-  // joins' rays kCameraRayBatch at a time through the lens (LensSystem::trace_from_scene_batch,
-  // structure of arrays: several times cheaper per ray than connect's scalar trace); the
-  // other cameras, and a reflecting lens, join point by point.
+  // connect for many scene points at once: out[i] = connect(requests[i]...), or for a request
+  // with its front-plane point given connect_through(...), but for rounding (the spans have
+  // equal sizes). The realistic camera without lens reflections traces the joins' rays
+  // kCameraRayBatch at a time through the lens (LensSystem::trace_from_scene_batch, structure
+  // of arrays: several times cheaper per ray than the scalar trace); the other cameras, and a
+  // reflecting lens, join point by point.
   struct JoinRequest {
-    Vec3f point;  // world
-    Vec2d u;      // lens sample
+    Vec3f point;    // world
+    Vec2d u{0, 0};  // lens sample (connect)
     double wavelength_nm = kWavelengthD_nm;
+    // connect_through: the front-plane point (world) and the density it was drawn with; 0:
+    // connect's form.
+    Vec3f front_point{0, 0, 0};
+    double front_pdf_per_mm2 = 0;
   };
   void connect_batch(std::span<const JoinRequest> requests, std::span<std::optional<CameraConnection>> out) const;
   // Whether connect_along_every_ghost applies: a realistic camera whose lens reflects at most

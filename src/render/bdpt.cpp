@@ -5,7 +5,6 @@
 #include <limits>
 
 #include "core/error.h"
-#include "render/manifold_joins.h"
 
 namespace lr {
 
@@ -359,22 +358,27 @@ bool joins_through_connect(const BidirectionalTracer& tr, const std::vector<Path
 }  // namespace
 
 void trace_light_side(const BidirectionalTracer& tr, Sampler& light_sampler, double wavelength_nm, LightSubpath* side,
-                      std::vector<FilmSplat>* splats, LightPathStats* stats) {
+                      LightPathStats* stats) {
   std::vector<PathVertex>& light = side->vertices;
   trace_light_subpath(tr, light_sampler, size_t(tr.max_depth), light, &stats->scene_rays);
   side->lens_samples.clear();
   for (size_t i = 0; i < light.size(); ++i) side->lens_samples.push_back(light_sampler.get_2d_double());
   // Manifold joins: the light point through a specular chain to the lens (at least 2 vertices
   // after the camera; the joins check each chain's length).
+  side->highlight.reset();
   if (tr.manifold && tr.max_depth >= 2 && !light.empty() && light[0].kind == Kind::AreaLight)
-    tr.manifold->join_highlights(light[0].origin, light_sampler.get_2d_double(), wavelength_nm, tr.max_depth, splats);
+    side->highlight = tr.manifold->draw_highlight(light[0].origin, light_sampler.get_2d_double(), wavelength_nm,
+                                                  tr.max_depth);
 }
 
 void add_camera_join_requests(const BidirectionalTracer& tr, const LightSubpath& side, double wavelength_nm,
                               std::vector<CameraImportance::JoinRequest>* requests) {
   for (int i = 0; i < int(side.vertices.size()); ++i)
     if (joins_through_connect(tr, side.vertices, i))
-      requests->push_back({side.vertices[size_t(i)].si.position, side.lens_samples[size_t(i)], wavelength_nm});
+      requests->push_back({.point = side.vertices[size_t(i)].si.position,
+                           .u = side.lens_samples[size_t(i)],
+                           .wavelength_nm = wavelength_nm});
+  if (side.highlight) requests->push_back(side.highlight->request);
 }
 
 void splat_camera_joins(const BidirectionalTracer& tr, LightSubpath& side,
@@ -456,6 +460,7 @@ void splat_camera_joins(const BidirectionalTracer& tr, LightSubpath& side,
     }
     splats->push_back({c->raster, value * float(w)});
   }
+  if (side.highlight) ManifoldJoins::splat_highlight(*side.highlight, joins[next_join++], splats);
   LR_CHECK(next_join == joins.size());
 }
 

@@ -39,12 +39,11 @@
 #include "core/rng.h"
 #include "render/light_tracer.h"
 #include "render/lights.h"
+#include "render/manifold_joins.h"
 #include "render/materials.h"
 #include "scene/accel.h"
 
 namespace lr {
-
-class ManifoldJoins;
 
 struct BidirectionalTracer {
   const Accel& accel;
@@ -97,6 +96,7 @@ struct LightSubpath {
   std::vector<PathVertex> vertices;
   std::vector<Vec2d> lens_samples;                   // per vertex: its t = 1 join's lens point
   std::vector<CameraConnection> light_vertex_joins;  // the s = 1, t = 1 join's, one per lens path
+  std::optional<ManifoldJoins::HighlightJoin> highlight;  // with manifold joins: the light point's
 };
 
 // A sample in four steps, so that the t = 1 joins of many samples go through the lens together
@@ -105,14 +105,15 @@ struct LightSubpath {
 // different samples may interleave in any order.
 //
 // 1. The light subpath from light_sampler, its joins' lens points, and with manifold joins
-//    the highlights (splatted into *splats, film value times pixel area, as FilmSplat).
+//    the highlight's chain.
 void trace_light_side(const BidirectionalTracer& tracer, Sampler& light_sampler, double wavelength_nm,
-                      LightSubpath* light, std::vector<FilmSplat>* splats, LightPathStats* stats);
-// 2. The t = 1 joins it asks of the camera, appended to *requests.
+                      LightSubpath* light, LightPathStats* stats);
+// 2. The joins it asks of the camera (t = 1, and the highlight's), appended to *requests.
 void add_camera_join_requests(const BidirectionalTracer& tracer, const LightSubpath& light, double wavelength_nm,
                               std::vector<CameraImportance::JoinRequest>* requests);
-// 3. Given connect's answers to those requests (in their order), the t = 1 strategies,
-//    splatted into *splats.
+// 3. Given the camera's answers to those requests (CameraImportance::connect_batch, in their
+//    order), the t = 1 strategies and the highlight, splatted into *splats (film value times
+//    pixel area, as FilmSplat).
 void splat_camera_joins(const BidirectionalTracer& tracer, LightSubpath& light,
                         std::span<const std::optional<CameraConnection>> joins, double wavelength_nm,
                         std::vector<FilmSplat>* splats, LightPathStats* stats);

@@ -224,29 +224,39 @@ ManifoldJoins::ChainPick ManifoldJoins::pick_highlight_chain(double u, const Lig
   return pair;
 }
 
-void ManifoldJoins::join_highlights(const LightOrigin& y, Vec2d u, double wavelength_nm, int max_depth,
-                                    std::vector<FilmSplat>* splats) const {
-  if (y.punctual || !(y.pdf > 0)) return;
+std::optional<ManifoldJoins::HighlightJoin> ManifoldJoins::draw_highlight(const LightOrigin& y, Vec2d u,
+                                                                         double wavelength_nm, int max_depth) const {
+  if (y.punctual || !(y.pdf > 0)) return std::nullopt;
   const ChainPick pick = pick_highlight_chain(u.x, y);
-  if (!pick.object || (pick.kind != Chain::Reflection && max_depth < 3)) return;
+  if (!pick.object || (pick.kind != Chain::Reflection && max_depth < 3)) return std::nullopt;
   const Vec3f eye = vec_cast<float>(m_eye);
   std::optional<Caustic> c = seed_chain(eye, normalize(y.position - eye), y, *pick.object, pick.kind, pick.second);
-  if (!c) return;
+  if (!c) return std::nullopt;
   const std::optional<CameraImportance::FrontPlaneDraw> draw =
       m_camera.draw_front_point(vec_cast<float>(c->chain[0].position()), {pick.u_rescaled, u.y});
   if (!draw || !finish_chain(draw->point, normalize(vec_cast<float>(c->chain[0].position()) - draw->point), nullptr, y, *c))
-    return;
+    return std::nullopt;
   const Vec3d x = c->chain[0].position();
-  const std::optional<CameraConnection> connection =
-      m_camera.connect_through(vec_cast<float>(x), draw->point, draw->pdf_per_mm2, wavelength_nm);
+  HighlightJoin join;
+  join.request = {.point = vec_cast<float>(x),
+                  .wavelength_nm = wavelength_nm,
+                  .front_point = draw->point,
+                  .front_pdf_per_mm2 = draw->pdf_per_mm2};
+  join.radiance = c->le * c->throughput;
+  join.d = c->d, join.p_lobes = c->p_lobes;
+  join.r2 = length_squared(x - vec_cast<double>(draw->point));
+  join.p_manifold = double(y.pdf) * pick.probability;
+  return join;
+}
+
+void ManifoldJoins::splat_highlight(const HighlightJoin& join, const std::optional<CameraConnection>& connection,
+                                    std::vector<FilmSplat>* splats) {
   if (!connection) return;
   // The camera's s = 0 density over this one's (header): p_camera cos θ_p / pdf_p is the
   // connection's pdf_direction, and this one's density per unit area of y is pdf_y P_c.
-  const double p_manifold = double(y.pdf) * pick.probability;
-  const double ratio = connection->pdf_direction * c->p_lobes * c->d / p_manifold;
+  const double ratio = connection->pdf_direction * join.p_lobes * join.d / join.p_manifold;
   const double w = 1.0 / (1.0 + ratio * ratio);
-  const double r2 = length_squared(x - vec_cast<double>(draw->point));
-  const Rgb value = c->le * c->throughput * float(c->d * r2 * connection->weight / p_manifold * w);
+  const Rgb value = join.radiance * float(join.d * join.r2 * connection->weight / join.p_manifold * w);
   if (is_finite(value)) splats->push_back({connection->raster, value});
 }
 

@@ -61,8 +61,19 @@ class ManifoldJoins {
   // Splats as the t = 1 joins do (film value times pixel area), divided by P_c and weighted
   // against the camera's s = 0. Only chains whose path (their vertices and y) has at most
   // max_depth vertices.
-  void join_highlights(const LightOrigin& y, Vec2d u, double wavelength_nm, int max_depth,
-                       std::vector<FilmSplat>* splats) const;
+  // In two steps, so that the joins of many light subpaths go through the lens together
+  // (CameraImportance::connect_batch): draw_highlight finds the chain and its front-plane
+  // point, and asks the camera for `request`; splat_highlight splats with the answer.
+  struct HighlightJoin {
+    CameraImportance::JoinRequest request;  // connect_through's form: the chain's first vertex x
+    Rgb radiance;                           // the lamp's radiance times the chain's throughput
+    double d = 0, p_lobes = 0;              // the chain's Caustic::d and p_lobes
+    double r2 = 0;                          // |x - front-plane point|^2
+    double p_manifold = 0;                  // the density of the draw per unit area of y: pdf_y P_c
+  };
+  std::optional<HighlightJoin> draw_highlight(const LightOrigin& y, Vec2d u, double wavelength_nm, int max_depth) const;
+  static void splat_highlight(const HighlightJoin& join, const std::optional<CameraConnection>& connection,
+                              std::vector<FilmSplat>* splats);
 
 
   // The power-heuristic weight of the camera subpath's s = 0 strategy for the path camera

@@ -259,19 +259,17 @@ class TileRenderer {
   // Bidirectional path tracing, the light side of the chunk's samples (render/bdpt.h, steps
   // 1-3): each sample's light subpath, keyed on its (pixel, sample) pair with its own seed
   // (as light tracing's) at the camera sample's wavelength, even where the camera's ray died
-  // in the lens; then the t = 1 joins of all of them through the lens together, and their
-  // splats, as light tracing's.
+  // in the lens; then their joins to the camera (t = 1 and the highlights) through the lens
+  // together, and their splats, as light tracing's.
   void trace_light_subpaths(Chunk& chunk, int count, std::vector<FilmSplat>& splats, RenderStats& c) const {
     chunk.join_requests.clear();
     for (int k = 0; k < count; ++k) {
       Sampler light_sampler(m_settings.seed ^ kLightPathSeed, chunk.pixel_indices[size_t(k)],
                             chunk.sample_indices[size_t(k)]);
-      chunk.path_splats.clear();
       LightPathStats ls;
       LightSubpath& light = chunk.light_subpaths[size_t(k)];
-      trace_light_side(m_bidirectional, light_sampler, wavelength_of(chunk, k), &light, &chunk.path_splats, &ls);
+      trace_light_side(m_bidirectional, light_sampler, wavelength_of(chunk, k), &light, &ls);
       c.scene_rays += ls.scene_rays;
-      add_splats(chunk.path_splats, film_weight_of(chunk, k), splats, c);
       chunk.join_first[size_t(k)] = chunk.join_requests.size();
       add_camera_join_requests(m_bidirectional, light, wavelength_of(chunk, k), &chunk.join_requests);
     }
