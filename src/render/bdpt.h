@@ -96,13 +96,13 @@ struct LightSubpath {
   std::vector<PathVertex> vertices;
   std::vector<Vec2d> lens_samples;                   // per vertex: its t = 1 join's lens point
   std::vector<CameraConnection> light_vertex_joins;  // the s = 1, t = 1 join's, one per lens path
-  std::optional<ManifoldJoins::HighlightJoin> highlight;  // with manifold joins: the light point's
+  std::optional<ManifoldJoins::HighlightJoin> highlight;  // with manifold joins: y0's highlights join
 };
 
-// A sample in four steps, so that the t = 1 joins of many samples go through the lens together
-// (CameraImportance::connect_batch). The t = 1 strategies and their weights depend on the
-// light subpath alone, and the two subpaths draw from their own samplers, so the steps of
-// different samples may interleave in any order.
+// A sample in four steps, so that the joins to the camera of many samples (t = 1 and the
+// highlights') go through the lens together (CameraImportance::connect_batch). Those
+// strategies and their weights depend on the light subpath alone, and the two subpaths draw
+// from their own samplers, so the steps of different samples may interleave in any order.
 //
 // 1. The light subpath from light_sampler, its joins' lens points, and with manifold joins
 //    the highlight's chain.
