@@ -6,6 +6,7 @@
 #include <limits>
 #include <numbers>
 
+#include "core/error.h"
 #include "core/rng.h"
 #include "core/sampling.h"
 
@@ -302,20 +303,92 @@ std::optional<CameraConnection> CameraImportance::connect_realistic(const Realis
     traced = c.lens->trace_from_scene({y, toward_film}, &out, nullptr, trace_nm);
   }
   if (!traced.passed() || !(out.direction.z < 0)) return std::nullopt;
+  const double cos_p = -toward_film.z;
+  const double pdf_direction =
+      c.lens->reflects()
+          ? pdf_direction_reflecting(c, out, lens_path, cos_p, pdf_mm2 * lens_path.choice_probability, trace_nm)
+          : pdf_direction_realistic(c, out, cos_p, pdf_mm2, trace_nm);
+  return finish_realistic(c, p_camera, y, p, cos_p, out, traced.transmission, pdf_mm2, pdf_direction);
+}
+
+std::optional<CameraConnection> CameraImportance::finish_realistic(const RealisticCamera& c, Vec3d p_camera, Vec3d y,
+                                                                   Vec3d p, double cos_p, const LensRay& out,
+                                                                   double transmission, double pdf_mm2,
+                                                                   double pdf_direction) const {
   const double t_film = -out.origin.z / out.direction.z;
   const Vec2d film_point{out.origin.x + t_film * out.direction.x, out.origin.y + t_film * out.direction.y};
   const Vec2d raster = raster_from_film_point(c.film, film_point);
   const Vec3d d_mm = p - y;
   const double r2_m2 = dot(d_mm, d_mm) / (kMmPerM * kMmPerM);
-  const double cos_p = -toward_film.z;
-  const double weight = traced.transmission * cos_p / (pdf_mm2 * r2_m2 * m_pixel_area_mm2);
+  const double weight = transmission * cos_p / (pdf_mm2 * r2_m2 * m_pixel_area_mm2);
   const Vec3d p_cam{p.x / kMmPerM, p.y / kMmPerM, -p.z / kMmPerM};
-  const double pdf_direction =
-      c.lens->reflects()
-          ? pdf_direction_reflecting(c, out, lens_path, cos_p, pdf_mm2 * lens_path.choice_probability, trace_nm)
-          : pdf_direction_realistic(c, out, cos_p, pdf_mm2, trace_nm);
   return finish(c.world_from_camera, p_camera, p_cam, raster, c.film.width_px, c.film.height_px, weight,
                 pdf_direction);
+}
+
+void CameraImportance::connect_batch(std::span<const JoinRequest> requests,
+                                     std::span<std::optional<CameraConnection>> out) const {
+  const auto* c = std::get_if<RealisticCamera>(&m_camera);
+  const auto one_by_one = [&](const JoinRequest& r) {
+    return r.front_pdf_per_mm2 > 0 ? connect_through(r.point, r.front_point, r.front_pdf_per_mm2, r.wavelength_nm)
+                                   : connect(r.point, r.u, r.wavelength_nm);
+  };
+  if (!c || c->lens->reflects()) {
+    for (size_t i = 0; i < requests.size(); ++i) out[i] = one_by_one(requests[i]);
+    return;
+  }
+  // connect_realistic and connect_through in three steps: each join's front-plane point
+  // (drawn as connect draws it, or given), the rays through the lens together, then each join
+  // finished from its traced ray.
+  struct Drawn {
+    size_t request;
+    Vec3d p_camera, y, p;
+    double cos_p, pdf_mm2, wavelength_nm;
+  };
+  std::array<Drawn, LensRayBatch::kCapacity> drawn;
+  LensRayBatch batch;
+  batch.spectral = c->spectral;
+  int n = 0;
+  const auto trace_drawn = [&] {
+    batch.count = n;
+    c->lens->trace_from_scene_batch(batch);
+    for (int j = 0; j < n; ++j) {
+      const LensRay leaving = batch.ray(j);
+      if (batch.fate[j] != RayFate::Passed || !(leaving.direction.z < 0)) continue;
+      const Drawn& d = drawn[size_t(j)];
+      out[d.request] = finish_realistic(*c, d.p_camera, d.y, d.p, d.cos_p, leaving, batch.transmission[j], d.pdf_mm2,
+                                        pdf_direction_realistic(*c, leaving, d.cos_p, d.pdf_mm2, d.wavelength_nm));
+    }
+    n = 0;
+  };
+  for (size_t i = 0; i < requests.size(); ++i) {
+    out[i].reset();
+    const JoinRequest& r = requests[i];
+    const Vec3d p_camera = m_camera_from_world.apply_point(vec_cast<double>(r.point));
+    const Vec3d y{p_camera.x * kMmPerM, p_camera.y * kMmPerM, -p_camera.z * kMmPerM};
+    Vec3d p;
+    double pdf_mm2;
+    if (r.front_pdf_per_mm2 > 0) {
+      if (!(y.z > m_front_plane_z_mm)) continue;
+      const Vec3d q_camera = m_camera_from_world.apply_point(vec_cast<double>(r.front_point));
+      p = {q_camera.x * kMmPerM, q_camera.y * kMmPerM, m_front_plane_z_mm};
+      pdf_mm2 = r.front_pdf_per_mm2;
+    } else {
+      const std::optional<FrontPlaneRegion> region = join_region(y);
+      if (!region) continue;
+      const std::optional<Vec2d> q = region->sample(r.u);
+      if (!q) continue;
+      p = {q->x, q->y, m_front_plane_z_mm};
+      pdf_mm2 = 1.0 / region->area_mm2;
+    }
+    const double trace_nm = c->spectral ? r.wavelength_nm : kWavelengthD_nm;
+    const Vec3d toward_film = normalize(p - y);
+    drawn[size_t(n)] = {i, p_camera, y, p, -toward_film.z, pdf_mm2, trace_nm};
+    batch.set(n, {y, toward_film});
+    batch.wavelength_nm[n] = trace_nm;
+    if (++n == LensRayBatch::kCapacity) trace_drawn();
+  }
+  if (n > 0) trace_drawn();
 }
 
 Vec3f CameraImportance::camera_point(const CameraRay& ray) const {
@@ -354,11 +427,30 @@ double CameraImportance::pdf_direction(Vec3f camera_point, Vec3f scene_point, do
   return pdf_direction_realistic(*r, out, -toward_film.z, pdf_mm2, trace_nm);
 }
 
-double CameraImportance::pdf_direction_of_sample(const CameraSample& sample, Vec3f camera_point, Vec3f scene_point,
-                                                 double wavelength_nm, double* pdf_against_every_ghost_join) const {
+double CameraImportance::pdf_direction_of_film_ray(const CameraRay& ray, Vec3f camera_point, Vec3f scene_point) const {
+  // The camera drew this ray: its density per unit étendue came with it (CameraRay), equal to
+  // what pdf_direction finds by retracing it from the scene side, but for rounding
+  // (Bdpt.TheCameraRayCarriesTheDensityThatItsRetraceFinds). Only connect's density of the
+  // front-plane point is left to find.
+  LR_CHECK(ray.pdf_per_etendue > 0);
+  const Vec3d y_camera = m_camera_from_world.apply_point(vec_cast<double>(scene_point));
+  const Vec3d q_camera = m_camera_from_world.apply_point(vec_cast<double>(camera_point));
+  const Vec3d y{y_camera.x * kMmPerM, y_camera.y * kMmPerM, -y_camera.z * kMmPerM};
+  const Vec3d p{q_camera.x * kMmPerM, q_camera.y * kMmPerM, m_front_plane_z_mm};
+  const std::optional<FrontPlaneRegion> region = join_region(y);
+  if (!region || !region->contains({p.x, p.y})) return std::numeric_limits<double>::infinity();
+  const double pdf_mm2 = 1.0 / region->area_mm2;
+  const double cos_p = -normalize(p - y).z;
+  return ray.pdf_per_etendue * cos_p / pdf_mm2;
+}
+
+double CameraImportance::pdf_direction_of_sample(const CameraSample& sample, const CameraRay& ray, Vec3f camera_point,
+                                                 Vec3f scene_point, double wavelength_nm,
+                                                 double* pdf_against_every_ghost_join) const {
   const auto* r = std::get_if<RealisticCamera>(&m_camera);
   if (!r || !r->lens->reflects()) {
-    const double pdf = pdf_direction(camera_point, scene_point, wavelength_nm);
+    const double pdf = r ? pdf_direction_of_film_ray(ray, camera_point, scene_point)
+                         : pdf_direction(camera_point, scene_point, wavelength_nm);
     if (pdf_against_every_ghost_join) *pdf_against_every_ghost_join = pdf;
     return pdf;
   }
@@ -368,11 +460,11 @@ double CameraImportance::pdf_direction_of_sample(const CameraSample& sample, Vec
   // The camera's ray again, with its path inside the lens (the renderer's batch tracer draws
   // the same choices).
   LensPath film_path;
-  const std::optional<LensCameraRay> ray =
+  const std::optional<LensCameraRay> again =
       generate_lens_ray(*r, film_point_mm(*r, sample.raster), sample.lens, sample.wavelength_nm, &film_path);
-  if (!ray) return inf;
-  const double p_camera = camera_density_per_etendue(*r, ray->rear_pdf_per_mm2, film_path.choice_probability,
-                                                     ray->cos_theta);
+  if (!again) return inf;
+  const double p_camera = camera_density_per_etendue(*r, again->rear_pdf_per_mm2, film_path.choice_probability,
+                                                     again->cos_theta);
   // connect's density of the same path: its front-plane point, then the scene -> film
   // choices along the path reversed.
   const Vec3d y_camera = m_camera_from_world.apply_point(vec_cast<double>(scene_point));
@@ -431,16 +523,9 @@ std::optional<CameraConnection> CameraImportance::connect_through(Vec3f point, V
   LensRay out;
   const TraceOutcome traced = c->lens->trace_from_scene({y, toward_film}, &out, nullptr, trace_nm);
   if (!traced.passed() || !(out.direction.z < 0)) return std::nullopt;
-  const double t_film = -out.origin.z / out.direction.z;
-  const Vec2d film_point{out.origin.x + t_film * out.direction.x, out.origin.y + t_film * out.direction.y};
-  const Vec2d raster = raster_from_film_point(c->film, film_point);
-  const Vec3d d_mm = p - y;
-  const double r2_m2 = dot(d_mm, d_mm) / (kMmPerM * kMmPerM);
   const double cos_p = -toward_film.z;
-  const double weight = traced.transmission * cos_p / (pdf_per_mm2 * r2_m2 * m_pixel_area_mm2);
-  const Vec3d p_cam{p.x / kMmPerM, p.y / kMmPerM, -p.z / kMmPerM};
-  return finish(c->world_from_camera, p_camera, p_cam, raster, c->film.width_px, c->film.height_px, weight,
-                pdf_direction_realistic(*c, out, cos_p, pdf_per_mm2, trace_nm));
+  return finish_realistic(*c, p_camera, y, p, cos_p, out, traced.transmission, pdf_per_mm2,
+                          pdf_direction_realistic(*c, out, cos_p, pdf_per_mm2, trace_nm));
 }
 
 }  // namespace lr

@@ -24,6 +24,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "camera/camera.h"
@@ -55,6 +56,22 @@ class CameraImportance {
   // point is behind the camera, the sampled ray dies in the lens or lands off the film.
   // wavelength_nm: the path's wavelength (a spectral realistic camera traces at it).
   std::optional<CameraConnection> connect(Vec3f point, Vec2d u, double wavelength_nm) const;
+  // connect for many scene points at once: out[i] = connect(requests[i]...), or for a request
+  // with its front-plane point given connect_through(...), but for rounding (the spans have
+  // equal sizes). The realistic camera without lens reflections traces the joins' rays
+  // kCameraRayBatch at a time through the lens (LensSystem::trace_from_scene_batch, structure
+  // of arrays: several times cheaper per ray than the scalar trace); the other cameras, and a
+  // reflecting lens, join point by point.
+  struct JoinRequest {
+    Vec3f point;    // world
+    Vec2d u{0, 0};  // lens sample (connect)
+    double wavelength_nm = kWavelengthD_nm;
+    // connect_through: the front-plane point (world) and the density it was drawn with; 0:
+    // connect's form.
+    Vec3f front_point{0, 0, 0};
+    double front_pdf_per_mm2 = 0;
+  };
+  void connect_batch(std::span<const JoinRequest> requests, std::span<std::optional<CameraConnection>> out) const;
   // Whether connect_along_every_ghost applies: a realistic camera whose lens reflects at most
   // twice (--lens-reflections 2: the sequential path and the ghosts).
   bool traces_every_ghost() const { return !m_ghost_paths.empty(); }
@@ -84,7 +101,9 @@ class CameraImportance {
   // scene_point (the camera-only strategies then count alone), 0 where generate_ray never
   // draws the ray.
   double pdf_direction(Vec3f camera_point, Vec3f scene_point, double wavelength_nm) const;
-  // pdf_direction for the ray the camera made from `sample` (camera_point on it). With lens
+  // pdf_direction for the ray the camera made from `sample` (`ray`, camera_point on it).
+  // Without lens reflections the realistic camera's density per unit étendue comes with the
+  // ray (CameraRay::pdf_per_etendue), so only connect's density is found here. With lens
   // reflections a ray's densities depend on its path inside the lens (LensPath): the camera's
   // is p_film p_rear P_film d^2 / cos^4 θ, P_film the probability of the reflect-or-refract
   // choices that made the path (étendue is conserved through reflections as through
@@ -93,8 +112,9 @@ class CameraImportance {
   // with its lens path (docs/lens-flare.md). Without reflections: pdf_direction.
   // pdf_against_every_ghost_join, when given, gets the same against connect_along_every_ghost
   // (which draws no path: P_scene = 1); without it, or without reflections, it equals the result.
-  double pdf_direction_of_sample(const CameraSample& sample, Vec3f camera_point, Vec3f scene_point,
-                                 double wavelength_nm, double* pdf_against_every_ghost_join = nullptr) const;
+  double pdf_direction_of_sample(const CameraSample& sample, const CameraRay& ray, Vec3f camera_point,
+                                 Vec3f scene_point, double wavelength_nm,
+                                 double* pdf_against_every_ghost_join = nullptr) const;
   // The camera vertex of a camera ray in connect's terms (world): the pinhole, the thin
   // lens's point, or where the realistic camera's ray crosses the front plane.
   Vec3f camera_point(const CameraRay& ray) const;
@@ -124,12 +144,21 @@ class CameraImportance {
   std::optional<CameraConnection> connect_thin_lens(const ThinLensCamera& c, Vec3d p_camera, Vec2d u) const;
   std::optional<CameraConnection> connect_realistic(const RealisticCamera& c, Vec3d p_camera, Vec2d u,
                                                     double wavelength_nm) const;
+  // The join of lens-frame point y (mm; p_camera in camera space, m) through front-plane point
+  // p, drawn with density pdf_per_mm2 (cos_p: of the line y -> p with the axis), from its ray
+  // leaving the lens toward the film (`out`) with the iris mask's transmission: the raster
+  // position, weight and finish.
+  std::optional<CameraConnection> finish_realistic(const RealisticCamera& c, Vec3d p_camera, Vec3d y_mm, Vec3d p_mm,
+                                                   double cos_p, const LensRay& out, double transmission,
+                                                   double pdf_per_mm2, double pdf_direction) const;
   // The radius of the disk around the axis on the front plane that every line from
   // lens-frame point y (mm, in front of the plane) that meets the front cap crosses.
   double enclosing_radius_mm(Vec3d y_mm) const;
   // The region of the front plane that connect draws from for lens-frame point y (mm),
   // without lens reflections.
   std::optional<FrontPlaneRegion> join_region(Vec3d y_mm) const;
+  // pdf_direction_of_sample for the realistic camera's own ray, without lens reflections.
+  double pdf_direction_of_film_ray(const CameraRay& ray, Vec3f camera_point, Vec3f scene_point) const;
   // pdf_direction's value for the realistic camera, from the ray traced scene -> film
   // (`out`, leaving the rear surface) and connect's density pdf_p_mm2 of the front point.
   double pdf_direction_realistic(const RealisticCamera& c, const LensRay& out, double cos_p, double pdf_p_mm2,
