@@ -205,13 +205,16 @@ EntrancePupilBounds::EntrancePupilBounds(const LensSystem& lens, double plane_z_
 }
 
 std::optional<FrontPlaneRegion> EntrancePupilBounds::region_for(Vec3d y, double enclosing_radius_mm) const {
-  const std::optional<FrontPlaneDisk> disk = disk_for(y, enclosing_radius_mm);
-  if (!disk) return std::nullopt;
-  FrontPlaneRegion region = FrontPlaneRegion::of(*disk);
+  Narrowed narrowed = narrow(y, enclosing_radius_mm);
+  if (!narrowed.disk) return std::nullopt;
+  FrontPlaneRegion region = FrontPlaneRegion::of(*narrowed.disk);
   if (enclosing_radius_mm > m_build_radius_mm) return region;
   // The directions that matter are those to the points of disk_for's disk (it holds every
   // passing point); each disk of the pairs spread over them holds every passing point too.
-  const std::optional<DirectionSpread> spread = spread_from(y, *disk);
+  // Where the narrowing stopped because a round could not shrink the disk, that round
+  // already found them.
+  if (!narrowed.spread_known) narrowed.spread = spread_from(y, *narrowed.disk);
+  const std::optional<DirectionSpread>& spread = narrowed.spread;
   if (!spread) return region;
   const std::optional<FrontPlaneDisk> a = spread_disk(*spread, m_pair_centre[0], m_pair_radius[0]);
   const std::optional<FrontPlaneDisk> b = spread_disk(*spread, m_pair_centre[1], m_pair_radius[1]);
@@ -221,27 +224,31 @@ std::optional<FrontPlaneRegion> EntrancePupilBounds::region_for(Vec3d y, double 
 }
 
 std::optional<FrontPlaneDisk> EntrancePupilBounds::disk_for(Vec3d y, double enclosing_radius_mm) const {
-  FrontPlaneDisk disk{{0, 0}, enclosing_radius_mm};
-  if (enclosing_radius_mm > m_build_radius_mm) return disk;  // beyond what the trials saw
+  return narrow(y, enclosing_radius_mm).disk;
+}
+
+EntrancePupilBounds::Narrowed EntrancePupilBounds::narrow(Vec3d y, double enclosing_radius_mm) const {
+  Narrowed narrowed;
+  narrowed.disk = FrontPlaneDisk{{0, 0}, enclosing_radius_mm};
+  if (enclosing_radius_mm > m_build_radius_mm) return narrowed;  // beyond what the trials saw
+  FrontPlaneDisk& disk = *narrowed.disk;
   // Every passing point lies in `disk`, so the directions that matter are those from y to
   // its points; the bins and azimuths they span give a new disk that holds every passing
   // point too. The first disk is the enclosing one; each round starts from the last, and
   // the smaller its angle seen from y, the tighter the next (from 3 m, the enclosing disk of
   // the double Gauss spans 0.5 degrees, a pupil of f/8 0.06).
   for (int round = 0; round < kRefinements; ++round) {
-    const std::optional<FrontPlaneDisk> next = disk_from(y, disk);
-    if (!next) return std::nullopt;
-    if (!(next->radius_mm < disk.radius_mm)) break;
+    const std::optional<DirectionSpread> spread = spread_from(y, disk);
+    // No spread (y inside the disk's reach): the disk stands.
+    const std::optional<FrontPlaneDisk> next = spread ? spread_disk(*spread, m_centre, m_radius) : disk;
+    if (!next) return {};  // no direction from y reaches a bin that passes light
+    if (!(next->radius_mm < disk.radius_mm)) {
+      narrowed.spread = spread, narrowed.spread_known = true;
+      break;
+    }
     disk = *next;
   }
-  return disk;
-}
-
-std::optional<FrontPlaneDisk> EntrancePupilBounds::disk_from(Vec3d y, const FrontPlaneDisk& holding) const {
-  const std::optional<DirectionSpread> spread = spread_from(y, holding);
-  if (!spread) return holding;
-  // nullopt: no direction from y reaches a bin that passes light.
-  return spread_disk(*spread, m_centre, m_radius);
+  return narrowed;
 }
 
 std::optional<EntrancePupilBounds::DirectionSpread> EntrancePupilBounds::spread_from(Vec3d y,

@@ -101,15 +101,21 @@ class EntrancePupilBounds {
   double passing_centre_mm(int bin) const { return m_centre[size_t(bin)]; }
 
  private:
-  // The disk that the bins of the directions from y to the points of `holding` give, for
-  // `holding` a disk known to hold every passing point; nullopt when none of them passes.
-  std::optional<FrontPlaneDisk> disk_from(Vec3d y_mm, const FrontPlaneDisk& holding) const;
   // The directions from y to the points of `holding`: the bins they span and their azimuths.
   struct DirectionSpread {
     int bin_lo, bin_hi;
     Vec2d azimuth;         // (cos phi0, sin phi0), phi0 the direction to the centre's azimuth
     double sin_half_turn;  // sin(dphi / 2): the azimuths lie within phi0 +- dphi
   };
+  // disk_for's disk (nullopt: no direction from y reaches a bin that passes light) and, where
+  // the narrowing stopped at a round that could not shrink it (spread_known), that round's
+  // spread_from of it, which region_for needs again.
+  struct Narrowed {
+    std::optional<FrontPlaneDisk> disk;
+    std::optional<DirectionSpread> spread;
+    bool spread_known = false;
+  };
+  Narrowed narrow(Vec3d y_mm, double enclosing_radius_mm) const;
   std::optional<DirectionSpread> spread_from(Vec3d y_mm, const FrontPlaneDisk& holding) const;
   // A disk that holds the bins' disks (centres on their meridian, `centre`, `radius` per bin)
   // turned to any azimuth of the spread; nullopt when no bin of the spread passes light.
