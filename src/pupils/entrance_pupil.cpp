@@ -130,6 +130,7 @@ EntrancePupilBounds::EntrancePupilBounds(const LensSystem& lens, double plane_z_
       m_centre(kAngleBins, 0.0), m_radius(kAngleBins, -1.0),
       m_pair_centre{std::vector<double>(kAngleBins, 0.0), std::vector<double>(kAngleBins, 0.0)},
       m_pair_radius{std::vector<double>(kAngleBins, -1.0), std::vector<double>(kAngleBins, -1.0)} {
+  for (int k = 0; k <= kAngleBins; ++k) m_bin_edge_cos[size_t(k)] = std::cos(k * (kMaxAngle / kAngleBins));
   const bool dispersive = lens.is_dispersive();
   tbb::parallel_for(0, kAngleBins, [&](int bin) {
     Pcg32 rng(0x5eedull + uint64_t(bin));  // keyed on the bin: the same tables on any thread
@@ -251,26 +252,41 @@ EntrancePupilBounds::Narrowed EntrancePupilBounds::narrow(Vec3d y, double enclos
   return narrowed;
 }
 
+int EntrancePupilBounds::angle_bin(double cos_alpha) const {
+  if (!(cos_alpha > 0)) return kAngleBins;  // alpha >= pi/2 (or NaN)
+  if (cos_alpha >= 1) return 0;
+  // A first guess from acos x ~ sqrt(1 - x) (a0 + a1 x + a2 x^2 + a3 x^3) on [0, 1], within
+  // 5e-5 rad (Abramowitz and Stegun 4.4.45), a 160th of a bin; then the bin whose edges'
+  // cosines hold cos_alpha (edge_cos[k + 1] < cos_alpha <= edge_cos[k]), at most a step away.
+  const double x = cos_alpha;
+  const double acos_x = std::sqrt(1 - x) * (1.5707288 + x * (-0.2121144 + x * (0.0742610 + x * -0.0187293)));
+  int k = std::min(kAngleBins, int(acos_x * (kAngleBins / kMaxAngle)));
+  while (k > 0 && cos_alpha > m_bin_edge_cos[size_t(k)]) --k;
+  while (k < kAngleBins && !(cos_alpha > m_bin_edge_cos[size_t(k) + 1])) ++k;
+  return k;
+}
+
 std::optional<EntrancePupilBounds::DirectionSpread> EntrancePupilBounds::spread_from(Vec3d y,
                                                                                   const FrontPlaneDisk& holding) const {
-  const Vec3d to_y{y.x - holding.centre_mm.x, y.y - holding.centre_mm.y, y.z - m_plane_z_mm};
-  const double distance = length(to_y);
-  if (!(distance > holding.radius_mm)) return std::nullopt;
-  const Vec3d w0 = to_y / distance;
-  const double alpha0 = std::acos(std::clamp(w0.z, -1.0, 1.0)), sin_alpha0 = std::hypot(w0.x, w0.y);
-  const double sin_delta = holding.radius_mm / distance, delta = std::asin(sin_delta);
-  // The directions' azimuths lie within phi0 +- dphi, sin dphi = sin delta / sin alpha0 (dphi
-  // = pi where the directions hold the axis). Without the angles themselves: sin(dphi / 2) =
-  // sqrt((1 - cos dphi) / 2), 1 - cos dphi = s^2 / (1 + sqrt(1 - s^2)) for s = sin dphi.
+  // v = y - c, |v| = d, at alpha0 from the axis; R = holding's radius, delta = asin(R / d).
+  // No angle is needed: with e = sqrt(d^2 - R^2) (d cos delta) and rho = |v_r| (d sin alpha0),
+  //   cos(alpha0 -+ delta) = (v_z e +- rho R) / d^2,   sin(alpha0 - delta) = (rho e - v_z R) / d^2,
+  // and the bins are those of these cosines (angle_bin).
+  const double vx = y.x - holding.centre_mm.x, vy = y.y - holding.centre_mm.y, vz = y.z - m_plane_z_mm;
+  const double R = holding.radius_mm, rho2 = vx * vx + vy * vy, d2 = rho2 + vz * vz;
+  if (!(d2 > R * R)) return std::nullopt;
+  const double e = std::sqrt(d2 - R * R), rho = std::sqrt(rho2), inv_d2 = 1 / d2;
+  const bool off_axis = rho * e > vz * R;  // alpha0 > delta: the directions do not hold the axis
+  // The directions' azimuths lie within phi0 +- dphi, sin dphi = sin delta / sin alpha0 = R /
+  // rho (dphi = pi where the directions hold the axis). Without the angles themselves:
+  // sin^2(dphi / 2) = (1 - cos dphi) / 2 = s^2 / (2 (1 + sqrt(1 - s^2))) for s = sin dphi,
+  // = R^2 / (2 rho (rho + sqrt(rho^2 - R^2))), at most 1/2 (dphi <= pi/2).
   double sin_half_turn = 1;
-  if (alpha0 > delta) {
-    const double s = std::min(1.0, sin_delta / sin_alpha0);
-    sin_half_turn = std::sqrt(0.5 * s * s / (1 + std::sqrt(1 - s * s)));
-  }
-  const Vec2d azimuth = sin_alpha0 > 0 ? Vec2d{w0.x / sin_alpha0, w0.y / sin_alpha0} : Vec2d{1, 0};
-  return DirectionSpread{std::max(0, int(std::floor((alpha0 - delta) / kMaxAngle * kAngleBins))),
-                         std::min(kAngleBins - 1, int(std::floor((alpha0 + delta) / kMaxAngle * kAngleBins))),
-                         azimuth, sin_half_turn};
+  if (off_axis)
+    sin_half_turn = std::sqrt(std::min(0.5, 0.5 * R * R / (rho * (rho + std::sqrt(std::max(0.0, rho2 - R * R))))));
+  const Vec2d azimuth = rho > 0 ? Vec2d{vx / rho, vy / rho} : Vec2d{1, 0};
+  return DirectionSpread{off_axis ? angle_bin((vz * e + rho * R) * inv_d2) : 0,
+                         std::min(kAngleBins - 1, angle_bin((vz * e - rho * R) * inv_d2)), azimuth, sin_half_turn};
 }
 
 std::optional<FrontPlaneDisk> EntrancePupilBounds::spread_disk(const DirectionSpread& spread,

@@ -30,6 +30,7 @@
 // disk_for spreads the one, and joins draw uniformly in their intersection
 // (FrontPlaneRegion: rejection from the smaller disk, the intersection's area analytic).
 #pragma once
+#include <array>
 #include <limits>
 #include <optional>
 #include <vector>
@@ -99,6 +100,9 @@ class EntrancePupilBounds {
   double passing_radius_mm(int bin) const { return m_radius[size_t(bin)]; }  // < 0: nothing passes
   double film_radius_mm() const { return m_film_radius_mm; }
   double passing_centre_mm(int bin) const { return m_centre[size_t(bin)]; }
+  // The angle bin of a direction at alpha from the axis, from cos alpha alone: floor(alpha /
+  // (pi/2) * kAngleBins), kAngleBins for alpha >= pi/2.
+  int angle_bin(double cos_alpha) const;
 
  private:
   // The directions from y to the points of `holding`: the bins they span and their azimuths.
@@ -123,6 +127,7 @@ class EntrancePupilBounds {
                                             const std::vector<double>& radius) const;
 
   double m_plane_z_mm, m_build_radius_mm, m_film_radius_mm;
+  std::array<double, kAngleBins + 1> m_bin_edge_cos;  // cos(k (pi/2) / kAngleBins): the bins' edges
   std::vector<double> m_centre, m_radius;  // per angle bin; radius < 0 where nothing passed
   // Per angle bin, the pair of disks (centres on the meridian) whose intersection holds the
   // passing points; radius < 0 where nothing passed (then m_radius is too).

@@ -17,6 +17,7 @@
 #include "lens_files/table_file.h"
 #include "optics/lens_analysis.h"
 #include "optics/lens_system.h"
+#include "pupils/entrance_pupil.h"
 #include "render/renderer.h"
 #include "scene/accel.h"
 #include "block_stats.h"
@@ -538,6 +539,33 @@ TEST(LightTracing, EntrancePupilBoundsHoldEveryPassingPoint) {
       EXPECT_EQ(outside, 0) << "of " << passed << " passing lines";
     }
   }
+}
+
+// The bounds find a direction's angle bin from its cosine (against the bins' edge cosines,
+// without acos): the same bin as floor(alpha / (pi/2) * kAngleBins) for angles drawn
+// uniformly and for angles just either side of every edge (1e-9 rad; the bins are 8e-3
+// wide, the cosines' rounding 1e-16 / sin alpha), kAngleBins from pi/2 on.
+TEST(LightTracing, EntrancePupilAngleBinsFromCosinesAreTheAnglesBins) {
+  const LensSystem lens(parse_lens_text("50 1 1.5 10\n-50 0.1 1 10\n0 0 0 3\n", "singlet.dat"), 50.0);
+  const EntrancePupilBounds bounds(lens, 1.5, 10.0);
+  constexpr int kBins = EntrancePupilBounds::kAngleBins;
+  constexpr double kWidth = 0.5 * std::numbers::pi / kBins;
+  Pcg32 rng(43);
+  for (int i = 0; i < 20000; ++i) {
+    const double alpha = 0.5 * std::numbers::pi * rng.next_double();
+    const double nearest_edge = std::round(alpha / kWidth) * kWidth;
+    if (std::abs(alpha - nearest_edge) < 1e-12) continue;  // (rounding decides)
+    ASSERT_EQ(bounds.angle_bin(std::cos(alpha)), int(std::floor(alpha / kWidth))) << "alpha " << alpha;
+  }
+  for (int k = 1; k < kBins; ++k) {
+    EXPECT_EQ(bounds.angle_bin(std::cos(k * kWidth - 1e-9)), k - 1) << "edge " << k;
+    EXPECT_EQ(bounds.angle_bin(std::cos(k * kWidth + 1e-9)), k) << "edge " << k;
+  }
+  EXPECT_EQ(bounds.angle_bin(1.0), 0);
+  EXPECT_EQ(bounds.angle_bin(std::cos(1e-9)), 0);
+  EXPECT_EQ(bounds.angle_bin(std::cos(0.5 * std::numbers::pi - 1e-9)), kBins - 1);
+  EXPECT_EQ(bounds.angle_bin(0.0), kBins);
+  EXPECT_EQ(bounds.angle_bin(-0.5), kBins);
 }
 
 }  // namespace
