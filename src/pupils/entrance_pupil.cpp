@@ -86,17 +86,18 @@ std::array<FrontPlaneDisk, 2> fit_disk_pair(const std::vector<Vec2d>& hull, doub
 }  // namespace
 
 double disk_intersection_area_mm2(const FrontPlaneDisk& a, const FrontPlaneDisk& b) {
-  const double d = std::hypot(a.centre_mm.x - b.centre_mm.x, a.centre_mm.y - b.centre_mm.y);
+  // (Front-plane millimetres: no scaling against overflow, so no hypot.)
+  const double cx = a.centre_mm.x - b.centre_mm.x, cy = a.centre_mm.y - b.centre_mm.y;
+  const double d = std::sqrt(cx * cx + cy * cy);
   const double r1 = a.radius_mm, r2 = b.radius_mm;
   if (d >= r1 + r2) return 0.0;
   if (d <= std::abs(r1 - r2)) return std::numbers::pi * std::min(r1, r2) * std::min(r1, r2);
-  // Two circular segments, each r^2 acos(x / r) - x sqrt(r^2 - x^2), x the distance from
-  // its centre to the common chord.
+  // Two circular segments, each r^2 acos(x / r) - x h, x the distance from its centre to the
+  // common chord and h = sqrt(r^2 - x^2) the chord's half-length, the same for both.
   const double x1 = (d * d + r1 * r1 - r2 * r2) / (2 * d), x2 = d - x1;
-  const auto segment = [](double r, double x) {
-    return r * r * std::acos(std::clamp(x / r, -1.0, 1.0)) - x * std::sqrt(std::max(0.0, r * r - x * x));
-  };
-  return segment(r1, x1) + segment(r2, x2);
+  const double h = std::sqrt(std::max(0.0, r1 * r1 - x1 * x1));
+  return r1 * r1 * std::acos(std::clamp(x1 / r1, -1.0, 1.0)) + r2 * r2 * std::acos(std::clamp(x2 / r2, -1.0, 1.0)) -
+         d * h;
 }
 
 FrontPlaneRegion FrontPlaneRegion::of(const FrontPlaneDisk& disk) {

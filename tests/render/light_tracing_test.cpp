@@ -568,5 +568,29 @@ TEST(LightTracing, EntrancePupilAngleBinsFromCosinesAreTheAnglesBins) {
   EXPECT_EQ(bounds.angle_bin(-0.5), kBins);
 }
 
+// The area of two disks' intersection (the joins' density over a disk pair): the lens of two
+// equal disks, 2 r^2 acos(d / 2r) - (d / 2) sqrt(4 r^2 - d^2); unequal ones against a count
+// over a 1,000 x 1,000 grid of the smaller disk's square (within 0.2%); disjoint, and one
+// inside the other.
+TEST(LightTracing, DiskIntersectionAreaIsTheLensArea) {
+  for (const double d : {0.1, 1.0, 1.9}) {
+    const double expected = 2 * std::acos(d / 2) - d / 2 * std::sqrt(4 - d * d);
+    EXPECT_NEAR(disk_intersection_area_mm2({{0.3, -0.2}, 1.0}, {{0.3 + d * 0.6, -0.2 + d * 0.8}, 1.0}), expected, 1e-12);
+  }
+  const FrontPlaneDisk small{{0.5, 0.25}, 1.0}, large{{2.0, -0.5}, 2.0};
+  constexpr int kGrid = 1000;
+  int inside = 0;
+  for (int i = 0; i < kGrid; ++i)
+    for (int j = 0; j < kGrid; ++j) {
+      const Vec2d q{small.centre_mm.x - 1 + (i + 0.5) * 2.0 / kGrid, small.centre_mm.y - 1 + (j + 0.5) * 2.0 / kGrid};
+      inside += small.contains(q) && large.contains(q);
+    }
+  const double counted = inside * 4.0 / (double(kGrid) * kGrid);
+  EXPECT_NEAR(disk_intersection_area_mm2(small, large) / counted, 1.0, 2e-3);
+  EXPECT_NEAR(disk_intersection_area_mm2(large, small) / counted, 1.0, 2e-3);
+  EXPECT_EQ(disk_intersection_area_mm2({{0, 0}, 1.0}, {{2.5, 0}, 1.0}), 0.0);
+  EXPECT_DOUBLE_EQ(disk_intersection_area_mm2({{0, 0}, 1.0}, {{0.5, 0.5}, 3.0}), std::numbers::pi);
+}
+
 }  // namespace
 }  // namespace lr
