@@ -86,17 +86,18 @@ std::array<FrontPlaneDisk, 2> fit_disk_pair(const std::vector<Vec2d>& hull, doub
 }  // namespace
 
 double disk_intersection_area_mm2(const FrontPlaneDisk& a, const FrontPlaneDisk& b) {
-  const double d = std::hypot(a.centre_mm.x - b.centre_mm.x, a.centre_mm.y - b.centre_mm.y);
+  // (Front-plane millimetres: no scaling against overflow, so no hypot.)
+  const double cx = a.centre_mm.x - b.centre_mm.x, cy = a.centre_mm.y - b.centre_mm.y;
+  const double d = std::sqrt(cx * cx + cy * cy);
   const double r1 = a.radius_mm, r2 = b.radius_mm;
   if (d >= r1 + r2) return 0.0;
   if (d <= std::abs(r1 - r2)) return std::numbers::pi * std::min(r1, r2) * std::min(r1, r2);
-  // Two circular segments, each r^2 acos(x / r) - x sqrt(r^2 - x^2), x the distance from
-  // its centre to the common chord.
+  // Two circular segments, each r^2 acos(x / r) - x h, x the distance from its centre to the
+  // common chord and h = sqrt(r^2 - x^2) the chord's half-length, the same for both.
   const double x1 = (d * d + r1 * r1 - r2 * r2) / (2 * d), x2 = d - x1;
-  const auto segment = [](double r, double x) {
-    return r * r * std::acos(std::clamp(x / r, -1.0, 1.0)) - x * std::sqrt(std::max(0.0, r * r - x * x));
-  };
-  return segment(r1, x1) + segment(r2, x2);
+  const double h = std::sqrt(std::max(0.0, r1 * r1 - x1 * x1));
+  return r1 * r1 * std::acos(std::clamp(x1 / r1, -1.0, 1.0)) + r2 * r2 * std::acos(std::clamp(x2 / r2, -1.0, 1.0)) -
+         d * h;
 }
 
 FrontPlaneRegion FrontPlaneRegion::of(const FrontPlaneDisk& disk) {
@@ -130,6 +131,7 @@ EntrancePupilBounds::EntrancePupilBounds(const LensSystem& lens, double plane_z_
       m_centre(kAngleBins, 0.0), m_radius(kAngleBins, -1.0),
       m_pair_centre{std::vector<double>(kAngleBins, 0.0), std::vector<double>(kAngleBins, 0.0)},
       m_pair_radius{std::vector<double>(kAngleBins, -1.0), std::vector<double>(kAngleBins, -1.0)} {
+  for (int k = 0; k <= kAngleBins; ++k) m_bin_edge_cos[size_t(k)] = std::cos(k * (kMaxAngle / kAngleBins));
   const bool dispersive = lens.is_dispersive();
   tbb::parallel_for(0, kAngleBins, [&](int bin) {
     Pcg32 rng(0x5eedull + uint64_t(bin));  // keyed on the bin: the same tables on any thread
@@ -205,13 +207,16 @@ EntrancePupilBounds::EntrancePupilBounds(const LensSystem& lens, double plane_z_
 }
 
 std::optional<FrontPlaneRegion> EntrancePupilBounds::region_for(Vec3d y, double enclosing_radius_mm) const {
-  const std::optional<FrontPlaneDisk> disk = disk_for(y, enclosing_radius_mm);
-  if (!disk) return std::nullopt;
-  FrontPlaneRegion region = FrontPlaneRegion::of(*disk);
+  Narrowed narrowed = narrow(y, enclosing_radius_mm);
+  if (!narrowed.disk) return std::nullopt;
+  FrontPlaneRegion region = FrontPlaneRegion::of(*narrowed.disk);
   if (enclosing_radius_mm > m_build_radius_mm) return region;
   // The directions that matter are those to the points of disk_for's disk (it holds every
   // passing point); each disk of the pairs spread over them holds every passing point too.
-  const std::optional<DirectionSpread> spread = spread_from(y, *disk);
+  // Where the narrowing stopped because a round could not shrink the disk, that round
+  // already found them.
+  if (!narrowed.spread_known) narrowed.spread = spread_from(y, *narrowed.disk);
+  const std::optional<DirectionSpread>& spread = narrowed.spread;
   if (!spread) return region;
   const std::optional<FrontPlaneDisk> a = spread_disk(*spread, m_pair_centre[0], m_pair_radius[0]);
   const std::optional<FrontPlaneDisk> b = spread_disk(*spread, m_pair_centre[1], m_pair_radius[1]);
@@ -221,49 +226,68 @@ std::optional<FrontPlaneRegion> EntrancePupilBounds::region_for(Vec3d y, double 
 }
 
 std::optional<FrontPlaneDisk> EntrancePupilBounds::disk_for(Vec3d y, double enclosing_radius_mm) const {
-  FrontPlaneDisk disk{{0, 0}, enclosing_radius_mm};
-  if (enclosing_radius_mm > m_build_radius_mm) return disk;  // beyond what the trials saw
+  return narrow(y, enclosing_radius_mm).disk;
+}
+
+EntrancePupilBounds::Narrowed EntrancePupilBounds::narrow(Vec3d y, double enclosing_radius_mm) const {
+  Narrowed narrowed;
+  narrowed.disk = FrontPlaneDisk{{0, 0}, enclosing_radius_mm};
+  if (enclosing_radius_mm > m_build_radius_mm) return narrowed;  // beyond what the trials saw
+  FrontPlaneDisk& disk = *narrowed.disk;
   // Every passing point lies in `disk`, so the directions that matter are those from y to
   // its points; the bins and azimuths they span give a new disk that holds every passing
   // point too. The first disk is the enclosing one; each round starts from the last, and
   // the smaller its angle seen from y, the tighter the next (from 3 m, the enclosing disk of
   // the double Gauss spans 0.5 degrees, a pupil of f/8 0.06).
   for (int round = 0; round < kRefinements; ++round) {
-    const std::optional<FrontPlaneDisk> next = disk_from(y, disk);
-    if (!next) return std::nullopt;
-    if (!(next->radius_mm < disk.radius_mm)) break;
+    const std::optional<DirectionSpread> spread = spread_from(y, disk);
+    // No spread (y inside the disk's reach): the disk stands.
+    const std::optional<FrontPlaneDisk> next = spread ? spread_disk(*spread, m_centre, m_radius) : disk;
+    if (!next) return {};  // no direction from y reaches a bin that passes light
+    if (!(next->radius_mm < disk.radius_mm)) {
+      narrowed.spread = spread, narrowed.spread_known = true;
+      break;
+    }
     disk = *next;
   }
-  return disk;
+  return narrowed;
 }
 
-std::optional<FrontPlaneDisk> EntrancePupilBounds::disk_from(Vec3d y, const FrontPlaneDisk& holding) const {
-  const std::optional<DirectionSpread> spread = spread_from(y, holding);
-  if (!spread) return holding;
-  // nullopt: no direction from y reaches a bin that passes light.
-  return spread_disk(*spread, m_centre, m_radius);
+int EntrancePupilBounds::angle_bin(double cos_alpha) const {
+  if (!(cos_alpha > 0)) return kAngleBins;  // alpha >= pi/2 (or NaN)
+  if (cos_alpha >= 1) return 0;
+  // A first guess from acos x ~ sqrt(1 - x) (a0 + a1 x + a2 x^2 + a3 x^3) on [0, 1], within
+  // 5e-5 rad (Abramowitz and Stegun 4.4.45), a 160th of a bin; then the bin whose edges'
+  // cosines hold cos_alpha (edge_cos[k + 1] < cos_alpha <= edge_cos[k]), at most a step away.
+  const double x = cos_alpha;
+  const double acos_x = std::sqrt(1 - x) * (1.5707288 + x * (-0.2121144 + x * (0.0742610 + x * -0.0187293)));
+  int k = std::min(kAngleBins, int(acos_x * (kAngleBins / kMaxAngle)));
+  while (k > 0 && cos_alpha > m_bin_edge_cos[size_t(k)]) --k;
+  while (k < kAngleBins && !(cos_alpha > m_bin_edge_cos[size_t(k) + 1])) ++k;
+  return k;
 }
 
 std::optional<EntrancePupilBounds::DirectionSpread> EntrancePupilBounds::spread_from(Vec3d y,
                                                                                   const FrontPlaneDisk& holding) const {
-  const Vec3d to_y{y.x - holding.centre_mm.x, y.y - holding.centre_mm.y, y.z - m_plane_z_mm};
-  const double distance = length(to_y);
-  if (!(distance > holding.radius_mm)) return std::nullopt;
-  const Vec3d w0 = to_y / distance;
-  const double alpha0 = std::acos(std::clamp(w0.z, -1.0, 1.0)), sin_alpha0 = std::hypot(w0.x, w0.y);
-  const double sin_delta = holding.radius_mm / distance, delta = std::asin(sin_delta);
-  // The directions' azimuths lie within phi0 +- dphi, sin dphi = sin delta / sin alpha0 (dphi
-  // = pi where the directions hold the axis). Without the angles themselves: sin(dphi / 2) =
-  // sqrt((1 - cos dphi) / 2), 1 - cos dphi = s^2 / (1 + sqrt(1 - s^2)) for s = sin dphi.
+  // v = y - c, |v| = d, at alpha0 from the axis; R = holding's radius, delta = asin(R / d).
+  // No angle is needed: with e = sqrt(d^2 - R^2) (d cos delta) and rho = |v_r| (d sin alpha0),
+  //   cos(alpha0 -+ delta) = (v_z e +- rho R) / d^2,   sin(alpha0 - delta) = (rho e - v_z R) / d^2,
+  // and the bins are those of these cosines (angle_bin).
+  const double vx = y.x - holding.centre_mm.x, vy = y.y - holding.centre_mm.y, vz = y.z - m_plane_z_mm;
+  const double R = holding.radius_mm, rho2 = vx * vx + vy * vy, d2 = rho2 + vz * vz;
+  if (!(d2 > R * R)) return std::nullopt;
+  const double e = std::sqrt(d2 - R * R), rho = std::sqrt(rho2), inv_d2 = 1 / d2;
+  const bool off_axis = rho * e > vz * R;  // alpha0 > delta: the directions do not hold the axis
+  // The directions' azimuths lie within phi0 +- dphi, sin dphi = sin delta / sin alpha0 = R /
+  // rho (dphi = pi where the directions hold the axis). Without the angles themselves:
+  // sin^2(dphi / 2) = (1 - cos dphi) / 2 = s^2 / (2 (1 + sqrt(1 - s^2))) for s = sin dphi,
+  // = R^2 / (2 rho (rho + sqrt(rho^2 - R^2))), at most 1/2 (dphi <= pi/2).
   double sin_half_turn = 1;
-  if (alpha0 > delta) {
-    const double s = std::min(1.0, sin_delta / sin_alpha0);
-    sin_half_turn = std::sqrt(0.5 * s * s / (1 + std::sqrt(1 - s * s)));
-  }
-  const Vec2d azimuth = sin_alpha0 > 0 ? Vec2d{w0.x / sin_alpha0, w0.y / sin_alpha0} : Vec2d{1, 0};
-  return DirectionSpread{std::max(0, int(std::floor((alpha0 - delta) / kMaxAngle * kAngleBins))),
-                         std::min(kAngleBins - 1, int(std::floor((alpha0 + delta) / kMaxAngle * kAngleBins))),
-                         azimuth, sin_half_turn};
+  if (off_axis)
+    sin_half_turn = std::sqrt(std::min(0.5, 0.5 * R * R / (rho * (rho + std::sqrt(std::max(0.0, rho2 - R * R))))));
+  const Vec2d azimuth = rho > 0 ? Vec2d{vx / rho, vy / rho} : Vec2d{1, 0};
+  return DirectionSpread{off_axis ? angle_bin((vz * e + rho * R) * inv_d2) : 0,
+                         std::min(kAngleBins - 1, angle_bin((vz * e - rho * R) * inv_d2)), azimuth, sin_half_turn};
 }
 
 std::optional<FrontPlaneDisk> EntrancePupilBounds::spread_disk(const DirectionSpread& spread,

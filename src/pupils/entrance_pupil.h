@@ -30,6 +30,7 @@
 // disk_for spreads the one, and joins draw uniformly in their intersection
 // (FrontPlaneRegion: rejection from the smaller disk, the intersection's area analytic).
 #pragma once
+#include <array>
 #include <limits>
 #include <optional>
 #include <vector>
@@ -99,17 +100,26 @@ class EntrancePupilBounds {
   double passing_radius_mm(int bin) const { return m_radius[size_t(bin)]; }  // < 0: nothing passes
   double film_radius_mm() const { return m_film_radius_mm; }
   double passing_centre_mm(int bin) const { return m_centre[size_t(bin)]; }
+  // The angle bin of a direction at alpha from the axis, from cos alpha alone: floor(alpha /
+  // (pi/2) * kAngleBins), kAngleBins for alpha >= pi/2.
+  int angle_bin(double cos_alpha) const;
 
  private:
-  // The disk that the bins of the directions from y to the points of `holding` give, for
-  // `holding` a disk known to hold every passing point; nullopt when none of them passes.
-  std::optional<FrontPlaneDisk> disk_from(Vec3d y_mm, const FrontPlaneDisk& holding) const;
   // The directions from y to the points of `holding`: the bins they span and their azimuths.
   struct DirectionSpread {
     int bin_lo, bin_hi;
     Vec2d azimuth;         // (cos phi0, sin phi0), phi0 the direction to the centre's azimuth
     double sin_half_turn;  // sin(dphi / 2): the azimuths lie within phi0 +- dphi
   };
+  // disk_for's disk (nullopt: no direction from y reaches a bin that passes light) and, where
+  // the narrowing stopped at a round that could not shrink it (spread_known), that round's
+  // spread_from of it, which region_for needs again.
+  struct Narrowed {
+    std::optional<FrontPlaneDisk> disk;
+    std::optional<DirectionSpread> spread;
+    bool spread_known = false;
+  };
+  Narrowed narrow(Vec3d y_mm, double enclosing_radius_mm) const;
   std::optional<DirectionSpread> spread_from(Vec3d y_mm, const FrontPlaneDisk& holding) const;
   // A disk that holds the bins' disks (centres on their meridian, `centre`, `radius` per bin)
   // turned to any azimuth of the spread; nullopt when no bin of the spread passes light.
@@ -117,6 +127,7 @@ class EntrancePupilBounds {
                                             const std::vector<double>& radius) const;
 
   double m_plane_z_mm, m_build_radius_mm, m_film_radius_mm;
+  std::array<double, kAngleBins + 1> m_bin_edge_cos;  // cos(k (pi/2) / kAngleBins): the bins' edges
   std::vector<double> m_centre, m_radius;  // per angle bin; radius < 0 where nothing passed
   // Per angle bin, the pair of disks (centres on the meridian) whose intersection holds the
   // passing points; radius < 0 where nothing passed (then m_radius is too).
