@@ -375,17 +375,18 @@ TEST_F(Distributed, SignalsWhileBuildingPupilTablesOrBlockedOnAnOutputEndTheRunA
 
 TEST_F(Distributed, TerminatedCheckpointedRenderResumesBitIdentical) {
   auto args = kSmall;
-  args.insert(args.end(), {"--spp", "1500", "--threads", "2"});
+  args.insert(args.end(), {"--spp", "3000", "--threads", "2"});
   ASSERT_EQ(run(with(args, {"-o", "whole"})), 0) << m_err;
   const pid_t pid = start(with(args, {"-o", "cp", "--checkpoint", "0.05"}));
+  // Terminated as soon as its first checkpoint is there: the render is about half a second
+  // on a quiet machine, and a pause here (there was one of 200 ms) raced its end.
   wait_until_exists(path("cp.checkpoint.exr"), 20);
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
   kill(pid, SIGTERM);
   ASSERT_EQ(wait_for(pid), 143) << m_err;
   EXPECT_TRUE(no_temporaries());
   EXPECT_FALSE(fs::exists(path("cp.exr")));
   // Another run's checkpoint is refused, naming the option ...
-  EXPECT_EQ(run(with(kSmall, {"--spp", "1500", "--seed", "4", "-o", "cp", "--resume"})), 2);
+  EXPECT_EQ(run(with(kSmall, {"--spp", "3000", "--seed", "4", "-o", "cp", "--resume"})), 2);
   EXPECT_NE(m_err.find("--resume: 'cp.checkpoint.exr' is from another run: --seed (4 in this command, 3 in cp.checkpoint.exr) differs"),
             std::string::npos)
       << m_err;
@@ -434,12 +435,11 @@ TEST_P(DistributedLightPaths, ShardAndResumeBitForBit) {
   EXPECT_NE(m_err.find("--integrator"), std::string::npos) << m_err;
 
   // Long enough that the checkpoint comes before the end (bdpt costs about 4 light paths).
-  const std::string spp = integrator == "bdpt" ? "500" : "1500";
+  const std::string spp = integrator == "bdpt" ? "1000" : "3000";
   auto args = with(kSmall, {"--spp", spp, "--integrator", integrator, "--threads", "2"});
   ASSERT_EQ(run(with(args, {"-o", "whole"})), 0) << m_err;
   const pid_t pid = start(with(args, {"-o", "cp", "--checkpoint", "0.05"}));
-  wait_until_exists(path("cp.checkpoint.exr"), 20);
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  wait_until_exists(path("cp.checkpoint.exr"), 20);  // then at once (as above)
   kill(pid, SIGTERM);
   ASSERT_EQ(wait_for(pid), 143) << m_err;
   ASSERT_EQ(run(with(args, {"-o", "cp", "--checkpoint", "0.05", "--resume"})), 0) << m_err;
