@@ -18,7 +18,10 @@
 //    fireflies_excess: those of IMAGE at pixels that are not fireflies of REFERENCE (a
 //    converged reference's own are features, e.g. a lamp's small reflection, not noise),
 //    and fireflies_excess_bright: of those, the ones brighter than IMAGE's mean (the
-//    count's 3x-the-median rule also takes faint noise in nearly black regions).
+//    count's 3x-the-median rule also takes faint noise in nearly black regions), and
+//    fireflies_noise: of the excess, the ones more than twice REFERENCE's value at the pixel
+//    (noise: a pixel of a feature near the 3x threshold, a shadow's edge or a crevice, flips
+//    into the count with an error of a few per cent, which is not a firefly).
 // With a fourth argument MASK (an image of the same size): rmse_off_mask and
 // mean_reference_off_mask over the pixels where MASK is black in every channel, and their
 // count (the ghosts of a lamp: MASK the render without lens reflections, issue 26).
@@ -157,7 +160,7 @@ int main(int argc, char** argv) {
       return map;
     };
     const std::vector<bool> fireflies_a = firefly_map(a, mean_a), fireflies_b = firefly_map(b, mean_b);
-    int fireflies_image = 0, fireflies_reference = 0, fireflies_excess = 0, fireflies_excess_bright = 0;
+    int fireflies_image = 0, fireflies_reference = 0, fireflies_excess = 0, fireflies_excess_bright = 0, fireflies_noise = 0;
     for (int y = 0; y < a.height; ++y)
       for (int x = 0; x < a.width; ++x) {
         const size_t i = size_t(y) * size_t(a.width) + size_t(x);
@@ -166,17 +169,18 @@ int main(int argc, char** argv) {
         const bool excess = fireflies_a[i] && !fireflies_b[i];
         fireflies_excess += excess;
         fireflies_excess_bright += excess && pixel(a, x, y) > mean_a;
+        fireflies_noise += excess && pixel(a, x, y) > 2 * pixel(b, x, y);
       }
     std::printf(
         "{\"rmse\": %.9g, \"rmse_r\": %.9g, \"rmse_g\": %.9g, \"rmse_b\": %.9g, \"mean_image\": %.9g, \"mean_reference\": %.9g, \"z_mean\": %.4f, \"blocks\": %d, "
         "\"max_abs_z_block\": %.4f, \"blocks_over_4\": %d, \"black_mismatch_blocks\": %d, \"black_in_image_blocks\": %d, \"faint_mismatch_blocks\": %d, "
-        "\"fireflies_image\": %d, \"fireflies_reference\": %d, \"fireflies_excess\": %d, \"fireflies_excess_bright\": %d, \"mean_image_rgb\": [%.9g, %.9g, %.9g], "
+        "\"fireflies_image\": %d, \"fireflies_reference\": %d, \"fireflies_excess\": %d, \"fireflies_excess_bright\": %d, \"fireflies_noise\": %d, \"mean_image_rgb\": [%.9g, %.9g, %.9g], "
         "\"mean_reference_rgb\": [%.9g, %.9g, %.9g], \"pixels_off_mask\": %.0f, \"rmse_off_mask\": %.9g, "
         "\"mean_reference_off_mask\": %.9g}\n",
         std::sqrt(sum_sq / (3 * pixels)), std::sqrt(sum_sq_channel[0] / pixels), std::sqrt(sum_sq_channel[1] / pixels),
         std::sqrt(sum_sq_channel[2] / pixels), mean_a, mean_b, all.z(), bx_count * by_count, max_abs_z,
         over_4, black_mismatch, black_in_image, faint_mismatch, fireflies_image, fireflies_reference, fireflies_excess, fireflies_excess_bright,
-        channel_a[0] / pixels, channel_a[1] / pixels, channel_a[2] / pixels, channel_b[0] / pixels, channel_b[1] / pixels,
+        fireflies_noise, channel_a[0] / pixels, channel_a[1] / pixels, channel_a[2] / pixels, channel_b[0] / pixels, channel_b[1] / pixels,
         channel_b[2] / pixels, off_count, off_count > 0 ? std::sqrt(off_sq / (3 * off_count)) : 0.0,
         off_count > 0 ? off_ref / off_count : 0.0);
   } catch (const std::exception& e) {
