@@ -95,7 +95,9 @@ struct DracoStream {
   int ids[4];  // unique ids of POSITION, NORMAL, TEX_COORD, COLOR
 };
 
-DracoStream draco_encode(const TestMesh& m) {
+// boolean_normals: NORMAL as Draco booleans, each byte 2 (what a corrupted stream can hold;
+// not a valid C++ bool).
+DracoStream draco_encode(const TestMesh& m, bool boolean_normals = false) {
   draco::Mesh mesh;
   mesh.set_num_points(uint32_t(m.count));
   auto add = [&](draco::GeometryAttribute::Type type, const std::vector<float>& v, int components) {
@@ -106,9 +108,19 @@ DracoStream draco_encode(const TestMesh& m) {
       mesh.attribute(att)->SetAttributeValue(draco::AttributeValueIndex(uint32_t(i)), &v[size_t(components) * i]);
     return int(mesh.attribute(att)->unique_id());
   };
+  auto add_booleans = [&](draco::GeometryAttribute::Type type, int components) {
+    draco::GeometryAttribute ga;
+    ga.Init(type, nullptr, uint8_t(components), draco::DT_BOOL, false, int64_t(components), 0);
+    const int att = mesh.AddAttribute(ga, true, uint32_t(m.count));
+    const uint8_t bytes[4] = {2, 2, 2, 2};
+    for (size_t i = 0; i < m.count; ++i)
+      mesh.attribute(att)->SetAttributeValue(draco::AttributeValueIndex(uint32_t(i)), bytes);
+    return int(mesh.attribute(att)->unique_id());
+  };
   DracoStream out;
   out.ids[0] = add(draco::GeometryAttribute::POSITION, m.positions, 3);
-  out.ids[1] = add(draco::GeometryAttribute::NORMAL, m.normals, 3);
+  out.ids[1] = boolean_normals ? add_booleans(draco::GeometryAttribute::NORMAL, 3)
+                               : add(draco::GeometryAttribute::NORMAL, m.normals, 3);
   out.ids[2] = add(draco::GeometryAttribute::TEX_COORD, m.uvs, 2);
   out.ids[3] = add(draco::GeometryAttribute::COLOR, m.colors, 4);
   for (size_t t = 0; t < m.indices.size(); t += 3)
@@ -320,6 +332,15 @@ TEST(GltfDraco, CorruptOrMismatchedStreamsAreErrorsNamingTheFile) {
   draco_gltf(m, d.bytes, wrong_ids).write_glb(dir.file("id.glb"));
   e = error_of(dir.file("id.glb"));
   EXPECT_NE(e.find("'TEXCOORD_0': the Draco mesh has no attribute 17"), std::string::npos) << e;
+  // Booleans (found by fuzz_gltf: Draco converts them by reading each byte as a C++ bool).
+  const DracoStream booleans = draco_encode(m, true);
+  draco_gltf(m, booleans.bytes, booleans.ids).write_glb(dir.file("bool.glb"));
+  e = error_of(dir.file("bool.glb"));
+  EXPECT_NE(e.find(dir.file("bool.glb") + ": mesh 0 'bump' primitive 0 KHR_draco_mesh_compression 'NORMAL': Draco "
+                                          "attribute " + std::to_string(booleans.ids[1]) +
+                   " holds booleans, which no glTF accessor can"),
+            std::string::npos)
+      << e;
 }
 
 TEST(GltfMeshopt, DecodesToTheUncompressedMeshAndImageBitForBit) {
