@@ -305,10 +305,8 @@ DecodedAccessors decode_draco_primitive(const tinygltf::Model& model, const tiny
     if (att == nullptr) fail(path, aw + ": the Draco mesh has no attribute " + std::to_string(id));
     // A glTF accessor holds integers or floats; Draco's booleans would be read as C++ bool,
     // whose bytes other than 0 and 1 are undefined behaviour (a fuzzed stream has them).
-    if (att->data_type() == draco::DT_BOOL || att->data_type() == draco::DT_INVALID)
-      fail(path, aw + ": Draco attribute " + std::to_string(id) + " holds " +
-                     (att->data_type() == draco::DT_BOOL ? "booleans" : "no valid data type") +
-                     ", which no glTF accessor can");
+    if (att->data_type() == draco::DT_BOOL)
+      fail(path, aw + ": Draco attribute " + std::to_string(id) + " holds booleans, which no glTF accessor can");
     const int n = tinygltf::GetNumComponentsInType(uint32_t(a.type));
     if (n < 1 || n > 4 || att->num_components() != n)
       fail(path, aw + ": Draco attribute " + std::to_string(id) + " has " + std::to_string(att->num_components()) +
