@@ -552,6 +552,7 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
       Rgb contribution{0, 0, 0};
       Vec3f w;              // unit, from pt toward the light
       float distance = 0;
+      BsdfEval e_pt;        // pt's BSDF toward the light: f for the contribution, the pdf for the weight
       if (tr.lights.picks_distant(u[0].x)) {
         if (const std::optional<DistantLightRay> d = tr.lights.sample_distant(u[0].x, u[1], u[2])) {
           y0.kind = Kind::DistantLight;
@@ -562,7 +563,8 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
           if (faces(pt, w)) {
             // L / pdf_direction: the ray's beta is L / (pdf_direction pdf_disk).
             const Rgb l_over_pdf = d->beta * tr.lights.pdf_distant_position();
-            contribution = pt.beta * pt_view.eval(w).f * l_over_pdf * std::abs(pt.frame.to_local(w).z);
+            e_pt = pt_view.eval(w);
+            contribution = pt.beta * e_pt.f * l_over_pdf * std::abs(pt.frame.to_local(w).z);
           }
         }
       } else if (const std::optional<LightOrigin> o = tr.lights.sample_origin(u[0].x, u[1])) {
@@ -579,10 +581,12 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
           w = d / distance;
           const Rgb le = tr.lights.emitted_from(*o, -w, distance);
           const double cos_l = area ? std::abs(double(dot(o->normal, w))) : 1.0;
-          if (faces(pt, w) && !is_black(le))
-            contribution = pt.beta * pt_view.eval(w).f * le *
+          if (faces(pt, w) && !is_black(le)) {
+            e_pt = pt_view.eval(w);
+            contribution = pt.beta * e_pt.f * le *
                            float(std::abs(double(pt.frame.to_local(w).z)) * cos_l /
                                  (double(distance) * double(distance) * double(o->pdf)));
+          }
         }
       }
       if (!is_black(contribution)) {
@@ -591,7 +595,7 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
         if (unoccluded(tr.accel, offset_ray_origin(pt.si.position, pt.si.geometric_normal, w), w, distance,
                        &stats->scene_rays)) {
           JoinDensities j;
-          j.qs_rev = to_area(pt_view.eval(w).pdf, pt, y0);
+          j.qs_rev = to_area(e_pt.pdf, pt, y0);
           j.pt_rev = light_pdf_toward(tr.lights, y0, pt);
           if (t >= 3) j.pt_minus_rev = to_area(view_from(tr.materials, pt, w).eval(pt.w_arrival).pdf, pt, pt_minus);
           radiance += contribution * float(mis_weight(light, camera, 1, t, &y0, j));
