@@ -162,7 +162,7 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
                  "the limit; --max-depth counts the same vertices (docs/light-transport.md)")
       ->check(CLI::IsMember({"path", "light", "bdpt"}));
   app.add_option("--manifold-joins", o.manifold_joins,
-                 "bdpt through the real lens (scenes with a mirror or smooth glass): join lamp points to the lens "
+                 "bdpt (scenes with a mirror or smooth glass; every camera model): join lamp points to the lens "
                  "through one reflection, and diffuse points to lamp points through one reflection or into and out of a "
                  "glass object; the reflection and refraction points are found "
                  "by Newton's method (manifold next-event estimation), so small lamps seen in chrome and glass become "

@@ -20,6 +20,13 @@ constexpr double kMmPerM = 1e3;
 constexpr int kCapSamples = 256;
 constexpr double kCapMarginMm = 1e-3;
 
+// The density (1/mm^2) of a thin lens's point drawn uniformly on its disk; a lens of radius 0
+// is a pinhole, whose one point has density 1 (CameraImportance::draw_front_point).
+double thin_lens_point_pdf_per_mm2(const ThinLensCamera& c) {
+  const double r_mm = c.aperture_radius_m * kMmPerM;
+  return r_mm > 0 ? 1.0 / (std::numbers::pi * r_mm * r_mm) : 1.0;
+}
+
 // Raster position of a film point (mm, lens frame): the inverse of film_point_mm.
 Vec2d raster_from_film_point(const FilmGeometry& film, Vec2d p_mm) {
   const double sx = -p_mm.x / film.width_mm(), sy = -p_mm.y / film.height_mm();
@@ -149,7 +156,11 @@ std::optional<CameraConnection> CameraImportance::connect_pinhole(const PinholeC
 
 std::optional<CameraConnection> CameraImportance::connect_thin_lens(const ThinLensCamera& c, Vec3d p, Vec2d u) const {
   const Vec2d disk = concentric_sample_disk(u) * c.aperture_radius_m;
-  const Vec3d lens_point{disk.x, disk.y, 0.0};
+  return connect_thin_lens_through(c, p, {disk.x, disk.y, 0.0});
+}
+
+std::optional<CameraConnection> CameraImportance::connect_thin_lens_through(const ThinLensCamera& c, Vec3d p,
+                                                                            Vec3d lens_point) const {
   const Vec3d ray = p - lens_point;  // the camera ray from the lens point toward the scene point
   if (!(ray.z < 0)) return std::nullopt;
   const double r2 = dot(ray, ray), cos_theta = -ray.z / std::sqrt(r2);
@@ -487,33 +498,56 @@ double CameraImportance::pdf_direction_of_sample(const CameraSample& sample, con
 // ---- Joins through a specular chain ----
 
 std::optional<CameraImportance::FrontPlaneDraw> CameraImportance::draw_front_point(Vec3f bounds_point, Vec2d u) const {
-  const auto* r = std::get_if<RealisticCamera>(&m_camera);
-  if (!r || r->lens->reflects()) return std::nullopt;
+  // The pinhole: its one point, with a density of 1 that stands for the delta (the camera's
+  // own rays start there too, so the weights' ratio of the two is 1 and the estimates carry
+  // no density of it: connect_pinhole).
+  if (const auto* c = std::get_if<PinholeCamera>(&m_camera))
+    return FrontPlaneDraw{vec_cast<float>(c->world_from_camera.apply_point({0, 0, 0})), 1.0};
+  // The thin lens: uniform on its disk, as the camera's rays and connect draw their lens point.
+  if (const auto* c = std::get_if<ThinLensCamera>(&m_camera)) {
+    const Vec2d disk = concentric_sample_disk(u) * c->aperture_radius_m;
+    return FrontPlaneDraw{vec_cast<float>(c->world_from_camera.apply_point({disk.x, disk.y, 0.0})),
+                          thin_lens_point_pdf_per_mm2(*c)};
+  }
+  const auto& r = std::get<RealisticCamera>(m_camera);
+  if (r.lens->reflects()) return std::nullopt;
   const Vec3d b = m_camera_from_world.apply_point(vec_cast<double>(bounds_point));
   const std::optional<FrontPlaneRegion> region = join_region({b.x * kMmPerM, b.y * kMmPerM, -b.z * kMmPerM});
   if (!region) return std::nullopt;
   const std::optional<Vec2d> q = region->sample(u);
   if (!q) return std::nullopt;
   const Vec3d p_cam{q->x / kMmPerM, q->y / kMmPerM, -m_front_plane_z_mm / kMmPerM};
-  return FrontPlaneDraw{vec_cast<float>(r->world_from_camera.apply_point(p_cam)), 1.0 / region->area_mm2};
+  return FrontPlaneDraw{vec_cast<float>(r.world_from_camera.apply_point(p_cam)), 1.0 / region->area_mm2};
 }
 
 double CameraImportance::front_point_pdf(Vec3f bounds_point, Vec3f front_point) const {
-  const auto* r = std::get_if<RealisticCamera>(&m_camera);
-  if (!r || r->lens->reflects()) return 0.0;
+  // The pinhole's camera vertex is the pinhole (draw_front_point's density of 1).
+  if (std::holds_alternative<PinholeCamera>(m_camera)) return 1.0;
+  const Vec3d q = m_camera_from_world.apply_point(vec_cast<double>(front_point));
+  if (const auto* c = std::get_if<ThinLensCamera>(&m_camera)) {
+    // (A lens point of the camera's rays lies on the disk but for rounding; at the rim the
+    // camera's strategy then counts alone, on a set of measure zero.)
+    const double r = c->aperture_radius_m;
+    return !(r > 0) || q.x * q.x + q.y * q.y <= r * r ? thin_lens_point_pdf_per_mm2(*c) : 0.0;
+  }
+  const auto& r = std::get<RealisticCamera>(m_camera);
+  if (r.lens->reflects()) return 0.0;
   const Vec3d b = m_camera_from_world.apply_point(vec_cast<double>(bounds_point));
   const std::optional<FrontPlaneRegion> region = join_region({b.x * kMmPerM, b.y * kMmPerM, -b.z * kMmPerM});
   if (!region) return 0.0;
-  const Vec3d q = m_camera_from_world.apply_point(vec_cast<double>(front_point));
   return region->pdf_per_mm2({q.x * kMmPerM, q.y * kMmPerM});
 }
 
 std::optional<CameraConnection> CameraImportance::connect_through(Vec3f point, Vec3f front_point, double pdf_per_mm2,
                                                                   double wavelength_nm) const {
-  const auto* c = std::get_if<RealisticCamera>(&m_camera);
-  if (!c || c->lens->reflects() || !(pdf_per_mm2 > 0)) return std::nullopt;
+  if (!(pdf_per_mm2 > 0)) return std::nullopt;
   const Vec3d p_camera = m_camera_from_world.apply_point(vec_cast<double>(point));
+  if (const auto* c = std::get_if<PinholeCamera>(&m_camera)) return connect_pinhole(*c, p_camera);
   const Vec3d q_camera = m_camera_from_world.apply_point(vec_cast<double>(front_point));
+  if (const auto* c = std::get_if<ThinLensCamera>(&m_camera))
+    return connect_thin_lens_through(*c, p_camera, {q_camera.x, q_camera.y, 0.0});  // snapped onto the lens plane
+  const auto* c = &std::get<RealisticCamera>(m_camera);
+  if (c->lens->reflects()) return std::nullopt;
   // Lens frame: mm, +z toward the scene; the front point snapped onto the plane.
   const Vec3d y{p_camera.x * kMmPerM, p_camera.y * kMmPerM, -p_camera.z * kMmPerM};
   if (!(y.z > m_front_plane_z_mm)) return std::nullopt;

@@ -122,11 +122,14 @@ class CameraImportance {
   const std::shared_ptr<const EntrancePupilBounds>& entrance_bounds() const { return m_entrance; }
 
   // ---- Joins through a specular chain (render/manifold.h, docs/light-transport.md) ----
-  // Realistic camera only (nullopt and 0 otherwise), without lens reflections. A manifold
-  // join draws its front-plane point before it knows the chain's last vertex, so it draws it
-  // for a stand-in `bounds_point` (the chain's seed): uniformly on that point's
-  // entrance-pupil bounds' disk, as connect draws for it. point: world, on the front plane;
-  // pdf_per_mm2: the draw's density, which front_point_pdf gives for any point.
+  // The camera vertex a manifold join ends at, drawn before the chain is solved. Realistic
+  // camera (without lens reflections: nullopt and 0 with them): a point of the front plane,
+  // drawn for a stand-in `bounds_point` (the chain's seed), as the join does not know the
+  // chain's last vertex yet: uniformly on that point's entrance-pupil bounds' disk, as
+  // connect draws for it. Thin lens: uniform on the lens disk, as the camera and connect draw
+  // it (bounds_point unused). Pinhole: the pinhole, with a density of 1 standing for the
+  // delta. point: world; pdf_per_mm2: the draw's density, which front_point_pdf gives for any
+  // point.
   struct FrontPlaneDraw {
     Vec3f point;
     double pdf_per_mm2 = 0;
@@ -134,14 +137,18 @@ class CameraImportance {
   std::optional<FrontPlaneDraw> draw_front_point(Vec3f bounds_point, Vec2d u) const;
   double front_point_pdf(Vec3f bounds_point, Vec3f front_point) const;
   // The join of scene point `point` through the given front-plane point (world), drawn with
-  // density pdf_per_mm2: connect's result for that draw (its weight and pdf_direction use
-  // pdf_per_mm2 as connect uses its own density).
+  // density pdf_per_mm2: connect's result for that draw (the realistic camera's weight and
+  // pdf_direction use pdf_per_mm2 as connect uses its own density; the thin lens's and the
+  // pinhole's are connect's for draw_front_point's density).
   std::optional<CameraConnection> connect_through(Vec3f point, Vec3f front_point, double pdf_per_mm2,
                                                   double wavelength_nm) const;
 
  private:
   std::optional<CameraConnection> connect_pinhole(const PinholeCamera& c, Vec3d p_camera) const;
   std::optional<CameraConnection> connect_thin_lens(const ThinLensCamera& c, Vec3d p_camera, Vec2d u) const;
+  // The same through the given lens point (camera space, on the lens plane z = 0).
+  std::optional<CameraConnection> connect_thin_lens_through(const ThinLensCamera& c, Vec3d p_camera,
+                                                            Vec3d lens_point) const;
   std::optional<CameraConnection> connect_realistic(const RealisticCamera& c, Vec3d p_camera, Vec2d u,
                                                     double wavelength_nm) const;
   // The join of lens-frame point y (mm; p_camera in camera space, m) through front-plane point

@@ -8,7 +8,8 @@
 // The strategy: take the light subpath's y, draw a front-plane point p of the lens, find the
 // reflection point x on each specular object (or the two points where the light enters and
 // leaves a glass one) by Newton's method (render/manifold.h), and join p through the lens to
-// the film. The path's contribution per unit area of y and of p is
+// the film (the thin lens: p on its disk; the pinhole: p the pinhole, docs/light-transport.md,
+// "Every camera"). The path's contribution per unit area of y and of p is
 //   L_e(y -> x) R(x) T cos θ_p D,   D = dω_p / dA_y  (the generalised geometry term),
 // so the estimate is that over pdf_y pdf_p, splatted where the lens puts the ray.
 //

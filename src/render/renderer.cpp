@@ -367,11 +367,10 @@ class TileRenderer {
   static float max_abs_component(Rgb v) { return std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)}); }
 
   std::optional<ManifoldJoins> manifold_joins(const Accel& accel, const Camera& camera, const RenderSettings& s) const {
-    if (s.integrator != Integrator::Bdpt || !s.manifold_joins || !std::holds_alternative<RealisticCamera>(camera))
-      return std::nullopt;
-    const Mat4& world_from_camera = std::get<RealisticCamera>(camera).world_from_camera;
-    return std::make_optional<ManifoldJoins>(accel, m_materials, m_lights, m_importance,
-                                             vec_cast<float>(world_from_camera.apply_point({0, 0, 0})));
+    if (s.integrator != Integrator::Bdpt || !s.manifold_joins) return std::nullopt;
+    // The seeds' eye: the pinhole, the thin lens's centre, the realistic camera's film centre.
+    const Vec3d eye = std::visit([](const auto& c) { return c.world_from_camera.apply_point({0, 0, 0}); }, camera);
+    return std::make_optional<ManifoldJoins>(accel, m_materials, m_lights, m_importance, vec_cast<float>(eye));
   }
 
   // Light paths draw from their own sequence: the camera sample of the same pair uses (seed, pixel, sample).

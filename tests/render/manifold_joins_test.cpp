@@ -1,12 +1,16 @@
 // Manifold joins of bdpt (render/manifold_joins.h): a lamp seen in a chrome and a glass
-// sphere through the double Gauss. bdpt with the joins converges to the path tracer's image
-// (per-block z-tests), the joins take the noise out of the reflections, and the image is the
-// same on 1 and 2 threads.
+// sphere through the double Gauss, a thin lens and a pinhole. bdpt with the joins converges to
+// the path tracer's image (per-block z-tests), the joins take the noise out of the
+// reflections, and the image is the same on 1 and 2 threads.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstring>
+#include <numbers>
+#include <ostream>
+#include <string>
 
+#include "core/rng.h"
 #include "light_scenes.h"
 
 namespace lr {
@@ -43,10 +47,19 @@ RenderSettings bdpt_settings(uint64_t seed, int spp, bool manifold) {
   return s;
 }
 
-TEST(ManifoldJoins, ConvergeToThePathTracersImageAndQuietTheReflections) {
+// The joins end at each camera's own vertex: a front-plane point of the double Gauss, a point
+// of the thin lens's disk, the pinhole (CameraImportance::draw_front_point).
+struct CameraCase {
+  const char* name;
+  Camera (*make)();
+  friend void PrintTo(const CameraCase& c, std::ostream* os) { *os << c.name; }
+};
+class ManifoldJoinsThrough : public ::testing::TestWithParam<CameraCase> {};
+
+TEST_P(ManifoldJoinsThrough, ConvergeToThePathTracersImageAndQuietTheReflections) {
   const Scene scene = highlight_room();
   const Accel accel(scene);
-  const Camera camera = realistic_camera();
+  const Camera camera = GetParam().make();
   constexpr int kSeeds = 16;
   auto blocks = [&](const std::function<RenderSettings(uint64_t)>& s) {
     return test::render_blocks(kSeeds, 5100, kBlock, [&](uint64_t seed) { return render_image(accel, camera, s(seed)).image; });
@@ -54,7 +67,7 @@ TEST(ManifoldJoins, ConvergeToThePathTracersImageAndQuietTheReflections) {
   // 128 spp per seed: one block holds the lamp seen in the glass by way of the chrome, which
   // the highlights join finds at every light path (TwoReflections) and the path tracer only by
   // hitting the lamp. At 32 spp the path tracer's 16 seeds rarely do and put that block 13%
-  // low (0.000298 +- 0.000004 against 0.000342 at 32768 spp), where bdpt has it.
+  // low (0.000298 +- 0.000004 against 0.000342 at 32768 spp, double Gauss), where bdpt has it.
   RenderSettings path_settings = settings(Integrator::Path, 0, 128);
   path_settings.max_depth = 3;
   const test::BlockStats path = blocks([&](uint64_t seed) {
@@ -75,6 +88,63 @@ TEST(ManifoldJoins, ConvergeToThePathTracersImageAndQuietTheReflections) {
   EXPECT_LT(with.stderr_[brightest], 0.5 * without.stderr_[brightest])
       << "block " << brightest << ": " << with.mean[brightest] << " +- " << with.stderr_[brightest] << " against "
       << without.mean[brightest] << " +- " << without.stderr_[brightest] << " without the joins";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cameras, ManifoldJoinsThrough,
+    ::testing::Values(CameraCase{"DoubleGauss", [] { return Camera{realistic_camera()}; }},
+                      CameraCase{"ThinLens", [] { return Camera{thin_lens_camera()}; }},
+                      CameraCase{"Pinhole", [] { return Camera{make_pinhole(kFrom, kAt, 0.45, kSize, kSize)}; }}),
+    [](const ::testing::TestParamInfo<CameraCase>& info) { return std::string(info.param.name); });
+
+// The thin lens's and the pinhole's joins through a given camera point are connect's through
+// the same point: draw_front_point draws the lens point as connect does (uniform on the disk:
+// the same point for the same u), front_point_pdf gives the draw's density (1 / area inside
+// the disk, 0 outside; the pinhole's formal 1), and connect_through lands where connect does
+// with its weight and density.
+TEST(ManifoldJoins, ThinLensAndPinholeJoinThroughTheirPointsAsConnectDoes) {
+  const ThinLensCamera thin = thin_lens_camera();
+  const PinholeCamera pinhole = make_pinhole(kFrom, kAt, 0.45, kSize, kSize);
+  const Camera thin_camera{thin}, pinhole_camera{pinhole};
+  const CameraImportance thin_importance(thin_camera), pinhole_importance(pinhole_camera);
+  const double lens_area_mm2 = std::numbers::pi * std::pow(thin.aperture_radius_m * 1e3, 2);
+  const Vec3f eye = vec_cast<float>(kFrom);
+  Pcg32 rng(77);
+  int compared = 0;
+  for (int i = 0; i < 2000; ++i) {
+    // Scene points around the look-at point, in front of the camera.
+    const Vec3f point{float(rng.next_double() * 2 - 1), float(rng.next_double() * 1.4), float(rng.next_double() * 2 - 1)};
+    const Vec2d u{rng.next_double(), rng.next_double()};
+    const std::optional<CameraImportance::FrontPlaneDraw> draw = thin_importance.draw_front_point(point, u);
+    ASSERT_TRUE(draw);
+    EXPECT_NEAR(draw->pdf_per_mm2 * lens_area_mm2, 1.0, 1e-12);
+    EXPECT_LE(double(length(draw->point - eye)), thin.aperture_radius_m * (1 + 1e-5));
+    EXPECT_DOUBLE_EQ(thin_importance.front_point_pdf(point, draw->point), draw->pdf_per_mm2);
+    const std::optional<CameraConnection> a = thin_importance.connect(point, u, kWavelengthD_nm);
+    const std::optional<CameraConnection> b =
+        thin_importance.connect_through(point, draw->point, draw->pdf_per_mm2, kWavelengthD_nm);
+    ASSERT_EQ(a.has_value(), b.has_value()) << i;
+    const std::optional<CameraImportance::FrontPlaneDraw> at_pinhole = pinhole_importance.draw_front_point(point, u);
+    ASSERT_TRUE(at_pinhole);
+    EXPECT_EQ(at_pinhole->pdf_per_mm2, 1.0);
+    EXPECT_LT(double(length(at_pinhole->point - eye)), 1e-6);
+    const std::optional<CameraConnection> c = pinhole_importance.connect(point, u, kWavelengthD_nm);
+    const std::optional<CameraConnection> d = pinhole_importance.connect_through(point, at_pinhole->point, 1.0, kWavelengthD_nm);
+    ASSERT_EQ(c.has_value(), d.has_value()) << i;
+    for (const auto& [x, y] : {std::pair{&a, &b}, std::pair{&c, &d}}) {
+      if (!*x) continue;
+      ++compared;
+      EXPECT_NEAR((*x)->raster.x, (*y)->raster.x, 1e-4);
+      EXPECT_NEAR((*x)->raster.y, (*y)->raster.y, 1e-4);
+      EXPECT_NEAR((*y)->weight / (*x)->weight, 1.0, 1e-5);
+      EXPECT_NEAR((*y)->pdf_direction / (*x)->pdf_direction, 1.0, 1e-5);
+      EXPECT_LT(double(length((*x)->camera_point - (*y)->camera_point)), 1e-6);
+    }
+  }
+  EXPECT_GT(compared, 1000);
+  // A point off the lens disk is never drawn.
+  const Vec3f off_disk = vec_cast<float>(thin.world_from_camera.apply_point({thin.aperture_radius_m * 1.01, 0, 0}));
+  EXPECT_EQ(thin_importance.front_point_pdf({0, 0.7f, 0}, off_disk), 0.0);
 }
 
 // A lamp facing up under a mirror ceiling: the floor is lit only through the mirror, a caustic
