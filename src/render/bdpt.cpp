@@ -27,16 +27,18 @@ Rgb transmittance(Rgb sigma_a, float d) {
 
 bool on_surface(const PathVertex& v) { return v.kind == Kind::Surface || v.kind == Kind::AreaLight; }
 
-// A solid-angle density at `from` of the direction toward `to`, as an area density at `to`
-// (Veach eq. 8.10: dω = |cos θ_to| dA / r^2). Toward a distant light it stays a solid angle.
-double to_area(double pdf_sa, const PathVertex& from, const PathVertex& to) {
+// A solid-angle density at point `from` of the direction toward `to`, as an area density at
+// `to` (Veach eq. 8.10: dω = |cos θ_to| dA / r^2). Toward a distant light it stays a solid angle.
+double to_area(double pdf_sa, Vec3f from, const PathVertex& to) {
   if (to.kind == Kind::DistantLight) return pdf_sa;
-  const Vec3f d = to.si.position - from.si.position;
+  const Vec3f d = to.si.position - from;
   const double r2 = double(length_squared(d));
   if (!(r2 > 0)) return 0.0;
   const double cos_to = on_surface(to) ? std::abs(double(dot(to.si.geometric_normal, d))) / std::sqrt(r2) : 1.0;
   return pdf_sa * cos_to / r2;
 }
+
+double to_area(double pdf_sa, const PathVertex& from, const PathVertex& to) { return to_area(pdf_sa, from.si.position, to); }
 
 // The BSDF of a surface vertex as seen from the side of wo (world, unit), ready for wo.
 struct BsdfView {
@@ -110,7 +112,6 @@ void random_walk(const BidirectionalTracer& tr, Sampler& sampler, Ray3f ray, std
   bool in_medium = false;
   float eta_scale = 1;  // camera subpath: the product of eta^2, for the roulette (integrator.cpp)
   while (path.size() < max_vertices) {
-    const PathVertex& prev = path.back();
     if (!hit) {
       if (!importance && tr.lights.has_environment()) {
         PathVertex env;
@@ -124,14 +125,19 @@ void random_walk(const BidirectionalTracer& tr, Sampler& sampler, Ray3f ray, std
     }
     if (in_medium) beta *= transmittance(sigma_a, hit->t);
     if (is_black(beta) || !is_finite(beta)) return;
-    PathVertex v;
+    // Built in place (a vertex is some 500 bytes): dropped again if the ray grazes it.
+    PathVertex& v = path.emplace_back();
+    const PathVertex& prev = path[path.size() - 2];
     v.kind = Kind::Surface;
     v.si = tr.accel.interaction(ray, *hit);
     v.w_arrival = -ray.direction;
     v.sigma_a = sigma_a;
     v.in_medium = in_medium;
     const float cos_g_in = std::abs(dot(v.w_arrival, v.si.geometric_normal));
-    if (!(cos_g_in > 0)) return;
+    if (!(cos_g_in > 0)) {
+      path.pop_back();
+      return;
+    }
     v.pdf_fwd = prev.kind == Kind::DistantLight ? pdf_sa * double(cos_g_in) : to_area(pdf_sa, prev, v);
     // Light subpath: Veach eq. 5.19's arrival factor (light_tracer.h).
     const float arrival = importance ? std::abs(dot(v.w_arrival, v.si.shading_normal)) / cos_g_in : 1.0f;
@@ -140,10 +146,9 @@ void random_walk(const BidirectionalTracer& tr, Sampler& sampler, Ray3f ray, std
     v.at_arrival = prepare_bsdf(v.bsdf, v.frame.to_local(v.w_arrival));
     v.connectible = !v.at_arrival.all_delta();
     v.beta = beta * arrival;
-    path.push_back(v);
     if (path.size() >= max_vertices) return;
 
-    PathVertex& cur = path.back();
+    PathVertex& cur = v;
     const Vec2f u_choice = sampler.get_2d();  // (BSDF lobe, roulette)
     const Vec2f u_bsdf = sampler.get_2d();
     const std::optional<BsdfSample> bs = sample_bsdf(cur.at_arrival, u_choice.x, u_bsdf);
@@ -417,14 +422,11 @@ void splat_camera_joins(const BidirectionalTracer& tr, LightSubpath& side,
       ++stats->joins_passed;
       const CameraConnection& segment = lens_paths.front();
       const double cos_light = std::abs(double(dot(segment.direction, y0.si.geometric_normal)));
-      PathVertex camera_vertex;
-      camera_vertex.kind = Kind::Camera;
-      camera_vertex.si.position = segment.camera_point;
       for (const CameraConnection& c : lens_paths) {
         double w = 1;
         if (c.pdf_direction > 0) {
           JoinDensities j;
-          j.qs_rev = to_area(c.pdf_direction, camera_vertex, y0);
+          j.qs_rev = to_area(c.pdf_direction, segment.camera_point, y0);
           w = mis_weight(light, no_camera_subpath, 1, 1, nullptr, j);
         }
         splats->push_back({c.raster, le * float(cos_light * c.weight / y0.pdf_fwd * w)});
@@ -450,11 +452,8 @@ void splat_camera_joins(const BidirectionalTracer& tr, LightSubpath& side,
     double w = 1;
     // A ray the camera never draws: no camera subpath makes this path, the join counts alone.
     if (c->pdf_direction > 0) {
-      PathVertex camera_vertex;
-      camera_vertex.kind = Kind::Camera;
-      camera_vertex.si.position = c->camera_point;
       JoinDensities j;
-      j.qs_rev = to_area(c->pdf_direction, camera_vertex, qs);
+      j.qs_rev = to_area(c->pdf_direction, c->camera_point, qs);
       j.qs_minus_rev = to_area(e.pdf, qs, light[size_t(s - 2)]);
       w = mis_weight(light, no_camera_subpath, s, 1, nullptr, j);
     }
@@ -501,7 +500,7 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
     const PathVertex& pt = camera[size_t(t - 1)];
     const PathVertex& pt_minus = camera[size_t(t - 2)];
     // s = 0: the camera subpath found a light.
-    if (t - 1 <= tr.max_depth) {
+    if (t - 1 <= tr.max_depth && (pt.kind == Kind::DistantLight || tr.materials.is_emissive(pt.si.material))) {
       PathVertex as_light;
       Rgb le{0, 0, 0};
       if (pt.kind == Kind::DistantLight) {
