@@ -90,13 +90,6 @@ TEST_P(ManifoldJoinsThrough, ConvergeToThePathTracersImageAndQuietTheReflections
       << without.mean[brightest] << " +- " << without.stderr_[brightest] << " without the joins";
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Cameras, ManifoldJoinsThrough,
-    ::testing::Values(CameraCase{"DoubleGauss", [] { return Camera{realistic_camera()}; }},
-                      CameraCase{"ThinLens", [] { return Camera{thin_lens_camera()}; }},
-                      CameraCase{"Pinhole", [] { return Camera{make_pinhole(kFrom, kAt, 0.45, kSize, kSize)}; }}),
-    [](const ::testing::TestParamInfo<CameraCase>& info) { return std::string(info.param.name); });
-
 // The thin lens's and the pinhole's joins through a given camera point are connect's through
 // the same point: draw_front_point draws the lens point as connect does (uniform on the disk:
 // the same point for the same u), front_point_pdf gives the draw's density (1 / area inside
@@ -205,7 +198,7 @@ TEST(ManifoldJoins, ACausticFromAMirrorCeilingConvergesToThePathTracersImage) {
 // floor as the ceiling does) neither is drawn with probability 1, and the floor, lit only
 // through the mirrors, matches the path tracer only if each drawn chain's estimate and its
 // weights carry the probability it was drawn with.
-TEST(ManifoldJoins, OneOfTwoMirrorsDrawnPerVertexConvergesToThePathTracersImage) {
+TEST_P(ManifoldJoinsThrough, OneOfTwoMirrorsDrawnPerVertexConvergesToThePathTracersImage) {
   Scene s;
   add_quad(s, {-2, 0, 2}, {4, 0, 0}, {0, 0, -4}, add_material(s, lambertian({0.5f, 0.5f, 0.5f})));  // floor, faces +y
   Material mirror;
@@ -221,7 +214,7 @@ TEST(ManifoldJoins, OneOfTwoMirrorsDrawnPerVertexConvergesToThePathTracersImage)
   lamp.double_sided = false;
   add_quad(s, {-0.3f, 0.6f, 0.3f}, {0.6f, 0, 0}, {0, 0, -0.6f}, add_material(s, lamp));  // faces +y
   const Accel accel(s);
-  const Camera camera = realistic_camera();
+  const Camera camera = GetParam().make();
   constexpr int kSeeds = 16;
   // Depth 4: camera -> back mirror -> floor -> a mirror -> lamp, the caustic seen in the mirror
   // (the joins run only at vertices seen through delta vertices).
@@ -276,6 +269,13 @@ TEST(ManifoldJoins, OneAndTwoThreadsGiveBitIdenticalImages) {
     for (int x = 0; x < kSize; ++x) changed += std::memcmp(&a.image.at(x, y), &c.image.at(x, y), sizeof(Rgb)) != 0;
   EXPECT_GT(changed, 0u);
 }
+
+INSTANTIATE_TEST_SUITE_P(
+    Cameras, ManifoldJoinsThrough,
+    ::testing::Values(CameraCase{"DoubleGauss", [] { return Camera{realistic_camera()}; }},
+                      CameraCase{"ThinLens", [] { return Camera{thin_lens_camera()}; }},
+                      CameraCase{"Pinhole", [] { return Camera{make_pinhole(kFrom, kAt, 0.45, kSize, kSize)}; }}),
+    [](const ::testing::TestParamInfo<CameraCase>& info) { return std::string(info.param.name); });
 
 }  // namespace
 }  // namespace lr
