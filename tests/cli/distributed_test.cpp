@@ -448,4 +448,33 @@ TEST_P(DistributedLightPaths, ShardAndResumeBitForBit) {
 
 INSTANTIATE_TEST_SUITE_P(Integrators, DistributedLightPaths, ::testing::Values("light", "bdpt"));
 
+// bdpt's manifold joins (a scene with a glass and a mirror sphere) splat from their own draws
+// per light path and per camera vertex: through each camera model, shards merge to the single
+// render's bits.
+class DistributedManifoldJoins : public Distributed, public ::testing::WithParamInterface<const char*> {};
+
+TEST_P(DistributedManifoldJoins, ShardsMergeToTheSingleRenderBitForBit) {
+  const std::vector<std::string> base = {std::string(LR_SOURCE_DIR) + "/scenes/cornell.gltf", "--resolution", "40x24",
+                                         "--spp", "4", "--integrator", "bdpt", "--camera-model", GetParam(),
+                                         "--threads", "2", "--seed", "5", "-q"};
+  ASSERT_EQ(run(with(base, {"-o", "single"})), 0) << m_err;
+  std::vector<std::string> merge = {"merge"};
+  for (int k = 1; k <= 3; ++k) {
+    ASSERT_EQ(run(with(base, {"--shard", std::to_string(k) + "/3", "-o", "part"})), 0) << m_err;
+    merge.push_back("part.shard-" + std::to_string(k) + "-of-3.exr");
+  }
+  ASSERT_EQ(run(with(merge, {"-o", "merged", "-q"})), 0) << m_err;
+  EXPECT_TRUE(same_pixels(path("single.exr"), path("merged.exr")));
+  // The joins are on: the image differs from bdpt without them.
+  ASSERT_EQ(run(with(base, {"--manifold-joins", "off", "-o", "off"})), 0) << m_err;
+  EXPECT_FALSE(same_pixels(path("single.exr"), path("off.exr")));
+}
+
+INSTANTIATE_TEST_SUITE_P(Cameras, DistributedManifoldJoins, ::testing::Values("realistic", "thin-lens", "pinhole"),
+                         [](const ::testing::TestParamInfo<const char*>& info) {
+                           std::string name = info.param;
+                           std::erase(name, '-');
+                           return name;
+                         });
+
 }  // namespace

@@ -243,10 +243,10 @@ TEST_P(ManifoldJoinsThrough, OneOfTwoMirrorsDrawnPerVertexConvergesToThePathTrac
   EXPECT_NEAR(mean_with / mean_path, 1.0, 0.03);
 }
 
-TEST(ManifoldJoins, OneAndTwoThreadsGiveBitIdenticalImages) {
+TEST_P(ManifoldJoinsThrough, OneAndTwoThreadsGiveBitIdenticalImages) {
   const Scene scene = highlight_room();
   const Accel accel(scene);
-  const Camera camera = realistic_camera();
+  const Camera camera = GetParam().make();
   RenderSettings one = bdpt_settings(3, 4, true), two = one;
   one.threads = 1;
   two.threads = 2;
