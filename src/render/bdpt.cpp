@@ -38,7 +38,9 @@ double to_area(double pdf_sa, Vec3f from, const PathVertex& to) {
   return pdf_sa * cos_to / r2;
 }
 
-double to_area(double pdf_sa, const PathVertex& from, const PathVertex& to) { return to_area(pdf_sa, from.si.position, to); }
+double to_area(double pdf_sa, const PathVertex& from, const PathVertex& to) {
+  return to_area(pdf_sa, from.si.position, to);
+}
 
 // The BSDF of a surface vertex as seen from the side of wo (world, unit), ready for wo.
 struct BsdfView {

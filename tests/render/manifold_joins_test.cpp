@@ -106,7 +106,8 @@ TEST(ManifoldJoins, ThinLensAndPinholeJoinThroughTheirPointsAsConnectDoes) {
   int compared = 0;
   for (int i = 0; i < 2000; ++i) {
     // Scene points around the look-at point, in front of the camera.
-    const Vec3f point{float(rng.next_double() * 2 - 1), float(rng.next_double() * 1.4), float(rng.next_double() * 2 - 1)};
+    const Vec3f point{float(rng.next_double() * 2 - 1), float(rng.next_double() * 1.4),
+                      float(rng.next_double() * 2 - 1)};
     const Vec2d u{rng.next_double(), rng.next_double()};
     const std::optional<CameraImportance::FrontPlaneDraw> draw = thin_importance.draw_front_point(point, u);
     ASSERT_TRUE(draw);
@@ -122,7 +123,8 @@ TEST(ManifoldJoins, ThinLensAndPinholeJoinThroughTheirPointsAsConnectDoes) {
     EXPECT_EQ(at_pinhole->pdf_per_mm2, 1.0);
     EXPECT_LT(double(length(at_pinhole->point - eye)), 1e-6);
     const std::optional<CameraConnection> c = pinhole_importance.connect(point, u, kWavelengthD_nm);
-    const std::optional<CameraConnection> d = pinhole_importance.connect_through(point, at_pinhole->point, 1.0, kWavelengthD_nm);
+    const std::optional<CameraConnection> d =
+        pinhole_importance.connect_through(point, at_pinhole->point, 1.0, kWavelengthD_nm);
     ASSERT_EQ(c.has_value(), d.has_value()) << i;
     for (const auto& [x, y] : {std::pair{&a, &b}, std::pair{&c, &d}}) {
       if (!*x) continue;
