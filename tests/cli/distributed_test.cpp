@@ -97,6 +97,17 @@ class Distributed : public ::testing::Test {
     posix_spawn_file_actions_destroy(&actions);
     return pid;
   }
+  // Renders `base` whole into single.exr and as 3 shards (part.shard-K-of-3.exr), merged into
+  // merged.exr.
+  void render_single_and_three_merged_shards(const std::vector<std::string>& base) {
+    ASSERT_EQ(run(with(base, {"-o", "single"})), 0) << m_err;
+    std::vector<std::string> merge = {"merge"};
+    for (int k = 1; k <= 3; ++k) {
+      ASSERT_EQ(run(with(base, {"--shard", std::to_string(k) + "/3", "-o", "part"})), 0) << m_err;
+      merge.push_back("part.shard-" + std::to_string(k) + "-of-3.exr");
+    }
+    ASSERT_EQ(run(with(merge, {"-o", "merged", "-q"})), 0) << m_err;
+  }
   int wait_for(pid_t pid) {
     int status = 0;
     waitpid(pid, &status, 0);
@@ -420,13 +431,7 @@ class DistributedLightPaths : public Distributed, public ::testing::WithParamInt
 TEST_P(DistributedLightPaths, ShardAndResumeBitForBit) {
   const std::string integrator = GetParam();
   const auto base = with(kSmall, {"--spp", "6", "--integrator", integrator, "--threads", "2"});
-  ASSERT_EQ(run(with(base, {"-o", "single"})), 0) << m_err;
-  std::vector<std::string> merge = {"merge"};
-  for (int k = 1; k <= 3; ++k) {
-    ASSERT_EQ(run(with(base, {"--shard", std::to_string(k) + "/3", "-o", "part"})), 0) << m_err;
-    merge.push_back("part.shard-" + std::to_string(k) + "-of-3.exr");
-  }
-  ASSERT_EQ(run(with(merge, {"-o", "merged", "-q"})), 0) << m_err;
+  ASSERT_NO_FATAL_FAILURE(render_single_and_three_merged_shards(base));
   EXPECT_TRUE(same_pixels(path("single.exr"), path("merged.exr")));
   EXPECT_EQ(read_pixels(path("merged.exr")).attr("lensrender:spp"), 6);
   // A path-traced shard is another run.
@@ -457,13 +462,7 @@ TEST_P(DistributedManifoldJoins, ShardsMergeToTheSingleRenderBitForBit) {
   const std::vector<std::string> base = {std::string(LR_SOURCE_DIR) + "/scenes/cornell.gltf", "--resolution", "40x24",
                                          "--spp", "4", "--integrator", "bdpt", "--camera-model", GetParam(),
                                          "--threads", "2", "--seed", "5", "-q"};
-  ASSERT_EQ(run(with(base, {"-o", "single"})), 0) << m_err;
-  std::vector<std::string> merge = {"merge"};
-  for (int k = 1; k <= 3; ++k) {
-    ASSERT_EQ(run(with(base, {"--shard", std::to_string(k) + "/3", "-o", "part"})), 0) << m_err;
-    merge.push_back("part.shard-" + std::to_string(k) + "-of-3.exr");
-  }
-  ASSERT_EQ(run(with(merge, {"-o", "merged", "-q"})), 0) << m_err;
+  ASSERT_NO_FATAL_FAILURE(render_single_and_three_merged_shards(base));
   EXPECT_TRUE(same_pixels(path("single.exr"), path("merged.exr")));
   // The joins are on: the image differs from bdpt without them.
   ASSERT_EQ(run(with(base, {"--manifold-joins", "off", "-o", "off"})), 0) << m_err;
