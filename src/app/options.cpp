@@ -156,15 +156,17 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
                  "what is seen in mirrors and glass). light: paths also start on the lights (area, point, spot, "
                  "directional, environment), bounce off a mirror or smooth glass and are joined to the camera "
                  "through the lens: caustics (light focused by glass and mirrors onto diffuse surfaces), which "
-                 "path tracing leaves as fireflies; camera paths take everything else. bdpt: bidirectional path "
+                 "path tracing leaves as fireflies; the lamps' own points are joined too (out-of-focus lamps seen "
+                 "directly) and, with --manifold-joins, through mirrors and glass; camera paths take everything "
+                 "else. bdpt: bidirectional path "
                  "tracing, a camera path and a light path per sample joined in every way and weighted by multiple "
                  "importance sampling (caustics, light through glass, small lamps seen in mirrors). Same image in "
                  "the limit; --max-depth counts the same vertices (docs/light-transport.md)")
       ->check(CLI::IsMember({"path", "light", "bdpt"}));
   app.add_option("--manifold-joins", o.manifold_joins,
-                 "bdpt (scenes with a mirror or smooth glass; every camera model): join lamp points to the lens "
-                 "through one reflection, and diffuse points to lamp points through one reflection or into and out of a "
-                 "glass object; the reflection and refraction points are found "
+                 "light and bdpt (scenes with a mirror or smooth glass; every camera model): join lamp points to the "
+                 "lens through one reflection, and diffuse points to lamp points through one reflection or into and out "
+                 "of a glass object; the reflection and refraction points are found "
                  "by Newton's method (manifold next-event estimation), so small lamps seen in chrome and glass become "
                  "out-of-focus discs instead of fireflies, at several times the time per sample "
                  "(docs/light-transport.md)")

@@ -64,9 +64,7 @@ BsdfView view_from(const MaterialTable& materials, const PathVertex& v, Vec3f wo
 
 // Whether a surface vertex can send light toward w (unit): to its arrival side, or through
 // it where it transmits.
-bool faces(const PathVertex& v, Vec3f w) {
-  return dot(w, v.si.geometric_normal) > 0 || v.at_arrival.p_glass > 0;
-}
+bool faces(const PathVertex& v, Vec3f w) { return dot(w, v.si.geometric_normal) > 0 || v.at_arrival.p_glass > 0; }
 
 // The medium a ray leaving surface vertex v along w travels in.
 bool medium_toward(const MaterialTable& materials, const PathVertex& v, Vec3f w, Rgb* sigma_a) {
@@ -108,8 +106,7 @@ double light_pdf_toward(const LightSet& lights, const PathVertex& light, const P
 // importance: a light subpath (adjoint weights); else a camera subpath, which ends at the
 // environment with a DistantLight vertex when it escapes.
 void random_walk(const BidirectionalTracer& tr, Sampler& sampler, Ray3f ray, std::optional<Hit> hit, Rgb beta,
-                 double pdf_sa, bool importance, size_t max_vertices, std::vector<PathVertex>& path,
-                 uint64_t* rays) {
+                 double pdf_sa, bool importance, size_t max_vertices, std::vector<PathVertex>& path, uint64_t* rays) {
   Rgb sigma_a{0, 0, 0};
   bool in_medium = false;
   float eta_scale = 1;  // camera subpath: the product of eta^2, for the roulette (integrator.cpp)
@@ -251,7 +248,9 @@ struct JoinDensities {
 double mis_weight(const std::vector<PathVertex>& light, const std::vector<PathVertex>& camera, int s, int t,
                   const PathVertex* qs_override, const JoinDensities& j) {
   auto remap0 = [](double p) { return p != 0 ? p : 1.0; };
-  auto light_at = [&](int i) -> const PathVertex& { return (i == s - 1 && qs_override) ? *qs_override : light[size_t(i)]; };
+  auto light_at = [&](int i) -> const PathVertex& {
+    return (i == s - 1 && qs_override) ? *qs_override : light[size_t(i)];
+  };
   auto fwd_rev = [&](bool camera_side, int i, double* fwd, double* rev) {
     const PathVertex& v = camera_side ? camera[size_t(i)] : light_at(i);
     // z_1 joined as the light's own vertex (s' = 1, t' = 1) is compared with that join's density.
@@ -295,27 +294,20 @@ double mis_weight(const std::vector<PathVertex>& light, const std::vector<PathVe
 // two refractions on one mesh placement, or two reflections on two.
 bool is_chain(const std::vector<PathVertex>& path, int first, int k, Vec3f after_last, ManifoldJoins::Chain* kind) {
   if (k < 1 || k > 2 || first < 1 || first + k > int(path.size())) return false;
-  bool reflected[2] = {false, false};
+  Vec3f x[2], normals[2];
+  uint32_t instances[2];
   for (int i = 0; i < k; ++i) {
     const PathVertex& v = path[size_t(first + i)];
     if (v.kind != Kind::Surface || !v.delta) return false;
-    const Vec3f next = i + 1 < k ? path[size_t(first + i + 1)].si.position : after_last;
-    reflected[i] = dot(next - v.si.position, v.si.geometric_normal) > 0;
+    x[i] = v.si.position;
+    normals[i] = v.si.geometric_normal;
+    instances[i] = v.si.instance;
   }
-  if (k == 1) {
-    *kind = ManifoldJoins::Chain::Reflection;
-    return reflected[0];
-  }
-  const bool one_object = path[size_t(first)].si.instance == path[size_t(first + 1)].si.instance;
-  if (one_object && !reflected[0] && !reflected[1]) {
-    *kind = ManifoldJoins::Chain::Refraction;
-    return true;
-  }
-  if (!one_object && reflected[0] && reflected[1]) {
-    *kind = ManifoldJoins::Chain::TwoReflections;
-    return true;
-  }
-  return false;
+  const std::optional<ManifoldJoins::Chain> c =
+      ManifoldJoins::chain_of(std::span<const Vec3f>(x, size_t(k)), std::span<const Vec3f>(normals, size_t(k)),
+                              std::span<const uint32_t>(instances, size_t(k)), after_last);
+  if (c) *kind = *c;
+  return c.has_value();
 }
 
 // Whether the camera sees its vertex i through delta vertices only, at least one (camera[1]
@@ -340,18 +332,19 @@ double camera_caustic_keep(const BidirectionalTracer& tr, const std::vector<Path
     ManifoldJoins::Chain kind;
     const int zi = t - 2 - k;
     // (Two reflections on two objects are a highlights chain only.)
-    if (zi < 1 || !is_chain(camera, zi + 1, k, y.position, &kind) || kind == ManifoldJoins::Chain::TwoReflections) continue;
+    if (zi < 1 || !is_chain(camera, zi + 1, k, y.position, &kind) || kind == ManifoldJoins::Chain::TwoReflections)
+      continue;
     const PathVertex& z = camera[size_t(zi)];
     if (z.kind != Kind::Surface || z.delta || !seen_through_delta_only(camera, zi)) continue;
     Vec3f x[2];
     for (int i = 0; i < k; ++i) x[i] = camera[size_t(zi + 1 + i)].si.position;
     const double pdf_z = arrival_view(z).eval(normalize(x[0] - z.si.position)).pdf;
-    return 1.0 - tr.manifold->caustic_share(z.si, z.in_medium, z.w_arrival, pdf_z, y, camera[size_t(zi + 1)].si.instance,
-                                           kind, std::span<const Vec3f>(x, size_t(k)));
+    return 1.0 - tr.manifold->caustic_share(z.si, z.in_medium, z.w_arrival, pdf_z, y,
+                                            camera[size_t(zi + 1)].si.instance, kind,
+                                            std::span<const Vec3f>(x, size_t(k)));
   }
   return 1.0;
 }
-
 
 // Whether light vertex i is joined to the camera (t = 1) through connect: a surface vertex
 // with a non-delta lobe, or an area light's own vertex (s = 1; through a lens that reflects
@@ -374,8 +367,8 @@ void trace_light_side(const BidirectionalTracer& tr, Sampler& light_sampler, dou
   // after the camera; the joins check each chain's length).
   side->highlight.reset();
   if (tr.manifold && tr.max_depth >= 2 && !light.empty() && light[0].kind == Kind::AreaLight)
-    side->highlight = tr.manifold->draw_highlight(light[0].origin, light_sampler.get_2d_double(), wavelength_nm,
-                                                  tr.max_depth);
+    side->highlight =
+        tr.manifold->draw_highlight(light[0].origin, light_sampler.get_2d_double(), wavelength_nm, tr.max_depth);
 }
 
 void add_camera_join_requests(const BidirectionalTracer& tr, const LightSubpath& side, double wavelength_nm,
@@ -448,8 +441,9 @@ void splat_camera_joins(const BidirectionalTracer& tr, LightSubpath& side,
     const BsdfView view = view_from(tr.materials, qs, c->direction);
     const BsdfEval e = view.eval(qs.w_arrival);
     const Rgb value = qs.beta * e.f * float(std::abs(double(dot(c->direction, qs.si.geometric_normal))) * c->weight);
-    if (is_black(value) || !unoccluded(tr.accel, offset_ray_origin(qs.si.position, qs.si.geometric_normal, c->direction),
-                                       c->direction, c->distance, &stats->scene_rays, Visibility::TowardCamera))
+    if (is_black(value) ||
+        !unoccluded(tr.accel, offset_ray_origin(qs.si.position, qs.si.geometric_normal, c->direction), c->direction,
+                    c->distance, &stats->scene_rays, Visibility::TowardCamera))
       continue;
     double w = 1;
     // A ray the camera never draws: no camera subpath makes this path, the join counts alone.
@@ -510,7 +504,8 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
         as_light = pt;
       } else if (tr.materials.is_emissive(pt.si.material)) {
         le = tr.lights.emitted_at_hit(pt.si.instance, pt.si.triangle, pt.si.uv, pt.w_arrival);
-        if (const std::optional<LightOrigin> o = tr.lights.origin_at_hit(pt.si.instance, pt.si.triangle, pt.si.position)) {
+        if (const std::optional<LightOrigin> o =
+                tr.lights.origin_at_hit(pt.si.instance, pt.si.triangle, pt.si.position)) {
           as_light.kind = Kind::AreaLight;
           as_light.origin = *o;
           as_light.si.position = pt.si.position;
@@ -534,7 +529,8 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
           if ((t == 3 || t == 4) && is_chain(camera, 1, t - 2, pt.si.position, &kind)) {
             const Vec3f x[2] = {camera[1].si.position, camera[2].si.position};
             const uint32_t instances[2] = {camera[1].si.instance, camera[2].si.instance};
-            w *= tr.manifold->camera_weight(camera[0].si.position, kind, std::span<const uint32_t>(instances, size_t(t - 2)),
+            w *= tr.manifold->camera_weight(camera[0].si.position, kind,
+                                            std::span<const uint32_t>(instances, size_t(t - 2)),
                                             std::span<const Vec3f>(x, size_t(t - 2)), y, wavelength_nm);
           }
           // ... -> z -> a specular chain -> the light: the caustics.
@@ -551,9 +547,9 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
       const Vec2f* u = &scratch.light_samples[size_t(3 * (t - 2))];
       PathVertex y0;
       Rgb contribution{0, 0, 0};
-      Vec3f w;              // unit, from pt toward the light
+      Vec3f w;  // unit, from pt toward the light
       float distance = 0;
-      BsdfEval e_pt;        // pt's BSDF toward the light: f for the contribution, the pdf for the weight
+      BsdfEval e_pt;  // pt's BSDF toward the light: f for the contribution, the pdf for the weight
       if (tr.lights.picks_distant(u[0].x)) {
         if (const std::optional<DistantLightRay> d = tr.lights.sample_distant(u[0].x, u[1], u[2])) {
           y0.kind = Kind::DistantLight;
@@ -610,8 +606,8 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
       if (!tr.lights.picks_distant(u[0].x))
         if (const std::optional<LightOrigin> o = tr.lights.sample_origin(u[0].x, u[1]))
           // u[0].y: the light pick reads only u[0].x, and area lights leave it free.
-          radiance += tr.manifold->join_caustics(pt.si, pt.w_arrival, pt.frame, pt.at_arrival, pt.beta, *o, tr.max_depth - t,
-                                                 u[0].y);
+          radiance += tr.manifold->join_caustics(pt.si, pt.w_arrival, pt.frame, pt.at_arrival, pt.beta, *o,
+                                                 tr.max_depth - t, u[0].y);
     }
 
     // s >= 2: a light-subpath surface vertex joined to pt by a shadow ray.
@@ -633,9 +629,8 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
                                std::abs(double(pt.frame.to_local(w).z)) / (double(distance) * double(distance)));
       Rgb sigma;
       if (medium_toward(tr.materials, pt, w, &sigma)) contribution *= transmittance(sigma, distance);
-      if (is_black(contribution) ||
-          !unoccluded(tr.accel, offset_ray_origin(pt.si.position, pt.si.geometric_normal, w), w, distance,
-                      &stats->scene_rays))
+      if (is_black(contribution) || !unoccluded(tr.accel, offset_ray_origin(pt.si.position, pt.si.geometric_normal, w),
+                                                w, distance, &stats->scene_rays))
         continue;
       JoinDensities j;
       j.qs_rev = to_area(e_pt.pdf, pt, qs);

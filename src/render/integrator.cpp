@@ -6,6 +6,8 @@
 
 #include "core/error.h"
 #include "core/sampling.h"
+#include "camera/camera_importance.h"
+#include "render/manifold_joins.h"
 
 namespace lr {
 
@@ -60,6 +62,67 @@ struct PathState {
   bool continues = false;  // `ray` leaves this vertex
 };
 
+// Beside light tracing with joins: what a camera path's vertices so far were, for the joins'
+// strategies (integrator.h): its camera ray, the last two vertices, the run of delta vertices
+// that ends at the latest, and the caustic joins' z, the first vertex with a non-delta
+// lobe sampled, where the camera saw it through delta vertices only.
+struct JoinHistory {
+  const CameraRayMade* made = nullptr;  // the path's camera ray
+  bool all_delta = true;  // every vertex so far scattered by a delta lobe
+  int delta_run = 0;      // the delta vertices just before the current one
+  // The latest two vertices (last[1] the latest): position, geometric normal, placement.
+  Vec3f positions[2], normals[2];
+  uint32_t instances[2] = {0, 0};
+  int z_vertex = 0;  // 0: none
+  SurfaceInteraction z;
+  bool z_in_medium = false;  // the segment arriving at z is inside glass
+  Vec3f z_w_camera;          // unit, from z toward the camera's side
+  double z_pdf = 0;          // z's BSDF density of the direction it sent the path on
+};
+
+// The camera path's share of a path that hits area light point `si` (emitting le toward the
+// path) at vertex `vertex` right after delta vertices, against the manifold joins that make
+// the same path (bdpt.cpp's s = 0 weights): the highlights join where every vertex before was
+// a delta one (camera -> chain -> light), the caustic join where they follow z.
+double camera_share_against_joins(const PathTracer& tr, const JoinHistory& h, const SurfaceInteraction& si, Rgb le,
+                                  int vertex) {
+  const int k = h.delta_run;
+  if (k < 1 || k > 2) return 1.0;
+  const int before_chain = vertex - k - 1;
+  if (before_chain != 0 && before_chain != h.z_vertex) return 1.0;
+  const std::span<const Vec3f> x(h.positions + 2 - k, size_t(k)), normals(h.normals + 2 - k, size_t(k));
+  const std::span<const uint32_t> instances(h.instances + 2 - k, size_t(k));
+  const std::optional<ManifoldJoins::Chain> kind = ManifoldJoins::chain_of(x, normals, instances, si.position);
+  if (!kind) return 1.0;
+  std::optional<LightOrigin> y = tr.lights.origin_at_hit(si.instance, si.triangle, si.position);
+  if (!y) return 1.0;
+  // The joins check the emission toward the chain: the light point carries its radiance.
+  y->radiance = le;
+  if (before_chain == 0) return tr.manifold->camera_weight(h.made->camera_point, *kind, instances, x, *y, h.made->wavelength_nm);
+  // (Two reflections on two objects are a highlights chain only.)
+  if (*kind == ManifoldJoins::Chain::TwoReflections) return 1.0;
+  return 1.0 - tr.manifold->caustic_share(h.z, h.z_in_medium, h.z_w_camera, h.z_pdf, *y, instances[0], *kind, x);
+}
+
+// The camera path's share of the lamp seen directly (area light point `si`, the camera ray's
+// hit) against the light side's join of the lamp's point to the camera (bdpt's s = 0 against
+// s = 1, t = 1): the power heuristic on the two densities per unit area of the lamp, the
+// camera's (CameraImportance::pdf_direction_of_sample, to area by cos θ_y / r^2) and the
+// light's.
+double camera_share_against_lamp_join(const PathTracer& tr, const CameraRayMade& made, const SurfaceInteraction& si) {
+  const std::optional<LightOrigin> y = tr.lights.origin_at_hit(si.instance, si.triangle, si.position);
+  if (!y || !(y->pdf > 0)) return 1.0;
+  const Vec3f d = si.position - made.camera_point;
+  const double r2 = double(length_squared(d));
+  if (!(r2 > 0)) return 1.0;
+  const double pdf_sa = tr.lamp_join_camera->pdf_direction_of_sample(*made.sample, *made.ray, made.camera_point,
+                                                                     si.position, made.wavelength_nm);
+  const double p_camera = pdf_sa * std::abs(double(dot(y->normal, d))) / (std::sqrt(r2) * r2);
+  if (!std::isfinite(p_camera)) return 1.0;
+  const double p_light = double(y->pdf);
+  return p_camera * p_camera / (p_camera * p_camera + p_light * p_light);
+}
+
 // The path tracer for scenes with glass (kGlass) or without: without, no path refracts, and
 // the constant folds away the media, the far-side origins and the eta^2 bookkeeping, which
 // cost a scene without glass about 1% of its render time per vertex.
@@ -105,9 +168,10 @@ void draw_vertex_dimensions(std::span<Sampler* const> samplers, std::span<const 
 // Adds what the hit emits, draws the vertex's light sample and BSDF sample, and leaves the
 // continuation in p.ray (p.continues). Returns whether the light sample waits on *shadow:
 // if that ray is not blocked, p.radiance += p.nee_product * p.nee_scale.
+// history: beside light tracing with manifold joins, the path's JoinHistory; else null.
 template <bool kGlass, bool kBesideLightTracing>
 bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<Hit>& hit, int vertex,
-                       const VertexDraws& draws, Ray3f* shadow) {
+                       const VertexDraws& draws, Ray3f* shadow, JoinHistory* history) {
   const bool use_nee = tr.transport != LightTransport::BsdfSamplingOnly;
   const bool use_bsdf_hits = tr.transport != LightTransport::LightSamplingOnly;
   p.continues = false;
@@ -137,7 +201,13 @@ bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<H
     if (!is_black(le)) {
       float w = 1;
       if (!p.prev_delta && use_nee)
-        w = power_heuristic(p.prev_bsdf_pdf, tr.lights.pdf_emitter_hit(si.instance, si.triangle, p.prev_position, si.position));
+        w = power_heuristic(p.prev_bsdf_pdf,
+                            tr.lights.pdf_emitter_hit(si.instance, si.triangle, p.prev_position, si.position));
+      if constexpr (kBesideLightTracing)
+        if (history) {
+          if (vertex == 1 && tr.lamp_join_camera) w *= float(camera_share_against_lamp_join(tr, *history->made, si));
+          if (tr.manifold && p.prev_delta) w *= float(camera_share_against_joins(tr, *history, si, le, vertex));
+        }
       p.radiance += p.beta * le * w;
     }
   }
@@ -146,7 +216,8 @@ bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<H
   const Framef frame = Framef::from_normal(si.shading_normal);
   const Vec3f wo_local = frame.to_local(wo);
   const Bsdf* constant_bsdf = tr.materials.constant_bsdf_at(si);
-  const BsdfAtWo bsdf = constant_bsdf ? prepare_bsdf(*constant_bsdf, wo_local) : prepare_bsdf(tr.materials.bsdf_at(si), wo_local);
+  const BsdfAtWo bsdf =
+      constant_bsdf ? prepare_bsdf(*constant_bsdf, wo_local) : prepare_bsdf(tr.materials.bsdf_at(si), wo_local);
   const Vec2f u_choice = draws.u[0], u_light = draws.u[1], u_bsdf = draws.u[2];
   // Rays that leave this vertex to the side the geometric normal faces (reflections)
   // share one offset origin; transmissions start on the other side.
@@ -195,6 +266,18 @@ bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<H
     }
   }
 
+  // Caustic joins from a vertex the camera sees through delta vertices only, through a
+  // specular chain to a light point drawn by the light sample's numbers (bdpt.cpp's, which
+  // draws it from the s = 1 strategy's; u_choice.y, the lobe's number, picks the chain: the
+  // join's estimate is unbiased for any prefix, whatever the continuation draws).
+  const bool seen_through_delta = kBesideLightTracing && history && tr.manifold && vertex >= 2 && history->all_delta;
+  if constexpr (kBesideLightTracing)
+    if (seen_through_delta && !p.in_medium && vertex + 1 < tr.max_depth && !bsdf.all_delta() &&
+        !tr.lights.picks_distant(u_choice.x))
+      if (const std::optional<LightOrigin> o = tr.lights.sample_origin(u_choice.x, u_light))
+        p.radiance +=
+            tr.manifold->join_caustics(si, wo, frame, bsdf, p.beta, *o, tr.max_depth - vertex - 1, u_choice.y);
+
   // Continue the path with the BSDF sample.
   if (!bs) return waits_on_shadow;
   const Vec3f wi = normalize(frame.to_world(bs->wi));
@@ -202,6 +285,27 @@ bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<H
   // leaks through an opaque surface, none is reflected from inside glass.
   const float cos_g = dot(wi, si.geometric_normal);
   if ((kGlass && bs->transmitted) ? cos_g >= 0 : cos_g <= 0) return waits_on_shadow;
+  if constexpr (kBesideLightTracing)
+    if (history) {
+      JoinHistory& h = *history;
+      h.positions[0] = h.positions[1];
+      h.normals[0] = h.normals[1];
+      h.instances[0] = h.instances[1];
+      h.positions[1] = si.position;
+      h.normals[1] = si.geometric_normal;
+      h.instances[1] = si.instance;
+      h.delta_run = bs->delta ? h.delta_run + 1 : 0;
+      if (!bs->delta) {
+        h.z_vertex = seen_through_delta ? vertex : 0;
+        if (seen_through_delta) {
+          h.z = si;
+          h.z_in_medium = p.in_medium;
+          h.z_w_camera = wo;
+          h.z_pdf = eval_bsdf(bsdf, bs->wi).pdf;
+        }
+      }
+      h.all_delta = h.all_delta && bs->delta;
+    }
   p.beta *= bs->weight;
   if (kBesideLightTracing && vertex == 1) p.first_bounce_delta = bs->delta;
   if (kGlass) p.eta_scale *= bs->eta_scale;
@@ -209,7 +313,8 @@ bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<H
   p.prev_bsdf_pdf = bs->pdf;
   p.prev_position = si.position;
   p.prev_normal = si.shading_normal;
-  if (kGlass && bs->transmitted) [[unlikely]] p.in_medium = medium_beyond(&p.sigma_a);
+  if (kGlass && bs->transmitted) [[unlikely]]
+    p.in_medium = medium_beyond(&p.sigma_a);
 
   // Russian roulette (unbiased: survivors are divided by the survival probability).
   if (roulette) {
@@ -228,13 +333,24 @@ bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<H
 // as one Embree stream (x0.87 the render time of one Embree call per ray; interleaving the
 // paths alone gained nothing: docs/performance.md). Each path's arithmetic and sampler draws
 // are those of a path traced alone.
-static_assert(kPathWavefrontMax <= 256 && kPathWavefrontMax <= Accel::kCoherentBatchMax);  // uint8_t indices; one stream
+static_assert(kPathWavefrontMax <= 256 &&
+              kPathWavefrontMax <= Accel::kCoherentBatchMax);  // uint8_t indices; one stream
+struct NoJoinHistories {};
 template <bool kGlass, bool kBesideLightTracing>
-void trace_paths_in(const PathTracer& tr, std::span<const Ray3f> camera_rays, std::span<const std::optional<Hit>> first_hits,
-                    std::span<Sampler* const> samplers, std::span<Rgb> radiance, uint64_t* scene_rays) {
+void trace_paths_in(const PathTracer& tr, std::span<const Ray3f> camera_rays,
+                    std::span<const std::optional<Hit>> first_hits, std::span<Sampler* const> samplers,
+                    std::span<const CameraRayMade> made, std::span<Rgb> radiance, uint64_t* scene_rays) {
   const size_t n = camera_rays.size();
   LR_CHECK(n <= kPathWavefrontMax && first_hits.size() == n && samplers.size() == n && radiance.size() == n);
   std::array<PathState, kPathWavefrontMax> paths;
+  // Beside light tracing, the manifold joins' bookkeeping (none for the plain path tracer).
+  std::conditional_t<kBesideLightTracing, std::array<JoinHistory, kPathWavefrontMax>, NoJoinHistories> histories;
+  const bool with_joins = kBesideLightTracing && (tr.manifold || tr.lamp_join_camera);
+  if constexpr (kBesideLightTracing) {
+    LR_CHECK(!with_joins || made.size() == n);
+    if (with_joins)
+      for (size_t i = 0; i < n; ++i) histories[i].made = &made[i];
+  }
   // The live paths (indices into paths), their hits in the same order, and the rays out.
   std::array<uint8_t, kPathWavefrontMax> live;
   std::array<std::optional<Hit>, kPathWavefrontMax> hits;
@@ -251,6 +367,12 @@ void trace_paths_in(const PathTracer& tr, std::span<const Ray3f> camera_rays, st
   }
   size_t live_count = n;
   uint64_t rays_traced = 0;
+  const auto history_of = [&](size_t i) -> JoinHistory* {
+    if constexpr (kBesideLightTracing)
+      return with_joins ? &histories[i] : nullptr;
+    else
+      return nullptr;
+  };
   for (int vertex = 1; live_count > 0; ++vertex) {
     rays_traced += live_count;  // the rays that found these hits (or missed)
     // The live paths' sampler draws first, in a loop of their own: they depend on nothing of
@@ -270,7 +392,7 @@ void trace_paths_in(const PathTracer& tr, std::span<const Ray3f> camera_rays, st
     size_t shadow_count = 0;
     for (size_t j = 0; j < live_count; ++j)
       if (scatter_at_vertex<kGlass, kBesideLightTracing>(tr, paths[live[j]], hits[j], vertex, draws[j],
-                                                         &rays[shadow_count]))
+                                                         &rays[shadow_count], history_of(live[j])))
         waiting[shadow_count++] = live[j];
     tr.accel.occluded_each(std::span(rays.data(), shadow_count), std::span(blocked.data(), shadow_count));
     rays_traced += shadow_count;
@@ -293,21 +415,23 @@ void trace_paths_in(const PathTracer& tr, std::span<const Ray3f> camera_rays, st
 
 }  // namespace
 
-void trace_paths(const PathTracer& tr, std::span<const Ray3f> camera_rays, std::span<const std::optional<Hit>> first_hits,
-                 std::span<Sampler* const> samplers, std::span<Rgb> radiance, uint64_t* scene_rays) {
+void trace_paths(const PathTracer& tr, std::span<const Ray3f> camera_rays,
+                 std::span<const std::optional<Hit>> first_hits, std::span<Sampler* const> samplers,
+                 std::span<Rgb> radiance, uint64_t* scene_rays) {
   if (tr.materials.has_glass())
-    trace_paths_in<true, false>(tr, camera_rays, first_hits, samplers, radiance, scene_rays);
+    trace_paths_in<true, false>(tr, camera_rays, first_hits, samplers, {}, radiance, scene_rays);
   else
-    trace_paths_in<false, false>(tr, camera_rays, first_hits, samplers, radiance, scene_rays);
+    trace_paths_in<false, false>(tr, camera_rays, first_hits, samplers, {}, radiance, scene_rays);
 }
 
 void trace_paths_beside_light_tracing(const PathTracer& tr, std::span<const Ray3f> camera_rays,
-                                      std::span<const std::optional<Hit>> first_hits, std::span<Sampler* const> samplers,
+                                      std::span<const std::optional<Hit>> first_hits,
+                                      std::span<Sampler* const> samplers, std::span<const CameraRayMade> made,
                                       std::span<Rgb> radiance, uint64_t* scene_rays) {
   if (tr.materials.has_glass())
-    trace_paths_in<true, true>(tr, camera_rays, first_hits, samplers, radiance, scene_rays);
+    trace_paths_in<true, true>(tr, camera_rays, first_hits, samplers, made, radiance, scene_rays);
   else
-    trace_paths_in<false, true>(tr, camera_rays, first_hits, samplers, radiance, scene_rays);
+    trace_paths_in<false, true>(tr, camera_rays, first_hits, samplers, made, radiance, scene_rays);
 }
 
 }  // namespace lr

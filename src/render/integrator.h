@@ -15,6 +15,7 @@
 #include <optional>
 #include <span>
 
+#include "camera/camera.h"
 #include "core/rng.h"
 #include "render/lights.h"
 #include "render/materials.h"
@@ -23,12 +24,31 @@
 
 namespace lr {
 
+class CameraImportance;
+class ManifoldJoins;
+
 struct PathTracer {
   const Accel& accel;
   const MaterialTable& materials;
   const LightSet& lights;
   int max_depth = 5;  // path vertices after the camera, the light's vertex included
   LightTransport transport = LightTransport::Mis;
+  // Beside light tracing: the manifold joins (render/manifold_joins.h), null for none. The
+  // camera's share then runs their caustic joins and weighs the paths they make too.
+  const ManifoldJoins* manifold = nullptr;
+  // Beside light tracing: the camera that the light side joins the lamps' points to (the lamp
+  // seen directly, light_tracer.h); null where it does not. The camera path that hits a lamp
+  // first is then weighted against that join.
+  const CameraImportance* lamp_join_camera = nullptr;
+};
+
+// Beside light tracing: a camera ray as the camera made it, for the weights of the camera
+// paths against the light side's joins that make the same paths.
+struct CameraRayMade {
+  const CameraSample* sample = nullptr;
+  const CameraRay* ray = nullptr;
+  Vec3f camera_point;  // the ray's camera vertex in the joins' terms (CameraImportance::camera_point)
+  double wavelength_nm = kWavelengthD_nm;
 };
 
 // The most paths trace_paths takes at once (a chunk of camera samples).
@@ -40,8 +60,9 @@ inline constexpr size_t kPathWavefrontMax = 64;
 // the arithmetic of a path traced alone: the result of path i does not depend on the others.
 // *scene_rays counts the Embree queries (intersections and occlusion tests), the camera
 // rays' included. At most kPathWavefrontMax paths.
-void trace_paths(const PathTracer& tracer, std::span<const Ray3f> camera_rays, std::span<const std::optional<Hit>> first_hits,
-                 std::span<Sampler* const> samplers, std::span<Rgb> radiance, uint64_t* scene_rays);
+void trace_paths(const PathTracer& tracer, std::span<const Ray3f> camera_rays,
+                 std::span<const std::optional<Hit>> first_hits, std::span<Sampler* const> samplers,
+                 std::span<Rgb> radiance, uint64_t* scene_rays);
 
 // The camera's share of --integrator light (render/light_tracer.h). The light tracer takes
 // the caustic paths seen directly: light that leaves any light (area, point, spot,
@@ -53,8 +74,18 @@ void trace_paths(const PathTracer& tracer, std::span<const Ray3f> camera_rays, s
 // when the first vertex from the camera was a delta bounce too (what mirrors and glass show
 // the camera) or is the emitter itself. The two shares partition the paths the path tracer
 // sums, so their sum converges to its image (tests/render/light_tracing_test.cpp).
+// The lamp seen directly (camera -> an area light) is weighted by the power heuristic against
+// the light side's join of the lamp's point to the camera (tracer.lamp_join_camera).
+// With manifold joins (tracer.manifold) the share includes their strategies as bdpt has them
+// (bdpt.h): the caustic join at each vertex that the camera sees through delta vertices only
+// (camera -> delta ... -> z -> a specular chain -> an area light, which neither tracer finds
+// but by hitting the lamp), and the power-heuristic weight against them and against the light
+// side's highlights join (camera -> a specular chain -> an area light) of every path that
+// hits a lamp where they would have made it. made: each camera ray as the camera made it (its
+// density in those weights depends on it); read only with either kind of join.
 void trace_paths_beside_light_tracing(const PathTracer& tracer, std::span<const Ray3f> camera_rays,
-                                      std::span<const std::optional<Hit>> first_hits, std::span<Sampler* const> samplers,
+                                      std::span<const std::optional<Hit>> first_hits,
+                                      std::span<Sampler* const> samplers, std::span<const CameraRayMade> made,
                                       std::span<Rgb> radiance, uint64_t* scene_rays);
 
 }  // namespace lr

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "render/manifold_joins.h"
+
 namespace lr {
 
 namespace {
@@ -23,7 +25,8 @@ Rgb transmittance(Rgb sigma_a, float d) {
 
 // The segment from a joined surface point (si; its ray starts at origin) to the camera: the
 // camera sees the point (accel.h's Visibility) and nothing blocks the way.
-bool visible(const Accel& accel, const SurfaceInteraction& si, Vec3f origin, const CameraConnection& c, uint64_t* rays) {
+bool visible(const Accel& accel, const SurfaceInteraction& si, Vec3f origin, const CameraConnection& c,
+             uint64_t* rays) {
   if (!accel.camera_sees(si, c.direction)) return false;
   ++*rays;
   return !accel.occluded(Ray3f{origin, c.direction, 0.0f, c.distance * (1.0f - kShadowRayShortening)},
@@ -41,6 +44,36 @@ SurfaceInteraction seen_from(const SurfaceInteraction& si, Vec3f toward_camera) 
   return s;
 }
 
+// The lamp seen directly: area light point y joined to the camera through the lens (bdpt's
+// s = 1, t = 1 join), weighted by the power heuristic against the camera path that hits it
+// (integrator.cpp's camera_share_against_lamp_join). Its contribution per unit area of y is
+// L_e cos θ_y times the film weight of the connection (camera_importance.h), over pdf_y.
+void join_lamp_point(const LightTracer& tr, const LightOrigin& y, Vec2d u, double wavelength_nm,
+                     std::vector<FilmSplat>* splats, LightPathStats* stats) {
+  ++stats->joins;
+  const std::optional<CameraConnection> c = tr.camera.connect(y.position, u, wavelength_nm);
+  if (!c) return;
+  ++stats->joins_passed;
+  // (The lamp's emitting side is the one the camera sees of it.)
+  const Rgb le = tr.lights.emitted_from(y, c->direction, c->distance);
+  if (is_black(le)) return;
+  ++stats->scene_rays;
+  if (tr.accel.occluded(Ray3f{offset_ray_origin(y.position, y.normal, c->direction), c->direction, 0.0f,
+                              c->distance * (1.0f - kShadowRayShortening)},
+                        Visibility::TowardCamera))
+    return;
+  const double cos_y = std::abs(double(dot(c->direction, y.normal)));
+  double w = 1;
+  if (c->pdf_direction > 0) {
+    // The camera's density of the same path per unit area of y (its direction's density,
+    // to area by cos θ_y / r^2) against the light's.
+    const double p_camera = c->pdf_direction * cos_y / (double(c->distance) * double(c->distance));
+    const double p_light = double(y.pdf);
+    w = p_light * p_light / (p_light * p_light + p_camera * p_camera);
+  }
+  splats->push_back({c->raster, le * float(cos_y * c->weight / double(y.pdf) * w)});
+}
+
 }  // namespace
 
 void trace_light_path(const LightTracer& tr, Sampler& sampler, double wavelength_nm, std::vector<FilmSplat>* splats,
@@ -48,13 +81,15 @@ void trace_light_path(const LightTracer& tr, Sampler& sampler, double wavelength
   const Vec2f u_select = sampler.get_2d();
   const Vec2f u_position = sampler.get_2d();
   const Vec2f u_direction = sampler.get_2d();
-  // Caustic paths only (integrator.h): y0 -> y1 (a delta bounce) -> ... -> a joined vertex
-  // y_k, k >= 2: at least three vertices after the camera.
-  if (tr.max_depth < 3) return;
+  const Vec2d u_lamp = tr.join_lamps ? sampler.get_2d_double() : Vec2d{0, 0};
+  const Vec2d u_highlight = tr.manifold ? sampler.get_2d_double() : Vec2d{0, 0};
   Ray3f ray;
   std::optional<Hit> hit;
   Rgb beta;
+  // Caustic paths only (integrator.h): y0 -> y1 (a delta bounce) -> ... -> a joined vertex
+  // y_k, k >= 2: at least three vertices after the camera.
   if (tr.lights.picks_distant(u_select.x)) {
+    if (tr.max_depth < 3) return;
     // The environment or a directional light: a ray from the disk beyond the scene.
     const std::optional<DistantLightRay> d = tr.lights.sample_distant(u_select.x, u_position, u_direction);
     if (!d) return;
@@ -66,6 +101,17 @@ void trace_light_path(const LightTracer& tr, Sampler& sampler, double wavelength
   } else {
     const std::optional<LightOrigin> origin = tr.lights.sample_origin(u_select.x, u_position);
     if (!origin) return;
+    if (tr.join_lamps && !origin->punctual && tr.max_depth >= 1) join_lamp_point(tr, *origin, u_lamp, wavelength_nm, splats, stats);
+    // The highlights join: camera <- a specular chain <- this point (at least two vertices
+    // after the camera; the join checks each chain's length).
+    if (tr.manifold && tr.max_depth >= 2 && !origin->punctual)
+      if (const std::optional<ManifoldJoins::HighlightJoin> h =
+              tr.manifold->draw_highlight(*origin, u_highlight, wavelength_nm, tr.max_depth)) {
+        std::optional<CameraConnection> c;
+        tr.camera.connect_batch(std::span(&h->request, 1), std::span(&c, 1));
+        ManifoldJoins::splat_highlight(*h, c, splats);
+      }
+    if (tr.max_depth < 3) return;
     const std::optional<LightDirection> dir = tr.lights.sample_direction(*origin, u_direction);
     if (!dir) return;
     const bool area = origin->punctual == nullptr;
@@ -107,8 +153,8 @@ void trace_light_path(const LightTracer& tr, Sampler& sampler, double wavelength
                                            : prepare_bsdf(bsdf, frame.to_local(c->direction));
         const BsdfEval e = eval_bsdf(at_camera, view_frame.to_local(wi));
         const float cos_g_out = std::abs(dot(c->direction, si.geometric_normal));
-        if (!is_black(e.f) &&
-            visible(tr.accel, si, offset_ray_origin(si.position, si.geometric_normal, c->direction), *c, &stats->scene_rays))
+        if (!is_black(e.f) && visible(tr.accel, si, offset_ray_origin(si.position, si.geometric_normal, c->direction),
+                                      *c, &stats->scene_rays))
           splats->push_back({c->raster, beta * e.f * float(double(arrival * cos_g_out) * c->weight)});
       }
     }

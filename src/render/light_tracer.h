@@ -20,8 +20,9 @@
 // path tracer: y_k joined to the camera is a path of k + 1 vertices.
 //
 // Sampler dimensions (get_2d pairs) per light path: (light selection, -), light position,
-// light direction; then per vertex y_k, k >= 1: camera join (k >= 2), (BSDF lobe, roulette),
-// BSDF direction.
+// light direction, with join_lamps the lamp join's lens point, with manifold joins the
+// highlights join's (chain, front-plane point); then per vertex y_k, k >= 1: camera join
+// (k >= 2), (BSDF lobe, roulette), BSDF direction.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -34,12 +35,22 @@
 
 namespace lr {
 
+class ManifoldJoins;
+
 struct LightTracer {
   const Accel& accel;
   const MaterialTable& materials;
   const LightSet& lights;
   const CameraImportance& camera;
   int max_depth = 5;
+  // The manifold joins (render/manifold_joins.h), null for none: an area light's point is
+  // then also joined to the camera through a specular chain (the highlights join, weighted
+  // against the camera's share, which hits the lamp: integrator.h).
+  const ManifoldJoins* manifold = nullptr;
+  // Whether an area light's point is joined to the camera too (the lamp seen directly, bdpt's
+  // s = 1, t = 1), weighted against the camera's share that hits it (integrator.h's
+  // lamp_join_camera, which must be set alike).
+  bool join_lamps = false;
 };
 
 // One join of a light-path vertex to the camera: `value` is the integral over the pixel at

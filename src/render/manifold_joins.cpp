@@ -80,9 +80,11 @@ ManifoldJoins::ManifoldJoins(const Accel& accel, const MaterialTable& materials,
     std::vector<std::pair<uint32_t, uint8_t>> corner_of(mesh.positions.size(), {UINT32_MAX, 0});
     for (size_t t = 0; t < mesh.indices.size() / 3; ++t)
       for (uint8_t k = 0; k < 3; ++k)
-        if (corner_of[mesh.indices[3 * t + k]].first == UINT32_MAX) corner_of[mesh.indices[3 * t + k]] = {uint32_t(t), k};
+        if (corner_of[mesh.indices[3 * t + k]].first == UINT32_MAX)
+          corner_of[mesh.indices[3 * t + k]] = {uint32_t(t), k};
     std::vector<Vec3d> world(mesh.positions.size());
-    for (size_t v = 0; v < world.size(); ++v) world[v] = inst.world_from_object.apply_point(vec_cast<double>(mesh.positions[v]));
+    for (size_t v = 0; v < world.size(); ++v)
+      world[v] = inst.world_from_object.apply_point(vec_cast<double>(mesh.positions[v]));
     constexpr size_t kBins = size_t(kSeedRows * kSeedColumns);
     std::vector<uint32_t> candidates;
     if (world.size() > 4096) {
@@ -142,6 +144,22 @@ std::optional<ChainVertex> ManifoldJoins::reflection_seed(const SpecularObject& 
   return v;
 }
 
+std::optional<ManifoldJoins::Chain> ManifoldJoins::chain_of(std::span<const Vec3f> x, std::span<const Vec3f> normals,
+                                                            std::span<const uint32_t> instances, Vec3f after_last) {
+  const size_t k = x.size();
+  if (k < 1 || k > 2 || normals.size() != k || instances.size() != k) return std::nullopt;
+  bool reflected[2] = {false, false};
+  for (size_t i = 0; i < k; ++i) {
+    const Vec3f next = i + 1 < k ? x[i + 1] : after_last;
+    reflected[i] = dot(next - x[i], normals[i]) > 0;
+  }
+  if (k == 1) return reflected[0] ? std::optional(Chain::Reflection) : std::nullopt;
+  const bool one_object = instances[0] == instances[1];
+  if (one_object && !reflected[0] && !reflected[1]) return Chain::Refraction;
+  if (!one_object && reflected[0] && reflected[1]) return Chain::TwoReflections;
+  return std::nullopt;
+}
+
 const ManifoldJoins::SpecularObject* ManifoldJoins::object_of(uint32_t instance) const {
   for (const SpecularObject& o : m_objects)
     if (o.instance == instance) return &o;
@@ -189,13 +207,15 @@ double ManifoldJoins::pair_weight(const SpecularObject& a, const SpecularObject&
 double ManifoldJoins::pairs_total(const LightOrigin& y) const {
   double total = 0;
   for (const SpecularObject& b : m_objects)
-    if (b.pairs_reaching > 0) total += sphere_solid_angle(vec_cast<double>(y.position), b.centre, b.radius) * b.pairs_reaching;
+    if (b.pairs_reaching > 0)
+      total += sphere_solid_angle(vec_cast<double>(y.position), b.centre, b.radius) * b.pairs_reaching;
   return total;
 }
 
 ManifoldJoins::ChainPick ManifoldJoins::pick_highlight_chain(double u, const LightOrigin& y) const {
   const double pairs = pairs_total(y);
-  ChainPick pick = pick_chain(u, [&](const SpecularObject& o, Chain k) { return highlight_chain_weight(y, o, k); }, pairs);
+  ChainPick pick = pick_chain(
+      u, [&](const SpecularObject& o, Chain k) { return highlight_chain_weight(y, o, k); }, pairs);
   if (pick.object || !(pairs > 0)) return pick;
   // A pair (A, B): B by its solid angle from y times the pairs that reach it, then A by
   // pair_weight(A, B); each level's u rescaled within the drawn share, as pick_chain does.
@@ -210,7 +230,8 @@ ManifoldJoins::ChainPick ManifoldJoins::pick_highlight_chain(double u, const Lig
     if ((sum += w) > target) break;
   }
   if (!second) return {};
-  target = std::clamp((target - (sum - second_weight)) / second_weight, 0.0, std::nextafter(1.0, 0.0)) * second->pairs_reaching;
+  target = std::clamp((target - (sum - second_weight)) / second_weight, 0.0, std::nextafter(1.0, 0.0)) *
+           second->pairs_reaching;
   sum = 0;
   ChainPick pair;
   for (const SpecularObject& a : m_objects) {
@@ -225,7 +246,7 @@ ManifoldJoins::ChainPick ManifoldJoins::pick_highlight_chain(double u, const Lig
 }
 
 std::optional<ManifoldJoins::HighlightJoin> ManifoldJoins::draw_highlight(const LightOrigin& y, Vec2d u,
-                                                                         double wavelength_nm, int max_depth) const {
+                                                                          double wavelength_nm, int max_depth) const {
   if (y.punctual || !(y.pdf > 0)) return std::nullopt;
   const ChainPick pick = pick_highlight_chain(u.x, y);
   if (!pick.object || (pick.kind != Chain::Reflection && max_depth < 3)) return std::nullopt;
@@ -234,7 +255,8 @@ std::optional<ManifoldJoins::HighlightJoin> ManifoldJoins::draw_highlight(const 
   if (!c) return std::nullopt;
   const std::optional<CameraImportance::FrontPlaneDraw> draw =
       m_camera.draw_front_point(vec_cast<float>(c->chain[0].position()), {pick.u_rescaled, u.y});
-  if (!draw || !finish_chain(draw->point, normalize(vec_cast<float>(c->chain[0].position()) - draw->point), nullptr, y, *c))
+  if (!draw ||
+      !finish_chain(draw->point, normalize(vec_cast<float>(c->chain[0].position()) - draw->point), nullptr, y, *c))
     return std::nullopt;
   const Vec3d x = c->chain[0].position();
   HighlightJoin join;
@@ -268,8 +290,8 @@ double ManifoldJoins::highlight_chain_probability(const LightOrigin& y, const Sp
   if (!(total > 0)) return 0.0;
   if (kind != Chain::TwoReflections) return highlight_chain_weight(y, object, kind) / total;
   if (!second || second == &object) return 0.0;
-  return sphere_solid_angle(vec_cast<double>(y.position), second->centre, second->radius) * pair_weight(object, *second) /
-         total;
+  return sphere_solid_angle(vec_cast<double>(y.position), second->centre, second->radius) *
+         pair_weight(object, *second) / total;
 }
 
 double ManifoldJoins::camera_weight(Vec3f z0, Chain kind, std::span<const uint32_t> instances, std::span<const Vec3f> x,
@@ -299,8 +321,8 @@ double ManifoldJoins::camera_weight(Vec3f z0, Chain kind, std::span<const uint32
 }
 
 std::optional<ManifoldJoins::Caustic> ManifoldJoins::seed_chain(Vec3f eye, Vec3f eye_normal, const LightOrigin& y,
-                                                                 const SpecularObject& object, Chain kind,
-                                                                 const SpecularObject* second) const {
+                                                                const SpecularObject& object, Chain kind,
+                                                                const SpecularObject* second) const {
   const Vec3d zd = vec_cast<double>(eye), yd = vec_cast<double>(y.position);
   Caustic c;
   if (kind == Chain::TwoReflections) {
@@ -368,9 +390,11 @@ bool ManifoldJoins::finish_chain(Vec3f start, Vec3f start_normal, const Vec3f* w
     if (i == 0) c.w_first = w;
     const Ray3f ray{offset_ray_origin(from, from_normal, w), w};
     // From the lens, the first segment is a camera ray (accel.h's Visibility).
-    const std::optional<Hit> hit = m_accel.intersect(ray, i == 0 && !w_camera ? Visibility::CameraRay : Visibility::Scene);
+    const std::optional<Hit> hit =
+        m_accel.intersect(ray, i == 0 && !w_camera ? Visibility::CameraRay : Visibility::Scene);
     if (!hit || hit->instance != vertex.instance ||
-        !(std::abs(double(length(vec_cast<float>(x) - ray.origin)) - double(hit->t)) < kSamePointTolerance * object->radius))
+        !(std::abs(double(length(vec_cast<float>(x) - ray.origin)) - double(hit->t)) <
+          kSamePointTolerance * object->radius))
       return false;
     const SurfaceInteraction si = m_accel.interaction(ray, *hit);
     const Framef frame = Framef::from_normal(si.shading_normal);
@@ -392,15 +416,16 @@ bool ManifoldJoins::finish_chain(Vec3f start, Vec3f start_normal, const Vec3f* w
   // or through it (refraction): offset_ray_origin picks the side w_y is on.
   c.le = m_lights.emitted_from(y, -w_y, float(r));
   if (max_component(c.le) <= 0) return false;
-  if (m_accel.occluded(Ray3f{offset_ray_origin(from, from_normal, w_y), w_y, 0.0f, float(r) * (1.0f - kShadowRayShortening)}))
+  if (m_accel.occluded(
+          Ray3f{offset_ray_origin(from, from_normal, w_y), w_y, 0.0f, float(r) * (1.0f - kShadowRayShortening)}))
     return false;
   c.d = chain_solid_angle_per_area(zd, yd, vec_cast<double>(y.normal), chain);
   return c.d > 0 && std::isfinite(c.d);
 }
 
 std::optional<ManifoldJoins::Caustic> ManifoldJoins::trace_caustic(const SurfaceInteraction& z, Vec3f w_camera,
-                                                                    const LightOrigin& y, const SpecularObject& object,
-                                                                    Chain kind) const {
+                                                                   const LightOrigin& y, const SpecularObject& object,
+                                                                   Chain kind) const {
   std::optional<Caustic> c = seed_chain(z.position, z.geometric_normal, y, object, kind);
   if (!c || !finish_chain(z.position, z.geometric_normal, &w_camera, y, *c)) return std::nullopt;
   return c;
@@ -422,22 +447,23 @@ double ManifoldJoins::highlight_chain_weight(const LightOrigin& y, const Specula
   const Vec3d yd = vec_cast<double>(y.position);
   if (kind == Chain::Refraction && !object.refracts) return 0;
   if (kind == Chain::Refraction && !segment_crosses(m_eye, yd, object.centre, object.radius)) return 0;
-  return sphere_solid_angle(yd, object.centre, object.radius) * sphere_solid_angle(m_eye, object.centre, object.radius) *
+  return sphere_solid_angle(yd, object.centre, object.radius) *
+         sphere_solid_angle(m_eye, object.centre, object.radius) *
          kind_share(object.refracts, kind == Chain::Refraction);
 }
 
 double ManifoldJoins::chain_probability(const SurfaceInteraction& z, Vec3f w_camera, const LightOrigin& y,
                                         const SpecularObject& object, Chain kind) const {
-  return probability_of(object, kind, [&](const SpecularObject& o, Chain k) { return chain_weight(z, w_camera, y, o, k); });
+  return probability_of(object, kind,
+                        [&](const SpecularObject& o, Chain k) { return chain_weight(z, w_camera, y, o, k); });
 }
 
 Rgb ManifoldJoins::join_caustics(const SurfaceInteraction& z, Vec3f w_camera, const Framef& frame, const BsdfAtWo& at,
                                  Rgb beta, const LightOrigin& y, int max_chain, float u_chain) const {
   const Rgb none{0, 0, 0};
   if (y.punctual || !(y.pdf > 0) || max_chain < 1 || m_objects.empty()) return none;
-  const ChainPick pick = pick_chain(double(u_chain), [&](const SpecularObject& o, Chain k) {
-    return chain_weight(z, w_camera, y, o, k);
-  });
+  const ChainPick pick =
+      pick_chain(double(u_chain), [&](const SpecularObject& o, Chain k) { return chain_weight(z, w_camera, y, o, k); });
   if (!pick.object || (pick.kind == Chain::Refraction && max_chain < 2)) return none;
   const std::optional<Caustic> c = trace_caustic(z, w_camera, y, *pick.object, pick.kind);
   if (!c) return none;
@@ -452,7 +478,8 @@ Rgb ManifoldJoins::join_caustics(const SurfaceInteraction& z, Vec3f w_camera, co
 }
 
 double ManifoldJoins::caustic_share(const SurfaceInteraction& z, bool z_in_medium, Vec3f w_camera, double pdf_z,
-                                    const LightOrigin& y, uint32_t instance, Chain kind, std::span<const Vec3f> x) const {
+                                    const LightOrigin& y, uint32_t instance, Chain kind,
+                                    std::span<const Vec3f> x) const {
   const SpecularObject* object = object_of(instance);
   if (!object || z_in_medium || y.punctual || !(y.pdf > 0) || x.empty()) return 0.0;
   const double p_chain = chain_probability(z, w_camera, y, *object, kind);

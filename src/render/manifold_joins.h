@@ -53,6 +53,12 @@ class ManifoldJoins {
   // the two reflections' on B as for a reflection from A's centre, then on A as for a
   // reflection toward B's seed.
   enum class Chain : uint8_t { Reflection, Refraction, TwoReflections };
+  // The kind of chain that a camera path's delta vertices make, where they go on to
+  // `after_last` (unit normals: their surfaces' geometric ones, as the path met them; the
+  // placements of their meshes): one reflection, two refractions on one placement, or two
+  // reflections on two. nullopt for any other run of one or two delta vertices.
+  static std::optional<Chain> chain_of(std::span<const Vec3f> x, std::span<const Vec3f> normals,
+                                       std::span<const uint32_t> instances, Vec3f after_last);
 
   // Highlights: light point y (an area light's origin, as the light subpath drew it) joined to
   // the front-plane point drawn for u, through one specular object's chain (one reflection,
@@ -75,7 +81,6 @@ class ManifoldJoins {
   std::optional<HighlightJoin> draw_highlight(const LightOrigin& y, Vec2d u, double wavelength_nm, int max_depth) const;
   static void splat_highlight(const HighlightJoin& join, const std::optional<CameraConnection>& connection,
                               std::vector<FilmSplat>* splats);
-
 
   // The power-heuristic weight of the camera subpath's s = 0 strategy for the path camera
   // point z0 -> x (a chain of this kind, x[i] on mesh placement instances[i], x[0] next to
@@ -106,8 +111,8 @@ class ManifoldJoins {
   // scatters toward w_camera (unit, its neighbour on the camera's side) with density pdf_z of
   // the direction toward x[0]; 0 where the caustic joins do not make that path (their solver
   // finds another chain, or none). z_in_medium: the segment from z to x[0] is inside a medium.
-  double caustic_share(const SurfaceInteraction& z, bool z_in_medium, Vec3f w_camera, double pdf_z, const LightOrigin& y,
-                       uint32_t instance, Chain kind, std::span<const Vec3f> x) const;
+  double caustic_share(const SurfaceInteraction& z, bool z_in_medium, Vec3f w_camera, double pdf_z,
+                       const LightOrigin& y, uint32_t instance, Chain kind, std::span<const Vec3f> x) const;
 
  private:
   struct SpecularObject {
@@ -128,11 +133,11 @@ class ManifoldJoins {
   struct Caustic {
     ChainVertex chain[2];
     int vertices = 0;
-    Vec3f w_first;     // unit, from z toward the chain's first vertex
-    double d = 0;      // dω_z / dA_y
+    Vec3f w_first;       // unit, from z toward the chain's first vertex
+    double d = 0;        // dω_z / dA_y
     double p_lobes = 0;  // Π P_i
-    Rgb throughput;    // Π V_i, times the absorption inside the glass
-    Rgb le;            // L_e from y toward the chain's last vertex
+    Rgb throughput;      // Π V_i, times the absorption inside the glass
+    Rgb le;              // L_e from y toward the chain's last vertex
   };
   // The seed of the chain of this kind from the eye (a point; eye_normal: its surface's
   // normal, or any direction away from it) to y on the object (TwoReflections: on `object`,

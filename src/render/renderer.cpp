@@ -17,8 +17,8 @@
 #include "core/progress.h"
 #include "core/rng.h"
 #include "core/spectrum.h"
-#include "render/integrator.h"
 #include "render/bdpt.h"
+#include "render/integrator.h"
 #include "render/light_tracer.h"
 #include "render/manifold_joins.h"
 
@@ -41,7 +41,8 @@ void validate(const RenderSettings& s) {
   // Light paths' splats (light tracing, bdpt's t = 1 joins) carry no sample of their own:
   // their spread is not in sum(w L^2).
   if (s.aovs.variance && s.integrator != Integrator::Path)
-    throw InputError::for_option("--aov", std::string("variance needs --integrator path (") + integrator_name(s.integrator) +
+    throw InputError::for_option("--aov", std::string("variance needs --integrator path (") +
+                                              integrator_name(s.integrator) +
                                               ": light-path splats are not samples of a pixel)");
   // The fixed-point sums' range (accumulator.h) holds for this many samples reaching a pixel.
   const uint64_t footprint = uint64_t(Film(1, 1, filter_of(s)).footprint_px());
@@ -51,12 +52,12 @@ void validate(const RenderSettings& s) {
   // Light tracing: every light path may splat once per vertex into one pixel's sums, each
   // splat below kMaxSampleValue / (width height) (the renderer drops larger ones), and a
   // pixel receives at most width height spp max_depth footprint of them.
-  if (s.integrator != Integrator::Path && uint64_t(s.spp) * uint64_t(s.max_depth) * footprint > FixedSum::kMaxContributions)
-    throw InputError::for_option("--spp", "at most " +
-                                              std::to_string(FixedSum::kMaxContributions / (footprint * uint64_t(s.max_depth))) +
-                                              " with --integrator " + integrator_name(s.integrator) +
-                                              " at this --max-depth and filter, got " +
-                                              std::to_string(s.spp));
+  if (s.integrator != Integrator::Path &&
+      uint64_t(s.spp) * uint64_t(s.max_depth) * footprint > FixedSum::kMaxContributions)
+    throw InputError::for_option(
+        "--spp", "at most " + std::to_string(FixedSum::kMaxContributions / (footprint * uint64_t(s.max_depth))) +
+                     " with --integrator " + integrator_name(s.integrator) + " at this --max-depth and filter, got " +
+                     std::to_string(s.spp));
 }
 
 struct TileRect {
@@ -68,13 +69,24 @@ class TileRenderer {
  public:
   TileRenderer(const Accel& accel, const Camera& camera, const RenderSettings& settings, const AovLayout& aovs,
                const RealisticCamera* aov_lens)
-      : m_camera(camera), m_spectral(camera_is_spectral(camera)), m_settings(settings), m_materials(accel.scene()),
+      : m_camera(camera),
+        m_spectral(camera_is_spectral(camera)),
+        m_settings(settings),
+        m_materials(accel.scene()),
         m_lights(accel.scene(), accel.bounds_min(), accel.bounds_max()),
-        m_tracer{accel, m_materials, m_lights, settings.max_depth, settings.transport}, m_importance(camera, settings.integrator != Integrator::Path),
+        m_tracer{accel, m_materials, m_lights, settings.max_depth, settings.transport},
+        m_importance(camera, settings.integrator != Integrator::Path),
         m_light_tracer{accel, m_materials, m_lights, m_importance, settings.max_depth},
         m_manifold(manifold_joins(accel, camera, settings)),
-        m_bidirectional{accel, m_materials, m_lights, m_importance, settings.max_depth,
-                        m_manifold && !m_manifold->empty() ? &*m_manifold : nullptr} {
+        m_bidirectional{accel,        m_materials,        m_lights,
+                        m_importance, settings.max_depth, m_manifold && !m_manifold->empty() ? &*m_manifold : nullptr} {
+    if (m_beside_light_tracing) {
+      m_tracer.manifold = m_light_tracer.manifold = m_bidirectional.manifold;
+      // The lamps seen directly are joined to the camera where a join is one lens path (through
+      // a lens that reflects, a camera ray finds them along every ghost, which one join does not).
+      m_light_tracer.join_lamps = !m_importance.traces_every_ghost();
+      if (m_light_tracer.join_lamps) m_tracer.lamp_join_camera = &m_importance;
+    }
     const double cx = 0.5 * settings.width, cy = 0.5 * settings.height;
     m_centre = {cx, cy};
     const double bins_per_px = kSurvivalBins / std::sqrt(cx * cx + cy * cy);
@@ -116,7 +128,8 @@ class TileRenderer {
   // go to *splats, each divided by width x height: with width x height x spp light paths in
   // all, a pixel's value sum then gains spp times the light tracer's share of its mean film
   // value, as the camera samples' sums hold spp times theirs.
-  void render_light_paths(const TileRect& rect, SampleRange samples, std::vector<FilmSplat>& splats, RenderStats& c) const {
+  void render_light_paths(const TileRect& rect, SampleRange samples, std::vector<FilmSplat>& splats,
+                          RenderStats& c) const {
     std::vector<FilmSplat> path_splats;
     for (int y = rect.y0; y < rect.y1; ++y)
       for (int x = rect.x0; x < rect.x1; ++x)
@@ -154,6 +167,7 @@ class TileRenderer {
     std::array<std::optional<Hit>, kCameraRayBatch> primary_hits;
     // The path tracer's: each primary ray's sampler and the radiance its path brings back.
     std::array<Sampler*, kCameraRayBatch> primary_samplers;
+    std::array<CameraRayMade, kCameraRayBatch> primary_made;  // beside light tracing: each primary ray's
     std::array<Rgb, kCameraRayBatch> path_radiance;
     // Bidirectional path tracing: each sample's keys (for its light path) and scratch space,
     // its light subpath, and the chunk's joins to the camera (sample k's from join_first[k]).
@@ -225,15 +239,26 @@ class TileRenderer {
     for (int k = 0; k < count; ++k)
       if (const std::optional<CameraRay>& cr = chunk.camera_rays[size_t(k)]) {
         chunk.primary_samplers[size_t(traced)] = &chunk.samplers[size_t(k)];
+        if (m_beside_light_tracing)
+          chunk.primary_made[size_t(traced)] = {.sample = &chunk.camera_samples[size_t(k)],
+                                                .ray = &*cr,
+                                                .camera_point = m_importance.camera_point(*cr),
+                                                .wavelength_nm = wavelength_of(chunk, k)};
         chunk.primary[size_t(traced++)] = {cr->origin, cr->direction};
       }
     m_tracer.accel.intersect_coherent(std::span(chunk.primary.data(), size_t(traced)),
                                       std::span(chunk.primary_hits.data(), size_t(traced)));
     if (!m_bdpt) {
       const auto paths = size_t(traced);
-      (m_beside_light_tracing ? trace_paths_beside_light_tracing : trace_paths)(
-          m_tracer, std::span(chunk.primary.data(), paths), std::span(chunk.primary_hits.data(), paths),
-          std::span(chunk.primary_samplers.data(), paths), std::span(chunk.path_radiance.data(), paths), &c.scene_rays);
+      if (m_beside_light_tracing)
+        trace_paths_beside_light_tracing(
+            m_tracer, std::span(chunk.primary.data(), paths), std::span(chunk.primary_hits.data(), paths),
+            std::span(chunk.primary_samplers.data(), paths), std::span(chunk.primary_made.data(), paths), std::span(chunk.path_radiance.data(), paths),
+            &c.scene_rays);
+      else
+        trace_paths(m_tracer, std::span(chunk.primary.data(), paths), std::span(chunk.primary_hits.data(), paths),
+                    std::span(chunk.primary_samplers.data(), paths), std::span(chunk.path_radiance.data(), paths),
+                    &c.scene_rays);
     }
     if (m_bdpt) trace_light_subpaths(chunk, count, splats, c);
     traced = 0;
@@ -272,7 +297,8 @@ class TileRenderer {
   void record_aovs(Chunk& chunk, int count, int traced, FilmTile& film_tile) const {
     const size_t slots = size_t(m_aovs->slots());
     chunk.aov_values.resize(size_t(count) * slots);
-    m_aovs->record(std::span(chunk.camera_samples.data(), size_t(count)), std::span(chunk.camera_rays.data(), size_t(count)),
+    m_aovs->record(std::span(chunk.camera_samples.data(), size_t(count)),
+                   std::span(chunk.camera_rays.data(), size_t(count)),
                    std::span(chunk.primary_hits.data(), size_t(traced)), std::span(chunk.values.data(), size_t(count)),
                    std::span(chunk.kept.data(), size_t(count)), chunk.aov_values);
     for (int k = 0; k < count; ++k)
@@ -367,7 +393,7 @@ class TileRenderer {
   static float max_abs_component(Rgb v) { return std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)}); }
 
   std::optional<ManifoldJoins> manifold_joins(const Accel& accel, const Camera& camera, const RenderSettings& s) const {
-    if (s.integrator != Integrator::Bdpt || !s.manifold_joins) return std::nullopt;
+    if (s.integrator == Integrator::Path || !s.manifold_joins) return std::nullopt;
     // The seeds' eye: the pinhole, the thin lens's centre, the realistic camera's film centre.
     const Vec3d eye = std::visit([](const auto& c) { return c.world_from_camera.apply_point({0, 0, 0}); }, camera);
     return std::make_optional<ManifoldJoins>(accel, m_materials, m_lights, m_importance, vec_cast<float>(eye));
@@ -401,7 +427,8 @@ TileRect tile_rect(size_t tile, int width, int height) {
 
 uint64_t remaining_tile_passes(const RenderState& state) {
   uint64_t passes = 0;
-  for (const uint32_t done : state.tile_samples) passes += (state.range.count() - done + kPassSamples - 1) / kPassSamples;
+  for (const uint32_t done : state.tile_samples)
+    passes += (state.range.count() - done + kPassSamples - 1) / kPassSamples;
   return passes;
 }
 
@@ -435,9 +462,12 @@ double RenderStats::lens_survival_at(double relative_radius) const {
 
 const char* integrator_name(Integrator integrator) {
   switch (integrator) {
-    case Integrator::Light: return "light";
-    case Integrator::Bdpt: return "bdpt";
-    case Integrator::Path: break;
+    case Integrator::Light:
+      return "light";
+    case Integrator::Bdpt:
+      return "bdpt";
+    case Integrator::Path:
+      break;
   }
   return "path";
 }
@@ -453,8 +483,9 @@ uint32_t RenderState::max_tile_samples() const { return *std::max_element(tile_s
 RenderState make_render_state(const RenderSettings& settings, SampleRange range) {
   validate(settings);
   if (!(range.begin < range.end && range.end <= uint32_t(settings.spp)))
-    throw InputError::for_option("--spp", "sample range [" + std::to_string(range.begin) + ", " + std::to_string(range.end) +
-                                              ") is empty or beyond " + std::to_string(settings.spp) + " samples per pixel");
+    throw InputError::for_option("--spp", "sample range [" + std::to_string(range.begin) + ", " +
+                                              std::to_string(range.end) + ") is empty or beyond " +
+                                              std::to_string(settings.spp) + " samples per pixel");
   return {range, Film(settings.width, settings.height, filter_of(settings), AovLayout(settings.aovs)),
           std::vector<uint32_t>(size_t(tile_count(settings.width, settings.height)), 0u), RenderStats{}};
 }
@@ -505,9 +536,10 @@ void render_passes(const Accel& accel, const Camera& camera, const RenderSetting
   auto last_checkpoint = start;
   while (!state.complete() && !stop_requested(control)) {
     arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<size_t>(0, state.tile_samples.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t t = r.begin(); t != r.end(); ++t) tile_pass(t);
-      });
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, state.tile_samples.size(), 1),
+                        [&](const tbb::blocked_range<size_t>& r) {
+                          for (size_t t = r.begin(); t != r.end(); ++t) tile_pass(t);
+                        });
     });
     for (RenderStats& c : counters) {
       state.stats += c;

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <memory>
 
 #include "camera/camera_factory.h"
@@ -125,6 +126,14 @@ inline RenderSettings settings(Integrator integrator, uint64_t seed, int spp) {
   rs.quiet = true;
   rs.integrator = integrator;
   return rs;
+}
+
+// The pixels of two images of kSize x kSize that differ in any bit.
+inline size_t differing_pixels(const ImageRgb& a, const ImageRgb& b) {
+  size_t differing = 0;
+  for (int y = 0; y < kSize; ++y)
+    for (int x = 0; x < kSize; ++x) differing += std::memcmp(&a.at(x, y), &b.at(x, y), sizeof(Rgb)) != 0;
+  return differing;
 }
 
 // z-test per block, |z| < 4.5: with 16 render-to-render samples per integrator the statistic

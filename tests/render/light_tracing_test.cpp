@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstring>
 #include <memory>
 #include <numbers>
 #include <vector>
@@ -62,7 +61,10 @@ TEST(LightTracing, ConvergesThroughADispersivePatentLensBehindASixBladeIris) {
   RealisticCamera camera = make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::RearElement);
   add_entrance_pupil_bounds(camera);
   ASSERT_TRUE(camera.spectral);
-  expect_same_image(Integrator::Light, camera, 16, 16, specular_room());
+  // The path tracer at 64 spp: its caustics in this room put its image mean 2.5% (one
+  // standard deviation over base seeds) from the limit at 16 spp, which alone would fail the
+  // 3% test on the means one time in four; at 64 spp it is 1.1%.
+  expect_same_image(Integrator::Light, camera, 64, 16, specular_room());
 }
 
 // Flare (issue 26): a white card in view of the double Gauss, lit only by a lamp through a
@@ -150,14 +152,49 @@ TEST(LightTracing, FlareGhostsThroughTheDoubleGaussMatchThePathTracerInLightAndB
 // (s = 1, t = 1) along every ghost path at once. The two agree block for block and over the
 // ghost blocks, and bdpt's ghosts at 1/32 of the samples have under 1/4 of the path tracer's
 // variance (x128 less per sample; measured x3400).
-Scene lamp_in_view_scene() {
+// (A square lamp facing +z, its lower left corner and its side given.)
+Scene lamp_in_view_scene(Vec3f corner = {-0.45f, 1.75f, -2}, float side = 0.25f) {
   Scene scene;
   Material lamp;
   lamp.base_color = {0, 0, 0};
   lamp.emissive = {40, 36, 30};
   lamp.double_sided = false;
-  add_quad(scene, {-0.45f, 1.75f, -2}, {0.25f, 0, 0}, {0, 0.25f, 0}, add_material(scene, lamp));  // faces +z
+  add_quad(scene, corner, {side, 0, 0}, {0, side, 0}, add_material(scene, lamp));
   return scene;
+}
+
+// A lamp 10 cm across seen directly, 5.6 m away, out of focus (both cameras focus nearer),
+// with no lens reflections: light tracing joins each light path's point on the lamp to the
+// camera (bdpt's s = 1, t = 1), weighted by the power heuristic against the camera rays that
+// hit it. The image agrees with the path tracer's block for block, and over the blocks of the
+// lamp's image the joins at a quarter of the samples have under 1/16 of the variance of the
+// camera rays alone (measured: 1/480 through the double Gauss, far less through the thin lens,
+// where nearly every join lands in the lamp's block).
+TEST(LightTracing, ALampSeenDirectlyIsJoinedToTheCameraAndMatchesThePathTracer) {
+  const Scene scene = lamp_in_view_scene({-0.66f, 0.87f, -2}, 0.1f);
+  const Accel accel(scene);
+  constexpr int kSeeds = 16;
+  for (const auto& [name, camera] : {std::pair{"double Gauss", Camera{realistic_camera()}}, {"thin lens", Camera{thin_lens_camera()}}}) {
+    SCOPED_TRACE(name);
+    const auto blocks = [&](Integrator integrator, int spp) {
+      return test::render_blocks(kSeeds, 9400, kBlock, [&](uint64_t seed) {
+        return render_image(accel, camera, settings(integrator, seed, spp)).image;
+      });
+    };
+    const test::BlockStats path = blocks(Integrator::Path, 64), light = blocks(Integrator::Light, 16);
+    int lamp_blocks = 0;
+    double var_path = 0, var_light = 0;
+    for (size_t b = 0; b < path.mean.size(); ++b) {
+      EXPECT_LT(std::abs(test::block_z(light, path, b)), 4.5)
+          << "block " << b << ": path " << path.mean[b] << " +- " << path.stderr_[b] << ", light " << light.mean[b]
+          << " +- " << light.stderr_[b];
+      if (!(path.mean[b] > 0)) continue;
+      ++lamp_blocks;
+      var_path += path.stderr_[b] * path.stderr_[b], var_light += light.stderr_[b] * light.stderr_[b];
+    }
+    EXPECT_GE(lamp_blocks, 1);
+    EXPECT_LT(16 * var_light, var_path) << "light at 16 spp against path at 64 spp";
+  }
 }
 
 TEST(Bdpt, GhostsOfALampInViewMatchThePathTracerWithFarLessNoise) {
@@ -343,14 +380,7 @@ void expect_one_and_two_threads_bit_identical(Integrator integrator, const Scene
   two.threads = 2;
   const RenderResult a = render_image(accel, camera, one), b = render_image(accel, camera, two);
   ASSERT_EQ(a.image.width, b.image.width);
-  size_t differing = 0;
-  for (int y = 0; y < kSize; ++y)
-    for (int x = 0; x < kSize; ++x) {
-      const Rgb& p = a.image.at(x, y);
-      const Rgb& q = b.image.at(x, y);
-      differing += (std::memcmp(&p, &q, sizeof p) != 0);
-    }
-  EXPECT_EQ(differing, 0u);
+  EXPECT_EQ(differing_pixels(a.image, b.image), 0u);
 }
 
 TEST(LightTracing, OneAndTwoThreadsGiveBitIdenticalImages) {

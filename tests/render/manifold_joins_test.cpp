@@ -1,14 +1,14 @@
-// Manifold joins of bdpt (render/manifold_joins.h): a lamp seen in a chrome and a glass
-// sphere through the double Gauss, a thin lens and a pinhole. bdpt with the joins converges to
-// the path tracer's image (per-block z-tests), the joins take the noise out of the
-// reflections, and the image is the same on 1 and 2 threads.
+// Manifold joins of bdpt and light tracing (render/manifold_joins.h): a lamp seen in a chrome
+// and a glass sphere through the double Gauss, a thin lens and a pinhole. Both integrators
+// with the joins converge to the path tracer's image (per-block z-tests), the joins take the
+// noise out of the reflections, and the image is the same on 1 and 2 threads.
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstring>
 #include <numbers>
 #include <ostream>
 #include <string>
+#include <tuple>
 
 #include "core/rng.h"
 #include "light_scenes.h"
@@ -24,7 +24,7 @@ using namespace light_test;
 Scene highlight_room() {
   Scene s;
   const int dark = add_material(s, lambertian({0.1f, 0.1f, 0.1f}));
-  add_quad(s, {-2, 0, 2}, {4, 0, 0}, {0, 0, -4}, dark);    // floor, faces +y
+  add_quad(s, {-2, 0, 2}, {4, 0, 0}, {0, 0, -4}, dark);     // floor, faces +y
   add_quad(s, {-2, 0, -1.5f}, {4, 0, 0}, {0, 3, 0}, dark);  // back wall, faces +z
   Material chrome;
   chrome.base_color = {0.95f, 0.93f, 0.9f};
@@ -40,11 +40,14 @@ Scene highlight_room() {
   return s;
 }
 
-RenderSettings bdpt_settings(uint64_t seed, int spp, bool manifold) {
-  RenderSettings s = settings(Integrator::Bdpt, seed, spp);
+RenderSettings joins_settings(Integrator integrator, uint64_t seed, int spp, bool manifold) {
+  RenderSettings s = settings(integrator, seed, spp);
   s.max_depth = 3;
   s.manifold_joins = manifold;
   return s;
+}
+RenderSettings bdpt_settings(uint64_t seed, int spp, bool manifold) {
+  return joins_settings(Integrator::Bdpt, seed, spp, manifold);
 }
 
 // The joins end at each camera's own vertex: a front-plane point of the double Gauss, a point
@@ -62,7 +65,8 @@ TEST_P(ManifoldJoinsThrough, ConvergeToThePathTracersImageAndQuietTheReflections
   const Camera camera = GetParam().make();
   constexpr int kSeeds = 16;
   auto blocks = [&](const std::function<RenderSettings(uint64_t)>& s) {
-    return test::render_blocks(kSeeds, 5100, kBlock, [&](uint64_t seed) { return render_image(accel, camera, s(seed)).image; });
+    return test::render_blocks(kSeeds, 5100, kBlock,
+                               [&](uint64_t seed) { return render_image(accel, camera, s(seed)).image; });
   };
   // 128 spp per seed: one block holds the lamp seen in the glass by way of the chrome, which
   // the highlights join finds at every light path (TwoReflections) and the path tracer only by
@@ -77,17 +81,24 @@ TEST_P(ManifoldJoinsThrough, ConvergeToThePathTracersImageAndQuietTheReflections
   });
   const test::BlockStats with = blocks([](uint64_t seed) { return bdpt_settings(seed, 8, true); });
   const test::BlockStats without = blocks([](uint64_t seed) { return bdpt_settings(seed, 8, false); });
+  // Light tracing has the same joins beside its camera paths (render/integrator.h).
+  const test::BlockStats light_with =
+      blocks([](uint64_t seed) { return joins_settings(Integrator::Light, seed, 16, true); });
+  const test::BlockStats light_without =
+      blocks([](uint64_t seed) { return joins_settings(Integrator::Light, seed, 16, false); });
   size_t brightest = 0;
   for (size_t b = 0; b < path.mean.size(); ++b) {
-    EXPECT_LT(std::abs(test::block_z(with, path, b)), 4.5)
-        << "block " << b << ": path " << path.mean[b] << " +- " << path.stderr_[b] << ", bdpt " << with.mean[b] << " +- "
-        << with.stderr_[b];
+    for (const auto& [name, other] : {std::pair{"bdpt", &with}, {"light", &light_with}})
+      EXPECT_LT(std::abs(test::block_z(*other, path, b)), 4.5)
+          << "block " << b << ": path " << path.mean[b] << " +- " << path.stderr_[b] << ", " << name << " "
+          << other->mean[b] << " +- " << other->stderr_[b];
     if (path.mean[b] > path.mean[brightest]) brightest = b;
   }
   // The block with the lamp's reflection in the chrome: the joins find it at every sample.
-  EXPECT_LT(with.stderr_[brightest], 0.5 * without.stderr_[brightest])
-      << "block " << brightest << ": " << with.mean[brightest] << " +- " << with.stderr_[brightest] << " against "
-      << without.mean[brightest] << " +- " << without.stderr_[brightest] << " without the joins";
+  for (const auto& [name, on, off] : {std::tuple{"bdpt", &with, &without}, {"light", &light_with, &light_without}})
+    EXPECT_LT(on->stderr_[brightest], 0.5 * off->stderr_[brightest])
+        << name << ", block " << brightest << ": " << on->mean[brightest] << " +- " << on->stderr_[brightest]
+        << " against " << off->mean[brightest] << " +- " << off->stderr_[brightest] << " without the joins";
 }
 
 // The thin lens's and the pinhole's joins through a given camera point are connect's through
@@ -173,10 +184,12 @@ TEST(ManifoldJoins, ACausticFromAMirrorCeilingConvergesToThePathTracersImage) {
     r.seed = seed;
     return render_image(accel, camera, r).image;
   });
-  const test::BlockStats with = test::render_blocks(
-      kSeeds, 5300, kBlock, [&](uint64_t seed) { return render_image(accel, camera, bdpt_settings(seed, 8, true)).image; });
-  const test::BlockStats without = test::render_blocks(
-      kSeeds, 5300, kBlock, [&](uint64_t seed) { return render_image(accel, camera, bdpt_settings(seed, 8, false)).image; });
+  const test::BlockStats with = test::render_blocks(kSeeds, 5300, kBlock, [&](uint64_t seed) {
+    return render_image(accel, camera, bdpt_settings(seed, 8, true)).image;
+  });
+  const test::BlockStats without = test::render_blocks(kSeeds, 5300, kBlock, [&](uint64_t seed) {
+    return render_image(accel, camera, bdpt_settings(seed, 8, false)).image;
+  });
   const test::BlockStats light = test::render_blocks(kSeeds, 5300, kBlock, [&](uint64_t seed) {
     RenderSettings r = settings(Integrator::Light, seed, 16);
     r.max_depth = 3;
@@ -184,7 +197,8 @@ TEST(ManifoldJoins, ACausticFromAMirrorCeilingConvergesToThePathTracersImage) {
   });
   double mean_path = 0, mean_with = 0;
   for (size_t b = 0; b < path.mean.size(); ++b) {
-    for (const auto& [name, other] : {std::pair{"bdpt", &with}, {"bdpt without the joins", &without}, {"light", &light}})
+    for (const auto& [name, other] :
+         {std::pair{"bdpt", &with}, {"bdpt without the joins", &without}, {"light", &light}})
       EXPECT_LT(std::abs(test::block_z(*other, path, b)), 4.5)
           << "block " << b << ": path " << path.mean[b] << " +- " << path.stderr_[b] << ", " << name << " "
           << other->mean[b] << " +- " << other->stderr_[b];
@@ -208,7 +222,7 @@ TEST_P(ManifoldJoinsThrough, OneOfTwoMirrorsDrawnPerVertexConvergesToThePathTrac
   mirror.metallic = 1;
   mirror.roughness = 0;
   const int chrome = add_material(s, mirror);
-  add_quad(s, {-2, 2.2f, -2}, {4, 0, 0}, {0, 0, 4}, chrome);  // ceiling, faces -y
+  add_quad(s, {-2, 2.2f, -2}, {4, 0, 0}, {0, 0, 4}, chrome);     // ceiling, faces -y
   add_quad(s, {-2, 0, -1.2f}, {4, 0, 0}, {0, 2.2f, 0}, chrome);  // back wall, faces +z
   Material lamp;
   lamp.base_color = {0, 0, 0};
@@ -227,49 +241,48 @@ TEST_P(ManifoldJoinsThrough, OneOfTwoMirrorsDrawnPerVertexConvergesToThePathTrac
     r.seed = seed;
     return render_image(accel, camera, r).image;
   });
-  const test::BlockStats with = test::render_blocks(
-      kSeeds, 5500, kBlock, [&](uint64_t seed) {
-    RenderSettings r = bdpt_settings(seed, 16, true);
-    r.max_depth = 4;
-    return render_image(accel, camera, r).image;
-  });
-  double mean_path = 0, mean_with = 0;
+  const auto with_joins = [&](Integrator integrator, int spp) {
+    return test::render_blocks(kSeeds, 5500, kBlock, [&](uint64_t seed) {
+      RenderSettings r = joins_settings(integrator, seed, spp, true);
+      r.max_depth = 4;
+      return render_image(accel, camera, r).image;
+    });
+  };
+  // Light tracing's camera share runs the same caustic joins (render/integrator.h).
+  const test::BlockStats with = with_joins(Integrator::Bdpt, 16), light = with_joins(Integrator::Light, 32);
+  double mean_path = 0, mean_with = 0, mean_light = 0;
   for (size_t b = 0; b < path.mean.size(); ++b) {
-    EXPECT_LT(std::abs(test::block_z(with, path, b)), 4.5)
-        << "block " << b << ": path " << path.mean[b] << " +- " << path.stderr_[b] << ", bdpt " << with.mean[b] << " +- "
-        << with.stderr_[b];
+    for (const auto& [name, other] : {std::pair{"bdpt", &with}, {"light", &light}})
+      EXPECT_LT(std::abs(test::block_z(*other, path, b)), 4.5)
+          << "block " << b << ": path " << path.mean[b] << " +- " << path.stderr_[b] << ", " << name << " "
+          << other->mean[b] << " +- " << other->stderr_[b];
     mean_path += path.mean[b];
     mean_with += with.mean[b];
+    mean_light += light.mean[b];
   }
   EXPECT_GT(mean_path, 0.0);
   EXPECT_NEAR(mean_with / mean_path, 1.0, 0.03);
+  EXPECT_NEAR(mean_light / mean_path, 1.0, 0.03);
 }
 
 TEST_P(ManifoldJoinsThrough, OneAndTwoThreadsGiveBitIdenticalImages) {
   const Scene scene = highlight_room();
   const Accel accel(scene);
   const Camera camera = GetParam().make();
-  RenderSettings one = bdpt_settings(3, 4, true), two = one;
-  one.threads = 1;
-  two.threads = 2;
-  const RenderResult a = render_image(accel, camera, one), b = render_image(accel, camera, two);
-  ASSERT_EQ(a.image.width, b.image.width);
-  size_t differing = 0;
-  for (int y = 0; y < kSize; ++y)
-    for (int x = 0; x < kSize; ++x) {
-      const Rgb& p = a.image.at(x, y);
-      const Rgb& q = b.image.at(x, y);
-      differing += (std::memcmp(&p, &q, sizeof p) != 0);
-    }
-  EXPECT_EQ(differing, 0u);
-  // The joins changed the image: it differs from bdpt without them.
-  RenderSettings off = one;
-  off.manifold_joins = false;
-  const RenderResult c = render_image(accel, camera, off);
-  size_t changed = 0;
-  for (int y = 0; y < kSize; ++y)
-    for (int x = 0; x < kSize; ++x) changed += std::memcmp(&a.image.at(x, y), &c.image.at(x, y), sizeof(Rgb)) != 0;
-  EXPECT_GT(changed, 0u);
+  for (const Integrator integrator : {Integrator::Bdpt, Integrator::Light}) {
+    SCOPED_TRACE(integrator == Integrator::Bdpt ? "bdpt" : "light");
+    RenderSettings one = joins_settings(integrator, 3, 4, true), two = one;
+    one.threads = 1;
+    two.threads = 2;
+    const RenderResult a = render_image(accel, camera, one), b = render_image(accel, camera, two);
+    ASSERT_EQ(a.image.width, b.image.width);
+    EXPECT_EQ(differing_pixels(a.image, b.image), 0u);
+    // The joins changed the image: it differs from bdpt without them.
+    RenderSettings off = one;
+    off.manifold_joins = false;
+    const RenderResult c = render_image(accel, camera, off);
+    EXPECT_GT(differing_pixels(a.image, c.image), 0u);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(
