@@ -44,40 +44,48 @@ SurfaceInteraction seen_from(const SurfaceInteraction& si, Vec3f toward_camera) 
   return s;
 }
 
-// The lamp seen directly: area light point y joined to the camera through the lens (bdpt's
-// s = 1, t = 1 join), weighted by the power heuristic against the camera path that hits it
-// (integrator.cpp's camera_share_against_lamp_join). Its contribution per unit area of y is
-// L_e cos θ_y times the film weight of the connection (camera_importance.h), over pdf_y.
-void join_lamp_point(const LightTracer& tr, const LightOrigin& y, Vec2d u, double wavelength_nm,
-                     std::vector<FilmSplat>* splats, LightPathStats* stats) {
-  ++stats->joins;
-  const std::optional<CameraConnection> c = tr.camera.connect(y.position, u, wavelength_nm);
-  if (!c) return;
-  ++stats->joins_passed;
-  // (The lamp's emitting side is the one the camera sees of it.)
-  const Rgb le = tr.lights.emitted_from(y, c->direction, c->distance);
-  if (is_black(le)) return;
-  ++stats->scene_rays;
-  if (tr.accel.occluded(Ray3f{offset_ray_origin(y.position, y.normal, c->direction), c->direction, 0.0f,
-                              c->distance * (1.0f - kShadowRayShortening)},
-                        Visibility::TowardCamera))
-    return;
-  const double cos_y = std::abs(double(dot(c->direction, y.normal)));
-  double w = 1;
-  if (c->pdf_direction > 0) {
-    // The camera's density of the same path per unit area of y (its direction's density,
-    // to area by cos θ_y / r^2) against the light's.
-    const double p_camera = c->pdf_direction * cos_y / (double(c->distance) * double(c->distance));
-    const double p_light = double(y.pdf);
-    w = p_light * p_light / (p_light * p_light + p_camera * p_camera);
-  }
-  splats->push_back({c->raster, le * float(cos_y * c->weight / double(y.pdf) * w)});
-}
-
 }  // namespace
 
+void add_lamp_point_join_requests(const LampPointJoins& joins, std::vector<CameraImportance::JoinRequest>* requests) {
+  if (joins.lamp) requests->push_back({.point = joins.y.position, .u = joins.u_lamp, .wavelength_nm = joins.wavelength_nm});
+  if (joins.highlight) requests->push_back(joins.highlight->request);
+}
+
+void splat_lamp_point_joins(const LightTracer& tr, const LampPointJoins& joins,
+                            std::span<const std::optional<CameraConnection>> connections, std::vector<FilmSplat>* splats,
+                            LightPathStats* stats) {
+  size_t next = 0;
+  if (joins.lamp) {
+    ++stats->joins;
+    if (const std::optional<CameraConnection>& c = connections[next++]) {
+      ++stats->joins_passed;
+      const LightOrigin& y = joins.y;
+      // (The lamp's emitting side is the one the camera sees of it.)
+      const Rgb le = tr.lights.emitted_from(y, c->direction, c->distance);
+      ++stats->scene_rays;
+      if (!is_black(le) &&
+          !tr.accel.occluded(Ray3f{offset_ray_origin(y.position, y.normal, c->direction), c->direction, 0.0f,
+                                   c->distance * (1.0f - kShadowRayShortening)},
+                             Visibility::TowardCamera)) {
+        const double cos_y = std::abs(double(dot(c->direction, y.normal)));
+        double w = 1;
+        if (c->pdf_direction > 0) {
+          // The camera's density of the same path per unit area of y (its direction's
+          // density, to area by cos θ_y / r^2) against the light's.
+          const double p_camera = c->pdf_direction * cos_y / (double(c->distance) * double(c->distance));
+          const double p_light = double(y.pdf);
+          w = p_light * p_light / (p_light * p_light + p_camera * p_camera);
+        }
+        splats->push_back({c->raster, le * float(cos_y * c->weight / double(y.pdf) * w)});
+      }
+    }
+  }
+  if (joins.highlight) ManifoldJoins::splat_highlight(*joins.highlight, connections[next++], splats);
+}
+
 void trace_light_path(const LightTracer& tr, Sampler& sampler, double wavelength_nm, std::vector<FilmSplat>* splats,
-                      LightPathStats* stats) {
+                      LightPathStats* stats, LampPointJoins* lamp_point_joins) {
+  *lamp_point_joins = LampPointJoins{};
   const Vec2f u_select = sampler.get_2d();
   const Vec2f u_position = sampler.get_2d();
   const Vec2f u_direction = sampler.get_2d();
@@ -101,16 +109,15 @@ void trace_light_path(const LightTracer& tr, Sampler& sampler, double wavelength
   } else {
     const std::optional<LightOrigin> origin = tr.lights.sample_origin(u_select.x, u_position);
     if (!origin) return;
-    if (tr.join_lamps && !origin->punctual && tr.max_depth >= 1) join_lamp_point(tr, *origin, u_lamp, wavelength_nm, splats, stats);
+    LampPointJoins& lamp = *lamp_point_joins;
+    lamp.y = *origin;
+    lamp.u_lamp = u_lamp;
+    lamp.wavelength_nm = wavelength_nm;
+    lamp.lamp = tr.join_lamps && !origin->punctual && tr.max_depth >= 1;
     // The highlights join: camera <- a specular chain <- this point (at least two vertices
     // after the camera; the join checks each chain's length).
     if (tr.manifold && tr.max_depth >= 2 && !origin->punctual)
-      if (const std::optional<ManifoldJoins::HighlightJoin> h =
-              tr.manifold->draw_highlight(*origin, u_highlight, wavelength_nm, tr.max_depth)) {
-        std::optional<CameraConnection> c;
-        tr.camera.connect_batch(std::span(&h->request, 1), std::span(&c, 1));
-        ManifoldJoins::splat_highlight(*h, c, splats);
-      }
+      lamp.highlight = tr.manifold->draw_highlight(*origin, u_highlight, wavelength_nm, tr.max_depth);
     if (tr.max_depth < 3) return;
     const std::optional<LightDirection> dir = tr.lights.sample_direction(*origin, u_direction);
     if (!dir) return;

@@ -25,17 +25,19 @@
 // (k >= 2), (BSDF lobe, roulette), BSDF direction.
 #pragma once
 #include <cstdint>
+#include <optional>
+#include <span>
 #include <vector>
 
 #include "camera/camera_importance.h"
 #include "core/rng.h"
+#include "render/film_splat.h"
 #include "render/lights.h"
+#include "render/manifold_joins.h"
 #include "render/materials.h"
 #include "scene/accel.h"
 
 namespace lr {
-
-class ManifoldJoins;
 
 struct LightTracer {
   const Accel& accel;
@@ -53,22 +55,31 @@ struct LightTracer {
   bool join_lamps = false;
 };
 
-// One join of a light-path vertex to the camera: `value` is the integral over the pixel at
-// `raster` of the film value it adds (film value times pixel area, px^2) for this one path.
-struct FilmSplat {
-  Vec2d raster;
-  Rgb value;
+// The joins of a light path's first vertex, a point y of an area light, to the camera: the
+// lamp seen directly (join_lamps: bdpt's s = 1, t = 1 join, weighted by the power heuristic
+// against the camera rays that hit the lamp, integrator.h) and the highlights join (with
+// manifold joins). trace_light_path draws them; the caller traces the joins of many light
+// paths through the lens together (add_lamp_point_join_requests, then
+// CameraImportance::connect_batch: the batched lens trace is several times cheaper per ray)
+// and splats them (splat_lamp_point_joins). The lamp join's estimate is
+// L_e(y -> p) |cos θ_y| W / pdf_y, W the connection's film weight (camera_importance.h).
+struct LampPointJoins {
+  bool lamp = false;  // the lamp join is drawn
+  LightOrigin y;
+  Vec2d u_lamp{0, 0};  // its lens sample
+  double wavelength_nm = kWavelengthD_nm;
+  std::optional<ManifoldJoins::HighlightJoin> highlight;
 };
+void add_lamp_point_join_requests(const LampPointJoins& joins, std::vector<CameraImportance::JoinRequest>* requests);
+// connections: the answers to those requests, in their order.
+void splat_lamp_point_joins(const LightTracer& tracer, const LampPointJoins& joins,
+                            std::span<const std::optional<CameraConnection>> connections, std::vector<FilmSplat>* splats,
+                            LightPathStats* stats);
 
-struct LightPathStats {
-  uint64_t scene_rays = 0;    // Embree queries: path segments and the joins' shadow rays
-  uint64_t joins = 0;         // vertices joined to the camera (a lens point drawn)
-  uint64_t joins_passed = 0;  // joins whose ray passed the lens and landed on the film
-};
-
-// Traces one light path at wavelength_nm (the spectral camera's; else the d line) and
-// appends its camera joins to *splats.
+// Traces one light path at wavelength_nm (the spectral camera's; else the d line), appends
+// its joins of later vertices to the camera to *splats, and leaves its lamp point's joins in
+// *lamp_point_joins (above).
 void trace_light_path(const LightTracer& tracer, Sampler& sampler, double wavelength_nm, std::vector<FilmSplat>* splats,
-                      LightPathStats* stats);
+                      LightPathStats* stats, LampPointJoins* lamp_point_joins);
 
 }  // namespace lr

@@ -28,7 +28,7 @@
 #include <vector>
 
 #include "camera/camera_importance.h"
-#include "render/light_tracer.h"
+#include "render/film_splat.h"
 #include "render/lights.h"
 #include "render/manifold.h"
 #include "render/materials.h"

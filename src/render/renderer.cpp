@@ -127,10 +127,34 @@ class TileRenderer {
   // pair with its own seed, so that passes, shards and threads see the same paths. Its joins
   // go to *splats, each divided by width x height: with width x height x spp light paths in
   // all, a pixel's value sum then gains spp times the light tracer's share of its mean film
-  // value, as the camera samples' sums hold spp times theirs.
-  void render_light_paths(const TileRect& rect, SampleRange samples, std::vector<FilmSplat>& splats,
-                          RenderStats& c) const {
-    std::vector<FilmSplat> path_splats;
+  // value, as the camera samples' sums hold spp times theirs. The joins of the paths' lamp
+  // points (light_tracer.h) go through the lens kCameraRayBatch paths at a time; the splats'
+  // order does not matter to the fixed-point sums.
+  void render_light_paths(const TileRect& rect, SampleRange samples, std::vector<FilmSplat>& splats, RenderStats& c) const {
+    LightPathBatch batch;
+    int pending = 0;
+    const auto finish_lamp_point_joins = [&] {
+      batch.requests.clear();
+      for (int k = 0; k < pending; ++k) {
+        batch.first[size_t(k)] = batch.requests.size();
+        add_lamp_point_join_requests(batch.lamp_points[size_t(k)], &batch.requests);
+      }
+      batch.first[size_t(pending)] = batch.requests.size();
+      batch.connections.resize(batch.requests.size());
+      m_importance.connect_batch(batch.requests, batch.connections);
+      for (int k = 0; k < pending; ++k) {
+        batch.path_splats.clear();
+        LightPathStats ls;
+        const size_t first = batch.first[size_t(k)], count = batch.first[size_t(k) + 1] - first;
+        splat_lamp_point_joins(m_light_tracer, batch.lamp_points[size_t(k)],
+                               std::span(batch.connections.data() + first, count), &batch.path_splats, &ls);
+        c.scene_rays += ls.scene_rays;
+        c.camera_joins += ls.joins;
+        c.camera_joins_passed += ls.joins_passed;
+        add_splats(batch.path_splats, batch.film_weights[size_t(k)], splats, c);
+      }
+      pending = 0;
+    };
     for (int y = rect.y0; y < rect.y1; ++y)
       for (int x = rect.x0; x < rect.x1; ++x)
         for (uint32_t s = samples.begin; s < samples.end; ++s) {
@@ -143,14 +167,18 @@ class TileRenderer {
             wavelength_nm = ws.wavelength_nm;
             film_weight = ws.film_weight;
           }
-          path_splats.clear();
+          batch.path_splats.clear();
           LightPathStats ls;
-          trace_light_path(m_light_tracer, sampler, wavelength_nm, &path_splats, &ls);
+          trace_light_path(m_light_tracer, sampler, wavelength_nm, &batch.path_splats, &ls,
+                           &batch.lamp_points[size_t(pending)]);
           c.scene_rays += ls.scene_rays;
           c.camera_joins += ls.joins;
           c.camera_joins_passed += ls.joins_passed;
-          add_splats(path_splats, film_weight, splats, c);
+          add_splats(batch.path_splats, film_weight, splats, c);
+          batch.film_weights[size_t(pending)] = film_weight;
+          if (++pending == kCameraRayBatch) finish_lamp_point_joins();
         }
+    finish_lamp_point_joins();
   }
 
  private:
@@ -414,6 +442,15 @@ class TileRenderer {
   LightTracer m_light_tracer;
   std::optional<ManifoldJoins> m_manifold;
   BidirectionalTracer m_bidirectional;
+  // Light tracing: a batch of light paths' lamp-point joins (render_light_paths).
+  struct LightPathBatch {
+    std::array<LampPointJoins, kCameraRayBatch> lamp_points;
+    std::array<Vec3f, kCameraRayBatch> film_weights;
+    std::array<size_t, kCameraRayBatch + 1> first;
+    std::vector<CameraImportance::JoinRequest> requests;
+    std::vector<std::optional<CameraConnection>> connections;
+    std::vector<FilmSplat> path_splats;
+  };
   std::optional<AovRecorder> m_aovs;
   Vec2d m_centre;
   double m_bin_scale2 = 0;  // (survival bins per pixel of radius)^2
