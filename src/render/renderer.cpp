@@ -148,9 +148,7 @@ class TileRenderer {
         const size_t first = batch.first[size_t(k)], count = batch.first[size_t(k) + 1] - first;
         splat_lamp_point_joins(m_light_tracer, batch.lamp_points[size_t(k)],
                                std::span(batch.connections.data() + first, count), &batch.path_splats, &ls);
-        c.scene_rays += ls.scene_rays;
-        c.camera_joins += ls.joins;
-        c.camera_joins_passed += ls.joins_passed;
+        add_light_path_stats(ls, c);
         add_splats(batch.path_splats, batch.film_weights[size_t(k)], splats, c);
       }
       pending = 0;
@@ -171,9 +169,7 @@ class TileRenderer {
           LightPathStats ls;
           trace_light_path(m_light_tracer, sampler, wavelength_nm, &batch.path_splats, &ls,
                            &batch.lamp_points[size_t(pending)]);
-          c.scene_rays += ls.scene_rays;
-          c.camera_joins += ls.joins;
-          c.camera_joins_passed += ls.joins_passed;
+          add_light_path_stats(ls, c);
           add_splats(batch.path_splats, film_weight, splats, c);
           batch.film_weights[size_t(pending)] = film_weight;
           if (++pending == kCameraRayBatch) finish_lamp_point_joins();
@@ -360,9 +356,7 @@ class TileRenderer {
       splat_camera_joins(m_bidirectional, chunk.light_subpaths[size_t(k)],
                          std::span(chunk.joins).subspan(first, chunk.join_first[size_t(k) + 1] - first),
                          wavelength_of(chunk, k), &chunk.path_splats, &ls);
-      c.scene_rays += ls.scene_rays;
-      c.camera_joins += ls.joins;
-      c.camera_joins_passed += ls.joins_passed;
+      add_light_path_stats(ls, c);
       add_splats(chunk.path_splats, film_weight_of(chunk, k), splats, c);
     }
   }
@@ -388,6 +382,12 @@ class TileRenderer {
   }
 
   // A light path's joins into *splats, each divided by width x height (render_light_paths).
+  static void add_light_path_stats(const LightPathStats& ls, RenderStats& c) {
+    c.scene_rays += ls.scene_rays;
+    c.camera_joins += ls.joins;
+    c.camera_joins_passed += ls.joins_passed;
+  }
+
   void add_splats(std::vector<FilmSplat>& path_splats, Vec3f film_weight, std::vector<FilmSplat>& splats,
                   RenderStats& c) const {
     const float inv_pixels = float(1.0 / (double(m_settings.width) * double(m_settings.height)));
