@@ -4,9 +4,9 @@
 #include <array>
 #include <cmath>
 
+#include "camera/camera_importance.h"
 #include "core/error.h"
 #include "core/sampling.h"
-#include "camera/camera_importance.h"
 #include "render/manifold_joins.h"
 
 namespace lr {
@@ -70,7 +70,7 @@ struct JoinHistory {
   const CameraRayMade* made = nullptr;  // the path's camera ray
   bool all_delta = true;  // every vertex so far scattered by a delta lobe
   int delta_run = 0;      // the delta vertices just before the current one
-  // The latest two vertices (last[1] the latest): position, geometric normal, placement.
+  // The latest two vertices (index 1 the latest): position, geometric normal, placement.
   Vec3f positions[2], normals[2];
   uint32_t instances[2] = {0, 0};
   int z_vertex = 0;  // 0: none
@@ -168,7 +168,8 @@ void draw_vertex_dimensions(std::span<Sampler* const> samplers, std::span<const 
 // Adds what the hit emits, draws the vertex's light sample and BSDF sample, and leaves the
 // continuation in p.ray (p.continues). Returns whether the light sample waits on *shadow:
 // if that ray is not blocked, p.radiance += p.nee_product * p.nee_scale.
-// history: beside light tracing with manifold joins, the path's JoinHistory; else null.
+// history: beside light tracing with joins (the lamp join, the manifold joins), the path's
+// JoinHistory; else null.
 template <bool kGlass, bool kBesideLightTracing>
 bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<Hit>& hit, int vertex,
                        const VertexDraws& draws, Ray3f* shadow, JoinHistory* history) {
@@ -343,7 +344,7 @@ void trace_paths_in(const PathTracer& tr, std::span<const Ray3f> camera_rays,
   const size_t n = camera_rays.size();
   LR_CHECK(n <= kPathWavefrontMax && first_hits.size() == n && samplers.size() == n && radiance.size() == n);
   std::array<PathState, kPathWavefrontMax> paths;
-  // Beside light tracing, the manifold joins' bookkeeping (none for the plain path tracer).
+  // Beside light tracing, the joins' bookkeeping (none for the plain path tracer).
   std::conditional_t<kBesideLightTracing, std::array<JoinHistory, kPathWavefrontMax>, NoJoinHistories> histories;
   const bool with_joins = kBesideLightTracing && (tr.manifold || tr.lamp_join_camera);
   if constexpr (kBesideLightTracing) {
