@@ -9,18 +9,18 @@
 #include <numbers>
 #include <vector>
 
+#include "block_stats.h"
 #include "camera/camera_factory.h"
 #include "camera/camera_importance.h"
 #include "core/rng.h"
 #include "lens_files/lens_file.h"
 #include "lens_files/table_file.h"
+#include "light_scenes.h"
 #include "optics/lens_analysis.h"
 #include "optics/lens_system.h"
 #include "pupils/entrance_pupil.h"
 #include "render/renderer.h"
 #include "scene/accel.h"
-#include "block_stats.h"
-#include "light_scenes.h"
 #include "test_scenes.h"
 
 namespace lr {
@@ -33,11 +33,17 @@ using test::lambertian;
 using test::make_pinhole;
 using namespace light_test;
 
-TEST(LightTracing, ConvergesToThePathTracersImageThroughAPinhole) { expect_same_image(Integrator::Light, make_pinhole(kFrom, kAt, 0.45, kSize, kSize), 8, 8); }
+TEST(LightTracing, ConvergesToThePathTracersImageThroughAPinhole) {
+  expect_same_image(Integrator::Light, make_pinhole(kFrom, kAt, 0.45, kSize, kSize), 8, 8);
+}
 
-TEST(LightTracing, ConvergesToThePathTracersImageThroughAThinLens) { expect_same_image(Integrator::Light, thin_lens_camera(), 8, 8); }
+TEST(LightTracing, ConvergesToThePathTracersImageThroughAThinLens) {
+  expect_same_image(Integrator::Light, thin_lens_camera(), 8, 8);
+}
 
-TEST(LightTracing, ConvergesToThePathTracersImageThroughTheDoubleGauss) { expect_same_image(Integrator::Light, realistic_camera(), 8, 16); }
+TEST(LightTracing, ConvergesToThePathTracersImageThroughTheDoubleGauss) {
+  expect_same_image(Integrator::Light, realistic_camera(), 8, 16);
+}
 
 TEST(LightTracing, MirrorGlassAndEnvironmentConvergeThroughAThinLens) {
   expect_same_image(Integrator::Light, thin_lens_camera(), 16, 16, specular_room());
@@ -50,7 +56,8 @@ TEST(LightTracing, MirrorGlassAndEnvironmentConvergeThroughTheDoubleGauss) {
 // A patent lens with its glasses' dispersion (the spectral camera: each path at its own
 // wavelength, the lens traced at it both ways) behind a 6-blade iris at f/2.8.
 TEST(LightTracing, ConvergesThroughADispersivePatentLensBehindASixBladeIris) {
-  auto lens = std::make_shared<LensSystem>(load_lens_file("lenses/patents/1953-angenieux-double-gauss-us2701982.dat"), 60.0);
+  auto lens =
+      std::make_shared<LensSystem>(load_lens_file("lenses/patents/1953-angenieux-double-gauss-us2701982.dat"), 60.0);
   ASSERT_TRUE(lens->is_dispersive());
   lens->set_film_distance_mm(film_distance_for_focus(*lens, 3.5));
   lens->set_stop_diameter_mm(stop_diameter_for_f_number(*lens, 2.8));
@@ -58,7 +65,8 @@ TEST(LightTracing, ConvergesThroughADispersivePatentLensBehindASixBladeIris) {
   FilmGeometry film;
   film.width_px = film.height_px = kSize;
   film.diagonal_mm = 50;
-  RealisticCamera camera = make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::RearElement);
+  RealisticCamera camera =
+      make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::RearElement);
   add_entrance_pupil_bounds(camera);
   ASSERT_TRUE(camera.spectral);
   // The path tracer at 64 spp: its caustics in this room put its image mean 2.5% (one
@@ -87,8 +95,9 @@ Scene flare_scene() {
   mirror.base_color = {1, 1, 1};
   mirror.metallic = 1;
   mirror.roughness = 0;
-  add_quad(s, {-1.1f, 2.1f, -2}, {0.5f, 0, 0}, {0, 0.5f, 0}, add_material(s, lambertian({0.8f, 0.8f, 0.8f})));  // card, faces +z
-  add_quad(s, {-3, 4, -3}, {6, 0, 0}, {0, 0, 6}, add_material(s, mirror));  // ceiling, faces -y
+  add_quad(s, {-1.1f, 2.1f, -2}, {0.5f, 0, 0}, {0, 0.5f, 0},
+           add_material(s, lambertian({0.8f, 0.8f, 0.8f})));                    // card, faces +z
+  add_quad(s, {-3, 4, -3}, {6, 0, 0}, {0, 0, 6}, add_material(s, mirror));      // ceiling, faces -y
   add_quad(s, {-1.5f, 3, 3.3f}, {3, 0, 0}, {0, 0, -3}, add_material(s, lamp));  // faces +y, toward the mirror
   return s;
 }
@@ -101,8 +110,8 @@ RealisticCamera flare_camera(int reflections) {
   film.width_px = kSize;
   film.height_px = kSize;
   film.diagonal_mm = 30;
-  RealisticCamera camera =
-      make_realistic_camera(Mat4::look_at({0, 1.5, 3.5}, {-0.2, 1.8, -2}, {0, 1, 0}), lens, film, LensSampling::RearElement);
+  RealisticCamera camera = make_realistic_camera(Mat4::look_at({0, 1.5, 3.5}, {-0.2, 1.8, -2}, {0, 1, 0}), lens, film,
+                                                 LensSampling::RearElement);
   add_entrance_pupil_bounds(camera);
   return camera;
 }
@@ -174,8 +183,10 @@ TEST(LightTracing, ALampSeenDirectlyIsJoinedToTheCameraAndMatchesThePathTracer) 
   const Scene scene = lamp_in_view_scene({-0.66f, 0.87f, -2}, 0.1f);
   const Accel accel(scene);
   constexpr int kSeeds = 16;
-  for (const auto& [name, camera] : {std::pair{"double Gauss", Camera{realistic_camera()}}, {"thin lens", Camera{thin_lens_camera()}}}) {
-    SCOPED_TRACE(name);
+  for (const auto& named :
+       {std::pair{"double Gauss", Camera{realistic_camera()}}, {"thin lens", Camera{thin_lens_camera()}}}) {
+    SCOPED_TRACE(named.first);
+    const Camera& camera = named.second;  // (a structured binding: clang 14 cannot capture it)
     const auto blocks = [&](Integrator integrator, int spp) {
       return test::render_blocks(kSeeds, 9400, kBlock, [&](uint64_t seed) {
         return render_image(accel, camera, settings(integrator, seed, spp)).image;
@@ -213,8 +224,8 @@ TEST(Bdpt, GhostsOfALampInViewMatchThePathTracerWithFarLessNoise) {
   double ghost_path = 0, ghost_bdpt = 0, var_path = 0, var_bdpt = 0;
   for (size_t b = 0; b < path.mean.size(); ++b) {
     EXPECT_LT(std::abs(test::block_z(bdpt, path, b)), 4.5)
-        << "block " << b << ": path " << path.mean[b] << " +- " << path.stderr_[b] << ", bdpt " << bdpt.mean[b] << " +- "
-        << bdpt.stderr_[b];
+        << "block " << b << ": path " << path.mean[b] << " +- " << path.stderr_[b] << ", bdpt " << bdpt.mean[b]
+        << " +- " << bdpt.stderr_[b];
     if (direct.mean[b] > 0) continue;
     ++ghost_blocks;
     ghost_path += path.mean[b], ghost_bdpt += bdpt.mean[b];
@@ -245,8 +256,8 @@ void expect_point_light_and_its_mirror_image(Integrator integrator) {
   mirror.metallic = 1;
   mirror.roughness = 0;
   const int ceiling = add_material(s, mirror);
-  add_quad(s, {-30, 0, 30}, {60, 0, 0}, {0, 0, -60}, floor);                // faces +y
-  add_quad(s, {-30, kCeiling, -30}, {60, 0, 0}, {0, 0, 60}, ceiling);       // faces -y
+  add_quad(s, {-30, 0, 30}, {60, 0, 0}, {0, 0, -60}, floor);           // faces +y
+  add_quad(s, {-30, kCeiling, -30}, {60, 0, 0}, {0, 0, 60}, ceiling);  // faces -y
   PunctualLight point;
   point.type = PunctualLight::Type::Point;
   point.intensity = kIntensity;
@@ -330,7 +341,9 @@ void expect_sun_off_a_mirror_floor(Integrator integrator) {
   EXPECT_EQ(path_rendered, 0.0);
 }
 
-TEST(LightTracing, SunReflectedByAMirrorFloorLightsACeilingFromBelow) { expect_sun_off_a_mirror_floor(Integrator::Light); }
+TEST(LightTracing, SunReflectedByAMirrorFloorLightsACeilingFromBelow) {
+  expect_sun_off_a_mirror_floor(Integrator::Light);
+}
 TEST(Bdpt, SunReflectedByAMirrorFloorLightsACeilingFromBelow) { expect_sun_off_a_mirror_floor(Integrator::Bdpt); }
 
 // The join to the realistic camera measures the solid angle of the entrance pupil: from a
@@ -560,7 +573,8 @@ TEST(LightTracing, EntrancePupilBoundsHoldEveryPassingPoint) {
           // its density there is infinite: it never draws it).
           outside += !std::isfinite(bounded.pdf_direction(j->camera_point, y, kWavelengthD_nm));
         }
-        if (const auto j = bounded.connect(y, {rng.next_double(), rng.next_double()}, kWavelengthD_nm)) sum_bounded += j->weight;
+        if (const auto j = bounded.connect(y, {rng.next_double(), rng.next_double()}, kWavelengthD_nm))
+          sum_bounded += j->weight;
       }
       if (passed < 50) continue;  // (nothing of this point reaches the film)
       // Each sum estimates the same integral (the film area the point's light reaches); a
@@ -605,7 +619,8 @@ TEST(LightTracing, EntrancePupilAngleBinsFromCosinesAreTheAnglesBins) {
 TEST(LightTracing, DiskIntersectionAreaIsTheLensArea) {
   for (const double d : {0.1, 1.0, 1.9}) {
     const double expected = 2 * std::acos(d / 2) - d / 2 * std::sqrt(4 - d * d);
-    EXPECT_NEAR(disk_intersection_area_mm2({{0.3, -0.2}, 1.0}, {{0.3 + d * 0.6, -0.2 + d * 0.8}, 1.0}), expected, 1e-12);
+    EXPECT_NEAR(disk_intersection_area_mm2({{0.3, -0.2}, 1.0}, {{0.3 + d * 0.6, -0.2 + d * 0.8}, 1.0}), expected,
+                1e-12);
   }
   const FrontPlaneDisk small{{0.5, 0.25}, 1.0}, large{{2.0, -0.5}, 2.0};
   constexpr int kGrid = 1000;
