@@ -26,13 +26,14 @@ target_compile_options(lr_warnings INTERFACE -Wall -Wextra $<$<CXX_COMPILER_ID:G
                                              $<$<BOOL:${LR_WERROR}>:-Werror>)
 
 # Hardening builds (issue 14; .ci/run, scripts/fuzz). LR_SANITIZE: AddressSanitizer and
-# UndefinedBehaviorSanitizer in every target, any report fatal. LR_FUZZ (clang): coverage
-# instrumentation for libFuzzer everywhere and the fuzz_NAME targets in tests/fuzz.
+# UndefinedBehaviorSanitizer in every target, any report fatal. LR_FUZZ (clang): libFuzzer's
+# coverage instrumentation in the libraries the fuzz targets reach (per library: see below)
+# and the fuzz_NAME targets in tests/fuzz.
 option(LR_SANITIZE "Build with -fsanitize=address,undefined (reports abort)" OFF)
 option(LR_FUZZ "Build the libFuzzer targets (clang)" OFF)
 if(LR_SANITIZE)
   # Line tables are all a report's stack trace needs (file:line per frame); full debug
-  # information would only make the compile and link of three trees in CI slower.
+  # information would only make the compile and link of the clang tree in CI slower.
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
                       $<IF:$<CXX_COMPILER_ID:Clang>,-gline-tables-only,-g1>)
   add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
@@ -41,7 +42,6 @@ if(LR_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "LR_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
   endif()
-  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 # The Python module (src/python, docs/python.md): a shared extension that links the static
@@ -91,6 +91,27 @@ endif()
 add_compile_definitions(LR_VERSION="${PROJECT_VERSION}")
 
 add_subdirectory(src)
+
+# libFuzzer's coverage, per library, by what the fuzzers need from it. The parsers (lens
+# files, scenes, configs, sweeps, Slurm scripts) get all of it: edge counters plus the
+# comparison and indirect-call traces that lead a fuzzer through a grammar. The lens and
+# pupil code the lens-file fuzzer reaches after parsing (LensSystem, analysis, exit-pupil
+# tables) gets edge counters only: the traces cost a call per integer comparison, which made
+# every test of a shared tree 3-4x slower (71 against 19 CPU-s for one exit-pupil test), and
+# its branches depend on the parsed numbers, not on bytes to be matched. The renderer (core,
+# camera, render, io, the scene's BVH and textures), which no fuzzer reaches, goes without.
+# So one clang tree serves both the sanitizer tests and the fuzzers (.ci/run).
+if(LR_FUZZ)
+  foreach(parser_library IN ITEMS lr_lens_files lr_app lr_lens_commands)
+    target_compile_options(${parser_library} PRIVATE -fsanitize=fuzzer-no-link)
+  endforeach()
+  set(scene_parsers load_gltf.cpp load_obj.cpp load_scene.cpp gltf_compression.cpp)
+  list(TRANSFORM scene_parsers PREPEND ${PROJECT_SOURCE_DIR}/src/scene/)
+  set_source_files_properties(${scene_parsers} DIRECTORY src/scene PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
+  foreach(analysis_library IN ITEMS lr_optics lr_pupils lr_lens_tools)
+    target_compile_options(${analysis_library} PRIVATE -fsanitize-coverage=inline-8bit-counters,pc-table)
+  endforeach()
+endif()
 
 if(LR_BUILD_TESTS)
   find_package(GTest REQUIRED)

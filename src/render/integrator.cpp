@@ -64,12 +64,11 @@ struct PathState {
 
 // Beside light tracing with joins: what a camera path's vertices so far were, for the joins'
 // strategies (integrator.h): its camera ray, the last two vertices, the run of delta vertices
-// that ends at the latest, and the caustic joins' z, the first vertex with a non-delta
-// lobe sampled, where the camera saw it through delta vertices only.
+// that ends at the latest, and the caustic joins' z, the latest vertex with a non-delta
+// lobe sampled, on a path whose first vertex scattered by a delta lobe.
 struct JoinHistory {
   const CameraRayMade* made = nullptr;  // the path's camera ray
-  bool all_delta = true;  // every vertex so far scattered by a delta lobe
-  int delta_run = 0;      // the delta vertices just before the current one
+  int delta_run = 0;                    // the delta vertices just before the current one
   // The latest two vertices (index 1 the latest): position, geometric normal, placement.
   Vec3f positions[2], normals[2];
   uint32_t instances[2] = {0, 0};
@@ -98,7 +97,8 @@ double camera_share_against_joins(const PathTracer& tr, const JoinHistory& h, co
   if (!y) return 1.0;
   // The joins check the emission toward the chain: the light point carries its radiance.
   y->radiance = le;
-  if (before_chain == 0) return tr.manifold->camera_weight(h.made->camera_point, *kind, instances, x, *y, h.made->wavelength_nm);
+  if (before_chain == 0)
+    return tr.manifold->camera_weight(h.made->camera_point, *kind, instances, x, *y, h.made->wavelength_nm);
   // (Two reflections on two objects are a highlights chain only.)
   if (*kind == ManifoldJoins::Chain::TwoReflections) return 1.0;
   return 1.0 - tr.manifold->caustic_share(h.z, h.z_in_medium, h.z_w_camera, h.z_pdf, *y, instances[0], *kind, x);
@@ -267,13 +267,19 @@ bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<H
     }
   }
 
-  // Caustic joins from a vertex the camera sees through delta vertices only, through a
-  // specular chain to a light point drawn by the light sample's numbers (bdpt.cpp's, which
-  // draws it from the s = 1 strategy's; u_choice.y, the lobe's number, picks the chain: the
-  // join's estimate is unbiased for any prefix, whatever the continuation draws).
-  const bool seen_through_delta = kBesideLightTracing && history && tr.manifold && vertex >= 2 && history->all_delta;
+  // Caustic joins from every vertex of a path whose first vertex scattered by a delta lobe,
+  // through a specular chain to a light point drawn by the light sample's numbers (bdpt.cpp's,
+  // which draws it from the s = 1 strategy's; u_choice.y, the lobe's number, picks the chain:
+  // the join's estimate is unbiased for any prefix, whatever the continuation draws). The
+  // light tracer never makes such a path (its camera join needs a first vertex that is not a
+  // delta one), so the camera's hit of the light is the only other strategy, at any depth:
+  // the caustic that a diffuse surface seen in the mirror or through the glass receives
+  // from light bounced off a wall first (camera -> glass -> glass -> floor -> wall -> mirror
+  // -> lamp) is this join's at the wall. (bdpt joins only where every vertex before z was a
+  // delta one: deeper, its connections make the path too, bdpt.cpp.)
+  const bool camera_owns_path = kBesideLightTracing && history && tr.manifold && vertex >= 2 && p.first_bounce_delta;
   if constexpr (kBesideLightTracing)
-    if (seen_through_delta && !p.in_medium && vertex + 1 < tr.max_depth && !bsdf.all_delta() &&
+    if (camera_owns_path && !p.in_medium && vertex + 1 < tr.max_depth && !bsdf.all_delta() &&
         !tr.lights.picks_distant(u_choice.x))
       if (const std::optional<LightOrigin> o = tr.lights.sample_origin(u_choice.x, u_light))
         p.radiance +=
@@ -297,15 +303,14 @@ bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<H
       h.instances[1] = si.instance;
       h.delta_run = bs->delta ? h.delta_run + 1 : 0;
       if (!bs->delta) {
-        h.z_vertex = seen_through_delta ? vertex : 0;
-        if (seen_through_delta) {
+        h.z_vertex = camera_owns_path ? vertex : 0;
+        if (camera_owns_path) {
           h.z = si;
           h.z_in_medium = p.in_medium;
           h.z_w_camera = wo;
           h.z_pdf = eval_bsdf(bsdf, bs->wi).pdf;
         }
       }
-      h.all_delta = h.all_delta && bs->delta;
     }
   p.beta *= bs->weight;
   if (kBesideLightTracing && vertex == 1) p.first_bounce_delta = bs->delta;

@@ -77,9 +77,10 @@ void trace_paths(const PathTracer& tracer, std::span<const Ray3f> camera_rays,
 // The lamp seen directly (camera -> an area light) is weighted by the power heuristic against
 // the light side's join of the lamp's point to the camera (tracer.lamp_join_camera).
 // With manifold joins (tracer.manifold) the share includes their strategies as bdpt has them
-// (bdpt.h): the caustic join at each vertex that the camera sees through delta vertices only
-// (camera -> delta ... -> z -> a specular chain -> an area light, which neither tracer finds
-// but by hitting the lamp), and the power-heuristic weight against them and against the light
+// (bdpt.h): the caustic join at each non-delta vertex z of a path whose first vertex is a
+// delta one (camera -> delta ... -> z -> a specular chain -> an area light, which neither
+// tracer finds but by hitting the lamp: bdpt joins only where every vertex before z is a
+// delta one, as its connections make the deeper paths), and the power-heuristic weight against them and against the light
 // side's highlights join (camera -> a specular chain -> an area light) of every path that
 // hits a lamp where they would have made it. made: each camera ray as the camera made it (its
 // density in those weights depends on it); read only with either kind of join.

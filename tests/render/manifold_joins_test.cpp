@@ -265,6 +265,76 @@ TEST_P(ManifoldJoinsThrough, OneOfTwoMirrorsDrawnPerVertexConvergesToThePathTrac
   EXPECT_NEAR(mean_light / mean_path, 1.0, 0.03);
 }
 
+// Light tracing's camera share joins every diffuse vertex of a path whose first vertex is a
+// delta one, not only the first (render/integrator.cpp): the light tracer never makes such a
+// path, so the camera's hit of the lamp is the only other strategy at any depth. A room whose
+// light all comes by way of a mirror strip on the ceiling (the lamp faces up inside a black
+// shade): the strip throws it onto the floor by the right wall and onto that wall, and
+// everything else, the floor and walls the camera sees in the back mirror among them, is lit
+// by that caustic after one more diffuse bounce (camera -> back mirror -> floor -> wall ->
+// strip -> lamp: the joins at the second diffuse vertex). Depth 5. Light tracing converges to
+// bdpt without the joins (whose connections make these paths; the path tracer needs 2048 spp
+// here to find the lamp by way of the strip at all), and the joins cut its noise.
+TEST(ManifoldJoins, CausticsAfterADiffuseBounceSeenInAMirrorAreJoinedAtEveryVertex) {
+  Scene s;
+  const int grey = add_material(s, lambertian({0.5f, 0.5f, 0.5f}));
+  add_quad(s, {-2, 0, 2}, {4, 0, 0}, {0, 0, -4}, grey);     // floor, faces +y
+  add_quad(s, {-2, 0, 2}, {0, 0, -4}, {0, 2.2f, 0}, grey);  // left wall, faces +x
+  add_quad(s, {2, 0, -2}, {0, 0, 4}, {0, 2.2f, 0}, grey);   // right wall, faces -x
+  Material mirror;
+  mirror.base_color = {1, 1, 1};
+  mirror.metallic = 1;
+  mirror.roughness = 0;
+  const int chrome = add_material(s, mirror);
+  add_quad(s, {0.4f, 2.2f, -2}, {0.8f, 0, 0}, {0, 0, 4}, chrome);  // ceiling strip, faces -y
+  add_quad(s, {-2, 0, -1.2f}, {4, 0, 0}, {0, 2.2f, 0}, chrome);    // back wall, faces +z
+  Material lamp;
+  lamp.base_color = {0, 0, 0};
+  lamp.emissive = {3, 3, 3};
+  lamp.double_sided = false;
+  add_quad(s, {-0.3f, 0.6f, 0.3f}, {0.6f, 0, 0}, {0, 0, -0.6f}, add_material(s, lamp));  // faces +y
+  // A black shade around the lamp, as high as it is wide: its light leaves within 45 degrees
+  // of straight up, onto the ceiling strip but onto no wall.
+  const int black = add_material(s, lambertian({0, 0, 0}));
+  add_quad(s, {0.3f, 0.6f, -0.3f}, {0, 0, 0.6f}, {0, 0.6f, 0}, black);
+  add_quad(s, {-0.3f, 0.6f, 0.3f}, {0, 0, -0.6f}, {0, 0.6f, 0}, black);
+  add_quad(s, {-0.3f, 0.6f, 0.3f}, {0.6f, 0, 0}, {0, 0.6f, 0}, black);
+  add_quad(s, {0.3f, 0.6f, -0.3f}, {-0.6f, 0, 0}, {0, 0.6f, 0}, black);
+  const Accel accel(s);
+  const Camera camera{realistic_camera()};
+  constexpr int kSeeds = 16;
+  const auto blocks = [&](Integrator integrator, int spp, bool manifold) {
+    return test::render_blocks(kSeeds, 5700, kBlock, [&](uint64_t seed) {
+      RenderSettings r = joins_settings(integrator, seed, spp, manifold);
+      r.max_depth = 5;
+      return render_image(accel, camera, r).image;
+    });
+  };
+  // The reference: bdpt without the manifold joins, whose connections make these paths (the
+  // path tracer needs 2048 spp here to find the lamp by way of the strip at all).
+  const test::BlockStats reference = blocks(Integrator::Bdpt, 32, false);
+  const test::BlockStats light = blocks(Integrator::Light, 32, true),
+                         light_alone = blocks(Integrator::Light, 32, false);
+  double mean_reference = 0, mean_light = 0, variance_reference = 0, variance_light = 0, variance_alone = 0;
+  for (size_t b = 0; b < reference.mean.size(); ++b) {
+    EXPECT_LT(std::abs(test::block_z(light, reference, b)), 4.5)
+        << "block " << b << ": bdpt " << reference.mean[b] << " +- " << reference.stderr_[b] << ", light "
+        << light.mean[b] << " +- " << light.stderr_[b];
+    mean_reference += reference.mean[b];
+    mean_light += light.mean[b];
+    variance_reference += reference.stderr_[b] * reference.stderr_[b];
+    variance_light += light.stderr_[b] * light.stderr_[b];
+    variance_alone += light_alone.stderr_[b] * light_alone.stderr_[b];
+  }
+  // The image's sum, by its own z-test (its relative standard error is about 13% here).
+  EXPECT_GT(mean_reference, 0.0);
+  EXPECT_LT(std::abs(mean_light - mean_reference), 4.5 * std::sqrt(variance_light + variance_reference))
+      << "bdpt " << mean_reference << ", light " << mean_light;
+  // The joins take the lamp found by hitting it out of the noise: a third of light tracing's
+  // variance without them at these seeds (0.44 with the joins at the first diffuse vertex only).
+  EXPECT_LT(variance_light, 0.5 * variance_alone) << variance_light << " against " << variance_alone;
+}
+
 TEST_P(ManifoldJoinsThrough, OneAndTwoThreadsGiveBitIdenticalImages) {
   const Scene scene = highlight_room();
   const Accel accel(scene);
