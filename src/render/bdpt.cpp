@@ -293,9 +293,9 @@ double mis_weight(const std::vector<PathVertex>& light, const std::vector<PathVe
 // vertex (after_last after the last) as a chain of the manifold joins does: one reflection,
 // two refractions on one mesh placement, or two reflections on two.
 bool is_chain(const std::vector<PathVertex>& path, int first, int k, Vec3f after_last, ManifoldJoins::Chain* kind) {
-  if (k < 1 || k > 2 || first < 1 || first + k > int(path.size())) return false;
-  Vec3f x[2], normals[2];
-  uint32_t instances[2];
+  if (k < 1 || k > ManifoldJoins::kMaxChainVertices || first < 1 || first + k > int(path.size())) return false;
+  Vec3f x[ManifoldJoins::kMaxChainVertices], normals[ManifoldJoins::kMaxChainVertices];
+  uint32_t instances[ManifoldJoins::kMaxChainVertices];
   for (int i = 0; i < k; ++i) {
     const PathVertex& v = path[size_t(first + i)];
     if (v.kind != Kind::Surface || !v.delta) return false;
@@ -526,9 +526,12 @@ Rgb trace_bidirectional(const BidirectionalTracer& tr, const CameraSample& camer
           y.radiance = le;
           ManifoldJoins::Chain kind;
           // camera -> a specular chain -> the light: the highlights.
-          if ((t == 3 || t == 4) && is_chain(camera, 1, t - 2, pt.si.position, &kind)) {
-            const Vec3f x[2] = {camera[1].si.position, camera[2].si.position};
-            const uint32_t instances[2] = {camera[1].si.instance, camera[2].si.instance};
+          if (t >= 3 && t - 2 <= ManifoldJoins::kMaxChainVertices &&
+              is_chain(camera, 1, t - 2, pt.si.position, &kind)) {
+            Vec3f x[ManifoldJoins::kMaxChainVertices];
+            uint32_t instances[ManifoldJoins::kMaxChainVertices];
+            for (int i = 0; i < t - 2; ++i)
+              x[i] = camera[size_t(i + 1)].si.position, instances[i] = camera[size_t(i + 1)].si.instance;
             w *= tr.manifold->camera_weight(camera[0].si.position, kind,
                                             std::span<const uint32_t>(instances, size_t(t - 2)),
                                             std::span<const Vec3f>(x, size_t(t - 2)), y, wavelength_nm);

@@ -69,9 +69,11 @@ struct PathState {
 struct JoinHistory {
   const CameraRayMade* made = nullptr;  // the path's camera ray
   int delta_run = 0;                    // the delta vertices just before the current one
-  // The latest two vertices (index 1 the latest): position, geometric normal, placement.
-  Vec3f positions[2], normals[2];
-  uint32_t instances[2] = {0, 0};
+  // The latest vertices, as many as a chain has (the last index the latest): position,
+  // geometric normal, placement.
+  static constexpr int kKept = ManifoldJoins::kMaxChainVertices;
+  Vec3f positions[kKept], normals[kKept];
+  uint32_t instances[kKept] = {};
   int z_vertex = 0;  // 0: none
   SurfaceInteraction z;
   bool z_in_medium = false;  // the segment arriving at z is inside glass
@@ -86,11 +88,12 @@ struct JoinHistory {
 double camera_share_against_joins(const PathTracer& tr, const JoinHistory& h, const SurfaceInteraction& si, Rgb le,
                                   int vertex) {
   const int k = h.delta_run;
-  if (k < 1 || k > 2) return 1.0;
+  if (k < 1 || k > JoinHistory::kKept) return 1.0;
   const int before_chain = vertex - k - 1;
   if (before_chain != 0 && before_chain != h.z_vertex) return 1.0;
-  const std::span<const Vec3f> x(h.positions + 2 - k, size_t(k)), normals(h.normals + 2 - k, size_t(k));
-  const std::span<const uint32_t> instances(h.instances + 2 - k, size_t(k));
+  const size_t first = size_t(JoinHistory::kKept - k);
+  const std::span<const Vec3f> x(h.positions + first, size_t(k)), normals(h.normals + first, size_t(k));
+  const std::span<const uint32_t> instances(h.instances + first, size_t(k));
   const std::optional<ManifoldJoins::Chain> kind = ManifoldJoins::chain_of(x, normals, instances, si.position);
   if (!kind) return 1.0;
   std::optional<LightOrigin> y = tr.lights.origin_at_hit(si.instance, si.triangle, si.position);
@@ -99,8 +102,9 @@ double camera_share_against_joins(const PathTracer& tr, const JoinHistory& h, co
   y->radiance = le;
   if (before_chain == 0)
     return tr.manifold->camera_weight(h.made->camera_point, *kind, instances, x, *y, h.made->wavelength_nm);
-  // (Two reflections on two objects are a highlights chain only.)
-  if (*kind == ManifoldJoins::Chain::TwoReflections) return 1.0;
+  // (Two reflections on two objects, and the chains reflected inside glass, are highlights
+  // chains only.)
+  if (*kind != ManifoldJoins::Chain::Reflection && *kind != ManifoldJoins::Chain::Refraction) return 1.0;
   return 1.0 - tr.manifold->caustic_share(h.z, h.z_in_medium, h.z_w_camera, h.z_pdf, *y, instances[0], *kind, x);
 }
 
@@ -295,12 +299,13 @@ bool scatter_at_vertex(const PathTracer& tr, PathState& p, const std::optional<H
   if constexpr (kBesideLightTracing)
     if (history) {
       JoinHistory& h = *history;
-      h.positions[0] = h.positions[1];
-      h.normals[0] = h.normals[1];
-      h.instances[0] = h.instances[1];
-      h.positions[1] = si.position;
-      h.normals[1] = si.geometric_normal;
-      h.instances[1] = si.instance;
+      constexpr int last = JoinHistory::kKept - 1;
+      std::copy(h.positions + 1, h.positions + JoinHistory::kKept, h.positions);
+      std::copy(h.normals + 1, h.normals + JoinHistory::kKept, h.normals);
+      std::copy(h.instances + 1, h.instances + JoinHistory::kKept, h.instances);
+      h.positions[last] = si.position;
+      h.normals[last] = si.geometric_normal;
+      h.instances[last] = si.instance;
       h.delta_run = bs->delta ? h.delta_run + 1 : 0;
       if (!bs->delta) {
         h.z_vertex = camera_owns_path ? vertex : 0;

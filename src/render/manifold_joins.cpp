@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <optional>
 
@@ -35,9 +36,43 @@ double sphere_solid_angle(Vec3d p, Vec3d centre, double radius) {
   return d2 > r2 ? 2 * std::numbers::pi * (1 - std::sqrt(1 - r2 / d2)) : 2 * std::numbers::pi;
 }
 
+using Chain = ManifoldJoins::Chain;
+
+// The chains on one object, in the order the draws run through them.
+constexpr Chain kSingleObjectChains[] = {Chain::Reflection, Chain::Refraction, Chain::InternalReflection,
+                                         Chain::TwoInternalReflections};
+
 // The share of a chain kind in an object's weight: glass throws most of its light by
-// refraction (Fresnel: some 4% reflects at normal incidence, more toward grazing).
-double kind_share(bool refracts, bool refraction) { return !refracts ? 1.0 : refraction ? 0.75 : 0.25; }
+// refraction (Fresnel: some 4% reflects at normal incidence, more toward grazing); the paths
+// reflected inside it carry a few per cent of its light, but they are where the camera finds
+// the lamp only by hitting it (its small images inside the glass), so they get a share
+// beside the others' (weights are relative: the reflection's and refraction's 1 : 3 stay).
+double kind_share(bool refracts, Chain kind) {
+  if (!refracts) return kind == Chain::Reflection ? 1.0 : 0.0;
+  switch (kind) {
+    case Chain::Reflection:
+    case Chain::TwoReflections:
+      return 0.25;
+    case Chain::Refraction:
+      return 0.75;
+    case Chain::InternalReflection:
+      return 0.15;
+    case Chain::TwoInternalReflections:
+      return 0.1;
+  }
+  return 0.0;
+}
+
+bool internal_kind(Chain kind) { return kind == Chain::InternalReflection || kind == Chain::TwoInternalReflections; }
+
+// Snell's law for unit direction d meeting a surface of unit normal n (facing d's origin),
+// from index eta_from into eta_to: the refracted unit direction (no total internal
+// reflection inside a sphere: a chord meets it at the angle it entered by).
+Vec3d refract_direction(Vec3d d, Vec3d n, double eta_from, double eta_to) {
+  const double eta = eta_from / eta_to, cos_i = -dot(d, n);
+  const double k = 1 - eta * eta * (1 - cos_i * cos_i);
+  return d * eta + n * (eta * cos_i - std::sqrt(std::max(0.0, k)));
+}
 
 // Whether the segment from a to b passes through the sphere (centre, radius).
 bool segment_crosses(Vec3d a, Vec3d b, Vec3d centre, double radius) {
@@ -147,17 +182,36 @@ std::optional<ChainVertex> ManifoldJoins::reflection_seed(const SpecularObject& 
 std::optional<ManifoldJoins::Chain> ManifoldJoins::chain_of(std::span<const Vec3f> x, std::span<const Vec3f> normals,
                                                             std::span<const uint32_t> instances, Vec3f after_last) {
   const size_t k = x.size();
-  if (k < 1 || k > 2 || normals.size() != k || instances.size() != k) return std::nullopt;
-  bool reflected[2] = {false, false};
+  if (k < 1 || k > size_t(kMaxChainVertices) || normals.size() != k || instances.size() != k) return std::nullopt;
+  bool reflected[kMaxChainVertices] = {};
   for (size_t i = 0; i < k; ++i) {
     const Vec3f next = i + 1 < k ? x[i + 1] : after_last;
     reflected[i] = dot(next - x[i], normals[i]) > 0;
   }
   if (k == 1) return reflected[0] ? std::optional(Chain::Reflection) : std::nullopt;
-  const bool one_object = instances[0] == instances[1];
-  if (one_object && !reflected[0] && !reflected[1]) return Chain::Refraction;
-  if (!one_object && reflected[0] && reflected[1]) return Chain::TwoReflections;
-  return std::nullopt;
+  const bool one_object =
+      std::all_of(instances.begin(), instances.end(), [&](uint32_t i) { return i == instances[0]; });
+  if (k == 2 && !one_object) return reflected[0] && reflected[1] ? std::optional(Chain::TwoReflections) : std::nullopt;
+  // In and out by refraction, every vertex between them a reflection inside.
+  if (!one_object || reflected[0] || reflected[k - 1] ||
+      !std::all_of(reflected + 1, reflected + k - 1, [](bool r) { return r; }))
+    return std::nullopt;
+  return k == 2 ? Chain::Refraction : k == 3 ? Chain::InternalReflection : Chain::TwoInternalReflections;
+}
+
+int ManifoldJoins::vertices_of(Chain kind) {
+  switch (kind) {
+    case Chain::Reflection:
+      return 1;
+    case Chain::Refraction:
+    case Chain::TwoReflections:
+      return 2;
+    case Chain::InternalReflection:
+      return 3;
+    case Chain::TwoInternalReflections:
+      return 4;
+  }
+  return 0;
 }
 
 const ManifoldJoins::SpecularObject* ManifoldJoins::object_of(uint32_t instance) const {
@@ -170,7 +224,7 @@ template <class Weight>
 double ManifoldJoins::probability_of(const SpecularObject& object, Chain kind, const Weight& weight) const {
   double total = 0;
   for (const SpecularObject& o : m_objects)
-    for (const Chain k : {Chain::Reflection, Chain::Refraction}) total += weight(o, k);
+    for (const Chain k : kSingleObjectChains) total += weight(o, k);
   return total > 0 ? weight(object, kind) / total : 0.0;
 }
 
@@ -178,13 +232,13 @@ template <class Weight>
 ManifoldJoins::ChainPick ManifoldJoins::pick_chain(double u, const Weight& weight, double total_of_others) const {
   double total = total_of_others;
   for (const SpecularObject& o : m_objects)
-    for (const Chain k : {Chain::Reflection, Chain::Refraction}) total += weight(o, k);
+    for (const Chain k : kSingleObjectChains) total += weight(o, k);
   ChainPick last;
   if (!(total > 0)) return last;
   const double target = u * total;
   double sum = 0;
   for (const SpecularObject& o : m_objects)
-    for (const Chain k : {Chain::Reflection, Chain::Refraction}) {
+    for (const Chain k : kSingleObjectChains) {
       const double w = weight(o, k);
       if (!(w > 0)) continue;
       last = {&o, nullptr, k, w / total, std::clamp((target - sum) / w, 0.0, std::nextafter(1.0, 0.0))};
@@ -201,7 +255,7 @@ ManifoldJoins::ChainPick ManifoldJoins::pick_chain(double u, const Weight& weigh
 
 double ManifoldJoins::pair_weight(const SpecularObject& a, const SpecularObject& b) const {
   return sphere_solid_angle(m_eye, a.centre, a.radius) * sphere_solid_angle(a.centre, b.centre, b.radius) /
-         (4 * std::numbers::pi) * kind_share(a.refracts, false) * kind_share(b.refracts, false);
+         (4 * std::numbers::pi) * kind_share(a.refracts, Chain::Reflection) * kind_share(b.refracts, Chain::Reflection);
 }
 
 double ManifoldJoins::pairs_total(const LightOrigin& y) const {
@@ -249,16 +303,44 @@ std::optional<ManifoldJoins::HighlightJoin> ManifoldJoins::draw_highlight(const 
                                                                           double wavelength_nm, int max_depth) const {
   if (y.punctual || !(y.pdf > 0)) return std::nullopt;
   const ChainPick pick = pick_highlight_chain(u.x, y);
-  if (!pick.object || (pick.kind != Chain::Reflection && max_depth < 3)) return std::nullopt;
+  // The chain's vertices and y within max_depth.
+  if (!pick.object || vertices_of(pick.kind) + 1 > max_depth) return std::nullopt;
   const Vec3f eye = vec_cast<float>(m_eye);
-  std::optional<Caustic> c = seed_chain(eye, normalize(y.position - eye), y, *pick.object, pick.kind, pick.second);
+  std::optional<Caustic> c;
+  double u_front = pick.u_rescaled;
+  InternalSeeds internal;
+  int drawn_seed = -1;
+  if (internal_kind(pick.kind)) {
+    // One of the ideal sphere's paths, each with probability 1 / count (u rescaled again).
+    internal = internal_seeds(*pick.object, m_eye, vec_cast<double>(y.position),
+                              pick.kind == Chain::InternalReflection ? 1 : 2);
+    if (internal.count == 0) return std::nullopt;
+    drawn_seed = std::min(internal.count - 1, int(u_front * internal.count));
+    u_front = std::clamp(u_front * internal.count - drawn_seed, 0.0, std::nextafter(1.0, 0.0));
+    c = internal.seeds[size_t(drawn_seed)];
+  } else {
+    c = seed_chain(eye, normalize(y.position - eye), y, *pick.object, pick.kind, pick.second);
+  }
   if (!c) return std::nullopt;
   const std::optional<CameraImportance::FrontPlaneDraw> draw =
-      m_camera.draw_front_point(vec_cast<float>(c->chain[0].position()), {pick.u_rescaled, u.y});
+      m_camera.draw_front_point(vec_cast<float>(c->chain[0].position()), {u_front, u.y});
   if (!draw ||
       !finish_chain(draw->point, normalize(vec_cast<float>(c->chain[0].position()) - draw->point), nullptr, y, *c))
     return std::nullopt;
   const Vec3d x = c->chain[0].position();
+  // The draw's density per unit area of y and of the front plane is pdf_y P_c times the
+  // front-plane density; with several seeds, that of every seed the solver takes from this
+  // front point to the same chain (1 / count each). The connection divides by the drawn
+  // seed's front-plane density, so p_manifold carries the ratio of the two.
+  double front_ratio = 1;
+  if (drawn_seed >= 0) {
+    std::array<Vec3d, kMaxChainVertices> solved;
+    for (int i = 0; i < c->vertices; ++i) solved[size_t(i)] = c->chain[i].position();
+    front_ratio =
+        internal_front_density(internal, draw->point, std::span<const Vec3d>(solved.data(), size_t(c->vertices)), y,
+                               *pick.object, drawn_seed, draw->pdf_per_mm2) /
+        draw->pdf_per_mm2;
+  }
   HighlightJoin join;
   join.request = {.point = vec_cast<float>(x),
                   .wavelength_nm = wavelength_nm,
@@ -267,7 +349,7 @@ std::optional<ManifoldJoins::HighlightJoin> ManifoldJoins::draw_highlight(const 
   join.radiance = c->le * c->throughput;
   join.d = c->d, join.p_lobes = c->p_lobes;
   join.r2 = length_squared(x - vec_cast<double>(draw->point));
-  join.p_manifold = double(y.pdf) * pick.probability;
+  join.p_manifold = double(y.pdf) * pick.probability * front_ratio;
   return join;
 }
 
@@ -286,7 +368,7 @@ double ManifoldJoins::highlight_chain_probability(const LightOrigin& y, const Sp
                                                   const SpecularObject* second, Chain kind) const {
   double total = pairs_total(y);
   for (const SpecularObject& o : m_objects)
-    for (const Chain k : {Chain::Reflection, Chain::Refraction}) total += highlight_chain_weight(y, o, k);
+    for (const Chain k : kSingleObjectChains) total += highlight_chain_weight(y, o, k);
   if (!(total > 0)) return 0.0;
   if (kind != Chain::TwoReflections) return highlight_chain_weight(y, object, kind) / total;
   if (!second || second == &object) return 0.0;
@@ -302,6 +384,24 @@ double ManifoldJoins::camera_weight(Vec3f z0, Chain kind, std::span<const uint32
   if (!object || (kind == Chain::TwoReflections && !second)) return 1.0;
   const double p_chain = highlight_chain_probability(y, *object, second, kind);
   if (!(p_chain > 0)) return 1.0;
+  if (internal_kind(kind)) {
+    // The highlights' density of this path: every seed that the solver takes from z0 to x.
+    const InternalSeeds seeds =
+        internal_seeds(*object, m_eye, vec_cast<double>(y.position), kind == Chain::InternalReflection ? 1 : 2);
+    std::array<Vec3d, kMaxChainVertices> xd;
+    for (size_t i = 0; i < x.size() && i < xd.size(); ++i) xd[i] = vec_cast<double>(x[i]);
+    Caustic c;
+    double pdf_p = 0;
+    const double q =
+        internal_front_density(seeds, z0, std::span<const Vec3d>(xd.data(), x.size()), y, *object, -1, 0, &c, &pdf_p);
+    if (!(q > 0) || c.vertices == 0) return 1.0;
+    const std::optional<CameraConnection> connection =
+        m_camera.connect_through(vec_cast<float>(c.chain[0].position()), z0, pdf_p, wavelength_nm);
+    if (!connection) return 1.0;
+    // pdf_direction is the camera's density over pdf_p; the highlights' is pdf_y P_c q.
+    const double ratio = connection->pdf_direction * pdf_p * c.p_lobes * c.d / (double(y.pdf) * p_chain * q);
+    return ratio * ratio / (1.0 + ratio * ratio);
+  }
   const Vec3f eye = vec_cast<float>(m_eye);
   std::optional<Caustic> c = seed_chain(eye, normalize(y.position - eye), y, *object, kind, second);
   if (!c) return 1.0;
@@ -318,6 +418,120 @@ double ManifoldJoins::camera_weight(Vec3f z0, Chain kind, std::span<const uint32
   if (!connection) return 1.0;
   const double ratio = connection->pdf_direction * c->p_lobes * c->d / (double(y.pdf) * p_chain);
   return ratio * ratio / (1.0 + ratio * ratio);
+}
+
+ManifoldJoins::InternalSeeds ManifoldJoins::internal_seeds(const SpecularObject& object, Vec3d eye, Vec3d y,
+                                                           int reflections) const {
+  InternalSeeds out;
+  if (!object.refracts || !(object.ior > 0) || reflections < 1 || reflections + 2 > kMaxChainVertices) return out;
+  const double radius = object.radius, ior = object.ior;
+  // The plane of the eye, y and the centre: a toward the eye, b toward y across it.
+  const Vec3d e = eye - object.centre, to_y = y - object.centre;
+  const double eye_distance = length(e);
+  if (!(eye_distance > radius)) return out;
+  const Vec3d a = e / eye_distance;
+  Vec3d across = to_y - a * dot(to_y, a);
+  if (!(length(across) > 1e-9 * (length(to_y) + radius)))
+    across = cross(a, std::abs(a.x) < 0.9 ? Vec3d{1, 0, 0} : Vec3d{0, 1, 0});
+  const Vec3d b = normalize(across);
+  // In the plane's coordinates (centre at the origin): the eye at (eye_distance, 0), y at yp.
+  const Vec3d eye_p{eye_distance, 0, 0}, yp{dot(to_y, a), dot(to_y, b), 0};
+  // The path entering at angle phi: its points (in, reflections, out) and the exit's miss of
+  // y (the cross product of the exit direction and the way to y; NaN where the exit leaves
+  // away from y).
+  struct Trace {
+    std::array<Vec3d, kMaxChainVertices> points;
+    double miss = std::numeric_limits<double>::quiet_NaN();
+  };
+  const auto trace = [&](Vec3d entry) {
+    Trace t;
+    Vec3d point = entry;
+    Vec3d d = refract_direction(normalize(point - eye_p), point / radius, 1.0, ior);
+    t.points[0] = point;
+    for (int j = 0; j <= reflections; ++j) {
+      point = point + d * (-2 * dot(point, d));  // the chord to the sphere's far side
+      t.points[size_t(j + 1)] = point;
+      if (j < reflections) d = d - (point / radius) * (2 * dot(d, point / radius));
+    }
+    const Vec3d out = refract_direction(d, -(point / radius), ior, 1.0), to_target = yp - point;
+    if (dot(out, to_target) > 0) t.miss = out.x * to_target.y - out.y * to_target.x;
+    return t;
+  };
+  // The entry points the eye sees: cos phi > radius / eye_distance. Roots of the miss by
+  // sign changes over a scan (its points stepped by a rotation, without trigonometry), each
+  // refined by false position (Illinois) along the arc between two scan points; Newton's
+  // method on the mesh then finishes what a seed leaves.
+  constexpr int kScan = 24, kRefinements = 12;
+  const double phi_max = std::acos(radius / eye_distance), step = 2 * phi_max / (kScan + 1);
+  const double step_cos = std::cos(step), step_sin = std::sin(step);
+  Vec3d entry{radius * std::cos(-phi_max + 0.5 * step), radius * std::sin(-phi_max + 0.5 * step), 0};
+  Vec3d previous_entry = entry;
+  double previous_miss = std::numeric_limits<double>::quiet_NaN();
+  const auto on_arc = [&](Vec3d p, Vec3d q, double w) { return normalize(p * (1 - w) + q * w) * radius; };
+  for (int i = 0; i <= kScan && out.count < int(out.seeds.size()); ++i) {
+    const double miss = trace(entry).miss;
+    if (std::isfinite(miss) && std::isfinite(previous_miss) && (miss > 0) != (previous_miss > 0)) {
+      Vec3d lo = previous_entry, hi = entry;
+      double lo_miss = previous_miss, hi_miss = miss;
+      Vec3d root = on_arc(lo, hi, 0.5);
+      for (int k = 0; k < kRefinements; ++k) {
+        root = on_arc(lo, hi, std::clamp(lo_miss / (lo_miss - hi_miss), 0.01, 0.99));
+        const double m = trace(root).miss;
+        if (!std::isfinite(m)) break;
+        if ((m > 0) == (lo_miss > 0)) {
+          lo = root, lo_miss = m, hi_miss *= 0.5;
+        } else {
+          hi = root, hi_miss = m, lo_miss *= 0.5;
+        }
+      }
+      // Onto the mesh: where each point's direction from the centre meets the object, from
+      // just outside its bounding sphere inward.
+      const Trace t = trace(root);
+      Caustic& c = out.seeds[size_t(out.count)];
+      c.vertices = reflections + 2;
+      bool placed = true;
+      for (int j = 0; j < c.vertices && placed; ++j) {
+        const Vec3d p = t.points[size_t(j)];
+        const Vec3d direction = normalize(a * p.x + b * p.y);
+        const double outside = radius * 1.001 + 1e-6;
+        const Ray3f inward{vec_cast<float>(object.centre + direction * outside), vec_cast<float>(-direction), 0.0f,
+                           float(outside)};
+        const std::optional<Hit> hit = m_accel.intersect(inward);
+        placed = hit && hit->instance == object.instance;
+        if (!placed) break;
+        const bool first = j == 0, last = j == c.vertices - 1;
+        c.chain[j] = chain_vertex_at(m_accel.scene(), *hit, first ? 1.0 : ior, last ? 1.0 : ior, !first && !last);
+      }
+      if (placed) ++out.count;
+    }
+    previous_entry = entry, previous_miss = miss;
+    entry = {entry.x * step_cos - entry.y * step_sin, entry.x * step_sin + entry.y * step_cos, 0};
+  }
+  return out;
+}
+
+double ManifoldJoins::internal_front_density(const InternalSeeds& seeds, Vec3f p, std::span<const Vec3d> x,
+                                             const LightOrigin& y, const SpecularObject& object, int drawn,
+                                             double drawn_pdf, Caustic* first, double* first_pdf) const {
+  if (first) first->vertices = 0;
+  double q = 0;
+  for (int r = 0; r < seeds.count; ++r) {
+    if (r == drawn) {
+      q += drawn_pdf / seeds.count;
+      continue;
+    }
+    Caustic c = seeds.seeds[size_t(r)];
+    const Vec3f x0 = vec_cast<float>(c.chain[0].position());
+    const double pdf = m_camera.front_point_pdf(x0, p);
+    if (!(pdf > 0) || !finish_chain(p, normalize(x0 - p), nullptr, y, c) || size_t(c.vertices) != x.size()) continue;
+    bool same = true;
+    for (size_t i = 0; i < x.size() && same; ++i)
+      same = length(c.chain[i].position() - x[i]) < kSamePointTolerance * object.radius;
+    if (!same) continue;
+    q += pdf / seeds.count;
+    if (first && first->vertices == 0) *first = c, *first_pdf = pdf;
+  }
+  return q;
 }
 
 std::optional<ManifoldJoins::Caustic> ManifoldJoins::seed_chain(Vec3f eye, Vec3f eye_normal, const LightOrigin& y,
@@ -379,6 +593,7 @@ bool ManifoldJoins::finish_chain(Vec3f start, Vec3f start_normal, const Vec3f* w
   c.throughput = {1, 1, 1};
   c.p_lobes = 1;
   Vec3f from = start, from_normal = start_normal;
+  bool inside = false;  // the segment arriving at vertex i runs inside the glass
   for (int i = 0; i < c.vertices; ++i) {
     const ChainVertex& vertex = chain[size_t(i)];
     const SpecularObject* object = object_of(vertex.instance);
@@ -402,11 +617,12 @@ bool ManifoldJoins::finish_chain(Vec3f start, Vec3f start_normal, const Vec3f* w
     if (!(lobe.probability > 0)) return false;
     c.throughput *= lobe.value;
     c.p_lobes *= double(lobe.probability);
-    if (i == 1 && !vertex.reflect) {  // inside the glass from the first vertex (refracting in) to the second
+    if (inside) {  // Beer-Lambert over the segment inside the glass
       const Rgb sigma = m_materials.absorption(si.material);
       for (int ch = 0; ch < 3; ++ch)
         if (sigma[ch] > 0) c.throughput[ch] *= std::exp(-sigma[ch] * float(len));
     }
+    if (!vertex.reflect) inside = !inside;
     from = si.position, from_normal = si.geometric_normal;
   }
   const Vec3d last = chain[size_t(c.vertices - 1)].position();
@@ -433,23 +649,21 @@ std::optional<ManifoldJoins::Caustic> ManifoldJoins::trace_caustic(const Surface
 
 double ManifoldJoins::chain_weight(const SurfaceInteraction& z, Vec3f w_camera, const LightOrigin& y,
                                    const SpecularObject& object, Chain kind) const {
-  if (kind == Chain::TwoReflections || (kind == Chain::Refraction && !object.refracts)) return 0;
+  if (kind == Chain::TwoReflections || internal_kind(kind) || (kind == Chain::Refraction && !object.refracts)) return 0;
   const Vec3d zd = vec_cast<double>(z.position), to_centre = object.centre - zd;
   const Vec3d ng = vec_cast<double>(dot(w_camera, z.geometric_normal) > 0 ? z.geometric_normal : -z.geometric_normal);
   // The chain's first vertex lies on the object and on the camera's side of z (finish_chain).
   if (dot(to_centre, ng) < -object.radius) return 0;
   if (kind == Chain::Refraction && !segment_crosses(zd, vec_cast<double>(y.position), object.centre, object.radius))
     return 0;
-  return sphere_solid_angle(zd, object.centre, object.radius) * kind_share(object.refracts, kind == Chain::Refraction);
+  return sphere_solid_angle(zd, object.centre, object.radius) * kind_share(object.refracts, kind);
 }
 
 double ManifoldJoins::highlight_chain_weight(const LightOrigin& y, const SpecularObject& object, Chain kind) const {
   const Vec3d yd = vec_cast<double>(y.position);
-  if (kind == Chain::Refraction && !object.refracts) return 0;
   if (kind == Chain::Refraction && !segment_crosses(m_eye, yd, object.centre, object.radius)) return 0;
   return sphere_solid_angle(yd, object.centre, object.radius) *
-         sphere_solid_angle(m_eye, object.centre, object.radius) *
-         kind_share(object.refracts, kind == Chain::Refraction);
+         sphere_solid_angle(m_eye, object.centre, object.radius) * kind_share(object.refracts, kind);
 }
 
 double ManifoldJoins::chain_probability(const SurfaceInteraction& z, Vec3f w_camera, const LightOrigin& y,

@@ -47,16 +47,23 @@ class ManifoldJoins {
   // A chain is one reflection on a specular object, or two refractions through a volume of
   // smooth glass (in and out), or (the highlights only) a reflection on one object and then
   // on another: the lamp seen in one sphere by way of another, a path that the camera finds
-  // only by hitting the lamp (camera -> A -> B -> y). Seeds (from an eye point: the camera's
-  // position, or the diffuse vertex z): the reflection's as the header says, the
-  // refractions' where the straight line from the eye to y enters and leaves the object,
-  // the two reflections' on B as for a reflection from A's centre, then on A as for a
-  // reflection toward B's seed.
-  enum class Chain : uint8_t { Reflection, Refraction, TwoReflections };
+  // only by hitting the lamp (camera -> A -> B -> y), or into a glass volume, once or twice
+  // reflected inside it, and out (camera -> in -> inside ... -> out -> y: the lamp's small
+  // images inside a glass sphere, which the camera finds only by hitting the lamp too).
+  // Seeds (from an eye point: the camera's position, or the diffuse vertex z): the
+  // reflection's as the header says, the refractions' where the straight line from the eye
+  // to y enters and leaves the object, the two reflections' on B as for a reflection from A's
+  // centre, then on A as for a reflection toward B's seed, the internal reflections' the
+  // paths of an ideal sphere (internal_seeds).
+  enum class Chain : uint8_t { Reflection, Refraction, TwoReflections, InternalReflection, TwoInternalReflections };
+  static constexpr int kMaxChainVertices = 4;
+  // The vertices of a chain of this kind.
+  static int vertices_of(Chain kind);
   // The kind of chain that a camera path's delta vertices make, where they go on to
   // `after_last` (unit normals: their surfaces' geometric ones, as the path met them; the
-  // placements of their meshes): one reflection, two refractions on one placement, or two
-  // reflections on two. nullopt for any other run of one or two delta vertices.
+  // placements of their meshes): one reflection, two refractions on one placement, two
+  // reflections on two, or two refractions on one placement with one or two reflections
+  // between them on it. nullopt for any other run of one to four delta vertices.
   static std::optional<Chain> chain_of(std::span<const Vec3f> x, std::span<const Vec3f> normals,
                                        std::span<const uint32_t> instances, Vec3f after_last);
 
@@ -131,7 +138,7 @@ class ManifoldJoins {
     std::array<Seed, 16 * 32> seeds;  // reflection seeds per direction bin (manifold_joins.cpp)
   };
   struct Caustic {
-    ChainVertex chain[2];
+    ChainVertex chain[kMaxChainVertices];
     int vertices = 0;
     Vec3f w_first;       // unit, from z toward the chain's first vertex
     double d = 0;        // dω_z / dA_y
@@ -198,6 +205,27 @@ class ManifoldJoins {
   double highlight_chain_probability(const LightOrigin& y, const SpecularObject& object, const SpecularObject* second,
                                      Chain kind) const;
   std::optional<ChainVertex> reflection_seed(const SpecularObject& object, Vec3d eye, Vec3d y) const;
+  // The seeds of an internal-reflection kind from the eye to y: the paths that the object's
+  // bounding sphere, of the object's index, has from the eye into it, `reflections` times
+  // around inside and out to y. They lie in the plane of the eye, y and the centre (every
+  // chord of a sphere meets it at the refraction angle, so the entry point fixes the path);
+  // the roots over the entry point of the exit ray's miss of y, in order of the entry angle,
+  // each put on the mesh where its points' directions from the centre meet it.
+  struct InternalSeeds {
+    std::array<Caustic, 4> seeds;
+    int count = 0;
+  };
+  InternalSeeds internal_seeds(const SpecularObject& object, Vec3d eye, Vec3d y, int reflections) const;
+  // The internal-reflection chains' density per unit area of the front plane at point p, for
+  // the path p -> x -> y (x solved, `kind`'s vertices): the sum over the seeds that the solver
+  // takes from p to the same x of 1 / count times the front-plane density drawn for that
+  // seed's first vertex (each seed is drawn with probability 1 / count, then the point).
+  // `drawn`: the index of a seed known to reach x with density drawn_pdf (-1: none). With
+  // `first`, the first other seed that reaches x, solved (its vertices 0 where none does),
+  // and its front-plane density in *first_pdf.
+  double internal_front_density(const InternalSeeds& seeds, Vec3f p, std::span<const Vec3d> x, const LightOrigin& y,
+                                const SpecularObject& object, int drawn, double drawn_pdf, Caustic* first = nullptr,
+                                double* first_pdf = nullptr) const;
 
   const Accel& m_accel;
   const MaterialTable& m_materials;

@@ -335,6 +335,53 @@ TEST(ManifoldJoins, CausticsAfterADiffuseBounceSeenInAMirrorAreJoinedAtEveryVert
   EXPECT_LT(variance_light, 0.5 * variance_alone) << variance_light << " against " << variance_alone;
 }
 
+// The lamp's images inside a glass sphere, reflected once or twice inside it (camera -> in ->
+// inside ... -> out -> lamp: the highlights join's InternalReflection and
+// TwoInternalReflections chains, depth 5): a lamp 30 cm across above and behind the camera
+// lights a glass sphere in a black room, whose inside sends its light back toward the
+// camera. The path tracer finds those images only by hitting the lamp. Light tracing and
+// bdpt with the joins converge to its image, with a fraction of its noise at equal samples.
+TEST(ManifoldJoins, TheLampsImagesReflectedInsideAGlassSphereConvergeToThePathTracersImage) {
+  Scene s;
+  // A black room: the sphere's caustic on a lit floor is a path the path tracer converges on
+  // slowly too (light and bdpt agree there, 12% above its 256 spp), and not the subject here.
+  const int black = add_material(s, lambertian({0, 0, 0}));
+  add_quad(s, {-2, 0, 2}, {4, 0, 0}, {0, 0, -4}, black);     // floor, faces +y
+  add_quad(s, {-2, 0, -1.5f}, {4, 0, 0}, {0, 3, 0}, black);  // back wall, faces +z
+  test::add_smooth_sphere(s, {0.0, 0.6, 0.5}, 0.5, add_material(s, test::glass(0)), 64, 128);
+  Material lamp;
+  lamp.base_color = {0, 0, 0};
+  lamp.emissive = {20, 18, 15};
+  lamp.double_sided = false;
+  add_quad(s, {0.05f, 2.2f, 3.6f}, {0.3f, 0, 0}, {0, 0, 0.3f}, add_material(s, lamp));  // faces -y
+  const Accel accel(s);
+  const Camera camera{realistic_camera()};
+  constexpr int kSeeds = 16;
+  const auto blocks = [&](Integrator integrator, int spp, bool manifold) {
+    return test::render_blocks(kSeeds, 5900, kBlock, [&](uint64_t seed) {
+      RenderSettings r = joins_settings(integrator, seed, spp, manifold);
+      r.max_depth = 5;
+      return render_image(accel, camera, r).image;
+    });
+  };
+  const test::BlockStats path = blocks(Integrator::Path, 256, false), path_short = blocks(Integrator::Path, 16, false);
+  const test::BlockStats light = blocks(Integrator::Light, 16, true), bdpt = blocks(Integrator::Bdpt, 16, true);
+  double variance_path = 0, variance_light = 0, variance_bdpt = 0;
+  for (size_t b = 0; b < path.mean.size(); ++b) {
+    for (const auto& [name, other] : {std::pair{"light", &light}, {"bdpt", &bdpt}})
+      EXPECT_LT(std::abs(test::block_z(*other, path, b)), 4.5)
+          << "block " << b << ": path " << path.mean[b] << " +- " << path.stderr_[b] << ", " << name << " "
+          << other->mean[b] << " +- " << other->stderr_[b];
+    variance_path += path_short.stderr_[b] * path_short.stderr_[b];
+    variance_light += light.stderr_[b] * light.stderr_[b];
+    variance_bdpt += bdpt.stderr_[b] * bdpt.stderr_[b];
+  }
+  // Summed over the blocks, against the path tracer's at the same samples: x0.64 (light) and
+  // x0.71 (bdpt) without these two chains, about x1e-4 with them.
+  EXPECT_LT(variance_light, 0.01 * variance_path) << variance_light << " against " << variance_path;
+  EXPECT_LT(variance_bdpt, 0.01 * variance_path) << variance_bdpt << " against " << variance_path;
+}
+
 TEST_P(ManifoldJoinsThrough, OneAndTwoThreadsGiveBitIdenticalImages) {
   const Scene scene = highlight_room();
   const Accel accel(scene);

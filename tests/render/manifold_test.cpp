@@ -3,12 +3,14 @@
 // a glass slab against Snell's law, the generalised geometry term of a plane mirror against
 // the unfolded straight line, and on a curved mirror against finite differences of re-solved
 // chains.
+#include "render/manifold.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
+#include <vector>
 
-#include "render/manifold.h"
 #include "render/materials.h"
 #include "scene/accel.h"
 #include "test_scenes.h"
@@ -90,7 +92,8 @@ TEST(Manifold, RefractsThroughAGlassSlabAsSnellSays) {
   EXPECT_NEAR(x2.y, -0.05, 1e-6);
   const Vec3d n{0, 1, 0};
   const Vec3d d_in = normalize(x1 - a), d_glass = normalize(x2 - x1), d_out = normalize(b - x2);
-  const double sin_in = length(cross(d_in, n)), sin_glass = length(cross(d_glass, n)), sin_out = length(cross(d_out, n));
+  const double sin_in = length(cross(d_in, n)), sin_glass = length(cross(d_glass, n)),
+               sin_out = length(cross(d_out, n));
   EXPECT_NEAR(sin_in, eta * sin_glass, 1e-9);
   EXPECT_NEAR(sin_out, eta * sin_glass, 1e-9);
   EXPECT_NEAR(dot(d_in, d_out), 1.0, 1e-12);
@@ -191,6 +194,54 @@ TEST(Manifold, TwoSphereMirrorsGeometryTermMatchesFiniteDifferences) {
   const double analytic = chain_solid_angle_per_area(a, b, n_end, chain);
   const double numeric = finite_difference_solid_angle(accel, a, b, n_end, chain);
   EXPECT_NEAR(analytic, numeric, 1e-3 * numeric);
+}
+
+// Light into a glass sphere, reflected inside it once or twice, and out (the highlights
+// join's InternalReflection and TwoInternalReflections): the path traced forward through an
+// ideal sphere by Snell's law and the law of reflection from a chosen entry, its end point b
+// a metre along the exit ray; the chain solved from seeds 4 degrees off each analytic point
+// lands on them (within the 128-segment tessellation's error), and its geometry term matches
+// finite differences of re-solved chains.
+TEST(Manifold, ChainsReflectedInsideAGlassSphereFollowSnellAndTheLawOfReflection) {
+  Scene scene;
+  const Vec3d c{0, 0, 0};
+  const double r = 0.3, eta = 1.5;
+  add_smooth_sphere(scene, c, r, 128, 256);
+  const Accel accel(scene);
+  const auto refract = [](Vec3d d, Vec3d n, double ratio) {  // n faces d's origin
+    const double cos_i = -dot(d, n), k = 1 - ratio * ratio * (1 - cos_i * cos_i);
+    return d * ratio + n * (ratio * cos_i - std::sqrt(k));
+  };
+  for (int reflections = 1; reflections <= 2; ++reflections) {
+    SCOPED_TRACE(reflections);
+    const Vec3d a{0.1, 0.05, 2.0};
+    Vec3d x = normalize(Vec3d{0.12, 0.35, 1.0}) * r;  // the entry, facing a
+    std::vector<Vec3d> points{x};
+    Vec3d d = refract(normalize(x - a), x / r, 1 / eta);
+    for (int j = 0; j <= reflections; ++j) {
+      x = x + d * (-2 * dot(x, d));
+      points.push_back(x);
+      if (j < reflections) d = d - (x / r) * (2 * dot(d, x / r));
+    }
+    const Vec3d out = refract(d, -(x / r), eta), b = x + out * 1.0;
+    std::vector<ChainVertex> chain;
+    for (size_t j = 0; j < points.size(); ++j) {
+      // 4 degrees off: the point turned about an axis normal to it.
+      const Vec3d p = normalize(points[j]);
+      const Vec3d axis = normalize(cross(p, Vec3d{0.3, 1, 0.2}));
+      const double t = 4 * std::numbers::pi / 180;
+      const Vec3d off = p * std::cos(t) + cross(axis, p) * std::sin(t);
+      const bool first = j == 0, last = j + 1 == points.size();
+      chain.push_back(seed_toward(accel, off * 3.0, c, first ? 1 : eta, last ? 1 : eta, !first && !last));
+    }
+    ASSERT_TRUE(solve_specular_chain(accel, a, b, chain));
+    EXPECT_LT(chain_residual(a, b, chain), 1e-9);
+    for (size_t j = 0; j < points.size(); ++j) EXPECT_LT(length(chain[j].position() - points[j]), 2e-3 * r) << j;
+    const Vec3d n_end = normalize(Vec3d{0.1, 0.3, 1});
+    const double analytic = chain_solid_angle_per_area(a, b, n_end, chain);
+    const double numeric = finite_difference_solid_angle(accel, a, b, n_end, chain);
+    EXPECT_NEAR(analytic, numeric, 1e-3 * numeric);
+  }
 }
 
 // delta_lobes against sample_bsdf: the share of lobe draws that pick each delta direction, and
