@@ -165,7 +165,8 @@ void add_render_options(CLI::App& app, RenderOptions& o) {
       ->check(CLI::IsMember({"path", "light", "bdpt"}));
   app.add_option("--manifold-joins", o.manifold_joins,
                  "light and bdpt (scenes with a mirror or smooth glass; every camera model): join lamp points to the "
-                 "lens through one reflection, and diffuse points to lamp points through one reflection or into and out "
+                 "lens through one reflection, reflections on two objects, or a glass object (through it, or reflected "
+                 "once or twice inside it), and diffuse points to lamp points through one reflection or into and out "
                  "of a glass object; the reflection and refraction points are found "
                  "by Newton's method (manifold next-event estimation), so small lamps seen in chrome and glass become "
                  "out-of-focus discs instead of fireflies, at several times the time per sample "

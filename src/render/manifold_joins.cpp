@@ -6,11 +6,27 @@
 #include <numbers>
 #include <optional>
 
+#include "core/rng.h"
+#include "optics/glass.h"
 #include "render/manifold.h"
 
 namespace lr {
 
 namespace {
+
+// The highlights join's rates (set_highlight_rates): the pilot's joins and fixed seed; the
+// joins a triangle needs in it and how many times over they must cover their pixels for a
+// rate of its own (a lower rate where the pilot saw only part of the reflections would starve
+// them); the splats per camera sample the rate aims at in those pixels (session 16 found a
+// quarter of the joins on the Cornell box, some 500 splats per sample there, gave the same
+// image), and the lowest rate. kPilotRowStride: pixel ids, row by row (no film is that wide).
+constexpr int kPilotJoins = 4096;
+constexpr uint64_t kPilotSeed = 0x5eed0f1a;
+constexpr int kPilotJoinsPerRate = 64;
+constexpr size_t kPilotCoverage = 4;
+constexpr double kHighlightSplatsPerSample = 16;
+constexpr double kMinHighlightRate = 1.0 / 64;
+constexpr int64_t kPilotRowStride = int64_t(1) << 32;
 
 // Shadow rays stop this fraction short of their far end (as bdpt.cpp's).
 constexpr float kShadowRayShortening = 1e-4f;
@@ -90,7 +106,7 @@ Vec3d seed_bin_direction(int bin) {
 }  // namespace
 
 ManifoldJoins::ManifoldJoins(const Accel& accel, const MaterialTable& materials, const LightSet& lights,
-                             const CameraImportance& camera, Vec3f eye)
+                             const CameraImportance& camera, Vec3f eye, int64_t film_pixels)
     : m_accel(accel), m_materials(materials), m_lights(lights), m_camera(camera), m_eye(vec_cast<double>(eye)) {
   const Scene& scene = accel.scene();
   for (size_t i = 0; i < scene.instances.size(); ++i) {
@@ -151,6 +167,58 @@ ManifoldJoins::ManifoldJoins(const Accel& accel, const MaterialTable& materials,
   for (SpecularObject& b : m_objects)
     for (const SpecularObject& a : m_objects)
       if (&a != &b) b.pairs_reaching += pair_weight(a, b);
+  set_highlight_rates(film_pixels);
+}
+
+void ManifoldJoins::set_highlight_rates(int64_t film_pixels) {
+  const std::vector<EmissiveTriangle>& emitters = m_lights.emissive_triangles();
+  m_highlight_rate.assign(emitters.size(), 1.0f);
+  if (m_objects.empty() || emitters.empty() || film_pixels <= 0) return;
+  // The pilot: joins drawn as the light paths draw them (every rate 1 meanwhile), from light
+  // points stratified over the light selection, with fixed numbers, so that every thread,
+  // shard and resumed run gets the same rates; the pixels each triangle's joins land on.
+  std::vector<std::vector<int64_t>> pixels(emitters.size());
+  std::vector<int> joins(emitters.size(), 0);
+  Pcg32 rng(kPilotSeed);
+  for (int i = 0; i < kPilotJoins; ++i) {
+    const float u_select = (float(i) + 0.5f) / float(kPilotJoins);
+    const Vec2f u_point{float(rng.next_double()), float(rng.next_double())};
+    const Vec2d u_join{rng.next_double(), rng.next_double()};
+    if (m_lights.picks_distant(u_select)) continue;
+    const std::optional<LightOrigin> y = m_lights.sample_origin(u_select, u_point);
+    if (!y || y->triangle < 0 || size_t(y->triangle) >= emitters.size()) continue;
+    const std::optional<HighlightJoin> join = draw_highlight(*y, u_join, kWavelengthD_nm, kMaxChainVertices + 1);
+    if (!join) continue;
+    const std::optional<CameraConnection> connection = m_camera.connect_through(
+        join->request.point, join->request.front_point, join->request.front_pdf_per_mm2, kWavelengthD_nm);
+    if (!connection) continue;
+    ++joins[size_t(y->triangle)];
+    pixels[size_t(y->triangle)].push_back(int64_t(std::floor(connection->raster.y)) * kPilotRowStride +
+                                          int64_t(std::floor(connection->raster.x)));
+  }
+  // A triangle whose joins land on few pixels, each hit several times over (the pilot saw the
+  // whole of its reflections), gets the rate that puts kHighlightSplatsPerSample splats per
+  // camera sample into them: with one light path per camera sample, a triangle of selection
+  // probability P puts rate P W H splats per sample of every pixel into its A pixels.
+  for (size_t t = 0; t < emitters.size(); ++t) {
+    std::vector<int64_t>& p = pixels[t];
+    std::sort(p.begin(), p.end());
+    const size_t covered = size_t(std::unique(p.begin(), p.end()) - p.begin());
+    if (joins[t] < kPilotJoinsPerRate || covered * kPilotCoverage > size_t(joins[t]) || !(emitters[t].selection > 0))
+      continue;
+    // The pixels the reflections cover, from those the pilot hit: n joins spread evenly over A
+    // pixels hit A (1 - e^(-n/A)) of them on average; solved for A by fixed-point iteration.
+    const double n = joins[t], hit = double(covered);
+    double area = hit;
+    for (int k = 0; k < 32; ++k) area = hit / (1 - std::exp(-n / area));
+    const double rate = kHighlightSplatsPerSample * area / (double(emitters[t].selection) * double(film_pixels));
+    m_highlight_rate[t] = float(std::clamp(rate, kMinHighlightRate, 1.0));
+  }
+}
+
+double ManifoldJoins::highlight_rate(const LightOrigin& y) const {
+  return y.triangle >= 0 && size_t(y.triangle) < m_highlight_rate.size() ? double(m_highlight_rate[size_t(y.triangle)])
+                                                                         : 1.0;
 }
 
 // The seed of a reflection point on the object for light point y: the seed bin's vertex for
@@ -302,12 +370,14 @@ ManifoldJoins::ChainPick ManifoldJoins::pick_highlight_chain(double u, const Lig
 std::optional<ManifoldJoins::HighlightJoin> ManifoldJoins::draw_highlight(const LightOrigin& y, Vec2d u,
                                                                           double wavelength_nm, int max_depth) const {
   if (y.punctual || !(y.pdf > 0)) return std::nullopt;
-  const ChainPick pick = pick_highlight_chain(u.x, y);
+  const double rate = highlight_rate(y);
+  if (!(u.x < rate)) return std::nullopt;
+  const ChainPick pick = pick_highlight_chain(std::min(u.x / rate, std::nextafter(1.0, 0.0)), y);
   // The chain's vertices and y within max_depth.
   if (!pick.object || vertices_of(pick.kind) + 1 > max_depth) return std::nullopt;
   const Vec3f eye = vec_cast<float>(m_eye);
   std::optional<Caustic> c;
-  double u_front = pick.u_rescaled;
+  double u_front = pick.u_rescaled, p_seed = 1;
   InternalSeeds internal;
   int drawn_seed = -1;
   if (internal_kind(pick.kind)) {
@@ -317,7 +387,8 @@ std::optional<ManifoldJoins::HighlightJoin> ManifoldJoins::draw_highlight(const 
     if (internal.count == 0) return std::nullopt;
     drawn_seed = std::min(internal.count - 1, int(u_front * internal.count));
     u_front = std::clamp(u_front * internal.count - drawn_seed, 0.0, std::nextafter(1.0, 0.0));
-    c = internal.seeds[size_t(drawn_seed)];
+    p_seed = 1.0 / internal.count;
+    c = place_internal_seed(*pick.object, internal, drawn_seed);
   } else {
     c = seed_chain(eye, normalize(y.position - eye), y, *pick.object, pick.kind, pick.second);
   }
@@ -328,19 +399,7 @@ std::optional<ManifoldJoins::HighlightJoin> ManifoldJoins::draw_highlight(const 
       !finish_chain(draw->point, normalize(vec_cast<float>(c->chain[0].position()) - draw->point), nullptr, y, *c))
     return std::nullopt;
   const Vec3d x = c->chain[0].position();
-  // The draw's density per unit area of y and of the front plane is pdf_y P_c times the
-  // front-plane density; with several seeds, that of every seed the solver takes from this
-  // front point to the same chain (1 / count each). The connection divides by the drawn
-  // seed's front-plane density, so p_manifold carries the ratio of the two.
-  double front_ratio = 1;
-  if (drawn_seed >= 0) {
-    std::array<Vec3d, kMaxChainVertices> solved;
-    for (int i = 0; i < c->vertices; ++i) solved[size_t(i)] = c->chain[i].position();
-    front_ratio =
-        internal_front_density(internal, draw->point, std::span<const Vec3d>(solved.data(), size_t(c->vertices)), y,
-                               *pick.object, drawn_seed, draw->pdf_per_mm2) /
-        draw->pdf_per_mm2;
-  }
+  if (drawn_seed >= 0 && nearest_internal_seed(internal, x) != drawn_seed) return std::nullopt;
   HighlightJoin join;
   join.request = {.point = vec_cast<float>(x),
                   .wavelength_nm = wavelength_nm,
@@ -349,7 +408,7 @@ std::optional<ManifoldJoins::HighlightJoin> ManifoldJoins::draw_highlight(const 
   join.radiance = c->le * c->throughput;
   join.d = c->d, join.p_lobes = c->p_lobes;
   join.r2 = length_squared(x - vec_cast<double>(draw->point));
-  join.p_manifold = double(y.pdf) * pick.probability * front_ratio;
+  join.p_manifold = double(y.pdf) * rate * pick.probability * p_seed;
   return join;
 }
 
@@ -382,28 +441,22 @@ double ManifoldJoins::camera_weight(Vec3f z0, Chain kind, std::span<const uint32
   const SpecularObject* object = object_of(instances[0]);
   const SpecularObject* second = kind == Chain::TwoReflections ? object_of(instances[1]) : nullptr;
   if (!object || (kind == Chain::TwoReflections && !second)) return 1.0;
-  const double p_chain = highlight_chain_probability(y, *object, second, kind);
+  const double p_chain = highlight_rate(y) * highlight_chain_probability(y, *object, second, kind);
   if (!(p_chain > 0)) return 1.0;
+  std::optional<Caustic> c;
+  double p_seed = 1;
   if (internal_kind(kind)) {
-    // The highlights' density of this path: every seed that the solver takes from z0 to x.
+    // The one seed that can make this chain: the nearest to its entry point.
     const InternalSeeds seeds =
         internal_seeds(*object, m_eye, vec_cast<double>(y.position), kind == Chain::InternalReflection ? 1 : 2);
-    std::array<Vec3d, kMaxChainVertices> xd;
-    for (size_t i = 0; i < x.size() && i < xd.size(); ++i) xd[i] = vec_cast<double>(x[i]);
-    Caustic c;
-    double pdf_p = 0;
-    const double q =
-        internal_front_density(seeds, z0, std::span<const Vec3d>(xd.data(), x.size()), y, *object, -1, 0, &c, &pdf_p);
-    if (!(q > 0) || c.vertices == 0) return 1.0;
-    const std::optional<CameraConnection> connection =
-        m_camera.connect_through(vec_cast<float>(c.chain[0].position()), z0, pdf_p, wavelength_nm);
-    if (!connection) return 1.0;
-    // pdf_direction is the camera's density over pdf_p; the highlights' is pdf_y P_c q.
-    const double ratio = connection->pdf_direction * pdf_p * c.p_lobes * c.d / (double(y.pdf) * p_chain * q);
-    return ratio * ratio / (1.0 + ratio * ratio);
+    if (seeds.count == 0) return 1.0;
+    const int nearest = nearest_internal_seed(seeds, vec_cast<double>(x[0]));
+    c = place_internal_seed(*object, seeds, nearest);
+    p_seed = 1.0 / seeds.count;
+  } else {
+    const Vec3f eye = vec_cast<float>(m_eye);
+    c = seed_chain(eye, normalize(y.position - eye), y, *object, kind, second);
   }
-  const Vec3f eye = vec_cast<float>(m_eye);
-  std::optional<Caustic> c = seed_chain(eye, normalize(y.position - eye), y, *object, kind, second);
   if (!c) return 1.0;
   const double pdf_p = m_camera.front_point_pdf(vec_cast<float>(c->chain[0].position()), z0);
   if (!(pdf_p > 0) || !finish_chain(z0, normalize(vec_cast<float>(c->chain[0].position()) - z0), nullptr, y, *c) ||
@@ -416,13 +469,14 @@ double ManifoldJoins::camera_weight(Vec3f z0, Chain kind, std::span<const uint32
   const std::optional<CameraConnection> connection =
       m_camera.connect_through(vec_cast<float>(c->chain[0].position()), z0, pdf_p, wavelength_nm);
   if (!connection) return 1.0;
-  const double ratio = connection->pdf_direction * c->p_lobes * c->d / (double(y.pdf) * p_chain);
+  const double ratio = connection->pdf_direction * c->p_lobes * c->d / (double(y.pdf) * p_chain * p_seed);
   return ratio * ratio / (1.0 + ratio * ratio);
 }
 
 ManifoldJoins::InternalSeeds ManifoldJoins::internal_seeds(const SpecularObject& object, Vec3d eye, Vec3d y,
                                                            int reflections) const {
   InternalSeeds out;
+  out.vertices = reflections + 2;
   if (!object.refracts || !(object.ior > 0) || reflections < 1 || reflections + 2 > kMaxChainVertices) return out;
   const double radius = object.radius, ior = object.ior;
   // The plane of the eye, y and the centre: a toward the eye, b toward y across it.
@@ -461,14 +515,14 @@ ManifoldJoins::InternalSeeds ManifoldJoins::internal_seeds(const SpecularObject&
   // sign changes over a scan (its points stepped by a rotation, without trigonometry), each
   // refined by false position (Illinois) along the arc between two scan points; Newton's
   // method on the mesh then finishes what a seed leaves.
-  constexpr int kScan = 24, kRefinements = 12;
+  constexpr int kScan = 16, kRefinements = 6;
   const double phi_max = std::acos(radius / eye_distance), step = 2 * phi_max / (kScan + 1);
   const double step_cos = std::cos(step), step_sin = std::sin(step);
   Vec3d entry{radius * std::cos(-phi_max + 0.5 * step), radius * std::sin(-phi_max + 0.5 * step), 0};
   Vec3d previous_entry = entry;
   double previous_miss = std::numeric_limits<double>::quiet_NaN();
   const auto on_arc = [&](Vec3d p, Vec3d q, double w) { return normalize(p * (1 - w) + q * w) * radius; };
-  for (int i = 0; i <= kScan && out.count < int(out.seeds.size()); ++i) {
+  for (int i = 0; i <= kScan && out.count < int(out.points.size()); ++i) {
     const double miss = trace(entry).miss;
     if (std::isfinite(miss) && std::isfinite(previous_miss) && (miss > 0) != (previous_miss > 0)) {
       Vec3d lo = previous_entry, hi = entry;
@@ -484,25 +538,11 @@ ManifoldJoins::InternalSeeds ManifoldJoins::internal_seeds(const SpecularObject&
           hi = root, hi_miss = m, lo_miss *= 0.5;
         }
       }
-      // Onto the mesh: where each point's direction from the centre meets the object, from
-      // just outside its bounding sphere inward.
       const Trace t = trace(root);
-      Caustic& c = out.seeds[size_t(out.count)];
-      c.vertices = reflections + 2;
-      bool placed = true;
-      for (int j = 0; j < c.vertices && placed; ++j) {
-        const Vec3d p = t.points[size_t(j)];
-        const Vec3d direction = normalize(a * p.x + b * p.y);
-        const double outside = radius * 1.001 + 1e-6;
-        const Ray3f inward{vec_cast<float>(object.centre + direction * outside), vec_cast<float>(-direction), 0.0f,
-                           float(outside)};
-        const std::optional<Hit> hit = m_accel.intersect(inward);
-        placed = hit && hit->instance == object.instance;
-        if (!placed) break;
-        const bool first = j == 0, last = j == c.vertices - 1;
-        c.chain[j] = chain_vertex_at(m_accel.scene(), *hit, first ? 1.0 : ior, last ? 1.0 : ior, !first && !last);
-      }
-      if (placed) ++out.count;
+      for (int j = 0; j < out.vertices; ++j)
+        out.points[size_t(out.count)][size_t(j)] =
+            object.centre + a * t.points[size_t(j)].x + b * t.points[size_t(j)].y;
+      ++out.count;
     }
     previous_entry = entry, previous_miss = miss;
     entry = {entry.x * step_cos - entry.y * step_sin, entry.x * step_sin + entry.y * step_cos, 0};
@@ -510,28 +550,30 @@ ManifoldJoins::InternalSeeds ManifoldJoins::internal_seeds(const SpecularObject&
   return out;
 }
 
-double ManifoldJoins::internal_front_density(const InternalSeeds& seeds, Vec3f p, std::span<const Vec3d> x,
-                                             const LightOrigin& y, const SpecularObject& object, int drawn,
-                                             double drawn_pdf, Caustic* first, double* first_pdf) const {
-  if (first) first->vertices = 0;
-  double q = 0;
-  for (int r = 0; r < seeds.count; ++r) {
-    if (r == drawn) {
-      q += drawn_pdf / seeds.count;
-      continue;
-    }
-    Caustic c = seeds.seeds[size_t(r)];
-    const Vec3f x0 = vec_cast<float>(c.chain[0].position());
-    const double pdf = m_camera.front_point_pdf(x0, p);
-    if (!(pdf > 0) || !finish_chain(p, normalize(x0 - p), nullptr, y, c) || size_t(c.vertices) != x.size()) continue;
-    bool same = true;
-    for (size_t i = 0; i < x.size() && same; ++i)
-      same = length(c.chain[i].position() - x[i]) < kSamePointTolerance * object.radius;
-    if (!same) continue;
-    q += pdf / seeds.count;
-    if (first && first->vertices == 0) *first = c, *first_pdf = pdf;
+std::optional<ManifoldJoins::Caustic> ManifoldJoins::place_internal_seed(const SpecularObject& object,
+                                                                         const InternalSeeds& seeds, int index) const {
+  Caustic c;
+  c.vertices = seeds.vertices;
+  for (int j = 0; j < c.vertices; ++j) {
+    const Vec3d direction = normalize(seeds.points[size_t(index)][size_t(j)] - object.centre);
+    const double outside = object.radius * 1.001 + 1e-6;
+    const Ray3f inward{vec_cast<float>(object.centre + direction * outside), vec_cast<float>(-direction), 0.0f,
+                       float(outside)};
+    const std::optional<Hit> hit = m_accel.intersect(inward);
+    if (!hit || hit->instance != object.instance) return std::nullopt;
+    const bool first = j == 0, last = j == c.vertices - 1;
+    c.chain[j] =
+        chain_vertex_at(m_accel.scene(), *hit, first ? 1.0 : object.ior, last ? 1.0 : object.ior, !first && !last);
   }
-  return q;
+  return c;
+}
+
+int ManifoldJoins::nearest_internal_seed(const InternalSeeds& seeds, Vec3d x0) {
+  int nearest = 0;
+  for (int r = 1; r < seeds.count; ++r)
+    if (length_squared(seeds.points[size_t(r)][0] - x0) < length_squared(seeds.points[size_t(nearest)][0] - x0))
+      nearest = r;
+  return nearest;
 }
 
 std::optional<ManifoldJoins::Caustic> ManifoldJoins::seed_chain(Vec3f eye, Vec3f eye_normal, const LightOrigin& y,

@@ -40,8 +40,9 @@ class ManifoldJoins {
  public:
   // The mesh placements whose material has a smooth (delta) reflection, with a bounding sphere
   // each. eye: the camera's position (world), which aims the seeds.
+  // film_pixels: the image's width times height (the highlights join's rates).
   ManifoldJoins(const Accel& accel, const MaterialTable& materials, const LightSet& lights,
-                const CameraImportance& camera, Vec3f eye);
+                const CameraImportance& camera, Vec3f eye, int64_t film_pixels);
   bool empty() const { return m_objects.empty(); }
 
   // A chain is one reflection on a specular object, or two refractions through a volume of
@@ -85,7 +86,17 @@ class ManifoldJoins {
     double r2 = 0;                          // |x - front-plane point|^2
     double p_manifold = 0;                  // the density of the draw per unit area of y: pdf_y P_c
   };
+  // Drawn for a light path from y's emissive triangle with probability highlight_rate(y) (by
+  // u.x, rescaled); the estimate divides by it.
   std::optional<HighlightJoin> draw_highlight(const LightOrigin& y, Vec2d u, double wavelength_nm, int max_depth) const;
+  // The rate of the highlights join for light points of y's emissive triangle, set by the
+  // constructor's pilot (set_highlight_rates): one join per light path would put thousands
+  // of splats into each pixel of a large lamp's small reflections, where the camera's paths
+  // put a few samples; the rate keeps about kHighlightSplatsPerSample splats per camera sample
+  // in the pixels its joins reach (1 where the pilot cannot tell how many they are). Any rate
+  // keeps the estimate unbiased: it divides the join's estimate and multiplies its density
+  // in the camera's weight.
+  double highlight_rate(const LightOrigin& y) const;
   static void splat_highlight(const HighlightJoin& join, const std::optional<CameraConnection>& connection,
                               std::vector<FilmSplat>* splats);
 
@@ -205,27 +216,26 @@ class ManifoldJoins {
   double highlight_chain_probability(const LightOrigin& y, const SpecularObject& object, const SpecularObject* second,
                                      Chain kind) const;
   std::optional<ChainVertex> reflection_seed(const SpecularObject& object, Vec3d eye, Vec3d y) const;
+  // The constructor's pilot of the highlights join: m_highlight_rate.
+  void set_highlight_rates(int64_t film_pixels);
   // The seeds of an internal-reflection kind from the eye to y: the paths that the object's
   // bounding sphere, of the object's index, has from the eye into it, `reflections` times
   // around inside and out to y. They lie in the plane of the eye, y and the centre (every
-  // chord of a sphere meets it at the refraction angle, so the entry point fixes the path);
+  // chord of a sphere meets it at the refraction angle, so the entry point fixes the path):
   // the roots over the entry point of the exit ray's miss of y, in order of the entry angle,
-  // each put on the mesh where its points' directions from the centre meet it.
+  // as points on the ideal sphere.
   struct InternalSeeds {
-    std::array<Caustic, 4> seeds;
-    int count = 0;
+    std::array<std::array<Vec3d, kMaxChainVertices>, 4> points;
+    int count = 0, vertices = 0;
   };
   InternalSeeds internal_seeds(const SpecularObject& object, Vec3d eye, Vec3d y, int reflections) const;
-  // The internal-reflection chains' density per unit area of the front plane at point p, for
-  // the path p -> x -> y (x solved, `kind`'s vertices): the sum over the seeds that the solver
-  // takes from p to the same x of 1 / count times the front-plane density drawn for that
-  // seed's first vertex (each seed is drawn with probability 1 / count, then the point).
-  // `drawn`: the index of a seed known to reach x with density drawn_pdf (-1: none). With
-  // `first`, the first other seed that reaches x, solved (its vertices 0 where none does),
-  // and its front-plane density in *first_pdf.
-  double internal_front_density(const InternalSeeds& seeds, Vec3f p, std::span<const Vec3d> x, const LightOrigin& y,
-                                const SpecularObject& object, int drawn, double drawn_pdf, Caustic* first = nullptr,
-                                double* first_pdf = nullptr) const;
+  // Seed `index` put on the mesh, where its points' directions from the centre meet it.
+  std::optional<Caustic> place_internal_seed(const SpecularObject& object, const InternalSeeds& seeds, int index) const;
+  // The seed whose entry point lies nearest to x0. A chain solved from seed r counts only
+  // where r is the nearest seed to its entry point: the seeds partition the chains, so each
+  // chain has one seed that can make it (drawn with probability 1 / count), and neither side
+  // needs to solve from the other seeds to know its density.
+  static int nearest_internal_seed(const InternalSeeds& seeds, Vec3d x0);
 
   const Accel& m_accel;
   const MaterialTable& m_materials;
@@ -233,6 +243,7 @@ class ManifoldJoins {
   const CameraImportance& m_camera;
   Vec3d m_eye;
   std::vector<SpecularObject> m_objects;
+  std::vector<float> m_highlight_rate;  // per emissive triangle (LightSet::emissive_triangles)
 };
 
 }  // namespace lr

@@ -130,7 +130,8 @@ class TileRenderer {
   // value, as the camera samples' sums hold spp times theirs. The joins of the paths' lamp
   // points (light_tracer.h) go through the lens kCameraRayBatch paths at a time; the splats'
   // order does not matter to the fixed-point sums.
-  void render_light_paths(const TileRect& rect, SampleRange samples, std::vector<FilmSplat>& splats, RenderStats& c) const {
+  void render_light_paths(const TileRect& rect, SampleRange samples, std::vector<FilmSplat>& splats,
+                          RenderStats& c) const {
     LightPathBatch batch;
     int pending = 0;
     const auto finish_lamp_point_joins = [&] {
@@ -277,8 +278,8 @@ class TileRenderer {
       if (m_beside_light_tracing)
         trace_paths_beside_light_tracing(
             m_tracer, std::span(chunk.primary.data(), paths), std::span(chunk.primary_hits.data(), paths),
-            std::span(chunk.primary_samplers.data(), paths), std::span(chunk.primary_made.data(), paths), std::span(chunk.path_radiance.data(), paths),
-            &c.scene_rays);
+            std::span(chunk.primary_samplers.data(), paths), std::span(chunk.primary_made.data(), paths),
+            std::span(chunk.path_radiance.data(), paths), &c.scene_rays);
       else
         trace_paths(m_tracer, std::span(chunk.primary.data(), paths), std::span(chunk.primary_hits.data(), paths),
                     std::span(chunk.primary_samplers.data(), paths), std::span(chunk.path_radiance.data(), paths),
@@ -424,7 +425,8 @@ class TileRenderer {
     if (s.integrator == Integrator::Path || !s.manifold_joins) return std::nullopt;
     // The seeds' eye: the pinhole, the thin lens's centre, the realistic camera's film centre.
     const Vec3d eye = std::visit([](const auto& c) { return c.world_from_camera.apply_point({0, 0, 0}); }, camera);
-    return std::make_optional<ManifoldJoins>(accel, m_materials, m_lights, m_importance, vec_cast<float>(eye));
+    return std::make_optional<ManifoldJoins>(accel, m_materials, m_lights, m_importance, vec_cast<float>(eye),
+                                             int64_t(s.width) * s.height);
   }
 
   // Light paths draw from their own sequence: the camera sample of the same pair uses (seed, pixel, sample).
