@@ -24,7 +24,9 @@ TEST(Bdpt, ConvergesToThePathTracersImageThroughAPinhole) {
   expect_same_image(Integrator::Bdpt, make_pinhole(kFrom, kAt, 0.45, kSize, kSize), 8, 4);
 }
 
-TEST(Bdpt, ConvergesToThePathTracersImageThroughAThinLens) { expect_same_image(Integrator::Bdpt, thin_lens_camera(), 8, 4); }
+TEST(Bdpt, ConvergesToThePathTracersImageThroughAThinLens) {
+  expect_same_image(Integrator::Bdpt, thin_lens_camera(), 8, 4);
+}
 
 TEST(Bdpt, ConvergesToThePathTracersImageThroughTheDoubleGauss) {
   expect_same_image(Integrator::Bdpt, realistic_camera(), 8, 8);
@@ -39,7 +41,8 @@ TEST(Bdpt, ConvergesThroughTheDoubleGaussSampledByItsExitPupil) {
   FilmGeometry film;
   film.width_px = film.height_px = kSize;
   film.diagonal_mm = 30;
-  RealisticCamera camera = make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::ExitPupil);
+  RealisticCamera camera =
+      make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::ExitPupil);
   add_entrance_pupil_bounds(camera);
   expect_same_image(Integrator::Bdpt, camera, 8, 8, specular_room());
 }
@@ -66,7 +69,8 @@ TEST(Bdpt, RoughAndAbsorbingGlassConvergeThroughAPinhole) {
 }
 
 TEST(Bdpt, ConvergesThroughADispersivePatentLensBehindASixBladeIris) {
-  auto lens = std::make_shared<LensSystem>(load_lens_file("lenses/patents/1953-angenieux-double-gauss-us2701982.dat"), 60.0);
+  auto lens =
+      std::make_shared<LensSystem>(load_lens_file("lenses/patents/1953-angenieux-double-gauss-us2701982.dat"), 60.0);
   ASSERT_TRUE(lens->is_dispersive());
   lens->set_film_distance_mm(film_distance_for_focus(*lens, 3.5));
   lens->set_stop_diameter_mm(stop_diameter_for_f_number(*lens, 2.8));
@@ -74,7 +78,8 @@ TEST(Bdpt, ConvergesThroughADispersivePatentLensBehindASixBladeIris) {
   FilmGeometry film;
   film.width_px = film.height_px = kSize;
   film.diagonal_mm = 50;
-  RealisticCamera camera = make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::RearElement);
+  RealisticCamera camera =
+      make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::RearElement);
   add_entrance_pupil_bounds(camera);
   ASSERT_TRUE(camera.spectral);
   // The path tracer finds the lamp in the chrome sphere only by hitting it: 32 spp keep its
@@ -85,14 +90,7 @@ TEST(Bdpt, ConvergesThroughADispersivePatentLensBehindASixBladeIris) {
 // A fisheye: the room, its corners and the environment beyond them in one frame, rays
 // far off the axis through the strongly curved front element.
 TEST(Bdpt, MirrorGlassAndEnvironmentConvergeThroughAFisheye) {
-  auto lens = std::make_shared<LensSystem>(load_lens_file("lenses/fisheye.16mm.dat"), 20.0);
-  lens->set_film_distance_mm(film_distance_for_focus(*lens, 3.5));
-  FilmGeometry film;
-  film.width_px = film.height_px = kSize;
-  film.diagonal_mm = 30;
-  RealisticCamera camera = make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::RearElement);
-  add_entrance_pupil_bounds(camera);
-  expect_same_image(Integrator::Bdpt, camera, 16, 8, specular_room());
+  expect_same_image(Integrator::Bdpt, fisheye_camera(), 16, 8, specular_room());
 }
 
 // A white furnace: a Lambertian sphere of albedo a under a constant environment L reflects
@@ -100,23 +98,7 @@ TEST(Bdpt, MirrorGlassAndEnvironmentConvergeThroughAFisheye) {
 // environment after one bounce or more, and the sphere is convex, so one bounce). The
 // environment is the only light: escapes (s = 0), environment samples (s = 1) and light
 // paths from the disk beyond the scene joined to the camera (t = 1) share it.
-TEST(Bdpt, ASphereInAWhiteFurnaceReflectsItsAlbedo) {
-  Scene s;
-  constexpr float kAlbedo = 0.6f, kL = 1.5f;
-  add_sphere(s, {0, 0, 0}, 1.0f, add_material(s, lambertian({kAlbedo, kAlbedo, kAlbedo})), 48, 96);
-  s.environment.constant = {kL, kL, kL};
-  const Accel accel(s);
-  const PinholeCamera camera = make_pinhole({0, 0, 4}, {0, 0, 0}, 0.2, kSize, kSize);
-  RenderSettings rs = settings(Integrator::Bdpt, 2, 64);
-  rs.max_depth = 5;
-  const RenderResult r = render_image(accel, camera, rs);
-  double sum = 0;
-  int n = 0;
-  for (int y = 12; y < 20; ++y)
-    for (int x = 12; x < 20; ++x, ++n) sum += r.image.at(x, y).y;  // well inside the sphere's disk
-  EXPECT_NEAR(sum / n / (kAlbedo * kL), 1.0, 0.02);
-  EXPECT_NEAR(r.image.at(0, 0).y / kL, 1.0, 1e-4);  // the environment seen directly
-}
+TEST(Bdpt, ASphereInAWhiteFurnaceReflectsItsAlbedo) { expect_white_furnace(Integrator::Bdpt); }
 
 // The camera's density of its own rays, as the weights read it: for the pinhole, integrated
 // over the solid angle the film sees it is 1 (the film is drawn uniformly). Monte Carlo over
@@ -160,7 +142,8 @@ void expect_ray_density_matches_retrace(LensSampling sampling) {
   Pcg32 rng(17);
   std::vector<CameraSample> samples(4096);
   for (CameraSample& s : samples)
-    s = {{rng.next_double() * film.width_px, rng.next_double() * film.height_px}, {rng.next_double(), rng.next_double()}};
+    s = {{rng.next_double() * film.width_px, rng.next_double() * film.height_px},
+         {rng.next_double(), rng.next_double()}};
   std::vector<std::optional<CameraRay>> rays(samples.size());
   generate_rays_batch(camera, samples, rays);
   int compared = 0, retrace_lost = 0;
@@ -175,7 +158,8 @@ void expect_ray_density_matches_retrace(LensSampling sampling) {
     const Vec3f camera_point = importance.camera_point(ray);
     const Vec3f scene_point = ray.origin + ray.direction * float(0.5 + 4.5 * rng.next_double());
     const double retraced = importance.pdf_direction(camera_point, scene_point, kWavelengthD_nm);
-    const double carried = importance.pdf_direction_of_sample(samples[i], ray, camera_point, scene_point, kWavelengthD_nm);
+    const double carried =
+        importance.pdf_direction_of_sample(samples[i], ray, camera_point, scene_point, kWavelengthD_nm);
     if (!std::isfinite(retraced)) {
       ++retrace_lost;  // the retrace died by rounding, or the point lies outside the join's bounds
       continue;
@@ -222,7 +206,8 @@ void expect_batched_joins_equal_single_joins(const RealisticCamera& realistic, b
   importance.connect_batch(requests, batched);
   int passed = 0;
   for (size_t i = 0; i < requests.size(); ++i) {
-    const std::optional<CameraConnection> single = importance.connect(requests[i].point, requests[i].u, requests[i].wavelength_nm);
+    const std::optional<CameraConnection> single =
+        importance.connect(requests[i].point, requests[i].u, requests[i].wavelength_nm);
     ASSERT_EQ(single.has_value(), batched[i].has_value()) << "join " << i;
     if (!single) continue;
     ++passed;
@@ -247,7 +232,8 @@ TEST(Bdpt, BatchedJoinsToTheCameraEqualJoinsOneByOne) {
 }
 
 TEST(Bdpt, BatchedJoinsToTheCameraEqualJoinsOneByOneThroughADispersiveLensAndIris) {
-  auto lens = std::make_shared<LensSystem>(load_lens_file("lenses/patents/1953-angenieux-double-gauss-us2701982.dat"), 60.0);
+  auto lens =
+      std::make_shared<LensSystem>(load_lens_file("lenses/patents/1953-angenieux-double-gauss-us2701982.dat"), 60.0);
   lens->set_film_distance_mm(film_distance_for_focus(*lens, 3.5));
   lens->set_stop_diameter_mm(stop_diameter_for_f_number(*lens, 2.8));
   lens->set_iris({.blades = 6, .rotation_deg = 10, .curvature = 0}, nullptr);
@@ -278,7 +264,8 @@ void expect_etendue_conserved(std::optional<std::array<int, 2>> ghost) {
     const double w = std::sqrt(1.0 - f[2] * f[2] - f[3] * f[3]);
     LensRay leaving;
     const LensRay in{{f[0], f[1], 0.0}, {f[2], f[3], w}};
-    if (!(ghost ? lens.trace_from_film_along(in, *ghost, &leaving).passed() : lens.trace_from_film(in, &leaving).passed()))
+    if (!(ghost ? lens.trace_from_film_along(in, *ghost, &leaving).passed()
+                : lens.trace_from_film(in, &leaving).passed()))
       return false;
     const double t = (front_plane_mm - leaving.origin.z) / leaving.direction.z;
     *out = {leaving.origin.x + t * leaving.direction.x, leaving.origin.y + t * leaving.direction.y, leaving.direction.x,

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <memory>
 
+#include "block_stats.h"
 #include "camera/camera_factory.h"
 #include "camera/camera_importance.h"
 #include "lens_files/lens_file.h"
@@ -14,7 +15,6 @@
 #include "optics/lens_system.h"
 #include "render/renderer.h"
 #include "scene/accel.h"
-#include "block_stats.h"
 #include "test_scenes.h"
 
 namespace lr::light_test {
@@ -48,7 +48,7 @@ inline Scene lit_room() {
   lamp.emissive = {8, 8, 6};
   lamp.double_sided = false;
   const int light = add_material(s, lamp);
-  add_quad(s, {-2, 0, 2}, {4, 0, 0}, {0, 0, -4}, white);    // floor, faces +y
+  add_quad(s, {-2, 0, 2}, {4, 0, 0}, {0, 0, -4}, white);     // floor, faces +y
   add_quad(s, {-2, 0, -1.5f}, {4, 0, 0}, {0, 3, 0}, white);  // back wall, faces +z
   add_quad(s, {-1.5f, 0, 2}, {0, 0, -4}, {0, 3, 0}, red);    // left wall, faces +x
   add_sphere(s, {-0.4f, 0.45f, -0.3f}, 0.45f, ball, 12, 24);
@@ -90,6 +90,28 @@ inline Scene specular_room() {
   return s;
 }
 
+// A diffuse Cornell box, 2 m on a side (z from -1 to 1 with its open side toward +z), lit by
+// a one-sided 0.5 m ceiling lamp: white floor, ceiling and back wall, red left wall, green
+// right wall, and a white slab 0.6 m above the floor that shadows it.
+inline Scene cornell_box() {
+  Scene s;
+  const int white = add_material(s, lambertian({0.73f, 0.73f, 0.73f}));
+  const int red = add_material(s, lambertian({0.63f, 0.06f, 0.05f}));
+  const int green = add_material(s, lambertian({0.14f, 0.45f, 0.09f}));
+  add_quad(s, {-1, 0, 1}, {2, 0, 0}, {0, 0, -2}, white);                 // floor, faces +y
+  add_quad(s, {-1, 2, -1}, {2, 0, 0}, {0, 0, 2}, white);                 // ceiling, faces -y
+  add_quad(s, {-1, 0, -1}, {2, 0, 0}, {0, 2, 0}, white);                 // back wall, faces +z
+  add_quad(s, {-1, 0, 1}, {0, 0, -2}, {0, 2, 0}, red);                   // left wall, faces +x
+  add_quad(s, {1, 0, -1}, {0, 0, 2}, {0, 2, 0}, green);                  // right wall, faces -x
+  add_quad(s, {-0.5f, 0.6f, 0.2f}, {0.5f, 0, 0}, {0, 0, -0.5f}, white);  // slab, faces +y
+  Material lamp;
+  lamp.base_color = {0, 0, 0};
+  lamp.emissive = {12, 11, 9};
+  lamp.double_sided = false;
+  add_quad(s, {-0.25f, 1.999f, -0.25f}, {0.5f, 0, 0}, {0, 0, 0.5f}, add_material(s, lamp));  // faces -y
+  return s;
+}
+
 inline const Vec3d kFrom{0.2, 1.1, 3.5}, kAt{0, 0.7, 0};
 
 inline ThinLensCamera thin_lens_camera() {
@@ -111,8 +133,23 @@ inline RealisticCamera realistic_camera() {
   film.width_px = kSize;
   film.height_px = kSize;
   film.diagonal_mm = 30;
-  RealisticCamera camera = make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::RearElement);
+  RealisticCamera camera =
+      make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::RearElement);
   add_entrance_pupil_bounds(camera);  // once for the many renders of a test
+  return camera;
+}
+
+// The 16 mm fisheye focused at 3.5 m: the room, its corners and the environment beyond them
+// in one frame.
+inline RealisticCamera fisheye_camera() {
+  auto lens = std::make_shared<LensSystem>(load_lens_file("lenses/fisheye.16mm.dat"), 20.0);
+  lens->set_film_distance_mm(film_distance_for_focus(*lens, 3.5));
+  FilmGeometry film;
+  film.width_px = film.height_px = kSize;
+  film.diagonal_mm = 30;
+  RealisticCamera camera =
+      make_realistic_camera(Mat4::look_at(kFrom, kAt, {0, 1, 0}), lens, film, LensSampling::RearElement);
+  add_entrance_pupil_bounds(camera);
   return camera;
 }
 
@@ -151,13 +188,36 @@ inline void expect_same_image(Integrator integrator, const Camera& camera, int s
   double mean_path = 0, mean_light = 0;
   for (size_t b = 0; b < path.mean.size(); ++b) {
     EXPECT_LT(std::abs(test::block_z(light, path, b)), 4.5)
-        << "block " << b << ": path " << path.mean[b] << " +- " << path.stderr_[b] << ", " << integrator_name(integrator) << " " << light.mean[b]
-        << " +- " << light.stderr_[b];
+        << "block " << b << ": path " << path.mean[b] << " +- " << path.stderr_[b] << ", "
+        << integrator_name(integrator) << " " << light.mean[b] << " +- " << light.stderr_[b];
     mean_path += path.mean[b] / kBlocks;
     mean_light += light.mean[b] / kBlocks;
   }
   EXPECT_GT(mean_path, 0.0);
   EXPECT_NEAR(mean_light / mean_path, 1.0, 0.03);
+}
+
+// A white furnace: a Lambertian sphere of albedo a under a constant environment L reflects
+// a L everywhere (nothing else to see, no occlusion: every path of any length ends in the
+// environment after one bounce or more, and the sphere is convex, so one bounce). The
+// environment is the only light: escapes, environment samples and light paths from the disk
+// beyond the scene joined to the camera share it.
+inline void expect_white_furnace(Integrator integrator) {
+  Scene s;
+  constexpr float kAlbedo = 0.6f, kL = 1.5f;
+  add_sphere(s, {0, 0, 0}, 1.0f, add_material(s, lambertian({kAlbedo, kAlbedo, kAlbedo})), 48, 96);
+  s.environment.constant = {kL, kL, kL};
+  const Accel accel(s);
+  const PinholeCamera camera = make_pinhole({0, 0, 4}, {0, 0, 0}, 0.2, kSize, kSize);
+  RenderSettings rs = settings(integrator, 2, 64);
+  rs.max_depth = 5;
+  const RenderResult r = render_image(accel, camera, rs);
+  double sum = 0;
+  int n = 0;
+  for (int y = 12; y < 20; ++y)
+    for (int x = 12; x < 20; ++x, ++n) sum += r.image.at(x, y).y;  // well inside the sphere's disk
+  EXPECT_NEAR(sum / n / (kAlbedo * kL), 1.0, 0.02);
+  EXPECT_NEAR(r.image.at(0, 0).y / kL, 1.0, 1e-4);  // the environment seen directly
 }
 
 }  // namespace lr::light_test

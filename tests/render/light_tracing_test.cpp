@@ -21,6 +21,7 @@
 #include "pupils/entrance_pupil.h"
 #include "render/renderer.h"
 #include "scene/accel.h"
+#include "scene/load_scene.h"
 #include "test_scenes.h"
 
 namespace lr {
@@ -52,6 +53,39 @@ TEST(LightTracing, MirrorGlassAndEnvironmentConvergeThroughAThinLens) {
 TEST(LightTracing, MirrorGlassAndEnvironmentConvergeThroughTheDoubleGauss) {
   expect_same_image(Integrator::Light, realistic_camera(), 16, 16, specular_room());
 }
+
+// The Cornell box, diffuse, through the double Gauss (light and bdpt).
+TEST(LightTracing, ADiffuseCornellBoxConvergesThroughTheDoubleGauss) {
+  expect_same_image(Integrator::Light, realistic_camera(), 8, 8, cornell_box());
+}
+TEST(Bdpt, ADiffuseCornellBoxConvergesThroughTheDoubleGauss) {
+  expect_same_image(Integrator::Bdpt, realistic_camera(), 8, 4, cornell_box());
+}
+
+// A textured glTF (scenes/dof.gltf: base-colour textures on metal-rough materials, lit by its
+// sun and environment) through a pinhole at the file's own camera pose, shrunk to a window on
+// its middle: light and bdpt converge to the path tracer's image.
+TEST(LightTracing, TheTexturedDepthOfFieldSceneConvergesInLightAndBdpt) {
+  const Scene scene = load_scene("scenes/dof.gltf");
+  ASSERT_FALSE(scene.cameras.empty());
+  ASSERT_FALSE(scene.textures.empty());
+  PinholeCamera camera = make_pinhole(kFrom, kAt, 0.2, kSize, kSize);
+  camera.world_from_camera = scene.cameras[0].world_from_camera;
+  for (const Integrator integrator : {Integrator::Light, Integrator::Bdpt}) {
+    SCOPED_TRACE(integrator_name(integrator));
+    expect_same_image(integrator, camera, 8, integrator == Integrator::Bdpt ? 4 : 8, scene);
+  }
+}
+
+// A fisheye: the room with the mirror, the glass and the environment, rays far off the axis
+// through the strongly curved front element (bdpt's test of the same name, bdpt_test.cpp).
+TEST(LightTracing, MirrorGlassAndEnvironmentConvergeThroughAFisheye) {
+  expect_same_image(Integrator::Light, fisheye_camera(), 16, 16, specular_room());
+}
+
+// The white furnace (bdpt_test.cpp): a Lambertian sphere of albedo a under a constant
+// environment L reflects a L; light paths start on the disk beyond the scene.
+TEST(LightTracing, ASphereInAWhiteFurnaceReflectsItsAlbedo) { expect_white_furnace(Integrator::Light); }
 
 // A patent lens with its glasses' dispersion (the spectral camera: each path at its own
 // wavelength, the lens traced at it both ways) behind a 6-blade iris at f/2.8.
