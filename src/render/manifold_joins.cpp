@@ -221,6 +221,14 @@ double ManifoldJoins::highlight_rate(const LightOrigin& y) const {
                                                                          : 1.0;
 }
 
+std::optional<Hit> ManifoldJoins::surface_along(const SpecularObject& object, Vec3d direction) const {
+  const double outside = object.radius * 1.001 + 1e-6;
+  const Ray3f inward{vec_cast<float>(object.centre + direction * outside), vec_cast<float>(-direction), 0.0f,
+                     float(outside)};
+  const std::optional<Hit> hit = m_accel.intersect(inward);
+  return hit && hit->instance == object.instance ? hit : std::nullopt;
+}
+
 // The seed of a reflection point on the object for light point y: the seed bin's vertex for
 // the bisector of the directions from the centre to y and to the eye (a sphere's reflection
 // point lies near it; a plane's solution is found from any of its points).
@@ -233,10 +241,7 @@ std::optional<ChainVertex> ManifoldJoins::reflection_seed(const SpecularObject& 
   // inward (on a convex object the point nearest the answer); the binned vertex where that
   // ray meets something else first.
   const Vec3d direction = bisector / len;
-  const double outside = object.radius * 1.001 + 1e-6;
-  const Ray3f inward{vec_cast<float>(object.centre + direction * outside), vec_cast<float>(-direction), 0.0f,
-                     float(outside)};
-  if (const std::optional<Hit> hit = m_accel.intersect(inward); hit && hit->instance == object.instance)
+  if (const std::optional<Hit> hit = surface_along(object, direction))
     return chain_vertex_at(m_accel.scene(), *hit, 1, 1, true);
   const SpecularObject::Seed& seed = object.seeds[size_t(seed_bin(direction))];
   ChainVertex v;
@@ -555,12 +560,9 @@ std::optional<ManifoldJoins::Caustic> ManifoldJoins::place_internal_seed(const S
   Caustic c;
   c.vertices = seeds.vertices;
   for (int j = 0; j < c.vertices; ++j) {
-    const Vec3d direction = normalize(seeds.points[size_t(index)][size_t(j)] - object.centre);
-    const double outside = object.radius * 1.001 + 1e-6;
-    const Ray3f inward{vec_cast<float>(object.centre + direction * outside), vec_cast<float>(-direction), 0.0f,
-                       float(outside)};
-    const std::optional<Hit> hit = m_accel.intersect(inward);
-    if (!hit || hit->instance != object.instance) return std::nullopt;
+    const std::optional<Hit> hit =
+        surface_along(object, normalize(seeds.points[size_t(index)][size_t(j)] - object.centre));
+    if (!hit) return std::nullopt;
     const bool first = j == 0, last = j == c.vertices - 1;
     c.chain[j] =
         chain_vertex_at(m_accel.scene(), *hit, first ? 1.0 : object.ior, last ? 1.0 : object.ior, !first && !last);

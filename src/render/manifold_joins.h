@@ -216,6 +216,9 @@ class ManifoldJoins {
   double highlight_chain_probability(const LightOrigin& y, const SpecularObject& object, const SpecularObject* second,
                                      Chain kind) const;
   std::optional<ChainVertex> reflection_seed(const SpecularObject& object, Vec3d eye, Vec3d y) const;
+  // Where the object's surface lies along unit direction from its centre: the hit of a ray
+  // from just outside its bounding sphere inward (nullopt where it meets something else first).
+  std::optional<Hit> surface_along(const SpecularObject& object, Vec3d direction) const;
   // The constructor's pilot of the highlights join: m_highlight_rate.
   void set_highlight_rates(int64_t film_pixels);
   // The seeds of an internal-reflection kind from the eye to y: the paths that the object's
