@@ -423,35 +423,38 @@ bool Accel::camera_sees(const SurfaceInteraction& si, Vec3f toward_camera) const
 SurfaceInteraction Accel::interaction(const Ray3f& ray, const Hit& hit) const {
   const Impl::InstanceData& d = m_impl->instances[hit.instance];
   const uint32_t* tri = &d.indices[size_t(hit.triangle) * 3];
-  Vec3f p[3];
-  for (int k = 0; k < 3; ++k) {
-    p[k] = load_vertex(d.vertices, tri[k]);
-    if (!d.baked) {
-      const float* m = d.world_from_object;
-      const Vec3f o = p[k];
-      p[k] = {m[0] * o.x + m[1] * o.y + m[2] * o.z + m[3], m[4] * o.x + m[5] * o.y + m[6] * o.z + m[7],
-              m[8] * o.x + m[9] * o.y + m[10] * o.z + m[11]};
-    }
-  }
+  // The corners in three values of their own, not an array: GCC kept an array on the stack,
+  // stored each corner in 8 + 4 bytes and read them back in 8-byte loads across those
+  // stores, a failed store-to-load forwarding on every hit (docs/performance.md).
+  const auto corner = [&](uint32_t index) -> Vec3f {
+    const Vec3f o = load_vertex(d.vertices, index);
+    if (d.baked) return o;
+    const float* m = d.world_from_object;
+    return {m[0] * o.x + m[1] * o.y + m[2] * o.z + m[3], m[4] * o.x + m[5] * o.y + m[6] * o.z + m[7],
+            m[8] * o.x + m[9] * o.y + m[10] * o.z + m[11]};
+  };
+  const Vec3f p0 = corner(tri[0]), p1 = corner(tri[1]), p2 = corner(tri[2]);
   const float u = hit.barycentric.x, v = hit.barycentric.y, w = 1 - u - v;
 
   SurfaceInteraction si;
   // From the barycentrics of world-space vertices: o + t d carries the error of t times |d|,
   // which grows with distance; this stays within a few ulps of the triangle's plane.
-  si.position = p[0] * w + p[1] * u + p[2] * v;
+  si.position = p0 * w + p1 * u + p2 * v;
   Vec3f ng;
   if (d.face_normals && !std::isnan(d.face_normals[hit.triangle].x)) {
     ng = d.face_normals[hit.triangle];
   } else {
-    ng = cross(p[1] - p[0], p[2] - p[0]);
+    ng = cross(p1 - p0, p2 - p0);
     const float ng_len = length(ng);
     ng = ng_len > 0 ? ng / ng_len : normalize(-ray.direction);
   }
   const bool toward_ray = dot(ng, ray.direction) < 0;
   si.front_face = toward_ray != d.mirrored;
-  si.geometric_normal = toward_ray ? ng : -ng;
-
-  si.shading_normal = si.geometric_normal;
+  // Both normals from registers (the shading one copied from the stored geometric one was
+  // an 8-byte load across two 4-byte stores: a failed store-to-load forwarding).
+  const Vec3f facing = toward_ray ? ng : -ng;
+  si.geometric_normal = facing;
+  si.shading_normal = facing;
   if (const Vec3f* normals = d.normals) {
     Vec3f n = normals[tri[0]] * w + normals[tri[1]] * u + normals[tri[2]] * v;
     if (!d.world_normals) {
@@ -462,7 +465,7 @@ SurfaceInteraction Accel::interaction(const Ray3f& ray, const Hit& hit) const {
     const float len = length(n);
     if (len > 0 && std::isfinite(len)) {
       n = n / len;
-      si.shading_normal = dot(n, si.geometric_normal) < 0 ? -n : n;
+      si.shading_normal = dot(n, facing) < 0 ? -n : n;
     }
   }
   for (int s = 0; s < 2; ++s)
